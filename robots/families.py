@@ -1,0 +1,161 @@
+"""Adapters that give each closed-form kinematic family the one interface ``Robot`` uses.
+
+Each adapter wraps a pure-numpy module (``robots.srs``, ``robots.puma``, ``robots.ur``) and adds
+the family's chain (for pinocchio) and its singularity / workspace-edge indicators (seed 002
+eqs. 17-19 and 23, and their SRS / UR analogues).  Indicators are in [0, 1], 1 = undesirable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from robots import puma, srs, ur
+from robots.chain import ChainJoint, chain_from_standard_dh
+
+
+def _unit_axis(name: str) -> np.ndarray:
+    return {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0]),
+            "z": np.array([0.0, 0.0, 1.0])}[name]
+
+
+@dataclass(frozen=True)
+class SRSArm:
+    """Seed 000's SRS arm: standard DH of Table 4, arm-angle IK of eqs. 18-37."""
+
+    geom: srs.SRSGeometry
+    arm_dof: int = 7
+    n_branches: int = 8
+    internal_redundancy: str | None = "arm_angle"
+
+    def fk_flange(self, q: np.ndarray) -> np.ndarray:
+        return srs.fk(self.geom, q)
+
+    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None) -> np.ndarray:
+        return srs.ik(self.geom, T, psi)
+
+    def branch_of(self, q: np.ndarray) -> np.ndarray:
+        return srs.branch_of(q)
+
+    def arm_angle(self, q: np.ndarray) -> np.ndarray:
+        return srs.arm_angle(self.geom, q)
+
+    def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:
+        g = self.geom
+        # seed 000 Table 4: alpha, a = 0, d = l_bs, 0, l_se, 0, l_ew, 0, l_wt
+        alpha = np.array([-1, 1, -1, 1, -1, 1, 0]) * np.pi / 2
+        d = np.array([g.l_bs, 0.0, g.l_se, 0.0, g.l_ew, 0.0, g.l_wt])
+        return chain_from_standard_dh(d, np.zeros(7), alpha)
+
+    def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """SRS analogues of seed 002's J2-J4.
+
+        J2: wrist point near the joint-1 axis (the reference plane of the arm angle is undefined
+        there), 1 - rho_w / (l_se + l_ew) with rho_w the wrist's distance from that axis.
+        J3: wrist aligned, 1 - |theta6| / pi (theta6 = 0 couples theta5 and theta7, cf. eq. 18).
+        J4: elbow stretched (workspace edge), 1 - |theta4| / pi (cf. eq. 19).
+        """
+        _, _, wrist = srs.elbow_wrist_points(self.geom, q)
+        rho = np.hypot(wrist[..., 0], wrist[..., 1])
+        reach = self.geom.l_se + self.geom.l_ew
+        return {
+            "J2": np.clip(1.0 - rho / reach, 0.0, 1.0),
+            "J3": 1.0 - np.abs(_wrap(q[..., 5])) / np.pi,
+            "J4": 1.0 - np.abs(_wrap(q[..., 3])) / np.pi,
+        }
+
+
+@dataclass(frozen=True)
+class PumaArm:
+    """Seed 002's PUMA-type arm (eqs. 2-15; RV-2FB-D with eqs. 20-21)."""
+
+    geom: puma.PumaGeometry
+    q3_min: float = -np.pi
+    arm_dof: int = 6
+    n_branches: int = 8
+    internal_redundancy: str | None = None
+
+    def fk_flange(self, q: np.ndarray) -> np.ndarray:
+        return puma.fk(self.geom, q)
+
+    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None) -> np.ndarray:
+        return puma.ik(self.geom, T)
+
+    def branch_of(self, q: np.ndarray) -> np.ndarray:
+        return puma.branch_of(self.geom, q)
+
+    def arm_angle(self, q: np.ndarray) -> np.ndarray:
+        raise NotImplementedError("a PUMA arm has no internal redundancy")
+
+    def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:
+        entries = puma.chain(self.geom)  # 6 joints (placement, axis name), then the end frame
+        joints = [ChainJoint(f"q{i + 1}", "revolute", np.asarray(P, float), _unit_axis(a), i)
+                  for i, (P, a) in enumerate(entries[:6])]
+        return joints, np.asarray(entries[6][0], float)
+
+    def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """Seed 002 eq. 17 (J2), eq. 18 (J3), eq. 19 or, with a two-segment forearm, eq. 23 (J4)."""
+        g = self.geom
+        R = puma.wrist_point(g, puma.fk(g, q))
+        J2 = 1.0 - np.hypot(R[..., 0], R[..., 1]) / (g.L2 + g.L3)  # eq. 17 (L3 by eq. 20)
+        J3 = 1.0 - np.abs(_wrap(q[..., 4])) / np.pi  # eq. 18
+        if g.d23 > 0.0:
+            # eq. 23: the workspace edge is q3 = -theta; q3 > -theta is past it (clipped to 1).
+            J4 = 1.0 - (q[..., 2] + g.theta) / (self.q3_min + g.theta)
+        else:
+            J4 = 1.0 - np.abs(_wrap(q[..., 2])) / np.pi  # eq. 19
+        return {"J2": np.clip(J2, 0.0, 1.0), "J3": J3, "J4": np.clip(J4, 0.0, 1.0)}
+
+
+@dataclass(frozen=True)
+class URArm:
+    """Seed 001's 6-DoF spraying robot: modified DH of Table 4, UR-type closed form."""
+
+    geom: ur.URGeometry
+    arm_dof: int = 6
+    n_branches: int = 8
+    internal_redundancy: str | None = None
+
+    def fk_flange(self, q: np.ndarray) -> np.ndarray:
+        return ur.fk(self.geom, q)
+
+    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None) -> np.ndarray:
+        return ur.ik(self.geom, T)
+
+    def branch_of(self, q: np.ndarray) -> np.ndarray:
+        return ur.branch_of(self.geom, q)
+
+    def arm_angle(self, q: np.ndarray) -> np.ndarray:
+        raise NotImplementedError("a UR-type arm has no internal redundancy")
+
+    def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:
+        entries = ur.chain(self.geom)  # 6 joint placements (rotation about local z), then flange
+        z = np.array([0.0, 0.0, 1.0])
+        joints = [ChainJoint(f"q{i + 1}", "revolute", np.asarray(P, float), z, i)
+                  for i, P in enumerate(entries[:6])]
+        return joints, np.asarray(entries[6], float)
+
+    def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """UR-type analogues of seed 002's J2-J4.
+
+        J2: shoulder singularity - the wrist point p05 = p - d6 z6 on the plane through the
+        joint-1 axis normal to the joint-2 axis, where the two theta1 branches merge:
+        1 - |r| / (|a2| + |a3|), r = +-sqrt(rho^2 - d4^2) and rho its distance from the axis.
+        J3: wrist singularity, 1 - |theta5| / pi (cf. seed 002 eq. 18).
+        J4: elbow stretched (workspace edge), 1 - |theta3| / pi (cf. eq. 19).
+        """
+        g = self.geom
+        T = ur.fk(g, q)
+        p05 = T[..., :3, 3] - g.d6 * T[..., :3, 2]
+        r = np.sqrt(np.clip(p05[..., 0] ** 2 + p05[..., 1] ** 2 - g.d4 ** 2, 0.0, None))
+        J2 = 1.0 - r / (abs(g.a2) + abs(g.a3))
+        return {
+            "J2": np.clip(J2, 0.0, 1.0),
+            "J3": 1.0 - np.abs(_wrap(q[..., 4])) / np.pi,
+            "J4": 1.0 - np.abs(_wrap(q[..., 2])) / np.pi,
+        }
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return np.mod(np.asarray(a, float) + np.pi, 2.0 * np.pi) - np.pi

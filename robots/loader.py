@@ -1,0 +1,325 @@
+"""Read robot description files (TOML, SI units as in URDF: metres, radians, seconds).
+
+``load(name_or_path)`` takes a bundled robot name (a ``robots/<name>.toml`` file) or a path to a
+TOML file.  Every problem names the file and the key, what was expected and what was found.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robots.chain import LinkInertia
+from robots.errors import RobotDescriptionError
+from robots.model import AxisPlant, Capsule, Rail, Robot
+from robots.transforms import pose_from_xyz_rpy
+
+BUNDLED_DIR = Path(__file__).resolve().parent
+
+#: Limits used when a user file gives only position limits. assumption: moderate values for a
+#: mid-size industrial arm; the file should override them.
+DEFAULT_VELOCITY = 1.0  # rad/s
+DEFAULT_ACCELERATION = 5.0  # rad/s^2
+DEFAULT_JERK = 50.0  # rad/s^3
+
+#: Largest robot description file read (bytes). assumption: real files are a few kB.
+MAX_FILE_BYTES = 2_000_000
+
+_COMMON_KEYS = {"name", "kind", "description", "lower", "upper", "velocity", "acceleration",
+                "jerk", "torque", "mount", "tool", "rail", "capsule", "inertia", "armature",
+                "axis_plant", "indicators", "redundancy_home", "home", "joint_names"}
+_KIND_KEYS = {
+    "srs": {"l_bs", "l_se", "l_ew", "l_wt"},
+    "puma": {"L1", "L2", "L3", "L4", "d23", "q3_min"},
+    "ur": {"d1", "a2", "a3", "d4", "d5", "d6", "offsets"},
+    "urdf": {"urdf", "tcp_frame", "tcp"},
+}
+_ARM_DOF = {"srs": 7, "puma": 6, "ur": 6}
+
+
+def bundled_names() -> list[str]:
+    """Names of the robots shipped in ``robots/``."""
+    return sorted(p.stem for p in BUNDLED_DIR.glob("*.toml"))
+
+
+def load(name_or_path: str | Path) -> Robot:
+    """Load a bundled robot by name or a robot TOML file by path.
+
+    Raises
+    ------
+    RobotDescriptionError
+        Unknown name, unreadable file, invalid TOML, missing key, wrong type, inconsistent limits.
+    """
+    text = str(name_or_path)
+    path = Path(text)
+    if path.suffix.lower() == ".urdf":
+        raise RobotDescriptionError(
+            "a URDF needs a small TOML beside it: kind = \"urdf\", urdf = \"file.urdf\", "
+            "tcp_frame = \"<frame name>\"", source=text)
+    if not path.suffix and not path.exists():
+        candidate = BUNDLED_DIR / f"{text}.toml"
+        if not candidate.exists():
+            raise RobotDescriptionError(
+                f"unknown robot {text!r}; bundled robots: {', '.join(bundled_names())} "
+                "(or give the path of a robot TOML file)")
+        path = candidate
+    if not path.is_file():
+        raise RobotDescriptionError("robot file not found", source=text)
+    if path.stat().st_size > MAX_FILE_BYTES:
+        raise RobotDescriptionError(f"file larger than {MAX_FILE_BYTES} bytes", source=str(path))
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as exc:
+        raise RobotDescriptionError("not a UTF-8 text file", source=str(path)) from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise RobotDescriptionError(f"invalid TOML: {exc}", source=str(path)) from exc
+    except OSError as exc:
+        raise RobotDescriptionError(f"cannot read: {exc.strerror}", source=str(path)) from exc
+    return from_dict(data, source=str(path), default_name=path.stem)
+
+
+class _Keys:
+    """Typed access to a TOML table with messages naming the file and key."""
+
+    def __init__(self, table: dict[str, Any], source: str, prefix: str = ""):
+        self.table = table
+        self.source = source
+        self.prefix = prefix
+
+    def error(self, key: str, message: str) -> RobotDescriptionError:
+        return RobotDescriptionError(message, source=self.source, where=f"key '{self.prefix}{key}'")
+
+    def has(self, key: str) -> bool:
+        return key in self.table
+
+    def number(self, key: str, default: float | None = None, *, positive: bool = False,
+               nonnegative: bool = False) -> float:
+        if key not in self.table:
+            if default is None:
+                raise self.error(key, "missing (expected a number)")
+            return float(default)
+        v = self.table[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise self.error(key, f"expected a number, found {type(v).__name__} {v!r}")
+        v = float(v)
+        if not np.isfinite(v):
+            raise self.error(key, f"expected a finite number, found {v}")
+        if positive and v <= 0:
+            raise self.error(key, f"expected a positive number, found {v:g}")
+        if nonnegative and v < 0:
+            raise self.error(key, f"expected a number >= 0, found {v:g}")
+        return v
+
+    def string(self, key: str, default: str | None = None) -> str:
+        if key not in self.table:
+            if default is None:
+                raise self.error(key, "missing (expected a string)")
+            return default
+        v = self.table[key]
+        if not isinstance(v, str):
+            raise self.error(key, f"expected a string, found {type(v).__name__} {v!r}")
+        return v
+
+    def array(self, key: str, n: int | None, default: Any = None, *, positive: bool = False,
+              allow_scalar: bool = False) -> np.ndarray:
+        if key not in self.table:
+            if default is None:
+                raise self.error(key, f"missing (expected a list of {n} numbers)")
+            return np.broadcast_to(np.asarray(default, float), (n,)).copy()
+        v = self.table[key]
+        if allow_scalar and isinstance(v, (int, float)) and not isinstance(v, bool):
+            v = [v] * (n or 1)
+        if not isinstance(v, list) or not all(
+                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+            raise self.error(key, f"expected a list of numbers, found {v!r}")
+        a = np.asarray(v, dtype=float)
+        if n is not None and a.shape != (n,):
+            raise self.error(key, f"expected {n} values, found {a.size}")
+        if not np.all(np.isfinite(a)):
+            raise self.error(key, "expected finite numbers")
+        if positive and np.any(a <= 0):
+            raise self.error(key, f"expected positive numbers, found {v!r}")
+        return a
+
+    def sub(self, key: str) -> "_Keys | None":
+        if key not in self.table:
+            return None
+        v = self.table[key]
+        if not isinstance(v, dict):
+            raise self.error(key, f"expected a table [{key}], found {type(v).__name__}")
+        return _Keys(v, self.source, f"{self.prefix}{key}.")
+
+    def subs(self, key: str) -> list["_Keys"]:
+        if key not in self.table:
+            return []
+        v = self.table[key]
+        if not isinstance(v, list) or not all(isinstance(x, dict) for x in v):
+            raise self.error(key, f"expected an array of tables [[{key}]]")
+        return [_Keys(x, self.source, f"{self.prefix}{key}[{i}].") for i, x in enumerate(v)]
+
+    def reject_unknown(self, allowed: set[str]) -> None:
+        unknown = sorted(set(self.table) - allowed)
+        if unknown:
+            raise self.error(unknown[0], f"unknown key; expected one of {', '.join(sorted(allowed))}")
+
+
+def _pose(keys: _Keys | None) -> np.ndarray:
+    if keys is None:
+        return np.eye(4)
+    keys.reject_unknown({"xyz", "rpy"})
+    xyz = keys.array("xyz", 3, default=[0.0, 0.0, 0.0])
+    rpy = keys.array("rpy", 3, default=[0.0, 0.0, 0.0])
+    return pose_from_xyz_rpy(xyz, rpy)
+
+
+def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = "robot") -> Robot:
+    """Build a :class:`Robot` from a parsed description (see :func:`load`)."""
+    keys = _Keys(data, source)
+    kind = keys.string("kind")
+    if kind not in _KIND_KEYS:
+        raise keys.error("kind", f"expected one of {', '.join(sorted(_KIND_KEYS))}, found {kind!r}")
+    keys.reject_unknown(_COMMON_KEYS | _KIND_KEYS[kind])
+    name = keys.string("name", default_name)
+
+    if kind == "urdf":
+        from robots.urdf import urdf_arm  # pinocchio's parser; only needed for URDF robots
+
+        arm = urdf_arm(keys, Path(source).parent)
+    else:
+        arm = _closed_form_arm(kind, keys)
+    n = arm.arm_dof
+
+    lower = keys.array("lower", n, default=getattr(arm, "default_lower", None))
+    upper = keys.array("upper", n, default=getattr(arm, "default_upper", None))
+    bad = np.nonzero(lower > upper)[0]
+    if bad.size:
+        i = int(bad[0])
+        raise keys.error("lower", f"lower > upper for joint {i + 1} ({lower[i]:g} > {upper[i]:g})")
+    velocity = keys.array("velocity", n, DEFAULT_VELOCITY, positive=True, allow_scalar=True)
+    acceleration = keys.array("acceleration", n, DEFAULT_ACCELERATION, positive=True,
+                              allow_scalar=True)
+    jerk = keys.array("jerk", n, DEFAULT_JERK, positive=True, allow_scalar=True)
+    torque = keys.array("torque", n, positive=True, allow_scalar=True) if keys.has("torque") else None
+    names = [f"q{i + 1}" for i in range(n)]
+    kinds = ["revolute"] * n
+
+    rail = None
+    rail_keys = keys.sub("rail")
+    if rail_keys is not None:
+        rail_keys.reject_unknown({"axis", "lower", "upper", "velocity", "acceleration", "jerk",
+                                  "home", "relay_speed", "torque"})
+        axis = rail_keys.array("axis", 3, default=[1.0, 0.0, 0.0])
+        norm = np.linalg.norm(axis)
+        if norm < 1e-9:
+            raise rail_keys.error("axis", "expected a non-zero direction")
+        r_lo, r_hi = rail_keys.number("lower"), rail_keys.number("upper")
+        if r_lo > r_hi:
+            raise rail_keys.error("lower", f"lower > upper ({r_lo:g} > {r_hi:g})")
+        home = rail_keys.number("home", 0.0)
+        if not r_lo <= home <= r_hi:
+            raise rail_keys.error("home", f"expected a value within [{r_lo:g}, {r_hi:g}], found {home:g}")
+        rail = Rail(axis=axis / norm, lower=r_lo, upper=r_hi,
+                    velocity=rail_keys.number("velocity", positive=True),
+                    acceleration=rail_keys.number("acceleration", positive=True),
+                    jerk=rail_keys.number("jerk", positive=True),
+                    home=home,
+                    relay_speed=rail_keys.number("relay_speed", 0.0, nonnegative=True))
+        names.append(f"q{n + 1}")
+        kinds.append("prismatic")
+        lower = np.append(lower, r_lo)
+        upper = np.append(upper, r_hi)
+        velocity = np.append(velocity, rail.velocity)
+        acceleration = np.append(acceleration, rail.acceleration)
+        jerk = np.append(jerk, rail.jerk)
+        if torque is not None:
+            torque = np.append(torque, rail_keys.number("torque", positive=True))
+    dof = len(names)
+
+    # Inertias are given per robot joint (1-based, rail = dof) and stored in kinematic order.
+    inertias: list[LinkInertia | None] = [None] * dof
+    for ik_ in keys.subs("inertia"):
+        ik_.reject_unknown({"joint", "mass", "com", "inertia"})
+        j = int(ik_.number("joint"))
+        if not 1 <= j <= dof:
+            raise ik_.error("joint", f"expected a joint number 1..{dof}, found {j}")
+        I = ik_.array("inertia", None, default=[0.0, 0.0, 0.0])
+        if I.shape == (3,):
+            I = np.diag(I)
+        elif I.shape == (6,):  # ixx, ixy, ixz, iyy, iyz, izz as in URDF
+            I = np.array([[I[0], I[1], I[2]], [I[1], I[3], I[4]], [I[2], I[4], I[5]]])
+        else:
+            raise ik_.error("inertia", "expected 3 (diagonal) or 6 (ixx ixy ixz iyy iyz izz) values")
+        chain_pos = (j - 1 + (1 if rail is not None else 0)) if j <= n else 0
+        inertias[chain_pos] = LinkInertia(ik_.number("mass", positive=True),
+                                          ik_.array("com", 3, default=[0.0, 0.0, 0.0]), I)
+    armature = None
+    if keys.has("armature"):
+        arm_robot_order = keys.array("armature", dof)
+        order = ([dof - 1] if rail is not None else []) + list(range(n))
+        armature = arm_robot_order[order]
+
+    capsules = []
+    for ck in keys.subs("capsule"):
+        ck.reject_unknown({"frame", "p0", "p1", "radius", "name"})
+        frame = int(ck.number("frame"))
+        if not 0 <= frame <= n + 1:
+            raise ck.error("frame", f"expected 0..{n + 1} (0 base, {n + 1} flange), found {frame}")
+        capsules.append(Capsule(frame, ck.array("p0", 3), ck.array("p1", 3),
+                                ck.number("radius", positive=True), ck.string("name", "")))
+
+    plant = None
+    pk = keys.sub("axis_plant")
+    if pk is not None:
+        pk.reject_unknown({"a1", "a2", "b"})
+        plant = AxisPlant(pk.array("a1", n), pk.array("a2", n), pk.array("b", n, positive=True))
+
+    thresholds = np.array([0.8, 0.8, 0.8, 0.7])  # seed 002 Sec. 6.3: J_th 0.8 (J1-J3), 0.7 (J4)
+    ind = keys.sub("indicators")
+    if ind is not None:
+        ind.reject_unknown({"thresholds"})
+        thresholds = ind.array("thresholds", 4)
+
+    redundancy_home = None
+    if keys.has("redundancy_home"):
+        redundancy_home = keys.number("redundancy_home")
+    elif rail is not None:
+        redundancy_home = rail.home
+
+    robot = Robot(name=name, kind=kind, arm=arm, joint_names=tuple(names), joint_kinds=tuple(kinds),
+                  lower=lower, upper=upper, velocity_limit=velocity, acceleration_limit=acceleration,
+                  jerk_limit=jerk, torque_limit=torque, mount=_pose(keys.sub("mount")),
+                  tool=_pose(keys.sub("tool")), rail=rail, capsules=tuple(capsules),
+                  inertias=tuple(inertias) if any(i is not None for i in inertias) else (),
+                  armature=armature, axis_plant=plant, indicator_thresholds=thresholds,
+                  redundancy_home=redundancy_home, source=source)
+    return robot
+
+
+def _closed_form_arm(kind: str, keys: _Keys):
+    from robots import families, puma, srs, ur
+    from robots.errors import InputError
+
+    try:
+        if kind == "srs":
+            geom = srs.SRSGeometry(*(keys.number(k, positive=True)
+                                     for k in ("l_bs", "l_se", "l_ew", "l_wt")))
+            return families.SRSArm(geom)
+        if kind == "puma":
+            d23 = keys.number("d23", 0.0, nonnegative=True)
+            geom = puma.PumaGeometry(keys.number("L1", positive=True), keys.number("L2", positive=True),
+                                     keys.number("L3", positive=True), keys.number("L4", positive=True),
+                                     d23)
+            return families.PumaArm(geom, q3_min=keys.number(
+                "q3_min", keys.array("lower", 6)[2] if keys.has("lower") else -np.pi))
+        geom = ur.URGeometry(*(keys.number(k) for k in ("d1", "a2", "a3", "d4", "d5", "d6")),
+                             **({"offsets": tuple(keys.array("offsets", 6))}
+                                if keys.has("offsets") else {}))
+        return families.URArm(geom)
+    except RobotDescriptionError:
+        raise
+    except InputError as exc:  # geometry validation inside the family module
+        raise RobotDescriptionError(exc.detail, source=keys.source,
+                                    where=str(exc.where) if exc.where else None) from exc

@@ -1,0 +1,427 @@
+"""The one ``Robot`` model every part of sprayplan uses.
+
+A robot is an arm of one kinematic family (closed-form SRS, PUMA or UR-type, or a URDF arm
+solved numerically), a mount (world <- DH base), a tool (flange <- TCP), optionally a linear rail
+that carries the mount, joint limits, collision capsules, inertias, and the identified per-axis
+plant where a seed gives one.  Joint order in every array: the arm joints q1..qn, then the rail.
+SI units throughout: m, rad, s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Protocol
+
+import numpy as np
+
+from robots.chain import Chain, ChainJoint, LinkInertia
+from robots.errors import InputError
+from robots.transforms import check_pose, homogeneous, inverse
+
+
+class ArmKinematics(Protocol):
+    """What a kinematic family provides for the arm part (no mount, tool or rail)."""
+
+    #: Number of arm joints.
+    arm_dof: int
+    #: Number of IK branches returned by :meth:`ik_flange` (fixed order).
+    n_branches: int
+    #: ``"arm_angle"`` when the family itself is redundant (SRS), else ``None``.
+    internal_redundancy: str | None
+
+    def fk_flange(self, q: np.ndarray) -> np.ndarray:
+        """Base <- flange (..., 4, 4) of arm joints (..., arm_dof)."""
+
+    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None) -> np.ndarray:
+        """All branches (..., n_branches, arm_dof), NaN rows where a branch does not exist."""
+
+    def branch_of(self, q: np.ndarray) -> np.ndarray:
+        """Branch index (...) of arm configurations."""
+
+    def arm_angle(self, q: np.ndarray) -> np.ndarray:
+        """Internal redundancy value (...) of arm configurations (SRS only)."""
+
+    def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:
+        """Arm joints (first placement relative to the DH base) and the flange placement."""
+
+    def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """Family-specific indicators J2, J3, J4 (each (...) in [0, 1]) of arm configurations."""
+
+
+@dataclass(frozen=True)
+class Rail:
+    """A linear axis carrying the robot's mount (seed 002: q7 along world x).
+
+    Attributes
+    ----------
+    axis : np.ndarray
+        (3,) unit direction in the world frame.
+    lower, upper : float
+        Travel (m).
+    velocity, acceleration, jerk : float
+        Symmetric limits (m/s, m/s^2, m/s^3).
+    home : float
+        Value used by the ``fixed`` baseline (m); seed 002 compares against q7 = 0.
+    relay_speed : float
+        Constant speed of the relay scheme of seed 002 Fig. 5 (m/s).
+    """
+
+    axis: np.ndarray
+    lower: float
+    upper: float
+    velocity: float
+    acceleration: float
+    jerk: float
+    home: float = 0.0
+    relay_speed: float = 0.0
+
+    def transform(self, value: np.ndarray) -> np.ndarray:
+        """World <- rail carriage (..., 4, 4) at rail position ``value`` (m)."""
+        value = np.asarray(value, dtype=float)
+        return homogeneous(None, value[..., None] * self.axis)
+
+
+@dataclass(frozen=True)
+class Capsule:
+    """A collision capsule moving with one chain frame.
+
+    Attributes
+    ----------
+    frame : int
+        0 = the DH base (carried by the rail on rail robots), k = the frame of arm joint k after
+        its motion (1-based), ``arm_dof + 1`` = the flange.
+    p0, p1 : np.ndarray
+        (3,) segment end points in that frame (m).
+    radius : float
+        m.
+    name : str
+        Label used in collision reports.
+    """
+
+    frame: int
+    p0: np.ndarray
+    p1: np.ndarray
+    radius: float
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class AxisPlant:
+    """Identified per-axis plant y'' + a2 y' + a1 y = b u (seed 000 eq. 41), one entry per joint."""
+
+    a1: np.ndarray
+    a2: np.ndarray
+    b: np.ndarray
+
+
+@dataclass(frozen=True)
+class Robot:
+    """A robot: arm family, mount, tool, optional rail, limits, capsules and inertias.
+
+    Attributes
+    ----------
+    name : str
+        Bundled name or file stem.
+    kind : str
+        ``"srs"``, ``"puma"``, ``"ur"`` or ``"urdf"``.
+    arm : ArmKinematics
+        The family's closed-form (or numerical) kinematics.
+    joint_names : tuple[str, ...]
+        Robot joint order: arm joints, then the rail.
+    lower, upper : np.ndarray
+        Position limits (dof,), rad or m.
+    velocity_limit, acceleration_limit, jerk_limit : np.ndarray
+        Symmetric limits (dof,), rad/s (m/s), rad/s^2, rad/s^3.
+    torque_limit : np.ndarray | None
+        Symmetric actuator torque (force) limits (dof,), N m (N), if known.
+    mount : np.ndarray
+        (4, 4) world <- DH base (on the rail carriage for rail robots).
+    tool : np.ndarray
+        (4, 4) flange <- TCP.
+    rail : Rail | None
+        The linear base axis, if any.
+    capsules : tuple[Capsule, ...]
+        Collision capsules.
+    inertias : tuple[LinkInertia | None, ...]
+        Per joint in kinematic order (rail first), or empty.
+    armature : np.ndarray | None
+        Reflected rotor inertia per joint (kinematic order), kg m^2 (kg).
+    axis_plant : AxisPlant | None
+        Seed 000 Table 6 style identified plant, if given.
+    indicator_thresholds : np.ndarray
+        J_th for J1..J4 (seed 002 Sec. 6.3: 0.8, 0.8, 0.8, 0.7).
+    redundancy_home : float
+        Default value of the redundancy for the ``fixed`` baseline (rad or m).
+    source : str
+        Where the description came from (file path), for messages.
+    """
+
+    name: str
+    kind: str
+    arm: ArmKinematics
+    joint_names: tuple[str, ...]
+    joint_kinds: tuple[str, ...]
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity_limit: np.ndarray
+    acceleration_limit: np.ndarray
+    jerk_limit: np.ndarray
+    torque_limit: np.ndarray | None = None
+    mount: np.ndarray = field(default_factory=lambda: np.eye(4))
+    tool: np.ndarray = field(default_factory=lambda: np.eye(4))
+    rail: Rail | None = None
+    capsules: tuple[Capsule, ...] = ()
+    inertias: tuple[LinkInertia | None, ...] = ()
+    armature: np.ndarray | None = None
+    axis_plant: AxisPlant | None = None
+    indicator_thresholds: np.ndarray = field(
+        default_factory=lambda: np.array([0.8, 0.8, 0.8, 0.7]))  # seed 002 Sec. 6.3
+    redundancy_home: float | None = None
+    source: str = ""
+
+    # ------------------------------------------------------------------ structure
+    @property
+    def dof(self) -> int:
+        """Number of joints including the rail."""
+        return len(self.joint_names)
+
+    @property
+    def arm_dof(self) -> int:
+        return self.arm.arm_dof
+
+    @property
+    def n_branches(self) -> int:
+        return self.arm.n_branches
+
+    @property
+    def redundancy(self) -> str | None:
+        """``"arm_angle"`` (SRS), ``"rail"`` (rail robots) or ``None``."""
+        if self.rail is not None:
+            return "rail"
+        return self.arm.internal_redundancy
+
+    @property
+    def redundancy_range(self) -> tuple[float, float] | None:
+        """Range of the redundancy parameter (rad or m), ``None`` without redundancy."""
+        if self.rail is not None:
+            return (self.rail.lower, self.rail.upper)
+        if self.arm.internal_redundancy == "arm_angle":
+            return (-np.pi, np.pi)
+        return None
+
+    @property
+    def revolute(self) -> np.ndarray:
+        """Boolean mask (dof,) of revolute joints."""
+        return np.array([k == "revolute" for k in self.joint_kinds])
+
+    @cached_property
+    def chain(self) -> Chain:
+        """The full chain (rail, mount, arm, flange, tool) used for pinocchio and generic FK."""
+        arm_joints, flange = self.arm.chain_joints()
+        joints: list[ChainJoint] = []
+        if self.rail is not None:
+            joints.append(ChainJoint(self.joint_names[-1], "prismatic", np.eye(4),
+                                     np.asarray(self.rail.axis, float), self.dof - 1))
+        first = arm_joints[0]
+        arm_joints = [ChainJoint(first.name, first.kind, self.mount @ first.placement, first.axis,
+                                 first.q_index)] + list(arm_joints[1:])
+        joints.extend(arm_joints)
+        return Chain(tuple(joints), flange, self.tool, self.inertias)
+
+    @cached_property
+    def model(self):
+        """pinocchio ``Model`` (kinematic joint order; see :meth:`to_pinocchio`)."""
+        if hasattr(self.arm, "pinocchio_model"):  # URDF arms bring their own model
+            model = self.arm.pinocchio_model(self.tool, self.mount)
+        else:
+            model = self.chain.pinocchio_model()
+        if self.armature is not None:
+            model.armature = np.asarray(self.armature, dtype=float).copy()
+        model.velocityLimit = self.to_pinocchio(self.velocity_limit).copy()
+        model.lowerPositionLimit = self.to_pinocchio(self.lower).copy()
+        model.upperPositionLimit = self.to_pinocchio(self.upper).copy()
+        if self.torque_limit is not None:
+            model.effortLimit = self.to_pinocchio(self.torque_limit).copy()
+        return model
+
+    def to_pinocchio(self, q: np.ndarray) -> np.ndarray:
+        """Robot joint order -> pinocchio order (..., dof)."""
+        if hasattr(self.arm, "pinocchio_model"):
+            return np.asarray(q, dtype=float)
+        return self.chain.to_pinocchio(q)
+
+    def from_pinocchio(self, qp: np.ndarray) -> np.ndarray:
+        """pinocchio order -> robot joint order (..., dof)."""
+        if hasattr(self.arm, "pinocchio_model"):
+            return np.asarray(qp, dtype=float)
+        return self.chain.from_pinocchio(qp)
+
+    # ------------------------------------------------------------------ kinematics
+    def check_q(self, q: np.ndarray, name: str = "q") -> np.ndarray:
+        """Validate joint arrays (..., dof): numeric and finite."""
+        try:
+            q = np.asarray(q, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"expected a numeric (..., {self.dof}) array", where=name) from exc
+        if q.ndim < 1 or q.shape[-1] != self.dof:
+            raise InputError(f"expected shape (..., {self.dof}) for robot {self.name!r}, "
+                             f"found {q.shape}", where=name)
+        if not np.all(np.isfinite(q)):
+            raise InputError("expected finite joint values, found NaN or Inf", where=name)
+        return q
+
+    def base_pose(self, q_or_rail: np.ndarray | float | None = None) -> np.ndarray:
+        """World <- DH base (..., 4, 4) for a rail value (m); the mount for robots without rail."""
+        if self.rail is None:
+            return self.mount
+        return self.rail.transform(0.0 if q_or_rail is None else q_or_rail) @ self.mount
+
+    def fk(self, q: np.ndarray) -> np.ndarray:
+        """World <- TCP pose (..., 4, 4) of joint values (..., dof) (rad; rail m)."""
+        q = self.check_q(q)
+        T = self.arm.fk_flange(q[..., : self.arm_dof]) @ self.tool
+        if self.rail is not None:
+            return self.base_pose(q[..., -1]) @ T
+        return self.mount @ T
+
+    def fk_flange_world(self, q: np.ndarray) -> np.ndarray:
+        """World <- flange pose (..., 4, 4)."""
+        q = self.check_q(q)
+        T = self.arm.fk_flange(q[..., : self.arm_dof])
+        if self.rail is not None:
+            return self.base_pose(q[..., -1]) @ T
+        return self.mount @ T
+
+    def _target_in_base(self, T: np.ndarray, rail_value: np.ndarray | None) -> np.ndarray:
+        """Base <- flange targets for world <- TCP poses at the given rail value."""
+        T_flange = T @ inverse(self.tool)
+        if self.rail is None:
+            return inverse(self.mount) @ T_flange
+        return inverse(self.base_pose(rail_value)) @ T_flange
+
+    def _check_redundancy(self, T: np.ndarray, redundancy) -> np.ndarray | None:
+        if self.redundancy is None:
+            if redundancy is not None:
+                raise InputError(f"robot {self.name!r} has no redundancy; pass None",
+                                 where="redundancy")
+            return None
+        if redundancy is None:
+            raise InputError(f"robot {self.name!r} needs a redundancy value "
+                             f"({self.redundancy}: {'rad' if self.rail is None else 'm'})",
+                             where="redundancy")
+        try:
+            r = np.asarray(redundancy, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputError("expected a number or array", where="redundancy") from exc
+        if not np.all(np.isfinite(r)):
+            raise InputError("expected a finite value, found NaN or Inf", where="redundancy")
+        try:
+            np.broadcast_shapes(r.shape, T.shape[:-2])
+        except ValueError as exc:
+            raise InputError(f"shape {r.shape} does not broadcast with poses {T.shape[:-2]}",
+                             where="redundancy") from exc
+        return r
+
+    def ik_all(self, T: np.ndarray, redundancy=None) -> np.ndarray:
+        """Every IK branch at a redundancy value, limits applied, in the fixed branch order.
+
+        Parameters
+        ----------
+        T : np.ndarray
+            World <- TCP poses (..., 4, 4), m.
+        redundancy : float | np.ndarray | None
+            Arm angle psi (rad) for SRS arms, rail position (m) for rail robots, ``None`` for a
+            robot without redundancy; broadcast with the leading axes of ``T``.
+
+        Returns
+        -------
+        np.ndarray
+            (..., n_branches, dof); a row is NaN where the branch does not exist or leaves the
+            joint limits.  The rail value is copied into the last column of rail robots.
+        """
+        T = check_pose(T, "T")
+        r = self._check_redundancy(T, redundancy)
+        if self.rail is not None:
+            rb = np.broadcast_to(r, T.shape[:-2])
+            Tb = self._target_in_base(T, rb)
+            q_arm = self.arm.ik_flange(Tb, None)
+            rail = np.broadcast_to(rb[..., None, None], q_arm.shape[:-1] + (1,))
+            q = np.concatenate([q_arm, rail], axis=-1)
+        else:
+            Tb = self._target_in_base(T, None)
+            q = self.arm.ik_flange(Tb, r)
+        return self.apply_limits(q)
+
+    def ik(self, T: np.ndarray, redundancy=None) -> np.ndarray:
+        """IK solutions within limits.
+
+        For one pose ``(4, 4)`` returns ``(k, dof)`` with every solution (k may be 0), in branch
+        order.  For batched poses ``(..., 4, 4)`` returns ``(..., n_branches, dof)`` with NaN rows
+        for missing branches (see :meth:`ik_all`).
+        """
+        q = self.ik_all(T, redundancy)
+        if q.ndim == 2:
+            return q[~np.isnan(q).any(axis=-1)]
+        return q
+
+    def apply_limits(self, q: np.ndarray) -> np.ndarray:
+        """Shift revolute angles by 2 pi into the limits where that fits; NaN rows outside."""
+        q = np.array(q, dtype=float, copy=True)
+        rev = self.revolute
+        lo, hi = self.lower, self.upper
+        for shift in (2.0 * np.pi, -2.0 * np.pi):
+            shifted = q + shift
+            move = rev & ((q < lo) | (q > hi)) & (shifted >= lo) & (shifted <= hi)
+            q = np.where(move, shifted, q)
+        bad = ((q < lo - 1e-12) | (q > hi + 1e-12)).any(axis=-1)
+        q[bad] = np.nan
+        return np.clip(q, lo, hi)
+
+    def within_limits(self, q: np.ndarray, tol: float = 0.0) -> np.ndarray:
+        """Boolean (...) whether every joint lies within its position limits (+ tol)."""
+        q = np.asarray(q, dtype=float)
+        return ((q >= self.lower - tol) & (q <= self.upper + tol)).all(axis=-1)
+
+    def branch_of(self, q: np.ndarray) -> np.ndarray:
+        """Branch index (...) of configurations (..., dof)."""
+        q = self.check_q(q)
+        return self.arm.branch_of(q[..., : self.arm_dof])
+
+    def redundancy_of(self, q: np.ndarray) -> np.ndarray | None:
+        """Arm angle (rad, SRS) or rail position (m) of configurations; ``None`` otherwise."""
+        q = self.check_q(q)
+        if self.rail is not None:
+            return q[..., -1].copy()
+        if self.arm.internal_redundancy == "arm_angle":
+            return self.arm.arm_angle(q[..., : self.arm_dof])
+        return None
+
+    # ------------------------------------------------------------------ differential
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """TCP Jacobian (6, dof) in the world-aligned frame at the TCP, robot joint order.
+
+        Rows: linear velocity (m/s) then angular velocity (rad/s).
+        """
+        import pinocchio as pin
+
+        q = self.check_q(q)
+        if q.ndim != 1:
+            return np.stack([self.jacobian(qi) for qi in q.reshape(-1, self.dof)]).reshape(
+                q.shape[:-1] + (6, self.dof))
+        model, data = self.model, self._data
+        qp = self.to_pinocchio(q)
+        fid = model.getFrameId("tcp")
+        J = pin.computeFrameJacobian(model, data, qp, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        if hasattr(self.arm, "pinocchio_model"):
+            from robots.urdf import mount_jacobian
+
+            J = mount_jacobian(J, self.mount)
+        return self.from_pinocchio(J)
+
+    @cached_property
+    def _data(self):
+        return self.model.createData()
+
+    def __repr__(self) -> str:  # short: the arrays would flood a traceback
+        return f"Robot(name={self.name!r}, kind={self.kind!r}, dof={self.dof})"
