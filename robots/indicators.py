@@ -63,10 +63,17 @@ def indicators(robot: Robot, q: np.ndarray) -> Indicators:
     NaN rows (missing IK branches) give NaN indicators.
     """
     q = np.asarray(q, dtype=float)
+    missing = np.isnan(q).any(axis=-1)
+    if missing.any():  # the family modules reject NaN: evaluate at zeros, then mask
+        q = np.where(missing[..., None], 0.0, q)
     per_joint = joint_limit_terms(robot, q)
     parts = robot.arm.indicator_parts(q[..., : robot.arm_dof])
-    return Indicators(J1=per_joint.max(axis=-1), J2=parts["J2"], J3=parts["J3"], J4=parts["J4"],
-                      per_joint=per_joint)
+    J1 = per_joint.max(axis=-1)
+    if missing.any():
+        per_joint = np.where(missing[..., None], np.nan, per_joint)
+        J1 = np.where(missing, np.nan, J1)
+        parts = {k: np.where(missing, np.nan, v) for k, v in parts.items()}
+    return Indicators(J1=J1, J2=parts["J2"], J3=parts["J3"], J4=parts["J4"], per_joint=per_joint)
 
 
 def manipulability(robot: Robot, q: np.ndarray) -> np.ndarray:

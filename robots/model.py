@@ -323,7 +323,7 @@ class Robot:
                              where="redundancy") from exc
         return r
 
-    def ik_all(self, T: np.ndarray, redundancy=None) -> np.ndarray:
+    def ik_all(self, T: np.ndarray, redundancy=None, *, limits: bool = True) -> np.ndarray:
         """Every IK branch at a redundancy value, limits applied, in the fixed branch order.
 
         Parameters
@@ -338,7 +338,8 @@ class Robot:
         -------
         np.ndarray
             (..., n_branches, dof); a row is NaN where the branch does not exist or leaves the
-            joint limits.  The rail value is copied into the last column of rail robots.
+            joint limits (with ``limits=False``: every solution, angles wrapped to (-pi, pi]).
+            The rail value is copied into the last column of rail robots.
         """
         T = check_pose(T, "T")
         r = self._check_redundancy(T, redundancy)
@@ -351,7 +352,7 @@ class Robot:
         else:
             Tb = self._target_in_base(T, None)
             q = self.arm.ik_flange(Tb, r)
-        return self.apply_limits(q)
+        return self.apply_limits(q) if limits else q
 
     def ik(self, T: np.ndarray, redundancy=None) -> np.ndarray:
         """IK solutions within limits.

@@ -1,0 +1,377 @@
+"""Identification of seed 001's linearised dynamic feedforward ``tau = M q'' + V q' + G q``.
+
+Per joint ``i`` the feedforward of seed 001 eq. 13 is fitted to a recorded torque (current)
+``tau*`` by minimising the mean absolute error of eq. 14,
+
+``J_i(M, V, G) = (1/k) sum_n |M q''(n) + V q'(n) + G q(n) - tau*(n)|``.
+
+Two solvers:
+
+* :func:`pso_fit` -- particle swarm optimisation, seed 001 eqs. 15-16 (the seed's method);
+* :func:`lad_fit` -- the exact least-absolute-deviation fit as a linear program (HiGHS):
+  eq. 14 is linear in ``(M, V, G)``, so its global minimum is an LP optimum.
+
+:func:`pick_better` keeps, per joint, the lower objective; :func:`identify_feedforward` is the
+pipeline of seed 001 Sec. 4 (pre-run, record, zero-phase filter, fit).  Nothing here reads or
+writes files.
+
+Units: q rad, q' rad/s, q'' rad/s^2, tau in the plant's input unit (N m for a torque plant);
+then M is in N m s^2/rad, V in N m s/rad, G in N m/rad.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Final
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import linprog
+from scipy.signal import butter, filtfilt
+
+from robots.errors import InputError, SolverError
+
+if TYPE_CHECKING:  # imported lazily at run time: planner may import solvers
+    from planner.controllers import Controller, Plant, Tracking
+    from planner.plants import Disturbance
+
+FloatArray = NDArray[np.float64]
+
+PSO_ITERATIONS: Final[int] = 200  # seed 001 Sec. 4.3: 200 iterations
+# assumption: inertia weight and acceleration coefficients of Clerc & Kennedy's constriction
+# (w = 0.7298, c1 = c2 = 1.49618); seed 001 eq. 15 names w, c1, c2 but gives no values.
+PSO_W: Final[float] = 0.7298
+PSO_C1: Final[float] = 1.49618
+PSO_C2: Final[float] = 1.49618
+PSO_PARTICLES: Final[int] = 40  # assumption: swarm size (seed 001 does not give it)
+# assumption: default search box half-width per coefficient = 3 max|tau| / max|regressor|
+# (a coefficient alone explaining three times the largest torque).
+PSO_BOX_FACTOR: Final[float] = 3.0
+FILTER_CUTOFF_HZ: Final[float] = 20.0  # assumption: Butterworth cut-off for the recorded torque
+FILTER_ORDER: Final[int] = 4  # assumption: Butterworth order (zero-phase: effective order 8)
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Fitted feedforward coefficients per joint.
+
+    Attributes
+    ----------
+    coef
+        ``(n_joints, 3)``: columns ``M`` [torque s^2/rad], ``V`` [torque s/rad], ``G`` [torque/rad].
+    objective
+        Eq. 14 value per joint (mean absolute residual, torque units), shape ``(n_joints,)``.
+    method
+        Name of the solver per joint ("lad" or "pso").
+    """
+
+    coef: FloatArray
+    objective: FloatArray
+    method: tuple[str, ...]
+
+    @property
+    def m(self) -> FloatArray:
+        """Acceleration coefficients ``M_i``."""
+        return self.coef[:, 0].copy()
+
+    @property
+    def v(self) -> FloatArray:
+        """Velocity coefficients ``V_i``."""
+        return self.coef[:, 1].copy()
+
+    @property
+    def g(self) -> FloatArray:
+        """Position coefficients ``G_i``."""
+        return self.coef[:, 2].copy()
+
+
+def _regressors(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Stack ``[q'', q', q]`` per joint: returns ``phi (J, k, 3)`` and ``tau (J, k)``."""
+    arrs = []
+    for name, a in (("q", q), ("qd", qd), ("qdd", qdd), ("tau", tau)):
+        arr = np.asarray(a, dtype=float)
+        if arr.ndim == 1:
+            arr = arr[:, None]
+        if arr.ndim != 2:
+            raise InputError(f"expected shape (k,) or (k, n_joints), found {arr.shape}", where=name)
+        if not np.all(np.isfinite(arr)):
+            raise InputError("expected finite values, found non-finite entries", where=name)
+        arrs.append(arr)
+    shape = arrs[0].shape
+    for name, arr in zip(("qd", "qdd", "tau"), arrs[1:]):
+        if arr.shape != shape:
+            raise InputError(f"expected shape {shape} like q, found {arr.shape}", where=name)
+    if shape[0] < 3:
+        raise InputError(f"expected at least 3 samples, found {shape[0]}", where="q")
+    qq, qqd, qqdd, tt = arrs
+    phi = np.stack([qqdd.T, qqd.T, qq.T], axis=-1)
+    return phi, tt.T.copy()
+
+
+def objective(coef: ArrayLike, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike) -> FloatArray:
+    """Eq. 14 per joint for coefficients ``coef`` of shape ``(n_joints, 3)`` (``M, V, G``)."""
+    phi, tt = _regressors(q, qd, qdd, tau)
+    c = np.asarray(coef, dtype=float).reshape(phi.shape[0], 3)
+    return np.mean(np.abs(np.einsum("jkc,jc->jk", phi, c) - tt), axis=1)
+
+
+def lad_fit(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike) -> FitResult:
+    """Exact minimiser of eq. 14 per joint: a least-absolute-deviation LP solved by HiGHS.
+
+    LP per joint (``k`` samples, regressor ``Phi = [q'', q', q]``):
+    ``min (1/k) sum (e+ + e-)`` s.t. ``Phi p + e+ - e- = tau*``, ``e+, e- >= 0``, ``p`` free.
+
+    Parameters
+    ----------
+    q, qd, qdd
+        Regressor trajectories, shape ``(k,)`` or ``(k, n_joints)`` (rad, rad/s, rad/s^2).
+    tau
+        Recorded torque, same shape (torque units).
+
+    Returns
+    -------
+    FitResult
+        ``method`` is "lad" for every joint; ``objective`` is eq. 14 recomputed from ``coef``.
+
+    Raises
+    ------
+    SolverError
+        If HiGHS does not report an optimum.
+    """
+    phi, tt = _regressors(q, qd, qdd, tau)
+    nj, k, _ = phi.shape
+    coef = np.zeros((nj, 3))
+    eye = sp.identity(k, format="csr")
+    cost = np.concatenate([np.zeros(3), np.full(2 * k, 1.0 / k)])
+    bounds = [(None, None)] * 3 + [(0.0, None)] * (2 * k)
+    for j in range(nj):
+        # scale columns so HiGHS sees O(1) coefficients (q'' can be 100x q); undone below
+        scale = np.max(np.abs(phi[j]), axis=0)
+        scale[scale == 0.0] = 1.0
+        a_eq = sp.hstack([sp.csr_matrix(phi[j] / scale), eye, -eye], format="csr")
+        res = linprog(cost, A_eq=a_eq, b_eq=tt[j], bounds=bounds, method="highs")
+        if res.status != 0 or res.x is None:
+            raise SolverError(f"LAD fit of joint {j + 1}: HiGHS returned status {res.status} ({res.message})")
+        coef[j] = res.x[:3] / scale
+    obj = np.mean(np.abs(np.einsum("jkc,jc->jk", phi, coef) - tt), axis=1)
+    return FitResult(coef=coef, objective=obj, method=("lad",) * nj)
+
+
+def pso_fit(
+    q: ArrayLike,
+    qd: ArrayLike,
+    qdd: ArrayLike,
+    tau: ArrayLike,
+    rng: np.random.Generator,
+    *,
+    iterations: int = PSO_ITERATIONS,
+    n_particles: int = PSO_PARTICLES,
+    w: float = PSO_W,
+    c1: float = PSO_C1,
+    c2: float = PSO_C2,
+    bounds: ArrayLike | None = None,
+) -> FitResult:
+    """Particle swarm minimisation of eq. 14 per joint (seed 001 eqs. 15-16), all joints at once.
+
+    ``v <- w v + c1 r1 (p_i - x) + c2 r2 (p_g - x)`` (eq. 15), ``x <- x + v`` (eq. 16), with
+    ``r1, r2 ~ U[0, 1]`` drawn per particle and coordinate from ``rng``.  Positions are kept
+    in the search box (clamped, the velocity component zeroed at a wall) and velocities are
+    limited to half the box width (assumption).  The best position ever seen is returned.
+
+    Parameters
+    ----------
+    q, qd, qdd, tau
+        As in :func:`lad_fit`.
+    rng
+        Source of randomness (never global seeding).
+    iterations
+        Number of swarm updates (seed 001: 200).
+    n_particles
+        Swarm size (assumption: 40).
+    w, c1, c2
+        Weights of eq. 15 (assumption: 0.7298, 1.49618, 1.49618).
+    bounds
+        Search box, ``(3, 2)`` or ``(n_joints, 3, 2)`` of ``[low, high]`` per coefficient; ``None``
+        takes ``+-3 max|tau| / max|regressor|`` per coefficient (assumption).
+
+    Returns
+    -------
+    FitResult
+        ``method`` "pso" for every joint.
+    """
+    if not isinstance(rng, np.random.Generator):
+        raise InputError(f"expected a numpy.random.Generator, found {type(rng).__name__}", where="rng")
+    if int(iterations) != iterations or iterations < 1:
+        raise InputError(f"expected a positive integer, found {iterations!r}", where="iterations")
+    if int(n_particles) != n_particles or n_particles < 2:
+        raise InputError(f"expected an integer >= 2, found {n_particles!r}", where="n_particles")
+    for name, val in (("w", w), ("c1", c1), ("c2", c2)):
+        if not np.isfinite(float(val)) or float(val) < 0:
+            raise InputError(f"expected a finite non-negative weight, found {val!r}", where=name)
+    phi, tt = _regressors(q, qd, qdd, tau)
+    nj = phi.shape[0]
+    if bounds is None:
+        col = np.max(np.abs(phi), axis=1)  # (J, 3)
+        col[col == 0.0] = 1.0
+        half = PSO_BOX_FACTOR * np.max(np.abs(tt), axis=1, keepdims=True) / col
+        half[half == 0.0] = 1.0
+        box = np.stack([-half, half], axis=-1)
+    else:
+        box = np.asarray(bounds, dtype=float)
+        if box.shape == (3, 2):
+            box = np.broadcast_to(box, (nj, 3, 2))
+        if box.shape != (nj, 3, 2) or not np.all(np.isfinite(box)) or np.any(box[..., 1] <= box[..., 0]):
+            raise InputError(f"expected finite [low, high] boxes of shape (3, 2) or ({nj}, 3, 2), found {box.shape}",
+                             where="bounds")
+    lo, hi = box[..., 0][:, None, :], box[..., 1][:, None, :]  # (J, 1, 3)
+    vmax = 0.5 * (hi - lo)  # assumption: velocity clamp at half the box width
+
+    def cost(x: FloatArray) -> FloatArray:  # x (J, P, 3) -> (J, P)
+        return np.mean(np.abs(np.einsum("jkc,jpc->jpk", phi, x) - tt[:, None, :]), axis=2)
+
+    p = int(n_particles)
+    x = lo + (hi - lo) * rng.random((nj, p, 3))
+    v = vmax * (2.0 * rng.random((nj, p, 3)) - 1.0)
+    f = cost(x)
+    pbest, fbest = x.copy(), f.copy()
+    g_idx = np.argmin(fbest, axis=1)
+    gbest = pbest[np.arange(nj), g_idx][:, None, :]
+    gval = fbest[np.arange(nj), g_idx]
+    for _ in range(int(iterations)):
+        r1, r2 = rng.random((2, nj, p, 3))
+        v = w * v + c1 * r1 * (pbest - x) + c2 * r2 * (gbest - x)  # eq. 15
+        v = np.clip(v, -vmax, vmax)
+        x = x + v  # eq. 16
+        out = (x < lo) | (x > hi)
+        x = np.clip(x, lo, hi)
+        v = np.where(out, 0.0, v)
+        f = cost(x)
+        better = f < fbest
+        pbest = np.where(better[..., None], x, pbest)
+        fbest = np.where(better, f, fbest)
+        g_idx = np.argmin(fbest, axis=1)
+        gbest = pbest[np.arange(nj), g_idx][:, None, :]
+        gval = fbest[np.arange(nj), g_idx]
+    return FitResult(coef=gbest[:, 0, :].copy(), objective=gval.copy(), method=("pso",) * nj)
+
+
+def pick_better(*fits: FitResult) -> FitResult:
+    """Per joint, the fit with the lowest eq. 14 objective among ``fits``."""
+    if not fits:
+        raise InputError("expected at least one FitResult, found none", where="fits")
+    nj = fits[0].coef.shape[0]
+    if any(f.coef.shape != (nj, 3) for f in fits):
+        raise InputError("expected fits of the same number of joints", where="fits")
+    objs = np.stack([f.objective for f in fits])  # (F, J)
+    best = np.argmin(objs, axis=0)
+    coef = np.stack([fits[b].coef[j] for j, b in enumerate(best)])
+    return FitResult(coef=coef, objective=objs[best, np.arange(nj)],
+                     method=tuple(fits[b].method[j] for j, b in enumerate(best)))
+
+
+def lowpass(signal: ArrayLike, h: float, cutoff_hz: float = FILTER_CUTOFF_HZ, order: int = FILTER_ORDER) -> FloatArray:
+    """Zero-phase Butterworth low-pass of ``signal`` along axis 0 (``scipy.signal.filtfilt``).
+
+    Parameters
+    ----------
+    signal
+        Samples, shape ``(N,)`` or ``(N, n)``.
+    h
+        Sample period, s.
+    cutoff_hz
+        Cut-off frequency, Hz (must be below the Nyquist frequency ``1/(2h)``).
+    order
+        Butterworth order of the one-way filter.
+    """
+    x = np.asarray(signal, dtype=float)
+    hh = float(h)
+    if not np.isfinite(hh) or hh <= 0:
+        raise InputError(f"expected a positive sample period in s, found {h!r}", where="h")
+    nyq = 0.5 / hh
+    if not (0.0 < float(cutoff_hz) < nyq):
+        raise InputError(f"expected 0 < cutoff < Nyquist {nyq:g} Hz, found {cutoff_hz!r}", where="cutoff_hz")
+    b, a = butter(int(order), float(cutoff_hz), btype="low", fs=1.0 / hh)
+    padlen = 3 * max(len(a), len(b))
+    if x.shape[0] <= padlen:
+        raise InputError(f"expected more than {padlen} samples to filter, found {x.shape[0]}", where="signal")
+    return filtfilt(b, a, x, axis=0)
+
+
+@dataclass(frozen=True)
+class FeedforwardIdentification:
+    """Result of :func:`identify_feedforward`.
+
+    Attributes
+    ----------
+    fit
+        The chosen coefficients per joint (:func:`pick_better` of LAD and PSO).
+    lad, pso
+        The two fits (``pso`` is ``None`` if it was not run).
+    tau_filtered
+        The filtered recorded command ``tau*`` used for the fit, ``(N, n_joints)``.
+    prerun
+        The pre-run simulation.
+    """
+
+    fit: FitResult
+    lad: FitResult
+    pso: FitResult | None
+    tau_filtered: FloatArray
+    prerun: Tracking
+
+
+def identify_feedforward(
+    plant: Plant,
+    controller: Controller,
+    t: ArrayLike,
+    q_ref: ArrayLike,
+    qd_ref: ArrayLike,
+    qdd_ref: ArrayLike,
+    *,
+    rng: np.random.Generator | None = None,
+    disturbance: Disturbance | None = None,
+    cutoff_hz: float = FILTER_CUTOFF_HZ,
+    regressor: str = "reference",
+    pso_kwargs: dict[str, object] | None = None,
+) -> FeedforwardIdentification:
+    """Seed 001 Sec. 4 pipeline: pre-run, record the command, filter it, fit eq. 13 per joint.
+
+    Parameters
+    ----------
+    plant, controller
+        The plant and the feedback-only controller of the pre-run (seed 001 uses PID with the
+        feedback gains of Table 1; e.g. :class:`~planner.controllers.DualLoop` without
+        feedforward or :class:`~planner.controllers.PID`).
+    t, q_ref, qd_ref, qdd_ref
+        The task trajectory (see :func:`planner.controllers.simulate`).
+    rng
+        Generator for PSO; ``None`` skips PSO (LAD only).
+    disturbance
+        Passed to the pre-run simulation.
+    cutoff_hz
+        Butterworth cut-off for the recorded command (assumption: 20 Hz).
+    regressor
+        ``"reference"`` (default: the feedforward is evaluated on the reference, so fit on it)
+        or ``"measured"`` (measured q, q', and q'' by central differences of q').
+    pso_kwargs
+        Extra keyword arguments of :func:`pso_fit`.
+    """
+    from planner.controllers import simulate  # lazy: avoid an import cycle planner <-> solvers
+
+    if regressor not in ("reference", "measured"):
+        raise InputError(f"expected 'reference' or 'measured', found {regressor!r}", where="regressor")
+    run = simulate(plant, controller, t, q_ref, qd_ref, qdd_ref, disturbance=disturbance)
+    h = float(run.t[1] - run.t[0])
+    tau_f = lowpass(run.u_applied, h, cutoff_hz)
+    if regressor == "reference":
+        q_r, qd_r, qdd_r = (np.asarray(a, dtype=float) for a in (q_ref, qd_ref, qdd_ref))
+    else:
+        q_r, qd_r = run.q, lowpass(run.qd, h, cutoff_hz)
+        qdd_r = np.gradient(qd_r, h, axis=0)
+    lad = lad_fit(q_r, qd_r, qdd_r, tau_f)
+    pso = None
+    if rng is not None:
+        pso = pso_fit(q_r, qd_r, qdd_r, tau_f, rng, **(pso_kwargs or {}))  # type: ignore[arg-type]
+    fit = lad if pso is None else pick_better(lad, pso)
+    return FeedforwardIdentification(fit=fit, lad=lad, pso=pso, tau_filtered=tau_f, prerun=run)
