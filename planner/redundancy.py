@@ -70,6 +70,8 @@ class RedundancyOptions:
         Redundancy values of the dynamic programme's grid.
     stages : int
         Largest number of samples used by the dynamic programme.
+    knot_spacing : float
+        Distance between the QP's redundancy knots along the stroke (m).
     fixed_value : float | None
         r of the ``fixed`` method (None: the robot's home value, or the best arm angle).
     relay_probe : float | None
@@ -88,6 +90,7 @@ class RedundancyOptions:
     limit_margin: float = 1e-3  # assumption: 1 mrad (1 mm) from a hard limit
     grid: int = 48
     stages: int = 160
+    knot_spacing: float = 0.02  # m, assumption: the redundancy varies slowly along a stroke
     fixed_value: float | None = None
     relay_probe: float | None = None
     relay_speed: float | None = None
@@ -361,7 +364,16 @@ def _dynamic_programme(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.nda
     b, r_stage = best
     if robot.redundancy == "arm_angle":
         r_stage = np.unwrap(r_stage)
-    return b, np.interp(s, s[idx], r_stage)
+    r = np.interp(s, s[idx], r_stage)
+    # smooth the grid's staircase over ~2 stages so the QP starts near its rate limits
+    from scipy.ndimage import gaussian_filter1d
+
+    sigma = 2.0 * n / max(m - 1, 1)
+    lo, hi = robot.redundancy_range
+    r_s = gaussian_filter1d(r, sigma, mode="nearest")
+    if robot.redundancy == "rail":
+        r_s = np.clip(r_s, lo, hi)
+    return b, r_s
 
 
 def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.ndarray,
@@ -401,11 +413,19 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
         g = g + 2.0 * opts.w_accel * (D2.T @ (W2 @ (D2 @ r)))
     # a small proximal term keeps P positive definite where no indicator depends on r
     P = P + sp.identity(n) * 1e-9
-    slack_weight = 1e3 * opts.w_indicator * max(float(np.sum(w)), 1e-3)  # assumption
-    P_full = sp.block_diag([P, sp.identity(n) * 1e-9], format="csc")
-    g_full = np.concatenate([g, np.full(n, slack_weight)])
+    # elastic rows cost rho * (slack + slack^2). assumption: rho = 1e3 makes a violation of 1e-3
+    # (rad/s, m/s^2, ...) cost as much as the whole indicator objective of a typical stroke
+    rho = 1e3 * opts.w_indicator
+    P_full = sp.block_diag([P, sp.identity(n) * 2.0 * rho], format="csc")
+    g_full = np.concatenate([g, np.full(n, rho)])
 
-    rows, rhs = [], []
+    rows, rhs, samples = [], [], []  # each row: its coefficients on delta, bound, sample index
+
+    def add(coef: sp.spmatrix, bound: np.ndarray, sample: np.ndarray) -> None:
+        rows.append(coef)
+        rhs.append(bound)
+        samples.append(sample)
+
     # joint position limits, only for joints within reach of a limit this iteration
     margin = opts.limit_margin
     band = np.abs(Q) * trust + margin
@@ -415,9 +435,9 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
                               (near_lo, -1.0, -(robot.lower + margin))):
         k, j = np.nonzero(near)
         if k.size:
-            rows.append(sp.csr_matrix((sign * Q[k, j], (np.arange(k.size), k)), shape=(k.size, 2 * n)))
-            rhs.append(bound[j] - sign * q[k, j])
-    # joint velocity at the commanded speed, elastic: |dq_j/ds| v <= vmax_j + slack_k
+            add(sp.csr_matrix((sign * Q[k, j], (np.arange(k.size), k)), shape=(k.size, n)),
+                bound[j] - sign * q[k, j], k)
+    # joint velocity at the commanded speed: |dq_j/ds| v <= vmax_j
     vlim = robot.velocity_limit
     dq = np.diff(q, axis=0)
     ratio = speed[1:, None] / ds[:, None]  # converts a joint step to a joint speed
@@ -427,24 +447,33 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
     k, j = np.nonzero(near_v)
     if k.size:
         for sign in (1.0, -1.0):
-            data = np.concatenate([sign * Q[k + 1, j] * ratio[k, 0], -sign * Q[k, j] * ratio[k, 0],
-                                   -np.ones(k.size)])
-            cols = np.concatenate([k + 1, k, n + k + 1])
-            rr = np.tile(np.arange(k.size), 3)
-            rows.append(sp.csr_matrix((data, (rr, cols)), shape=(k.size, 2 * n)))
-            rhs.append(vlim[j] - sign * vel[k, j])
+            data = np.concatenate([sign * Q[k + 1, j] * ratio[k, 0], -sign * Q[k, j] * ratio[k, 0]])
+            cols = np.concatenate([k + 1, k])
+            rr = np.tile(np.arange(k.size), 2)
+            add(sp.csr_matrix((data, (rr, cols)), shape=(k.size, n)), vlim[j] - sign * vel[k, j],
+                k + 1)
     # the redundancy's own speed and acceleration at the commanded speed (a rail)
     if robot.redundancy == "rail":
         rail = robot.rail
-        Dv = sp.hstack([D1.multiply(speed[1:, None]), sp.csr_matrix((n - 1, n))]).tocsr()
+        Dv = D1.multiply(speed[1:, None]).tocsr()
         cur = (D1 @ r) * speed[1:]
-        rows += [Dv, -Dv]
-        rhs += [rail.velocity - cur, rail.velocity + cur]
+        idx1 = np.arange(1, n)
+        add(Dv, rail.velocity - cur, idx1)
+        add(-Dv, rail.velocity + cur, idx1)
         if n > 2:
-            Da = sp.hstack([D2.multiply((speed[1:-1] ** 2)[:, None]), sp.csr_matrix((n - 2, n))]).tocsr()
+            Da = D2.multiply((speed[1:-1] ** 2)[:, None]).tocsr()
             cura = (D2 @ r) * speed[1:-1] ** 2
-            rows += [Da, -Da]
-            rhs += [rail.acceleration - cura, rail.acceleration + cura]
+            idx2 = np.arange(1, n - 1)
+            add(Da, rail.acceleration - cura, idx2)
+            add(-Da, rail.acceleration + cura, idx2)
+    if rows:
+        Gd = sp.vstack(rows).tocsr()
+        smp = np.concatenate(samples)
+        # every row is elastic: one slack per sample, so the QP is feasible from any start and
+        # a positive slack at the solution says which samples still violate a limit
+        Gs = sp.csr_matrix((-np.ones(smp.size), (np.arange(smp.size), smp)), shape=(smp.size, n))
+        rows = [sp.hstack([Gd, Gs])]
+        rhs = [np.concatenate(rhs)]
     G = sp.vstack(rows).tocsc() if rows else None
     h = np.concatenate(rhs) if rhs else None
     lb = np.concatenate([np.full(n, -trust), np.zeros(n)])
@@ -478,7 +507,12 @@ def _objective(robot: Robot, q: np.ndarray, r: np.ndarray, s: np.ndarray,
 
 def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
                opts: RedundancyOptions) -> RedundancyResult:
-    """``qp``: dynamic-programme start, then sequential QPs with a trust region."""
+    """``qp``: dynamic-programme start, then sequential QPs with a trust region.
+
+    The QP's unknowns are the redundancy values at knots spaced ``opts.knot_spacing`` along the
+    stroke (every sample of a short stroke); r between knots is their C2 cubic spline.  The final
+    joint values are evaluated, and checked, at every sample.
+    """
     t0 = time.perf_counter()
     if robot.redundancy is None:
         return resolve_fixed(robot, T, s, opts)
@@ -487,62 +521,70 @@ def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
         res = resolve_relay(robot, T, s, speed, opts)
         res.stats["note"] = "no feasible start on the redundancy grid; relay result reported"
         return res
-    branch, r = start
+    branch, r_all = start
     t_dp = time.perf_counter() - t0
+    n = s.size
+    n_knots = int(np.clip(np.ceil((s[-1] - s[0]) / opts.knot_spacing) + 1, min(n, 8), n))
+    kn = np.unique(np.linspace(0, n - 1, n_knots).round().astype(int))
+    Tk, sk, vk = T[kn], s[kn], speed[kn]
+    r = r_all[kn].copy()
     qp_time, iters = 0.0, 0
 
     def evaluate(rr):
-        qq = make_continuous(robot, branch_solutions(robot, T, rr, branch))
-        return qq, _objective(robot, qq, rr, s, opts)
+        qq = make_continuous(robot, branch_solutions(robot, Tk, rr, branch))
+        return qq, _objective(robot, qq, rr, sk, opts)
 
     q, f = evaluate(r)
-    if not np.isfinite(f):
-        # the interpolated start leaves the branch between grid stages: accept it as is and let
-        # the failure report name the sample
-        return _finish(robot, T, s, r, branch, {"time_s": time.perf_counter() - t0,
-                                                "dp_time_s": t_dp, "iterations": 0})
     trust = opts.trust
-    for _ in range(opts.iterations):
-        iters += 1
-        qp_ = make_continuous(robot, branch_solutions(robot, T, r + FD_STEP, branch))
-        qm = make_continuous(robot, branch_solutions(robot, T, r - FD_STEP, branch))
-        if np.isnan(qp_).any() or np.isnan(qm).any():
-            break
-        # align the 2 pi representation of the probes with q
-        qp_ += np.round((q - qp_) / (2 * np.pi)) * 2 * np.pi * robot.revolute
-        qm += np.round((q - qm) / (2 * np.pi)) * 2 * np.pi * robot.revolute
-        Q = (qp_ - qm) / (2 * FD_STEP)
-        e = np.sqrt(opts.w_indicator) * _residuals(robot, q)
-        de = np.sqrt(opts.w_indicator) * (_residuals(robot, qp_) - _residuals(robot, qm)) / (2 * FD_STEP)
-        problem = build_qp(robot, q, Q, e / np.sqrt(opts.w_indicator), de / np.sqrt(opts.w_indicator),
-                           r, s, speed, opts, trust)
-        sol = solve(problem, opts.solver)
-        qp_time += sol.solve_time
-        if not sol.found:
-            trust *= 0.5
-            if trust < 1e-6:
+    if np.isfinite(f):
+        for _ in range(opts.iterations):
+            iters += 1
+            qp_ = make_continuous(robot, branch_solutions(robot, Tk, r + FD_STEP, branch))
+            qm = make_continuous(robot, branch_solutions(robot, Tk, r - FD_STEP, branch))
+            if np.isnan(qp_).any() or np.isnan(qm).any():
                 break
-            continue
-        delta = sol.x[: s.size]
-        accepted = False
-        for _ls in range(6):
-            q_new, f_new = evaluate(r + delta)
-            if f_new <= f:
-                accepted = True
+            # the same 2 pi representation as q
+            qp_ += np.round((q - qp_) / (2 * np.pi)) * 2 * np.pi * robot.revolute
+            qm += np.round((q - qm) / (2 * np.pi)) * 2 * np.pi * robot.revolute
+            Q = (qp_ - qm) / (2 * FD_STEP)
+            e = _residuals(robot, q)
+            de = (_residuals(robot, qp_) - _residuals(robot, qm)) / (2 * FD_STEP)
+            problem = build_qp(robot, q, Q, e, de, r, sk, vk, opts, trust)
+            sol = solve(problem, opts.solver)
+            qp_time += sol.solve_time
+            if not sol.found:
+                trust *= 0.5
+                if trust < 1e-6:
+                    break
+                continue
+            delta = sol.x[: sk.size]
+            accepted = False
+            for _ls in range(6):
+                q_new, f_new = evaluate(r + delta)
+                if f_new <= f:
+                    accepted = True
+                    break
+                delta = 0.5 * delta
+            if not accepted:
+                trust *= 0.5
+                if trust < 1e-6:
+                    break
+                continue
+            step = float(np.max(np.abs(delta)))
+            r, q, f = r + delta, q_new, f_new
+            if step < 1e-7:
                 break
-            delta = 0.5 * delta
-        if not accepted:
-            trust *= 0.5
-            if trust < 1e-6:
-                break
-            continue
-        step = float(np.max(np.abs(delta)))
-        r, q, f = r + delta, q_new, f_new
-        if step < 1e-7:
-            break
+    if kn.size < n:
+        from scipy.interpolate import CubicSpline
+
+        r_all = CubicSpline(sk, r)(s)
+        if robot.redundancy == "rail":
+            r_all = np.clip(r_all, *robot.redundancy_range)
+    else:
+        r_all = r
     stats = {"time_s": time.perf_counter() - t0, "dp_time_s": t_dp, "qp_time_s": qp_time,
-             "iterations": iters, "objective": f, "solver": opts.solver}
-    return _finish(robot, T, s, r, branch, stats)
+             "iterations": iters, "knots": int(kn.size), "objective": f, "solver": opts.solver}
+    return _finish(robot, T, s, r_all, branch, stats)
 
 
 def _residuals(robot: Robot, q: np.ndarray) -> np.ndarray:

@@ -89,7 +89,7 @@ def available_backends() -> list[str]:
 
 
 def solve(problem: QPProblem, backend: str = "proxqp", *, initvals: np.ndarray | None = None,
-          eps_abs: float = 1e-9) -> Solution:
+          eps_abs: float = 1e-7) -> Solution:
     """Solve ``problem`` with one backend.
 
     Parameters
@@ -128,7 +128,7 @@ def solve(problem: QPProblem, backend: str = "proxqp", *, initvals: np.ndarray |
                              problem.h, conv(problem.A), problem.b, problem.lb, problem.ub)
     kwargs: dict = {}
     if backend == "proxqp":
-        kwargs = {"eps_abs": eps_abs, "eps_rel": 0.0}
+        kwargs = {"eps_abs": eps_abs, "eps_rel": 0.0, "max_iter": 10000}
     elif backend == "osqp":
         kwargs = {"eps_abs": eps_abs, "eps_rel": 0.0, "polish": True, "max_iter": 20000,
                   "verbose": False}
