@@ -343,8 +343,8 @@ def _dynamic_programme(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.nda
             trans = np.where(np.abs(dr) <= v_max, trans, np.inf)
             # joint continuity on the held branch: no jump between consecutive stage nodes
             qa, qb = q[k - 1, :, b], q[k, :, b]
+            # no 2 pi wrap: both ends lie within the limits, so the joint moves the direct way
             dq = np.abs(qb[None, :, :] - qa[:, None, :])
-            dq = np.where(robot.revolute, np.minimum(dq, 2 * np.pi - dq), dq)
             jump_lim = np.maximum(JUMP_RATE * ds[k - 1], 0.5)
             with np.errstate(invalid="ignore"):
                 ok = ~(dq > jump_lim).any(axis=-1)

@@ -1,0 +1,292 @@
+"""sprayplan command line: thin - parse arguments, call the library, map errors to exit codes.
+
+Exit codes: 0 success, 1 infeasible or unsafe result, 2 bad input or usage.  No traceback
+unless ``--debug``.  Units at this edge: mm, mm/s, degrees, Hz.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+EXIT_OK, EXIT_INFEASIBLE, EXIT_INPUT = 0, 1, 2
+EXAMPLES = Path(__file__).resolve().parent / "planner" / "examples"
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sprayplan", description=__doc__.splitlines()[0])
+    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    pl = sub.add_parser("plan", help="plan joint references for a spray path or job")
+    pl.add_argument("input", nargs="?", help="waypoint CSV (x,y,z,nx,ny,nz in mm) or job TOML")
+    pl.add_argument("--robot", help="bundled robot name or robot TOML path")
+    pl.add_argument("--speed", type=float, help="commanded TCP spray speed, mm/s")
+    pl.add_argument("--redundancy", choices=("qp", "relay", "fixed"), help="method (default qp)")
+    pl.add_argument("--solver", choices=("proxqp", "osqp", "daqp"), help="QP backend (default proxqp)")
+    pl.add_argument("--rate", type=float, help="output sample rate, Hz (default 250)")
+    pl.add_argument("-o", "--outdir", help="output directory")
+    pl.add_argument("--force", action="store_true", help="replace the files of a non-empty OUTDIR")
+    pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    pl.add_argument("--progress", action="store_true", help="progress bar over strokes")
+    pl.add_argument("--verify", choices=("mdc", "pid", "dff"),
+                    help="simulate the controller on the plan right after planning")
+    pl.add_argument("--batch", metavar="JOBS_DIR", help="plan every *.toml job of a directory")
+    pl.add_argument("--workers", type=int, default=None, help="worker processes for --batch")
+    pl.add_argument("--scheduler", help="dask.distributed scheduler address for --batch")
+    pl.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+
+    si = sub.add_parser("simulate", help="simulate controllers tracking a trajectory.csv")
+    si.add_argument("trajectory", help="trajectory.csv written by plan")
+    si.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
+    si.add_argument("--controller", choices=("mdc", "pid", "dff"), default="mdc")
+    si.add_argument("--plant", choices=("axis", "rigid"), default=None,
+                    help="per-axis identified plant (seed 000) or rigid body (default: axis for "
+                         "mdc/pid, rigid for dff)")
+    si.add_argument("-o", "--outdir", required=True, help="output directory")
+    si.add_argument("--force", action="store_true")
+    si.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+
+    ch = sub.add_parser("check", help="independent safety check of a trajectory.csv")
+    ch.add_argument("trajectory")
+    ch.add_argument("--robot", required=True)
+    ch.add_argument("--path", help="waypoint CSV the TCP must follow (mm)")
+    ch.add_argument("--scene", help="job TOML with a [scene]")
+    ch.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+
+    ro = sub.add_parser("robots", help="list the bundled robots")
+    ro.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+
+    ik = sub.add_parser("ik", help="closed-form IK of a pose (mm, deg)")
+    ik.add_argument("--robot", required=True)
+    ik.add_argument("--xyz", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"),
+                    help="TCP position, mm")
+    ik.add_argument("--rpy", type=float, nargs=3, default=(0.0, 0.0, 0.0),
+                    metavar=("ROLL", "PITCH", "YAW"), help="TCP orientation, deg (URDF rpy)")
+    ik.add_argument("--redundancy", type=float,
+                    help="arm angle (deg) or rail position (mm); required for redundant robots")
+    ik.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+
+    fk = sub.add_parser("fk", help="forward kinematics of a configuration (deg; rail mm)")
+    fk.add_argument("--robot", required=True)
+    fk.add_argument("q", type=float, nargs="+", help="joint values, deg (rail mm)")
+    fk.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+
+    de = sub.add_parser("demo", help="plan the bundled example (motorcycle-shell raster)")
+    de.add_argument("-o", "--outdir", default="demo-out")
+    de.add_argument("--force", action="store_true")
+    de.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+
+    be = sub.add_parser("bench", help="benchmark suite")
+    be.add_argument("--quick", action="store_true")
+    be.add_argument("--cases", nargs="*")
+    be.add_argument("--workers", type=int)
+    be.add_argument("-o", "--outdir")
+    be.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    from robots.errors import InfeasibleError, InputError, SprayplanError
+
+    try:
+        return _COMMANDS[args.command](args)
+    except InputError as exc:
+        if args.debug:
+            raise
+        print(f"sprayplan: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except InfeasibleError as exc:
+        if args.debug:
+            raise
+        print(f"sprayplan: infeasible: {exc}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    except SprayplanError as exc:
+        if args.debug:
+            raise
+        print(f"sprayplan: error: {exc}", file=sys.stderr)
+        return EXIT_INFEASIBLE
+    except KeyboardInterrupt:
+        print("sprayplan: interrupted; nothing was written", file=sys.stderr)
+        return 130
+
+
+# ----------------------------------------------------------------------------- commands
+def _cmd_plan(args) -> int:
+    from planner.job import read_job
+    from planner.outputs import summary, write_plan
+    from planner.path import read_waypoints_csv
+    from planner.pipeline import PlanOptions, plan
+    from planner.redundancy import RedundancyOptions
+    from planner.trajio import OutputDir
+    from robots.errors import InputError
+
+    if args.batch:
+        from planner.batch import plan_batch
+
+        return plan_batch(args)
+    if not args.input:
+        raise InputError("give a waypoint CSV or a job TOML", where="plan")
+    if not args.outdir:
+        raise InputError("give an output directory with -o OUTDIR", where="plan")
+    for name in ("speed", "rate"):
+        v = getattr(args, name)
+        if v is not None and not v > 0:
+            raise InputError(f"expected a value > 0, found {v}", where=f"--{name}")
+    out = OutputDir(args.outdir, force=args.force)  # refuse a non-empty OUTDIR before working
+    with out:
+        src = Path(args.input)
+        overrides = {"robot": args.robot, "speed": args.speed, "redundancy": args.redundancy,
+                     "rate": args.rate, "solver": args.solver}
+        if src.suffix.lower() == ".toml":
+            from dataclasses import replace
+
+            job = read_job(src, overrides)
+            robot, path, opts = job.robot, job.path, replace(job.options, progress=args.progress)
+        else:
+            import robots
+
+            if not args.robot:
+                raise InputError("give --robot NAME (or use a job TOML)", where="plan")
+            robot = robots.load(args.robot)
+            path = read_waypoints_csv(src)
+            opts = PlanOptions(speed=None if args.speed is None else args.speed / 1000.0,
+                               redundancy=RedundancyOptions(method=args.redundancy or "qp",
+                                                            solver=args.solver or "proxqp"),
+                               rate_hz=args.rate or 250.0, progress=args.progress)
+        result = plan(path, robot, opts)
+        write_plan(out, result, plots=not args.no_plots)
+        code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
+        if result.feasible and args.verify:
+            from planner.verify import VerifyOptions, simulate_references, write_tracking
+
+            ver = simulate_references(robot, result.t, result.q, result.qd, result.qdd,
+                                      VerifyOptions(controller=args.verify),
+                                      spans=[(s.t_start, s.t_end) for s in result.strokes])
+            simdir = out.path("verify")
+            simdir.mkdir()
+            write_tracking(simdir, ver, robot)
+        out.commit()
+    print(summary(result))
+    print(f"wrote {args.outdir}/" + ("" if result.feasible else " (report.json only: infeasible)"))
+    return code
+
+
+def _cmd_simulate(args) -> int:
+    import robots
+    from planner.trajio import OutputDir, read_trajectory
+    from planner.verify import VerifyOptions, simulate_references, write_tracking
+
+    robot = robots.load(args.robot)
+    t, q, qd, qdd = read_trajectory(args.trajectory, robot.dof)
+    from planner.trajio import check_uniform_time
+
+    check_uniform_time(t, args.trajectory)
+    out = OutputDir(args.outdir, force=args.force)
+    with out:
+        opts = VerifyOptions(controller=args.controller, plant=args.plant)
+        ver = simulate_references(robot, t, q, qd, qdd, opts)
+        write_tracking(out.tmp, ver, robot)
+        out.commit()
+    m = ver.metrics
+    print(json.dumps({k: m[k] for k in ("max_abs_error_mm", "mean_tcp_error_mm", "max_tcp_error_mm")
+                      if k in m}, indent=1))
+    return EXIT_OK
+
+
+def _cmd_check(args) -> int:
+    from planner.check import main_check
+
+    return main_check(args)
+
+
+def _cmd_robots(args) -> int:
+    import robots
+
+    for name in robots.bundled_names():
+        r = robots.load(name)
+        print(f"{name:12s} {r.kind:5s} dof={r.dof} redundancy={r.redundancy or '-'}")
+    return EXIT_OK
+
+
+def _cmd_ik(args) -> int:
+    import numpy as np
+
+    import robots
+    from robots.transforms import pose_from_xyz_rpy
+
+    robot = robots.load(args.robot)
+    T = pose_from_xyz_rpy(np.array(args.xyz) / 1000.0, np.radians(args.rpy))
+    red = None
+    if args.redundancy is not None:
+        red = np.radians(args.redundancy) if robot.redundancy == "arm_angle" else args.redundancy / 1000
+    sols = robot.ik(T, red)
+    print(_format_solutions(robot, sols))
+    return EXIT_OK if len(sols) else EXIT_INFEASIBLE
+
+
+def _format_solutions(robot, sols) -> str:
+    import numpy as np
+
+    lines = []
+    for row in sols:
+        vals = [f"{np.degrees(v):8.3f}" if rev else f"{v * 1000:8.1f}mm"
+                for v, rev in zip(row, robot.revolute)]
+        lines.append(f"  branch {int(robot.branch_of(row)):d}: " + " ".join(vals))
+    return "\n".join(lines) if lines else "  no solution within the limits"
+
+
+def _cmd_fk(args) -> int:
+    import numpy as np
+
+    import robots
+    from robots.errors import InputError
+
+    robot = robots.load(args.robot)
+    if len(args.q) != robot.dof:
+        raise InputError(f"expected {robot.dof} joint values, found {len(args.q)}", where="q")
+    q = np.where(robot.revolute, np.radians(args.q), np.array(args.q) / 1000.0)
+    T = robot.fk(q)
+    print("TCP position [mm]:", np.array2string(T[:3, 3] * 1000, precision=3))
+    print("TCP rotation:\n", np.array2string(T[:3, :3], precision=6))
+    return EXIT_OK
+
+
+def _cmd_demo(args) -> int:
+    """Plan the bundled example job and print, per robot, the kinematics at a sample pose."""
+    import numpy as np
+
+    import robots
+
+    print("Bundled robots - FK at a sample configuration, then every IK solution of that pose:")
+    for name in robots.bundled_names():
+        r = robots.load(name)
+        q = 0.5 * (r.lower + r.upper) + 0.25 * (r.upper - r.lower) * np.sin(np.arange(r.dof) + 1.0)
+        T = r.fk(q)
+        sols = r.ik(T, r.redundancy_of(q))
+        print(f"{name}: TCP at {np.array2string(T[:3, 3] * 1000, precision=1)} mm, "
+              f"{len(sols)} IK solutions")
+        print(_format_solutions(r, sols))
+    ns = argparse.Namespace(input=str(EXAMPLES / "shell.toml"), outdir=args.outdir, force=args.force,
+                            robot=None, speed=None, redundancy=None, rate=None, solver=None,
+                            no_plots=False, progress=True, verify=None, batch=None, debug=args.debug)
+    print("\nPlanning the bundled example", ns.input)
+    return _cmd_plan(ns)
+
+
+def _cmd_bench(args) -> int:
+    from benchmarks.suite import main_bench
+
+    return main_bench(args)
+
+
+_COMMANDS = {"plan": _cmd_plan, "simulate": _cmd_simulate, "check": _cmd_check,
+             "robots": _cmd_robots, "ik": _cmd_ik, "fk": _cmd_fk, "demo": _cmd_demo,
+             "bench": _cmd_bench}
+
+
+if __name__ == "__main__":
+    sys.exit(main())

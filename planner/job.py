@@ -1,0 +1,284 @@
+"""Job files (TOML): what to spray, with which robot, how fast.
+
+Units at this edge: mm, mm/s, degrees, Hz (converted to SI on reading).
+
+```toml
+robot = "suspended7"         # a bundled name or a robot TOML path (relative to the job file)
+path = "strokes.csv"         # a waypoint CSV (relative to the job file) ... or a [pattern] table
+speed = 200.0                # mm/s
+redundancy = "qp"            # qp | relay | fixed
+rate = 250.0                 # Hz
+solver = "proxqp"            # proxqp | osqp | daqp
+
+[pattern]                    # instead of `path`
+kind = "rectangle"           # rectangle | circle | raster_plane | raster_mesh | shell
+# rectangle: start = [x, y, z] mm, width, height (mm), u, v, axis (directions)
+# circle: start (mm), radius (mm), center_dir, normal, axis
+# raster_plane: origin (mm), u, v, length_u, length_v, spacing, standoff (mm)
+# raster_mesh: mesh = "part.stl", unit = "mm"|"m", direction, spacing, standoff (mm),
+#              position (mm), rpy (deg)
+# shell: spacing, standoff (mm)
+
+[path_options]
+spacing = 1.0                # mm
+corner_rule = "blend"        # blend | stop
+blend_radius = 10.0          # mm
+corner_angle = 20.0          # deg
+
+[weights]                    # redundancy QP weights (per metre of path)
+indicator = 1.0
+rate = 0.01
+accel = 0.0001
+
+[limits]                     # scale the robot file's limits (0 < scale <= 1)
+velocity_scale = 1.0
+acceleration_scale = 1.0
+```
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import robots
+from planner import patterns
+from planner.path import SprayPath, read_waypoints_csv
+from planner.pipeline import PlanOptions
+from planner.redundancy import RedundancyOptions
+from robots.errors import InputError
+from robots.model import Robot
+
+_TOP = {"robot", "path", "speed", "redundancy", "rate", "solver", "pattern", "path_options",
+        "weights", "limits", "name", "description"}
+MAX_JOB_BYTES = 1_000_000
+
+
+@dataclass(frozen=True)
+class Job:
+    """A parsed job: the path, the robot (limits scaled) and the plan options."""
+
+    path: SprayPath
+    robot: Robot
+    options: PlanOptions
+    source: str
+
+
+class _T:
+    """Typed access to a TOML table, errors naming the file and key."""
+
+    def __init__(self, table: dict, source: str, prefix: str = ""):
+        self.table, self.source, self.prefix = table, source, prefix
+
+    def err(self, key: str, msg: str) -> InputError:
+        return InputError(msg, source=self.source, where=f"key '{self.prefix}{key}'")
+
+    def allow(self, keys: set[str]) -> None:
+        extra = sorted(set(self.table) - keys)
+        if extra:
+            raise self.err(extra[0], f"unknown key; expected one of {', '.join(sorted(keys))}")
+
+    def num(self, key: str, default: float | None = None, positive: bool = False) -> float | None:
+        if key not in self.table:
+            return default
+        v = self.table[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+            raise self.err(key, f"expected a finite number, found {v!r}")
+        if positive and v <= 0:
+            raise self.err(key, f"expected a number > 0, found {v!r}")
+        return float(v)
+
+    def vec(self, key: str, default=None) -> np.ndarray | None:
+        if key not in self.table:
+            return None if default is None else np.asarray(default, float)
+        v = self.table[key]
+        if (not isinstance(v, list) or len(v) != 3
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
+            raise self.err(key, f"expected a list of 3 numbers, found {v!r}")
+        return np.asarray(v, float)
+
+    def text(self, key: str, default: str | None = None, choices: tuple[str, ...] | None = None
+             ) -> str | None:
+        if key not in self.table:
+            return default
+        v = self.table[key]
+        if not isinstance(v, str):
+            raise self.err(key, f"expected a string, found {v!r}")
+        if choices and v not in choices:
+            raise self.err(key, f"expected one of {', '.join(choices)}, found {v!r}")
+        return v
+
+    def sub(self, key: str) -> "_T | None":
+        if key not in self.table:
+            return None
+        v = self.table[key]
+        if not isinstance(v, dict):
+            raise self.err(key, f"expected a table [{key}]")
+        return _T(v, self.source, f"{self.prefix}{key}.")
+
+
+def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> Job:
+    """Parse a job TOML; ``overrides`` (CLI flags: robot, speed [mm/s], redundancy, rate, solver)
+    take precedence over the file."""
+    job_path = Path(job_path)
+    src = str(job_path)
+    if not job_path.is_file():
+        raise InputError("job file not found", source=src)
+    if job_path.stat().st_size > MAX_JOB_BYTES:
+        raise InputError(f"job file larger than {MAX_JOB_BYTES} bytes", source=src)
+    try:
+        data = tomllib.loads(job_path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError as exc:
+        raise InputError("not a UTF-8 text file", source=src) from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"invalid TOML: {exc}", source=src) from exc
+    top = _T(data, src)
+    top.allow(_TOP)
+    ov = {k: v for k, v in (overrides or {}).items() if v is not None}
+    base = job_path.parent
+
+    robot_ref = ov.get("robot") or top.text("robot")
+    if robot_ref is None:
+        raise top.err("robot", "missing (a bundled robot name or a robot TOML path)")
+    candidate = base / robot_ref
+    robot = robots.load(candidate if (candidate.suffix and candidate.exists()) else robot_ref)
+
+    speed_mm = ov.get("speed", top.num("speed", positive=True))
+    if speed_mm is not None and not (np.isfinite(speed_mm) and speed_mm > 0):
+        raise InputError(f"expected a speed > 0 mm/s, found {speed_mm}", where="speed")
+    rate = ov.get("rate", top.num("rate", 250.0, positive=True))  # seed 000 Table 7: 250 Hz
+    method = ov.get("redundancy") or top.text("redundancy", "qp", ("qp", "relay", "fixed"))
+    solver = ov.get("solver") or top.text("solver", "proxqp", ("proxqp", "osqp", "daqp"))
+
+    weights = top.sub("weights")
+    ropts = RedundancyOptions(method=method, solver=solver)
+    if weights is not None:
+        weights.allow({"indicator", "rate", "accel"})
+        ropts = replace(ropts, w_indicator=weights.num("indicator", ropts.w_indicator, True),
+                        w_rate=weights.num("rate", ropts.w_rate),
+                        w_accel=weights.num("accel", ropts.w_accel))
+    popts = PlanOptions(speed=None if speed_mm is None else speed_mm / 1000.0, redundancy=ropts,
+                        rate_hz=rate)
+    po = top.sub("path_options")
+    if po is not None:
+        po.allow({"spacing", "corner_rule", "blend_radius", "corner_angle"})
+        popts = replace(popts, spacing=po.num("spacing", 1.0, True) / 1000.0,
+                        corner_rule=po.text("corner_rule", "blend", ("blend", "stop")),
+                        blend_radius=po.num("blend_radius", 10.0, True) / 1000.0,
+                        corner_angle_deg=po.num("corner_angle", 20.0, True))
+    lim = top.sub("limits")
+    if lim is not None:
+        lim.allow({"velocity_scale", "acceleration_scale"})
+        vs = lim.num("velocity_scale", 1.0, True)
+        as_ = lim.num("acceleration_scale", 1.0, True)
+        for key, v in (("velocity_scale", vs), ("acceleration_scale", as_)):
+            if v > 1.0:
+                raise lim.err(key, f"expected a scale in (0, 1], found {v}")
+        robot = replace(robot, velocity_limit=robot.velocity_limit * vs,
+                        acceleration_limit=robot.acceleration_limit * as_)
+
+    path_ref = top.text("path")
+    pattern = top.sub("pattern")
+    if path_ref is not None and pattern is not None:
+        raise top.err("pattern", "give either 'path' (a CSV) or a [pattern] table, not both")
+    if path_ref is not None:
+        spray = read_waypoints_csv(base / path_ref)
+    elif pattern is not None:
+        spray = _pattern(pattern, base)
+    else:
+        raise top.err("path", "missing (a waypoint CSV file, or a [pattern] table)")
+    return Job(path=spray, robot=robot, options=popts, source=src)
+
+
+def _mm(v: np.ndarray | None) -> np.ndarray | None:
+    return None if v is None else v / 1000.0
+
+
+def _pattern(p: _T, base: Path) -> SprayPath:
+    kind = p.text("kind", None, ("rectangle", "circle", "raster_plane", "raster_mesh", "shell"))
+    if kind is None:
+        raise p.err("kind", "missing (rectangle, circle, raster_plane, raster_mesh or shell)")
+    kw: dict[str, Any] = {}
+    try:
+        if kind == "rectangle":
+            p.allow({"kind", "start", "width", "height", "u", "v", "axis"})
+            for key in ("u", "v", "axis"):
+                if p.vec(key) is not None:
+                    kw[key] = p.vec(key)
+            if p.vec("start") is not None:
+                kw["start"] = _mm(p.vec("start"))
+            for key in ("width", "height"):
+                if p.num(key) is not None:
+                    kw[key] = p.num(key, positive=True) / 1000.0
+            return patterns.rectangle(**kw)
+        if kind == "circle":
+            p.allow({"kind", "start", "radius", "center_dir", "normal", "axis"})
+            for key in ("center_dir", "normal", "axis"):
+                if p.vec(key) is not None:
+                    kw[key] = p.vec(key)
+            if p.vec("start") is not None:
+                kw["start"] = _mm(p.vec("start"))
+            if p.num("radius") is not None:
+                kw["radius"] = p.num("radius", positive=True) / 1000.0
+            return patterns.circle(**kw)
+        if kind == "raster_plane":
+            p.allow({"kind", "origin", "u", "v", "length_u", "length_v", "spacing", "standoff"})
+            need = {}
+            for key in ("origin", "u", "v"):
+                if p.vec(key) is None:
+                    raise p.err(key, "missing (a list of 3 numbers)")
+                need[key] = p.vec(key)
+            for key in ("length_u", "length_v", "spacing", "standoff"):
+                if p.num(key) is None:
+                    raise p.err(key, "missing (mm)")
+                need[key] = p.num(key, positive=True) / 1000.0
+            need["origin"] = _mm(need["origin"])
+            return patterns.raster_plane(**need)
+        if kind == "raster_mesh":
+            p.allow({"kind", "mesh", "unit", "direction", "spacing", "standoff", "position", "rpy"})
+            mesh = load_mesh(base, p)
+            direction = p.vec("direction", [0.0, 0.0, -1.0])
+            return patterns.raster_mesh(mesh, direction, p.num("spacing", 50.0, True) / 1000.0,
+                                        p.num("standoff", 200.0, True) / 1000.0)
+        p.allow({"kind", "spacing", "standoff"})
+        if p.num("spacing") is not None:
+            kw["spacing"] = p.num("spacing", positive=True) / 1000.0
+        if p.num("standoff") is not None:
+            kw["standoff"] = p.num("standoff", positive=True) / 1000.0
+        return patterns.shell_raster(**kw)
+    except InputError as exc:
+        if exc.source is None:
+            raise InputError(exc.detail, source=p.source,
+                             where=f"[pattern] {exc.where}" if exc.where else "[pattern]") from exc
+        raise
+
+
+def load_mesh(base: Path, p: _T):
+    """A workpiece mesh (STL/OBJ) from a [pattern] or [[scene.mesh]] table, in metres, placed."""
+    import trimesh
+
+    from robots.transforms import pose_from_xyz_rpy
+
+    name = p.text("mesh")
+    if name is None:
+        raise p.err("mesh", "missing (an STL or OBJ file)")
+    f = base / name
+    if not f.is_file():
+        raise InputError("mesh file not found", source=str(f))
+    try:
+        mesh = trimesh.load(str(f), force="mesh")
+    except Exception as exc:  # trimesh raises many types for malformed files
+        raise InputError(f"unreadable mesh: {exc}", source=str(f)) from exc
+    if not hasattr(mesh, "faces") or len(mesh.faces) == 0:
+        raise InputError("mesh has no triangles", source=str(f))
+    unit = p.text("unit", "mm", ("mm", "m"))
+    if unit == "mm":
+        mesh.apply_scale(0.001)
+    pos = p.vec("position", [0.0, 0.0, 0.0]) / 1000.0
+    rpy = np.radians(p.vec("rpy", [0.0, 0.0, 0.0]))
+    mesh.apply_transform(pose_from_xyz_rpy(pos, rpy))
+    return mesh

@@ -1,0 +1,456 @@
+"""The planning pipeline: strokes -> redundancy -> TOPP-RA / Ruckig timing -> joint references.
+
+``plan(path, robot, options) -> Plan`` needs no files: cell software calls it directly; the CLI
+adds reading and writing around it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from planner.path import SampledStroke, SprayPath, resample
+from planner.poses import tcp_poses
+from planner.redundancy import RedundancyOptions, RedundancyResult, resolve
+from planner.timing import JointState, concatenate, connect, stroke_segment, time_stroke
+from robots.errors import InputError
+from robots.model import Robot
+
+#: Controller rate of the references, seed 000 Table 7 (250 Hz).
+DEFAULT_RATE_HZ = 250.0
+#: Largest share of a joint's velocity limit at a flying stroke start or end. assumption: 0.95.
+BOUNDARY_HEADROOM = 0.95
+
+
+@dataclass(frozen=True)
+class PlanOptions:
+    """What to plan and how (SI units).
+
+    Attributes
+    ----------
+    speed : float | None
+        Commanded TCP spray speed, m/s (per-point speeds of the path take precedence).
+    redundancy : RedundancyOptions
+        Method (qp, relay, fixed), weights, QP backend.
+    rate_hz : float
+        Output sample rate, Hz (seed 000 Table 7: 250 Hz).
+    spacing : float
+        Arc-length resampling step, m.  assumption: 1 mm.
+    corner_rule : str
+        ``"blend"`` (a tangent arc of ``blend_radius``) or ``"stop"`` (the gun stops at corners).
+    blend_radius : float
+        m. assumption: 10 mm.
+    corner_angle_deg : float
+        Turns above this are corners. assumption: 20 deg.
+    home : np.ndarray | None
+        Start and end configuration (robot joint order); None = zeros (seed 000 Table 7 starts
+        from q = 0) shifted into the limits, with the rail at its home.
+    return_home : bool
+        End with a Ruckig move back to ``home``.
+    progress : bool
+        Show a progress bar over strokes.
+    """
+
+    speed: float | None = None
+    redundancy: RedundancyOptions = field(default_factory=RedundancyOptions)
+    rate_hz: float = DEFAULT_RATE_HZ
+    spacing: float = 0.001
+    corner_rule: str = "blend"
+    blend_radius: float = 0.010
+    corner_angle_deg: float = 20.0
+    home: np.ndarray | None = None
+    return_home: bool = True
+    progress: bool = False
+
+
+@dataclass
+class StrokePlan:
+    """One stroke's samples and outcome."""
+
+    index: int
+    sampled: SampledStroke
+    poses: np.ndarray
+    redundancy: RedundancyResult
+    t_start: float = float("nan")
+    t_end: float = float("nan")
+    min_speed_ratio: float = float("nan")
+    slow_sections: list = field(default_factory=list)
+    speed: float = float("nan")
+
+
+@dataclass
+class Plan:
+    """The planner's answer.
+
+    Attributes
+    ----------
+    feasible : bool
+        True when every stroke is followed within the limits on one branch.
+    t, q, qd, qdd : np.ndarray | None
+        Joint references at the output rate (s; rad or m and their rates), None if infeasible.
+    strokes : list[StrokePlan]
+    report : dict
+        The figures of ``report.json``.
+    """
+
+    robot: Robot
+    feasible: bool
+    t: np.ndarray | None
+    q: np.ndarray | None
+    qd: np.ndarray | None
+    qdd: np.ndarray | None
+    strokes: list[StrokePlan]
+    report: dict
+    options: PlanOptions
+
+
+def default_home(robot: Robot) -> np.ndarray:
+    """q = 0 (seed 000 Table 7's start), clipped into the limits; rail at its home."""
+    q = np.clip(np.zeros(robot.dof), robot.lower, robot.upper)
+    if robot.rail is not None:
+        q[-1] = robot.rail.home
+    return q
+
+
+def _validate_options(opts: PlanOptions) -> None:
+    if opts.speed is not None and not (np.isfinite(opts.speed) and opts.speed > 0):
+        raise InputError(f"expected a speed > 0 (mm/s at the CLI), found {opts.speed}", where="speed")
+    if not (np.isfinite(opts.rate_hz) and opts.rate_hz > 0):
+        raise InputError(f"expected a rate > 0 Hz, found {opts.rate_hz}", where="rate")
+    if opts.corner_rule not in ("blend", "stop"):
+        raise InputError(f"expected 'blend' or 'stop', found {opts.corner_rule!r}",
+                         where="corner_rule")
+    if opts.redundancy.method not in ("qp", "relay", "fixed"):
+        raise InputError(f"expected qp, relay or fixed, found {opts.redundancy.method!r}",
+                         where="redundancy")
+
+
+def _unique_samples(sampled: SampledStroke) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """Indices of distinct samples (stop corners appear twice) and the segments on them."""
+    keep = np.ones(sampled.s.size, dtype=bool)
+    keep[1:] = np.diff(sampled.s) > 0
+    new_index = np.cumsum(keep) - 1
+    segs = []
+    for a, b in sampled.segments:
+        segs.append((int(new_index[a]), int(new_index[b - 1]) + 1))
+    return np.nonzero(keep)[0], segs
+
+
+def _stroke_speed(sampled: SampledStroke, lo: int, hi: int) -> float:
+    return float(np.min(sampled.speed[lo:hi]))
+
+
+def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> Plan:
+    """Plan joint references for a spray path.
+
+    Parameters
+    ----------
+    path : SprayPath
+        Strokes in the world frame (m).
+    robot : Robot
+    options : PlanOptions
+
+    Returns
+    -------
+    Plan
+        ``feasible`` False (with ``report["failure"]``) when a stroke cannot be followed; the
+        trajectory arrays are then None.
+
+    Raises
+    ------
+    InputError
+        Bad options or a path no redundancy value can reach (outside the robot's reach).
+    """
+    opts = options or PlanOptions()
+    _validate_options(opts)
+    t_start = time.perf_counter()
+    strokes: list[StrokePlan] = []
+    iterator = list(enumerate(path.strokes))
+    if opts.progress:
+        from tqdm import tqdm
+
+        iterator = tqdm(iterator, desc="strokes", unit="stroke", leave=False)
+    n_samples = 0
+    for i, stroke in iterator:
+        if stroke.speed is None and opts.speed is None:
+            raise InputError("no speed: give --speed (mm/s), a job 'speed' or a CSV speed column",
+                             where=stroke.source or f"stroke {i + 1}")
+        sampled = resample(stroke, opts.spacing, default_speed=opts.speed,
+                           corner_angle_deg=opts.corner_angle_deg, corner_rule=opts.corner_rule,
+                           blend_radius=opts.blend_radius)
+        keep, _ = _unique_samples(sampled)
+        T = tcp_poses(sampled.points[keep], sampled.axes[keep],
+                      None if sampled.x_axis is None else sampled.x_axis[keep])
+        _check_reachable(robot, T, stroke.source or f"stroke {i + 1}")
+        red = resolve(robot, T, sampled.s[keep], sampled.speed[keep], opts.redundancy)
+        strokes.append(StrokePlan(index=i, sampled=sampled, poses=T, redundancy=red))
+        n_samples += keep.size
+    planning_time = time.perf_counter() - t_start
+    feasible = all(sp_.redundancy.feasible for sp_ in strokes)
+    if not feasible:
+        report = build_report(robot, opts, strokes, None, planning_time, n_samples)
+        return Plan(robot, False, None, None, None, None, strokes, report, opts)
+    traj = _time_and_join(robot, strokes, opts)
+    total = time.perf_counter() - t_start
+    report = build_report(robot, opts, strokes, traj, total, n_samples)
+    return Plan(robot, report["feasible"], traj[0], traj[1], traj[2], traj[3], strokes, report, opts)
+
+
+def _check_reachable(robot: Robot, T: np.ndarray, source: str) -> None:
+    """Bad input: a pose that no redundancy value reaches at all (outside the robot's reach)."""
+    if robot.redundancy is None:
+        r_values = [None]
+    else:
+        lo, hi = robot.redundancy_range
+        r_values = list(np.linspace(lo, hi, 16))
+    reach = np.zeros(T.shape[0], dtype=bool)
+    for r in r_values:
+        q = robot.ik_all(T, r, limits=False)
+        reach |= ~np.isnan(q).any(axis=-1).all(axis=-1)
+        if reach.all():
+            return
+    k = int(np.argmin(reach))
+    p = T[k, :3, 3] * 1000
+    raise InputError(f"waypoint {k} at [{p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f}] mm (sample of the "
+                     f"resampled stroke) is outside the reach of robot {robot.name!r} for every "
+                     f"{robot.redundancy or 'configuration'}", where=source)
+
+
+def _joint_spline(s: np.ndarray, q: np.ndarray) -> CubicSpline:
+    return CubicSpline(s, q, axis=0, bc_type="not-a-knot" if s.size > 3 else "natural")
+
+
+def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
+    """TOPP-RA along strokes, Ruckig between them; sample everything at the output rate."""
+    segments = []
+    stroke_segment_ids: list[list[int]] = []
+    home = default_home(robot) if opts.home is None else np.asarray(opts.home, float)
+    prev = JointState(home, np.zeros(robot.dof), np.zeros(robot.dof))
+    vlim, alim, jlim = robot.velocity_limit, robot.acceleration_limit, robot.jerk_limit
+    for sp_ in strokes:
+        keep, segs = _unique_samples(sp_.sampled)
+        s_all = sp_.sampled.s[keep]
+        q_all = sp_.redundancy.q
+        ids = []
+        ratios, slow = [], []
+        for a, b in segs:
+            s = s_all[a:b] - s_all[a]
+            q = q_all[a:b]
+            spline = _joint_spline(s, q)
+            d1, d2 = spline.derivative(1), spline.derivative(2)
+            v = _stroke_speed(sp_.sampled, int(keep[a]), int(keep[b - 1]) + 1)
+            sp_.speed = v
+            qs = d1(s)
+            # flying start/end at the spray speed, but with the joints at most at 95 % of their
+            # velocity limits there, so that the Ruckig move can arrive at (leave) that state
+            # (assumption: 5 % head-room; a move into a state at a limit would overshoot it)
+            cap = lambda k: float(np.min(BOUNDARY_HEADROOM * vlim / np.maximum(np.abs(qs[k]), 1e-12)))
+            start_speed = min(v, cap(0)) if a == 0 else 0.0
+            end_speed = min(v, cap(-1)) if b == len(s_all) else 0.0
+            timing = time_stroke(s, q, v, vlim, alim, q_s=qs, q_ss=d2(s),
+                                 start_speed=start_speed, end_speed=end_speed)
+            ratios.append(timing.min_speed_ratio)
+            slow.extend(
+                {"s_start_mm": (x.s_start + s_all[a]) * 1000, "s_end_mm": (x.s_end + s_all[a]) * 1000,
+                 "speed_ratio": x.speed_ratio, "joint": robot.joint_names[x.joint], "limit": x.limit}
+                for x in timing.slow_sections)
+            seg = stroke_segment(timing, spline, d1, d2)
+            sd0, sdd0 = float(timing.sd_of_t(np.array([0.0]))[0]), float(timing.sdd_of_t(np.array([0.0]))[0])
+            start_state = JointState(q[0], d1(0.0) * sd0, d2(0.0) * sd0 ** 2 + d1(0.0) * sdd0)
+            if a == 0:  # approach / stroke-to-stroke move, jerk limited (Ruckig)
+                segments.append(connect(_inside(prev, vlim, alim), _inside(start_state, vlim, alim),
+                                        vlim, alim, jlim))
+            segments.append(seg)
+            ids.append(len(segments) - 1)
+            te = timing.duration
+            sd1 = float(timing.sd_of_t(np.array([te]))[0])
+            sdd1 = float(timing.sdd_of_t(np.array([te]))[0])
+            prev = JointState(q[-1], d1(s[-1]) * sd1, d2(s[-1]) * sd1 ** 2 + d1(s[-1]) * sdd1)
+        sp_.min_speed_ratio = float(min(ratios))
+        sp_.slow_sections = slow
+        stroke_segment_ids.append(ids)
+    if opts.return_home:
+        segments.append(connect(_inside(prev, vlim, alim), JointState(home, np.zeros(robot.dof), np.zeros(robot.dof)),
+                                vlim, alim, jlim))
+    sampled = concatenate(segments, opts.rate_hz)
+    for sp_, ids in zip(strokes, stroke_segment_ids):
+        sp_.t_start = float(sampled.spans[ids[0]][0])
+        sp_.t_end = float(sampled.spans[ids[-1]][1])
+    return sampled.t, sampled.q, sampled.qd, sampled.qdd
+
+
+def _inside(state: JointState, vlim: np.ndarray, alim: np.ndarray) -> JointState:
+    """A stroke boundary state strictly inside the limits for Ruckig.
+
+    TOPP-RA's profile may touch a limit exactly at a stroke end; Ruckig refuses a target *at*
+    the limit after rounding, so the state is pulled inside by 1e-9 relative (a velocity step of
+    ~1e-9 rad/s at the junction).
+    """
+    k = 1.0 - 1e-9
+    return JointState(state.q, np.clip(state.qd, -k * vlim, k * vlim),
+                      np.clip(state.qdd, -k * alim, k * alim))
+
+
+# ----------------------------------------------------------------------------- report
+def tcp_deviation(robot: Robot, t: np.ndarray, q: np.ndarray, sp_: StrokePlan
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Distance (m) and spray-axis angle (rad) of the output samples on a stroke from the path.
+
+    Each output sample in [t_start, t_end] is compared with the nearest point of the resampled
+    stroke (its C2 spline, refined around the nearest sample), independently of the time law.
+
+    Returns
+    -------
+    times, distance, axis_angle, speed
+        For the samples on the stroke; ``speed`` is |J qd| (m/s) where available (NaN otherwise).
+    """
+    on = (t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12)
+    T = robot.fk(q[on])
+    p = T[:, :3, 3]
+    keep, _ = _unique_samples(sp_.sampled)
+    s = sp_.sampled.s[keep]
+    pts = sp_.sampled.points[keep]
+    axes = sp_.sampled.axes[keep]
+    # nearest sample, then the nearest point of the stroke's C2 spline within one sample of it
+    from scipy.spatial import cKDTree
+
+    path = CubicSpline(s, pts, axis=0)
+    axis_spline = CubicSpline(s, axes, axis=0)
+    # several nearest samples: on a closed stroke the start and the end are the same point
+    _, kk = cKDTree(pts).query(p, k=min(4, len(s)))
+    kk = np.atleast_2d(kk.T).T if kk.ndim == 1 else kk
+    ds = np.diff(s).max() if s.size > 1 else 0.0
+    u = np.linspace(-1.0, 1.0, 41)
+    rows = np.arange(p.shape[0])
+    best = np.full(p.shape[0], np.inf)
+    best_c = np.zeros(p.shape[0])
+    for col in range(kk.shape[1]):
+        cand = np.clip(s[kk[:, col]][:, None] + u[None, :] * ds, s[0], s[-1])
+        d = np.linalg.norm(path(cand) - p[:, None, :], axis=2)
+        j = np.argmin(d, axis=1)
+        # refine around the best candidate (spacing / 20 -> / 400)
+        cand2 = np.clip(cand[rows, j][:, None] + u[None, :] * ds / 20, s[0], s[-1])
+        d2 = np.linalg.norm(path(cand2) - p[:, None, :], axis=2)
+        j2 = np.argmin(d2, axis=1)
+        c = cand2[rows, j2]
+        # remove the along-track part of the residual (the candidate grid's resolution)
+        resid = p - path(c)
+        tangent = path(c, 1)
+        tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-30)
+        interior = ((c > s[0]) & (c < s[-1]))[:, None]  # beyond an end the full distance counts
+        resid -= interior * np.sum(resid * tangent, axis=1, keepdims=True) * tangent
+        dist = np.linalg.norm(resid, axis=1)
+        better = dist < best
+        best = np.where(better, dist, best)
+        best_c = np.where(better, c, best_c)
+    best_axis = axis_spline(best_c)
+    best_axis /= np.linalg.norm(best_axis, axis=1, keepdims=True)
+    cosang = np.clip(np.sum(T[:, :3, 2] * best_axis, axis=1), -1.0, 1.0)
+    angle = np.arccos(cosang)
+    return t[on], best, angle, p
+
+
+def build_report(robot: Robot, opts: PlanOptions, strokes: list[StrokePlan], traj,
+                 planning_time: float, n_samples: int) -> dict:
+    """The figures of report.json (mm, deg, s at this edge)."""
+    rep: dict = {
+        "robot": robot.name,
+        "redundancy": {"method": opts.redundancy.method, "parameter": robot.redundancy,
+                       "units": None if robot.redundancy is None else
+                       ("deg" if robot.redundancy == "arm_angle" else "mm")},
+        "rate_hz": opts.rate_hz,
+        "planning_time_s": planning_time,
+        "path_samples": n_samples,
+        "time_per_sample_ms": 1000.0 * planning_time / max(n_samples, 1),
+        "strokes": [],
+    }
+    failures = [dict(stroke=sp_.index + 1, **sp_.redundancy.failure)
+                for sp_ in strokes if sp_.redundancy.failure]
+    red_values = [sp_.redundancy.r for sp_ in strokes if sp_.redundancy.r is not None]
+    if red_values:
+        allr = np.concatenate([r[np.isfinite(r)] for r in red_values]) if red_values else np.array([])
+        scale = np.degrees(1.0) if robot.redundancy == "arm_angle" else 1000.0
+        if allr.size:
+            rep["redundancy"]["range"] = [float(allr.min() * scale), float(allr.max() * scale)]
+    max_ind = float(np.nanmax([np.nanmax(sp_.redundancy.indicators) if not np.isnan(
+        sp_.redundancy.indicators).all() else np.nan for sp_ in strokes])) if strokes else float("nan")
+    rep["max_indicator"] = max_ind
+    if traj is None:
+        rep.update({"feasible": False, "failure": failures, "duration_s": None,
+                    "max_tcp_deviation_mm": None, "max_axis_deviation_deg": None,
+                    "min_speed_ratio": None})
+        for sp_ in strokes:
+            rep["strokes"].append(_stroke_entry(robot, sp_, None))
+        return rep
+    t, q, qd, qdd = traj
+    dev_all, ang_all = [], []
+    for sp_ in strokes:
+        entry = _stroke_entry(robot, sp_, (t, q, qd))
+        rep["strokes"].append(entry)
+        dev_all.append(entry["max_tcp_deviation_mm"])
+        ang_all.append(entry["max_axis_deviation_deg"])
+    # the whole output within limits (positions; rates are TOPP-RA / Ruckig's job, checked here)
+    tol = 1e-6
+    pos_ok = bool(np.all(q >= robot.lower - tol) and np.all(q <= robot.upper + tol))
+    vel_ok = bool(np.all(np.abs(qd) <= robot.velocity_limit * (1 + 1e-3) + 1e-9))
+    acc_ok = bool(np.all(np.abs(qdd) <= robot.acceleration_limit * (1 + 1e-3) + 1e-9))
+    rep.update({
+        "feasible": pos_ok and vel_ok and acc_ok,
+        "failure": [] if (pos_ok and vel_ok and acc_ok) else [
+            {"reason": "output exceeds "
+             + ", ".join(n for n, ok in (("position", pos_ok), ("velocity", vel_ok),
+                                         ("acceleration", acc_ok)) if not ok) + " limits"}],
+        "duration_s": float(t[-1]),
+        "samples": int(t.size),
+        "max_tcp_deviation_mm": float(max(dev_all)) if dev_all else 0.0,
+        "max_axis_deviation_deg": float(max(ang_all)) if ang_all else 0.0,
+        "min_speed_ratio": float(min(sp_.min_speed_ratio for sp_ in strokes)) if strokes else 1.0,
+        "limits_ok": {"position": pos_ok, "velocity": vel_ok, "acceleration": acc_ok},
+    })
+    return rep
+
+
+def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
+    red = sp_.redundancy
+    ind = red.indicators
+    entry = {
+        "index": sp_.index + 1,
+        "source": sp_.sampled.source,
+        "length_mm": float(sp_.sampled.length * 1000),
+        "samples": int(sp_.poses.shape[0]),
+        "branch": int(red.branch),
+        "feasible": bool(red.feasible),
+        "failure": red.failure,
+        "max_indicator": float(np.nanmax(ind)) if not np.isnan(ind).all() else None,
+        "max_indicators": {f"J{i + 1}": (float(np.nanmax(ind[:, i])) if not np.isnan(ind[:, i]).all()
+                                         else None) for i in range(4)},
+        "redundancy_stats": {k: v for k, v in red.stats.items() if isinstance(v, (int, float, str))},
+    }
+    if red.r is not None and np.isfinite(red.r).any():
+        scale = np.degrees(1.0) if robot.redundancy == "arm_angle" else 1000.0
+        entry["redundancy_range"] = [float(np.nanmin(red.r) * scale), float(np.nanmax(red.r) * scale)]
+    if traj is None:
+        return entry
+    t, q, qd = traj
+    times, dist, ang, p = tcp_deviation(robot, t, q, sp_)
+    on = (t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12)
+    speed = np.array([np.linalg.norm(robot.jacobian(qi)[:3] @ vi) for qi, vi in
+                      zip(q[on][:: max(1, on.sum() // 400)], qd[on][:: max(1, on.sum() // 400)])])
+    entry.update({
+        "t_start": sp_.t_start,
+        "t_end": sp_.t_end,
+        "speed_mm_s": sp_.speed * 1000,
+        "max_tcp_deviation_mm": float(dist.max() * 1000) if dist.size else 0.0,
+        "max_axis_deviation_deg": float(np.degrees(ang.max())) if ang.size else 0.0,
+        "min_speed_ratio": sp_.min_speed_ratio,
+        "measured_speed_mm_s": [float(speed.min() * 1000), float(speed.max() * 1000)] if speed.size else None,
+        "slow_sections": sp_.slow_sections,
+    })
+    return entry
+
+
+__all__ = ["Plan", "PlanOptions", "StrokePlan", "plan", "default_home", "build_report",
+           "tcp_deviation"]

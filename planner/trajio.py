@@ -1,0 +1,196 @@
+"""Reading and writing joint trajectories (``trajectory.csv``) and atomic output files.
+
+File format: optional ``#`` comment lines, then the header ``t,q1..qN,qd1..qdN,qdd1..qddN``;
+t in s, q in rad (m for a rail), qd in rad/s (m/s), qdd in rad/s^2 (m/s^2), one row per sample.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from robots.errors import InputError
+
+#: Largest trajectory file read. assumption: 1 h at 250 Hz of a 7-axis robot is ~60 MB.
+MAX_TRAJECTORY_BYTES = 200_000_000
+
+
+def trajectory_header(dof: int) -> list[str]:
+    """Column names of a trajectory with ``dof`` joints."""
+    return (["t"] + [f"q{i + 1}" for i in range(dof)] + [f"qd{i + 1}" for i in range(dof)]
+            + [f"qdd{i + 1}" for i in range(dof)])
+
+
+def trajectory_text(t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+                    robot_name: str) -> str:
+    """The CSV text of a trajectory (full double precision)."""
+    dof = q.shape[1]
+    buf = io.StringIO()
+    buf.write(f"# sprayplan trajectory; robot={robot_name}; t [s], q [rad; rail m], "
+              "qd [rad/s; m/s], qdd [rad/s^2; m/s^2]\n")
+    buf.write(",".join(trajectory_header(dof)) + "\n")
+    data = np.column_stack([t, q, qd, qdd])
+    np.savetxt(buf, data, delimiter=",", fmt="%.17g")
+    return buf.getvalue()
+
+
+def read_trajectory(path: str | Path, dof: int | None = None
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Read ``trajectory.csv``: (t, q, qd, qdd).
+
+    Raises
+    ------
+    InputError
+        Missing/unreadable file, a header that does not match ``dof`` joints, a non-numeric or
+        non-finite value (with its line), fewer than two rows, or non-increasing time.
+    """
+    path = Path(path)
+    src = str(path)
+    if not path.is_file():
+        raise InputError("trajectory file not found", source=src)
+    if path.stat().st_size > MAX_TRAJECTORY_BYTES:
+        raise InputError(f"file larger than {MAX_TRAJECTORY_BYTES} bytes", source=src)
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines()
+    except (UnicodeDecodeError, OSError) as exc:
+        raise InputError(f"cannot read as UTF-8 text: {exc}", source=src) from exc
+    header_line = None
+    for i, line in enumerate(lines):
+        if line.strip() and not line.lstrip().startswith("#"):
+            header_line = i
+            break
+    if header_line is None:
+        raise InputError("no header line (expected t,q1..qN,qd1..qdN,qdd1..qddN)", source=src)
+    header = [h.strip() for h in lines[header_line].split(",")]
+    n = (len(header) - 1) // 3
+    if dof is not None and n != dof:
+        raise InputError(f"header has {len(header)} columns; expected {1 + 3 * dof} for a robot "
+                         f"with {dof} joints ({', '.join(trajectory_header(dof)[:3])}, ...)",
+                         source=src, where=header_line + 1)
+    if header != trajectory_header(n):
+        raise InputError(f"header {','.join(header[:6])}... does not match "
+                         f"{','.join(trajectory_header(n)[:6])}...", source=src,
+                         where=header_line + 1)
+    rows, numbers = [], []
+    for i in range(header_line + 1, len(lines)):
+        line = lines[i]
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        parts = line.split(",")
+        if len(parts) != len(header):
+            raise InputError(f"expected {len(header)} values, found {len(parts)}", source=src,
+                             where=i + 1)
+        try:
+            vals = [float(x) for x in parts]
+        except ValueError as exc:
+            raise InputError(f"non-numeric value ({exc})", source=src, where=i + 1) from exc
+        if not all(np.isfinite(vals)):
+            raise InputError("NaN or Inf value", source=src, where=i + 1)
+        numbers.append(vals)
+        rows.append(i + 1)
+    if len(numbers) < 2:
+        raise InputError(f"expected at least 2 samples, found {len(numbers)}", source=src)
+    data = np.asarray(numbers)
+    t = data[:, 0]
+    dt = np.diff(t)
+    if np.any(dt <= 0):
+        k = int(np.argmax(dt <= 0)) + 1
+        raise InputError(f"time not increasing ({t[k - 1]:.6g} s then {t[k]:.6g} s)", source=src,
+                         where=rows[k])
+    return t, data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], data[:, 1 + 2 * n:]
+
+
+def check_uniform_time(t: np.ndarray, source: str, tol: float = 1e-6) -> float:
+    """The time step of ``t`` (s); InputError when it is not uniform (the last step may be shorter)."""
+    dt = np.diff(t)
+    step = float(np.median(dt))
+    bad = np.abs(dt[:-1] - step) > tol * max(step, 1e-9) + 1e-9
+    if bad.any() or dt[-1] > step * (1 + tol) + 1e-9:
+        k = int(np.argmax(bad)) + 1 if bad.any() else len(dt)
+        raise InputError(f"time step not uniform: {dt[k - 1]:.6g} s at sample {k}, expected "
+                         f"{step:.6g} s", source=source)
+    return step
+
+
+class OutputDir:
+    """Write a set of files into OUTDIR atomically: all of them, or none.
+
+    Files are written into a temporary directory beside OUTDIR and moved into place only by
+    :meth:`commit`; an error or Ctrl-C before that leaves OUTDIR as it was.  An existing
+    non-empty OUTDIR is refused unless ``force``.
+    """
+
+    #: Outputs of a previous run that a forced run removes, so that a stale trajectory.csv is
+    #: never left beside a report that says the new plan is infeasible.
+    OWN_SUFFIXES = (".csv", ".json", ".png")
+
+    def __init__(self, outdir: str | Path, force: bool = False):
+        self.outdir = Path(outdir)
+        self.force = force
+        if self.outdir.exists():
+            if not self.outdir.is_dir():
+                raise InputError("exists and is not a directory", source=str(self.outdir))
+            if any(self.outdir.iterdir()) and not force:
+                raise InputError("output directory exists and is not empty (use --force to "
+                                 "replace its files)", source=str(self.outdir))
+        self.outdir.parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.outdir.name}.", dir=self.outdir.parent))
+        self.names: list[str] = []
+
+    def path(self, name: str) -> Path:
+        """Path of a file in the staging directory (for writers that need a path)."""
+        self.names.append(name)
+        return self.tmp / name
+
+    def write_text(self, name: str, text: str) -> None:
+        self.path(name).write_text(text, encoding="utf-8")
+
+    def write_json(self, name: str, data: dict) -> None:
+        self.write_text(name, json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n")
+
+    def commit(self) -> None:
+        """Move every staged file into OUTDIR (each by an atomic rename)."""
+        self.outdir.mkdir(parents=True, exist_ok=True)
+        staged = {f.name for f in self.tmp.iterdir()}
+        if self.force:
+            for old in self.outdir.iterdir():
+                if old.is_file() and old.suffix in self.OWN_SUFFIXES and old.name not in staged:
+                    old.unlink()
+        for f in sorted(self.tmp.iterdir()):
+            os.replace(f, self.outdir / f.name)
+        self.discard()
+
+    def discard(self) -> None:
+        """Remove the staging directory and what it holds."""
+        import shutil
+
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def __enter__(self) -> "OutputDir":
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        self.discard()
+
+
+def _jsonable(x):
+    """numpy scalars/arrays to plain Python; non-finite floats to None (JSON has no NaN)."""
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        v = float(x)
+        return v if np.isfinite(v) else None
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
