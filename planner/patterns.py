@@ -57,7 +57,7 @@ SHOULDER = np.array([0.0, 0.0, -0.422])  # seed 000 Table 4: l_bs = 422 mm below
 WRIST_OFFSET = 0.360 + 0.170  # seed 000 Table 4: l_wt = 360 mm, + 170 mm gun (SEED-NOTES convention)
 FULL_STRETCH = 0.760 + 0.516  # seed 000 Table 4: l_se + l_ew, m
 REACH_MIN = 0.45  # assumption: comfortable band from the project brief (folded elbow limit)
-REACH_MAX = 1.15  # assumption: comfortable band from the project brief (~90 % of full stretch)
+REACH_MAX = 1.22  # assumption: comfortable band (~96 % of full stretch; the IK decides the rest)
 # seed 000 Table 2: the eight reach points are the corners of this TCP box (m), rows x, y, z.
 WORKSPACE_BOX = np.array([[-1.435, -0.735], [-0.425, 0.475], [-1.300, -0.400]])
 
@@ -598,11 +598,11 @@ _SHELL_SIZE = (0.60, 0.40, 0.15)
 # assumption: exponents 0.7 (profile) and 0.8 (footprint): a rounded, boxy, doubly curved shell.
 _SHELL_EXP = (0.7, 0.8)
 # assumption: the shell lies on a fixture tilted 30 deg about world y so that its top faces the
-# robot (top normal (sin 30, 0, cos 30)), base centre at (-0.70, 0, -1.64) m.  Chosen with the
-# raster defaults below so that every pose keeps >= 7 cm margin to the comfortable reach band
-# (wrist 0.52-1.07 m from the shoulder); a flat shell sprayed straight down fits only with 2-5 cm.
+# robot (top normal (sin 30, 0, cos 30)), base centre at (-0.85, 0, -1.64) m, so that the wrist
+# stays 0.60-1.21 m from the shoulder and (nearly) on the -x side of the joint-1 axis, where the
+# suspended arm's joint 1 has its range (robots/suspended7.toml).
 # The seed's own shell coordinates (Table 7) are out of reach (SEED-NOTES).
-_SHELL_BASE = (-0.70, 0.0, -1.64)
+_SHELL_BASE = (-0.85, 0.0, -1.64)
 _SHELL_TILT_DEG = 30.0
 _SHELL_STANDOFF = 0.20  # assumption: 200 mm gun-to-part distance, typical for air spray guns
 _SHELL_PITCH = 0.05  # assumption: 50 mm pass pitch (about half a 100 mm fan width)

@@ -16,7 +16,7 @@ from planner.path import SampledStroke, SprayPath, resample
 from planner.poses import tcp_poses
 from planner.redundancy import RedundancyOptions, RedundancyResult, resolve
 from planner.timing import JointState, concatenate, connect, stroke_segment, time_stroke
-from robots.errors import InputError
+from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 
 #: Controller rate of the references, seed 000 Table 7 (250 Hz).
@@ -243,15 +243,31 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
             d1, d2 = spline.derivative(1), spline.derivative(2)
             v = _stroke_speed(sp_.sampled, int(keep[a]), int(keep[b - 1]) + 1)
             sp_.speed = v
-            qs = d1(s)
-            # flying start/end at the spray speed, but with the joints at most at 95 % of their
-            # velocity limits there, so that the Ruckig move can arrive at (leave) that state
-            # (assumption: 5 % head-room; a move into a state at a limit would overshoot it)
-            cap = lambda k: float(np.min(BOUNDARY_HEADROOM * vlim / np.maximum(np.abs(qs[k]), 1e-12)))
-            start_speed = min(v, cap(0)) if a == 0 else 0.0
-            end_speed = min(v, cap(-1)) if b == len(s_all) else 0.0
-            timing = time_stroke(s, q, v, vlim, alim, q_s=qs, q_ss=d2(s),
-                                 start_speed=start_speed, end_speed=end_speed)
+            qs, qss = d1(s), d2(s)
+
+            def cap(k: int) -> float:
+                # flying start/end at the spray speed, with the joints at most at 95 % of their
+                # velocity and acceleration limits there (at constant path speed qdd = q_ss sd^2),
+                # so that the Ruckig move can arrive at (leave) that state
+                vel = np.min(BOUNDARY_HEADROOM * vlim / np.maximum(np.abs(qs[k]), 1e-12))
+                acc = np.sqrt(np.min(BOUNDARY_HEADROOM * alim / np.maximum(np.abs(qss[k]), 1e-12)))
+                return float(min(vel, acc))
+
+            first, last = a == 0, b == len(s_all)
+            # TOPP-RA finds the largest feasible flying speed at an open end (None) ...
+            timing = time_stroke(s, q, v, vlim, alim, q_s=qs, q_ss=qss,
+                                 start_speed=None if first else 0.0,
+                                 end_speed=None if last else 0.0)
+            # ... then the ends are held to the head-room Ruckig needs (or brought to rest)
+            want_start = min(timing.start_speed, cap(0)) if first else 0.0
+            want_end = min(timing.end_speed, cap(-1)) if last else 0.0
+            if want_start < timing.start_speed or want_end < timing.end_speed:
+                try:
+                    timing = time_stroke(s, q, v, vlim, alim, q_s=qs, q_ss=qss,
+                                         start_speed=want_start, end_speed=want_end)
+                except InfeasibleError:
+                    timing = time_stroke(s, q, v, vlim, alim, q_s=qs, q_ss=qss,
+                                         start_speed=0.0, end_speed=0.0)
             ratios.append(timing.min_speed_ratio)
             slow.extend(
                 {"s_start_mm": (x.s_start + s_all[a]) * 1000, "s_end_mm": (x.s_end + s_all[a]) * 1000,

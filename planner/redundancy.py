@@ -78,6 +78,15 @@ class RedundancyOptions:
         dq7 of the relay (None: 1 mm for a rail, 0.01 rad for the arm angle). assumption.
     relay_speed : float | None
         Constant speed of the relay (None: the rail's ``relay_speed``, 0.5 rad/s for psi).
+    relay_accel : float
+        How fast the relay's drive reaches its speed command for the arm angle (rad/s^2).
+    w_elastic : float
+        Cost of violating a (linearised) limit row: the rows are elastic so that every QP is
+        feasible, and a remaining violation names the samples where the limit cannot be met.
+    soft_threshold, w_excess : float
+        Above ``soft_threshold`` an indicator also costs ``w_excess (J - soft)^2`` per metre,
+        so the QP pushes hardest on the largest indicators. assumption: 0.7 (just below the
+        seed's thresholds J_th = 0.7..0.8) and 1e3.
     """
 
     method: str = "qp"
@@ -94,6 +103,10 @@ class RedundancyOptions:
     fixed_value: float | None = None
     relay_probe: float | None = None
     relay_speed: float | None = None
+    relay_accel: float = 2.0  # rad/s^2 for the arm angle; assumption (a rail uses its own limit)
+    soft_threshold: float = 0.7
+    w_elastic: float = 1e3
+    w_excess: float = 1e3
 
 
 @dataclass
@@ -208,12 +221,19 @@ def _fmt(robot: Robot, j: int, value: float) -> str:
     return f"{value * 1000:.1f} mm"
 
 
-def _cost_terms(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """Squared indicator residuals per sample: (N, dof + 3) = [limit terms, J2, J3, J4]^2."""
+def _indicator_terms(robot: Robot, q: np.ndarray) -> np.ndarray:
+    """Indicator terms per sample: (N, dof + 3) = [J1 term per joint, J2, J3, J4]."""
     ind = indicators(robot, q)
-    terms = np.concatenate([joint_limit_terms(robot, q), ind.J2[:, None], ind.J3[:, None],
-                            ind.J4[:, None]], axis=1)
-    return terms ** 2
+    return np.concatenate([joint_limit_terms(robot, q), ind.J2[:, None], ind.J3[:, None],
+                           ind.J4[:, None]], axis=1)
+
+
+def _residuals(robot: Robot, q: np.ndarray, opts: RedundancyOptions) -> np.ndarray:
+    """Residuals whose squares sum to the indicator cost: J^2 per term (so sum J^4) and
+    sqrt(w_excess) (J - soft)_+ per term."""
+    J = _indicator_terms(robot, q)
+    return np.concatenate([J ** 2, np.sqrt(opts.w_excess) * np.maximum(J - opts.soft_threshold, 0.0)],
+                          axis=1)
 
 
 def _finish(robot: Robot, T: np.ndarray, s: np.ndarray, r: np.ndarray | None, branch: int,
@@ -287,17 +307,24 @@ def resolve_relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
     r = np.empty(n)
     r[0] = r0
     dt = np.diff(s) / speed[1:]
+    # The relay switches the drive's speed command between -v, 0 and +v; the drive follows it
+    # within its acceleration limit (seed 002 measures the actual q7 and solves the IK for it).
+    a_max = robot.rail.acceleration if is_rail else opts.relay_accel
+    rate_now = 0.0
     for k in range(n - 1):
         # blocks C of Fig. 5: the indicators at r and at r + dr, for the held configuration K
         pair = robot.ik_all(np.broadcast_to(T[k], (2, 4, 4)), np.array([r[k], r[k] + probe]))
         ind = indicators(robot, pair[:, branch]).stacked
-        J, Jp = np.nanmax(ind[0]) if not np.isnan(ind[0]).all() else np.inf, \
-            np.nanmax(ind[1]) if not np.isnan(ind[1]).all() else np.inf
+        J = np.nanmax(ind[0]) if not np.isnan(ind[0]).all() else np.inf
+        Jp = np.nanmax(ind[1]) if not np.isnan(ind[1]).all() else np.inf
         active = np.isnan(ind[0]).any() or np.any(ind[0] > th)
-        step = 0.0
-        if active:  # relay 1 picks the direction, relay 2 switches the drive on
-            step = (-1.0 if Jp > J else 1.0) * rate * dt[k]
-        r[k + 1] = np.clip(r[k] + step, lo, hi) if is_rail else r[k] + step
+        # relay 1 picks the direction, relay 2 switches the drive on while J > J_th
+        command = ((-1.0 if Jp > J else 1.0) * rate) if active else 0.0
+        rate_now += np.clip(command - rate_now, -a_max * dt[k], a_max * dt[k])
+        r[k + 1] = r[k] + rate_now * dt[k]
+        if is_rail and not lo <= r[k + 1] <= hi:
+            r[k + 1] = np.clip(r[k + 1], lo, hi)
+            rate_now = 0.0
     return _finish(robot, T, s, r, branch, {"time_s": time.perf_counter() - t0,
                                             "relay_speed": rate, "relay_probe": probe})
 
@@ -320,7 +347,7 @@ def _dynamic_programme(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.nda
     Tg = np.broadcast_to(T[idx][:, None], (m, R, 4, 4))
     q = robot.ik_all(Tg, np.broadcast_to(rs, (m, R)))  # (m, R, B, dof)
     B = q.shape[2]
-    cost = _cost_terms(robot, q.reshape(-1, robot.dof)).sum(axis=1).reshape(m, R, B)
+    cost = (_residuals(robot, q.reshape(-1, robot.dof), opts) ** 2).sum(axis=1).reshape(m, R, B)
     cost = np.where(np.isnan(cost), np.inf, cost)
     ds = np.diff(s[idx])
     seg = np.concatenate([[ds[0] if m > 1 else 1.0], 0.5 * (ds[1:] + ds[:-1]) if m > 2 else [],
@@ -348,7 +375,11 @@ def _dynamic_programme(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.nda
             jump_lim = np.maximum(JUMP_RATE * ds[k - 1], 0.5)
             with np.errstate(invalid="ignore"):
                 ok = ~(dq > jump_lim).any(axis=-1)
-            trans = np.where(ok, trans, np.inf)
+                # joint speeds above their limits at the commanded speed cost like the QP's
+                # elastic rows (the start should not lead the QP into a slow, singular region)
+                excess = np.maximum(dq * (speed[idx[k]] / ds[k - 1]) - robot.velocity_limit, 0.0)
+            trans = np.where(ok, trans + opts.w_elastic * ds[k - 1] * np.nansum(excess ** 2, axis=-1),
+                             np.inf)
             tot = acc[:, None] + trans
             back[k] = np.argmin(tot, axis=0)
             acc = tot[back[k], np.arange(R)] + stage[k, :, b]
@@ -415,7 +446,7 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
     P = P + sp.identity(n) * 1e-9
     # elastic rows cost rho * (slack + slack^2). assumption: rho = 1e3 makes a violation of 1e-3
     # (rad/s, m/s^2, ...) cost as much as the whole indicator objective of a typical stroke
-    rho = 1e3 * opts.w_indicator
+    rho = opts.w_elastic * opts.w_indicator
     P_full = sp.block_diag([P, sp.identity(n) * 2.0 * rho], format="csc")
     g_full = np.concatenate([g, np.full(n, rho)])
 
@@ -495,7 +526,7 @@ def _objective(robot: Robot, q: np.ndarray, r: np.ndarray, s: np.ndarray,
     w = np.empty(s.size)
     w[0], w[-1] = ds[0] / 2, ds[-1] / 2
     w[1:-1] = 0.5 * (ds[1:] + ds[:-1])
-    f = opts.w_indicator * np.sum(w * _cost_terms(robot, q).sum(axis=1) ** 1)
+    f = opts.w_indicator * np.sum(w * (_residuals(robot, q, opts) ** 2).sum(axis=1))
     d1 = np.diff(r) / ds
     f += opts.w_rate * np.sum(ds * d1 ** 2)
     if s.size > 2:
@@ -547,8 +578,8 @@ def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
             qp_ += np.round((q - qp_) / (2 * np.pi)) * 2 * np.pi * robot.revolute
             qm += np.round((q - qm) / (2 * np.pi)) * 2 * np.pi * robot.revolute
             Q = (qp_ - qm) / (2 * FD_STEP)
-            e = _residuals(robot, q)
-            de = (_residuals(robot, qp_) - _residuals(robot, qm)) / (2 * FD_STEP)
+            e = _residuals(robot, q, opts)
+            de = (_residuals(robot, qp_, opts) - _residuals(robot, qm, opts)) / (2 * FD_STEP)
             problem = build_qp(robot, q, Q, e, de, r, sk, vk, opts, trust)
             sol = solve(problem, opts.solver)
             qp_time += sol.solve_time
@@ -585,11 +616,6 @@ def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
     stats = {"time_s": time.perf_counter() - t0, "dp_time_s": t_dp, "qp_time_s": qp_time,
              "iterations": iters, "knots": int(kn.size), "objective": f, "solver": opts.solver}
     return _finish(robot, T, s, r_all, branch, stats)
-
-
-def _residuals(robot: Robot, q: np.ndarray) -> np.ndarray:
-    """Indicator residuals e (N, dof + 3) whose squares sum to the cost (J^2 per term)."""
-    return _cost_terms(robot, q)
 
 
 def resolve(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,

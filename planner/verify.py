@@ -43,6 +43,12 @@ Assumptions that shape the numbers (each also next to its constant below)
   decoupled axis per joint from the rigid model, ``y'' + (Fv/m) y' = u/m`` (``a1 = 0``,
   ``a2 = Fv/m``, ``b = 1/m``, ``u`` in N m or N), ``m`` the mean diagonal of the joint-space
   inertia (with armature) along the reference; gravity and coupling are left out.
+* MDC on the rigid plant uses the same decoupled axis model with ``m`` scaled by
+  ``kappa = min(1, 1 / max lambda(M(q)^-1 diag m))`` along the reference: the one-step law with
+  its ``u_es`` estimator is stable only for a true-to-model gain ratio of about 0.07-1.29 (250 Hz,
+  c = 20), and joint coupling pushes the plain diagonal beyond that.
+* PID baseline on the axis plant: triple pole at -100 rad/s, or the fastest slower pole of
+  :data:`PID_POLES` for which every sampled axis loop has spectral radius <= 0.98.
 * Disturbance: Table 7's ``4 sin(4 pi t)`` entered as an acceleration (rad/s^2, m/s^2 on a rail;
   SEED-NOTES) on every axis, on by default on the axis plant, off on the rigid plant (seed 001 Sec.
   5 simulates without it).
@@ -71,6 +77,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicHermiteSpline
+from scipy.linalg import expm
 
 from planner.controllers import MDC, MDC_C, PID, DualLoop, Reference, Tracking, simulate, table1_gains
 from planner.plants import CONTROL_RATE_HZ, AxisPlant, Disturbance, RigidBodyPlant, table7_disturbance
@@ -101,8 +108,14 @@ DUAL_LOOP_RATE_HZ: Final[float] = 4000.0
 # s^3 + 3 s^2 + 3 s + 1.5 in units of Kp: poles -1.79 and -0.60 +- 0.69j, damping 0.66).
 INNER_LOOP_RATIO: Final[float] = 3.0
 # assumption: the axis-plant PID baseline places a triple pole at -100 rad/s (a faster pole is
-# unstable at 250 Hz on seed 000 Table 6, tests/test_control.py).
+# unstable at 250 Hz on seed 000 Table 6, tests/test_control.py) or, where the sampled loop of an
+# axis would not be stable with margin (spectral radius <= PID_RADIUS_MAX), the fastest of
+# PID_POLES that is (e.g. 35 rad/s on the nearly undamped equivalent axes of the puma robots).
 PID_AXIS_POLE: Final[float] = 100.0
+PID_POLES: Final[tuple[float, ...]] = (100.0, 70.0, 50.0, 35.0, 25.0, 18.0, 12.0, 8.0, 5.0)  # rad/s, assumption
+PID_RADIUS_MAX: Final[float] = 0.98  # assumption: stability margin of the sampled PID loop
+# assumption: a joint error above 1 rad (1 m on a rail) is a diverged loop, not a tracking result.
+DIVERGED_JOINT_ERROR: Final[float] = 1.0
 # assumption: viscous friction per joint = 0.01 s/rad times its torque limit (N m s/rad), Coulomb
 # friction = 0.02 times its torque limit (N m); zero when the robot gives no limit.
 VISCOUS_PER_TORQUE: Final[float] = 0.01
@@ -356,18 +369,49 @@ def _friction(robot: Robot) -> tuple[FloatArray, FloatArray]:
     return viscous, coulomb
 
 
-def _mean_inertia(robot: Robot, q: FloatArray) -> FloatArray:
-    """Mean diagonal of the joint-space inertia (with armature) along ``q``, robot order."""
+def _inertia_samples(robot: Robot, q: FloatArray) -> FloatArray:
+    """Joint-space inertia (with armature) at up to INERTIA_SAMPLES samples of ``q``, robot order.
+
+    Returns shape ``(S, dof, dof)``.
+    """
     model = robot.model
     data = model.createData()
     idx = np.unique(np.linspace(0, q.shape[0] - 1, min(INERTIA_SAMPLES, q.shape[0])).astype(int))
-    qp = robot.to_pinocchio(q[idx])
-    diag = np.stack([np.diag(pin.crba(model, data, qi)) for qi in qp])  # crba adds model.armature
-    m = robot.from_pinocchio(diag.mean(axis=0))
-    if not np.all(np.isfinite(m)) or np.any(m <= 0.0):
-        raise InputError(f"expected a positive joint-space inertia on every joint, found {m!r} "
+    mats = []
+    for qi in robot.to_pinocchio(q[idx]):
+        mp = pin.crba(model, data, qi)  # upper triangle; crba adds model.armature on the diagonal
+        mp = np.triu(mp) + np.triu(mp, 1).T
+        mats.append(mp)
+    mp = np.stack(mats)
+    # reorder rows and columns from pinocchio (kinematic) to robot order
+    mr = np.swapaxes(robot.from_pinocchio(np.swapaxes(robot.from_pinocchio(mp), -1, -2)), -1, -2)
+    diag = np.diagonal(mr, axis1=-2, axis2=-1)
+    if not np.all(np.isfinite(mr)) or np.any(diag <= 0.0):
+        raise InputError(f"expected a positive joint-space inertia on every joint, found diagonal "
+                         f"{diag.min(axis=0)!r} "
                          "(check the robot's [[inertia]] and armature)", source=robot.source, where="inertia")
-    return m
+    return mr
+
+
+def _mean_inertia(mats: FloatArray) -> FloatArray:
+    """Mean diagonal of inertia samples ``(S, dof, dof)`` (kg m^2, kg on a rail)."""
+    return np.diagonal(mats, axis1=-2, axis2=-1).mean(axis=0)
+
+
+def _decoupled_inertia(mats: FloatArray) -> tuple[FloatArray, float]:
+    """Per-joint inertia for a decoupled controller on the coupled arm, and its scale ``kappa``.
+
+    ``m = kappa * mean diag M`` with ``kappa = min(1, 1 / max_s lambda_max(M_s^-1 D))``, so that
+    every eigenvalue of ``M(q)^-1 diag(m)`` along the reference is at most 1.  A one-step (dead-beat)
+    law such as MDC eqs. 45-47 built on a per-axis model is only stable while the true-to-model
+    gain ratio stays below about 1.29 at 250 Hz (c = 20, with the u_es estimator of eq. 46); the
+    plain diagonal overshoots that where joints are strongly coupled (e.g. an SRS arm near
+    its shoulder singularity, where joints 1 and 3 roll about almost the same axis).
+    """
+    d0 = _mean_inertia(mats)
+    lam = np.linalg.eigvals(np.linalg.solve(mats, np.broadcast_to(np.diag(d0), mats.shape))).real
+    kappa = float(min(1.0, 1.0 / float(np.max(lam))))
+    return kappa * d0, kappa
 
 
 def _gravity(robot: Robot, q0: FloatArray) -> FloatArray:
@@ -377,9 +421,8 @@ def _gravity(robot: Robot, q0: FloatArray) -> FloatArray:
     return robot.from_pinocchio(np.array(pin.computeGeneralizedGravity(model, data, robot.to_pinocchio(q0))))
 
 
-def _equivalent_axis(robot: Robot, q: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Fallback axis model ``y'' + (Fv/m) y' = u/m`` per joint (a1, a2, b), ``u`` in N m / N."""
-    m = _mean_inertia(robot, q)
+def _equivalent_axis(robot: Robot, m: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Axis model ``y'' + (Fv/m) y' = u/m`` per joint (a1, a2, b) for inertias ``m``, ``u`` in N m / N."""
     viscous, _ = _friction(robot)
     return np.zeros(robot.dof), viscous / m, 1.0 / m
 
@@ -388,7 +431,8 @@ def _axis_model(robot: Robot, q: FloatArray) -> tuple[tuple[FloatArray, FloatArr
     """``(a1, a2, b)`` of eq. 41 per joint and where they came from."""
     ap = robot.axis_plant
     if ap is None:
-        return _equivalent_axis(robot, q), "equivalent axis from the rigid model (no axis_plant in the robot file)"
+        m = _mean_inertia(_inertia_samples(robot, q))
+        return _equivalent_axis(robot, m), "equivalent axis from the rigid model (no axis_plant in the robot file)"
     params = []
     for name in ("a1", "a2", "b"):
         arr = np.asarray(getattr(ap, name), dtype=float)
@@ -449,10 +493,90 @@ class _Prepared:
         return self.inner.command(k, y_meas, yd_meas, ref)
 
 
+def _pid_radius(a1: FloatArray, a2: FloatArray, b: FloatArray, pole: float, h: float) -> FloatArray:
+    """Spectral radius per axis of :meth:`PID.pole_placement` on eq. 41 sampled at ``h`` (ZOH).
+
+    State ``[y, y', integral, filtered derivative, previous error]``, reference zero, the
+    derivative filter ``tf = 2 h`` of :class:`~planner.controllers.PID`.
+    """
+    out = np.empty(a1.size)
+    tf = 2.0 * h
+    for i in range(a1.size):
+        kp = (3.0 * pole**2 - a1[i]) / b[i]
+        ki = pole**3 / b[i]
+        kd = max((3.0 * pole - a2[i]) / b[i], 0.0)
+        e = expm(np.array([[0.0, 1.0, 0.0], [-a1[i], -a2[i], b[i]], [0.0, 0.0, 0.0]]) * h)
+        phi, gam = e[:2, :2], e[:2, 2]
+        cl = np.zeros((5, 5))
+        for j in range(5):  # the loop is linear: build its matrix column by column
+            y, yd, integ, der, e_prev = np.eye(5)[j]
+            err = -y
+            der_n = (tf * der + err - e_prev) / (tf + h)
+            int_n = integ + h * err
+            u = kp * err + ki * int_n + kd * der_n
+            z = phi @ np.array([y, yd]) + gam * u
+            cl[:, j] = [z[0], z[1], int_n, der_n, err]
+        out[i] = np.max(np.abs(np.linalg.eigvals(cl)))
+    return out
+
+
+def _pid_pole(a1: FloatArray, a2: FloatArray, b: FloatArray, h: float) -> float:
+    """The fastest pole of :data:`PID_POLES` whose sampled loop is stable with margin on every axis."""
+    for pole in PID_POLES:
+        if np.all(_pid_radius(a1, a2, b, pole, h) <= PID_RADIUS_MAX):
+            return pole
+    raise InfeasibleError(f"no PID pole in {PID_POLES} rad/s gives a stable sampled loop at {1.0 / h:g} Hz; "
+                          "raise rate_hz")
+
+
 def _dual_loop_inertia(nominal: FloatArray) -> FloatArray:
     """``J`` per joint such that the inner bandwidth ``J Kv / m`` is ``INNER_LOOP_RATIO Kp``."""
     kv, kp, _ = table1_gains(nominal.size)  # seed 001 Table 1 (joints 5.. assumed)
     return INNER_LOOP_RATIO * kp * nominal / kv
+
+
+def _dual_loop_radius(inv_mass: FloatArray, a1: FloatArray, damping: FloatArray, inertia: FloatArray,
+                      h: float) -> float:
+    """Largest spectral radius of the linearised sampled dual loop over reference samples.
+
+    Plant per sample ``q'' = -A1 q - D q' + B u`` (``B = M(q)^-1``, ``D = M^-1 Fv``, ``A1 = 0`` on the
+    rigid plant without the gravity gradient and Coriolis terms; diagonal on the axis plant),
+    zero-order hold at ``h``; controller :class:`~planner.controllers.DualLoop` with Table 1 gains
+    and ``J = inertia``; reference zero.  ``< 1`` means the loop is stable at this rate.
+
+    Parameters
+    ----------
+    inv_mass, damping
+        ``(S, n, n)`` input and damping matrices per sample.
+    a1
+        ``(n,)`` stiffness per axis (1/s^2).
+    inertia
+        ``(n,)`` the loop's ``J``.
+    h
+        Control period, s.
+    """
+    n = inertia.size
+    kv, kp, ti = table1_gains(n)  # seed 001 Table 1 (joints 5.. assumed)
+    gain = inertia * kv
+    k = np.zeros((n, 3 * n))  # u = J Kv (Kp (e (1 + h/T) + I/T) - q'), e = -q
+    k[:, :n] = np.diag(-gain * kp * (1.0 + h / ti))
+    k[:, n:2 * n] = np.diag(-gain)
+    k[:, 2 * n:] = np.diag(gain * kp / ti)
+    worst = 0.0
+    for b, d in zip(inv_mass, damping):
+        aug = np.zeros((3 * n, 3 * n))
+        aug[:n, n:2 * n] = np.eye(n)
+        aug[n:2 * n, :n] = -np.diag(a1)
+        aug[n:2 * n, n:2 * n] = -d
+        aug[n:2 * n, 2 * n:] = b
+        e = expm(aug * h)
+        cl = np.zeros((3 * n, 3 * n))
+        cl[:2 * n, :2 * n] = e[:2 * n, :2 * n]
+        cl[:2 * n] += e[:2 * n, 2 * n:] @ k
+        cl[2 * n:, :n] = -h * np.eye(n)
+        cl[2 * n:, 2 * n:] = np.eye(n)
+        worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(cl)))))
+    return worst
 
 
 @dataclass(frozen=True)
@@ -552,6 +676,8 @@ def simulate_references(
         ``mean_speed_error_mm_s`` (mean ``| |v_meas| - |v_ref| |`` of the TCP over ``spans``),
         ``mean_signed_speed_error_mm_s`` (mean of ``|v_meas| - |v_ref|``), ``feedforward``
         (dff: LAD and PSO objectives of eq. 14 per joint, the chosen method and ``M, V, G``),
+        ``dual_loop_spectral_radius`` (pid on the rigid plant and dff: the largest spectral radius
+        of the linearised sampled loop over the reference, < 1 stable), ``warnings``,
         ``realtime_factor`` (simulated s per wall-clock s of the final run), ``wall_time_s``
         (everything, identification included) and ``assumptions``.
 
@@ -587,6 +713,7 @@ def simulate_references(
         nominal = 1.0 / np.abs(b)  # input per unit acceleration: the axis plant's "inertia"
         u_hold = a1 * q0 / b
         u_limit = None
+        lin = (np.diag(b)[None], a1, np.diag(a2)[None])
         if robot.axis_plant is None:
             assumptions.append("axis plant: equivalent decoupled axis y'' + (Fv/m) y' = u/m from the rigid model "
                                "(gravity and coupling left out)")
@@ -603,9 +730,17 @@ def simulate_references(
             counts_per_rev=opts.counts_per_rev,
         )
         plant = _RobotOrderPlant(rigid, robot)
-        model_axis = _equivalent_axis(robot, qr)
-        axis_source = "equivalent axis from the rigid model (MDC/PID model only)"
-        nominal = _mean_inertia(robot, qr)
+        mats = _inertia_samples(robot, qr)
+        nominal = _mean_inertia(mats)
+        inv_m = np.linalg.inv(mats)
+        lin = (inv_m, np.zeros(robot.dof), inv_m * viscous[None, None, :])  # M^-1, A1 = 0, M^-1 Fv
+        m_dec, kappa = _decoupled_inertia(mats)
+        model_axis = _equivalent_axis(robot, m_dec)  # used by MDC only
+        if opts.controller == "mdc":
+            axis_source = (f"MDC model: decoupled axis y'' + (Fv/m) y' = u/m from the rigid model, "
+                           f"m = {kappa:.3g} x mean diag M (coupling margin)")
+        else:
+            axis_source = "none (dual loop on the rigid plant)"
         u_hold = np.clip(_gravity(robot, q0), -lim, lim)
         u_limit = lim
         assumptions.append(f"rigid plant: viscous {VISCOUS_PER_TORQUE} s/rad and Coulomb {COULOMB_PER_TORQUE} "
@@ -615,16 +750,25 @@ def simulate_references(
         assumptions.append(f"dual-loop rate {DUAL_LOOP_RATE_HZ:g} Hz (seed 001 gives none)")
 
     ident: _Identified | None = None
+    warnings: list[str] = []
+    radius: float | None = None
     if opts.controller == "mdc":
         a1m, a2m, bm = model_axis
         ctrl = _Prepared(MDC(a1m, a2m, bm, c=MDC_C, u_limit=u_limit), u_hold, q0)  # seed 000 Table 7: c = 20
     elif opts.controller == "pid" and plant_kind == "axis":
         a1m, a2m, bm = model_axis
-        ctrl = _Prepared(PID.pole_placement(a1m, a2m, bm, PID_AXIS_POLE, u_limit=u_limit), u_hold, q0)
-        assumptions.append(f"PID baseline: triple pole at -{PID_AXIS_POLE:g} rad/s")
+        pole = _pid_pole(a1m, a2m, bm, h)
+        ctrl = _Prepared(PID.pole_placement(a1m, a2m, bm, pole, u_limit=u_limit), u_hold, q0)
+        assumptions.append(f"PID baseline: triple pole at -{pole:g} rad/s")
     else:
         inertia = _dual_loop_inertia(nominal)
         assumptions.append(f"dual loop: Table 1 gains, inner bandwidth J Kv / m = {INNER_LOOP_RATIO:g} Kp")
+        radius = _dual_loop_radius(lin[0], lin[1], lin[2], inertia, h)
+        if radius >= 1.0:
+            # joint coupling (off-diagonal inertia) can destabilise the decoupled sampled loop even
+            # when every joint alone is stable; the nonlinear run may still stay bounded (friction)
+            warnings.append(f"the linearised sampled dual loop is unstable at {rate:g} Hz on this reference "
+                            f"(spectral radius {radius:.3f}, joint coupling); raise rate_hz")
         seed_pid = _Prepared(DualLoop(inertia=inertia, u_limit=u_limit), u_hold, q0, drop_reference_rate=True)
         if opts.controller == "pid":
             ctrl = seed_pid
@@ -638,6 +782,13 @@ def simulate_references(
             ctrl = _Prepared(loop, u_hold, q0)
 
     run = simulate(plant, ctrl, tt, qr, qdr, qddr, disturbance=dist)
+    worst = np.max(np.abs(run.error), axis=0)
+    if np.any(worst > DIVERGED_JOINT_ERROR):
+        j = int(np.argmax(worst))
+        raise InfeasibleError(f"closed loop diverged: {opts.controller} on the {plant_kind} plant at {rate:g} Hz "
+                              f"left "
+                              f"joint {robot.joint_names[j]} {worst[j]:.3g} {'rad' if robot.revolute[j] else 'm'} "
+                              "off the reference")
     metrics = _metrics(robot, run, qr, mask)
     metrics = {
         "robot": robot.name,
@@ -650,6 +801,8 @@ def simulate_references(
         "duration_s": float(tt[-1] - tt[0]),
         **metrics,
         "feedforward": None if ident is None else _fit_summary(ident),
+        "dual_loop_spectral_radius": radius,
+        "warnings": warnings,
         "realtime_factor": float(run.realtime_factor),
         "wall_time_s": float(time.perf_counter() - start),
         "assumptions": assumptions,

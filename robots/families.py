@@ -51,16 +51,19 @@ class SRSArm:
     def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """SRS analogues of seed 002's J2-J4.
 
-        J2: wrist point near the joint-1 axis (the reference plane of the arm angle is undefined
-        there), 1 - rho_w / (l_se + l_ew) with rho_w the wrist's distance from that axis.
+        J2: the shoulder's singular positions, the larger of (a) the wrist point near the joint-1
+        axis (the reference plane of the arm angle is undefined there), 1 - rho_w / (l_se + l_ew)
+        with rho_w the wrist's distance from that axis, and (b) the elbow on that axis
+        (theta2 = 0: theta1 and theta3 turn about one line), 1 - |sin theta2|.
         J3: wrist aligned, 1 - |theta6| / pi (theta6 = 0 couples theta5 and theta7, cf. eq. 18).
         J4: elbow stretched (workspace edge), 1 - |theta4| / pi (cf. eq. 19).
         """
         _, _, wrist = srs.elbow_wrist_points(self.geom, q)
         rho = np.hypot(wrist[..., 0], wrist[..., 1])
         reach = self.geom.l_se + self.geom.l_ew
+        shoulder = 1.0 - np.abs(np.sin(q[..., 1]))
         return {
-            "J2": np.clip(1.0 - rho / reach, 0.0, 1.0),
+            "J2": np.clip(np.maximum(1.0 - rho / reach, shoulder), 0.0, 1.0),
             "J3": 1.0 - np.abs(_wrap(q[..., 5])) / np.pi,
             "J4": 1.0 - np.abs(_wrap(q[..., 3])) / np.pi,
         }

@@ -553,8 +553,8 @@ def test_bundled_patterns_within_comfortable_reach() -> None:
                 dist = wrist_distance(r.points, r.axes)
                 worst_lo, worst_hi = min(worst_lo, dist.min()), max(worst_hi, dist.max())
     assert REACH_MIN <= worst_lo and worst_hi <= REACH_MAX
-    # the check itself can fail: the brief's horizontal rectangle sprayed straight down is out of reach
+    # the check itself can fail: a horizontal rectangle 300 mm lower, sprayed straight down
     with pytest.raises(InfeasibleError, match="comfortable reach"):
-        rectangle(u=(1, 0, 0), v=(0, -1, 0), axis=(0, 0, -1))
+        rectangle(start=(-0.9, 0.25, -2.0), u=(1, 0, 0), v=(0, -1, 0), axis=(0, 0, -1))
     ok = SprayPath((make_stroke([[-0.5, 0, -1.2], [-0.4, 0, -1.2]], (0, 0, -1)),), name="ok")
     assert check_reach(ok) > 0.0
