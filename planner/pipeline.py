@@ -404,7 +404,7 @@ def build_report(robot: Robot, opts: PlanOptions, strokes: list[StrokePlan], tra
     t, q, qd, qdd = traj
     dev_all, ang_all = [], []
     for sp_ in strokes:
-        entry = _stroke_entry(robot, sp_, (t, q, qd))
+        entry = _stroke_entry(robot, sp_, (t, q, qd, qdd))
         rep["strokes"].append(entry)
         dev_all.append(entry["max_tcp_deviation_mm"])
         ang_all.append(entry["max_axis_deviation_deg"])
@@ -450,11 +450,15 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
         entry["redundancy_range"] = [float(np.nanmin(red.r) * scale), float(np.nanmax(red.r) * scale)]
     if traj is None:
         return entry
-    t, q, qd = traj
+    t, q, qd = traj[:3]
     times, dist, ang, p = tcp_deviation(robot, t, q, sp_)
     on = (t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12)
     speed = np.array([np.linalg.norm(robot.jacobian(qi)[:3] @ vi) for qi, vi in
                       zip(q[on][:: max(1, on.sum() // 400)], qd[on][:: max(1, on.sum() // 400)])])
+    if robot.redundancy == "rail":  # the rail's motion while spraying (the moves excluded)
+        entry["peak_rail_velocity_mm_s"] = float(np.abs(qd[on, -1]).max() * 1000) if on.any() else 0.0
+        entry["peak_rail_acceleration_mm_s2"] = (float(np.abs(traj[3][on, -1]).max() * 1000)
+                                                 if on.any() else 0.0)
     entry.update({
         "t_start": sp_.t_start,
         "t_end": sp_.t_end,

@@ -86,14 +86,14 @@ class RedundancyOptions:
     soft_threshold, w_excess : float
         Above ``soft_threshold`` an indicator also costs ``w_excess (J - soft)^2`` per metre,
         so the QP pushes hardest on the largest indicators. assumption: 0.7 (just below the
-        seed's thresholds J_th = 0.7..0.8) and 1e3.
+        seed's thresholds J_th = 0.7..0.8) and 1e4.
     """
 
     method: str = "qp"
     solver: str = "proxqp"
     w_indicator: float = 1.0  # assumption
     w_rate: float = 1e-2  # assumption
-    w_accel: float = 1e-4  # assumption
+    w_accel: float = 1e-3  # assumption
     iterations: int = 6
     trust: float = 0.5
     limit_margin: float = 1e-3  # assumption: 1 mrad (1 mm) from a hard limit
@@ -106,7 +106,7 @@ class RedundancyOptions:
     relay_accel: float = 2.0  # rad/s^2 for the arm angle; assumption (a rail uses its own limit)
     soft_threshold: float = 0.7
     w_elastic: float = 1e3
-    w_excess: float = 1e3
+    w_excess: float = 1e4
 
 
 @dataclass
@@ -309,8 +309,10 @@ def resolve_relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
     dt = np.diff(s) / speed[1:]
     # The relay switches the drive's speed command between -v, 0 and +v; the drive follows it
     # within its acceleration limit (seed 002 measures the actual q7 and solves the IK for it).
+    # (and within its jerk limit, so that the references stay twice differentiable)
     a_max = robot.rail.acceleration if is_rail else opts.relay_accel
-    rate_now = 0.0
+    j_max = robot.rail.jerk if is_rail else 10.0 * opts.relay_accel  # assumption for psi
+    rate_now, acc_now = 0.0, 0.0
     for k in range(n - 1):
         # blocks C of Fig. 5: the indicators at r and at r + dr, for the held configuration K
         pair = robot.ik_all(np.broadcast_to(T[k], (2, 4, 4)), np.array([r[k], r[k] + probe]))
@@ -320,11 +322,16 @@ def resolve_relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
         active = np.isnan(ind[0]).any() or np.any(ind[0] > th)
         # relay 1 picks the direction, relay 2 switches the drive on while J > J_th
         command = ((-1.0 if Jp > J else 1.0) * rate) if active else 0.0
-        rate_now += np.clip(command - rate_now, -a_max * dt[k], a_max * dt[k])
+        # second-order rate limiter: the acceleration heads for the value that closes the speed
+        # gap within a_max / j_max seconds, itself changing at most by j_max dt
+        tau = a_max / j_max
+        acc_goal = np.clip((command - rate_now) / max(tau, dt[k]), -a_max, a_max)
+        acc_now += np.clip(acc_goal - acc_now, -j_max * dt[k], j_max * dt[k])
+        rate_now += acc_now * dt[k]
         r[k + 1] = r[k] + rate_now * dt[k]
         if is_rail and not lo <= r[k + 1] <= hi:
             r[k + 1] = np.clip(r[k + 1], lo, hi)
-            rate_now = 0.0
+            rate_now, acc_now = 0.0, 0.0
     return _finish(robot, T, s, r, branch, {"time_s": time.perf_counter() - t0,
                                             "relay_speed": rate, "relay_probe": probe})
 

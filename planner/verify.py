@@ -677,7 +677,9 @@ def simulate_references(
         ``mean_signed_speed_error_mm_s`` (mean of ``|v_meas| - |v_ref|``), ``feedforward``
         (dff: LAD and PSO objectives of eq. 14 per joint, the chosen method and ``M, V, G``),
         ``dual_loop_spectral_radius`` (pid on the rigid plant and dff: the largest spectral radius
-        of the linearised sampled loop over the reference, < 1 stable), ``warnings``,
+        of the linearised sampled loop over the reference, < 1 stable),
+        ``torque_saturation_fraction`` (rigid plant: share of samples with a joint at its torque
+        limit), ``warnings``,
         ``realtime_factor`` (simulated s per wall-clock s of the final run), ``wall_time_s``
         (everything, identification included) and ``assumptions``.
 
@@ -790,6 +792,14 @@ def simulate_references(
                               f"joint {robot.joint_names[j]} {worst[j]:.3g} {'rad' if robot.revolute[j] else 'm'} "
                               "off the reference")
     metrics = _metrics(robot, run, qr, mask)
+    saturated: float | None = None
+    if plant_kind == "rigid":
+        at_limit = np.abs(run.u_applied) >= (1.0 - 1e-9) * _torque_limit(robot)
+        saturated = float(np.mean(np.any(at_limit, axis=1)))
+        if saturated > 0.0:
+            names = [robot.joint_names[j] for j in np.flatnonzero(at_limit.any(axis=0))]
+            warnings.append(f"torque limit reached in {100 * saturated:.1f} % of the samples (joints "
+                            f"{', '.join(names)}): the reference asks more than the actuators give")
     metrics = {
         "robot": robot.name,
         "controller": opts.controller,
@@ -802,6 +812,7 @@ def simulate_references(
         **metrics,
         "feedforward": None if ident is None else _fit_summary(ident),
         "dual_loop_spectral_radius": radius,
+        "torque_saturation_fraction": saturated,
         "warnings": warnings,
         "realtime_factor": float(run.realtime_factor),
         "wall_time_s": float(time.perf_counter() - start),
