@@ -250,8 +250,11 @@ def _cmd_fk(args) -> int:
         raise InputError(f"expected {robot.dof} joint values, found {len(args.q)}", where="q")
     q = np.where(robot.revolute, np.radians(args.q), np.array(args.q) / 1000.0)
     T = robot.fk(q)
-    print("TCP position [mm]:", np.array2string(T[:3, 3] * 1000, precision=3))
-    print("TCP rotation:\n", np.array2string(T[:3, :3], precision=6))
+    x, y, z = T[:3, 3] * 1000
+    print(f"TCP position [mm]: {x:.3f} {y:.3f} {z:.3f}")
+    print("TCP rotation (columns x, y, z = spray axis):")
+    for row in T[:3, :3]:
+        print("  " + " ".join(f"{v:+.6f}" for v in row))
     return EXIT_OK
 
 

@@ -21,6 +21,8 @@ from robots.model import Robot
 
 #: Controller rate of the references, seed 000 Table 7 (250 Hz).
 DEFAULT_RATE_HZ = 250.0
+#: Share of the limits TOPP-RA leaves unused (its grid check tolerance is 1e-4). assumption.
+STROKE_LIMIT_MARGIN = 2e-3
 #: Largest share of a joint's velocity limit at a flying stroke start or end. assumption: 0.95.
 BOUNDARY_HEADROOM = 0.95
 
@@ -230,6 +232,9 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
     home = default_home(robot) if opts.home is None else np.asarray(opts.home, float)
     prev = JointState(home, np.zeros(robot.dof), np.zeros(robot.dof))
     vlim, alim, jlim = robot.velocity_limit, robot.acceleration_limit, robot.jerk_limit
+    # TOPP-RA checks its limits on a grid (to 1e-4 between grid points): give it limits a hair
+    # inside the robot's so that the sampled output never exceeds them (assumption: 0.2 %)
+    v_stroke, a_stroke = vlim * (1.0 - STROKE_LIMIT_MARGIN), alim * (1.0 - STROKE_LIMIT_MARGIN)
     for sp_ in strokes:
         keep, segs = _unique_samples(sp_.sampled)
         s_all = sp_.sampled.s[keep]
@@ -255,7 +260,7 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
 
             first, last = a == 0, b == len(s_all)
             # TOPP-RA finds the largest feasible flying speed at an open end (None) ...
-            timing = time_stroke(s, q, v, vlim, alim, q_s=qs, q_ss=qss,
+            timing = time_stroke(s, q, v, v_stroke, a_stroke, q_s=qs, q_ss=qss,
                                  start_speed=None if first else 0.0,
                                  end_speed=None if last else 0.0)
             # ... then the ends are held to the head-room Ruckig needs (or brought to rest)
@@ -263,10 +268,10 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
             want_end = min(timing.end_speed, cap(-1)) if last else 0.0
             if want_start < timing.start_speed or want_end < timing.end_speed:
                 try:
-                    timing = time_stroke(s, q, v, vlim, alim, q_s=qs, q_ss=qss,
+                    timing = time_stroke(s, q, v, v_stroke, a_stroke, q_s=qs, q_ss=qss,
                                          start_speed=want_start, end_speed=want_end)
                 except InfeasibleError:
-                    timing = time_stroke(s, q, v, vlim, alim, q_s=qs, q_ss=qss,
+                    timing = time_stroke(s, q, v, v_stroke, a_stroke, q_s=qs, q_ss=qss,
                                          start_speed=0.0, end_speed=0.0)
             ratios.append(timing.min_speed_ratio)
             slow.extend(

@@ -27,12 +27,15 @@ Assumptions that shape the numbers (each also next to its constant below)
   so 1 kHz (``h Kp = 2``) is not possible; and the inner loop must be faster still (next item).
 * Inner velocity loop.  Seed 001's ``Kv = 100`` acts on motor current in drive units; the
   cascade only reduces to the integrator the seed designs with (eq. 8) when the inner loop is much
-  faster than the outer one.  With ``Kv = 100`` read as N m s/rad or as a bandwidth of 100 1/s,
-  joints 2-4 of Table 1 are unstable even in continuous time (Routh: the inner bandwidth must
-  exceed ``1/T = Kp/2``).  The unit conversion ``J`` of :class:`~planner.controllers.DualLoop`
+  faster than the outer one.  Read as a bandwidth of 100 1/s, ``Kv = 100`` makes joints 2-4 of
+  Table 1 unstable even in continuous time (Routh: the inner bandwidth must exceed
+  ``1/T = Kp/2`` = 200-1000 1/s); read as N m s/rad it depends on the arm (on spray6 joints 2
+  and 3 would be unstable).  The unit conversion ``J`` of :class:`~planner.controllers.DualLoop`
   is therefore chosen per joint so that the inner bandwidth is ``J Kv / m = 3 Kp`` with ``m`` the
   joint's mean inertia along the reference (:data:`INNER_LOOP_RATIO`); at 4 kHz this gives
-  ``h * 3 * 2000 = 1.5 < 2`` for the fastest joint.
+  ``h * 3 * 2000 = 1.5 < 2`` for the fastest joint.  Joint coupling can still destabilise the
+  decoupled sampled loop (suspended7's roll joints: the linearised loop needs about 16 kHz); the
+  spectral radius of the linearised loop is reported, with a warning when it is >= 1.
 * Rigid plant: viscous friction 0.01 s/rad and Coulomb friction 0.02 times the joint's torque limit
   (none when the robot file gives no limit), ``tanh`` smoothing 0.02 rad/s; RK4 sub-steps of at
   most 1 ms; gravity of the robot model; torques saturated at ``robot.torque_limit``.
@@ -50,8 +53,8 @@ Assumptions that shape the numbers (each also next to its constant below)
 * PID baseline on the axis plant: triple pole at -100 rad/s, or the fastest slower pole of
   :data:`PID_POLES` for which every sampled axis loop has spectral radius <= 0.98.
 * Disturbance: Table 7's ``4 sin(4 pi t)`` entered as an acceleration (rad/s^2, m/s^2 on a rail;
-  SEED-NOTES) on every axis, on by default on the axis plant, off on the rigid plant (seed 001 Sec.
-  5 simulates without it).
+  SEED-NOTES) on every axis, on by default on the axis plant, off on the rigid plant (seed 001's
+  Tables 5-10 compare the controllers without an injected disturbance).
 * Encoder quantisation (``counts_per_rev``) applies ``2 pi / counts`` to every joint, so on a rail
   it is a resolution of ``2 pi / counts`` metres.
 * Metrics use the exact simulated plant position (what coats the part); with an encoder the
@@ -110,9 +113,9 @@ INNER_LOOP_RATIO: Final[float] = 3.0
 # assumption: the axis-plant PID baseline places a triple pole at -100 rad/s (a faster pole is
 # unstable at 250 Hz on seed 000 Table 6, tests/test_control.py) or, where the sampled loop of an
 # axis would not be stable with margin (spectral radius <= PID_RADIUS_MAX), the fastest of
-# PID_POLES that is (e.g. 35 rad/s on the nearly undamped equivalent axes of the puma robots).
+# PID_POLES that is (e.g. 50 rad/s on the nearly undamped equivalent axes of the puma robots).
 PID_AXIS_POLE: Final[float] = 100.0
-PID_POLES: Final[tuple[float, ...]] = (100.0, 70.0, 50.0, 35.0, 25.0, 18.0, 12.0, 8.0, 5.0)  # rad/s, assumption
+PID_POLES: Final[tuple[float, ...]] = (PID_AXIS_POLE, 70.0, 50.0, 35.0, 25.0, 18.0, 12.0, 8.0, 5.0)  # rad/s, assumption
 PID_RADIUS_MAX: Final[float] = 0.98  # assumption: stability margin of the sampled PID loop
 # assumption: a joint error above 1 rad (1 m on a rail) is a diverged loop, not a tracking result.
 DIVERGED_JOINT_ERROR: Final[float] = 1.0

@@ -130,7 +130,7 @@ def solve(problem: QPProblem, backend: str = "proxqp", *, initvals: np.ndarray |
     if backend == "proxqp":
         kwargs = {"eps_abs": eps_abs, "eps_rel": 0.0, "max_iter": 10000}
     elif backend == "osqp":
-        kwargs = {"eps_abs": eps_abs, "eps_rel": 0.0, "polish": True, "max_iter": 20000,
+        kwargs = {"eps_abs": eps_abs, "eps_rel": 0.0, "polishing": True, "max_iter": 20000,
                   "verbose": False}
     t0 = time.perf_counter()
     try:

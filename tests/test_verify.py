@@ -234,7 +234,8 @@ def test_seed001_pid_is_the_dual_loop_without_gc_and_feedforward(spray6_trajecto
     model, data = robot.model, robot.model.createData()
     m = np.mean([np.diag(pin.crba(model, data, robot.to_pinocchio(qi))) for qi in q[::20]], axis=0)
     ratio = gain / (kp * robot.from_pinocchio(m))
-    print(f"\nPID strategy: command law residual {resid.max():.1e}; J Kv / (Kp m) = {np.array2string(ratio, precision=3)}")
+    print(f"\nPID strategy: command law residual {resid.max():.1e}; "
+          f"J Kv / (Kp m) = {np.array2string(ratio, precision=3)}")
     np.testing.assert_allclose(ratio, 3.0, rtol=0.05)
 
 

@@ -1,0 +1,227 @@
+"""Planner: path following, limits from trajectory.csv alone, constant speed, seed 002 scenario."""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.interpolate import CubicSpline
+
+import robots
+from planner import patterns
+from planner.path import SprayPath, make_stroke, resample
+from planner.pipeline import PlanOptions, plan
+from planner.poses import tcp_poses
+from planner.redundancy import RedundancyOptions, build_qp, make_continuous, branch_solutions
+from planner.redundancy import _dynamic_programme, _residuals
+from planner.trajio import trajectory_text
+from robots.errors import InputError
+from solvers.qp import available_backends, solve
+
+ROBOT_DIR = Path(robots.__file__).parent
+SPEED = 0.2  # m/s
+
+
+def seed002_scenario() -> SprayPath:
+    """A path that, with the rail at 0, passes near the base axis (seed 002 Fig. 4a), then runs
+    to the workspace edge and out of reach (Fig. 7a): waypoints in m, tool pointing down."""
+    P = np.array([[0.7, 0.45, 0.3], [0.35, 0.2, 0.3], [0.0, 0.03, 0.3], [-0.4, 0.3, 0.3],
+                  [-0.9, 0.5, 0.3], [-1.3, 0.35, 0.3]])
+    u = np.linspace(0.0, 1.0, len(P))
+    pts = CubicSpline(u, P)(np.linspace(0.0, 1.0, 400))
+    return SprayPath((make_stroke(pts, np.tile([0.0, 0.0, -1.0], (len(pts), 1)),
+                                  source="seed002-scenario"),), "seed002")
+
+
+@pytest.fixture(scope="module")
+def s7():
+    return robots.load("suspended7")
+
+
+@pytest.fixture(scope="module")
+def table7_plans(s7):
+    """seed 000 Table 7: the rectangle and the circle, planned for suspended7."""
+    return {name: (path, plan(path, s7, PlanOptions(speed=SPEED)))
+            for name, path in (("rectangle", patterns.rectangle()), ("circle", patterns.circle()))}
+
+
+def read_csv_independently(text: str) -> np.ndarray:
+    rows = [line for line in text.splitlines() if line and not line.startswith("#")]
+    assert rows[0].startswith("t,q1,")
+    return np.array([[float(x) for x in r.split(",")] for r in rows[1:]])
+
+
+def limits_from_file(name: str) -> dict[str, np.ndarray]:
+    """Limits read from the robot TOML with tomllib (not through the planner's robot model)."""
+    data = tomllib.loads((ROBOT_DIR / f"{name}.toml").read_text())
+    out = {k: np.array(data[k], float) for k in ("lower", "upper", "velocity", "acceleration")}
+    if "rail" in data:
+        r = data["rail"]
+        out = {"lower": np.append(out["lower"], r["lower"]), "upper": np.append(out["upper"], r["upper"]),
+               "velocity": np.append(out["velocity"], r["velocity"]),
+               "acceleration": np.append(out["acceleration"], r["acceleration"])}
+    return out
+
+
+@pytest.mark.parametrize("name", ["rectangle", "circle"])
+def test_table7_paths_followed_exactly(table7_plans, s7, name):
+    path, result = table7_plans[name]
+    assert result.feasible, result.report["failure"]
+    assert result.report["max_tcp_deviation_mm"] <= 0.01
+    assert result.report["max_axis_deviation_deg"] <= 0.05
+    # independent check: FK of every output sample on the stroke against a dense (0.05 mm)
+    # resampling of the same stroke (chord error < 1e-7 m even on the 10 mm corner blends)
+    sp_ = result.strokes[0]
+    dense = resample(path.strokes[0], 5e-5, default_speed=SPEED)
+    on = (result.t >= sp_.t_start) & (result.t <= sp_.t_end)
+    T = s7.fk(result.q[on])
+    from scipy.spatial import cKDTree
+
+    P = T[:, :3, 3]
+    _, kk = cKDTree(dense.points).query(P, k=3)  # k > 1: a closed stroke ends where it starts
+    dist = np.full(len(P), np.inf)
+    for k in kk.T:
+        for a in (np.clip(k - 1, 0, len(dense.s) - 2), np.clip(k, 0, len(dense.s) - 2)):
+            A, B = dense.points[a], dense.points[a + 1]
+            u = np.clip(np.sum((P - A) * (B - A), axis=1) / np.sum((B - A) ** 2, axis=1), 0, 1)
+            dist = np.minimum(dist, np.linalg.norm(P - (A + u[:, None] * (B - A)), axis=1))
+    assert dist.max() <= 1e-5  # 0.01 mm
+    cos = np.sum(T[:, :3, 2] * dense.axes[k], axis=1)
+    assert np.degrees(np.arccos(np.clip(cos, -1, 1))).max() <= 0.05
+
+
+@pytest.mark.parametrize("name", ["rectangle", "circle"])
+def test_limits_hold_from_trajectory_csv_alone(table7_plans, name):
+    _, result = table7_plans[name]
+    data = read_csv_independently(trajectory_text(result.t, result.q, result.qd, result.qdd,
+                                                  "suspended7"))
+    lim = limits_from_file("suspended7")
+    n = lim["lower"].size
+    t, q, qd, qdd = data[:, 0], data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], data[:, 1 + 2 * n:]
+    assert np.all(np.diff(t) > 0)
+    assert np.all(q >= lim["lower"] - 1e-9) and np.all(q <= lim["upper"] + 1e-9)
+    # the written rates
+    assert np.all(np.abs(qd) <= lim["velocity"] * (1 + 1e-6))
+    assert np.all(np.abs(qdd) <= lim["acceleration"] * (1 + 1e-6))
+    # finite differences of the positions alone (uniform step; the last may be shorter)
+    dt = np.diff(t)
+    v_fd = np.diff(q, axis=0) / dt[:, None]
+    assert np.all(np.abs(v_fd) <= lim["velocity"] * 1.005)
+    a_fd = np.diff(v_fd[:-1], axis=0) / dt[1:-1, None]
+    assert np.all(np.abs(a_fd) <= lim["acceleration"] * 1.02)
+    # and positions consistent with the written velocities (trapezoid rule)
+    assert np.abs(np.diff(q, axis=0) - 0.5 * (qd[1:] + qd[:-1]) * dt[:, None]).max() < 1e-4
+
+
+def test_constant_speed_on_the_circle(table7_plans, s7):
+    _, result = table7_plans["circle"]
+    sp_ = result.strokes[0]
+    assert result.report["min_speed_ratio"] > 0.99
+    on = np.nonzero((result.t >= sp_.t_start) & (result.t <= sp_.t_end))[0]
+    p = s7.fk(result.q[on])[:, :3, 3]
+    v = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(result.t[on])
+    core = slice(len(v) // 20, len(v) - len(v) // 20)  # away from the stroke ends
+    assert np.abs(v[core] / SPEED - 1.0).max() <= 0.01
+
+
+def test_constant_speed_on_rectangle_edges_away_from_corners(table7_plans, s7):
+    _, result = table7_plans["rectangle"]
+    sp_ = result.strokes[0]
+    slow = [(x["s_start_mm"] / 1000, x["s_end_mm"] / 1000) for x in result.report["strokes"][0]["slow_sections"]]
+    on = np.nonzero((result.t >= sp_.t_start) & (result.t <= sp_.t_end))[0]
+    p = s7.fk(result.q[on])[:, :3, 3]
+    v = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(result.t[on])
+    s_along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])[1:]
+    ok = np.ones(v.size, bool)
+    for a, b in slow:
+        ok &= ~((s_along > a - 0.02) & (s_along < b + 0.02))
+    length = s_along[-1]
+    ok &= (s_along > 0.05 * length) & (s_along < 0.95 * length)
+    assert ok.sum() > 0.5 * v.size
+    assert np.abs(v[ok] / SPEED - 1.0).max() <= 0.01
+
+
+def test_branch_held_no_joint_jump(table7_plans):
+    for _, result in table7_plans.values():
+        q = result.strokes[0].redundancy.q
+        assert not np.isnan(q).any()
+        assert np.abs(np.diff(q, axis=0)).max() < 0.02  # rad per 1 mm sample
+
+
+@pytest.fixture(scope="module")
+def seed002_plans():
+    pr = robots.load("puma-rail")
+    path = seed002_scenario()
+    return {m: plan(path, pr, PlanOptions(speed=0.25, redundancy=RedundancyOptions(method=m)))
+            for m in ("fixed", "relay", "qp")}
+
+
+def test_seed002_fixed_rail_fails_honestly(seed002_plans):
+    fixed = seed002_plans["fixed"]
+    assert not fixed.feasible and fixed.q is None
+    (failure,) = fixed.report["failure"]
+    assert failure["reason"].startswith("sample ")
+    assert "out of reach" in failure["reason"] or "outside its limits" in failure["reason"] \
+        or "jumps" in failure["reason"]
+
+
+def test_seed002_relay_and_qp_complete_and_qp_is_better(seed002_plans):
+    relay, qp = seed002_plans["relay"], seed002_plans["qp"]
+    assert relay.feasible and qp.feasible
+    assert qp.report["max_indicator"] < relay.report["max_indicator"]
+    acc_qp = qp.report["strokes"][0]["peak_rail_acceleration_mm_s2"]
+    acc_relay = relay.report["strokes"][0]["peak_rail_acceleration_mm_s2"]
+    assert acc_qp < acc_relay
+    # both move the rail away from 0 (the fixed value that failed)
+    assert np.ptp(qp.strokes[0].redundancy.r) > 0.3
+
+
+def test_qp_is_data_and_backends_agree():
+    pr = robots.load("puma-rail")
+    st = resample(seed002_scenario().strokes[0], 0.02, default_speed=0.25)
+    T = tcp_poses(st.points, st.axes)
+    opts = RedundancyOptions()
+    branch, r = _dynamic_programme(pr, T, st.s, st.speed, opts)
+    q = make_continuous(pr, branch_solutions(pr, T, r, branch))
+    h = 1e-6
+    qp_ = make_continuous(pr, branch_solutions(pr, T, r + h, branch))
+    qm = make_continuous(pr, branch_solutions(pr, T, r - h, branch))
+    Q = (qp_ - qm) / (2 * h)
+    assert np.allclose(Q[:, -1], 1.0)  # the rail column: dq7/dr = 1
+    e = _residuals(pr, q, opts)
+    de = (_residuals(pr, qp_, opts) - _residuals(pr, qm, opts)) / (2 * h)
+    problem = build_qp(pr, q, Q, e, de, r, st.s, st.speed, opts, trust=0.2)
+    P = problem.P.toarray()
+    assert np.allclose(P, P.T) and np.linalg.eigvalsh(P).min() > 0
+    assert problem.G.shape[1] == problem.n == 2 * st.s.size
+    sols = {b: solve(problem, b, eps_abs=1e-9) for b in available_backends()}
+    assert all(s.found for s in sols.values())
+    ref = sols["proxqp"]
+    for b, s in sols.items():
+        assert problem.max_violation(s.x) < 1e-5
+        assert abs(problem.objective(s.x) - problem.objective(ref.x)) <= 1e-4 * (
+            1 + abs(problem.objective(ref.x)))
+
+
+def test_unreachable_waypoint_is_bad_input(s7):
+    far = SprayPath((make_stroke([[-3.0, 0.0, -1.0], [-3.1, 0.0, -1.0]], (0, 0, -1.0)),), "far")
+    with pytest.raises(InputError, match="outside the reach"):
+        plan(far, s7, PlanOptions(speed=SPEED))
+
+
+@pytest.mark.parametrize("speed", [0.0, -0.1, float("nan")])
+def test_bad_speed_is_bad_input(s7, speed):
+    with pytest.raises(InputError, match="speed"):
+        plan(patterns.circle(), s7, PlanOptions(speed=speed))
+
+
+def test_report_fields(table7_plans):
+    rep = table7_plans["circle"][1].report
+    for key in ("feasible", "duration_s", "max_tcp_deviation_mm", "max_axis_deviation_deg",
+                "max_indicator", "min_speed_ratio", "redundancy", "strokes"):
+        assert key in rep
+    st = rep["strokes"][0]
+    assert st["t_end"] > st["t_start"] >= 0.0
+    assert rep["redundancy"]["method"] == "qp" and len(rep["redundancy"]["range"]) == 2
