@@ -210,7 +210,7 @@ class Robot:
             return (-np.pi, np.pi)
         return None
 
-    @property
+    @cached_property
     def revolute(self) -> np.ndarray:
         """Boolean mask (dof,) of revolute joints."""
         return np.array([k == "revolute" for k in self.joint_kinds])
@@ -293,12 +293,20 @@ class Robot:
             return self.base_pose(q[..., -1]) @ T
         return self.mount @ T
 
+    @cached_property
+    def _tool_inv(self) -> np.ndarray:
+        return inverse(self.tool)
+
+    @cached_property
+    def _mount_inv(self) -> np.ndarray:
+        return inverse(self.mount)
+
     def _target_in_base(self, T: np.ndarray, rail_value: np.ndarray | None) -> np.ndarray:
         """Base <- flange targets for world <- TCP poses at the given rail value."""
-        T_flange = T @ inverse(self.tool)
+        T_flange = T @ self._tool_inv
         if self.rail is None:
-            return inverse(self.mount) @ T_flange
-        return inverse(self.base_pose(rail_value)) @ T_flange
+            return self._mount_inv @ T_flange
+        return self._mount_inv @ inverse(self.rail.transform(rail_value)) @ T_flange
 
     def _check_redundancy(self, T: np.ndarray, redundancy) -> np.ndarray | None:
         if self.redundancy is None:
@@ -369,15 +377,20 @@ class Robot:
     def apply_limits(self, q: np.ndarray) -> np.ndarray:
         """Shift revolute angles by 2 pi into the limits where that fits; NaN rows outside."""
         q = np.array(q, dtype=float, copy=True)
-        rev = self.revolute
         lo, hi = self.lower, self.upper
+        nan = np.isnan(q)
+        q[nan] = 0.5 * (lo + hi)[np.nonzero(nan)[-1]]  # comparisons below without warnings
         for shift in (2.0 * np.pi, -2.0 * np.pi):
+            out = (q < lo) | (q > hi)
+            if not out.any():
+                break
             shifted = q + shift
-            move = rev & ((q < lo) | (q > hi)) & (shifted >= lo) & (shifted <= hi)
-            q = np.where(move, shifted, q)
-        bad = ((q < lo - 1e-12) | (q > hi + 1e-12)).any(axis=-1)
+            move = out & self.revolute & (shifted >= lo) & (shifted <= hi)
+            q[move] = shifted[move]
+        bad = ((q < lo - 1e-12) | (q > hi + 1e-12)).any(axis=-1) | nan.any(axis=-1)
+        np.clip(q, lo, hi, out=q)
         q[bad] = np.nan
-        return np.clip(q, lo, hi)
+        return q
 
     def within_limits(self, q: np.ndarray, tol: float = 0.0) -> np.ndarray:
         """Boolean (...) whether every joint lies within its position limits (+ tol)."""

@@ -10,6 +10,9 @@ import numpy as np
 
 from robots.errors import PoseError
 
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
+_I3 = np.eye(3)
+
 #: Orthonormality tolerance for user poses.  assumption: 1e-6 admits poses written with ~7
 #: significant digits in a file, yet rejects a scaled or sheared matrix.
 ORTHONORMAL_TOL = 1e-6
@@ -144,16 +147,20 @@ def check_pose(T: np.ndarray, name: str = "T") -> np.ndarray:
                         where=name) from exc
     if T.ndim < 2 or T.shape[-2:] != (4, 4):
         raise PoseError(f"expected shape (..., 4, 4), found {T.shape}", where=name)
-    if not np.all(np.isfinite(T)):
+    if not np.isfinite(T).all():
         raise PoseError("expected finite values, found NaN or Inf", where=name)
-    if not np.allclose(T[..., 3, :], [0.0, 0.0, 0.0, 1.0], atol=ORTHONORMAL_TOL):
+    if np.abs(T[..., 3, :] - _LAST_ROW).max() > ORTHONORMAL_TOL:
         raise PoseError("expected the last row [0, 0, 0, 1]", where=name)
     R = T[..., :3, :3]
-    err = np.abs(np.swapaxes(R, -1, -2) @ R - np.eye(3)).max(axis=(-2, -1))
-    if np.any(err > ORTHONORMAL_TOL):
-        raise PoseError(f"rotation part not orthonormal (|R^T R - I| up to {err.max():.3g}, "
+    err = np.abs(np.swapaxes(R, -1, -2) @ R - _I3).max()
+    if err > ORTHONORMAL_TOL:
+        raise PoseError(f"rotation part not orthonormal (|R^T R - I| up to {err:.3g}, "
                         f"tolerance {ORTHONORMAL_TOL:g})", where=name)
-    if np.any(np.linalg.det(R) < 0):
+    # det = (x cross y) . z; orthonormal already, so its sign tells a reflection
+    det = (R[..., 0, 0] * (R[..., 1, 1] * R[..., 2, 2] - R[..., 1, 2] * R[..., 2, 1])
+           - R[..., 0, 1] * (R[..., 1, 0] * R[..., 2, 2] - R[..., 1, 2] * R[..., 2, 0])
+           + R[..., 0, 2] * (R[..., 1, 0] * R[..., 2, 1] - R[..., 1, 1] * R[..., 2, 0]))
+    if (det < 0).any():
         raise PoseError("rotation part has determinant -1 (a reflection)", where=name)
     return T
 
