@@ -4,7 +4,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.stamp-install
 
-.PHONY: demo test bench venv clean
+.PHONY: demo test bench fuzz venv clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,10 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) cli.py bench
+
+# Bounded fuzzing of the file readers (hypothesis); a crash it finds becomes a regression test.
+fuzz: $(STAMP)
+	$(PY) tests/fuzz_readers.py --seconds 60
 
 clean:
 	rm -rf $(VENV) demo-out .pytest_cache

@@ -161,8 +161,13 @@ class OutputDir:
             for old in self.outdir.iterdir():
                 if old.is_file() and old.suffix in self.OWN_SUFFIXES and old.name not in staged:
                     old.unlink()
+        import shutil
+
         for f in sorted(self.tmp.iterdir()):
-            os.replace(f, self.outdir / f.name)
+            target = self.outdir / f.name
+            if target.is_dir() and not target.is_symlink():  # a staged sub-directory replaces it
+                shutil.rmtree(target)
+            os.replace(f, target)
         self.discard()
 
     def discard(self) -> None:
