@@ -72,6 +72,8 @@ class RedundancyOptions:
         Largest number of samples used by the dynamic programme.
     knot_spacing : float
         Distance between the QP's redundancy knots along the stroke (m).
+    dp_spacing : float
+        Smallest distance between the dynamic programme's stages (m).
     fixed_value : float | None
         r of the ``fixed`` method (None: the robot's home value, or the best arm angle).
     relay_probe : float | None
@@ -100,6 +102,7 @@ class RedundancyOptions:
     grid: int = 48
     stages: int = 160
     knot_spacing: float = 0.02  # m, assumption: the redundancy varies slowly along a stroke
+    dp_spacing: float = 0.01  # m, assumption: the coarse start needs no finer stages
     fixed_value: float | None = None
     relay_probe: float | None = None
     relay_speed: float | None = None
@@ -346,7 +349,8 @@ def _dynamic_programme(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.nda
     Returns (branch, r at every sample) or None when no branch is feasible on the grid.
     """
     n = T.shape[0]
-    m = min(n, opts.stages)
+    # stages at least dp_spacing apart (and at most opts.stages of them)
+    m = int(min(n, opts.stages, max(3, np.ceil((s[-1] - s[0]) / opts.dp_spacing) + 1)))
     idx = np.unique(np.linspace(0, n - 1, m).round().astype(int))
     m = idx.size
     rs = _redundancy_grid(robot, opts.grid)
@@ -363,40 +367,39 @@ def _dynamic_programme(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.nda
     dr = rs[None, :] - rs[:, None]  # (R_from, R_to)
     if robot.redundancy == "arm_angle":
         dr = np.mod(dr + np.pi, 2 * np.pi) - np.pi
-    best_total, best = np.inf, None
-    for b in range(B):
-        acc = stage[0, :, b].copy()
-        back = np.zeros((m, R), dtype=int)
-        for k in range(1, m):
-            v_max = np.inf
-            if robot.redundancy == "rail":
-                # at least one grid step per stage: the QP enforces the true speed afterwards
-                v_max = max(robot.rail.velocity * ds[k - 1] / max(speed[idx[k]], 1e-9),
-                            1.01 * (rs[1] - rs[0]))
-            trans = opts.w_rate * dr ** 2 / ds[k - 1]
-            trans = np.where(np.abs(dr) <= v_max, trans, np.inf)
-            # joint continuity on the held branch: no jump between consecutive stage nodes
-            qa, qb = q[k - 1, :, b], q[k, :, b]
-            # no 2 pi wrap: both ends lie within the limits, so the joint moves the direct way
-            dq = np.abs(qb[None, :, :] - qa[:, None, :])
-            jump_lim = np.maximum(JUMP_RATE * ds[k - 1], 0.5)
-            with np.errstate(invalid="ignore"):
-                ok = ~(dq > jump_lim).any(axis=-1)
-                # joint speeds above their limits at the commanded speed cost like the QP's
-                # elastic rows (the start should not lead the QP into a slow, singular region)
-                excess = np.maximum(dq * (speed[idx[k]] / ds[k - 1]) - robot.velocity_limit, 0.0)
-            trans = np.where(ok, trans + opts.w_elastic * ds[k - 1] * np.nansum(excess ** 2, axis=-1),
-                             np.inf)
-            tot = acc[:, None] + trans
-            back[k] = np.argmin(tot, axis=0)
-            acc = tot[back[k], np.arange(R)] + stage[k, :, b]
-        j = int(np.argmin(acc))
-        if acc[j] < best_total:
-            path = np.empty(m, dtype=int)
-            path[-1] = j
-            for k in range(m - 1, 0, -1):
-                path[k - 1] = back[k, path[k]]
-            best_total, best = acc[j], (b, rs[path])
+    # all branches at once: acc (R, B); per stage the (R_from, R_to, B) transition costs
+    acc = stage[0].copy()
+    back = np.zeros((m, R, B), dtype=int)
+    vlim = robot.velocity_limit
+    qz = np.nan_to_num(q, nan=0.0)  # infeasible nodes already cost inf
+    for k in range(1, m):
+        v_max = np.inf
+        if robot.redundancy == "rail":
+            # at least one grid step per stage: the QP enforces the true speed afterwards
+            v_max = max(robot.rail.velocity * ds[k - 1] / max(speed[idx[k]], 1e-9),
+                        1.01 * (rs[1] - rs[0]))
+        trans_r = np.where(np.abs(dr) <= v_max, opts.w_rate * dr ** 2 / ds[k - 1], np.inf)
+        # joint continuity on the held branch: no 2 pi wrap (both ends lie within the limits,
+        # so the joint moves the direct way) and no jump between consecutive stage nodes
+        dq = np.abs(qz[k][None, :, :, :] - qz[k - 1][:, None, :, :])  # (R, R, B, dof)
+        jump_lim = max(JUMP_RATE * ds[k - 1], 0.5)
+        ok = ~(dq > jump_lim).any(axis=-1)
+        # joint speeds above their limits at the commanded speed cost like the QP's elastic rows
+        # (the start should not lead the QP into a slow, singular region)
+        excess = np.maximum(dq * (speed[idx[k]] / ds[k - 1]) - vlim, 0.0)
+        pen = opts.w_elastic * ds[k - 1] * np.einsum("ijbd,ijbd->ijb", excess, excess)
+        trans = np.where(ok, trans_r[:, :, None] + pen, np.inf)
+        tot = acc[:, None, :] + trans  # (R_from, R_to, B)
+        back[k] = np.argmin(tot, axis=0)
+        acc = np.take_along_axis(tot, back[k][None], axis=0)[0] + stage[k]
+    j, b = np.unravel_index(int(np.argmin(acc)), acc.shape)
+    best_total, best = acc[j, b], None
+    if np.isfinite(best_total):
+        path = np.empty(m, dtype=int)
+        path[-1] = j
+        for k in range(m - 1, 0, -1):
+            path[k - 1] = back[k, path[k], b]
+        best = (int(b), rs[path])
     if best is None or not np.isfinite(best_total):
         return None
     b, r_stage = best
