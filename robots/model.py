@@ -397,6 +397,22 @@ class Robot:
         q = np.asarray(q, dtype=float)
         return ((q >= self.lower - tol) & (q <= self.upper + tol)).all(axis=-1)
 
+    def psi_intervals(self, T: np.ndarray, branch: int) -> list[tuple[float, float]]:
+        """Feasible arm-angle intervals (rad) of one world <- TCP pose on one branch (SRS arms).
+
+        The sub-intervals of [-pi, pi] where the branch exists and every joint lies within its
+        limits (seed 000 arm-angle parameterisation; boundaries bisected to 1e-9 rad).
+        """
+        if self.arm.internal_redundancy != "arm_angle":
+            raise InputError(f"robot {self.name!r} has no arm angle", where="psi_intervals")
+        from robots import srs
+
+        T = check_pose(T, "T")
+        if T.shape != (4, 4):
+            raise InputError(f"expected one pose (4, 4), found {T.shape}", where="T")
+        return srs.psi_intervals(self.arm.geom, self._target_in_base(T, None),
+                                 self.lower[: self.arm_dof], self.upper[: self.arm_dof], int(branch))
+
     def branch_of(self, q: np.ndarray) -> np.ndarray:
         """Branch index (...) of configurations (..., dof)."""
         q = self.check_q(q)

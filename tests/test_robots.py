@@ -314,3 +314,17 @@ def test_urdf_robot_solved_numerically(tmp_path):
     assert sols.shape[0] >= 1
     assert np.abs(robot.fk(sols) - T).max() < 1e-8
     assert any(np.allclose(s, q, atol=1e-6) for s in sols)
+
+
+def test_psi_intervals_through_the_robot():
+    s7 = robots.load("suspended7")
+    q = random_q(s7, 1, seed=11, margin=0.3)[0]
+    T = s7.fk(q)
+    b = int(s7.branch_of(q))
+    intervals = s7.psi_intervals(T, b)
+    psi = float(s7.redundancy_of(q))
+    assert any(lo - 1e-9 <= psi <= hi + 1e-9 for lo, hi in intervals)
+    rng = np.random.default_rng(12)
+    for lo, hi in intervals:
+        for p in rng.uniform(lo, hi, 5):
+            assert not np.isnan(s7.ik_all(T, p)[b]).any()
