@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import csv
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -71,6 +72,16 @@ _MAX_SAMPLES = 10_000_000
 # of a cubic-spline piece to ~1e-15 relative for any path a spray cell uses.
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _PANEL = 0.02
+
+# assumption: a waypoint file of 1e6 points of 11 columns at 17 digits is ~200 MB; refuse more.
+MAX_WAYPOINT_BYTES = 256_000_000
+# assumption: no spray cell is larger than 1 km, no gun faster than 1 km/s; the bound keeps
+# squares of coordinates and direction components finite (1e300 mm would overflow to inf).
+_MAX_ABS_MM = 1e6
+_MAX_ABS_DIR = 1e6
+_MAX_SPEED_MM_S = 1e6
+# assumption: stroke ids are integers exactly representable as floats.
+_MAX_STROKE_ID = 2.0 ** 53
 
 _REQUIRED_COLUMNS = ("x", "y", "z", "nx", "ny", "nz")
 _OPTIONAL_COLUMNS = ("stroke", "speed", "gx", "gy", "gz")
@@ -336,14 +347,17 @@ class SampledStroke:
 # --------------------------------------------------------------------------------------------------
 
 
-def _parse_float(text: str, column: str, src: str, line: int) -> float:
+def _parse_float(text: str, column: str, src: str, line: int, bound: float | None = None) -> float:
     try:
         val = float(text)
     except ValueError:
-        raise InputError(f"expected a number in column '{column}', found {text!r}",
+        raise InputError(f"expected a number in column '{column}', found {text[:40]!r}",
                          source=src, where=line) from None
     if not math.isfinite(val):
-        raise InputError(f"expected a finite number in column '{column}', found {text!r}",
+        raise InputError(f"expected a finite number in column '{column}', found {text[:40]!r}",
+                         source=src, where=line)
+    if bound is not None and abs(val) > bound:
+        raise InputError(f"expected |{column}| <= {bound:g}, found {text[:40]}",
                          source=src, where=line)
     return val
 
@@ -381,13 +395,22 @@ def read_waypoints_csv(path: str | Path, *, max_points: int = 1_000_000) -> Spra
     if not isinstance(max_points, int) or max_points < 2:
         raise InputError(f"expected max_points an integer >= 2, found {max_points!r}", where="max_points")
     try:
+        size = os.stat(path).st_size
+        if size > MAX_WAYPOINT_BYTES:
+            raise InputError(f"expected a waypoint file of at most {MAX_WAYPOINT_BYTES} bytes, "
+                             f"found {size} bytes", source=src)
         with open(path, encoding="utf-8-sig", newline="") as fh:  # why: tolerate an Excel BOM
             lines = fh.read().splitlines()
+    except InputError:
+        raise
     except OSError as exc:
         raise InputError(f"expected a readable waypoint file, found: {exc.strerror or exc}",
                          source=src) from None
     except UnicodeDecodeError as exc:
         raise InputError(f"expected a UTF-8 text file, found undecodable bytes ({exc.reason})",
+                         source=src) from None
+    except (ValueError, TypeError) as exc:  # e.g. an embedded NUL byte in the file name
+        raise InputError(f"expected a file name, found {str(path)[:80]!r} ({exc})",
                          source=src) from None
 
     header: list[str] | None = None
@@ -403,7 +426,13 @@ def read_waypoints_csv(path: str | Path, *, max_points: int = 1_000_000) -> Spra
         text = raw.strip()
         if not text or text.startswith("#"):
             continue
-        fields = [f.strip() for f in next(csv.reader([text]))]
+        if "\x00" in text:
+            raise InputError("expected text, found a NUL byte", source=src, where=lineno)
+        try:
+            fields = [f.strip() for f in next(csv.reader([text]))]
+        except csv.Error as exc:  # e.g. a field longer than csv.field_size_limit()
+            raise InputError(f"expected comma-separated fields, found a malformed line ({exc})",
+                             source=src, where=lineno) from None
         if header is None:
             header, header_line = [f.lower() for f in fields], lineno
             for j, name in enumerate(header):
@@ -427,13 +456,15 @@ def read_waypoints_csv(path: str | Path, *, max_points: int = 1_000_000) -> Spra
             raise InputError(f"expected {len(header)} fields, found {len(fields)}", source=src, where=lineno)
         if len(rows_line) >= max_points:
             raise InputError(f"expected at most {max_points} points, found more", source=src, where=lineno)
-        vals = [_parse_float(fields[col[c]], c, src, lineno) for c in _REQUIRED_COLUMNS]
+        vals = [_parse_float(fields[col[c]], c, src, lineno,
+                             _MAX_ABS_MM if c in ("x", "y", "z") else _MAX_ABS_DIR)
+                for c in _REQUIRED_COLUMNS]
         if math.hypot(vals[3], vals[4], vals[5]) <= 1e-12:
             raise InputError(f"expected a non-zero spray axis (nx, ny, nz), found {vals[3:6]}",
                              source=src, where=lineno)
         sp: float | None = None
         if "speed" in col and fields[col["speed"]] != "":
-            sp = _parse_float(fields[col["speed"]], "speed", src, lineno)
+            sp = _parse_float(fields[col["speed"]], "speed", src, lineno, _MAX_SPEED_MM_S)
             if sp <= 0.0:
                 raise InputError(f"expected speed > 0 mm/s, found {fields[col['speed']]}",
                                  source=src, where=lineno)
@@ -441,10 +472,11 @@ def read_waypoints_csv(path: str | Path, *, max_points: int = 1_000_000) -> Spra
         if "gx" in col:
             gtxt = [fields[col[c]] for c in ("gx", "gy", "gz")]
             if any(t != "" for t in gtxt):
-                g = [_parse_float(t, c, src, lineno) for t, c in zip(gtxt, ("gx", "gy", "gz"))]
+                g = [_parse_float(t, c, src, lineno, _MAX_ABS_DIR)
+                     for t, c in zip(gtxt, ("gx", "gy", "gz"))]
         sid = 0.0
         if "stroke" in col:
-            sid = _parse_float(fields[col["stroke"]], "stroke", src, lineno)
+            sid = _parse_float(fields[col["stroke"]], "stroke", src, lineno, _MAX_STROKE_ID)
             if sid != int(sid):
                 raise InputError(f"expected an integer in column 'stroke', found {fields[col['stroke']]!r}",
                                  source=src, where=lineno)

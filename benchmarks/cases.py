@@ -1,0 +1,322 @@
+"""Benchmark cases: reproducible spray paths from fixed seeds, one robot and one TCP speed each.
+
+Every case is rebuilt from its name (:func:`build_case`), so worker processes receive names, not
+paths, and two runs on two machines benchmark the same samples.  Groups:
+
+``s000-rectangle``, ``s000-circle``
+    Seed 000 Table 7 shapes on ``suspended7`` (:func:`planner.patterns.rectangle`, ``circle``).
+``s002-puma-rail``
+    Seed 002 Sec. 5-style path on ``puma-rail``: with the rail at 0 it passes near the base axis
+    (Fig. 4a), then runs to the workspace edge and out of reach (Fig. 7a); the same waypoints as
+    ``tests/test_planner.py::seed002_scenario``, at 0.25 m/s.
+``s002-rv2fb-rail``
+    The same kind of path scaled into the RV-2FB-D's small reach (seed 002 Table 2), which a
+    stationary conveyor cannot follow (joint limit near the base axis, then the workspace edge);
+    at seed 002 Sec. 6.3's 25 mm/s.
+``random-<robot>``
+    Smooth random strokes inside each robot's workspace (seeded generator; a stroke is kept only
+    if closed-form IK reaches every sample within the joint limits for some redundancy value).
+``shell``
+    The bundled shell raster (:func:`planner.patterns.shell_raster`) on ``suspended7``.
+``s001-line``, ``s001-circle``
+    Seed 001's back-and-forth line and circle (:mod:`planner.verify` geometry) on ``spray6``, as
+    spray strokes at the seed's mean TCP speed over its 2 s.
+
+Units: SI (m, m/s, rad).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+import robots
+from planner import patterns
+from planner.path import SprayPath, make_stroke, resample
+from planner.poses import tcp_poses
+from planner.verify import (SEED001_CIRCLE_CENTER, SEED001_CIRCLE_RADIUS, SEED001_DURATION_S,
+                            SEED001_LINE, SEED001_TOOL_ROTATION)
+from robots.errors import InputError
+from robots.model import Robot
+
+__all__ = [
+    "Case",
+    "SEED",
+    "case_names",
+    "build_case",
+    "seed002_puma_path",
+    "seed002_rv2fb_path",
+    "random_strokes",
+    "seed001_paths",
+    "scaling_path",
+    "reachable",
+]
+
+#: Base seed of every random draw of the suite (mixed with a per-robot stream number).
+#: assumption: any fixed value; fixed so that runs on different days compare the same paths.
+SEED = 20_260_006
+
+#: TCP speed on suspended7. assumption: 200 mm/s, a typical air-spray traverse speed (seed 000
+#: gives no speed; the same value as tests/test_planner.py and planner/examples/shell.toml).
+SPEED_S7 = 0.2
+#: TCP speed of the seed 002 simulation path: 0.25 m/s (tests/test_planner.py; seed 002 Sec. 5
+#: uses 0.5 m/s with its own rail speed, which the bundled rail's relay speed 0.25 m/s cannot
+#: keep up with - assumption).
+SPEED_PUMA = 0.25
+SPEED_RV2FB = 0.025  # seed 002 Sec. 6.3: TCP speed 25 mm/s
+#: TCP speed on spray6 for random strokes. assumption: 250 mm/s.
+SPEED_SPRAY6 = 0.25
+
+#: Stroke lengths of the random strokes per robot (m).  assumption: about a third of each arm's
+#: reach (suspended7 1.28 m, puma-rail 1.0 m, rv2fb-rail 0.5 m, spray6 0.52 m).
+RANDOM_LENGTH = {"suspended7": (0.3, 0.5), "puma-rail": (0.3, 0.5), "rv2fb-rail": (0.12, 0.2),
+                 "spray6": (0.15, 0.25)}
+RANDOM_SPEED = {"suspended7": SPEED_S7, "puma-rail": SPEED_PUMA, "rv2fb-rail": SPEED_RV2FB,
+                "spray6": SPEED_SPRAY6}
+#: Random strokes per robot (full suite, --quick).  assumption: enough to show a spread.
+RANDOM_COUNT = (6, 2)
+#: Largest tilt of the spray axis along a random stroke. assumption: 15 deg.
+RANDOM_TILT_DEG = 15.0
+#: Share of each joint's range the random start configurations are drawn from (centred).
+#: assumption: 60 % keeps the start away from the limits so that the stroke can be followed.
+RANDOM_RANGE_SHARE = 0.6
+#: Redundancy values tried by the reachability check (per robot with redundancy).
+REACH_GRID = 16
+
+
+@dataclass(frozen=True)
+class Case:
+    """One benchmark case.
+
+    Attributes
+    ----------
+    name : str
+    robot : str
+        Bundled robot name.
+    path : SprayPath
+    speed : float
+        Commanded TCP speed, m/s.
+    group : str
+        ``seed000``, ``seed002``, ``random``, ``shell`` or ``seed001``.
+    description : str
+    """
+
+    name: str
+    robot: str
+    path: SprayPath
+    speed: float
+    group: str
+    description: str
+
+
+def case_names(quick: bool = False) -> list[str]:
+    """Names of the suite's cases (the same names in quick and full mode; quick cases are shorter)."""
+    del quick  # every case runs in both modes; --quick shortens the random and shell cases
+    return (["s000-rectangle", "s000-circle", "s002-puma-rail", "s002-rv2fb-rail"]
+            + [f"random-{name}" for name in robots.bundled_names()]
+            + ["shell", "s001-line", "s001-circle"])
+
+
+# ----------------------------------------------------------------------------- seed 002 paths
+def _spline_stroke(P: np.ndarray, n: int, source: str) -> SprayPath:
+    """A C2 spline through waypoints ``P`` (m), sampled at ``n`` points, tool pointing down."""
+    u = np.linspace(0.0, 1.0, len(P))
+    pts = CubicSpline(u, P)(np.linspace(0.0, 1.0, n))
+    return SprayPath((make_stroke(pts, np.tile([0.0, 0.0, -1.0], (n, 1)), source=source),), source)
+
+
+def seed002_puma_path() -> SprayPath:
+    """Seed 002 Sec. 5-style path for puma-rail (waypoints of tests/test_planner.py, m).
+
+    With the rail at 0 it passes near the base axis (seed 002 Fig. 4a: the wrist point over the
+    base axis, J2), then runs to the workspace edge and out of reach (Fig. 7a, J4).
+    """
+    # assumption: the same waypoints as tests/test_planner.py::seed002_scenario (tool down, z 0.3 m)
+    P = np.array([[0.7, 0.45, 0.3], [0.35, 0.2, 0.3], [0.0, 0.03, 0.3], [-0.4, 0.3, 0.3],
+                  [-0.9, 0.5, 0.3], [-1.3, 0.35, 0.3]])
+    return _spline_stroke(P, 400, "s002-puma-rail")
+
+
+def seed002_rv2fb_path() -> SprayPath:
+    """The puma-rail path scaled into the RV-2FB-D's reach, needing the conveyor (m).
+
+    The RV-2FB-D reaches about L2 + L3 ~ 0.23 + 0.275 m from its shoulder at L1 = 0.295 m (seed 002
+    Table 2), a little more than a third of the simulation arm's 1.0 m; the conveyor moves the base
+    within [-0.3, 0.4] m (seed 002 Sec. 6.3).  With the conveyor at 0 the arm folds into the q3
+    limit near the base axis, and the far end (x = -0.52 m) lies beyond the reach.
+    """
+    # assumption: 0.4 x the puma-rail waypoints in x and y, TCP 0.2 m above the base (tool down,
+    # wrist 0.27 m up, just below the shoulder)
+    P = np.array([[0.7, 0.45], [0.35, 0.2], [0.0, 0.03], [-0.4, 0.3], [-0.9, 0.5], [-1.3, 0.35]])
+    P = np.column_stack([0.4 * P, np.full(len(P), 0.2)])
+    return _spline_stroke(P, 300, "s002-rv2fb-rail")
+
+
+# ----------------------------------------------------------------------------- seed 001 paths
+def seed001_paths() -> dict[str, tuple[SprayPath, float]]:
+    """Seed 001's line and circle as spray strokes for spray6: ``{name: (path, speed m/s)}``.
+
+    Geometry from :mod:`planner.verify` (``SEED001_LINE``, ``SEED001_CIRCLE_*``), gun pointing
+    down.  The back-and-forth line is two strokes (out, back: a reversal is a stop anyway).  Speed:
+    the seed trajectories' mean TCP speed over their 2 s (seed 001 Sec. 5.2), here held constant.
+    """
+    a, b = np.array(SEED001_LINE[0]), np.array(SEED001_LINE[1])
+    down = SEED001_TOOL_ROTATION[:, 2]
+    line = SprayPath((make_stroke(np.stack([a, b]), down, source="s001-line out"),
+                      make_stroke(np.stack([b, a]), down, source="s001-line back")), "s001-line")
+    v_line = 2.0 * float(np.linalg.norm(b - a)) / SEED001_DURATION_S
+    c = np.array(SEED001_CIRCLE_CENTER)
+    r = SEED001_CIRCLE_RADIUS
+    n = 400  # assumption: 1.6 mm chords; the resampling spline makes the circle exact to ~1e-12 m
+    phi = np.linspace(0.0, 2.0 * math.pi, n + 1)
+    pts = c + r * np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)
+    pts[-1] = pts[0]
+    circle = SprayPath((make_stroke(pts, down, source="s001-circle"),), "s001-circle")
+    v_circle = 2.0 * math.pi * r / SEED001_DURATION_S
+    return {"s001-line": (line, v_line), "s001-circle": (circle, v_circle)}
+
+
+# ----------------------------------------------------------------------------- random strokes
+def reachable(robot: Robot, path: SprayPath, speed: float, spacing: float = 0.005) -> bool:
+    """Whether closed-form IK reaches every sample of every stroke within the joint limits.
+
+    Each sample (resampled at ``spacing``, m) must have a solution on some branch for at least one
+    of :data:`REACH_GRID` redundancy values (any value for robots without redundancy).
+    """
+    for stroke in path.strokes:
+        st = resample(stroke, spacing, default_speed=speed)
+        T = tcp_poses(st.points, st.axes, st.x_axis)
+        if robot.redundancy is None:
+            values: list = [None]
+        else:
+            lo, hi = robot.redundancy_range
+            values = list(np.linspace(lo, hi, REACH_GRID))
+        ok = np.zeros(T.shape[0], dtype=bool)
+        for r in values:
+            q = robot.ik_all(T, r)
+            ok |= (~np.isnan(q).any(axis=-1)).any(axis=-1)
+            if ok.all():
+                break
+        if not ok.all():
+            return False
+    return True
+
+
+def _rotate(v: np.ndarray, axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rodrigues rotation of the vector ``v`` (3,) about the unit ``axis`` by ``angle`` (N,)."""
+    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    return v * c + np.cross(axis, v) * s + axis * (axis @ v) * (1.0 - c)
+
+
+def _random_stroke(robot: Robot, rng: np.random.Generator, length: float, source: str):
+    """One smooth random stroke starting at the TCP of a random configuration (m)."""
+    lo, hi = robot.lower, robot.upper
+    share = RANDOM_RANGE_SHARE
+    q = lo + (0.5 * (1.0 - share) + share * rng.random(robot.dof)) * (hi - lo)
+    T0 = robot.fk(q)
+    p0, a0 = T0[:3, 3], T0[:3, 2]
+    # three legs of a gently turning walk across the part (perpendicular to the spray axis)
+    d = rng.normal(size=3)
+    pts = [p0]
+    for _ in range(3):
+        d = d - (d @ a0) * a0
+        d /= np.linalg.norm(d)
+        pts.append(pts[-1] + d * length / 3.0)
+        d = d + 0.6 * rng.normal(size=3)  # assumption: turns of up to ~40 deg between legs
+    u = np.linspace(0.0, 1.0, 4)
+    n = max(40, int(math.ceil(length / 0.005)))  # assumption: 5 mm input chords
+    uu = np.linspace(0.0, 1.0, n)
+    P = CubicSpline(u, np.array(pts), bc_type="natural")(uu)
+    tilt_axis = rng.normal(size=3)
+    tilt_axis -= (tilt_axis @ a0) * a0
+    tilt_axis /= np.linalg.norm(tilt_axis)
+    tilt = math.radians(RANDOM_TILT_DEG) * (2.0 * rng.random() - 1.0)
+    axes = _rotate(a0, tilt_axis, tilt * uu)
+    return make_stroke(P, axes, source=source)
+
+
+def random_strokes(robot: Robot, count: int, stream: int, max_tries: int = 400) -> SprayPath:
+    """``count`` reachable random smooth strokes for ``robot`` from the seeded stream ``stream``.
+
+    Raises
+    ------
+    InputError
+        Fewer than ``count`` reachable strokes found in ``max_tries`` draws.
+    """
+    rng = np.random.default_rng([SEED, stream])
+    lo, hi = RANDOM_LENGTH.get(robot.name, (0.2, 0.4))
+    speed = RANDOM_SPEED.get(robot.name, 0.2)
+    strokes = []
+    for _ in range(max_tries):
+        length = float(lo + (hi - lo) * rng.random())
+        st = _random_stroke(robot, rng, length, f"random-{robot.name} #{len(strokes) + 1}")
+        if reachable(robot, SprayPath((st,), "candidate"), speed):
+            strokes.append(st)
+            if len(strokes) == count:
+                return SprayPath(tuple(strokes), f"random-{robot.name}")
+    raise InputError(f"found only {len(strokes)} reachable random strokes in {max_tries} draws, "
+                     f"expected {count}", where=f"random-{robot.name}")
+
+
+# ----------------------------------------------------------------------------- scaling
+def scaling_path(copies: int) -> SprayPath:
+    """``copies`` copies of a 1000-sample circle stroke (at the planner's 1 mm spacing).
+
+    The circle lies in seed 000 Table 7's circle plane and shares its centre, with radius
+    1 m / (2 pi) so that one copy is 1.000 m long.
+    """
+    if copies < 1:
+        raise InputError(f"expected copies >= 1, found {copies}", where="copies")
+    big = 0.4  # seed 000 Table 7: circle radius 400 mm
+    start = np.array([-0.750, -0.400, -1.400])  # seed 000 Table 7: circle start [-750, -400, -1400] mm
+    centre = start + np.array([0.0, big, 0.0])
+    r = 1.0 / (2.0 * math.pi)
+    one = patterns.circle(start=centre - np.array([0.0, r, 0.0]), radius=r).strokes[0]
+    return SprayPath(tuple([one] * copies), f"circle-x{copies}")
+
+
+# ----------------------------------------------------------------------------- dispatch
+def build_case(name: str, quick: bool = False) -> Case:
+    """Build a case from its name (see :func:`case_names`).
+
+    Raises
+    ------
+    InputError
+        Unknown name.
+    """
+    if name == "s000-rectangle":
+        return Case(name, "suspended7", patterns.rectangle(), SPEED_S7, "seed000",
+                    "seed 000 Table 7 rectangle, 500 mm, on the 45-deg panel")
+    if name == "s000-circle":
+        return Case(name, "suspended7", patterns.circle(), SPEED_S7, "seed000",
+                    "seed 000 Table 7 circle, radius 400 mm, on the 45-deg panel")
+    if name == "s002-puma-rail":
+        return Case(name, "puma-rail", seed002_puma_path(), SPEED_PUMA, "seed002",
+                    "seed 002 Sec. 5-style: base axis, workspace edge, out of reach at q7 = 0")
+    if name == "s002-rv2fb-rail":
+        return Case(name, "rv2fb-rail", seed002_rv2fb_path(), SPEED_RV2FB, "seed002",
+                    "seed 002 Sec. 6-style: q3 limit near the base axis, edge at conveyor 0")
+    if name.startswith("random-"):
+        rname = name[len("random-"):]
+        if rname in robots.bundled_names():
+            robot = robots.load(rname)
+            stream = robots.bundled_names().index(rname) + 1
+            count = RANDOM_COUNT[1] if quick else RANDOM_COUNT[0]
+            return Case(name, rname, random_strokes(robot, count, stream), RANDOM_SPEED[rname],
+                        "random", f"{count} seeded random smooth strokes (seed {SEED}, stream {stream})")
+    if name == "shell":
+        path = patterns.shell_raster()
+        if quick:  # assumption: the first 4 passes show the same behaviour at a third of the cost
+            path = SprayPath(path.strokes[:4], "shell_raster (first 4 passes)")
+        return Case(name, "suspended7", path, SPEED_S7, "shell",
+                    f"shell raster, {len(path.strokes)} passes")
+    s001 = ("s001-line", "s001-circle")
+    if name in s001:
+        path, speed = seed001_paths()[name]
+        return Case(name, "spray6", path, speed, "seed001",
+                    f"seed 001 {name[5:]} geometry at its mean speed {speed * 1000:.0f} mm/s")
+    raise InputError(f"unknown case {name!r}; expected one of {', '.join(case_names())}",
+                     where="--cases")
