@@ -56,6 +56,19 @@ from robots.model import Robot
 _TOP = {"robot", "path", "speed", "redundancy", "rate", "solver", "pattern", "path_options",
         "weights", "limits", "name", "description"}
 MAX_JOB_BYTES = 1_000_000
+#: Largest mesh file read (bytes). assumption: a workpiece STL of 5 million triangles is 250 MB.
+MAX_MESH_BYTES = 256_000_000
+#: Largest mesh (triangles). assumption: the raster casts rays against every triangle.
+MAX_MESH_FACES = 5_000_000
+#: Output rate bound, Hz. assumption: no servo interface takes references faster than 10 kHz.
+MAX_RATE_HZ = 10_000.0
+#: Resampling step bounds, mm. assumption: below 0.01 mm the sample count explodes, above 1 m
+#: the path is not resolved.
+SPACING_RANGE_MM = (0.01, 1000.0)
+#: Largest number of raster passes. assumption: 10 000 passes (a 10 m part at 1 mm).
+MAX_PASSES = 10_000
+#: Largest |coordinate| in a job, mm. assumption: no cell is larger than 1 km.
+MAX_ABS_MM = 1e6
 
 
 @dataclass(frozen=True)
@@ -82,7 +95,8 @@ class _T:
         if extra:
             raise self.err(extra[0], f"unknown key; expected one of {', '.join(sorted(keys))}")
 
-    def num(self, key: str, default: float | None = None, positive: bool = False) -> float | None:
+    def num(self, key: str, default: float | None = None, positive: bool = False,
+            nonnegative: bool = False, bounds: tuple[float, float] | None = None) -> float | None:
         if key not in self.table:
             return default
         v = self.table[key]
@@ -90,6 +104,10 @@ class _T:
             raise self.err(key, f"expected a finite number, found {v!r}")
         if positive and v <= 0:
             raise self.err(key, f"expected a number > 0, found {v!r}")
+        if nonnegative and v < 0:
+            raise self.err(key, f"expected a number >= 0, found {v!r}")
+        if bounds is not None and not bounds[0] <= v <= bounds[1]:
+            raise self.err(key, f"expected a number in [{bounds[0]:g}, {bounds[1]:g}], found {v!r}")
         return float(v)
 
     def vec(self, key: str, default=None) -> np.ndarray | None:
@@ -98,8 +116,19 @@ class _T:
         v = self.table[key]
         if (not isinstance(v, list) or len(v) != 3
                 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
-            raise self.err(key, f"expected a list of 3 numbers, found {v!r}")
-        return np.asarray(v, float)
+            raise self.err(key, f"expected a list of 3 numbers, found {_short(v)}")
+        a = np.asarray(v, float)
+        if not np.all(np.isfinite(a)) or np.any(np.abs(a) > MAX_ABS_MM):
+            raise self.err(key, f"expected 3 finite numbers of magnitude <= {MAX_ABS_MM:g}, "
+                                f"found {v!r}")
+        return a
+
+    def file(self, key: str) -> str | None:
+        """A file name: a non-empty string without NUL bytes (relative to the job file)."""
+        v = self.text(key)
+        if v is not None and (not v.strip() or "\x00" in v):
+            raise self.err(key, f"expected a file name, found {v!r}")
+        return v
 
     def text(self, key: str, default: str | None = None, choices: tuple[str, ...] | None = None
              ) -> str | None:
@@ -107,7 +136,7 @@ class _T:
             return default
         v = self.table[key]
         if not isinstance(v, str):
-            raise self.err(key, f"expected a string, found {v!r}")
+            raise self.err(key, f"expected a string, found {_short(v)}")
         if choices and v not in choices:
             raise self.err(key, f"expected one of {', '.join(choices)}, found {v!r}")
         return v
@@ -117,40 +146,60 @@ class _T:
             return None
         v = self.table[key]
         if not isinstance(v, dict):
-            raise self.err(key, f"expected a table [{key}]")
+            raise self.err(key, f"expected a table [{key}], found {type(v).__name__} {_short(v)}")
         return _T(v, self.source, f"{self.prefix}{key}.")
 
 
 def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> Job:
     """Parse a job TOML; ``overrides`` (CLI flags: robot, speed [mm/s], redundancy, rate, solver)
     take precedence over the file."""
-    job_path = Path(job_path)
     src = str(job_path)
-    if not job_path.is_file():
-        raise InputError("job file not found", source=src)
-    if job_path.stat().st_size > MAX_JOB_BYTES:
-        raise InputError(f"job file larger than {MAX_JOB_BYTES} bytes", source=src)
     try:
-        data = tomllib.loads(job_path.read_text(encoding="utf-8"))
+        job_path = Path(job_path)
+        if not job_path.is_file():
+            raise InputError("job file not found" if not job_path.exists() else
+                             "expected a job TOML file, found a directory or device", source=src)
+        size = job_path.stat().st_size
+        text = job_path.read_text(encoding="utf-8") if size <= MAX_JOB_BYTES else None
+    except InputError:
+        raise
     except UnicodeDecodeError as exc:
-        raise InputError("not a UTF-8 text file", source=src) from exc
+        raise InputError(f"expected a UTF-8 text file, found undecodable bytes at offset "
+                         f"{exc.start}", source=src) from None
+    except (OSError, ValueError, TypeError) as exc:  # unreadable, or a NUL in the name
+        raise InputError(f"cannot read the job file: {exc}", source=src) from None
+    if text is None:
+        raise InputError(f"expected a job file of at most {MAX_JOB_BYTES} bytes, found {size} "
+                         "bytes", source=src)
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"invalid TOML: {exc}", source=src) from exc
+        raise InputError(f"invalid TOML: {exc}", source=src) from None
+    except RecursionError:  # tomllib recurses on nested arrays and inline tables
+        raise InputError("invalid TOML: arrays or tables nested too deeply", source=src) from None
     top = _T(data, src)
     top.allow(_TOP)
     ov = {k: v for k, v in (overrides or {}).items() if v is not None}
     base = job_path.parent
 
-    robot_ref = ov.get("robot") or top.text("robot")
+    robot_ref = ov.get("robot") or top.file("robot")
     if robot_ref is None:
         raise top.err("robot", "missing (a bundled robot name or a robot TOML path)")
     candidate = base / robot_ref
-    robot = robots.load(candidate if (candidate.suffix and candidate.exists()) else robot_ref)
+    try:
+        local = bool(candidate.suffix) and candidate.exists()
+    except (OSError, ValueError):  # a name the file system refuses
+        local = False
+    robot = robots.load(candidate if local else robot_ref)
 
     speed_mm = ov.get("speed", top.num("speed", positive=True))
     if speed_mm is not None and not (np.isfinite(speed_mm) and speed_mm > 0):
         raise InputError(f"expected a speed > 0 mm/s, found {speed_mm}", where="speed")
     rate = ov.get("rate", top.num("rate", 250.0, positive=True))  # seed 000 Table 7: 250 Hz
+    if not (np.isfinite(rate) and 0 < rate <= MAX_RATE_HZ):
+        raise InputError(f"expected a rate in (0, {MAX_RATE_HZ:g}] Hz, found {rate}",
+                         source=src if "rate" not in ov else None, where="key 'rate'"
+                         if "rate" not in ov else "rate")
     method = ov.get("redundancy") or top.text("redundancy", "qp", ("qp", "relay", "fixed"))
     solver = ov.get("solver") or top.text("solver", "proxqp", ("proxqp", "osqp", "daqp"))
 
@@ -159,17 +208,19 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     if weights is not None:
         weights.allow({"indicator", "rate", "accel"})
         ropts = replace(ropts, w_indicator=weights.num("indicator", ropts.w_indicator, True),
-                        w_rate=weights.num("rate", ropts.w_rate),
-                        w_accel=weights.num("accel", ropts.w_accel))
+                        w_rate=weights.num("rate", ropts.w_rate, nonnegative=True),
+                        w_accel=weights.num("accel", ropts.w_accel, nonnegative=True))
     popts = PlanOptions(speed=None if speed_mm is None else speed_mm / 1000.0, redundancy=ropts,
                         rate_hz=rate)
     po = top.sub("path_options")
     if po is not None:
         po.allow({"spacing", "corner_rule", "blend_radius", "corner_angle"})
-        popts = replace(popts, spacing=po.num("spacing", 1.0, True) / 1000.0,
+        popts = replace(popts, spacing=po.num("spacing", 1.0, True,
+                                              bounds=SPACING_RANGE_MM) / 1000.0,
                         corner_rule=po.text("corner_rule", "blend", ("blend", "stop")),
-                        blend_radius=po.num("blend_radius", 10.0, True) / 1000.0,
-                        corner_angle_deg=po.num("corner_angle", 20.0, True))
+                        blend_radius=po.num("blend_radius", 10.0, True,
+                                            bounds=(0.0, MAX_ABS_MM)) / 1000.0,
+                        corner_angle_deg=po.num("corner_angle", 20.0, True, bounds=(0.0, 180.0)))
     lim = top.sub("limits")
     if lim is not None:
         lim.allow({"velocity_scale", "acceleration_scale"})
@@ -181,7 +232,7 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
         robot = replace(robot, velocity_limit=robot.velocity_limit * vs,
                         acceleration_limit=robot.acceleration_limit * as_)
 
-    path_ref = top.text("path")
+    path_ref = top.file("path")
     pattern = top.sub("pattern")
     if path_ref is not None and pattern is not None:
         raise top.err("pattern", "give either 'path' (a CSV) or a [pattern] table, not both")
@@ -192,6 +243,20 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     else:
         raise top.err("path", "missing (a waypoint CSV file, or a [pattern] table)")
     return Job(path=spray, robot=robot, options=popts, source=src)
+
+
+def _short(v: Any, n: int = 60) -> str:
+    """repr of a TOML value, cut to ``n`` characters for messages."""
+    r = repr(v)
+    return r if len(r) <= n else r[:n] + "..."
+
+
+def _check_passes(p: _T, length: float, spacing: float) -> None:
+    """Refuse rasters with more than MAX_PASSES passes (a tiny spacing over a large part)."""
+    if length / spacing > MAX_PASSES:
+        raise p.err("spacing", f"expected at most {MAX_PASSES} raster passes, found "
+                               f"{length / spacing:.4g} ({length * 1e3:.6g} mm at a spacing of "
+                               f"{spacing * 1e3:.6g} mm)")
 
 
 def _mm(v: np.ndarray | None) -> np.ndarray | None:
@@ -237,16 +302,20 @@ def _pattern(p: _T, base: Path) -> SprayPath:
                     raise p.err(key, "missing (mm)")
                 need[key] = p.num(key, positive=True) / 1000.0
             need["origin"] = _mm(need["origin"])
+            _check_passes(p, need["length_v"], need["spacing"])
             return patterns.raster_plane(**need)
         if kind == "raster_mesh":
             p.allow({"kind", "mesh", "unit", "direction", "spacing", "standoff", "position", "rpy"})
             mesh = load_mesh(base, p)
             direction = p.vec("direction", [0.0, 0.0, -1.0])
-            return patterns.raster_mesh(mesh, direction, p.num("spacing", 50.0, True) / 1000.0,
+            spacing = p.num("spacing", 50.0, True) / 1000.0
+            _check_passes(p, float(np.linalg.norm(mesh.extents)), spacing)
+            return patterns.raster_mesh(mesh, direction, spacing,
                                         p.num("standoff", 200.0, True) / 1000.0)
         p.allow({"kind", "spacing", "standoff"})
         if p.num("spacing") is not None:
             kw["spacing"] = p.num("spacing", positive=True) / 1000.0
+            _check_passes(p, 10.0, kw["spacing"])  # assumption: the shell is well under 10 m
         if p.num("standoff") is not None:
             kw["standoff"] = p.num("standoff", positive=True) / 1000.0
         return patterns.shell_raster(**kw)
@@ -263,18 +332,38 @@ def load_mesh(base: Path, p: _T):
 
     from robots.transforms import pose_from_xyz_rpy
 
-    name = p.text("mesh")
+    name = p.file("mesh")
     if name is None:
         raise p.err("mesh", "missing (an STL or OBJ file)")
     f = base / name
-    if not f.is_file():
-        raise InputError("mesh file not found", source=str(f))
+    try:
+        if not f.is_file():
+            raise InputError("mesh file not found" if not f.exists() else
+                             "expected a mesh file, found a directory or device", source=str(f))
+        size = f.stat().st_size
+    except InputError:
+        raise
+    except (OSError, ValueError) as exc:
+        raise InputError(f"cannot read the mesh file: {exc}", source=str(f)) from None
+    if size == 0:
+        raise InputError("expected an STL or OBJ mesh, found an empty file", source=str(f))
+    if size > MAX_MESH_BYTES:
+        raise InputError(f"expected a mesh file of at most {MAX_MESH_BYTES} bytes, found {size} "
+                         "bytes", source=str(f))
     try:
         mesh = trimesh.load(str(f), force="mesh")
     except Exception as exc:  # trimesh raises many types for malformed files
-        raise InputError(f"unreadable mesh: {exc}", source=str(f)) from exc
+        raise InputError(f"unreadable mesh: {str(exc)[:200]}", source=str(f)) from None
     if not hasattr(mesh, "faces") or len(mesh.faces) == 0:
-        raise InputError("mesh has no triangles", source=str(f))
+        raise InputError("expected a mesh with triangles, found none", source=str(f))
+    if len(mesh.faces) > MAX_MESH_FACES:
+        raise InputError(f"expected at most {MAX_MESH_FACES} triangles, found {len(mesh.faces)}",
+                         source=str(f))
+    if not np.all(np.isfinite(mesh.vertices)):
+        raise InputError("expected finite vertex coordinates, found NaN or Inf", source=str(f))
+    if float(np.ptp(mesh.vertices, axis=0).max()) <= 0.0:
+        raise InputError("expected a mesh of non-zero size, found all vertices equal",
+                         source=str(f))
     unit = p.text("unit", "mm", ("mm", "m"))
     if unit == "mm":
         mesh.apply_scale(0.001)

@@ -130,3 +130,37 @@ def test_ik_and_fk_commands(capsys):
                      "--rpy", "180", "0", "0"]) == 0
     out = capsys.readouterr().out
     assert out.count("branch") >= 1
+
+
+def test_simulate_command_and_its_bad_inputs(circle_csv, tmp_path, capsys):
+    out = tmp_path / "plan"
+    assert cli.main(["plan", str(circle_csv), "--robot", "suspended7", "--speed", "200",
+                     "--no-plots", "-o", str(out)]) == 0
+    sim = tmp_path / "sim"
+    assert cli.main(["simulate", str(out / "trajectory.csv"), "--robot", "suspended7",
+                     "--controller", "mdc", "-o", str(sim)]) == 0
+    metrics = json.loads((sim / "tracking.json").read_text())
+    assert set(metrics["max_abs_error_mm"]) == {"x", "y", "z"}
+    assert max(metrics["max_abs_error_mm"].values()) <= 0.20  # seed 000 Table 8
+    assert (sim / "tracking.csv").exists() and (sim / "tracking_error.png").exists()
+    lines = (out / "trajectory.csv").read_text().splitlines()
+    # a robot whose joint count does not match the header
+    bad = tmp_path / "bad1"
+    assert cli.main(["simulate", str(out / "trajectory.csv"), "--robot", "spray6", "-o", str(bad)]) == 2
+    assert "header" in capsys.readouterr().err and not bad.exists()
+    # non-uniform time
+    rows = [ln for ln in lines if not ln.startswith("#")]
+    vals = rows[5].split(",")
+    vals[0] = repr(float(vals[0]) + 0.001)
+    rows[5] = ",".join(vals)
+    f = tmp_path / "nonuniform.csv"
+    f.write_text("\n".join(rows) + "\n")
+    assert cli.main(["simulate", str(f), "--robot", "suspended7", "-o", str(tmp_path / "bad2")]) == 2
+    assert "not uniform" in capsys.readouterr().err
+    # NaN
+    vals = rows[7].split(",")
+    vals[2] = "nan"
+    rows[7] = ",".join(vals)
+    f.write_text("\n".join(rows) + "\n")
+    assert cli.main(["simulate", str(f), "--robot", "suspended7", "-o", str(tmp_path / "bad3")]) == 2
+    assert "NaN" in capsys.readouterr().err
