@@ -461,6 +461,9 @@ def evaluate_case(name: str, quick: bool = False) -> dict:
     case = build_case(name, quick)
     robot = robots.load(case.robot)
     rows, fixed_plans, ik_speed = [], None, None
+    # warm-up (imports, pinocchio data, TOPP-RA set-up) outside the timed runs
+    plan(SprayPath(case.path.strokes[:1], "warm-up"), robot,
+         PlanOptions(speed=case.speed, redundancy=RedundancyOptions(method="fixed")))
     for method in methods():
         if method == "numik":
             if fixed_plans is None:

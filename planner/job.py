@@ -197,9 +197,8 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
         raise InputError(f"expected a speed > 0 mm/s, found {speed_mm}", where="speed")
     rate = ov.get("rate", top.num("rate", 250.0, positive=True))  # seed 000 Table 7: 250 Hz
     if not (np.isfinite(rate) and 0 < rate <= MAX_RATE_HZ):
-        raise InputError(f"expected a rate in (0, {MAX_RATE_HZ:g}] Hz, found {rate}",
-                         source=src if "rate" not in ov else None, where="key 'rate'"
-                         if "rate" not in ov else "rate")
+        msg = f"expected a rate in (0, {MAX_RATE_HZ:g}] Hz, found {rate}"
+        raise InputError(msg, where="--rate") if "rate" in ov else top.err("rate", msg)
     method = ov.get("redundancy") or top.text("redundancy", "qp", ("qp", "relay", "fixed"))
     solver = ov.get("solver") or top.text("solver", "proxqp", ("proxqp", "osqp", "daqp"))
 
@@ -315,7 +314,7 @@ def _pattern(p: _T, base: Path) -> SprayPath:
         p.allow({"kind", "spacing", "standoff"})
         if p.num("spacing") is not None:
             kw["spacing"] = p.num("spacing", positive=True) / 1000.0
-            _check_passes(p, 10.0, kw["spacing"])  # assumption: the shell is well under 10 m
+            _check_passes(p, 2.0, kw["spacing"])  # the bundled shell is under 2 m across
         if p.num("standoff") is not None:
             kw["standoff"] = p.num("standoff", positive=True) / 1000.0
         return patterns.shell_raster(**kw)

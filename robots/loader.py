@@ -54,30 +54,46 @@ def load(name_or_path: str | Path) -> Robot:
         Unknown name, unreadable file, invalid TOML, missing key, wrong type, inconsistent limits.
     """
     text = str(name_or_path)
+    if not text.strip() or "\x00" in text:
+        raise RobotDescriptionError(f"expected a bundled robot name or a robot TOML path, found "
+                                    f"{text[:80]!r}; bundled robots: {', '.join(bundled_names())}")
     path = Path(text)
     if path.suffix.lower() == ".urdf":
         raise RobotDescriptionError(
             "a URDF needs a small TOML beside it: kind = \"urdf\", urdf = \"file.urdf\", "
             "tcp_frame = \"<frame name>\"", source=text)
-    if not path.suffix and not path.exists():
-        candidate = BUNDLED_DIR / f"{text}.toml"
-        if not candidate.exists():
-            raise RobotDescriptionError(
-                f"unknown robot {text!r}; bundled robots: {', '.join(bundled_names())} "
-                "(or give the path of a robot TOML file)")
-        path = candidate
-    if not path.is_file():
-        raise RobotDescriptionError("robot file not found", source=text)
-    if path.stat().st_size > MAX_FILE_BYTES:
-        raise RobotDescriptionError(f"file larger than {MAX_FILE_BYTES} bytes", source=str(path))
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        if not path.suffix and not path.exists():
+            candidate = BUNDLED_DIR / f"{text}.toml"
+            if not candidate.exists():
+                raise RobotDescriptionError(
+                    f"unknown robot {text!r}; bundled robots: {', '.join(bundled_names())} "
+                    "(or give the path of a robot TOML file)")
+            path = candidate
+        if not path.is_file():
+            raise RobotDescriptionError("robot file not found" if not path.exists() else
+                                        "expected a robot TOML file, found a directory or device",
+                                        source=text)
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise RobotDescriptionError(f"expected a file of at most {MAX_FILE_BYTES} bytes, found "
+                                        f"{size} bytes", source=str(path))
+        body = path.read_text(encoding="utf-8")
+    except RobotDescriptionError:
+        raise
     except UnicodeDecodeError as exc:
-        raise RobotDescriptionError("not a UTF-8 text file", source=str(path)) from exc
+        raise RobotDescriptionError(f"expected a UTF-8 text file, found undecodable bytes at "
+                                    f"offset {exc.start}", source=str(path)) from None
+    except (OSError, ValueError) as exc:
+        raise RobotDescriptionError(f"cannot read: {getattr(exc, 'strerror', None) or exc}",
+                                    source=str(path)) from None
+    try:
+        data = tomllib.loads(body)
     except tomllib.TOMLDecodeError as exc:
-        raise RobotDescriptionError(f"invalid TOML: {exc}", source=str(path)) from exc
-    except OSError as exc:
-        raise RobotDescriptionError(f"cannot read: {exc.strerror}", source=str(path)) from exc
+        raise RobotDescriptionError(f"invalid TOML: {exc}", source=str(path)) from None
+    except RecursionError:  # tomllib recurses on nested arrays and inline tables
+        raise RobotDescriptionError("invalid TOML: arrays or tables nested too deeply",
+                                    source=str(path)) from None
     return from_dict(data, source=str(path), default_name=path.stem)
 
 
@@ -113,6 +129,13 @@ class _Keys:
             raise self.error(key, f"expected a number >= 0, found {v:g}")
         return v
 
+    def integer(self, key: str) -> int:
+        """A required whole number (TOML integer, or a float with an integral value)."""
+        v = self.number(key)
+        if v != int(v):
+            raise self.error(key, f"expected a whole number, found {v:g}")
+        return int(v)
+
     def string(self, key: str, default: str | None = None) -> str:
         if key not in self.table:
             if default is None:
@@ -120,7 +143,7 @@ class _Keys:
             return default
         v = self.table[key]
         if not isinstance(v, str):
-            raise self.error(key, f"expected a string, found {type(v).__name__} {v!r}")
+            raise self.error(key, f"expected a string, found {type(v).__name__} {_short(v)}")
         return v
 
     def array(self, key: str, n: int | None, default: Any = None, *, positive: bool = False,
@@ -134,14 +157,14 @@ class _Keys:
             v = [v] * (n or 1)
         if not isinstance(v, list) or not all(
                 isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
-            raise self.error(key, f"expected a list of numbers, found {v!r}")
+            raise self.error(key, f"expected a list of numbers, found {_short(v)}")
         a = np.asarray(v, dtype=float)
         if n is not None and a.shape != (n,):
             raise self.error(key, f"expected {n} values, found {a.size}")
         if not np.all(np.isfinite(a)):
             raise self.error(key, "expected finite numbers")
         if positive and np.any(a <= 0):
-            raise self.error(key, f"expected positive numbers, found {v!r}")
+            raise self.error(key, f"expected positive numbers, found {_short(v)}")
         return a
 
     def sub(self, key: str) -> "_Keys | None":
@@ -164,6 +187,12 @@ class _Keys:
         unknown = sorted(set(self.table) - allowed)
         if unknown:
             raise self.error(unknown[0], f"unknown key; expected one of {', '.join(sorted(allowed))}")
+
+
+def _short(v: Any, n: int = 60) -> str:
+    """repr of a TOML value, cut to ``n`` characters for messages."""
+    r = repr(v)
+    return r if len(r) <= n else r[:n] + "..."
 
 
 def _pose(keys: _Keys | None) -> np.ndarray:
@@ -242,7 +271,7 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
     inertias: list[LinkInertia | None] = [None] * dof
     for ik_ in keys.subs("inertia"):
         ik_.reject_unknown({"joint", "mass", "com", "inertia"})
-        j = int(ik_.number("joint"))
+        j = ik_.integer("joint")
         if not 1 <= j <= dof:
             raise ik_.error("joint", f"expected a joint number 1..{dof}, found {j}")
         I = ik_.array("inertia", None, default=[0.0, 0.0, 0.0])
@@ -252,19 +281,24 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
             I = np.array([[I[0], I[1], I[2]], [I[1], I[3], I[4]], [I[2], I[4], I[5]]])
         else:
             raise ik_.error("inertia", "expected 3 (diagonal) or 6 (ixx ixy ixz iyy iyz izz) values")
+        if np.linalg.eigvalsh(I).min() < -1e-12 * max(1.0, float(np.abs(I).max())):
+            raise ik_.error("inertia", f"expected a positive semi-definite inertia matrix, found "
+                                       f"eigenvalues {np.round(np.linalg.eigvalsh(I), 9).tolist()}")
         chain_pos = (j - 1 + (1 if rail is not None else 0)) if j <= n else 0
         inertias[chain_pos] = LinkInertia(ik_.number("mass", positive=True),
                                           ik_.array("com", 3, default=[0.0, 0.0, 0.0]), I)
     armature = None
     if keys.has("armature"):
         arm_robot_order = keys.array("armature", dof)
+        if np.any(arm_robot_order < 0):
+            raise keys.error("armature", f"expected numbers >= 0, found {arm_robot_order.tolist()}")
         order = ([dof - 1] if rail is not None else []) + list(range(n))
         armature = arm_robot_order[order]
 
     capsules = []
     for ck in keys.subs("capsule"):
         ck.reject_unknown({"frame", "p0", "p1", "radius", "name"})
-        frame = int(ck.number("frame"))
+        frame = ck.integer("frame")
         if not 0 <= frame <= n + 1:
             raise ck.error("frame", f"expected 0..{n + 1} (0 base, {n + 1} flange), found {frame}")
         capsules.append(Capsule(frame, ck.array("p0", 3), ck.array("p1", 3),
@@ -281,6 +315,9 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
     if ind is not None:
         ind.reject_unknown({"thresholds"})
         thresholds = ind.array("thresholds", 4)
+        if np.any(thresholds <= 0) or np.any(thresholds > 1):
+            raise ind.error("thresholds", f"expected 4 thresholds in (0, 1], found "
+                                          f"{thresholds.tolist()}")
 
     redundancy_home = None
     if keys.has("redundancy_home"):

@@ -14,6 +14,8 @@ from robots.transforms import inverse
 #: Restarts of the numerical IK per pose. assumption: 12 finds the usual 8 branches of 6-axis arms
 #: on most poses within ~50 ms.
 IK_RESTARTS = 12
+#: Largest URDF read (bytes). assumption: real robot URDFs without meshes are < 1 MB.
+MAX_URDF_BYTES = 10_000_000
 #: Two solutions closer than this (rad, max norm) are the same branch.
 SAME_SOLUTION_TOL = 1e-6
 
@@ -120,14 +122,26 @@ def urdf_arm(keys, base_dir: Path) -> URDFArm:
     import pinocchio as pin
 
     rel = keys.string("urdf")
-    path = (base_dir / rel).resolve()
-    if not path.is_file():
+    if not rel.strip() or "\x00" in rel:
+        raise RobotDescriptionError(f"expected a URDF file name, found {rel[:80]!r}",
+                                    source=keys.source, where="key 'urdf'")
+    try:
+        path = (base_dir / rel).resolve()
+        found = path.is_file()
+        size = path.stat().st_size if found else 0
+    except (OSError, ValueError) as exc:
+        raise RobotDescriptionError(f"cannot read the URDF file {rel!r}: {exc}",
+                                    source=keys.source, where="key 'urdf'") from None
+    if not found:
         raise RobotDescriptionError(f"URDF file not found: {path}", source=keys.source,
                                     where="key 'urdf'")
+    if size == 0 or size > MAX_URDF_BYTES:
+        raise RobotDescriptionError(f"expected a URDF of 1 to {MAX_URDF_BYTES} bytes, found "
+                                    f"{size} bytes", source=str(path))
     try:
         model = pin.buildModelFromUrdf(str(path))
     except Exception as exc:  # pinocchio raises ValueError/RuntimeError with the parser's text
-        raise RobotDescriptionError(f"unreadable URDF: {exc}", source=str(path)) from exc
+        raise RobotDescriptionError(f"unreadable URDF: {str(exc)[:300]}", source=str(path)) from None
     if model.nq != model.nv or model.nq == 0:
         raise RobotDescriptionError(
             f"expected revolute/prismatic joints only (nq == nv > 0), found nq={model.nq}, "
