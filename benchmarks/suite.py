@@ -26,7 +26,7 @@ On robots without redundancy (``spray6``) relay and QP are the closed form itsel
 
 Every stroke is planned on its own (``planner.pipeline.plan`` of a one-stroke path: the redundancy
 is resolved per stroke anyway), so that planning time per sample has a median and a worst value
-over strokes.  Metrics per case and method (rows of the JSON, see :func:`evaluate_method`):
+over strokes.  Metrics per case and method (rows of the JSON, see :func:`aggregate`):
 completion (share of samples with a joint solution on the method's configuration), followed
 (share before the first failure), largest and mean indicator, smallest distance to a joint limit,
 peak joint speed and acceleration needed at the commanded TCP speed from the joint path q(s)
@@ -78,6 +78,10 @@ EXTRA_TASKS = ("scaling", "controllers")
 #: Path samples of the scaling runs (copies of a 1000-sample stroke).
 SCALING_SIZES = (1_000, 10_000, 100_000)
 SCALING_SIZES_QUICK = (1_000, 10_000)
+#: Runs per size; the fastest is kept.  assumption: 2 filters most of the load of a shared machine
+#: and keeps the 1e5-sample run (~20 s each) affordable.  The same count for every size, so that
+#: the filtering does not bias the exponent.
+SCALING_REPEATS = 2
 #: Iterations of the numerical IK per sample when following the path.  assumption: a sample 1 mm
 #: from the previous solution converges in 2-5 iterations; 50 bounds the time spent on samples
 #: that cannot be reached (the default 200 would make out-of-reach tails dominate the timing).
@@ -120,6 +124,19 @@ def _redundancy_options(method: str) -> RedundancyOptions:
     return RedundancyOptions(method=method)
 
 
+def _path_arrays(q: Any, s: Any, dof: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """q (N, dof) and s (N,) as float arrays, or InputError naming the argument."""
+    q = np.asarray(q, dtype=float)
+    s = np.asarray(s, dtype=float)
+    if q.ndim != 2 or (dof is not None and q.shape[1] != dof):
+        raise InputError(f"expected shape (N, {dof or 'dof'}), found {q.shape}", where="q")
+    if s.shape != (q.shape[0],):
+        raise InputError(f"expected shape ({q.shape[0]},), found {s.shape}", where="s")
+    if not np.all(np.isfinite(s)) or np.any(np.diff(s) < 0):
+        raise InputError("expected finite, non-decreasing arc lengths (m)", where="s")
+    return q, s
+
+
 def count_jumps(q: np.ndarray, s: np.ndarray) -> int:
     """Jumps between consecutive rows of q (N, dof) on arc length s (N,), m.
 
@@ -127,6 +144,7 @@ def count_jumps(q: np.ndarray, s: np.ndarray) -> int:
     moving more than JUMP_MIN and faster than JUMP_RATE per metre of path.  Pairs with a NaN row
     are skipped.
     """
+    q, s = _path_arrays(q, s)
     if q.shape[0] < 2:
         return 0
     dq = np.abs(np.diff(q, axis=0))
@@ -138,6 +156,7 @@ def count_jumps(q: np.ndarray, s: np.ndarray) -> int:
 
 def first_bad(q: np.ndarray, s: np.ndarray, solved: np.ndarray) -> int:
     """Index of the first sample that is unsolved or reached by a jump (N if none)."""
+    q, s = _path_arrays(q, s)
     bad = ~solved.copy()
     if q.shape[0] > 1:
         dq = np.abs(np.diff(q, axis=0))
@@ -170,6 +189,13 @@ def joint_path_metrics(robot: Robot, s: np.ndarray, q: np.ndarray, speed: np.nda
         ``peak_rail_speed_mm_s``, ``peak_rail_accel_mm_s2``.  Derivatives are second-order finite
         differences (``numpy.gradient``) on the samples.
     """
+    q, s = _path_arrays(q, s, robot.dof)
+    speed = np.asarray(speed, dtype=float)
+    if speed.shape != s.shape or not np.all(np.isfinite(speed)) or np.any(speed <= 0):
+        raise InputError(f"expected {s.size} finite speeds > 0 (m/s), found shape {speed.shape}",
+                         where="speed")
+    if q.shape[0] and not np.all(np.isfinite(q)):
+        raise InputError("expected finite joint values along the followed path", where="q")
     out: dict[str, Any] = {"peak_joint_speed_ratio": None, "peak_speed_joint": None,
                            "peak_joint_accel_ratio": None, "peak_accel_joint": None,
                            "joint_path_length_rad": 0.0}
@@ -383,7 +409,9 @@ def _numik_strokes(robot: Robot, case: Case, fixed_plans: list) -> tuple[list[di
             k = first_bad(q, s, solved)
             why = "did not converge" if k < len(ok) and not ok[k] else "jumps"
             failure = f"sample {k} (s = {s[min(k, len(s) - 1)] * 1000:.1f} mm): numerical IK {why}"
-        records.append(_stroke_record(robot, s, speed, T, q, solved, plan_time, report, failure))
+        rec = _stroke_record(robot, s, speed, T, q, solved, plan_time, report, failure)
+        rec["ik_time_s"] = dt
+        records.append(rec)
     speed_info = {"samples": n_total, "numerical_s": t_num, "closed_form_s": t_cf,
                   "numerical_samples_per_s": n_total / t_num if t_num > 0 else None,
                   "closed_form_samples_per_s": n_total / t_cf if t_cf > 0 else None,
@@ -392,8 +420,8 @@ def _numik_strokes(robot: Robot, case: Case, fixed_plans: list) -> tuple[list[di
     return records, speed_info
 
 
-def _aggregate(case: Case, method: str, records: list[dict], robot: Robot) -> dict:
-    """One row from the stroke records of a case and method."""
+def aggregate(case: Case, method: str, records: list[dict], robot: Robot) -> dict:
+    """One row of the JSON from the per-stroke records of a case and method."""
     n = sum(r["samples"] for r in records)
     solved = sum(r["solved"] for r in records)
 
@@ -449,6 +477,8 @@ def _aggregate(case: Case, method: str, records: list[dict], robot: Robot) -> di
         row["peak_rail_speed_mm_s"] = vmax("peak_rail_speed_mm_s")
         row["peak_rail_accel_mm_s2"] = vmax("peak_rail_accel_mm_s2")
         row["peak_rail_accel_traj_mm_s2"] = (vmax("peak_rail_accel_traj_mm_s2") if feasible else None)
+    if all("ik_time_s" in r for r in records):  # numik: the IK alone, without the timing stage
+        row["ik_time_per_sample_ms"] = 1000.0 * sum(r["ik_time_s"] for r in records) / n if n else None
     failures = [f"stroke {i + 1}: {r['failure']}" for i, r in enumerate(records) if r["failure"]]
     row["failure"] = _short(failures[0]) if failures else None
     if robot.redundancy is None and method not in ("fixed", "numik"):
@@ -473,7 +503,7 @@ def evaluate_case(name: str, quick: bool = False) -> dict:
             records, plans = _closed_form_strokes(robot, case, method)
             if method == "fixed":
                 fixed_plans = plans
-        rows.append(_aggregate(case, method, records, robot))
+        rows.append(aggregate(case, method, records, robot))
     n = rows[0]["samples"] if rows else 0
     info = {"name": case.name, "robot": case.robot, "group": case.group,
             "description": case.description, "strokes": len(case.path.strokes), "samples": n,
@@ -481,22 +511,26 @@ def evaluate_case(name: str, quick: bool = False) -> dict:
     return {"case": info, "rows": rows, "ik_speed": ik_speed}
 
 
-evaluate_method = _aggregate  # the documented name of the row builder
-
 
 # ----------------------------------------------------------------------------- scaling
 def run_scaling(quick: bool = False) -> dict:
     """Planner time (QP, default backend, suspended7) against the number of path samples."""
     robot = robots.load("suspended7")
     sizes = SCALING_SIZES_QUICK if quick else SCALING_SIZES
+    plan(scaling_path(1), robot, PlanOptions(speed=0.2))  # warm-up: imports, pinocchio data
     points = []
     for n in sizes:
         copies = max(1, round(n / 1000))
-        p = plan(scaling_path(copies), robot, PlanOptions(speed=0.2))  # 0.2 m/s: cases.SPEED_S7
-        rep = p.report
+        path = scaling_path(copies)
+        best, rep, feasible = math.inf, None, False
+        for _ in range(SCALING_REPEATS):  # the least disturbed run (other load on the machine)
+            p = plan(path, robot, PlanOptions(speed=0.2))  # 0.2 m/s: cases.SPEED_S7
+            if p.report["planning_time_s"] < best:
+                best, rep, feasible = p.report["planning_time_s"], p.report, p.feasible
         points.append({"target_samples": n, "copies": copies, "samples": rep["path_samples"],
                        "planning_time_s": rep["planning_time_s"],
-                       "time_per_sample_ms": rep["time_per_sample_ms"], "feasible": p.feasible})
+                       "time_per_sample_ms": rep["time_per_sample_ms"], "feasible": feasible,
+                       "repeats": SCALING_REPEATS})
     k, c = fit_exponent([x["samples"] for x in points], [x["planning_time_s"] for x in points])
     return {"robot": "suspended7", "method": "qp", "solver": PlanOptions().redundancy.solver,
             "path": "copies of a 1000-sample circle in seed 000 Table 7's circle plane",
@@ -980,8 +1014,8 @@ def main_bench(args: Any) -> int:
     return 0
 
 
-__all__ = ["methods", "evaluate_case", "evaluate_method", "run", "run_scaling", "run_controllers",
-           "targets", "markdown", "plot", "write", "main_bench", "joint_path_metrics",
+__all__ = ["methods", "evaluate_case", "run", "run_scaling", "run_controllers",
+           "targets", "markdown", "plot", "write", "main_bench", "joint_path_metrics", "aggregate",
            "count_jumps", "fit_exponent", "follow_numik", "ROW_KEYS"]
 
 if __name__ == "__main__":  # pragma: no cover - the CLI is the entry point

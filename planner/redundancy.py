@@ -273,22 +273,31 @@ def best_start(robot: Robot, T0: np.ndarray, grid: int = 72) -> tuple[int, float
 # ----------------------------------------------------------------------------- baselines
 def resolve_fixed(robot: Robot, T: np.ndarray, s: np.ndarray, opts: RedundancyOptions
                   ) -> RedundancyResult:
-    """``fixed``: one redundancy value for the stroke; branch lowest-indicator at the first sample."""
+    """``fixed``: one redundancy value for the stroke, closed-form IK on every branch.
+
+    The value is the robot's home (the rail at its home, as in seed 002's comparison) or the arm
+    angle with the lowest indicators at the first sample.  The branch is the one that follows
+    the whole stroke with the lowest largest indicator; when none does, the one that gets
+    furthest (its failure is reported).
+    """
     t0 = time.perf_counter()
-    if robot.redundancy is None:
-        branch, _ = best_start(robot, T[0])
-        return _finish(robot, T, s, None, branch, {"time_s": time.perf_counter() - t0})
-    value = opts.fixed_value
-    if value is None:
-        if robot.redundancy == "rail":
-            value = robot.rail.home
-        else:
-            _, value = best_start(robot, T[0])
-    q0 = robot.ik_all(T[0], value)
-    J = indicators(robot, q0).largest
-    branch = int(np.argmin(np.where(np.isnan(J), np.inf, J)))
-    r = np.full(T.shape[0], float(value))
-    return _finish(robot, T, s, r, branch, {"time_s": time.perf_counter() - t0})
+    value = None
+    if robot.redundancy is not None:
+        value = opts.fixed_value
+        if value is None:
+            value = robot.rail.home if robot.redundancy == "rail" else best_start(robot, T[0])[1]
+    r = None if value is None else np.full(T.shape[0], float(value))
+    q_all = robot.ik_all(T, r)  # (N, B, dof)
+    best_key, best_branch = None, 0
+    for b in range(q_all.shape[1]):
+        q = make_continuous(robot, q_all[:, b])
+        failure = first_failure(robot, T, r, b, q, s)
+        J = indicators(robot, q).largest
+        reach = T.shape[0] if failure is None else failure["sample"]
+        key = (-reach, float(np.nanmax(J)) if not np.isnan(J).all() else np.inf)
+        if best_key is None or key < best_key:
+            best_key, best_branch = key, b
+    return _finish(robot, T, s, r, best_branch, {"time_s": time.perf_counter() - t0})
 
 
 def resolve_relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
