@@ -66,6 +66,9 @@ def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
                               lower=lo, upper=hi)
         P.plot_path_3d(out.path("path3d.png"), [sp_.sampled.points for sp_ in plan.strokes],
                        arms=arm_polylines(plan), title=f"{robot.name}: spray path")
+    if plots and plan.clearance is not None:
+        P.plot_clearance(out.path("clearance.png"), plan.t, plan.clearance,
+                         plan.options.redundancy.clearance_margin)
     if not plan.feasible or plan.q is None:
         return
     out.write_text("trajectory.csv", trajectory_text(plan.t, plan.q, plan.qd, plan.qdd, robot.name))

@@ -54,6 +54,13 @@ class PlanOptions:
         End with a Ruckig move back to ``home``.
     progress : bool
         Show a progress bar over strokes.
+    obstacles : tuple
+        Collision obstacles (``planner.collision`` boxes and meshes, world frame); with any, the
+        QP keeps the links and gun body ``redundancy.clearance_margin`` away from them and every
+        plan is validated against them at every output sample and between samples.
+    backoff : float
+        With obstacles, moves between strokes pass through poses backed off this far along the
+        spray axis from the stroke ends (m). assumption: 150 mm.
     """
 
     speed: float | None = None
@@ -66,6 +73,8 @@ class PlanOptions:
     home: np.ndarray | None = None
     return_home: bool = True
     progress: bool = False
+    obstacles: tuple = ()
+    backoff: float = 0.15
 
 
 @dataclass
@@ -96,6 +105,8 @@ class Plan:
     strokes : list[StrokePlan]
     report : dict
         The figures of ``report.json``.
+    clearance : np.ndarray | None
+        Minimum link / gun-body clearance (m) at every output sample, with a collision scene.
     """
 
     robot: Robot
@@ -107,6 +118,7 @@ class Plan:
     strokes: list[StrokePlan]
     report: dict
     options: PlanOptions
+    clearance: np.ndarray | None = None
 
 
 def default_home(robot: Robot) -> np.ndarray:
@@ -168,6 +180,11 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
     """
     opts = options or PlanOptions()
     _validate_options(opts)
+    scene = None
+    if opts.obstacles:
+        from planner.collision import Scene
+
+        scene = Scene(robot, opts.obstacles)
     t_start = time.perf_counter()
     strokes: list[StrokePlan] = []
     iterator = list(enumerate(path.strokes))
@@ -187,18 +204,76 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         T = tcp_poses(sampled.points[keep], sampled.axes[keep],
                       None if sampled.x_axis is None else sampled.x_axis[keep])
         _check_reachable(robot, T, stroke.source or f"stroke {i + 1}")
-        red = resolve(robot, T, sampled.s[keep], sampled.speed[keep], opts.redundancy)
+        red = resolve(robot, T, sampled.s[keep], sampled.speed[keep], opts.redundancy, scene)
         strokes.append(StrokePlan(index=i, sampled=sampled, poses=T, redundancy=red))
         n_samples += keep.size
     planning_time = time.perf_counter() - t_start
     feasible = all(sp_.redundancy.feasible for sp_ in strokes)
     if not feasible:
         report = build_report(robot, opts, strokes, None, planning_time, n_samples)
+        if scene is not None:
+            _stroke_clearance(scene, strokes, report)
         return Plan(robot, False, None, None, None, None, strokes, report, opts)
     traj = _time_and_join(robot, strokes, opts)
     total = time.perf_counter() - t_start
     report = build_report(robot, opts, strokes, traj, total, n_samples)
-    return Plan(robot, report["feasible"], traj[0], traj[1], traj[2], traj[3], strokes, report, opts)
+    clearance = None
+    if scene is not None:
+        clearance = _collision_report(robot, scene, traj, report, opts.redundancy.clearance_margin)
+    return Plan(robot, report["feasible"], traj[0], traj[1], traj[2], traj[3], strokes, report, opts,
+                clearance)
+
+
+def _stroke_clearance(scene, strokes: list[StrokePlan], report: dict) -> None:
+    """Clearance of the stroke samples of an infeasible plan (no trajectory to validate)."""
+    best = (np.inf, None, None, None)
+    for sp_ in strokes:
+        q = sp_.redundancy.q
+        ok = ~np.isnan(q).any(axis=1)
+        if not ok.any():
+            continue
+        d, pair, _ = scene.distances(q[ok])
+        k = int(np.argmin(d))
+        if d[k] < best[0]:
+            best = (float(d[k]), sp_.index + 1, int(np.nonzero(ok)[0][k]), pair[k])
+    if best[1] is None:
+        return
+    names = scene.pair_names[best[3]] if best[3] is not None else None
+    report["min_clearance_mm"] = best[0] * 1000.0
+    report["closest_pair"] = list(names) if names is not None else None
+    if best[0] < 0:
+        report["collision"] = {"stroke": best[1], "sample": best[2], "pair": report["closest_pair"],
+                               "depth_mm": -best[0] * 1000.0,
+                               "reason": f"stroke {best[1]} sample {best[2]}: "
+                                         f"{' with '.join(report['closest_pair'] or [])} "
+                                         f"penetrate by {-best[0] * 1000.0:.1f} mm"}
+        report["failure"] = list(report.get("failure", [])) + [report["collision"]]
+
+
+def _collision_report(robot: Robot, scene, traj, report: dict, margin: float) -> np.ndarray:
+    """Validate the whole output against the scene; a colliding plan is infeasible.
+
+    Returns the minimum clearance (m) at every output sample."""
+    from planner.collision import validate
+
+    t, q, qd, qdd = traj
+    val = validate(robot, t, q, scene, margin=0.0, qd=qd, qdd=qdd)
+    report["min_clearance_mm"] = float(val.min_clearance * 1000.0)
+    report["clearance_lower_bound_mm"] = float(val.lower_bound * 1000.0)
+    report["closest_pair"] = list(val.closest_pair) if val.closest_pair else None
+    report["clearance_margin_mm"] = margin * 1000.0
+    if not val.collision_free:
+        c = val.collision
+        info = {"reason": "collision" if c is not None else "clearance not certified between samples"}
+        if c is not None:
+            info.update({"pair": list(c.pair), "time_s": float(c.time),
+                         "depth_mm": float(c.depth * 1000.0),
+                         "reason": f"collision of {c.pair[0]} with {c.pair[1]} at t = {c.time:.3f} s, "
+                                   f"depth {c.depth * 1000.0:.1f} mm"})
+        report["collision"] = info
+        report["feasible"] = False
+        report["failure"] = list(report.get("failure", [])) + [info]
+    return val.clearance
 
 
 def _check_reachable(robot: Robot, T: np.ndarray, source: str) -> None:
@@ -229,13 +304,22 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
     """TOPP-RA along strokes, Ruckig between them; sample everything at the output rate."""
     segments = []
     stroke_segment_ids: list[list[int]] = []
-    home = default_home(robot) if opts.home is None else np.asarray(opts.home, float)
+    vias = [_backoff(robot, sp_, opts) for sp_ in strokes] if opts.obstacles else None
+    if opts.home is not None:
+        home = np.asarray(opts.home, float)
+    elif vias is not None and vias[0][0] is not None:
+        # in a cell with obstacles the default home is above the first stroke's start (the
+        # seed's q = 0 start would swing the gun through the part)
+        home = vias[0][0]
+    else:
+        home = default_home(robot)
     prev = JointState(home, np.zeros(robot.dof), np.zeros(robot.dof))
     vlim, alim, jlim = robot.velocity_limit, robot.acceleration_limit, robot.jerk_limit
+    zero = np.zeros(robot.dof)
     # TOPP-RA checks its limits on a grid (to 1e-4 between grid points): give it limits a hair
     # inside the robot's so that the sampled output never exceeds them (assumption: 0.2 %)
     v_stroke, a_stroke = vlim * (1.0 - STROKE_LIMIT_MARGIN), alim * (1.0 - STROKE_LIMIT_MARGIN)
-    for sp_ in strokes:
+    for i_stroke, sp_ in enumerate(strokes):
         keep, segs = _unique_samples(sp_.sampled)
         s_all = sp_.sampled.s[keep]
         q_all = sp_.redundancy.q
@@ -282,6 +366,14 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
             sd0, sdd0 = float(timing.sd_of_t(np.array([0.0]))[0]), float(timing.sdd_of_t(np.array([0.0]))[0])
             start_state = JointState(q[0], d1(0.0) * sd0, d2(0.0) * sd0 ** 2 + d1(0.0) * sdd0)
             if a == 0:  # approach / stroke-to-stroke move, jerk limited (Ruckig)
+                if vias is not None:
+                    # with obstacles: back off from the last stroke's end, cross over, approach
+                    # the next start along its spray axis (rest at each via point)
+                    for via in ((vias[i_stroke - 1][1] if i_stroke > 0 else None), vias[i_stroke][0]):
+                        if via is not None and np.abs(via - prev.q).max() > 1e-9:
+                            segments.append(connect(_inside(prev, vlim, alim),
+                                                    JointState(via, zero, zero), vlim, alim, jlim))
+                            prev = JointState(via, zero, zero)
                 segments.append(connect(_inside(prev, vlim, alim), _inside(start_state, vlim, alim),
                                         vlim, alim, jlim))
             segments.append(seg)
@@ -293,6 +385,10 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
         sp_.min_speed_ratio = float(min(ratios))
         sp_.slow_sections = slow
         stroke_segment_ids.append(ids)
+    if vias is not None and vias[-1][1] is not None:
+        segments.append(connect(_inside(prev, vlim, alim), JointState(vias[-1][1], zero, zero),
+                                vlim, alim, jlim))
+        prev = JointState(vias[-1][1], zero, zero)
     if opts.return_home:
         segments.append(connect(_inside(prev, vlim, alim), JointState(home, np.zeros(robot.dof), np.zeros(robot.dof)),
                                 vlim, alim, jlim))
@@ -301,6 +397,29 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
         sp_.t_start = float(sampled.spans[ids[0]][0])
         sp_.t_end = float(sampled.spans[ids[-1]][1])
     return sampled.t, sampled.q, sampled.qd, sampled.qdd
+
+
+def _backoff(robot: Robot, sp_: StrokePlan, opts: PlanOptions
+             ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """Joint values with the gun backed off along its spray axis from a stroke's start and end.
+
+    Same branch and redundancy value as the stroke's end sample; None where that pose has no
+    solution within the limits (the move then goes straight to the stroke).
+    """
+    out = []
+    for k in (0, -1):
+        T = sp_.poses[k].copy()
+        T[:3, 3] -= opts.backoff * T[:3, 2]
+        r = None if sp_.redundancy.r is None else float(sp_.redundancy.r[k])
+        q = robot.ik_all(T, r)[sp_.redundancy.branch]
+        if np.isnan(q).any():
+            out.append(None)
+            continue
+        # the 2 pi representation nearest the stroke's own
+        ref = sp_.redundancy.q[k]
+        q = q + np.round((ref - q) / (2 * np.pi)) * 2 * np.pi * robot.revolute
+        out.append(q if robot.within_limits(q) else None)
+    return out[0], out[1]
 
 
 def _inside(state: JointState, vlim: np.ndarray, alim: np.ndarray) -> JointState:

@@ -74,6 +74,9 @@ class RedundancyOptions:
         Distance between the QP's redundancy knots along the stroke (m).
     dp_spacing : float
         Smallest distance between the dynamic programme's stages (m).
+    clearance_margin, clearance_influence : float
+        With a collision scene: every link / gun-body pair closer than the influence distance
+        gets a linearised row ``d + dd/dr delta >= margin`` (m).
     fixed_value : float | None
         r of the ``fixed`` method (None: the robot's home value, or the best arm angle).
     relay_probe : float | None
@@ -103,6 +106,8 @@ class RedundancyOptions:
     stages: int = 160
     knot_spacing: float = 0.02  # m, assumption: the redundancy varies slowly along a stroke
     dp_spacing: float = 0.01  # m, assumption: the coarse start needs no finer stages
+    clearance_margin: float = 0.02  # m, assumption: links and gun body keep 20 mm from obstacles
+    clearance_influence: float = 0.10  # m, assumption: rows for pairs closer than 100 mm
     fixed_value: float | None = None
     relay_probe: float | None = None
     relay_speed: float | None = None
@@ -428,7 +433,7 @@ def _dynamic_programme(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.nda
 
 def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.ndarray,
              r: np.ndarray, s: np.ndarray, speed: np.ndarray, opts: RedundancyOptions,
-             trust: float) -> QPProblem:
+             trust: float, clearance=None) -> QPProblem:
     """The stroke QP in the step delta (N,) plus one elastic slack per sample (N,).
 
     Parameters
@@ -441,6 +446,8 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
         (N,) current redundancy values.
     s, speed : np.ndarray
         (N,) arc length (m) and commanded speed (m/s).
+    clearance : planner.collision.DistanceRows | None
+        Linearised link / gun-body distances with their slope dd/dr (``dr``), per sample.
     """
     n, dof = q.shape
     ds = np.diff(s)
@@ -516,6 +523,11 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
             idx2 = np.arange(1, n - 1)
             add(Da, rail.acceleration - cura, idx2)
             add(-Da, rail.acceleration + cura, idx2)
+    if clearance is not None and clearance.sample.size:
+        # d + (dd/dr) delta >= margin  <=>  -(dd/dr) delta <= d - margin
+        k = clearance.sample
+        add(sp.csr_matrix((-clearance.dr, (np.arange(k.size), k)), shape=(k.size, n)),
+            clearance.d - opts.clearance_margin, k)
     if rows:
         Gd = sp.vstack(rows).tocsr()
         smp = np.concatenate(samples)
@@ -556,7 +568,7 @@ def _objective(robot: Robot, q: np.ndarray, r: np.ndarray, s: np.ndarray,
 
 
 def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
-               opts: RedundancyOptions) -> RedundancyResult:
+               opts: RedundancyOptions, scene=None) -> RedundancyResult:
     """``qp``: dynamic-programme start, then sequential QPs with a trust region.
 
     The QP's unknowns are the redundancy values at knots spaced ``opts.knot_spacing`` along the
@@ -582,7 +594,13 @@ def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
 
     def evaluate(rr):
         qq = make_continuous(robot, branch_solutions(robot, Tk, rr, branch))
-        return qq, _objective(robot, qq, rr, sk, opts)
+        f_ = _objective(robot, qq, rr, sk, opts)
+        if scene is not None and np.isfinite(f_):
+            # the clearance shortfall below the margin costs like an elastic row
+            d, _, _ = scene.distances(qq)
+            f_ += opts.w_elastic * opts.w_indicator * float(
+                np.sum(np.maximum(opts.clearance_margin - d, 0.0) ** 2))
+        return qq, f_
 
     q, f = evaluate(r)
     trust = opts.trust
@@ -599,7 +617,11 @@ def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
             Q = (qp_ - qm) / (2 * FD_STEP)
             e = _residuals(robot, q, opts)
             de = (_residuals(robot, qp_, opts) - _residuals(robot, qm, opts)) / (2 * FD_STEP)
-            problem = build_qp(robot, q, Q, e, de, r, sk, vk, opts, trust)
+            rows = None
+            if scene is not None:
+                rows = scene.distance_rows(q, opts.clearance_influence, opts.clearance_margin,
+                                           dq_dr=Q)
+            problem = build_qp(robot, q, Q, e, de, r, sk, vk, opts, trust, clearance=rows)
             sol = solve(problem, opts.solver)
             qp_time += sol.solve_time
             if not sol.found:
@@ -638,10 +660,14 @@ def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
 
 
 def resolve(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
-            opts: RedundancyOptions) -> RedundancyResult:
-    """Dispatch on ``opts.method`` (``qp``, ``relay``, ``fixed``)."""
+            opts: RedundancyOptions, scene=None) -> RedundancyResult:
+    """Dispatch on ``opts.method`` (``qp``, ``relay``, ``fixed``).
+
+    ``scene`` (a ``planner.collision.Scene``) adds clearance rows to the QP method; the
+    baselines ignore it (the pipeline validates every method's result against the scene).
+    """
     if opts.method == "qp":
-        return resolve_qp(robot, T, s, speed, opts)
+        return resolve_qp(robot, T, s, speed, opts, scene)
     if opts.method == "relay":
         return resolve_relay(robot, T, s, speed, opts)
     if opts.method == "fixed":
