@@ -19,8 +19,9 @@ the quantity, the value and the limit):
   integral of qdd matches the change of qd);
 * with a waypoint path: the TCP visits every waypoint, in order, within ``path_tol``, and stays
   within ``path_tol`` of the path between the first and the last waypoint of each stroke;
-* with a scene: collisions, if :mod:`planner.collision` is available (otherwise a note says they
-  were not checked).
+* with a scene (a job TOML's ``[[scene.box]]`` / ``[[scene.mesh]]``): collisions at every sample
+  and between samples (:func:`planner.collision.validate`, imported only when asked; without
+  that module a note says they were NOT checked).
 
 Finite-difference tolerances (why there is no O(dt^2) slack on the limits)
 --------------------------------------------------------------------------
@@ -36,9 +37,12 @@ rule):
 * ``|dq - h (qd_i + qd_i+1) / 2| <= h^3 j_max / 12`` (qd has a bounded second derivative, the jerk);
 * ``|dqd - h (qdd_i + qdd_i+1) / 2| <= h^2 j_max / 4`` (qdd is Lipschitz with constant j_max).
 
-At 250 Hz with j_max = 60 rad/s^3 these are 3.2e-7 rad and 2.4e-4 rad/s.  On top of the bounds the
-only slack is floating-point noise: :data:`LIMIT_RTOL` relative on every limit, and
-:data:`FD_NOISE` (per sample, scaled by the largest |q|) propagated through the differences
+At 250 Hz with j_max = 60 rad/s^3 these are 3.2e-7 rad and 2.4e-4 rad/s: a qd off by more than
+h^2 j_max / 6 (1.6e-4 rad/s) or a qdd off by more than h j_max / 2 (0.12 rad/s^2) is found.  The
+bounds assume the jerk limit, so intervals where the given qdd of any joint already exceeds it
+(a jerk violation: the trajectory is unsafe there anyway) are not judged for consistency.  On
+top of the bounds the only slack is floating-point noise: :data:`LIMIT_RTOL` relative on every
+limit, :data:`FD_NOISE` (per sample, scaled by the largest |q|) propagated through the differences
 (2^k FD_NOISE (1 + max|q|) / h^k for the k-th difference).
 
 Path rule
@@ -93,6 +97,10 @@ FD_NOISE = 1e-12
 TIME_RTOL = 1e-6
 #: Factor on the trapezoid error bounds of the consistency checks (rounding). assumption: 1.01.
 CONSISTENCY_MARGIN = 1.01
+#: Absolute floor of the consistency checks, rad (m) and rad/s (m/s). assumption: 1e-8, two
+#: orders below a 23-bit encoder's step (7.5e-7 rad) and above the ~1e-9 at which Ruckig meets
+#: its target state.
+CONSISTENCY_ATOL = 1e-8
 #: TCP distance from the waypoint path, m. assumption: 1 mm, well under a spray spot's size.
 PATH_TOL = 1e-3
 #: Largest blend radius the path may use at a corner, m. assumption: the planner's default 10 mm.
@@ -193,6 +201,8 @@ class CheckReport:
         Largest distance of an on-path TCP sample from the path, m (None without a path).
     path_worst_visit : float | None
         Largest distance of a waypoint from the TCP polyline, m (None without a path).
+    min_clearance : float | None
+        Smallest signed distance robot-scene over the trajectory, m (None without a scene).
     robot : str
     source : str
     """
@@ -207,6 +217,7 @@ class CheckReport:
     peak_ratio: dict[str, float] = field(default_factory=dict)
     path_max_deviation: float | None = None
     path_worst_visit: float | None = None
+    min_clearance: float | None = None
     robot: str = ""
     source: str = ""
 
@@ -218,7 +229,10 @@ class CheckReport:
                  f"samples, {self.duration:.6g} s{rate}"]
         for name, status in self.checks.items():
             lines.append(f"  {name:12s} {status}")
-        for key in ("position", "velocity", "acceleration", "jerk"):
+        if "position" in self.peak_ratio:
+            lines.append(f"  peak position {100.0 * self.peak_ratio['position']:.2f} % of the way "
+                         "from mid-range to a limit")
+        for key in ("velocity", "acceleration", "jerk"):
             if key in self.peak_ratio:
                 lines.append(f"  peak {key} {100.0 * self.peak_ratio[key]:.2f} % of the limit")
         if self.path_max_deviation is not None:
@@ -226,11 +240,13 @@ class CheckReport:
                          f" worst waypoint visit {self.path_worst_visit * 1e3:.4g} mm")
         lines.extend(f"  note: {n}" for n in self.notes)
         if self.violations:
-            lines.append(f"{len(self.violations)} violation(s); the first {min(count, len(self.violations))}:")
+            shown = min(count, len(self.violations))
+            lines.append(f"{len(self.violations)} violation(s); the first {shown}:")
             lines.append(f"  {'time [s]':>12s}  {'joint':6s} {'quantity':13s} {'method':9s} "
                          f"{'value':>14s} {'limit':>14s}")
             for v in self.violations[:count]:
-                rev = True if (revolute is None or v.joint_index is None) else bool(revolute[v.joint_index])
+                rev = (True if (revolute is None or v.joint_index is None)
+                       else bool(revolute[v.joint_index]))
                 val, lim, unit = _display(v, rev)
                 lines.append(f"  {v.time:12.6f}  {v.joint or '-':6s} {v.quantity:13s} {v.method:9s} "
                              f"{val:>14s} {lim:>14s} {unit}")
@@ -242,6 +258,8 @@ _UNITS = {"position": 0, "velocity": 1, "acceleration": 2, "jerk": 3}
 
 def _display(v: Violation, revolute: bool) -> tuple[str, str, str]:
     """Value, limit and unit of a violation in CLI units (deg or mm per s^k; path mm; time s)."""
+    if v.quantity == "finite":
+        return f"{v.value}", "-", ""
     if v.quantity in _UNITS or (v.quantity == "consistency" and v.joint_index is not None):
         k = _UNITS.get(v.quantity, 0 if v.method == "q~qd" else 1)
         scale, unit = (180.0 / math.pi, "deg") if revolute else (1e3, "mm")
@@ -296,8 +314,8 @@ def parse_trajectory_csv(path: str | Path, dof: int
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise InputError(f"expected UTF-8 text, found undecodable bytes at offset {exc.start}",
-                         source=src) from None
+        raise InputError(f"expected UTF-8 text, found undecodable bytes ({exc.reason})",
+                         source=src, where=raw[:exc.start].count(b"\n") + 1) from None
     if "\x00" in text:
         line = text.count("\n", 0, text.index("\x00")) + 1
         raise InputError("expected text, found a NUL byte", source=src, where=line)
@@ -355,10 +373,11 @@ def _locate_bad_number(rows: list[list[str]], lines: list[int], names: list[str]
 # ----------------------------------------------------------------------------------- episodes
 def _episodes(bad: np.ndarray, times: np.ndarray, values: np.ndarray, limits: np.ndarray,
               quantity: str, method: str, names: Sequence[str], unit: Sequence[str],
-              what: str) -> list[Violation]:
+              what: str, severity: np.ndarray | None = None) -> list[Violation]:
     """Violation records for the runs of consecutive True entries of ``bad`` (K, n), per column.
 
-    ``times`` (K,) stamps each row; ``values``/``limits`` are (K, n) (limits may broadcast).
+    ``times`` (K,) stamps each row; ``values``/``limits`` are (K, n) (limits may broadcast); the
+    worst sample of a run is the largest ``severity`` (default |value| / |limit|).
     """
     out: list[Violation] = []
     limits = np.broadcast_to(limits, values.shape)
@@ -376,7 +395,8 @@ def _episodes(bad: np.ndarray, times: np.ndarray, values: np.ndarray, limits: np
                                      float(times[idx[-1]])))
                 break
             seg = values[a:b + 1, j]
-            ratio = np.abs(seg) / np.maximum(np.abs(limits[a:b + 1, j]), 1e-300)
+            ratio = (np.abs(seg) / np.maximum(np.abs(limits[a:b + 1, j]), 1e-300)
+                     if severity is None else severity[a:b + 1, j])
             ratio = np.where(np.isnan(ratio), np.inf, ratio)
             w = a + int(np.argmax(ratio))
             v, lim = float(values[w, j]), float(limits[w, j])
@@ -529,7 +549,7 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
         above = q > hi + POSITION_ATOL + rtol * np.abs(hi)
     lim_q = np.where(below, lo, hi)
     record("position", _episodes(below | above, stamp_t, q, lim_q, "position", "given", names,
-                                 _units(robot, 0), "given q"))
+                                 _units(robot, 0), "given q", severity=np.abs(q - lim_q)))
     # peak: distance from the middle of the range over the half range (1.0 = at a limit)
     with np.errstate(invalid="ignore"):
         used = np.abs(q - 0.5 * (lo + hi)) / np.maximum(0.5 * (hi - lo), 1e-300)
@@ -594,15 +614,30 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
             qdds = 1.0 + np.nanmax(np.where(np.isfinite(qdd), np.abs(qdd), np.nan), axis=0,
                                    initial=0.0)
             tol1 = (CONSISTENCY_MARGIN * h[:, None] ** 3 * jmax / 12.0 + 2.0 * noise
-                    + h[:, None] * FD_NOISE * qds)
+                    + h[:, None] * FD_NOISE * qds + CONSISTENCY_ATOL)
             tol2 = (CONSISTENCY_MARGIN * h[:, None] ** 2 * jmax / 4.0 + 2.0 * FD_NOISE * qds
-                    + h[:, None] * FD_NOISE * qdds)
-            bad1 = np.abs(c1) > tol1
-            bad2 = np.abs(c2) > tol2
+                    + h[:, None] * FD_NOISE * qdds + CONSISTENCY_ATOL)
+            # the bounds assume the jerk limit: where the given qdd already shows a jerk beyond
+            # it on any joint (reported above; the trajectory is unsafe there anyway), they do
+            # not hold, so those intervals and their neighbours are not judged here on any joint
+            # (a time-law switch steps every joint's qdd, most of them by less than h j_max)
+            jerky = (np.abs(j_qdd) > jmax * (1.0 + rtol)).any(axis=1)
+            jerky[1:] |= jerky[:-1].copy()
+            jerky[:-1] |= jerky[1:].copy()
+            jerky = np.broadcast_to(jerky[:, None], c1.shape)
+            bad1 = (np.abs(c1) > tol1) & ~jerky
+            bad2 = (np.abs(c2) > tol2) & ~jerky
+        if jerky.any():
+            notes.append(f"consistency not judged on {int(jerky.any(axis=1).sum())} interval(s) "
+                         "where the given qdd exceeds the jerk limit (its bounds assume it)")
+        # beyond a bound: the columns disagree, or the motion between the samples has a jerk
+        # above the limit (the bounds are exact for motions within it)
         cons = _episodes(bad1, t[1:], c1, tol1, "consistency", "q~qd", names, _units(robot, 0),
-                         "change of q minus the trapezoid integral of qd")
+                         "change of q minus the trapezoid integral of qd; q and qd disagree or "
+                         "the jerk limit is exceeded between the samples")
         cons += _episodes(bad2, t[1:], c2, tol2, "consistency", "qd~qdd", names, _units(robot, 1),
-                          "change of qd minus the trapezoid integral of qdd")
+                          "change of qd minus the trapezoid integral of qdd; qd and qdd disagree "
+                          "or the jerk limit is exceeded between the samples")
         record("consistency", cons)
 
     # path -------------------------------------------------------------------------------------
@@ -622,15 +657,23 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
             record("path", found)
 
     # scene ------------------------------------------------------------------------------------
+    clearance = None
     if scene is None:
         checks["scene"] = "not given"
+    elif not (time_ok and np.isfinite(q).all() and np.isfinite(qd).all()
+              and np.isfinite(qdd).all()):
+        checks["scene"] = "NOT CHECKED"
+        notes.append("collisions were NOT checked: the time column or joint values are unusable "
+                     "(see the violations above)")
     else:
-        found, note = _check_scene(robot, t, q, scene)
+        found, note, clearance = _check_scene(robot, t, q, qd, qdd, scene)
         if note:
             notes.append(note)
             checks["scene"] = "NOT CHECKED"
         else:
             record("scene", found)
+            checks["scene"] += (" (no obstacles in the scene)" if clearance == math.inf else
+                                f" (min clearance {clearance * 1e3:.4g} mm)")
 
     viol.sort(key=lambda v: (v.time if np.isfinite(v.time) else -np.inf, v.quantity,
                              v.joint_index if v.joint_index is not None else -1))
@@ -638,7 +681,7 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
     return CheckReport(safe=not viol, violations=viol, n_samples=int(t.size), duration=duration,
                        step=step, checks=checks, notes=notes, peak_ratio=peak,
                        path_max_deviation=path_dev, path_worst_visit=path_visit,
-                       robot=robot.name, source=source)
+                       min_clearance=clearance, robot=robot.name, source=source)
 
 
 # ----------------------------------------------------------------------------------- path
@@ -718,6 +761,7 @@ def _check_path(t: np.ndarray, p: np.ndarray, strokes: list[np.ndarray], opts: C
     for si, w in enumerate(strokes):
         exempt, zone = _exempt_corners(w, opts)
         visit_t = np.full(w.shape[0], np.nan)
+        missed: list[int] = []
         cand_lists = tree.query_ball_point(w, radius)
         for i, pt in enumerate(w):
             if exempt[i]:
@@ -737,22 +781,15 @@ def _check_path(t: np.ndarray, p: np.ndarray, strokes: list[np.ndarray], opts: C
                     m = run[int(np.argmin(d[run]))]
                     hit = (int(segs[m]), float(u[m]), float(d[m]))
             if hit is None:
-                # never visited after the previous waypoint: report the nearest pass anyway
-                lo_k = min(k_prev, n_seg - 1)
-                d_all, u_all = _seg_dist(pt, seg_a[lo_k:], seg_b[lo_k:])
-                m = int(np.argmin(d_all))
-                tt = float(t[lo_k + m] + u_all[m] * (t[lo_k + m + 1] - t[lo_k + m]))
-                worst_visit = max(worst_visit, float(d_all[m]))
-                out.append(Violation(tt, None, "path", float(d_all[m]), tol,
-                                     f"stroke {si + 1} waypoint {i + 1} at "
-                                     f"{np.array2string(pt * 1e3, precision=3)} mm not visited "
-                                     f"within {tol * 1e3:.4g} mm after the previous waypoint; the "
-                                     f"TCP passes {d_all[m] * 1e3:.4g} mm from it at t={tt:.6f} s",
-                                     "waypoint"))
+                missed.append(i)
                 continue
             k_prev, u_prev, d = hit
             worst_visit = max(worst_visit, d)
             visit_t[i] = t[k_prev] + u_prev * (t[k_prev + 1] - t[k_prev])
+        if missed:
+            out.extend(_missed_waypoints(si, w, np.asarray(missed), tree, t, tol))
+            d_near, _ = tree.query(w[missed])
+            worst_visit = max(worst_visit, float(np.max(d_near)))
         # on-path samples: between the stroke's first and last visit
         vt = visit_t[np.isfinite(visit_t)]
         if vt.size < 2:
@@ -787,6 +824,26 @@ def _check_path(t: np.ndarray, p: np.ndarray, strokes: list[np.ndarray], opts: C
     return out, worst_dev, worst_visit
 
 
+def _missed_waypoints(si: int, w: np.ndarray, missed: np.ndarray, tree: Any, t: np.ndarray,
+                      tol: float) -> list[Violation]:
+    """One record per run of consecutive waypoints of stroke ``si`` that were not visited."""
+    d, k = tree.query(w[missed])
+    cut = np.flatnonzero(np.diff(missed) > 1) + 1
+    out = []
+    for run in np.split(np.arange(missed.size), cut):
+        worst = run[int(np.argmax(d[run]))]
+        a, b = int(missed[run[0]]), int(missed[run[-1]])
+        which = f"waypoint {a + 1}" if a == b else f"waypoints {a + 1}..{b + 1}"
+        out.append(Violation(
+            float(t[k[run[0]]]), None, "path", float(d[worst]), tol,
+            f"stroke {si + 1} {which} (of {w.shape[0]}) not visited in order within "
+            f"{tol * 1e3:.4g} mm; waypoint {int(missed[worst]) + 1} at "
+            f"{np.array2string(w[missed[worst]] * 1e3, precision=3)} mm is {d[worst] * 1e3:.4g} mm "
+            f"from the nearest TCP sample (t={t[k[worst]]:.6f} s)", "waypoint", None,
+            float(t[k[run[-1]]])))
+    return out
+
+
 def _polyline_distance(x: np.ndarray, w: np.ndarray) -> np.ndarray:
     """Distance (m) from points x (K, 3) to the polyline through w (N, 3).
 
@@ -818,38 +875,51 @@ def _polyline_distance(x: np.ndarray, w: np.ndarray) -> np.ndarray:
 
 
 # ----------------------------------------------------------------------------------- scene
-def _check_scene(robot: Robot, t: np.ndarray, q: np.ndarray, scene: str | Path
-                 ) -> tuple[list[Violation], str | None]:
-    """Collisions with a job's scene through planner.collision, if that module exists.
+def _check_scene(robot: Robot, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
+                 scene: str | Path) -> tuple[list[Violation], str | None, float | None]:
+    """Collisions with a job's ``[scene]`` through :mod:`planner.collision`, if it is installed.
 
-    Expected interface (any of these spellings): ``scene_from_job(path, robot)`` /
-    ``load_scene(path, robot)`` -> scene, and ``trajectory_collisions(scene, robot, t, q)`` ->
-    iterable of (time s, pair name, depth m).  Returns (violations, None) or ([], note).
+    Uses ``scene_from_job(path, robot)``, ``Scene(robot, obstacles)`` and ``validate(robot, t, q,
+    scene, qd=, qdd=)`` (every sample, plus its motion bound between samples).  Returns
+    (violations, note, min clearance m); the note says why nothing was checked.
     """
     import importlib
 
-    if not Path(scene).is_file():
+    try:
+        found = Path(scene).is_file()
+    except (OSError, ValueError) as exc:  # e.g. a NUL in the name
+        raise InputError(f"cannot read the scene job file: {exc}", source=str(scene)) from None
+    if not found:
         raise InputError("scene job file not found", source=str(scene))
     try:
         collision = importlib.import_module("planner.collision")
     except ImportError:
         return [], (f"collisions with the scene {scene} were NOT checked: planner.collision is "
-                    "not available in this installation")
-    build = next((getattr(collision, n) for n in ("scene_from_job", "load_scene", "read_scene")
-                  if hasattr(collision, n)), None)
-    query = next((getattr(collision, n) for n in ("trajectory_collisions", "check_trajectory")
-                  if hasattr(collision, n)), None)
-    if build is None or query is None:
+                    "not available in this installation"), None
+    if not all(hasattr(collision, n) for n in ("scene_from_job", "Scene", "validate")):
         return [], (f"collisions with the scene {scene} were NOT checked: planner.collision has "
-                    "no scene_from_job/load_scene and trajectory_collisions entry point")
-    ok = np.isfinite(q).all(axis=1) & np.isfinite(t)
-    sc = build(scene, robot)
-    out = []
-    for tt, pair, depth in query(sc, robot, t[ok], q[ok]):
-        out.append(Violation(float(tt), None, "collision", float(depth), 0.0,
-                             f"collision {pair} at t={float(tt):.6f} s, depth "
-                             f"{float(depth) * 1e3:.4g} mm", "scene"))
-    return out, None
+                    "no scene_from_job / Scene / validate"), None
+    obstacles = collision.scene_from_job(scene, robot)
+    if not obstacles:
+        return [], None, math.inf  # nothing to hit
+    val = collision.validate(robot, t, q, collision.Scene(robot, obstacles), qd=qd, qdd=qdd)
+    out: list[Violation] = []
+    c = val.collision
+    if c is not None:
+        out.append(Violation(float(c.time), None, "collision", -float(c.depth), 0.0,
+                             f"collision {c.pair[0]} - {c.pair[1]} at t={c.time:.6f} s, depth "
+                             f"{c.depth * 1e3:.4g} mm", "scene"))
+    for a, b in val.uncertified:
+        out.append(Violation(float(a), None, "collision", float("nan"), 0.0,
+                             f"clearance not certified from t={a:.6f} s to {b:.6f} s (the motion "
+                             "bound could not exclude a contact between the samples)", "scene",
+                             None, float(b)))
+    if not out and not val.collision_free:
+        out.append(Violation(float(val.closest_time), None, "collision",
+                             float(val.min_clearance), 0.0,
+                             f"not collision free (closest {val.closest_pair} at "
+                             f"t={val.closest_time:.6f} s)", "scene"))
+    return out, None, float(val.min_clearance)
 
 
 # ----------------------------------------------------------------------------------- files

@@ -38,6 +38,7 @@ acceleration_scale = 1.0
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -50,11 +51,11 @@ from planner import patterns
 from planner.path import SprayPath, read_waypoints_csv
 from planner.pipeline import PlanOptions
 from planner.redundancy import RedundancyOptions
-from robots.errors import InputError
+from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 
 _TOP = {"robot", "path", "speed", "redundancy", "rate", "solver", "pattern", "path_options",
-        "weights", "limits", "name", "description"}
+        "weights", "limits", "name", "description", "scene"}
 MAX_JOB_BYTES = 1_000_000
 #: Largest mesh file read (bytes). assumption: a workpiece STL of 5 million triangles is 250 MB.
 MAX_MESH_BYTES = 256_000_000
@@ -69,6 +70,9 @@ SPACING_RANGE_MM = (0.01, 1000.0)
 MAX_PASSES = 10_000
 #: Largest |coordinate| in a job, mm. assumption: no cell is larger than 1 km.
 MAX_ABS_MM = 1e6
+#: Range of pattern lengths (width, radius, spacing, standoff, ...), mm. assumption: no pattern
+#: is larger than 100 m (a 100 m circle is already 3e5 generated points).
+LENGTH_RANGE_MM = (0.0, 1e5)
 
 
 @dataclass(frozen=True)
@@ -100,8 +104,8 @@ class _T:
         if key not in self.table:
             return default
         v = self.table[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
-            raise self.err(key, f"expected a finite number, found {v!r}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v):
+            raise self.err(key, f"expected a finite number, found {_short(v)}")
         if positive and v <= 0:
             raise self.err(key, f"expected a number > 0, found {v!r}")
         if nonnegative and v < 0:
@@ -117,8 +121,10 @@ class _T:
         if (not isinstance(v, list) or len(v) != 3
                 or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
             raise self.err(key, f"expected a list of 3 numbers, found {_short(v)}")
+        if not all(_finite(x) for x in v):
+            raise self.err(key, f"expected 3 finite numbers, found {_short(v)}")
         a = np.asarray(v, float)
-        if not np.all(np.isfinite(a)) or np.any(np.abs(a) > MAX_ABS_MM):
+        if np.any(np.abs(a) > MAX_ABS_MM):
             raise self.err(key, f"expected 3 finite numbers of magnitude <= {MAX_ABS_MM:g}, "
                                 f"found {v!r}")
         return a
@@ -164,8 +170,9 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     except InputError:
         raise
     except UnicodeDecodeError as exc:
-        raise InputError(f"expected a UTF-8 text file, found undecodable bytes at offset "
-                         f"{exc.start}", source=src) from None
+        line = job_path.read_bytes()[:exc.start].count(b"\n") + 1
+        raise InputError(f"expected a UTF-8 text file, found undecodable bytes ({exc.reason})",
+                         source=src, where=line) from None
     except (OSError, ValueError, TypeError) as exc:  # unreadable, or a NUL in the name
         raise InputError(f"cannot read the job file: {exc}", source=src) from None
     if text is None:
@@ -175,6 +182,8 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise InputError(f"invalid TOML: {exc}", source=src) from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise InputError(f"invalid TOML: {str(exc)[:120]}", source=src) from None
     except RecursionError:  # tomllib recurses on nested arrays and inline tables
         raise InputError("invalid TOML: arrays or tables nested too deeply", source=src) from None
     top = _T(data, src)
@@ -190,7 +199,13 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
         local = bool(candidate.suffix) and candidate.exists()
     except (OSError, ValueError):  # a name the file system refuses
         local = False
-    robot = robots.load(candidate if local else robot_ref)
+    try:
+        robot = robots.load(candidate if local else robot_ref)
+    except InputError as exc:
+        if exc.source is not None:  # the robot file's own message names that file
+            raise
+        raise InputError(exc.detail, source=src if "robot" not in ov else None,
+                         where="key 'robot'" if "robot" not in ov else "--robot") from None
 
     speed_mm = ov.get("speed", top.num("speed", positive=True))
     if speed_mm is not None and not (np.isfinite(speed_mm) and speed_mm > 0):
@@ -241,7 +256,20 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
         spray = _pattern(pattern, base)
     else:
         raise top.err("path", "missing (a waypoint CSV file, or a [pattern] table)")
+    if "scene" in data:
+        # booth boxes and workpiece meshes (planner.collision reads [[scene.box]], [[scene.mesh]])
+        from planner.collision import scene_from_job
+
+        popts = replace(popts, obstacles=tuple(scene_from_job(job_path, robot)))
     return Job(path=spray, robot=robot, options=popts, source=src)
+
+
+def _finite(v: int | float) -> bool:
+    """True for a number that converts to a finite float (TOML integers are unbounded)."""
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
 
 
 def _short(v: Any, n: int = 60) -> str:
@@ -277,7 +305,7 @@ def _pattern(p: _T, base: Path) -> SprayPath:
                 kw["start"] = _mm(p.vec("start"))
             for key in ("width", "height"):
                 if p.num(key) is not None:
-                    kw[key] = p.num(key, positive=True) / 1000.0
+                    kw[key] = p.num(key, positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
             return patterns.rectangle(**kw)
         if kind == "circle":
             p.allow({"kind", "start", "radius", "center_dir", "normal", "axis"})
@@ -287,7 +315,7 @@ def _pattern(p: _T, base: Path) -> SprayPath:
             if p.vec("start") is not None:
                 kw["start"] = _mm(p.vec("start"))
             if p.num("radius") is not None:
-                kw["radius"] = p.num("radius", positive=True) / 1000.0
+                kw["radius"] = p.num("radius", positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
             return patterns.circle(**kw)
         if kind == "raster_plane":
             p.allow({"kind", "origin", "u", "v", "length_u", "length_v", "spacing", "standoff"})
@@ -299,7 +327,7 @@ def _pattern(p: _T, base: Path) -> SprayPath:
             for key in ("length_u", "length_v", "spacing", "standoff"):
                 if p.num(key) is None:
                     raise p.err(key, "missing (mm)")
-                need[key] = p.num(key, positive=True) / 1000.0
+                need[key] = p.num(key, positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
             need["origin"] = _mm(need["origin"])
             _check_passes(p, need["length_v"], need["spacing"])
             return patterns.raster_plane(**need)
@@ -307,17 +335,19 @@ def _pattern(p: _T, base: Path) -> SprayPath:
             p.allow({"kind", "mesh", "unit", "direction", "spacing", "standoff", "position", "rpy"})
             mesh = load_mesh(base, p)
             direction = p.vec("direction", [0.0, 0.0, -1.0])
-            spacing = p.num("spacing", 50.0, True) / 1000.0
+            spacing = p.num("spacing", 50.0, True, bounds=LENGTH_RANGE_MM) / 1000.0
             _check_passes(p, float(np.linalg.norm(mesh.extents)), spacing)
             return patterns.raster_mesh(mesh, direction, spacing,
-                                        p.num("standoff", 200.0, True) / 1000.0)
+                                        p.num("standoff", 200.0, True, bounds=LENGTH_RANGE_MM) / 1000.0)
         p.allow({"kind", "spacing", "standoff"})
         if p.num("spacing") is not None:
-            kw["spacing"] = p.num("spacing", positive=True) / 1000.0
+            kw["spacing"] = p.num("spacing", positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
             _check_passes(p, 2.0, kw["spacing"])  # the bundled shell is under 2 m across
         if p.num("standoff") is not None:
-            kw["standoff"] = p.num("standoff", positive=True) / 1000.0
+            kw["standoff"] = p.num("standoff", positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
         return patterns.shell_raster(**kw)
+    except InfeasibleError as exc:  # a pattern placed out of the robot's reach is bad input
+        raise InputError(str(exc), source=p.source, where="[pattern]") from exc
     except InputError as exc:
         if exc.source is None:
             raise InputError(exc.detail, source=p.source,
@@ -355,6 +385,10 @@ def load_mesh(base: Path, p: _T):
         raise InputError(f"unreadable mesh: {str(exc)[:200]}", source=str(f)) from None
     if not hasattr(mesh, "faces") or len(mesh.faces) == 0:
         raise InputError("expected a mesh with triangles, found none", source=str(f))
+    verts = np.asarray(mesh.vertices)
+    if verts.ndim != 2 or verts.shape[1] != 3:
+        raise InputError(f"expected 3-D vertices, found vertex array of shape {verts.shape}",
+                         source=str(f))
     if len(mesh.faces) > MAX_MESH_FACES:
         raise InputError(f"expected at most {MAX_MESH_FACES} triangles, found {len(mesh.faces)}",
                          source=str(f))

@@ -362,6 +362,15 @@ def _parse_float(text: str, column: str, src: str, line: int, bound: float | Non
     return val
 
 
+def _line_of_offset(path: str | Path, offset: int) -> int | None:
+    """1-based line of a byte offset of a file (for decoding errors), None if unreadable."""
+    try:
+        with open(path, "rb") as fh:
+            return fh.read(offset).count(b"\n") + 1
+    except OSError:
+        return None
+
+
 def read_waypoints_csv(path: str | Path, *, max_points: int = 1_000_000) -> SprayPath:
     """Read a spray path from a waypoint CSV file.
 
@@ -408,7 +417,7 @@ def read_waypoints_csv(path: str | Path, *, max_points: int = 1_000_000) -> Spra
                          source=src) from None
     except UnicodeDecodeError as exc:
         raise InputError(f"expected a UTF-8 text file, found undecodable bytes ({exc.reason})",
-                         source=src) from None
+                         source=src, where=_line_of_offset(path, exc.start)) from None
     except (ValueError, TypeError) as exc:  # e.g. an embedded NUL byte in the file name
         raise InputError(f"expected a file name, found {str(path)[:80]!r} ({exc})",
                          source=src) from None

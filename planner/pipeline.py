@@ -21,6 +21,8 @@ from robots.model import Robot
 
 #: Controller rate of the references, seed 000 Table 7 (250 Hz).
 DEFAULT_RATE_HZ = 250.0
+#: Largest number of output samples (about 11 h at 250 Hz). assumption: guards memory.
+MAX_OUTPUT_SAMPLES = 10_000_000
 #: Share of the limits TOPP-RA leaves unused (its grid check tolerance is 1e-4). assumption.
 STROKE_LIMIT_MARGIN = 2e-3
 #: Largest share of a joint's velocity limit at a flying stroke start or end. assumption: 0.95.
@@ -392,6 +394,11 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
     if opts.return_home:
         segments.append(connect(_inside(prev, vlim, alim), JointState(home, np.zeros(robot.dof), np.zeros(robot.dof)),
                                 vlim, alim, jlim))
+    total = sum(seg.duration for seg in segments)
+    if total * opts.rate_hz > MAX_OUTPUT_SAMPLES:
+        raise InputError(f"the trajectory would last {total:.0f} s = {total * opts.rate_hz:.3g} "
+                         f"samples at {opts.rate_hz:g} Hz, above the limit of "
+                         f"{MAX_OUTPUT_SAMPLES:.0e} (speed too low or path too long?)", where="speed")
     sampled = concatenate(segments, opts.rate_hz)
     for sp_, ids in zip(strokes, stroke_segment_ids):
         sp_.t_start = float(sampled.spans[ids[0]][0])

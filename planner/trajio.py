@@ -18,6 +18,8 @@ from robots.errors import InputError
 
 #: Largest trajectory file read. assumption: 1 h at 250 Hz of a 7-axis robot is ~60 MB.
 MAX_TRAJECTORY_BYTES = 200_000_000
+#: Largest number of samples read. assumption: 5.5 h at 250 Hz.
+MAX_TRAJECTORY_SAMPLES = 5_000_000
 
 
 def trajectory_header(dof: int) -> list[str]:
@@ -49,16 +51,26 @@ def read_trajectory(path: str | Path, dof: int | None = None
         Missing/unreadable file, a header that does not match ``dof`` joints, a non-numeric or
         non-finite value (with its line), fewer than two rows, or non-increasing time.
     """
-    path = Path(path)
     src = str(path)
-    if not path.is_file():
-        raise InputError("trajectory file not found", source=src)
-    if path.stat().st_size > MAX_TRAJECTORY_BYTES:
-        raise InputError(f"file larger than {MAX_TRAJECTORY_BYTES} bytes", source=src)
     try:
+        path = Path(path)
+        if not path.is_file():
+            raise InputError("trajectory file not found" if not path.exists() else
+                             "expected a trajectory CSV file, found a directory or device",
+                             source=src)
+        size = path.stat().st_size
+        if size > MAX_TRAJECTORY_BYTES:
+            raise InputError(f"expected a file of at most {MAX_TRAJECTORY_BYTES} bytes, found "
+                             f"{size} bytes", source=src)
         lines = path.read_text(encoding="utf-8").splitlines()
-    except (UnicodeDecodeError, OSError) as exc:
-        raise InputError(f"cannot read as UTF-8 text: {exc}", source=src) from exc
+    except InputError:
+        raise
+    except UnicodeDecodeError as exc:
+        line = path.read_bytes()[:exc.start].count(b"\n") + 1
+        raise InputError(f"expected UTF-8 text, found undecodable bytes ({exc.reason})",
+                         source=src, where=line) from None
+    except (OSError, ValueError, TypeError) as exc:  # unreadable, or a NUL in the name
+        raise InputError(f"cannot read the trajectory file: {exc}", source=src) from None
     header_line = None
     for i, line in enumerate(lines):
         if line.strip() and not line.lstrip().startswith("#"):
@@ -68,6 +80,9 @@ def read_trajectory(path: str | Path, dof: int | None = None
         raise InputError("no header line (expected t,q1..qN,qd1..qdN,qdd1..qddN)", source=src)
     header = [h.strip() for h in lines[header_line].split(",")]
     n = (len(header) - 1) // 3
+    if n < 1:
+        raise InputError(f"expected the header t,q1..qN,qd1..qdN,qdd1..qddN (N >= 1), found "
+                         f"{lines[header_line][:60]!r}", source=src, where=header_line + 1)
     if dof is not None and n != dof:
         raise InputError(f"header has {len(header)} columns; expected {1 + 3 * dof} for a robot "
                          f"with {dof} joints ({', '.join(trajectory_header(dof)[:3])}, ...)",
@@ -85,12 +100,19 @@ def read_trajectory(path: str | Path, dof: int | None = None
         if len(parts) != len(header):
             raise InputError(f"expected {len(header)} values, found {len(parts)}", source=src,
                              where=i + 1)
+        if len(numbers) >= MAX_TRAJECTORY_SAMPLES:
+            raise InputError(f"expected at most {MAX_TRAJECTORY_SAMPLES} samples, found more",
+                             source=src, where=i + 1)
         try:
             vals = [float(x) for x in parts]
-        except ValueError as exc:
-            raise InputError(f"non-numeric value ({exc})", source=src, where=i + 1) from exc
+        except ValueError:
+            col, text = next((h, x) for h, x in zip(header, parts) if not _is_float(x))
+            raise InputError(f"expected a number in column '{col}', found {_short(text)}",
+                             source=src, where=i + 1) from None
         if not all(np.isfinite(vals)):
-            raise InputError("NaN or Inf value", source=src, where=i + 1)
+            col = header[int(np.argmin(np.isfinite(vals)))]
+            raise InputError(f"expected finite numbers, found NaN or Inf in column '{col}'",
+                             source=src, where=i + 1)
         numbers.append(vals)
         rows.append(i + 1)
     if len(numbers) < 2:
@@ -103,6 +125,19 @@ def read_trajectory(path: str | Path, dof: int | None = None
         raise InputError(f"time not increasing ({t[k - 1]:.6g} s then {t[k]:.6g} s)", source=src,
                          where=rows[k])
     return t, data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], data[:, 1 + 2 * n:]
+
+
+def _is_float(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _short(text: str, n: int = 40) -> str:
+    """repr of a field, cut to ``n`` characters for messages."""
+    return repr(text) if len(text) <= n else repr(text[:n]) + "..."
 
 
 def check_uniform_time(t: np.ndarray, source: str, tol: float = 1e-6) -> float:

@@ -82,8 +82,9 @@ def load(name_or_path: str | Path) -> Robot:
     except RobotDescriptionError:
         raise
     except UnicodeDecodeError as exc:
-        raise RobotDescriptionError(f"expected a UTF-8 text file, found undecodable bytes at "
-                                    f"offset {exc.start}", source=str(path)) from None
+        line = path.read_bytes()[:exc.start].count(b"\n") + 1
+        raise RobotDescriptionError(f"expected a UTF-8 text file, found undecodable bytes "
+                                    f"({exc.reason})", source=str(path), where=line) from None
     except (OSError, ValueError) as exc:
         raise RobotDescriptionError(f"cannot read: {getattr(exc, 'strerror', None) or exc}",
                                     source=str(path)) from None
@@ -91,6 +92,8 @@ def load(name_or_path: str | Path) -> Robot:
         data = tomllib.loads(body)
     except tomllib.TOMLDecodeError as exc:
         raise RobotDescriptionError(f"invalid TOML: {exc}", source=str(path)) from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise RobotDescriptionError(f"invalid TOML: {str(exc)[:120]}", source=str(path)) from None
     except RecursionError:  # tomllib recurses on nested arrays and inline tables
         raise RobotDescriptionError("invalid TOML: arrays or tables nested too deeply",
                                     source=str(path)) from None
@@ -119,8 +122,11 @@ class _Keys:
             return float(default)
         v = self.table[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.error(key, f"expected a number, found {type(v).__name__} {v!r}")
-        v = float(v)
+            raise self.error(key, f"expected a number, found {type(v).__name__} {_short(v)}")
+        try:
+            v = float(v)
+        except OverflowError:  # TOML integers are unbounded
+            raise self.error(key, f"expected a finite number, found {_short(v)}") from None
         if not np.isfinite(v):
             raise self.error(key, f"expected a finite number, found {v}")
         if positive and v <= 0:
@@ -151,6 +157,8 @@ class _Keys:
         if key not in self.table:
             if default is None:
                 raise self.error(key, f"missing (expected a list of {n} numbers)")
+            if n is None:  # any length: the default as it is
+                return np.array(default, dtype=float)
             return np.broadcast_to(np.asarray(default, float), (n,)).copy()
         v = self.table[key]
         if allow_scalar and isinstance(v, (int, float)) and not isinstance(v, bool):
@@ -158,7 +166,10 @@ class _Keys:
         if not isinstance(v, list) or not all(
                 isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
             raise self.error(key, f"expected a list of numbers, found {_short(v)}")
-        a = np.asarray(v, dtype=float)
+        try:
+            a = np.asarray(v, dtype=float)
+        except OverflowError:  # TOML integers are unbounded
+            raise self.error(key, f"expected finite numbers, found {_short(v)}") from None
         if n is not None and a.shape != (n,):
             raise self.error(key, f"expected {n} values, found {a.size}")
         if not np.all(np.isfinite(a)):

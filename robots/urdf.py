@@ -158,6 +158,22 @@ def urdf_arm(keys, base_dir: Path) -> URDFArm:
                                         "in the TOML", source=str(path))
         model.lowerPositionLimit = keys.array("lower", model.nq)
         model.upperPositionLimit = keys.array("upper", model.nq)
+    # every joint must move the TCP frame: a zero axis, or a joint on a branch that does not
+    # lead to the frame, would be an arm joint that does nothing (a singular IK everywhere)
+    data = model.createData()
+    fid = model.getFrameId(frame)
+    q_mid = 0.5 * (np.asarray(model.lowerPositionLimit) + np.asarray(model.upperPositionLimit))
+    J = pin.computeFrameJacobian(model, data, q_mid, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    if not np.all(np.isfinite(J)):
+        raise RobotDescriptionError("expected finite joint placements and axes, found NaN or Inf",
+                                    source=str(path))
+    idle = np.flatnonzero(np.linalg.norm(J, axis=0) < 1e-12)
+    if idle.size:
+        names = ", ".join(str(model.names[j]) for j in range(1, model.njoints)
+                          if model.idx_vs[j] in idle.tolist())
+        raise RobotDescriptionError(f"expected every joint to move frame {frame!r}, found joint(s) "
+                                    f"{names} without effect (zero axis, or not on the chain "
+                                    f"to {frame!r})", source=str(path))
     return URDFArm(model=model, frame_name=frame, source=str(path))
 
 
