@@ -521,3 +521,40 @@ def test_bad_arguments(s7):
         mesh_obstacle(trimesh.Trimesh(np.zeros((3, 3)), np.zeros((0, 3), int)), "empty")
     with pytest.raises(InputError, match="contains the base"):
         Scene(s7, [box_obstacle([0.5, 0.5, 0.5], [0.0, 0.0, 0.1], name="blob")])
+
+
+# ---------------------------------------------------------------- the pipeline with a scene
+def test_bundled_scene_example_qp_clear_fixed_hits(tmp_path):
+    """planner/examples/shell_scene.toml: `fixed` puts a link into the booth, `qp` keeps clear."""
+    import json
+    from pathlib import Path
+
+    import cli
+
+    job = Path(__file__).resolve().parent.parent / "planner" / "examples" / "shell_scene.toml"
+    out_qp, out_fixed = tmp_path / "qp", tmp_path / "fixed"
+    assert cli.main(["plan", str(job), "--no-plots", "-o", str(out_qp)]) == 0
+    rep = json.loads((out_qp / "report.json").read_text())
+    assert rep["feasible"] and rep["min_clearance_mm"] > 0.0 and "collision" not in rep
+    assert cli.main(["plan", str(job), "--redundancy", "fixed", "--no-plots",
+                     "-o", str(out_fixed)]) == 1
+    rep_f = json.loads((out_fixed / "report.json").read_text())
+    assert rep_f["min_clearance_mm"] < 0.0 and rep_f["collision"]["pair"]
+    assert not (out_fixed / "trajectory.csv").exists()
+
+
+def test_planted_obstacle_makes_a_plan_infeasible(tmp_path):
+    """A box on the circle's path: the gun body would have to pass through it (exit 1)."""
+    import json
+
+    import cli
+
+    job = tmp_path / "job.toml"
+    job.write_text('robot = "suspended7"\nspeed = 200.0\n[pattern]\nkind = "circle"\n'
+                   '[[scene.box]]\nname = "post"\nsize = [60.0, 60.0, 400.0]\n'
+                   'position = [-750.0, -400.0, -1300.0]\n')
+    out = tmp_path / "out"
+    assert cli.main(["plan", str(job), "--no-plots", "-o", str(out)]) == 1
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["feasible"] is False and rep["min_clearance_mm"] < 0.0
+    assert not (out / "trajectory.csv").exists()
