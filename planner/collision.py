@@ -1077,7 +1077,8 @@ class Scene:
             dup = sorted({x for x in names if names.count(x) > 1})
             raise InputError(f"expected unique capsule and obstacle names, found duplicates {dup}",
                              where="obstacles")
-        excl = {frozenset(p) for p in exclude}
+        # the robot file's never-touching pairs (collision_exclude), then the caller's
+        excl = {frozenset(p) for p in tuple(getattr(robot, "collision_exclude", ())) + tuple(exclude)}
         # pairs: (capsule index, kind, other index); kind 0 = box, 1 = mesh, 2 = capsule
         self._boxes = [(i, _CompiledBox(o)) for i, o in enumerate(self.obstacles)
                        if isinstance(o, BoxObstacle)]

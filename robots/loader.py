@@ -30,7 +30,7 @@ MAX_FILE_BYTES = 2_000_000
 
 _COMMON_KEYS = {"name", "kind", "description", "lower", "upper", "velocity", "acceleration",
                 "jerk", "torque", "mount", "tool", "rail", "capsule", "inertia", "armature",
-                "axis_plant", "indicators", "redundancy_home", "home", "joint_names"}
+                "axis_plant", "indicators", "redundancy_home", "home", "joint_names", "collision_exclude"}
 _KIND_KEYS = {
     "srs": {"l_bs", "l_se", "l_ew", "l_wt"},
     "puma": {"L1", "L2", "L3", "L4", "d23", "q3_min"},
@@ -336,13 +336,25 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
     elif rail is not None:
         redundancy_home = rail.home
 
+    exclude: list[tuple[str, str]] = []
+    if keys.has("collision_exclude"):
+        raw = keys.table["collision_exclude"]
+        cap_names = {c.name for c in capsules}
+        if not isinstance(raw, list) or not all(
+                isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) for x in p) for p in raw):
+            raise keys.error("collision_exclude", f"expected a list of [name, name] pairs, found {raw!r}")
+        for a, b in raw:
+            if a not in cap_names:
+                raise keys.error("collision_exclude", f"no capsule named {a!r}; capsules: "
+                                 f"{', '.join(sorted(cap_names))}")
+            exclude.append((a, b))
     robot = Robot(name=name, kind=kind, arm=arm, joint_names=tuple(names), joint_kinds=tuple(kinds),
                   lower=lower, upper=upper, velocity_limit=velocity, acceleration_limit=acceleration,
                   jerk_limit=jerk, torque_limit=torque, mount=_pose(keys.sub("mount")),
                   tool=_pose(keys.sub("tool")), rail=rail, capsules=tuple(capsules),
                   inertias=tuple(inertias) if any(i is not None for i in inertias) else (),
                   armature=armature, axis_plant=plant, indicator_thresholds=thresholds,
-                  redundancy_home=redundancy_home, source=source)
+                  redundancy_home=redundancy_home, collision_exclude=tuple(exclude), source=source)
     return robot
 
 

@@ -153,6 +153,9 @@ class Robot:
         J_th for J1..J4 (seed 002 Sec. 6.3: 0.8, 0.8, 0.8, 0.7).
     redundancy_home : float
         Default value of the redundancy for the ``fixed`` baseline (rad or m).
+    collision_exclude : tuple[tuple[str, str], ...]
+        Pairs of capsule (or capsule and obstacle) names that can never touch, listed once in the
+        robot file (adjacent links) and skipped by every collision query.
     source : str
         Where the description came from (file path), for messages.
     """
@@ -178,6 +181,7 @@ class Robot:
     indicator_thresholds: np.ndarray = field(
         default_factory=lambda: np.array([0.8, 0.8, 0.8, 0.7]))  # seed 002 Sec. 6.3
     redundancy_home: float | None = None
+    collision_exclude: tuple[tuple[str, str], ...] = ()
     source: str = ""
 
     # ------------------------------------------------------------------ structure
