@@ -15,7 +15,8 @@ from scipy.interpolate import CubicSpline
 from planner.path import SampledStroke, SprayPath, resample
 from planner.poses import tcp_poses
 from planner.redundancy import RedundancyOptions, RedundancyResult, resolve
-from planner.timing import JointState, concatenate, connect, stroke_segment, time_stroke
+from planner.timing import (JointState, StrokeTiming, concatenate, connect, stroke_segment,
+                            time_stroke)
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 
@@ -359,6 +360,8 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
                 except InfeasibleError:
                     timing = time_stroke(s, q, v, v_stroke, a_stroke, q_s=qs, q_ss=qss,
                                          start_speed=0.0, end_speed=0.0)
+            timing = _smooth_time_law(timing, s, spline, d1, d2, vlim, alim, robot.jerk_limit,
+                                      opts.rate_hz)
             ratios.append(timing.min_speed_ratio)
             slow.extend(
                 {"s_start_mm": (x.s_start + s_all[a]) * 1000, "s_end_mm": (x.s_end + s_all[a]) * 1000,
@@ -404,6 +407,87 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
         sp_.t_start = float(sampled.spans[ids[0]][0])
         sp_.t_end = float(sampled.spans[ids[-1]][1])
     return sampled.t, sampled.q, sampled.qd, sampled.qdd
+
+
+@dataclass(frozen=True)
+class SmoothStrokeTiming(StrokeTiming):
+    """A stroke time law whose s(t) is a C2 cubic spline (see :func:`_smooth_time_law`)."""
+
+    law: CubicSpline | None = None
+
+    def s_of_t(self, t):
+        return np.clip(self.law(np.clip(t, 0.0, self.duration)), self.grid_s[0], self.grid_s[-1])
+
+    def sd_of_t(self, t):
+        return np.maximum(self.law(np.clip(t, 0.0, self.duration), 1), 0.0)
+
+    def sdd_of_t(self, t):
+        return self.law(np.clip(t, 0.0, self.duration), 2)
+
+
+#: Widths (m) of the smoothing window tried on a stroke's path-speed profile. assumption.
+SMOOTHING_WIDTHS = (0.01, 0.02, 0.04, 0.08, 0.16, 0.32)
+
+
+def _smooth_time_law(timing, s: np.ndarray, spline, d1, d2, vlim: np.ndarray, alim: np.ndarray,
+                     jlim: np.ndarray, rate_hz: float):
+    """Make a TOPP-RA time law jerk-limited where its path speed is not constant.
+
+    TOPP-RA's path acceleration is piecewise constant, so the joint acceleration steps where the
+    profile switches (slow sections, capped flying ends) and the jerk limit is broken there.  The
+    path-speed profile x(s) = sd^2 is replaced by a smoothed lower envelope: a running minimum of
+    width 2w, then a Hann window of the same width.  Every value of the result is an average of
+    values <= x(s) (the minimum over a window that contains s), so it never exceeds TOPP-RA's
+    profile and the joint velocity limits keep holding; the acceleration and jerk limits are
+    checked on the output rate's grid and the smallest width that meets both is kept (the TOPP-RA
+    law when none does).  Any monotonic time law keeps the TCP exactly on the path.
+    """
+    from scipy.ndimage import convolve1d, minimum_filter1d
+
+    if timing.min_speed_ratio > 1.0 - 1e-9 and timing.start_speed >= timing.speed * (1 - 1e-9) \
+            and timing.end_speed >= timing.speed * (1 - 1e-9):
+        return timing  # constant speed: no switch, nothing to smooth
+    if timing.start_speed <= 0.0 or timing.end_speed <= 0.0 or s.size < 5:
+        return timing  # rest ends (stop corners) keep TOPP-RA's law
+    ds = float(np.median(np.diff(s)))
+    x = np.interp(s, timing.grid_s, timing.grid_sd ** 2)  # exact: x is linear per interval
+    qs, qss = d1(s), d2(s)
+    qsss = spline.derivative(3)(s)
+    best = None
+    for w in SMOOTHING_WIDTHS:
+        half = int(round(w / ds))
+        if half < 1 or 2 * half + 1 > s.size:
+            continue
+        xm = minimum_filter1d(x, 2 * half + 1, mode="nearest")
+        k = np.hanning(2 * half + 3)[1:-1]
+        xs = convolve1d(xm, k / k.sum(), mode="nearest")
+        xs = np.minimum(xs, x)  # rounding only
+        sd = np.sqrt(np.maximum(xs, 0.0))
+        if sd.min() <= 0.0:
+            continue
+        sdd = np.gradient(xs, s) / 2.0
+        sddd = np.gradient(sdd, s) * sd  # d(sdd)/dt
+        acc = qss * xs[:, None] + qs * sdd[:, None]
+        jerk = qsss * (sd ** 3)[:, None] + 3 * qss * (sd * sdd)[:, None] + qs * sddd[:, None]
+        # the Ruckig moves must reach (leave) the end states within the jerk limit: from a state
+        # (qd, qdd) the speed still changes by qdd^2 / (2 j) before the acceleration is zero
+        ends = np.abs(qs[[0, -1]] * sd[[0, -1], None]) + acc[[0, -1]] ** 2 / (2.0 * jlim)
+        if np.all(np.abs(acc) <= alim) and np.all(np.abs(jerk) <= jlim) and np.all(ends <= vlim):
+            best = (xs, sd)
+            break
+    if best is None:
+        return timing
+    xs, sd = best
+    dt = 2.0 * np.diff(s) / (sd[1:] + sd[:-1])
+    grid_t = np.concatenate([[0.0], np.cumsum(dt)])
+    # s(t) as a C2 cubic spline through the grid (end slopes = the end speeds): the path
+    # acceleration is continuous, so the joint acceleration has no steps
+    law = CubicSpline(grid_t, s, bc_type=((1, float(sd[0])), (1, float(sd[-1]))))
+    return SmoothStrokeTiming(duration=float(grid_t[-1]), speed=timing.speed,
+                              start_speed=float(sd[0]), end_speed=float(sd[-1]),
+                              min_speed_ratio=float(sd.min() / timing.speed),
+                              slow_sections=timing.slow_sections, grid_s=s.copy(), grid_sd=sd,
+                              grid_t=grid_t, grid_sdd=np.diff(xs) / (2.0 * np.diff(s)), law=law)
 
 
 def _backoff(robot: Robot, sp_: StrokePlan, opts: PlanOptions

@@ -120,25 +120,11 @@ def test_every_feasible_plan_passes_check(spray, method):
     PLANNED["feasible" if result.feasible else "infeasible"] += 1
     assume(result.feasible)
     rep = check_trajectory(result.t, result.q, result.qd, result.qdd, robot, path=spray)
-    # Known planner defect (see test_planner_respects_the_jerk_limit): TOPP-RA strokes have a
-    # piecewise-constant path acceleration, so qdd steps where the time law switches and the
-    # jerk limit is exceeded there - on the samples (jerk) or between them (consistency, whose
-    # bounds hold for motions within the jerk limit).  Everything else must hold.
-    jerky = any(v.quantity == "jerk" for v in rep.violations)
-    other = [v for v in rep.violations
-             if v.quantity != "jerk" and not (jerky and v.quantity == "consistency")]
-    assert not other, rep.summary()
-    if rep.violations:
-        JERK_FAILURES.append(f"{spray.name} {method}: {rep.violations[0].message}")
+    assert rep.safe, rep.summary()
     assert rep.path_max_deviation < 0.05e-3  # the planner reports ~1e-6 mm; the polyline
     # through 2 mm chords of a >= 50 mm circle is within 0.01 mm of it
 
 
-JERK_FAILURES: list[str] = []
-
-
-@pytest.mark.xfail(strict=True, reason="planner defect: TOPP-RA strokes are not jerk limited "
-                                       "(qdd steps of ~1 rad/s^2 within one 4 ms sample)")
 def test_planner_respects_the_jerk_limit():
     from planner.redundancy import RedundancyOptions
 
