@@ -95,6 +95,8 @@ def summary(plan: Plan) -> str:
                   f"max TCP deviation {r['max_tcp_deviation_mm']:.2e} mm, max spray-axis deviation "
                   f"{r['max_axis_deviation_deg']:.2e} deg",
                   f"max indicator {r['max_indicator']:.3f}, lowest speed ratio {r['min_speed_ratio']:.3f}"]
+        if r.get("jerk_warning"):
+            lines.append("WARNING: " + r["jerk_warning"])
         if r.get("min_clearance_mm") is not None:
             lines.append(f"min clearance {r['min_clearance_mm']:.1f} mm "
                          f"({' - '.join(r.get('closest_pair') or [])})")

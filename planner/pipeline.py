@@ -453,6 +453,11 @@ def _smooth_time_law(timing, s: np.ndarray, spline, d1, d2, vlim: np.ndarray, al
     x = np.interp(s, timing.grid_s, timing.grid_sd ** 2)  # exact: x is linear per interval
     qs, qss = d1(s), d2(s)
     qsss = spline.derivative(3)(s)
+    # at constant path speed the joint jerk is q_sss sd^3: cap sd there as well
+    # (assumption: 90 % of the jerk limit, the rest for the speed changes)
+    caps = (0.9 * jlim / np.maximum(np.abs(qsss), 1e-12)) ** (2.0 / 3.0)
+    x_topp = x
+    x = np.minimum(x, caps.min(axis=1))
     best = None
     for w in SMOOTHING_WIDTHS:
         half = int(round(w / ds))
@@ -486,8 +491,33 @@ def _smooth_time_law(timing, s: np.ndarray, spline, d1, d2, vlim: np.ndarray, al
     return SmoothStrokeTiming(duration=float(grid_t[-1]), speed=timing.speed,
                               start_speed=float(sd[0]), end_speed=float(sd[-1]),
                               min_speed_ratio=float(sd.min() / timing.speed),
-                              slow_sections=timing.slow_sections, grid_s=s.copy(), grid_sd=sd,
+                              slow_sections=_slow_sections(s, sd, timing, x_topp, caps),
+                              grid_s=s.copy(), grid_sd=sd,
                               grid_t=grid_t, grid_sdd=np.diff(xs) / (2.0 * np.diff(s)), law=law)
+
+
+def _slow_sections(s: np.ndarray, sd: np.ndarray, timing, x_topp: np.ndarray, caps: np.ndarray):
+    """Sections below 99 % of the commanded speed of a smoothed law, naming the binding limit:
+    the jerk cap where it is below TOPP-RA's profile at the slowest point, else TOPP-RA's own
+    section there."""
+    from planner.timing import SlowSection
+
+    slow = sd < 0.99 * timing.speed
+    out = []
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], slow.astype(int), [0]])))
+    for a, b in zip(edges[::2], edges[1::2]):
+        k = a + int(np.argmin(sd[a:b]))
+        ratio = float(sd[k] / timing.speed)
+        j = int(np.argmin(caps[k]))
+        if caps[k, j] < x_topp[k] * (1.0 - 1e-9):
+            out.append(SlowSection(float(s[a]), float(s[b - 1]), ratio, j, "jerk"))
+            continue
+        near = [x for x in timing.slow_sections if x.s_start <= s[k] <= x.s_end]
+        src = near[0] if near else min(timing.slow_sections, default=None,
+                                       key=lambda x: abs(0.5 * (x.s_start + x.s_end) - s[k]))
+        out.append(SlowSection(float(s[a]), float(s[b - 1]), ratio,
+                               src.joint if src else j, src.limit if src else "jerk"))
+    return tuple(out)
 
 
 def _backoff(robot: Robot, sp_: StrokePlan, opts: PlanOptions
@@ -628,6 +658,17 @@ def build_report(robot: Robot, opts: PlanOptions, strokes: list[StrokePlan], tra
     pos_ok = bool(np.all(q >= robot.lower - tol) and np.all(q <= robot.upper + tol))
     vel_ok = bool(np.all(np.abs(qd) <= robot.velocity_limit * (1 + 1e-3) + 1e-9))
     acc_ok = bool(np.all(np.abs(qdd) <= robot.acceleration_limit * (1 + 1e-3) + 1e-9))
+    # jerk: Ruckig's moves are jerk limited; the strokes' time laws are smoothed where their
+    # speed changes, but a corner blend (circular arc) has a curvature step, so at constant
+    # speed the joint jerk is unbounded there: reported, not hidden
+    jerk = np.abs(np.diff(qdd, axis=0)) / np.diff(t)[:, None]
+    ratio = jerk / robot.jerk_limit
+    kj = np.unravel_index(int(np.argmax(ratio)), ratio.shape) if ratio.size else (0, 0)
+    rep["max_jerk_ratio"] = float(ratio.max()) if ratio.size else 0.0
+    if rep["max_jerk_ratio"] > 1.0 + 1e-6:
+        rep["jerk_warning"] = (f"joint {robot.joint_names[kj[1]]} jerk {jerk[kj]:.3g} at t = "
+                               f"{t[kj[0]]:.3f} s is {rep['max_jerk_ratio']:.1f} x its limit "
+                               "(a corner blend or a speed change on a stroke)")
     rep.update({
         "feasible": pos_ok and vel_ok and acc_ok,
         "failure": [] if (pos_ok and vel_ok and acc_ok) else [
