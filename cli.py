@@ -137,6 +137,7 @@ def _cmd_plan(args) -> int:
         if v is not None and not v > 0:
             raise InputError(f"expected a value > 0, found {v}", where=f"--{name}")
     out = OutputDir(args.outdir, force=args.force)  # refuse a non-empty OUTDIR before working
+    progress = args.progress or sys.stderr.isatty()  # a progress bar on an interactive terminal
     with out:
         src = Path(args.input)
         overrides = {"robot": args.robot, "speed": args.speed, "redundancy": args.redundancy,
@@ -145,7 +146,7 @@ def _cmd_plan(args) -> int:
             from dataclasses import replace
 
             job = read_job(src, overrides)
-            robot, path, opts = job.robot, job.path, replace(job.options, progress=args.progress)
+            robot, path, opts = job.robot, job.path, replace(job.options, progress=progress)
         else:
             import robots
 
@@ -156,7 +157,7 @@ def _cmd_plan(args) -> int:
             opts = PlanOptions(speed=None if args.speed is None else args.speed / 1000.0,
                                redundancy=RedundancyOptions(method=args.redundancy or "qp",
                                                             solver=args.solver or "proxqp"),
-                               rate_hz=args.rate or 250.0, progress=args.progress)
+                               rate_hz=args.rate or 250.0, progress=progress)
         result = plan(path, robot, opts)
         write_plan(out, result, plots=not args.no_plots)
         code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
