@@ -360,8 +360,22 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
                 except InfeasibleError:
                     timing = time_stroke(s, q, v, v_stroke, a_stroke, q_s=qs, q_ss=qss,
                                          start_speed=0.0, end_speed=0.0)
-            timing = _smooth_time_law(timing, s, spline, d1, d2, vlim, alim, robot.jerk_limit,
+            smooth = _smooth_time_law(timing, s, spline, d1, d2, vlim, alim, robot.jerk_limit,
                                       opts.rate_hz)
+            for _retry in range(4):
+                if (smooth is not timing or _constant_speed(timing) or timing.start_speed <= 0.0
+                        or timing.end_speed <= 0.0):
+                    break
+                # no jerk-limited law with these flying ends: enter and leave the stroke slower
+                try:
+                    timing = time_stroke(s, q, v, v_stroke, a_stroke, q_s=qs, q_ss=qss,
+                                         start_speed=0.8 * timing.start_speed if first else 0.0,
+                                         end_speed=0.8 * timing.end_speed if last else 0.0)
+                except InfeasibleError:
+                    break
+                smooth = _smooth_time_law(timing, s, spline, d1, d2, vlim, alim,
+                                          robot.jerk_limit, opts.rate_hz)
+            timing = smooth
             ratios.append(timing.min_speed_ratio)
             slow.extend(
                 {"s_start_mm": (x.s_start + s_all[a]) * 1000, "s_end_mm": (x.s_end + s_all[a]) * 1000,
@@ -425,6 +439,12 @@ class SmoothStrokeTiming(StrokeTiming):
         return self.law(np.clip(t, 0.0, self.duration), 2)
 
 
+def _constant_speed(timing) -> bool:
+    """The stroke runs at its commanded speed everywhere, flying start and end included."""
+    v = timing.speed * (1.0 - 1e-9)
+    return timing.min_speed_ratio > 1.0 - 1e-9 and timing.start_speed >= v and timing.end_speed >= v
+
+
 #: Widths (m) of the smoothing window tried on a stroke's path-speed profile. assumption.
 SMOOTHING_WIDTHS = (0.01, 0.02, 0.04, 0.08, 0.16, 0.32)
 
@@ -444,8 +464,7 @@ def _smooth_time_law(timing, s: np.ndarray, spline, d1, d2, vlim: np.ndarray, al
     """
     from scipy.ndimage import convolve1d, minimum_filter1d
 
-    if timing.min_speed_ratio > 1.0 - 1e-9 and timing.start_speed >= timing.speed * (1 - 1e-9) \
-            and timing.end_speed >= timing.speed * (1 - 1e-9):
+    if _constant_speed(timing):
         return timing  # constant speed: no switch, nothing to smooth
     if timing.start_speed <= 0.0 or timing.end_speed <= 0.0 or s.size < 5:
         return timing  # rest ends (stop corners) keep TOPP-RA's law
@@ -669,18 +688,22 @@ def build_report(robot: Robot, opts: PlanOptions, strokes: list[StrokePlan], tra
         rep["jerk_warning"] = (f"joint {robot.joint_names[kj[1]]} jerk {jerk[kj]:.3g} at t = "
                                f"{t[kj[0]]:.3f} s is {rep['max_jerk_ratio']:.1f} x its limit "
                                "(a corner blend or a speed change on a stroke)")
+    jerk_ok = rep["max_jerk_ratio"] <= 1.0 + 1e-6
+    ok_all = pos_ok and vel_ok and acc_ok and jerk_ok
     rep.update({
-        "feasible": pos_ok and vel_ok and acc_ok,
-        "failure": [] if (pos_ok and vel_ok and acc_ok) else [
+        "feasible": ok_all,
+        "failure": [] if ok_all else [
             {"reason": "output exceeds "
              + ", ".join(n for n, ok in (("position", pos_ok), ("velocity", vel_ok),
-                                         ("acceleration", acc_ok)) if not ok) + " limits"}],
+                                         ("acceleration", acc_ok), ("jerk", jerk_ok)) if not ok)
+             + " limits" + (f" ({rep['jerk_warning']})" if not jerk_ok else "")}],
         "duration_s": float(t[-1]),
         "samples": int(t.size),
         "max_tcp_deviation_mm": float(max(dev_all)) if dev_all else 0.0,
         "max_axis_deviation_deg": float(max(ang_all)) if ang_all else 0.0,
         "min_speed_ratio": float(min(sp_.min_speed_ratio for sp_ in strokes)) if strokes else 1.0,
-        "limits_ok": {"position": pos_ok, "velocity": vel_ok, "acceleration": acc_ok},
+        "limits_ok": {"position": pos_ok, "velocity": vel_ok, "acceleration": acc_ok,
+                      "jerk": jerk_ok},
     })
     return rep
 

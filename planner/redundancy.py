@@ -327,8 +327,10 @@ def resolve_relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
     # The relay switches the drive's speed command between -v, 0 and +v; the drive follows it
     # within its acceleration limit (seed 002 measures the actual q7 and solves the IK for it).
     # (and within its jerk limit, so that the references stay twice differentiable)
-    a_max = robot.rail.acceleration if is_rail else opts.relay_accel
-    j_max = robot.rail.jerk if is_rail else 10.0 * opts.relay_accel  # assumption for psi
+    # assumption: the drive uses 80 % of the rail's acceleration and 50 % of its jerk limit, the
+    # rest is head-room for the stroke's time law (a slower passage raises the rail's jerk in time)
+    a_max = 0.8 * robot.rail.acceleration if is_rail else opts.relay_accel
+    j_max = 0.5 * robot.rail.jerk if is_rail else 10.0 * opts.relay_accel  # assumption for psi
     rate_now, acc_now = 0.0, 0.0
     for k in range(n - 1):
         # blocks C of Fig. 5: the indicators at r and at r + dr, for the held configuration K
