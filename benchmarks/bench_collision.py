@@ -39,7 +39,6 @@ import argparse  # noqa: E402
 import datetime  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
-import subprocess  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
@@ -48,6 +47,7 @@ from typing import Any, Callable  # noqa: E402
 import numpy as np  # noqa: E402
 
 import robots  # noqa: E402
+from benchmarks.bench_ik import _git_commit  # noqa: E402
 from planner import collision as col  # noqa: E402
 from planner.patterns import shell_mesh, shell_raster  # noqa: E402
 from planner.pipeline import PlanOptions, plan  # noqa: E402
@@ -67,17 +67,6 @@ FCL_SAMPLES = 400
 EXACT_SAMPLES = 1500
 #: ``--quick`` keeps every QUICK_STEP-th trajectory sample.
 QUICK_STEP = 10
-
-
-def _git_commit() -> str:
-    """Short commit of the checkout, ``"nogit"`` when git or the repository is unavailable."""
-    try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                             text=True, timeout=10, cwd=Path(__file__).resolve().parent)
-    except (OSError, subprocess.SubprocessError):
-        return "nogit"
-    commit = out.stdout.strip()
-    return commit if out.returncode == 0 and commit else "nogit"
 
 
 def _best(fn: Callable[[], Any], repeats: int = REPEATS) -> tuple[float, Any]:

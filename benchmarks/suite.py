@@ -65,6 +65,7 @@ from planner.path import SprayPath
 from planner.pipeline import (PlanOptions, StrokePlan, _time_and_join, _unique_samples,
                               build_report, plan)
 from planner.redundancy import JUMP_MIN, JUMP_RATE, RedundancyOptions, RedundancyResult
+from planner.trajio import jsonable
 from robots import numik
 from robots.errors import InputError, SprayplanError
 from robots.indicators import indicators
@@ -942,23 +943,6 @@ def plot(result: dict, out_dir: Path, stem: str) -> list[Path]:
     return written
 
 
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (np.bool_,)):
-        return bool(x)
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        v = float(x)
-        return v if math.isfinite(v) else None
-    return x
-
-
 def _atomic_write(path: Path, data: str) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(data, encoding="utf-8")
@@ -979,7 +963,7 @@ def write(result: dict, out_dir: str | Path | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     stem = f"{result['date']}-{result['commit']}"
     js = out / f"{stem}.json"
-    _atomic_write(js, json.dumps(_jsonable(result), indent=2, allow_nan=False) + "\n")
+    _atomic_write(js, json.dumps(jsonable(result), indent=2, allow_nan=False) + "\n")
     md = out / f"{stem}.md"
     _atomic_write(md, markdown(result))
     return {"json": js, "markdown": md, "plots": plot(result, out, stem)}

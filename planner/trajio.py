@@ -186,7 +186,7 @@ class OutputDir:
         self.path(name).write_text(text, encoding="utf-8")
 
     def write_json(self, name: str, data: dict) -> None:
-        self.write_text(name, json.dumps(_jsonable(data), indent=2, allow_nan=False) + "\n")
+        self.write_text(name, json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
 
     def commit(self) -> None:
         """Move every staged file into OUTDIR (each by an atomic rename)."""
@@ -218,14 +218,14 @@ class OutputDir:
         self.discard()
 
 
-def _jsonable(x):
+def jsonable(x):
     """numpy scalars/arrays to plain Python; non-finite floats to None (JSON has no NaN)."""
     if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
+        return {str(k): jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
+        return [jsonable(v) for v in x]
     if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
+        return jsonable(x.tolist())
     if isinstance(x, (np.floating, float)):
         v = float(x)
         return v if np.isfinite(v) else None
