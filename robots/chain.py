@@ -8,6 +8,7 @@ so closed-form FK, the generic product below and pinocchio must agree (and the t
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -149,18 +150,25 @@ class Chain:
         model.addFrame(pin.Frame("tcp", parent, fid, tcp, pin.FrameType.OP_FRAME))
         return model
 
-    @property
+    @cached_property
     def kinematic_order(self) -> np.ndarray:
         """Robot joint index of each pinocchio joint (kinematic order)."""
         return np.array([j.q_index for j in self.joints], dtype=int)
 
+    @cached_property
+    def _identity_order(self) -> bool:
+        return bool(np.all(self.kinematic_order == np.arange(self.dof)))
+
     def to_pinocchio(self, q: np.ndarray) -> np.ndarray:
-        """Reorder (..., dof) from robot order to pinocchio (kinematic) order."""
-        return np.asarray(q, dtype=float)[..., self.kinematic_order]
+        """Reorder (..., dof) from robot order to pinocchio (kinematic) order (a copy)."""
+        q = np.asarray(q, dtype=float)
+        return q.copy() if self._identity_order else q[..., self.kinematic_order]
 
     def from_pinocchio(self, qp: np.ndarray) -> np.ndarray:
-        """Reorder (..., dof) from pinocchio (kinematic) order to robot order."""
+        """Reorder (..., dof) from pinocchio (kinematic) order to robot order (a copy)."""
         qp = np.asarray(qp, dtype=float)
+        if self._identity_order:
+            return qp.copy()
         out = np.empty_like(qp)
         out[..., self.kinematic_order] = qp
         return out
