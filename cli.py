@@ -112,6 +112,12 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("sprayplan: interrupted; nothing was written", file=sys.stderr)
         return 130
+    except Exception as exc:  # a defect of ours: say so in one line, never a half-written output
+        if args.debug:
+            raise
+        print(f"sprayplan: internal error: {type(exc).__name__}: {exc} (run with --debug for the "
+              "traceback; nothing was written)", file=sys.stderr)
+        return EXIT_INFEASIBLE
 
 
 # ----------------------------------------------------------------------------- commands

@@ -286,6 +286,9 @@ def _check_reachable(robot: Robot, T: np.ndarray, source: str) -> None:
     else:
         lo, hi = robot.redundancy_range
         r_values = list(np.linspace(lo, hi, 16))
+    if hasattr(robot.arm, "pinocchio_model"):
+        # a URDF arm is solved numerically, sample by sample: check the ends only here
+        T = T[[0, -1]]
     reach = np.zeros(T.shape[0], dtype=bool)
     for r in r_values:
         q = robot.ik_all(T, r, limits=False)

@@ -286,6 +286,8 @@ def resolve_fixed(robot: Robot, T: np.ndarray, s: np.ndarray, opts: RedundancyOp
     furthest (its failure is reported).
     """
     t0 = time.perf_counter()
+    if hasattr(robot.arm, "pinocchio_model"):
+        return _follow_numerically(robot, T, s, t0)
     value = None
     if robot.redundancy is not None:
         value = opts.fixed_value
@@ -303,6 +305,36 @@ def resolve_fixed(robot: Robot, T: np.ndarray, s: np.ndarray, opts: RedundancyOp
         if best_key is None or key < best_key:
             best_key, best_branch = key, b
     return _finish(robot, T, s, r, best_branch, {"time_s": time.perf_counter() - t0})
+
+
+def _follow_numerically(robot: Robot, T: np.ndarray, s: np.ndarray, t0: float) -> RedundancyResult:
+    """A URDF arm (no closed form): the lowest-indicator solution at the first sample, then damped
+    least squares from the previous sample's solution along the stroke (continuous by
+    construction; a sample that does not converge ends the stroke as infeasible)."""
+    from robots.numik import ik_from
+
+    first = robot.ik_all(T[0], None)
+    J = indicators(robot, first).largest
+    q = np.full((T.shape[0], robot.dof), np.nan)
+    if not np.isfinite(np.where(np.isnan(J), np.inf, J)).any():
+        failure = {"sample": 0, "s": float(s[0]),
+                   "reason": "sample 0 (s = 0.0 mm): no numerical IK solution within the limits"}
+        return RedundancyResult(q=q, r=None, branch=0, feasible=False, failure=failure,
+                                indicators=np.full((T.shape[0], 4), np.nan),
+                                stats={"time_s": time.perf_counter() - t0})
+    q[0] = first[int(np.nanargmin(np.where(np.isnan(J), np.inf, J)))]
+    for k in range(1, T.shape[0]):
+        qk, ok = ik_from(robot, T[k], q[k - 1])
+        if not ok:
+            break
+        q[k] = qk
+    failure = first_failure(robot, T, None, 0, q, s)
+    if failure is not None and np.isnan(q[failure["sample"]]).any():
+        failure["reason"] = (f"sample {failure['sample']} (s = {s[failure['sample']] * 1000:.1f} mm): "
+                             "numerical IK did not converge from the previous sample")
+    return RedundancyResult(q=q, r=None, branch=0, feasible=failure is None, failure=failure,
+                            indicators=indicators(robot, q).stacked,
+                            stats={"time_s": time.perf_counter() - t0, "method": "numerical"})
 
 
 def resolve_relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,

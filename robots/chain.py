@@ -14,6 +14,10 @@ import numpy as np
 
 from robots.transforms import homogeneous, rodrigues
 
+#: Names of the frames sprayplan adds to every pinocchio model (unlikely to clash with a URDF's).
+FLANGE_FRAME = "sprayplan_flange"
+TCP_FRAME = "sprayplan_tcp"
+
 
 @dataclass(frozen=True)
 class LinkInertia:
@@ -119,7 +123,7 @@ class Chain:
         return self.joint_frames(q)[..., -1, :, :]
 
     def pinocchio_model(self):
-        """Build a pinocchio ``Model`` with frames ``flange`` and ``tcp``.
+        """Build a pinocchio ``Model`` with frames :data:`FLANGE_FRAME` and :data:`TCP_FRAME`.
 
         Joint order in pinocchio is the kinematic order; use :meth:`to_pinocchio` and
         :meth:`from_pinocchio` to reorder configuration vectors.
@@ -144,10 +148,10 @@ class Chain:
                                 np.asarray(inertia.inertia, float)),
                     pin.SE3.Identity())
         flange = pin.SE3(self.flange[:3, :3].copy(), self.flange[:3, 3].copy())
-        fid = model.addFrame(pin.Frame("flange", parent, 0, flange, pin.FrameType.OP_FRAME))
+        fid = model.addFrame(pin.Frame(FLANGE_FRAME, parent, 0, flange, pin.FrameType.OP_FRAME))
         T_tcp = self.flange @ self.tool
         tcp = pin.SE3(T_tcp[:3, :3].copy(), T_tcp[:3, 3].copy())
-        model.addFrame(pin.Frame("tcp", parent, fid, tcp, pin.FrameType.OP_FRAME))
+        model.addFrame(pin.Frame(TCP_FRAME, parent, fid, tcp, pin.FrameType.OP_FRAME))
         return model
 
     @cached_property

@@ -15,7 +15,7 @@ from typing import Protocol
 
 import numpy as np
 
-from robots.chain import Chain, ChainJoint, LinkInertia
+from robots.chain import TCP_FRAME, Chain, ChainJoint, LinkInertia
 from robots.errors import InputError
 from robots.transforms import check_pose, homogeneous, inverse
 
@@ -445,7 +445,7 @@ class Robot:
                 q.shape[:-1] + (6, self.dof))
         model, data = self.model, self._data
         qp = self.to_pinocchio(q)
-        fid = model.getFrameId("tcp")
+        fid = model.getFrameId(TCP_FRAME)
         J = pin.computeFrameJacobian(model, data, qp, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         if hasattr(self.arm, "pinocchio_model"):
             from robots.urdf import mount_jacobian

@@ -107,7 +107,9 @@ def ik_from(robot, T: np.ndarray, q0: np.ndarray, *, lock_rail: bool = True,
 
     model = robot.model
     data = robot._data
-    fid = model.getFrameId("tcp")
+    from robots.chain import TCP_FRAME
+
+    fid = model.getFrameId(TCP_FRAME)
     Tw = np.asarray(T, dtype=float)
     if hasattr(robot.arm, "pinocchio_model"):  # URDF models live in the URDF root frame
         from robots.transforms import inverse

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robots.chain import FLANGE_FRAME, TCP_FRAME
 from robots.errors import RobotDescriptionError
 from robots.numik import solve_dls
 from robots.transforms import inverse
@@ -104,10 +105,10 @@ class URDFArm:
 
         model = self.model.copy()
         f = model.frames[self.frame_id]
-        flange = pin.Frame("flange", f.parentJoint, self.frame_id, f.placement, pin.FrameType.OP_FRAME)
+        flange = pin.Frame(FLANGE_FRAME, f.parentJoint, self.frame_id, f.placement, pin.FrameType.OP_FRAME)
         fid = model.addFrame(flange)
         tcp_place = f.placement * pin.SE3(tool[:3, :3].copy(), tool[:3, 3].copy())
-        model.addFrame(pin.Frame("tcp", f.parentJoint, fid, tcp_place, pin.FrameType.OP_FRAME))
+        model.addFrame(pin.Frame(TCP_FRAME, f.parentJoint, fid, tcp_place, pin.FrameType.OP_FRAME))
         return model
 
     def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:

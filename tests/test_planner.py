@@ -225,3 +225,47 @@ def test_report_fields(table7_plans):
     st = rep["strokes"][0]
     assert st["t_end"] > st["t_start"] >= 0.0
     assert rep["redundancy"]["method"] == "qp" and len(rep["redundancy"]["range"]) == 2
+
+
+def _urdf_of(robot, path) -> None:
+    """Write a robot's chain as a URDF (an independent description of the same arm)."""
+    def rpy(R):
+        pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
+        return np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])
+
+    links, joints, parent = ['<link name="base"/>'], [], "base"
+    inertial = ('<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" '
+                'ixz="0" iyz="0"/></inertial>')
+    for k, j in enumerate(robot.chain.joints):
+        P = j.placement
+        r, p, y = rpy(P[:3, :3])
+        links.append(f'<link name="l{k + 1}">{inertial}</link>')
+        joints.append(f'<joint name="j{k + 1}" type="revolute"><parent link="{parent}"/>'
+                      f'<child link="l{k + 1}"/><origin xyz="{P[0, 3]} {P[1, 3]} {P[2, 3]}" '
+                      f'rpy="{r} {p} {y}"/><axis xyz="{j.axis[0]} {j.axis[1]} {j.axis[2]}"/>'
+                      f'<limit lower="{robot.lower[k]}" upper="{robot.upper[k]}" effort="50" '
+                      f'velocity="3"/></joint>')
+        parent = f"l{k + 1}"
+    F = robot.chain.flange @ robot.tool
+    r, p, y = rpy(F[:3, :3])
+    links.append('<link name="tcp"/>')
+    joints.append(f'<joint name="fix" type="fixed"><parent link="{parent}"/><child link="tcp"/>'
+                  f'<origin xyz="{F[0, 3]} {F[1, 3]} {F[2, 3]}" rpy="{r} {p} {y}"/></joint>')
+    path.write_text('<?xml version="1.0"?><robot name="arm">' + "".join(links + joints) + "</robot>")
+
+
+def test_urdf_arm_plans_numerically(tmp_path):
+    """spray6 written as a URDF: same FK, and the planner follows a line with numerical IK."""
+    s6 = robots.load("spray6")
+    _urdf_of(s6, tmp_path / "arm.urdf")
+    (tmp_path / "arm.toml").write_text(
+        'kind = "urdf"\nurdf = "arm.urdf"\ntcp_frame = "tcp"\n'
+        f"velocity = {s6.velocity_limit.tolist()}\nacceleration = {s6.acceleration_limit.tolist()}\n"
+        f"jerk = {s6.jerk_limit.tolist()}\n")
+    arm = robots.load(tmp_path / "arm.toml")
+    q = np.array([0.3, -1.0, 1.2, -0.5, 0.8, 0.2])
+    assert np.abs(arm.fk(q) - s6.fk(q)).max() < 1e-12
+    line = SprayPath((make_stroke([[0.30, -0.15, 0.15], [0.30, 0.15, 0.15]], (0, 0, -1.0)),), "l")
+    result = plan(line, arm, PlanOptions(speed=0.1))
+    assert result.feasible, result.report["failure"]
+    assert result.report["max_tcp_deviation_mm"] <= 0.01

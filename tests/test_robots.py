@@ -50,7 +50,7 @@ def test_fk_agrees_with_generic_chain_and_pinocchio(robot):
     assert np.abs(T - robot.chain.fk(q)).max() < 1e-12
     model = robot.model
     data = model.createData()
-    fid = model.getFrameId("tcp")
+    fid = model.getFrameId("sprayplan_tcp")
     for qi, Ti in zip(q[:100], T[:100]):
         pin.framesForwardKinematics(model, data, robot.to_pinocchio(qi))
         assert np.abs(data.oMf[fid].homogeneous - Ti).max() < 1e-12
