@@ -60,8 +60,6 @@ curvature: a chord c on a radius R is off the curve by the sagitta c^2 / (8 R).
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path

@@ -809,7 +809,6 @@ class _CompiledMesh:
         Returns (sd, n, c, y, exact): sd exact where ``exact`` (always when the unsigned
         distance is <= thr), else sd = thr (a lower bound).  Thresholds below 0 act as 0 so that
         every penetration is evaluated."""
-        Q = A.shape[0]
         thr = np.maximum(np.asarray(thr, dtype=float).copy(), 0.0)
         sd, n, c, y, exact = self._query(A, B, thr)
         if self.watertight:
@@ -1593,7 +1592,6 @@ def motion_levers(scene: Scene) -> np.ndarray:
     """
     robot = scene.robot
     joints = robot.chain.joints
-    nj = len(joints)
     trans = np.array([np.linalg.norm(j.placement[:3, 3]) for j in joints])
     travel = np.array([0.0 if j.kind == "revolute" else
                        max(abs(robot.lower[j.q_index]), abs(robot.upper[j.q_index])) for j in joints])

@@ -203,13 +203,11 @@ def first_failure(robot: Robot, T: np.ndarray, r: np.ndarray | None, branch: int
             reason = (f"configuration {branch} does not exist{red} (a branch flip would be "
                       "needed)")
         else:
-            qb = robot.apply_limits(raw[branch][None])[0]
             qraw = raw[branch]
             j = int(np.argmax(np.maximum(robot.lower - qraw, qraw - robot.upper)))
             reason = (f"joint {robot.joint_names[j]} = {_fmt(robot, j, qraw[j])} outside its "
                       f"limits [{_fmt(robot, j, robot.lower[j])}, {_fmt(robot, j, robot.upper[j])}]"
                       f"{red}")
-            del qb
     elif outside[k]:
         j = int(np.argmax(np.maximum(robot.lower - q[k], q[k] - robot.upper)))
         reason = (f"joint {robot.joint_names[j]} = {_fmt(robot, j, q[k, j])} outside its limits "

@@ -916,10 +916,8 @@ def write_tracking(simdir: str | os.PathLike[str], verification: Verification, r
     json_path = out / "tracking.json"
     _atomic_write(json_path, json.dumps(m, indent=2, allow_nan=False) + "\n")
     written.append(json_path)
-    try:
-        from planner import plots
-    except ImportError:  # plots are optional output; the numbers are already written
-        return written
+    from planner import plots
+
     title = f"{robot.name}: TCP tracking error ({m.get('controller')}, {m.get('plant')} plant)"
     written.append(plots.plot_tracking_error(out / "tracking_error.png", v.t, v.tcp_err, title))
     written.append(plots.plot_joint_errors(out / "joint_errors.png", v.t, v.q_meas - v.q_ref,

@@ -8,7 +8,6 @@ and consistency faults at known samples; a trajectory the planner calls feasible
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -361,10 +361,6 @@ def test_write_tracking_files(tmp_path) -> None:
     metrics = json.loads((simdir / "tracking.json").read_text())
     assert metrics == json.loads(json.dumps(ver.metrics))
     assert metrics["max_abs_error_mm"]["z"] == ver.metrics["max_abs_error_mm"]["z"]
-    try:
-        import planner.plots  # noqa: F401
-    except ImportError:
-        pytest.skip("planner.plots is not there yet: plots not written")
     assert {"tracking_error.png", "joint_errors.png"} <= names
     for name in ("tracking_error.png", "joint_errors.png"):
         assert (simdir / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
