@@ -15,19 +15,23 @@ def tcp_speed(plan: Plan) -> np.ndarray:
 
 
 def arm_polylines(plan: Plan, count: int = 5) -> list[np.ndarray]:
-    """Joint-origin polylines (world, m) of the arm at a few samples along the strokes."""
+    """Joint-origin polylines (world, m) of the arm at ``count`` samples spread over the strokes."""
     robot = plan.robot
+    samples = [(i, k) for i, sp_ in enumerate(plan.strokes)
+               for k in range(sp_.redundancy.q.shape[0])]
+    if not samples:
+        return []
     lines = []
-    for sp_ in plan.strokes:
-        q = sp_.redundancy.q
-        for k in np.linspace(0, q.shape[0] - 1, max(2, count // max(len(plan.strokes), 1) + 1)).astype(int):
-            if np.isnan(q[k]).any():
-                continue
-            try:
-                F = robot.chain.joint_frames(q[k])
-            except NotImplementedError:  # URDF arms: no chain description
-                return []
-            lines.append(F[:, :3, 3])
+    for j in np.linspace(0, len(samples) - 1, min(count, len(samples))).astype(int):
+        i, k = samples[j]
+        q = plan.strokes[i].redundancy.q[k]
+        if np.isnan(q).any():
+            continue
+        try:
+            frames = robot.chain.joint_frames(q)
+        except NotImplementedError:  # URDF arms: no chain description
+            return []
+        lines.append(frames[:, :3, 3])
     return lines
 
 
