@@ -99,11 +99,11 @@ class RedundancyOptions:
     w_indicator: float = 1.0  # assumption
     w_rate: float = 1e-2  # assumption
     w_accel: float = 1e-3  # assumption
-    iterations: int = 6
-    trust: float = 0.5
+    iterations: int = 6  # assumption: the SQP settles in a few re-linearisations
+    trust: float = 0.5  # rad or m, assumption
     limit_margin: float = 1e-3  # assumption: 1 mrad (1 mm) from a hard limit
-    grid: int = 48
-    stages: int = 160
+    grid: int = 48  # assumption: 7.5 deg steps of the arm angle
+    stages: int = 160  # assumption
     knot_spacing: float = 0.02  # m, assumption: the redundancy varies slowly along a stroke
     dp_spacing: float = 0.01  # m, assumption: the coarse start needs no finer stages
     clearance_margin: float = 0.02  # m, assumption: links and gun body keep 20 mm from obstacles
@@ -112,9 +112,9 @@ class RedundancyOptions:
     relay_probe: float | None = None
     relay_speed: float | None = None
     relay_accel: float = 2.0  # rad/s^2 for the arm angle; assumption (a rail uses its own limit)
-    soft_threshold: float = 0.7
-    w_elastic: float = 1e3
-    w_excess: float = 1e4
+    soft_threshold: float = 0.7  # assumption, see the docstring
+    w_elastic: float = 1e3  # assumption, see build_qp
+    w_excess: float = 1e4  # assumption, see the docstring
 
 
 @dataclass
