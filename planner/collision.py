@@ -58,7 +58,6 @@ representative vertex (a surface point: an upper bound); see :class:`_CompiledMe
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterable, Sequence
@@ -67,6 +66,7 @@ import numpy as np
 import trimesh
 
 from robots.errors import InputError
+from robots.textfile import read_toml
 from robots.model import Capsule, Robot
 from robots.transforms import pose_from_xyz_rpy
 
@@ -288,14 +288,9 @@ def scene_from_job(job_toml_path: str | Path, robot: Robot | None = None) -> tup
     """
     path = Path(job_toml_path)
     src = str(path)
-    if not path.is_file():
-        raise InputError("job file not found", source=src)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError as exc:
-        raise InputError("not a UTF-8 text file", source=src) from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"invalid TOML: {exc}", source=src) from exc
+    from planner.job import MAX_JOB_BYTES
+
+    data = read_toml(path, "job TOML", MAX_JOB_BYTES)
     scene = data.get("scene")
     if scene is None:
         return ()

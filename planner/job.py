@@ -39,7 +39,6 @@ acceleration_scale = 1.0
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -53,6 +52,7 @@ from planner.pipeline import PlanOptions
 from planner.redundancy import RedundancyOptions
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
+from robots.textfile import read_toml
 
 _TOP = {"robot", "path", "speed", "redundancy", "rate", "solver", "pattern", "path_options",
         "weights", "limits", "name", "description", "scene"}
@@ -160,32 +160,8 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     """Parse a job TOML; ``overrides`` (CLI flags: robot, speed [mm/s], redundancy, rate, solver)
     take precedence over the file."""
     src = str(job_path)
-    try:
-        job_path = Path(job_path)
-        if not job_path.is_file():
-            raise InputError("job file not found" if not job_path.exists() else
-                             "expected a job TOML file, found a directory or device", source=src)
-        size = job_path.stat().st_size
-        text = job_path.read_text(encoding="utf-8") if size <= MAX_JOB_BYTES else None
-    except InputError:
-        raise
-    except UnicodeDecodeError as exc:
-        line = job_path.read_bytes()[:exc.start].count(b"\n") + 1
-        raise InputError(f"expected a UTF-8 text file, found undecodable bytes ({exc.reason})",
-                         source=src, where=line) from None
-    except (OSError, ValueError, TypeError) as exc:  # unreadable, or a NUL in the name
-        raise InputError(f"cannot read the job file: {exc}", source=src) from None
-    if text is None:
-        raise InputError(f"expected a job file of at most {MAX_JOB_BYTES} bytes, found {size} "
-                         "bytes", source=src)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise InputError(f"invalid TOML: {exc}", source=src) from None
-    except ValueError as exc:  # e.g. an integer of more than 4300 digits
-        raise InputError(f"invalid TOML: {str(exc)[:120]}", source=src) from None
-    except RecursionError:  # tomllib recurses on nested arrays and inline tables
-        raise InputError("invalid TOML: arrays or tables nested too deeply", source=src) from None
+    job_path = Path(job_path)
+    data = read_toml(job_path, "job TOML", MAX_JOB_BYTES)
     top = _T(data, src)
     top.allow(_TOP)
     ov = {k: v for k, v in (overrides or {}).items() if v is not None}

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from robots.errors import InputError
+from robots.textfile import read_text
 
 #: Largest trajectory file read. assumption: 1 h at 250 Hz of a 7-axis robot is ~60 MB.
 MAX_TRAJECTORY_BYTES = 200_000_000
@@ -52,25 +53,7 @@ def read_trajectory(path: str | Path, dof: int | None = None
         non-finite value (with its line), fewer than two rows, or non-increasing time.
     """
     src = str(path)
-    try:
-        path = Path(path)
-        if not path.is_file():
-            raise InputError("trajectory file not found" if not path.exists() else
-                             "expected a trajectory CSV file, found a directory or device",
-                             source=src)
-        size = path.stat().st_size
-        if size > MAX_TRAJECTORY_BYTES:
-            raise InputError(f"expected a file of at most {MAX_TRAJECTORY_BYTES} bytes, found "
-                             f"{size} bytes", source=src)
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except InputError:
-        raise
-    except UnicodeDecodeError as exc:
-        line = path.read_bytes()[:exc.start].count(b"\n") + 1
-        raise InputError(f"expected UTF-8 text, found undecodable bytes ({exc.reason})",
-                         source=src, where=line) from None
-    except (OSError, ValueError, TypeError) as exc:  # unreadable, or a NUL in the name
-        raise InputError(f"cannot read the trajectory file: {exc}", source=src) from None
+    lines = read_text(path, "trajectory CSV", MAX_TRAJECTORY_BYTES).splitlines()
     header_line = None
     for i, line in enumerate(lines):
         if line.strip() and not line.lstrip().startswith("#"):

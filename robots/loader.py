@@ -6,7 +6,6 @@ TOML file.  Every problem names the file and the key, what was expected and what
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +13,7 @@ import numpy as np
 
 from robots.chain import LinkInertia
 from robots.errors import RobotDescriptionError
+from robots.textfile import read_toml
 from robots.model import AxisPlant, Capsule, Rail, Robot
 from robots.transforms import pose_from_xyz_rpy
 
@@ -70,33 +70,12 @@ def load(name_or_path: str | Path) -> Robot:
                     f"unknown robot {text!r}; bundled robots: {', '.join(bundled_names())} "
                     "(or give the path of a robot TOML file)")
             path = candidate
-        if not path.is_file():
-            raise RobotDescriptionError("robot file not found" if not path.exists() else
-                                        "expected a robot TOML file, found a directory or device",
-                                        source=text)
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            raise RobotDescriptionError(f"expected a file of at most {MAX_FILE_BYTES} bytes, found "
-                                        f"{size} bytes", source=str(path))
-        body = path.read_text(encoding="utf-8")
     except RobotDescriptionError:
         raise
-    except UnicodeDecodeError as exc:
-        line = path.read_bytes()[:exc.start].count(b"\n") + 1
-        raise RobotDescriptionError(f"expected a UTF-8 text file, found undecodable bytes "
-                                    f"({exc.reason})", source=str(path), where=line) from None
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError) as exc:  # e.g. a NUL byte in the name
         raise RobotDescriptionError(f"cannot read: {getattr(exc, 'strerror', None) or exc}",
-                                    source=str(path)) from None
-    try:
-        data = tomllib.loads(body)
-    except tomllib.TOMLDecodeError as exc:
-        raise RobotDescriptionError(f"invalid TOML: {exc}", source=str(path)) from None
-    except ValueError as exc:  # e.g. an integer of more than 4300 digits
-        raise RobotDescriptionError(f"invalid TOML: {str(exc)[:120]}", source=str(path)) from None
-    except RecursionError:  # tomllib recurses on nested arrays and inline tables
-        raise RobotDescriptionError("invalid TOML: arrays or tables nested too deeply",
-                                    source=str(path)) from None
+                                    source=text) from None
+    data = read_toml(path, "robot TOML", MAX_FILE_BYTES, RobotDescriptionError)
     return from_dict(data, source=str(path), default_name=path.stem)
 
 
