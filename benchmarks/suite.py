@@ -62,7 +62,7 @@ import numpy as np
 import robots
 from benchmarks.cases import SEED, Case, build_case, case_names, scaling_path
 from planner.path import SprayPath
-from planner.pipeline import (PlanOptions, StrokePlan, _time_and_join, _unique_samples,
+from planner.pipeline import (PlanOptions, StrokePlan, _time_and_join, unique_samples,
                               build_report, plan)
 from planner.redundancy import JUMP_MIN, JUMP_RATE, RedundancyOptions, RedundancyResult
 from planner.trajio import jsonable
@@ -314,7 +314,7 @@ def _closed_form_strokes(robot: Robot, case: Case, method: str) -> tuple[list[di
     for i, stroke in enumerate(case.path.strokes):
         p = plan(SprayPath((stroke,), f"{case.name} #{i + 1}"), robot, opts)
         sp_ = p.strokes[0]
-        keep, _ = _unique_samples(sp_.sampled)
+        keep, _ = unique_samples(sp_.sampled)
         s, speed = sp_.sampled.s[keep], sp_.sampled.speed[keep]
         q = sp_.redundancy.q
         solved = ~np.isnan(q).any(axis=1)
@@ -374,7 +374,7 @@ def _numik_strokes(robot: Robot, case: Case, fixed_plans: list) -> tuple[list[di
     n_total, t_num, t_cf = 0, 0.0, 0.0
     opts = PlanOptions(speed=case.speed, redundancy=RedundancyOptions(method="fixed"))
     for sp_ in fixed_plans:
-        keep, _ = _unique_samples(sp_.sampled)
+        keep, _ = unique_samples(sp_.sampled)
         s, speed, T = sp_.sampled.s[keep], sp_.sampled.speed[keep], sp_.poses
         q0 = _numik_start(robot, sp_)
         q, ok, dt = follow_numik(robot, T, q0)

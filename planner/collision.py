@@ -1086,17 +1086,6 @@ class Scene:
             for mi, (oi, _) in enumerate(self._meshes):
                 if frozenset((cap.name, self.obstacles[oi].name)) not in excl:
                     pairs.append((ci, 1, mi))
-        if self.self_collision:
-            frames = sorted({c.frame for c in self.capsules})
-            rank = {f: k for k, f in enumerate(frames)}
-            for i in range(len(self.capsules)):
-                for j in range(i + 1, len(self.capsules)):
-                    a, b = self.capsules[i], self.capsules[j]
-                    if abs(rank[a.frame] - rank[b.frame]) <= 1:
-                        continue  # adjacent frames always touch at their joint
-                    if frozenset((a.name, b.name)) not in excl:
-                        pairs.append((i, 2, j))
-        self._pairs = np.array(pairs, dtype=int).reshape(-1, 3)
         #: robot-robot pairs left out, with the reason
         self.excluded: dict[tuple[str, str], str] = {}
         if self.self_collision:
@@ -1106,7 +1095,12 @@ class Scene:
                 for j in range(i + 1, len(self.capsules)):
                     a, b = self.capsules[i], self.capsules[j]
                     if abs(rank[a.frame] - rank[b.frame]) <= 1:
+                        # adjacent frames always touch at their joint
                         self.excluded[(a.name, b.name)] = "adjacent frames"
+                    elif frozenset((a.name, b.name)) not in excl:
+                        pairs.append((i, 2, j))
+        self._pairs = np.array(pairs, dtype=int).reshape(-1, 3)
+        if self.self_collision:
             self._drop_always_touching()
         self.pair_names: tuple[tuple[str, str], ...] = tuple(
             (self.capsules[ci].name,

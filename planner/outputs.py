@@ -4,14 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from planner.pipeline import Plan
+from planner.pipeline import Plan, tcp_speed, unique_samples
 from planner.trajio import OutputDir, trajectory_text
-
-
-def tcp_speed(plan: Plan) -> np.ndarray:
-    """TCP speed |J(q) qd| (m/s) at every output sample."""
-    robot = plan.robot
-    return np.array([np.linalg.norm(robot.jacobian(qi)[:3] @ vi) for qi, vi in zip(plan.q, plan.qd)])
 
 
 def arm_polylines(plan: Plan, count: int = 5) -> list[np.ndarray]:
@@ -49,8 +43,7 @@ def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
         x_all, J_all, r_all = [], [], []
         offset = 0.0
         for sp_ in plan.strokes:
-            keep = np.ones(sp_.sampled.s.size, bool)
-            keep[1:] = np.diff(sp_.sampled.s) > 0
+            keep, _ = unique_samples(sp_.sampled)
             s = sp_.sampled.s[keep]
             x_all.append(s + offset)  # m; the plot converts to mm
             J_all.append(np.clip(sp_.redundancy.indicators, 0.0, 1.0))  # > 1: beyond a limit
@@ -84,7 +77,8 @@ def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
         for sp_ in plan.strokes:
             on = (plan.t >= sp_.t_start) & (plan.t <= sp_.t_end)
             commanded[on] = sp_.speed
-        P.plot_speed(out.path("speed.png"), plan.t, tcp_speed(plan), commanded, spans=spans)
+        P.plot_speed(out.path("speed.png"), plan.t, tcp_speed(robot, plan.q, plan.qd), commanded,
+                     spans=spans)
 
 
 def summary(plan: Plan) -> str:

@@ -124,6 +124,11 @@ class Plan:
     clearance: np.ndarray | None = None
 
 
+def tcp_speed(robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """TCP speed |J(q)[:3] qd| (m/s) of samples (M, dof)."""
+    return np.array([np.linalg.norm(robot.jacobian(qi)[:3] @ vi) for qi, vi in zip(q, qd)])
+
+
 def default_home(robot: Robot) -> np.ndarray:
     """q = 0 (seed 000 Table 7's start), clipped into the limits; rail at its home."""
     q = np.clip(np.zeros(robot.dof), robot.lower, robot.upper)
@@ -145,7 +150,7 @@ def _validate_options(opts: PlanOptions) -> None:
                          where="redundancy")
 
 
-def _unique_samples(sampled: SampledStroke) -> tuple[np.ndarray, list[tuple[int, int]]]:
+def unique_samples(sampled: SampledStroke) -> tuple[np.ndarray, list[tuple[int, int]]]:
     """Indices of distinct samples (stop corners appear twice) and the segments on them."""
     keep = np.ones(sampled.s.size, dtype=bool)
     keep[1:] = np.diff(sampled.s) > 0
@@ -203,7 +208,7 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         sampled = resample(stroke, opts.spacing, default_speed=opts.speed,
                            corner_angle_deg=opts.corner_angle_deg, corner_rule=opts.corner_rule,
                            blend_radius=opts.blend_radius)
-        keep, _ = _unique_samples(sampled)
+        keep, _ = unique_samples(sampled)
         T = tcp_poses(sampled.points[keep], sampled.axes[keep],
                       None if sampled.x_axis is None else sampled.x_axis[keep])
         _check_reachable(robot, T, stroke.source or f"stroke {i + 1}")
@@ -326,7 +331,7 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
     # inside the robot's so that the sampled output never exceeds them (assumption: 0.2 %)
     v_stroke, a_stroke = vlim * (1.0 - STROKE_LIMIT_MARGIN), alim * (1.0 - STROKE_LIMIT_MARGIN)
     for i_stroke, sp_ in enumerate(strokes):
-        keep, segs = _unique_samples(sp_.sampled)
+        keep, segs = unique_samples(sp_.sampled)
         s_all = sp_.sampled.s[keep]
         q_all = sp_.redundancy.q
         ids = []
@@ -593,7 +598,7 @@ def tcp_deviation(robot: Robot, t: np.ndarray, q: np.ndarray, sp_: StrokePlan
     on = (t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12)
     T = robot.fk(q[on])
     p = T[:, :3, 3]
-    keep, _ = _unique_samples(sp_.sampled)
+    keep, _ = unique_samples(sp_.sampled)
     s = sp_.sampled.s[keep]
     pts = sp_.sampled.points[keep]
     axes = sp_.sampled.axes[keep]
@@ -735,8 +740,8 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
     t, q, qd = traj[:3]
     times, dist, ang, p = tcp_deviation(robot, t, q, sp_)
     on = (t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12)
-    speed = np.array([np.linalg.norm(robot.jacobian(qi)[:3] @ vi) for qi, vi in
-                      zip(q[on][:: max(1, on.sum() // 400)], qd[on][:: max(1, on.sum() // 400)])])
+    step = max(1, int(on.sum()) // 400)  # the speed of ~400 samples is plenty for a range
+    speed = tcp_speed(robot, q[on][::step], qd[on][::step])
     if robot.redundancy == "rail":  # the rail's motion while spraying (the moves excluded)
         entry["peak_rail_velocity_mm_s"] = float(np.abs(qd[on, -1]).max() * 1000) if on.any() else 0.0
         entry["peak_rail_acceleration_mm_s2"] = (float(np.abs(traj[3][on, -1]).max() * 1000)
@@ -755,4 +760,4 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
 
 
 __all__ = ["Plan", "PlanOptions", "StrokePlan", "plan", "default_home", "build_report",
-           "tcp_deviation"]
+           "tcp_deviation", "tcp_speed", "unique_samples"]
