@@ -2,7 +2,9 @@
 
 A 60 s, 7-axis joint reference on suspended7 (smooth sines inside the limits, 250 Hz) is tracked
 by every controller on the per-axis plant (seed 000 eq. 41, Table 6) and on the rigid-body plant
-(pinocchio).  Targets: >= 50 (per-axis plant) and >= 5 (rigid plant) on one core.
+(pinocchio).  Targets: >= 50 (per-axis plant) and >= 5 (rigid plant) on one core, for the
+closed-loop simulation of each controller; the end-to-end factor (with dff's identification
+pre-run and fit) is reported next to it.
 
     python -m benchmarks.bench_sim [--seconds 60] [-o DIR]
 """
@@ -51,10 +53,13 @@ def run(seconds: float = 60.0) -> dict:
         ver = simulate_references(robot, t, q, qd, qdd, VerifyOptions(controller=controller, plant=plant))
         wall = time.perf_counter() - t0
         m = ver.metrics
+        loop = ver.tracking.realtime_factor  # the closed-loop time loop alone
         rows.append({"plant": plant, "controller": controller, "rate_hz": m.get("rate_hz"),
-                     "simulated_s": seconds, "wall_s": wall, "realtime_factor": seconds / wall,
-                     "target": TARGETS[plant], "met": seconds / wall >= TARGETS[plant],
-                     "mean_tcp_error_mm": m.get("mean_tcp_error_mm")})
+                     "simulated_s": seconds, "wall_s": wall,
+                     "realtime_factor": loop, "realtime_factor_end_to_end": seconds / wall,
+                     "target": TARGETS[plant], "met": loop >= TARGETS[plant],
+                     "met_end_to_end": seconds / wall >= TARGETS[plant],
+                     "mean_tcp_error_mm": m.get("mean_tcp_error_mm"), "warnings": m.get("warnings", [])})
     try:
         commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
                                 text=True, check=True).stdout.strip()
@@ -75,11 +80,14 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     f = out / f"sim-{res['date']}-{res['commit']}.json"
     f.write_text(json.dumps(res, indent=2))
-    print("| plant | controller | rate [Hz] | sim s / wall s | target | met |")
-    print("|---|---|---:|---:|---:|---|")
+    print("| plant | controller | rate [Hz] | closed loop: sim s / wall s | end to end | target | met (loop / end to end) |")
+    print("|---|---|---:|---:|---:|---:|---|")
     for r in res["rows"]:
         print(f"| {r['plant']} | {r['controller']} | {r['rate_hz']:g} | {r['realtime_factor']:.1f} | "
-              f">= {r['target']:g} | {'yes' if r['met'] else 'NO'} |")
+              f"{r['realtime_factor_end_to_end']:.1f} | >= {r['target']:g} | {'yes' if r['met'] else 'NO'} / "
+              f"{'yes' if r['met_end_to_end'] else 'NO'} |")
+    print("end to end = the whole simulate_references call: resampling, model set-up, for dff the PID pre-run and "
+          "the feedforward fit (LAD and PSO), the closed loop and the metrics")
     print(f"wrote {f}")
     return 0
 

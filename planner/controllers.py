@@ -29,6 +29,8 @@ from robots.errors import InfeasibleError, InputError
 
 FloatArray = NDArray[np.float64]
 
+_CHECK_BLOCK: Final[int] = 256  # samples between finiteness checks of the commands (speed)
+
 MDC_C: Final[float] = 20.0  # seed 000 Table 7: manifold deformation control parameter 20
 
 # seed 001 Table 1, joints 1-4: Kv, Kp, T (integral time, s).
@@ -71,9 +73,13 @@ class Plant(Protocol):
 
     def measure(self) -> tuple[FloatArray, FloatArray]: ...
 
+    @property
+    def position(self) -> FloatArray: ...
+
     def applied_input(self, u: ArrayLike) -> FloatArray: ...
 
-    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None) -> None: ...
+    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None,
+             *, checked: bool = False) -> None: ...
 
     @property
     def state(self) -> tuple[FloatArray, FloatArray]: ...
@@ -253,6 +259,8 @@ class PID:
         if not np.isfinite(self.tf) or self.tf < 0:
             raise InputError(f"expected a finite non-negative time constant in s, found {self._tf!r}", where="tf")
         self.u_limit = _limits("u_limit", self._u_limit, n)
+        self._limited = bool(np.any(np.isfinite(self.u_limit)))
+        self._filter = 1.0 / (self.tf + self.h)
         self.integral = np.zeros(n)
         self._e_prev: FloatArray | None = None
         self.deriv = np.zeros(n)
@@ -264,15 +272,20 @@ class PID:
             # start the filter at the true error rate if it is measured (no derivative kick)
             self.deriv = (ref.qd - yd_meas) if yd_meas is not None else np.zeros_like(e)
         else:
-            self.deriv = (self.tf * self.deriv + (e - self._e_prev)) / (self.tf + self.h)
+            self.deriv = (self.tf * self.deriv + (e - self._e_prev)) * self._filter
         self._e_prev = e
         i_new = self.integral + self.h * e
         u = self.kp * e + self.ki * i_new + self.kd * self.deriv
-        u_sat = np.clip(u, -self.u_limit, self.u_limit)
-        winding = (u != u_sat) & (np.sign(self.ki * e) == np.sign(u))
+        # the clipping branch is rare: test for it with one comparison (this runs every sample)
+        if not (self._limited and (np.abs(u) > self.u_limit).any()):
+            self.integral = i_new
+            return u
+        lim = self.u_limit
+        u_sat = np.minimum(np.maximum(u, -lim), lim)
+        winding = (u != u_sat) & (self.ki * e * u > 0.0)  # clipped, and the error pushes further out
         self.integral = np.where(winding, self.integral, i_new)
         u = self.kp * e + self.ki * self.integral + self.kd * self.deriv
-        return np.clip(u, -self.u_limit, self.u_limit)
+        return np.minimum(np.maximum(u, -lim), lim)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -366,6 +379,9 @@ class DualLoop:
                 raise InputError(f"expected (M, V, G), found {len(self.feedforward)} items", where="feedforward")
             self.ff_ = np.stack([axis_vector(nm, x, n) for nm, x in zip(("M", "V", "G"), self.feedforward)])
         self.u_limit_ = _limits("u_limit", self.u_limit, n)
+        self._limited = bool(np.any(np.isfinite(self.u_limit_)))
+        self._gain = self.inertia_ * self.kv_
+        self._has_ff = bool(np.any(self.ff_ != 0.0))
         if self.check_rate:
             rho = self.outer_loop_spectral_radius(self.h)
             bad = np.flatnonzero(rho >= 1.0)
@@ -398,15 +414,24 @@ class DualLoop:
             raise InputError("DualLoop needs the measured rate, found None", where="yd_meas")
         e = ref.q - y_meas
         i_new = self.integral + self.h * e
-        ff = self.feedforward_torque(ref)
-        gain = self.inertia_ * self.kv_
-        u = gain * (self.kp_ * (e + i_new / self.ti_) + ref.qd - yd_meas) + ff
-        u_sat = np.clip(u, -self.u_limit_, self.u_limit_)
-        winding = (u != u_sat) & (np.sign(e) == np.sign(u))
-        if np.any(winding):
+        gain = self._gain
+        u = gain * (self.kp_ * (e + i_new / self.ti_) + ref.qd - yd_meas)
+        if self._has_ff:
+            ff = self.feedforward_torque(ref)
+            u += ff
+        else:
+            ff = 0.0
+        # the clipping branch is rare: test for it with one comparison (this runs every sample)
+        if not (self._limited and (np.abs(u) > self.u_limit_).any()):
+            self.integral = i_new
+            return u
+        lim = self.u_limit_
+        u_sat = np.minimum(np.maximum(u, -lim), lim)
+        winding = (u != u_sat) & (e * u > 0.0)  # clipped, and the error pushes further out
+        if winding.any():
             self.integral = np.where(winding, self.integral, i_new)
             u = gain * (self.kp_ * (e + self.integral / self.ti_) + ref.qd - yd_meas) + ff
-            return np.clip(u, -self.u_limit_, self.u_limit_)
+            return np.minimum(np.maximum(u, -lim), lim)
         self.integral = i_new
         return u_sat
 
@@ -543,18 +568,36 @@ def simulate(
     return Tracking(t=tt, q=q_m, qd=qd_m, q_true=q_t, u=u_c, u_applied=u_a, error=qr - q_t, wall_time=wall)
 
 
+def _check_commands(u_c: FloatArray, start: int, stop: int, tt: FloatArray) -> None:
+    """Raise for the first non-finite command among samples ``start..stop-1``."""
+    block = u_c[start:stop]
+    if not np.all(np.isfinite(block)):
+        k = start + int(np.flatnonzero(~np.all(np.isfinite(block), axis=1))[0])
+        raise InfeasibleError(f"closed loop diverged: non-finite command at sample {k} (t={tt[k]:g} s)")
+
+
 def _run(plant: Plant, controller: Controller, tt: FloatArray, qr: FloatArray, qdr: FloatArray, qddr: FloatArray,
          h: float, disturbance: Disturbance | None, q_m: FloatArray, qd_m: FloatArray, q_t: FloatArray,
          u_c: FloatArray, u_a: FloatArray) -> None:
-    """The time loop of :func:`simulate` (fills the output arrays in place)."""
+    """The time loop of :func:`simulate` (fills the output arrays in place).
+
+    This is the hot loop (one pass per control period, 240,000 for a minute at 4 kHz), so the
+    commands are checked for finiteness in blocks rather than one by one: a non-finite command
+    is still reported at its own sample, with the plant stepped at most one block past it.
+    """
     nt = tt.size
+    measure, command, step = plant.measure, controller.command, plant.step
+    checked_to = 0
     for k in range(nt):
-        y, yd = plant.measure()
-        u = controller.command(k, y, yd, Reference(qr[k], qdr[k], qddr[k]))
-        if not np.all(np.isfinite(u)):
-            raise InfeasibleError(f"closed loop diverged: non-finite command at sample {k} (t={tt[k]:g} s)")
-        q_m[k], qd_m[k], u_c[k] = y, yd, u
-        q_t[k] = plant.state[0]
-        u_a[k] = plant.applied_input(u)
+        y, yd = measure()
+        u_c[k] = command(k, y, yd, Reference(qr[k], qdr[k], qddr[k]))
+        q_m[k] = y
+        qd_m[k] = yd
+        q_t[k] = plant.position
+        if k - checked_to >= _CHECK_BLOCK:
+            _check_commands(u_c, checked_to, k + 1, tt)
+            checked_to = k + 1
         if k + 1 < nt:
-            plant.step(u, tt[k], h, disturbance)
+            step(u_c[k], tt[k], h, disturbance, checked=True)
+    _check_commands(u_c, checked_to, nt, tt)
+    u_a[:] = plant.applied_input(u_c)

@@ -8,11 +8,13 @@ Two plants, both stepped once per control period with the command held (zero-ord
   first-order-hold of a generic disturbance and a sinusoidal exosystem).
 * :class:`RigidBodyPlant` -- a coupled rigid-body arm from a pinocchio ``Model``
   (``pinocchio.aba``), with rotor inertia (armature), viscous and smooth Coulomb friction,
-  torque saturation and the model's gravity, integrated with fixed-sub-step RK4.
+  torque saturation and the model's gravity, integrated with fixed sub-steps of RK4 or of the
+  explicit midpoint rule.
 
 Both plants share one small interface used by :func:`planner.controllers.simulate`:
-``reset(q0, qd0)``, ``measure() -> (q, qd)``, ``applied_input(u) -> u_applied`` and
-``step(u, t0, h, disturbance)``.
+``reset(q0, qd0)``, ``measure() -> (q, qd)``, ``position`` (the exact position),
+``applied_input(u) -> u_applied`` (also for a stack of commands) and
+``step(u, t0, h, disturbance, checked=False)``.
 
 Units: joint positions rad, rates rad/s, time s.  The axis plant's input ``u`` is the input
 of seed 000 eq. 41 (``b u`` is an acceleration in rad/s^2; the seed does not name the
@@ -21,6 +23,7 @@ physical unit of ``u``).  The rigid plant's input is a joint torque in N m.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Final, Literal
@@ -291,6 +294,11 @@ class AxisPlant:
         """Exact ``(y, y')`` in rad and rad/s (copies)."""
         return self._z[:, 0].copy(), self._z[:, 1].copy()
 
+    @property
+    def position(self) -> FloatArray:
+        """Exact ``y`` [rad], a view: read it, do not write into it (a step replaces the state)."""
+        return self._z[:, 0]
+
     def reset(self, q0: ArrayLike, qd0: ArrayLike) -> None:
         """Set the state to ``q0`` [rad], ``qd0`` [rad/s] (each shape ``(n_axes,)``)."""
         n = self.n_axes
@@ -340,7 +348,8 @@ class AxisPlant:
             self._cache[key] = blk
         return blk
 
-    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None) -> None:
+    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None,
+             *, checked: bool = False) -> None:
         """Advance the state exactly from ``t0`` to ``t0 + h`` with ``u`` held.
 
         Parameters
@@ -353,10 +362,12 @@ class AxisPlant:
             Step length, s.
         disturbance
             ``None``, a :class:`SineDisturbance` (exact) or a callable ``d(t)`` (first-order hold).
+        checked
+            Skip the shape and finiteness check of ``u`` (the caller checked it).
         """
         n = self.n_axes
         uu = np.asarray(u, dtype=float)
-        if uu.shape != (n,) or not np.all(np.isfinite(uu)):
+        if not checked and (uu.shape != (n,) or not np.all(np.isfinite(uu))):
             raise InputError(f"expected a finite array of shape ({n},), found {uu!r}", where="u")
         y_prev_q = _quantise(self._z[:, 0], self._resolution)
         omega = float(disturbance.omega) if isinstance(disturbance, SineDisturbance) else 0.0
@@ -381,6 +392,10 @@ class AxisPlant:
 # ------------------------------------------------------------------------------------------------
 # coupled rigid-body plant
 # ------------------------------------------------------------------------------------------------
+def _no_disturbance(t: float) -> None:
+    return None
+
+
 class RigidBodyPlant:
     """Coupled rigid-body arm: ``(M(q) + Ja) q'' + h(q, q') = sat(tau) - tau_f(q') + tau_d``.
 
@@ -388,7 +403,8 @@ class RigidBodyPlant:
     rotor inertia ``Ja``); gravity is ``model.gravity`` (set it for a suspended mount before
     constructing the plant).  Friction ``tau_f = Fv q' + Fc tanh(q' / v_c)`` (smooth Coulomb).
     The torque command is saturated to ``+-torque_limit``.  The command is held over the
-    control period, which is integrated with ``substeps`` classical RK4 sub-steps.
+    control period, which is integrated with ``substeps`` fixed sub-steps of classical RK4
+    (four ``aba`` calls per sub-step) or of the explicit midpoint rule (two calls).
 
     Parameters
     ----------
@@ -405,7 +421,10 @@ class RigidBodyPlant:
     torque_limit
         Per-joint saturation, N m; ``None`` takes ``model.effortLimit``; ``inf`` is unlimited.
     substeps
-        RK4 sub-steps per control period (default 4).
+        Sub-steps per control period (default 4).
+    integrator
+        ``"rk4"`` (default, 4th order) or ``"midpoint"`` (2nd order, half the ``aba`` calls;
+        its difference to RK4 is measured in the tests and in ``benchmarks/bench_sim.py``).
     disturbance_entry
         ``"acceleration"`` (rad/s^2 added to ``q''``, SEED-NOTES) or ``"torque"`` (N m).
     counts_per_rev
@@ -422,6 +441,7 @@ class RigidBodyPlant:
         coulomb_velocity: float = 0.01,  # assumption: tanh smoothing 0.01 rad/s
         torque_limit: ArrayLike | None = None,
         substeps: int = 4,  # assumption: 4 RK4 sub-steps per control period (accuracy measured)
+        integrator: Literal["rk4", "midpoint"] = "rk4",
         disturbance_entry: Literal["acceleration", "torque"] = "acceleration",
         counts_per_rev: int | None = None,
     ) -> None:
@@ -447,6 +467,9 @@ class RigidBodyPlant:
         if int(substeps) != substeps or substeps < 1:
             raise InputError(f"expected a positive integer, found {substeps!r}", where="substeps")
         self.substeps = int(substeps)
+        if integrator not in ("rk4", "midpoint"):
+            raise InputError(f"expected 'rk4' or 'midpoint', found {integrator!r}", where="integrator")
+        self.integrator = integrator
         if disturbance_entry not in ("acceleration", "torque"):
             raise InputError(f"expected 'acceleration' or 'torque', found {disturbance_entry!r}",
                              where="disturbance_entry")
@@ -456,6 +479,7 @@ class RigidBodyPlant:
             if int(counts_per_rev) != counts_per_rev or counts_per_rev <= 0:
                 raise InputError(f"expected a positive integer, found {counts_per_rev!r}", where="counts_per_rev")
             self._resolution = 2.0 * np.pi / int(counts_per_rev)
+        self._inv_vc = 1.0 / self.coulomb_velocity
         self._q = pin.neutral(self.model).astype(float)
         self._v = np.zeros(n)
         self._qq_prev = self._q.copy()
@@ -471,6 +495,11 @@ class RigidBodyPlant:
         """Exact ``(q, q')`` in rad and rad/s (copies)."""
         return self._q.copy(), self._v.copy()
 
+    @property
+    def position(self) -> FloatArray:
+        """Exact ``q`` [rad], not a copy: read it, do not write into it (a step replaces it)."""
+        return self._q
+
     def reset(self, q0: ArrayLike, qd0: ArrayLike) -> None:
         """Set the state to ``q0`` [rad], ``qd0`` [rad/s]."""
         n = self.n_axes
@@ -480,30 +509,37 @@ class RigidBodyPlant:
         self._h_last = None
 
     def measure(self) -> tuple[FloatArray, FloatArray]:
-        """Measured position [rad] and rate [rad/s] (optionally encoder-quantised)."""
+        """Measured position [rad] and rate [rad/s] (optionally encoder-quantised).
+
+        Without quantisation these are the state arrays themselves, not copies: a step replaces
+        them, it never writes into them, so a caller may keep them.
+        """
         if self._resolution is None:
-            return self._q.copy(), self._v.copy()
+            return self._q, self._v
         qq = _quantise(self._q, self._resolution)
         qd = self._v.copy() if self._h_last is None else (qq - self._qq_prev) / self._h_last
         return qq, qd
 
     def applied_input(self, u: ArrayLike) -> FloatArray:
-        """The torque that acts on the arm: the command saturated to ``+-torque_limit`` [N m]."""
+        """The torque that acts on the arm: the command saturated to ``+-torque_limit`` [N m].
+
+        ``u`` may be one command ``(n,)`` or a stack of them ``(..., n)``.
+        """
         return np.clip(np.asarray(u, dtype=float), -self.torque_limit, self.torque_limit)
 
     def friction(self, v: FloatArray) -> FloatArray:
         """Friction torque ``Fv v + Fc tanh(v / v_c)`` [N m] at joint rates ``v`` [rad/s]."""
-        return self.viscous * v + self.coulomb * np.tanh(v / self.coulomb_velocity)
+        return self.viscous * v + self.coulomb * np.tanh(v * self._inv_vc)
 
-    def acceleration(self, q: FloatArray, v: FloatArray, tau: FloatArray, dist: FloatArray | None = None) -> FloatArray:
+    def acceleration(self, q: FloatArray, v: FloatArray, tau: FloatArray,
+                     dist: FloatArray | float | None = None) -> FloatArray:
         """Joint acceleration [rad/s^2] for applied torque ``tau`` [N m] and disturbance ``dist``."""
-        tau_net = tau - self.friction(v)
-        if dist is not None and self.disturbance_entry == "torque":
-            tau_net = tau_net + dist
-        a = np.array(pin.aba(self.model, self.data, q, v, tau_net))
-        if dist is not None and self.disturbance_entry == "acceleration":
-            a += dist
-        return a
+        tau_net = tau - self.viscous * v - self.coulomb * np.tanh(v * self._inv_vc)
+        if dist is None:
+            return pin.aba(self.model, self.data, q, v, tau_net)  # a fresh array, not data.ddq
+        if self.disturbance_entry == "torque":
+            return pin.aba(self.model, self.data, q, v, tau_net + dist)
+        return pin.aba(self.model, self.data, q, v, tau_net) + dist
 
     def energy(self, q: ArrayLike | None = None, v: ArrayLike | None = None) -> float:
         """Mechanical energy ``1/2 v^T (M + Ja) v + P(q)`` [J] (current state by default)."""
@@ -513,35 +549,75 @@ class RigidBodyPlant:
         mass = np.triu(mass) + np.triu(mass, 1).T
         return float(0.5 * vv @ mass @ vv + pin.computePotentialEnergy(self.model, self.data, qq))
 
-    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None) -> None:
-        """Advance from ``t0`` to ``t0 + h`` with the saturated torque ``u`` [N m] held (RK4)."""
+    def _disturbance_at(self, disturbance: Disturbance | None, n: int) -> Callable[[float], FloatArray | float | None]:
+        """``t -> d(t)``: ``None`` without a disturbance; a scalar for a uniform sine (cheap)."""
+        if disturbance is None:
+            return lambda t: None
+        if isinstance(disturbance, SineDisturbance):
+            amp, phase, omega = np.asarray(disturbance.amplitude), np.asarray(disturbance.phase), disturbance.omega
+            if amp.size == 1 and phase.size == 1:
+                a0, p0, w0 = float(amp[0]), float(phase[0]), float(omega)
+                return lambda t: a0 * math.sin(w0 * t + p0)
+            if amp.size not in (1, n) or phase.size not in (1, n):
+                raise InputError(f"expected 1 or {n} amplitudes and phases, found {amp.size} and {phase.size}",
+                                 where="disturbance")
+        return lambda t: _eval_disturbance(disturbance, t, n)
+
+    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None,
+             *, checked: bool = False) -> None:
+        """Advance from ``t0`` to ``t0 + h`` [s] with the saturated torque ``u`` [N m] held.
+
+        ``checked=True`` skips the shape and finiteness check of ``u`` (for a caller that
+        checks its commands itself, such as :func:`planner.controllers.simulate`).
+        """
         n = self.n_axes
-        uu = np.asarray(u, dtype=float)
-        if uu.shape != (n,) or not np.all(np.isfinite(uu)):
-            raise InputError(f"expected a finite array of shape ({n},), found {uu!r}", where="u")
-        tau = self.applied_input(uu)
-        qq_prev = _quantise(self._q, self._resolution)
+        if checked:
+            uu = u
+        else:
+            uu = np.asarray(u, dtype=float)
+            if uu.shape != (n,) or not np.all(np.isfinite(uu)):
+                raise InputError(f"expected a finite array of shape ({n},), found {uu!r}", where="u")
+        lim = self.torque_limit
+        tau = np.minimum(np.maximum(uu, -lim), lim)
+        qq_prev = self._q if self._resolution is None else _quantise(self._q, self._resolution)
         dt = h / self.substeps
+        half = 0.5 * dt
         q, v = self._q, self._v
         acc = self.acceleration
-
-        def dist(t: float) -> FloatArray | None:
-            return None if disturbance is None else _eval_disturbance(disturbance, t, n)
-
+        dist = self._disturbance_at(disturbance, n) if disturbance is not None else _no_disturbance
         t = t0
-        for _ in range(self.substeps):
-            d0, dm, d1 = dist(t), dist(t + 0.5 * dt), dist(t + dt)
-            k1v = acc(q, v, tau, d0)
-            k1q = v
-            k2q = v + 0.5 * dt * k1v
-            k2v = acc(q + 0.5 * dt * k1q, k2q, tau, dm)
-            k3q = v + 0.5 * dt * k2v
-            k3v = acc(q + 0.5 * dt * k2q, k3q, tau, dm)
-            k4q = v + dt * k3v
-            k4v = acc(q + dt * k3q, k4q, tau, d1)
-            q = q + dt / 6.0 * (k1q + 2.0 * k2q + 2.0 * k3q + k4q)
-            v = v + dt / 6.0 * (k1v + 2.0 * k2v + 2.0 * k3v + k4v)
-            t += dt
+        if self.integrator == "midpoint" and disturbance is None:
+            # the common case, inlined: this runs once per control period (4,000 times a second)
+            model, data, aba, tanh = self.model, self.data, pin.aba, np.tanh
+            fv, fc, ivc = self.viscous, self.coulomb, self._inv_vc
+            for _ in range(self.substeps):
+                k1v = aba(model, data, q, v, tau - fv * v - fc * tanh(ivc * v))
+                v_mid = v + half * k1v
+                k2v = aba(model, data, q + half * v, v_mid, tau - fv * v_mid - fc * tanh(ivc * v_mid))
+                q = q + dt * v_mid
+                v = v + dt * k2v
+        elif self.integrator == "midpoint":
+            for _ in range(self.substeps):
+                k1v = acc(q, v, tau, dist(t))
+                v_mid = v + half * k1v
+                k2v = acc(q + half * v, v_mid, tau, dist(t + half))
+                q = q + dt * v_mid
+                v = v + dt * k2v
+                t += dt
+        else:
+            sixth = dt / 6.0
+            for _ in range(self.substeps):
+                d_mid = dist(t + half)
+                k1v = acc(q, v, tau, dist(t))
+                k2q = v + half * k1v
+                k2v = acc(q + half * v, k2q, tau, d_mid)
+                k3q = v + half * k2v
+                k3v = acc(q + half * k2q, k3q, tau, d_mid)
+                k4q = v + dt * k3v
+                k4v = acc(q + dt * k3q, k4q, tau, dist(t + dt))
+                q = q + sixth * (v + 2.0 * (k2q + k3q) + k4q)
+                v = v + sixth * (k1v + 2.0 * (k2v + k3v) + k4v)
+                t += dt
         self._q, self._v = q, v
         self._qq_prev = qq_prev
         self._h_last = float(h)

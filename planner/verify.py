@@ -38,7 +38,8 @@ Assumptions that shape the numbers (each also next to its constant below)
   spectral radius of the linearised loop is reported, with a warning when it is >= 1.
 * Rigid plant: viscous friction 0.01 s/rad and Coulomb friction 0.02 times the joint's torque limit
   (none when the robot file gives no limit), ``tanh`` smoothing 0.02 rad/s; RK4 sub-steps of at
-  most 1 ms; gravity of the robot model; torques saturated at ``robot.torque_limit``.
+  most 1 ms or midpoint sub-steps of at most 0.25 ms, whichever is cheaper (:func:`rigid_integrator`:
+  midpoint at 4 kHz); gravity of the robot model; torques saturated at ``robot.torque_limit``.
 * Hold start: the robot stood still at the first reference sample before ``t[0]`` under the same
   controller, so the integrators start with the holding input (gravity on the rigid plant,
   ``a1 q0 / b`` on the axis plant), as on a real cell; the plant starts on the reference.
@@ -74,7 +75,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Final
+from typing import Any, Final, Literal
 
 import numpy as np
 import pinocchio as pin
@@ -95,6 +96,7 @@ __all__ = [
     "MDC_RATE_HZ",
     "Verification",
     "VerifyOptions",
+    "rigid_integrator",
     "seed001_trajectories",
     "simulate_references",
     "write_tracking",
@@ -125,6 +127,10 @@ VISCOUS_PER_TORQUE: Final[float] = 0.01
 COULOMB_PER_TORQUE: Final[float] = 0.02
 COULOMB_VELOCITY: Final[float] = 0.02  # assumption: tanh smoothing of Coulomb friction, rad/s
 RK4_MAX_SUBSTEP_S: Final[float] = 1e-3  # assumption: the plant's default accuracy at 250 Hz (4 x 1 ms)
+# assumption: explicit-midpoint sub-steps of at most 0.25 ms; at 4 kHz (one sub-step, two aba calls
+# instead of RK4's four) a closed loop differs from RK4 with four sub-steps by 7e-8 rad against a
+# 2e-3 rad tracking error (tests/test_control.py::test_rigid_plant_midpoint_closed_loop_matches_rk4).
+MIDPOINT_MAX_SUBSTEP_S: Final[float] = 0.25e-3
 # assumption: the feedforward fit uses at most this many samples (the filtered torque is smooth
 # below 20 Hz, so decimating a 4 kHz record to >= 1 kHz loses nothing and keeps the LP small).
 FIT_MAX_SAMPLES: Final[int] = 2000
@@ -330,6 +336,11 @@ class _RobotOrderPlant:
         self.plant = plant
         self._to = robot.to_pinocchio
         self._from = robot.from_pinocchio
+        # index arrays for the hot loop: robot index j is pinocchio index to_pin[j]
+        to_pin = np.asarray(robot.to_pinocchio(np.arange(robot.dof, dtype=float)), dtype=int)
+        self._identity = bool(np.all(to_pin == np.arange(robot.dof)))
+        self._to_pin = to_pin
+        self._from_pin = np.argsort(to_pin)
 
     @property
     def n_axes(self) -> int:
@@ -340,19 +351,40 @@ class _RobotOrderPlant:
         q, v = self.plant.state
         return self._from(q), self._from(v)
 
+    @property
+    def position(self) -> FloatArray:
+        q = self.plant.position
+        return q if self._identity else q[self._from_pin]
+
     def reset(self, q0: ArrayLike, qd0: ArrayLike) -> None:
         self.plant.reset(self._to(q0), self._to(qd0))
 
     def measure(self) -> tuple[FloatArray, FloatArray]:
         q, v = self.plant.measure()
-        return self._from(q), self._from(v)
+        if self._identity:
+            return q, v
+        return q[self._from_pin], v[self._from_pin]
 
     def applied_input(self, u: ArrayLike) -> FloatArray:
         return self._from(self.plant.applied_input(self._to(u)))
 
-    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None) -> None:
+    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None,
+             *, checked: bool = False) -> None:
         # Table 7's disturbance is the same on every axis, so its order needs no mapping.
-        self.plant.step(self._to(u), t0, h, disturbance)
+        uu = np.asarray(u, dtype=float)
+        self.plant.step(uu if self._identity else uu[self._to_pin], t0, h, disturbance, checked=checked)
+
+
+def rigid_integrator(h: float) -> tuple[Literal["rk4", "midpoint"], int]:
+    """Integrator and sub-steps for the rigid plant at control period ``h`` [s].
+
+    RK4 with sub-steps of at most :data:`RK4_MAX_SUBSTEP_S` or the midpoint rule with sub-steps
+    of at most :data:`MIDPOINT_MAX_SUBSTEP_S`, whichever calls ``pinocchio.aba`` fewer times
+    (midpoint at 4 kHz, RK4 at 250 Hz); both are far more accurate than the tracking errors.
+    """
+    rk4 = max(1, int(math.ceil(h / RK4_MAX_SUBSTEP_S - 1e-9)))
+    mid = max(1, int(math.ceil(h / MIDPOINT_MAX_SUBSTEP_S - 1e-9)))
+    return ("midpoint", mid) if 2 * mid < 4 * rk4 else ("rk4", rk4)
 
 
 def _torque_limit(robot: Robot) -> FloatArray:
@@ -473,11 +505,13 @@ class _Prepared:
         self.u_hold = u_hold
         self.q_hold = q_hold
         self.drop_reference_rate = drop_reference_rate
+        self._zero = np.zeros_like(np.asarray(q_hold, dtype=float))
 
     def reset(self, h: float, n_axes: int) -> None:
         """Reset ``inner`` and load its integrator with the holding input."""
         c = self.inner
         c.reset(h, n_axes)
+        self._zero = np.zeros(n_axes)
         if isinstance(c, DualLoop):
             # at rest on the reference: u = J Kv Kp I / T + G q  ->  I
             gain = c.inertia_ * c.kv_ * c.kp_ / c.ti_
@@ -491,8 +525,7 @@ class _Prepared:
     def command(self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference) -> FloatArray:
         """The inner controller's command (reference rate removed if asked)."""
         if self.drop_reference_rate:
-            zero = np.zeros_like(ref.qd)
-            ref = Reference(ref.q, zero, zero)
+            ref = Reference(ref.q, self._zero, self._zero)
         return self.inner.command(k, y_meas, yd_meas, ref)
 
 
@@ -731,7 +764,8 @@ def simulate_references(
             coulomb=robot.to_pinocchio(coulomb),
             coulomb_velocity=COULOMB_VELOCITY,
             torque_limit=robot.to_pinocchio(lim),
-            substeps=max(1, int(math.ceil(h / RK4_MAX_SUBSTEP_S - 1e-9))),
+            integrator=rigid_integrator(h)[0],
+            substeps=rigid_integrator(h)[1],
             counts_per_rev=opts.counts_per_rev,
         )
         plant = _RobotOrderPlant(rigid, robot)

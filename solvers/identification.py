@@ -227,8 +227,11 @@ def pso_fit(
     lo, hi = box[..., 0][:, None, :], box[..., 1][:, None, :]  # (J, 1, 3)
     vmax = 0.5 * (hi - lo)  # assumption: velocity clamp at half the box width
 
+    phi_t = np.ascontiguousarray(np.swapaxes(phi, 1, 2))  # (J, 3, K): batched matmul, not einsum (speed)
+    target = tt[:, None, :]
+
     def cost(x: FloatArray) -> FloatArray:  # x (J, P, 3) -> (J, P)
-        return np.mean(np.abs(np.einsum("jkc,jpc->jpk", phi, x) - tt[:, None, :]), axis=2)
+        return np.mean(np.abs(np.matmul(x, phi_t) - target), axis=2)
 
     p = int(n_particles)
     x = lo + (hi - lo) * rng.random((nj, p, 3))

@@ -335,6 +335,56 @@ def test_rigid_plant_rk4_accuracy_and_energy() -> None:
     assert errs[4] > 8 * errs[8]
 
 
+def test_rigid_plant_midpoint_is_second_order_and_matches_the_oracle() -> None:
+    model = _sample_model()
+    rng = np.random.default_rng(3)
+    q0, v0 = rng.uniform(-1, 1, 6), rng.uniform(-0.5, 0.5, 6)
+    arm = np.full(6, 0.1)
+    tau = rng.uniform(-5, 5, 6)
+    visc, coul, vc = np.full(6, 0.5), np.full(6, 1.0), 0.05
+    h, n_steps = H250, 100
+    ref = solve_ivp(_oracle_rhs(model, arm, visc, coul, vc, tau), (0, n_steps * h), np.concatenate([q0, v0]),
+                    method="DOP853", rtol=1e-12, atol=1e-12)
+    errs = {}
+    for sub in (16, 32):  # 0.25 ms (the verify default at 4 kHz) and 0.125 ms sub-steps
+        plant = RigidBodyPlant(model, armature=arm, viscous=visc, coulomb=coul, coulomb_velocity=vc,
+                               torque_limit=np.inf, substeps=sub, integrator="midpoint")
+        plant.reset(q0, v0)
+        for k in range(n_steps):
+            plant.step(tau, k * h, h)
+        errs[sub] = np.max(np.abs(plant.state[0] - ref.y[:6, -1]))
+    print(f"\nmidpoint vs solve_ivp after {n_steps * h:.1f} s: 0.25 ms {errs[16]:.2e} rad, 0.125 ms {errs[32]:.2e} rad")
+    assert errs[16] < 1e-5
+    assert 3.0 < errs[16] / errs[32] < 5.0  # second order: ideally 4x
+    with pytest.raises(InputError, match="integrator"):
+        RigidBodyPlant(model, integrator="euler")  # type: ignore[arg-type]
+
+
+def test_rigid_plant_midpoint_closed_loop_matches_rk4() -> None:
+    """The integrator choice of planner.verify (midpoint at 4 kHz) against RK4 with 4 sub-steps."""
+    model = _sample_model()
+    h = 1.0 / 4000.0
+    t = np.arange(0.0, 2.0 + 1e-12, h)
+    q, qd, qdd = _sines(t, 6, 0.3, 0.5)
+    lim, visc, coul = np.full(6, 200.0), np.full(6, 2.0), np.full(6, 4.0)
+    arm = np.full(6, 0.05)
+    model.armature = arm
+    mass = np.diag(pin.crba(model, model.createData(), q[0]))
+    kp = 40.0
+    inertia = 3.0 * kp * mass / 100.0  # inner bandwidth 3 Kp with Kv = 100, as planner.verify
+    runs = {}
+    for integ, sub in (("rk4", 4), ("midpoint", 1)):
+        plant = RigidBodyPlant(model, armature=arm, viscous=visc, coulomb=coul,
+                               coulomb_velocity=0.02, torque_limit=lim, substeps=sub, integrator=integ)
+        loop = DualLoop(kp=kp, inertia=inertia, u_limit=lim)
+        runs[integ] = simulate(plant, loop, t, q, qd, qdd)
+    diff = np.max(np.abs(runs["rk4"].q_true - runs["midpoint"].q_true))
+    track = np.max(np.abs(runs["rk4"].error))
+    print(f"\nclosed loop, 2 s at 4 kHz: midpoint vs RK4 {diff:.2e} rad; tracking error {track:.2e} rad")
+    assert diff < 1e-6
+    assert diff < 1e-3 * track  # the integrator is invisible next to what is being measured
+
+
 def test_rigid_plant_gravity_direction_friction_and_saturation() -> None:
     rng = np.random.default_rng(4)
     for sign in (-1.0, 1.0):
