@@ -53,6 +53,7 @@ import platform
 import sys
 import time
 import warnings
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any
@@ -88,7 +89,9 @@ SCALING_REPEATS = 2
 #: that cannot be reached (the default 200 would make out-of-reach tails dominate the timing).
 NUMIK_MAX_ITER = 50
 #: Repeats of the batched closed-form timing; the best is kept (least disturbed by other load).
-CF_REPEATS = 3
+#: A call on one stroke takes well under a millisecond, so 20 repeats cost little and keep a cold
+#: first call or a timer tick from deciding the figure.
+CF_REPEATS = 20
 
 #: Issue targets (no seed gives them).
 TARGET_IK_RATIO = 50.0
@@ -368,10 +371,20 @@ def follow_numik(robot: Robot, T: np.ndarray, q_start: np.ndarray,
     return q, ok, time.perf_counter() - t0
 
 
+def _best_time(call: Callable[[], object]) -> float:
+    """Best wall time of ``CF_REPEATS`` calls, s."""
+    best = math.inf
+    for _ in range(CF_REPEATS):
+        t0 = time.perf_counter()
+        call()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
 def _numik_strokes(robot: Robot, case: Case, fixed_plans: list) -> tuple[list[dict], dict]:
     """Numerical IK on the poses of the ``fixed`` plans; records and the IK speed comparison."""
     records = []
-    n_total, t_num, t_cf = 0, 0.0, 0.0
+    n_total, t_num, t_cf, t_all = 0, 0.0, 0.0, 0.0
     opts = PlanOptions(speed=case.speed, redundancy=RedundancyOptions(method="fixed"))
     for sp_ in fixed_plans:
         keep, _ = unique_samples(sp_.sampled)
@@ -380,15 +393,13 @@ def _numik_strokes(robot: Robot, case: Case, fixed_plans: list) -> tuple[list[di
         q, ok, dt = follow_numik(robot, T, q0)
         n_total += T.shape[0]
         t_num += dt
-        # closed form on the same poses: the batched call the planner makes (all branches, limits)
+        # closed form on the same poses, batched, limits applied: like for like with the follower,
+        # the one branch it holds (Robot.ik_branch), and next to it every branch (Robot.ik_all)
         r = None if robot.redundancy is None else (
             sp_.redundancy.r if sp_.redundancy.r is not None else np.zeros(T.shape[0]))
-        best = math.inf
-        for _ in range(CF_REPEATS):
-            t0 = time.perf_counter()
-            robot.ik_all(T, r)
-            best = min(best, time.perf_counter() - t0)
-        t_cf += best
+        held = int(robot.branch_of(q0))
+        t_cf += _best_time(lambda: robot.ik_branch(T, r, held))
+        t_all += _best_time(lambda: robot.ik_all(T, r))
         solved = ok.copy()
         report, failure, plan_time = None, None, dt
         if ok.all() and count_jumps(q, s) == 0:
@@ -417,6 +428,9 @@ def _numik_strokes(robot: Robot, case: Case, fixed_plans: list) -> tuple[list[di
                   "numerical_samples_per_s": n_total / t_num if t_num > 0 else None,
                   "closed_form_samples_per_s": n_total / t_cf if t_cf > 0 else None,
                   "ratio": (t_num / t_cf) if t_cf > 0 else None,
+                  "closed_form_all_branches_s": t_all,
+                  "closed_form_all_branches_samples_per_s": n_total / t_all if t_all > 0 else None,
+                  "ratio_all_branches": (t_num / t_all) if t_all > 0 else None,
                   "numerical_max_iter": NUMIK_MAX_ITER}
     return records, speed_info
 
@@ -718,7 +732,7 @@ def targets(result: dict) -> list[dict]:
     out = []
     if result["ik_speed"]:
         worst = min(result["ik_speed"], key=lambda x: x["ratio"] or math.inf)
-        out.append({"name": "closed-form / numerical IK samples per second (worst case)",
+        out.append({"name": "closed-form (held branch) / numerical IK samples per second (worst case)",
                     "required": f">= {TARGET_IK_RATIO:g}", "measured": worst["ratio"],
                     "detail": f"{worst['case']} ({worst['robot']}); "
                               + ", ".join(f"{x['case']} {x['ratio']:.0f}" for x in result["ik_speed"]),
@@ -821,12 +835,17 @@ def markdown(result: dict) -> str:
                              f"| {_f(r.get('min_rail_limit_distance_mm'), '.0f')} "
                              f"| {(r['failure'] or '-').replace('|', '/')} |")
     if result["ik_speed"]:
-        lines += ["", "| case | robot | samples | closed form [samples/s] | numerical [samples/s] "
-                  "| ratio |", "|---|---|---:|---:|---:|---:|"]
+        lines += ["", "Closed form: batched, limits applied; the held branch (`Robot.ik_branch`, what a path "
+                  "follower needs, like the numerical IK) and every branch (`Robot.ik_all`).", "",
+                  "| case | robot | samples | closed form, held branch [samples/s] | closed form, all 8 branches "
+                  "[samples/s] | numerical [samples/s] | ratio (held) | ratio (all) |",
+                  "|---|---|---:|---:|---:|---:|---:|---:|"]
         for x in result["ik_speed"]:
             lines.append(f"| {x['case']} | {x['robot']} | {x['samples']} "
                          f"| {_f(x['closed_form_samples_per_s'], ',.0f')} "
-                         f"| {_f(x['numerical_samples_per_s'], ',.0f')} | {_f(x['ratio'], ',.0f')} |")
+                         f"| {_f(x.get('closed_form_all_branches_samples_per_s'), ',.0f')} "
+                         f"| {_f(x['numerical_samples_per_s'], ',.0f')} | {_f(x['ratio'], ',.0f')} "
+                         f"| {_f(x.get('ratio_all_branches'), ',.0f')} |")
     sc = result["scaling"]
     if sc:
         lines += ["", f"Planner scaling ({sc['robot']}, {sc['method']} / {sc['solver']}, {sc['path']}): "

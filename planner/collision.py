@@ -1556,8 +1556,12 @@ def clearance_slope(robot: Robot, T: np.ndarray, r: np.ndarray, branch: int | np
     if np.any(br < 0) or np.any(br >= robot.n_branches):
         raise InputError(f"expected a branch in 0..{robot.n_branches - 1}, found {branch!r}",
                          where="branch")
-    qp = robot.ik_all(T, r + step)[idx, br]
-    qm = robot.ik_all(T, r - step)[idx, br]
+    if np.ndim(branch) == 0:  # one branch held: solve only it
+        qp = robot.ik_branch(T, r + step, int(branch))
+        qm = robot.ik_branch(T, r - step, int(branch))
+    else:
+        qp = robot.ik_all(T, r + step)[idx, br]
+        qm = robot.ik_all(T, r - step)[idx, br]
     dq = qp - qm
     rev = robot.revolute
     dq[:, rev] = (dq[:, rev] + np.pi) % (2.0 * np.pi) - np.pi  # why: ik_all wraps the angles

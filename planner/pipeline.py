@@ -559,7 +559,7 @@ def _backoff(robot: Robot, sp_: StrokePlan, opts: PlanOptions
         T = sp_.poses[k].copy()
         T[:3, 3] -= opts.backoff * T[:3, 2]
         r = None if sp_.redundancy.r is None else float(sp_.redundancy.r[k])
-        q = robot.ik_all(T, r)[sp_.redundancy.branch]
+        q = robot.ik_branch(T, r, sp_.redundancy.branch)
         if np.isnan(q).any():
             out.append(None)
             continue

@@ -150,8 +150,7 @@ class RedundancyResult:
 def branch_solutions(robot: Robot, T: np.ndarray, r: np.ndarray | None, branch: int,
                      *, limits: bool = True) -> np.ndarray:
     """Joint values (N, dof) of one branch along poses T (N, 4, 4) at redundancy r (N,)."""
-    q = robot.ik_all(T, r, limits=limits)
-    return q[np.arange(T.shape[0]), branch]
+    return robot.ik_branch(T, r, int(branch), limits=limits)
 
 
 def make_continuous(robot: Robot, q: np.ndarray) -> np.ndarray:
@@ -364,8 +363,8 @@ def resolve_relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
     rate_now, acc_now = 0.0, 0.0
     for k in range(n - 1):
         # blocks C of Fig. 5: the indicators at r and at r + dr, for the held configuration K
-        pair = robot.ik_all(np.broadcast_to(T[k], (2, 4, 4)), np.array([r[k], r[k] + probe]))
-        ind = indicators(robot, pair[:, branch]).stacked
+        pair = robot.ik_branch(np.broadcast_to(T[k], (2, 4, 4)), np.array([r[k], r[k] + probe]), branch)
+        ind = indicators(robot, pair).stacked
         J = np.nanmax(ind[0]) if not np.isnan(ind[0]).all() else np.inf
         Jp = np.nanmax(ind[1]) if not np.isnan(ind[1]).all() else np.inf
         active = np.isnan(ind[0]).any() or np.any(ind[0] > th)

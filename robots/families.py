@@ -32,8 +32,9 @@ class SRSArm:
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         return srs.fk(self.geom, q)
 
-    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None) -> np.ndarray:
-        return srs.ik(self.geom, T, psi)
+    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None, branch: int | None = None,
+                  *, check: bool = True) -> np.ndarray:
+        return srs.ik(self.geom, T, psi, branch, check=check)
 
     def branch_of(self, q: np.ndarray) -> np.ndarray:
         return srs.branch_of(q)
@@ -82,8 +83,9 @@ class PumaArm:
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         return puma.fk(self.geom, q)
 
-    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None) -> np.ndarray:
-        return puma.ik(self.geom, T)
+    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None, branch: int | None = None,
+                  *, check: bool = True) -> np.ndarray:
+        return puma.ik(self.geom, T, branch, check=check)
 
     def branch_of(self, q: np.ndarray) -> np.ndarray:
         return puma.branch_of(self.geom, q)
@@ -123,8 +125,9 @@ class URArm:
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         return ur.fk(self.geom, q)
 
-    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None) -> np.ndarray:
-        return ur.ik(self.geom, T)
+    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None, branch: int | None = None,
+                  *, check: bool = True) -> np.ndarray:
+        return ur.ik(self.geom, T, branch, check=check)
 
     def branch_of(self, q: np.ndarray) -> np.ndarray:
         return ur.branch_of(self.geom, q)

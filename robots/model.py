@@ -15,6 +15,7 @@ from typing import Protocol
 
 import numpy as np
 
+from robots.branches import check_branch
 from robots.chain import TCP_FRAME, Chain, ChainJoint, LinkInertia
 from robots.errors import InputError
 from robots.transforms import check_pose, homogeneous, inverse
@@ -33,8 +34,11 @@ class ArmKinematics(Protocol):
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         """Base <- flange (..., 4, 4) of arm joints (..., arm_dof)."""
 
-    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None) -> np.ndarray:
-        """All branches (..., n_branches, arm_dof), NaN rows where a branch does not exist."""
+    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None, branch: int | None = None,
+                  *, check: bool = True) -> np.ndarray:
+        """All branches (..., n_branches, arm_dof), NaN rows where a branch does not exist; with
+        ``branch``, that row only (..., arm_dof).  ``check=False``: ``T`` is known to be a valid
+        transform (built by :class:`Robot` from validated ones), skip validating it again."""
 
     def branch_of(self, q: np.ndarray) -> np.ndarray:
         """Branch index (...) of arm configurations."""
@@ -358,12 +362,43 @@ class Robot:
         if self.rail is not None:
             rb = np.broadcast_to(r, T.shape[:-2])
             Tb = self._target_in_base(T, rb)
-            q_arm = self.arm.ik_flange(Tb, None)
+            q_arm = self.arm.ik_flange(Tb, None, check=False)  # T checked above
             rail = np.broadcast_to(rb[..., None, None], q_arm.shape[:-1] + (1,))
             q = np.concatenate([q_arm, rail], axis=-1)
         else:
             Tb = self._target_in_base(T, None)
-            q = self.arm.ik_flange(Tb, r)
+            q = self.arm.ik_flange(Tb, r, check=False)  # T checked above
+        return self.apply_limits(q) if limits else q
+
+    def ik_branch(self, T: np.ndarray, redundancy=None, branch: int = 0, *, limits: bool = True) -> np.ndarray:
+        """The IK of one branch held along a path: row ``branch`` of :meth:`ik_all`, solved alone.
+
+        A path follower keeps its configuration, so it needs one branch per sample, not all of
+        them; the closed-form families then solve only that one (same values, less work).
+
+        Parameters
+        ----------
+        T : np.ndarray
+            World <- TCP poses (..., 4, 4), m.
+        redundancy : float | np.ndarray | None
+            As in :meth:`ik_all` (arm angle rad, rail m, or ``None``).
+        branch : int
+            Branch index ``0 .. n_branches - 1`` (see :meth:`branch_of`).
+
+        Returns
+        -------
+        np.ndarray
+            (..., dof); NaN where the branch does not exist or leaves the joint limits.
+        """
+        b = check_branch(branch, self.n_branches)
+        T = check_pose(T, "T")
+        r = self._check_redundancy(T, redundancy)
+        if self.rail is not None:
+            rb = np.broadcast_to(r, T.shape[:-2])
+            q_arm = self.arm.ik_flange(self._target_in_base(T, rb), None, b, check=False)  # T checked above
+            q = np.concatenate([q_arm, rb[..., None].astype(float)], axis=-1)
+        else:
+            q = self.arm.ik_flange(self._target_in_base(T, None), r, b, check=False)  # T checked above
         return self.apply_limits(q) if limits else q
 
     def ik(self, T: np.ndarray, redundancy=None) -> np.ndarray:

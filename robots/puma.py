@@ -34,6 +34,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robots.branches import bit_selectors
 from robots.errors import InputError, PoseError
 
 __all__ = [
@@ -140,8 +141,11 @@ RV_2FB_D = PumaGeometry(L1=0.295, L2=0.23, L3t=0.27, L4=0.07, d23=0.05)
 
 def _wrap(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Wrap angles to (-pi, pi] [rad], leaving in-range values bit-exact."""
-    wrapped = _PI - np.mod(_PI - x, _TWO_PI)
-    return np.where((x > _PI) | (x <= -_PI), wrapped, x)
+    out = np.array(x, dtype=float)
+    outside = (out > _PI) | (out <= -_PI)
+    if outside.any():  # most IK angles come from atan2, already in range: np.mod only where needed
+        out[outside] = _PI - np.mod(_PI - out[outside], _TWO_PI)
+    return out
 
 
 def _check_geom(geom: PumaGeometry) -> None:
@@ -391,7 +395,7 @@ def wrist_point(geom: PumaGeometry, T: ArrayLike) -> NDArray[np.float64]:
 # inverse kinematics
 
 
-def ik(geom: PumaGeometry, T: ArrayLike) -> NDArray[np.float64]:
+def ik(geom: PumaGeometry, T: ArrayLike, branch: int | None = None, *, check: bool = True) -> NDArray[np.float64]:
     """All eight closed-form IK solutions of end-frame poses (seed 002, eqs. 2-15, 20-21).
 
     Row ``branch = 4*k1 + 2*(k2 < 0) + (k3 < 0)`` holds the configuration K = [k1, k2, k3]:
@@ -405,6 +409,12 @@ def ik(geom: PumaGeometry, T: ArrayLike) -> NDArray[np.float64]:
     T
         End-frame poses base <- end, shape (..., 4, 4) [m]; the z column is the approach vector a'
         and the x column is b'.
+    branch
+        ``None``: all eight.  A branch index: that configuration only, shape (..., 6) (the same
+        values as its row; 8x less work for a path follower that holds its configuration).
+    check
+        Validate ``T`` (shape, finite, proper rigid transform).  ``False`` is for a caller that
+        built ``T`` from transforms it has validated itself (:class:`robots.model.Robot`).
 
     Returns
     -------
@@ -431,7 +441,8 @@ def ik(geom: PumaGeometry, T: ArrayLike) -> NDArray[np.float64]:
     or pi (k1 = 1); |s5| <= 1e-12 takes q4 = 0 and puts the whole roll into q6.
     """
     _check_geom(geom)
-    Ta = _as_pose(T)
+    Ta = _as_pose(T) if check else np.asarray(T, dtype=np.float64)
+    sel1, sel2, sel3 = bit_selectors(branch)
     L1, L2, L3, L4 = geom.L1, geom.L2, geom.L3, geom.L4
     a = Ta[..., :3, 2]
     b = Ta[..., :3, 0]
@@ -441,7 +452,7 @@ def ik(geom: PumaGeometry, T: ArrayLike) -> NDArray[np.float64]:
     # --- q1, eq. 2 (k1 = 0, 1); on the z' axis any q1 works: take 0 / pi.
     rho = np.hypot(Rx, Ry)
     phi = np.where(rho <= _AXIS_TOL, 0.0, np.arctan2(Rx, Ry))
-    q1 = _wrap(np.stack((-phi, _PI - phi), axis=-1))  # (..., 2): k1
+    q1 = _wrap(np.stack((-phi, _PI - phi), axis=-1))[..., sel1]  # (..., 2): k1
 
     # --- q3_0, eqs. 3-5 (planar two-link problem with L2, L3 = eq. 20).
     zr = Rz - L1
@@ -453,13 +464,13 @@ def ik(geom: PumaGeometry, T: ArrayLike) -> NDArray[np.float64]:
     c3 = np.clip((d * d - L2 * L2 - L3 * L3) / two_l2l3, -1.0, 1.0)  # eq. 4
     s3_sq = (l_sum - d) * (l_sum + d) * (d - l_dif) * (d + l_dif)
     s3 = np.sqrt(np.maximum(s3_sq, 0.0)) / two_l2l3  # |s3| of eq. 5
-    s3k = np.stack((s3, -s3), axis=-1)  # (..., 2): k2 = +1, -1
+    s3k = np.stack((s3, -s3), axis=-1)[..., sel2]  # (..., 2): k2 = +1, -1
     c3k = c3[..., None]
     q30 = np.arctan2(s3k, c3k)  # eq. 3
 
     # --- q2, eqs. 6-9.
     alpha1 = np.arctan2(zr, rho)  # eq. 7 with R'_z - L1 (SEED-NOTES typo fix)
-    alpha = np.stack((alpha1, _PI - alpha1), axis=-1)  # (..., 2): k1; eq. 8
+    alpha = np.stack((alpha1, _PI - alpha1), axis=-1)[..., sel1]  # (..., 2): k1; eq. 8
     beta = np.arctan2(L3 * s3k, L2 + L3 * c3k)  # eq. 9, (..., 2): k2
     q2 = _wrap(alpha[..., :, None] - beta[..., None, :])  # eq. 6, (..., 2, 2)
     q3 = _wrap(np.broadcast_to(q30[..., None, :] - geom.theta, q2.shape))  # eq. 21
@@ -476,7 +487,7 @@ def ik(geom: PumaGeometry, T: ArrayLike) -> NDArray[np.float64]:
     a_n = ax * s1 * s23 - ay * c1 * s23 + az * c23  # s5 s4
     a_e2 = ax * c1 + ay * s1  # -s5 c4, eq. 10 numerator with the sign flipped
     abs_s5 = np.hypot(a_n, a_e2)
-    k3 = np.array([1.0, -1.0])  # last axis: k3 = +1, -1
+    k3 = np.array([1.0, -1.0])[sel3]  # last axis: k3 = +1, -1
     q5 = _wrap(k3 * np.arctan2(abs_s5, a_u3))  # eq. 13
     singular = abs_s5 <= _WRIST_TOL
     q4 = _wrap(np.where(singular, 0.0, np.arctan2(k3 * a_n, -k3 * a_e2)))  # eqs. 10, 14
@@ -503,9 +514,9 @@ def ik(geom: PumaGeometry, T: ArrayLike) -> NDArray[np.float64]:
         ),
         axis=-1,
     )
-    out = out.reshape(shape[:-3] + (N_BRANCHES, 6))
+    out = out.reshape(shape[:-3] + (shape[-3] * shape[-2] * shape[-1], 6))  # 8 rows, or 1 held
     out[~reach] = np.nan
-    return out
+    return out if branch is None else out[..., 0, :]
 
 
 def branch_of(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.int64]:

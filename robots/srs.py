@@ -71,6 +71,7 @@ from typing import Any
 
 import numpy as np
 
+from robots.branches import check_branch
 from robots.errors import InputError, PoseError
 
 __all__ = [
@@ -319,8 +320,11 @@ def _abc(ns: Any, l_se: float, l_ew: float, L: tuple, u: tuple, c4: Any, s4: Any
     return tuple(A), tuple(B), C
 
 
-def _pre(ns: Any, g: SRSGeometry, R: tuple, p: tuple) -> tuple:
-    """psi-independent part of the IK for target rotation ``R`` (9-tuple) and position ``p``."""
+def _pre(ns: Any, g: SRSGeometry, R: tuple, p: tuple, elbow_signs: tuple[float, ...] = (1.0, -1.0)) -> tuple:
+    """psi-independent part of the IK for target rotation ``R`` (9-tuple) and position ``p``.
+
+    ``elbow_signs`` lists the elbows to solve: +1 for ``b4 = 0`` (q4 >= 0), -1 for ``b4 = 1``.
+    """
     l_bs, l_se, l_ew, l_wt = g.l_bs, g.l_se, g.l_ew, g.l_wt
     r13, r23, r33 = R[2], R[5], R[8]
     # eq. 18: wrist point; eqs. 19-20: shoulder->wrist vector (shoulder at (0, 0, l_bs)).
@@ -343,7 +347,7 @@ def _pre(ns: Any, g: SRSGeometry, R: tuple, p: tuple) -> tuple:
     u = (Lx / ds, Ly / ds, Lz / ds)          # eq. 24
     L = (Lx, Ly, Lz)
     elbows = []
-    for e in (1.0, -1.0):                    # b4 = 0 (q4 >= 0), b4 = 1 (q4 < 0)
+    for e in elbow_signs:                    # b4 = 0 (q4 >= 0), b4 = 1 (q4 < 0)
         s4e = e * s4
         elbows.append((c4, s4e, _abc(ns, l_se, l_ew, L, u, c4, s4e)))
     return valid, elbows
@@ -436,6 +440,26 @@ def _assemble_np(pairs: list, shape: tuple) -> np.ndarray:
     return out.reshape(shape + (8, 7))
 
 
+def _assemble_branch_np(pair: list, shape: tuple, b2: int, b6: int) -> np.ndarray:
+    """atan2 of one elbow's 7 arguments, flipped for shoulder ``b2`` and wrist ``b6``: (*shape, 7).
+
+    The same formulas as :func:`_assemble_np`, evaluated for one branch only (identical values).
+    """
+    n = math.prod(shape)
+    Y = np.empty((7,) + shape)
+    X = np.empty((7,) + shape)
+    for j in range(7):
+        Y[j], X[j] = pair[j]
+    th = np.arctan2(Y.reshape(7, n), X.reshape(7, n))
+    _wrap_in_place(th)
+    rows = [j for j in range(7) if (b2 and j < 3) or (b6 and j > 3)]
+    if rows:
+        sub = th[rows]
+        flip = np.where(_FLIP_ROWS[rows], np.where(sub > 0.0, sub - math.pi, sub + math.pi), -sub)
+        th[rows] = _wrap_in_place(flip)
+    return np.ascontiguousarray(th.T).reshape(shape + (7,))
+
+
 def _assemble_py(pairs: list) -> np.ndarray:
     """Scalar-path twin of :func:`_assemble_np` (one numpy atan2 call, identical values)."""
     ys = [pairs[e][j][0] for e in range(2) for j in range(7)]
@@ -470,7 +494,7 @@ def _rot_components(T: np.ndarray) -> tuple[tuple, tuple]:
 # Public API
 # ----------------------------------------------------------------------------------------------
 
-def ik(geom: SRSGeometry, T: Any, psi: Any) -> np.ndarray:
+def ik(geom: SRSGeometry, T: Any, psi: Any, branch: int | None = None, *, check: bool = True) -> np.ndarray:
     """Closed-form arm-angle inverse kinematics, all 8 branches (seed 000, eqs. 18-37).
 
     Parameters
@@ -481,12 +505,19 @@ def ik(geom: SRSGeometry, T: Any, psi: Any) -> np.ndarray:
         Flange pose(s) in the DH base frame, shape (..., 4, 4) (m).
     psi
         Arm angle(s) (rad), broadcast against the batch shape of ``T``.
+    branch
+        ``None``: every branch.  An index ``4*b2 + 2*b4 + b6``: that branch only (one elbow is
+        solved instead of two: what a path follower holding its configuration needs).
+    check
+        Validate ``T`` (shape, finite, proper rigid transform).  ``False`` is for a caller that
+        built ``T`` from transforms it has validated itself (:class:`robots.model.Robot`).
 
     Returns
     -------
     numpy.ndarray
         Joint angles, shape (*batch, 8, 7) (rad) in (-pi, pi]; row ``4*b2 + 2*b4 + b6`` is the
         branch (see module docstring).  All rows are NaN when the wrist point is out of reach.
+        With ``branch``: shape (*batch, 7), equal to that row.
 
     Raises
     ------
@@ -502,15 +533,25 @@ def ik(geom: SRSGeometry, T: Any, psi: Any) -> np.ndarray:
         raise PoseError(f"expected a real array of shape (..., 4, 4), found {T!r}",
                         where="T") from None
     psa = _as_psi(psi)
+    b = check_branch(branch)
     if Ta.shape == (4, 4) and psa.ndim == 0:
-        return _ik_single(g, Ta, float(psa))
-    Ta = _as_pose(Ta)
+        q1 = _ik_single(g, Ta, float(psa))
+        return q1 if b is None else q1[b].copy()
+    if check:
+        Ta = _as_pose(Ta)
     try:
         shape = np.broadcast_shapes(Ta.shape[:-2], psa.shape)
     except ValueError:
         raise InputError(f"expected psi broadcastable to the pose batch shape {Ta.shape[:-2]}, "
                          f"found shape {psa.shape}", where="psi") from None
     R, p = _rot_components(Ta)
+    if b is not None:
+        valid, elbows = _pre(_NumpyOps, g, R, p, (-1.0,) if (b >> 1) & 1 else (1.0,))
+        pairs = _post(_NumpyOps, elbows, np.sin(psa), np.cos(psa), R)
+        q = _assemble_branch_np(pairs[0], shape, (b >> 2) & 1, b & 1)
+        if not np.all(valid):
+            q[~np.broadcast_to(valid, shape)] = np.nan
+        return q
     valid, elbows = _pre(_NumpyOps, g, R, p)
     pairs = _post(_NumpyOps, elbows, np.sin(psa), np.cos(psa), R)
     q = _assemble_np(pairs, shape)

@@ -149,10 +149,10 @@ def check_pose(T: np.ndarray, name: str = "T") -> np.ndarray:
         raise PoseError(f"expected shape (..., 4, 4), found {T.shape}", where=name)
     if not np.isfinite(T).all():
         raise PoseError("expected finite values, found NaN or Inf", where=name)
-    if np.abs(T[..., 3, :] - _LAST_ROW).max() > ORTHONORMAL_TOL:
+    if np.abs(T[..., 3, :] - _LAST_ROW).max(initial=0.0) > ORTHONORMAL_TOL:
         raise PoseError("expected the last row [0, 0, 0, 1]", where=name)
     R = T[..., :3, :3]
-    err = np.abs(np.swapaxes(R, -1, -2) @ R - _I3).max()
+    err = np.abs(np.swapaxes(R, -1, -2) @ R - _I3).max(initial=0.0)
     if err > ORTHONORMAL_TOL:
         raise PoseError(f"rotation part not orthonormal (|R^T R - I| up to {err:.3g}, "
                         f"tolerance {ORTHONORMAL_TOL:g})", where=name)

@@ -77,6 +77,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robots.branches import bit_selectors
 from robots.errors import InputError, PoseError
 
 __all__ = [
@@ -441,7 +442,7 @@ def _wrist_fallback_theta6(
     return np.arctan2(-zx, -zy)
 
 
-def ik(geom: URGeometry, T: ArrayLike) -> NDArray[np.float64]:
+def ik(geom: URGeometry, T: ArrayLike, branch: int | None = None, *, check: bool = True) -> NDArray[np.float64]:
     """All eight closed-form inverse-kinematics branches.
 
     Parameters
@@ -451,6 +452,12 @@ def ik(geom: URGeometry, T: ArrayLike) -> NDArray[np.float64]:
     T
         Flange poses base <- flange, shape (..., 4, 4) (m); the rotation must be orthonormal to
         ``ORTHO_TOL``.
+    branch
+        ``None``: all eight.  A branch index ``4*b1 + 2*b5 + b3``: that one only, shape (..., 6)
+        (the same values as its row, at an eighth of the work and of the fk check).
+    check
+        Validate ``T`` (shape, finite, proper rigid transform).  ``False`` is for a caller that
+        built ``T`` from transforms it has validated itself (:class:`robots.model.Robot`).
 
     Returns
     -------
@@ -465,7 +472,8 @@ def ik(geom: URGeometry, T: ArrayLike) -> NDArray[np.float64]:
         If ``T`` has the wrong shape, is not finite or is not a proper rigid transform.
     """
     geom = _check_geom(geom)
-    Ta = _as_pose(T)
+    Ta = _as_pose(T) if check else np.asarray(T, dtype=np.float64)
+    sel1, sel5, sel3 = bit_selectors(branch)
     batch = Ta.shape[:-2]
     a2, a3, d1, d4, d5, d6 = geom.a2, geom.a3, geom.d1, geom.d4, geom.d5, geom.d6
     x6, y6, z6, p = Ta[..., :3, 0], Ta[..., :3, 1], Ta[..., :3, 2], Ta[..., :3, 3]
@@ -476,7 +484,7 @@ def ik(geom: URGeometry, T: ArrayLike) -> NDArray[np.float64]:
     rho2 = px * px + py * py
     rad1 = _clip_radicand(rho2 - d4 * d4, rho2 + d4 * d4)
     r_abs = np.sqrt(rad1)
-    r = np.stack((r_abs, -r_abs), axis=-1)  # b1 = 0, 1
+    r = np.stack((r_abs, -r_abs), axis=-1)[..., sel1]  # b1 = 0, 1
     th1 = np.arctan2(r * py[..., None] + d4 * px[..., None], r * px[..., None] - d4 * py[..., None])
     c1, s1 = np.cos(th1), np.sin(th1)  # (..., 2)
 
@@ -486,7 +494,7 @@ def ik(geom: URGeometry, T: ArrayLike) -> NDArray[np.float64]:
 
     xn, yn, zn = dot_n(x6), dot_n(y6), dot_n(z6)  # (..., 2): s5 c6, -s5 s6, c5
     h = np.hypot(xn, yn)
-    sgn5 = np.array([1.0, -1.0])  # b5 = 0: sin(theta5) >= 0
+    sgn5 = np.array([1.0, -1.0])[sel5]  # b5 = 0: sin(theta5) >= 0
     s5 = h[..., None] * sgn5
     th5 = np.arctan2(s5, zn[..., None])
     # sign(s5) * (x.n, -y.n) = |s5| (c6, s6)
@@ -511,7 +519,7 @@ def ik(geom: URGeometry, T: ArrayLike) -> NDArray[np.float64]:
     prod = ((a2 + a3) ** 2 - D) * (D - (a2 - a3) ** 2)
     S = np.sqrt(_clip_radicand(prod, (D + (abs(a2) + abs(a3)) ** 2) ** 2))
     k = math.copysign(1.0, a2 * a3)
-    sgn3 = np.array([1.0, -1.0])  # b3 = 0: sin(theta3) >= 0
+    sgn3 = np.array([1.0, -1.0])[sel3]  # b3 = 0: sin(theta3) >= 0
     th3 = np.arctan2(S[..., None] * sgn3, (k * (D - a2 * a2 - a3 * a3))[..., None])
     c3, s3 = np.cos(th3), np.sin(th3)
     k1 = a2 + a3 * c3
@@ -520,7 +528,7 @@ def ik(geom: URGeometry, T: ArrayLike) -> NDArray[np.float64]:
     th2 = np.arctan2(ye * k1 - xe * k2, xe * k1 + ye * k2)
     th4 = th234[..., None] - th2 - th3
 
-    shape8 = batch + (2, 2, 2)
+    shape8 = batch + (r.shape[-1], sgn5.size, sgn3.size)
     th = np.empty(shape8 + (6,))
     th[..., 0] = np.broadcast_to(th1[..., :, None, None], shape8)
     th[..., 1] = th2
@@ -528,7 +536,7 @@ def ik(geom: URGeometry, T: ArrayLike) -> NDArray[np.float64]:
     th[..., 3] = th4
     th[..., 4] = np.broadcast_to(th5[..., :, :, None], shape8)
     th[..., 5] = np.broadcast_to(th6[..., :, :, None], shape8)
-    th = th.reshape(batch + (8, 6))  # C order: index = 4*b1 + 2*b5 + b3
+    th = th.reshape(batch + (math.prod(shape8[-3:]), 6))  # C order: index = 4*b1 + 2*b5 + b3
 
     q = _wrap(th - np.asarray(geom.offsets))
     # Guard: every returned row must reproduce the pose under fk (which adds the offsets exactly
@@ -542,7 +550,7 @@ def ik(geom: URGeometry, T: ArrayLike) -> NDArray[np.float64]:
     rot_lim = 2.0 * math.sqrt(2.0) * math.sin(0.5 * IK_ROT_TOL)
     ok = (pos2 <= IK_POS_TOL**2) & (fro2 <= rot_lim**2)
     q[~ok] = np.nan
-    return q
+    return q if branch is None else q[..., 0, :]
 
 
 def branch_of(geom: URGeometry, q: ArrayLike) -> NDArray[np.int64]:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robots.branches import check_branch
 from robots.chain import FLANGE_FRAME, TCP_FRAME
 from robots.errors import RobotDescriptionError
 from robots.numik import solve_dls
@@ -66,8 +67,16 @@ class URDFArm:
             out[k] = self.data.oMf[self.frame_id].homogeneous
         return out.reshape(q.shape[:-1] + (4, 4))
 
-    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None) -> np.ndarray:
-        """Distinct DLS solutions from seeded restarts, NaN-padded to ``n_branches`` rows."""
+    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None, branch: int | None = None,
+                  *, check: bool = True) -> np.ndarray:
+        """Distinct DLS solutions from seeded restarts, NaN-padded to ``n_branches`` rows.
+
+        ``branch`` picks one row (the restarts have no fixed configuration order: a URDF arm's
+        rows are numbered by the order in which the restarts found them).
+        """
+        if branch is not None:
+            b = check_branch(branch, self.n_branches)
+            return self.ik_flange(T, psi)[..., b, :]
         import pinocchio as pin
 
         T = np.asarray(T, dtype=float)

@@ -96,6 +96,36 @@ def test_ik_round_trip(robot):
     assert np.isnan(own).any(axis=-1).mean() == 0.0
 
 
+def test_held_branch_ik_is_its_row_of_all_branches(robot):
+    """ik_branch solves one branch alone: the same values (bit for bit) as that row of ik_all."""
+    q = random_q(robot, 4000, seed=11)
+    # half of the poses reachable, half not reachable at this redundancy (another psi / rail)
+    T = robot.fk(q)
+    r = robot.redundancy_of(q)
+    if r is not None:
+        r = r.copy()
+        r[::2] += 0.7 if robot.rail is None else 0.4
+    sols = robot.ik_all(T, r)
+    for b in range(robot.n_branches):
+        held = robot.ik_branch(T, r, b)
+        assert held.shape == (q.shape[0], robot.dof)
+        np.testing.assert_array_equal(held, sols[:, b])
+        one = robot.ik_branch(T[7], None if r is None else r[7], b)  # single-pose path too
+        np.testing.assert_array_equal(one, sols[7, b])
+    # the round trip through the own branch recovers q
+    b_of = robot.branch_of(q)
+    for b in np.unique(b_of):
+        pick = (b_of == b) & (np.arange(q.shape[0]) % 2 == 1)
+        if not pick.any():
+            continue
+        got = robot.ik_branch(T[pick], None if r is None else r[pick], int(b))
+        err = np.where(robot.revolute, angle_diff(got, q[pick]), np.abs(got - q[pick]))
+        assert np.nanmax(err) < 1e-9 and not np.isnan(got).any()
+    for bad in (-1, robot.n_branches, 1.5, True, "0"):
+        with pytest.raises(InputError, match="branch"):
+            robot.ik_branch(T[0], None if r is None else r[0], bad)
+
+
 def test_single_pose_ik_returns_compact_solutions(robot):
     q = random_q(robot, 1, seed=4)[0]
     sols = robot.ik(robot.fk(q), robot.redundancy_of(q))
