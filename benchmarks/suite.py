@@ -66,7 +66,7 @@ from planner.path import SprayPath
 from planner.pipeline import (PlanOptions, StrokePlan, _time_and_join, unique_samples,
                               build_report, plan)
 from planner.redundancy import JUMP_MIN, JUMP_RATE, RedundancyOptions, RedundancyResult
-from planner.trajio import jsonable
+from planner.trajio import atomic_write, atomic_write_text, jsonable
 from robots import numik
 from robots.errors import InputError, SprayplanError
 from robots.indicators import indicators
@@ -875,6 +875,16 @@ def markdown(result: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _save_png(fig: Any, path: Path) -> Path:
+    """Write ``fig`` as PNG atomically and close it."""
+    import matplotlib.pyplot as plt
+
+    try:
+        return atomic_write(path, lambda fh: fig.savefig(fh, format="png", dpi=110))
+    finally:
+        plt.close(fig)
+
+
 def plot(result: dict, out_dir: Path, stem: str) -> list[Path]:
     """PNG plots beside the JSON: per-case bars, scaling (log-log), controllers vs seeds."""
     import matplotlib
@@ -907,9 +917,7 @@ def plot(result: dict, out_dir: Path, stem: str) -> list[Path]:
         axes[0, 0].legend(fontsize=7, ncol=2)
         fig.suptitle(f"sprayplan benchmark {result['date']} {result['commit']}")
         p = out_dir / f"{stem}-cases.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        written.append(p)
+        written.append(_save_png(fig, p))
     sc = result["scaling"]
     if sc:
         n = np.array([x["samples"] for x in sc["points"]], float)
@@ -925,9 +933,7 @@ def plot(result: dict, out_dir: Path, stem: str) -> list[Path]:
         ax.grid(True, which="both", alpha=0.3)
         ax.legend()
         p = out_dir / f"{stem}-scaling.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        written.append(p)
+        written.append(_save_png(fig, p))
     ctr = result["controllers"]
     if ctr:
         labels, ours, seeds = [], [], []
@@ -956,16 +962,8 @@ def plot(result: dict, out_dir: Path, stem: str) -> list[Path]:
         ax.legend()
         ax.grid(axis="y", alpha=0.3)
         p = out_dir / f"{stem}-controllers.png"
-        fig.savefig(p, dpi=110)
-        plt.close(fig)
-        written.append(p)
+        written.append(_save_png(fig, p))
     return written
-
-
-def _atomic_write(path: Path, data: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(data, encoding="utf-8")
-    os.replace(tmp, path)
 
 
 def write(result: dict, out_dir: str | Path | None = None) -> dict[str, Any]:
@@ -982,9 +980,9 @@ def write(result: dict, out_dir: str | Path | None = None) -> dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)
     stem = f"{result['date']}-{result['commit']}"
     js = out / f"{stem}.json"
-    _atomic_write(js, json.dumps(jsonable(result), indent=2, allow_nan=False) + "\n")
+    atomic_write_text(js, json.dumps(jsonable(result), indent=2, allow_nan=False) + "\n")
     md = out / f"{stem}.md"
-    _atomic_write(md, markdown(result))
+    atomic_write_text(md, markdown(result))
     return {"json": js, "markdown": md, "plots": plot(result, out, stem)}
 
 

@@ -188,7 +188,7 @@ def plan_jobs(jobs: list[Path], out_root: str | Path, *, overrides: dict[str, An
         A job that does not parse, clashing stems, a non-empty output directory, bad workers.
     """
     from planner.job import read_job
-    from planner.trajio import OutputDir
+    from planner.trajio import OutputDir, atomic_write_text
 
     jobs = [Path(j).resolve() for j in jobs]
     ov = {k: v for k, v in (overrides or {}).items() if v is not None}
@@ -248,9 +248,7 @@ def plan_jobs(jobs: list[Path], out_root: str | Path, *, overrides: dict[str, An
     doc = {"jobs": [{k: v for k, v in o.items() if k != "summary"} for o in ordered],
            "wall_time_s": time.perf_counter() - t0,
            "runner": f"dask {scheduler}" if scheduler else f"{min(n_workers, len(jobs))} process(es)"}
-    tmp = summary_path.with_name(f".{SUMMARY_NAME}.tmp")
-    tmp.write_text(json.dumps(doc, indent=2, default=str) + "\n", encoding="utf-8")
-    os.replace(tmp, summary_path)
+    atomic_write_text(summary_path, json.dumps(doc, indent=2, default=str) + "\n")
     return ordered
 
 

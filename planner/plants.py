@@ -534,7 +534,7 @@ class RigidBodyPlant:
     def acceleration(self, q: FloatArray, v: FloatArray, tau: FloatArray,
                      dist: FloatArray | float | None = None) -> FloatArray:
         """Joint acceleration [rad/s^2] for applied torque ``tau`` [N m] and disturbance ``dist``."""
-        tau_net = tau - self.viscous * v - self.coulomb * np.tanh(v * self._inv_vc)
+        tau_net = tau - self.friction(v)
         if dist is None:
             return pin.aba(self.model, self.data, q, v, tau_net)  # a fresh array, not data.ddq
         if self.disturbance_entry == "torque":
@@ -552,7 +552,7 @@ class RigidBodyPlant:
     def _disturbance_at(self, disturbance: Disturbance | None, n: int) -> Callable[[float], FloatArray | float | None]:
         """``t -> d(t)``: ``None`` without a disturbance; a scalar for a uniform sine (cheap)."""
         if disturbance is None:
-            return lambda t: None
+            return _no_disturbance
         if isinstance(disturbance, SineDisturbance):
             amp, phase, omega = np.asarray(disturbance.amplitude), np.asarray(disturbance.phase), disturbance.omega
             if amp.size == 1 and phase.size == 1:
@@ -584,19 +584,9 @@ class RigidBodyPlant:
         half = 0.5 * dt
         q, v = self._q, self._v
         acc = self.acceleration
-        dist = self._disturbance_at(disturbance, n) if disturbance is not None else _no_disturbance
+        dist = self._disturbance_at(disturbance, n)
         t = t0
-        if self.integrator == "midpoint" and disturbance is None:
-            # the common case, inlined: this runs once per control period (4,000 times a second)
-            model, data, aba, tanh = self.model, self.data, pin.aba, np.tanh
-            fv, fc, ivc = self.viscous, self.coulomb, self._inv_vc
-            for _ in range(self.substeps):
-                k1v = aba(model, data, q, v, tau - fv * v - fc * tanh(ivc * v))
-                v_mid = v + half * k1v
-                k2v = aba(model, data, q + half * v, v_mid, tau - fv * v_mid - fc * tanh(ivc * v_mid))
-                q = q + dt * v_mid
-                v = v + dt * k2v
-        elif self.integrator == "midpoint":
+        if self.integrator == "midpoint":
             for _ in range(self.substeps):
                 k1v = acc(q, v, tau, dist(t))
                 v_mid = v + half * k1v

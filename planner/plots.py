@@ -16,10 +16,8 @@ headless machine (batch runs, CI).
 
 from __future__ import annotations
 
-import contextlib
 import os
 import re
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -34,6 +32,7 @@ from matplotlib.patches import Patch  # noqa: E402
 
 import numpy as np  # noqa: E402
 
+from planner.trajio import atomic_write  # noqa: E402
 from robots.errors import InputError  # noqa: E402
 
 __all__ = [
@@ -62,8 +61,6 @@ _SPAN_ALPHA = 0.12
 # assumption: a stroke of the 3-D plot gets its own legend entry only up to this many strokes;
 # more entries would cover the plot.
 _MAX_STROKE_LEGEND = 12
-# assumption: files are created readable by everyone and writable by the owner (mkstemp gives 0600).
-_FILE_MODE = 0o644
 # assumption: indicator values may exceed [0, 1] by this much through round-off.
 _INDICATOR_TOL = 1e-6
 
@@ -229,21 +226,10 @@ def _apply_scale(x: np.ndarray, scale: float | None) -> np.ndarray:
 
 def _save(fig: Any, out: Path) -> Path:
     """Write ``fig`` to ``out`` atomically and close it (also on failure)."""
-    tmp: str | None = None
     try:
-        # Same directory as the target: os.replace is atomic only within one file system.
-        fd, tmp = tempfile.mkstemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent)
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=_DPI)
-        os.chmod(tmp, _FILE_MODE)
-        os.replace(tmp, out)
-        tmp = None
+        return atomic_write(out, lambda fh: fig.savefig(fh, format="png", dpi=_DPI))
     finally:
         plt.close(fig)
-        if tmp is not None:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
-    return out
 
 
 def _shade_spans(ax: Any, spans: np.ndarray) -> None:

@@ -6,11 +6,14 @@ t in s, q in rad (m for a rail), qd in rad/s (m/s), qdd in rad/s^2 (m/s^2), one 
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -133,6 +136,37 @@ def check_uniform_time(t: np.ndarray, source: str, tol: float = 1e-6) -> float:
         raise InputError(f"time step not uniform: {dt[k - 1]:.6g} s at sample {k}, expected "
                          f"{step:.6g} s", source=source)
     return step
+
+
+#: assumption: output files are readable by everyone and writable by the owner (mkstemp gives 0600).
+FILE_MODE = 0o644
+
+
+def atomic_write(path: Path, write: Callable[[BinaryIO], object]) -> Path:
+    """Write a file through ``write(fh)`` into a temporary file beside ``path``, then rename it.
+
+    A reader never sees a half-written file: ``os.replace`` is atomic within one file system,
+    hence the temporary file in the target's own directory.  It is removed if ``write`` fails.
+    """
+    tmp: str | None = None
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        with os.fdopen(fd, "wb") as fh:
+            write(fh)
+        os.chmod(tmp, FILE_MODE)
+        os.replace(tmp, path)
+        tmp = None
+    finally:
+        if tmp is not None:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+    return path
+
+
+def atomic_write_text(path: Path, text: str) -> Path:
+    """:func:`atomic_write` of UTF-8 ``text`` (newlines as given)."""
+    data = text.encode("utf-8")
+    return atomic_write(path, lambda fh: fh.write(data))
 
 
 class OutputDir:

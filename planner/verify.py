@@ -66,11 +66,9 @@ Units: SI inside (m, rad, s, N m); metrics in mm, deg, mm/s as their keys say.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import math
 import os
-import tempfile
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -85,6 +83,7 @@ from scipy.linalg import expm
 
 from planner.controllers import MDC, MDC_C, PID, DualLoop, Reference, Tracking, simulate, table1_gains
 from planner.plants import CONTROL_RATE_HZ, AxisPlant, Disturbance, RigidBodyPlant, table7_disturbance
+from planner.trajio import atomic_write_text
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 from solvers.identification import FILTER_CUTOFF_HZ, FitResult, lad_fit, lowpass, pick_better, pso_fit
@@ -334,13 +333,18 @@ class _RobotOrderPlant:
 
     def __init__(self, plant: RigidBodyPlant, robot: Robot) -> None:
         self.plant = plant
-        self._to = robot.to_pinocchio
-        self._from = robot.from_pinocchio
-        # index arrays for the hot loop: robot index j is pinocchio index to_pin[j]
+        # q_pin = q_robot[to_pin] and q_robot = q_pin[from_pin] (index arrays: cheap in the hot loop)
         to_pin = np.asarray(robot.to_pinocchio(np.arange(robot.dof, dtype=float)), dtype=int)
         self._identity = bool(np.all(to_pin == np.arange(robot.dof)))
         self._to_pin = to_pin
         self._from_pin = np.argsort(to_pin)
+
+    def _to(self, x: ArrayLike) -> FloatArray:
+        xx = np.asarray(x, dtype=float)
+        return xx if self._identity else xx[..., self._to_pin]
+
+    def _from(self, x: FloatArray) -> FloatArray:
+        return x if self._identity else x[..., self._from_pin]
 
     @property
     def n_axes(self) -> int:
@@ -353,17 +357,14 @@ class _RobotOrderPlant:
 
     @property
     def position(self) -> FloatArray:
-        q = self.plant.position
-        return q if self._identity else q[self._from_pin]
+        return self._from(self.plant.position)
 
     def reset(self, q0: ArrayLike, qd0: ArrayLike) -> None:
         self.plant.reset(self._to(q0), self._to(qd0))
 
     def measure(self) -> tuple[FloatArray, FloatArray]:
         q, v = self.plant.measure()
-        if self._identity:
-            return q, v
-        return q[self._from_pin], v[self._from_pin]
+        return self._from(q), self._from(v)
 
     def applied_input(self, u: ArrayLike) -> FloatArray:
         return self._from(self.plant.applied_input(self._to(u)))
@@ -371,8 +372,7 @@ class _RobotOrderPlant:
     def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None,
              *, checked: bool = False) -> None:
         # Table 7's disturbance is the same on every axis, so its order needs no mapping.
-        uu = np.asarray(u, dtype=float)
-        self.plant.step(uu if self._identity else uu[self._to_pin], t0, h, disturbance, checked=checked)
+        self.plant.step(self._to(u), t0, h, disturbance, checked=checked)
 
 
 def rigid_integrator(h: float) -> tuple[Literal["rk4", "midpoint"], int]:
@@ -758,14 +758,15 @@ def simulate_references(
     else:
         lim = _torque_limit(robot)
         viscous, coulomb = _friction(robot)
+        integrator, substeps = rigid_integrator(h)
         rigid = RigidBodyPlant(
             robot.model,  # carries robot.armature and the model's gravity
             viscous=robot.to_pinocchio(viscous),
             coulomb=robot.to_pinocchio(coulomb),
             coulomb_velocity=COULOMB_VELOCITY,
             torque_limit=robot.to_pinocchio(lim),
-            integrator=rigid_integrator(h)[0],
-            substeps=rigid_integrator(h)[1],
+            integrator=integrator,
+            substeps=substeps,
             counts_per_rev=opts.counts_per_rev,
         )
         plant = _RobotOrderPlant(rigid, robot)
@@ -889,21 +890,6 @@ def _metrics(robot: Robot, run: Tracking, q_ref: FloatArray, mask: FloatArray) -
 # ------------------------------------------------------------------------------------------------
 # output files
 # ------------------------------------------------------------------------------------------------
-def _atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same directory and os.replace."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as fh:
-            fh.write(text)
-        os.chmod(tmp, 0o644)  # assumption: readable by everyone like the other outputs
-        os.replace(tmp, path)
-        tmp = ""
-    finally:
-        if tmp:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
-
-
 def write_tracking(simdir: str | os.PathLike[str], verification: Verification, robot: Robot) -> list[Path]:
     """Write ``tracking.csv``, ``tracking.json`` and the error plots into ``simdir``.
 
@@ -945,10 +931,10 @@ def write_tracking(simdir: str | os.PathLike[str], verification: Verification, r
     body = "\n".join(",".join(f"{x:.9g}" for x in row) for row in rows)
     written = []
     csv_path = out / "tracking.csv"
-    _atomic_write(csv_path, f"{comment}\n{header}\n{body}\n")
+    atomic_write_text(csv_path, f"{comment}\n{header}\n{body}\n")
     written.append(csv_path)
     json_path = out / "tracking.json"
-    _atomic_write(json_path, json.dumps(m, indent=2, allow_nan=False) + "\n")
+    atomic_write_text(json_path, json.dumps(m, indent=2, allow_nan=False) + "\n")
     written.append(json_path)
     from planner import plots
 

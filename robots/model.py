@@ -357,18 +357,7 @@ class Robot:
             joint limits (with ``limits=False``: every solution, angles wrapped to (-pi, pi]).
             The rail value is copied into the last column of rail robots.
         """
-        T = check_pose(T, "T")
-        r = self._check_redundancy(T, redundancy)
-        if self.rail is not None:
-            rb = np.broadcast_to(r, T.shape[:-2])
-            Tb = self._target_in_base(T, rb)
-            q_arm = self.arm.ik_flange(Tb, None, check=False)  # T checked above
-            rail = np.broadcast_to(rb[..., None, None], q_arm.shape[:-1] + (1,))
-            q = np.concatenate([q_arm, rail], axis=-1)
-        else:
-            Tb = self._target_in_base(T, None)
-            q = self.arm.ik_flange(Tb, r, check=False)  # T checked above
-        return self.apply_limits(q) if limits else q
+        return self._solve(T, redundancy, None, limits)
 
     def ik_branch(self, T: np.ndarray, redundancy=None, branch: int = 0, *, limits: bool = True) -> np.ndarray:
         """The IK of one branch held along a path: row ``branch`` of :meth:`ik_all`, solved alone.
@@ -390,15 +379,20 @@ class Robot:
         np.ndarray
             (..., dof); NaN where the branch does not exist or leaves the joint limits.
         """
-        b = check_branch(branch, self.n_branches)
+        return self._solve(T, redundancy, check_branch(branch, self.n_branches), limits)
+
+    def _solve(self, T: np.ndarray, redundancy, branch: int | None, limits: bool) -> np.ndarray:
+        """:meth:`ik_all` (``branch=None``) or :meth:`ik_branch`: the family's closed form on base targets."""
         T = check_pose(T, "T")
         r = self._check_redundancy(T, redundancy)
         if self.rail is not None:
             rb = np.broadcast_to(r, T.shape[:-2])
-            q_arm = self.arm.ik_flange(self._target_in_base(T, rb), None, b, check=False)  # T checked above
-            q = np.concatenate([q_arm, rb[..., None].astype(float)], axis=-1)
+            q_arm = self.arm.ik_flange(self._target_in_base(T, rb), None, branch, check=False)  # T checked above
+            rail = np.broadcast_to(np.asarray(rb, dtype=float).reshape(rb.shape + (1,) * (q_arm.ndim - rb.ndim)),
+                                   q_arm.shape[:-1] + (1,))
+            q = np.concatenate([q_arm, rail], axis=-1)
         else:
-            q = self.arm.ik_flange(self._target_in_base(T, None), r, b, check=False)  # T checked above
+            q = self.arm.ik_flange(self._target_in_base(T, None), r, branch, check=False)  # T checked above
         return self.apply_limits(q) if limits else q
 
     def ik(self, T: np.ndarray, redundancy=None) -> np.ndarray:
