@@ -21,6 +21,8 @@ demo: $(STAMP)
 	$(PY) cli.py demo -o demo-out --force
 
 test: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m ruff format --check .
 	$(PY) -m pytest -q -p no:cacheprovider
 
 bench: $(STAMP)

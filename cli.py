@@ -25,66 +25,106 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--robot", help="bundled robot name or robot TOML path")
     pl.add_argument("--speed", type=float, help="commanded TCP spray speed, mm/s")
     pl.add_argument("--redundancy", choices=("qp", "relay", "fixed"), help="method (default qp)")
-    pl.add_argument("--solver", choices=("proxqp", "osqp", "daqp"), help="QP backend (default proxqp)")
+    pl.add_argument(
+        "--solver", choices=("proxqp", "osqp", "daqp"), help="QP backend (default proxqp)"
+    )
     pl.add_argument("--rate", type=float, help="output sample rate, Hz (default 250)")
     pl.add_argument("-o", "--outdir", help="output directory")
     pl.add_argument("--force", action="store_true", help="replace the files of a non-empty OUTDIR")
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     pl.add_argument("--progress", action="store_true", help="progress bar over strokes")
-    pl.add_argument("--verify", choices=("mdc", "pid", "dff"),
-                    help="simulate the controller on the plan right after planning")
+    pl.add_argument(
+        "--verify",
+        choices=("mdc", "pid", "dff"),
+        help="simulate the controller on the plan right after planning",
+    )
     pl.add_argument("--batch", metavar="JOBS_DIR", help="plan every *.toml job of a directory")
     pl.add_argument("--workers", type=int, default=None, help="worker processes for --batch")
     pl.add_argument("--scheduler", help="dask.distributed scheduler address for --batch")
-    pl.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    pl.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
 
     si = sub.add_parser("simulate", help="simulate controllers tracking a trajectory.csv")
     si.add_argument("trajectory", help="trajectory.csv written by plan")
     si.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
     si.add_argument("--controller", choices=("mdc", "pid", "dff"), default="mdc")
-    si.add_argument("--plant", choices=("axis", "rigid"), default=None,
-                    help="per-axis identified plant (seed 000) or rigid body (default: axis for "
-                         "mdc/pid, rigid for dff)")
+    si.add_argument(
+        "--plant",
+        choices=("axis", "rigid"),
+        default=None,
+        help="per-axis identified plant (seed 000) or rigid body (default: axis for "
+        "mdc/pid, rigid for dff)",
+    )
     si.add_argument("-o", "--outdir", required=True, help="output directory")
     si.add_argument("--force", action="store_true")
-    si.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    si.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
 
     ch = sub.add_parser("check", help="independent safety check of a trajectory.csv")
     ch.add_argument("trajectory")
     ch.add_argument("--robot", required=True)
     ch.add_argument("--path", help="waypoint CSV the TCP must follow (mm)")
     ch.add_argument("--scene", help="job TOML with a [scene]")
-    ch.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    ch.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
 
     ro = sub.add_parser("robots", help="list the bundled robots")
-    ro.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    ro.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
 
     ik = sub.add_parser("ik", help="closed-form IK of a pose (mm, deg)")
     ik.add_argument("--robot", required=True)
-    ik.add_argument("--xyz", type=float, nargs=3, required=True, metavar=("X", "Y", "Z"),
-                    help="TCP position, mm")
-    ik.add_argument("--rpy", type=float, nargs=3, default=(0.0, 0.0, 0.0),
-                    metavar=("ROLL", "PITCH", "YAW"), help="TCP orientation, deg (URDF rpy)")
-    ik.add_argument("--redundancy", type=float,
-                    help="arm angle (deg) or rail position (mm); required for redundant robots")
-    ik.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    ik.add_argument(
+        "--xyz",
+        type=float,
+        nargs=3,
+        required=True,
+        metavar=("X", "Y", "Z"),
+        help="TCP position, mm",
+    )
+    ik.add_argument(
+        "--rpy",
+        type=float,
+        nargs=3,
+        default=(0.0, 0.0, 0.0),
+        metavar=("ROLL", "PITCH", "YAW"),
+        help="TCP orientation, deg (URDF rpy)",
+    )
+    ik.add_argument(
+        "--redundancy",
+        type=float,
+        help="arm angle (deg) or rail position (mm); required for redundant robots",
+    )
+    ik.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
 
     fk = sub.add_parser("fk", help="forward kinematics of a configuration (deg; rail mm)")
     fk.add_argument("--robot", required=True)
     fk.add_argument("q", type=float, nargs="+", help="joint values, deg (rail mm)")
-    fk.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    fk.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
 
     de = sub.add_parser("demo", help="plan the bundled example (motorcycle-shell raster)")
     de.add_argument("-o", "--outdir", default="demo-out")
     de.add_argument("--force", action="store_true")
-    de.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    de.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
 
     be = sub.add_parser("bench", help="benchmark suite")
     be.add_argument("--quick", action="store_true")
     be.add_argument("--cases", nargs="*")
     be.add_argument("--workers", type=int)
     be.add_argument("-o", "--outdir")
-    be.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    be.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
     return p
 
 
@@ -115,19 +155,22 @@ def main(argv: list[str] | None = None) -> int:
     except Exception as exc:  # a defect of ours: say so in one line, never a half-written output
         if args.debug:
             raise
-        print(f"sprayplan: internal error: {type(exc).__name__}: {exc} (run with --debug for the "
-              "traceback; nothing was written)", file=sys.stderr)
+        print(
+            f"sprayplan: internal error: {type(exc).__name__}: {exc} (run with --debug for the "
+            "traceback; nothing was written)",
+            file=sys.stderr,
+        )
         return EXIT_INFEASIBLE
 
 
 # ----------------------------------------------------------------------------- commands
 def _cmd_plan(args) -> int:
-    from planner.job import read_job
-    from planner.outputs import summary, write_plan
-    from planner.path import read_waypoints_csv
+    from planner.io.job import read_job
+    from planner.io.outputs import summary, write_plan
+    from planner.io.trajio import OutputDir
+    from planner.path.waypoints import read_waypoints_csv
     from planner.pipeline import PlanOptions, plan
-    from planner.redundancy import RedundancyOptions
-    from planner.trajio import OutputDir
+    from planner.redundancy.methods import RedundancyOptions
     from robots.errors import InputError
 
     if args.batch:
@@ -146,8 +189,13 @@ def _cmd_plan(args) -> int:
     progress = args.progress or sys.stderr.isatty()  # a progress bar on an interactive terminal
     with out:
         src = Path(args.input)
-        overrides = {"robot": args.robot, "speed": args.speed, "redundancy": args.redundancy,
-                     "rate": args.rate, "solver": args.solver}
+        overrides = {
+            "robot": args.robot,
+            "speed": args.speed,
+            "redundancy": args.redundancy,
+            "rate": args.rate,
+            "solver": args.solver,
+        }
         if src.suffix.lower() == ".toml":
             from dataclasses import replace
 
@@ -160,19 +208,29 @@ def _cmd_plan(args) -> int:
                 raise InputError("give --robot NAME (or use a job TOML)", where="plan")
             robot = robots.load(args.robot)
             path = read_waypoints_csv(src)
-            opts = PlanOptions(speed=None if args.speed is None else args.speed / 1000.0,
-                               redundancy=RedundancyOptions(method=args.redundancy or "qp",
-                                                            solver=args.solver or "proxqp"),
-                               rate_hz=args.rate or 250.0, progress=progress)
+            opts = PlanOptions(
+                speed=None if args.speed is None else args.speed / 1000.0,
+                redundancy=RedundancyOptions(
+                    method=args.redundancy or "qp", solver=args.solver or "proxqp"
+                ),
+                rate_hz=args.rate or 250.0,
+                progress=progress,
+            )
         result = plan(path, robot, opts)
         write_plan(out, result, plots=not args.no_plots)
         code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
         if result.feasible and args.verify:
-            from planner.verify import VerifyOptions, simulate_references, write_tracking
+            from planner.sim.verify import VerifyOptions, simulate_references, write_tracking
 
-            ver = simulate_references(robot, result.t, result.q, result.qd, result.qdd,
-                                      VerifyOptions(controller=args.verify),
-                                      spans=[(s.t_start, s.t_end) for s in result.strokes])
+            ver = simulate_references(
+                robot,
+                result.t,
+                result.q,
+                result.qd,
+                result.qdd,
+                VerifyOptions(controller=args.verify),
+                spans=[(s.t_start, s.t_end) for s in result.strokes],
+            )
             simdir = out.path("verify")
             simdir.mkdir()
             write_tracking(simdir, ver, robot)
@@ -184,12 +242,12 @@ def _cmd_plan(args) -> int:
 
 def _cmd_simulate(args) -> int:
     import robots
-    from planner.trajio import OutputDir, read_trajectory
-    from planner.verify import VerifyOptions, simulate_references, write_tracking
+    from planner.io.trajio import OutputDir, read_trajectory
+    from planner.sim.verify import VerifyOptions, simulate_references, write_tracking
 
     robot = robots.load(args.robot)
     t, q, qd, qdd = read_trajectory(args.trajectory, robot.dof)
-    from planner.trajio import check_uniform_time
+    from planner.io.trajio import check_uniform_time
 
     check_uniform_time(t, args.trajectory)
     out = OutputDir(args.outdir, force=args.force)
@@ -199,8 +257,16 @@ def _cmd_simulate(args) -> int:
         write_tracking(out.tmp, ver, robot)
         out.commit()
     m = ver.metrics
-    print(json.dumps({k: m[k] for k in ("max_abs_error_mm", "mean_tcp_error_mm", "max_tcp_error_mm")
-                      if k in m}, indent=1))
+    print(
+        json.dumps(
+            {
+                k: m[k]
+                for k in ("max_abs_error_mm", "mean_tcp_error_mm", "max_tcp_error_mm")
+                if k in m
+            },
+            indent=1,
+        )
+    )
     return EXIT_OK
 
 
@@ -229,7 +295,11 @@ def _cmd_ik(args) -> int:
     T = pose_from_xyz_rpy(np.array(args.xyz) / 1000.0, np.radians(args.rpy))
     red = None
     if args.redundancy is not None:
-        red = np.radians(args.redundancy) if robot.redundancy == "arm_angle" else args.redundancy / 1000
+        red = (
+            np.radians(args.redundancy)
+            if robot.redundancy == "arm_angle"
+            else args.redundancy / 1000
+        )
     sols = robot.ik(T, red)
     print(_format_solutions(robot, sols))
     return EXIT_OK if len(sols) else EXIT_INFEASIBLE
@@ -240,8 +310,10 @@ def _format_solutions(robot, sols) -> str:
 
     lines = []
     for row in sols:
-        vals = [f"{np.degrees(v):8.3f}" if rev else f"{v * 1000:8.1f}mm"
-                for v, rev in zip(row, robot.revolute)]
+        vals = [
+            f"{np.degrees(v):8.3f}" if rev else f"{v * 1000:8.1f}mm"
+            for v, rev in zip(row, robot.revolute)
+        ]
         lines.append(f"  branch {int(robot.branch_of(row)):d}: " + " ".join(vals))
     return "\n".join(lines) if lines else "  no solution within the limits"
 
@@ -277,12 +349,26 @@ def _cmd_demo(args) -> int:
         q = 0.5 * (r.lower + r.upper) + 0.25 * (r.upper - r.lower) * np.sin(np.arange(r.dof) + 1.0)
         T = r.fk(q)
         sols = r.ik(T, r.redundancy_of(q))
-        print(f"{name}: TCP at {np.array2string(T[:3, 3] * 1000, precision=1)} mm, "
-              f"{len(sols)} IK solutions")
+        print(
+            f"{name}: TCP at {np.array2string(T[:3, 3] * 1000, precision=1)} mm, "
+            f"{len(sols)} IK solutions"
+        )
         print(_format_solutions(r, sols))
-    ns = argparse.Namespace(input=str(EXAMPLES / "shell.toml"), outdir=args.outdir, force=args.force,
-                            robot=None, speed=None, redundancy=None, rate=None, solver=None,
-                            no_plots=False, progress=True, verify=None, batch=None, debug=args.debug)
+    ns = argparse.Namespace(
+        input=str(EXAMPLES / "shell.toml"),
+        outdir=args.outdir,
+        force=args.force,
+        robot=None,
+        speed=None,
+        redundancy=None,
+        rate=None,
+        solver=None,
+        no_plots=False,
+        progress=True,
+        verify=None,
+        batch=None,
+        debug=args.debug,
+    )
     print("\nPlanning the bundled example", ns.input)
     return _cmd_plan(ns)
 
@@ -293,9 +379,16 @@ def _cmd_bench(args) -> int:
     return main_bench(args)
 
 
-_COMMANDS = {"plan": _cmd_plan, "simulate": _cmd_simulate, "check": _cmd_check,
-             "robots": _cmd_robots, "ik": _cmd_ik, "fk": _cmd_fk, "demo": _cmd_demo,
-             "bench": _cmd_bench}
+_COMMANDS = {
+    "plan": _cmd_plan,
+    "simulate": _cmd_simulate,
+    "check": _cmd_check,
+    "robots": _cmd_robots,
+    "ik": _cmd_ik,
+    "fk": _cmd_fk,
+    "demo": _cmd_demo,
+    "bench": _cmd_bench,
+}
 
 
 if __name__ == "__main__":

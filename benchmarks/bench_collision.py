@@ -41,20 +41,22 @@ import json  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
 import time  # noqa: E402
+from collections.abc import Callable  # noqa: E402
 from pathlib import Path  # noqa: E402
-from typing import Any, Callable  # noqa: E402
+from typing import Any
 
 import numpy as np  # noqa: E402
 
 import robots  # noqa: E402
 from benchmarks.bench_ik import _git_commit  # noqa: E402
-from planner import collision as col  # noqa: E402
-from planner.patterns import shell_mesh, shell_raster  # noqa: E402
+from planner import EXAMPLES_DIR  # noqa: E402
+from planner.collision import scene as col  # noqa: E402
+from planner.path.patterns import shell_mesh, shell_raster  # noqa: E402
 from planner.pipeline import PlanOptions, plan  # noqa: E402
-from planner.redundancy import RedundancyOptions  # noqa: E402
+from planner.redundancy.methods import RedundancyOptions  # noqa: E402
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
-EXAMPLE = Path(col.__file__).resolve().parent / "examples" / "shell_scene.toml"
+EXAMPLE = EXAMPLES_DIR / "shell_scene.toml"
 #: Repetitions of each timed run; the best (least disturbed) one is reported.
 REPEATS = 3
 #: TCP speed of the planned trajectory, m/s (the example job's 200 mm/s; an assumption there).
@@ -90,8 +92,10 @@ def fcl_per_pair(scene: col.Scene, q: np.ndarray) -> dict[str, float]:
 
     caps, obs = scene.fcl_objects
     index = {o.name: i for i, o in enumerate(scene.obstacles)}
-    pairs = [(scene.capsules.index(next(c for c in scene.capsules if c.name == a)), index[b])
-             for a, b in scene.pair_names]
+    pairs = [
+        (scene.capsules.index(next(c for c in scene.capsules if c.name == a)), index[b])
+        for a, b in scene.pair_names
+    ]
     A, B, _ = scene.segments(q)
     creq = fcl.CollisionRequest(gjk_solver_type=1)
     dreq = fcl.DistanceRequest(enable_nearest_points=True, gjk_solver_type=1)
@@ -117,10 +121,12 @@ def fcl_per_pair(scene: col.Scene, q: np.ndarray) -> dict[str, float]:
     t_dist = time.perf_counter() - t0
     exact, _ = scene.pair_distances(q[:n_dist])
     sep = (fd > 0) & (exact > 0)
-    return {"collide_pairs_per_s": q.shape[0] * len(pairs) / t_collide,
-            "distance_pairs_per_s": n_dist * len(pairs) / t_dist,
-            "distance_max_error_mm": float(np.max(np.abs(fd[sep] - exact[sep]))) * 1e3,
-            "samples": int(q.shape[0])}
+    return {
+        "collide_pairs_per_s": q.shape[0] * len(pairs) / t_collide,
+        "distance_pairs_per_s": n_dist * len(pairs) / t_dist,
+        "distance_max_error_mm": float(np.max(np.abs(fd[sep] - exact[sep]))) * 1e3,
+        "samples": int(q.shape[0]),
+    }
 
 
 def run(quick: bool = False) -> dict[str, Any]:
@@ -150,31 +156,63 @@ def run(quick: bool = False) -> dict[str, Any]:
     return {
         "benchmark": "collision",
         "date": datetime.date.today().isoformat(),
-        "machine": {"platform": platform.platform(), "python": platform.python_version(),
-                    "numpy": np.__version__, "cpu_count": os.cpu_count()},
-        "settings": {"quick": quick, "speed_m_s": SPEED, "influence_m": INFLUENCE,
-                     "repeats": REPEATS, "leaf_size": col.LEAF_SIZE},
-        "scene": {"capsules": [c.name for c in scene.capsules],
-                  "obstacles": [o.name for o in scene.obstacles], "pairs": n_pairs,
-                  "mesh_triangles": int(len(shell_mesh().faces)), "build_s": t_build},
-        "trajectory": {"samples": n, "duration_s": float(t[-1] - t[0]),
-                       "path_samples": path_samples},
-        "distances": {"time_s": t_min, "samples_per_s": n / t_min,
-                      "pair_queries_per_s": n * n_pairs / t_min,
-                      "us_per_sample": t_min / n * 1e6},
-        "pair_distances_all_exact": {"time_s": t_all, "samples": int(every.shape[0]),
-                                     "pair_queries_per_s": every.shape[0] * n_pairs / t_all},
-        "distance_rows": {"time_s": t_rows, "samples": int(q_path.shape[0]), "rows": int(rows.d.size),
-                          "samples_per_s": q_path.shape[0] / t_rows},
-        "validate": {"time_s": t_val, "us_per_sample": t_val / n * 1e6, "queries": val.queries,
-                     "min_clearance_mm": val.min_clearance_mm,
-                     "lower_bound_mm": val.lower_bound * 1e3,
-                     "closest_pair": list(val.closest_pair) if val.closest_pair else None,
-                     "collision": None if val.collision is None else val.collision.as_dict()},
+        "machine": {
+            "platform": platform.platform(),
+            "python": platform.python_version(),
+            "numpy": np.__version__,
+            "cpu_count": os.cpu_count(),
+        },
+        "settings": {
+            "quick": quick,
+            "speed_m_s": SPEED,
+            "influence_m": INFLUENCE,
+            "repeats": REPEATS,
+            "leaf_size": col.LEAF_SIZE,
+        },
+        "scene": {
+            "capsules": [c.name for c in scene.capsules],
+            "obstacles": [o.name for o in scene.obstacles],
+            "pairs": n_pairs,
+            "mesh_triangles": int(len(shell_mesh().faces)),
+            "build_s": t_build,
+        },
+        "trajectory": {
+            "samples": n,
+            "duration_s": float(t[-1] - t[0]),
+            "path_samples": path_samples,
+        },
+        "distances": {
+            "time_s": t_min,
+            "samples_per_s": n / t_min,
+            "pair_queries_per_s": n * n_pairs / t_min,
+            "us_per_sample": t_min / n * 1e6,
+        },
+        "pair_distances_all_exact": {
+            "time_s": t_all,
+            "samples": int(every.shape[0]),
+            "pair_queries_per_s": every.shape[0] * n_pairs / t_all,
+        },
+        "distance_rows": {
+            "time_s": t_rows,
+            "samples": int(q_path.shape[0]),
+            "rows": int(rows.d.size),
+            "samples_per_s": q_path.shape[0] / t_rows,
+        },
+        "validate": {
+            "time_s": t_val,
+            "us_per_sample": t_val / n * 1e6,
+            "queries": val.queries,
+            "min_clearance_mm": val.min_clearance_mm,
+            "lower_bound_mm": val.lower_bound * 1e3,
+            "closest_pair": list(val.closest_pair) if val.closest_pair else None,
+            "collision": None if val.collision is None else val.collision.as_dict(),
+        },
         "fcl_per_call": fcl_res,
-        "planner": {"plan_time_s": plan_time, "ms_per_path_sample_collisions_off":
-                    plan_time / path_samples * 1e3,
-                    "validation_ms_per_output_sample": t_val / n * 1e3},
+        "planner": {
+            "plan_time_s": plan_time,
+            "ms_per_path_sample_collisions_off": plan_time / path_samples * 1e3,
+            "validation_ms_per_output_sample": t_val / n * 1e3,
+        },
     }
 
 
@@ -190,20 +228,44 @@ def write(result: dict[str, Any], out_dir: Path | None, commit: str | None) -> P
 def table(r: dict[str, Any]) -> str:
     f = r["fcl_per_call"]
     rows = [
-        ("scene", f"{r['scene']['pairs']} pairs, {r['scene']['mesh_triangles']} triangles, "
-                  f"built in {r['scene']['build_s']:.2f} s"),
-        ("trajectory", f"{r['trajectory']['samples']} samples, {r['trajectory']['duration_s']:.1f} s"),
-        ("distances (min per sample)", f"{r['distances']['pair_queries_per_s']:,.0f} pair queries/s "
-                                       f"({r['distances']['us_per_sample']:.0f} us/sample)"),
-        ("every pair exact", f"{r['pair_distances_all_exact']['pair_queries_per_s']:,.0f} pair queries/s"),
-        ("QP rows (150 mm)", f"{r['distance_rows']['rows']} rows, "
-                             f"{r['distance_rows']['samples_per_s']:,.0f} samples/s"),
-        ("validate", f"{r['validate']['time_s']:.2f} s ({r['validate']['us_per_sample']:.0f} us/sample), "
-                     f"min clearance {r['validate']['min_clearance_mm']:.1f} mm"),
+        (
+            "scene",
+            f"{r['scene']['pairs']} pairs, {r['scene']['mesh_triangles']} triangles, "
+            f"built in {r['scene']['build_s']:.2f} s",
+        ),
+        (
+            "trajectory",
+            f"{r['trajectory']['samples']} samples, {r['trajectory']['duration_s']:.1f} s",
+        ),
+        (
+            "distances (min per sample)",
+            f"{r['distances']['pair_queries_per_s']:,.0f} pair queries/s "
+            f"({r['distances']['us_per_sample']:.0f} us/sample)",
+        ),
+        (
+            "every pair exact",
+            f"{r['pair_distances_all_exact']['pair_queries_per_s']:,.0f} pair queries/s",
+        ),
+        (
+            "QP rows (150 mm)",
+            f"{r['distance_rows']['rows']} rows, "
+            f"{r['distance_rows']['samples_per_s']:,.0f} samples/s",
+        ),
+        (
+            "validate",
+            f"{r['validate']['time_s']:.2f} s ({r['validate']['us_per_sample']:.0f} us/sample), "
+            f"min clearance {r['validate']['min_clearance_mm']:.1f} mm",
+        ),
         ("fcl.collide per call", f"{f['collide_pairs_per_s']:,.0f} pairs/s"),
-        ("fcl.distance per call", f"{f['distance_pairs_per_s']:,.0f} pairs/s, "
-                                  f"max error {f['distance_max_error_mm']:.3f} mm"),
-        ("planner, collisions off", f"{r['planner']['ms_per_path_sample_collisions_off']:.3f} ms/path sample"),
+        (
+            "fcl.distance per call",
+            f"{f['distance_pairs_per_s']:,.0f} pairs/s, "
+            f"max error {f['distance_max_error_mm']:.3f} mm",
+        ),
+        (
+            "planner, collisions off",
+            f"{r['planner']['ms_per_path_sample_collisions_off']:.3f} ms/path sample",
+        ),
     ]
     w = max(len(a) for a, _ in rows)
     return "\n".join(f"| {a:<{w}} | {b} |" for a, b in rows)
@@ -212,10 +274,18 @@ def table(r: dict[str, Any]) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true", help=f"every {QUICK_STEP}th sample only")
-    ap.add_argument("-o", "--out", type=Path, default=None,
-                    help="directory of the JSON result (default benchmarks/results)")
-    ap.add_argument("--commit", default=None, help="commit label of the result file "
-                                                   "(default: git rev-parse --short HEAD)")
+    ap.add_argument(
+        "-o",
+        "--out",
+        type=Path,
+        default=None,
+        help="directory of the JSON result (default benchmarks/results)",
+    )
+    ap.add_argument(
+        "--commit",
+        default=None,
+        help="commit label of the result file (default: git rev-parse --short HEAD)",
+    )
     args = ap.parse_args(argv)
     result = run(args.quick)
     path = write(result, args.out, args.commit)

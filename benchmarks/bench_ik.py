@@ -50,8 +50,9 @@ import platform  # noqa: E402
 import subprocess  # noqa: E402
 import time  # noqa: E402
 import zlib  # noqa: E402
+from collections.abc import Callable  # noqa: E402
 from pathlib import Path  # noqa: E402
-from typing import Any, Callable  # noqa: E402
+from typing import Any
 
 import numpy as np  # noqa: E402
 
@@ -97,8 +98,13 @@ RESULTS_DIR = Path(__file__).resolve().parent / "results"
 def _git_commit() -> str:
     """Short commit of the checkout, ``"nogit"`` when git or the repository is unavailable."""
     try:
-        out = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                             text=True, timeout=10, cwd=Path(__file__).resolve().parent)
+        out = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+            cwd=Path(__file__).resolve().parent,
+        )
     except (OSError, subprocess.SubprocessError):
         return "nogit"
     commit = out.stdout.strip()
@@ -125,8 +131,10 @@ def _machine_info() -> dict[str, Any]:
         "pinocchio": pin_version,
         "cpu_count": os.cpu_count(),
         "cpu_affinity": affinity,
-        "threads_env": {v: os.environ.get(v) for v in
-                        ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")},
+        "threads_env": {
+            v: os.environ.get(v)
+            for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+        },
         "threads_env_effective": not _NUMPY_PREIMPORTED,
     }
 
@@ -153,8 +161,12 @@ def _latency_us(call: Callable[[int], Any], n: int) -> dict[str, float]:
         call(i)
         dt[i] = clock() - t0
     dt *= 1e-3
-    return {"median_us": float(np.median(dt)), "p95_us": float(np.percentile(dt, 95)),
-            "mean_us": float(dt.mean()), "calls": n}
+    return {
+        "median_us": float(np.median(dt)),
+        "p95_us": float(np.percentile(dt, 95)),
+        "mean_us": float(dt.mean()),
+        "calls": n,
+    }
 
 
 def _family_call(robot: Robot) -> tuple[str, Callable[[np.ndarray, Any], np.ndarray]]:
@@ -166,8 +178,9 @@ def _family_call(robot: Robot) -> tuple[str, Callable[[np.ndarray, Any], np.ndar
         return "robots.puma.ik", lambda Tb, psi: puma.ik(geom, Tb)
     if robot.kind == "ur":
         return "robots.ur.ik", lambda Tb, psi: ur.ik(geom, Tb)
-    raise InputError(f"expected a closed-form robot (srs, puma, ur), found kind {robot.kind!r}",
-                     where="robot")
+    raise InputError(
+        f"expected a closed-form robot (srs, puma, ur), found kind {robot.kind!r}", where="robot"
+    )
 
 
 def _family_targets(robot: Robot, q: np.ndarray, T: np.ndarray) -> np.ndarray:
@@ -183,7 +196,7 @@ def _round_trip(robot: Robot, q: np.ndarray, T: np.ndarray, sols: np.ndarray) ->
     rot_max = 0.0
     n_solutions = 0
     for start in range(0, n, CHECK_CHUNK):
-        s = sols[start:start + CHECK_CHUNK]
+        s = sols[start : start + CHECK_CHUNK]
         valid = ~np.isnan(s).any(axis=-1)  # (chunk, n_branches)
         if not valid.any():
             continue
@@ -214,8 +227,9 @@ def _round_trip(robot: Robot, q: np.ndarray, T: np.ndarray, sols: np.ndarray) ->
         "original_found_fraction": float(found.mean()),
         "original_branch_missing": int((~present).sum()),
         "original_max_joint_deviation": float(dev[present].max()) if present.any() else None,
-        "original_median_joint_deviation": (float(np.median(dev[present])) if present.any()
-                                            else None),
+        "original_median_joint_deviation": (
+            float(np.median(dev[present])) if present.any() else None
+        ),
     }
 
 
@@ -288,28 +302,53 @@ def bench_robot(robot: Robot, n_batch: int, n_single: int, n_num: int) -> dict[s
     num_time = time.perf_counter() - t0
     num_rate = n_num / num_time
     T_num = robot.fk(q_num[ok]) if ok.any() else np.empty((0, 4, 4))
-    num_pos = (float(np.linalg.norm(T_num[:, :3, 3] - T[:n_num][ok][:, :3, 3], axis=-1).max())
-               if ok.any() else None)
+    num_pos = (
+        float(np.linalg.norm(T_num[:, :3, 3] - T[:n_num][ok][:, :3, 3], axis=-1).max())
+        if ok.any()
+        else None
+    )
 
     # 5: speed-up of the closed form (full Robot path) over DLS
     speedup = robot_rate / num_rate
-    targets = [{"name": "speedup closed-form batched (Robot.ik_all) / numerical",
-                "target": SPEEDUP_TARGET, "measured": speedup, "unit": "ratio",
-                "met": bool(speedup >= SPEEDUP_TARGET)}]
+    targets = [
+        {
+            "name": "speedup closed-form batched (Robot.ik_all) / numerical",
+            "target": SPEEDUP_TARGET,
+            "measured": speedup,
+            "unit": "ratio",
+            "met": bool(speedup >= SPEEDUP_TARGET),
+        }
+    ]
     if robot.name == "suspended7":
         targets += [
-            {"name": "batched SRS IK (robots.srs.ik), one core", "target": SRS_BATCH_TARGET,
-             "measured": family_rate, "unit": "poses/s",
-             "met": bool(family_rate >= SRS_BATCH_TARGET)},
-            {"name": "batched SRS IK through Robot.ik_all, one core", "target": SRS_BATCH_TARGET,
-             "measured": robot_rate, "unit": "poses/s",
-             "met": bool(robot_rate >= SRS_BATCH_TARGET)},
-            {"name": "single SRS IK call (robots.srs.ik), median", "target": SRS_SINGLE_TARGET,
-             "measured": family_single["median_us"], "unit": "us",
-             "met": bool(family_single["median_us"] <= SRS_SINGLE_TARGET)},
-            {"name": "single SRS IK call through Robot.ik, median", "target": SRS_SINGLE_TARGET,
-             "measured": robot_single["median_us"], "unit": "us",
-             "met": bool(robot_single["median_us"] <= SRS_SINGLE_TARGET)},
+            {
+                "name": "batched SRS IK (robots.srs.ik), one core",
+                "target": SRS_BATCH_TARGET,
+                "measured": family_rate,
+                "unit": "poses/s",
+                "met": bool(family_rate >= SRS_BATCH_TARGET),
+            },
+            {
+                "name": "batched SRS IK through Robot.ik_all, one core",
+                "target": SRS_BATCH_TARGET,
+                "measured": robot_rate,
+                "unit": "poses/s",
+                "met": bool(robot_rate >= SRS_BATCH_TARGET),
+            },
+            {
+                "name": "single SRS IK call (robots.srs.ik), median",
+                "target": SRS_SINGLE_TARGET,
+                "measured": family_single["median_us"],
+                "unit": "us",
+                "met": bool(family_single["median_us"] <= SRS_SINGLE_TARGET),
+            },
+            {
+                "name": "single SRS IK call through Robot.ik, median",
+                "target": SRS_SINGLE_TARGET,
+                "measured": robot_single["median_us"],
+                "unit": "us",
+                "met": bool(robot_single["median_us"] <= SRS_SINGLE_TARGET),
+            },
         ]
 
     return {
@@ -371,9 +410,16 @@ def run(poses: int = DEFAULT_POSES, quick: bool = False) -> dict[str, Any]:
         "date": datetime.date.today().isoformat(),
         "commit": _git_commit(),
         "machine": _machine_info(),
-        "settings": {"poses": int(poses), "quick": bool(quick), "batched": n_batch,
-                     "single": n_single, "numerical": n_num, "repeats": BATCH_REPEATS,
-                     "seed": SEED, "start_noise_rad": START_NOISE},
+        "settings": {
+            "poses": int(poses),
+            "quick": bool(quick),
+            "batched": n_batch,
+            "single": n_single,
+            "numerical": n_num,
+            "repeats": BATCH_REPEATS,
+            "seed": SEED,
+            "start_noise_rad": START_NOISE,
+        },
         "robots": results,
         "targets": targets,
         "all_targets_met": all(t["met"] for t in targets),
@@ -403,12 +449,15 @@ def markdown(result: dict[str, Any]) -> str:
             f"| {n['poses_per_s']:,.0f} | {100 * n['success_rate']:.1f} % "
             f"| {speed:,.0f} | {rt['max_position_error_m']:.2e} "
             f"| {rt['max_rotation_error_rad']:.2e} "
-            f"| {100 * rt['original_found_fraction']:.2f} % |")
+            f"| {100 * rt['original_found_fraction']:.2f} % |"
+        )
     lines += ["", "| robot | target | required | measured | met |", "|---|---|---:|---:|---|"]
     for t in result["targets"]:
         op = "<=" if t["unit"] == "us" else ">="
-        lines.append(f"| {t['robot']} | {t['name']} | {op} {t['target']:,.0f} {t['unit']} "
-                     f"| {t['measured']:,.1f} | {'yes' if t['met'] else 'NO'} |")
+        lines.append(
+            f"| {t['robot']} | {t['name']} | {op} {t['target']:,.0f} {t['unit']} "
+            f"| {t['measured']:,.1f} | {'yes' if t['met'] else 'NO'} |"
+        )
     return "\n".join(lines)
 
 
@@ -432,14 +481,27 @@ def _pin_one_core() -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """CLI entry point; returns the exit code (0 even when a target is missed: it is a report)."""
-    parser = argparse.ArgumentParser(prog="python -m benchmarks.bench_ik",
-                                     description="IK speed of every bundled robot, one core.")
-    parser.add_argument("--poses", type=int, default=DEFAULT_POSES,
-                        help=f"poses of the batched runs (default {DEFAULT_POSES})")
-    parser.add_argument("--quick", action="store_true",
-                        help=f"divide every pose count by {QUICK_DIVISOR}")
-    parser.add_argument("-o", "--output", type=Path, default=None, metavar="DIR",
-                        help="directory of the JSON result (default benchmarks/results)")
+    parser = argparse.ArgumentParser(
+        prog="python -m benchmarks.bench_ik",
+        description="IK speed of every bundled robot, one core.",
+    )
+    parser.add_argument(
+        "--poses",
+        type=int,
+        default=DEFAULT_POSES,
+        help=f"poses of the batched runs (default {DEFAULT_POSES})",
+    )
+    parser.add_argument(
+        "--quick", action="store_true", help=f"divide every pose count by {QUICK_DIVISOR}"
+    )
+    parser.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        default=None,
+        metavar="DIR",
+        help="directory of the JSON result (default benchmarks/results)",
+    )
     args = parser.parse_args(argv)
     if args.poses < 1:
         parser.error(f"--poses: expected a positive integer, found {args.poses}")

@@ -16,8 +16,8 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 import robots  # noqa: E402
-from planner import patterns  # noqa: E402
-from planner.path import SprayPath  # noqa: E402
+from planner.path import patterns  # noqa: E402
+from planner.path.waypoints import SprayPath  # noqa: E402
 from planner.pipeline import PlanOptions, plan  # noqa: E402
 
 
@@ -35,16 +35,24 @@ def run(sizes: tuple[int, ...] = (1, 4, 40)) -> list[dict]:
         result = plan(path, robot, PlanOptions(speed=0.2))
         wall = time.perf_counter() - t0
         n = result.report["path_samples"]
-        rows.append({"samples": n, "seconds": wall, "ms_per_sample": 1000 * wall / n,
-                     "feasible": result.feasible})
+        rows.append(
+            {
+                "samples": n,
+                "seconds": wall,
+                "ms_per_sample": 1000 * wall / n,
+                "feasible": result.feasible,
+            }
+        )
     return rows
 
 
 def main() -> int:
     rows = run()
     for r in rows:
-        print(f"{r['samples']:7d} samples  {r['seconds']:7.2f} s  {r['ms_per_sample']:.3f} ms/sample"
-              f"  feasible={r['feasible']}")
+        print(
+            f"{r['samples']:7d} samples  {r['seconds']:7.2f} s  {r['ms_per_sample']:.3f} ms/sample"
+            f"  feasible={r['feasible']}"
+        )
     x = np.log([r["samples"] for r in rows])
     y = np.log([r["seconds"] for r in rows])
     print(f"fitted exponent {np.polyfit(x, y, 1)[0]:.3f}")

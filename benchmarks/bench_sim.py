@@ -27,7 +27,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 import robots  # noqa: E402
-from planner.verify import VerifyOptions, simulate_references  # noqa: E402
+from planner.sim.verify import VerifyOptions, simulate_references  # noqa: E402
 
 TARGETS = {"axis": 50.0, "rigid": 5.0}  # simulated s per wall-clock s (issue targets)
 
@@ -40,7 +40,7 @@ def reference(robot, seconds: float, rate: float = 250.0):
     w = 2 * np.pi * np.linspace(0.1, 0.3, robot.dof)
     q = mid + amp * np.sin(w * t[:, None])
     qd = amp * w * np.cos(w * t[:, None])
-    qdd = -amp * w ** 2 * np.sin(w * t[:, None])
+    qdd = -amp * w**2 * np.sin(w * t[:, None])
     return t, q, qd, qdd
 
 
@@ -50,24 +50,42 @@ def run(seconds: float = 60.0) -> dict:
     rows = []
     for plant, controller in (("axis", "mdc"), ("axis", "pid"), ("rigid", "pid"), ("rigid", "dff")):
         t0 = time.perf_counter()
-        ver = simulate_references(robot, t, q, qd, qdd, VerifyOptions(controller=controller, plant=plant))
+        ver = simulate_references(
+            robot, t, q, qd, qdd, VerifyOptions(controller=controller, plant=plant)
+        )
         wall = time.perf_counter() - t0
         m = ver.metrics
         loop = ver.tracking.realtime_factor  # the closed-loop time loop alone
-        rows.append({"plant": plant, "controller": controller, "rate_hz": m.get("rate_hz"),
-                     "simulated_s": seconds, "wall_s": wall,
-                     "realtime_factor": loop, "realtime_factor_end_to_end": seconds / wall,
-                     "target": TARGETS[plant], "met": loop >= TARGETS[plant],
-                     "met_end_to_end": seconds / wall >= TARGETS[plant],
-                     "mean_tcp_error_mm": m.get("mean_tcp_error_mm"), "warnings": m.get("warnings", [])})
+        rows.append(
+            {
+                "plant": plant,
+                "controller": controller,
+                "rate_hz": m.get("rate_hz"),
+                "simulated_s": seconds,
+                "wall_s": wall,
+                "realtime_factor": loop,
+                "realtime_factor_end_to_end": seconds / wall,
+                "target": TARGETS[plant],
+                "met": loop >= TARGETS[plant],
+                "met_end_to_end": seconds / wall >= TARGETS[plant],
+                "mean_tcp_error_mm": m.get("mean_tcp_error_mm"),
+                "warnings": m.get("warnings", []),
+            }
+        )
     try:
-        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
-                                text=True, check=True).stdout.strip()
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         commit = "nogit"
-    return {"benchmark": "simulation", "date": date.today().isoformat(), "commit": commit,
-            "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
-            "robot": robot.name, "rows": rows}
+    return {
+        "benchmark": "simulation",
+        "date": date.today().isoformat(),
+        "commit": commit,
+        "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
+        "robot": robot.name,
+        "rows": rows,
+    }
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -80,14 +98,20 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     f = out / f"sim-{res['date']}-{res['commit']}.json"
     f.write_text(json.dumps(res, indent=2))
-    print("| plant | controller | rate [Hz] | closed loop: sim s / wall s | end to end | target | met (loop / end to end) |")
+    print(
+        "| plant | controller | rate [Hz] | closed loop: sim s / wall s | end to end | target | met (loop / end to end) |"
+    )
     print("|---|---|---:|---:|---:|---:|---|")
     for r in res["rows"]:
-        print(f"| {r['plant']} | {r['controller']} | {r['rate_hz']:g} | {r['realtime_factor']:.1f} | "
-              f"{r['realtime_factor_end_to_end']:.1f} | >= {r['target']:g} | {'yes' if r['met'] else 'NO'} / "
-              f"{'yes' if r['met_end_to_end'] else 'NO'} |")
-    print("end to end = the whole simulate_references call: resampling, model set-up, for dff the PID pre-run and "
-          "the feedforward fit (LAD and PSO), the closed loop and the metrics")
+        print(
+            f"| {r['plant']} | {r['controller']} | {r['rate_hz']:g} | {r['realtime_factor']:.1f} | "
+            f"{r['realtime_factor_end_to_end']:.1f} | >= {r['target']:g} | {'yes' if r['met'] else 'NO'} / "
+            f"{'yes' if r['met_end_to_end'] else 'NO'} |"
+        )
+    print(
+        "end to end = the whole simulate_references call: resampling, model set-up, for dff the PID pre-run and "
+        "the feedforward fit (LAD and PSO), the closed loop and the metrics"
+    )
     print(f"wrote {f}")
     return 0
 

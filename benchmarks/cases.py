@@ -19,7 +19,7 @@ paths, and two runs on two machines benchmark the same samples.  Groups:
 ``shell``
     The bundled shell raster (:func:`planner.patterns.shell_raster`) on ``suspended7``.
 ``s001-line``, ``s001-circle``
-    Seed 001's back-and-forth line and circle (:mod:`planner.verify` geometry) on ``spray6``, as
+    Seed 001's back-and-forth line and circle (:mod:`planner.sim.verify` geometry) on ``spray6``, as
     spray strokes at the seed's mean TCP speed over its 2 s.
 
 Units: SI (m, m/s, rad).
@@ -34,11 +34,16 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 import robots
-from planner import patterns
-from planner.path import SprayPath, make_stroke, resample
-from planner.poses import tcp_poses
-from planner.verify import (SEED001_CIRCLE_CENTER, SEED001_CIRCLE_RADIUS, SEED001_DURATION_S,
-                            SEED001_LINE, SEED001_TOOL_ROTATION)
+from planner.path import patterns
+from planner.path.poses import tcp_poses
+from planner.path.waypoints import SprayPath, make_stroke, resample
+from planner.sim.verify import (
+    SEED001_CIRCLE_CENTER,
+    SEED001_CIRCLE_RADIUS,
+    SEED001_DURATION_S,
+    SEED001_LINE,
+    SEED001_TOOL_ROTATION,
+)
 from robots.errors import InputError
 from robots.model import Robot
 
@@ -72,10 +77,18 @@ SPEED_SPRAY6 = 0.25
 
 #: Stroke lengths of the random strokes per robot (m).  assumption: about a third of each arm's
 #: reach (suspended7 1.28 m, puma-rail 1.0 m, rv2fb-rail 0.5 m, spray6 0.52 m).
-RANDOM_LENGTH = {"suspended7": (0.3, 0.5), "puma-rail": (0.3, 0.5), "rv2fb-rail": (0.12, 0.2),
-                 "spray6": (0.15, 0.25)}
-RANDOM_SPEED = {"suspended7": SPEED_S7, "puma-rail": SPEED_PUMA, "rv2fb-rail": SPEED_RV2FB,
-                "spray6": SPEED_SPRAY6}
+RANDOM_LENGTH = {
+    "suspended7": (0.3, 0.5),
+    "puma-rail": (0.3, 0.5),
+    "rv2fb-rail": (0.12, 0.2),
+    "spray6": (0.15, 0.25),
+}
+RANDOM_SPEED = {
+    "suspended7": SPEED_S7,
+    "puma-rail": SPEED_PUMA,
+    "rv2fb-rail": SPEED_RV2FB,
+    "spray6": SPEED_SPRAY6,
+}
 #: Random strokes per robot (full suite, --quick).  assumption: enough to show a spread.
 RANDOM_COUNT = (6, 2)
 #: Largest tilt of the spray axis along a random stroke. assumption: 15 deg.
@@ -115,9 +128,11 @@ class Case:
 def case_names(quick: bool = False) -> list[str]:
     """Names of the suite's cases (the same names in quick and full mode; quick cases are shorter)."""
     del quick  # every case runs in both modes; --quick shortens the random and shell cases
-    return (["s000-rectangle", "s000-circle", "s002-puma-rail", "s002-rv2fb-rail"]
-            + [f"random-{name}" for name in robots.bundled_names()]
-            + ["shell", "s001-line", "s001-circle"])
+    return (
+        ["s000-rectangle", "s000-circle", "s002-puma-rail", "s002-rv2fb-rail"]
+        + [f"random-{name}" for name in robots.bundled_names()]
+        + ["shell", "s001-line", "s001-circle"]
+    )
 
 
 # ----------------------------------------------------------------------------- seed 002 paths
@@ -135,8 +150,16 @@ def seed002_puma_path() -> SprayPath:
     base axis, J2), then runs to the workspace edge and out of reach (Fig. 7a, J4).
     """
     # assumption: the same waypoints as tests/test_planner.py::seed002_scenario (tool down, z 0.3 m)
-    P = np.array([[0.7, 0.45, 0.3], [0.35, 0.2, 0.3], [0.0, 0.03, 0.3], [-0.4, 0.3, 0.3],
-                  [-0.9, 0.5, 0.3], [-1.3, 0.35, 0.3]])
+    P = np.array(
+        [
+            [0.7, 0.45, 0.3],
+            [0.35, 0.2, 0.3],
+            [0.0, 0.03, 0.3],
+            [-0.4, 0.3, 0.3],
+            [-0.9, 0.5, 0.3],
+            [-1.3, 0.35, 0.3],
+        ]
+    )
     return _spline_stroke(P, 400, "s002-puma-rail")
 
 
@@ -159,14 +182,19 @@ def seed002_rv2fb_path() -> SprayPath:
 def seed001_paths() -> dict[str, tuple[SprayPath, float]]:
     """Seed 001's line and circle as spray strokes for spray6: ``{name: (path, speed m/s)}``.
 
-    Geometry from :mod:`planner.verify` (``SEED001_LINE``, ``SEED001_CIRCLE_*``), gun pointing
+    Geometry from :mod:`planner.sim.verify` (``SEED001_LINE``, ``SEED001_CIRCLE_*``), gun pointing
     down.  The back-and-forth line is two strokes (out, back: a reversal is a stop anyway).  Speed:
     the seed trajectories' mean TCP speed over their 2 s (seed 001 Sec. 5.2), here held constant.
     """
     a, b = np.array(SEED001_LINE[0]), np.array(SEED001_LINE[1])
     down = SEED001_TOOL_ROTATION[:, 2]
-    line = SprayPath((make_stroke(np.stack([a, b]), down, source="s001-line out"),
-                      make_stroke(np.stack([b, a]), down, source="s001-line back")), "s001-line")
+    line = SprayPath(
+        (
+            make_stroke(np.stack([a, b]), down, source="s001-line out"),
+            make_stroke(np.stack([b, a]), down, source="s001-line back"),
+        ),
+        "s001-line",
+    )
     v_line = 2.0 * float(np.linalg.norm(b - a)) / SEED001_DURATION_S
     c = np.array(SEED001_CIRCLE_CENTER)
     r = SEED001_CIRCLE_RADIUS
@@ -257,8 +285,11 @@ def random_strokes(robot: Robot, count: int, stream: int, max_tries: int = 400) 
             strokes.append(st)
             if len(strokes) == count:
                 return SprayPath(tuple(strokes), f"random-{robot.name}")
-    raise InputError(f"found only {len(strokes)} reachable random strokes in {max_tries} draws, "
-                     f"expected {count}", where=f"random-{robot.name}")
+    raise InputError(
+        f"found only {len(strokes)} reachable random strokes in {max_tries} draws, "
+        f"expected {count}",
+        where=f"random-{robot.name}",
+    )
 
 
 # ----------------------------------------------------------------------------- scaling
@@ -271,7 +302,9 @@ def scaling_path(copies: int) -> SprayPath:
     if copies < 1:
         raise InputError(f"expected copies >= 1, found {copies}", where="copies")
     big = 0.4  # seed 000 Table 7: circle radius 400 mm
-    start = np.array([-0.750, -0.400, -1.400])  # seed 000 Table 7: circle start [-750, -400, -1400] mm
+    start = np.array(
+        [-0.750, -0.400, -1.400]
+    )  # seed 000 Table 7: circle start [-750, -400, -1400] mm
     centre = start + np.array([0.0, big, 0.0])
     r = 1.0 / (2.0 * math.pi)
     one = patterns.circle(start=centre - np.array([0.0, r, 0.0]), radius=r).strokes[0]
@@ -288,35 +321,73 @@ def build_case(name: str, quick: bool = False) -> Case:
         Unknown name.
     """
     if name == "s000-rectangle":
-        return Case(name, "suspended7", patterns.rectangle(), SPEED_S7, "seed000",
-                    "seed 000 Table 7 rectangle, 500 mm, on the 45-deg panel")
+        return Case(
+            name,
+            "suspended7",
+            patterns.rectangle(),
+            SPEED_S7,
+            "seed000",
+            "seed 000 Table 7 rectangle, 500 mm, on the 45-deg panel",
+        )
     if name == "s000-circle":
-        return Case(name, "suspended7", patterns.circle(), SPEED_S7, "seed000",
-                    "seed 000 Table 7 circle, radius 400 mm, on the 45-deg panel")
+        return Case(
+            name,
+            "suspended7",
+            patterns.circle(),
+            SPEED_S7,
+            "seed000",
+            "seed 000 Table 7 circle, radius 400 mm, on the 45-deg panel",
+        )
     if name == "s002-puma-rail":
-        return Case(name, "puma-rail", seed002_puma_path(), SPEED_PUMA, "seed002",
-                    "seed 002 Sec. 5-style: base axis, workspace edge, out of reach at q7 = 0")
+        return Case(
+            name,
+            "puma-rail",
+            seed002_puma_path(),
+            SPEED_PUMA,
+            "seed002",
+            "seed 002 Sec. 5-style: base axis, workspace edge, out of reach at q7 = 0",
+        )
     if name == "s002-rv2fb-rail":
-        return Case(name, "rv2fb-rail", seed002_rv2fb_path(), SPEED_RV2FB, "seed002",
-                    "seed 002 Sec. 6-style: q3 limit near the base axis, edge at conveyor 0")
+        return Case(
+            name,
+            "rv2fb-rail",
+            seed002_rv2fb_path(),
+            SPEED_RV2FB,
+            "seed002",
+            "seed 002 Sec. 6-style: q3 limit near the base axis, edge at conveyor 0",
+        )
     if name.startswith("random-"):
-        rname = name[len("random-"):]
+        rname = name[len("random-") :]
         if rname in robots.bundled_names():
             robot = robots.load(rname)
             stream = robots.bundled_names().index(rname) + 1
             count = RANDOM_COUNT[1] if quick else RANDOM_COUNT[0]
-            return Case(name, rname, random_strokes(robot, count, stream), RANDOM_SPEED[rname],
-                        "random", f"{count} seeded random smooth strokes (seed {SEED}, stream {stream})")
+            return Case(
+                name,
+                rname,
+                random_strokes(robot, count, stream),
+                RANDOM_SPEED[rname],
+                "random",
+                f"{count} seeded random smooth strokes (seed {SEED}, stream {stream})",
+            )
     if name == "shell":
         path = patterns.shell_raster()
         if quick:  # assumption: the first 4 passes show the same behaviour at a third of the cost
             path = SprayPath(path.strokes[:4], "shell_raster (first 4 passes)")
-        return Case(name, "suspended7", path, SPEED_S7, "shell",
-                    f"shell raster, {len(path.strokes)} passes")
+        return Case(
+            name, "suspended7", path, SPEED_S7, "shell", f"shell raster, {len(path.strokes)} passes"
+        )
     s001 = ("s001-line", "s001-circle")
     if name in s001:
         path, speed = seed001_paths()[name]
-        return Case(name, "spray6", path, speed, "seed001",
-                    f"seed 001 {name[5:]} geometry at its mean speed {speed * 1000:.0f} mm/s")
-    raise InputError(f"unknown case {name!r}; expected one of {', '.join(case_names())}",
-                     where="--cases")
+        return Case(
+            name,
+            "spray6",
+            path,
+            speed,
+            "seed001",
+            f"seed 001 {name[5:]} geometry at its mean speed {speed * 1000:.0f} mm/s",
+        )
+    raise InputError(
+        f"unknown case {name!r}; expected one of {', '.join(case_names())}", where="--cases"
+    )

@@ -62,11 +62,17 @@ import numpy as np
 
 import robots
 from benchmarks.cases import SEED, Case, build_case, case_names, scaling_path
-from planner.path import SprayPath
-from planner.pipeline import (PlanOptions, StrokePlan, _time_and_join, unique_samples,
-                              build_report, plan)
-from planner.redundancy import JUMP_MIN, JUMP_RATE, RedundancyOptions, RedundancyResult
-from planner.trajio import atomic_write, atomic_write_text, jsonable
+from planner.io.trajio import atomic_write, atomic_write_text, jsonable
+from planner.path.waypoints import SprayPath
+from planner.pipeline import (
+    PlanOptions,
+    StrokePlan,
+    _time_and_join,
+    build_report,
+    plan,
+    unique_samples,
+)
+from planner.redundancy.methods import JUMP_MIN, JUMP_RATE, RedundancyOptions, RedundancyResult
 from robots import numik
 from robots.errors import InputError, SprayplanError
 from robots.indicators import indicators
@@ -112,8 +118,15 @@ SEED001_TABLES = {  # seed 001 Tables 6 and 8 (hardware): (max, mean TCP error m
 SOURCE_OURS = "ours (simulation)"
 
 #: Required keys of every row (the schema the tests check).
-ROW_KEYS = ("case", "robot", "method", "completion", "max_indicator", "max_tcp_deviation_mm",
-            "time_per_sample_ms")
+ROW_KEYS = (
+    "case",
+    "robot",
+    "method",
+    "completion",
+    "max_indicator",
+    "max_tcp_deviation_mm",
+    "time_per_sample_ms",
+)
 
 
 # ----------------------------------------------------------------------------- small helpers
@@ -196,13 +209,18 @@ def joint_path_metrics(robot: Robot, s: np.ndarray, q: np.ndarray, speed: np.nda
     q, s = _path_arrays(q, s, robot.dof)
     speed = np.asarray(speed, dtype=float)
     if speed.shape != s.shape or not np.all(np.isfinite(speed)) or np.any(speed <= 0):
-        raise InputError(f"expected {s.size} finite speeds > 0 (m/s), found shape {speed.shape}",
-                         where="speed")
+        raise InputError(
+            f"expected {s.size} finite speeds > 0 (m/s), found shape {speed.shape}", where="speed"
+        )
     if q.shape[0] and not np.all(np.isfinite(q)):
         raise InputError("expected finite joint values along the followed path", where="q")
-    out: dict[str, Any] = {"peak_joint_speed_ratio": None, "peak_speed_joint": None,
-                           "peak_joint_accel_ratio": None, "peak_accel_joint": None,
-                           "joint_path_length_rad": 0.0}
+    out: dict[str, Any] = {
+        "peak_joint_speed_ratio": None,
+        "peak_speed_joint": None,
+        "peak_joint_accel_ratio": None,
+        "peak_accel_joint": None,
+        "joint_path_length_rad": 0.0,
+    }
     rev = robot.revolute
     if q.shape[0] >= 2:
         out["joint_path_length_rad"] = float(np.abs(np.diff(q[:, rev], axis=0)).sum())
@@ -213,16 +231,21 @@ def joint_path_metrics(robot: Robot, s: np.ndarray, q: np.ndarray, speed: np.nda
         acc = np.abs(ddq) * speed[:, None] ** 2
         vr = (vel / robot.velocity_limit).max(axis=0)
         ar = (acc / robot.acceleration_limit).max(axis=0)
-        out.update({"peak_joint_speed_ratio": float(vr.max()),
-                    "peak_speed_joint": robot.joint_names[int(np.argmax(vr))],
-                    "peak_joint_accel_ratio": float(ar.max()),
-                    "peak_accel_joint": robot.joint_names[int(np.argmax(ar))]})
+        out.update(
+            {
+                "peak_joint_speed_ratio": float(vr.max()),
+                "peak_speed_joint": robot.joint_names[int(np.argmax(vr))],
+                "peak_joint_accel_ratio": float(ar.max()),
+                "peak_accel_joint": robot.joint_names[int(np.argmax(ar))],
+            }
+        )
         if robot.rail is not None:
             out["peak_rail_speed_mm_s"] = float(vel[:, -1].max() * 1000)
             out["peak_rail_accel_mm_s2"] = float(acc[:, -1].max() * 1000)
     if robot.rail is not None:
-        out["rail_travel_mm"] = (float(np.abs(np.diff(q[:, -1])).sum() * 1000)
-                                 if q.shape[0] >= 2 else 0.0)
+        out["rail_travel_mm"] = (
+            float(np.abs(np.diff(q[:, -1])).sum() * 1000) if q.shape[0] >= 2 else 0.0
+        )
     return out
 
 
@@ -230,8 +253,10 @@ def fit_exponent(n: np.ndarray, t: np.ndarray) -> tuple[float, float]:
     """Least-squares fit ``t = c n^k`` in log-log: returns (k, c)."""
     n, t = np.asarray(n, float), np.asarray(t, float)
     if n.size < 2 or np.any(n <= 0) or np.any(t <= 0):
-        raise InputError(f"expected >= 2 positive sizes and times, found {n.tolist()}, {t.tolist()}",
-                         where="scaling")
+        raise InputError(
+            f"expected >= 2 positive sizes and times, found {n.tolist()}, {t.tolist()}",
+            where="scaling",
+        )
     k, logc = np.polyfit(np.log(n), np.log(t), 1)
     return float(k), float(math.exp(logc))
 
@@ -264,8 +289,13 @@ def _commit() -> str:
 
 
 def _machine() -> dict[str, Any]:
-    return {"platform": platform.platform(), "python": platform.python_version(),
-            "numpy": np.__version__, "cpu_count": os.cpu_count(), "processor": platform.processor()}
+    return {
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "cpu_count": os.cpu_count(),
+        "processor": platform.processor(),
+    }
 
 
 def _short(text: str | None, n: int = 160) -> str | None:
@@ -273,15 +303,28 @@ def _short(text: str | None, n: int = 160) -> str | None:
 
 
 # ----------------------------------------------------------------------------- per stroke
-def _stroke_record(robot: Robot, s: np.ndarray, speed: np.ndarray, T: np.ndarray, q: np.ndarray,
-                   solved: np.ndarray, plan_time: float, report: dict | None,
-                   failure: str | None) -> dict:
+def _stroke_record(
+    robot: Robot,
+    s: np.ndarray,
+    speed: np.ndarray,
+    T: np.ndarray,
+    q: np.ndarray,
+    solved: np.ndarray,
+    plan_time: float,
+    report: dict | None,
+    failure: str | None,
+) -> dict:
     """Metrics of one stroke from its joint samples q (N, dof) (NaN rows allowed where unsolved)."""
     n = q.shape[0]
     k_bad = first_bad(q, s, solved)
-    rec: dict[str, Any] = {"samples": n, "solved": int(solved.sum()), "followed": k_bad,
-                           "jumps": count_jumps(np.where(solved[:, None], q, np.nan), s),
-                           "time_s": plan_time, "failure": failure}
+    rec: dict[str, Any] = {
+        "samples": n,
+        "solved": int(solved.sum()),
+        "followed": k_bad,
+        "jumps": count_jumps(np.where(solved[:, None], q, np.nan), s),
+        "time_s": plan_time,
+        "failure": failure,
+    }
     qs = q[solved]
     if qs.size:
         J = indicators(robot, qs).largest
@@ -293,10 +336,18 @@ def _stroke_record(robot: Robot, s: np.ndarray, speed: np.ndarray, T: np.ndarray
         if robot.rail is not None:
             rec["min_rail_limit_distance_mm"] = float(dist[:, -1].min() * 1000)
         p = robot.fk(qs)[:, :3, 3]
-        rec["sample_deviation_mm"] = float(np.linalg.norm(p - T[solved, :3, 3], axis=1).max() * 1000)
+        rec["sample_deviation_mm"] = float(
+            np.linalg.norm(p - T[solved, :3, 3], axis=1).max() * 1000
+        )
     else:
-        rec.update({"max_indicator": None, "sum_indicator": 0.0, "min_limit_distance_deg": None,
-                    "sample_deviation_mm": None})
+        rec.update(
+            {
+                "max_indicator": None,
+                "sum_indicator": 0.0,
+                "min_limit_distance_deg": None,
+                "sample_deviation_mm": None,
+            }
+        )
     rec.update(joint_path_metrics(robot, s[:k_bad], q[:k_bad], speed[:k_bad]))
     rec["feasible"] = bool(report is not None and report.get("feasible"))
     if report is not None and report.get("feasible"):
@@ -323,8 +374,19 @@ def _closed_form_strokes(robot: Robot, case: Case, method: str) -> tuple[list[di
         solved = ~np.isnan(q).any(axis=1)
         solved[solved] = robot.within_limits(q[solved], tol=1e-9)
         failure = sp_.redundancy.failure["reason"] if sp_.redundancy.failure else None
-        records.append(_stroke_record(robot, s, speed, sp_.poses, q, solved,
-                                      p.report["planning_time_s"], p.report, failure))
+        records.append(
+            _stroke_record(
+                robot,
+                s,
+                speed,
+                sp_.poses,
+                q,
+                solved,
+                p.report["planning_time_s"],
+                p.report,
+                failure,
+            )
+        )
         plans.append(sp_)
     return records, plans
 
@@ -346,8 +408,9 @@ def _numik_start(robot: Robot, sp_: StrokePlan) -> np.ndarray:
     return q
 
 
-def follow_numik(robot: Robot, T: np.ndarray, q_start: np.ndarray,
-                 max_iter: int = NUMIK_MAX_ITER) -> tuple[np.ndarray, np.ndarray, float]:
+def follow_numik(
+    robot: Robot, T: np.ndarray, q_start: np.ndarray, max_iter: int = NUMIK_MAX_ITER
+) -> tuple[np.ndarray, np.ndarray, float]:
     """Numerical IK along poses T (N, 4, 4), each sample started from the previous solution.
 
     The rail (if any) stays at ``q_start[-1]``.  A sample that does not converge is NaN and the
@@ -395,19 +458,27 @@ def _numik_strokes(robot: Robot, case: Case, fixed_plans: list) -> tuple[list[di
         t_num += dt
         # closed form on the same poses, batched, limits applied: like for like with the follower,
         # the one branch it holds (Robot.ik_branch), and next to it every branch (Robot.ik_all)
-        r = None if robot.redundancy is None else (
-            sp_.redundancy.r if sp_.redundancy.r is not None else np.zeros(T.shape[0]))
+        r = (
+            None
+            if robot.redundancy is None
+            else (sp_.redundancy.r if sp_.redundancy.r is not None else np.zeros(T.shape[0]))
+        )
         held = int(robot.branch_of(q0))
-        t_cf += _best_time(lambda: robot.ik_branch(T, r, held))
-        t_all += _best_time(lambda: robot.ik_all(T, r))
+        t_cf += _best_time(lambda: robot.ik_branch(T, r, held))  # noqa: B023 (called inside the loop)
+        t_all += _best_time(lambda: robot.ik_all(T, r))  # noqa: B023 (called inside the loop)
         solved = ok.copy()
         report, failure, plan_time = None, None, dt
         if ok.all() and count_jumps(q, s) == 0:
             # a complete, continuous joint path: time it exactly like the planner's own
-            red = RedundancyResult(q=q, r=robot.redundancy_of(q), branch=int(robot.branch_of(q[0])),
-                                   feasible=True, failure=None,
-                                   indicators=indicators(robot, q).stacked,
-                                   stats={"time_s": dt, "method": "numik"})
+            red = RedundancyResult(
+                q=q,
+                r=robot.redundancy_of(q),
+                branch=int(robot.branch_of(q[0])),
+                feasible=True,
+                failure=None,
+                indicators=indicators(robot, q).stacked,
+                stats={"time_s": dt, "method": "numik"},
+            )
             st = StrokePlan(index=0, sampled=sp_.sampled, poses=T, redundancy=red)
             t0 = time.perf_counter()
             try:
@@ -424,14 +495,18 @@ def _numik_strokes(robot: Robot, case: Case, fixed_plans: list) -> tuple[list[di
         rec = _stroke_record(robot, s, speed, T, q, solved, plan_time, report, failure)
         rec["ik_time_s"] = dt
         records.append(rec)
-    speed_info = {"samples": n_total, "numerical_s": t_num, "closed_form_s": t_cf,
-                  "numerical_samples_per_s": n_total / t_num if t_num > 0 else None,
-                  "closed_form_samples_per_s": n_total / t_cf if t_cf > 0 else None,
-                  "ratio": (t_num / t_cf) if t_cf > 0 else None,
-                  "closed_form_all_branches_s": t_all,
-                  "closed_form_all_branches_samples_per_s": n_total / t_all if t_all > 0 else None,
-                  "ratio_all_branches": (t_num / t_all) if t_all > 0 else None,
-                  "numerical_max_iter": NUMIK_MAX_ITER}
+    speed_info = {
+        "samples": n_total,
+        "numerical_s": t_num,
+        "closed_form_s": t_cf,
+        "numerical_samples_per_s": n_total / t_num if t_num > 0 else None,
+        "closed_form_samples_per_s": n_total / t_cf if t_cf > 0 else None,
+        "ratio": (t_num / t_cf) if t_cf > 0 else None,
+        "closed_form_all_branches_s": t_all,
+        "closed_form_all_branches_samples_per_s": n_total / t_all if t_all > 0 else None,
+        "ratio_all_branches": (t_num / t_all) if t_all > 0 else None,
+        "numerical_max_iter": NUMIK_MAX_ITER,
+    }
     return records, speed_info
 
 
@@ -461,8 +536,13 @@ def aggregate(case: Case, method: str, records: list[dict], robot: Robot) -> dic
             of = "samples"
     per = [1000.0 * r["time_s"] / r["samples"] for r in records]
     row: dict[str, Any] = {
-        "case": case.name, "robot": case.robot, "method": method, "group": case.group,
-        "strokes": len(records), "samples": n, "speed_mm_s": case.speed * 1000,
+        "case": case.name,
+        "robot": case.robot,
+        "method": method,
+        "group": case.group,
+        "strokes": len(records),
+        "samples": n,
+        "speed_mm_s": case.speed * 1000,
         "feasible": feasible,
         "completion": solved / n if n else 0.0,
         "followed": sum(r["followed"] for r in records) / n if n else 0.0,
@@ -484,16 +564,19 @@ def aggregate(case: Case, method: str, records: list[dict], robot: Robot) -> dic
     worst_a = max(records, key=lambda r: r.get("peak_joint_accel_ratio") or -1.0)
     row["peak_speed_joint"] = worst_v.get("peak_speed_joint")
     row["peak_accel_joint"] = worst_a.get("peak_accel_joint")
-    row["feasible_speed_mm_s"] = (row["min_speed_ratio"] * case.speed * 1000
-                                  if row["min_speed_ratio"] is not None else None)
+    row["feasible_speed_mm_s"] = (
+        row["min_speed_ratio"] * case.speed * 1000 if row["min_speed_ratio"] is not None else None
+    )
     if robot.rail is not None:
         row["min_rail_limit_distance_mm"] = vmin("min_rail_limit_distance_mm")
         row["rail_travel_mm"] = float(sum(r.get("rail_travel_mm", 0.0) for r in records))
         row["peak_rail_speed_mm_s"] = vmax("peak_rail_speed_mm_s")
         row["peak_rail_accel_mm_s2"] = vmax("peak_rail_accel_mm_s2")
-        row["peak_rail_accel_traj_mm_s2"] = (vmax("peak_rail_accel_traj_mm_s2") if feasible else None)
+        row["peak_rail_accel_traj_mm_s2"] = vmax("peak_rail_accel_traj_mm_s2") if feasible else None
     if all("ik_time_s" in r for r in records):  # numik: the IK alone, without the timing stage
-        row["ik_time_per_sample_ms"] = 1000.0 * sum(r["ik_time_s"] for r in records) / n if n else None
+        row["ik_time_per_sample_ms"] = (
+            1000.0 * sum(r["ik_time_s"] for r in records) / n if n else None
+        )
     failures = [f"stroke {i + 1}: {r['failure']}" for i, r in enumerate(records) if r["failure"]]
     row["failure"] = _short(failures[0]) if failures else None
     if robot.redundancy is None and method not in ("fixed", "numik"):
@@ -507,8 +590,11 @@ def evaluate_case(name: str, quick: bool = False) -> dict:
     robot = robots.load(case.robot)
     rows, fixed_plans, ik_speed = [], None, None
     # warm-up (imports, pinocchio data, TOPP-RA set-up) outside the timed runs
-    plan(SprayPath(case.path.strokes[:1], "warm-up"), robot,
-         PlanOptions(speed=case.speed, redundancy=RedundancyOptions(method="fixed")))
+    plan(
+        SprayPath(case.path.strokes[:1], "warm-up"),
+        robot,
+        PlanOptions(speed=case.speed, redundancy=RedundancyOptions(method="fixed")),
+    )
     for method in methods():
         if method == "numik":
             if fixed_plans is None:
@@ -520,11 +606,16 @@ def evaluate_case(name: str, quick: bool = False) -> dict:
                 fixed_plans = plans
         rows.append(aggregate(case, method, records, robot))
     n = rows[0]["samples"] if rows else 0
-    info = {"name": case.name, "robot": case.robot, "group": case.group,
-            "description": case.description, "strokes": len(case.path.strokes), "samples": n,
-            "speed_mm_s": case.speed * 1000}
+    info = {
+        "name": case.name,
+        "robot": case.robot,
+        "group": case.group,
+        "description": case.description,
+        "strokes": len(case.path.strokes),
+        "samples": n,
+        "speed_mm_s": case.speed * 1000,
+    }
     return {"case": info, "rows": rows, "ik_speed": ik_speed}
-
 
 
 # ----------------------------------------------------------------------------- scaling
@@ -542,31 +633,70 @@ def run_scaling(quick: bool = False) -> dict:
             p = plan(path, robot, PlanOptions(speed=0.2))  # 0.2 m/s: cases.SPEED_S7
             if p.report["planning_time_s"] < best:
                 best, rep, feasible = p.report["planning_time_s"], p.report, p.feasible
-        points.append({"target_samples": n, "copies": copies, "samples": rep["path_samples"],
-                       "planning_time_s": rep["planning_time_s"],
-                       "time_per_sample_ms": rep["time_per_sample_ms"], "feasible": feasible,
-                       "repeats": SCALING_REPEATS})
+        points.append(
+            {
+                "target_samples": n,
+                "copies": copies,
+                "samples": rep["path_samples"],
+                "planning_time_s": rep["planning_time_s"],
+                "time_per_sample_ms": rep["time_per_sample_ms"],
+                "feasible": feasible,
+                "repeats": SCALING_REPEATS,
+            }
+        )
     k, c = fit_exponent([x["samples"] for x in points], [x["planning_time_s"] for x in points])
-    return {"robot": "suspended7", "method": "qp", "solver": PlanOptions().redundancy.solver,
-            "path": "copies of a 1000-sample circle in seed 000 Table 7's circle plane",
-            "points": points, "exponent": k, "coefficient_s": c}
+    return {
+        "robot": "suspended7",
+        "method": "qp",
+        "solver": PlanOptions().redundancy.solver,
+        "path": "copies of a 1000-sample circle in seed 000 Table 7's circle plane",
+        "points": points,
+        "exponent": k,
+        "coefficient_s": c,
+    }
 
 
 # ----------------------------------------------------------------------------- controllers
-def _controller_row(traj: str, robot: Robot, ver_metrics: dict | None, controller: str,
-                    plant: str, error: str | None = None) -> dict:
-    row = {"trajectory": traj, "robot": robot.name, "controller": controller, "plant": plant,
-           "source": SOURCE_OURS}
+def _controller_row(
+    traj: str,
+    robot: Robot,
+    ver_metrics: dict | None,
+    controller: str,
+    plant: str,
+    error: str | None = None,
+) -> dict:
+    row = {
+        "trajectory": traj,
+        "robot": robot.name,
+        "controller": controller,
+        "plant": plant,
+        "source": SOURCE_OURS,
+    }
     if ver_metrics is None:
-        row.update({"error": error, "max_abs_error_mm": None, "mean_tcp_error_mm": None,
-                    "max_tcp_error_mm": None, "mean_speed_error_mm_s": None, "warnings": []})
+        row.update(
+            {
+                "error": error,
+                "max_abs_error_mm": None,
+                "mean_tcp_error_mm": None,
+                "max_tcp_error_mm": None,
+                "mean_speed_error_mm_s": None,
+                "warnings": [],
+            }
+        )
         return row
     m = ver_metrics
-    row.update({"max_abs_error_mm": m["max_abs_error_mm"], "mean_tcp_error_mm": m["mean_tcp_error_mm"],
-                "max_tcp_error_mm": m["max_tcp_error_mm"],
-                "mean_speed_error_mm_s": m["mean_speed_error_mm_s"], "rate_hz": m["rate_hz"],
-                "disturbance": m["disturbance"], "warnings": [_short(w) for w in m["warnings"]],
-                "wall_time_s": m["wall_time_s"]})
+    row.update(
+        {
+            "max_abs_error_mm": m["max_abs_error_mm"],
+            "mean_tcp_error_mm": m["mean_tcp_error_mm"],
+            "max_tcp_error_mm": m["max_tcp_error_mm"],
+            "mean_speed_error_mm_s": m["mean_speed_error_mm_s"],
+            "rate_hz": m["rate_hz"],
+            "disturbance": m["disturbance"],
+            "warnings": [_short(w) for w in m["warnings"]],
+            "wall_time_s": m["wall_time_s"],
+        }
+    )
     return row
 
 
@@ -578,15 +708,18 @@ def run_controllers(which: str, quick: bool = False) -> list[dict]:
     needs ~15 s per trajectory).  seed 001: :func:`planner.verify.seed001_trajectories` on spray6,
     all three on the rigid plant.  The seeds' own numbers follow as rows of their own.
     """
-    from planner import patterns
-    from planner.verify import VerifyOptions, seed001_trajectories, simulate_references
+    from planner.path import patterns
+    from planner.sim.verify import VerifyOptions, seed001_trajectories, simulate_references
     from robots.errors import InfeasibleError
 
     rows: list[dict] = []
     if which == "s000":
         robot = robots.load("suspended7")
         runs = [("mdc", None), ("pid", None)] + ([] if quick else [("dff", None)])
-        for traj, path in (("s000-rectangle", patterns.rectangle()), ("s000-circle", patterns.circle())):
+        for traj, path in (
+            ("s000-rectangle", patterns.rectangle()),
+            ("s000-circle", patterns.circle()),
+        ):
             p = plan(path, robot, PlanOptions(speed=0.2))
             spans = [(s.t_start, s.t_end) for s in p.strokes]
             for ctrl, plant in runs:
@@ -596,10 +729,20 @@ def run_controllers(which: str, quick: bool = False) -> list[dict]:
                     rows.append(_controller_row(traj, robot, ver.metrics, ctrl, opts.plant_kind))
                 except InfeasibleError as exc:
                     rows.append(_controller_row(traj, robot, None, ctrl, opts.plant_kind, str(exc)))
-            rows.append({"trajectory": traj, "robot": "seed 000 arm", "controller": "mdc",
-                         "plant": "seed 000 eq. 41", "source": "seed 000 Table 8 (their simulation)",
-                         "max_abs_error_mm": SEED000_TABLE8[traj], "mean_tcp_error_mm": None,
-                         "max_tcp_error_mm": None, "mean_speed_error_mm_s": None, "warnings": []})
+            rows.append(
+                {
+                    "trajectory": traj,
+                    "robot": "seed 000 arm",
+                    "controller": "mdc",
+                    "plant": "seed 000 eq. 41",
+                    "source": "seed 000 Table 8 (their simulation)",
+                    "max_abs_error_mm": SEED000_TABLE8[traj],
+                    "mean_tcp_error_mm": None,
+                    "max_tcp_error_mm": None,
+                    "mean_speed_error_mm_s": None,
+                    "warnings": [],
+                }
+            )
         return rows
     robot = robots.load("spray6")
     for traj, (t, q, qd, qdd) in seed001_trajectories(robot).items():
@@ -613,10 +756,20 @@ def run_controllers(which: str, quick: bool = False) -> list[dict]:
         for ctrl in ("pid", "dff"):
             mx, mean, vel = SEED001_TABLES[(traj, ctrl)]
             table = "Table 6" if traj == "line" else "Table 8"
-            rows.append({"trajectory": f"s001-{traj}", "robot": "seed 001 arm", "controller": ctrl,
-                         "plant": "hardware", "source": f"seed 001 {table} (hardware)",
-                         "max_abs_error_mm": None, "mean_tcp_error_mm": mean, "max_tcp_error_mm": mx,
-                         "mean_speed_error_mm_s": vel, "warnings": []})
+            rows.append(
+                {
+                    "trajectory": f"s001-{traj}",
+                    "robot": "seed 001 arm",
+                    "controller": ctrl,
+                    "plant": "hardware",
+                    "source": f"seed 001 {table} (hardware)",
+                    "max_abs_error_mm": None,
+                    "mean_tcp_error_mm": mean,
+                    "max_tcp_error_mm": mx,
+                    "mean_speed_error_mm_s": vel,
+                    "warnings": [],
+                }
+            )
     return rows
 
 
@@ -641,12 +794,18 @@ def _tasks(cases: list[str] | None) -> list[str]:
         chosen = known + list(EXTRA_TASKS)
     else:
         if not cases:
-            raise InputError(f"expected case names, found none; cases: {', '.join(known)}; "
-                             f"also {', '.join(EXTRA_TASKS)}", where="--cases")
+            raise InputError(
+                f"expected case names, found none; cases: {', '.join(known)}; "
+                f"also {', '.join(EXTRA_TASKS)}",
+                where="--cases",
+            )
         bad = [c for c in cases if c not in known and c not in EXTRA_TASKS]
         if bad:
-            raise InputError(f"unknown case {bad[0]!r}; expected one of {', '.join(known)}, "
-                             f"{', '.join(EXTRA_TASKS)}", where="--cases")
+            raise InputError(
+                f"unknown case {bad[0]!r}; expected one of {', '.join(known)}, "
+                f"{', '.join(EXTRA_TASKS)}",
+                where="--cases",
+            )
         chosen = list(dict.fromkeys(cases))
     tasks = []
     for c in chosen:
@@ -655,14 +814,20 @@ def _tasks(cases: list[str] | None) -> list[str]:
     return sorted(tasks, key=lambda t: (order.get(t, 10 if not t.startswith("random") else 5), t))
 
 
-def run(quick: bool = False, cases: list[str] | None = None, workers: int | None = None,
-        progress: bool = True) -> dict:
+def run(
+    quick: bool = False,
+    cases: list[str] | None = None,
+    workers: int | None = None,
+    progress: bool = True,
+) -> dict:
     """Run the suite and return the JSON-ready result (see the module docstring)."""
     tasks = _tasks(cases)
     if workers is None:
         workers = min(2, os.cpu_count() or 1) if quick else (os.cpu_count() or 1)
     if not isinstance(workers, int) or workers < 1:
-        raise InputError(f"expected a positive number of workers, found {workers!r}", where="--workers")
+        raise InputError(
+            f"expected a positive number of workers, found {workers!r}", where="--workers"
+        )
     workers = min(workers, len(tasks))
     from tqdm import tqdm
 
@@ -712,9 +877,15 @@ def run(quick: bool = False, cases: list[str] | None = None, workers: int | None
         "date": datetime.date.today().isoformat(),
         "commit": _commit(),
         "machine": _machine(),
-        "settings": {"quick": bool(quick), "tasks": tasks, "workers": workers, "seed": SEED,
-                     "methods": methods(), "threads_per_worker": 1 if workers > 1 else None,
-                     "numik_max_iter": NUMIK_MAX_ITER},
+        "settings": {
+            "quick": bool(quick),
+            "tasks": tasks,
+            "workers": workers,
+            "seed": SEED,
+            "methods": methods(),
+            "threads_per_worker": 1 if workers > 1 else None,
+            "numik_max_iter": NUMIK_MAX_ITER,
+        },
         "cases": case_info,
         "rows": rows,
         "ik_speed": ik,
@@ -732,11 +903,16 @@ def targets(result: dict) -> list[dict]:
     out = []
     if result["ik_speed"]:
         worst = min(result["ik_speed"], key=lambda x: x["ratio"] or math.inf)
-        out.append({"name": "closed-form (held branch) / numerical IK samples per second (worst case)",
-                    "required": f">= {TARGET_IK_RATIO:g}", "measured": worst["ratio"],
-                    "detail": f"{worst['case']} ({worst['robot']}); "
-                              + ", ".join(f"{x['case']} {x['ratio']:.0f}" for x in result["ik_speed"]),
-                    "met": bool(worst["ratio"] is not None and worst["ratio"] >= TARGET_IK_RATIO)})
+        out.append(
+            {
+                "name": "closed-form (held branch) / numerical IK samples per second (worst case)",
+                "required": f">= {TARGET_IK_RATIO:g}",
+                "measured": worst["ratio"],
+                "detail": f"{worst['case']} ({worst['robot']}); "
+                + ", ".join(f"{x['case']} {x['ratio']:.0f}" for x in result["ik_speed"]),
+                "met": bool(worst["ratio"] is not None and worst["ratio"] >= TARGET_IK_RATIO),
+            }
+        )
     by = {(r["case"], r["method"]): r for r in result["rows"]}
     for case in sorted({r["case"] for r in result["rows"] if r["group"] == "seed002"}):
         relay = by.get((case, "relay"))
@@ -744,42 +920,79 @@ def targets(result: dict) -> list[dict]:
             if c != case or not m.startswith("qp-") or relay is None:
                 continue
             if not relay["feasible"]:
-                out.append({"name": f"{case}: {m} completes where the relay completes",
-                            "required": "relay infeasible: nothing to compare",
-                            "measured": row["feasible"], "detail": relay["failure"], "met": True})
+                out.append(
+                    {
+                        "name": f"{case}: {m} completes where the relay completes",
+                        "required": "relay infeasible: nothing to compare",
+                        "measured": row["feasible"],
+                        "detail": relay["failure"],
+                        "met": True,
+                    }
+                )
                 continue
-            ind_ok = (row["max_indicator"] is not None
-                      and row["max_indicator"] < relay["max_indicator"])
-            acc_q, acc_r = row.get("peak_rail_accel_traj_mm_s2"), relay.get("peak_rail_accel_traj_mm_s2")
+            ind_ok = (
+                row["max_indicator"] is not None and row["max_indicator"] < relay["max_indicator"]
+            )
+            acc_q, acc_r = (
+                row.get("peak_rail_accel_traj_mm_s2"),
+                relay.get("peak_rail_accel_traj_mm_s2"),
+            )
             acc_ok = acc_q is not None and acc_r is not None and acc_q < acc_r
-            out.append({"name": f"{case}: {m} vs relay", "required":
-                        "QP feasible, lower largest indicator, lower peak rail acceleration",
-                        "measured": {"feasible": row["feasible"], "max_indicator": row["max_indicator"],
-                                     "relay_max_indicator": relay["max_indicator"],
-                                     "peak_rail_accel_mm_s2": acc_q, "relay_peak_rail_accel_mm_s2": acc_r},
-                        "detail": (f"J {row['max_indicator']:.4f} vs {relay['max_indicator']:.4f}; "
-                                   f"rail acc {acc_q if acc_q is None else round(acc_q, 1)} vs "
-                                   f"{acc_r if acc_r is None else round(acc_r, 1)} mm/s^2"),
-                        "met": bool(row["feasible"] and ind_ok and acc_ok)})
+            out.append(
+                {
+                    "name": f"{case}: {m} vs relay",
+                    "required": "QP feasible, lower largest indicator, lower peak rail acceleration",
+                    "measured": {
+                        "feasible": row["feasible"],
+                        "max_indicator": row["max_indicator"],
+                        "relay_max_indicator": relay["max_indicator"],
+                        "peak_rail_accel_mm_s2": acc_q,
+                        "relay_peak_rail_accel_mm_s2": acc_r,
+                    },
+                    "detail": (
+                        f"J {row['max_indicator']:.4f} vs {relay['max_indicator']:.4f}; "
+                        f"rail acc {acc_q if acc_q is None else round(acc_q, 1)} vs "
+                        f"{acc_r if acc_r is None else round(acc_r, 1)} mm/s^2"
+                    ),
+                    "met": bool(row["feasible"] and ind_ok and acc_ok),
+                }
+            )
     sc = result["scaling"]
     if sc:
         worst = max(sc["points"], key=lambda x: x["time_per_sample_ms"])
-        out.append({"name": "planner time per sample (scaling runs, worst size)",
-                    "required": f"<= {TARGET_MS_PER_SAMPLE:g} ms", "measured": worst["time_per_sample_ms"],
-                    "detail": ", ".join(f"{x['samples']}: {x['time_per_sample_ms']:.3f} ms"
-                                        for x in sc["points"]),
-                    "met": bool(worst["time_per_sample_ms"] <= TARGET_MS_PER_SAMPLE)})
+        out.append(
+            {
+                "name": "planner time per sample (scaling runs, worst size)",
+                "required": f"<= {TARGET_MS_PER_SAMPLE:g} ms",
+                "measured": worst["time_per_sample_ms"],
+                "detail": ", ".join(
+                    f"{x['samples']}: {x['time_per_sample_ms']:.3f} ms" for x in sc["points"]
+                ),
+                "met": bool(worst["time_per_sample_ms"] <= TARGET_MS_PER_SAMPLE),
+            }
+        )
         lo, hi = TARGET_EXPONENT
-        out.append({"name": "planner scaling exponent", "required": f"{lo:g} .. {hi:g}",
-                    "measured": sc["exponent"], "detail": f"t = {sc['coefficient_s']:.3g} s n^k",
-                    "met": bool(lo <= sc["exponent"] <= hi)})
+        out.append(
+            {
+                "name": "planner scaling exponent",
+                "required": f"{lo:g} .. {hi:g}",
+                "measured": sc["exponent"],
+                "detail": f"t = {sc['coefficient_s']:.3g} s n^k",
+                "met": bool(lo <= sc["exponent"] <= hi),
+            }
+        )
     qp_rows = [r for r in result["rows"] if r["method"] == "qp-proxqp" and r["time_per_sample_ms"]]
     if qp_rows:
         worst = max(qp_rows, key=lambda r: r["time_per_sample_ms"])
-        out.append({"name": "planner (qp-proxqp) time per sample, worst case of the suite",
-                    "required": f"<= {TARGET_MS_PER_SAMPLE:g} ms", "measured": worst["time_per_sample_ms"],
-                    "detail": f"{worst['case']}", "met": bool(worst["time_per_sample_ms"]
-                                                               <= TARGET_MS_PER_SAMPLE)})
+        out.append(
+            {
+                "name": "planner (qp-proxqp) time per sample, worst case of the suite",
+                "required": f"<= {TARGET_MS_PER_SAMPLE:g} ms",
+                "measured": worst["time_per_sample_ms"],
+                "detail": f"{worst['case']}",
+                "met": bool(worst["time_per_sample_ms"] <= TARGET_MS_PER_SAMPLE),
+            }
+        )
     return out
 
 
@@ -799,15 +1012,20 @@ def _f(x: Any, fmt: str = ".3f") -> str:
 def markdown(result: dict) -> str:
     """Markdown tables of a :func:`run` result."""
     s = result["settings"]
-    lines = [f"Benchmark suite {result['date']} commit {result['commit']} "
-             f"({'quick' if s['quick'] else 'full'}; {s['workers']} worker process(es); "
-             f"wall {result['wall_time_s']:.0f} s). Command: `python cli.py bench"
-             f"{' --quick' if s['quick'] else ''}`", ""]
+    lines = [
+        f"Benchmark suite {result['date']} commit {result['commit']} "
+        f"({'quick' if s['quick'] else 'full'}; {s['workers']} worker process(es); "
+        f"wall {result['wall_time_s']:.0f} s). Command: `python cli.py bench"
+        f"{' --quick' if s['quick'] else ''}`",
+        "",
+    ]
     if result["rows"]:
-        lines += ["| case | robot | method | feasible | completion | followed | max J | mean J "
-                  "| min limit dist [deg] | peak v/vmax | peak a/amax | joint path [rad] | jumps "
-                  "| max TCP dev [mm] | ms/sample (all / median / worst) | speed ratio |",
-                  "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+        lines += [
+            "| case | robot | method | feasible | completion | followed | max J | mean J "
+            "| min limit dist [deg] | peak v/vmax | peak a/amax | joint path [rad] | jumps "
+            "| max TCP dev [mm] | ms/sample (all / median / worst) | speed ratio |",
+            "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        ]
         for r in result["rows"]:
             dev = _f(r["max_tcp_deviation_mm"], ".1e")
             if r["tcp_deviation_of"] == "samples":
@@ -820,58 +1038,84 @@ def markdown(result: dict) -> str:
                 f"| {_f(r['peak_joint_accel_ratio'], '.2f')} | {_f(r['joint_path_length_rad'], '.2f')} "
                 f"| {r['jumps']} | {dev} "
                 f"| {_f(r['time_per_sample_ms'])} / {_f(r['time_per_sample_ms_median'])} / "
-                f"{_f(r['time_per_sample_ms_worst'])} | {_f(r['min_speed_ratio'])} |")
+                f"{_f(r['time_per_sample_ms_worst'])} | {_f(r['min_speed_ratio'])} |"
+            )
         rail = [r for r in result["rows"] if "rail_travel_mm" in r]
         if rail:
-            lines += ["", "| case | method | rail travel [mm] | peak rail speed (path) [mm/s] "
-                      "| peak rail acc (path) [mm/s^2] | peak rail acc (trajectory) [mm/s^2] "
-                      "| min rail limit dist [mm] | first failure |",
-                      "|---|---|---:|---:|---:|---:|---:|---|"]
+            lines += [
+                "",
+                "| case | method | rail travel [mm] | peak rail speed (path) [mm/s] "
+                "| peak rail acc (path) [mm/s^2] | peak rail acc (trajectory) [mm/s^2] "
+                "| min rail limit dist [mm] | first failure |",
+                "|---|---|---:|---:|---:|---:|---:|---|",
+            ]
             for r in rail:
-                lines.append(f"| {r['case']} | {r['method']} | {_f(r['rail_travel_mm'], '.0f')} "
-                             f"| {_f(r.get('peak_rail_speed_mm_s'), '.1f')} "
-                             f"| {_f(r.get('peak_rail_accel_mm_s2'), '.1f')} "
-                             f"| {_f(r.get('peak_rail_accel_traj_mm_s2'), '.1f')} "
-                             f"| {_f(r.get('min_rail_limit_distance_mm'), '.0f')} "
-                             f"| {(r['failure'] or '-').replace('|', '/')} |")
+                lines.append(
+                    f"| {r['case']} | {r['method']} | {_f(r['rail_travel_mm'], '.0f')} "
+                    f"| {_f(r.get('peak_rail_speed_mm_s'), '.1f')} "
+                    f"| {_f(r.get('peak_rail_accel_mm_s2'), '.1f')} "
+                    f"| {_f(r.get('peak_rail_accel_traj_mm_s2'), '.1f')} "
+                    f"| {_f(r.get('min_rail_limit_distance_mm'), '.0f')} "
+                    f"| {(r['failure'] or '-').replace('|', '/')} |"
+                )
     if result["ik_speed"]:
-        lines += ["", "Closed form: batched, limits applied; the held branch (`Robot.ik_branch`, what a path "
-                  "follower needs, like the numerical IK) and every branch (`Robot.ik_all`).", "",
-                  "| case | robot | samples | closed form, held branch [samples/s] | closed form, all 8 branches "
-                  "[samples/s] | numerical [samples/s] | ratio (held) | ratio (all) |",
-                  "|---|---|---:|---:|---:|---:|---:|---:|"]
+        lines += [
+            "",
+            "Closed form: batched, limits applied; the held branch (`Robot.ik_branch`, what a path "
+            "follower needs, like the numerical IK) and every branch (`Robot.ik_all`).",
+            "",
+            "| case | robot | samples | closed form, held branch [samples/s] | closed form, all 8 branches "
+            "[samples/s] | numerical [samples/s] | ratio (held) | ratio (all) |",
+            "|---|---|---:|---:|---:|---:|---:|---:|",
+        ]
         for x in result["ik_speed"]:
-            lines.append(f"| {x['case']} | {x['robot']} | {x['samples']} "
-                         f"| {_f(x['closed_form_samples_per_s'], ',.0f')} "
-                         f"| {_f(x.get('closed_form_all_branches_samples_per_s'), ',.0f')} "
-                         f"| {_f(x['numerical_samples_per_s'], ',.0f')} | {_f(x['ratio'], ',.0f')} "
-                         f"| {_f(x.get('ratio_all_branches'), ',.0f')} |")
+            lines.append(
+                f"| {x['case']} | {x['robot']} | {x['samples']} "
+                f"| {_f(x['closed_form_samples_per_s'], ',.0f')} "
+                f"| {_f(x.get('closed_form_all_branches_samples_per_s'), ',.0f')} "
+                f"| {_f(x['numerical_samples_per_s'], ',.0f')} | {_f(x['ratio'], ',.0f')} "
+                f"| {_f(x.get('ratio_all_branches'), ',.0f')} |"
+            )
     sc = result["scaling"]
     if sc:
-        lines += ["", f"Planner scaling ({sc['robot']}, {sc['method']} / {sc['solver']}, {sc['path']}): "
-                  f"exponent {sc['exponent']:.3f}", "",
-                  "| path samples | planning time [s] | ms/sample |", "|---:|---:|---:|"]
+        lines += [
+            "",
+            f"Planner scaling ({sc['robot']}, {sc['method']} / {sc['solver']}, {sc['path']}): "
+            f"exponent {sc['exponent']:.3f}",
+            "",
+            "| path samples | planning time [s] | ms/sample |",
+            "|---:|---:|---:|",
+        ]
         for x in sc["points"]:
-            lines.append(f"| {x['samples']} | {x['planning_time_s']:.2f} | {x['time_per_sample_ms']:.3f} |")
+            lines.append(
+                f"| {x['samples']} | {x['planning_time_s']:.2f} | {x['time_per_sample_ms']:.3f} |"
+            )
     if result["controllers"]:
-        lines += ["", "| trajectory | controller | plant | source | max abs x / y / z [mm] "
-                  "| mean TCP [mm] | max TCP [mm] | mean speed err [mm/s] | notes |",
-                  "|---|---|---|---|---:|---:|---:|---:|---|"]
+        lines += [
+            "",
+            "| trajectory | controller | plant | source | max abs x / y / z [mm] "
+            "| mean TCP [mm] | max TCP [mm] | mean speed err [mm/s] | notes |",
+            "|---|---|---|---|---:|---:|---:|---:|---|",
+        ]
         for c in result["controllers"]:
             mx = c.get("max_abs_error_mm")
             xyz = " / ".join(_f(mx[a], ".3f") for a in "xyz") if mx else "-"
             note = c.get("error") or "; ".join(c.get("warnings") or []) or ""
-            lines.append(f"| {c['trajectory']} | {c['controller']} | {c['plant']} | {c['source']} "
-                         f"| {xyz} | {_f(c['mean_tcp_error_mm'])} | {_f(c['max_tcp_error_mm'])} "
-                         f"| {_f(c['mean_speed_error_mm_s'])} | {note.replace('|', '/')} |")
+            lines.append(
+                f"| {c['trajectory']} | {c['controller']} | {c['plant']} | {c['source']} "
+                f"| {xyz} | {_f(c['mean_tcp_error_mm'])} | {_f(c['max_tcp_error_mm'])} "
+                f"| {_f(c['mean_speed_error_mm_s'])} | {note.replace('|', '/')} |"
+            )
     if result["targets"]:
         lines += ["", "| target | required | measured | met | detail |", "|---|---|---|---|---|"]
         for t in result["targets"]:
             m = t["measured"]
             if isinstance(m, dict):
                 m = "feasible " + _f(m.get("feasible"))
-            lines.append(f"| {t['name']} | {t['required']} | {_f(m)} | {'yes' if t['met'] else 'NO'} "
-                         f"| {t['detail']} |")
+            lines.append(
+                f"| {t['name']} | {t['required']} | {_f(m)} | {'yes' if t['met'] else 'NO'} "
+                f"| {t['detail']} |"
+            )
     return "\n".join(lines) + "\n"
 
 
@@ -898,10 +1142,15 @@ def plot(result: dict, out_dir: Path, stem: str) -> list[Path]:
         cases = list(dict.fromkeys(r["case"] for r in rows))
         meths = list(dict.fromkeys(r["method"] for r in rows))
         by = {(r["case"], r["method"]): r for r in rows}
-        panels = [("completion", "completion [-]", False), ("max_indicator", "largest indicator J", False),
-                  ("time_per_sample_ms", "planning time per sample [ms]", True),
-                  ("peak_joint_accel_ratio", "peak a / a_max needed", True)]
-        fig, axes = plt.subplots(2, 2, figsize=(max(10, 1.1 * len(cases) + 4), 8), constrained_layout=True)
+        panels = [
+            ("completion", "completion [-]", False),
+            ("max_indicator", "largest indicator J", False),
+            ("time_per_sample_ms", "planning time per sample [ms]", True),
+            ("peak_joint_accel_ratio", "peak a / a_max needed", True),
+        ]
+        fig, axes = plt.subplots(
+            2, 2, figsize=(max(10, 1.1 * len(cases) + 4), 8), constrained_layout=True
+        )
         x = np.arange(len(cases))
         w = 0.8 / max(len(meths), 1)
         for ax, (key, label, log) in zip(axes.ravel(), panels):
@@ -925,8 +1174,12 @@ def plot(result: dict, out_dir: Path, stem: str) -> list[Path]:
         fig, ax = plt.subplots(figsize=(6, 4.5), constrained_layout=True)
         ax.loglog(n, t, "o-", label="measured")
         nn = np.geomspace(n.min(), n.max(), 50)
-        ax.loglog(nn, sc["coefficient_s"] * nn ** sc["exponent"], "--",
-                  label=f"fit: exponent {sc['exponent']:.3f}")
+        ax.loglog(
+            nn,
+            sc["coefficient_s"] * nn ** sc["exponent"],
+            "--",
+            label=f"fit: exponent {sc['exponent']:.3f}",
+        )
         ax.loglog(nn, TARGET_MS_PER_SAMPLE * 1e-3 * nn, ":", label="0.5 ms / sample")
         ax.set_xlabel("path samples")
         ax.set_ylabel("planning time [s]")
@@ -940,19 +1193,32 @@ def plot(result: dict, out_dir: Path, stem: str) -> list[Path]:
         for c in ctr:
             if c["source"] != SOURCE_OURS:
                 continue
-            match = [s for s in ctr if s["source"] != SOURCE_OURS and s["trajectory"] == c["trajectory"]
-                     and s["controller"] == c["controller"]]
-            val = c["mean_tcp_error_mm"] if c["trajectory"].startswith("s001") else (
-                max(c["max_abs_error_mm"].values()) if c.get("max_abs_error_mm") else None)
+            match = [
+                s
+                for s in ctr
+                if s["source"] != SOURCE_OURS
+                and s["trajectory"] == c["trajectory"]
+                and s["controller"] == c["controller"]
+            ]
+            val = (
+                c["mean_tcp_error_mm"]
+                if c["trajectory"].startswith("s001")
+                else (max(c["max_abs_error_mm"].values()) if c.get("max_abs_error_mm") else None)
+            )
             sval = None
             if match:
                 s = match[0]
-                sval = s["mean_tcp_error_mm"] if c["trajectory"].startswith("s001") else (
-                    max(s["max_abs_error_mm"].values()))
+                sval = (
+                    s["mean_tcp_error_mm"]
+                    if c["trajectory"].startswith("s001")
+                    else (max(s["max_abs_error_mm"].values()))
+                )
             labels.append(f"{c['trajectory']}\n{c['controller']}")
             ours.append(np.nan if val is None else val)
             seeds.append(np.nan if sval is None else sval)
-        fig, ax = plt.subplots(figsize=(max(7, 0.9 * len(labels) + 2), 4.5), constrained_layout=True)
+        fig, ax = plt.subplots(
+            figsize=(max(7, 0.9 * len(labels) + 2), 4.5), constrained_layout=True
+        )
         x = np.arange(len(labels))
         ax.bar(x - 0.2, ours, 0.4, label=SOURCE_OURS)
         ax.bar(x + 0.2, seeds, 0.4, label="seed (hardware or their simulation)")
@@ -1010,14 +1276,31 @@ def main_bench(args: Any) -> int:
     result = run(quick=quick, cases=cases, workers=workers, progress=True)
     paths = write(result, outdir)
     print(markdown(result))
-    print(f"written: {paths['json']}, {paths['markdown'].name}, "
-          + ", ".join(p.name for p in paths["plots"]))
+    print(
+        f"written: {paths['json']}, {paths['markdown'].name}, "
+        + ", ".join(p.name for p in paths["plots"])
+    )
     return 0
 
 
-__all__ = ["methods", "evaluate_case", "run", "run_scaling", "run_controllers",
-           "targets", "markdown", "plot", "write", "main_bench", "joint_path_metrics", "aggregate",
-           "count_jumps", "fit_exponent", "follow_numik", "ROW_KEYS"]
+__all__ = [
+    "methods",
+    "evaluate_case",
+    "run",
+    "run_scaling",
+    "run_controllers",
+    "targets",
+    "markdown",
+    "plot",
+    "write",
+    "main_bench",
+    "joint_path_metrics",
+    "aggregate",
+    "count_jumps",
+    "fit_exponent",
+    "follow_numik",
+    "ROW_KEYS",
+]
 
 if __name__ == "__main__":  # pragma: no cover - the CLI is the entry point
     import argparse

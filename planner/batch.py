@@ -56,13 +56,15 @@ def find_jobs(jobs_dir: str | Path) -> list[Path]:
         raise InputError("expected a directory of job TOML files", source=str(d), where="--batch")
     jobs = sorted(p.resolve() for p in d.glob("*.toml") if p.is_file())
     if not jobs:
-        raise InputError("expected at least one *.toml job file, found none", source=str(d),
-                         where="--batch")
+        raise InputError(
+            "expected at least one *.toml job file, found none", source=str(d), where="--batch"
+        )
     return jobs
 
 
-def plan_job_files(job_path: str, overrides: dict[str, Any] | None = None,
-                   plots: bool = True) -> dict[str, Any]:
+def plan_job_files(
+    job_path: str, overrides: dict[str, Any] | None = None, plots: bool = True
+) -> dict[str, Any]:
     """Plan one job and return its output files as bytes (runs in a worker).
 
     Parameters
@@ -81,14 +83,22 @@ def plan_job_files(job_path: str, overrides: dict[str, Any] | None = None,
         ``planning_time_s``, ``failure`` (list), ``error`` (None or ``{"kind": "input"|"error",
         "message": text}``; then no files).
     """
-    from planner.job import read_job
-    from planner.outputs import summary, write_plan
+    from planner.io.job import read_job
+    from planner.io.outputs import summary, write_plan
+    from planner.io.trajio import OutputDir
     from planner.pipeline import plan
-    from planner.trajio import OutputDir
 
     stem = Path(job_path).stem
-    result: dict[str, Any] = {"job": stem, "source": str(job_path), "feasible": False, "files": {},
-                              "summary": "", "planning_time_s": None, "failure": [], "error": None}
+    result: dict[str, Any] = {
+        "job": stem,
+        "source": str(job_path),
+        "feasible": False,
+        "files": {},
+        "summary": "",
+        "planning_time_s": None,
+        "failure": [],
+        "error": None,
+    }
     try:
         job = read_job(job_path, overrides)
         p = plan(job.path, job.robot, job.options)
@@ -104,13 +114,19 @@ def plan_job_files(job_path: str, overrides: dict[str, Any] | None = None,
         with out:
             write_plan(out, p, plots=plots)
             out.commit()
-        result["files"] = {f.name: f.read_bytes() for f in sorted((stage / "out").iterdir())
-                           if f.is_file()}
+        result["files"] = {
+            f.name: f.read_bytes() for f in sorted((stage / "out").iterdir()) if f.is_file()
+        }
     finally:
         shutil.rmtree(stage, ignore_errors=True)
-    result.update({"feasible": bool(p.feasible), "summary": summary(p),
-                   "planning_time_s": p.report.get("planning_time_s"),
-                   "failure": p.report.get("failure") or []})
+    result.update(
+        {
+            "feasible": bool(p.feasible),
+            "summary": summary(p),
+            "planning_time_s": p.report.get("planning_time_s"),
+            "failure": p.report.get("failure") or [],
+        }
+    )
     return result
 
 
@@ -134,24 +150,35 @@ def _dask(jobs: list[Path], overrides: dict, plots: bool, address: str) -> Itera
     try:
         from dask.distributed import Client, as_completed
     except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
-        raise SprayplanError("dask.distributed is not installed: pip install 'dask[distributed]'"
-                             ) from exc
+        raise SprayplanError(
+            "dask.distributed is not installed: pip install 'dask[distributed]'"
+        ) from exc
     try:
         client = Client(address, timeout="10s")  # assumption: 10 s to reach a scheduler
     except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(f"no dask scheduler answers at {address!r}: {exc}", where="--scheduler"
-                         ) from exc
+        raise InputError(
+            f"no dask scheduler answers at {address!r}: {exc}", where="--scheduler"
+        ) from exc
     with client:
         # pure=False: two jobs with equal arguments are still two tasks (no result sharing)
-        futures = client.map(plan_job_files, [str(j) for j in jobs], overrides=overrides,
-                             plots=plots, pure=False)
+        futures = client.map(
+            plan_job_files, [str(j) for j in jobs], overrides=overrides, plots=plots, pure=False
+        )
         for fut in as_completed(futures):
             yield fut.result()
 
 
-def plan_jobs(jobs: list[Path], out_root: str | Path, *, overrides: dict[str, Any] | None = None,
-              workers: int | None = None, scheduler: str | None = None, force: bool = False,
-              plots: bool = True, progress: bool = False) -> list[dict[str, Any]]:
+def plan_jobs(
+    jobs: list[Path],
+    out_root: str | Path,
+    *,
+    overrides: dict[str, Any] | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    force: bool = False,
+    plots: bool = True,
+    progress: bool = False,
+) -> list[dict[str, Any]]:
     """Plan job files and write ``out_root/<stem>/`` for each; the outcomes in job order.
 
     Every job is parsed here first (bad input raises before any planning), and every output
@@ -187,20 +214,23 @@ def plan_jobs(jobs: list[Path], out_root: str | Path, *, overrides: dict[str, An
     InputError
         A job that does not parse, clashing stems, a non-empty output directory, bad workers.
     """
-    from planner.job import read_job
-    from planner.trajio import OutputDir, atomic_write_text
+    from planner.io.job import read_job
+    from planner.io.trajio import OutputDir, atomic_write_text
 
     jobs = [Path(j).resolve() for j in jobs]
     ov = {k: v for k, v in (overrides or {}).items() if v is not None}
     stems = [j.stem for j in jobs]
     if len(set(stems)) != len(stems):
         dup = next(s for s in stems if stems.count(s) > 1)
-        raise InputError(f"two jobs share the name {dup!r} (outputs go to OUT/<name>/)",
-                         where="--batch")
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):
-        raise InputError(f"expected a positive number of workers, found {workers!r}",
-                         where="--workers")
+        raise InputError(
+            f"two jobs share the name {dup!r} (outputs go to OUT/<name>/)", where="--batch"
+        )
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise InputError(
+            f"expected a positive number of workers, found {workers!r}", where="--workers"
+        )
     for j in jobs:  # every job parses before anything runs (a bad one stops the batch: exit 2)
         read_job(j, ov)
     root = Path(out_root)
@@ -209,8 +239,10 @@ def plan_jobs(jobs: list[Path], out_root: str | Path, *, overrides: dict[str, An
     for s in stems:
         d = root / s
         if d.exists() and (not d.is_dir() or (any(d.iterdir()) and not force)):
-            raise InputError("output directory exists and is not empty (use --force to replace "
-                             "its files)", source=str(d))
+            raise InputError(
+                "output directory exists and is not empty (use --force to replace its files)",
+                source=str(d),
+            )
     summary_path = root / SUMMARY_NAME
     if summary_path.exists() and not force:
         raise InputError("exists (use --force to replace it)", source=str(summary_path))
@@ -245,9 +277,11 @@ def plan_jobs(jobs: list[Path], out_root: str | Path, *, overrides: dict[str, An
     if bar is not None:
         bar.close()
     ordered = [outcomes[s] for s in stems]
-    doc = {"jobs": [{k: v for k, v in o.items() if k != "summary"} for o in ordered],
-           "wall_time_s": time.perf_counter() - t0,
-           "runner": f"dask {scheduler}" if scheduler else f"{min(n_workers, len(jobs))} process(es)"}
+    doc = {
+        "jobs": [{k: v for k, v in o.items() if k != "summary"} for o in ordered],
+        "wall_time_s": time.perf_counter() - t0,
+        "runner": f"dask {scheduler}" if scheduler else f"{min(n_workers, len(jobs))} process(es)",
+    }
     atomic_write_text(summary_path, json.dumps(doc, indent=2, default=str) + "\n")
     return ordered
 
@@ -280,16 +314,26 @@ def plan_batch(args: Any) -> int:
         if v is not None and not v > 0:
             raise InputError(f"expected a value > 0, found {v}", where=f"--{name}")
     jobs = find_jobs(args.batch)
-    overrides = {k: getattr(args, k, None) for k in ("robot", "speed", "redundancy", "rate", "solver")}
-    outcomes = plan_jobs(jobs, args.outdir, overrides=overrides, workers=getattr(args, "workers", None),
-                         scheduler=getattr(args, "scheduler", None), force=bool(getattr(args, "force", False)),
-                         plots=not getattr(args, "no_plots", False),
-                         progress=bool(getattr(args, "progress", False)))
+    overrides = {
+        k: getattr(args, k, None) for k in ("robot", "speed", "redundancy", "rate", "solver")
+    }
+    outcomes = plan_jobs(
+        jobs,
+        args.outdir,
+        overrides=overrides,
+        workers=getattr(args, "workers", None),
+        scheduler=getattr(args, "scheduler", None),
+        force=bool(getattr(args, "force", False)),
+        plots=not getattr(args, "no_plots", False),
+        progress=bool(getattr(args, "progress", False)),
+    )
     code = EXIT_OK
     for o in outcomes:
         if o["error"] is not None:
-            print(f"{o['job']}: {'bad input' if o['error']['kind'] == 'input' else 'error'}: "
-                  f"{o['error']['message']}")
+            print(
+                f"{o['job']}: {'bad input' if o['error']['kind'] == 'input' else 'error'}: "
+                f"{o['error']['message']}"
+            )
             code = max(code, EXIT_INPUT if o["error"]["kind"] == "input" else EXIT_INFEASIBLE)
             continue
         state = "FEASIBLE" if o["feasible"] else "INFEASIBLE"

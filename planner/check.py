@@ -1,7 +1,7 @@
 """Independent safety check of a joint trajectory (``cli.py check``).
 
 This module is the gate between the planner and the servo drives.  It shares no code with the
-planner: it parses ``trajectory.csv`` itself (csv/numpy, not :mod:`planner.trajio`), takes the
+planner: it parses ``trajectory.csv`` itself (csv/numpy, not :mod:`planner.io.trajio`), takes the
 limits from the robot description (:func:`robots.load`) and the TCP from the robot's forward
 kinematics (:meth:`robots.model.Robot.fk`).  SI units inside (s, rad, m); the text report uses
 the CLI's units (deg, mm).
@@ -61,9 +61,10 @@ curvature: a chord c on a radius R is off the curve by the sagitta c^2 / (8 R).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -223,31 +224,44 @@ class CheckReport:
         """A short text report naming the first ``count`` violations (deg and mm for joints)."""
         head = "SAFE" if self.safe else "UNSAFE"
         rate = f" at {1.0 / self.step:.6g} Hz" if np.isfinite(self.step) and self.step > 0 else ""
-        lines = [f"{head}: {self.source or 'trajectory'} on robot {self.robot}: {self.n_samples} "
-                 f"samples, {self.duration:.6g} s{rate}"]
+        lines = [
+            f"{head}: {self.source or 'trajectory'} on robot {self.robot}: {self.n_samples} "
+            f"samples, {self.duration:.6g} s{rate}"
+        ]
         for name, status in self.checks.items():
             lines.append(f"  {name:12s} {status}")
         if "position" in self.peak_ratio:
-            lines.append(f"  peak position {100.0 * self.peak_ratio['position']:.2f} % of the way "
-                         "from mid-range to a limit")
+            lines.append(
+                f"  peak position {100.0 * self.peak_ratio['position']:.2f} % of the way "
+                "from mid-range to a limit"
+            )
         for key in ("velocity", "acceleration", "jerk"):
             if key in self.peak_ratio:
                 lines.append(f"  peak {key} {100.0 * self.peak_ratio[key]:.2f} % of the limit")
         if self.path_max_deviation is not None:
-            lines.append(f"  path: largest on-path deviation {self.path_max_deviation * 1e3:.4g} mm,"
-                         f" worst waypoint visit {self.path_worst_visit * 1e3:.4g} mm")
+            lines.append(
+                f"  path: largest on-path deviation {self.path_max_deviation * 1e3:.4g} mm,"
+                f" worst waypoint visit {self.path_worst_visit * 1e3:.4g} mm"
+            )
         lines.extend(f"  note: {n}" for n in self.notes)
         if self.violations:
             shown = min(count, len(self.violations))
             lines.append(f"{len(self.violations)} violation(s); the first {shown}:")
-            lines.append(f"  {'time [s]':>12s}  {'joint':6s} {'quantity':13s} {'method':9s} "
-                         f"{'value':>14s} {'limit':>14s}")
+            lines.append(
+                f"  {'time [s]':>12s}  {'joint':6s} {'quantity':13s} {'method':9s} "
+                f"{'value':>14s} {'limit':>14s}"
+            )
             for v in self.violations[:count]:
-                rev = (True if (revolute is None or v.joint_index is None)
-                       else bool(revolute[v.joint_index]))
+                rev = (
+                    True
+                    if (revolute is None or v.joint_index is None)
+                    else bool(revolute[v.joint_index])
+                )
                 val, lim, unit = _display(v, rev)
-                lines.append(f"  {v.time:12.6f}  {v.joint or '-':6s} {v.quantity:13s} {v.method:9s} "
-                             f"{val:>14s} {lim:>14s} {unit}")
+                lines.append(
+                    f"  {v.time:12.6f}  {v.joint or '-':6s} {v.quantity:13s} {v.method:9s} "
+                    f"{val:>14s} {lim:>14s} {unit}"
+                )
         return "\n".join(lines)
 
 
@@ -272,12 +286,17 @@ def _display(v: Violation, revolute: bool) -> tuple[str, str, str]:
 
 # ----------------------------------------------------------------------------------- parsing
 def _header(dof: int) -> list[str]:
-    return (["t"] + [f"q{i + 1}" for i in range(dof)] + [f"qd{i + 1}" for i in range(dof)]
-            + [f"qdd{i + 1}" for i in range(dof)])
+    return (
+        ["t"]
+        + [f"q{i + 1}" for i in range(dof)]
+        + [f"qd{i + 1}" for i in range(dof)]
+        + [f"qdd{i + 1}" for i in range(dof)]
+    )
 
 
-def parse_trajectory_csv(path: str | Path, dof: int
-                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def parse_trajectory_csv(
+    path: str | Path, dof: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Read ``trajectory.csv`` for a robot of ``dof`` joints: (t, q, qd, qdd).
 
     Format: ``#`` comment lines and blank lines anywhere; the header
@@ -300,20 +319,26 @@ def parse_trajectory_csv(path: str | Path, dof: int
         if not p.exists():
             raise InputError("trajectory file not found", source=src)
         if not p.is_file():
-            raise InputError("expected a trajectory CSV file, found a directory or device",
-                             source=src)
+            raise InputError(
+                "expected a trajectory CSV file, found a directory or device", source=src
+            )
         size = p.stat().st_size
         if size > MAX_TRAJECTORY_BYTES:
-            raise InputError(f"expected a file of at most {MAX_TRAJECTORY_BYTES} bytes, found "
-                             f"{size} bytes", source=src)
+            raise InputError(
+                f"expected a file of at most {MAX_TRAJECTORY_BYTES} bytes, found {size} bytes",
+                source=src,
+            )
         raw = p.read_bytes()
     except (OSError, ValueError) as exc:  # ValueError: e.g. an embedded NUL in the name
         raise InputError(f"cannot read the trajectory file: {exc}", source=src) from None
     try:
         text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise InputError(f"expected UTF-8 text, found undecodable bytes ({exc.reason})",
-                         source=src, where=raw[:exc.start].count(b"\n") + 1) from None
+        raise InputError(
+            f"expected UTF-8 text, found undecodable bytes ({exc.reason})",
+            source=src,
+            where=raw[: exc.start].count(b"\n") + 1,
+        ) from None
     if "\x00" in text:
         line = text.count("\n", 0, text.index("\x00")) + 1
         raise InputError("expected text, found a NUL byte", source=src, where=line)
@@ -330,48 +355,73 @@ def parse_trajectory_csv(path: str | Path, dof: int
             header_line = lineno
             if fields != want:
                 found = ",".join(fields[:8]) + ("..." if len(fields) > 8 else "")
-                raise InputError(f"expected the header {','.join(want[:4])},...,qdd{dof} "
-                                 f"({len(want)} columns for a robot with {dof} joints), found "
-                                 f"{found!r} ({len(fields)} columns)", source=src, where=lineno)
+                raise InputError(
+                    f"expected the header {','.join(want[:4])},...,qdd{dof} "
+                    f"({len(want)} columns for a robot with {dof} joints), found "
+                    f"{found!r} ({len(fields)} columns)",
+                    source=src,
+                    where=lineno,
+                )
             continue
         if len(fields) != len(want):
-            raise InputError(f"expected {len(want)} comma-separated values, found {len(fields)}",
-                             source=src, where=lineno)
+            raise InputError(
+                f"expected {len(want)} comma-separated values, found {len(fields)}",
+                source=src,
+                where=lineno,
+            )
         if len(rows) >= MAX_SAMPLES:
-            raise InputError(f"expected at most {MAX_SAMPLES} samples, found more", source=src,
-                             where=lineno)
+            raise InputError(
+                f"expected at most {MAX_SAMPLES} samples, found more", source=src, where=lineno
+            )
         rows.append(fields)
         data_lines.append(lineno)
     if not header_line:
-        raise InputError(f"expected the header {','.join(want[:4])},...,qdd{dof}, found no "
-                         "header line (empty file or comments only)", source=src)
+        raise InputError(
+            f"expected the header {','.join(want[:4])},...,qdd{dof}, found no "
+            "header line (empty file or comments only)",
+            source=src,
+        )
     if len(rows) < 2:
-        raise InputError(f"expected at least 2 samples, found {len(rows)}", source=src,
-                         where=header_line)
+        raise InputError(
+            f"expected at least 2 samples, found {len(rows)}", source=src, where=header_line
+        )
     try:
         data = np.array(rows, dtype=float)
     except ValueError:
         data = _locate_bad_number(rows, data_lines, want, src)
-    return data[:, 0], data[:, 1:1 + dof], data[:, 1 + dof:1 + 2 * dof], data[:, 1 + 2 * dof:]
+    return data[:, 0], data[:, 1 : 1 + dof], data[:, 1 + dof : 1 + 2 * dof], data[:, 1 + 2 * dof :]
 
 
-def _locate_bad_number(rows: list[list[str]], lines: list[int], names: list[str], src: str
-                       ) -> np.ndarray:
+def _locate_bad_number(
+    rows: list[list[str]], lines: list[int], names: list[str], src: str
+) -> np.ndarray:
     """Raise the InputError naming the first field that is not a number (the slow path)."""
     for fields, lineno in zip(rows, lines):
         for name, f in zip(names, fields):
             try:
                 float(f)
             except ValueError:
-                raise InputError(f"expected a number in column '{name}', found {f[:40]!r}",
-                                 source=src, where=lineno) from None
+                raise InputError(
+                    f"expected a number in column '{name}', found {f[:40]!r}",
+                    source=src,
+                    where=lineno,
+                ) from None
     raise InputError("expected numbers, found an unreadable value", source=src)  # unreachable
 
 
 # ----------------------------------------------------------------------------------- episodes
-def _episodes(bad: np.ndarray, times: np.ndarray, values: np.ndarray, limits: np.ndarray,
-              quantity: str, method: str, names: Sequence[str], unit: Sequence[str],
-              what: str, severity: np.ndarray | None = None) -> list[Violation]:
+def _episodes(
+    bad: np.ndarray,
+    times: np.ndarray,
+    values: np.ndarray,
+    limits: np.ndarray,
+    quantity: str,
+    method: str,
+    names: Sequence[str],
+    unit: Sequence[str],
+    what: str,
+    severity: np.ndarray | None = None,
+) -> list[Violation]:
     """Violation records for the runs of consecutive True entries of ``bad`` (K, n), per column.
 
     ``times`` (K,) stamps each row; ``values``/``limits`` are (K, n) (limits may broadcast); the
@@ -387,25 +437,54 @@ def _episodes(bad: np.ndarray, times: np.ndarray, values: np.ndarray, limits: np
         ends = np.r_[idx[cut - 1], idx[-1]] if cut.size else np.array([idx[-1]])
         for k, (a, b) in enumerate(zip(starts, ends)):
             if k >= MAX_EPISODES:
-                out.append(Violation(float(times[a]), names[j], quantity, float("nan"), float("nan"),
-                                     f"{names[j]} {quantity} ({what}): more than {MAX_EPISODES} "
-                                     "episodes; the rest are not listed", method, int(j),
-                                     float(times[idx[-1]])))
+                out.append(
+                    Violation(
+                        float(times[a]),
+                        names[j],
+                        quantity,
+                        float("nan"),
+                        float("nan"),
+                        f"{names[j]} {quantity} ({what}): more than {MAX_EPISODES} "
+                        "episodes; the rest are not listed",
+                        method,
+                        int(j),
+                        float(times[idx[-1]]),
+                    )
+                )
                 break
-            seg = values[a:b + 1, j]
-            ratio = (np.abs(seg) / np.maximum(np.abs(limits[a:b + 1, j]), 1e-300)
-                     if severity is None else severity[a:b + 1, j])
+            seg = values[a : b + 1, j]
+            ratio = (
+                np.abs(seg) / np.maximum(np.abs(limits[a : b + 1, j]), 1e-300)
+                if severity is None
+                else severity[a : b + 1, j]
+            )
             ratio = np.where(np.isnan(ratio), np.inf, ratio)
             w = a + int(np.argmax(ratio))
             v, lim = float(values[w, j]), float(limits[w, j])
             n = b - a + 1
-            extent = (f"at t={times[a]:.6f} s" if n == 1 else
-                      f"{n} samples from t={times[a]:.6f} s to {times[b]:.6f} s, worst at "
-                      f"{times[w]:.6f} s")
-            msg = (f"{names[j]} {quantity} ({what}) {v:.6g} {unit[j]} beyond the limit {lim:.6g} "
-                   f"{unit[j]}, {extent}")
-            out.append(Violation(float(times[a]), names[j], quantity, v, lim, msg, method, int(j),
-                                 float(times[b])))
+            extent = (
+                f"at t={times[a]:.6f} s"
+                if n == 1
+                else f"{n} samples from t={times[a]:.6f} s to {times[b]:.6f} s, worst at "
+                f"{times[w]:.6f} s"
+            )
+            msg = (
+                f"{names[j]} {quantity} ({what}) {v:.6g} {unit[j]} beyond the limit {lim:.6g} "
+                f"{unit[j]}, {extent}"
+            )
+            out.append(
+                Violation(
+                    float(times[a]),
+                    names[j],
+                    quantity,
+                    v,
+                    lim,
+                    msg,
+                    method,
+                    int(j),
+                    float(times[b]),
+                )
+            )
     return out
 
 
@@ -415,8 +494,9 @@ def _units(robot: Robot, k: int) -> list[str]:
 
 
 # ----------------------------------------------------------------------------------- checks
-def _as_samples(t: Any, q: Any, qd: Any, qdd: Any, dof: int
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _as_samples(
+    t: Any, q: Any, qd: Any, qdd: Any, dof: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     try:
         t = np.asarray(t, dtype=float)
         arrs = [np.asarray(a, dtype=float) for a in (q, qd, qdd)]
@@ -426,14 +506,24 @@ def _as_samples(t: Any, q: Any, qd: Any, qdd: Any, dof: int
         raise InputError(f"expected t of shape (M,) with M >= 2, found shape {t.shape}", where="t")
     for name, a in zip(("q", "qd", "qdd"), arrs):
         if a.shape != (t.size, dof):
-            raise InputError(f"expected {name} of shape ({t.size}, {dof}), found {a.shape}",
-                             where=name)
+            raise InputError(
+                f"expected {name} of shape ({t.size}, {dof}), found {a.shape}", where=name
+            )
     return t, arrs[0], arrs[1], arrs[2]
 
 
-def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: Any = None,
-                     options: CheckOptions | None = None, scene: str | Path | None = None,
-                     source: str = "") -> CheckReport:
+def check_trajectory(
+    t: Any,
+    q: Any,
+    qd: Any,
+    qdd: Any,
+    robot: Robot,
+    *,
+    path: Any = None,
+    options: CheckOptions | None = None,
+    scene: str | Path | None = None,
+    source: str = "",
+) -> CheckReport:
     """Check a sampled joint trajectory against a robot's limits (and a path, and a scene).
 
     Parameters
@@ -450,7 +540,7 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
     options : CheckOptions | None
         Tolerances (default :class:`CheckOptions`).
     scene : str | Path | None
-        A job TOML with a scene, checked for collisions if :mod:`planner.collision` exists.
+        A job TOML with a scene, checked for collisions if :mod:`planner.collision.scene` exists.
     source : str
         Name of the trajectory for the report.
 
@@ -502,14 +592,34 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
         for i in k[:MAX_EPISODES]:
             prev = stamp[:i][np.isfinite(stamp[:i])]
             tt = float(prev[-1]) if prev.size else float("nan")
-            fin.append(Violation(tt, None, "finite", float(t[i]), float("nan"),
-                                 f"t is {t[i]} at sample {i} (after t={tt:.6f} s)", "given"))
+            fin.append(
+                Violation(
+                    tt,
+                    None,
+                    "finite",
+                    float(t[i]),
+                    float("nan"),
+                    f"t is {t[i]} at sample {i} (after t={tt:.6f} s)",
+                    "given",
+                )
+            )
     stamp_t = np.where(finite_t, t, np.nan)
     for col, a in (("q", q), ("qd", qd), ("qdd", qdd)):
         bad = ~np.isfinite(a)
         if bad.any():
-            fin.extend(_episodes(bad, stamp_t, a, np.full(dof, np.nan), "finite", "given",
-                                 [f"{n}" for n in names], [col] * dof, f"column {col}"))
+            fin.extend(
+                _episodes(
+                    bad,
+                    stamp_t,
+                    a,
+                    np.full(dof, np.nan),
+                    "finite",
+                    "given",
+                    [f"{n}" for n in names],
+                    [col] * dof,
+                    f"column {col}",
+                )
+            )
     record("finite", fin)
 
     # time -----------------------------------------------------------------------------------
@@ -524,19 +634,36 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
         if nonpos.any():
             time_ok = False
             for i in np.flatnonzero(nonpos)[:MAX_EPISODES]:
-                tv.append(Violation(float(t[i + 1]), None, "time", float(dt[i]), 0.0,
-                                    f"time not increasing: t={t[i]:.9g} s then {t[i + 1]:.9g} s "
-                                    f"(samples {i}, {i + 1})", "given"))
+                tv.append(
+                    Violation(
+                        float(t[i + 1]),
+                        None,
+                        "time",
+                        float(dt[i]),
+                        0.0,
+                        f"time not increasing: t={t[i]:.9g} s then {t[i + 1]:.9g} s "
+                        f"(samples {i}, {i + 1})",
+                        "given",
+                    )
+                )
         else:
             step = float(np.median(dt))
             tol = TIME_RTOL * step
             irregular = np.abs(dt - step) > tol
             irregular[-1] = dt[-1] > step + tol  # the last step may be shorter
             for i in np.flatnonzero(irregular)[:MAX_EPISODES]:
-                tv.append(Violation(float(t[i + 1]), None, "time", float(dt[i]), step,
-                                    f"time step {dt[i]:.9g} s from t={t[i]:.9g} s to "
-                                    f"{t[i + 1]:.9g} s, expected the uniform step {step:.9g} s",
-                                    "given"))
+                tv.append(
+                    Violation(
+                        float(t[i + 1]),
+                        None,
+                        "time",
+                        float(dt[i]),
+                        step,
+                        f"time step {dt[i]:.9g} s from t={t[i]:.9g} s to "
+                        f"{t[i + 1]:.9g} s, expected the uniform step {step:.9g} s",
+                        "given",
+                    )
+                )
         record("time", tv)
 
     # position, velocity, acceleration on the given columns ------------------------------------
@@ -546,16 +673,31 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
         below = q < lo - POSITION_ATOL - rtol * np.abs(lo)
         above = q > hi + POSITION_ATOL + rtol * np.abs(hi)
     lim_q = np.where(below, lo, hi)
-    record("position", _episodes(below | above, stamp_t, q, lim_q, "position", "given", names,
-                                 _units(robot, 0), "given q", severity=np.abs(q - lim_q)))
+    record(
+        "position",
+        _episodes(
+            below | above,
+            stamp_t,
+            q,
+            lim_q,
+            "position",
+            "given",
+            names,
+            _units(robot, 0),
+            "given q",
+            severity=np.abs(q - lim_q),
+        ),
+    )
     # peak: distance from the middle of the range over the half range (1.0 = at a limit)
     with np.errstate(invalid="ignore"):
         used = np.abs(q - 0.5 * (lo + hi)) / np.maximum(0.5 * (hi - lo), 1e-300)
     used = used[np.isfinite(used)]
     if used.size:
         peak["position"] = float(used.max())
-    for key, a, lim, k, what in (("velocity", qd, vmax, 1, "given qd"),
-                                 ("acceleration", qdd, amax, 2, "given qdd")):
+    for key, a, lim, k, what in (
+        ("velocity", qd, vmax, 1, "given qd"),
+        ("acceleration", qdd, amax, 2, "given qdd"),
+    ):
         with np.errstate(invalid="ignore"):
             bad = np.abs(a) > lim * (1.0 + rtol)
         record(key, _episodes(bad, stamp_t, a, lim, key, "given", names, _units(robot, k), what))
@@ -571,9 +713,9 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
         qscale = 1.0 + np.nanmax(np.where(np.isfinite(q), np.abs(q), np.nan), axis=0, initial=0.0)
         noise = FD_NOISE * qscale  # (dof,)
         with np.errstate(invalid="ignore", over="ignore"):
-            d1 = np.diff(q, axis=0) / h[:, None]                       # at t[1:]
-            dd2 = np.diff(d1, axis=0) / (t[2:] - t[:-2])[:, None]      # at t[2:]
-            dd3 = np.diff(dd2, axis=0) / (t[3:] - t[:-3])[:, None]     # at t[3:]
+            d1 = np.diff(q, axis=0) / h[:, None]  # at t[1:]
+            dd2 = np.diff(d1, axis=0) / (t[2:] - t[:-2])[:, None]  # at t[2:]
+            dd3 = np.diff(dd2, axis=0) / (t[3:] - t[:-3])[:, None]  # at t[3:]
             a_fd, j_fd = 2.0 * dd2, 6.0 * dd3
             a_qd = np.diff(qd, axis=0) / h[:, None]
             j_qdd = np.diff(qdd, axis=0) / h[:, None]
@@ -589,16 +731,21 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
             if val.shape[0] == 0:
                 continue
             if method == "fd(q)":
-                slack = (2.0 ** k) * noise / hmin ** k
+                slack = (2.0**k) * noise / hmin**k
             else:  # a difference of a given column: that column's own noise
                 col = qd if method == "fd(qd)" else qdd
-                cs = 1.0 + np.nanmax(np.where(np.isfinite(col), np.abs(col), np.nan), axis=0,
-                                     initial=0.0)
+                cs = 1.0 + np.nanmax(
+                    np.where(np.isfinite(col), np.abs(col), np.nan), axis=0, initial=0.0
+                )
                 slack = 2.0 * FD_NOISE * cs / hmin
             with np.errstate(invalid="ignore"):
                 bad = np.abs(val) > lim * (1.0 + rtol) + slack
-            record(key, _episodes(bad, stamps, val, lim, key, method, names,
-                                  _units(robot, _UNITS[key]), what))
+            record(
+                key,
+                _episodes(
+                    bad, stamps, val, lim, key, method, names, _units(robot, _UNITS[key]), what
+                ),
+            )
             peak_of(key, val, lim)
         if t.size < 4:
             notes.append("fewer than 4 samples: the jerk from 3rd differences of q is not checked")
@@ -608,13 +755,24 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
         with np.errstate(invalid="ignore", over="ignore"):
             c1 = np.diff(q, axis=0) - 0.5 * h[:, None] * (qd[1:] + qd[:-1])
             c2 = np.diff(qd, axis=0) - 0.5 * h[:, None] * (qdd[1:] + qdd[:-1])
-            qds = 1.0 + np.nanmax(np.where(np.isfinite(qd), np.abs(qd), np.nan), axis=0, initial=0.0)
-            qdds = 1.0 + np.nanmax(np.where(np.isfinite(qdd), np.abs(qdd), np.nan), axis=0,
-                                   initial=0.0)
-            tol1 = (CONSISTENCY_MARGIN * h[:, None] ** 3 * jmax / 12.0 + 2.0 * noise
-                    + h[:, None] * FD_NOISE * qds + CONSISTENCY_ATOL)
-            tol2 = (CONSISTENCY_MARGIN * h[:, None] ** 2 * jmax / 4.0 + 2.0 * FD_NOISE * qds
-                    + h[:, None] * FD_NOISE * qdds + CONSISTENCY_ATOL)
+            qds = 1.0 + np.nanmax(
+                np.where(np.isfinite(qd), np.abs(qd), np.nan), axis=0, initial=0.0
+            )
+            qdds = 1.0 + np.nanmax(
+                np.where(np.isfinite(qdd), np.abs(qdd), np.nan), axis=0, initial=0.0
+            )
+            tol1 = (
+                CONSISTENCY_MARGIN * h[:, None] ** 3 * jmax / 12.0
+                + 2.0 * noise
+                + h[:, None] * FD_NOISE * qds
+                + CONSISTENCY_ATOL
+            )
+            tol2 = (
+                CONSISTENCY_MARGIN * h[:, None] ** 2 * jmax / 4.0
+                + 2.0 * FD_NOISE * qds
+                + h[:, None] * FD_NOISE * qdds
+                + CONSISTENCY_ATOL
+            )
             # the bounds assume the jerk limit: where the given qdd already shows a jerk beyond
             # it on any joint (reported above; the trajectory is unsafe there anyway), they do
             # not hold, so those intervals and their neighbours are not judged here on any joint
@@ -626,16 +784,36 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
             bad1 = (np.abs(c1) > tol1) & ~jerky
             bad2 = (np.abs(c2) > tol2) & ~jerky
         if jerky.any():
-            notes.append(f"consistency not judged on {int(jerky.any(axis=1).sum())} interval(s) "
-                         "where the given qdd exceeds the jerk limit (its bounds assume it)")
+            notes.append(
+                f"consistency not judged on {int(jerky.any(axis=1).sum())} interval(s) "
+                "where the given qdd exceeds the jerk limit (its bounds assume it)"
+            )
         # beyond a bound: the columns disagree, or the motion between the samples has a jerk
         # above the limit (the bounds are exact for motions within it)
-        cons = _episodes(bad1, t[1:], c1, tol1, "consistency", "q~qd", names, _units(robot, 0),
-                         "change of q minus the trapezoid integral of qd; q and qd disagree or "
-                         "the jerk limit is exceeded between the samples")
-        cons += _episodes(bad2, t[1:], c2, tol2, "consistency", "qd~qdd", names, _units(robot, 1),
-                          "change of qd minus the trapezoid integral of qdd; qd and qdd disagree "
-                          "or the jerk limit is exceeded between the samples")
+        cons = _episodes(
+            bad1,
+            t[1:],
+            c1,
+            tol1,
+            "consistency",
+            "q~qd",
+            names,
+            _units(robot, 0),
+            "change of q minus the trapezoid integral of qd; q and qd disagree or "
+            "the jerk limit is exceeded between the samples",
+        )
+        cons += _episodes(
+            bad2,
+            t[1:],
+            c2,
+            tol2,
+            "consistency",
+            "qd~qdd",
+            names,
+            _units(robot, 1),
+            "change of qd minus the trapezoid integral of qdd; qd and qdd disagree "
+            "or the jerk limit is exceeded between the samples",
+        )
         record("consistency", cons)
 
     # path -------------------------------------------------------------------------------------
@@ -658,11 +836,14 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
     clearance = None
     if scene is None:
         checks["scene"] = "not given"
-    elif not (time_ok and np.isfinite(q).all() and np.isfinite(qd).all()
-              and np.isfinite(qdd).all()):
+    elif not (
+        time_ok and np.isfinite(q).all() and np.isfinite(qd).all() and np.isfinite(qdd).all()
+    ):
         checks["scene"] = "NOT CHECKED"
-        notes.append("collisions were NOT checked: the time column or joint values are unusable "
-                     "(see the violations above)")
+        notes.append(
+            "collisions were NOT checked: the time column or joint values are unusable "
+            "(see the violations above)"
+        )
     else:
         found, note, clearance = _check_scene(robot, t, q, qd, qdd, scene)
         if note:
@@ -670,16 +851,35 @@ def check_trajectory(t: Any, q: Any, qd: Any, qdd: Any, robot: Robot, *, path: A
             checks["scene"] = "NOT CHECKED"
         else:
             record("scene", found)
-            checks["scene"] += (" (no obstacles in the scene)" if clearance == math.inf else
-                                f" (min clearance {clearance * 1e3:.4g} mm)")
+            checks["scene"] += (
+                " (no obstacles in the scene)"
+                if clearance == math.inf
+                else f" (min clearance {clearance * 1e3:.4g} mm)"
+            )
 
-    viol.sort(key=lambda v: (v.time if np.isfinite(v.time) else -np.inf, v.quantity,
-                             v.joint_index if v.joint_index is not None else -1))
+    viol.sort(
+        key=lambda v: (
+            v.time if np.isfinite(v.time) else -np.inf,
+            v.quantity,
+            v.joint_index if v.joint_index is not None else -1,
+        )
+    )
     duration = float(t[-1] - t[0]) if time_ok or np.isfinite(t[[0, -1]]).all() else float("nan")
-    return CheckReport(safe=not viol, violations=viol, n_samples=int(t.size), duration=duration,
-                       step=step, checks=checks, notes=notes, peak_ratio=peak,
-                       path_max_deviation=path_dev, path_worst_visit=path_visit,
-                       min_clearance=clearance, robot=robot.name, source=source)
+    return CheckReport(
+        safe=not viol,
+        violations=viol,
+        n_samples=int(t.size),
+        duration=duration,
+        step=step,
+        checks=checks,
+        notes=notes,
+        peak_ratio=peak,
+        path_max_deviation=path_dev,
+        path_worst_visit=path_visit,
+        min_clearance=clearance,
+        robot=robot.name,
+        source=source,
+    )
 
 
 # ----------------------------------------------------------------------------------- path
@@ -700,8 +900,10 @@ def _path_strokes(path: Any) -> list[np.ndarray] | None:
         except (TypeError, ValueError):
             raise InputError("expected (N, 3) waypoint arrays", where=f"path stroke {i}") from None
         if a.ndim != 2 or a.shape[1] != 3 or a.shape[0] < 1 or not np.isfinite(a).all():
-            raise InputError(f"expected a finite (N, 3) waypoint array, found shape {a.shape}",
-                             where=f"path stroke {i}")
+            raise InputError(
+                f"expected a finite (N, 3) waypoint array, found shape {a.shape}",
+                where=f"path stroke {i}",
+            )
         keep = np.r_[True, np.linalg.norm(np.diff(a, axis=0), axis=1) > 1e-9]
         out.append(a[keep])
     if not out:
@@ -734,16 +936,18 @@ def _exempt_corners(w: np.ndarray, opts: CheckOptions) -> tuple[np.ndarray, np.n
     half = 0.5 * theta
     with np.errstate(divide="ignore"):
         cut = opts.blend_radius * (1.0 / np.maximum(np.cos(half), 1e-12) - 1.0)
-        tangent = np.minimum(opts.blend_radius * np.tan(np.minimum(half, 1.5)),
-                             0.5 * np.minimum(L[:-1], L[1:]))
+        tangent = np.minimum(
+            opts.blend_radius * np.tan(np.minimum(half, 1.5)), 0.5 * np.minimum(L[:-1], L[1:])
+        )
     ex = cut > opts.path_tol
     exempt[1:-1] = ex
     zone[1:-1] = np.where(ex, tangent + opts.path_tol, 0.0)
     return exempt, zone
 
 
-def _check_path(t: np.ndarray, p: np.ndarray, strokes: list[np.ndarray], opts: CheckOptions
-                ) -> tuple[list[Violation], float, float]:
+def _check_path(
+    t: np.ndarray, p: np.ndarray, strokes: list[np.ndarray], opts: CheckOptions
+) -> tuple[list[Violation], float, float]:
     """Waypoint visits in order and on-path deviation (see the module docstring's path rule)."""
     from scipy.spatial import cKDTree
 
@@ -797,33 +1001,49 @@ def _check_path(t: np.ndarray, p: np.ndarray, strokes: list[np.ndarray], opts: C
             continue
         dist = _polyline_distance(p[on], w)
         if exempt.any():
-            dc = np.linalg.norm(p[on][:, None, :] - w[exempt][None, :, :], axis=2) \
-                if exempt.sum() * on.sum() <= 5_000_000 else None
+            dc = (
+                np.linalg.norm(p[on][:, None, :] - w[exempt][None, :, :], axis=2)
+                if exempt.sum() * on.sum() <= 5_000_000
+                else None
+            )
             if dc is not None:
                 near = (dc <= zone[exempt][None, :]).any(axis=1)
             else:
                 ctree = cKDTree(w[exempt])
                 near = np.zeros(on.sum(), dtype=bool)
                 for j, lst in enumerate(ctree.query_ball_point(p[on], float(zone.max()))):
-                    near[j] = any(np.linalg.norm(p[on][j] - w[exempt][c]) <= zone[exempt][c]
-                                  for c in lst)
+                    near[j] = any(
+                        np.linalg.norm(p[on][j] - w[exempt][c]) <= zone[exempt][c] for c in lst
+                    )
             dist = np.where(near, 0.0, dist)
         worst_dev = max(worst_dev, float(dist.max()))
         bad = dist > tol
         if bad.any():
             tt = t[on]
-            out.extend(_episodes(bad[:, None], tt, dist[:, None], np.array([tol]), "path",
-                                 "deviation", [f"stroke {si + 1}"], ["m"],
-                                 "TCP distance from the waypoint polyline"))
+            out.extend(
+                _episodes(
+                    bad[:, None],
+                    tt,
+                    dist[:, None],
+                    np.array([tol]),
+                    "path",
+                    "deviation",
+                    [f"stroke {si + 1}"],
+                    ["m"],
+                    "TCP distance from the waypoint polyline",
+                )
+            )
     for k, v in enumerate(out):  # path records carry no joint
         if v.method == "deviation":
-            out[k] = Violation(v.time, None, v.quantity, v.value, v.limit, v.message, v.method,
-                               None, v.t_end)
+            out[k] = Violation(
+                v.time, None, v.quantity, v.value, v.limit, v.message, v.method, None, v.t_end
+            )
     return out, worst_dev, worst_visit
 
 
-def _missed_waypoints(si: int, w: np.ndarray, missed: np.ndarray, tree: Any, t: np.ndarray,
-                      tol: float) -> list[Violation]:
+def _missed_waypoints(
+    si: int, w: np.ndarray, missed: np.ndarray, tree: Any, t: np.ndarray, tol: float
+) -> list[Violation]:
     """One record per run of consecutive waypoints of stroke ``si`` that were not visited."""
     d, k = tree.query(w[missed])
     cut = np.flatnonzero(np.diff(missed) > 1) + 1
@@ -832,13 +1052,22 @@ def _missed_waypoints(si: int, w: np.ndarray, missed: np.ndarray, tree: Any, t: 
         worst = run[int(np.argmax(d[run]))]
         a, b = int(missed[run[0]]), int(missed[run[-1]])
         which = f"waypoint {a + 1}" if a == b else f"waypoints {a + 1}..{b + 1}"
-        out.append(Violation(
-            float(t[k[run[0]]]), None, "path", float(d[worst]), tol,
-            f"stroke {si + 1} {which} (of {w.shape[0]}) not visited in order within "
-            f"{tol * 1e3:.4g} mm; waypoint {int(missed[worst]) + 1} at "
-            f"{np.array2string(w[missed[worst]] * 1e3, precision=3)} mm is {d[worst] * 1e3:.4g} mm "
-            f"from the nearest TCP sample (t={t[k[worst]]:.6f} s)", "waypoint", None,
-            float(t[k[run[-1]]])))
+        out.append(
+            Violation(
+                float(t[k[run[0]]]),
+                None,
+                "path",
+                float(d[worst]),
+                tol,
+                f"stroke {si + 1} {which} (of {w.shape[0]}) not visited in order within "
+                f"{tol * 1e3:.4g} mm; waypoint {int(missed[worst]) + 1} at "
+                f"{np.array2string(w[missed[worst]] * 1e3, precision=3)} mm is {d[worst] * 1e3:.4g} mm "
+                f"from the nearest TCP sample (t={t[k[worst]]:.6f} s)",
+                "waypoint",
+                None,
+                float(t[k[run[-1]]]),
+            )
+        )
     return out
 
 
@@ -858,24 +1087,27 @@ def _polyline_distance(x: np.ndarray, w: np.ndarray) -> np.ndarray:
     owner = np.repeat(np.arange(L.size), n_sub)
     frac = np.concatenate([np.arange(n) / n for n in n_sub]) if n_sub.sum() < 2_000_000 else None
     if frac is None:
-        raise InputError(f"expected a path of at most 1 km of polyline, found {L.sum():.4g} m",
-                         where="path")
+        raise InputError(
+            f"expected a path of at most 1 km of polyline, found {L.sum():.4g} m", where="path"
+        )
     verts = w[owner] + frac[:, None] * seg[owner]
     verts = np.vstack([verts, w[-1]])
     owner = np.r_[owner, L.size - 1]
     k = min(8, verts.shape[0])
     _, idx = cKDTree(verts).query(x, k=k)
     idx = idx.reshape(x.shape[0], k)
-    cand = np.concatenate([owner[idx], np.maximum(owner[idx] - 1, 0),
-                           np.minimum(owner[idx] + 1, L.size - 1)], axis=1)
+    cand = np.concatenate(
+        [owner[idx], np.maximum(owner[idx] - 1, 0), np.minimum(owner[idx] + 1, L.size - 1)], axis=1
+    )
     d, _ = _seg_dist(x[:, None, :], w[cand], w[cand + 1])
     return d.min(axis=1)
 
 
 # ----------------------------------------------------------------------------------- scene
-def _check_scene(robot: Robot, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-                 scene: str | Path) -> tuple[list[Violation], str | None, float | None]:
-    """Collisions with a job's ``[scene]`` through :mod:`planner.collision`, if it is installed.
+def _check_scene(
+    robot: Robot, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, scene: str | Path
+) -> tuple[list[Violation], str | None, float | None]:
+    """Collisions with a job's ``[scene]`` through :mod:`planner.collision.scene`, if it is installed.
 
     Uses ``scene_from_job(path, robot)``, ``Scene(robot, obstacles)`` and ``validate(robot, t, q,
     scene, qd=, qdd=)`` (every sample, plus its motion bound between samples).  Returns
@@ -890,13 +1122,25 @@ def _check_scene(robot: Robot, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd
     if not found:
         raise InputError("scene job file not found", source=str(scene))
     try:
-        collision = importlib.import_module("planner.collision")
+        collision = importlib.import_module("planner.collision.scene")
     except ImportError:
-        return [], (f"collisions with the scene {scene} were NOT checked: planner.collision is "
-                    "not available in this installation"), None
+        return (
+            [],
+            (
+                f"collisions with the scene {scene} were NOT checked: planner.collision.scene is "
+                "not available in this installation"
+            ),
+            None,
+        )
     if not all(hasattr(collision, n) for n in ("scene_from_job", "Scene", "validate")):
-        return [], (f"collisions with the scene {scene} were NOT checked: planner.collision has "
-                    "no scene_from_job / Scene / validate"), None
+        return (
+            [],
+            (
+                f"collisions with the scene {scene} were NOT checked: planner.collision.scene has "
+                "no scene_from_job / Scene / validate"
+            ),
+            None,
+        )
     obstacles = collision.scene_from_job(scene, robot)
     if not obstacles:
         return [], None, math.inf  # nothing to hit
@@ -904,26 +1148,57 @@ def _check_scene(robot: Robot, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd
     out: list[Violation] = []
     c = val.collision
     if c is not None:
-        out.append(Violation(float(c.time), None, "collision", -float(c.depth), 0.0,
-                             f"collision {c.pair[0]} - {c.pair[1]} at t={c.time:.6f} s, depth "
-                             f"{c.depth * 1e3:.4g} mm", "scene"))
+        out.append(
+            Violation(
+                float(c.time),
+                None,
+                "collision",
+                -float(c.depth),
+                0.0,
+                f"collision {c.pair[0]} - {c.pair[1]} at t={c.time:.6f} s, depth "
+                f"{c.depth * 1e3:.4g} mm",
+                "scene",
+            )
+        )
     for a, b in val.uncertified:
-        out.append(Violation(float(a), None, "collision", float("nan"), 0.0,
-                             f"clearance not certified from t={a:.6f} s to {b:.6f} s (the motion "
-                             "bound could not exclude a contact between the samples)", "scene",
-                             None, float(b)))
+        out.append(
+            Violation(
+                float(a),
+                None,
+                "collision",
+                float("nan"),
+                0.0,
+                f"clearance not certified from t={a:.6f} s to {b:.6f} s (the motion "
+                "bound could not exclude a contact between the samples)",
+                "scene",
+                None,
+                float(b),
+            )
+        )
     if not out and not val.collision_free:
-        out.append(Violation(float(val.closest_time), None, "collision",
-                             float(val.min_clearance), 0.0,
-                             f"not collision free (closest {val.closest_pair} at "
-                             f"t={val.closest_time:.6f} s)", "scene"))
+        out.append(
+            Violation(
+                float(val.closest_time),
+                None,
+                "collision",
+                float(val.min_clearance),
+                0.0,
+                f"not collision free (closest {val.closest_pair} at t={val.closest_time:.6f} s)",
+                "scene",
+            )
+        )
     return out, None, float(val.min_clearance)
 
 
 # ----------------------------------------------------------------------------------- files
-def check_file(traj_path: str | Path, robot: Robot | str | Path, path_csv: str | Path | None = None,
-               *, scene: str | Path | None = None, options: CheckOptions | None = None
-               ) -> CheckReport:
+def check_file(
+    traj_path: str | Path,
+    robot: Robot | str | Path,
+    path_csv: str | Path | None = None,
+    *,
+    scene: str | Path | None = None,
+    options: CheckOptions | None = None,
+) -> CheckReport:
     """Check a ``trajectory.csv`` file (see :func:`check_trajectory`).
 
     Parameters
@@ -953,11 +1228,12 @@ def check_file(traj_path: str | Path, robot: Robot | str | Path, path_csv: str |
     if path_csv is not None:
         # the product's validated waypoint reader: the format is the product's; the geometry
         # computed from it here is the checker's own
-        from planner.path import read_waypoints_csv
+        from planner.path.waypoints import read_waypoints_csv
 
         spray = read_waypoints_csv(path_csv)
-    return check_trajectory(t, q, qd, qdd, robot, path=spray, options=options, scene=scene,
-                            source=str(traj_path))
+    return check_trajectory(
+        t, q, qd, qdd, robot, path=spray, options=options, scene=scene, source=str(traj_path)
+    )
 
 
 def main_check(args: Any) -> int:
@@ -965,7 +1241,8 @@ def main_check(args: Any) -> int:
     import robots
 
     robot = robots.load(args.robot)
-    report = check_file(args.trajectory, robot, getattr(args, "path", None),
-                        scene=getattr(args, "scene", None))
+    report = check_file(
+        args.trajectory, robot, getattr(args, "path", None), scene=getattr(args, "scene", None)
+    )
     print(report.summary(revolute=list(robot.revolute)))
     return 0 if report.safe else 1

@@ -12,11 +12,17 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from planner.path import SampledStroke, SprayPath, resample
-from planner.poses import tcp_poses
-from planner.redundancy import RedundancyOptions, RedundancyResult, resolve
-from planner.timing import (JointState, StrokeTiming, concatenate, connect, stroke_segment,
-                            time_stroke)
+from planner.path.poses import tcp_poses
+from planner.path.waypoints import SampledStroke, SprayPath, resample
+from planner.redundancy.methods import RedundancyOptions, RedundancyResult, resolve
+from planner.timing.stroke import (
+    JointState,
+    StrokeTiming,
+    concatenate,
+    connect,
+    stroke_segment,
+    time_stroke,
+)
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 
@@ -58,7 +64,7 @@ class PlanOptions:
     progress : bool
         Show a progress bar over strokes.
     obstacles : tuple
-        Collision obstacles (``planner.collision`` boxes and meshes, world frame); with any, the
+        Collision obstacles (``planner.collision.scene`` boxes and meshes, world frame); with any, the
         QP keeps the links and gun body ``redundancy.clearance_margin`` away from them and every
         plan is validated against them at every output sample and between samples.
     backoff : float
@@ -139,15 +145,19 @@ def default_home(robot: Robot) -> np.ndarray:
 
 def _validate_options(opts: PlanOptions) -> None:
     if opts.speed is not None and not (np.isfinite(opts.speed) and opts.speed > 0):
-        raise InputError(f"expected a speed > 0 (mm/s at the CLI), found {opts.speed}", where="speed")
+        raise InputError(
+            f"expected a speed > 0 (mm/s at the CLI), found {opts.speed}", where="speed"
+        )
     if not (np.isfinite(opts.rate_hz) and opts.rate_hz > 0):
         raise InputError(f"expected a rate > 0 Hz, found {opts.rate_hz}", where="rate")
     if opts.corner_rule not in ("blend", "stop"):
-        raise InputError(f"expected 'blend' or 'stop', found {opts.corner_rule!r}",
-                         where="corner_rule")
+        raise InputError(
+            f"expected 'blend' or 'stop', found {opts.corner_rule!r}", where="corner_rule"
+        )
     if opts.redundancy.method not in ("qp", "relay", "fixed"):
-        raise InputError(f"expected qp, relay or fixed, found {opts.redundancy.method!r}",
-                         where="redundancy")
+        raise InputError(
+            f"expected qp, relay or fixed, found {opts.redundancy.method!r}", where="redundancy"
+        )
 
 
 def unique_samples(sampled: SampledStroke) -> tuple[np.ndarray, list[tuple[int, int]]]:
@@ -190,7 +200,7 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
     _validate_options(opts)
     scene = None
     if opts.obstacles:
-        from planner.collision import Scene
+        from planner.collision.scene import Scene
 
         scene = Scene(robot, opts.obstacles)
     t_start = time.perf_counter()
@@ -203,14 +213,24 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
     n_samples = 0
     for i, stroke in iterator:
         if stroke.speed is None and opts.speed is None:
-            raise InputError("no speed: give --speed (mm/s), a job 'speed' or a CSV speed column",
-                             where=stroke.source or f"stroke {i + 1}")
-        sampled = resample(stroke, opts.spacing, default_speed=opts.speed,
-                           corner_angle_deg=opts.corner_angle_deg, corner_rule=opts.corner_rule,
-                           blend_radius=opts.blend_radius)
+            raise InputError(
+                "no speed: give --speed (mm/s), a job 'speed' or a CSV speed column",
+                where=stroke.source or f"stroke {i + 1}",
+            )
+        sampled = resample(
+            stroke,
+            opts.spacing,
+            default_speed=opts.speed,
+            corner_angle_deg=opts.corner_angle_deg,
+            corner_rule=opts.corner_rule,
+            blend_radius=opts.blend_radius,
+        )
         keep, _ = unique_samples(sampled)
-        T = tcp_poses(sampled.points[keep], sampled.axes[keep],
-                      None if sampled.x_axis is None else sampled.x_axis[keep])
+        T = tcp_poses(
+            sampled.points[keep],
+            sampled.axes[keep],
+            None if sampled.x_axis is None else sampled.x_axis[keep],
+        )
         _check_reachable(robot, T, stroke.source or f"stroke {i + 1}")
         red = resolve(robot, T, sampled.s[keep], sampled.speed[keep], opts.redundancy, scene)
         strokes.append(StrokePlan(index=i, sampled=sampled, poses=T, redundancy=red))
@@ -228,8 +248,18 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
     clearance = None
     if scene is not None:
         clearance = _collision_report(robot, scene, traj, report, opts.redundancy.clearance_margin)
-    return Plan(robot, report["feasible"], traj[0], traj[1], traj[2], traj[3], strokes, report, opts,
-                clearance)
+    return Plan(
+        robot,
+        report["feasible"],
+        traj[0],
+        traj[1],
+        traj[2],
+        traj[3],
+        strokes,
+        report,
+        opts,
+        clearance,
+    )
 
 
 def _stroke_clearance(scene, strokes: list[StrokePlan], report: dict) -> None:
@@ -250,11 +280,15 @@ def _stroke_clearance(scene, strokes: list[StrokePlan], report: dict) -> None:
     report["min_clearance_mm"] = best[0] * 1000.0
     report["closest_pair"] = list(names) if names is not None else None
     if best[0] < 0:
-        report["collision"] = {"stroke": best[1], "sample": best[2], "pair": report["closest_pair"],
-                               "depth_mm": -best[0] * 1000.0,
-                               "reason": f"stroke {best[1]} sample {best[2]}: "
-                                         f"{' with '.join(report['closest_pair'] or [])} "
-                                         f"penetrate by {-best[0] * 1000.0:.1f} mm"}
+        report["collision"] = {
+            "stroke": best[1],
+            "sample": best[2],
+            "pair": report["closest_pair"],
+            "depth_mm": -best[0] * 1000.0,
+            "reason": f"stroke {best[1]} sample {best[2]}: "
+            f"{' with '.join(report['closest_pair'] or [])} "
+            f"penetrate by {-best[0] * 1000.0:.1f} mm",
+        }
         report["failure"] = list(report.get("failure", [])) + [report["collision"]]
 
 
@@ -262,7 +296,7 @@ def _collision_report(robot: Robot, scene, traj, report: dict, margin: float) ->
     """Validate the whole output against the scene; a colliding plan is infeasible.
 
     Returns the minimum clearance (m) at every output sample."""
-    from planner.collision import validate
+    from planner.collision.scene import validate
 
     t, q, qd, qdd = traj
     val = validate(robot, t, q, scene, margin=0.0, qd=qd, qdd=qdd)
@@ -272,12 +306,19 @@ def _collision_report(robot: Robot, scene, traj, report: dict, margin: float) ->
     report["clearance_margin_mm"] = margin * 1000.0
     if not val.collision_free:
         c = val.collision
-        info = {"reason": "collision" if c is not None else "clearance not certified between samples"}
+        info = {
+            "reason": "collision" if c is not None else "clearance not certified between samples"
+        }
         if c is not None:
-            info.update({"pair": list(c.pair), "time_s": float(c.time),
-                         "depth_mm": float(c.depth * 1000.0),
-                         "reason": f"collision of {c.pair[0]} with {c.pair[1]} at t = {c.time:.3f} s, "
-                                   f"depth {c.depth * 1000.0:.1f} mm"})
+            info.update(
+                {
+                    "pair": list(c.pair),
+                    "time_s": float(c.time),
+                    "depth_mm": float(c.depth * 1000.0),
+                    "reason": f"collision of {c.pair[0]} with {c.pair[1]} at t = {c.time:.3f} s, "
+                    f"depth {c.depth * 1000.0:.1f} mm",
+                }
+            )
         report["collision"] = info
         report["feasible"] = False
         report["failure"] = list(report.get("failure", [])) + [info]
@@ -302,9 +343,12 @@ def _check_reachable(robot: Robot, T: np.ndarray, source: str) -> None:
             return
     k = int(np.argmin(reach))
     p = T[k, :3, 3] * 1000
-    raise InputError(f"waypoint {k} at [{p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f}] mm (sample of the "
-                     f"resampled stroke) is outside the reach of robot {robot.name!r} for every "
-                     f"{robot.redundancy or 'configuration'}", where=source)
+    raise InputError(
+        f"waypoint {k} at [{p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f}] mm (sample of the "
+        f"resampled stroke) is outside the reach of robot {robot.name!r} for every "
+        f"{robot.redundancy or 'configuration'}",
+        where=source,
+    )
 
 
 def _joint_spline(s: np.ndarray, q: np.ndarray) -> CubicSpline:
@@ -349,81 +393,160 @@ def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
                 # flying start/end at the spray speed, with the joints at most at 95 % of their
                 # velocity and acceleration limits there (at constant path speed qdd = q_ss sd^2),
                 # so that the Ruckig move can arrive at (leave) that state
-                vel = np.min(BOUNDARY_HEADROOM * vlim / np.maximum(np.abs(qs[k]), 1e-12))
-                acc = np.sqrt(np.min(BOUNDARY_HEADROOM * alim / np.maximum(np.abs(qss[k]), 1e-12)))
+                vel = np.min(BOUNDARY_HEADROOM * vlim / np.maximum(np.abs(qs[k]), 1e-12))  # noqa: B023 (called inside the loop)
+                acc = np.sqrt(np.min(BOUNDARY_HEADROOM * alim / np.maximum(np.abs(qss[k]), 1e-12)))  # noqa: B023 (called inside the loop)
                 return float(min(vel, acc))
 
             first, last = a == 0, b == len(s_all)
             # TOPP-RA finds the largest feasible flying speed at an open end (None) ...
-            timing = time_stroke(s, q, v, v_stroke, a_stroke, q_s=qs, q_ss=qss,
-                                 start_speed=None if first else 0.0,
-                                 end_speed=None if last else 0.0)
+            timing = time_stroke(
+                s,
+                q,
+                v,
+                v_stroke,
+                a_stroke,
+                q_s=qs,
+                q_ss=qss,
+                start_speed=None if first else 0.0,
+                end_speed=None if last else 0.0,
+            )
             # ... then the ends are held to the head-room Ruckig needs (or brought to rest)
             want_start = min(timing.start_speed, cap(0)) if first else 0.0
             want_end = min(timing.end_speed, cap(-1)) if last else 0.0
             if want_start < timing.start_speed or want_end < timing.end_speed:
                 try:
-                    timing = time_stroke(s, q, v, v_stroke, a_stroke, q_s=qs, q_ss=qss,
-                                         start_speed=want_start, end_speed=want_end)
+                    timing = time_stroke(
+                        s,
+                        q,
+                        v,
+                        v_stroke,
+                        a_stroke,
+                        q_s=qs,
+                        q_ss=qss,
+                        start_speed=want_start,
+                        end_speed=want_end,
+                    )
                 except InfeasibleError:
-                    timing = time_stroke(s, q, v, v_stroke, a_stroke, q_s=qs, q_ss=qss,
-                                         start_speed=0.0, end_speed=0.0)
-            smooth = _smooth_time_law(timing, s, spline, d1, d2, vlim, alim, robot.jerk_limit,
-                                      opts.rate_hz)
+                    timing = time_stroke(
+                        s,
+                        q,
+                        v,
+                        v_stroke,
+                        a_stroke,
+                        q_s=qs,
+                        q_ss=qss,
+                        start_speed=0.0,
+                        end_speed=0.0,
+                    )
+            smooth = _smooth_time_law(
+                timing, s, spline, d1, d2, vlim, alim, robot.jerk_limit, opts.rate_hz
+            )
             for _retry in range(4):
-                if (smooth is not timing or _constant_speed(timing) or timing.start_speed <= 0.0
-                        or timing.end_speed <= 0.0):
+                if (
+                    smooth is not timing
+                    or _constant_speed(timing)
+                    or timing.start_speed <= 0.0
+                    or timing.end_speed <= 0.0
+                ):
                     break
                 # no jerk-limited law with these flying ends: enter and leave the stroke slower
                 try:
-                    timing = time_stroke(s, q, v, v_stroke, a_stroke, q_s=qs, q_ss=qss,
-                                         start_speed=0.8 * timing.start_speed if first else 0.0,
-                                         end_speed=0.8 * timing.end_speed if last else 0.0)
+                    timing = time_stroke(
+                        s,
+                        q,
+                        v,
+                        v_stroke,
+                        a_stroke,
+                        q_s=qs,
+                        q_ss=qss,
+                        start_speed=0.8 * timing.start_speed if first else 0.0,
+                        end_speed=0.8 * timing.end_speed if last else 0.0,
+                    )
                 except InfeasibleError:
                     break
-                smooth = _smooth_time_law(timing, s, spline, d1, d2, vlim, alim,
-                                          robot.jerk_limit, opts.rate_hz)
+                smooth = _smooth_time_law(
+                    timing, s, spline, d1, d2, vlim, alim, robot.jerk_limit, opts.rate_hz
+                )
             timing = smooth
             ratios.append(timing.min_speed_ratio)
             slow.extend(
-                {"s_start_mm": (x.s_start + s_all[a]) * 1000, "s_end_mm": (x.s_end + s_all[a]) * 1000,
-                 "speed_ratio": x.speed_ratio, "joint": robot.joint_names[x.joint], "limit": x.limit}
-                for x in timing.slow_sections)
+                {
+                    "s_start_mm": (x.s_start + s_all[a]) * 1000,
+                    "s_end_mm": (x.s_end + s_all[a]) * 1000,
+                    "speed_ratio": x.speed_ratio,
+                    "joint": robot.joint_names[x.joint],
+                    "limit": x.limit,
+                }
+                for x in timing.slow_sections
+            )
             seg = stroke_segment(timing, spline, d1, d2)
-            sd0, sdd0 = float(timing.sd_of_t(np.array([0.0]))[0]), float(timing.sdd_of_t(np.array([0.0]))[0])
-            start_state = JointState(q[0], d1(0.0) * sd0, d2(0.0) * sd0 ** 2 + d1(0.0) * sdd0)
+            sd0, sdd0 = (
+                float(timing.sd_of_t(np.array([0.0]))[0]),
+                float(timing.sdd_of_t(np.array([0.0]))[0]),
+            )
+            start_state = JointState(q[0], d1(0.0) * sd0, d2(0.0) * sd0**2 + d1(0.0) * sdd0)
             if a == 0:  # approach / stroke-to-stroke move, jerk limited (Ruckig)
                 if vias is not None:
                     # with obstacles: back off from the last stroke's end, cross over, approach
                     # the next start along its spray axis (rest at each via point)
-                    for via in ((vias[i_stroke - 1][1] if i_stroke > 0 else None), vias[i_stroke][0]):
+                    for via in (
+                        (vias[i_stroke - 1][1] if i_stroke > 0 else None),
+                        vias[i_stroke][0],
+                    ):
                         if via is not None and np.abs(via - prev.q).max() > 1e-9:
-                            segments.append(connect(_inside(prev, vlim, alim),
-                                                    JointState(via, zero, zero), vlim, alim, jlim))
+                            segments.append(
+                                connect(
+                                    _inside(prev, vlim, alim),
+                                    JointState(via, zero, zero),
+                                    vlim,
+                                    alim,
+                                    jlim,
+                                )
+                            )
                             prev = JointState(via, zero, zero)
-                segments.append(connect(_inside(prev, vlim, alim), _inside(start_state, vlim, alim),
-                                        vlim, alim, jlim))
+                segments.append(
+                    connect(
+                        _inside(prev, vlim, alim),
+                        _inside(start_state, vlim, alim),
+                        vlim,
+                        alim,
+                        jlim,
+                    )
+                )
             segments.append(seg)
             ids.append(len(segments) - 1)
             te = timing.duration
             sd1 = float(timing.sd_of_t(np.array([te]))[0])
             sdd1 = float(timing.sdd_of_t(np.array([te]))[0])
-            prev = JointState(q[-1], d1(s[-1]) * sd1, d2(s[-1]) * sd1 ** 2 + d1(s[-1]) * sdd1)
+            prev = JointState(q[-1], d1(s[-1]) * sd1, d2(s[-1]) * sd1**2 + d1(s[-1]) * sdd1)
         sp_.min_speed_ratio = float(min(ratios))
         sp_.slow_sections = slow
         stroke_segment_ids.append(ids)
     if vias is not None and vias[-1][1] is not None:
-        segments.append(connect(_inside(prev, vlim, alim), JointState(vias[-1][1], zero, zero),
-                                vlim, alim, jlim))
+        segments.append(
+            connect(
+                _inside(prev, vlim, alim), JointState(vias[-1][1], zero, zero), vlim, alim, jlim
+            )
+        )
         prev = JointState(vias[-1][1], zero, zero)
     if opts.return_home:
-        segments.append(connect(_inside(prev, vlim, alim), JointState(home, np.zeros(robot.dof), np.zeros(robot.dof)),
-                                vlim, alim, jlim))
+        segments.append(
+            connect(
+                _inside(prev, vlim, alim),
+                JointState(home, np.zeros(robot.dof), np.zeros(robot.dof)),
+                vlim,
+                alim,
+                jlim,
+            )
+        )
     total = sum(seg.duration for seg in segments)
     if total * opts.rate_hz > MAX_OUTPUT_SAMPLES:
-        raise InputError(f"the trajectory would last {total:.0f} s = {total * opts.rate_hz:.3g} "
-                         f"samples at {opts.rate_hz:g} Hz, above the limit of "
-                         f"{MAX_OUTPUT_SAMPLES:.0e} (speed too low or path too long?)", where="speed")
+        raise InputError(
+            f"the trajectory would last {total:.0f} s = {total * opts.rate_hz:.3g} "
+            f"samples at {opts.rate_hz:g} Hz, above the limit of "
+            f"{MAX_OUTPUT_SAMPLES:.0e} (speed too low or path too long?)",
+            where="speed",
+        )
     sampled = concatenate(segments, opts.rate_hz)
     for sp_, ids in zip(strokes, stroke_segment_ids):
         sp_.t_start = float(sampled.spans[ids[0]][0])
@@ -457,8 +580,17 @@ def _constant_speed(timing) -> bool:
 SMOOTHING_WIDTHS = (0.01, 0.02, 0.04, 0.08, 0.16, 0.32)
 
 
-def _smooth_time_law(timing, s: np.ndarray, spline, d1, d2, vlim: np.ndarray, alim: np.ndarray,
-                     jlim: np.ndarray, rate_hz: float):
+def _smooth_time_law(
+    timing,
+    s: np.ndarray,
+    spline,
+    d1,
+    d2,
+    vlim: np.ndarray,
+    alim: np.ndarray,
+    jlim: np.ndarray,
+    rate_hz: float,
+):
     """Make a TOPP-RA time law jerk-limited where its path speed is not constant.
 
     TOPP-RA's path acceleration is piecewise constant, so the joint acceleration steps where the
@@ -477,7 +609,7 @@ def _smooth_time_law(timing, s: np.ndarray, spline, d1, d2, vlim: np.ndarray, al
     if timing.start_speed <= 0.0 or timing.end_speed <= 0.0 or s.size < 5:
         return timing  # rest ends (stop corners) keep TOPP-RA's law
     ds = float(np.median(np.diff(s)))
-    x = np.interp(s, timing.grid_s, timing.grid_sd ** 2)  # exact: x is linear per interval
+    x = np.interp(s, timing.grid_s, timing.grid_sd**2)  # exact: x is linear per interval
     qs, qss = d1(s), d2(s)
     qsss = spline.derivative(3)(s)
     # at constant path speed the joint jerk is q_sss sd^3: cap sd there as well
@@ -500,7 +632,7 @@ def _smooth_time_law(timing, s: np.ndarray, spline, d1, d2, vlim: np.ndarray, al
         sdd = np.gradient(xs, s) / 2.0
         sddd = np.gradient(sdd, s) * sd  # d(sdd)/dt
         acc = qss * xs[:, None] + qs * sdd[:, None]
-        jerk = qsss * (sd ** 3)[:, None] + 3 * qss * (sd * sdd)[:, None] + qs * sddd[:, None]
+        jerk = qsss * (sd**3)[:, None] + 3 * qss * (sd * sdd)[:, None] + qs * sddd[:, None]
         # the Ruckig moves must reach (leave) the end states within the jerk limit: from a state
         # (qd, qdd) the speed still changes by qdd^2 / (2 j) before the acceleration is zero
         ends = np.abs(qs[[0, -1]] * sd[[0, -1], None]) + acc[[0, -1]] ** 2 / (2.0 * jlim)
@@ -515,19 +647,26 @@ def _smooth_time_law(timing, s: np.ndarray, spline, d1, d2, vlim: np.ndarray, al
     # s(t) as a C2 cubic spline through the grid (end slopes = the end speeds): the path
     # acceleration is continuous, so the joint acceleration has no steps
     law = CubicSpline(grid_t, s, bc_type=((1, float(sd[0])), (1, float(sd[-1]))))
-    return SmoothStrokeTiming(duration=float(grid_t[-1]), speed=timing.speed,
-                              start_speed=float(sd[0]), end_speed=float(sd[-1]),
-                              min_speed_ratio=float(sd.min() / timing.speed),
-                              slow_sections=_slow_sections(s, sd, timing, x_topp, caps),
-                              grid_s=s.copy(), grid_sd=sd,
-                              grid_t=grid_t, grid_sdd=np.diff(xs) / (2.0 * np.diff(s)), law=law)
+    return SmoothStrokeTiming(
+        duration=float(grid_t[-1]),
+        speed=timing.speed,
+        start_speed=float(sd[0]),
+        end_speed=float(sd[-1]),
+        min_speed_ratio=float(sd.min() / timing.speed),
+        slow_sections=_slow_sections(s, sd, timing, x_topp, caps),
+        grid_s=s.copy(),
+        grid_sd=sd,
+        grid_t=grid_t,
+        grid_sdd=np.diff(xs) / (2.0 * np.diff(s)),
+        law=law,
+    )
 
 
 def _slow_sections(s: np.ndarray, sd: np.ndarray, timing, x_topp: np.ndarray, caps: np.ndarray):
     """Sections below 99 % of the commanded speed of a smoothed law, naming the binding limit:
     the jerk cap where it is below TOPP-RA's profile at the slowest point, else TOPP-RA's own
     section there."""
-    from planner.timing import SlowSection
+    from planner.timing.stroke import SlowSection
 
     slow = sd < 0.99 * timing.speed
     out = []
@@ -540,15 +679,30 @@ def _slow_sections(s: np.ndarray, sd: np.ndarray, timing, x_topp: np.ndarray, ca
             out.append(SlowSection(float(s[a]), float(s[b - 1]), ratio, j, "jerk"))
             continue
         near = [x for x in timing.slow_sections if x.s_start <= s[k] <= x.s_end]
-        src = near[0] if near else min(timing.slow_sections, default=None,
-                                       key=lambda x: abs(0.5 * (x.s_start + x.s_end) - s[k]))
-        out.append(SlowSection(float(s[a]), float(s[b - 1]), ratio,
-                               src.joint if src else j, src.limit if src else "jerk"))
+        src = (
+            near[0]
+            if near
+            else min(
+                timing.slow_sections,
+                default=None,
+                key=lambda x: abs(0.5 * (x.s_start + x.s_end) - s[k]),
+            )
+        )
+        out.append(
+            SlowSection(
+                float(s[a]),
+                float(s[b - 1]),
+                ratio,
+                src.joint if src else j,
+                src.limit if src else "jerk",
+            )
+        )
     return tuple(out)
 
 
-def _backoff(robot: Robot, sp_: StrokePlan, opts: PlanOptions
-             ) -> tuple[np.ndarray | None, np.ndarray | None]:
+def _backoff(
+    robot: Robot, sp_: StrokePlan, opts: PlanOptions
+) -> tuple[np.ndarray | None, np.ndarray | None]:
     """Joint values with the gun backed off along its spray axis from a stroke's start and end.
 
     Same branch and redundancy value as the stroke's end sample; None where that pose has no
@@ -578,13 +732,15 @@ def _inside(state: JointState, vlim: np.ndarray, alim: np.ndarray) -> JointState
     ~1e-9 rad/s at the junction).
     """
     k = 1.0 - 1e-9
-    return JointState(state.q, np.clip(state.qd, -k * vlim, k * vlim),
-                      np.clip(state.qdd, -k * alim, k * alim))
+    return JointState(
+        state.q, np.clip(state.qd, -k * vlim, k * vlim), np.clip(state.qdd, -k * alim, k * alim)
+    )
 
 
 # ----------------------------------------------------------------------------- report
-def tcp_deviation(robot: Robot, t: np.ndarray, q: np.ndarray, sp_: StrokePlan
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def tcp_deviation(
+    robot: Robot, t: np.ndarray, q: np.ndarray, sp_: StrokePlan
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Distance (m) and spray-axis angle (rad) of the output samples on a stroke from the path.
 
     Each output sample in [t_start, t_end] is compared with the nearest point of the resampled
@@ -641,35 +797,69 @@ def tcp_deviation(robot: Robot, t: np.ndarray, q: np.ndarray, sp_: StrokePlan
     return t[on], best, angle, p
 
 
-def build_report(robot: Robot, opts: PlanOptions, strokes: list[StrokePlan], traj,
-                 planning_time: float, n_samples: int) -> dict:
+def build_report(
+    robot: Robot,
+    opts: PlanOptions,
+    strokes: list[StrokePlan],
+    traj,
+    planning_time: float,
+    n_samples: int,
+) -> dict:
     """The figures of report.json (mm, deg, s at this edge)."""
     rep: dict = {
         "robot": robot.name,
-        "redundancy": {"method": opts.redundancy.method, "parameter": robot.redundancy,
-                       "units": None if robot.redundancy is None else
-                       ("deg" if robot.redundancy == "arm_angle" else "mm")},
+        "redundancy": {
+            "method": opts.redundancy.method,
+            "parameter": robot.redundancy,
+            "units": None
+            if robot.redundancy is None
+            else ("deg" if robot.redundancy == "arm_angle" else "mm"),
+        },
         "rate_hz": opts.rate_hz,
         "planning_time_s": planning_time,
         "path_samples": n_samples,
         "time_per_sample_ms": 1000.0 * planning_time / max(n_samples, 1),
         "strokes": [],
     }
-    failures = [dict(stroke=sp_.index + 1, **sp_.redundancy.failure)
-                for sp_ in strokes if sp_.redundancy.failure]
+    failures = [
+        dict(stroke=sp_.index + 1, **sp_.redundancy.failure)
+        for sp_ in strokes
+        if sp_.redundancy.failure
+    ]
     red_values = [sp_.redundancy.r for sp_ in strokes if sp_.redundancy.r is not None]
     if red_values:
-        allr = np.concatenate([r[np.isfinite(r)] for r in red_values]) if red_values else np.array([])
+        allr = (
+            np.concatenate([r[np.isfinite(r)] for r in red_values]) if red_values else np.array([])
+        )
         scale = np.degrees(1.0) if robot.redundancy == "arm_angle" else 1000.0
         if allr.size:
             rep["redundancy"]["range"] = [float(allr.min() * scale), float(allr.max() * scale)]
-    max_ind = float(np.nanmax([np.nanmax(sp_.redundancy.indicators) if not np.isnan(
-        sp_.redundancy.indicators).all() else np.nan for sp_ in strokes])) if strokes else float("nan")
+    max_ind = (
+        float(
+            np.nanmax(
+                [
+                    np.nanmax(sp_.redundancy.indicators)
+                    if not np.isnan(sp_.redundancy.indicators).all()
+                    else np.nan
+                    for sp_ in strokes
+                ]
+            )
+        )
+        if strokes
+        else float("nan")
+    )
     rep["max_indicator"] = max_ind
     if traj is None:
-        rep.update({"feasible": False, "failure": failures, "duration_s": None,
-                    "max_tcp_deviation_mm": None, "max_axis_deviation_deg": None,
-                    "min_speed_ratio": None})
+        rep.update(
+            {
+                "feasible": False,
+                "failure": failures,
+                "duration_s": None,
+                "max_tcp_deviation_mm": None,
+                "max_axis_deviation_deg": None,
+                "min_speed_ratio": None,
+            }
+        )
         for sp_ in strokes:
             rep["strokes"].append(_stroke_entry(robot, sp_, None))
         return rep
@@ -693,26 +883,50 @@ def build_report(robot: Robot, opts: PlanOptions, strokes: list[StrokePlan], tra
     kj = np.unravel_index(int(np.argmax(ratio)), ratio.shape) if ratio.size else (0, 0)
     rep["max_jerk_ratio"] = float(ratio.max()) if ratio.size else 0.0
     if rep["max_jerk_ratio"] > 1.0 + 1e-6:
-        rep["jerk_warning"] = (f"joint {robot.joint_names[kj[1]]} jerk {jerk[kj]:.3g} at t = "
-                               f"{t[kj[0]]:.3f} s is {rep['max_jerk_ratio']:.1f} x its limit "
-                               "(a corner blend or a speed change on a stroke)")
+        rep["jerk_warning"] = (
+            f"joint {robot.joint_names[kj[1]]} jerk {jerk[kj]:.3g} at t = "
+            f"{t[kj[0]]:.3f} s is {rep['max_jerk_ratio']:.1f} x its limit "
+            "(a corner blend or a speed change on a stroke)"
+        )
     jerk_ok = rep["max_jerk_ratio"] <= 1.0 + 1e-6
     ok_all = pos_ok and vel_ok and acc_ok and jerk_ok
-    rep.update({
-        "feasible": ok_all,
-        "failure": [] if ok_all else [
-            {"reason": "output exceeds "
-             + ", ".join(n for n, ok in (("position", pos_ok), ("velocity", vel_ok),
-                                         ("acceleration", acc_ok), ("jerk", jerk_ok)) if not ok)
-             + " limits" + (f" ({rep['jerk_warning']})" if not jerk_ok else "")}],
-        "duration_s": float(t[-1]),
-        "samples": int(t.size),
-        "max_tcp_deviation_mm": float(max(dev_all)) if dev_all else 0.0,
-        "max_axis_deviation_deg": float(max(ang_all)) if ang_all else 0.0,
-        "min_speed_ratio": float(min(sp_.min_speed_ratio for sp_ in strokes)) if strokes else 1.0,
-        "limits_ok": {"position": pos_ok, "velocity": vel_ok, "acceleration": acc_ok,
-                      "jerk": jerk_ok},
-    })
+    rep.update(
+        {
+            "feasible": ok_all,
+            "failure": []
+            if ok_all
+            else [
+                {
+                    "reason": "output exceeds "
+                    + ", ".join(
+                        n
+                        for n, ok in (
+                            ("position", pos_ok),
+                            ("velocity", vel_ok),
+                            ("acceleration", acc_ok),
+                            ("jerk", jerk_ok),
+                        )
+                        if not ok
+                    )
+                    + " limits"
+                    + (f" ({rep['jerk_warning']})" if not jerk_ok else "")
+                }
+            ],
+            "duration_s": float(t[-1]),
+            "samples": int(t.size),
+            "max_tcp_deviation_mm": float(max(dev_all)) if dev_all else 0.0,
+            "max_axis_deviation_deg": float(max(ang_all)) if ang_all else 0.0,
+            "min_speed_ratio": float(min(sp_.min_speed_ratio for sp_ in strokes))
+            if strokes
+            else 1.0,
+            "limits_ok": {
+                "position": pos_ok,
+                "velocity": vel_ok,
+                "acceleration": acc_ok,
+                "jerk": jerk_ok,
+            },
+        }
+    )
     return rep
 
 
@@ -728,13 +942,20 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
         "feasible": bool(red.feasible),
         "failure": red.failure,
         "max_indicator": float(np.nanmax(ind)) if not np.isnan(ind).all() else None,
-        "max_indicators": {f"J{i + 1}": (float(np.nanmax(ind[:, i])) if not np.isnan(ind[:, i]).all()
-                                         else None) for i in range(4)},
-        "redundancy_stats": {k: v for k, v in red.stats.items() if isinstance(v, (int, float, str))},
+        "max_indicators": {
+            f"J{i + 1}": (float(np.nanmax(ind[:, i])) if not np.isnan(ind[:, i]).all() else None)
+            for i in range(4)
+        },
+        "redundancy_stats": {
+            k: v for k, v in red.stats.items() if isinstance(v, (int, float, str))
+        },
     }
     if red.r is not None and np.isfinite(red.r).any():
         scale = np.degrees(1.0) if robot.redundancy == "arm_angle" else 1000.0
-        entry["redundancy_range"] = [float(np.nanmin(red.r) * scale), float(np.nanmax(red.r) * scale)]
+        entry["redundancy_range"] = [
+            float(np.nanmin(red.r) * scale),
+            float(np.nanmax(red.r) * scale),
+        ]
     if traj is None:
         return entry
     t, q, qd = traj[:3]
@@ -743,21 +964,37 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
     step = max(1, int(on.sum()) // 400)  # the speed of ~400 samples is plenty for a range
     speed = tcp_speed(robot, q[on][::step], qd[on][::step])
     if robot.redundancy == "rail":  # the rail's motion while spraying (the moves excluded)
-        entry["peak_rail_velocity_mm_s"] = float(np.abs(qd[on, -1]).max() * 1000) if on.any() else 0.0
-        entry["peak_rail_acceleration_mm_s2"] = (float(np.abs(traj[3][on, -1]).max() * 1000)
-                                                 if on.any() else 0.0)
-    entry.update({
-        "t_start": sp_.t_start,
-        "t_end": sp_.t_end,
-        "speed_mm_s": sp_.speed * 1000,
-        "max_tcp_deviation_mm": float(dist.max() * 1000) if dist.size else 0.0,
-        "max_axis_deviation_deg": float(np.degrees(ang.max())) if ang.size else 0.0,
-        "min_speed_ratio": sp_.min_speed_ratio,
-        "measured_speed_mm_s": [float(speed.min() * 1000), float(speed.max() * 1000)] if speed.size else None,
-        "slow_sections": sp_.slow_sections,
-    })
+        entry["peak_rail_velocity_mm_s"] = (
+            float(np.abs(qd[on, -1]).max() * 1000) if on.any() else 0.0
+        )
+        entry["peak_rail_acceleration_mm_s2"] = (
+            float(np.abs(traj[3][on, -1]).max() * 1000) if on.any() else 0.0
+        )
+    entry.update(
+        {
+            "t_start": sp_.t_start,
+            "t_end": sp_.t_end,
+            "speed_mm_s": sp_.speed * 1000,
+            "max_tcp_deviation_mm": float(dist.max() * 1000) if dist.size else 0.0,
+            "max_axis_deviation_deg": float(np.degrees(ang.max())) if ang.size else 0.0,
+            "min_speed_ratio": sp_.min_speed_ratio,
+            "measured_speed_mm_s": [float(speed.min() * 1000), float(speed.max() * 1000)]
+            if speed.size
+            else None,
+            "slow_sections": sp_.slow_sections,
+        }
+    )
     return entry
 
 
-__all__ = ["Plan", "PlanOptions", "StrokePlan", "plan", "default_home", "build_report",
-           "tcp_deviation", "tcp_speed", "unique_samples"]
+__all__ = [
+    "Plan",
+    "PlanOptions",
+    "StrokePlan",
+    "plan",
+    "default_home",
+    "build_report",
+    "tcp_deviation",
+    "tcp_speed",
+    "unique_samples",
+]

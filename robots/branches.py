@@ -18,8 +18,14 @@ def check_branch(branch: object, n_branches: int = N_BRANCHES) -> int | None:
     """``None`` or a branch index ``0 .. n_branches - 1``; an :class:`InputError` otherwise."""
     if branch is None:
         return None
-    if isinstance(branch, bool) or not hasattr(branch, "__index__") or not 0 <= int(branch) < n_branches:  # type: ignore[call-overload]
-        raise InputError(f"expected a branch index 0..{n_branches - 1} or None, found {branch!r}", where="branch")
+    if (
+        isinstance(branch, bool)
+        or not hasattr(branch, "__index__")
+        or not 0 <= int(branch) < n_branches
+    ):  # type: ignore[call-overload]
+        raise InputError(
+            f"expected a branch index 0..{n_branches - 1} or None, found {branch!r}", where="branch"
+        )
     return int(branch)  # type: ignore[call-overload]
 
 

@@ -144,9 +144,13 @@ class Chain:
             if inertia is not None:
                 model.appendBodyToJoint(
                     parent,
-                    pin.Inertia(float(inertia.mass), np.asarray(inertia.com, float),
-                                np.asarray(inertia.inertia, float)),
-                    pin.SE3.Identity())
+                    pin.Inertia(
+                        float(inertia.mass),
+                        np.asarray(inertia.com, float),
+                        np.asarray(inertia.inertia, float),
+                    ),
+                    pin.SE3.Identity(),
+                )
         flange = pin.SE3(self.flange[:3, :3].copy(), self.flange[:3, 3].copy())
         fid = model.addFrame(pin.Frame(FLANGE_FRAME, parent, 0, flange, pin.FrameType.OP_FRAME))
         T_tcp = self.flange @ self.tool
@@ -181,15 +185,24 @@ class Chain:
 def dh_standard(theta: float, d: float, a: float, alpha: float) -> np.ndarray:
     """Standard DH transform (seed 000 eq. 3): Rz(theta) Tz(d) Tx(a) Rx(alpha)."""
     ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
-    return np.array([[ct, -st * ca, st * sa, a * ct],
-                     [st, ct * ca, -ct * sa, a * st],
-                     [0.0, sa, ca, d],
-                     [0.0, 0.0, 0.0, 1.0]])
+    return np.array(
+        [
+            [ct, -st * ca, st * sa, a * ct],
+            [st, ct * ca, -ct * sa, a * st],
+            [0.0, sa, ca, d],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
-def chain_from_standard_dh(d: np.ndarray, a: np.ndarray, alpha: np.ndarray,
-                           offsets: np.ndarray | None = None, names: list[str] | None = None,
-                           first_q_index: int = 0) -> tuple[list[ChainJoint], np.ndarray]:
+def chain_from_standard_dh(
+    d: np.ndarray,
+    a: np.ndarray,
+    alpha: np.ndarray,
+    offsets: np.ndarray | None = None,
+    names: list[str] | None = None,
+    first_q_index: int = 0,
+) -> tuple[list[ChainJoint], np.ndarray]:
     """Joints of a standard-DH chain (revolute about local z) and the flange placement.
 
     Joint i moves by Rz(q_i + offset_i) in frame i-1; the fixed part Tz(d) Tx(a) Rx(alpha) of row i
@@ -209,7 +222,14 @@ def chain_from_standard_dh(d: np.ndarray, a: np.ndarray, alpha: np.ndarray,
     z = np.array([0.0, 0.0, 1.0])
     for i in range(n):
         # The offset rotates the joint frame before the joint motion.
-        joints.append(ChainJoint(names[i], "revolute", placement @ dh_standard(offsets[i], 0, 0, 0),
-                                 z, first_q_index + i))
+        joints.append(
+            ChainJoint(
+                names[i],
+                "revolute",
+                placement @ dh_standard(offsets[i], 0, 0, 0),
+                z,
+                first_q_index + i,
+            )
+        )
         placement = dh_standard(0.0, d[i], a[i], alpha[i])
     return joints, placement

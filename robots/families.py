@@ -16,8 +16,11 @@ from robots.chain import ChainJoint, chain_from_standard_dh
 
 
 def _unit_axis(name: str) -> np.ndarray:
-    return {"x": np.array([1.0, 0.0, 0.0]), "y": np.array([0.0, 1.0, 0.0]),
-            "z": np.array([0.0, 0.0, 1.0])}[name]
+    return {
+        "x": np.array([1.0, 0.0, 0.0]),
+        "y": np.array([0.0, 1.0, 0.0]),
+        "z": np.array([0.0, 0.0, 1.0]),
+    }[name]
 
 
 @dataclass(frozen=True)
@@ -32,8 +35,14 @@ class SRSArm:
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         return srs.fk(self.geom, q)
 
-    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None, branch: int | None = None,
-                  *, check: bool = True) -> np.ndarray:
+    def ik_flange(
+        self,
+        T: np.ndarray,
+        psi: np.ndarray | None,
+        branch: int | None = None,
+        *,
+        check: bool = True,
+    ) -> np.ndarray:
         return srs.ik(self.geom, T, psi, branch, check=check)
 
     def branch_of(self, q: np.ndarray) -> np.ndarray:
@@ -83,8 +92,14 @@ class PumaArm:
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         return puma.fk(self.geom, q)
 
-    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None, branch: int | None = None,
-                  *, check: bool = True) -> np.ndarray:
+    def ik_flange(
+        self,
+        T: np.ndarray,
+        psi: np.ndarray | None,
+        branch: int | None = None,
+        *,
+        check: bool = True,
+    ) -> np.ndarray:
         return puma.ik(self.geom, T, branch, check=check)
 
     def branch_of(self, q: np.ndarray) -> np.ndarray:
@@ -95,8 +110,10 @@ class PumaArm:
 
     def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:
         entries = puma.chain(self.geom)  # 6 joints (placement, axis name), then the end frame
-        joints = [ChainJoint(f"q{i + 1}", "revolute", np.asarray(P, float), _unit_axis(a), i)
-                  for i, (P, a) in enumerate(entries[:6])]
+        joints = [
+            ChainJoint(f"q{i + 1}", "revolute", np.asarray(P, float), _unit_axis(a), i)
+            for i, (P, a) in enumerate(entries[:6])
+        ]
         return joints, np.asarray(entries[6][0], float)
 
     def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
@@ -125,8 +142,14 @@ class URArm:
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         return ur.fk(self.geom, q)
 
-    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None, branch: int | None = None,
-                  *, check: bool = True) -> np.ndarray:
+    def ik_flange(
+        self,
+        T: np.ndarray,
+        psi: np.ndarray | None,
+        branch: int | None = None,
+        *,
+        check: bool = True,
+    ) -> np.ndarray:
         return ur.ik(self.geom, T, branch, check=check)
 
     def branch_of(self, q: np.ndarray) -> np.ndarray:
@@ -138,8 +161,10 @@ class URArm:
     def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:
         entries = ur.chain(self.geom)  # 6 joint placements (rotation about local z), then flange
         z = np.array([0.0, 0.0, 1.0])
-        joints = [ChainJoint(f"q{i + 1}", "revolute", np.asarray(P, float), z, i)
-                  for i, P in enumerate(entries[:6])]
+        joints = [
+            ChainJoint(f"q{i + 1}", "revolute", np.asarray(P, float), z, i)
+            for i, P in enumerate(entries[:6])
+        ]
         return joints, np.asarray(entries[6], float)
 
     def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
@@ -154,7 +179,7 @@ class URArm:
         g = self.geom
         T = ur.fk(g, q)
         p05 = T[..., :3, 3] - g.d6 * T[..., :3, 2]
-        r = np.sqrt(np.clip(p05[..., 0] ** 2 + p05[..., 1] ** 2 - g.d4 ** 2, 0.0, None))
+        r = np.sqrt(np.clip(p05[..., 0] ** 2 + p05[..., 1] ** 2 - g.d4**2, 0.0, None))
         J2 = 1.0 - r / (abs(g.a2) + abs(g.a3))
         return {
             "J2": np.clip(J2, 0.0, 1.0),

@@ -97,8 +97,13 @@ def branch_indicators(robot: Robot, T: np.ndarray, redundancy: np.ndarray) -> np
     return np.where(np.isnan(J), np.inf, J)
 
 
-def indicator_slope(robot: Robot, T: np.ndarray, redundancy: np.ndarray, branch: np.ndarray,
-                    h: float = REDUNDANCY_FD_STEP) -> tuple[np.ndarray, np.ndarray]:
+def indicator_slope(
+    robot: Robot,
+    T: np.ndarray,
+    redundancy: np.ndarray,
+    branch: np.ndarray,
+    h: float = REDUNDANCY_FD_STEP,
+) -> tuple[np.ndarray, np.ndarray]:
     """J1..J4 and their derivatives with respect to the redundancy along one branch.
 
     Central differences with step ``h`` (see :data:`REDUNDANCY_FD_STEP`).

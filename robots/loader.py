@@ -13,8 +13,8 @@ import numpy as np
 
 from robots.chain import LinkInertia
 from robots.errors import RobotDescriptionError
-from robots.textfile import read_toml
 from robots.model import AxisPlant, Capsule, Rail, Robot
+from robots.textfile import read_toml
 from robots.transforms import pose_from_xyz_rpy
 
 BUNDLED_DIR = Path(__file__).resolve().parent
@@ -28,9 +28,29 @@ DEFAULT_JERK = 50.0  # rad/s^3
 #: Largest robot description file read (bytes). assumption: real files are a few kB.
 MAX_FILE_BYTES = 2_000_000
 
-_COMMON_KEYS = {"name", "kind", "description", "lower", "upper", "velocity", "acceleration",
-                "jerk", "torque", "mount", "tool", "rail", "capsule", "inertia", "armature",
-                "axis_plant", "indicators", "redundancy_home", "home", "joint_names", "collision_exclude"}
+_COMMON_KEYS = {
+    "name",
+    "kind",
+    "description",
+    "lower",
+    "upper",
+    "velocity",
+    "acceleration",
+    "jerk",
+    "torque",
+    "mount",
+    "tool",
+    "rail",
+    "capsule",
+    "inertia",
+    "armature",
+    "axis_plant",
+    "indicators",
+    "redundancy_home",
+    "home",
+    "joint_names",
+    "collision_exclude",
+}
 _KIND_KEYS = {
     "srs": {"l_bs", "l_se", "l_ew", "l_wt"},
     "puma": {"L1", "L2", "L3", "L4", "d23", "q3_min"},
@@ -55,26 +75,32 @@ def load(name_or_path: str | Path) -> Robot:
     """
     text = str(name_or_path)
     if not text.strip() or "\x00" in text:
-        raise RobotDescriptionError(f"expected a bundled robot name or a robot TOML path, found "
-                                    f"{text[:80]!r}; bundled robots: {', '.join(bundled_names())}")
+        raise RobotDescriptionError(
+            f"expected a bundled robot name or a robot TOML path, found "
+            f"{text[:80]!r}; bundled robots: {', '.join(bundled_names())}"
+        )
     path = Path(text)
     if path.suffix.lower() == ".urdf":
         raise RobotDescriptionError(
-            "a URDF needs a small TOML beside it: kind = \"urdf\", urdf = \"file.urdf\", "
-            "tcp_frame = \"<frame name>\"", source=text)
+            'a URDF needs a small TOML beside it: kind = "urdf", urdf = "file.urdf", '
+            'tcp_frame = "<frame name>"',
+            source=text,
+        )
     try:
         if not path.suffix and not path.exists():
             candidate = BUNDLED_DIR / f"{text}.toml"
             if not candidate.exists():
                 raise RobotDescriptionError(
                     f"unknown robot {text!r}; bundled robots: {', '.join(bundled_names())} "
-                    "(or give the path of a robot TOML file)")
+                    "(or give the path of a robot TOML file)"
+                )
             path = candidate
     except RobotDescriptionError:
         raise
     except (OSError, ValueError) as exc:  # e.g. a NUL byte in the name
-        raise RobotDescriptionError(f"cannot read: {getattr(exc, 'strerror', None) or exc}",
-                                    source=text) from None
+        raise RobotDescriptionError(
+            f"cannot read: {getattr(exc, 'strerror', None) or exc}", source=text
+        ) from None
     data = read_toml(path, "robot TOML", MAX_FILE_BYTES, RobotDescriptionError)
     return from_dict(data, source=str(path), default_name=path.stem)
 
@@ -93,8 +119,14 @@ class _Keys:
     def has(self, key: str) -> bool:
         return key in self.table
 
-    def number(self, key: str, default: float | None = None, *, positive: bool = False,
-               nonnegative: bool = False) -> float:
+    def number(
+        self,
+        key: str,
+        default: float | None = None,
+        *,
+        positive: bool = False,
+        nonnegative: bool = False,
+    ) -> float:
         if key not in self.table:
             if default is None:
                 raise self.error(key, "missing (expected a number)")
@@ -131,8 +163,15 @@ class _Keys:
             raise self.error(key, f"expected a string, found {type(v).__name__} {_short(v)}")
         return v
 
-    def array(self, key: str, n: int | None, default: Any = None, *, positive: bool = False,
-              allow_scalar: bool = False) -> np.ndarray:
+    def array(
+        self,
+        key: str,
+        n: int | None,
+        default: Any = None,
+        *,
+        positive: bool = False,
+        allow_scalar: bool = False,
+    ) -> np.ndarray:
         if key not in self.table:
             if default is None:
                 raise self.error(key, f"missing (expected a list of {n} numbers)")
@@ -143,7 +182,8 @@ class _Keys:
         if allow_scalar and isinstance(v, (int, float)) and not isinstance(v, bool):
             v = [v] * (n or 1)
         if not isinstance(v, list) or not all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) for x in v):
+            isinstance(x, (int, float)) and not isinstance(x, bool) for x in v
+        ):
             raise self.error(key, f"expected a list of numbers, found {_short(v)}")
         try:
             a = np.asarray(v, dtype=float)
@@ -157,7 +197,7 @@ class _Keys:
             raise self.error(key, f"expected positive numbers, found {_short(v)}")
         return a
 
-    def sub(self, key: str) -> "_Keys | None":
+    def sub(self, key: str) -> _Keys | None:
         if key not in self.table:
             return None
         v = self.table[key]
@@ -165,7 +205,7 @@ class _Keys:
             raise self.error(key, f"expected a table [{key}], found {type(v).__name__}")
         return _Keys(v, self.source, f"{self.prefix}{key}.")
 
-    def subs(self, key: str) -> list["_Keys"]:
+    def subs(self, key: str) -> list[_Keys]:
         if key not in self.table:
             return []
         v = self.table[key]
@@ -176,7 +216,9 @@ class _Keys:
     def reject_unknown(self, allowed: set[str]) -> None:
         unknown = sorted(set(self.table) - allowed)
         if unknown:
-            raise self.error(unknown[0], f"unknown key; expected one of {', '.join(sorted(allowed))}")
+            raise self.error(
+                unknown[0], f"unknown key; expected one of {', '.join(sorted(allowed))}"
+            )
 
 
 def _short(v: Any, n: int = 60) -> str:
@@ -218,18 +260,32 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         i = int(bad[0])
         raise keys.error("lower", f"lower > upper for joint {i + 1} ({lower[i]:g} > {upper[i]:g})")
     velocity = keys.array("velocity", n, DEFAULT_VELOCITY, positive=True, allow_scalar=True)
-    acceleration = keys.array("acceleration", n, DEFAULT_ACCELERATION, positive=True,
-                              allow_scalar=True)
+    acceleration = keys.array(
+        "acceleration", n, DEFAULT_ACCELERATION, positive=True, allow_scalar=True
+    )
     jerk = keys.array("jerk", n, DEFAULT_JERK, positive=True, allow_scalar=True)
-    torque = keys.array("torque", n, positive=True, allow_scalar=True) if keys.has("torque") else None
+    torque = (
+        keys.array("torque", n, positive=True, allow_scalar=True) if keys.has("torque") else None
+    )
     names = [f"q{i + 1}" for i in range(n)]
     kinds = ["revolute"] * n
 
     rail = None
     rail_keys = keys.sub("rail")
     if rail_keys is not None:
-        rail_keys.reject_unknown({"axis", "lower", "upper", "velocity", "acceleration", "jerk",
-                                  "home", "relay_speed", "torque"})
+        rail_keys.reject_unknown(
+            {
+                "axis",
+                "lower",
+                "upper",
+                "velocity",
+                "acceleration",
+                "jerk",
+                "home",
+                "relay_speed",
+                "torque",
+            }
+        )
         axis = rail_keys.array("axis", 3, default=[1.0, 0.0, 0.0])
         norm = np.linalg.norm(axis)
         if norm < 1e-9:
@@ -239,13 +295,19 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
             raise rail_keys.error("lower", f"lower > upper ({r_lo:g} > {r_hi:g})")
         home = rail_keys.number("home", 0.0)
         if not r_lo <= home <= r_hi:
-            raise rail_keys.error("home", f"expected a value within [{r_lo:g}, {r_hi:g}], found {home:g}")
-        rail = Rail(axis=axis / norm, lower=r_lo, upper=r_hi,
-                    velocity=rail_keys.number("velocity", positive=True),
-                    acceleration=rail_keys.number("acceleration", positive=True),
-                    jerk=rail_keys.number("jerk", positive=True),
-                    home=home,
-                    relay_speed=rail_keys.number("relay_speed", 0.0, nonnegative=True))
+            raise rail_keys.error(
+                "home", f"expected a value within [{r_lo:g}, {r_hi:g}], found {home:g}"
+            )
+        rail = Rail(
+            axis=axis / norm,
+            lower=r_lo,
+            upper=r_hi,
+            velocity=rail_keys.number("velocity", positive=True),
+            acceleration=rail_keys.number("acceleration", positive=True),
+            jerk=rail_keys.number("jerk", positive=True),
+            home=home,
+            relay_speed=rail_keys.number("relay_speed", 0.0, nonnegative=True),
+        )
         names.append(f"q{n + 1}")
         kinds.append("prismatic")
         lower = np.append(lower, r_lo)
@@ -270,13 +332,19 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         elif I.shape == (6,):  # ixx, ixy, ixz, iyy, iyz, izz as in URDF
             I = np.array([[I[0], I[1], I[2]], [I[1], I[3], I[4]], [I[2], I[4], I[5]]])
         else:
-            raise ik_.error("inertia", "expected 3 (diagonal) or 6 (ixx ixy ixz iyy iyz izz) values")
+            raise ik_.error(
+                "inertia", "expected 3 (diagonal) or 6 (ixx ixy ixz iyy iyz izz) values"
+            )
         if np.linalg.eigvalsh(I).min() < -1e-12 * max(1.0, float(np.abs(I).max())):
-            raise ik_.error("inertia", f"expected a positive semi-definite inertia matrix, found "
-                                       f"eigenvalues {np.round(np.linalg.eigvalsh(I), 9).tolist()}")
+            raise ik_.error(
+                "inertia",
+                f"expected a positive semi-definite inertia matrix, found "
+                f"eigenvalues {np.round(np.linalg.eigvalsh(I), 9).tolist()}",
+            )
         chain_pos = (j - 1 + (1 if rail is not None else 0)) if j <= n else 0
-        inertias[chain_pos] = LinkInertia(ik_.number("mass", positive=True),
-                                          ik_.array("com", 3, default=[0.0, 0.0, 0.0]), I)
+        inertias[chain_pos] = LinkInertia(
+            ik_.number("mass", positive=True), ik_.array("com", 3, default=[0.0, 0.0, 0.0]), I
+        )
     armature = None
     if keys.has("armature"):
         arm_robot_order = keys.array("armature", dof)
@@ -291,8 +359,15 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         frame = ck.integer("frame")
         if not 0 <= frame <= n + 1:
             raise ck.error("frame", f"expected 0..{n + 1} (0 base, {n + 1} flange), found {frame}")
-        capsules.append(Capsule(frame, ck.array("p0", 3), ck.array("p1", 3),
-                                ck.number("radius", positive=True), ck.string("name", "")))
+        capsules.append(
+            Capsule(
+                frame,
+                ck.array("p0", 3),
+                ck.array("p1", 3),
+                ck.number("radius", positive=True),
+                ck.string("name", ""),
+            )
+        )
 
     plant = None
     pk = keys.sub("axis_plant")
@@ -306,8 +381,9 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         ind.reject_unknown({"thresholds"})
         thresholds = ind.array("thresholds", 4)
         if np.any(thresholds <= 0) or np.any(thresholds > 1):
-            raise ind.error("thresholds", f"expected 4 thresholds in (0, 1], found "
-                                          f"{thresholds.tolist()}")
+            raise ind.error(
+                "thresholds", f"expected 4 thresholds in (0, 1], found {thresholds.tolist()}"
+            )
 
     redundancy_home = None
     if keys.has("redundancy_home"):
@@ -320,20 +396,42 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         raw = keys.table["collision_exclude"]
         cap_names = {c.name for c in capsules}
         if not isinstance(raw, list) or not all(
-                isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) for x in p) for p in raw):
-            raise keys.error("collision_exclude", f"expected a list of [name, name] pairs, found {raw!r}")
+            isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) for x in p) for p in raw
+        ):
+            raise keys.error(
+                "collision_exclude", f"expected a list of [name, name] pairs, found {raw!r}"
+            )
         for a, b in raw:
             if a not in cap_names:
-                raise keys.error("collision_exclude", f"no capsule named {a!r}; capsules: "
-                                 f"{', '.join(sorted(cap_names))}")
+                raise keys.error(
+                    "collision_exclude",
+                    f"no capsule named {a!r}; capsules: {', '.join(sorted(cap_names))}",
+                )
             exclude.append((a, b))
-    robot = Robot(name=name, kind=kind, arm=arm, joint_names=tuple(names), joint_kinds=tuple(kinds),
-                  lower=lower, upper=upper, velocity_limit=velocity, acceleration_limit=acceleration,
-                  jerk_limit=jerk, torque_limit=torque, mount=_pose(keys.sub("mount")),
-                  tool=_pose(keys.sub("tool")), rail=rail, capsules=tuple(capsules),
-                  inertias=tuple(inertias) if any(i is not None for i in inertias) else (),
-                  armature=armature, axis_plant=plant, indicator_thresholds=thresholds,
-                  redundancy_home=redundancy_home, collision_exclude=tuple(exclude), source=source)
+    robot = Robot(
+        name=name,
+        kind=kind,
+        arm=arm,
+        joint_names=tuple(names),
+        joint_kinds=tuple(kinds),
+        lower=lower,
+        upper=upper,
+        velocity_limit=velocity,
+        acceleration_limit=acceleration,
+        jerk_limit=jerk,
+        torque_limit=torque,
+        mount=_pose(keys.sub("mount")),
+        tool=_pose(keys.sub("tool")),
+        rail=rail,
+        capsules=tuple(capsules),
+        inertias=tuple(inertias) if any(i is not None for i in inertias) else (),
+        armature=armature,
+        axis_plant=plant,
+        indicator_thresholds=thresholds,
+        redundancy_home=redundancy_home,
+        collision_exclude=tuple(exclude),
+        source=source,
+    )
     return robot
 
 
@@ -343,22 +441,33 @@ def _closed_form_arm(kind: str, keys: _Keys):
 
     try:
         if kind == "srs":
-            geom = srs.SRSGeometry(*(keys.number(k, positive=True)
-                                     for k in ("l_bs", "l_se", "l_ew", "l_wt")))
+            geom = srs.SRSGeometry(
+                *(keys.number(k, positive=True) for k in ("l_bs", "l_se", "l_ew", "l_wt"))
+            )
             return families.SRSArm(geom)
         if kind == "puma":
             d23 = keys.number("d23", 0.0, nonnegative=True)
-            geom = puma.PumaGeometry(keys.number("L1", positive=True), keys.number("L2", positive=True),
-                                     keys.number("L3", positive=True), keys.number("L4", positive=True),
-                                     d23)
-            return families.PumaArm(geom, q3_min=keys.number(
-                "q3_min", keys.array("lower", 6)[2] if keys.has("lower") else -np.pi))
-        geom = ur.URGeometry(*(keys.number(k) for k in ("d1", "a2", "a3", "d4", "d5", "d6")),
-                             **({"offsets": tuple(keys.array("offsets", 6))}
-                                if keys.has("offsets") else {}))
+            geom = puma.PumaGeometry(
+                keys.number("L1", positive=True),
+                keys.number("L2", positive=True),
+                keys.number("L3", positive=True),
+                keys.number("L4", positive=True),
+                d23,
+            )
+            return families.PumaArm(
+                geom,
+                q3_min=keys.number(
+                    "q3_min", keys.array("lower", 6)[2] if keys.has("lower") else -np.pi
+                ),
+            )
+        geom = ur.URGeometry(
+            *(keys.number(k) for k in ("d1", "a2", "a3", "d4", "d5", "d6")),
+            **({"offsets": tuple(keys.array("offsets", 6))} if keys.has("offsets") else {}),
+        )
         return families.URArm(geom)
     except RobotDescriptionError:
         raise
     except InputError as exc:  # geometry validation inside the family module
-        raise RobotDescriptionError(exc.detail, source=keys.source,
-                                    where=str(exc.where) if exc.where else None) from exc
+        raise RobotDescriptionError(
+            exc.detail, source=keys.source, where=str(exc.where) if exc.where else None
+        ) from exc

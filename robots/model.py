@@ -34,8 +34,14 @@ class ArmKinematics(Protocol):
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         """Base <- flange (..., 4, 4) of arm joints (..., arm_dof)."""
 
-    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None, branch: int | None = None,
-                  *, check: bool = True) -> np.ndarray:
+    def ik_flange(
+        self,
+        T: np.ndarray,
+        psi: np.ndarray | None,
+        branch: int | None = None,
+        *,
+        check: bool = True,
+    ) -> np.ndarray:
         """All branches (..., n_branches, arm_dof), NaN rows where a branch does not exist; with
         ``branch``, that row only (..., arm_dof).  ``check=False``: ``T`` is known to be a valid
         transform (built by :class:`Robot` from validated ones), skip validating it again."""
@@ -183,7 +189,8 @@ class Robot:
     armature: np.ndarray | None = None
     axis_plant: AxisPlant | None = None
     indicator_thresholds: np.ndarray = field(
-        default_factory=lambda: np.array([0.8, 0.8, 0.8, 0.7]))  # seed 002 Sec. 6.3
+        default_factory=lambda: np.array([0.8, 0.8, 0.8, 0.7])
+    )  # seed 002 Sec. 6.3
     redundancy_home: float | None = None
     collision_exclude: tuple[tuple[str, str], ...] = ()
     source: str = ""
@@ -229,11 +236,21 @@ class Robot:
         arm_joints, flange = self.arm.chain_joints()
         joints: list[ChainJoint] = []
         if self.rail is not None:
-            joints.append(ChainJoint(self.joint_names[-1], "prismatic", np.eye(4),
-                                     np.asarray(self.rail.axis, float), self.dof - 1))
+            joints.append(
+                ChainJoint(
+                    self.joint_names[-1],
+                    "prismatic",
+                    np.eye(4),
+                    np.asarray(self.rail.axis, float),
+                    self.dof - 1,
+                )
+            )
         first = arm_joints[0]
-        arm_joints = [ChainJoint(first.name, first.kind, self.mount @ first.placement, first.axis,
-                                 first.q_index)] + list(arm_joints[1:])
+        arm_joints = [
+            ChainJoint(
+                first.name, first.kind, self.mount @ first.placement, first.axis, first.q_index
+            )
+        ] + list(arm_joints[1:])
         joints.extend(arm_joints)
         return Chain(tuple(joints), flange, self.tool, self.inertias)
 
@@ -273,8 +290,10 @@ class Robot:
         except (TypeError, ValueError) as exc:
             raise InputError(f"expected a numeric (..., {self.dof}) array", where=name) from exc
         if q.ndim < 1 or q.shape[-1] != self.dof:
-            raise InputError(f"expected shape (..., {self.dof}) for robot {self.name!r}, "
-                             f"found {q.shape}", where=name)
+            raise InputError(
+                f"expected shape (..., {self.dof}) for robot {self.name!r}, found {q.shape}",
+                where=name,
+            )
         if not np.all(np.isfinite(q)):
             raise InputError("expected finite joint values, found NaN or Inf", where=name)
         return q
@@ -319,13 +338,16 @@ class Robot:
     def _check_redundancy(self, T: np.ndarray, redundancy) -> np.ndarray | None:
         if self.redundancy is None:
             if redundancy is not None:
-                raise InputError(f"robot {self.name!r} has no redundancy; pass None",
-                                 where="redundancy")
+                raise InputError(
+                    f"robot {self.name!r} has no redundancy; pass None", where="redundancy"
+                )
             return None
         if redundancy is None:
-            raise InputError(f"robot {self.name!r} needs a redundancy value "
-                             f"({self.redundancy}: {'rad' if self.rail is None else 'm'})",
-                             where="redundancy")
+            raise InputError(
+                f"robot {self.name!r} needs a redundancy value "
+                f"({self.redundancy}: {'rad' if self.rail is None else 'm'})",
+                where="redundancy",
+            )
         try:
             r = np.asarray(redundancy, dtype=float)
         except (TypeError, ValueError) as exc:
@@ -335,8 +357,9 @@ class Robot:
         try:
             np.broadcast_shapes(r.shape, T.shape[:-2])
         except ValueError as exc:
-            raise InputError(f"shape {r.shape} does not broadcast with poses {T.shape[:-2]}",
-                             where="redundancy") from exc
+            raise InputError(
+                f"shape {r.shape} does not broadcast with poses {T.shape[:-2]}", where="redundancy"
+            ) from exc
         return r
 
     def ik_all(self, T: np.ndarray, redundancy=None, *, limits: bool = True) -> np.ndarray:
@@ -359,7 +382,9 @@ class Robot:
         """
         return self._solve(T, redundancy, None, limits)
 
-    def ik_branch(self, T: np.ndarray, redundancy=None, branch: int = 0, *, limits: bool = True) -> np.ndarray:
+    def ik_branch(
+        self, T: np.ndarray, redundancy=None, branch: int = 0, *, limits: bool = True
+    ) -> np.ndarray:
         """The IK of one branch held along a path: row ``branch`` of :meth:`ik_all`, solved alone.
 
         A path follower keeps its configuration, so it needs one branch per sample, not all of
@@ -387,12 +412,18 @@ class Robot:
         r = self._check_redundancy(T, redundancy)
         if self.rail is not None:
             rb = np.broadcast_to(r, T.shape[:-2])
-            q_arm = self.arm.ik_flange(self._target_in_base(T, rb), None, branch, check=False)  # T checked above
-            rail = np.broadcast_to(np.asarray(rb, dtype=float).reshape(rb.shape + (1,) * (q_arm.ndim - rb.ndim)),
-                                   q_arm.shape[:-1] + (1,))
+            q_arm = self.arm.ik_flange(
+                self._target_in_base(T, rb), None, branch, check=False
+            )  # T checked above
+            rail = np.broadcast_to(
+                np.asarray(rb, dtype=float).reshape(rb.shape + (1,) * (q_arm.ndim - rb.ndim)),
+                q_arm.shape[:-1] + (1,),
+            )
             q = np.concatenate([q_arm, rail], axis=-1)
         else:
-            q = self.arm.ik_flange(self._target_in_base(T, None), r, branch, check=False)  # T checked above
+            q = self.arm.ik_flange(
+                self._target_in_base(T, None), r, branch, check=False
+            )  # T checked above
         return self.apply_limits(q) if limits else q
 
     def ik(self, T: np.ndarray, redundancy=None) -> np.ndarray:
@@ -443,8 +474,13 @@ class Robot:
         T = check_pose(T, "T")
         if T.shape != (4, 4):
             raise InputError(f"expected one pose (4, 4), found {T.shape}", where="T")
-        return srs.psi_intervals(self.arm.geom, self._target_in_base(T, None),
-                                 self.lower[: self.arm_dof], self.upper[: self.arm_dof], int(branch))
+        return srs.psi_intervals(
+            self.arm.geom,
+            self._target_in_base(T, None),
+            self.lower[: self.arm_dof],
+            self.upper[: self.arm_dof],
+            int(branch),
+        )
 
     def branch_of(self, q: np.ndarray) -> np.ndarray:
         """Branch index (...) of configurations (..., dof)."""
@@ -471,7 +507,8 @@ class Robot:
         q = self.check_q(q)
         if q.ndim != 1:
             return np.stack([self.jacobian(qi) for qi in q.reshape(-1, self.dof)]).reshape(
-                q.shape[:-1] + (6, self.dof))
+                q.shape[:-1] + (6, self.dof)
+            )
         model, data = self.model, self._data
         qp = self.to_pinocchio(q)
         fid = model.getFrameId(TCP_FRAME)

@@ -39,9 +39,20 @@ class DLSResult:
     error: float
 
 
-def solve_dls(model, data, frame_id: int, target, q0: np.ndarray, *, lower: np.ndarray,
-              upper: np.ndarray, tol: float = 1e-10, max_iter: int = 200,
-              damping: float = DEFAULT_DAMPING, locked: np.ndarray | None = None) -> DLSResult:
+def solve_dls(
+    model,
+    data,
+    frame_id: int,
+    target,
+    q0: np.ndarray,
+    *,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    tol: float = 1e-10,
+    max_iter: int = 200,
+    damping: float = DEFAULT_DAMPING,
+    locked: np.ndarray | None = None,
+) -> DLSResult:
     """Solve for a frame pose with damped least squares, joint values clamped to limits.
 
     Parameters
@@ -85,8 +96,15 @@ def solve_dls(model, data, frame_id: int, target, q0: np.ndarray, *, lower: np.n
     return DLSResult(q, False, max_iter, err_norm)
 
 
-def ik_from(robot, T: np.ndarray, q0: np.ndarray, *, lock_rail: bool = True,
-            tol: float = 1e-10, max_iter: int = 200) -> tuple[np.ndarray, bool]:
+def ik_from(
+    robot,
+    T: np.ndarray,
+    q0: np.ndarray,
+    *,
+    lock_rail: bool = True,
+    tol: float = 1e-10,
+    max_iter: int = 200,
+) -> tuple[np.ndarray, bool]:
     """Numerical IK of a :class:`robots.model.Robot` for one world <- TCP pose from ``q0``.
 
     Parameters
@@ -121,7 +139,16 @@ def ik_from(robot, T: np.ndarray, q0: np.ndarray, *, lock_rail: bool = True,
         mask = np.zeros(robot.dof, dtype=bool)
         mask[-1] = True
         locked = robot.to_pinocchio(mask.astype(float)) > 0.5
-    res = solve_dls(model, data, fid, target, robot.to_pinocchio(q0),
-                    lower=robot.to_pinocchio(robot.lower), upper=robot.to_pinocchio(robot.upper),
-                    tol=tol, max_iter=max_iter, locked=locked)
+    res = solve_dls(
+        model,
+        data,
+        fid,
+        target,
+        robot.to_pinocchio(q0),
+        lower=robot.to_pinocchio(robot.lower),
+        upper=robot.to_pinocchio(robot.upper),
+        tol=tol,
+        max_iter=max_iter,
+        locked=locked,
+    )
     return robot.from_pinocchio(res.q), res.success

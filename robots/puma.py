@@ -28,8 +28,8 @@ Angles are wrapped to (-pi, pi]; no joint limits are applied here.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -395,7 +395,9 @@ def wrist_point(geom: PumaGeometry, T: ArrayLike) -> NDArray[np.float64]:
 # inverse kinematics
 
 
-def ik(geom: PumaGeometry, T: ArrayLike, branch: int | None = None, *, check: bool = True) -> NDArray[np.float64]:
+def ik(
+    geom: PumaGeometry, T: ArrayLike, branch: int | None = None, *, check: bool = True
+) -> NDArray[np.float64]:
     """All eight closed-form IK solutions of end-frame poses (seed 002, eqs. 2-15, 20-21).
 
     Row ``branch = 4*k1 + 2*(k2 < 0) + (k3 < 0)`` holds the configuration K = [k1, k2, k3]:

@@ -126,10 +126,15 @@ class SRSGeometry:
             except (TypeError, ValueError):
                 raise InputError(
                     f"expected a positive finite length in m, found {value!r}",
-                    source="SRSGeometry", where=f.name) from None
+                    source="SRSGeometry",
+                    where=f.name,
+                ) from None
             if not (math.isfinite(x) and x > 0.0):
-                raise InputError(f"expected a positive finite length in m, found {x!r}",
-                                 source="SRSGeometry", where=f.name)
+                raise InputError(
+                    f"expected a positive finite length in m, found {x!r}",
+                    source="SRSGeometry",
+                    where=f.name,
+                )
             object.__setattr__(self, f.name, x)
 
 
@@ -141,6 +146,7 @@ SEED_000_GEOMETRY = SRSGeometry(l_bs=0.422, l_se=0.760, l_ew=0.516, l_wt=0.360)
 # Input validation
 # ----------------------------------------------------------------------------------------------
 
+
 def _check_geom(geom: Any) -> SRSGeometry:
     if not isinstance(geom, SRSGeometry):
         raise InputError(f"expected an SRSGeometry, found {type(geom).__name__}", where="geom")
@@ -151,8 +157,9 @@ def _as_q(q: Any, name: str = "q") -> np.ndarray:
     try:
         a = np.asarray(q, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"expected a real array of shape (..., 7) in rad, found {q!r}",
-                         where=name) from None
+        raise InputError(
+            f"expected a real array of shape (..., 7) in rad, found {q!r}", where=name
+        ) from None
     if a.ndim < 1 or a.shape[-1] != 7:
         raise InputError(f"expected shape (..., 7) in rad, found shape {a.shape}", where=name)
     if not np.all(np.isfinite(a)):
@@ -165,16 +172,19 @@ def _as_pose(T: Any, name: str = "T") -> np.ndarray:
     try:
         a = np.asarray(T, dtype=float)
     except (TypeError, ValueError):
-        raise PoseError(f"expected a real array of shape (..., 4, 4), found {T!r}",
-                        where=name) from None
+        raise PoseError(
+            f"expected a real array of shape (..., 4, 4), found {T!r}", where=name
+        ) from None
     if a.ndim < 2 or a.shape[-2:] != (4, 4):
         raise PoseError(f"expected shape (..., 4, 4), found shape {a.shape}", where=name)
     if not np.all(np.isfinite(a)):
         raise PoseError("expected a finite transform, found NaN or inf", where=name)
     bottom = a[..., 3, :] - np.array([0.0, 0.0, 0.0, 1.0])
     if a.size and np.max(np.abs(bottom)) > _BOTTOM_TOL:
-        raise PoseError(f"expected bottom row [0, 0, 0, 1], found max deviation "
-                        f"{np.max(np.abs(bottom)):.3g}", where=name)
+        raise PoseError(
+            f"expected bottom row [0, 0, 0, 1], found max deviation {np.max(np.abs(bottom)):.3g}",
+            where=name,
+        )
     if a.size:
         c = np.moveaxis(a[..., :3, :3], (-2, -1), (0, 1))
         cols = [(c[0, j], c[1, j], c[2, j]) for j in range(3)]
@@ -184,12 +194,17 @@ def _as_pose(T: Any, name: str = "T") -> np.ndarray:
                 dot = cols[i][0] * cols[j][0] + cols[i][1] * cols[j][1] + cols[i][2] * cols[j][2]
                 err = max(err, float(np.max(np.abs(dot - (1.0 if i == j else 0.0)))))
         x, y, z = cols
-        det = (x[1] * y[2] - x[2] * y[1]) * z[0] + (x[2] * y[0] - x[0] * y[2]) * z[1] \
+        det = (
+            (x[1] * y[2] - x[2] * y[1]) * z[0]
+            + (x[2] * y[0] - x[0] * y[2]) * z[1]
             + (x[0] * y[1] - x[1] * y[0]) * z[2]
+        )
         if err > _ORTHO_TOL or np.any(det <= 0.0):
-            raise PoseError(f"expected a proper rotation block (|R^T R - I| <= {_ORTHO_TOL:g}, "
-                            f"det > 0), found |R^T R - I| = {err:.3g}, min det = {np.min(det):.3g}",
-                            where=name)
+            raise PoseError(
+                f"expected a proper rotation block (|R^T R - I| <= {_ORTHO_TOL:g}, "
+                f"det > 0), found |R^T R - I| = {err:.3g}, min det = {np.min(det):.3g}",
+                where=name,
+            )
     return a
 
 
@@ -201,8 +216,9 @@ def _pose_py(T: np.ndarray, name: str = "T") -> list[list[float]]:
         raise PoseError("expected a finite transform, found NaN or inf", where=name)
     dev = max(abs(t[3][0]), abs(t[3][1]), abs(t[3][2]), abs(t[3][3] - 1.0))
     if dev > _BOTTOM_TOL:
-        raise PoseError(f"expected bottom row [0, 0, 0, 1], found max deviation {dev:.3g}",
-                        where=name)
+        raise PoseError(
+            f"expected bottom row [0, 0, 0, 1], found max deviation {dev:.3g}", where=name
+        )
     c = [(t[0][j], t[1][j], t[2][j]) for j in range(3)]
     err = 0.0
     for i in range(3):
@@ -210,11 +226,17 @@ def _pose_py(T: np.ndarray, name: str = "T") -> list[list[float]]:
             dot = c[i][0] * c[j][0] + c[i][1] * c[j][1] + c[i][2] * c[j][2]
             err = max(err, abs(dot - (1.0 if i == j else 0.0)))
     a, b, e = c
-    det = (a[1] * b[2] - a[2] * b[1]) * e[0] + (a[2] * b[0] - a[0] * b[2]) * e[1] \
+    det = (
+        (a[1] * b[2] - a[2] * b[1]) * e[0]
+        + (a[2] * b[0] - a[0] * b[2]) * e[1]
         + (a[0] * b[1] - a[1] * b[0]) * e[2]
+    )
     if err > _ORTHO_TOL or det <= 0.0:
-        raise PoseError(f"expected a proper rotation block (|R^T R - I| <= {_ORTHO_TOL:g}, "
-                        f"det > 0), found |R^T R - I| = {err:.3g}, det = {det:.3g}", where=name)
+        raise PoseError(
+            f"expected a proper rotation block (|R^T R - I| <= {_ORTHO_TOL:g}, "
+            f"det > 0), found |R^T R - I| = {err:.3g}, det = {det:.3g}",
+            where=name,
+        )
     return t
 
 
@@ -222,8 +244,9 @@ def _as_psi(psi: Any) -> np.ndarray:
     try:
         a = np.asarray(psi, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"expected a real array of arm angles in rad, found {psi!r}",
-                         where="psi") from None
+        raise InputError(
+            f"expected a real array of arm angles in rad, found {psi!r}", where="psi"
+        ) from None
     if not np.all(np.isfinite(a)):
         raise InputError("expected finite arm angles, found NaN or inf", where="psi")
     return a
@@ -234,6 +257,7 @@ def _as_psi(psi: Any) -> np.ndarray:
 # numpy arrays (batched path).  Only +, -, *, / and sqrt (all correctly rounded in both) appear in
 # the core; atan2 is applied once at the end with numpy in both paths, so results are identical.
 # ----------------------------------------------------------------------------------------------
+
 
 class _NumpyOps:
     sqrt = staticmethod(np.sqrt)
@@ -300,9 +324,7 @@ def _abc(ns: Any, l_se: float, l_ew: float, L: tuple, u: tuple, c4: Any, s4: Any
     vz = l_se + l_ew * c4
     c2, s2 = ns.unit2(rho * vx + Lz * vz, rho * vz - Lz * vx)
     # DH R_0^3' = Rz(q1') Ry(q2') Rx(-pi/2): columns [P1, -P3, P2].
-    R = (c1 * c2, -c1 * s2, -s1,
-         s1 * c2, -s1 * s2, c1,
-         -s2, -c2, 0.0)
+    R = (c1 * c2, -c1 * s2, -s1, s1 * c2, -s1 * s2, c1, -s2, -c2, 0.0)
     # eq. 29: As = K R' (K v = u x v, column by column); eq. 30: Bs = -K^2 R' = -K As;
     # eq. 31 (corrected): Cs = (I + K^2) R' = R' - Bs.
     A = [0.0] * 9
@@ -320,7 +342,9 @@ def _abc(ns: Any, l_se: float, l_ew: float, L: tuple, u: tuple, c4: Any, s4: Any
     return tuple(A), tuple(B), C
 
 
-def _pre(ns: Any, g: SRSGeometry, R: tuple, p: tuple, elbow_signs: tuple[float, ...] = (1.0, -1.0)) -> tuple:
+def _pre(
+    ns: Any, g: SRSGeometry, R: tuple, p: tuple, elbow_signs: tuple[float, ...] = (1.0, -1.0)
+) -> tuple:
     """psi-independent part of the IK for target rotation ``R`` (9-tuple) and position ``p``.
 
     ``elbow_signs`` lists the elbows to solve: +1 for ``b4 = 0`` (q4 >= 0), -1 for ``b4 = 1``.
@@ -344,10 +368,10 @@ def _pre(ns: Any, g: SRSGeometry, R: tuple, p: tuple, elbow_signs: tuple[float, 
     s4 = ns.sqrt(ns.pos(s4sq))
     c4, s4 = ns.unit2(c4, s4)
     ds = ns.safe(d)
-    u = (Lx / ds, Ly / ds, Lz / ds)          # eq. 24
+    u = (Lx / ds, Ly / ds, Lz / ds)  # eq. 24
     L = (Lx, Ly, Lz)
     elbows = []
-    for e in elbow_signs:                    # b4 = 0 (q4 >= 0), b4 = 1 (q4 < 0)
+    for e in elbow_signs:  # b4 = 0 (q4 >= 0), b4 = 1 (q4 < 0)
         s4e = e * s4
         elbows.append((c4, s4e, _abc(ns, l_se, l_ew, L, u, c4, s4e)))
     return valid, elbows
@@ -494,7 +518,10 @@ def _rot_components(T: np.ndarray) -> tuple[tuple, tuple]:
 # Public API
 # ----------------------------------------------------------------------------------------------
 
-def ik(geom: SRSGeometry, T: Any, psi: Any, branch: int | None = None, *, check: bool = True) -> np.ndarray:
+
+def ik(
+    geom: SRSGeometry, T: Any, psi: Any, branch: int | None = None, *, check: bool = True
+) -> np.ndarray:
     """Closed-form arm-angle inverse kinematics, all 8 branches (seed 000, eqs. 18-37).
 
     Parameters
@@ -530,8 +557,9 @@ def ik(geom: SRSGeometry, T: Any, psi: Any, branch: int | None = None, *, check:
     try:
         Ta = np.asarray(T, dtype=float)
     except (TypeError, ValueError):
-        raise PoseError(f"expected a real array of shape (..., 4, 4), found {T!r}",
-                        where="T") from None
+        raise PoseError(
+            f"expected a real array of shape (..., 4, 4), found {T!r}", where="T"
+        ) from None
     psa = _as_psi(psi)
     b = check_branch(branch)
     if Ta.shape == (4, 4) and psa.ndim == 0:
@@ -542,8 +570,11 @@ def ik(geom: SRSGeometry, T: Any, psi: Any, branch: int | None = None, *, check:
     try:
         shape = np.broadcast_shapes(Ta.shape[:-2], psa.shape)
     except ValueError:
-        raise InputError(f"expected psi broadcastable to the pose batch shape {Ta.shape[:-2]}, "
-                         f"found shape {psa.shape}", where="psi") from None
+        raise InputError(
+            f"expected psi broadcastable to the pose batch shape {Ta.shape[:-2]}, "
+            f"found shape {psa.shape}",
+            where="psi",
+        ) from None
     R, p = _rot_components(Ta)
     if b is not None:
         valid, elbows = _pre(_NumpyOps, g, R, p, (-1.0,) if (b >> 1) & 1 else (1.0,))
@@ -569,7 +600,7 @@ def _ik_single(g: SRSGeometry, T: np.ndarray, psi: float) -> np.ndarray:
     if not valid:
         return np.full((8, 7), np.nan)
     sc = np.array([psi, psi])
-    sp = float(np.sin(sc[:1])[0])   # numpy sin/cos as in the batched path
+    sp = float(np.sin(sc[:1])[0])  # numpy sin/cos as in the batched path
     cp = float(np.cos(sc[1:])[0])
     pairs = _post(_ScalarOps, elbows, sp, cp, R)
     return _assemble_py(pairs)
@@ -595,18 +626,19 @@ def _chain(q: np.ndarray) -> tuple[list, np.ndarray, np.ndarray]:
     c1, s1 = c[..., 0], s[..., 0]
     z = np.zeros_like(c1)
     o = np.ones_like(c1)
-    P = np.stack([np.stack([c1, -s1, z], -1), np.stack([s1, c1, z], -1),
-                  np.stack([z, z, o], -1)], -2)
+    P = np.stack(
+        [np.stack([c1, -s1, z], -1), np.stack([s1, c1, z], -1), np.stack([z, z, o], -1)], -2
+    )
     Ps.append(P)
     for i in range(1, 7):
         ci = c[..., i, None]
         si = s[..., i, None]
         Q = np.empty_like(P)
-        if i % 2 == 1:   # P Ry: col1' = c P1 - s P3, col3' = s P1 + c P3
+        if i % 2 == 1:  # P Ry: col1' = c P1 - s P3, col3' = s P1 + c P3
             Q[..., 0] = ci * P[..., 0] - si * P[..., 2]
             Q[..., 1] = P[..., 1]
             Q[..., 2] = si * P[..., 0] + ci * P[..., 2]
-        else:            # P Rz: col1' = c P1 + s P2, col2' = -s P1 + c P2
+        else:  # P Rz: col1' = c P1 + s P2, col2' = -s P1 + c P2
             Q[..., 0] = ci * P[..., 0] + si * P[..., 1]
             Q[..., 1] = ci * P[..., 1] - si * P[..., 0]
             Q[..., 2] = P[..., 2]
@@ -646,15 +678,15 @@ def fk(geom: SRSGeometry, q: Any) -> np.ndarray:
     for i in range(2, 7):
         ci = c[..., i, None]
         si = s[..., i, None]
-        if i % 2 == 0:   # Rz(q3), Rz(q5), Rz(q7)
+        if i % 2 == 0:  # Rz(q3), Rz(q5), Rz(q7)
             P1, P2 = ci * P1 + si * P2, ci * P2 - si * P1
-        else:            # Ry(q4), Ry(q6)
+        else:  # Ry(q4), Ry(q6)
             P1, P3 = ci * P1 - si * P3, si * P1 + ci * P3
             if z4 is None:
                 z4 = P3
                 pos = pos + g.l_ew * z4
             else:
-                pos = pos + g.l_wt * P3   # z6 = z7
+                pos = pos + g.l_wt * P3  # z6 = z7
     out = np.zeros(shape + (4, 4))
     out[..., :3, 0] = P1
     out[..., :3, 1] = P2
@@ -689,17 +721,17 @@ def frames(geom: SRSGeometry, q: Any) -> np.ndarray:
     out[..., 0, :3, :3] = np.eye(3)
     origin = np.zeros(shape + (3,))
     origin[..., 2] = g.l_bs
-    d_next = {2: g.l_se, 4: g.l_ew, 6: g.l_wt}   # Table 4: d_3, d_5, d_7 along z_2, z_4, z_6
+    d_next = {2: g.l_se, 4: g.l_ew, 6: g.l_wt}  # Table 4: d_3, d_5, d_7 along z_2, z_4, z_6
     for i in range(1, 8):
         P = Ps[i - 1]
-        if i in (1, 3, 5):   # alpha_i = -pi/2 leaves an extra Rx(-pi/2): columns [P1, -P3, P2]
+        if i in (1, 3, 5):  # alpha_i = -pi/2 leaves an extra Rx(-pi/2): columns [P1, -P3, P2]
             out[..., i, :3, 0] = P[..., 0]
             out[..., i, :3, 1] = -P[..., 2]
             out[..., i, :3, 2] = P[..., 1]
         else:
             out[..., i, :3, :3] = P
         out[..., i, :3, 3] = origin
-        if i in d_next:   # o_{i+1} = o_i + d_{i+1} z_i
+        if i in d_next:  # o_{i+1} = o_i + d_{i+1} z_i
             origin = origin + d_next[i] * P[..., 2]
     return out
 
@@ -782,8 +814,9 @@ def arm_angle(geom: SRSGeometry, q: Any) -> np.ndarray:
     return psi
 
 
-def psi_intervals(geom: SRSGeometry, T: Any, lower: Any, upper: Any, branch: int,
-                  tol: float = 1e-9) -> list[tuple[float, float]]:
+def psi_intervals(
+    geom: SRSGeometry, T: Any, lower: Any, upper: Any, branch: int, tol: float = 1e-9
+) -> list[tuple[float, float]]:
     """Arm-angle intervals where one IK branch exists and respects joint limits, for ONE pose.
 
     A dense grid of ``_PSI_GRID + 1`` arm angles over [-pi, pi] is evaluated with the seed's
@@ -819,17 +852,23 @@ def psi_intervals(geom: SRSGeometry, T: Any, lower: Any, upper: Any, branch: int
     hi = np.asarray(upper, dtype=float)
     for name, arr in (("lower", lo), ("upper", hi)):
         if arr.shape != (7,) or np.any(np.isnan(arr)):
-            raise InputError(f"expected shape (7,) without NaN (rad), found shape {arr.shape}",
-                             where=name)
+            raise InputError(
+                f"expected shape (7,) without NaN (rad), found shape {arr.shape}", where=name
+            )
     if np.any(lo > hi):
-        raise InputError(f"expected lower <= upper for every joint, found lower={lo.tolist()}, "
-                         f"upper={hi.tolist()}", where="lower")
-    if isinstance(branch, bool) or not isinstance(branch, (int, np.integer)) \
-            or not 0 <= int(branch) <= 7:
+        raise InputError(
+            f"expected lower <= upper for every joint, found lower={lo.tolist()}, "
+            f"upper={hi.tolist()}",
+            where="lower",
+        )
+    if (
+        isinstance(branch, bool)
+        or not isinstance(branch, (int, np.integer))
+        or not 0 <= int(branch) <= 7
+    ):
         raise InputError(f"expected an integer branch in 0..7, found {branch!r}", where="branch")
     if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0.0):
-        raise InputError(f"expected a positive finite tolerance in rad, found {tol!r}",
-                         where="tol")
+        raise InputError(f"expected a positive finite tolerance in rad, found {tol!r}", where="tol")
     br = int(branch)
     R, p = _rot_components(Ta)
     valid, elbows = _pre(_NumpyOps, g, R, p)
@@ -847,10 +886,10 @@ def psi_intervals(geom: SRSGeometry, T: Any, lower: Any, upper: Any, branch: int
         return []
     if np.all(f):
         return [(-math.pi, math.pi)]
-    change = np.flatnonzero(f[1:] != f[:-1])          # boundary inside (grid[k], grid[k+1])
+    change = np.flatnonzero(f[1:] != f[:-1])  # boundary inside (grid[k], grid[k+1])
     good = np.where(f[change], grid[change], grid[change + 1])
     bad = np.where(f[change], grid[change + 1], grid[change])
-    for _ in range(200):   # halving from ~3e-3 rad; the cap only guards against tol < ulp(psi)
+    for _ in range(200):  # halving from ~3e-3 rad; the cap only guards against tol < ulp(psi)
         if np.max(np.abs(good - bad)) <= tol:
             break
         mid = 0.5 * (good + bad)

@@ -124,8 +124,10 @@ def skew(v: np.ndarray) -> np.ndarray:
 def rotation_angle_between(R1: np.ndarray, R2: np.ndarray) -> np.ndarray:
     """Angle (rad) of ``R1^T R2``, accurate near zero (uses the skew part, not acos)."""
     D = np.swapaxes(R1, -1, -2) @ R2
-    w = np.stack([D[..., 2, 1] - D[..., 1, 2], D[..., 0, 2] - D[..., 2, 0],
-                  D[..., 1, 0] - D[..., 0, 1]], axis=-1)
+    w = np.stack(
+        [D[..., 2, 1] - D[..., 1, 2], D[..., 0, 2] - D[..., 2, 0], D[..., 1, 0] - D[..., 0, 1]],
+        axis=-1,
+    )
     s = 0.5 * np.linalg.norm(w, axis=-1)
     c = 0.5 * (np.trace(D, axis1=-2, axis2=-1) - 1.0)
     return np.arctan2(s, c)
@@ -143,8 +145,9 @@ def check_pose(T: np.ndarray, name: str = "T") -> np.ndarray:
     try:
         T = np.asarray(T, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise PoseError(f"expected a numeric (..., 4, 4) transform, found {type(T).__name__}",
-                        where=name) from exc
+        raise PoseError(
+            f"expected a numeric (..., 4, 4) transform, found {type(T).__name__}", where=name
+        ) from exc
     if T.ndim < 2 or T.shape[-2:] != (4, 4):
         raise PoseError(f"expected shape (..., 4, 4), found {T.shape}", where=name)
     if not np.isfinite(T).all():
@@ -154,12 +157,17 @@ def check_pose(T: np.ndarray, name: str = "T") -> np.ndarray:
     R = T[..., :3, :3]
     err = np.abs(np.swapaxes(R, -1, -2) @ R - _I3).max(initial=0.0)
     if err > ORTHONORMAL_TOL:
-        raise PoseError(f"rotation part not orthonormal (|R^T R - I| up to {err:.3g}, "
-                        f"tolerance {ORTHONORMAL_TOL:g})", where=name)
+        raise PoseError(
+            f"rotation part not orthonormal (|R^T R - I| up to {err:.3g}, "
+            f"tolerance {ORTHONORMAL_TOL:g})",
+            where=name,
+        )
     # det = (x cross y) . z; orthonormal already, so its sign tells a reflection
-    det = (R[..., 0, 0] * (R[..., 1, 1] * R[..., 2, 2] - R[..., 1, 2] * R[..., 2, 1])
-           - R[..., 0, 1] * (R[..., 1, 0] * R[..., 2, 2] - R[..., 1, 2] * R[..., 2, 0])
-           + R[..., 0, 2] * (R[..., 1, 0] * R[..., 2, 1] - R[..., 1, 1] * R[..., 2, 0]))
+    det = (
+        R[..., 0, 0] * (R[..., 1, 1] * R[..., 2, 2] - R[..., 1, 2] * R[..., 2, 1])
+        - R[..., 0, 1] * (R[..., 1, 0] * R[..., 2, 2] - R[..., 1, 2] * R[..., 2, 0])
+        + R[..., 0, 2] * (R[..., 1, 0] * R[..., 2, 1] - R[..., 1, 1] * R[..., 2, 0])
+    )
     if (det < 0).any():
         raise PoseError("rotation part has determinant -1 (a reflection)", where=name)
     return T

@@ -116,7 +116,9 @@ _ALPHA_MOD: tuple[float, ...] = (0.0, math.pi / 2, 0.0, 0.0, math.pi / 2, -math.
 def _check_real(name: str, value: object) -> float:
     """Return ``value`` as a finite float or raise :class:`InputError` naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InputError(f"expected a real number, found {type(value).__name__} {value!r}", where=name)
+        raise InputError(
+            f"expected a real number, found {type(value).__name__} {value!r}", where=name
+        )
     out = float(value)
     if not math.isfinite(out):
         raise InputError(f"expected a finite number, found {out!r}", where=name)
@@ -156,7 +158,9 @@ class URGeometry:
         try:
             offs_t = tuple(offs)  # type: ignore[arg-type]
         except TypeError:
-            raise InputError(f"expected a tuple of 6 angles (rad), found {offs!r}", where="offsets") from None
+            raise InputError(
+                f"expected a tuple of 6 angles (rad), found {offs!r}", where="offsets"
+            ) from None
         if len(offs_t) != 6:
             raise InputError(f"expected 6 angles (rad), found {len(offs_t)}", where="offsets")
         object.__setattr__(
@@ -191,7 +195,9 @@ def _as_q(q: ArrayLike) -> NDArray[np.float64]:
     try:
         arr = np.asarray(q, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"expected a real array of shape (..., 6) (rad), found {exc}", where="q") from None
+        raise InputError(
+            f"expected a real array of shape (..., 6) (rad), found {exc}", where="q"
+        ) from None
     if arr.ndim < 1 or arr.shape[-1] != 6:
         raise InputError(f"expected shape (..., 6) (rad), found {arr.shape}", where="q")
     if not np.all(np.isfinite(arr)):
@@ -203,7 +209,9 @@ def _as_pose(T: ArrayLike) -> NDArray[np.float64]:
     try:
         arr = np.asarray(T, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise PoseError(f"expected a real array of shape (..., 4, 4), found {exc}", where="T") from None
+        raise PoseError(
+            f"expected a real array of shape (..., 4, 4), found {exc}", where="T"
+        ) from None
     if arr.ndim < 2 or arr.shape[-2:] != (4, 4):
         raise PoseError(f"expected shape (..., 4, 4), found {arr.shape}", where="T")
     if not np.all(np.isfinite(arr)):
@@ -348,7 +356,10 @@ def chain(geom: URGeometry) -> list[NDArray[np.float64]]:
     a_mod = (0.0, 0.0, geom.a2, geom.a3, 0.0, 0.0)
     d = (geom.d1, 0.0, 0.0, geom.d4, geom.d5, geom.d6)
     out = [
-        _rx(_ALPHA_MOD[i]) @ _trans(a_mod[i], 0.0, 0.0) @ _rz(geom.offsets[i]) @ _trans(0.0, 0.0, d[i])
+        _rx(_ALPHA_MOD[i])
+        @ _trans(a_mod[i], 0.0, 0.0)
+        @ _rz(geom.offsets[i])
+        @ _trans(0.0, 0.0, d[i])
         for i in range(6)
     ]
     out.append(np.eye(4))
@@ -442,7 +453,9 @@ def _wrist_fallback_theta6(
     return np.arctan2(-zx, -zy)
 
 
-def ik(geom: URGeometry, T: ArrayLike, branch: int | None = None, *, check: bool = True) -> NDArray[np.float64]:
+def ik(
+    geom: URGeometry, T: ArrayLike, branch: int | None = None, *, check: bool = True
+) -> NDArray[np.float64]:
     """All eight closed-form inverse-kinematics branches.
 
     Parameters
@@ -501,7 +514,9 @@ def ik(geom: URGeometry, T: ArrayLike, branch: int | None = None, *, check: bool
     th6 = np.arctan2(-yn[..., None] * sgn5, xn[..., None] * sgn5)
     singular = h < WRIST_EPS
     if np.any(singular):
-        th6 = np.where(singular[..., None], _wrist_fallback_theta6(geom, p05, x6, y6, c1, s1)[..., None], th6)
+        th6 = np.where(
+            singular[..., None], _wrist_fallback_theta6(geom, p05, x6, y6, c1, s1)[..., None], th6
+        )
     c6, s6 = np.cos(th6), np.sin(th6)
 
     # z4 = -s6 x6 - c6 y6 ; theta234 ; planar target (x, y)   shape (..., 2, 2, 3)

@@ -67,8 +67,14 @@ class URDFArm:
             out[k] = self.data.oMf[self.frame_id].homogeneous
         return out.reshape(q.shape[:-1] + (4, 4))
 
-    def ik_flange(self, T: np.ndarray, psi: np.ndarray | None, branch: int | None = None,
-                  *, check: bool = True) -> np.ndarray:
+    def ik_flange(
+        self,
+        T: np.ndarray,
+        psi: np.ndarray | None,
+        branch: int | None = None,
+        *,
+        check: bool = True,
+    ) -> np.ndarray:
         """Distinct DLS solutions from seeded restarts, NaN-padded to ``n_branches`` rows.
 
         ``branch`` picks one row (the restarts have no fixed configuration order: a URDF arm's
@@ -89,8 +95,12 @@ class URDFArm:
             starts = [0.5 * (lo + hi)] + [rng.uniform(lo, hi) for _ in range(IK_RESTARTS - 1)]
             found: list[np.ndarray] = []
             for q0 in starts:
-                res = solve_dls(self.model, self.data, self.frame_id, target, q0, lower=lo, upper=hi)
-                if res.success and all(np.max(np.abs(res.q - f)) > SAME_SOLUTION_TOL for f in found):
+                res = solve_dls(
+                    self.model, self.data, self.frame_id, target, q0, lower=lo, upper=hi
+                )
+                if res.success and all(
+                    np.max(np.abs(res.q - f)) > SAME_SOLUTION_TOL for f in found
+                ):
                     found.append(res.q)
                 if len(found) == self.n_branches:
                     break
@@ -114,7 +124,9 @@ class URDFArm:
 
         model = self.model.copy()
         f = model.frames[self.frame_id]
-        flange = pin.Frame(FLANGE_FRAME, f.parentJoint, self.frame_id, f.placement, pin.FrameType.OP_FRAME)
+        flange = pin.Frame(
+            FLANGE_FRAME, f.parentJoint, self.frame_id, f.placement, pin.FrameType.OP_FRAME
+        )
         fid = model.addFrame(flange)
         tcp_place = f.placement * pin.SE3(tool[:3, :3].copy(), tool[:3, 3].copy())
         model.addFrame(pin.Frame(TCP_FRAME, f.parentJoint, fid, tcp_place, pin.FrameType.OP_FRAME))
@@ -133,39 +145,52 @@ def urdf_arm(keys, base_dir: Path) -> URDFArm:
 
     rel = keys.string("urdf")
     if not rel.strip() or "\x00" in rel:
-        raise RobotDescriptionError(f"expected a URDF file name, found {rel[:80]!r}",
-                                    source=keys.source, where="key 'urdf'")
+        raise RobotDescriptionError(
+            f"expected a URDF file name, found {rel[:80]!r}", source=keys.source, where="key 'urdf'"
+        )
     try:
         path = (base_dir / rel).resolve()
         found = path.is_file()
         size = path.stat().st_size if found else 0
     except (OSError, ValueError) as exc:
-        raise RobotDescriptionError(f"cannot read the URDF file {rel!r}: {exc}",
-                                    source=keys.source, where="key 'urdf'") from None
+        raise RobotDescriptionError(
+            f"cannot read the URDF file {rel!r}: {exc}", source=keys.source, where="key 'urdf'"
+        ) from None
     if not found:
-        raise RobotDescriptionError(f"URDF file not found: {path}", source=keys.source,
-                                    where="key 'urdf'")
+        raise RobotDescriptionError(
+            f"URDF file not found: {path}", source=keys.source, where="key 'urdf'"
+        )
     if size == 0 or size > MAX_URDF_BYTES:
-        raise RobotDescriptionError(f"expected a URDF of 1 to {MAX_URDF_BYTES} bytes, found "
-                                    f"{size} bytes", source=str(path))
+        raise RobotDescriptionError(
+            f"expected a URDF of 1 to {MAX_URDF_BYTES} bytes, found {size} bytes", source=str(path)
+        )
     try:
         model = pin.buildModelFromUrdf(str(path))
     except Exception as exc:  # pinocchio raises ValueError/RuntimeError with the parser's text
-        raise RobotDescriptionError(f"unreadable URDF: {str(exc)[:300]}", source=str(path)) from None
+        raise RobotDescriptionError(
+            f"unreadable URDF: {str(exc)[:300]}", source=str(path)
+        ) from None
     if model.nq != model.nv or model.nq == 0:
         raise RobotDescriptionError(
             f"expected revolute/prismatic joints only (nq == nv > 0), found nq={model.nq}, "
-            f"nv={model.nv} (continuous or floating joints are not supported)", source=str(path))
+            f"nv={model.nv} (continuous or floating joints are not supported)",
+            source=str(path),
+        )
     frame = keys.string("tcp_frame")
     if not model.existFrame(frame):
         names = ", ".join(f.name for f in model.frames)
-        raise RobotDescriptionError(f"frame {frame!r} not in the URDF; frames: {names}",
-                                    source=keys.source, where="key 'tcp_frame'")
+        raise RobotDescriptionError(
+            f"frame {frame!r} not in the URDF; frames: {names}",
+            source=keys.source,
+            where="key 'tcp_frame'",
+        )
     lo, hi = np.asarray(model.lowerPositionLimit), np.asarray(model.upperPositionLimit)
     if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)) and np.all(lo < hi)):
         if not (keys.has("lower") and keys.has("upper")):
-            raise RobotDescriptionError("the URDF has no finite joint limits; give lower/upper "
-                                        "in the TOML", source=str(path))
+            raise RobotDescriptionError(
+                "the URDF has no finite joint limits; give lower/upper in the TOML",
+                source=str(path),
+            )
         model.lowerPositionLimit = keys.array("lower", model.nq)
         model.upperPositionLimit = keys.array("upper", model.nq)
     # every joint must move the TCP frame: a zero axis, or a joint on a branch that does not
@@ -175,15 +200,20 @@ def urdf_arm(keys, base_dir: Path) -> URDFArm:
     q_mid = 0.5 * (np.asarray(model.lowerPositionLimit) + np.asarray(model.upperPositionLimit))
     J = pin.computeFrameJacobian(model, data, q_mid, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
     if not np.all(np.isfinite(J)):
-        raise RobotDescriptionError("expected finite joint placements and axes, found NaN or Inf",
-                                    source=str(path))
+        raise RobotDescriptionError(
+            "expected finite joint placements and axes, found NaN or Inf", source=str(path)
+        )
     idle = np.flatnonzero(np.linalg.norm(J, axis=0) < 1e-12)
     if idle.size:
-        names = ", ".join(str(model.names[j]) for j in range(1, model.njoints)
-                          if model.idx_vs[j] in idle.tolist())
-        raise RobotDescriptionError(f"expected every joint to move frame {frame!r}, found joint(s) "
-                                    f"{names} without effect (zero axis, or not on the chain "
-                                    f"to {frame!r})", source=str(path))
+        names = ", ".join(
+            str(model.names[j]) for j in range(1, model.njoints) if model.idx_vs[j] in idle.tolist()
+        )
+        raise RobotDescriptionError(
+            f"expected every joint to move frame {frame!r}, found joint(s) "
+            f"{names} without effect (zero axis, or not on the chain "
+            f"to {frame!r})",
+            source=str(path),
+        )
     return URDFArm(model=model, frame_name=frame, source=str(path))
 
 

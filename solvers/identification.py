@@ -33,8 +33,8 @@ from scipy.signal import butter, filtfilt
 from robots.errors import InputError, SolverError
 
 if TYPE_CHECKING:  # imported lazily at run time: planner may import solvers
-    from planner.controllers import Controller, Plant, Tracking
-    from planner.plants import Disturbance
+    from planner.sim.controllers import Controller, Plant, Tracking
+    from planner.sim.plants import Disturbance
 
 FloatArray = NDArray[np.float64]
 
@@ -86,7 +86,9 @@ class FitResult:
         return self.coef[:, 2].copy()
 
 
-def _regressors(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike) -> tuple[FloatArray, FloatArray]:
+def _regressors(
+    q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike
+) -> tuple[FloatArray, FloatArray]:
     """Stack ``[q'', q', q]`` per joint: returns ``phi (J, k, 3)`` and ``tau (J, k)``."""
     arrs = []
     for name, a in (("q", q), ("qd", qd), ("qdd", qdd), ("tau", tau)):
@@ -109,7 +111,9 @@ def _regressors(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike) -> 
     return phi, tt.T.copy()
 
 
-def objective(coef: ArrayLike, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike) -> FloatArray:
+def objective(
+    coef: ArrayLike, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike
+) -> FloatArray:
     """Eq. 14 per joint for coefficients ``coef`` of shape ``(n_joints, 3)`` (``M, V, G``)."""
     phi, tt = _regressors(q, qd, qdd, tau)
     c = np.asarray(coef, dtype=float).reshape(phi.shape[0], 3)
@@ -152,7 +156,9 @@ def lad_fit(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike) -> FitR
         a_eq = sp.hstack([sp.csr_matrix(phi[j] / scale), eye, -eye], format="csr")
         res = linprog(cost, A_eq=a_eq, b_eq=tt[j], bounds=bounds, method="highs")
         if res.status != 0 or res.x is None:
-            raise SolverError(f"LAD fit of joint {j + 1}: HiGHS returned status {res.status} ({res.message})")
+            raise SolverError(
+                f"LAD fit of joint {j + 1}: HiGHS returned status {res.status} ({res.message})"
+            )
         coef[j] = res.x[:3] / scale
     obj = np.mean(np.abs(np.einsum("jkc,jc->jk", phi, coef) - tt), axis=1)
     return FitResult(coef=coef, objective=obj, method=("lad",) * nj)
@@ -201,7 +207,9 @@ def pso_fit(
         ``method`` "pso" for every joint.
     """
     if not isinstance(rng, np.random.Generator):
-        raise InputError(f"expected a numpy.random.Generator, found {type(rng).__name__}", where="rng")
+        raise InputError(
+            f"expected a numpy.random.Generator, found {type(rng).__name__}", where="rng"
+        )
     if int(iterations) != iterations or iterations < 1:
         raise InputError(f"expected a positive integer, found {iterations!r}", where="iterations")
     if int(n_particles) != n_particles or n_particles < 2:
@@ -221,13 +229,21 @@ def pso_fit(
         box = np.asarray(bounds, dtype=float)
         if box.shape == (3, 2):
             box = np.broadcast_to(box, (nj, 3, 2))
-        if box.shape != (nj, 3, 2) or not np.all(np.isfinite(box)) or np.any(box[..., 1] <= box[..., 0]):
-            raise InputError(f"expected finite [low, high] boxes of shape (3, 2) or ({nj}, 3, 2), found {box.shape}",
-                             where="bounds")
+        if (
+            box.shape != (nj, 3, 2)
+            or not np.all(np.isfinite(box))
+            or np.any(box[..., 1] <= box[..., 0])
+        ):
+            raise InputError(
+                f"expected finite [low, high] boxes of shape (3, 2) or ({nj}, 3, 2), found {box.shape}",
+                where="bounds",
+            )
     lo, hi = box[..., 0][:, None, :], box[..., 1][:, None, :]  # (J, 1, 3)
     vmax = 0.5 * (hi - lo)  # assumption: velocity clamp at half the box width
 
-    phi_t = np.ascontiguousarray(np.swapaxes(phi, 1, 2))  # (J, 3, K): batched matmul, not einsum (speed)
+    phi_t = np.ascontiguousarray(
+        np.swapaxes(phi, 1, 2)
+    )  # (J, 3, K): batched matmul, not einsum (speed)
     target = tt[:, None, :]
 
     def cost(x: FloatArray) -> FloatArray:  # x (J, P, 3) -> (J, P)
@@ -269,11 +285,16 @@ def pick_better(*fits: FitResult) -> FitResult:
     objs = np.stack([f.objective for f in fits])  # (F, J)
     best = np.argmin(objs, axis=0)
     coef = np.stack([fits[b].coef[j] for j, b in enumerate(best)])
-    return FitResult(coef=coef, objective=objs[best, np.arange(nj)],
-                     method=tuple(fits[b].method[j] for j, b in enumerate(best)))
+    return FitResult(
+        coef=coef,
+        objective=objs[best, np.arange(nj)],
+        method=tuple(fits[b].method[j] for j, b in enumerate(best)),
+    )
 
 
-def lowpass(signal: ArrayLike, h: float, cutoff_hz: float = FILTER_CUTOFF_HZ, order: int = FILTER_ORDER) -> FloatArray:
+def lowpass(
+    signal: ArrayLike, h: float, cutoff_hz: float = FILTER_CUTOFF_HZ, order: int = FILTER_ORDER
+) -> FloatArray:
     """Zero-phase Butterworth low-pass of ``signal`` along axis 0 (``scipy.signal.filtfilt``).
 
     Parameters
@@ -293,11 +314,15 @@ def lowpass(signal: ArrayLike, h: float, cutoff_hz: float = FILTER_CUTOFF_HZ, or
         raise InputError(f"expected a positive sample period in s, found {h!r}", where="h")
     nyq = 0.5 / hh
     if not (0.0 < float(cutoff_hz) < nyq):
-        raise InputError(f"expected 0 < cutoff < Nyquist {nyq:g} Hz, found {cutoff_hz!r}", where="cutoff_hz")
+        raise InputError(
+            f"expected 0 < cutoff < Nyquist {nyq:g} Hz, found {cutoff_hz!r}", where="cutoff_hz"
+        )
     b, a = butter(int(order), float(cutoff_hz), btype="low", fs=1.0 / hh)
     padlen = 3 * max(len(a), len(b))
     if x.shape[0] <= padlen:
-        raise InputError(f"expected more than {padlen} samples to filter, found {x.shape[0]}", where="signal")
+        raise InputError(
+            f"expected more than {padlen} samples to filter, found {x.shape[0]}", where="signal"
+        )
     return filtfilt(b, a, x, axis=0)
 
 
@@ -360,10 +385,12 @@ def identify_feedforward(
     pso_kwargs
         Extra keyword arguments of :func:`pso_fit`.
     """
-    from planner.controllers import simulate  # lazy: avoid an import cycle planner <-> solvers
+    from planner.sim.controllers import simulate  # lazy: avoid an import cycle planner <-> solvers
 
     if regressor not in ("reference", "measured"):
-        raise InputError(f"expected 'reference' or 'measured', found {regressor!r}", where="regressor")
+        raise InputError(
+            f"expected 'reference' or 'measured', found {regressor!r}", where="regressor"
+        )
     run = simulate(plant, controller, t, q_ref, qd_ref, qdd_ref, disturbance=disturbance)
     h = float(run.t[1] - run.t[0])
     tau_f = lowpass(run.u_applied, h, cutoff_hz)

@@ -21,8 +21,11 @@ from robots.errors import InputError, SolverError
 BACKENDS = ("proxqp", "osqp", "daqp")
 #: Backends that need dense matrices.
 _DENSE = {"daqp"}
-_INSTALL = {"proxqp": "pip install proxsuite", "osqp": "pip install osqp",
-            "daqp": "pip install daqp"}
+_INSTALL = {
+    "proxqp": "pip install proxsuite",
+    "osqp": "pip install osqp",
+    "daqp": "pip install daqp",
+}
 
 
 @dataclass(frozen=True)
@@ -88,8 +91,13 @@ def available_backends() -> list[str]:
     return [b for b in BACKENDS if b in qpsolvers.available_solvers]
 
 
-def solve(problem: QPProblem, backend: str = "proxqp", *, initvals: np.ndarray | None = None,
-          eps_abs: float = 1e-7) -> Solution:
+def solve(
+    problem: QPProblem,
+    backend: str = "proxqp",
+    *,
+    initvals: np.ndarray | None = None,
+    eps_abs: float = 1e-7,
+) -> Solution:
     """Solve ``problem`` with one backend.
 
     Parameters
@@ -111,8 +119,9 @@ def solve(problem: QPProblem, backend: str = "proxqp", *, initvals: np.ndarray |
     import qpsolvers
 
     if backend not in BACKENDS:
-        raise InputError(f"unknown QP backend {backend!r}; expected one of {', '.join(BACKENDS)}",
-                         where="solver")
+        raise InputError(
+            f"unknown QP backend {backend!r}; expected one of {', '.join(BACKENDS)}", where="solver"
+        )
     if backend not in qpsolvers.available_solvers:
         raise SolverError(f"QP backend {backend!r} is not installed: {_INSTALL[backend]}")
     dense = backend in _DENSE
@@ -124,14 +133,27 @@ def solve(problem: QPProblem, backend: str = "proxqp", *, initvals: np.ndarray |
             return M.toarray() if sp.issparse(M) else np.asarray(M, float)
         return sp.csc_matrix(M)
 
-    prob = qpsolvers.Problem(conv(problem.P), np.asarray(problem.q, float), conv(problem.G),
-                             problem.h, conv(problem.A), problem.b, problem.lb, problem.ub)
+    prob = qpsolvers.Problem(
+        conv(problem.P),
+        np.asarray(problem.q, float),
+        conv(problem.G),
+        problem.h,
+        conv(problem.A),
+        problem.b,
+        problem.lb,
+        problem.ub,
+    )
     kwargs: dict = {}
     if backend == "proxqp":
         kwargs = {"eps_abs": eps_abs, "eps_rel": 0.0, "max_iter": 10000}
     elif backend == "osqp":
-        kwargs = {"eps_abs": eps_abs, "eps_rel": 0.0, "polishing": True, "max_iter": 20000,
-                  "verbose": False}
+        kwargs = {
+            "eps_abs": eps_abs,
+            "eps_rel": 0.0,
+            "polishing": True,
+            "max_iter": 20000,
+            "verbose": False,
+        }
     t0 = time.perf_counter()
     try:
         sol = qpsolvers.solve_problem(prob, solver=backend, initvals=initvals, **kwargs)
@@ -139,5 +161,9 @@ def solve(problem: QPProblem, backend: str = "proxqp", *, initvals: np.ndarray |
         raise SolverError(f"QP backend {backend!r} failed: {exc}") from exc
     elapsed = time.perf_counter() - t0
     found = bool(sol.found) and sol.x is not None and np.all(np.isfinite(sol.x))
-    return Solution(found=found, x=np.asarray(sol.x, float) if found else None,
-                    solve_time=elapsed, backend=backend)
+    return Solution(
+        found=found,
+        x=np.asarray(sol.x, float) if found else None,
+        solve_time=elapsed,
+        backend=backend,
+    )

@@ -31,11 +31,12 @@ import signal
 import sys
 import tempfile
 import time
-import tomllib
 import traceback
 from collections import Counter
 from pathlib import Path
 from typing import Any
+
+import tomllib
 
 ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:  # run as a script: make the repository importable
@@ -52,8 +53,14 @@ INPUT_TIMEOUT_S = 20
 CHUNK = 200
 
 KINDS = ("waypoints", "trajectory", "job", "robot", "urdf", "mesh")
-EXT = {"waypoints": "csv", "trajectory": "csv", "job": "toml", "robot": "toml", "urdf": "urdf",
-       "mesh": "stl"}
+EXT = {
+    "waypoints": "csv",
+    "trajectory": "csv",
+    "job": "toml",
+    "robot": "toml",
+    "urdf": "urdf",
+    "mesh": "stl",
+}
 
 # ----------------------------------------------------------------------------------- seeds
 WAYPOINTS = b"""# sprayplan waypoints: fuzz seed (mm)
@@ -79,11 +86,20 @@ def _trajectory_seed(dof: int = 7, n: int = 12) -> bytes:
     q = centre + 0.01 * np.sin(w * t)[:, None]
     qd = np.broadcast_to(0.01 * w * np.cos(w * t)[:, None], q.shape)
     qdd = np.broadcast_to(-0.01 * w * w * np.sin(w * t)[:, None], q.shape)
-    head = (["t"] + [f"q{i + 1}" for i in range(dof)] + [f"qd{i + 1}" for i in range(dof)]
-            + [f"qdd{i + 1}" for i in range(dof)])
+    head = (
+        ["t"]
+        + [f"q{i + 1}" for i in range(dof)]
+        + [f"qd{i + 1}" for i in range(dof)]
+        + [f"qdd{i + 1}" for i in range(dof)]
+    )
     rows = [",".join(f"{v:.17g}" for v in row) for row in np.column_stack([t, q, qd, qdd])]
-    return ("# sprayplan trajectory; robot=suspended7\n" + ",".join(head) + "\n"
-            + "\n".join(rows) + "\n").encode()
+    return (
+        "# sprayplan trajectory; robot=suspended7\n"
+        + ",".join(head)
+        + "\n"
+        + "\n".join(rows)
+        + "\n"
+    ).encode()
 
 
 TRAJECTORY = _trajectory_seed()
@@ -149,8 +165,10 @@ position = [-900.0, 0.0, -1700.0]
 rpy = [0.0, 0.0, 0.0]
 """,
 ]
-ROBOTS = [(ROOT / "robots" / f"{n}.toml").read_bytes()
-          for n in ("suspended7", "puma-rail", "rv2fb-rail", "spray6")]
+ROBOTS = [
+    (ROOT / "robots" / f"{n}.toml").read_bytes()
+    for n in ("suspended7", "puma-rail", "rv2fb-rail", "spray6")
+]
 ROBOTS.append(b"""kind = "srs"
 l_bs = 0.4
 l_se = 0.7
@@ -225,10 +243,12 @@ def _binary_stl() -> bytes:
     """The tetrahedron above as a binary STL (80-byte header, count, 50 bytes per facet)."""
     import struct
 
-    tris = [((0, 0, -1), (0, 0, 0), (100, 0, 0), (0, 100, 0)),
-            ((0, -1, 0), (0, 0, 0), (0, 0, 100), (100, 0, 0)),
-            ((-1, 0, 0), (0, 0, 0), (0, 100, 0), (0, 0, 100)),
-            ((1, 1, 1), (100, 0, 0), (0, 0, 100), (0, 100, 0))]
+    tris = [
+        ((0, 0, -1), (0, 0, 0), (100, 0, 0), (0, 100, 0)),
+        ((0, -1, 0), (0, 0, 0), (0, 0, 100), (100, 0, 0)),
+        ((-1, 0, 0), (0, 0, 0), (0, 100, 0), (0, 0, 100)),
+        ((1, 1, 1), (100, 0, 0), (0, 0, 100), (0, 100, 0)),
+    ]
     out = b"binary tet".ljust(80, b" ") + struct.pack("<I", len(tris))
     for tri in tris:
         out += struct.pack("<12fH", *[c for v in tri for c in v], 0)
@@ -258,12 +278,62 @@ def write_support(workdir: Path) -> None:
 # ----------------------------------------------------------------------------------- strategies
 #: Awkward tokens: non-numbers, non-finite and huge numbers, separators, quotes, brackets, NUL,
 #: invalid UTF-8, very long fields.
-TOKENS = [b"nan", b"inf", b"-inf", b"1e999", b"-1e999", b"1e308", b"-0", b"0", b"", b",", b",,",
-          b'"', b"'", b"[", b"]", b"{", b"}", b"=", b"\n", b"\r\n", b"\x00", b"\xff\xfe", b"\xc3",
-          b"9" * 400, b"-1", b"1.5", b"true", b"[1, 2]", b"{a = 1}", b'"x"', b"#", "\u00e9".encode(),
-          b"\t", b" ", b"0x10", b"1_000", b"+", b".", b"e", b"1e-320", b"NaN", b"[[x]]", b"[x]",
-          b"solid", b"facet", b"vertex 1 2", b"<", b">", b"</robot>", b"<joint", b"\"\"\"",
-          b"9223372036854775808", b"-9223372036854775809", b"1" * 200_000]
+TOKENS = [
+    b"nan",
+    b"inf",
+    b"-inf",
+    b"1e999",
+    b"-1e999",
+    b"1e308",
+    b"-0",
+    b"0",
+    b"",
+    b",",
+    b",,",
+    b'"',
+    b"'",
+    b"[",
+    b"]",
+    b"{",
+    b"}",
+    b"=",
+    b"\n",
+    b"\r\n",
+    b"\x00",
+    b"\xff\xfe",
+    b"\xc3",
+    b"9" * 400,
+    b"-1",
+    b"1.5",
+    b"true",
+    b"[1, 2]",
+    b"{a = 1}",
+    b'"x"',
+    b"#",
+    "\u00e9".encode(),
+    b"\t",
+    b" ",
+    b"0x10",
+    b"1_000",
+    b"+",
+    b".",
+    b"e",
+    b"1e-320",
+    b"NaN",
+    b"[[x]]",
+    b"[x]",
+    b"solid",
+    b"facet",
+    b"vertex 1 2",
+    b"<",
+    b">",
+    b"</robot>",
+    b"<joint",
+    b'"""',
+    b"9223372036854775808",
+    b"-9223372036854775809",
+    b"1" * 200_000,
+]
 
 
 @st.composite
@@ -273,17 +343,31 @@ def byte_mutation(draw: Any, kind: str) -> tuple[str, bytes, str]:
     ext = MESH_EXT.get(seed, EXT[kind])
     data = bytearray(seed)
     for _ in range(draw(st.integers(1, 4))):
-        op = draw(st.sampled_from(["token", "token", "token", "insert", "delete", "dup_line",
-                                   "del_line", "repeat_line", "truncate", "swap_lines"]))
+        op = draw(
+            st.sampled_from(
+                [
+                    "token",
+                    "token",
+                    "token",
+                    "insert",
+                    "delete",
+                    "dup_line",
+                    "del_line",
+                    "repeat_line",
+                    "truncate",
+                    "swap_lines",
+                ]
+            )
+        )
         n = len(data)
         pos = draw(st.integers(0, max(n - 1, 0)))
         if op == "token":
             span = draw(st.integers(0, 12))
-            data[pos:pos + span] = draw(st.sampled_from(TOKENS))
+            data[pos : pos + span] = draw(st.sampled_from(TOKENS))
         elif op == "insert":
             data[pos:pos] = draw(st.binary(min_size=1, max_size=16))
         elif op == "delete":
-            del data[pos:pos + draw(st.integers(1, 64))]
+            del data[pos : pos + draw(st.integers(1, 64))]
         elif op == "truncate":
             del data[pos:]
         else:
@@ -296,7 +380,7 @@ def byte_mutation(draw: Any, kind: str) -> tuple[str, bytes, str]:
             elif op == "del_line":
                 del lines[i]
             elif op == "repeat_line":
-                lines[i:i + 1] = [lines[i]] * draw(st.sampled_from([2, 10, 1000]))
+                lines[i : i + 1] = [lines[i]] * draw(st.sampled_from([2, 10, 1000]))
             else:
                 j = draw(st.integers(0, len(lines) - 1))
                 lines[i], lines[j] = lines[j], lines[i]
@@ -323,7 +407,9 @@ def _toml_value(v: Any) -> str:
     if isinstance(v, list):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     if isinstance(v, dict):
-        return "{" + ", ".join(f"{json.dumps(str(k))} = {_toml_value(x)}" for k, x in v.items()) + "}"
+        return (
+            "{" + ", ".join(f"{json.dumps(str(k))} = {_toml_value(x)}" for k, x in v.items()) + "}"
+        )
     raise TypeError(type(v))
 
 
@@ -342,10 +428,13 @@ def dump_toml(data: dict, prefix: str = "") -> str:
             lines.append(f"{key} = {_toml_value(v)}")
     out = "\n".join(lines) + ("\n" if lines else "")
     for name, v, many in tables:
-        for item in (v if many else [v]):
+        for item in v if many else [v]:
             out += f"\n[[{name}]]\n" if many else f"\n[{name}]\n"
-            out += dump_toml(item, prefix=name + ".") if any(
-                isinstance(x, dict) for x in item.values()) else dump_toml(item)
+            out += (
+                dump_toml(item, prefix=name + ".")
+                if any(isinstance(x, dict) for x in item.values())
+                else dump_toml(item)
+            )
     return out
 
 
@@ -354,11 +443,15 @@ def _finite_or_not(allow_weird: bool = True) -> st.SearchStrategy:
 
 
 TOML_VALUES = st.one_of(
-    st.integers(-2 ** 63, 2 ** 63 - 1), st.sampled_from([0, -1, 1, 2, 7, 1000000]),
-    _finite_or_not(), st.sampled_from([0.0, -0.0, 1e-300, 1e300, -5.0, 0.5]),
-    st.text(max_size=12), st.sampled_from(["", "suspended7", "qp", "circle", "shell", "\x00"]),
+    st.integers(-(2**63), 2**63 - 1),
+    st.sampled_from([0, -1, 1, 2, 7, 1000000]),
+    _finite_or_not(),
+    st.sampled_from([0.0, -0.0, 1e-300, 1e300, -5.0, 0.5]),
+    st.text(max_size=12),
+    st.sampled_from(["", "suspended7", "qp", "circle", "shell", "\x00"]),
     st.booleans(),
-    st.lists(_finite_or_not(), max_size=8), st.lists(st.integers(-10, 10), max_size=8),
+    st.lists(_finite_or_not(), max_size=8),
+    st.lists(st.integers(-10, 10), max_size=8),
     st.lists(st.text(max_size=3), max_size=3),
     st.dictionaries(st.text(max_size=5), st.integers(-3, 3), max_size=2),
 )
@@ -403,10 +496,32 @@ def toml_mutation(draw: Any, kind: str) -> tuple[str, bytes, str]:
 
 
 CELL_VALUES = st.one_of(
-    st.sampled_from(["abc", "nan", "inf", "-inf", "1e999", "", "0", "-0", "1e308", "1e-320",
-                     "1e300", "-1e300", "0x1p3", " ", '"1"', "1,2", "--1", "1e6", "1e7"]),
+    st.sampled_from(
+        [
+            "abc",
+            "nan",
+            "inf",
+            "-inf",
+            "1e999",
+            "",
+            "0",
+            "-0",
+            "1e308",
+            "1e-320",
+            "1e300",
+            "-1e300",
+            "0x1p3",
+            " ",
+            '"1"',
+            "1,2",
+            "--1",
+            "1e6",
+            "1e7",
+        ]
+    ),
     st.floats(allow_nan=True, allow_infinity=True, width=64).map(repr),
-    st.integers(-10 ** 30, 10 ** 30).map(str), st.text(max_size=6),
+    st.integers(-(10**30), 10**30).map(str),
+    st.text(max_size=6),
 )
 
 
@@ -446,9 +561,9 @@ def run_reader(kind: str, data: bytes, workdir: Path, ext: str | None = None) ->
     """
     import robots
     from planner.check import check_trajectory, parse_trajectory_csv
-    from planner.job import _T, load_mesh, read_job
-    from planner.path import read_waypoints_csv
-    from planner.trajio import check_uniform_time, read_trajectory
+    from planner.io.job import _T, load_mesh, read_job
+    from planner.io.trajio import check_uniform_time, read_trajectory
+    from planner.path.waypoints import read_waypoints_csv
     from robots.errors import InputError, SprayplanError
 
     ext = ext or EXT[kind]
@@ -476,6 +591,7 @@ def run_reader(kind: str, data: bytes, workdir: Path, ext: str | None = None) ->
             for s in sp.strokes:
                 if not (np.isfinite(s.points).all() and np.isfinite(s.axes).all()):
                     raise AssertionError("waypoint reader returned non-finite values")
+
         attempt(wp)
     elif kind == "trajectory":
         f = workdir / "traj.csv"
@@ -491,6 +607,7 @@ def run_reader(kind: str, data: bytes, workdir: Path, ext: str | None = None) ->
         def product() -> None:
             t, q, qd, qdd = read_trajectory(f, robot.dof)
             check_uniform_time(t, str(f))
+
         attempt(own)
         attempt(product)
     elif kind == "job":
@@ -502,6 +619,7 @@ def run_reader(kind: str, data: bytes, workdir: Path, ext: str | None = None) ->
             for s in j.path.strokes:
                 if not np.isfinite(s.points).all():
                     raise AssertionError("job reader returned non-finite points")
+
         attempt(job)
     elif kind in ("robot", "urdf"):
         if kind == "urdf" and ext == "urdf":
@@ -519,6 +637,7 @@ def run_reader(kind: str, data: bytes, workdir: Path, ext: str | None = None) ->
             T = r.fk(q)
             if not np.isfinite(T).all():
                 raise AssertionError("robot loaded but its FK at mid-range is not finite")
+
         attempt(rob)
     elif kind == "mesh":
         name = f"in.{ext}"
@@ -528,6 +647,7 @@ def run_reader(kind: str, data: bytes, workdir: Path, ext: str | None = None) ->
             m = load_mesh(workdir, _T({"mesh": name, "unit": "mm"}, str(workdir / "job.toml")))
             if not np.isfinite(m.vertices).all():
                 raise AssertionError("mesh loaded with non-finite vertices")
+
         attempt(mesh)
     else:
         raise ValueError(kind)
@@ -549,8 +669,9 @@ def _robot(name: str):
 
 
 # ----------------------------------------------------------------------------------- driver
-def fuzz(seconds: float, seed: int, crash_dir: Path | None = None, quiet: bool = False
-         ) -> tuple[int, list[dict], Counter]:
+def fuzz(
+    seconds: float, seed: int, crash_dir: Path | None = None, quiet: bool = False
+) -> tuple[int, list[dict], Counter]:
     """Run the readers on generated inputs for ``seconds``; return (tried, crashes, counts)."""
     import warnings
 
@@ -567,8 +688,13 @@ def fuzz(seconds: float, seed: int, crash_dir: Path | None = None, quiet: bool =
     if use_alarm:
         old = signal.signal(signal.SIGALRM, on_alarm)
 
-    @settings(max_examples=CHUNK, deadline=None, database=None, phases=[Phase.generate],
-              suppress_health_check=list(HealthCheck))
+    @settings(
+        max_examples=CHUNK,
+        deadline=None,
+        database=None,
+        phases=[Phase.generate],
+        suppress_health_check=list(HealthCheck),
+    )
     @given(case=any_input())
     def body(case: tuple[str, bytes, str]) -> None:
         if time.monotonic() > deadline:
@@ -587,8 +713,13 @@ def fuzz(seconds: float, seed: int, crash_dir: Path | None = None, quiet: bool =
             raise
         except BaseException as exc:  # noqa: BLE001 - every other exception is a finding
             counts["crash"] += 1
-            crash = {"kind": kind, "ext": ext, "data": data, "error": f"{type(exc).__name__}: {exc}",
-                     "traceback": traceback.format_exc()}
+            crash = {
+                "kind": kind,
+                "ext": ext,
+                "data": data,
+                "error": f"{type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc(),
+            }
             crashes.append(crash)
             if not quiet:
                 print(f"CRASH ({kind}): {crash['error'][:200]}", file=sys.stderr)
@@ -647,18 +778,23 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0, help="time budget, s")
     ap.add_argument("--seed", type=int, default=0, help="seed of the input generator")
-    ap.add_argument("--crash-dir", default="fuzz-crashes",
-                    help="where crashing inputs are written (only if there are any)")
+    ap.add_argument(
+        "--crash-dir",
+        default="fuzz-crashes",
+        help="where crashing inputs are written (only if there are any)",
+    )
     args = ap.parse_args(argv)
     if not args.seconds > 0:
         ap.error("--seconds must be > 0")
     t0 = time.monotonic()
     tried, crashes, counts = fuzz(args.seconds, args.seed, Path(args.crash_dir), quiet=True)
     per_kind = ", ".join(f"{k} {counts[k]}" for k in KINDS)
-    print(f"fuzz_readers: seed {args.seed}, {time.monotonic() - t0:.1f} s: tried {tried} inputs "
-          f"({per_kind}); read {counts['ok']}, InputError {counts['input_error']}, other "
-          f"SprayplanError {counts['other_error']}; "
-          f"crashed {len(crashes)}")
+    print(
+        f"fuzz_readers: seed {args.seed}, {time.monotonic() - t0:.1f} s: tried {tried} inputs "
+        f"({per_kind}); read {counts['ok']}, InputError {counts['input_error']}, other "
+        f"SprayplanError {counts['other_error']}; "
+        f"crashed {len(crashes)}"
+    )
     for c in crashes[:10]:
         print(f"  crash ({c['kind']}): {c['error'][:300]}")
     if crashes:

@@ -8,10 +8,10 @@ directory given to the command must stay empty (no partial output, no staging di
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import pytest
+import tomllib
 
 import cli
 
@@ -30,8 +30,12 @@ def test_every_corpus_file_has_an_entry_or_is_a_helper():
 def test_corpus_entry(name, tmp_path, capsys):
     entry = EXPECTED[name]
     out = tmp_path / "out"
-    argv = [a.replace("{file}", str(CORPUS / name)).replace("{dir}", str(CORPUS))
-            .replace("{out}", str(out)) for a in entry["command"]]
+    argv = [
+        a.replace("{file}", str(CORPUS / name))
+        .replace("{dir}", str(CORPUS))
+        .replace("{out}", str(out))
+        for a in entry["command"]
+    ]
     code = cli.main(argv)
     captured = capsys.readouterr()
     text = captured.out if entry.get("stream") == "stdout" else captured.err

@@ -15,9 +15,9 @@ import pytest
 
 import cli
 from planner.batch import find_jobs, plan_batch, plan_jobs
-from planner.job import read_job
+from planner.io.job import read_job
+from planner.io.trajio import read_trajectory, trajectory_text
 from planner.pipeline import plan
-from planner.trajio import read_trajectory, trajectory_text
 from robots.errors import InputError
 
 # circles on seed 000's Table 7 panel (start and plane of patterns.circle), smaller radii so that
@@ -31,9 +31,11 @@ JOBS = {
 
 
 def _job_text(method: str, radius_mm: float) -> str:
-    return (f'robot = "suspended7"\nspeed = 200.0\nredundancy = "{method}"\n\n'
-            f'[pattern]\nkind = "circle"\nradius = {radius_mm}\n\n'
-            '[path_options]\nspacing = 2.0\n')
+    return (
+        f'robot = "suspended7"\nspeed = 200.0\nredundancy = "{method}"\n\n'
+        f'[pattern]\nkind = "circle"\nradius = {radius_mm}\n\n'
+        "[path_options]\nspacing = 2.0\n"
+    )
 
 
 @pytest.fixture(scope="module")
@@ -52,15 +54,28 @@ def serial_reference(jobs_dir):
     for path in find_jobs(jobs_dir):
         job = read_job(path)
         p = plan(job.path, job.robot, job.options)
-        ref[path.stem] = (p.feasible, trajectory_text(p.t, p.q, p.qd, p.qdd, job.robot.name)
-                          if p.feasible else None)
+        ref[path.stem] = (
+            p.feasible,
+            trajectory_text(p.t, p.q, p.qd, p.qdd, job.robot.name) if p.feasible else None,
+        )
     return ref
 
 
 def _args(jobs_dir, out, **kw) -> argparse.Namespace:
-    base = dict(batch=str(jobs_dir), outdir=str(out), workers=None, scheduler=None, force=False,
-                robot=None, speed=None, redundancy=None, rate=None, solver=None, no_plots=True,
-                progress=False)
+    base = dict(
+        batch=str(jobs_dir),
+        outdir=str(out),
+        workers=None,
+        scheduler=None,
+        force=False,
+        robot=None,
+        speed=None,
+        redundancy=None,
+        rate=None,
+        solver=None,
+        no_plots=True,
+        progress=False,
+    )
     base.update(kw)
     return argparse.Namespace(**base)
 
@@ -102,8 +117,9 @@ def test_serial_and_process_pool_match_serial_planning(jobs_dir, serial_referenc
 
 def test_dask_local_cluster_matches_serial_planning(jobs_dir, serial_reference, tmp_path):
     distributed = pytest.importorskip("dask.distributed")
-    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
-                                  dashboard_address=None) as cluster:
+    with distributed.LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
+    ) as cluster:
         out = tmp_path / "dask"
         code = plan_batch(_args(jobs_dir, out, scheduler=cluster.scheduler_address))
     assert code == 1

@@ -17,8 +17,8 @@ import cli
 import robots
 from benchmarks import cases as bench_cases
 from benchmarks import suite
-from planner.path import resample
-from planner.poses import tcp_poses
+from planner.path.poses import tcp_poses
+from planner.path.waypoints import resample
 
 SMALL_CASE = "s001-circle"  # spray6, 630 samples: the smallest case of the suite
 
@@ -73,8 +73,13 @@ def test_rows_are_consistent(quick_result):
     for m, r in rows.items():
         if m in ("fixed", "numik"):
             continue
-        for key in ("max_indicator", "mean_indicator", "peak_joint_speed_ratio",
-                    "joint_path_length_rad", "min_speed_ratio"):
+        for key in (
+            "max_indicator",
+            "mean_indicator",
+            "peak_joint_speed_ratio",
+            "joint_path_length_rad",
+            "min_speed_ratio",
+        ):
             assert r[key] == fixed[key], (m, key)
     num = rows["numik"]
     assert num["completion"] == 1.0

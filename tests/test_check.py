@@ -14,12 +14,17 @@ import pytest
 
 import cli
 import robots
-from planner import patterns
-from planner.check import (CheckOptions, CheckReport, check_file, check_trajectory,
-                           parse_trajectory_csv)
-from planner.path import make_stroke, SprayPath, write_waypoints_csv
+from planner.check import (
+    CheckOptions,
+    CheckReport,
+    check_file,
+    check_trajectory,
+    parse_trajectory_csv,
+)
+from planner.io.trajio import trajectory_text
+from planner.path import patterns
+from planner.path.waypoints import SprayPath, make_stroke, write_waypoints_csv
 from planner.pipeline import PlanOptions, plan
-from planner.trajio import trajectory_text
 from robots.errors import InputError
 
 DT = 0.004  # seed 000 Table 7: 250 Hz
@@ -28,8 +33,16 @@ J = 2  # the joint the faults are planted on (q3: +-170 deg, 2 rad/s, 8 rad/s^2,
 S2 = 1.0 / math.sqrt(2.0)
 
 
-def analytic(robot, joint: int, k: int, ratio: float, w: float, *, t: np.ndarray | None = None,
-             duration: float = 2.0):
+def analytic(
+    robot,
+    joint: int,
+    k: int,
+    ratio: float,
+    w: float,
+    *,
+    t: np.ndarray | None = None,
+    duration: float = 2.0,
+):
     """All joints at mid-range, ``joint`` moving so that its k-th derivative peaks at ratio x limit.
 
     Returns t, q, qd, qdd and the first time t* at which the k-th derivative exceeds the limit.
@@ -42,7 +55,7 @@ def analytic(robot, joint: int, k: int, ratio: float, w: float, *, t: np.ndarray
         A = 0.3
         c = robot.upper[joint] - A / ratio  # q exceeds the upper limit where sin(w t) > 1/ratio
     else:
-        A = ratio * lim[k][joint] / w ** k
+        A = ratio * lim[k][joint] / w**k
         c = mid[joint]
     phase = w * t - k * math.pi / 2
     q = np.tile(mid, (t.size, 1))
@@ -121,8 +134,10 @@ def test_nan_found_with_time_and_joint():
     qdd[300, 1] = np.inf
     rep = check_trajectory(t, q, qd, qdd, ROBOT)
     fin = [v for v in rep.violations if v.quantity == "finite"]
-    assert [(v.joint, round(v.time, 9)) for v in fin] == [("q5", round(t[200], 9)),
-                                                          ("q2", round(t[300], 9))]
+    assert [(v.joint, round(v.time, 9)) for v in fin] == [
+        ("q5", round(t[200], 9)),
+        ("q2", round(t[300], 9)),
+    ]
     assert not rep.safe
 
 
@@ -178,8 +193,9 @@ def planned(tmp_path_factory):
     result = plan(spray, ROBOT, PlanOptions())
     assert result.feasible
     d = tmp_path_factory.mktemp("planned")
-    (d / "trajectory.csv").write_text(trajectory_text(result.t, result.q, result.qd, result.qdd,
-                                                      ROBOT.name))
+    (d / "trajectory.csv").write_text(
+        trajectory_text(result.t, result.q, result.qd, result.qdd, ROBOT.name)
+    )
     write_waypoints_csv(d / "path.csv", spray)
     return result, spray, d
 
@@ -203,8 +219,9 @@ def test_file_round_trip_equals_library_call(planned):
 
 def test_cli_exit_0_when_safe(planned, capsys):
     _, _, d = planned
-    code = cli.main(["check", str(d / "trajectory.csv"), "--robot", "suspended7",
-                     "--path", str(d / "path.csv")])
+    code = cli.main(
+        ["check", str(d / "trajectory.csv"), "--robot", "suspended7", "--path", str(d / "path.csv")]
+    )
     out = capsys.readouterr().out
     assert code == 0 and out.startswith("SAFE")
 
@@ -226,22 +243,30 @@ def test_cli_exit_1_names_time_joint_value_limit(tmp_path, capsys):
 def test_path_deviation_and_unvisited_waypoint_are_violations(planned, tmp_path):
     result, spray, _ = planned
     # 3 mm along the circle's plane normal: no waypoint is visited
-    shifted = SprayPath(tuple(make_stroke(s.points + 0.003 * np.array([S2, 0.0, S2]), s.axes)
-                              for s in spray.strokes), name="shifted")
+    shifted = SprayPath(
+        tuple(
+            make_stroke(s.points + 0.003 * np.array([S2, 0.0, S2]), s.axes) for s in spray.strokes
+        ),
+        name="shifted",
+    )
     rep = check_trajectory(result.t, result.q, result.qd, result.qdd, ROBOT, path=shifted)
     miss = [v for v in rep.violations if v.quantity == "path"]
     assert not rep.safe and len(miss) == 1 and miss[0].method == "waypoint"
     assert f"waypoints 1..{len(spray.strokes[0].points)}" in miss[0].message
     assert miss[0].value == pytest.approx(3e-3, rel=0.02)
     # an extra stroke the TCP never goes to
-    extra = SprayPath(spray.strokes + (make_stroke([[-0.9, 0.3, -1.0], [-0.9, 0.4, -1.0]],
-                                                   [-S2, 0.0, -S2]),), name="extra")
+    extra = SprayPath(
+        spray.strokes + (make_stroke([[-0.9, 0.3, -1.0], [-0.9, 0.4, -1.0]], [-S2, 0.0, -S2]),),
+        name="extra",
+    )
     rep = check_trajectory(result.t, result.q, result.qd, result.qdd, ROBOT, path=extra)
     miss = [v for v in rep.violations if v.method == "waypoint"]
     assert len(miss) == 1 and "stroke 2 waypoints 1..2 (of 2)" in miss[0].message
     # within the tolerance: 0.5 mm off is still on the path
-    near = SprayPath(tuple(make_stroke(s.points + [0.0, 0.0005, 0.0], s.axes)
-                           for s in spray.strokes), name="near")
+    near = SprayPath(
+        tuple(make_stroke(s.points + [0.0, 0.0005, 0.0], s.axes) for s in spray.strokes),
+        name="near",
+    )
     rep = check_trajectory(result.t, result.q, result.qd, result.qdd, ROBOT, path=near)
     assert rep.safe and 0.4e-3 < rep.path_max_deviation < 0.6e-3
 
@@ -265,13 +290,27 @@ def test_deviation_between_waypoints_is_found(capsys):
     assert "path" in out and "deviation" in out and "mm" in out
 
 
-@pytest.mark.parametrize("content,match", [
-    ("t,q1,q2\n0,1,2\n", "expected the header"),
-    ("", "no header"),
-    ("t," + ",".join(f"q{i}" for i in range(1, 8)) + "," + ",".join(f"qd{i}" for i in range(1, 8))
-     + "," + ",".join(f"qdd{i}" for i in range(1, 8)) + "\n" + ",".join(["0"] * 22) + "\n"
-     + ",".join(["0.004"] * 21 + ["x"]) + "\n", "column 'qdd7'"),
-])
+@pytest.mark.parametrize(
+    "content,match",
+    [
+        ("t,q1,q2\n0,1,2\n", "expected the header"),
+        ("", "no header"),
+        (
+            "t,"
+            + ",".join(f"q{i}" for i in range(1, 8))
+            + ","
+            + ",".join(f"qd{i}" for i in range(1, 8))
+            + ","
+            + ",".join(f"qdd{i}" for i in range(1, 8))
+            + "\n"
+            + ",".join(["0"] * 22)
+            + "\n"
+            + ",".join(["0.004"] * 21 + ["x"])
+            + "\n",
+            "column 'qdd7'",
+        ),
+    ],
+)
 def test_cli_exit_2_on_malformed_trajectory(tmp_path, capsys, content, match):
     f = tmp_path / "bad.csv"
     f.write_text(content)
@@ -284,30 +323,46 @@ def test_cli_exit_2_on_missing_files(planned, tmp_path, capsys):
     _, _, d = planned
     assert cli.main(["check", str(tmp_path / "none.csv"), "--robot", "suspended7"]) == 2
     assert cli.main(["check", str(d / "trajectory.csv"), "--robot", "nosuch"]) == 2
-    assert cli.main(["check", str(d / "trajectory.csv"), "--robot", "suspended7",
-                     "--path", str(tmp_path / "none.csv")]) == 2
+    assert (
+        cli.main(
+            [
+                "check",
+                str(d / "trajectory.csv"),
+                "--robot",
+                "suspended7",
+                "--path",
+                str(tmp_path / "none.csv"),
+            ]
+        )
+        == 2
+    )
     assert cli.main(["check", str(d / "trajectory.csv"), "--robot", "spray6"]) == 2  # 6 joints
     err = capsys.readouterr().err
     assert "not found" in err and "unknown robot" in err and "19 columns" in err
 
 
 def test_scene_collisions(planned, tmp_path, capsys):
-    pytest.importorskip("planner.collision")
+    pytest.importorskip("planner.collision.scene")
     _, _, d = planned
     far = tmp_path / "far.toml"
-    far.write_text('robot = "suspended7"\n[[scene.box]]\nsize = [100.0, 100.0, 100.0]\n'
-                   'position = [-1500.0, 800.0, -1800.0]\n')
+    far.write_text(
+        'robot = "suspended7"\n[[scene.box]]\nsize = [100.0, 100.0, 100.0]\n'
+        "position = [-1500.0, 800.0, -1800.0]\n"
+    )
     rep = check_file(d / "trajectory.csv", ROBOT, scene=far)
     assert rep.safe and "min clearance" in rep.checks["scene"] and rep.min_clearance > 0.1
     # a 200 mm box around the circle's start point: the gun body enters it
     hit = tmp_path / "hit.toml"
-    hit.write_text('robot = "suspended7"\n[[scene.box]]\nsize = [200.0, 200.0, 200.0]\n'
-                   'position = [-750.0, -100.0, -1300.0]\nname = "part"\n')
+    hit.write_text(
+        'robot = "suspended7"\n[[scene.box]]\nsize = [200.0, 200.0, 200.0]\n'
+        'position = [-750.0, -100.0, -1300.0]\nname = "part"\n'
+    )
     rep = check_file(d / "trajectory.csv", ROBOT, scene=hit)
     col = [v for v in rep.violations if v.quantity == "collision"]
     assert not rep.safe and col and "part" in col[0].message and rep.min_clearance < 0
-    code = cli.main(["check", str(d / "trajectory.csv"), "--robot", "suspended7", "--scene",
-                     str(hit)])
+    code = cli.main(
+        ["check", str(d / "trajectory.csv"), "--robot", "suspended7", "--scene", str(hit)]
+    )
     assert code == 1 and "collision" in capsys.readouterr().out
     with pytest.raises(InputError, match="scene job file not found"):
         check_file(d / "trajectory.csv", ROBOT, scene=tmp_path / "none.toml")

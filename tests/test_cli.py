@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import cli
-from planner import patterns
-from planner.path import write_waypoints_csv
+from planner.path import patterns
+from planner.path.waypoints import write_waypoints_csv
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -26,16 +26,30 @@ def circle_csv(tmp_path_factory) -> Path:
 
 def test_plan_csv_writes_outputs(circle_csv, tmp_path, capsys):
     out = tmp_path / "out"
-    code = cli.main(["plan", str(circle_csv), "--robot", "suspended7", "--speed", "200",
-                     "-o", str(out)])
+    code = cli.main(
+        ["plan", str(circle_csv), "--robot", "suspended7", "--speed", "200", "-o", str(out)]
+    )
     assert code == 0
     names = {p.name for p in out.iterdir()}
-    assert {"trajectory.csv", "report.json", "joints.png", "indicators.png", "speed.png",
-            "path3d.png"} <= names
-    header = [line for line in (out / "trajectory.csv").read_text().splitlines()
-              if not line.startswith("#")][0]
-    assert header == ",".join(["t"] + [f"q{i}" for i in range(1, 8)] + [f"qd{i}" for i in range(1, 8)]
-                              + [f"qdd{i}" for i in range(1, 8)])
+    assert {
+        "trajectory.csv",
+        "report.json",
+        "joints.png",
+        "indicators.png",
+        "speed.png",
+        "path3d.png",
+    } <= names
+    header = [
+        line
+        for line in (out / "trajectory.csv").read_text().splitlines()
+        if not line.startswith("#")
+    ][0]
+    assert header == ",".join(
+        ["t"]
+        + [f"q{i}" for i in range(1, 8)]
+        + [f"qd{i}" for i in range(1, 8)]
+        + [f"qdd{i}" for i in range(1, 8)]
+    )
     rep = json.loads((out / "report.json").read_text())
     assert rep["feasible"] is True and rep["max_tcp_deviation_mm"] <= 0.01
     assert "FEASIBLE" in capsys.readouterr().out
@@ -46,19 +60,23 @@ def test_non_empty_outdir_refused_without_force(circle_csv, tmp_path):
     out = tmp_path / "out"
     out.mkdir()
     (out / "keep.txt").write_text("user file")
-    code = cli.main(["plan", str(circle_csv), "--robot", "suspended7", "--speed", "200",
-                     "-o", str(out)])
+    code = cli.main(
+        ["plan", str(circle_csv), "--robot", "suspended7", "--speed", "200", "-o", str(out)]
+    )
     assert code == 2
     assert [p.name for p in out.iterdir()] == ["keep.txt"]
 
 
-@pytest.mark.parametrize("content,match", [
-    ("x,y,z,nx,ny,nz\n-750,-400,-1400,0,0,-1\nnan,0,-1400,0,0,-1\n", ":3"),
-    ("x,y,z,nx,ny,nz,color\n-750,-400,-1400,0,0,-1\n", "color"),
-    ("x,y,z,nx,ny,nz\n-750,-400,-1400,0,0,0\n-700,-400,-1400,0,0,0\n", "axis"),
-    ("x,y,z,nx,ny,nz\n-750,-400,-1400,0,0,-1\n", "at least 2 points"),
-    ("x,y,z,nx,ny,nz\n-5000,0,-1400,0,0,-1\n-5100,0,-1400,0,0,-1\n", "outside the reach"),
-])
+@pytest.mark.parametrize(
+    "content,match",
+    [
+        ("x,y,z,nx,ny,nz\n-750,-400,-1400,0,0,-1\nnan,0,-1400,0,0,-1\n", ":3"),
+        ("x,y,z,nx,ny,nz,color\n-750,-400,-1400,0,0,-1\n", "color"),
+        ("x,y,z,nx,ny,nz\n-750,-400,-1400,0,0,0\n-700,-400,-1400,0,0,0\n", "axis"),
+        ("x,y,z,nx,ny,nz\n-750,-400,-1400,0,0,-1\n", "at least 2 points"),
+        ("x,y,z,nx,ny,nz\n-5000,0,-1400,0,0,-1\n-5100,0,-1400,0,0,-1\n", "outside the reach"),
+    ],
+)
 def test_bad_input_exit_2_nothing_written(tmp_path, capsys, content, match):
     src = tmp_path / "bad.csv"
     src.write_text(content)
@@ -70,11 +88,14 @@ def test_bad_input_exit_2_nothing_written(tmp_path, capsys, content, match):
     assert not out.exists() or not any(out.iterdir())
 
 
-@pytest.mark.parametrize("args,match", [
-    (["--robot", "nosuchrobot", "--speed", "200"], "unknown robot"),
-    (["--robot", "suspended7", "--speed", "-5"], "--speed"),
-    (["--robot", "suspended7", "--speed", "200", "--rate", "0"], "--rate"),
-])
+@pytest.mark.parametrize(
+    "args,match",
+    [
+        (["--robot", "nosuchrobot", "--speed", "200"], "unknown robot"),
+        (["--robot", "suspended7", "--speed", "-5"], "--speed"),
+        (["--robot", "suspended7", "--speed", "200", "--rate", "0"], "--rate"),
+    ],
+)
 def test_bad_options_exit_2(circle_csv, tmp_path, capsys, args, match):
     code = cli.main(["plan", str(circle_csv), *args, "-o", str(tmp_path / "o")])
     assert code == 2 and match in capsys.readouterr().err
@@ -87,8 +108,20 @@ def test_infeasible_plan_exit_1_report_only(tmp_path):
     rows = "\n".join(f"{x * 1000:.1f},450,300,0,0,-1" for x in xs)
     src.write_text("x,y,z,nx,ny,nz\n" + rows + "\n")
     out = tmp_path / "out"
-    code = cli.main(["plan", str(src), "--robot", "puma-rail", "--speed", "250",
-                     "--redundancy", "fixed", "-o", str(out)])
+    code = cli.main(
+        [
+            "plan",
+            str(src),
+            "--robot",
+            "puma-rail",
+            "--speed",
+            "250",
+            "--redundancy",
+            "fixed",
+            "-o",
+            str(out),
+        ]
+    )
     assert code == 1
     assert (out / "report.json").exists() and not (out / "trajectory.csv").exists()
     rep = json.loads((out / "report.json").read_text())
@@ -113,11 +146,13 @@ def test_bad_job_key_names_file_and_key(tmp_path, capsys):
 
 
 def test_console_entry_runs_as_a_script():
-    res = subprocess.run([sys.executable, "cli.py", "robots"], cwd=ROOT, capture_output=True,
-                         text=True, timeout=120)
+    res = subprocess.run(
+        [sys.executable, "cli.py", "robots"], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     assert res.returncode == 0 and "suspended7" in res.stdout
-    res = subprocess.run([sys.executable, "cli.py", "plan"], cwd=ROOT, capture_output=True,
-                         text=True, timeout=120)
+    res = subprocess.run(
+        [sys.executable, "cli.py", "plan"], cwd=ROOT, capture_output=True, text=True, timeout=120
+    )
     assert res.returncode == 2 and "Traceback" not in res.stderr
 
 
@@ -126,19 +161,50 @@ def test_ik_and_fk_commands(capsys):
     # stretched pose)
     assert cli.main(["fk", "--robot", "suspended7", "180", "0", "0", "0", "0", "0", "0"]) == 0
     assert "-2228." in capsys.readouterr().out
-    assert cli.main(["ik", "--robot", "spray6", "--xyz", "300", "100", "200",
-                     "--rpy", "180", "0", "0"]) == 0
+    assert (
+        cli.main(
+            ["ik", "--robot", "spray6", "--xyz", "300", "100", "200", "--rpy", "180", "0", "0"]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert out.count("branch") >= 1
 
 
 def test_simulate_command_and_its_bad_inputs(circle_csv, tmp_path, capsys):
     out = tmp_path / "plan"
-    assert cli.main(["plan", str(circle_csv), "--robot", "suspended7", "--speed", "200",
-                     "--no-plots", "-o", str(out)]) == 0
+    assert (
+        cli.main(
+            [
+                "plan",
+                str(circle_csv),
+                "--robot",
+                "suspended7",
+                "--speed",
+                "200",
+                "--no-plots",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
     sim = tmp_path / "sim"
-    assert cli.main(["simulate", str(out / "trajectory.csv"), "--robot", "suspended7",
-                     "--controller", "mdc", "-o", str(sim)]) == 0
+    assert (
+        cli.main(
+            [
+                "simulate",
+                str(out / "trajectory.csv"),
+                "--robot",
+                "suspended7",
+                "--controller",
+                "mdc",
+                "-o",
+                str(sim),
+            ]
+        )
+        == 0
+    )
     metrics = json.loads((sim / "tracking.json").read_text())
     assert set(metrics["max_abs_error_mm"]) == {"x", "y", "z"}
     assert max(metrics["max_abs_error_mm"].values()) <= 0.20  # seed 000 Table 8
@@ -146,7 +212,10 @@ def test_simulate_command_and_its_bad_inputs(circle_csv, tmp_path, capsys):
     lines = (out / "trajectory.csv").read_text().splitlines()
     # a robot whose joint count does not match the header
     bad = tmp_path / "bad1"
-    assert cli.main(["simulate", str(out / "trajectory.csv"), "--robot", "spray6", "-o", str(bad)]) == 2
+    assert (
+        cli.main(["simulate", str(out / "trajectory.csv"), "--robot", "spray6", "-o", str(bad)])
+        == 2
+    )
     assert "header" in capsys.readouterr().err and not bad.exists()
     # non-uniform time
     rows = [ln for ln in lines if not ln.startswith("#")]
@@ -155,12 +224,16 @@ def test_simulate_command_and_its_bad_inputs(circle_csv, tmp_path, capsys):
     rows[5] = ",".join(vals)
     f = tmp_path / "nonuniform.csv"
     f.write_text("\n".join(rows) + "\n")
-    assert cli.main(["simulate", str(f), "--robot", "suspended7", "-o", str(tmp_path / "bad2")]) == 2
+    assert (
+        cli.main(["simulate", str(f), "--robot", "suspended7", "-o", str(tmp_path / "bad2")]) == 2
+    )
     assert "not uniform" in capsys.readouterr().err
     # NaN
     vals = rows[7].split(",")
     vals[2] = "nan"
     rows[7] = ",".join(vals)
     f.write_text("\n".join(rows) + "\n")
-    assert cli.main(["simulate", str(f), "--robot", "suspended7", "-o", str(tmp_path / "bad3")]) == 2
+    assert (
+        cli.main(["simulate", str(f), "--robot", "suspended7", "-o", str(tmp_path / "bad3")]) == 2
+    )
     assert "NaN" in capsys.readouterr().err

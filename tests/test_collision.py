@@ -11,13 +11,23 @@ import trimesh
 from scipy.spatial import ConvexHull
 
 import robots
-from planner import collision as col
-from planner.collision import (BoxObstacle, MeshObstacle, Scene, box_obstacle, clearance_slope,
-                               mesh_obstacle, motion_levers, scene_from_job, validate)
+from planner import EXAMPLES_DIR
+from planner.collision import scene as col
+from planner.collision.scene import (
+    BoxObstacle,
+    MeshObstacle,
+    Scene,
+    box_obstacle,
+    clearance_slope,
+    mesh_obstacle,
+    motion_levers,
+    scene_from_job,
+    validate,
+)
 from robots.errors import InputError
 from robots.transforms import pose_from_xyz_rpy
 
-EXAMPLES = Path(col.__file__).parent / "examples"
+EXAMPLES = EXAMPLES_DIR
 TOL = 1e-6  # m, the issue's agreement requirement
 
 
@@ -105,7 +115,7 @@ def planar_grid_mesh(size: float, n: int, pose: np.ndarray) -> trimesh.Trimesh:
 def test_capsule_box_matches_oracle(s7):
     rng = np.random.default_rng(11)
     worst_out, worst_in, n_in = 0.0, 0.0, 0
-    for trial in range(6):
+    for _trial in range(6):
         q = random_q(s7, 25, rng)
         sc0 = Scene(s7)
         A, B, _ = sc0.segments(q)
@@ -139,8 +149,9 @@ def test_capsule_thin_box_plane(s7):
     pose = np.eye(4)
     pose[:3, :3], pose[:3, 3] = R, centre
     thick = 0.01
-    sc = Scene(s7, [BoxObstacle(np.array([20.0, 20.0, thick]), pose, "plate")],
-               check_base_inside=False)
+    sc = Scene(
+        s7, [BoxObstacle(np.array([20.0, 20.0, thick]), pose, "plate")], check_base_inside=False
+    )
     d, _ = sc.pair_distances(q)
     n = R[:, 2]
     ha, hb = (A - centre) @ n, (B - centre) @ n
@@ -179,8 +190,11 @@ def test_mesh_matches_brute_force_and_closed_box(s7):
     pose = pose_from_xyz_rpy(A[rng.integers(60), 2], [0.3, 0.2, -0.5])
     box_mesh = trimesh.creation.box(extents=size, transform=pose)
     box_mesh = box_mesh.subdivide().subdivide()  # 192 triangles, several leaves
-    sc = Scene(s7, [mesh_obstacle(box_mesh, "mbox"), BoxObstacle(size, pose, "box")],
-               check_base_inside=False)
+    sc = Scene(
+        s7,
+        [mesh_obstacle(box_mesh, "mbox"), BoxObstacle(size, pose, "box")],
+        check_base_inside=False,
+    )
     d, exact = sc.pair_distances(q)
     names = sc.pair_names
     tri = box_mesh.vertices[box_mesh.faces]
@@ -217,10 +231,14 @@ def test_fcl_boolean_agrees(s7):
     # fcl tests the mesh surface only: a capsule wholly inside the ball is ours alone
     A, B, _ = sc.segments(q)
     ball = np.array([p[1] == "ball" for p in sc.pair_names])
-    caps = np.array([sc.capsules.index(next(c for c in sc.capsules if c.name == p[0]))
-                     for p in sc.pair_names])
-    far_in = (np.linalg.norm(A[:, caps] - [-0.8, 0.0, -1.3], axis=2) + sc.radii[caps] < 0.34) & \
-             (np.linalg.norm(B[:, caps] - [-0.8, 0.0, -1.3], axis=2) + sc.radii[caps] < 0.34) & ball
+    caps = np.array(
+        [sc.capsules.index(next(c for c in sc.capsules if c.name == p[0])) for p in sc.pair_names]
+    )
+    far_in = (
+        (np.linalg.norm(A[:, caps] - [-0.8, 0.0, -1.3], axis=2) + sc.radii[caps] < 0.34)
+        & (np.linalg.norm(B[:, caps] - [-0.8, 0.0, -1.3], axis=2) + sc.radii[caps] < 0.34)
+        & ball
+    )
     assert np.any(hit) and np.any(~hit)
     assert np.array_equal(hit[clear & ~far_in], (d < 0)[clear & ~far_in])
     assert np.all(d[far_in] < 0) and not np.any(hit[far_in])
@@ -236,8 +254,9 @@ def fd_gradient(sc: Scene, q: np.ndarray, pair: int, h: float = 1e-6) -> np.ndar
     return fd_rows(sc, q[None], np.array([0]), np.array([pair]), h)[0]
 
 
-def fd_rows(sc: Scene, q: np.ndarray, sample: np.ndarray, pair: np.ndarray, h: float = 1e-6
-            ) -> np.ndarray:
+def fd_rows(
+    sc: Scene, q: np.ndarray, sample: np.ndarray, pair: np.ndarray, h: float = 1e-6
+) -> np.ndarray:
     """Central differences (K, dof) of the rows' distances, all in one batched evaluation."""
     dof = q.shape[1]
     E = h * np.eye(dof)
@@ -254,8 +273,10 @@ def test_distance_rows_match_finite_differences(s7):
     A, B, _ = sc0.segments(q0[None])
     mesh = trimesh.creation.icosphere(2, radius=0.2)
     mesh.apply_translation(B[0, 4] + [0.0, 0.0, -0.3])
-    obs = [mesh_obstacle(mesh, "ball"),
-           box_obstacle([0.2, 0.2, 0.2], 0.5 * (A[0, 2] + B[0, 2]) + [0.0, 0.0, 0.18], name="cube")]
+    obs = [
+        mesh_obstacle(mesh, "ball"),
+        box_obstacle([0.2, 0.2, 0.2], 0.5 * (A[0, 2] + B[0, 2]) + [0.0, 0.0, 0.18], name="cube"),
+    ]
     sc = Scene(s7, obs, self_collision=True)
     q = q0 + rng.normal(0, 0.05, (6, 7))
     rows = sc.distance_rows(q, influence=0.6, margin=0.02)
@@ -288,8 +309,11 @@ def test_rail_robot_rows_and_default_gun():
     rng = np.random.default_rng(20)
     q = rng.uniform(pr.lower, pr.upper, (5, pr.dof))
     A, B, _ = Scene(pr).segments(q)
-    sc = Scene(pr, [box_obstacle([0.3, 0.3, 0.3], A[0, -1] + [0.1, 0.05, 0.1], [0.2, 0.3, 0.1],
-                                 name="cube")], self_collision=True)
+    sc = Scene(
+        pr,
+        [box_obstacle([0.3, 0.3, 0.3], A[0, -1] + [0.1, 0.05, 0.1], [0.2, 0.3, 0.1], name="cube")],
+        self_collision=True,
+    )
     rows = sc.distance_rows(q, influence=5.0, margin=0.0)
     assert np.any(rows.jac[:, -1] != 0.0)  # the rail column
     assert np.max(np.abs(fd_rows(sc, q, rows.sample, rows.pair) - rows.jac)) < 1e-6
@@ -309,7 +333,9 @@ def test_clearance_slope(s7):
     J = s7.jacobian(q0)
     assert np.max(np.abs(J @ dq_dr[0])) < 1e-6  # the TCP pose does not move with r
     # turned so that no face is parallel to a link (unique closest points, smooth distance)
-    sc = Scene(s7, [box_obstacle([0.3, 0.3, 0.3], [-0.55, 0.45, -0.75], [0.3, 0.2, 0.5], name="cube")])
+    sc = Scene(
+        s7, [box_obstacle([0.3, 0.3, 0.3], [-0.55, 0.45, -0.75], [0.3, 0.2, 0.5], name="cube")]
+    )
     rows = sc.distance_rows(q0, influence=2.0, margin=0.0, dq_dr=dq_dr)
     assert np.count_nonzero(np.abs(rows.dr) > 1e-3) >= 2
     h = 1e-4
@@ -319,7 +345,11 @@ def test_clearance_slope(s7):
             qs = s7.ik_all(T, r0 + s * h)[0, branch]
             dd.append(sc.pair_distances(qs[None])[0][0, rows.pair[k]])
         fd = (dd[0] - dd[1]) / (2 * h)
-        assert abs(fd - rows.dr[k]) < 1e-6 * (1 + abs(fd)), (sc.pair_names[rows.pair[k]], fd, rows.dr[k])
+        assert abs(fd - rows.dr[k]) < 1e-6 * (1 + abs(fd)), (
+            sc.pair_names[rows.pair[k]],
+            fd,
+            rows.dr[k],
+        )
 
 
 # --------------------------------------------------------------------------------------------------
@@ -330,8 +360,12 @@ def test_clearance_slope(s7):
 def test_adjacent_pairs_excluded(s7):
     sc = Scene(s7, self_collision=True, exclude=[("gun", "column")])
     names = set(sc.pair_names)
-    for adjacent in [("column", "upper_arm"), ("upper_arm", "forearm"), ("forearm", "wrist"),
-                     ("wrist", "gun")]:
+    for adjacent in [
+        ("column", "upper_arm"),
+        ("upper_arm", "forearm"),
+        ("forearm", "wrist"),
+        ("wrist", "gun"),
+    ]:
         assert adjacent not in names
     assert ("upper_arm", "wrist") in names and ("column", "forearm") in names
     assert ("column", "gun") not in names
@@ -381,8 +415,9 @@ def test_motion_levers_bound_point_distances(s7):
         for j in range(7):
             if lev[c, j] == 0.0:
                 continue
-            reach = np.maximum(np.linalg.norm(A[:, c] - O[:, j], axis=1),
-                               np.linalg.norm(B[:, c] - O[:, j], axis=1))
+            reach = np.maximum(
+                np.linalg.norm(A[:, c] - O[:, j], axis=1), np.linalg.norm(B[:, c] - O[:, j], axis=1)
+            )
             assert np.all(reach <= lev[c, j] + 1e-12)
             assert np.isclose(reach[0], lev[c, j], atol=1e-12)  # q = 0 attains it
     # joints after a capsule's frame do not move it
@@ -393,8 +428,13 @@ def test_motion_bound_is_conservative(s7):
     """Fast sweeps with |qdd| <= the limits, checked at 25 Hz: validate's interval bound
     (d_i + d_i+1 - V h) / 2 never exceeds the true minimum found by dense (5 kHz) sampling."""
     rng = np.random.default_rng(19)
-    sc = Scene(s7, [box_obstacle([0.05, 2.0, 2.0], [-0.9, 0.0, -1.2], name="plate"),
-                    box_obstacle([2.0, 2.0, 0.05], [-0.6, 0.0, -1.9], name="table")])
+    sc = Scene(
+        s7,
+        [
+            box_obstacle([0.05, 2.0, 2.0], [-0.9, 0.0, -1.2], name="plate"),
+            box_obstacle([2.0, 2.0, 0.05], [-0.6, 0.0, -1.9], name="table"),
+        ],
+    )
     checked, certified = 0, 0
     for trial in range(6):
         q0 = np.array([np.pi, 0.5, 0.0, 1.0, 0.0, 0.5, 0.0]) + rng.normal(0, 0.2, 7)
@@ -402,7 +442,7 @@ def test_motion_bound_is_conservative(s7):
         a = rng.uniform(-1, 1, 7) * s7.acceleration_limit
         if trial == 0:  # a slow sweep far from both boxes, to see a certificate
             q0, v0, a = np.array([np.pi / 2, 0.6, 0.0, 1.2, 0.0, 0.5, 0.0]), 0.05 * v0, 0.0 * a
-        q_of = lambda t: q0 + np.outer(t, v0) + 0.5 * np.outer(t * t, a)  # noqa: E731
+        q_of = lambda t: q0 + np.outer(t, v0) + 0.5 * np.outer(t * t, a)  # noqa: B023, E731
         tc = np.arange(0.0, 0.8 + 1e-9, 0.04)
         td = np.linspace(0.0, tc[-1], 20001)
         dd, _, _ = sc.distances(q_of(td))
@@ -456,11 +496,13 @@ def test_example_scene_file(s7):
     names = [o.name for o in obs]
     assert {"shell", "conveyor", "ceiling_plenum", "floor"} <= set(names)
     shell = next(o for o in obs if isinstance(o, MeshObstacle))
-    from planner.patterns import shell_mesh
+    from planner.path.patterns import shell_mesh
 
     ref = shell_mesh()
     assert shell.mesh.is_watertight
-    assert np.allclose(np.sort(shell.mesh.vertices, axis=0), np.sort(ref.vertices, axis=0), atol=1e-6)
+    assert np.allclose(
+        np.sort(shell.mesh.vertices, axis=0), np.sort(ref.vertices, axis=0), atol=1e-6
+    )
     box = next(o for o in obs if o.name == "conveyor")
     assert np.allclose(box.size, [0.5, 2.7, 0.3])
 
@@ -468,10 +510,13 @@ def test_example_scene_file(s7):
 def test_scene_units_and_rotation(tmp_path, s7):
     mesh = trimesh.creation.box(extents=[100.0, 200.0, 50.0])
     mesh.export(tmp_path / "part.stl")
-    job = write_job(tmp_path, '[[scene.mesh]]\nfile = "part.stl"\nunit = "mm"\n'
-                              'position = [-800.0, 0.0, -1500.0]\nrpy = [0.0, 0.0, 90.0]\n'
-                              '[[scene.box]]\nsize = [100.0, 200.0, 300.0]\nposition = [-500.0, 0, -900]\n'
-                              'rpy = [0.0, 0.0, 45.0]\nname = "cab"\n')
+    job = write_job(
+        tmp_path,
+        '[[scene.mesh]]\nfile = "part.stl"\nunit = "mm"\n'
+        "position = [-800.0, 0.0, -1500.0]\nrpy = [0.0, 0.0, 90.0]\n"
+        "[[scene.box]]\nsize = [100.0, 200.0, 300.0]\nposition = [-500.0, 0, -900]\n"
+        'rpy = [0.0, 0.0, 45.0]\nname = "cab"\n',
+    )
     obs = scene_from_job(job)
     m = next(o for o in obs if isinstance(o, MeshObstacle))
     lo, hi = m.mesh.bounds
@@ -481,18 +526,33 @@ def test_scene_units_and_rotation(tmp_path, s7):
     assert np.isclose(b.pose[0, 0], np.cos(np.pi / 4))
 
 
-@pytest.mark.parametrize("scene, expect", [
-    ('[[scene.mesh]]\nfile = "missing.stl"\n', "missing.stl"),
-    ('[[scene.mesh]]\nfile = "garbage.stl"\n', "garbage.stl"),
-    ('[[scene.mesh]]\nfile = "empty.obj"\n', "no triangles"),
-    ('[[scene.box]]\nsize = [100.0, 100.0, 100.0]\nposition = [0.0, 0.0, 0.0]\n', "contains the base"),
-    ('[[scene.box]]\nsize = [100.0, -1.0, 100.0]\nposition = [-800.0, 0.0, 0.0]\n', "scene.box[1].size"),
-    ('[[scene.box]]\nsize = [100.0, 100.0]\nposition = [-800.0, 0.0, 0.0]\n', "scene.box[1].size"),
-    ('[[scene.box]]\nsize = [100.0, 100.0, 100.0]\n', "scene.box[1].position"),
-    ('[[scene.box]]\nsize = [1.0, 1.0, 1.0]\nposition = [-800.0, 0.0, 0.0]\ncolour = "red"\n', "scene.box[1].colour"),
-    ('[[scene.mesh]]\nfile = "part.stl"\nunit = "inch"\n', "scene.mesh[1].unit"),
-    ('[[scene.wall]]\nsize = [1.0, 1.0, 1.0]\n', "scene.wall"),
-])
+@pytest.mark.parametrize(
+    "scene, expect",
+    [
+        ('[[scene.mesh]]\nfile = "missing.stl"\n', "missing.stl"),
+        ('[[scene.mesh]]\nfile = "garbage.stl"\n', "garbage.stl"),
+        ('[[scene.mesh]]\nfile = "empty.obj"\n', "no triangles"),
+        (
+            "[[scene.box]]\nsize = [100.0, 100.0, 100.0]\nposition = [0.0, 0.0, 0.0]\n",
+            "contains the base",
+        ),
+        (
+            "[[scene.box]]\nsize = [100.0, -1.0, 100.0]\nposition = [-800.0, 0.0, 0.0]\n",
+            "scene.box[1].size",
+        ),
+        (
+            "[[scene.box]]\nsize = [100.0, 100.0]\nposition = [-800.0, 0.0, 0.0]\n",
+            "scene.box[1].size",
+        ),
+        ("[[scene.box]]\nsize = [100.0, 100.0, 100.0]\n", "scene.box[1].position"),
+        (
+            '[[scene.box]]\nsize = [1.0, 1.0, 1.0]\nposition = [-800.0, 0.0, 0.0]\ncolour = "red"\n',
+            "scene.box[1].colour",
+        ),
+        ('[[scene.mesh]]\nfile = "part.stl"\nunit = "inch"\n', "scene.mesh[1].unit"),
+        ("[[scene.wall]]\nsize = [1.0, 1.0, 1.0]\n", "scene.wall"),
+    ],
+)
 def test_bad_scene_input(tmp_path, scene, expect):
     (tmp_path / "garbage.stl").write_bytes(b"solid x\n this is not an stl \x00\xff\x10" * 7)
     (tmp_path / "empty.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n")
@@ -536,8 +596,10 @@ def test_bundled_scene_example_qp_clear_fixed_hits(tmp_path):
     assert cli.main(["plan", str(job), "--no-plots", "-o", str(out_qp)]) == 0
     rep = json.loads((out_qp / "report.json").read_text())
     assert rep["feasible"] and rep["min_clearance_mm"] > 0.0 and "collision" not in rep
-    assert cli.main(["plan", str(job), "--redundancy", "fixed", "--no-plots",
-                     "-o", str(out_fixed)]) == 1
+    assert (
+        cli.main(["plan", str(job), "--redundancy", "fixed", "--no-plots", "-o", str(out_fixed)])
+        == 1
+    )
     rep_f = json.loads((out_fixed / "report.json").read_text())
     assert rep_f["min_clearance_mm"] < 0.0 and rep_f["collision"]["pair"]
     assert not (out_fixed / "trajectory.csv").exists()
@@ -550,9 +612,11 @@ def test_planted_obstacle_makes_a_plan_infeasible(tmp_path):
     import cli
 
     job = tmp_path / "job.toml"
-    job.write_text('robot = "suspended7"\nspeed = 200.0\n[pattern]\nkind = "circle"\n'
-                   '[[scene.box]]\nname = "post"\nsize = [60.0, 60.0, 400.0]\n'
-                   'position = [-750.0, -400.0, -1300.0]\n')
+    job.write_text(
+        'robot = "suspended7"\nspeed = 200.0\n[pattern]\nkind = "circle"\n'
+        '[[scene.box]]\nname = "post"\nsize = [60.0, 60.0, 400.0]\n'
+        "position = [-750.0, -400.0, -1300.0]\n"
+    )
     out = tmp_path / "out"
     assert cli.main(["plan", str(job), "--no-plots", "-o", str(out)]) == 1
     rep = json.loads((out / "report.json").read_text())

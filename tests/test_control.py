@@ -1,4 +1,4 @@
-"""Plants, controllers and feedforward identification (planner.plants, planner.controllers,
+"""Plants, controllers and feedforward identification (planner.sim.plants, planner.sim.controllers,
 solvers.identification).
 
 Oracles: scipy.integrate.solve_ivp on independent ODE formulations, an Euler plant on which the
@@ -12,7 +12,7 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
-from planner.controllers import (
+from planner.sim.controllers import (
     MDC,
     PID,
     DualLoop,
@@ -20,7 +20,7 @@ from planner.controllers import (
     simulate,
     table1_gains,
 )
-from planner.plants import (
+from planner.sim.plants import (
     AXIS_TABLE6,
     AXIS_TABLE6_OTHER,
     AxisPlant,
@@ -78,8 +78,15 @@ def test_axis_plant_exact_step_matches_solve_ivp() -> None:
     ys = np.array([s[0] for s in traj])
     yds = np.array([s[1] for s in traj])
     t_eval = np.arange(n_steps + 1) * H250
-    sol = solve_ivp(_axis_rhs(a1, a2, b, lambda t: u, lambda t: 0.0), (0, t_eval[-1]),
-                    np.concatenate([y0, yd0]), method="DOP853", rtol=1e-13, atol=1e-14, t_eval=t_eval)
+    sol = solve_ivp(
+        _axis_rhs(a1, a2, b, lambda t: u, lambda t: 0.0),
+        (0, t_eval[-1]),
+        np.concatenate([y0, yd0]),
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-14,
+        t_eval=t_eval,
+    )
     err_y = np.max(np.abs(ys - sol.y[:7].T))
     err_yd = np.max(np.abs(yds - sol.y[7:].T))
     print(f"\nAxisPlant step: max |y err| {err_y:.2e} rad, |y' err| {err_yd:.2e} rad/s")
@@ -102,8 +109,14 @@ def test_axis_plant_zoh_sine_input_and_exact_sine_disturbance() -> None:
     for k in range(n_steps):
         plant.step(u_k[k], t_k[k], H250)
         uk = u_k[k]
-        sol = solve_ivp(_axis_rhs(a1, a2, b, lambda t, uk=uk: uk, lambda t: 0.0), (t_k[k], t_k[k + 1]), s,
-                        method="DOP853", rtol=1e-13, atol=1e-15)
+        sol = solve_ivp(
+            _axis_rhs(a1, a2, b, lambda t, uk=uk: uk, lambda t: 0.0),
+            (t_k[k], t_k[k + 1]),
+            s,
+            method="DOP853",
+            rtol=1e-13,
+            atol=1e-15,
+        )
         s = sol.y[:, -1]
         y, yd = plant.state
         worst = max(worst, np.max(np.abs(y - s[:7])), np.max(np.abs(yd - s[7:])) / 10.0)
@@ -116,10 +129,19 @@ def test_axis_plant_zoh_sine_input_and_exact_sine_disturbance() -> None:
     for k in range(n_steps):
         plant.step(np.zeros(7), t_k[k], H250, dist)
         states.append(plant.state)
-    sol = solve_ivp(_axis_rhs(a1, a2, b, lambda t: 0.0, lambda t: 4.0 * np.sin(4 * np.pi * t)), (0, t_k[-1]),
-                    np.concatenate([y0, yd0]), method="DOP853", rtol=1e-13, atol=1e-15, t_eval=t_k)
-    err = max(np.max(np.abs(np.array([x[0] for x in states]) - sol.y[:7].T)),
-              np.max(np.abs(np.array([x[1] for x in states]) - sol.y[7:].T)))
+    sol = solve_ivp(
+        _axis_rhs(a1, a2, b, lambda t: 0.0, lambda t: 4.0 * np.sin(4 * np.pi * t)),
+        (0, t_k[-1]),
+        np.concatenate([y0, yd0]),
+        method="DOP853",
+        rtol=1e-13,
+        atol=1e-15,
+        t_eval=t_k,
+    )
+    err = max(
+        np.max(np.abs(np.array([x[0] for x in states]) - sol.y[:7].T)),
+        np.max(np.abs(np.array([x[1] for x in states]) - sol.y[7:].T)),
+    )
     print(f"AxisPlant exact sine disturbance: max err {err:.2e}")
     assert err < 1e-8
     # (3) the same disturbance as a generic callable (first-order hold): small, measured error
@@ -240,13 +262,17 @@ def test_mdc_tracks_table6_plant_with_disturbance_and_beats_pid() -> None:
     mdc = simulate(AxisPlant(), MDC(), t, q, qd, qdd, disturbance=dist)
     a1, a2, b = AXIS_TABLE6.T
     # PID with a triple pole at -100 rad/s (a faster pole is unstable at 250 Hz here)
-    pid = simulate(AxisPlant(), PID.pole_placement(a1, a2, b, 100.0), t, q, qd, qdd, disturbance=dist)
+    pid = simulate(
+        AxisPlant(), PID.pole_placement(a1, a2, b, 100.0), t, q, qd, qdd, disturbance=dist
+    )
     late = t > 2.0  # exclude PID's start-up transient for the steady comparison
     mdc_max, pid_max = mdc.max_abs_error.max(), pid.max_abs_error.max()
     pid_late = np.abs(pid.error[late]).max()
-    print(f"\nMDC max joint error {mdc_max:.2e} rad (per axis {np.array2string(mdc.max_abs_error, precision=1)}); "
-          f"PID max {pid_max:.2e} rad, PID after 2 s {pid_late:.2e} rad; "
-          f"MDC {mdc.realtime_factor:.0f} sim-s per wall-s")
+    print(
+        f"\nMDC max joint error {mdc_max:.2e} rad (per axis {np.array2string(mdc.max_abs_error, precision=1)}); "
+        f"PID max {pid_max:.2e} rad, PID after 2 s {pid_late:.2e} rad; "
+        f"MDC {mdc.realtime_factor:.0f} sim-s per wall-s"
+    )
     assert mdc_max < 1e-4
     assert pid_max > 10 * mdc_max
     assert pid_late > 2 * mdc_max
@@ -260,7 +286,9 @@ def test_mdc_with_encoder_and_saturation_stays_bounded() -> None:
     t = np.arange(0.0, 4.0 + 1e-12, H250)
     q, qd, qdd = _sines(t, 7, 0.5, 0.2)
     counts = 2**20  # assumption for the test: a 20-bit joint encoder
-    tr = simulate(AxisPlant(counts_per_rev=counts), MDC(), t, q, qd, qdd, disturbance=table7_disturbance())
+    tr = simulate(
+        AxisPlant(counts_per_rev=counts), MDC(), t, q, qd, qdd, disturbance=table7_disturbance()
+    )
     print(f"\nMDC with a 20-bit encoder: max {tr.max_abs_error.max():.2e} rad")
     assert tr.max_abs_error.max() < 1e-3
     # a limit 1.5x the input needed in steady tracking clips the recovery from a 0.1 rad start
@@ -314,23 +342,40 @@ def test_rigid_plant_rk4_accuracy_and_energy() -> None:
         for k in range(n_steps):
             plant.step(np.zeros(6), k * h, h)
         drift[sub] = abs(plant.energy() - e0) / max(abs(e0), 1.0)
-    print(f"\nRK4 energy drift over {n_steps * h:.1f} s: 2 sub-steps {drift[2]:.2e}, 4 sub-steps {drift[4]:.2e}")
+    print(
+        f"\nRK4 energy drift over {n_steps * h:.1f} s: 2 sub-steps {drift[2]:.2e}, 4 sub-steps {drift[4]:.2e}"
+    )
     assert drift[4] < 1e-6
     assert drift[2] > 8 * drift[4]  # fourth order: ideally 16x
     # with friction and a constant torque vs solve_ivp on an independent formulation
     tau = rng.uniform(-5, 5, 6)
     visc, coul, vc = np.full(6, 0.5), np.full(6, 1.0), 0.05
-    ref = solve_ivp(_oracle_rhs(model, arm, visc, coul, vc, tau), (0, n_steps * h), np.concatenate([q0, v0]),
-                    method="DOP853", rtol=1e-12, atol=1e-12)
+    ref = solve_ivp(
+        _oracle_rhs(model, arm, visc, coul, vc, tau),
+        (0, n_steps * h),
+        np.concatenate([q0, v0]),
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+    )
     errs = {}
     for sub in (4, 8):
-        plant = RigidBodyPlant(model, armature=arm, viscous=visc, coulomb=coul, coulomb_velocity=vc,
-                               torque_limit=np.inf, substeps=sub)
+        plant = RigidBodyPlant(
+            model,
+            armature=arm,
+            viscous=visc,
+            coulomb=coul,
+            coulomb_velocity=vc,
+            torque_limit=np.inf,
+            substeps=sub,
+        )
         plant.reset(q0, v0)
         for k in range(n_steps):
             plant.step(tau, k * h, h)
         errs[sub] = np.max(np.abs(plant.state[0] - ref.y[:6, -1]))
-    print(f"RK4 vs solve_ivp after {n_steps * h:.1f} s: 4 sub-steps {errs[4]:.2e} rad, 8 sub-steps {errs[8]:.2e} rad")
+    print(
+        f"RK4 vs solve_ivp after {n_steps * h:.1f} s: 4 sub-steps {errs[4]:.2e} rad, 8 sub-steps {errs[8]:.2e} rad"
+    )
     assert errs[4] < 1e-6
     assert errs[4] > 8 * errs[8]
 
@@ -343,17 +388,33 @@ def test_rigid_plant_midpoint_is_second_order_and_matches_the_oracle() -> None:
     tau = rng.uniform(-5, 5, 6)
     visc, coul, vc = np.full(6, 0.5), np.full(6, 1.0), 0.05
     h, n_steps = H250, 100
-    ref = solve_ivp(_oracle_rhs(model, arm, visc, coul, vc, tau), (0, n_steps * h), np.concatenate([q0, v0]),
-                    method="DOP853", rtol=1e-12, atol=1e-12)
+    ref = solve_ivp(
+        _oracle_rhs(model, arm, visc, coul, vc, tau),
+        (0, n_steps * h),
+        np.concatenate([q0, v0]),
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+    )
     errs = {}
     for sub in (16, 32):  # 0.25 ms (the verify default at 4 kHz) and 0.125 ms sub-steps
-        plant = RigidBodyPlant(model, armature=arm, viscous=visc, coulomb=coul, coulomb_velocity=vc,
-                               torque_limit=np.inf, substeps=sub, integrator="midpoint")
+        plant = RigidBodyPlant(
+            model,
+            armature=arm,
+            viscous=visc,
+            coulomb=coul,
+            coulomb_velocity=vc,
+            torque_limit=np.inf,
+            substeps=sub,
+            integrator="midpoint",
+        )
         plant.reset(q0, v0)
         for k in range(n_steps):
             plant.step(tau, k * h, h)
         errs[sub] = np.max(np.abs(plant.state[0] - ref.y[:6, -1]))
-    print(f"\nmidpoint vs solve_ivp after {n_steps * h:.1f} s: 0.25 ms {errs[16]:.2e} rad, 0.125 ms {errs[32]:.2e} rad")
+    print(
+        f"\nmidpoint vs solve_ivp after {n_steps * h:.1f} s: 0.25 ms {errs[16]:.2e} rad, 0.125 ms {errs[32]:.2e} rad"
+    )
     assert errs[16] < 1e-5
     assert 3.0 < errs[16] / errs[32] < 5.0  # second order: ideally 4x
     with pytest.raises(InputError, match="integrator"):
@@ -361,7 +422,7 @@ def test_rigid_plant_midpoint_is_second_order_and_matches_the_oracle() -> None:
 
 
 def test_rigid_plant_midpoint_closed_loop_matches_rk4() -> None:
-    """The integrator choice of planner.verify (midpoint at 4 kHz) against RK4 with 4 sub-steps."""
+    """The integrator choice of planner.sim.verify (midpoint at 4 kHz) against RK4 with 4 sub-steps."""
     model = _sample_model()
     h = 1.0 / 4000.0
     t = np.arange(0.0, 2.0 + 1e-12, h)
@@ -371,16 +432,26 @@ def test_rigid_plant_midpoint_closed_loop_matches_rk4() -> None:
     model.armature = arm
     mass = np.diag(pin.crba(model, model.createData(), q[0]))
     kp = 40.0
-    inertia = 3.0 * kp * mass / 100.0  # inner bandwidth 3 Kp with Kv = 100, as planner.verify
+    inertia = 3.0 * kp * mass / 100.0  # inner bandwidth 3 Kp with Kv = 100, as planner.sim.verify
     runs = {}
     for integ, sub in (("rk4", 4), ("midpoint", 1)):
-        plant = RigidBodyPlant(model, armature=arm, viscous=visc, coulomb=coul,
-                               coulomb_velocity=0.02, torque_limit=lim, substeps=sub, integrator=integ)
+        plant = RigidBodyPlant(
+            model,
+            armature=arm,
+            viscous=visc,
+            coulomb=coul,
+            coulomb_velocity=0.02,
+            torque_limit=lim,
+            substeps=sub,
+            integrator=integ,
+        )
         loop = DualLoop(kp=kp, inertia=inertia, u_limit=lim)
         runs[integ] = simulate(plant, loop, t, q, qd, qdd)
     diff = np.max(np.abs(runs["rk4"].q_true - runs["midpoint"].q_true))
     track = np.max(np.abs(runs["rk4"].error))
-    print(f"\nclosed loop, 2 s at 4 kHz: midpoint vs RK4 {diff:.2e} rad; tracking error {track:.2e} rad")
+    print(
+        f"\nclosed loop, 2 s at 4 kHz: midpoint vs RK4 {diff:.2e} rad; tracking error {track:.2e} rad"
+    )
     assert diff < 1e-6
     assert diff < 1e-3 * track  # the integrator is invisible next to what is being measured
 
@@ -412,7 +483,9 @@ def test_rigid_plant_gravity_direction_friction_and_saturation() -> None:
     assert np.all(np.diff(energies) < 1e-9)
     # saturation: the sample model's effortLimit (10 N m) by default
     plant = RigidBodyPlant(_sample_model())
-    np.testing.assert_allclose(plant.applied_input(np.array([20.0, -20, 5, 0, 11, -3])), [10, -10, 5, 0, 10, -3])
+    np.testing.assert_allclose(
+        plant.applied_input(np.array([20.0, -20, 5, 0, 11, -3])), [10, -10, 5, 0, 10, -3]
+    )
     with pytest.raises(InputError, match="model"):
         RigidBodyPlant("not a model")  # type: ignore[arg-type]
 
@@ -439,7 +512,9 @@ def test_dual_loop_gains_and_rate_check() -> None:
     dl.reset(H250, 2)
     ref = Reference(np.array([0.1, 0.2]), np.array([0.3, 0.4]), np.array([0.5, 0.6]))
     u = dl.command(0, ref.q, np.array([0.25, 0.4]), ref)
-    np.testing.assert_allclose(u, 2.0 * 100.0 * np.array([0.05, 0.0]) + [0.5 + 0.9 + 0.5, 1.2 + 1.6 + 1.2])
+    np.testing.assert_allclose(
+        u, 2.0 * 100.0 * np.array([0.05, 0.0]) + [0.5 + 0.9 + 0.5, 1.2 + 1.6 + 1.2]
+    )
 
 
 def test_lad_recovers_exact_coefficients_and_beats_perturbations() -> None:
@@ -467,7 +542,9 @@ def test_lad_recovers_exact_coefficients_and_beats_perturbations() -> None:
     best = pick_better(pso, fit)
     np.testing.assert_allclose(best.objective, np.minimum(fit.objective, pso.objective))
     # reproducible with the same generator seed
-    np.testing.assert_array_equal(pso.coef, pso_fit(q, qd, qdd, tau_noisy, np.random.default_rng(0)).coef)
+    np.testing.assert_array_equal(
+        pso.coef, pso_fit(q, qd, qdd, tau_noisy, np.random.default_rng(0)).coef
+    )
     with pytest.raises(InputError, match="rng"):
         pso_fit(q, qd, qdd, tau, 0)  # type: ignore[arg-type]
 
@@ -498,10 +575,12 @@ def test_dual_loop_feedforward_from_lad_reduces_error() -> None:
     ff = ident.fit
     with_ff = simulate(plant, fb.with_feedforward(ff.m, ff.v, ff.g), t, q, qd, qdd)
     e0, e1 = ident.prerun.mean_abs_error.mean(), with_ff.mean_abs_error.mean()
-    print(f"\nDualLoop mean joint error: no FF {e0:.2e} rad, LAD FF {e1:.2e} rad "
-          f"({100 * (1 - e1 / e0):.1f}% lower); LAD J {np.array2string(ident.lad.objective, precision=3)}, "
-          f"PSO-LAD {np.array2string(ident.pso.objective - ident.lad.objective, precision=1)}; "
-          f"{with_ff.realtime_factor:.1f} sim-s per wall-s")
+    print(
+        f"\nDualLoop mean joint error: no FF {e0:.2e} rad, LAD FF {e1:.2e} rad "
+        f"({100 * (1 - e1 / e0):.1f}% lower); LAD J {np.array2string(ident.lad.objective, precision=3)}, "
+        f"PSO-LAD {np.array2string(ident.pso.objective - ident.lad.objective, precision=1)}; "
+        f"{with_ff.realtime_factor:.1f} sim-s per wall-s"
+    )
     assert e1 < 0.9 * e0
 
 
@@ -521,6 +600,8 @@ def test_simulate_rejects_bad_trajectories() -> None:
     a1, a2, b = AXIS_TABLE6.T
     qs = _sines(np.arange(0, 3, H250), 7, 0.5, 0.2)
     with pytest.raises(InfeasibleError, match="diverged"):
-        simulate(plant, MDC(a1, a2, -b), np.arange(0, 3, H250), *qs)  # wrong sign of b: positive feedback
+        simulate(
+            plant, MDC(a1, a2, -b), np.arange(0, 3, H250), *qs
+        )  # wrong sign of b: positive feedback
     assert isinstance(SineDisturbance(1.0)(0.25), np.ndarray)
     assert isinstance(FitResult(np.zeros((1, 3)), np.zeros(1), ("lad",)).m, np.ndarray)

@@ -1,4 +1,4 @@
-"""Tests of planner.path (strokes, waypoint CSV, arc-length resampling) and planner.patterns."""
+"""Tests of planner.path.waypoints (strokes, waypoint CSV, arc-length resampling) and planner.patterns."""
 
 from __future__ import annotations
 
@@ -9,10 +9,28 @@ import numpy as np
 import pytest
 import trimesh
 
-from planner.path import (SampledStroke, SprayPath, Stroke, make_stroke, read_waypoints_csv, resample,
-                          resample_path, write_waypoints_csv)
-from planner.patterns import (REACH_MAX, REACH_MIN, check_reach, circle, raster_mesh, raster_plane,
-                              rectangle, shell_mesh, shell_raster, wrist_distance)
+from planner.path.patterns import (
+    REACH_MAX,
+    REACH_MIN,
+    check_reach,
+    circle,
+    raster_mesh,
+    raster_plane,
+    rectangle,
+    shell_mesh,
+    shell_raster,
+    wrist_distance,
+)
+from planner.path.waypoints import (
+    SampledStroke,
+    SprayPath,
+    Stroke,
+    make_stroke,
+    read_waypoints_csv,
+    resample,
+    resample_path,
+    write_waypoints_csv,
+)
 from robots.errors import InfeasibleError, InputError
 
 S2 = 1.0 / math.sqrt(2.0)
@@ -59,7 +77,7 @@ def segments_ok(r: SampledStroke) -> None:
     """Structural invariants of a sampled stroke."""
     M = len(r.s)
     assert r.segments[0][0] == 0 and r.segments[-1][1] == M
-    for (a, b), (c, _) in zip(r.segments[:-1], r.segments[1:]):
+    for (_a, b), (c, _) in zip(r.segments[:-1], r.segments[1:]):
         assert b == c
     assert np.all(np.diff(r.s) >= 0.0)
     np.testing.assert_allclose(np.linalg.norm(r.axes, axis=1), 1.0, atol=1e-12)
@@ -76,10 +94,14 @@ def fd_tangent_error(r: SampledStroke) -> float:
         k = np.linalg.norm(r.curvature_vec[a:b], axis=1)
         fd = (p[2:] - p[:-2]) / (s[2:] - s[:-2])[:, None]
         kn = np.maximum(np.maximum(k[2:], k[:-2]), k[1:-1])
-        smooth = (np.abs(k[2:] - k[:-2]) <= 1e-3 * np.maximum(k[1:-1], 1.0)) & (
-            np.abs(k[1:-1] - k[:-2]) <= 1e-3 * np.maximum(k[1:-1], 1.0)) & (
-            # a blend arc shorter than the spacing hides between two zero-curvature samples
-            np.linalg.norm(t[2:] - t[:-2], axis=1) <= 1.01 * kn * (s[2:] - s[:-2]) + 1e-12)
+        smooth = (
+            (np.abs(k[2:] - k[:-2]) <= 1e-3 * np.maximum(k[1:-1], 1.0))
+            & (np.abs(k[1:-1] - k[:-2]) <= 1e-3 * np.maximum(k[1:-1], 1.0))
+            & (
+                # a blend arc shorter than the spacing hides between two zero-curvature samples
+                np.linalg.norm(t[2:] - t[:-2], axis=1) <= 1.01 * kn * (s[2:] - s[:-2]) + 1e-12
+            )
+        )
         err = np.linalg.norm(fd - t[1:-1], axis=1)[smooth]
         if err.size:
             worst = max(worst, float(err.max()))
@@ -98,15 +120,17 @@ def write(tmp: Path, text: str, name: str = "w.csv") -> Path:
 
 
 def test_csv_reader_features(tmp_path: Path) -> None:
-    text = ("# a comment\n\n"
-            "speed , NZ, x,y,z,nx,ny,stroke\n"
-            "100, -2, 0, 0, -1000, 0, 0, 7\n"
-            "# mid comment\n"
-            "200, -2, 100, 0, -1000, 0, 0, 7\n"
-            "\n"
-            "50, 0, 0, 100, -1000, 0, 3, 8\n"
-            "50, 0, 100, 100, -1000, 0, 3, 8\n"
-            "50, 0, 200, 100, -1000, 0, 3, 8\n")
+    text = (
+        "# a comment\n\n"
+        "speed , NZ, x,y,z,nx,ny,stroke\n"
+        "100, -2, 0, 0, -1000, 0, 0, 7\n"
+        "# mid comment\n"
+        "200, -2, 100, 0, -1000, 0, 0, 7\n"
+        "\n"
+        "50, 0, 0, 100, -1000, 0, 3, 8\n"
+        "50, 0, 100, 100, -1000, 0, 3, 8\n"
+        "50, 0, 200, 100, -1000, 0, 3, 8\n"
+    )
     p = read_waypoints_csv(write(tmp_path, text))
     assert len(p.strokes) == 2
     a, b = p.strokes
@@ -120,9 +144,13 @@ def test_csv_reader_features(tmp_path: Path) -> None:
 def test_csv_round_trip_patterns(tmp_path: Path) -> None:
     mesh = trimesh.creation.box(extents=(0.4, 0.3, 0.1))
     mesh.apply_translation((-0.6, 0.0, -1.5))
-    paths = [rectangle(), circle(speed=0.4), shell_raster(speed=0.3),
-             raster_plane((0, 0, -1), (1, 0, 0), (0, 1, 0), 0.3, 0.2, 0.05, 0.2, overrun=0.02),
-             raster_mesh(mesh, (0, 0, -1), 0.05, 0.2)]
+    paths = [
+        rectangle(),
+        circle(speed=0.4),
+        shell_raster(speed=0.3),
+        raster_plane((0, 0, -1), (1, 0, 0), (0, 1, 0), 0.3, 0.2, 0.05, 0.2, overrun=0.02),
+        raster_mesh(mesh, (0, 0, -1), 0.05, 0.2),
+    ]
     rng = np.random.default_rng(1)
     pts = rng.normal(size=(5, 3))
     ax = rng.normal(size=(5, 3))
@@ -159,9 +187,16 @@ BAD_CASES = [
     (HEAD + "0,0,0,0,0,1\n1,0,0,0,0,0\n", 3, "non-zero spray axis"),
     ("x,y,z,nx,ny,nz,speed\n0,0,0,0,0,1,100\n1,0,0,0,0,1,0\n", 3, "speed > 0"),
     ("x,y,z,nx,ny,nz,speed\n0,0,0,0,0,1,-5\n1,0,0,0,0,1,100\n", 2, "speed > 0"),
-    ("stroke,x,y,z,nx,ny,nz\n0,0,0,0,0,0,1\n0,1,0,0,0,0,1\n1,5,5,5,0,0,1\n", 4, "at least 2 points"),
-    ("stroke,x,y,z,nx,ny,nz\n0,0,0,0,0,0,1\n0,1,0,0,0,0,1\n\n2,5,5,5,0,0,1\n2,5,5,5,0,0,1\n", 5,
-     "non-zero length"),
+    (
+        "stroke,x,y,z,nx,ny,nz\n0,0,0,0,0,0,1\n0,1,0,0,0,0,1\n1,5,5,5,0,0,1\n",
+        4,
+        "at least 2 points",
+    ),
+    (
+        "stroke,x,y,z,nx,ny,nz\n0,0,0,0,0,0,1\n0,1,0,0,0,0,1\n\n2,5,5,5,0,0,1\n2,5,5,5,0,0,1\n",
+        5,
+        "non-zero length",
+    ),
     (HEAD + "0,0,0,0,0,1\n1,0,0,0,0,1,9\n", 3, "fields"),
     ("stroke,x,y,z,nx,ny,nz\n0.5,0,0,0,0,0,1\n", 2, "integer"),
     ("# only a comment\n", 1, "header"),
@@ -237,7 +272,9 @@ def test_circle_resample_exact() -> None:
     assert abs(r.length - 2 * math.pi * 0.4) <= 1e-9
     # uniform spacing: angle between samples x radius (independent of the spline)
     v = r.points - centre
-    ang = np.arctan2(np.linalg.norm(np.cross(v[:-1], v[1:]), axis=1), np.einsum("ij,ij->i", v[:-1], v[1:]))
+    ang = np.arctan2(
+        np.linalg.norm(np.cross(v[:-1], v[1:]), axis=1), np.einsum("ij,ij->i", v[:-1], v[1:])
+    )
     ds = np.diff(r.s)
     assert np.max(np.abs(ang * 0.4 / ds - 1.0)) <= 1e-6
     assert ds.max() <= 0.001 and np.ptp(ds) <= 1e-15
@@ -246,7 +283,9 @@ def test_circle_resample_exact() -> None:
     assert np.max(np.abs(kap * 0.4 - 1.0)) <= 1e-4
     cosk = np.einsum("ij,ij->i", r.curvature_vec / kap[:, None], -v / rad[:, None])
     assert cosk.min() >= 1 - 1e-8
-    assert fd_tangent_error(r) <= 1.05 * (2.5 * 0.001) ** 2 / 6  # the central difference's own error
+    assert (
+        fd_tangent_error(r) <= 1.05 * (2.5 * 0.001) ** 2 / 6
+    )  # the central difference's own error
     # second difference = curvature vector
     dd = (r.points[2:] - 2 * r.points[1:-1] + r.points[:-2]) / ds[0] ** 2
     assert np.max(np.linalg.norm(dd - r.curvature_vec[1:-1], axis=1)) <= 1e-3
@@ -289,7 +328,7 @@ def test_rectangle_corner_rules() -> None:
     assert fd_tangent_error(r) <= 1.05 * (0.001 / R) ** 2 / 6
     ds = np.diff(r.s)
     chord = np.linalg.norm(np.diff(r.points, axis=0), axis=1)
-    assert np.max(np.abs(chord / ds - 1)) <= 0.001 ** 2 / (24 * R**2) * 1.01 + 1e-12
+    assert np.max(np.abs(chord / ds - 1)) <= 0.001**2 / (24 * R**2) * 1.01 + 1e-12
     # the radius shrinks to fit: a 1 m blend on 0.5 m sides uses t = 0.25 m, i.e. R = 0.25 m
     r = resample(st, 0.001, default_speed=0.3, blend_radius=1.0)
     assert np.max(np.linalg.norm(r.curvature_vec, axis=1)) == pytest.approx(4.0, rel=1e-9)
@@ -324,20 +363,25 @@ def test_resample_random_invariants(rule: str) -> None:
             # O(kappa' ds^3) on a C2 spline.  Only with "stop", where a segment is one run; a
             # blend arc can be shorter than the spacing and hide between two samples.
             if rule == "stop":
-                k0 = np.linalg.norm(r.curvature_vec[a:b - 1], axis=1)
-                k1 = np.linalg.norm(r.curvature_vec[a + 1:b], axis=1)
+                k0 = np.linalg.norm(r.curvature_vec[a : b - 1], axis=1)
+                k1 = np.linalg.norm(r.curvature_vec[a + 1 : b], axis=1)
                 kap = 0.5 * (k0 + k1)
                 chord = np.linalg.norm(np.diff(r.points[a:b], axis=0), axis=1)
-                expect = np.where(kap * ds > 1e-9, 2 / np.maximum(kap, 1e-300) * np.sin(kap * ds / 2), ds)
+                expect = np.where(
+                    kap * ds > 1e-9, 2 / np.maximum(kap, 1e-300) * np.sin(kap * ds / 2), ds
+                )
                 # pairs on one smooth piece (not across a line-spline join or a hidden blend)
-                tt = angle_between(r.tangent[a:b - 1], r.tangent[a + 1:b])
+                tt = angle_between(r.tangent[a : b - 1], r.tangent[a + 1 : b])
                 one = (np.abs(k0 - k1) <= 0.1 * np.maximum(k0, k1) + 1e-9) & (
-                    np.abs(tt - kap * ds) <= 0.1 * kap * ds + 1e-9)
+                    np.abs(tt - kap * ds) <= 0.1 * kap * ds + 1e-9
+                )
                 rel = np.abs(chord / expect - 1.0)[one]
                 assert one.mean() >= 0.9
                 worst_rel.append(float(rel.max()))
             # and no sample jumps: consecutive samples at most one spacing apart
-            assert np.max(np.linalg.norm(np.diff(r.points[a:b], axis=0), axis=1)) <= spacing * (1 + 1e-9)
+            assert np.max(np.linalg.norm(np.diff(r.points[a:b], axis=0), axis=1)) <= spacing * (
+                1 + 1e-9
+            )
         kmax = float(np.max(np.linalg.norm(r.curvature_vec, axis=1)))
         assert fd_tangent_error(r) <= max(1e-6, kmax * spacing)
         assert np.all(r.speed >= sp.min() - 1e-12) and np.all(r.speed <= sp.max() + 1e-12)
@@ -360,10 +404,19 @@ def test_resample_random_invariants(rule: str) -> None:
 def test_blend_is_tangent_continuous_and_hairpin_stops() -> None:
     # long straight legs, a dense arc (spline run) and sharp corners between them
     arc = np.linspace(0, math.pi / 2, 60)
-    pts = np.vstack([[[-1.2, -0.2, -1.3]], [[-0.9, -0.2, -1.3]],
-                     np.c_[-0.9 + 0.15 * np.sin(arc), -0.05 - 0.15 * np.cos(arc), np.full(60, -1.3)][1:],
-                     [[-0.75, 0.05, -1.3]], [[-0.75, 0.25, -1.1]], [[-1.0, 0.3, -1.1]]])
-    st = make_stroke(pts, np.c_[np.linspace(-0.2, 0.2, len(pts)), np.zeros(len(pts)), -np.ones(len(pts))])
+    pts = np.vstack(
+        [
+            [[-1.2, -0.2, -1.3]],
+            [[-0.9, -0.2, -1.3]],
+            np.c_[-0.9 + 0.15 * np.sin(arc), -0.05 - 0.15 * np.cos(arc), np.full(60, -1.3)][1:],
+            [[-0.75, 0.05, -1.3]],
+            [[-0.75, 0.25, -1.1]],
+            [[-1.0, 0.3, -1.1]],
+        ]
+    )
+    st = make_stroke(
+        pts, np.c_[np.linspace(-0.2, 0.2, len(pts)), np.zeros(len(pts)), -np.ones(len(pts))]
+    )
     h = 0.0005
     r = resample(st, h, default_speed=0.3, blend_radius=0.02)
     segments_ok(r)
@@ -375,7 +428,10 @@ def test_blend_is_tangent_continuous_and_hairpin_stops() -> None:
     assert np.max(k) == pytest.approx(50.0, rel=1e-6)  # the 20 mm blends are the sharpest part
     # the legs stay exactly straight and the dense quarter circle stays a circle
     leg = r.s < 0.3 - 1e-9
-    assert np.max(np.abs(r.points[leg, 1] + 0.2)) <= 1e-12 and np.max(np.abs(r.points[leg, 2] + 1.3)) <= 1e-12
+    assert (
+        np.max(np.abs(r.points[leg, 1] + 0.2)) <= 1e-12
+        and np.max(np.abs(r.points[leg, 2] + 1.3)) <= 1e-12
+    )
     on_arc = (r.points[:, 0] > -0.9 + 1e-9) & (r.points[:, 1] < -0.05 - 1e-9)
     rad = np.linalg.norm(r.points[on_arc, :2] - [-0.9, -0.05], axis=1)
     assert np.max(np.abs(rad - 0.15)) <= 1e-6
@@ -434,8 +490,14 @@ def test_resample_long_stroke_and_args() -> None:
     r = resample(make_stroke(wavy, (0, 0, -1)), 0.001, default_speed=0.5)
     assert len(r.s) >= 10001
     st = make_stroke(pts, (0, 0, -1))
-    for kw in ({"spacing": 0.0}, {"spacing": float("nan")}, {"corner_rule": "round"},
-               {"blend_radius": -1.0}, {"corner_angle_deg": 180.0}, {"default_speed": 0.0}):
+    for kw in (
+        {"spacing": 0.0},
+        {"spacing": float("nan")},
+        {"corner_rule": "round"},
+        {"blend_radius": -1.0},
+        {"corner_angle_deg": 180.0},
+        {"default_speed": 0.0},
+    ):
         args = {"default_speed": 0.5, **kw}
         with pytest.raises(InputError):
             resample(st, **args)

@@ -2,21 +2,27 @@
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
+import tomllib
 from scipy.interpolate import CubicSpline
 
 import robots
-from planner import patterns
-from planner.path import SprayPath, make_stroke, resample
+from planner.io.trajio import trajectory_text
+from planner.path import patterns
+from planner.path.poses import tcp_poses
+from planner.path.waypoints import SprayPath, make_stroke, resample
 from planner.pipeline import PlanOptions, plan
-from planner.poses import tcp_poses
-from planner.redundancy import RedundancyOptions, build_qp, make_continuous, branch_solutions
-from planner.redundancy import _dynamic_programme, _residuals
-from planner.trajio import trajectory_text
+from planner.redundancy.methods import (
+    RedundancyOptions,
+    _dynamic_programme,
+    _residuals,
+    branch_solutions,
+    build_qp,
+    make_continuous,
+)
 from robots.errors import InputError
 from solvers.qp import available_backends, solve
 
@@ -27,12 +33,22 @@ SPEED = 0.2  # m/s
 def seed002_scenario() -> SprayPath:
     """A path that, with the rail at 0, passes near the base axis (seed 002 Fig. 4a), then runs
     to the workspace edge and out of reach (Fig. 7a): waypoints in m, tool pointing down."""
-    P = np.array([[0.7, 0.45, 0.3], [0.35, 0.2, 0.3], [0.0, 0.03, 0.3], [-0.4, 0.3, 0.3],
-                  [-0.9, 0.5, 0.3], [-1.3, 0.35, 0.3]])
+    P = np.array(
+        [
+            [0.7, 0.45, 0.3],
+            [0.35, 0.2, 0.3],
+            [0.0, 0.03, 0.3],
+            [-0.4, 0.3, 0.3],
+            [-0.9, 0.5, 0.3],
+            [-1.3, 0.35, 0.3],
+        ]
+    )
     u = np.linspace(0.0, 1.0, len(P))
     pts = CubicSpline(u, P)(np.linspace(0.0, 1.0, 400))
-    return SprayPath((make_stroke(pts, np.tile([0.0, 0.0, -1.0], (len(pts), 1)),
-                                  source="seed002-scenario"),), "seed002")
+    return SprayPath(
+        (make_stroke(pts, np.tile([0.0, 0.0, -1.0], (len(pts), 1)), source="seed002-scenario"),),
+        "seed002",
+    )
 
 
 @pytest.fixture(scope="module")
@@ -43,8 +59,10 @@ def s7():
 @pytest.fixture(scope="module")
 def table7_plans(s7):
     """seed 000 Table 7: the rectangle and the circle, planned for suspended7."""
-    return {name: (path, plan(path, s7, PlanOptions(speed=SPEED)))
-            for name, path in (("rectangle", patterns.rectangle()), ("circle", patterns.circle()))}
+    return {
+        name: (path, plan(path, s7, PlanOptions(speed=SPEED)))
+        for name, path in (("rectangle", patterns.rectangle()), ("circle", patterns.circle()))
+    }
 
 
 def read_csv_independently(text: str) -> np.ndarray:
@@ -59,9 +77,12 @@ def limits_from_file(name: str) -> dict[str, np.ndarray]:
     out = {k: np.array(data[k], float) for k in ("lower", "upper", "velocity", "acceleration")}
     if "rail" in data:
         r = data["rail"]
-        out = {"lower": np.append(out["lower"], r["lower"]), "upper": np.append(out["upper"], r["upper"]),
-               "velocity": np.append(out["velocity"], r["velocity"]),
-               "acceleration": np.append(out["acceleration"], r["acceleration"])}
+        out = {
+            "lower": np.append(out["lower"], r["lower"]),
+            "upper": np.append(out["upper"], r["upper"]),
+            "velocity": np.append(out["velocity"], r["velocity"]),
+            "acceleration": np.append(out["acceleration"], r["acceleration"]),
+        }
     return out
 
 
@@ -95,11 +116,12 @@ def test_table7_paths_followed_exactly(table7_plans, s7, name):
 @pytest.mark.parametrize("name", ["rectangle", "circle"])
 def test_limits_hold_from_trajectory_csv_alone(table7_plans, name):
     _, result = table7_plans[name]
-    data = read_csv_independently(trajectory_text(result.t, result.q, result.qd, result.qdd,
-                                                  "suspended7"))
+    data = read_csv_independently(
+        trajectory_text(result.t, result.q, result.qd, result.qdd, "suspended7")
+    )
     lim = limits_from_file("suspended7")
     n = lim["lower"].size
-    t, q, qd, qdd = data[:, 0], data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], data[:, 1 + 2 * n:]
+    t, q, qd, qdd = data[:, 0], data[:, 1 : 1 + n], data[:, 1 + n : 1 + 2 * n], data[:, 1 + 2 * n :]
     assert np.all(np.diff(t) > 0)
     assert np.all(q >= lim["lower"] - 1e-9) and np.all(q <= lim["upper"] + 1e-9)
     # the written rates
@@ -129,7 +151,10 @@ def test_constant_speed_on_the_circle(table7_plans, s7):
 def test_constant_speed_on_rectangle_edges_away_from_corners(table7_plans, s7):
     _, result = table7_plans["rectangle"]
     sp_ = result.strokes[0]
-    slow = [(x["s_start_mm"] / 1000, x["s_end_mm"] / 1000) for x in result.report["strokes"][0]["slow_sections"]]
+    slow = [
+        (x["s_start_mm"] / 1000, x["s_end_mm"] / 1000)
+        for x in result.report["strokes"][0]["slow_sections"]
+    ]
     on = np.nonzero((result.t >= sp_.t_start) & (result.t <= sp_.t_end))[0]
     p = s7.fk(result.q[on])[:, :3, 3]
     v = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(result.t[on])
@@ -154,8 +179,10 @@ def test_branch_held_no_joint_jump(table7_plans):
 def seed002_plans():
     pr = robots.load("puma-rail")
     path = seed002_scenario()
-    return {m: plan(path, pr, PlanOptions(speed=0.25, redundancy=RedundancyOptions(method=m)))
-            for m in ("fixed", "relay", "qp")}
+    return {
+        m: plan(path, pr, PlanOptions(speed=0.25, redundancy=RedundancyOptions(method=m)))
+        for m in ("fixed", "relay", "qp")
+    }
 
 
 def test_seed002_fixed_rail_fails_honestly(seed002_plans):
@@ -163,8 +190,11 @@ def test_seed002_fixed_rail_fails_honestly(seed002_plans):
     assert not fixed.feasible and fixed.q is None
     (failure,) = fixed.report["failure"]
     assert failure["reason"].startswith("sample ")
-    assert "out of reach" in failure["reason"] or "outside its limits" in failure["reason"] \
+    assert (
+        "out of reach" in failure["reason"]
+        or "outside its limits" in failure["reason"]
         or "jumps" in failure["reason"]
+    )
 
 
 def test_seed002_relay_and_qp_complete_and_qp_is_better(seed002_plans):
@@ -199,10 +229,11 @@ def test_qp_is_data_and_backends_agree():
     sols = {b: solve(problem, b, eps_abs=1e-9) for b in available_backends()}
     assert all(s.found for s in sols.values())
     ref = sols["proxqp"]
-    for b, s in sols.items():
+    for _b, s in sols.items():
         assert problem.max_violation(s.x) < 1e-5
         assert abs(problem.objective(s.x) - problem.objective(ref.x)) <= 1e-4 * (
-            1 + abs(problem.objective(ref.x)))
+            1 + abs(problem.objective(ref.x))
+        )
 
 
 def test_unreachable_waypoint_is_bad_input(s7):
@@ -219,8 +250,16 @@ def test_bad_speed_is_bad_input(s7, speed):
 
 def test_report_fields(table7_plans):
     rep = table7_plans["circle"][1].report
-    for key in ("feasible", "duration_s", "max_tcp_deviation_mm", "max_axis_deviation_deg",
-                "max_indicator", "min_speed_ratio", "redundancy", "strokes"):
+    for key in (
+        "feasible",
+        "duration_s",
+        "max_tcp_deviation_mm",
+        "max_axis_deviation_deg",
+        "max_indicator",
+        "min_speed_ratio",
+        "redundancy",
+        "strokes",
+    ):
         assert key in rep
     st = rep["strokes"][0]
     assert st["t_end"] > st["t_start"] >= 0.0
@@ -229,29 +268,38 @@ def test_report_fields(table7_plans):
 
 def _urdf_of(robot, path) -> None:
     """Write a robot's chain as a URDF (an independent description of the same arm)."""
+
     def rpy(R):
         pitch = np.arctan2(-R[2, 0], np.hypot(R[0, 0], R[1, 0]))
         return np.arctan2(R[2, 1], R[2, 2]), pitch, np.arctan2(R[1, 0], R[0, 0])
 
     links, joints, parent = ['<link name="base"/>'], [], "base"
-    inertial = ('<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" '
-                'ixz="0" iyz="0"/></inertial>')
+    inertial = (
+        '<inertial><mass value="1"/><inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" '
+        'ixz="0" iyz="0"/></inertial>'
+    )
     for k, j in enumerate(robot.chain.joints):
         P = j.placement
         r, p, y = rpy(P[:3, :3])
         links.append(f'<link name="l{k + 1}">{inertial}</link>')
-        joints.append(f'<joint name="j{k + 1}" type="revolute"><parent link="{parent}"/>'
-                      f'<child link="l{k + 1}"/><origin xyz="{P[0, 3]} {P[1, 3]} {P[2, 3]}" '
-                      f'rpy="{r} {p} {y}"/><axis xyz="{j.axis[0]} {j.axis[1]} {j.axis[2]}"/>'
-                      f'<limit lower="{robot.lower[k]}" upper="{robot.upper[k]}" effort="50" '
-                      f'velocity="3"/></joint>')
+        joints.append(
+            f'<joint name="j{k + 1}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="l{k + 1}"/><origin xyz="{P[0, 3]} {P[1, 3]} {P[2, 3]}" '
+            f'rpy="{r} {p} {y}"/><axis xyz="{j.axis[0]} {j.axis[1]} {j.axis[2]}"/>'
+            f'<limit lower="{robot.lower[k]}" upper="{robot.upper[k]}" effort="50" '
+            f'velocity="3"/></joint>'
+        )
         parent = f"l{k + 1}"
     F = robot.chain.flange @ robot.tool
     r, p, y = rpy(F[:3, :3])
     links.append('<link name="tcp"/>')
-    joints.append(f'<joint name="fix" type="fixed"><parent link="{parent}"/><child link="tcp"/>'
-                  f'<origin xyz="{F[0, 3]} {F[1, 3]} {F[2, 3]}" rpy="{r} {p} {y}"/></joint>')
-    path.write_text('<?xml version="1.0"?><robot name="arm">' + "".join(links + joints) + "</robot>")
+    joints.append(
+        f'<joint name="fix" type="fixed"><parent link="{parent}"/><child link="tcp"/>'
+        f'<origin xyz="{F[0, 3]} {F[1, 3]} {F[2, 3]}" rpy="{r} {p} {y}"/></joint>'
+    )
+    path.write_text(
+        '<?xml version="1.0"?><robot name="arm">' + "".join(links + joints) + "</robot>"
+    )
 
 
 def test_urdf_arm_plans_numerically(tmp_path):
@@ -261,7 +309,8 @@ def test_urdf_arm_plans_numerically(tmp_path):
     (tmp_path / "arm.toml").write_text(
         'kind = "urdf"\nurdf = "arm.urdf"\ntcp_frame = "tcp"\n'
         f"velocity = {s6.velocity_limit.tolist()}\nacceleration = {s6.acceleration_limit.tolist()}\n"
-        f"jerk = {s6.jerk_limit.tolist()}\n")
+        f"jerk = {s6.jerk_limit.tolist()}\n"
+    )
     arm = robots.load(tmp_path / "arm.toml")
     q = np.array([0.3, -1.0, 1.2, -0.5, 0.8, 0.2])
     assert np.abs(arm.fk(q) - s6.fk(q)).max() < 1e-12

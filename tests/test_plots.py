@@ -1,4 +1,4 @@
-"""Tests of planner.plots: valid PNGs written atomically, units converted, bad input rejected."""
+"""Tests of planner.io.plots: valid PNGs written atomically, units converted, bad input rejected."""
 
 from __future__ import annotations
 
@@ -12,9 +12,17 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from planner import plots
-from planner.plots import (plot_clearance, plot_indicators, plot_joint_errors, plot_joints,
-                           plot_path_3d, plot_redundancy, plot_speed, plot_tracking_error)
+from planner.io import plots
+from planner.io.plots import (
+    plot_clearance,
+    plot_indicators,
+    plot_joint_errors,
+    plot_joints,
+    plot_path_3d,
+    plot_redundancy,
+    plot_speed,
+    plot_tracking_error,
+)
 from robots.errors import InputError
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -40,8 +48,10 @@ def _args() -> dict[str, tuple[Callable[..., Path], dict[str, Any]]]:
     rev = np.array([True] * 6 + [False])  # six revolute joints + a rail
     lower = np.r_[np.full(6, -math.pi), 0.0]
     upper = np.r_[np.full(6, math.pi), 2.0]
-    q = _gap(np.sin(t[:, None] * np.arange(1, n + 1)) * np.r_[np.full(6, 2.5), 0.8] + np.r_[
-        np.zeros(6), 1.0])
+    q = _gap(
+        np.sin(t[:, None] * np.arange(1, n + 1)) * np.r_[np.full(6, 2.5), 0.8]
+        + np.r_[np.zeros(6), 1.0]
+    )
     names = [f"q{i + 1}" for i in range(n)]
     spans = [(0.5, 1.5), (2.0, 3.2)]
     s = np.linspace(0.0, 1.2, M)
@@ -50,22 +60,42 @@ def _args() -> dict[str, tuple[Callable[..., Path], dict[str, Any]]]:
     stroke2 = _gap(line + [0.0, 0.1, 0.0], 10, 12)
     arm = np.array([[0, 0, 0], [0, 0, -0.3], [0.3, 0.1, -0.4], [0.6, 0.2, -0.5]], float)
     return {
-        "joints": (plot_joints, dict(t=t, q=q, lower=lower, upper=upper, names=names,
-                                     revolute=rev, spans=spans)),
+        "joints": (
+            plot_joints,
+            dict(t=t, q=q, lower=lower, upper=upper, names=names, revolute=rev, spans=spans),
+        ),
         "indicators": (plot_indicators, dict(x=s, J=J, thresholds=[0.8, 0.8, 0.8, 0.7])),
-        "speed": (plot_speed, dict(t=t, speed=_gap(0.3 + 0.01 * rng.standard_normal(M)),
-                                   commanded=0.3, spans=spans)),
-        "path_3d": (plot_path_3d, dict(strokes=[line, stroke2], arms=[arm, arm + 0.05],
-                                       title="test cell")),
-        "tracking": (plot_tracking_error, dict(t=t, err_xyz=_gap(1e-4 * rng.standard_normal((M, 3)))
-                                               )),
-        "joint_errors": (plot_joint_errors, dict(t=t, err=_gap(1e-3 * rng.standard_normal((M, n))),
-                                                 names=names, revolute=rev)),
-        "redundancy": (plot_redundancy, dict(x=s, r=[_gap(np.sin(s)), np.cos(s)], kind="arm_angle",
-                                             lower=-math.pi, upper=math.pi,
-                                             labels=["relay", "QP"])),
-        "clearance": (plot_clearance, dict(t=t, clearance=_gap(0.05 + 0.04 * np.sin(3 * t)),
-                                           margin=0.02)),
+        "speed": (
+            plot_speed,
+            dict(t=t, speed=_gap(0.3 + 0.01 * rng.standard_normal(M)), commanded=0.3, spans=spans),
+        ),
+        "path_3d": (
+            plot_path_3d,
+            dict(strokes=[line, stroke2], arms=[arm, arm + 0.05], title="test cell"),
+        ),
+        "tracking": (
+            plot_tracking_error,
+            dict(t=t, err_xyz=_gap(1e-4 * rng.standard_normal((M, 3)))),
+        ),
+        "joint_errors": (
+            plot_joint_errors,
+            dict(t=t, err=_gap(1e-3 * rng.standard_normal((M, n))), names=names, revolute=rev),
+        ),
+        "redundancy": (
+            plot_redundancy,
+            dict(
+                x=s,
+                r=[_gap(np.sin(s)), np.cos(s)],
+                kind="arm_angle",
+                lower=-math.pi,
+                upper=math.pi,
+                labels=["relay", "QP"],
+            ),
+        ),
+        "clearance": (
+            plot_clearance,
+            dict(t=t, clearance=_gap(0.05 + 0.04 * np.sin(3 * t)), margin=0.02),
+        ),
     }
 
 
@@ -113,8 +143,9 @@ def test_writes_valid_png_without_leftovers(key: str, tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("key", ["joints", "path_3d"])
-def test_replaces_existing_file_and_cleans_up_on_failure(key: str, tmp_path: Path,
-                                                         monkeypatch: pytest.MonkeyPatch) -> None:
+def test_replaces_existing_file_and_cleans_up_on_failure(
+    key: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     fn, kw = _args()[key]
     out = tmp_path / "plot.png"
     out.write_bytes(b"old")
@@ -158,8 +189,9 @@ def test_joints_units_and_limits(tmp_path: Path, captured: list) -> None:
         to_disp = (lambda v: np.degrees(v)) if rev else (lambda v: 1000.0 * v)
         assert ax.get_ylabel() == f"q{j + 1} [{'deg' if rev else 'mm'}]"
         lines = ax.get_lines()
-        np.testing.assert_allclose(lines[0].get_ydata(), to_disp(q[:, j]), rtol=1e-12,
-                                   equal_nan=True)
+        np.testing.assert_allclose(
+            lines[0].get_ydata(), to_disp(q[:, j]), rtol=1e-12, equal_nan=True
+        )
         limit_y = sorted(float(ln.get_ydata()[0]) for ln in lines[1:] if ln.get_linestyle() == "--")
         np.testing.assert_allclose(limit_y, [to_disp(lo[j]), to_disp(hi[j])], rtol=1e-12)
         # the shaded spans are the stroke intervals
@@ -219,8 +251,7 @@ def test_tracking_error_legend_max(tmp_path: Path, captured: list) -> None:
     for i, axis in enumerate("xyz"):
         emax = max(abs(v) for v in e[:, i] if not math.isnan(v)) * 1000.0  # independent loop
         assert texts[i] == f"{axis} (max |e| = {emax:.3g} mm)"
-        np.testing.assert_allclose(ax.get_lines()[i].get_ydata(), 1000.0 * e[:, i],
-                                   equal_nan=True)
+        np.testing.assert_allclose(ax.get_lines()[i].get_ydata(), 1000.0 * e[:, i], equal_nan=True)
     assert ax.get_ylabel() == "tracking error [mm]"
 
 
@@ -229,10 +260,12 @@ def test_joint_errors_units(tmp_path: Path, captured: list) -> None:
     plot_joint_errors(tmp_path / "je.png", **kw)
     axes = captured[-1].axes
     assert axes[0].get_ylabel() == "q1 error [deg]" and axes[6].get_ylabel() == "q7 error [mm]"
-    np.testing.assert_allclose(axes[0].get_lines()[0].get_ydata(), np.degrees(kw["err"][:, 0]),
-                               equal_nan=True)
-    np.testing.assert_allclose(axes[6].get_lines()[0].get_ydata(), 1000.0 * kw["err"][:, 6],
-                               equal_nan=True)
+    np.testing.assert_allclose(
+        axes[0].get_lines()[0].get_ydata(), np.degrees(kw["err"][:, 0]), equal_nan=True
+    )
+    np.testing.assert_allclose(
+        axes[6].get_lines()[0].get_ydata(), 1000.0 * kw["err"][:, 6], equal_nan=True
+    )
 
 
 def test_redundancy_kinds(tmp_path: Path, captured: list) -> None:

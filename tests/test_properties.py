@@ -10,29 +10,41 @@ from __future__ import annotations
 import json
 import math
 import string
-import tomllib
 from pathlib import Path
 
 import numpy as np
 import pytest
+import tomllib
 from hypothesis import HealthCheck, assume, given, note, settings
 from hypothesis import strategies as st
 
 import cli
 import robots
-from planner import patterns
 from planner.check import check_trajectory
-from planner.path import SprayPath, make_stroke, write_waypoints_csv
+from planner.io.trajio import trajectory_text
+from planner.path import patterns
+from planner.path.waypoints import SprayPath, make_stroke, write_waypoints_csv
 from planner.pipeline import PlanOptions, plan
-from planner.trajio import trajectory_text
 from robots.transforms import rotation_angle_between
-from tests.fuzz_readers import (JOBS, ROBOTS, TRAJECTORY, WAYPOINTS_PLAIN, any_input, dump_toml,
-                                run_reader, write_support)
+from tests.fuzz_readers import (
+    JOBS,
+    ROBOTS,
+    TRAJECTORY,
+    WAYPOINTS_PLAIN,
+    any_input,
+    dump_toml,
+    run_reader,
+    write_support,
+)
 
 BUNDLED = robots.bundled_names()
 S2 = 1.0 / math.sqrt(2.0)
-COMMON = dict(deadline=None, database=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow,
-                                                                  HealthCheck.function_scoped_fixture])
+COMMON = dict(
+    deadline=None,
+    database=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+)
 _ROBOTS = {name: robots.load(name) for name in BUNDLED}
 
 
@@ -43,8 +55,11 @@ def _angle_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @pytest.mark.parametrize("name", BUNDLED)
 @settings(max_examples=40, **COMMON)
-@given(frac=st.lists(st.lists(st.floats(1e-6, 1 - 1e-6), min_size=7, max_size=7), min_size=1,
-                     max_size=8))
+@given(
+    frac=st.lists(
+        st.lists(st.floats(1e-6, 1 - 1e-6), min_size=7, max_size=7), min_size=1, max_size=8
+    )
+)
 def test_ik_round_trip(name, frac):
     robot = _ROBOTS[name]
     f = np.asarray(frac)[:, : robot.dof]
@@ -79,8 +94,12 @@ def _fixed_redundancy_sigma_min(robot, q: np.ndarray) -> float:
     if red is None:
         return float(np.linalg.svd(J, compute_uv=False).min())
     h = 1e-7
-    g = np.array([(robot.redundancy_of(q + h * e) - robot.redundancy_of(q - h * e)) / (2 * h)
-                  for e in np.eye(robot.dof)])
+    g = np.array(
+        [
+            (robot.redundancy_of(q + h * e) - robot.redundancy_of(q - h * e)) / (2 * h)
+            for e in np.eye(robot.dof)
+        ]
+    )
     if np.linalg.norm(g) < 1e-6:  # the redundancy is stationary: its parametrisation degenerates
         return 0.0
     _, _, vt = np.linalg.svd(g[None, :])
@@ -93,18 +112,27 @@ def _fixed_redundancy_sigma_min(robot, q: np.ndarray) -> float:
 def small_path(draw):
     """A circle (radius 0.05-0.2 m) or a line in the 45-degree panel in front of suspended7."""
     centre = np.array([-0.75, 0.0, -1.3]) + np.array(
-        [draw(st.floats(-0.05, 0.05)), draw(st.floats(-0.1, 0.1)), draw(st.floats(-0.05, 0.05))])
+        [draw(st.floats(-0.05, 0.05)), draw(st.floats(-0.1, 0.1)), draw(st.floats(-0.05, 0.05))]
+    )
     axis = np.array([-S2, 0.0, -S2])  # spray axis (-1, 0, -1)/sqrt(2)
     a = draw(st.floats(0.0, 2 * math.pi))
     in_plane = math.cos(a) * np.array([0.0, 1.0, 0.0]) + math.sin(a) * np.array([S2, 0.0, -S2])
     speed = draw(st.floats(0.1, 0.3))
     if draw(st.booleans()):
         r = draw(st.floats(0.05, 0.2))
-        return patterns.circle(start=centre - r * in_plane, radius=r, center_dir=in_plane,
-                               normal=-axis, axis=axis, speed=speed)
+        return patterns.circle(
+            start=centre - r * in_plane,
+            radius=r,
+            center_dir=in_plane,
+            normal=-axis,
+            axis=axis,
+            speed=speed,
+        )
     half = draw(st.floats(0.05, 0.2))
-    return SprayPath((make_stroke([centre - half * in_plane, centre + half * in_plane], axis,
-                                  speed=speed),), name="line")
+    return SprayPath(
+        (make_stroke([centre - half * in_plane, centre + half * in_plane], axis, speed=speed),),
+        name="line",
+    )
 
 
 PLANNED = {"feasible": 0, "infeasible": 0}
@@ -113,7 +141,7 @@ PLANNED = {"feasible": 0, "infeasible": 0}
 @settings(max_examples=10, **COMMON)
 @given(spray=small_path(), method=st.sampled_from(["qp", "fixed"]))
 def test_every_feasible_plan_passes_check(spray, method):
-    from planner.redundancy import RedundancyOptions
+    from planner.redundancy.methods import RedundancyOptions
 
     robot = _ROBOTS["suspended7"]
     result = plan(spray, robot, PlanOptions(redundancy=RedundancyOptions(method=method)))
@@ -126,13 +154,20 @@ def test_every_feasible_plan_passes_check(spray, method):
 
 
 def test_planner_respects_the_jerk_limit():
-    from planner.redundancy import RedundancyOptions
+    from planner.redundancy.methods import RedundancyOptions
 
     robot = _ROBOTS["suspended7"]
     # found by test_every_feasible_plan_passes_check: a 0.21 m line at 0.25 m/s, fixed psi
-    spray = SprayPath((make_stroke([[-0.82437623, -0.06753779, -1.22562377],
-                                    [-0.67562377, 0.06753779, -1.37437623]],
-                                   [-S2, 0.0, -S2], speed=0.25),), name="line")
+    spray = SprayPath(
+        (
+            make_stroke(
+                [[-0.82437623, -0.06753779, -1.22562377], [-0.67562377, 0.06753779, -1.37437623]],
+                [-S2, 0.0, -S2],
+                speed=0.25,
+            ),
+        ),
+        name="line",
+    )
     result = plan(spray, robot, PlanOptions(redundancy=RedundancyOptions(method="fixed")))
     assert result.feasible
     rep = check_trajectory(result.t, result.q, result.qd, result.qdd, robot, path=spray)
@@ -144,11 +179,23 @@ def test_planned_file_round_trip_through_cli(tmp_path, capsys):
     spray = patterns.circle(start=(-0.75, -0.08, -1.3), radius=0.08, speed=0.25)
     result = plan(spray, robot, PlanOptions())
     assert result.feasible
-    (tmp_path / "t.csv").write_text(trajectory_text(result.t, result.q, result.qd, result.qdd,
-                                                    robot.name))
+    (tmp_path / "t.csv").write_text(
+        trajectory_text(result.t, result.q, result.qd, result.qdd, robot.name)
+    )
     write_waypoints_csv(tmp_path / "p.csv", spray)
-    assert cli.main(["check", str(tmp_path / "t.csv"), "--robot", "suspended7", "--path",
-                     str(tmp_path / "p.csv")]) == 0
+    assert (
+        cli.main(
+            [
+                "check",
+                str(tmp_path / "t.csv"),
+                "--robot",
+                "suspended7",
+                "--path",
+                str(tmp_path / "p.csv"),
+            ]
+        )
+        == 0
+    )
 
 
 @st.composite
@@ -160,13 +207,20 @@ def sine_trajectory(draw, robot_name: str):
     w = np.asarray(draw(st.lists(st.floats(0.5, 20.0), min_size=n, max_size=n)))
     phi = np.asarray(draw(st.lists(st.floats(0, 2 * math.pi), min_size=n, max_size=n)))
     # the largest amplitude whose velocity, acceleration and jerk peaks are within the limits
-    A = np.min([robot.velocity_limit / w, robot.acceleration_limit / w ** 2,
-                robot.jerk_limit / w ** 3, 0.45 * (robot.upper - robot.lower)], axis=0)
+    A = np.min(
+        [
+            robot.velocity_limit / w,
+            robot.acceleration_limit / w**2,
+            robot.jerk_limit / w**3,
+            0.45 * (robot.upper - robot.lower),
+        ],
+        axis=0,
+    )
     A = A * np.asarray(share)
     c = 0.5 * (robot.lower + robot.upper)
     t = np.arange(draw(st.integers(4, 400))) * 0.004
     ph = w * t[:, None] + phi
-    return robot, t, c + A * np.sin(ph), A * w * np.cos(ph), -A * w ** 2 * np.sin(ph), A, w
+    return robot, t, c + A * np.sin(ph), A * w * np.cos(ph), -A * w**2 * np.sin(ph), A, w
 
 
 @pytest.mark.parametrize("name", ["suspended7", "puma-rail"])
@@ -190,7 +244,7 @@ def test_trajectories_within_limits_are_safe_and_beyond_are_not(name, data):
     q2, qd2, qdd2 = q.copy(), qd.copy(), qdd.copy()
     q2[:, j] = c + Aj * np.sin(wj * t)
     qd2[:, j] = Aj * wj * np.cos(wj * t)
-    qdd2[:, j] = -Aj * wj ** 2 * np.sin(wj * t)
+    qdd2[:, j] = -Aj * wj**2 * np.sin(wj * t)
     rep = check_trajectory(t, q2, qd2, qdd2, robot)
     assert not rep.safe
     assert {v.joint for v in rep.violations} == {robot.joint_names[j]}
@@ -207,8 +261,9 @@ def _run(argv: list[str], capsys) -> tuple[int, str]:
     return code, capsys.readouterr().err
 
 
-def _assert_input_error(code: int, err: str, name: str | tuple[str, ...],
-                        out: Path | None = None) -> None:
+def _assert_input_error(
+    code: int, err: str, name: str | tuple[str, ...], out: Path | None = None
+) -> None:
     """Exit 2, one line naming the file, no traceback, nothing left in (or beside) OUTDIR."""
     assert code == 2, err
     lines = err.strip().splitlines()
@@ -224,19 +279,28 @@ def _assert_input_error(code: int, err: str, name: str | tuple[str, ...],
 def bad_waypoints(draw) -> str:
     """A waypoint CSV with one fault that the reader must refuse."""
     lines = WAYPOINTS_PLAIN.decode().splitlines()
-    fault = draw(st.sampled_from(["number", "count", "unknown", "missing", "axis", "single",
-                                  "stroke", "speed", "empty"]))
+    fault = draw(
+        st.sampled_from(
+            ["number", "count", "unknown", "missing", "axis", "single", "stroke", "speed", "empty"]
+        )
+    )
     row = draw(st.integers(1, len(lines) - 1))
     cells = lines[row].split(",")
     if fault == "number":
         cells[draw(st.integers(0, 5))] = draw(st.sampled_from(BAD_NUMBERS))
         lines[row] = ",".join(cells)
     elif fault == "count":
-        lines[row] = ",".join(cells + ["1"] * draw(st.integers(1, 3))) if draw(st.booleans()) \
-            else ",".join(cells[:draw(st.integers(1, 5))])
+        lines[row] = (
+            ",".join(cells + ["1"] * draw(st.integers(1, 3)))
+            if draw(st.booleans())
+            else ",".join(cells[: draw(st.integers(1, 5))])
+        )
     elif fault == "unknown":
-        lines[0] += "," + draw(st.text(string.ascii_lowercase, min_size=3, max_size=8).filter(
-            lambda s: s not in ("stroke", "speed")))
+        lines[0] += "," + draw(
+            st.text(string.ascii_lowercase, min_size=3, max_size=8).filter(
+                lambda s: s not in ("stroke", "speed")
+            )
+        )
         lines[1:] = [line + ",0" for line in lines[1:]]
     elif fault == "missing":
         j = draw(st.integers(0, 5))
@@ -250,8 +314,9 @@ def bad_waypoints(draw) -> str:
         lines[1:] = [f"{draw(st.sampled_from(['1.5', 'x', '1e999']))},{line}" for line in lines[1:]]
     elif fault == "speed":
         lines[0] += ",speed"
-        lines[1:] = [line + "," + draw(st.sampled_from(["0", "-5", "abc", "nan"]))
-                     for line in lines[1:]]
+        lines[1:] = [
+            line + "," + draw(st.sampled_from(["0", "-5", "abc", "nan"])) for line in lines[1:]
+        ]
     else:
         lines = [f"# {draw(st.text(string.printable, max_size=20))}".replace("\n", " ")]
     return "\n".join(lines) + "\n"
@@ -263,8 +328,10 @@ def test_malformed_waypoint_csv_exit_2(tmp_path_factory, capsys, text):
     d = tmp_path_factory.mktemp("wp")
     (d / "bad.csv").write_text(text, encoding="utf-8")
     out = d / "out"
-    code, err = _run(["plan", str(d / "bad.csv"), "--robot", "suspended7", "--speed", "200",
-                      "-o", str(out)], capsys)
+    code, err = _run(
+        ["plan", str(d / "bad.csv"), "--robot", "suspended7", "--speed", "200", "-o", str(out)],
+        capsys,
+    )
     _assert_input_error(code, err, "bad.csv", out)
 
 
@@ -276,11 +343,12 @@ def bad_trajectory(draw) -> bytes:
     row = draw(st.integers(2, len(lines) - 1))
     cells = lines[row].split(",")
     if fault == "number":
-        cells[draw(st.integers(0, len(cells) - 1))] = draw(st.sampled_from(
-            ["abc", "", "0x1p3", "--1", "1.2.3", "1e", "+-2"]))
+        cells[draw(st.integers(0, len(cells) - 1))] = draw(
+            st.sampled_from(["abc", "", "0x1p3", "--1", "1.2.3", "1e", "+-2"])
+        )
         lines[row] = ",".join(cells)
     elif fault == "count":
-        lines[row] = ",".join(cells[:draw(st.integers(1, len(cells) - 1))])
+        lines[row] = ",".join(cells[: draw(st.integers(1, len(cells) - 1))])
     elif fault == "header":
         head = lines[1].split(",")
         j = draw(st.integers(0, len(head) - 1))
@@ -291,7 +359,7 @@ def bad_trajectory(draw) -> bytes:
             assume(head != lines[1].split(","))
         lines[1] = ",".join(head)
     elif fault == "rows":
-        lines = lines[:draw(st.integers(0, 3))]
+        lines = lines[: draw(st.integers(0, 3))]
     elif fault == "utf8":
         return ("\n".join(lines) + "\n").encode() + b"\xff\xfe\n"
     else:
@@ -345,8 +413,9 @@ def bad_job(draw) -> str:
         table[path[-1]] = value
         return dump_toml(data)
     if fault == "unknown":
-        key = draw(st.text(string.ascii_lowercase, min_size=1, max_size=10).filter(
-            lambda s: s not in data))
+        key = draw(
+            st.text(string.ascii_lowercase, min_size=1, max_size=10).filter(lambda s: s not in data)
+        )
         where = draw(st.sampled_from([None, "pattern", "limits", "weights", "path_options"]))
         (data if where is None else data[where])[key] = 1
         return dump_toml(data)
@@ -355,7 +424,7 @@ def bad_job(draw) -> str:
     if cut == '"kind" = "circle"\n"kind"':
         return text.replace('"kind" = "circle"', '"kind" = "circle"\n"kind" = "rectangle"')
     i = text.find(cut.split()[0])
-    return text[:i + len(cut)] + "\n" + text[i + len(cut) + 3:] + "\n[broken\n"
+    return text[: i + len(cut)] + "\n" + text[i + len(cut) + 3 :] + "\n[broken\n"
 
 
 @settings(max_examples=100, **COMMON)
@@ -368,14 +437,21 @@ def test_malformed_job_toml_exit_2(tmp_path_factory, capsys, text):
     _assert_input_error(code, err, ("bad_job.toml", "missing.csv"), out)
 
 
-MINI_SRS = {"kind": "srs", "l_bs": 0.4, "l_se": 0.7, "l_ew": 0.5, "l_wt": 0.3,
-            "lower": [-3.0, -2.0, -3.0, -2.0, -3.0, -2.0, -3.0],
-            "upper": [3.0, 2.0, 3.0, 2.0, 3.0, 2.0, 3.0],
-            "velocity": 1.5, "acceleration": 5.0, "jerk": 50.0,
-            "tool": {"xyz": [0.0, 0.0, 0.1]},
-            "capsule": [{"frame": 3, "p0": [0.0, 0.0, 0.0], "p1": [0.0, 0.0, 0.7], "radius": 0.07}],
-            "inertia": [{"joint": 2, "mass": 10.0, "com": [0.0, 0.0, 0.3],
-                         "inertia": [0.1, 0.1, 0.01]}]}
+MINI_SRS = {
+    "kind": "srs",
+    "l_bs": 0.4,
+    "l_se": 0.7,
+    "l_ew": 0.5,
+    "l_wt": 0.3,
+    "lower": [-3.0, -2.0, -3.0, -2.0, -3.0, -2.0, -3.0],
+    "upper": [3.0, 2.0, 3.0, 2.0, 3.0, 2.0, 3.0],
+    "velocity": 1.5,
+    "acceleration": 5.0,
+    "jerk": 50.0,
+    "tool": {"xyz": [0.0, 0.0, 0.1]},
+    "capsule": [{"frame": 3, "p0": [0.0, 0.0, 0.0], "p1": [0.0, 0.0, 0.7], "radius": 0.07}],
+    "inertia": [{"joint": 2, "mass": 10.0, "com": [0.0, 0.0, 0.3], "inertia": [0.1, 0.1, 0.01]}],
+}
 ROBOT_FAULTS = {
     ("l_se",): [-1, 0, "x", math.nan, math.inf, [1]],
     ("kind",): ["scara", 1],
@@ -405,9 +481,24 @@ def bad_robot(draw) -> str:
         table[path[-1]] = draw(st.sampled_from(ROBOT_FAULTS[path]))
         return dump_toml(data)
     if fault == "unknown":
-        key = draw(st.text(string.ascii_lowercase, min_size=1, max_size=10).filter(
-            lambda s: s not in data and s not in ("name", "description", "mount", "rail", "torque",
-                                                 "armature", "home", "indicators")))
+        key = draw(
+            st.text(string.ascii_lowercase, min_size=1, max_size=10).filter(
+                lambda s: (
+                    s not in data
+                    and s
+                    not in (
+                        "name",
+                        "description",
+                        "mount",
+                        "rail",
+                        "torque",
+                        "armature",
+                        "home",
+                        "indicators",
+                    )
+                )
+            )
+        )
         data[key] = 1
         return dump_toml(data)
     text = dump_toml(data)
@@ -419,8 +510,9 @@ def bad_robot(draw) -> str:
 def test_malformed_robot_toml_exit_2(tmp_path_factory, capsys, text):
     d = tmp_path_factory.mktemp("rob")
     (d / "bad_robot.toml").write_text(text, encoding="utf-8")
-    code, err = _run(["fk", "--robot", str(d / "bad_robot.toml"), "0", "0", "0", "0", "0", "0",
-                      "0"], capsys)
+    code, err = _run(
+        ["fk", "--robot", str(d / "bad_robot.toml"), "0", "0", "0", "0", "0", "0", "0"], capsys
+    )
     _assert_input_error(code, err, "bad_robot.toml")
 
 
@@ -433,13 +525,14 @@ def test_valid_variants_of_the_generators_are_accepted(tmp_path, capsys):
     (d / "mini.toml").write_text(dump_toml(MINI_SRS))
     assert cli.main(["fk", "--robot", str(d / "mini.toml"), "0", "0", "0", "0", "0", "0", "0"]) == 0
     data = tomllib.loads(JOBS[1].decode())
-    data.update(path_options={"spacing": 1.0}, weights={"rate": 0.01},
-                limits={"velocity_scale": 1.0})
+    data.update(
+        path_options={"spacing": 1.0}, weights={"rate": 0.01}, limits={"velocity_scale": 1.0}
+    )
     (d / "job.toml").write_text(dump_toml(data))
-    from planner.job import read_job
+    from planner.io.job import read_job
 
     assert read_job(d / "job.toml").path.strokes
-    from planner.path import read_waypoints_csv
+    from planner.path.waypoints import read_waypoints_csv
 
     assert read_waypoints_csv(d / "ok.csv").strokes
     capsys.readouterr()
@@ -472,34 +565,57 @@ REGRESSIONS = [
     ("job", b"robot = 'suspended7'\nspeed = " + b"4" * 5000 + b"\n", "toml"),
     ("robot", b"kind = 'srs'\nl_bs = " + b"4" * 5000 + b"\n", "toml"),
     # MemoryError: a circle of radius 5e15 mm
-    ("job", b"robot = 'suspended7'\nspeed = 1\n[pattern]\nkind = 'circle'\nradius = 5e15\n", "toml"),
+    (
+        "job",
+        b"robot = 'suspended7'\nspeed = 1\n[pattern]\nkind = 'circle'\nradius = 5e15\n",
+        "toml",
+    ),
     # TypeError: an [[inertia]] table without 'inertia' (default with unknown length)
     ("robot", ROBOTS[0].replace(b"inertia = [1.75418, 1.75418, 0.34144]\n", b""), "toml"),
     # ValueError: a mesh with 2-D vertices broke trimesh's apply_scale
     ("mesh", b"v 0 0\nv 1 0\nv 0 1\nf 1 2 3\n", "obj"),
     # silently accepted before: a joint number 1.5, negative QP weights, NaN in a vector
     ("robot", ROBOTS[0].replace(b"joint = 1\n", b"joint = 1.5\n"), "toml"),
-    ("job", b"robot = 'suspended7'\nspeed = 200\n[pattern]\nkind = 'circle'\n[weights]\nrate = -1\n",
-     "toml"),
-    ("job", b"robot = 'suspended7'\nspeed = 200\n[pattern]\nkind = 'circle'\nstart = [nan, 0, 0]\n",
-     "toml"),
+    (
+        "job",
+        b"robot = 'suspended7'\nspeed = 200\n[pattern]\nkind = 'circle'\n[weights]\nrate = -1\n",
+        "toml",
+    ),
+    (
+        "job",
+        b"robot = 'suspended7'\nspeed = 200\n[pattern]\nkind = 'circle'\nstart = [nan, 0, 0]\n",
+        "toml",
+    ),
     # TypeError / OverflowError: an integer beyond int64 / beyond 1e308 where a number is due
     ("job", JOBS[0].replace(b"rate = 0.01", b"rate = 92233720368547758081"), "toml"),
-    ("job", b"robot = 'suspended7'\nspeed = 200\n[pattern]\nkind = 'circle'\nstart = [1"
-     + b"0" * 400 + b", 0, 0]\n", "toml"),
+    (
+        "job",
+        b"robot = 'suspended7'\nspeed = 200\n[pattern]\nkind = 'circle'\nstart = [1"
+        + b"0" * 400
+        + b", 0, 0]\n",
+        "toml",
+    ),
     ("robot", b"kind = 'srs'\nl_bs = 1" + b"0" * 400 + b"\n", "toml"),
-    ("robot", ROBOTS[0].replace(b"velocity     = [1.5,", b"velocity     = [1" + b"0" * 400 + b","),
-     "toml"),
+    (
+        "robot",
+        ROBOTS[0].replace(b"velocity     = [1.5,", b"velocity     = [1" + b"0" * 400 + b","),
+        "toml",
+    ),
     # a NUL byte in a file name (ValueError from the file system layer)
     ("job", b"robot = 'suspended7'\npath = \"a\\u0000.csv\"\n", "toml"),
-    ("job", b"robot = \"suspended7\\u0000\"\npath = \"a.csv\"\n", "toml"),
-    ("urdf", b'<robot name="x"><link name="a"/><joint name="j" type="revolute"><parent link="a"/>'
-             b'<child link="b"/></joint></robot>', "urdf"),
+    ("job", b'robot = "suspended7\\u0000"\npath = "a.csv"\n', "toml"),
+    (
+        "urdf",
+        b'<robot name="x"><link name="a"/><joint name="j" type="revolute"><parent link="a"/>'
+        b'<child link="b"/></joint></robot>',
+        "urdf",
+    ),
 ]
 
 
-@pytest.mark.parametrize("kind,data,ext", REGRESSIONS,
-                         ids=[f"{k}-{i}" for i, (k, _, _) in enumerate(REGRESSIONS)])
+@pytest.mark.parametrize(
+    "kind,data,ext", REGRESSIONS, ids=[f"{k}-{i}" for i, (k, _, _) in enumerate(REGRESSIONS)]
+)
 def test_regressions_are_input_errors(tmp_path, kind, data, ext):
     write_support(tmp_path)
     want = "ok" if REGRESSIONS.index((kind, data, ext)) in NOT_AN_ERROR else "input_error"

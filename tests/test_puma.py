@@ -372,10 +372,7 @@ def test_ik_rows_are_distinct_and_labelled(geom: PumaGeometry) -> None:
     S = ik(geom, fk(geom, q))
     labels = branch_of(geom, S)
     v = seed_angles(geom, S)
-    generic = (
-        (np.abs(np.sin(S[..., 2] + geom.theta)) > 1e-9)
-        & (np.abs(v["s5"]) > 1e-9)
-    )
+    generic = (np.abs(np.sin(S[..., 2] + geom.theta)) > 1e-9) & (np.abs(v["s5"]) > 1e-9)
     idx = np.broadcast_to(np.arange(N_BRANCHES), labels.shape)
     assert np.all((labels == idx)[generic])
     gaps = np.abs(wrap(S[:, :, None, :] - S[:, None, :, :])).max(axis=-1)
@@ -436,9 +433,7 @@ def test_wrist_singularity_q5_zero_is_finite(geom: PumaGeometry) -> None:
 @pytest.mark.parametrize("geom", GEOMS)
 def test_reach_boundary_and_out_of_reach(geom: PumaGeometry) -> None:
     # Stretched arm (q3 = -theta: d = L2 + L3 exactly) and, for the RV-2FB-D, folded arm.
-    q = np.array(
-        [[0.3, 0.2, -geom.theta, 0.4, 0.5, 0.6], [-2.0, 1.0, -geom.theta, 0.0, 1.0, 0.0]]
-    )
+    q = np.array([[0.3, 0.2, -geom.theta, 0.4, 0.5, 0.6], [-2.0, 1.0, -geom.theta, 0.0, 1.0, 0.0]])
     T = fk(geom, q)
     S = ik(geom, T)
     assert np.all(np.isfinite(S))

@@ -32,13 +32,22 @@ def angle_diff(a, b):
 
 def test_bundled_names_and_attributes(robot):
     assert robot.name in robots.bundled_names()
-    for arr in (robot.lower, robot.upper, robot.velocity_limit, robot.acceleration_limit,
-                robot.jerk_limit):
+    for arr in (
+        robot.lower,
+        robot.upper,
+        robot.velocity_limit,
+        robot.acceleration_limit,
+        robot.jerk_limit,
+    ):
         assert arr.shape == (robot.dof,)
     assert np.all(robot.lower < robot.upper)
     assert np.all(robot.velocity_limit > 0) and np.all(robot.jerk_limit > 0)
-    expected = {"suspended7": (7, "arm_angle"), "puma-rail": (7, "rail"),
-                "rv2fb-rail": (7, "rail"), "spray6": (6, None)}[robot.name]
+    expected = {
+        "suspended7": (7, "arm_angle"),
+        "puma-rail": (7, "rail"),
+        "rv2fb-rail": (7, "rail"),
+        "spray6": (6, None),
+    }[robot.name]
     assert (robot.dof, robot.redundancy) == expected
 
 
@@ -60,7 +69,7 @@ def test_suspended7_against_hand_written_dh_and_table7():
     robot = robots.load("suspended7")
     q = random_q(robot, 200, seed=2)
     alpha = np.array([-1, 1, -1, 1, -1, 1, 0]) * np.pi / 2  # seed 000 Table 4
-    d = [0.422, 0.0, 0.760, 0.0, 0.516, 0.0, 0.360]        # seed 000 Table 4
+    d = [0.422, 0.0, 0.760, 0.0, 0.516, 0.0, 0.360]  # seed 000 Table 4
     mount = np.diag([1.0, -1.0, -1.0, 1.0])  # rotation by pi about world x
     tool = np.eye(4)
     tool[2, 3] = 0.170
@@ -136,9 +145,21 @@ def test_single_pose_ik_returns_compact_solutions(robot):
 def test_table2_points_reachable_by_suspended7():
     """seed 000 Table 2: the eight corners are reachable with some spray direction."""
     robot = robots.load("suspended7")
-    corners = np.array([[-1435, 475, -400], [-1435, 475, -1300], [-1435, -425, -400],
-                        [-1435, -425, -1300], [-735, 475, -400], [-735, -425, -400],
-                        [-735, 475, -1300], [-735, -425, -1300]]) / 1000.0
+    corners = (
+        np.array(
+            [
+                [-1435, 475, -400],
+                [-1435, 475, -1300],
+                [-1435, -425, -400],
+                [-1435, -425, -1300],
+                [-735, 475, -400],
+                [-735, -425, -400],
+                [-735, 475, -1300],
+                [-735, -425, -1300],
+            ]
+        )
+        / 1000.0
+    )
     rng = np.random.default_rng(5)
     dirs = rng.normal(size=(400, 3))
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
@@ -251,23 +272,44 @@ def test_unknown_robot_name():
         robots.load("nope")
 
 
-@pytest.mark.parametrize("text,match", [
-    ('kind = "srs"\nl_bs = 0.4\nl_se = 0.7\nl_ew = 0.5\nlower = [-1,-1,-1,-1,-1,-1,-1]\n'
-     'upper = [1,1,1,1,1,1,1]\n', "l_wt.*missing"),
-    ('kind = "srs"\nl_bs = 0.4\nl_se = "long"\nl_ew = 0.5\nl_wt = 0.3\n'
-     'lower = [-1,-1,-1,-1,-1,-1,-1]\nupper = [1,1,1,1,1,1,1]\n', "l_se.*expected a number"),
-    ('kind = "srs"\nl_bs = 0.4\nl_se = -0.7\nl_ew = 0.5\nl_wt = 0.3\n'
-     'lower = [-1,-1,-1,-1,-1,-1,-1]\nupper = [1,1,1,1,1,1,1]\n', "l_se.*positive"),
-    ('kind = "srs"\nl_bs = 0.4\nl_se = 0.7\nl_ew = 0.5\nl_wt = 0.3\n'
-     'lower = [-1,-1,2,-1,-1,-1,-1]\nupper = [1,1,1,1,1,1,1]\n', "lower > upper for joint 3"),
-    ('kind = "srs"\nl_bs = 0.4\nl_se = 0.7\nl_ew = 0.5\nl_wt = 0.3\n'
-     'lower = [-1,-1,-1]\nupper = [1,1,1,1,1,1,1]\n', "lower.*expected 7 values"),
-    ('kind = "scara"\n', "kind.*expected one of"),
-    ('kind = "srs"\nl_bs = 0.4\nl_se = 0.7\nl_ew = 0.5\nl_wt = 0.3\nlenght = 2\n'
-     'lower = [-1,-1,-1,-1,-1,-1,-1]\nupper = [1,1,1,1,1,1,1]\n', "lenght.*unknown key"),
-    ('kind = "srs"\nl_bs = [0.4\n', "invalid TOML"),
-    ('kind = "urdf"\nurdf = "missing.urdf"\ntcp_frame = "tool0"\n', "URDF file not found"),
-])
+@pytest.mark.parametrize(
+    "text,match",
+    [
+        (
+            'kind = "srs"\nl_bs = 0.4\nl_se = 0.7\nl_ew = 0.5\nlower = [-1,-1,-1,-1,-1,-1,-1]\n'
+            "upper = [1,1,1,1,1,1,1]\n",
+            "l_wt.*missing",
+        ),
+        (
+            'kind = "srs"\nl_bs = 0.4\nl_se = "long"\nl_ew = 0.5\nl_wt = 0.3\n'
+            "lower = [-1,-1,-1,-1,-1,-1,-1]\nupper = [1,1,1,1,1,1,1]\n",
+            "l_se.*expected a number",
+        ),
+        (
+            'kind = "srs"\nl_bs = 0.4\nl_se = -0.7\nl_ew = 0.5\nl_wt = 0.3\n'
+            "lower = [-1,-1,-1,-1,-1,-1,-1]\nupper = [1,1,1,1,1,1,1]\n",
+            "l_se.*positive",
+        ),
+        (
+            'kind = "srs"\nl_bs = 0.4\nl_se = 0.7\nl_ew = 0.5\nl_wt = 0.3\n'
+            "lower = [-1,-1,2,-1,-1,-1,-1]\nupper = [1,1,1,1,1,1,1]\n",
+            "lower > upper for joint 3",
+        ),
+        (
+            'kind = "srs"\nl_bs = 0.4\nl_se = 0.7\nl_ew = 0.5\nl_wt = 0.3\n'
+            "lower = [-1,-1,-1]\nupper = [1,1,1,1,1,1,1]\n",
+            "lower.*expected 7 values",
+        ),
+        ('kind = "scara"\n', "kind.*expected one of"),
+        (
+            'kind = "srs"\nl_bs = 0.4\nl_se = 0.7\nl_ew = 0.5\nl_wt = 0.3\nlenght = 2\n'
+            "lower = [-1,-1,-1,-1,-1,-1,-1]\nupper = [1,1,1,1,1,1,1]\n",
+            "lenght.*unknown key",
+        ),
+        ('kind = "srs"\nl_bs = [0.4\n', "invalid TOML"),
+        ('kind = "urdf"\nurdf = "missing.urdf"\ntcp_frame = "tool0"\n', "URDF file not found"),
+    ],
+)
 def test_bad_robot_files_name_file_and_key(tmp_path, text, match):
     path = tmp_path / "bad.toml"
     path.write_text(text)
@@ -286,19 +328,24 @@ def test_unreadable_urdf(tmp_path):
 
 def test_minimal_srs_file_uses_identity_mount(tmp_path):
     path = tmp_path / "mini.toml"
-    path.write_text('kind = "srs"\nl_bs = 0.3\nl_se = 0.4\nl_ew = 0.4\nl_wt = 0.1\n'
-                    'lower = [-3,-2,-3,-2,-3,-2,-3]\nupper = [3,2,3,2,3,2,3]\n')
+    path.write_text(
+        'kind = "srs"\nl_bs = 0.3\nl_se = 0.4\nl_ew = 0.4\nl_wt = 0.1\n'
+        "lower = [-3,-2,-3,-2,-3,-2,-3]\nupper = [3,2,3,2,3,2,3]\n"
+    )
     robot = robots.load(path)
     assert robot.name == "mini" and robot.dof == 7
     assert np.allclose(robot.fk(np.zeros(7))[:3, 3], [0.0, 0.0, 1.2])
 
 
-@pytest.mark.parametrize("T,match", [
-    (np.full((4, 4), np.nan), "finite"),
-    (np.eye(3), r"shape \(\.\.\., 4, 4\)"),
-    (np.diag([1.0, 1.0, 2.0, 1.0]), "orthonormal"),
-    (np.diag([1.0, 1.0, -1.0, 1.0]), "determinant"),
-])
+@pytest.mark.parametrize(
+    "T,match",
+    [
+        (np.full((4, 4), np.nan), "finite"),
+        (np.eye(3), r"shape \(\.\.\., 4, 4\)"),
+        (np.diag([1.0, 1.0, 2.0, 1.0]), "orthonormal"),
+        (np.diag([1.0, 1.0, -1.0, 1.0]), "determinant"),
+    ],
+)
 def test_bad_pose_is_rejected(T, match):
     robot = robots.load("suspended7")
     with pytest.raises(PoseError, match=match):
@@ -332,8 +379,9 @@ URDF_ARM = """<?xml version="1.0"?>
 def test_urdf_robot_solved_numerically(tmp_path):
     (tmp_path / "arm.urdf").write_text(URDF_ARM)
     toml = tmp_path / "arm.toml"
-    toml.write_text('kind = "urdf"\nurdf = "arm.urdf"\ntcp_frame = "tool0"\n'
-                    '[mount]\nxyz = [1.0, 0.0, 0.0]\n')
+    toml.write_text(
+        'kind = "urdf"\nurdf = "arm.urdf"\ntcp_frame = "tool0"\n[mount]\nxyz = [1.0, 0.0, 0.0]\n'
+    )
     robot = robots.load(toml)
     assert robot.dof == 3 and robot.redundancy is None
     q = np.array([0.4, 0.6, -0.9])

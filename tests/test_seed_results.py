@@ -10,9 +10,9 @@ from __future__ import annotations
 import pytest
 
 import robots
-from planner import patterns
+from planner.path import patterns
 from planner.pipeline import PlanOptions, plan
-from planner.verify import VerifyOptions, simulate_references
+from planner.sim.verify import VerifyOptions, simulate_references
 
 TABLE8_MAX_MM = 0.20  # seed 000 Table 8: simulated max error per axis below 0.20 mm
 
@@ -28,12 +28,26 @@ def test_mdc_tracks_planned_table7_paths_within_table8(s7, shape):
     result = plan(path, s7, PlanOptions(speed=0.2))
     assert result.feasible
     spans = [(sp_.t_start, sp_.t_end) for sp_ in result.strokes]
-    ver = simulate_references(s7, result.t, result.q, result.qd, result.qdd,
-                              VerifyOptions(controller="mdc", plant="axis"), spans=spans)
+    ver = simulate_references(
+        s7,
+        result.t,
+        result.q,
+        result.qd,
+        result.qdd,
+        VerifyOptions(controller="mdc", plant="axis"),
+        spans=spans,
+    )
     m = ver.metrics
     for axis in "xyz":
         assert m["max_abs_error_mm"][axis] <= TABLE8_MAX_MM, m["max_abs_error_mm"]
     # the baseline PID on the same plant does worse (it has no disturbance estimate)
-    pid = simulate_references(s7, result.t, result.q, result.qd, result.qdd,
-                              VerifyOptions(controller="pid", plant="axis"), spans=spans)
+    pid = simulate_references(
+        s7,
+        result.t,
+        result.q,
+        result.qd,
+        result.qdd,
+        VerifyOptions(controller="pid", plant="axis"),
+        spans=spans,
+    )
     assert pid.metrics["mean_tcp_error_mm"] > m["mean_tcp_error_mm"]

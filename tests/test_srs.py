@@ -9,8 +9,17 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from robots.errors import InputError
-from robots.srs import (SEED_000_GEOMETRY, SRSGeometry, arm_angle, branch_of, elbow_wrist_points,
-                        fk, frames, ik, psi_intervals)
+from robots.srs import (
+    SEED_000_GEOMETRY,
+    SRSGeometry,
+    arm_angle,
+    branch_of,
+    elbow_wrist_points,
+    fk,
+    frames,
+    ik,
+    psi_intervals,
+)
 
 G = SEED_000_GEOMETRY
 # seed 000, Table 4: alpha_i and d_i (a_i = 0, theta_i = q_i).
@@ -56,13 +65,16 @@ def ang_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def pose_errors(q: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Position (m) and rotation (rad) error of fk(q) against T (broadcast)."""
     Tq = fk(G, q)
-    return (np.linalg.norm(Tq[..., :3, 3] - T[..., :3, 3], axis=-1),
-            rot_err(Tq[..., :3, :3], T[..., :3, :3]))
+    return (
+        np.linalg.norm(Tq[..., :3, 3] - T[..., :3, 3], axis=-1),
+        rot_err(Tq[..., :3, :3], T[..., :3, :3]),
+    )
 
 
 # --------------------------------------------------------------------------------------------
 # Forward kinematics
 # --------------------------------------------------------------------------------------------
+
 
 def test_fk_and_frames_match_hand_written_dh_chain():
     rng = np.random.default_rng(1)
@@ -89,30 +101,37 @@ def test_fk_matches_seed_closed_form_eqs_6_to_17():
     b1 = c3 * s1 + c1 * c2 * s3
     b2 = c1 * c3 - c2 * s1 * s3
     seed = {
-        (0, 0): c7 * (s6 * (s4 * a1 - c1 * c4 * s2) - c6 * (c5 * (c4 * a1 + c1 * s2 * s4) + s5 * b1))
-        + s7 * (s5 * (c4 * a1 + c1 * s2 * s4) - c5 * b1),                                    # eq. 6
-        (1, 0): -c7 * (s6 * (s4 * a2 + c4 * s1 * s2) - c6 * (c5 * (c4 * a2 - s1 * s2 * s4) + s5 * b2))
-        - s7 * (s5 * (c4 * a2 - s1 * s2 * s4) - c5 * b2),                                    # eq. 7
+        (0, 0): c7
+        * (s6 * (s4 * a1 - c1 * c4 * s2) - c6 * (c5 * (c4 * a1 + c1 * s2 * s4) + s5 * b1))
+        + s7 * (s5 * (c4 * a1 + c1 * s2 * s4) - c5 * b1),  # eq. 6
+        (1, 0): -c7
+        * (s6 * (s4 * a2 + c4 * s1 * s2) - c6 * (c5 * (c4 * a2 - s1 * s2 * s4) + s5 * b2))
+        - s7 * (s5 * (c4 * a2 - s1 * s2 * s4) - c5 * b2),  # eq. 7
         (2, 0): s7 * (s5 * (c2 * s4 + c3 * c4 * s2) + c5 * s2 * s3)
-        - c7 * (c6 * (c5 * (c2 * s4 + c3 * c4 * s2) - s2 * s3 * s5) + s6 * (c2 * c4 - c3 * s2 * s4)),
+        - c7
+        * (c6 * (c5 * (c2 * s4 + c3 * c4 * s2) - s2 * s3 * s5) + s6 * (c2 * c4 - c3 * s2 * s4)),
         (0, 1): c7 * (s5 * (c4 * a1 + c1 * s2 * s4) - c5 * b1)
         - s7 * (s6 * (s4 * a1 - c1 * c4 * s2) - c6 * (c5 * (c4 * a1 + c1 * s2 * s4) + s5 * b1)),
-        (1, 1): s7 * (s6 * (s4 * a2 + c4 * s1 * s2) - c6 * (c5 * (c4 * a2 - s1 * s2 * s4) + s5 * b2))
-        - c7 * (s5 * (c4 * a2 - s1 * s2 * s4) - c5 * b2),                                    # eq. 10
+        (1, 1): s7
+        * (s6 * (s4 * a2 + c4 * s1 * s2) - c6 * (c5 * (c4 * a2 - s1 * s2 * s4) + s5 * b2))
+        - c7 * (s5 * (c4 * a2 - s1 * s2 * s4) - c5 * b2),  # eq. 10
         (2, 1): c7 * (s5 * (c2 * s4 + c3 * c4 * s2) + c5 * s2 * s3)
-        + s7 * (c6 * (c5 * (c2 * s4 + c3 * c4 * s2) - s2 * s3 * s5) + s6 * (c2 * c4 - c3 * s2 * s4)),
+        + s7
+        * (c6 * (c5 * (c2 * s4 + c3 * c4 * s2) - s2 * s3 * s5) + s6 * (c2 * c4 - c3 * s2 * s4)),
         (0, 2): -c6 * (s4 * a1 - c1 * c4 * s2) - s6 * (c5 * (c4 * a1 + c1 * s2 * s4) + s5 * b1),
         (1, 2): c6 * (s4 * a2 + c4 * s1 * s2) + s6 * (c5 * (c4 * a2 - s1 * s2 * s4) + s5 * b2),
         (2, 2): c6 * (c2 * c4 - c3 * s2 * s4) - s6 * (c5 * (c2 * s4 + c3 * c4 * s2) - s2 * s3 * s5),
-        (0, 3): lse * c1 * s2 - lwt * (c6 * (s4 * a1 - c1 * c4 * s2)
-                                       + s6 * (c5 * (c4 * a1 + c1 * s2 * s4) + s5 * b1))
-        - lew * (s4 * a1 - c1 * c4 * s2),                                                    # eq. 15
-        (1, 3): lew * (s4 * a2 + c4 * s1 * s2) + lwt * (c6 * (s4 * a2 + c4 * s1 * s2)
-                                                        + s6 * (c5 * (c4 * a2 - s1 * s2 * s4) + s5 * b2))
-        + lse * s1 * s2,                                                                     # eq. 16
-        (2, 3): lbs + c2 * lse - lwt * (s6 * (c5 * (c2 * s4 + c3 * c4 * s2) - s2 * s3 * s5)
-                                        - c6 * (c2 * c4 - c3 * s2 * s4))
-        + lew * (c2 * c4 - c3 * s2 * s4),                                                    # eq. 17
+        (0, 3): lse * c1 * s2
+        - lwt * (c6 * (s4 * a1 - c1 * c4 * s2) + s6 * (c5 * (c4 * a1 + c1 * s2 * s4) + s5 * b1))
+        - lew * (s4 * a1 - c1 * c4 * s2),  # eq. 15
+        (1, 3): lew * (s4 * a2 + c4 * s1 * s2)
+        + lwt * (c6 * (s4 * a2 + c4 * s1 * s2) + s6 * (c5 * (c4 * a2 - s1 * s2 * s4) + s5 * b2))
+        + lse * s1 * s2,  # eq. 16
+        (2, 3): lbs
+        + c2 * lse
+        - lwt
+        * (s6 * (c5 * (c2 * s4 + c3 * c4 * s2) - s2 * s3 * s5) - c6 * (c2 * c4 - c3 * s2 * s4))
+        + lew * (c2 * c4 - c3 * s2 * s4),  # eq. 17
     }
     for (i, j), value in seed.items():
         assert np.max(np.abs(T[:, i, j] - value)) < 1e-14, (i, j)
@@ -141,6 +160,7 @@ def test_q_zero_hangs_along_base_z():
 # Inverse kinematics
 # --------------------------------------------------------------------------------------------
 
+
 def test_ik_fk_round_trip_10000():
     rng = np.random.default_rng(4)
     n = 10000
@@ -149,7 +169,7 @@ def test_ik_fk_round_trip_10000():
     psi = arm_angle(G, q)
     Q = ik(G, T, psi)
     assert Q.shape == (n, 8, 7)
-    assert not np.any(np.isnan(Q))                      # all 8 branches exist without limits
+    assert not np.any(np.isnan(Q))  # all 8 branches exist without limits
     assert np.all(Q > -np.pi) and np.all(Q <= np.pi)
     pos, rot = pose_errors(Q, T[:, None])
     assert pos.max() <= 1e-9 and rot.max() <= 1e-9, (pos.max(), rot.max())
@@ -165,7 +185,7 @@ def test_arm_angle_of_ik_rows_equals_psi():
     T = fk(G, rng.uniform(-np.pi, np.pi, (n, 7)))
     psi = rng.uniform(-np.pi, np.pi, n)
     Q = ik(G, T, psi)
-    got = arm_angle(G, Q)                               # (n, 8)
+    got = arm_angle(G, Q)  # (n, 8)
     assert ang_diff(got, psi[:, None]).max() <= 1e-9
 
 
@@ -185,14 +205,14 @@ def test_arm_angle_matches_geometric_plane_angle():
     qr = np.zeros((n, 7))
     qr[:, 0], qr[:, 1], qr[:, 3] = q1r, q2r, q4
     sr, er, wr = elbow_wrist_points(G, qr)
-    assert np.max(np.abs(wr - w)) < 1e-12                 # the reference reaches the same wrist
+    assert np.max(np.abs(wr - w)) < 1e-12  # the reference reaches the same wrist
 
     def perp(v):
         return v - np.sum(v * u, -1, keepdims=True) * u
 
     a, b = perp(er - s), perp(e - s)
     psi_geo = np.arctan2(np.sum(u * np.cross(a, b), -1), np.sum(a * b, -1))
-    ok = np.abs(np.sin(q4)) > 1e-3                     # the plane is defined
+    ok = np.abs(np.sin(q4)) > 1e-3  # the plane is defined
     assert ang_diff(arm_angle(G, q)[ok], psi_geo[ok]).max() < 1e-9
     # Rodrigues (scipy) maps the reference elbow onto the actual one (eq. 21).
     rot = Rotation.from_rotvec(u * arm_angle(G, q)[:, None])
@@ -208,7 +228,7 @@ def test_reference_solution_has_q3_zero_and_q1_towards_wrist():
     s, _, w = elbow_wrist_points(G, q)
     q1r = np.arctan2(w[:, 1] - s[:, 1], w[:, 0] - s[:, 0])
     for b4 in range(2):
-        pair = Q[:, [2 * b4, 4 + 2 * b4]]              # b2 = 0 / 1, b6 = 0
+        pair = Q[:, [2 * b4, 4 + 2 * b4]]  # b2 = 0 / 1, b6 = 0
         hit = (ang_diff(pair[..., 2], 0.0) < 1e-9) & (ang_diff(pair[..., 0], q1r[:, None]) < 1e-9)
         assert np.all(hit.sum(axis=1) == 1)
 
@@ -222,7 +242,7 @@ def test_singular_and_boundary_configurations_reproduce_pose():
         qq[:, zero_cols] = 0.0
         cases.append(qq)
     folded = base.copy()
-    folded[:, 3] = np.pi                                 # elbow folded (|L| = l_se - l_ew)
+    folded[:, 3] = np.pi  # elbow folded (|L| = l_se - l_ew)
     cases.append(folded)
     # Wrist on the joint-1 axis: q3 = 0 and q2 chosen so the wrist direction is vertical.
     onaxis = base.copy()
@@ -237,14 +257,14 @@ def test_singular_and_boundary_configurations_reproduce_pose():
     pos, rot = pose_errors(Q, T[:, None])
     assert pos.max() <= 1e-9 and rot.max() <= 1e-9, (pos.max(), rot.max())
     _, _, w = elbow_wrist_points(G, onaxis)
-    assert np.max(np.hypot(w[:, 0], w[:, 1])) < 1e-12   # the on-axis case really is on the axis
+    assert np.max(np.hypot(w[:, 0], w[:, 1])) < 1e-12  # the on-axis case really is on the axis
 
 
 def test_unreachable_poses_are_nan():
     T = np.tile(np.eye(4), (3, 1, 1))
-    T[0, :3, 3] = [2.0, 0.0, 0.0]                        # beyond l_se + l_ew from the shoulder
-    T[1, :3, 3] = [0.0, 0.0, G.l_bs + G.l_wt + 0.1]       # wrist 0.1 m from shoulder (< 0.244)
-    T[2, :3, 3] = [0.3, 0.4, 0.2]                          # ordinary reachable pose
+    T[0, :3, 3] = [2.0, 0.0, 0.0]  # beyond l_se + l_ew from the shoulder
+    T[1, :3, 3] = [0.0, 0.0, G.l_bs + G.l_wt + 0.1]  # wrist 0.1 m from shoulder (< 0.244)
+    T[2, :3, 3] = [0.3, 0.4, 0.2]  # ordinary reachable pose
     Q = ik(G, T, 0.1)
     assert np.all(np.isnan(Q[:2]))
     assert not np.any(np.isnan(Q[2]))
@@ -254,7 +274,7 @@ def test_unreachable_poses_are_nan():
 def test_scalar_fast_path_is_identical_to_batched():
     rng = np.random.default_rng(9)
     q = rng.uniform(-np.pi, np.pi, (200, 7))
-    q[::10, 5] = 0.0                                    # include wrist-singular poses
+    q[::10, 5] = 0.0  # include wrist-singular poses
     T = fk(G, q)
     psi = rng.uniform(-np.pi, np.pi, 200)
     batch = ik(G, T, psi)
@@ -278,15 +298,16 @@ def test_broadcasting_of_pose_and_psi():
 
 def test_branch_of_signs_and_wrapping():
     q = np.zeros((4, 7))
-    q[1, 1] = -0.2                          # b2
-    q[2, 3] = 4.0                           # 4 rad wraps to -2.28: b4
-    q[3, [1, 5]] = [-1.0, -np.pi]           # -pi wraps to +pi: b6 = 0
+    q[1, 1] = -0.2  # b2
+    q[2, 3] = 4.0  # 4 rad wraps to -2.28: b4
+    q[3, [1, 5]] = [-1.0, -np.pi]  # -pi wraps to +pi: b6 = 0
     assert branch_of(q).tolist() == [0, 4, 2, 4]
 
 
 # --------------------------------------------------------------------------------------------
 # psi intervals
 # --------------------------------------------------------------------------------------------
+
 
 def _feasible(T, psi, lo, hi, br):
     q = ik(G, T, np.asarray(psi, dtype=float))[..., br, :]
@@ -311,7 +332,7 @@ def test_psi_intervals_inside_outside_and_contains_source():
             inside = rng.uniform(a, b, 50)
             assert np.all(_feasible(T, np.concatenate([inside, [a, b]]), lo, hi, br))
             for edge, out in ((a, a - 1e-6), (b, b + 1e-6)):
-                if abs(edge) < np.pi:            # +-pi are domain ends, not boundaries
+                if abs(edge) < np.pi:  # +-pi are domain ends, not boundaries
                     assert not _feasible(T, out, lo, hi, br)
                     checked_boundaries += 1
         # Independent dense check away from the boundaries.
@@ -347,7 +368,7 @@ def test_psi_intervals_boundaries_at_vertical_plane_and_wrap():
     lo[2] = -0.5
     br = int(branch_of(q0))
     iv = psi_intervals(G, T, lo, hi, br)
-    assert len(iv) == 1                      # the zero-length piece at -pi (== pi) is dropped
+    assert len(iv) == 1  # the zero-length piece at -pi (== pi) is dropped
     a, b = iv[0]
     assert abs(a) < 1e-9 and b == np.pi
     assert a <= float(arm_angle(G, q0)) <= b
@@ -360,6 +381,7 @@ def test_psi_intervals_boundaries_at_vertical_plane_and_wrap():
 # --------------------------------------------------------------------------------------------
 # Bad input
 # --------------------------------------------------------------------------------------------
+
 
 def test_bad_inputs_raise_input_error():
     T = fk(G, np.zeros(7))

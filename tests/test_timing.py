@@ -1,4 +1,4 @@
-"""Tests of planner.timing: TOPP-RA stroke timing, Ruckig moves, sampling and concatenation.
+"""Tests of planner.timing.stroke: TOPP-RA stroke timing, Ruckig moves, sampling and concatenation.
 
 Oracles: analytic synthetic joint paths q_j(s) = A_j sin(w_j s + phi_j) (plus bumps that make
 one joint's limit bind), limits checked by finite differences of densely sampled q(t)
@@ -8,14 +8,23 @@ own ``Trajectory.at_time`` and a jerk-free trapezoid time bound.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pytest
 
-from planner.timing import (DEFAULT_RATE_HZ, JointState, Move, StrokeTiming, concatenate,
-                            connect, sample_times, stroke_segment, time_stroke)
-from planner.timing import _JointPath  # the interpolant is checked directly too
+from planner.timing.stroke import (
+    DEFAULT_RATE_HZ,
+    JointState,
+    Move,
+    StrokeTiming,
+    _JointPath,  # the interpolant is checked directly too
+    concatenate,
+    connect,
+    sample_times,
+    stroke_segment,
+    time_stroke,
+)
 from robots.errors import InfeasibleError, InputError
 
 DOF = 6
@@ -40,8 +49,9 @@ def sine_path(rng: np.random.Generator, dof: int = DOF) -> tuple[Fn, Fn, Fn]:
     return q, q_s, q_ss
 
 
-def with_bump(base: tuple[Fn, Fn, Fn], joint: int, kind: str, centre: float,
-              width: float, height: float) -> tuple[Fn, Fn, Fn]:
+def with_bump(
+    base: tuple[Fn, Fn, Fn], joint: int, kind: str, centre: float, width: float, height: float
+) -> tuple[Fn, Fn, Fn]:
     """Add to one joint a tanh step (steep slope: velocity) or a Gaussian (curvature)."""
     q0, qs0, qss0 = base
 
@@ -50,15 +60,16 @@ def with_bump(base: tuple[Fn, Fn, Fn], joint: int, kind: str, centre: float,
         if kind == "step":
             th = np.tanh(z)
             sech2 = 1.0 - th * th
-            return height * th, height * sech2 / width, -2.0 * height * th * sech2 / width ** 2
+            return height * th, height * sech2 / width, -2.0 * height * th * sech2 / width**2
         g = np.exp(-z * z)
-        return height * g, -2.0 * height * z * g / width, height * (4 * z * z - 2) * g / width ** 2
+        return height * g, -2.0 * height * z * g / width, height * (4 * z * z - 2) * g / width**2
 
     def add(fn: Fn, k: int) -> Fn:
         def f(s: np.ndarray) -> np.ndarray:
             out = fn(s).copy()
             out[:, joint] += parts(s)[k]
             return out
+
         return f
 
     return add(q0, 0), add(qs0, 1), add(qss0, 2)
@@ -70,7 +81,7 @@ def dense_fd(timing: StrokeTiming, q: Fn, n: int = 100_001) -> tuple[np.ndarray,
     dt = t[1] - t[0]
     qt = q(timing.s_of_t(t))
     vel = np.diff(qt, axis=0) / dt
-    acc = np.diff(qt, 2, axis=0) / dt ** 2
+    acc = np.diff(qt, 2, axis=0) / dt**2
     return np.abs(vel).max(axis=0), np.abs(acc).max(axis=0)
 
 
@@ -91,18 +102,19 @@ def test_hermite_path_matches_knots_and_is_c2() -> None:
     assert np.max(np.abs(path(mid, 0) - q(mid))) < 1e-6
     # its derivatives are those of its own values (finite differences)
     h = 1e-6
-    np.testing.assert_allclose((path(mid + h, 0) - path(mid - h, 0)) / (2 * h), path(mid, 1),
-                               atol=1e-6)
-    np.testing.assert_allclose((path(mid + h, 1) - path(mid - h, 1)) / (2 * h), path(mid, 2),
-                               atol=1e-5)
+    np.testing.assert_allclose(
+        (path(mid + h, 0) - path(mid - h, 0)) / (2 * h), path(mid, 1), atol=1e-6
+    )
+    np.testing.assert_allclose(
+        (path(mid + h, 1) - path(mid - h, 1)) / (2 * h), path(mid, 2), atol=1e-5
+    )
 
 
 def test_evaluators_are_consistent() -> None:
     rng = np.random.default_rng(2)
     q, q_s, q_ss = with_bump(sine_path(rng), 2, "step", 0.5, 0.05, 0.3)
     s = np.linspace(0.0, 1.0, 400)
-    tm = time_stroke(s, q(s), 0.5, np.full(DOF, 1.0), np.full(DOF, 4.0), q_s=q_s(s),
-                     q_ss=q_ss(s))
+    tm = time_stroke(s, q(s), 0.5, np.full(DOF, 1.0), np.full(DOF, 4.0), q_s=q_s(s), q_ss=q_ss(s))
     t = np.linspace(0.0, tm.duration, 20_001)
     dt = t[1] - t[0]
     ss, sd, sdd = tm.s_of_t(t), tm.sd_of_t(t), tm.sdd_of_t(t)
@@ -321,18 +333,36 @@ def test_bad_stroke_inputs() -> None:
     nan_q = qq.copy()
     nan_q[3, 1] = np.nan
     cases = [
-        dict(s=bad_s), dict(s=s[::-1]), dict(q=qq[:-1]), dict(q=qq[:, :4]), dict(speed=0.0),
-        dict(speed=-1.0), dict(q=nan_q), dict(speed=np.nan), dict(velocity_limit=np.ones(5)),
-        dict(acceleration_limit=-al), dict(q_s=q_s(s)), dict(q_s=q_s(s)[:-1], q_ss=q_ss(s)),
-        dict(start_speed=2.0), dict(end_speed=-0.1), dict(gridpoints=1),
-        dict(gridpoints=np.array([0.0, 0.5, 0.9])), dict(torque=(None, np.ones(DOF))),
+        dict(s=bad_s),
+        dict(s=s[::-1]),
+        dict(q=qq[:-1]),
+        dict(q=qq[:, :4]),
+        dict(speed=0.0),
+        dict(speed=-1.0),
+        dict(q=nan_q),
+        dict(speed=np.nan),
+        dict(velocity_limit=np.ones(5)),
+        dict(acceleration_limit=-al),
+        dict(q_s=q_s(s)),
+        dict(q_s=q_s(s)[:-1], q_ss=q_ss(s)),
+        dict(start_speed=2.0),
+        dict(end_speed=-0.1),
+        dict(gridpoints=1),
+        dict(gridpoints=np.array([0.0, 0.5, 0.9])),
+        dict(torque=(None, np.ones(DOF))),
     ]
     for case in cases:
         args = dict(s=s, q=qq, speed=0.5, velocity_limit=vl, acceleration_limit=al)
         args.update(case)
         with pytest.raises(InputError):
-            time_stroke(args.pop("s"), args.pop("q"), args.pop("speed"),
-                        args.pop("velocity_limit"), args.pop("acceleration_limit"), **args)
+            time_stroke(
+                args.pop("s"),
+                args.pop("q"),
+                args.pop("speed"),
+                args.pop("velocity_limit"),
+                args.pop("acceleration_limit"),
+                **args,
+            )
 
 
 # --------------------------------------------------------------------------------------------
@@ -340,8 +370,9 @@ def test_bad_stroke_inputs() -> None:
 # --------------------------------------------------------------------------------------------
 
 
-def random_state(rng: np.random.Generator, vmax: np.ndarray, amax: np.ndarray,
-                 jmax: np.ndarray) -> JointState:
+def random_state(
+    rng: np.random.Generator, vmax: np.ndarray, amax: np.ndarray, jmax: np.ndarray
+) -> JointState:
     """A state within the limits whose acceleration can be ramped out without overshoot."""
     qd = rng.uniform(-0.6, 0.6, len(vmax)) * vmax
     room = np.sqrt(2.0 * jmax * (vmax - np.abs(qd)) * 0.9)
@@ -352,7 +383,7 @@ def random_state(rng: np.random.Generator, vmax: np.ndarray, amax: np.ndarray,
 def trapezoid_time(dq: np.ndarray, vmax: np.ndarray, amax: np.ndarray) -> np.ndarray:
     """Rest-to-rest time of a jerk-free trapezoid per joint (lower bound for jerk limits)."""
     dq = np.abs(dq)
-    tri = dq < vmax ** 2 / amax
+    tri = dq < vmax**2 / amax
     return np.where(tri, 2.0 * np.sqrt(dq / amax), dq / vmax + vmax / amax)
 
 
@@ -376,7 +407,7 @@ def test_connect_endpoints_limits_and_ruckig_oracle(seed: int) -> None:
     dt = t[1] - t[0]
     q, qd, qdd = mv.sample(t)
     fd_v = np.abs(np.diff(q, axis=0) / dt).max(axis=0)
-    fd_a = np.abs(np.diff(q, 2, axis=0) / dt ** 2).max(axis=0)
+    fd_a = np.abs(np.diff(q, 2, axis=0) / dt**2).max(axis=0)
     fd_j = np.abs(np.diff(qdd, axis=0) / dt).max(axis=0)
     assert np.all(fd_v <= vmax * (1 + 1e-6)), fd_v / vmax
     assert np.all(fd_a <= amax * (1 + 1e-3)), fd_a / amax
@@ -385,9 +416,11 @@ def test_connect_endpoints_limits_and_ruckig_oracle(seed: int) -> None:
     # vectorised evaluation == Ruckig's own at_time
     inp = ruckig.InputParameter(DOF)
     inp.current_position, inp.current_velocity, inp.current_acceleration = (
-        start.q, start.qd, start.qdd)
-    inp.target_position, inp.target_velocity, inp.target_acceleration = (
-        goal.q, goal.qd, goal.qdd)
+        start.q,
+        start.qd,
+        start.qdd,
+    )
+    inp.target_position, inp.target_velocity, inp.target_acceleration = (goal.q, goal.qd, goal.qdd)
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = vmax, amax, jmax
     traj = ruckig.Trajectory(DOF)
     ruckig.Ruckig(DOF).calculate(inp, traj)
@@ -411,8 +444,14 @@ def test_connect_rest_to_rest_duration_bounds_and_min_duration() -> None:
         # jerk-free trapezoid <= jerk-limited optimum <= trapezoid + a/j (S-curve ramps)
         assert mv.duration >= t_trap.max() * (1 - 1e-9)
         assert mv.duration <= np.max(t_trap + amax / jmax) * (1 + 1e-9)
-    slow = connect(JointState(a, zero, zero), JointState(b, zero, zero), vmax, amax, jmax,
-                   min_duration=mv.duration + 1.0)
+    slow = connect(
+        JointState(a, zero, zero),
+        JointState(b, zero, zero),
+        vmax,
+        amax,
+        jmax,
+        min_duration=mv.duration + 1.0,
+    )
     assert abs(slow.duration - (mv.duration + 1.0)) < 1e-9
     np.testing.assert_allclose(slow.sample(np.array(slow.duration))[0], b, atol=1e-8)
 
@@ -427,8 +466,9 @@ def test_connect_errors_name_the_joint() -> None:
         connect(JointState(zero, zero, np.array([0.0, 0.0, -3.0])), start, vmax, amax, jmax)
     # within the limits, but the acceleration must overshoot the velocity limit
     with pytest.raises(InfeasibleError, match="joint 0"):
-        connect(JointState(zero, np.array([0.99, 0, 0]), np.array([1.9, 0, 0])), start, vmax,
-                amax, jmax)
+        connect(
+            JointState(zero, np.array([0.99, 0, 0]), np.array([1.9, 0, 0])), start, vmax, amax, jmax
+        )
     with pytest.raises(InputError):
         connect(start, JointState(np.ones(2), np.zeros(2), np.zeros(2)), vmax, amax, jmax)
     with pytest.raises(InputError):
@@ -474,8 +514,10 @@ def test_concatenate_move_stroke_move() -> None:
     approach = connect(home, first, vlim, alim, jlim)
     retract = connect(last, home, vlim, alim, jlim)
     # junctions: no step in q, qd, qdd (left and right limits agree)
-    for left, right in ((approach.sample(np.array(approach.duration)), first),
-                        (last, retract.sample(np.array(0.0)))):
+    for left, right in (
+        (approach.sample(np.array(approach.duration)), first),
+        (last, retract.sample(np.array(0.0))),
+    ):
         lq, lqd, lqdd = (left.q, left.qd, left.qdd) if isinstance(left, JointState) else left
         rq, rqd, rqdd = (right.q, right.qd, right.qdd) if isinstance(right, JointState) else right
         np.testing.assert_allclose(lq, rq, atol=1e-8)
@@ -490,8 +532,9 @@ def test_concatenate_move_stroke_move() -> None:
     dt = np.diff(t)
     np.testing.assert_allclose(dt[:-1], 1 / rate, rtol=1e-9)
     assert 0.0 < dt[-1] <= 1 / rate * (1 + 1e-9)
-    np.testing.assert_allclose(spans[:, 1] - spans[:, 0],
-                               [approach.duration, tm.duration, retract.duration], rtol=1e-12)
+    np.testing.assert_allclose(
+        spans[:, 1] - spans[:, 0], [approach.duration, tm.duration, retract.duration], rtol=1e-12
+    )
     np.testing.assert_allclose(spans[1:, 0], spans[:-1, 1], rtol=0, atol=0)
     np.testing.assert_allclose(qq[-1], home.q, atol=1e-8)
     np.testing.assert_allclose(qd[-1], zero, atol=1e-8)

@@ -52,7 +52,9 @@ def literal_frames(q: np.ndarray) -> list[np.ndarray]:
     """Prefix products of the Table 4 chain (m), frames 0..6."""
     out = [np.broadcast_to(np.eye(4), q.shape[:-1] + (4, 4))]
     for i, (al, a_mm, d_mm, off) in enumerate(TABLE4):
-        step = craig(np.float64(al), np.float64(a_mm / 1000), q[..., i] + off, np.float64(d_mm / 1000))
+        step = craig(
+            np.float64(al), np.float64(a_mm / 1000), q[..., i] + off, np.float64(d_mm / 1000)
+        )
         out.append(out[-1] @ step)
     return out
 
@@ -79,8 +81,14 @@ def std_dh(theta: np.ndarray, d: float, a: float, alpha: float) -> np.ndarray:
 
 def std_fk(g: URGeometry, q: np.ndarray) -> np.ndarray:
     """Literal standard-DH product of the UR family (the regrouped chain of the module docstring)."""
-    rows = [(g.d1, 0.0, PI / 2), (0.0, g.a2, 0.0), (0.0, g.a3, 0.0),
-            (g.d4, 0.0, PI / 2), (g.d5, 0.0, -PI / 2), (g.d6, 0.0, 0.0)]  # (d, a, alpha)
+    rows = [
+        (g.d1, 0.0, PI / 2),
+        (0.0, g.a2, 0.0),
+        (0.0, g.a3, 0.0),
+        (g.d4, 0.0, PI / 2),
+        (g.d5, 0.0, -PI / 2),
+        (g.d6, 0.0, 0.0),
+    ]  # (d, a, alpha)
     th = q + np.asarray(g.offsets)
     T = np.broadcast_to(np.eye(4), q.shape[:-1] + (4, 4))
     for i, (d, a, al) in enumerate(rows):
@@ -91,8 +99,12 @@ def std_fk(g: URGeometry, q: np.ndarray) -> np.ndarray:
 def rot_angle(Ra: np.ndarray, Rb: np.ndarray) -> np.ndarray:
     """Rotation angle (rad) between Ra and Rb via the skew part and trace (atan2: full precision)."""
     M = np.swapaxes(Ra, -1, -2) @ Rb
-    v = np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]], -1)
-    return np.arctan2(0.5 * np.linalg.norm(v, axis=-1), 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1.0))
+    v = np.stack(
+        [M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0], M[..., 1, 0] - M[..., 0, 1]], -1
+    )
+    return np.arctan2(
+        0.5 * np.linalg.norm(v, axis=-1), 0.5 * (np.trace(M, axis1=-2, axis2=-1) - 1.0)
+    )
 
 
 def ang_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -102,8 +114,10 @@ def ang_diff(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def singular_distance(geom: URGeometry, q: np.ndarray) -> np.ndarray:
     """min(|sin th5|, |sin th3|, |r|) with r = a2 c2 + a3 c23 + d5 s234 (independent of the module)."""
     th = q + np.asarray(geom.offsets)
-    r = geom.a2 * np.cos(th[..., 1]) + geom.a3 * np.cos(th[..., 1] + th[..., 2]) + geom.d5 * np.sin(
-        th[..., 1] + th[..., 2] + th[..., 3]
+    r = (
+        geom.a2 * np.cos(th[..., 1])
+        + geom.a3 * np.cos(th[..., 1] + th[..., 2])
+        + geom.d5 * np.sin(th[..., 1] + th[..., 2] + th[..., 3])
     )
     return np.minimum.reduce([np.abs(np.sin(th[..., 4])), np.abs(np.sin(th[..., 2])), np.abs(r)])
 
@@ -225,8 +239,13 @@ def round_trip(geom: URGeometry, q: np.ndarray, fk_oracle) -> dict[str, float]:
     Qg, ig = Q[good], idx[good]
     far = singular_distance(geom, Qg) >= SING_EPS
     assert np.all(branch_of(geom, Qg[far]) == ig[far])
-    return {"excluded": int((~keep).sum()), "max_pos": mp, "max_rot": mr, "max_q": float(qerr),
-            "rows_per_pose": float(good.sum(-1).mean())}
+    return {
+        "excluded": int((~keep).sum()),
+        "max_pos": mp,
+        "max_rot": mr,
+        "max_q": float(qerr),
+        "rows_per_pose": float(good.sum(-1).mean()),
+    }
 
 
 def test_ik_round_trip_10000_spray6() -> None:
@@ -322,7 +341,9 @@ def test_ik_wrist_singular_fallback() -> None:
     y = g.a2 * np.sin(th[:, 1]) + g.a3 * np.sin(th[:, 1] + th[:, 2])
     t234 = th[:, 1:4].sum(-1)
     L = np.hypot(x + g.d5 * np.sin(t234), y - g.d5 * np.cos(t234))
-    reach = (np.abs(L - abs(g.d5)) <= math.hypot(g.a2, g.a3)) & (L + abs(g.d5) >= math.hypot(g.a2, g.a3))
+    reach = (np.abs(L - abs(g.d5)) <= math.hypot(g.a2, g.a3)) & (
+        L + abs(g.d5) >= math.hypot(g.a2, g.a3)
+    )
     assert reach.sum() > 100
     c3 = np.cos(row[reach, 2])
     assert np.abs(c3).max() < 1e-9
@@ -453,9 +474,21 @@ def test_wrap_range_and_value() -> None:
     from robots.ur import _wrap
 
     rng = np.random.default_rng(11)
-    edge = np.array([PI, -PI, 3 * PI, -3 * PI, np.nextafter(PI, 4), np.nextafter(-PI, -4),
-                     np.nextafter(-PI, 0), 0.0])
-    a = np.concatenate([edge, rng.uniform(-10, 10, 100_000), edge + 2 * PI * rng.integers(-3, 4, edge.size)])
+    edge = np.array(
+        [
+            PI,
+            -PI,
+            3 * PI,
+            -3 * PI,
+            np.nextafter(PI, 4),
+            np.nextafter(-PI, -4),
+            np.nextafter(-PI, 0),
+            0.0,
+        ]
+    )
+    a = np.concatenate(
+        [edge, rng.uniform(-10, 10, 100_000), edge + 2 * PI * rng.integers(-3, 4, edge.size)]
+    )
     w = _wrap(a.copy())
     assert np.all(w > -PI) and np.all(w <= PI)
     assert ang_diff(w, a).max() < 1e-14

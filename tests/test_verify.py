@@ -1,4 +1,4 @@
-"""Tests of planner.verify: simulated tracking of joint references (seeds 000 and 001).
+"""Tests of planner.sim.verify: simulated tracking of joint references (seeds 000 and 001).
 
 Oracles: the seeds' published results as bounds (seed 000 Table 8, seed 001 Tables 6/8-10 as
 relative improvements), the TCP error against its first-order Jacobian prediction, TCP speeds from
@@ -16,8 +16,8 @@ import pinocchio as pin
 import pytest
 
 import robots
-from planner.controllers import table1_gains
-from planner.verify import (
+from planner.sim.controllers import table1_gains
+from planner.sim.verify import (
     DUAL_LOOP_RATE_HZ,
     SEED001_CIRCLE_CENTER,
     SEED001_CIRCLE_RADIUS,
@@ -54,7 +54,9 @@ def _suspended7_circle(duration: float = 4.0, radius: float = 0.15):
     t = np.arange(int(round(duration * RATE_000)) + 1) / RATE_000
     phi = 2 * np.pi * _min_jerk(t / duration)[0]
     poses = np.broadcast_to(t_home, (t.size, 4, 4)).copy()
-    poses[:, :3, 3] += radius * np.stack([np.zeros_like(phi), np.cos(phi) - 1.0, np.sin(phi)], axis=1)
+    poses[:, :3, 3] += radius * np.stack(
+        [np.zeros_like(phi), np.cos(phi) - 1.0, np.sin(phi)], axis=1
+    )
     q = robot.ik_all(poses, psi)[:, branch]
     assert not np.isnan(q).any()
     assert np.max(np.abs(np.diff(q, axis=0))) < 0.02  # one continuous branch
@@ -81,11 +83,13 @@ def test_mdc_on_suspended7_axis_plant_is_within_table8_and_beats_pid(s7_runs) ->
     assert (m["controller"], m["plant"], m["rate_hz"]) == ("mdc", "axis", RATE_000)
     assert "Table 7" in m["disturbance"] and "Table 6" in m["axis_model"]
     mx, px = m["max_abs_error_mm"], p["max_abs_error_mm"]
-    print(f"\nsuspended7 circle r=150 mm in 4 s, 250 Hz, disturbance 4 sin(4 pi t):"
-          f"\n  MDC max |e| x {mx['x']:.3f} y {mx['y']:.3f} z {mx['z']:.3f} mm (seed 000 Table 8: <= 0.20 mm), "
-          f"mean {m['mean_tcp_error_mm']:.3f} mm, speed {m['mean_speed_error_mm_s']:.3f} mm/s"
-          f"\n  PID max |e| x {px['x']:.3f} y {px['y']:.3f} z {px['z']:.3f} mm, mean {p['mean_tcp_error_mm']:.3f} mm, "
-          f"speed {p['mean_speed_error_mm_s']:.3f} mm/s; MDC {m['realtime_factor']:.0f}x real time")
+    print(
+        f"\nsuspended7 circle r=150 mm in 4 s, 250 Hz, disturbance 4 sin(4 pi t):"
+        f"\n  MDC max |e| x {mx['x']:.3f} y {mx['y']:.3f} z {mx['z']:.3f} mm (seed 000 Table 8: <= 0.20 mm), "
+        f"mean {m['mean_tcp_error_mm']:.3f} mm, speed {m['mean_speed_error_mm_s']:.3f} mm/s"
+        f"\n  PID max |e| x {px['x']:.3f} y {px['y']:.3f} z {px['z']:.3f} mm, mean {p['mean_tcp_error_mm']:.3f} mm, "
+        f"speed {p['mean_speed_error_mm_s']:.3f} mm/s; MDC {m['realtime_factor']:.0f}x real time"
+    )
     assert set(mx) == {"x", "y", "z"}
     assert max(mx.values()) <= 0.20  # seed 000 Table 8: simulated max error per axis <= 0.20 mm
     assert max(mx.values()) > 1e-4  # the disturbance does act: not a trivially zero error
@@ -93,7 +97,9 @@ def test_mdc_on_suspended7_axis_plant_is_within_table8_and_beats_pid(s7_runs) ->
     assert p["mean_tcp_error_mm"] > 1.5 * m["mean_tcp_error_mm"]
     assert m["joint_error_units"] == ["deg"] * 7 and len(m["max_joint_error_deg"]) == 7
     # the reported per-axis maximum is the maximum of the stored error, in mm
-    np.testing.assert_allclose([mx[a] for a in "xyz"], 1e3 * np.abs(mdc.tcp_err).max(axis=0), rtol=1e-12)
+    np.testing.assert_allclose(
+        [mx[a] for a in "xyz"], 1e3 * np.abs(mdc.tcp_err).max(axis=0), rtol=1e-12
+    )
 
 
 def test_tcp_error_matches_the_jacobian_prediction(s7_runs) -> None:
@@ -102,7 +108,9 @@ def test_tcp_error_matches_the_jacobian_prediction(s7_runs) -> None:
     dq = mdc.q_meas[idx] - mdc.q_ref[idx]
     pred = np.stack([robot.jacobian(q)[:3] @ d for q, d in zip(mdc.q_ref[idx], dq)])
     gap = np.abs(mdc.tcp_err[idx] - pred)
-    print(f"\nTCP error vs J dq: largest gap {gap.max():.2e} m, largest error {np.abs(pred).max():.2e} m")
+    print(
+        f"\nTCP error vs J dq: largest gap {gap.max():.2e} m, largest error {np.abs(pred).max():.2e} m"
+    )
     assert np.all(gap <= 0.01 * np.abs(pred).max() + 1e-10)
 
 
@@ -111,14 +119,20 @@ def test_speed_error_metric_against_jacobian_speeds(s7_runs) -> None:
     for ver in (mdc, pid):
         t = ver.t
         qd_ref = np.gradient(ver.q_ref, t, axis=0, edge_order=2)
-        v_ref = np.array([np.linalg.norm(robot.jacobian(q)[:3] @ v) for q, v in zip(ver.q_ref, qd_ref)])
-        v_meas = np.array([np.linalg.norm(robot.jacobian(q)[:3] @ v) for q, v in zip(ver.q_meas, ver.tracking.qd)])
+        v_ref = np.array(
+            [np.linalg.norm(robot.jacobian(q)[:3] @ v) for q, v in zip(ver.q_ref, qd_ref)]
+        )
+        v_meas = np.array(
+            [np.linalg.norm(robot.jacobian(q)[:3] @ v) for q, v in zip(ver.q_meas, ver.tracking.qd)]
+        )
         mask = np.zeros(t.size, bool)
         for a, b in spans:
             mask |= (t >= a) & (t <= b)
         oracle = 1e3 * np.mean(np.abs(v_meas - v_ref)[mask])
         got = ver.metrics["mean_speed_error_mm_s"]
-        print(f"\n{ver.metrics['controller']}: mean speed error {got:.4f} mm/s (Jacobian oracle {oracle:.4f})")
+        print(
+            f"\n{ver.metrics['controller']}: mean speed error {got:.4f} mm/s (Jacobian oracle {oracle:.4f})"
+        )
         assert got == pytest.approx(oracle, rel=0.15)
     # whole trajectory differs from the strokes only: spans do select samples
     robot2, t, q, qd, qdd = _suspended7_circle(duration=1.0, radius=0.05)
@@ -154,23 +168,34 @@ def test_seed001_trajectories_follow_their_tcp_paths(spray6_trajectories) -> Non
             a, b = np.array(SEED001_LINE[0]), np.array(SEED001_LINE[1])
             u = (p - a) @ (b - a) / ((b - a) @ (b - a))
             np.testing.assert_allclose(p, a + u[:, None] * (b - a), atol=1e-9)
-            assert u.min() == pytest.approx(0.0, abs=1e-9) and u.max() == pytest.approx(1.0, abs=1e-6)
+            assert u.min() == pytest.approx(0.0, abs=1e-9) and u.max() == pytest.approx(
+                1.0, abs=1e-6
+            )
         # joint rates against the analytic TCP velocity: v = J(q) qd
         idx = np.linspace(50, t.size - 51, 15).astype(int)
         if name == "circle":
             s, ds = _min_jerk(t[idx] / SEED001_DURATION_S)
             phi, dphi = 2 * np.pi * s, 2 * np.pi * ds / SEED001_DURATION_S
-            v = SEED001_CIRCLE_RADIUS * dphi[:, None] * np.stack([-np.sin(phi), np.cos(phi), 0 * phi], axis=1)
+            v = (
+                SEED001_CIRCLE_RADIUS
+                * dphi[:, None]
+                * np.stack([-np.sin(phi), np.cos(phi), 0 * phi], axis=1)
+            )
         else:
             half = 0.5 * SEED001_DURATION_S
             tt = t[idx]
-            ds = np.where(tt <= half, _min_jerk(tt / half)[1], -_min_jerk((tt - half) / half)[1]) / half
+            ds = (
+                np.where(tt <= half, _min_jerk(tt / half)[1], -_min_jerk((tt - half) / half)[1])
+                / half
+            )
             v = ds[:, None] * (b - a)
         vj = np.stack([robot.jacobian(q[i])[:3] @ qd[i] for i in idx])
         assert np.max(np.linalg.norm(vj - v, axis=1)) < 1e-5 * np.max(np.linalg.norm(v, axis=1))
         assert np.max(np.abs(qd[[0, -1]])) < 1e-5  # rest to rest (central differences: O(h^2))
-        print(f"\n{name}: peak TCP speed {np.max(np.linalg.norm(v, axis=1)):.2f} m/s (sampled), "
-              f"joint ranges {np.array2string(np.ptp(q, axis=0), precision=2)} rad")
+        print(
+            f"\n{name}: peak TCP speed {np.max(np.linalg.norm(v, axis=1)):.2f} m/s (sampled), "
+            f"joint ranges {np.array2string(np.ptp(q, axis=0), precision=2)} rad"
+        )
 
 
 SEED001 = {  # seed 001 Tables 6 and 8 (mean TCP position error, mm; mean velocity error, mm/s)
@@ -182,22 +207,28 @@ SEED001 = {  # seed 001 Tables 6 and 8 (mean TCP position error, mm; mean veloci
 def test_seed001_feedforward_lowers_tcp_and_speed_errors(spray6_trajectories) -> None:
     robot, trajs = spray6_trajectories
     for name, (t, q, qd, qdd) in trajs.items():
-        pid = simulate_references(robot, t, q, qd, qdd, VerifyOptions(controller="pid", plant="rigid")).metrics
-        dff = simulate_references(robot, t, q, qd, qdd, VerifyOptions(controller="dff", plant="rigid")).metrics
+        pid = simulate_references(
+            robot, t, q, qd, qdd, VerifyOptions(controller="pid", plant="rigid")
+        ).metrics
+        dff = simulate_references(
+            robot, t, q, qd, qdd, VerifyOptions(controller="dff", plant="rigid")
+        ).metrics
         for m in (pid, dff):
             assert m["plant"] == "rigid" and m["rate_hz"] == DUAL_LOOP_RATE_HZ
             assert m["dual_loop_spectral_radius"] < 1.0 and not m["warnings"]
         pos = 1.0 - dff["mean_tcp_error_mm"] / pid["mean_tcp_error_mm"]
         spd = 1.0 - dff["mean_speed_error_mm_s"] / pid["mean_speed_error_mm_s"]
         s_pid, s_dff, sv_pid, sv_dff = SEED001[name]
-        print(f"\n{name}: mean TCP error PID {pid['mean_tcp_error_mm']:.3f} -> DFF {dff['mean_tcp_error_mm']:.4f} mm "
-              f"({100 * pos:.1f} % lower; seed {s_pid} -> {s_dff} mm, {100 * (1 - s_dff / s_pid):.1f} %); "
-              f"max {pid['max_tcp_error_mm']:.3f} -> {dff['max_tcp_error_mm']:.3f} mm; "
-              f"mean |speed error| {pid['mean_speed_error_mm_s']:.3f} -> {dff['mean_speed_error_mm_s']:.3f} mm/s "
-              f"({100 * spd:.1f} % lower; signed {pid['mean_signed_speed_error_mm_s']:.4f} -> "
-              f"{dff['mean_signed_speed_error_mm_s']:.4f}; seed {sv_pid} -> {sv_dff} mm/s); "
-              f"mean joint error deg PID {np.array2string(np.array(pid['mean_joint_error_deg'][:4]), precision=3)} "
-              f"DFF {np.array2string(np.array(dff['mean_joint_error_deg'][:4]), precision=4)}")
+        print(
+            f"\n{name}: mean TCP error PID {pid['mean_tcp_error_mm']:.3f} -> DFF {dff['mean_tcp_error_mm']:.4f} mm "
+            f"({100 * pos:.1f} % lower; seed {s_pid} -> {s_dff} mm, {100 * (1 - s_dff / s_pid):.1f} %); "
+            f"max {pid['max_tcp_error_mm']:.3f} -> {dff['max_tcp_error_mm']:.3f} mm; "
+            f"mean |speed error| {pid['mean_speed_error_mm_s']:.3f} -> {dff['mean_speed_error_mm_s']:.3f} mm/s "
+            f"({100 * spd:.1f} % lower; signed {pid['mean_signed_speed_error_mm_s']:.4f} -> "
+            f"{dff['mean_signed_speed_error_mm_s']:.4f}; seed {sv_pid} -> {sv_dff} mm/s); "
+            f"mean joint error deg PID {np.array2string(np.array(pid['mean_joint_error_deg'][:4]), precision=3)} "
+            f"DFF {np.array2string(np.array(dff['mean_joint_error_deg'][:4]), precision=4)}"
+        )
         assert pos >= 0.60  # seed 001 Sec. 5: 62.5 % (line) and 92.2 % (circle)
         assert spd >= 0.60
         ff = dff["feedforward"]
@@ -206,8 +237,10 @@ def test_seed001_feedforward_lowers_tcp_and_speed_errors(spray6_trajectories) ->
         # LAD is the exact minimiser of eq. 14: PSO can only tie or lose
         assert np.all(lad <= pso * (1 + 1e-9) + 1e-12)
         assert all(c == ("lad" if l <= p else "pso") for c, l, p in zip(ff["chosen"], lad, pso))
-        print(f"  eq. 14 objective LAD {np.array2string(lad, precision=4)}, PSO - LAD "
-              f"{np.array2string(pso - lad, precision=1)} (N m)")
+        print(
+            f"  eq. 14 objective LAD {np.array2string(lad, precision=4)}, PSO - LAD "
+            f"{np.array2string(pso - lad, precision=1)} (N m)"
+        )
 
 
 def test_seed001_pid_is_the_dual_loop_without_gc_and_feedforward(spray6_trajectories) -> None:
@@ -230,12 +263,14 @@ def test_seed001_pid_is_the_dual_loop_without_gc_and_feedforward(spray6_trajecto
     xg = x + np.diff(qd, axis=0)
     gain_g = np.sum(xg * du, axis=0) / np.sum(xg * xg, axis=0)
     assert np.abs(du - gain_g * xg).max(axis=0)[:4].min() > 1e3 * resid[:4].max()
-    # G = J Kv = 3 Kp m with m the mean joint inertia (assumption of planner.verify)
+    # G = J Kv = 3 Kp m with m the mean joint inertia (assumption of planner.sim.verify)
     model, data = robot.model, robot.model.createData()
     m = np.mean([np.diag(pin.crba(model, data, robot.to_pinocchio(qi))) for qi in q[::20]], axis=0)
     ratio = gain / (kp * robot.from_pinocchio(m))
-    print(f"\nPID strategy: command law residual {resid.max():.1e}; "
-          f"J Kv / (Kp m) = {np.array2string(ratio, precision=3)}")
+    print(
+        f"\nPID strategy: command law residual {resid.max():.1e}; "
+        f"J Kv / (Kp m) = {np.array2string(ratio, precision=3)}"
+    )
     np.testing.assert_allclose(ratio, 3.0, rtol=0.05)
 
 
@@ -261,22 +296,32 @@ def test_mdc_and_dual_loop_run_on_rail_robots(name: str) -> None:
     }
     for key, ver in runs.items():
         m = ver.metrics
-        nums = [m["mean_tcp_error_mm"], m["max_tcp_error_mm"], m["mean_speed_error_mm_s"], m["realtime_factor"],
-                *m["max_abs_error_mm"].values(), *m["max_joint_error_deg"], *m["mean_joint_error_deg"]]
+        nums = [
+            m["mean_tcp_error_mm"],
+            m["max_tcp_error_mm"],
+            m["mean_speed_error_mm_s"],
+            m["realtime_factor"],
+            *m["max_abs_error_mm"].values(),
+            *m["max_joint_error_deg"],
+            *m["mean_joint_error_deg"],
+        ]
         assert np.all(np.isfinite(nums)), key
         assert m["joint_error_units"] == ["deg"] * 6 + ["mm"]  # the rail is prismatic
         assert m["max_tcp_error_mm"] < 5.0, key
         assert not m["warnings"], key
-        print(f"\n{name} {key} at {m['rate_hz']:g} Hz: mean {m['mean_tcp_error_mm']:.4f} mm, max "
-              f"{m['max_tcp_error_mm']:.4f} mm, rail {m['max_joint_error_deg'][-1]:.4f} mm")
+        print(
+            f"\n{name} {key} at {m['rate_hz']:g} Hz: mean {m['mean_tcp_error_mm']:.4f} mm, max "
+            f"{m['max_tcp_error_mm']:.4f} mm, rail {m['max_joint_error_deg'][-1]:.4f} mm"
+        )
     assert "equivalent axis" in runs["mdc/axis"].metrics["axis_model"]
     assert runs["mdc/axis"].metrics["rate_hz"] == RATE_000
     assert len(runs["dff/rigid"].metrics["feedforward"]["lad_objective"]) == 7
     assert runs["dff/rigid"].metrics["torque_saturation_fraction"] == 0.0
     # twice as fast: the puma's joints hit their torque limits, and the metrics say so
     if name == "puma-rail":
-        fast = simulate_references(robot, 0.5 * t[::2], q[::2], 2 * qd[::2], 4 * qdd[::2],
-                                   VerifyOptions(controller="dff"))
+        fast = simulate_references(
+            robot, 0.5 * t[::2], q[::2], 2 * qd[::2], 4 * qdd[::2], VerifyOptions(controller="dff")
+        )
         assert fast.metrics["torque_saturation_fraction"] > 0.0
         assert any("torque limit" in w for w in fast.metrics["warnings"])
 
@@ -313,7 +358,13 @@ def test_bad_input_is_refused() -> None:
     with pytest.raises(InputError, match="qd:"):
         simulate_references(robot, t, q, z[:-1], z)
     with pytest.raises(InputError, match="t:"):
-        simulate_references(robot, t[[0, 1, 2, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19]], q, z, z)
+        simulate_references(
+            robot,
+            t[[0, 1, 2, 2, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19]],
+            q,
+            z,
+            z,
+        )
     with pytest.raises(InputError, match="t:"):
         simulate_references(robot, t[::-1], q, z, z)
     with pytest.raises(InputError, match="t:"):
@@ -353,11 +404,13 @@ def test_write_tracking_files(tmp_path) -> None:
     lines = (simdir / "tracking.csv").read_text().splitlines()
     assert lines[0].startswith("#") and "rad" in lines[0] and "[s]" in lines[0]
     n = robot.dof
-    assert lines[1] == ",".join(["t"] + [f"q{j}_ref" for j in range(1, n + 1)] + [f"q{j}" for j in range(1, n + 1)])
+    assert lines[1] == ",".join(
+        ["t"] + [f"q{j}_ref" for j in range(1, n + 1)] + [f"q{j}" for j in range(1, n + 1)]
+    )
     data = np.loadtxt(simdir / "tracking.csv", delimiter=",", skiprows=2)
     np.testing.assert_allclose(data[:, 0], ver.t, rtol=1e-8, atol=1e-12)
-    np.testing.assert_allclose(data[:, 1:n + 1], ver.q_ref, rtol=1e-8, atol=1e-12)
-    np.testing.assert_allclose(data[:, n + 1:], ver.q_meas, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(data[:, 1 : n + 1], ver.q_ref, rtol=1e-8, atol=1e-12)
+    np.testing.assert_allclose(data[:, n + 1 :], ver.q_meas, rtol=1e-8, atol=1e-12)
     metrics = json.loads((simdir / "tracking.json").read_text())
     assert metrics == json.loads(json.dumps(ver.metrics))
     assert metrics["max_abs_error_mm"]["z"] == ver.metrics["max_abs_error_mm"]["z"]

@@ -46,16 +46,29 @@ from typing import Any
 import numpy as np
 
 import robots
-from planner import patterns
-from planner.path import SprayPath, read_waypoints_csv
+from planner.path import patterns
+from planner.path.waypoints import SprayPath, read_waypoints_csv
 from planner.pipeline import PlanOptions
-from planner.redundancy import RedundancyOptions
+from planner.redundancy.methods import RedundancyOptions
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 from robots.textfile import read_toml
 
-_TOP = {"robot", "path", "speed", "redundancy", "rate", "solver", "pattern", "path_options",
-        "weights", "limits", "name", "description", "scene"}
+_TOP = {
+    "robot",
+    "path",
+    "speed",
+    "redundancy",
+    "rate",
+    "solver",
+    "pattern",
+    "path_options",
+    "weights",
+    "limits",
+    "name",
+    "description",
+    "scene",
+}
 MAX_JOB_BYTES = 1_000_000
 #: Largest mesh file read (bytes). assumption: a workpiece STL of 5 million triangles is 250 MB.
 MAX_MESH_BYTES = 256_000_000
@@ -99,8 +112,14 @@ class _T:
         if extra:
             raise self.err(extra[0], f"unknown key; expected one of {', '.join(sorted(keys))}")
 
-    def num(self, key: str, default: float | None = None, positive: bool = False,
-            nonnegative: bool = False, bounds: tuple[float, float] | None = None) -> float | None:
+    def num(
+        self,
+        key: str,
+        default: float | None = None,
+        positive: bool = False,
+        nonnegative: bool = False,
+        bounds: tuple[float, float] | None = None,
+    ) -> float | None:
         if key not in self.table:
             return default
         v = self.table[key]
@@ -118,15 +137,19 @@ class _T:
         if key not in self.table:
             return None if default is None else np.asarray(default, float)
         v = self.table[key]
-        if (not isinstance(v, list) or len(v) != 3
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
+        if (
+            not isinstance(v, list)
+            or len(v) != 3
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        ):
             raise self.err(key, f"expected a list of 3 numbers, found {_short(v)}")
         if not all(_finite(x) for x in v):
             raise self.err(key, f"expected 3 finite numbers, found {_short(v)}")
         a = np.asarray(v, float)
         if np.any(np.abs(a) > MAX_ABS_MM):
-            raise self.err(key, f"expected 3 finite numbers of magnitude <= {MAX_ABS_MM:g}, "
-                                f"found {v!r}")
+            raise self.err(
+                key, f"expected 3 finite numbers of magnitude <= {MAX_ABS_MM:g}, found {v!r}"
+            )
         return a
 
     def file(self, key: str) -> str | None:
@@ -136,8 +159,9 @@ class _T:
             raise self.err(key, f"expected a file name, found {v!r}")
         return v
 
-    def text(self, key: str, default: str | None = None, choices: tuple[str, ...] | None = None
-             ) -> str | None:
+    def text(
+        self, key: str, default: str | None = None, choices: tuple[str, ...] | None = None
+    ) -> str | None:
         if key not in self.table:
             return default
         v = self.table[key]
@@ -147,7 +171,7 @@ class _T:
             raise self.err(key, f"expected one of {', '.join(choices)}, found {v!r}")
         return v
 
-    def sub(self, key: str) -> "_T | None":
+    def sub(self, key: str) -> _T | None:
         if key not in self.table:
             return None
         v = self.table[key]
@@ -180,8 +204,11 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     except InputError as exc:
         if exc.source is not None:  # the robot file's own message names that file
             raise
-        raise InputError(exc.detail, source=src if "robot" not in ov else None,
-                         where="key 'robot'" if "robot" not in ov else "--robot") from None
+        raise InputError(
+            exc.detail,
+            source=src if "robot" not in ov else None,
+            where="key 'robot'" if "robot" not in ov else "--robot",
+        ) from None
 
     speed_mm = ov.get("speed", top.num("speed", positive=True))
     if speed_mm is not None and not (np.isfinite(speed_mm) and speed_mm > 0):
@@ -197,20 +224,25 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     ropts = RedundancyOptions(method=method, solver=solver)
     if weights is not None:
         weights.allow({"indicator", "rate", "accel"})
-        ropts = replace(ropts, w_indicator=weights.num("indicator", ropts.w_indicator, True),
-                        w_rate=weights.num("rate", ropts.w_rate, nonnegative=True),
-                        w_accel=weights.num("accel", ropts.w_accel, nonnegative=True))
-    popts = PlanOptions(speed=None if speed_mm is None else speed_mm / 1000.0, redundancy=ropts,
-                        rate_hz=rate)
+        ropts = replace(
+            ropts,
+            w_indicator=weights.num("indicator", ropts.w_indicator, True),
+            w_rate=weights.num("rate", ropts.w_rate, nonnegative=True),
+            w_accel=weights.num("accel", ropts.w_accel, nonnegative=True),
+        )
+    popts = PlanOptions(
+        speed=None if speed_mm is None else speed_mm / 1000.0, redundancy=ropts, rate_hz=rate
+    )
     po = top.sub("path_options")
     if po is not None:
         po.allow({"spacing", "corner_rule", "blend_radius", "corner_angle"})
-        popts = replace(popts, spacing=po.num("spacing", 1.0, True,
-                                              bounds=SPACING_RANGE_MM) / 1000.0,
-                        corner_rule=po.text("corner_rule", "blend", ("blend", "stop")),
-                        blend_radius=po.num("blend_radius", 10.0, True,
-                                            bounds=(0.0, MAX_ABS_MM)) / 1000.0,
-                        corner_angle_deg=po.num("corner_angle", 20.0, True, bounds=(0.0, 180.0)))
+        popts = replace(
+            popts,
+            spacing=po.num("spacing", 1.0, True, bounds=SPACING_RANGE_MM) / 1000.0,
+            corner_rule=po.text("corner_rule", "blend", ("blend", "stop")),
+            blend_radius=po.num("blend_radius", 10.0, True, bounds=(0.0, MAX_ABS_MM)) / 1000.0,
+            corner_angle_deg=po.num("corner_angle", 20.0, True, bounds=(0.0, 180.0)),
+        )
     lim = top.sub("limits")
     if lim is not None:
         lim.allow({"velocity_scale", "acceleration_scale"})
@@ -219,8 +251,11 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
         for key, v in (("velocity_scale", vs), ("acceleration_scale", as_)):
             if v > 1.0:
                 raise lim.err(key, f"expected a scale in (0, 1], found {v}")
-        robot = replace(robot, velocity_limit=robot.velocity_limit * vs,
-                        acceleration_limit=robot.acceleration_limit * as_)
+        robot = replace(
+            robot,
+            velocity_limit=robot.velocity_limit * vs,
+            acceleration_limit=robot.acceleration_limit * as_,
+        )
 
     path_ref = top.file("path")
     pattern = top.sub("pattern")
@@ -233,8 +268,8 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     else:
         raise top.err("path", "missing (a waypoint CSV file, or a [pattern] table)")
     if "scene" in data:
-        # booth boxes and workpiece meshes (planner.collision reads [[scene.box]], [[scene.mesh]])
-        from planner.collision import scene_from_job
+        # booth boxes and workpiece meshes (planner.collision.scene reads [[scene.box]], [[scene.mesh]])
+        from planner.collision.scene import scene_from_job
 
         popts = replace(popts, obstacles=tuple(scene_from_job(job_path, robot)))
     return Job(path=spray, robot=robot, options=popts, source=src)
@@ -257,9 +292,12 @@ def _short(v: Any, n: int = 60) -> str:
 def _check_passes(p: _T, length: float, spacing: float) -> None:
     """Refuse rasters with more than MAX_PASSES passes (a tiny spacing over a large part)."""
     if length / spacing > MAX_PASSES:
-        raise p.err("spacing", f"expected at most {MAX_PASSES} raster passes, found "
-                               f"{length / spacing:.4g} ({length * 1e3:.6g} mm at a spacing of "
-                               f"{spacing * 1e3:.6g} mm)")
+        raise p.err(
+            "spacing",
+            f"expected at most {MAX_PASSES} raster passes, found "
+            f"{length / spacing:.4g} ({length * 1e3:.6g} mm at a spacing of "
+            f"{spacing * 1e3:.6g} mm)",
+        )
 
 
 def _mm(v: np.ndarray | None) -> np.ndarray | None:
@@ -313,8 +351,12 @@ def _pattern(p: _T, base: Path) -> SprayPath:
             direction = p.vec("direction", [0.0, 0.0, -1.0])
             spacing = p.num("spacing", 50.0, True, bounds=LENGTH_RANGE_MM) / 1000.0
             _check_passes(p, float(np.linalg.norm(mesh.extents)), spacing)
-            return patterns.raster_mesh(mesh, direction, spacing,
-                                        p.num("standoff", 200.0, True, bounds=LENGTH_RANGE_MM) / 1000.0)
+            return patterns.raster_mesh(
+                mesh,
+                direction,
+                spacing,
+                p.num("standoff", 200.0, True, bounds=LENGTH_RANGE_MM) / 1000.0,
+            )
         p.allow({"kind", "spacing", "standoff"})
         if p.num("spacing") is not None:
             kw["spacing"] = p.num("spacing", positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
@@ -326,8 +368,11 @@ def _pattern(p: _T, base: Path) -> SprayPath:
         raise InputError(str(exc), source=p.source, where="[pattern]") from exc
     except InputError as exc:
         if exc.source is None:
-            raise InputError(exc.detail, source=p.source,
-                             where=f"[pattern] {exc.where}" if exc.where else "[pattern]") from exc
+            raise InputError(
+                exc.detail,
+                source=p.source,
+                where=f"[pattern] {exc.where}" if exc.where else "[pattern]",
+            ) from exc
         raise
 
 
@@ -343,8 +388,12 @@ def load_mesh(base: Path, p: _T):
     f = base / name
     try:
         if not f.is_file():
-            raise InputError("mesh file not found" if not f.exists() else
-                             "expected a mesh file, found a directory or device", source=str(f))
+            raise InputError(
+                "mesh file not found"
+                if not f.exists()
+                else "expected a mesh file, found a directory or device",
+                source=str(f),
+            )
         size = f.stat().st_size
     except InputError:
         raise
@@ -353,8 +402,10 @@ def load_mesh(base: Path, p: _T):
     if size == 0:
         raise InputError("expected an STL or OBJ mesh, found an empty file", source=str(f))
     if size > MAX_MESH_BYTES:
-        raise InputError(f"expected a mesh file of at most {MAX_MESH_BYTES} bytes, found {size} "
-                         "bytes", source=str(f))
+        raise InputError(
+            f"expected a mesh file of at most {MAX_MESH_BYTES} bytes, found {size} bytes",
+            source=str(f),
+        )
     try:
         mesh = trimesh.load(str(f), force="mesh")
     except Exception as exc:  # trimesh raises many types for malformed files
@@ -363,16 +414,19 @@ def load_mesh(base: Path, p: _T):
         raise InputError("expected a mesh with triangles, found none", source=str(f))
     verts = np.asarray(mesh.vertices)
     if verts.ndim != 2 or verts.shape[1] != 3:
-        raise InputError(f"expected 3-D vertices, found vertex array of shape {verts.shape}",
-                         source=str(f))
+        raise InputError(
+            f"expected 3-D vertices, found vertex array of shape {verts.shape}", source=str(f)
+        )
     if len(mesh.faces) > MAX_MESH_FACES:
-        raise InputError(f"expected at most {MAX_MESH_FACES} triangles, found {len(mesh.faces)}",
-                         source=str(f))
+        raise InputError(
+            f"expected at most {MAX_MESH_FACES} triangles, found {len(mesh.faces)}", source=str(f)
+        )
     if not np.all(np.isfinite(mesh.vertices)):
         raise InputError("expected finite vertex coordinates, found NaN or Inf", source=str(f))
     if float(np.ptp(mesh.vertices, axis=0).max()) <= 0.0:
-        raise InputError("expected a mesh of non-zero size, found all vertices equal",
-                         source=str(f))
+        raise InputError(
+            "expected a mesh of non-zero size, found all vertices equal", source=str(f)
+        )
     unit = p.text("unit", "mm", ("mm", "m"))
     if unit == "mm":
         mesh.apply_scale(0.001)

@@ -44,8 +44,9 @@ Design of :func:`time_stroke`
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, NamedTuple, Protocol, Sequence
+from typing import NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -94,14 +95,20 @@ def _float_array(value: ArrayLike, name: str, shape: tuple[int | None, ...]) -> 
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"expected a numeric array of shape {_shape_text(shape)}, "
-                         f"found {type(value).__name__} ({exc})", where=name) from None
+        raise InputError(
+            f"expected a numeric array of shape {_shape_text(shape)}, "
+            f"found {type(value).__name__} ({exc})",
+            where=name,
+        ) from None
     if arr.ndim != len(shape) or any(n is not None and n != m for n, m in zip(shape, arr.shape)):
         raise InputError(f"expected shape {_shape_text(shape)}, found {arr.shape}", where=name)
     if not np.all(np.isfinite(arr)):
         bad = np.argwhere(~np.isfinite(arr))[0]
-        raise InputError(f"expected finite values, found {arr[tuple(bad)]} at index "
-                         f"{tuple(int(b) for b in bad)}", where=name)
+        raise InputError(
+            f"expected finite values, found {arr[tuple(bad)]} at index "
+            f"{tuple(int(b) for b in bad)}",
+            where=name,
+        )
     return arr
 
 
@@ -142,13 +149,17 @@ def _times(t: ArrayLike, duration: float, name: str = "t") -> FloatArray:
     try:
         arr = np.asarray(t, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"expected an array of times (s), found {type(t).__name__}",
-                         where=name) from None
+        raise InputError(
+            f"expected an array of times (s), found {type(t).__name__}", where=name
+        ) from None
     if not np.all(np.isfinite(arr)):
         raise InputError("expected finite times (s), found a non-finite value", where=name)
     if arr.size and (arr.min() < -_T_TOL or arr.max() > duration + _T_TOL):
-        raise InputError(f"expected times in [0, {duration:.9g}] s, found range "
-                         f"[{arr.min():.9g}, {arr.max():.9g}]", where=name)
+        raise InputError(
+            f"expected times in [0, {duration:.9g}] s, found range "
+            f"[{arr.min():.9g}, {arr.max():.9g}]",
+            where=name,
+        )
     return np.clip(arr, 0.0, duration)
 
 
@@ -164,8 +175,9 @@ class _JointPath:
     (``dof``, ``path_interval``, ``get_duration``, ``__call__(s, order)``).
     """
 
-    def __init__(self, s: FloatArray, q: FloatArray, q_s: FloatArray | None,
-                 q_ss: FloatArray | None) -> None:
+    def __init__(
+        self, s: FloatArray, q: FloatArray, q_s: FloatArray | None, q_ss: FloatArray | None
+    ) -> None:
         self.s = s
         self._dof = q.shape[1]
         if q_s is None or q_ss is None:
@@ -174,16 +186,23 @@ class _JointPath:
         self._spline = None
         h = np.diff(s)[:, None]
         p0, p1 = q[:-1], q[1:]
-        v0, v1 = h * q_s[:-1], h * q_s[1:]           # derivatives w.r.t. tau = (s - s_k) / h
+        v0, v1 = h * q_s[:-1], h * q_s[1:]  # derivatives w.r.t. tau = (s - s_k) / h
         a0, a1 = h * h * q_ss[:-1], h * h * q_ss[1:]
         e1 = p1 - p0 - v0 - 0.5 * a0
         e2 = v1 - v0 - a0
         e3 = a1 - a0
         # quintic coefficients c0..c5 in tau that match value, slope and curvature at both ends
-        self._c = np.stack([p0, v0, 0.5 * a0,
-                            10.0 * e1 - 4.0 * e2 + 0.5 * e3,
-                            -15.0 * e1 + 7.0 * e2 - e3,
-                            6.0 * e1 - 3.0 * e2 + 0.5 * e3], axis=0)  # (6, N-1, dof)
+        self._c = np.stack(
+            [
+                p0,
+                v0,
+                0.5 * a0,
+                10.0 * e1 - 4.0 * e2 + 0.5 * e3,
+                -15.0 * e1 + 7.0 * e2 - e3,
+                6.0 * e1 - 3.0 * e2 + 0.5 * e3,
+            ],
+            axis=0,
+        )  # (6, N-1, dof)
         self._h = h
 
     @property
@@ -251,8 +270,9 @@ class _Limits(NamedTuple):
     inverse_dynamics: InverseDynamics | None
 
 
-def _call_inverse_dynamics(fn: InverseDynamics, q: FloatArray, qd: FloatArray,
-                           qdd: FloatArray) -> FloatArray:
+def _call_inverse_dynamics(
+    fn: InverseDynamics, q: FloatArray, qd: FloatArray, qdd: FloatArray
+) -> FloatArray:
     """Call ``fn`` batched on (M, dof) arrays; fall back to one call per row if it is not."""
     m, dof = q.shape
     try:
@@ -263,15 +283,21 @@ def _call_inverse_dynamics(fn: InverseDynamics, q: FloatArray, qd: FloatArray,
         pass  # not a batched function: call it per row below
     tau = np.array([np.asarray(fn(q[i], qd[i], qdd[i]), dtype=float) for i in range(m)])
     if tau.shape != (m, dof):
-        raise InputError(f"expected inverse_dynamics to return ({dof},) per state, found "
-                         f"{tau.shape[1:]}", where="torque[0]")
+        raise InputError(
+            f"expected inverse_dynamics to return ({dof},) per state, found {tau.shape[1:]}",
+            where="torque[0]",
+        )
     if not np.all(np.isfinite(tau)):
         raise InputError("inverse_dynamics returned a non-finite torque", where="torque[0]")
     return tau
 
 
-def _coefficients(path: _JointPath, s: FloatArray, lim: _Limits,
-                  exact: tuple[FloatArray, FloatArray] | None = None) -> _Coefficients:
+def _coefficients(
+    path: _JointPath,
+    s: FloatArray,
+    lim: _Limits,
+    exact: tuple[FloatArray, FloatArray] | None = None,
+) -> _Coefficients:
     """Evaluate the path derivatives (and torque coefficients) at ``s``."""
     if exact is not None:
         q_s, q_ss = exact
@@ -291,7 +317,7 @@ def _x_bound(co: _Coefficients, lim: _Limits) -> FloatArray:
     """Upper bound on x = sd^2 from the speed cap and the joint velocity limits: (M,)."""
     with np.errstate(divide="ignore"):
         x_joint = np.min((lim.velocity / np.abs(co.q_s)) ** 2, axis=1)
-    return np.minimum(lim.speed ** 2, x_joint)
+    return np.minimum(lim.speed**2, x_joint)
 
 
 class _GridConstraint:
@@ -303,9 +329,15 @@ class _GridConstraint:
     imported when a stroke is first timed.
     """
 
-    def __init__(self, gridpoints: FloatArray, a: FloatArray | None = None,
-                 b: FloatArray | None = None, c: FloatArray | None = None,
-                 lim: FloatArray | None = None, xbound: FloatArray | None = None) -> None:
+    def __init__(
+        self,
+        gridpoints: FloatArray,
+        a: FloatArray | None = None,
+        b: FloatArray | None = None,
+        c: FloatArray | None = None,
+        lim: FloatArray | None = None,
+        xbound: FloatArray | None = None,
+    ) -> None:
         from toppra.constraint import ConstraintType, DiscretizationType
         from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
@@ -321,8 +353,9 @@ class _GridConstraint:
         dof = a.shape[1]
         f = np.vstack((np.eye(dof), -np.eye(dof)))
         g = np.concatenate((lim, lim))
-        self._params = canlinear_colloc_to_interpolate(a, b, c, f, g, None, None, gridpoints,
-                                                       identical=True)[:5] + (None, xbound)
+        self._params = canlinear_colloc_to_interpolate(
+            a, b, c, f, g, None, None, gridpoints, identical=True
+        )[:5] + (None, xbound)
 
     def get_constraint_type(self) -> object:
         return self.constraint_type
@@ -336,8 +369,9 @@ class _GridConstraint:
     def get_dof(self) -> int:
         return self.dof
 
-    def compute_constraint_params(self, path: object, gridpoints: object, *args: object,
-                                  **kwargs: object) -> tuple:
+    def compute_constraint_params(
+        self, path: object, gridpoints: object, *args: object, **kwargs: object
+    ) -> tuple:
         return self._params
 
 
@@ -434,41 +468,49 @@ def _initial_grid(s: FloatArray, gridpoints: int | ArrayLike | None) -> tuple[Fl
             # subdivide every interval evenly so that there are at least _GRID_MIN intervals
             m = -(-_GRID_MIN // (len(grid) - 1))
             frac = np.arange(m) / m
-            grid = np.concatenate(((grid[:-1, None] + np.diff(grid)[:, None] * frac).ravel(),
-                                   grid[-1:]))
+            grid = np.concatenate(
+                ((grid[:-1, None] + np.diff(grid)[:, None] * frac).ravel(), grid[-1:])
+            )
         return grid, True
     if np.ndim(gridpoints) == 0:
         try:
             m = int(gridpoints)  # type: ignore[arg-type]
         except (TypeError, ValueError):
-            raise InputError(f"expected an int >= 2 or an array, found {gridpoints!r}",
-                             where="gridpoints") from None
+            raise InputError(
+                f"expected an int >= 2 or an array, found {gridpoints!r}", where="gridpoints"
+            ) from None
         if m != gridpoints or m < 2:
-            raise InputError(f"expected an int >= 2 or an array, found {gridpoints!r}",
-                             where="gridpoints")
+            raise InputError(
+                f"expected an int >= 2 or an array, found {gridpoints!r}", where="gridpoints"
+            )
         return np.linspace(s[0], s[-1], m), False
     grid = _float_array(gridpoints, "gridpoints", (None,))
     if len(grid) < 2 or np.any(np.diff(grid) <= 0.0):
         raise InputError("expected at least 2 strictly increasing values", where="gridpoints")
     tol = 1e-12 * max(1.0, abs(s[0]), abs(s[-1]))  # assumption: rounding of the end points
     if abs(grid[0] - s[0]) > tol or abs(grid[-1] - s[-1]) > tol:
-        raise InputError(f"expected the first and last values to be s[0] = {s[0]} and "
-                         f"s[-1] = {s[-1]}, found {grid[0]} and {grid[-1]}", where="gridpoints")
+        raise InputError(
+            f"expected the first and last values to be s[0] = {s[0]} and "
+            f"s[-1] = {s[-1]}, found {grid[0]} and {grid[-1]}",
+            where="gridpoints",
+        )
     grid = grid.copy()
     grid[0], grid[-1] = s[0], s[-1]
     return grid, False
 
 
-def _utilisation(co: _Coefficients, x: FloatArray, u_lo: FloatArray, u_hi: FloatArray,
-                 lim: _Limits) -> dict[str, FloatArray]:
+def _utilisation(
+    co: _Coefficients, x: FloatArray, u_lo: FloatArray, u_hi: FloatArray, lim: _Limits
+) -> dict[str, FloatArray]:
     """Fraction of each joint limit used at (x, u) for u in {u_lo, u_hi}: kind -> (M, dof)."""
     out = {"velocity": np.abs(co.q_s) * np.sqrt(np.maximum(x, 0.0))[:, None] / lim.velocity}
     acc = [np.abs(co.q_s * u[:, None] + co.q_ss * x[:, None]) for u in (u_lo, u_hi)]
     out["acceleration"] = np.maximum(acc[0], acc[1]) / lim.acceleration
     if co.tau_a is not None and lim.torque is not None:
         assert co.tau_b is not None and co.tau_c is not None  # internal: set together
-        tau = [np.abs(co.tau_a * u[:, None] + co.tau_b * x[:, None] + co.tau_c)
-               for u in (u_lo, u_hi)]
+        tau = [
+            np.abs(co.tau_a * u[:, None] + co.tau_b * x[:, None] + co.tau_c) for u in (u_lo, u_hi)
+        ]
         out["torque"] = np.maximum(tau[0], tau[1]) / lim.torque
     return out
 
@@ -490,8 +532,14 @@ class _Solution(NamedTuple):
     co: _Coefficients
 
 
-def _solve_on_grid(path: _JointPath, grid: FloatArray, co: _Coefficients, lim: _Limits,
-                   start_speed: float | None, end_speed: float | None) -> _Solution:
+def _solve_on_grid(
+    path: _JointPath,
+    grid: FloatArray,
+    co: _Coefficients,
+    lim: _Limits,
+    start_speed: float | None,
+    end_speed: float | None,
+) -> _Solution:
     """TOPP-RA on one grid: toppra's controllable sets, forward pass here."""
     import toppra.algorithm as talgo
 
@@ -511,16 +559,22 @@ def _solve_on_grid(path: _JointPath, grid: FloatArray, co: _Coefficients, lim: _
 
     def most_used(i: int, x: float, u: float) -> tuple[int, str, float]:
         rows = slice(i, i + 1)
-        sub = _Coefficients(grid[rows], co.q_s[rows], co.q_ss[rows],
-                            None if co.tau_a is None else co.tau_a[rows],
-                            None if co.tau_b is None else co.tau_b[rows],
-                            None if co.tau_c is None else co.tau_c[rows])
+        sub = _Coefficients(
+            grid[rows],
+            co.q_s[rows],
+            co.q_ss[rows],
+            None if co.tau_a is None else co.tau_a[rows],
+            None if co.tau_b is None else co.tau_b[rows],
+            None if co.tau_c is None else co.tau_c[rows],
+        )
         return _binding(_utilisation(sub, np.array([x]), np.array([u]), np.array([u]), lim), 0)
 
     def fail(i: int, x: float, u: float, what: str) -> InfeasibleError:
         j, kind, r = most_used(i, x, u)
-        return InfeasibleError(f"stroke timing: {what} at s = {grid[i]:.6g} m; most used limit "
-                               f"there: joint {j} {kind} ({100 * r:.1f} % of its limit)")
+        return InfeasibleError(
+            f"stroke timing: {what} at s = {grid[i]:.6g} m; most used limit "
+            f"there: joint {j} {kind} ({100 * r:.1f} % of its limit)"
+        )
 
     # the largest x that stage n admits on its own (the backward pass starts from a given set)
     top = sw.solve_stagewise_optim(n, None, np.array([0.0, -1.0]), np.nan, np.nan, np.nan, np.nan)
@@ -528,35 +582,54 @@ def _solve_on_grid(path: _JointPath, grid: FloatArray, co: _Coefficients, lim: _
         raise fail(n, 0.0, 0.0, "no feasible path speed")
     x_end_max = float(top[1])
     if end_speed is None:
-        end_lo, end_hi = 0.0, min(lim.speed ** 2, x_end_max)
+        end_lo, end_hi = 0.0, min(lim.speed**2, x_end_max)
     else:
-        x_e = end_speed ** 2
+        x_e = end_speed**2
         if x_e > x_end_max * (1 + _X_RTOL):
-            raise fail(n, x_e, float(top[0]),
-                       f"end_speed = {end_speed:.6g} m/s is above the largest feasible "
-                       f"{np.sqrt(x_end_max):.6g} m/s")
+            raise fail(
+                n,
+                x_e,
+                float(top[0]),
+                f"end_speed = {end_speed:.6g} m/s is above the largest feasible "
+                f"{np.sqrt(x_end_max):.6g} m/s",
+            )
         end_lo = end_hi = min(x_e, x_end_max)
     k_sets = algo.compute_controllable_sets(np.sqrt(end_lo), np.sqrt(end_hi))
     if np.isnan(k_sets).any():
         # the backward pass stops at the first stage (from the end) with an empty set
         i = int(np.max(np.nonzero(np.isnan(k_sets).any(axis=1))[0]))
         at_rest = most_used(i, 0.0, 0.0)[2] > 1.0
-        raise fail(i, 0.0, 0.0, "no admissible path speed: a limit is exceeded even at rest"
-                   if at_rest else "no controllable path speed (the end condition cannot be "
-                   "met from here)")
+        raise fail(
+            i,
+            0.0,
+            0.0,
+            "no admissible path speed: a limit is exceeded even at rest"
+            if at_rest
+            else "no controllable path speed (the end condition cannot be met from here)",
+        )
 
     if start_speed is None:
-        x0 = min(lim.speed ** 2, float(k_sets[0, 1]))
+        x0 = min(lim.speed**2, float(k_sets[0, 1]))
     else:
-        x0 = start_speed ** 2
+        x0 = start_speed**2
         lo, hi = k_sets[0]
         if x0 > hi * (1 + _X_RTOL):
-            raise fail(0, x0, 0.0, f"start_speed = {start_speed:.6g} m/s is above the largest "
-                       f"feasible {np.sqrt(hi):.6g} m/s (given the end speed)")
+            raise fail(
+                0,
+                x0,
+                0.0,
+                f"start_speed = {start_speed:.6g} m/s is above the largest "
+                f"feasible {np.sqrt(hi):.6g} m/s (given the end speed)",
+            )
         if x0 < lo * (1 - _X_RTOL):
-            raise fail(0, x0, 0.0, f"start_speed = {start_speed:.6g} m/s is below "
-                       f"{np.sqrt(lo):.6g} m/s, the slowest start from which end_speed "
-                       f"can be reached")
+            raise fail(
+                0,
+                x0,
+                0.0,
+                f"start_speed = {start_speed:.6g} m/s is below "
+                f"{np.sqrt(lo):.6g} m/s, the slowest start from which end_speed "
+                f"can be reached",
+            )
         x0 = min(max(x0, lo), hi)
 
     # forward pass: at every stage the largest u whose next state stays controllable
@@ -576,8 +649,9 @@ def _solve_on_grid(path: _JointPath, grid: FloatArray, co: _Coefficients, lim: _
                 if not np.isnan(res[0]):
                     break
             else:
-                raise fail(i, x_i, 0.0, "forward pass failed (numerically ill-conditioned "
-                           "path or limits)")
+                raise fail(
+                    i, x_i, 0.0, "forward pass failed (numerically ill-conditioned path or limits)"
+                )
         xs[i + 1] = min(hi, max(lo, xs[i] + 2.0 * deltas[i] * res[0]))
     xs = np.maximum(xs, 0.0)
     u = np.diff(xs) / (2.0 * deltas)  # consistent with xs exactly (after clipping / retries)
@@ -589,7 +663,7 @@ def _interior_excess(path: _JointPath, sol: _Solution, lim: _Limits) -> FloatArr
     m = len(sol.u)
     frac = np.asarray(_CHECK_FRACTIONS)
     h = np.diff(sol.grid)
-    s_in = (sol.grid[:-1, None] + h[:, None] * frac).ravel()   # interval-major order
+    s_in = (sol.grid[:-1, None] + h[:, None] * frac).ravel()  # interval-major order
     x_in = (sol.x[:-1, None] + np.diff(sol.x)[:, None] * frac).ravel()  # x linear in s
     u_in = np.repeat(sol.u, len(frac))
     util = _utilisation(_coefficients(path, s_in, lim), x_in, u_in, u_in, lim)
@@ -614,7 +688,7 @@ def _slow_sections(sol: _Solution, lim: _Limits) -> tuple[SlowSection, ...]:
         # crossing of 0.99 v inside the neighbouring interval (x is linear in s there)
         s_a = sol.grid[a] if a == 0 else _crossing(sol, a - 1, x_thr)
         s_b = sol.grid[b] if b == len(sd) - 1 else _crossing(sol, b, x_thr)
-        i_min = a + int(np.argmin(sd[a:b + 1]))
+        i_min = a + int(np.argmin(sd[a : b + 1]))
         j, kind, _ = _binding(util, i_min)
         out.append(SlowSection(float(s_a), float(s_b), float(sd[i_min] / lim.speed), j, kind))
     return tuple(out)
@@ -627,12 +701,20 @@ def _crossing(sol: _Solution, k: int, x_thr: float) -> float:
     return float(sol.grid[k] + frac * (sol.grid[k + 1] - sol.grid[k]))
 
 
-def time_stroke(s: ArrayLike, q: ArrayLike, speed: float, velocity_limit: ArrayLike,
-                acceleration_limit: ArrayLike, *, q_s: ArrayLike | None = None,
-                q_ss: ArrayLike | None = None, start_speed: float | None = None,
-                end_speed: float | None = None,
-                torque: tuple[InverseDynamics, ArrayLike] | None = None,
-                gridpoints: int | ArrayLike | None = None) -> StrokeTiming:
+def time_stroke(
+    s: ArrayLike,
+    q: ArrayLike,
+    speed: float,
+    velocity_limit: ArrayLike,
+    acceleration_limit: ArrayLike,
+    *,
+    q_s: ArrayLike | None = None,
+    q_ss: ArrayLike | None = None,
+    start_speed: float | None = None,
+    end_speed: float | None = None,
+    torque: tuple[InverseDynamics, ArrayLike] | None = None,
+    gridpoints: int | ArrayLike | None = None,
+) -> StrokeTiming:
     """Time a stroke at constant TCP speed where the joint limits allow it (TOPP-RA).
 
     Parameters
@@ -679,15 +761,21 @@ def time_stroke(s: ArrayLike, q: ArrayLike, speed: float, velocity_limit: ArrayL
         raise InputError(f"expected at least 2 samples, found {n}", where="s")
     if np.any(np.diff(s_arr) <= 0.0):
         i = int(np.argmax(np.diff(s_arr) <= 0.0))
-        raise InputError(f"expected strictly increasing arc length, found s[{i}] = "
-                         f"{s_arr[i]} >= s[{i + 1}] = {s_arr[i + 1]}", where="s")
+        raise InputError(
+            f"expected strictly increasing arc length, found s[{i}] = "
+            f"{s_arr[i]} >= s[{i + 1}] = {s_arr[i + 1]}",
+            where="s",
+        )
     q_arr = _float_array(q, "q", (n, None))
     dof = q_arr.shape[1]
     if dof < 1:
         raise InputError(f"expected shape ({n}, dof) with dof >= 1, found {q_arr.shape}", where="q")
     if (q_s is None) != (q_ss is None):
-        raise InputError("expected q_s and q_ss both given or both omitted, found only "
-                         f"{'q_s' if q_ss is None else 'q_ss'}", where="q_s/q_ss")
+        raise InputError(
+            "expected q_s and q_ss both given or both omitted, found only "
+            f"{'q_s' if q_ss is None else 'q_ss'}",
+            where="q_s/q_ss",
+        )
     qs_arr = None if q_s is None else _float_array(q_s, "q_s", (n, dof))
     qss_arr = None if q_ss is None else _float_array(q_ss, "q_ss", (n, dof))
     v = _scalar(speed, "speed")
@@ -706,8 +794,11 @@ def time_stroke(s: ArrayLike, q: ArrayLike, speed: float, velocity_limit: ArrayL
     tlim = None
     if torque is not None:
         if not (isinstance(torque, tuple) and len(torque) == 2 and callable(torque[0])):
-            raise InputError("expected (inverse_dynamics callable, torque_limit array), found "
-                             f"{type(torque).__name__}", where="torque")
+            raise InputError(
+                "expected (inverse_dynamics callable, torque_limit array), found "
+                f"{type(torque).__name__}",
+                where="torque",
+            )
         inv_dyn = torque[0]
         tlim = _positive_limits(torque[1], "torque[1]", dof)
     lim = _Limits(v, vlim, alim, tlim, inv_dyn)
@@ -727,21 +818,30 @@ def time_stroke(s: ArrayLike, q: ArrayLike, speed: float, velocity_limit: ArrayL
         if not np.any(bad):
             break
         grid = np.sort(np.concatenate((grid, 0.5 * (grid[:-1] + grid[1:])[bad])))
-        sol = _solve_on_grid(path, grid, _coefficients(path, grid, lim), lim, bounds[0],
-                             bounds[1])
+        sol = _solve_on_grid(path, grid, _coefficients(path, grid, lim), lim, bounds[0], bounds[1])
 
     sd = np.sqrt(sol.x)
     tot = sd[:-1] + sd[1:]
     if np.any(tot <= 0.0):
         i = int(np.argmax(tot <= 0.0))
-        raise InfeasibleError(f"stroke timing: the path speed is zero on [{grid[i]:.6g}, "
-                              f"{grid[i + 1]:.6g}] m (the stroke would stop there)")
+        raise InfeasibleError(
+            f"stroke timing: the path speed is zero on [{grid[i]:.6g}, "
+            f"{grid[i + 1]:.6g}] m (the stroke would stop there)"
+        )
     dt = 2.0 * np.diff(grid) / tot  # constant u on an interval: its mean speed is the average
     t_grid = np.concatenate(([0.0], np.cumsum(dt)))
-    return StrokeTiming(duration=float(t_grid[-1]), speed=v, start_speed=float(sd[0]),
-                        end_speed=float(sd[-1]), min_speed_ratio=float(sd.min() / v),
-                        slow_sections=_slow_sections(sol, lim), grid_s=_frozen(sol.grid),
-                        grid_sd=_frozen(sd), grid_t=_frozen(t_grid), grid_sdd=_frozen(sol.u))
+    return StrokeTiming(
+        duration=float(t_grid[-1]),
+        speed=v,
+        start_speed=float(sd[0]),
+        end_speed=float(sd[-1]),
+        min_speed_ratio=float(sd.min() / v),
+        slow_sections=_slow_sections(sol, lim),
+        grid_s=_frozen(sol.grid),
+        grid_sd=_frozen(sd),
+        grid_t=_frozen(t_grid),
+        grid_sdd=_frozen(sol.u),
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -801,8 +901,9 @@ class Move:
         dof = self.knots.shape[0]
         out = np.empty((3, flat.size, dof))
         for d in range(dof):  # few joints; the samples are vectorised
-            k = np.clip(np.searchsorted(self.knots[d], flat, side="right") - 1, 0,
-                        self.knots.shape[1] - 1)
+            k = np.clip(
+                np.searchsorted(self.knots[d], flat, side="right") - 1, 0, self.knots.shape[1] - 1
+            )
             tau = flat - self.knots[d, k]
             p, v, a, j = self.p[d, k], self.v[d, k], self.a[d, k], self.j[d, k]
             out[0, :, d] = p + tau * (v + tau * (a / 2.0 + tau * j / 6.0))
@@ -812,15 +913,23 @@ class Move:
         return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
 
 
-def _check_state_in_limits(state: JointState, name: str, vmax: FloatArray, amax: FloatArray,
-                           jmax: FloatArray, at_start: bool) -> None:
+def _check_state_in_limits(
+    state: JointState,
+    name: str,
+    vmax: FloatArray,
+    amax: FloatArray,
+    jmax: FloatArray,
+    at_start: bool,
+) -> None:
     """Raise unless ``state`` lies within the limits and can be left / entered without overshoot."""
     for field, arr, lim in (("qd", state.qd, vmax), ("qdd", state.qdd, amax)):
         over = np.abs(arr) > lim * (1.0 + _STATE_RTOL)
         if np.any(over):
             j = int(np.argmax(over))
-            raise InputError(f"joint {j}: |{field}| = {abs(arr[j]):.6g} exceeds its limit "
-                             f"{lim[j]:.6g}", where=f"{name}.{field}[{j}]")
+            raise InputError(
+                f"joint {j}: |{field}| = {abs(arr[j]):.6g} exceeds its limit {lim[j]:.6g}",
+                where=f"{name}.{field}[{j}]",
+            )
     # jerk-limited: an acceleration a still drives v by a|a| / (2 jmax) before it is ramped out
     sign = 1.0 if at_start else -1.0
     peak = state.qd + sign * state.qdd * np.abs(state.qdd) / (2.0 * jmax)
@@ -828,15 +937,23 @@ def _check_state_in_limits(state: JointState, name: str, vmax: FloatArray, amax:
     if np.any(over):
         j = int(np.argmax(over))
         when = "after" if at_start else "before"
-        raise InfeasibleError(f"connect: joint {j} {name} state (qd = {state.qd[j]:.6g}, qdd = "
-                              f"{state.qdd[j]:.6g}) reaches |qd| = {abs(peak[j]):.6g} > "
-                              f"velocity limit {vmax[j]:.6g} {when} it with jerk limit "
-                              f"{jmax[j]:.6g}")
+        raise InfeasibleError(
+            f"connect: joint {j} {name} state (qd = {state.qd[j]:.6g}, qdd = "
+            f"{state.qdd[j]:.6g}) reaches |qd| = {abs(peak[j]):.6g} > "
+            f"velocity limit {vmax[j]:.6g} {when} it with jerk limit "
+            f"{jmax[j]:.6g}"
+        )
 
 
-def connect(start: JointState, goal: JointState, velocity_limit: ArrayLike,
-            acceleration_limit: ArrayLike, jerk_limit: ArrayLike, *,
-            min_duration: float = 0.0) -> Move:
+def connect(
+    start: JointState,
+    goal: JointState,
+    velocity_limit: ArrayLike,
+    acceleration_limit: ArrayLike,
+    jerk_limit: ArrayLike,
+    *,
+    min_duration: float = 0.0,
+) -> Move:
     """Time-optimal, jerk-limited, synchronised move from ``start`` to ``goal`` (Ruckig, offline).
 
     Parameters
@@ -865,12 +982,16 @@ def connect(start: JointState, goal: JointState, velocity_limit: ArrayLike,
     import ruckig
 
     if not isinstance(start, JointState) or not isinstance(goal, JointState):
-        raise InputError(f"expected JointState start and goal, found {type(start).__name__} "
-                         f"and {type(goal).__name__}", where="start/goal")
+        raise InputError(
+            f"expected JointState start and goal, found {type(start).__name__} "
+            f"and {type(goal).__name__}",
+            where="start/goal",
+        )
     dof = len(start.q)
     if len(goal.q) != dof:
-        raise InputError(f"expected goal with {dof} joints like start, found {len(goal.q)}",
-                         where="goal.q")
+        raise InputError(
+            f"expected goal with {dof} joints like start, found {len(goal.q)}", where="goal.q"
+        )
     vmax = _positive_limits(velocity_limit, "velocity_limit", dof)
     amax = _positive_limits(acceleration_limit, "acceleration_limit", dof)
     jmax = _positive_limits(jerk_limit, "jerk_limit", dof)
@@ -880,11 +1001,20 @@ def connect(start: JointState, goal: JointState, velocity_limit: ArrayLike,
 
     inp = ruckig.InputParameter(dof)
     inp.current_position, inp.current_velocity, inp.current_acceleration = (
-        start.q.tolist(), start.qd.tolist(), start.qdd.tolist())
+        start.q.tolist(),
+        start.qd.tolist(),
+        start.qdd.tolist(),
+    )
     inp.target_position, inp.target_velocity, inp.target_acceleration = (
-        goal.q.tolist(), goal.qd.tolist(), goal.qdd.tolist())
+        goal.q.tolist(),
+        goal.qd.tolist(),
+        goal.qdd.tolist(),
+    )
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
-        vmax.tolist(), amax.tolist(), jmax.tolist())
+        vmax.tolist(),
+        amax.tolist(),
+        jmax.tolist(),
+    )
     if t_min > 0.0:
         inp.minimum_duration = t_min
     traj = ruckig.Trajectory(dof)
@@ -903,8 +1033,11 @@ def connect(start: JointState, goal: JointState, velocity_limit: ArrayLike,
         # pieces of constant jerk: the brake pre-trajectory (only if a state was at a limit;
         # Ruckig's own at_time ignores the "accel" post-trajectory, and so does this), the 7
         # phases, then a zero-jerk hold on the final state (covers rounding at t = duration)
-        pieces = [(prof.brake.p[m], prof.brake.v[m], prof.brake.a[m], prof.brake.j[m],
-                   prof.brake.t[m]) for m in range(2) if prof.brake.t[m] > 0.0]
+        pieces = [
+            (prof.brake.p[m], prof.brake.v[m], prof.brake.a[m], prof.brake.j[m], prof.brake.t[m])
+            for m in range(2)
+            if prof.brake.t[m] > 0.0
+        ]
         pieces += [(prof.p[m], prof.v[m], prof.a[m], prof.j[m], prof.t[m]) for m in range(7)]
         rows = []
         t0 = 0.0
@@ -967,13 +1100,19 @@ class StrokeSegment:
         q_s = np.asarray(self.q_s_of_s(s), dtype=float)
         q_ss = np.asarray(self.q_ss_of_s(s), dtype=float)
         shape = tt.shape + q.shape[-1:]
-        return (q.reshape(shape), (q_s * sd).reshape(shape),
-                (q_ss * sd * sd + q_s * sdd).reshape(shape))
+        return (
+            q.reshape(shape),
+            (q_s * sd).reshape(shape),
+            (q_ss * sd * sd + q_s * sdd).reshape(shape),
+        )
 
 
-def stroke_segment(timing: StrokeTiming, q_of_s: Callable[[FloatArray], ArrayLike],
-                   q_s_of_s: Callable[[FloatArray], ArrayLike],
-                   q_ss_of_s: Callable[[FloatArray], ArrayLike]) -> StrokeSegment:
+def stroke_segment(
+    timing: StrokeTiming,
+    q_of_s: Callable[[FloatArray], ArrayLike],
+    q_s_of_s: Callable[[FloatArray], ArrayLike],
+    q_ss_of_s: Callable[[FloatArray], ArrayLike],
+) -> StrokeSegment:
     """Wrap a :class:`StrokeTiming` and the planner's q(s), q_s(s), q_ss(s) as a segment."""
     if not isinstance(timing, StrokeTiming):
         raise InputError(f"expected a StrokeTiming, found {type(timing).__name__}", where="timing")
@@ -1029,8 +1168,12 @@ def concatenate(segments: Sequence[Segment], rate_hz: float = DEFAULT_RATE_HZ) -
     """
     if len(segments) == 0:
         raise InputError("expected at least one segment, found none", where="segments")
-    durations = np.array([_scalar(getattr(seg, "duration", np.nan), f"segments[{i}].duration",
-                                  strict=False) for i, seg in enumerate(segments)])
+    durations = np.array(
+        [
+            _scalar(getattr(seg, "duration", np.nan), f"segments[{i}].duration", strict=False)
+            for i, seg in enumerate(segments)
+        ]
+    )
     ends = np.cumsum(durations)
     starts = ends - durations
     t = sample_times(float(ends[-1]), rate_hz)
@@ -1048,8 +1191,11 @@ def concatenate(segments: Sequence[Segment], rate_hz: float = DEFAULT_RATE_HZ) -
             dof = q.shape[-1]
         for name, arr in (("q", q), ("qd", qd), ("qdd", qdd)):
             if arr.shape != (sel.size, dof):
-                raise InputError(f"expected sample() to return ({sel.size}, {dof}) arrays, "
-                                 f"found {name} of shape {arr.shape}", where=f"segments[{i}]")
+                raise InputError(
+                    f"expected sample() to return ({sel.size}, {dof}) arrays, "
+                    f"found {name} of shape {arr.shape}",
+                    where=f"segments[{i}]",
+                )
         outs[i] = (q, qd, qdd)
     assert dof is not None  # the last segment always holds the final sample
     q_all, qd_all, qdd_all = (np.empty((t.size, dof)) for _ in range(3))

@@ -58,16 +58,17 @@ representative vertex (a surface point: an upper bound); see :class:`_CompiledMe
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 import trimesh
 
 from robots.errors import InputError
-from robots.textfile import read_toml
 from robots.model import Capsule, Robot
+from robots.textfile import read_toml
 from robots.transforms import pose_from_xyz_rpy
 
 __all__ = [
@@ -165,11 +166,15 @@ class MeshObstacle:
 Obstacle = BoxObstacle | MeshObstacle
 
 
-def _vec3(value: Any, name: str, source: str | None = None, *, positive: bool = False) -> np.ndarray:
+def _vec3(
+    value: Any, name: str, source: str | None = None, *, positive: bool = False
+) -> np.ndarray:
     try:
         v = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"expected 3 numbers, found {value!r}", source=source, where=name) from None
+        raise InputError(
+            f"expected 3 numbers, found {value!r}", source=source, where=name
+        ) from None
     if v.shape != (3,) or not np.all(np.isfinite(v)):
         raise InputError(f"expected 3 finite numbers, found {value!r}", source=source, where=name)
     if positive and np.any(v <= 0):
@@ -177,8 +182,12 @@ def _vec3(value: Any, name: str, source: str | None = None, *, positive: bool = 
     return v
 
 
-def box_obstacle(size: Sequence[float], position: Sequence[float],
-                 rpy: Sequence[float] = (0.0, 0.0, 0.0), name: str = "box") -> BoxObstacle:
+def box_obstacle(
+    size: Sequence[float],
+    position: Sequence[float],
+    rpy: Sequence[float] = (0.0, 0.0, 0.0),
+    name: str = "box",
+) -> BoxObstacle:
     """A box from edge lengths ``size`` (m), centre ``position`` (m) and roll-pitch-yaw (rad)."""
     s = _vec3(size, "size", positive=True)
     p = _vec3(position, "position")
@@ -186,8 +195,9 @@ def box_obstacle(size: Sequence[float], position: Sequence[float],
     return BoxObstacle(s, pose_from_xyz_rpy(p, r), name)
 
 
-def mesh_obstacle(mesh: trimesh.Trimesh, name: str = "mesh", source: str | None = None,
-                  where: str | None = None) -> MeshObstacle:
+def mesh_obstacle(
+    mesh: trimesh.Trimesh, name: str = "mesh", source: str | None = None, where: str | None = None
+) -> MeshObstacle:
     """Wrap a world-frame mesh (m), checking that it has finite vertices and triangles."""
     _check_mesh(mesh, source or name, where)
     return MeshObstacle(mesh, name, source, where)
@@ -195,8 +205,9 @@ def mesh_obstacle(mesh: trimesh.Trimesh, name: str = "mesh", source: str | None 
 
 def _check_mesh(mesh: Any, source: str, where: str | None) -> None:
     if not isinstance(mesh, trimesh.Trimesh):
-        raise InputError(f"expected a triangle mesh, found {type(mesh).__name__}", source=source,
-                         where=where)
+        raise InputError(
+            f"expected a triangle mesh, found {type(mesh).__name__}", source=source, where=where
+        )
     if len(mesh.faces) == 0:
         raise InputError("mesh has no triangles", source=source, where=where)
     if not np.all(np.isfinite(mesh.vertices)):
@@ -212,34 +223,56 @@ _BOX_KEYS = {"size", "position", "rpy", "name"}
 _MESH_KEYS = {"file", "unit", "position", "rpy", "name"}
 
 
-def _table_vec(table: dict, key: str, src: str, where: str, default: Any = None,
-               positive: bool = False) -> np.ndarray:
+def _table_vec(
+    table: dict, key: str, src: str, where: str, default: Any = None, positive: bool = False
+) -> np.ndarray:
     if key not in table:
         if default is None:
-            raise InputError("missing (a list of 3 numbers)", source=src, where=f"key '{where}.{key}'")
+            raise InputError(
+                "missing (a list of 3 numbers)", source=src, where=f"key '{where}.{key}'"
+            )
         return np.asarray(default, dtype=float)
     v = table[key]
-    if (not isinstance(v, list) or len(v) != 3
-            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
-            or not all(math.isfinite(x) for x in v)):
-        raise InputError(f"expected a list of 3 finite numbers, found {v!r}", source=src,
-                         where=f"key '{where}.{key}'")
+    if (
+        not isinstance(v, list)
+        or len(v) != 3
+        or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
+        or not all(math.isfinite(x) for x in v)
+    ):
+        raise InputError(
+            f"expected a list of 3 finite numbers, found {v!r}",
+            source=src,
+            where=f"key '{where}.{key}'",
+        )
     arr = np.asarray(v, dtype=float)
     if positive and np.any(arr <= 0):
-        raise InputError(f"expected 3 numbers > 0, found {v!r}", source=src, where=f"key '{where}.{key}'")
+        raise InputError(
+            f"expected 3 numbers > 0, found {v!r}", source=src, where=f"key '{where}.{key}'"
+        )
     return arr
 
 
-def _table_text(table: dict, key: str, src: str, where: str, default: str | None,
-                choices: tuple[str, ...] | None = None) -> str | None:
+def _table_text(
+    table: dict,
+    key: str,
+    src: str,
+    where: str,
+    default: str | None,
+    choices: tuple[str, ...] | None = None,
+) -> str | None:
     if key not in table:
         return default
     v = table[key]
     if not isinstance(v, str):
-        raise InputError(f"expected a string, found {v!r}", source=src, where=f"key '{where}.{key}'")
+        raise InputError(
+            f"expected a string, found {v!r}", source=src, where=f"key '{where}.{key}'"
+        )
     if choices and v not in choices:
-        raise InputError(f"expected one of {', '.join(choices)}, found {v!r}", source=src,
-                         where=f"key '{where}.{key}'")
+        raise InputError(
+            f"expected one of {', '.join(choices)}, found {v!r}",
+            source=src,
+            where=f"key '{where}.{key}'",
+        )
     return v
 
 
@@ -250,13 +283,19 @@ def _load_mesh_file(f: Path, job_src: str, where: str) -> trimesh.Trimesh:
     try:
         mesh = trimesh.load(name, force="mesh")
     except Exception as exc:  # trimesh raises many different types for malformed files
-        raise InputError(f"unreadable mesh ({type(exc).__name__}: {exc}) (from key '{where}.file' "
-                         f"of {job_src})", source=name) from exc
+        raise InputError(
+            f"unreadable mesh ({type(exc).__name__}: {exc}) (from key '{where}.file' of {job_src})",
+            source=name,
+        ) from exc
     if not isinstance(mesh, trimesh.Trimesh) or len(getattr(mesh, "faces", ())) == 0:
-        raise InputError(f"mesh has no triangles (from key '{where}.file' of {job_src})", source=name)
+        raise InputError(
+            f"mesh has no triangles (from key '{where}.file' of {job_src})", source=name
+        )
     if not np.all(np.isfinite(mesh.vertices)):
-        raise InputError(f"mesh has non-finite vertex coordinates (from key '{where}.file' of "
-                         f"{job_src})", source=name)
+        raise InputError(
+            f"mesh has non-finite vertex coordinates (from key '{where}.file' of {job_src})",
+            source=name,
+        )
     return mesh
 
 
@@ -288,32 +327,42 @@ def scene_from_job(job_toml_path: str | Path, robot: Robot | None = None) -> tup
     """
     path = Path(job_toml_path)
     src = str(path)
-    from planner.job import MAX_JOB_BYTES
+    from planner.io.job import MAX_JOB_BYTES
 
     data = read_toml(path, "job TOML", MAX_JOB_BYTES)
     scene = data.get("scene")
     if scene is None:
         return ()
     if not isinstance(scene, dict):
-        raise InputError("expected a table [scene] with [[scene.box]] / [[scene.mesh]] entries",
-                         source=src, where="key 'scene'")
+        raise InputError(
+            "expected a table [scene] with [[scene.box]] / [[scene.mesh]] entries",
+            source=src,
+            where="key 'scene'",
+        )
     extra = sorted(set(scene) - _SCENE_KEYS)
     if extra:
-        raise InputError("unknown key; expected box or mesh", source=src, where=f"key 'scene.{extra[0]}'")
+        raise InputError(
+            "unknown key; expected box or mesh", source=src, where=f"key 'scene.{extra[0]}'"
+        )
     obstacles: list[Obstacle] = []
     for kind in ("box", "mesh"):
         entries = scene.get(kind, [])
         if isinstance(entries, dict):
             entries = [entries]
         if not isinstance(entries, list) or not all(isinstance(e, dict) for e in entries):
-            raise InputError(f"expected [[scene.{kind}]] tables", source=src, where=f"key 'scene.{kind}'")
+            raise InputError(
+                f"expected [[scene.{kind}]] tables", source=src, where=f"key 'scene.{kind}'"
+            )
         for i, table in enumerate(entries, start=1):
             where = f"scene.{kind}[{i}]"
             allowed = _BOX_KEYS if kind == "box" else _MESH_KEYS
             extra = sorted(set(table) - allowed)
             if extra:
-                raise InputError(f"unknown key; expected one of {', '.join(sorted(allowed))}",
-                                 source=src, where=f"key '{where}.{extra[0]}'")
+                raise InputError(
+                    f"unknown key; expected one of {', '.join(sorted(allowed))}",
+                    source=src,
+                    where=f"key '{where}.{extra[0]}'",
+                )
             rpy = np.radians(_table_vec(table, "rpy", src, where, [0.0, 0.0, 0.0]))
             if kind == "box":
                 size = _table_vec(table, "size", src, where, positive=True) / 1000.0
@@ -323,7 +372,9 @@ def scene_from_job(job_toml_path: str | Path, robot: Robot | None = None) -> tup
             else:
                 file = _table_text(table, "file", src, where, None)
                 if file is None:
-                    raise InputError("missing (an STL or OBJ file)", source=src, where=f"key '{where}.file'")
+                    raise InputError(
+                        "missing (an STL or OBJ file)", source=src, where=f"key '{where}.file'"
+                    )
                 unit = _table_text(table, "unit", src, where, "mm", ("mm", "m"))
                 pos = _table_vec(table, "position", src, where, [0.0, 0.0, 0.0]) / 1000.0
                 f = path.parent / file
@@ -368,9 +419,12 @@ def check_base(robot: Robot, obstacles: Iterable[Obstacle]) -> None:
         if np.any(inside):
             p = pts[np.argmax(inside)] * 1000.0
             what = "box" if isinstance(ob, BoxObstacle) else "mesh"
-            raise InputError(f"the {what} {ob.name!r} contains the base of robot {robot.name!r} at "
-                             f"[{p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f}] mm",
-                             source=ob.source or ob.name, where=ob.where)
+            raise InputError(
+                f"the {what} {ob.name!r} contains the base of robot {robot.name!r} at "
+                f"[{p[0]:.1f}, {p[1]:.1f}, {p[2]:.1f}] mm",
+                source=ob.source or ob.name,
+                where=ob.where,
+            )
 
 
 # ==================================================================================================
@@ -389,8 +443,9 @@ def _unit(v: np.ndarray, eps: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
     return v / np.where(ok, n, 1.0)[..., None], ok
 
 
-def _seg_seg(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _seg_seg(
+    p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Closest points of segments [p1, q1] and [p2, q2] (Ericson, Real-Time Collision Detection
     5.1.9), degenerate segments included.  Returns (distance, c1, c2)."""
     d1, d2, r = q1 - p1, q2 - p2, p1 - p2
@@ -406,7 +461,9 @@ def _seg_seg(p1: np.ndarray, q1: np.ndarray, p2: np.ndarray, q2: np.ndarray
     nonpar = denom > 1e-15 * a * e
     s = np.where(nonpar, np.clip((b * f - c * e) / np.where(nonpar, denom, 1.0), 0.0, 1.0), 0.0)
     t = (b * s + f) / se
-    s = np.where(t < 0.0, np.clip(-c / sa, 0.0, 1.0), np.where(t > 1.0, np.clip((b - c) / sa, 0.0, 1.0), s))
+    s = np.where(
+        t < 0.0, np.clip(-c / sa, 0.0, 1.0), np.where(t > 1.0, np.clip((b - c) / sa, 0.0, 1.0), s)
+    )
     t = np.clip(t, 0.0, 1.0)
     # degenerate cases
     s = np.where(~a_ok, 0.0, np.where(~e_ok, np.clip(-c / sa, 0.0, 1.0), s))
@@ -424,8 +481,9 @@ def _seg_point(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
     return np.linalg.norm(a + t[..., None] * u - p, axis=-1)
 
 
-def _support_depth(a: np.ndarray, b: np.ndarray, normals: np.ndarray, valid: np.ndarray,
-                   h_piece: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _support_depth(
+    a: np.ndarray, b: np.ndarray, normals: np.ndarray, valid: np.ndarray, h_piece: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """Penetration of segments into convex pieces: sd = max_n -(h_P(n) + max(-n.a, -n.b)).
 
     ``normals`` (M, K, 3) candidate unit normals, ``valid`` (M, K), ``h_piece`` (M, K) the support
@@ -452,8 +510,14 @@ def _deepest_core_point(a: np.ndarray, b: np.ndarray, n: np.ndarray) -> np.ndarr
 
 _BOX_SIGNS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
 # the 12 box edges as pairs of corner indices (corners differing in one sign)
-_BOX_EDGES = np.array([(i, j) for i in range(8) for j in range(i + 1, 8)
-                       if np.sum(_BOX_SIGNS[i] != _BOX_SIGNS[j]) == 1])
+_BOX_EDGES = np.array(
+    [
+        (i, j)
+        for i in range(8)
+        for j in range(i + 1, 8)
+        if np.sum(_BOX_SIGNS[i] != _BOX_SIGNS[j]) == 1
+    ]
+)
 
 
 def _point_box_sd(p: np.ndarray, h: np.ndarray) -> np.ndarray:
@@ -462,8 +526,9 @@ def _point_box_sd(p: np.ndarray, h: np.ndarray) -> np.ndarray:
     return np.linalg.norm(np.maximum(q, 0.0), axis=-1) + np.minimum(q.max(axis=-1), 0.0)
 
 
-def _seg_box(a: np.ndarray, b: np.ndarray, h: np.ndarray
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _seg_box(
+    a: np.ndarray, b: np.ndarray, h: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Exact signed distance of segments [a, b] to boxes of half sizes h, all in the box frame.
 
     Returns (sd, n, c, y): signed distance of the segment (m), unit normal (the direction in which
@@ -545,8 +610,9 @@ def _seg_box(a: np.ndarray, b: np.ndarray, h: np.ndarray
     return sd, n, c, y
 
 
-def _bary(p: np.ndarray, v0: np.ndarray, e1: np.ndarray, e2: np.ndarray
-          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _bary(
+    p: np.ndarray, v0: np.ndarray, e1: np.ndarray, e2: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Barycentric coordinates (u, v, w) of the projection of p on triangle planes, and validity."""
     w_ = p - v0
     d00, d01, d11 = _dot(e1, e1), _dot(e1, e2), _dot(e2, e2)
@@ -559,8 +625,9 @@ def _bary(p: np.ndarray, v0: np.ndarray, e1: np.ndarray, e2: np.ndarray
     return 1.0 - v - w, v, w, ok & (den > _TINY)
 
 
-def _seg_tri(a: np.ndarray, b: np.ndarray, v0: np.ndarray, v1: np.ndarray, v2: np.ndarray
-             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def _seg_tri(
+    a: np.ndarray, b: np.ndarray, v0: np.ndarray, v1: np.ndarray, v2: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Exact signed distance of segments [a, b] to triangles (v0, v1, v2); see :func:`_seg_box`.
 
     Separated: minimum over segment-edge distances and end points projecting inside the triangle.
@@ -570,7 +637,9 @@ def _seg_tri(a: np.ndarray, b: np.ndarray, v0: np.ndarray, v1: np.ndarray, v2: n
     e1, e2 = v1 - v0, v2 - v0
     nrm_raw = np.cross(e1, e2)
     nrm, nok = _unit(nrm_raw, 0.0)
-    nok &= np.linalg.norm(nrm_raw, axis=-1) > 1e-14 * np.linalg.norm(e1, axis=-1) * np.linalg.norm(e2, axis=-1)
+    nok &= np.linalg.norm(nrm_raw, axis=-1) > 1e-14 * np.linalg.norm(e1, axis=-1) * np.linalg.norm(
+        e2, axis=-1
+    )
     cand_d, cand_c, cand_y = [], [], []
     for p, q_ in ((v0, v1), (v1, v2), (v2, v0)):
         d_, c_, y_ = _seg_seg(a, b, p, q_)
@@ -613,10 +682,13 @@ def _seg_tri(a: np.ndarray, b: np.ndarray, v0: np.ndarray, v1: np.ndarray, v2: n
         c2ok &= niok[:, None]
         c3, c3ok = _unit(np.cross(ni, ui))
         c3ok &= niok & uok
-        normals = np.concatenate([ni[:, None], -ni[:, None], c1, -c1, c2, -c2,
-                                  c3[:, None], -c3[:, None]], axis=1)
-        valid = np.concatenate([niok[:, None], niok[:, None], c1ok, c1ok, c2ok, c2ok,
-                                c3ok[:, None], c3ok[:, None]], axis=1)
+        normals = np.concatenate(
+            [ni[:, None], -ni[:, None], c1, -c1, c2, -c2, c3[:, None], -c3[:, None]], axis=1
+        )
+        valid = np.concatenate(
+            [niok[:, None], niok[:, None], c1ok, c1ok, c2ok, c2ok, c3ok[:, None], c3ok[:, None]],
+            axis=1,
+        )
         proj = np.einsum("mkj,mvj->mkv", normals, V)
         hP = np.max(proj, axis=2)
         s_, ns, kk = _support_depth(ai, bi, normals, valid, hP)
@@ -686,8 +758,9 @@ class _CompiledMesh:
         tc = self.tri.mean(axis=1)
         self.tri_center = tc
         self.tri_radius = np.max(np.linalg.norm(self.tri - tc[:, None, :], axis=2), axis=1)
-        self.tri_normal, self.tri_nok = _unit(np.cross(self.tri[:, 1] - self.tri[:, 0],
-                                                       self.tri[:, 2] - self.tri[:, 0]), 0.0)
+        self.tri_normal, self.tri_nok = _unit(
+            np.cross(self.tri[:, 1] - self.tri[:, 0], self.tri[:, 2] - self.tri[:, 0]), 0.0
+        )
         self._build_hierarchy()
         if self.watertight:
             self._pseudo_normals(mesh)
@@ -776,12 +849,19 @@ class _CompiledMesh:
         R = self.rep[self._coarse]
         out = np.full(A.shape[0], np.inf)
         for lo in range(0, A.shape[0], 4096):
-            a, b = A[lo: lo + 4096, None, :], B[lo: lo + 4096, None, :]
-            out[lo: lo + 4096] = _seg_point(a, b, R[None]).min(axis=1)
+            a, b = A[lo : lo + 4096, None, :], B[lo : lo + 4096, None, :]
+            out[lo : lo + 4096] = _seg_point(a, b, R[None]).min(axis=1)
         return out
 
-    def _bounds(self, A: np.ndarray, B: np.ndarray, center: np.ndarray, radius: np.ndarray,
-                normal: np.ndarray, thick: np.ndarray) -> np.ndarray:
+    def _bounds(
+        self,
+        A: np.ndarray,
+        B: np.ndarray,
+        center: np.ndarray,
+        radius: np.ndarray,
+        normal: np.ndarray,
+        thick: np.ndarray,
+    ) -> np.ndarray:
         """Lower bound of the unsigned segment distance to pieces inside the ball (center,
         radius) and the slab |normal . (x - center)| <= thick.
 
@@ -797,8 +877,9 @@ class _CompiledMesh:
         ee = np.maximum(e - radius, 0.0)
         return np.maximum(sph, np.sqrt(hh * hh + ee * ee))
 
-    def query(self, A: np.ndarray, B: np.ndarray, thr: np.ndarray
-              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def query(
+        self, A: np.ndarray, B: np.ndarray, thr: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Signed distance of core segments (Q,) with thresholds thr (Q,) on the core distance.
 
         Returns (sd, n, c, y, exact): sd exact where ``exact`` (always when the unsigned
@@ -817,8 +898,9 @@ class _CompiledMesh:
                     arr[k] = val
         return sd, n, c, y, exact
 
-    def _query(self, A: np.ndarray, B: np.ndarray, thr: np.ndarray
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    def _query(
+        self, A: np.ndarray, B: np.ndarray, thr: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         Q = A.shape[0]
         thr = thr.copy()
         fq = np.arange(Q)
@@ -827,7 +909,9 @@ class _CompiledMesh:
         while fq.size:
             a, b = A[fq], B[fq]
             np.minimum.at(thr, fq, _seg_point(a, b, self.rep[fn]))
-            lb = self._bounds(a, b, self.center[fn], self.radius[fn], self.normal[fn], self.thick[fn])
+            lb = self._bounds(
+                a, b, self.center[fn], self.radius[fn], self.normal[fn], self.thick[fn]
+            )
             keep = lb <= thr[fq]
             fq, fn = fq[keep], fn[keep]
             is_leaf = self.left[fn] < 0
@@ -848,9 +932,14 @@ class _CompiledMesh:
         pq = np.repeat(lq, cnt)
         offs = np.arange(pq.size) - np.repeat(np.cumsum(cnt) - cnt, cnt)
         pt = self.order[np.repeat(self.start[ln], cnt) + offs]
-        lb = self._bounds(A[pq], B[pq], self.tri_center[pt], self.tri_radius[pt],
-                          np.where(self.tri_nok[pt, None], self.tri_normal[pt], 0.0),
-                          np.zeros(pt.size))
+        lb = self._bounds(
+            A[pq],
+            B[pq],
+            self.tri_center[pt],
+            self.tri_radius[pt],
+            np.where(self.tri_nok[pt, None], self.tri_normal[pt], 0.0),
+            np.zeros(pt.size),
+        )
         keep = lb <= thr[pq]
         pq, pt, lb = pq[keep], pt[keep], lb[keep]
         # phase 1: the smallest bound of each query, exactly
@@ -884,8 +973,15 @@ class _CompiledMesh:
             self._inside(qi, tt[first], sd, n, c, y)
         return sd, n, c, y, exact
 
-    def _inside(self, qi: np.ndarray, tri_id: np.ndarray, sd: np.ndarray, n: np.ndarray,
-                c: np.ndarray, y: np.ndarray) -> None:
+    def _inside(
+        self,
+        qi: np.ndarray,
+        tri_id: np.ndarray,
+        sd: np.ndarray,
+        n: np.ndarray,
+        c: np.ndarray,
+        y: np.ndarray,
+    ) -> None:
         """Flip to a negative distance the queries whose core lies inside the closed mesh."""
         pos = sd[qi] > 0.0
         if not pos.any():
@@ -955,8 +1051,12 @@ class Collision:
     depth: float
 
     def as_dict(self) -> dict:
-        return {"pair": list(self.pair), "time_s": self.time, "sample": self.sample,
-                "depth_mm": self.depth * 1000.0}
+        return {
+            "pair": list(self.pair),
+            "time_s": self.time,
+            "sample": self.sample,
+            "depth_mm": self.depth * 1000.0,
+        }
 
 
 @dataclass(frozen=True)
@@ -1040,25 +1140,37 @@ class Scene:
         A capsule frame outside 0..arm_dof+1, duplicate names, an obstacle containing the base.
     """
 
-    def __init__(self, robot: Robot, obstacles: Iterable[Obstacle] = (), *,
-                 gun: Capsule | None = None, self_collision: bool = False,
-                 exclude: Iterable[tuple[str, str]] = (), check_base_inside: bool = True):
+    def __init__(
+        self,
+        robot: Robot,
+        obstacles: Iterable[Obstacle] = (),
+        *,
+        gun: Capsule | None = None,
+        self_collision: bool = False,
+        exclude: Iterable[tuple[str, str]] = (),
+        check_base_inside: bool = True,
+    ):
         self.robot = robot
         self.obstacles: tuple[Obstacle, ...] = tuple(obstacles)
         for ob in self.obstacles:
             if isinstance(ob, MeshObstacle):
                 _check_mesh(ob.mesh, ob.source or ob.name, ob.where)
             elif not isinstance(ob, BoxObstacle):
-                raise InputError(f"expected BoxObstacle or MeshObstacle, found {type(ob).__name__}",
-                                 where="obstacles")
+                raise InputError(
+                    f"expected BoxObstacle or MeshObstacle, found {type(ob).__name__}",
+                    where="obstacles",
+                )
         if check_base_inside:
             check_base(robot, self.obstacles)
         caps = list(robot.capsules)
         has_gun = any(c.name in ("gun", "tool") for c in caps)
         if gun is not None:
             if gun.frame != robot.arm_dof + 1:
-                raise InputError(f"expected the gun capsule in the flange frame {robot.arm_dof + 1}, "
-                                 f"found frame {gun.frame}", where="gun")
+                raise InputError(
+                    f"expected the gun capsule in the flange frame {robot.arm_dof + 1}, "
+                    f"found frame {gun.frame}",
+                    where="gun",
+                )
             caps = [c for c in caps if c.name not in ("gun", "tool")] + [gun]
         elif not has_gun:
             share, radius = DEFAULT_GUN
@@ -1069,15 +1181,23 @@ class Scene:
         names = [c.name for c in self.capsules] + [o.name for o in self.obstacles]
         if len(set(names)) != len(names):
             dup = sorted({x for x in names if names.count(x) > 1})
-            raise InputError(f"expected unique capsule and obstacle names, found duplicates {dup}",
-                             where="obstacles")
+            raise InputError(
+                f"expected unique capsule and obstacle names, found duplicates {dup}",
+                where="obstacles",
+            )
         # the robot file's never-touching pairs (collision_exclude), then the caller's
-        excl = {frozenset(p) for p in tuple(getattr(robot, "collision_exclude", ())) + tuple(exclude)}
+        excl = {
+            frozenset(p) for p in tuple(getattr(robot, "collision_exclude", ())) + tuple(exclude)
+        }
         # pairs: (capsule index, kind, other index); kind 0 = box, 1 = mesh, 2 = capsule
-        self._boxes = [(i, _CompiledBox(o)) for i, o in enumerate(self.obstacles)
-                       if isinstance(o, BoxObstacle)]
-        self._meshes = [(i, _CompiledMesh(o.mesh)) for i, o in enumerate(self.obstacles)
-                        if isinstance(o, MeshObstacle)]
+        self._boxes = [
+            (i, _CompiledBox(o)) for i, o in enumerate(self.obstacles) if isinstance(o, BoxObstacle)
+        ]
+        self._meshes = [
+            (i, _CompiledMesh(o.mesh))
+            for i, o in enumerate(self.obstacles)
+            if isinstance(o, MeshObstacle)
+        ]
         pairs: list[tuple[int, int, int]] = []
         for ci, cap in enumerate(self.capsules):
             for bi, (oi, _) in enumerate(self._boxes):
@@ -1103,10 +1223,16 @@ class Scene:
         if self.self_collision:
             self._drop_always_touching()
         self.pair_names: tuple[tuple[str, str], ...] = tuple(
-            (self.capsules[ci].name,
-             self.obstacles[self._boxes[o][0]].name if k == 0 else
-             self.obstacles[self._meshes[o][0]].name if k == 1 else self.capsules[o].name)
-            for ci, k, o in self._pairs)
+            (
+                self.capsules[ci].name,
+                self.obstacles[self._boxes[o][0]].name
+                if k == 0
+                else self.obstacles[self._meshes[o][0]].name
+                if k == 1
+                else self.capsules[o].name,
+            )
+            for ci, k, o in self._pairs
+        )
         self._fcl = None
 
     def _drop_always_touching(self) -> None:
@@ -1126,7 +1252,9 @@ class Scene:
             dist, _, _ = _seg_seg(A[:, ci], B[:, ci], A[:, cj], B[:, cj])
             if np.all(dist - self.radii[ci] - self.radii[cj] < 0.0):
                 drop.append(p)
-                self.excluded[(self.capsules[ci].name, self.capsules[cj].name)] = "always in contact"
+                self.excluded[(self.capsules[ci].name, self.capsules[cj].name)] = (
+                    "always in contact"
+                )
         self._pairs = np.delete(self._pairs, drop, axis=0)
 
     # ------------------------------------------------------------------ capsules and kinematics
@@ -1137,8 +1265,10 @@ class Scene:
         idx, p0, p1, rad = [], [], [], []
         for c in caps:
             if not 0 <= c.frame <= robot.arm_dof + 1:
-                raise InputError(f"capsule {c.name!r}: expected a frame 0..{robot.arm_dof + 1}, "
-                                 f"found {c.frame}", source=robot.source or robot.name)
+                raise InputError(
+                    f"capsule {c.name!r}: expected a frame 0..{robot.arm_dof + 1}, found {c.frame}",
+                    source=robot.source or robot.name,
+                )
             if c.frame == 0:
                 X = robot.mount
                 k = 0 if robot.rail is not None else -1  # -1: static (no rail)
@@ -1233,9 +1363,13 @@ class Scene:
         """
         out = []
         for lo in range(0, q.shape[0], CHUNK):
-            out.append(self._evaluate_chunk(q[lo: lo + CHUNK], mode, cutoff))
-        return _Pairs(*(np.concatenate([getattr(o, f) for o in out]) for f in
-                        ("d", "exact", "n", "p_robot", "p_other")))
+            out.append(self._evaluate_chunk(q[lo : lo + CHUNK], mode, cutoff))
+        return _Pairs(
+            *(
+                np.concatenate([getattr(o, f) for o in out])
+                for f in ("d", "exact", "n", "p_robot", "p_other")
+            )
+        )
 
     def _evaluate_chunk(self, q: np.ndarray, mode: str, cutoff: float) -> _Pairs:
         A, B, _ = self.segments(q)
@@ -1341,8 +1475,9 @@ class Scene:
         w = np.stack([res.p_robot[idx, k], res.p_other[idx, k]], axis=1)
         return dd[idx, k], k, w
 
-    def pair_distances(self, q_samples: np.ndarray, cutoff: float = np.inf
-                       ) -> tuple[np.ndarray, np.ndarray]:
+    def pair_distances(
+        self, q_samples: np.ndarray, cutoff: float = np.inf
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Signed distance of every pair, exact up to ``cutoff`` (m).
 
         Returns
@@ -1383,10 +1518,11 @@ class Scene:
         j = i
         while j + 1 < d.size and d[j + 1] < 0.0:
             j += 1
-        return Collision(self.pair_names[pair[i]], float(t[i]), i, float(-d[i: j + 1].min()))
+        return Collision(self.pair_names[pair[i]], float(t[i]), i, float(-d[i : j + 1].min()))
 
-    def distance_rows(self, q: np.ndarray, influence: float, margin: float, *,
-                      dq_dr: np.ndarray | None = None) -> DistanceRows:
+    def distance_rows(
+        self, q: np.ndarray, influence: float, margin: float, *, dq_dr: np.ndarray | None = None
+    ) -> DistanceRows:
         """Linearised minimum-distance rows of every pair closer than ``influence``.
 
         For a pair at signed distance d with unit normal n (gradient of d w.r.t. the robot
@@ -1413,10 +1549,16 @@ class Scene:
         DistanceRows
         """
         if not (isinstance(influence, (int, float)) and math.isfinite(influence) and influence > 0):
-            raise InputError(f"expected a finite influence distance > 0 m, found {influence!r}",
-                             where="influence")
-        if not (isinstance(margin, (int, float)) and math.isfinite(margin) and 0 <= margin < influence):
-            raise InputError(f"expected a margin in [0, influence) m, found {margin!r}", where="margin")
+            raise InputError(
+                f"expected a finite influence distance > 0 m, found {influence!r}",
+                where="influence",
+            )
+        if not (
+            isinstance(margin, (int, float)) and math.isfinite(margin) and 0 <= margin < influence
+        ):
+            raise InputError(
+                f"expected a margin in [0, influence) m, found {margin!r}", where="margin"
+            )
         q = self._check_q(q, "q")
         res = self._evaluate(q, "cut", float(influence))
         close = res.exact & (res.d < influence)
@@ -1437,8 +1579,11 @@ class Scene:
         if dq_dr is not None:
             dq_dr = np.asarray(dq_dr, dtype=float).reshape(-1, self.robot.dof)
             if dq_dr.shape[0] != q.shape[0]:
-                raise InputError(f"expected dq_dr of shape ({q.shape[0]}, {self.robot.dof}), found "
-                                 f"{dq_dr.shape}", where="dq_dr")
+                raise InputError(
+                    f"expected dq_dr of shape ({q.shape[0]}, {self.robot.dof}), found "
+                    f"{dq_dr.shape}",
+                    where="dq_dr",
+                )
             dr = np.einsum("kj,kj->k", jac, dq_dr[si])
         return DistanceRows(si, pi, d, n, prob, poth, jac, margin - d, dr)
 
@@ -1449,7 +1594,9 @@ class Scene:
         Z = np.einsum("kjab,jb->kja", R, self._axes)
         cols = np.where(self._revolute[None, :, None], np.cross(Z, p[:, None, :] - O), Z)
         last = self._cap_last_joint[capsule]
-        moving = (np.arange(nj)[None, :] <= last[:, None]) & (self._cap_index[capsule] >= 0)[:, None]
+        moving = (np.arange(nj)[None, :] <= last[:, None]) & (self._cap_index[capsule] >= 0)[
+            :, None
+        ]
         return self._columns(np.where(moving[..., None], cols, 0.0))
 
     # ------------------------------------------------------------------ fcl
@@ -1459,14 +1606,19 @@ class Scene:
         caps = []
         for ci, c in enumerate(self.capsules):
             length = float(np.linalg.norm(self._cap_p1[ci] - self._cap_p0[ci]))
-            geom = fcl.Capsule(float(c.radius), length) if length > 0 else fcl.Sphere(float(c.radius))
+            geom = (
+                fcl.Capsule(float(c.radius), length) if length > 0 else fcl.Sphere(float(c.radius))
+            )
             caps.append(fcl.CollisionObject(geom, fcl.Transform()))
         obs = []
         for ob in self.obstacles:
             if isinstance(ob, BoxObstacle):
                 geom = fcl.Box(*map(float, ob.size))
-                obs.append(fcl.CollisionObject(geom, fcl.Transform(ob.pose[:3, :3].copy(),
-                                                                   ob.pose[:3, 3].copy())))
+                obs.append(
+                    fcl.CollisionObject(
+                        geom, fcl.Transform(ob.pose[:3, :3].copy(), ob.pose[:3, 3].copy())
+                    )
+                )
             else:
                 m = fcl.BVHModel()
                 V = np.asarray(ob.mesh.vertices, dtype=float)
@@ -1519,8 +1671,14 @@ class Scene:
 # ==================================================================================================
 
 
-def clearance_slope(robot: Robot, T: np.ndarray, r: np.ndarray, branch: int | np.ndarray,
-                    *, step: float = SLOPE_STEP) -> np.ndarray:
+def clearance_slope(
+    robot: Robot,
+    T: np.ndarray,
+    r: np.ndarray,
+    branch: int | np.ndarray,
+    *,
+    step: float = SLOPE_STEP,
+) -> np.ndarray:
     """dq/dr along one IK branch for fixed TCP poses, by central differences of ``robot.ik_all``.
 
     The QP varies the redundancy r (arm angle or rail position) with the TCP pose held; the
@@ -1554,8 +1712,9 @@ def clearance_slope(robot: Robot, T: np.ndarray, r: np.ndarray, branch: int | np
     idx = np.arange(T.shape[0])
     br = np.broadcast_to(np.asarray(branch, dtype=int), T.shape[:1])
     if np.any(br < 0) or np.any(br >= robot.n_branches):
-        raise InputError(f"expected a branch in 0..{robot.n_branches - 1}, found {branch!r}",
-                         where="branch")
+        raise InputError(
+            f"expected a branch in 0..{robot.n_branches - 1}, found {branch!r}", where="branch"
+        )
     if np.ndim(branch) == 0:  # one branch held: solve only it
         qp = robot.ik_branch(T, r + step, int(branch))
         qm = robot.ik_branch(T, r - step, int(branch))
@@ -1586,8 +1745,14 @@ def motion_levers(scene: Scene) -> np.ndarray:
     robot = scene.robot
     joints = robot.chain.joints
     trans = np.array([np.linalg.norm(j.placement[:3, 3]) for j in joints])
-    travel = np.array([0.0 if j.kind == "revolute" else
-                       max(abs(robot.lower[j.q_index]), abs(robot.upper[j.q_index])) for j in joints])
+    travel = np.array(
+        [
+            0.0
+            if j.kind == "revolute"
+            else max(abs(robot.lower[j.q_index]), abs(robot.upper[j.q_index]))
+            for j in joints
+        ]
+    )
     lev = np.zeros((len(scene.capsules), robot.dof))
     flange_t = np.linalg.norm(robot.chain.flange[:3, 3])
     for ci in range(len(scene.capsules)):
@@ -1602,8 +1767,9 @@ def motion_levers(scene: Scene) -> np.ndarray:
             if joints[j].kind == "prismatic":
                 lev[ci, joints[j].q_index] = 1.0
             else:
-                lev[ci, joints[j].q_index] = float(np.sum(trans[j + 1: m + 1]) +
-                                                   np.sum(travel[j + 1: m + 1]) + rho)
+                lev[ci, joints[j].q_index] = float(
+                    np.sum(trans[j + 1 : m + 1]) + np.sum(travel[j + 1 : m + 1]) + rho
+                )
     return lev
 
 
@@ -1697,20 +1863,34 @@ def _check_times(t: Any, n: int) -> np.ndarray:
     return t
 
 
-def _interpolate(q0: np.ndarray, q1: np.ndarray, v0: np.ndarray | None, v1: np.ndarray | None,
-                 h: np.ndarray, s: np.ndarray) -> np.ndarray:
+def _interpolate(
+    q0: np.ndarray,
+    q1: np.ndarray,
+    v0: np.ndarray | None,
+    v1: np.ndarray | None,
+    h: np.ndarray,
+    s: np.ndarray,
+) -> np.ndarray:
     """Cubic Hermite (with rates) or linear interpolation at fractions s in [0, 1]."""
     if v0 is None:
         return q0 + s[:, None] * (q1 - q0)
     s2, s3 = s * s, s * s * s
     h00, h10, h01, h11 = 2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2
     hh = h[:, None]
-    return (h00[:, None] * q0 + h10[:, None] * hh * v0 + h01[:, None] * q1 + h11[:, None] * hh * v1)
+    return h00[:, None] * q0 + h10[:, None] * hh * v0 + h01[:, None] * q1 + h11[:, None] * hh * v1
 
 
-def validate(robot: Robot, t: np.ndarray, q: np.ndarray, scene: Scene, *, margin: float = 0.0,
-             qd: np.ndarray | None = None, qdd: np.ndarray | None = None,
-             fcl_check: bool = True) -> Validation:
+def validate(
+    robot: Robot,
+    t: np.ndarray,
+    q: np.ndarray,
+    scene: Scene,
+    *,
+    margin: float = 0.0,
+    qd: np.ndarray | None = None,
+    qdd: np.ndarray | None = None,
+    fcl_check: bool = True,
+) -> Validation:
     """Check a trajectory at every output sample and bound what happens between samples.
 
     Motion bound (why a sample interval [t_i, t_i+1] of length h with no contact at its ends can
@@ -1756,9 +1936,12 @@ def validate(robot: Robot, t: np.ndarray, q: np.ndarray, scene: Scene, *, margin
     -------
     Validation
     """
-    if scene.robot is not robot and (scene.robot.name != robot.name or scene.robot.dof != robot.dof):
-        raise InputError(f"scene built for robot {scene.robot.name!r}, not {robot.name!r}",
-                         where="scene")
+    if scene.robot is not robot and (
+        scene.robot.name != robot.name or scene.robot.dof != robot.dof
+    ):
+        raise InputError(
+            f"scene built for robot {scene.robot.name!r}, not {robot.name!r}", where="scene"
+        )
     q = robot.check_q(q, "q")
     if q.ndim != 2 or q.shape[0] < 1:
         raise InputError(f"expected q of shape (N, {robot.dof}), found {q.shape}", where="q")
@@ -1822,8 +2005,14 @@ def validate(robot: Robot, t: np.ndarray, q: np.ndarray, scene: Scene, *, margin
             tm = 0.5 * (ta + tb)
             hseg = t[iv + 1] - t[iv]
             s = (tm - t[iv]) / hseg
-            qm = _interpolate(q[iv], q[iv + 1], None if qd is None else qd[iv],
-                              None if qd is None else qd[iv + 1], hseg, s)
+            qm = _interpolate(
+                q[iv],
+                q[iv + 1],
+                None if qd is None else qd[iv],
+                None if qd is None else qd[iv + 1],
+                hseg,
+                s,
+            )
             dm, pm, _ = scene.distances(qm)
             queries += qm.shape[0] * scene._pairs.shape[0]
             times.append(tm)
@@ -1852,12 +2041,26 @@ def validate(robot: Robot, t: np.ndarray, q: np.ndarray, scene: Scene, *, margin
         while j + 1 < D_all.size and touching[j + 1]:
             j += 1
         sample = int(np.searchsorted(t, T_all[i]))
-        collision = Collision(names[P_all[i]] if P_all[i] >= 0 else ("?", "?"), float(T_all[i]),
-                              min(sample, N - 1), float(max(0.0, -D_all[i: j + 1].min())))
+        collision = Collision(
+            names[P_all[i]] if P_all[i] >= 0 else ("?", "?"),
+            float(T_all[i]),
+            min(sample, N - 1),
+            float(max(0.0, -D_all[i : j + 1].min())),
+        )
         lower_bound = min(lower_bound, min_clear, 0.0)
     return Validation(
         collision_free=collision is None and not uncertified,
-        min_clearance=min_clear, lower_bound=float(lower_bound), clearance=d, pair=pair,
-        pair_names=names, closest_pair=closest, closest_time=float(T_all[k]),
-        collision=collision, uncertified=uncertified, fcl_disagreements=int(fcl_hit.sum()),
-        margin=float(margin), queries=int(queries), interval_bound=interval_bound)
+        min_clearance=min_clear,
+        lower_bound=float(lower_bound),
+        clearance=d,
+        pair=pair,
+        pair_names=names,
+        closest_pair=closest,
+        closest_time=float(T_all[k]),
+        collision=collision,
+        uncertified=uncertified,
+        fcl_disagreements=int(fcl_hit.sum()),
+        margin=float(margin),
+        queries=int(queries),
+        interval_bound=interval_bound,
+    )

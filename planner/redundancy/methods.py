@@ -147,8 +147,9 @@ class RedundancyResult:
 
 
 # ----------------------------------------------------------------------------- helpers
-def branch_solutions(robot: Robot, T: np.ndarray, r: np.ndarray | None, branch: int,
-                     *, limits: bool = True) -> np.ndarray:
+def branch_solutions(
+    robot: Robot, T: np.ndarray, r: np.ndarray | None, branch: int, *, limits: bool = True
+) -> np.ndarray:
     """Joint values (N, dof) of one branch along poses T (N, 4, 4) at redundancy r (N,)."""
     return robot.ik_branch(T, r, int(branch), limits=limits)
 
@@ -177,8 +178,9 @@ def make_continuous(robot: Robot, q: np.ndarray) -> np.ndarray:
     return q
 
 
-def first_failure(robot: Robot, T: np.ndarray, r: np.ndarray | None, branch: int,
-                  q: np.ndarray, s: np.ndarray) -> dict | None:
+def first_failure(
+    robot: Robot, T: np.ndarray, r: np.ndarray | None, branch: int, q: np.ndarray, s: np.ndarray
+) -> dict | None:
     """The first sample where the held branch fails, with the reason; None if it never fails."""
     bad = np.isnan(q).any(axis=1)
     outside = ~bad & ~robot.within_limits(q, tol=1e-9)
@@ -199,24 +201,29 @@ def first_failure(robot: Robot, T: np.ndarray, r: np.ndarray | None, branch: int
         if np.isnan(raw).any(axis=-1).all():
             reason = f"out of reach{red}: no IK solution for the pose"
         elif np.isnan(raw[branch]).any():
-            reason = (f"configuration {branch} does not exist{red} (a branch flip would be "
-                      "needed)")
+            reason = f"configuration {branch} does not exist{red} (a branch flip would be needed)"
         else:
             qraw = raw[branch]
             j = int(np.argmax(np.maximum(robot.lower - qraw, qraw - robot.upper)))
-            reason = (f"joint {robot.joint_names[j]} = {_fmt(robot, j, qraw[j])} outside its "
-                      f"limits [{_fmt(robot, j, robot.lower[j])}, {_fmt(robot, j, robot.upper[j])}]"
-                      f"{red}")
+            reason = (
+                f"joint {robot.joint_names[j]} = {_fmt(robot, j, qraw[j])} outside its "
+                f"limits [{_fmt(robot, j, robot.lower[j])}, {_fmt(robot, j, robot.upper[j])}]"
+                f"{red}"
+            )
     elif outside[k]:
         j = int(np.argmax(np.maximum(robot.lower - q[k], q[k] - robot.upper)))
-        reason = (f"joint {robot.joint_names[j]} = {_fmt(robot, j, q[k, j])} outside its limits "
-                  f"[{_fmt(robot, j, robot.lower[j])}, {_fmt(robot, j, robot.upper[j])}]{red}")
+        reason = (
+            f"joint {robot.joint_names[j]} = {_fmt(robot, j, q[k, j])} outside its limits "
+            f"[{_fmt(robot, j, robot.lower[j])}, {_fmt(robot, j, robot.upper[j])}]{red}"
+        )
     else:
         j = int(np.argmax(dq[k - 1]))
         ind = indicators(robot, q[k - 1])
-        reason = (f"joint {robot.joint_names[j]} jumps by {_fmt(robot, j, dq[k - 1, j])} between "
-                  f"two samples{red} (singular position or branch flip: J2 = {float(ind.J2):.2f}, "
-                  f"J3 = {float(ind.J3):.2f}, J4 = {float(ind.J4):.2f})")
+        reason = (
+            f"joint {robot.joint_names[j]} jumps by {_fmt(robot, j, dq[k - 1, j])} between "
+            f"two samples{red} (singular position or branch flip: J2 = {float(ind.J2):.2f}, "
+            f"J3 = {float(ind.J3):.2f}, J4 = {float(ind.J4):.2f})"
+        )
     return {"sample": k, "s": float(s[k]), "reason": f"{where}: {reason}"}
 
 
@@ -229,25 +236,35 @@ def _fmt(robot: Robot, j: int, value: float) -> str:
 def _indicator_terms(robot: Robot, q: np.ndarray) -> np.ndarray:
     """Indicator terms per sample: (N, dof + 3) = [J1 term per joint, J2, J3, J4]."""
     ind = indicators(robot, q)
-    return np.concatenate([joint_limit_terms(robot, q), ind.J2[:, None], ind.J3[:, None],
-                           ind.J4[:, None]], axis=1)
+    return np.concatenate(
+        [joint_limit_terms(robot, q), ind.J2[:, None], ind.J3[:, None], ind.J4[:, None]], axis=1
+    )
 
 
 def _residuals(robot: Robot, q: np.ndarray, opts: RedundancyOptions) -> np.ndarray:
     """Residuals whose squares sum to the indicator cost: J^2 per term (so sum J^4) and
     sqrt(w_excess) (J - soft)_+ per term."""
     J = _indicator_terms(robot, q)
-    return np.concatenate([J ** 2, np.sqrt(opts.w_excess) * np.maximum(J - opts.soft_threshold, 0.0)],
-                          axis=1)
+    return np.concatenate(
+        [J**2, np.sqrt(opts.w_excess) * np.maximum(J - opts.soft_threshold, 0.0)], axis=1
+    )
 
 
-def _finish(robot: Robot, T: np.ndarray, s: np.ndarray, r: np.ndarray | None, branch: int,
-            stats: dict) -> RedundancyResult:
+def _finish(
+    robot: Robot, T: np.ndarray, s: np.ndarray, r: np.ndarray | None, branch: int, stats: dict
+) -> RedundancyResult:
     q = make_continuous(robot, branch_solutions(robot, T, r, branch))
     failure = first_failure(robot, T, r, branch, q, s)
     ind = indicators(robot, q).stacked
-    return RedundancyResult(q=q, r=None if r is None else np.asarray(r, float), branch=branch,
-                            feasible=failure is None, failure=failure, indicators=ind, stats=stats)
+    return RedundancyResult(
+        q=q,
+        r=None if r is None else np.asarray(r, float),
+        branch=branch,
+        feasible=failure is None,
+        failure=failure,
+        indicators=ind,
+        stats=stats,
+    )
 
 
 def _redundancy_grid(robot: Robot, n: int) -> np.ndarray:
@@ -273,8 +290,9 @@ def best_start(robot: Robot, T0: np.ndarray, grid: int = 72) -> tuple[int, float
 
 
 # ----------------------------------------------------------------------------- baselines
-def resolve_fixed(robot: Robot, T: np.ndarray, s: np.ndarray, opts: RedundancyOptions
-                  ) -> RedundancyResult:
+def resolve_fixed(
+    robot: Robot, T: np.ndarray, s: np.ndarray, opts: RedundancyOptions
+) -> RedundancyResult:
     """``fixed``: one redundancy value for the stroke, closed-form IK on every branch.
 
     The value is the robot's home (the rail at its home, as in seed 002's comparison) or the arm
@@ -314,11 +332,20 @@ def _follow_numerically(robot: Robot, T: np.ndarray, s: np.ndarray, t0: float) -
     J = indicators(robot, first).largest
     q = np.full((T.shape[0], robot.dof), np.nan)
     if not np.isfinite(np.where(np.isnan(J), np.inf, J)).any():
-        failure = {"sample": 0, "s": float(s[0]),
-                   "reason": "sample 0 (s = 0.0 mm): no numerical IK solution within the limits"}
-        return RedundancyResult(q=q, r=None, branch=0, feasible=False, failure=failure,
-                                indicators=np.full((T.shape[0], 4), np.nan),
-                                stats={"time_s": time.perf_counter() - t0})
+        failure = {
+            "sample": 0,
+            "s": float(s[0]),
+            "reason": "sample 0 (s = 0.0 mm): no numerical IK solution within the limits",
+        }
+        return RedundancyResult(
+            q=q,
+            r=None,
+            branch=0,
+            feasible=False,
+            failure=failure,
+            indicators=np.full((T.shape[0], 4), np.nan),
+            stats={"time_s": time.perf_counter() - t0},
+        )
     q[0] = first[int(np.nanargmin(np.where(np.isnan(J), np.inf, J)))]
     for k in range(1, T.shape[0]):
         qk, ok = ik_from(robot, T[k], q[k - 1])
@@ -327,15 +354,24 @@ def _follow_numerically(robot: Robot, T: np.ndarray, s: np.ndarray, t0: float) -
         q[k] = qk
     failure = first_failure(robot, T, None, 0, q, s)
     if failure is not None and np.isnan(q[failure["sample"]]).any():
-        failure["reason"] = (f"sample {failure['sample']} (s = {s[failure['sample']] * 1000:.1f} mm): "
-                             "numerical IK did not converge from the previous sample")
-    return RedundancyResult(q=q, r=None, branch=0, feasible=failure is None, failure=failure,
-                            indicators=indicators(robot, q).stacked,
-                            stats={"time_s": time.perf_counter() - t0, "method": "numerical"})
+        failure["reason"] = (
+            f"sample {failure['sample']} (s = {s[failure['sample']] * 1000:.1f} mm): "
+            "numerical IK did not converge from the previous sample"
+        )
+    return RedundancyResult(
+        q=q,
+        r=None,
+        branch=0,
+        feasible=failure is None,
+        failure=failure,
+        indicators=indicators(robot, q).stacked,
+        stats={"time_s": time.perf_counter() - t0, "method": "numerical"},
+    )
 
 
-def resolve_relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
-                  opts: RedundancyOptions) -> RedundancyResult:
+def resolve_relay(
+    robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray, opts: RedundancyOptions
+) -> RedundancyResult:
     """``relay``: seed 002 Fig. 5 with the thresholds J_th of the robot (Sec. 6.3)."""
     t0 = time.perf_counter()
     if robot.redundancy is None:
@@ -345,8 +381,11 @@ def resolve_relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
     probe = opts.relay_probe if opts.relay_probe is not None else (1e-3 if is_rail else 0.01)
     rate = opts.relay_speed
     if rate is None:
-        rate = robot.rail.relay_speed if is_rail and robot.rail.relay_speed > 0 else (
-            0.25 * robot.rail.velocity if is_rail else 0.5)  # assumption for psi: 0.5 rad/s
+        rate = (
+            robot.rail.relay_speed
+            if is_rail and robot.rail.relay_speed > 0
+            else (0.25 * robot.rail.velocity if is_rail else 0.5)
+        )  # assumption for psi: 0.5 rad/s
     lo, hi = robot.redundancy_range
     th = robot.indicator_thresholds
     n = T.shape[0]
@@ -363,7 +402,9 @@ def resolve_relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
     rate_now, acc_now = 0.0, 0.0
     for k in range(n - 1):
         # blocks C of Fig. 5: the indicators at r and at r + dr, for the held configuration K
-        pair = robot.ik_branch(np.broadcast_to(T[k], (2, 4, 4)), np.array([r[k], r[k] + probe]), branch)
+        pair = robot.ik_branch(
+            np.broadcast_to(T[k], (2, 4, 4)), np.array([r[k], r[k] + probe]), branch
+        )
         ind = indicators(robot, pair).stacked
         J = np.nanmax(ind[0]) if not np.isnan(ind[0]).all() else np.inf
         Jp = np.nanmax(ind[1]) if not np.isnan(ind[1]).all() else np.inf
@@ -380,13 +421,20 @@ def resolve_relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
         if is_rail and not lo <= r[k + 1] <= hi:
             r[k + 1] = np.clip(r[k + 1], lo, hi)
             rate_now, acc_now = 0.0, 0.0
-    return _finish(robot, T, s, r, branch, {"time_s": time.perf_counter() - t0,
-                                            "relay_speed": rate, "relay_probe": probe})
+    return _finish(
+        robot,
+        T,
+        s,
+        r,
+        branch,
+        {"time_s": time.perf_counter() - t0, "relay_speed": rate, "relay_probe": probe},
+    )
 
 
 # ----------------------------------------------------------------------------- QP method
-def _dynamic_programme(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
-                       opts: RedundancyOptions) -> tuple[int, np.ndarray] | None:
+def _dynamic_programme(
+    robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray, opts: RedundancyOptions
+) -> tuple[int, np.ndarray] | None:
     """Coarse global start: a shortest path over stages x redundancy grid, per branch.
 
     Stage cost: sum of squared indicator residuals times the stage length; transitions: the rate
@@ -406,8 +454,13 @@ def _dynamic_programme(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.nda
     cost = (_residuals(robot, q.reshape(-1, robot.dof), opts) ** 2).sum(axis=1).reshape(m, R, B)
     cost = np.where(np.isnan(cost), np.inf, cost)
     ds = np.diff(s[idx])
-    seg = np.concatenate([[ds[0] if m > 1 else 1.0], 0.5 * (ds[1:] + ds[:-1]) if m > 2 else [],
-                          [ds[-1]] if m > 1 else []])[:m]
+    seg = np.concatenate(
+        [
+            [ds[0] if m > 1 else 1.0],
+            0.5 * (ds[1:] + ds[:-1]) if m > 2 else [],
+            [ds[-1]] if m > 1 else [],
+        ]
+    )[:m]
     stage = opts.w_indicator * cost * seg[:, None, None]
     dr = rs[None, :] - rs[:, None]  # (R_from, R_to)
     if robot.redundancy == "arm_angle":
@@ -421,9 +474,10 @@ def _dynamic_programme(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.nda
         v_max = np.inf
         if robot.redundancy == "rail":
             # at least one grid step per stage: the QP enforces the true speed afterwards
-            v_max = max(robot.rail.velocity * ds[k - 1] / max(speed[idx[k]], 1e-9),
-                        1.01 * (rs[1] - rs[0]))
-        trans_r = np.where(np.abs(dr) <= v_max, opts.w_rate * dr ** 2 / ds[k - 1], np.inf)
+            v_max = max(
+                robot.rail.velocity * ds[k - 1] / max(speed[idx[k]], 1e-9), 1.01 * (rs[1] - rs[0])
+            )
+        trans_r = np.where(np.abs(dr) <= v_max, opts.w_rate * dr**2 / ds[k - 1], np.inf)
         # joint continuity on the held branch: no 2 pi wrap (both ends lie within the limits,
         # so the joint moves the direct way) and no jump between consecutive stage nodes
         dq = np.abs(qz[k][None, :, :, :] - qz[k - 1][:, None, :, :])  # (R, R, B, dof)
@@ -462,9 +516,19 @@ def _dynamic_programme(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.nda
     return b, r_s
 
 
-def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.ndarray,
-             r: np.ndarray, s: np.ndarray, speed: np.ndarray, opts: RedundancyOptions,
-             trust: float, clearance=None) -> QPProblem:
+def build_qp(
+    robot: Robot,
+    q: np.ndarray,
+    Q: np.ndarray,
+    e: np.ndarray,
+    de: np.ndarray,
+    r: np.ndarray,
+    s: np.ndarray,
+    speed: np.ndarray,
+    opts: RedundancyOptions,
+    trust: float,
+    clearance=None,
+) -> QPProblem:
     """The stroke QP in the step delta (N,) plus one elastic slack per sample (N,).
 
     Parameters
@@ -486,7 +550,7 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
     w[0], w[-1] = ds[0] / 2, ds[-1] / 2
     w[1:-1] = 0.5 * (ds[1:] + ds[:-1])
     # objective: sum_k w_k sum_i (e + de delta)^2 + rate + accel terms (in r = r0 + delta)
-    h_ind = 2.0 * opts.w_indicator * w * np.sum(de ** 2, axis=1)
+    h_ind = 2.0 * opts.w_indicator * w * np.sum(de**2, axis=1)
     g_ind = 2.0 * opts.w_indicator * w * np.sum(e * de, axis=1)
     D1 = sp.diags([-1.0 / ds, 1.0 / ds], [0, 1], shape=(n - 1, n))
     W1 = sp.diags(ds)
@@ -494,8 +558,15 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
     g = g_ind + 2.0 * opts.w_rate * (D1.T @ (W1 @ (D1 @ r)))
     if n > 2:
         h2 = 0.5 * (ds[1:] + ds[:-1])
-        D2 = sp.diags([1.0 / (ds[:-1] * h2), -1.0 / (ds[:-1] * h2) - 1.0 / (ds[1:] * h2),
-                       1.0 / (ds[1:] * h2)], [0, 1, 2], shape=(n - 2, n))
+        D2 = sp.diags(
+            [
+                1.0 / (ds[:-1] * h2),
+                -1.0 / (ds[:-1] * h2) - 1.0 / (ds[1:] * h2),
+                1.0 / (ds[1:] * h2),
+            ],
+            [0, 1, 2],
+            shape=(n - 2, n),
+        )
         W2 = sp.diags(h2)
         P = P + 2.0 * opts.w_accel * (D2.T @ W2 @ D2)
         g = g + 2.0 * opts.w_accel * (D2.T @ (W2 @ (D2 @ r)))
@@ -519,12 +590,17 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
     band = np.abs(Q) * trust + margin
     near_lo = (q - robot.lower) < band + 1e-9
     near_hi = (robot.upper - q) < band + 1e-9
-    for near, sign, bound in ((near_hi, 1.0, robot.upper - margin),
-                              (near_lo, -1.0, -(robot.lower + margin))):
+    for near, sign, bound in (
+        (near_hi, 1.0, robot.upper - margin),
+        (near_lo, -1.0, -(robot.lower + margin)),
+    ):
         k, j = np.nonzero(near)
         if k.size:
-            add(sp.csr_matrix((sign * Q[k, j], (np.arange(k.size), k)), shape=(k.size, n)),
-                bound[j] - sign * q[k, j], k)
+            add(
+                sp.csr_matrix((sign * Q[k, j], (np.arange(k.size), k)), shape=(k.size, n)),
+                bound[j] - sign * q[k, j],
+                k,
+            )
     # joint velocity at the commanded speed: |dq_j/ds| v <= vmax_j
     vlim = robot.velocity_limit
     dq = np.diff(q, axis=0)
@@ -538,8 +614,11 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
             data = np.concatenate([sign * Q[k + 1, j] * ratio[k, 0], -sign * Q[k, j] * ratio[k, 0]])
             cols = np.concatenate([k + 1, k])
             rr = np.tile(np.arange(k.size), 2)
-            add(sp.csr_matrix((data, (rr, cols)), shape=(k.size, n)), vlim[j] - sign * vel[k, j],
-                k + 1)
+            add(
+                sp.csr_matrix((data, (rr, cols)), shape=(k.size, n)),
+                vlim[j] - sign * vel[k, j],
+                k + 1,
+            )
     # the redundancy's own speed and acceleration at the commanded speed (a rail)
     if robot.redundancy == "rail":
         rail = robot.rail
@@ -557,8 +636,11 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
     if clearance is not None and clearance.sample.size:
         # d + (dd/dr) delta >= margin  <=>  -(dd/dr) delta <= d - margin
         k = clearance.sample
-        add(sp.csr_matrix((-clearance.dr, (np.arange(k.size), k)), shape=(k.size, n)),
-            clearance.d - opts.clearance_margin, k)
+        add(
+            sp.csr_matrix((-clearance.dr, (np.arange(k.size), k)), shape=(k.size, n)),
+            clearance.d - opts.clearance_margin,
+            k,
+        )
     if rows:
         Gd = sp.vstack(rows).tocsr()
         smp = np.concatenate(samples)
@@ -580,8 +662,9 @@ def build_qp(robot: Robot, q: np.ndarray, Q: np.ndarray, e: np.ndarray, de: np.n
     return QPProblem(P=P_full, q=g_full, G=G, h=h, lb=lb, ub=ub)
 
 
-def _objective(robot: Robot, q: np.ndarray, r: np.ndarray, s: np.ndarray,
-               opts: RedundancyOptions) -> float:
+def _objective(
+    robot: Robot, q: np.ndarray, r: np.ndarray, s: np.ndarray, opts: RedundancyOptions
+) -> float:
     if np.isnan(q).any():
         return np.inf
     ds = np.diff(s)
@@ -590,16 +673,22 @@ def _objective(robot: Robot, q: np.ndarray, r: np.ndarray, s: np.ndarray,
     w[1:-1] = 0.5 * (ds[1:] + ds[:-1])
     f = opts.w_indicator * np.sum(w * (_residuals(robot, q, opts) ** 2).sum(axis=1))
     d1 = np.diff(r) / ds
-    f += opts.w_rate * np.sum(ds * d1 ** 2)
+    f += opts.w_rate * np.sum(ds * d1**2)
     if s.size > 2:
         h2 = 0.5 * (ds[1:] + ds[:-1])
         d2 = np.diff(d1) / h2
-        f += opts.w_accel * np.sum(h2 * d2 ** 2)
+        f += opts.w_accel * np.sum(h2 * d2**2)
     return float(f)
 
 
-def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
-               opts: RedundancyOptions, scene=None) -> RedundancyResult:
+def resolve_qp(
+    robot: Robot,
+    T: np.ndarray,
+    s: np.ndarray,
+    speed: np.ndarray,
+    opts: RedundancyOptions,
+    scene=None,
+) -> RedundancyResult:
     """``qp``: dynamic-programme start, then sequential QPs with a trust region.
 
     The QP's unknowns are the redundancy values at knots spaced ``opts.knot_spacing`` along the
@@ -629,8 +718,11 @@ def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
         if scene is not None and np.isfinite(f_):
             # the clearance shortfall below the margin costs like an elastic row
             d, _, _ = scene.distances(qq)
-            f_ += opts.w_elastic * opts.w_indicator * float(
-                np.sum(np.maximum(opts.clearance_margin - d, 0.0) ** 2))
+            f_ += (
+                opts.w_elastic
+                * opts.w_indicator
+                * float(np.sum(np.maximum(opts.clearance_margin - d, 0.0) ** 2))
+            )
         return qq, f_
 
     q, f = evaluate(r)
@@ -650,8 +742,9 @@ def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
             de = (_residuals(robot, qp_, opts) - _residuals(robot, qm, opts)) / (2 * FD_STEP)
             rows = None
             if scene is not None:
-                rows = scene.distance_rows(q, opts.clearance_influence, opts.clearance_margin,
-                                           dq_dr=Q)
+                rows = scene.distance_rows(
+                    q, opts.clearance_influence, opts.clearance_margin, dq_dr=Q
+                )
             problem = build_qp(robot, q, Q, e, de, r, sk, vk, opts, trust, clearance=rows)
             sol = solve(problem, opts.solver)
             qp_time += sol.solve_time
@@ -685,13 +778,26 @@ def resolve_qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
             r_all = np.clip(r_all, *robot.redundancy_range)
     else:
         r_all = r
-    stats = {"time_s": time.perf_counter() - t0, "dp_time_s": t_dp, "qp_time_s": qp_time,
-             "iterations": iters, "knots": int(kn.size), "objective": f, "solver": opts.solver}
+    stats = {
+        "time_s": time.perf_counter() - t0,
+        "dp_time_s": t_dp,
+        "qp_time_s": qp_time,
+        "iterations": iters,
+        "knots": int(kn.size),
+        "objective": f,
+        "solver": opts.solver,
+    }
     return _finish(robot, T, s, r_all, branch, stats)
 
 
-def resolve(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
-            opts: RedundancyOptions, scene=None) -> RedundancyResult:
+def resolve(
+    robot: Robot,
+    T: np.ndarray,
+    s: np.ndarray,
+    speed: np.ndarray,
+    opts: RedundancyOptions,
+    scene=None,
+) -> RedundancyResult:
     """Dispatch on ``opts.method`` (``qp``, ``relay``, ``fixed``).
 
     ``scene`` (a ``planner.collision.Scene``) adds clearance rows to the QP method; the
@@ -705,5 +811,7 @@ def resolve(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray,
         return resolve_fixed(robot, T, s, opts)
     from robots.errors import InputError
 
-    raise InputError(f"unknown redundancy method {opts.method!r}; expected qp, relay or fixed",
-                     where="redundancy")
+    raise InputError(
+        f"unknown redundancy method {opts.method!r}; expected qp, relay or fixed",
+        where="redundancy",
+    )

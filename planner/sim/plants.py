@@ -80,9 +80,8 @@ AXIS_TABLE6: Final[FloatArray] = np.array(
 CONTROL_RATE_HZ: Final[float] = 250.0  # seed 000 Table 7: control sampling rate 250 Hz
 
 
-
 # ------------------------------------------------------------------------------------------------
-# validation helpers (shared with planner.controllers)
+# validation helpers (shared with planner.sim.controllers)
 # ------------------------------------------------------------------------------------------------
 def axis_vector(name: str, value: ArrayLike, n: int) -> FloatArray:
     """Broadcast a scalar or per-axis value to a finite float vector of length ``n``.
@@ -108,7 +107,9 @@ def axis_vector(name: str, value: ArrayLike, n: int) -> FloatArray:
     """
     arr = np.asarray(value, dtype=float)
     if arr.ndim > 1 or (arr.ndim == 1 and arr.shape[0] not in (1, n)):
-        raise InputError(f"expected a scalar or an array of shape ({n},), found shape {arr.shape}", where=name)
+        raise InputError(
+            f"expected a scalar or an array of shape ({n},), found shape {arr.shape}", where=name
+        )
     if not np.all(np.isfinite(arr)):
         raise InputError(f"expected finite values, found {arr!r}", where=name)
     return np.array(np.broadcast_to(arr, (n,)), dtype=float)
@@ -120,7 +121,9 @@ def _limit_vector(name: str, value: ArrayLike | None, n: int) -> FloatArray:
         return np.full(n, np.inf)
     arr = np.asarray(value, dtype=float)
     if arr.ndim > 1 or (arr.ndim == 1 and arr.shape[0] not in (1, n)):
-        raise InputError(f"expected a scalar or an array of shape ({n},), found shape {arr.shape}", where=name)
+        raise InputError(
+            f"expected a scalar or an array of shape ({n},), found shape {arr.shape}", where=name
+        )
     if np.any(np.isnan(arr)) or np.any(arr <= 0.0):
         raise InputError(f"expected positive limits (inf allowed), found {arr!r}", where=name)
     return np.array(np.broadcast_to(arr, (n,)), dtype=float)
@@ -176,16 +179,26 @@ class SineDisturbance:
     def __post_init__(self) -> None:
         amp = np.atleast_1d(np.asarray(self.amplitude, dtype=float))
         ph = np.atleast_1d(np.asarray(self.phase, dtype=float))
-        if amp.ndim != 1 or ph.ndim != 1 or not (np.all(np.isfinite(amp)) and np.all(np.isfinite(ph))):
-            raise InputError(f"expected finite scalars or 1-D arrays, found amplitude {amp!r}, phase {ph!r}",
-                             where="SineDisturbance")
+        if (
+            amp.ndim != 1
+            or ph.ndim != 1
+            or not (np.all(np.isfinite(amp)) and np.all(np.isfinite(ph)))
+        ):
+            raise InputError(
+                f"expected finite scalars or 1-D arrays, found amplitude {amp!r}, phase {ph!r}",
+                where="SineDisturbance",
+            )
         if not np.isfinite(float(self.omega)):
-            raise InputError(f"expected a finite angular frequency, found {self.omega!r}", where="omega")
+            raise InputError(
+                f"expected a finite angular frequency, found {self.omega!r}", where="omega"
+            )
         try:
             np.broadcast_shapes(amp.shape, ph.shape)
         except ValueError as exc:
-            raise InputError(f"amplitude shape {amp.shape} and phase shape {ph.shape} do not broadcast",
-                             where="SineDisturbance") from exc
+            raise InputError(
+                f"amplitude shape {amp.shape} and phase shape {ph.shape} do not broadcast",
+                where="SineDisturbance",
+            ) from exc
         object.__setattr__(self, "amplitude", amp)
         object.__setattr__(self, "phase", ph)
 
@@ -208,9 +221,13 @@ def _eval_disturbance(disturbance: Disturbance, t: float, n: int) -> FloatArray:
     if val.ndim == 0:
         val = val[None]
     if val.ndim != 1 or val.shape[0] not in (1, n):
-        raise InputError(f"expected disturbance(t) of shape () or ({n},), found {val.shape}", where="disturbance")
+        raise InputError(
+            f"expected disturbance(t) of shape () or ({n},), found {val.shape}", where="disturbance"
+        )
     if not np.all(np.isfinite(val)):
-        raise InputError(f"expected finite disturbance values at t={t}, found {val!r}", where="disturbance")
+        raise InputError(
+            f"expected finite disturbance values at t={t}, found {val!r}", where="disturbance"
+        )
     return np.broadcast_to(val, (n,))
 
 
@@ -261,22 +278,28 @@ class AxisPlant:
         sizes = [np.asarray(v).size for v in (a1, a2, b) if v is not None and np.ndim(v) == 1]
         n = max(sizes) if sizes else AXIS_TABLE6.shape[0]
         if (a1 is None or a2 is None or b is None) and n != AXIS_TABLE6.shape[0]:
-            raise InputError(f"expected all of a1, a2, b for {n} axes (Table 6 has 7), found some missing",
-                             where="AxisPlant")
+            raise InputError(
+                f"expected all of a1, a2, b for {n} axes (Table 6 has 7), found some missing",
+                where="AxisPlant",
+            )
         self.a1 = axis_vector("a1", AXIS_TABLE6[:, 0] if a1 is None else a1, n)
         self.a2 = axis_vector("a2", AXIS_TABLE6[:, 1] if a2 is None else a2, n)
         self.b = axis_vector("b", AXIS_TABLE6[:, 2] if b is None else b, n)
         if np.any(self.b == 0.0):
             raise InputError(f"expected non-zero input gains, found {self.b!r}", where="b")
         if disturbance_entry not in ("acceleration", "input"):
-            raise InputError(f"expected 'acceleration' or 'input', found {disturbance_entry!r}",
-                             where="disturbance_entry")
+            raise InputError(
+                f"expected 'acceleration' or 'input', found {disturbance_entry!r}",
+                where="disturbance_entry",
+            )
         self.disturbance_entry = disturbance_entry
         self._gd = np.ones(n) if disturbance_entry == "acceleration" else self.b.copy()
         self._resolution: float | None = None
         if counts_per_rev is not None:
             if int(counts_per_rev) != counts_per_rev or counts_per_rev <= 0:
-                raise InputError(f"expected a positive integer, found {counts_per_rev!r}", where="counts_per_rev")
+                raise InputError(
+                    f"expected a positive integer, found {counts_per_rev!r}", where="counts_per_rev"
+                )
             self._resolution = 2.0 * np.pi / int(counts_per_rev)
         self._cache: dict[tuple[float, float], FloatArray] = {}
         self._z = np.zeros((n, 2))
@@ -348,8 +371,15 @@ class AxisPlant:
             self._cache[key] = blk
         return blk
 
-    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None,
-             *, checked: bool = False) -> None:
+    def step(
+        self,
+        u: ArrayLike,
+        t0: float,
+        h: float,
+        disturbance: Disturbance | None = None,
+        *,
+        checked: bool = False,
+    ) -> None:
         """Advance the state exactly from ``t0`` to ``t0 + h`` with ``u`` held.
 
         Parameters
@@ -376,10 +406,15 @@ class AxisPlant:
         if isinstance(disturbance, SineDisturbance):
             for name, val in (("amplitude", disturbance.amplitude), ("phase", disturbance.phase)):
                 if np.size(val) not in (1, n):
-                    raise InputError(f"expected 1 or {n} values, found {np.size(val)}", where=f"disturbance.{name}")
+                    raise InputError(
+                        f"expected 1 or {n} values, found {np.size(val)}",
+                        where=f"disturbance.{name}",
+                    )
             arg = omega * t0 + np.broadcast_to(np.asarray(disturbance.phase), (n,))
             amp = np.broadcast_to(np.asarray(disturbance.amplitude), (n,))
-            z += (amp * np.sin(arg))[:, None] * blk[:, :, 5] + (amp * np.cos(arg))[:, None] * blk[:, :, 6]
+            z += (amp * np.sin(arg))[:, None] * blk[:, :, 5] + (amp * np.cos(arg))[:, None] * blk[
+                :, :, 6
+            ]
         elif disturbance is not None:
             d0 = _eval_disturbance(disturbance, t0, n)
             d1 = _eval_disturbance(disturbance, t0 + h, n)
@@ -446,38 +481,53 @@ class RigidBodyPlant:
         counts_per_rev: int | None = None,
     ) -> None:
         if not isinstance(model, pin.Model):
-            raise InputError(f"expected a pinocchio.Model, found {type(model).__name__}", where="model")
+            raise InputError(
+                f"expected a pinocchio.Model, found {type(model).__name__}", where="model"
+            )
         if model.nq != model.nv:
-            raise InputError(f"expected a model with nq == nv (no free-flyer/continuous joints), "
-                             f"found nq={model.nq}, nv={model.nv}", where="model")
+            raise InputError(
+                f"expected a model with nq == nv (no free-flyer/continuous joints), "
+                f"found nq={model.nq}, nv={model.nv}",
+                where="model",
+            )
         self.model = model.copy()
         n = self.model.nv
         if armature is not None:
             arm = axis_vector("armature", armature, n)
             if np.any(arm < 0):
-                raise InputError(f"expected non-negative rotor inertias, found {arm!r}", where="armature")
+                raise InputError(
+                    f"expected non-negative rotor inertias, found {arm!r}", where="armature"
+                )
             self.model.armature = arm
         self.data = self.model.createData()
         self.viscous = axis_vector("viscous", viscous, n)
         self.coulomb = axis_vector("coulomb", coulomb, n)
         self.coulomb_velocity = _positive_scalar("coulomb_velocity", coulomb_velocity)
         self.torque_limit = _limit_vector(
-            "torque_limit", np.asarray(self.model.effortLimit) if torque_limit is None else torque_limit, n
+            "torque_limit",
+            np.asarray(self.model.effortLimit) if torque_limit is None else torque_limit,
+            n,
         )
         if int(substeps) != substeps or substeps < 1:
             raise InputError(f"expected a positive integer, found {substeps!r}", where="substeps")
         self.substeps = int(substeps)
         if integrator not in ("rk4", "midpoint"):
-            raise InputError(f"expected 'rk4' or 'midpoint', found {integrator!r}", where="integrator")
+            raise InputError(
+                f"expected 'rk4' or 'midpoint', found {integrator!r}", where="integrator"
+            )
         self.integrator = integrator
         if disturbance_entry not in ("acceleration", "torque"):
-            raise InputError(f"expected 'acceleration' or 'torque', found {disturbance_entry!r}",
-                             where="disturbance_entry")
+            raise InputError(
+                f"expected 'acceleration' or 'torque', found {disturbance_entry!r}",
+                where="disturbance_entry",
+            )
         self.disturbance_entry = disturbance_entry
         self._resolution: float | None = None
         if counts_per_rev is not None:
             if int(counts_per_rev) != counts_per_rev or counts_per_rev <= 0:
-                raise InputError(f"expected a positive integer, found {counts_per_rev!r}", where="counts_per_rev")
+                raise InputError(
+                    f"expected a positive integer, found {counts_per_rev!r}", where="counts_per_rev"
+                )
             self._resolution = 2.0 * np.pi / int(counts_per_rev)
         self._inv_vc = 1.0 / self.coulomb_velocity
         self._q = pin.neutral(self.model).astype(float)
@@ -531,8 +581,9 @@ class RigidBodyPlant:
         """Friction torque ``Fv v + Fc tanh(v / v_c)`` [N m] at joint rates ``v`` [rad/s]."""
         return self.viscous * v + self.coulomb * np.tanh(v * self._inv_vc)
 
-    def acceleration(self, q: FloatArray, v: FloatArray, tau: FloatArray,
-                     dist: FloatArray | float | None = None) -> FloatArray:
+    def acceleration(
+        self, q: FloatArray, v: FloatArray, tau: FloatArray, dist: FloatArray | float | None = None
+    ) -> FloatArray:
         """Joint acceleration [rad/s^2] for applied torque ``tau`` [N m] and disturbance ``dist``."""
         tau_net = tau - self.friction(v)
         if dist is None:
@@ -549,22 +600,37 @@ class RigidBodyPlant:
         mass = np.triu(mass) + np.triu(mass, 1).T
         return float(0.5 * vv @ mass @ vv + pin.computePotentialEnergy(self.model, self.data, qq))
 
-    def _disturbance_at(self, disturbance: Disturbance | None, n: int) -> Callable[[float], FloatArray | float | None]:
+    def _disturbance_at(
+        self, disturbance: Disturbance | None, n: int
+    ) -> Callable[[float], FloatArray | float | None]:
         """``t -> d(t)``: ``None`` without a disturbance; a scalar for a uniform sine (cheap)."""
         if disturbance is None:
             return _no_disturbance
         if isinstance(disturbance, SineDisturbance):
-            amp, phase, omega = np.asarray(disturbance.amplitude), np.asarray(disturbance.phase), disturbance.omega
+            amp, phase, omega = (
+                np.asarray(disturbance.amplitude),
+                np.asarray(disturbance.phase),
+                disturbance.omega,
+            )
             if amp.size == 1 and phase.size == 1:
                 a0, p0, w0 = float(amp[0]), float(phase[0]), float(omega)
                 return lambda t: a0 * math.sin(w0 * t + p0)
             if amp.size not in (1, n) or phase.size not in (1, n):
-                raise InputError(f"expected 1 or {n} amplitudes and phases, found {amp.size} and {phase.size}",
-                                 where="disturbance")
+                raise InputError(
+                    f"expected 1 or {n} amplitudes and phases, found {amp.size} and {phase.size}",
+                    where="disturbance",
+                )
         return lambda t: _eval_disturbance(disturbance, t, n)
 
-    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None,
-             *, checked: bool = False) -> None:
+    def step(
+        self,
+        u: ArrayLike,
+        t0: float,
+        h: float,
+        disturbance: Disturbance | None = None,
+        *,
+        checked: bool = False,
+    ) -> None:
         """Advance from ``t0`` to ``t0 + h`` [s] with the saturated torque ``u`` [N m] held.
 
         ``checked=True`` skips the shape and finiteness check of ``u`` (for a caller that
@@ -576,7 +642,9 @@ class RigidBodyPlant:
         else:
             uu = np.asarray(u, dtype=float)
             if uu.shape != (n,) or not np.all(np.isfinite(uu)):
-                raise InputError(f"expected a finite array of shape ({n},), found {uu!r}", where="u")
+                raise InputError(
+                    f"expected a finite array of shape ({n},), found {uu!r}", where="u"
+                )
         lim = self.torque_limit
         tau = np.minimum(np.maximum(uu, -lim), lim)
         qq_prev = self._q if self._resolution is None else _quantise(self._q, self._resolution)

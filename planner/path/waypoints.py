@@ -81,7 +81,7 @@ _MAX_ABS_MM = 1e6
 _MAX_ABS_DIR = 1e6
 _MAX_SPEED_MM_S = 1e6
 # assumption: stroke ids are integers exactly representable as floats.
-_MAX_STROKE_ID = 2.0 ** 53
+_MAX_STROKE_ID = 2.0**53
 
 _REQUIRED_COLUMNS = ("x", "y", "z", "nx", "ny", "nz")
 _OPTIONAL_COLUMNS = ("stroke", "speed", "gx", "gy", "gz")
@@ -104,8 +104,11 @@ def _to_float(value: object, name: str, source: str) -> np.ndarray:
     try:
         return np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"expected a numeric array for {name}, found {type(value).__name__} ({exc})",
-                         source=source or None, where=None if source else name) from None
+        raise InputError(
+            f"expected a numeric array for {name}, found {type(value).__name__} ({exc})",
+            source=source or None,
+            where=None if source else name,
+        ) from None
 
 
 def _as_array(value: object, name: str, shape: tuple[int | None, ...], source: str) -> np.ndarray:
@@ -114,13 +117,20 @@ def _as_array(value: object, name: str, shape: tuple[int | None, ...], source: s
     ok = arr.ndim == len(shape) and all(s is None or s == d for s, d in zip(shape, arr.shape))
     if not ok:
         want = "(" + ", ".join("N" if s is None else str(s) for s in shape) + ")"
-        raise InputError(f"expected {name} of shape {want}, found shape {arr.shape}",
-                         source=source or None, where=None if source else name)
+        raise InputError(
+            f"expected {name} of shape {want}, found shape {arr.shape}",
+            source=source or None,
+            where=None if source else name,
+        )
     bad = ~np.isfinite(arr)
     if bad.any():
         idx = int(np.argwhere(bad)[0][0])
-        raise InputError(f"expected finite values in {name}, found {arr.reshape(arr.shape[0], -1)[idx]} "
-                         f"at index {idx}", source=source or None, where=None if source else name)
+        raise InputError(
+            f"expected finite values in {name}, found {arr.reshape(arr.shape[0], -1)[idx]} "
+            f"at index {idx}",
+            source=source or None,
+            where=None if source else name,
+        )
     return arr
 
 
@@ -160,41 +170,59 @@ class Stroke:
         pts = _as_array(self.points, "points", (None, 3), src)
         n = pts.shape[0]
         if n < 2:
-            raise InputError(f"expected a stroke of at least 2 points, found {n}",
-                             source=src or None, where=None if src else "points")
+            raise InputError(
+                f"expected a stroke of at least 2 points, found {n}",
+                source=src or None,
+                where=None if src else "points",
+            )
         if np.max(np.linalg.norm(pts - pts[0], axis=1)) <= _DUP_TOL:
-            raise InputError("expected a stroke of non-zero length, found all points equal to "
-                             f"{pts[0].tolist()} m", source=src or None, where=None if src else "points")
+            raise InputError(
+                "expected a stroke of non-zero length, found all points equal to "
+                f"{pts[0].tolist()} m",
+                source=src or None,
+                where=None if src else "points",
+            )
         ax = _as_array(self.axes, "axes", (n, 3), src)
         dev = np.abs(np.linalg.norm(ax, axis=1) - 1.0)
         if dev.max() > _UNIT_TOL:
             i = int(np.argmax(dev))
-            raise InputError(f"expected unit spray axes, found |axes[{i}]| = {np.linalg.norm(ax[i]):.12g} "
-                             "(use make_stroke to normalise)", source=src or None,
-                             where=None if src else "axes")
+            raise InputError(
+                f"expected unit spray axes, found |axes[{i}]| = {np.linalg.norm(ax[i]):.12g} "
+                "(use make_stroke to normalise)",
+                source=src or None,
+                where=None if src else "axes",
+            )
         object.__setattr__(self, "points", _frozen(pts))
         object.__setattr__(self, "axes", _frozen(ax))
         if self.speed is not None:
             sp = _as_array(self.speed, "speed", (n,), src)
             if (sp <= 0.0).any():
                 i = int(np.argmax(sp <= 0.0))
-                raise InputError(f"expected speed > 0 m/s, found speed[{i}] = {sp[i]:.12g}",
-                                 source=src or None, where=None if src else "speed")
+                raise InputError(
+                    f"expected speed > 0 m/s, found speed[{i}] = {sp[i]:.12g}",
+                    source=src or None,
+                    where=None if src else "speed",
+                )
             object.__setattr__(self, "speed", _frozen(sp))
         if self.x_axis is not None:
             xa = _as_array(self.x_axis, "x_axis", (n, 3), src)
             dev = np.abs(np.linalg.norm(xa, axis=1) - 1.0)
             if dev.max() > _UNIT_TOL:
                 i = int(np.argmax(dev))
-                raise InputError(f"expected unit x axes, found |x_axis[{i}]| = "
-                                 f"{np.linalg.norm(xa[i]):.12g}", source=src or None,
-                                 where=None if src else "x_axis")
+                raise InputError(
+                    f"expected unit x axes, found |x_axis[{i}]| = {np.linalg.norm(xa[i]):.12g}",
+                    source=src or None,
+                    where=None if src else "x_axis",
+                )
             cos = np.abs(np.einsum("ij,ij->i", xa, ax))
             if cos.max() > _PERP_TOL:
                 i = int(np.argmax(cos))
-                raise InputError(f"expected x_axis perpendicular to the spray axis, found "
-                                 f"|cos| = {cos[i]:.3g} at point {i}", source=src or None,
-                                 where=None if src else "x_axis")
+                raise InputError(
+                    f"expected x_axis perpendicular to the spray axis, found "
+                    f"|cos| = {cos[i]:.3g} at point {i}",
+                    source=src or None,
+                    where=None if src else "x_axis",
+                )
             object.__setattr__(self, "x_axis", _frozen(xa))
 
     @property
@@ -203,8 +231,14 @@ class Stroke:
         return int(self.points.shape[0])
 
 
-def make_stroke(points: object, axes: object, *, speed: object | None = None,
-                x_axis: object | None = None, source: str = "") -> Stroke:
+def make_stroke(
+    points: object,
+    axes: object,
+    *,
+    speed: object | None = None,
+    x_axis: object | None = None,
+    source: str = "",
+) -> Stroke:
     """Build a :class:`Stroke`, normalising the spray axes and the x axes.
 
     Parameters
@@ -240,8 +274,11 @@ def make_stroke(points: object, axes: object, *, speed: object | None = None,
     norm = np.linalg.norm(ax, axis=1)
     if (norm <= 1e-12).any():
         i = int(np.argmax(norm <= 1e-12))
-        raise InputError(f"expected a non-zero spray axis, found axes[{i}] = {ax[i].tolist()}",
-                         source=source or None, where=None if source else "axes")
+        raise InputError(
+            f"expected a non-zero spray axis, found axes[{i}] = {ax[i].tolist()}",
+            source=source or None,
+            where=None if source else "axes",
+        )
     ax = ax / norm[:, None]
     sp = None
     if speed is not None:
@@ -254,12 +291,17 @@ def make_stroke(points: object, axes: object, *, speed: object | None = None,
         if xa.shape == (3,):
             xa = np.broadcast_to(xa, (n, 3))
         xa = _as_array(xa, "x_axis", (n, 3), source)
-        xa = xa - np.einsum("ij,ij->i", xa, ax)[:, None] * ax  # why: keep only the part about the axis
+        xa = (
+            xa - np.einsum("ij,ij->i", xa, ax)[:, None] * ax
+        )  # why: keep only the part about the axis
         xn = np.linalg.norm(xa, axis=1)
         if (xn <= 1e-9).any():
             i = int(np.argmax(xn <= 1e-9))
-            raise InputError(f"expected x_axis not parallel to the spray axis, found parallel at point {i}",
-                             source=source or None, where=None if source else "x_axis")
+            raise InputError(
+                f"expected x_axis not parallel to the spray axis, found parallel at point {i}",
+                source=source or None,
+                where=None if source else "x_axis",
+            )
         xa = xa / xn[:, None]
     return Stroke(points=pts, axes=ax, speed=sp, x_axis=xa, source=source)
 
@@ -282,11 +324,15 @@ class SprayPath:
     def __post_init__(self) -> None:
         strokes = tuple(self.strokes)
         if not strokes:
-            raise InputError("expected at least one stroke, found none", where=self.name or "strokes")
+            raise InputError(
+                "expected at least one stroke, found none", where=self.name or "strokes"
+            )
         for i, s in enumerate(strokes):
             if not isinstance(s, Stroke):
-                raise InputError(f"expected Stroke objects, found {type(s).__name__} at index {i}",
-                                 where=self.name or "strokes")
+                raise InputError(
+                    f"expected Stroke objects, found {type(s).__name__} at index {i}",
+                    where=self.name or "strokes",
+                )
         object.__setattr__(self, "strokes", strokes)
 
 
@@ -351,14 +397,19 @@ def _parse_float(text: str, column: str, src: str, line: int, bound: float | Non
     try:
         val = float(text)
     except ValueError:
-        raise InputError(f"expected a number in column '{column}', found {text[:40]!r}",
-                         source=src, where=line) from None
+        raise InputError(
+            f"expected a number in column '{column}', found {text[:40]!r}", source=src, where=line
+        ) from None
     if not math.isfinite(val):
-        raise InputError(f"expected a finite number in column '{column}', found {text[:40]!r}",
-                         source=src, where=line)
+        raise InputError(
+            f"expected a finite number in column '{column}', found {text[:40]!r}",
+            source=src,
+            where=line,
+        )
     if bound is not None and abs(val) > bound:
-        raise InputError(f"expected |{column}| <= {bound:g}, found {text[:40]}",
-                         source=src, where=line)
+        raise InputError(
+            f"expected |{column}| <= {bound:g}, found {text[:40]}", source=src, where=line
+        )
     return val
 
 
@@ -402,25 +453,35 @@ def read_waypoints_csv(path: str | Path, *, max_points: int = 1_000_000) -> Spra
     """
     src = str(path)
     if not isinstance(max_points, int) or max_points < 2:
-        raise InputError(f"expected max_points an integer >= 2, found {max_points!r}", where="max_points")
+        raise InputError(
+            f"expected max_points an integer >= 2, found {max_points!r}", where="max_points"
+        )
     try:
         size = os.stat(path).st_size
         if size > MAX_WAYPOINT_BYTES:
-            raise InputError(f"expected a waypoint file of at most {MAX_WAYPOINT_BYTES} bytes, "
-                             f"found {size} bytes", source=src)
+            raise InputError(
+                f"expected a waypoint file of at most {MAX_WAYPOINT_BYTES} bytes, "
+                f"found {size} bytes",
+                source=src,
+            )
         with open(path, encoding="utf-8-sig", newline="") as fh:  # why: tolerate an Excel BOM
             lines = fh.read().splitlines()
     except InputError:
         raise
     except OSError as exc:
-        raise InputError(f"expected a readable waypoint file, found: {exc.strerror or exc}",
-                         source=src) from None
+        raise InputError(
+            f"expected a readable waypoint file, found: {exc.strerror or exc}", source=src
+        ) from None
     except UnicodeDecodeError as exc:
-        raise InputError(f"expected a UTF-8 text file, found undecodable bytes ({exc.reason})",
-                         source=src, where=_line_of_offset(path, exc.start)) from None
+        raise InputError(
+            f"expected a UTF-8 text file, found undecodable bytes ({exc.reason})",
+            source=src,
+            where=_line_of_offset(path, exc.start),
+        ) from None
     except (ValueError, TypeError) as exc:  # e.g. an embedded NUL byte in the file name
-        raise InputError(f"expected a file name, found {str(path)[:80]!r} ({exc})",
-                         source=src) from None
+        raise InputError(
+            f"expected a file name, found {str(path)[:80]!r} ({exc})", source=src
+        ) from None
 
     header: list[str] | None = None
     header_line = 0
@@ -440,66 +501,109 @@ def read_waypoints_csv(path: str | Path, *, max_points: int = 1_000_000) -> Spra
         try:
             fields = [f.strip() for f in next(csv.reader([text]))]
         except csv.Error as exc:  # e.g. a field longer than csv.field_size_limit()
-            raise InputError(f"expected comma-separated fields, found a malformed line ({exc})",
-                             source=src, where=lineno) from None
+            raise InputError(
+                f"expected comma-separated fields, found a malformed line ({exc})",
+                source=src,
+                where=lineno,
+            ) from None
         if header is None:
             header, header_line = [f.lower() for f in fields], lineno
             for j, name in enumerate(header):
                 if name not in _REQUIRED_COLUMNS and name not in _OPTIONAL_COLUMNS:
-                    raise InputError(f"expected columns from {_REQUIRED_COLUMNS + _OPTIONAL_COLUMNS}, "
-                                     f"found unknown column '{fields[j]}'", source=src, where=lineno)
+                    raise InputError(
+                        f"expected columns from {_REQUIRED_COLUMNS + _OPTIONAL_COLUMNS}, "
+                        f"found unknown column '{fields[j]}'",
+                        source=src,
+                        where=lineno,
+                    )
                 if name in col:
-                    raise InputError(f"expected each column once, found '{name}' twice",
-                                     source=src, where=lineno)
+                    raise InputError(
+                        f"expected each column once, found '{name}' twice", source=src, where=lineno
+                    )
                 col[name] = j
             for name in _REQUIRED_COLUMNS:
                 if name not in col:
-                    raise InputError(f"expected column '{name}' in the header, found columns {header}",
-                                     source=src, where=lineno)
+                    raise InputError(
+                        f"expected column '{name}' in the header, found columns {header}",
+                        source=src,
+                        where=lineno,
+                    )
             g_present = [g in col for g in ("gx", "gy", "gz")]
             if any(g_present) and not all(g_present):
-                raise InputError("expected gun x-axis columns gx, gy, gz all together, found only "
-                                 f"{[g for g in ('gx', 'gy', 'gz') if g in col]}", source=src, where=lineno)
+                raise InputError(
+                    "expected gun x-axis columns gx, gy, gz all together, found only "
+                    f"{[g for g in ('gx', 'gy', 'gz') if g in col]}",
+                    source=src,
+                    where=lineno,
+                )
             continue
         if len(fields) != len(header):
-            raise InputError(f"expected {len(header)} fields, found {len(fields)}", source=src, where=lineno)
+            raise InputError(
+                f"expected {len(header)} fields, found {len(fields)}", source=src, where=lineno
+            )
         if len(rows_line) >= max_points:
-            raise InputError(f"expected at most {max_points} points, found more", source=src, where=lineno)
-        vals = [_parse_float(fields[col[c]], c, src, lineno,
-                             _MAX_ABS_MM if c in ("x", "y", "z") else _MAX_ABS_DIR)
-                for c in _REQUIRED_COLUMNS]
+            raise InputError(
+                f"expected at most {max_points} points, found more", source=src, where=lineno
+            )
+        vals = [
+            _parse_float(
+                fields[col[c]],
+                c,
+                src,
+                lineno,
+                _MAX_ABS_MM if c in ("x", "y", "z") else _MAX_ABS_DIR,
+            )
+            for c in _REQUIRED_COLUMNS
+        ]
         if math.hypot(vals[3], vals[4], vals[5]) <= 1e-12:
-            raise InputError(f"expected a non-zero spray axis (nx, ny, nz), found {vals[3:6]}",
-                             source=src, where=lineno)
+            raise InputError(
+                f"expected a non-zero spray axis (nx, ny, nz), found {vals[3:6]}",
+                source=src,
+                where=lineno,
+            )
         sp: float | None = None
         if "speed" in col and fields[col["speed"]] != "":
             sp = _parse_float(fields[col["speed"]], "speed", src, lineno, _MAX_SPEED_MM_S)
             if sp <= 0.0:
-                raise InputError(f"expected speed > 0 mm/s, found {fields[col['speed']]}",
-                                 source=src, where=lineno)
+                raise InputError(
+                    f"expected speed > 0 mm/s, found {fields[col['speed']]}",
+                    source=src,
+                    where=lineno,
+                )
         g: list[float] | None = None
         if "gx" in col:
             gtxt = [fields[col[c]] for c in ("gx", "gy", "gz")]
             if any(t != "" for t in gtxt):
-                g = [_parse_float(t, c, src, lineno, _MAX_ABS_DIR)
-                     for t, c in zip(gtxt, ("gx", "gy", "gz"))]
+                g = [
+                    _parse_float(t, c, src, lineno, _MAX_ABS_DIR)
+                    for t, c in zip(gtxt, ("gx", "gy", "gz"))
+                ]
         sid = 0.0
         if "stroke" in col:
             sid = _parse_float(fields[col["stroke"]], "stroke", src, lineno, _MAX_STROKE_ID)
             if sid != int(sid):
-                raise InputError(f"expected an integer in column 'stroke', found {fields[col['stroke']]!r}",
-                                 source=src, where=lineno)
+                raise InputError(
+                    f"expected an integer in column 'stroke', found {fields[col['stroke']]!r}",
+                    source=src,
+                    where=lineno,
+                )
         rows_line.append(lineno)
         rows_val.append(vals)
         rows_speed.append(sp)
         rows_g.append(g)
         rows_stroke.append(sid)
     if header is None:
-        raise InputError(f"expected a header line with columns {_REQUIRED_COLUMNS}, found an empty file",
-                         source=src, where=len(lines) or 1)
+        raise InputError(
+            f"expected a header line with columns {_REQUIRED_COLUMNS}, found an empty file",
+            source=src,
+            where=len(lines) or 1,
+        )
     if not rows_line:
-        raise InputError("expected at least one stroke of two points, found no data lines",
-                         source=src, where=header_line)
+        raise InputError(
+            "expected at least one stroke of two points, found no data lines",
+            source=src,
+            where=header_line,
+        )
 
     vals_arr = np.asarray(rows_val, dtype=float)
     sid_arr = np.asarray(rows_stroke)
@@ -509,29 +613,45 @@ def read_waypoints_csv(path: str | Path, *, max_points: int = 1_000_000) -> Spra
     for a, b in zip(starts, stops):
         first = rows_line[a]
         if b - a < 2:
-            raise InputError(f"expected a stroke of at least 2 points, found {b - a} "
-                             f"(stroke {int(sid_arr[a])})", source=src, where=first)
+            raise InputError(
+                f"expected a stroke of at least 2 points, found {b - a} (stroke {int(sid_arr[a])})",
+                source=src,
+                where=first,
+            )
         pts = vals_arr[a:b, 0:3] * 1e-3  # file is mm, SI inside
         if np.max(np.linalg.norm(pts - pts[0], axis=1)) <= _DUP_TOL:
-            raise InputError(f"expected a stroke of non-zero length, found all {b - a} points equal "
-                             f"(stroke {int(sid_arr[a])})", source=src, where=first)
+            raise InputError(
+                f"expected a stroke of non-zero length, found all {b - a} points equal "
+                f"(stroke {int(sid_arr[a])})",
+                source=src,
+                where=first,
+            )
         sp_rows = rows_speed[a:b]
         given = [s is not None for s in sp_rows]
         if any(given) and not all(given):
             k = given.index(not given[0])
-            raise InputError("expected the speed column all given or all empty within a stroke, "
-                             "found a mix", source=src, where=rows_line[a + k])
+            raise InputError(
+                "expected the speed column all given or all empty within a stroke, found a mix",
+                source=src,
+                where=rows_line[a + k],
+            )
         speed = np.asarray(sp_rows, dtype=float) * 1e-3 if all(given) else None  # mm/s -> m/s
         g_rows = rows_g[a:b]
         g_given = [g is not None for g in g_rows]
         if any(g_given) and not all(g_given):
             k = g_given.index(not g_given[0])
-            raise InputError("expected gx, gy, gz all given or all empty within a stroke, found a mix",
-                             source=src, where=rows_line[a + k])
+            raise InputError(
+                "expected gx, gy, gz all given or all empty within a stroke, found a mix",
+                source=src,
+                where=rows_line[a + k],
+            )
         xa = np.asarray(g_rows, dtype=float) if all(g_given) else None
         try:
-            strokes.append(make_stroke(pts, vals_arr[a:b, 3:6], speed=speed, x_axis=xa,
-                                       source=f"{src}:{first}"))
+            strokes.append(
+                make_stroke(
+                    pts, vals_arr[a:b, 3:6], speed=speed, x_axis=xa, source=f"{src}:{first}"
+                )
+            )
         except InputError as exc:  # why: report it against the file and line, not the array index
             raise InputError(exc.detail, source=src, where=first) from None
     return SprayPath(strokes=tuple(strokes), name=Path(src).name)
@@ -557,19 +677,29 @@ def write_waypoints_csv(path: str | Path, spray_path: SprayPath) -> None:
         ``spray_path`` is not a SprayPath, or the file cannot be written.
     """
     if not isinstance(spray_path, SprayPath):
-        raise InputError(f"expected a SprayPath, found {type(spray_path).__name__}", where="spray_path")
+        raise InputError(
+            f"expected a SprayPath, found {type(spray_path).__name__}", where="spray_path"
+        )
     with_g = any(s.x_axis is not None for s in spray_path.strokes)
-    cols = ["stroke", "x", "y", "z", "nx", "ny", "nz", "speed"] + (["gx", "gy", "gz"] if with_g else [])
-    out = [f"# sprayplan waypoints: {spray_path.name}", "# x, y, z in mm (world frame), n = spray axis, "
-           "speed in mm/s (empty = job default)", ",".join(cols)]
+    cols = ["stroke", "x", "y", "z", "nx", "ny", "nz", "speed"] + (
+        ["gx", "gy", "gz"] if with_g else []
+    )
+    out = [
+        f"# sprayplan waypoints: {spray_path.name}",
+        "# x, y, z in mm (world frame), n = spray axis, speed in mm/s (empty = job default)",
+        ",".join(cols),
+    ]
     for k, st in enumerate(spray_path.strokes):
         n = st.n_points
         block = np.empty((n, len(cols)), dtype=object)
         block[:, 0] = str(k)
         num = np.concatenate([st.points * 1e3, st.axes], axis=1)
         block[:, 1:7] = np.vectorize(lambda v: f"{v:.17g}", otypes=[object])(num)
-        block[:, 7] = "" if st.speed is None else np.vectorize(lambda v: f"{v:.17g}", otypes=[object])(
-            st.speed * 1e3)
+        block[:, 7] = (
+            ""
+            if st.speed is None
+            else np.vectorize(lambda v: f"{v:.17g}", otypes=[object])(st.speed * 1e3)
+        )
         if with_g:
             if st.x_axis is None:
                 block[:, 8:11] = ""
@@ -579,8 +709,9 @@ def write_waypoints_csv(path: str | Path, spray_path: SprayPath) -> None:
     try:
         Path(path).write_text("\n".join(out) + "\n", encoding="utf-8")
     except OSError as exc:
-        raise InputError(f"expected a writable file, found: {exc.strerror or exc}",
-                         source=str(path)) from None
+        raise InputError(
+            f"expected a writable file, found: {exc.strerror or exc}", source=str(path)
+        ) from None
 
 
 # --------------------------------------------------------------------------------------------------
@@ -653,8 +784,14 @@ class _Line:
         a = _slerp(self.a0, self.a1, f)
         x = None if self.x0 is None else _orthonormal_x(_slerp(self.x0, self.x1, f), a)
         n = f.shape[0]
-        return _Samples(p, a, np.broadcast_to(d, (n, 3)).copy(), np.zeros((n, 3)),
-                        self.v0 + f * (self.v1 - self.v0), x)
+        return _Samples(
+            p,
+            a,
+            np.broadcast_to(d, (n, 3)).copy(),
+            np.zeros((n, 3)),
+            self.v0 + f * (self.v1 - self.v0),
+            x,
+        )
 
 
 @dataclass
@@ -692,16 +829,26 @@ class _Arc:
 class _Spline:
     """C2 cubic spline through a smooth run, chord-length parameter u, with arc-length inversion."""
 
-    def __init__(self, P: np.ndarray, A: np.ndarray, V: np.ndarray, X: np.ndarray | None,
-                 bc_start: np.ndarray | None, bc_end: np.ndarray | None, periodic: bool) -> None:
+    def __init__(
+        self,
+        P: np.ndarray,
+        A: np.ndarray,
+        V: np.ndarray,
+        X: np.ndarray | None,
+        bc_start: np.ndarray | None,
+        bc_end: np.ndarray | None,
+        periodic: bool,
+    ) -> None:
         h = np.linalg.norm(np.diff(P, axis=0), axis=1)
         self.u = np.r_[0.0, np.cumsum(h)]
         if periodic:
             bc: object = "periodic"
         else:
             # why: clamp the unit tangent where a blend arc joins (exact G1); elsewhere not-a-knot.
-            bc = (("not-a-knot" if bc_start is None else (1, bc_start)),
-                  ("not-a-knot" if bc_end is None else (1, bc_end)))
+            bc = (
+                ("not-a-knot" if bc_start is None else (1, bc_start)),
+                ("not-a-knot" if bc_end is None else (1, bc_end)),
+            )
         self.sp = CubicSpline(self.u, P, bc_type=bc)
         self.d1 = self.sp.derivative(1)
         self.d2 = self.sp.derivative(2)
@@ -762,7 +909,7 @@ class _Spline:
         d2 = self.d2(u)
         nd = np.linalg.norm(d1, axis=1)
         t = d1 / nd[:, None]
-        kv = (d2 - np.einsum("ij,ij->i", d2, t)[:, None] * t) / (nd ** 2)[:, None]
+        kv = (d2 - np.einsum("ij,ij->i", d2, t)[:, None] * t) / (nd**2)[:, None]
         a = _unit_rows(self.sa(u))
         x = None if self.sx is None else _orthonormal_x(self.sx(u), a)
         return _Samples(self.sp(u), a, t, kv, np.interp(u, self.u, self.V), x)
@@ -778,7 +925,9 @@ def _check_positive(value: object, name: str) -> float:
     return v
 
 
-def _dedup(stroke: Stroke, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+def _dedup(
+    stroke: Stroke, v: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
     """Merge consecutive duplicate points (keep the first of each group)."""
     P = stroke.points
     keep = np.r_[True, np.linalg.norm(np.diff(P, axis=0), axis=1) > _DUP_TOL]
@@ -786,8 +935,9 @@ def _dedup(stroke: Stroke, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.nd
     return P[keep], stroke.axes[keep], v[keep], X
 
 
-def _on_segment(P: np.ndarray, A: np.ndarray, V: np.ndarray, X: np.ndarray | None,
-                i: int, j: int, f: float) -> tuple[np.ndarray, np.ndarray, float, np.ndarray | None]:
+def _on_segment(
+    P: np.ndarray, A: np.ndarray, V: np.ndarray, X: np.ndarray | None, i: int, j: int, f: float
+) -> tuple[np.ndarray, np.ndarray, float, np.ndarray | None]:
     """Point, axis, speed and x axis at fraction f from vertex i towards vertex j (linear)."""
     ff = np.array([f])
     p = P[i] + f * (P[j] - P[i])
@@ -817,24 +967,46 @@ def _straight_segments(L: np.ndarray, corner: np.ndarray) -> np.ndarray:
     return L >= _LONG_RATIO * np.minimum(left, right)
 
 
-def _run_piece(P: np.ndarray, A: np.ndarray, V: np.ndarray, X: np.ndarray | None,
-               t_start: np.ndarray | None, t_end: np.ndarray | None, periodic: bool) -> _Line | _Spline:
+def _run_piece(
+    P: np.ndarray,
+    A: np.ndarray,
+    V: np.ndarray,
+    X: np.ndarray | None,
+    t_start: np.ndarray | None,
+    t_end: np.ndarray | None,
+    periodic: bool,
+) -> _Line | _Spline:
     if len(P) == 2:
-        return _Line(P[0], P[1], A[0], A[1], float(V[0]), float(V[1]),
-                     None if X is None else X[0], None if X is None else X[1])
+        return _Line(
+            P[0],
+            P[1],
+            A[0],
+            A[1],
+            float(V[0]),
+            float(V[1]),
+            None if X is None else X[0],
+            None if X is None else X[1],
+        )
     return _Spline(P, A, V, X, t_start, t_end, periodic)
 
 
-def _sample_group(pieces: list[_Line | _Arc | _Spline], spacing: float) -> tuple[np.ndarray, _Samples]:
+def _sample_group(
+    pieces: list[_Line | _Arc | _Spline], spacing: float
+) -> tuple[np.ndarray, _Samples]:
     """Uniform arc-length samples over a chain of pieces (one stop-free segment)."""
     lengths = np.array([p.length for p in pieces])
     cum = np.r_[0.0, np.cumsum(lengths)]
     total = float(cum[-1])
-    m = int(math.ceil(total / spacing * (1.0 - 1e-12))) + 1  # why: exact multiples get no extra sample
+    m = (
+        int(math.ceil(total / spacing * (1.0 - 1e-12))) + 1
+    )  # why: exact multiples get no extra sample
     m = max(m, 2)
     if m > _MAX_SAMPLES:
-        raise InputError(f"expected at most {_MAX_SAMPLES} samples per stroke, found {m} "
-                         f"(length {total:.6g} m at spacing {spacing:.3g} m)", where="spacing")
+        raise InputError(
+            f"expected at most {_MAX_SAMPLES} samples per stroke, found {m} "
+            f"(length {total:.6g} m at spacing {spacing:.3g} m)",
+            where="spacing",
+        )
     s = np.linspace(0.0, total, m)
     idx = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(pieces) - 1)
     out: list[_Samples] = []
@@ -862,9 +1034,15 @@ def _merge(parts: list[_Samples], order: list[np.ndarray], m: int) -> _Samples:
     return _Samples(p, a, t, k, v, x)
 
 
-def resample(stroke: Stroke, spacing: float = 0.001, *, default_speed: float | None = None,
-             corner_angle_deg: float = 20.0, corner_rule: str = "blend",
-             blend_radius: float = 0.010) -> SampledStroke:
+def resample(
+    stroke: Stroke,
+    spacing: float = 0.001,
+    *,
+    default_speed: float | None = None,
+    corner_angle_deg: float = 20.0,
+    corner_rule: str = "blend",
+    blend_radius: float = 0.010,
+) -> SampledStroke:
     """Resample a stroke uniformly in arc length.
 
     Parameters
@@ -912,18 +1090,25 @@ def resample(stroke: Stroke, spacing: float = 0.001, *, default_speed: float | N
     try:
         ang = float(corner_angle_deg)
     except (TypeError, ValueError):
-        raise InputError(f"expected a number for corner_angle_deg, found {corner_angle_deg!r}",
-                         where="corner_angle_deg") from None
+        raise InputError(
+            f"expected a number for corner_angle_deg, found {corner_angle_deg!r}",
+            where="corner_angle_deg",
+        ) from None
     if not (math.isfinite(ang) and 0.0 <= ang < 180.0):
-        raise InputError(f"expected corner_angle_deg in [0, 180), found {corner_angle_deg!r}",
-                         where="corner_angle_deg")
+        raise InputError(
+            f"expected corner_angle_deg in [0, 180), found {corner_angle_deg!r}",
+            where="corner_angle_deg",
+        )
     if corner_rule not in ("blend", "stop"):
-        raise InputError(f"expected corner_rule 'blend' or 'stop', found {corner_rule!r}",
-                         where="corner_rule")
+        raise InputError(
+            f"expected corner_rule 'blend' or 'stop', found {corner_rule!r}", where="corner_rule"
+        )
     if stroke.speed is None:
         if default_speed is None:
-            raise InputError(f"expected default_speed (m/s) for a stroke without speeds ({stroke.source})",
-                             where="default_speed")
+            raise InputError(
+                f"expected default_speed (m/s) for a stroke without speeds ({stroke.source})",
+                where="default_speed",
+            )
         v_in = np.full(stroke.n_points, _check_positive(default_speed, "default_speed"))
     else:
         v_in = np.asarray(stroke.speed)
@@ -931,8 +1116,11 @@ def resample(stroke: Stroke, spacing: float = 0.001, *, default_speed: float | N
     P, A, V, X = _dedup(stroke, v_in)
     n = len(P)
     if n < 2:  # why: points creeping by < 1 nm each merge into one
-        raise InputError("expected a stroke with two points at least 1 nm apart, found a single point",
-                         source=stroke.source or None, where=None if stroke.source else "stroke")
+        raise InputError(
+            "expected a stroke with two points at least 1 nm apart, found a single point",
+            source=stroke.source or None,
+            where=None if stroke.source else "stroke",
+        )
     seg = np.diff(P, axis=0)
     L = np.linalg.norm(seg, axis=1)
     D = seg / L[:, None]
@@ -987,8 +1175,8 @@ def resample(stroke: Stroke, spacing: float = 0.001, *, default_speed: float | N
     pending_arc_start: tuple | None = None  # (p, a, v, x) where the last blend arc begins
     for r in range(len(bounds) - 1):
         i0, i1 = bounds[r], bounds[r + 1]
-        RP, RA, RV = P[i0:i1 + 1].copy(), A[i0:i1 + 1].copy(), V[i0:i1 + 1].copy()
-        RX = None if X is None else X[i0:i1 + 1].copy()
+        RP, RA, RV = P[i0 : i1 + 1].copy(), A[i0 : i1 + 1].copy(), V[i0 : i1 + 1].copy()
+        RX = None if X is None else X[i0 : i1 + 1].copy()
         if i0 in arcs:  # run starts at the end of a blend: tangent point on segment i0 -> i0+1
             t, _ = arcs[i0]
             RP[0], RA[0], RV[0], x = _on_segment(P, A, V, X, i0, i0 + 1, t / L[i0])
@@ -1000,19 +1188,46 @@ def resample(stroke: Stroke, spacing: float = 0.001, *, default_speed: float | N
             RP[-1], RA[-1], RV[-1], x = _on_segment(P, A, V, X, i1, i1 - 1, t / L[i1 - 1])
             if RX is not None:
                 RX[-1] = x
-            arc_in = (RP[-1].copy(), RA[-1].copy(), float(RV[-1]), None if RX is None else RX[-1].copy())
+            arc_in = (
+                RP[-1].copy(),
+                RA[-1].copy(),
+                float(RV[-1]),
+                None if RX is None else RX[-1].copy(),
+            )
         if pending_arc_start is not None:
             # the blend arc at vertex i0 ends where this run starts
             t, rad = arcs[i0]
             p0, a0, v0, x0 = pending_arc_start
             d1, d2 = D[i0 - 1], D[i0]
             centre = P[i0] + _unit_rows(d2 - d1) * rad / math.cos(0.5 * turn[i0])
-            groups[-1].append(_Arc(centre, (p0 - centre) / rad, d1, rad, float(turn[i0]), a0, RA[0].copy(),
-                                   v0, float(RV[0]), x0, None if RX is None else RX[0].copy()))
+            groups[-1].append(
+                _Arc(
+                    centre,
+                    (p0 - centre) / rad,
+                    d1,
+                    rad,
+                    float(turn[i0]),
+                    a0,
+                    RA[0].copy(),
+                    v0,
+                    float(RV[0]),
+                    x0,
+                    None if RX is None else RX[0].copy(),
+                )
+            )
             pending_arc_start = None
         if np.linalg.norm(RP[-1] - RP[0]) > _DUP_TOL or len(RP) > 2:  # two blends may meet exactly
-            groups[-1].append(_run_piece(RP, RA, RV, RX, clamp(i0, "start") if i0 in joins else None,
-                                         clamp(i1, "end") if i1 in joins else None, periodic))
+            groups[-1].append(
+                _run_piece(
+                    RP,
+                    RA,
+                    RV,
+                    RX,
+                    clamp(i0, "start") if i0 in joins else None,
+                    clamp(i1, "end") if i1 in joins else None,
+                    periodic,
+                )
+            )
         pending_arc_start = arc_in
         if joins.get(i1) == "stop":
             groups.append([])
@@ -1028,15 +1243,28 @@ def resample(stroke: Stroke, spacing: float = 0.001, *, default_speed: float | N
         start += len(s)
     cat = np.concatenate
     x_all = None if X is None else cat([q.x for q in samples])
-    return SampledStroke(s=cat(s_parts), points=cat([q.p for q in samples]), axes=cat([q.a for q in samples]),
-                         tangent=cat([q.t for q in samples]), curvature_vec=cat([q.k for q in samples]),
-                         speed=cat([q.v for q in samples]), segments=tuple(segments),
-                         source=stroke.source, x_axis=x_all)
+    return SampledStroke(
+        s=cat(s_parts),
+        points=cat([q.p for q in samples]),
+        axes=cat([q.a for q in samples]),
+        tangent=cat([q.t for q in samples]),
+        curvature_vec=cat([q.k for q in samples]),
+        speed=cat([q.v for q in samples]),
+        segments=tuple(segments),
+        source=stroke.source,
+        x_axis=x_all,
+    )
 
 
-def resample_path(spray_path: SprayPath, spacing: float = 0.001, *, default_speed: float | None = None,
-                  corner_angle_deg: float = 20.0, corner_rule: str = "blend",
-                  blend_radius: float = 0.010) -> tuple[SampledStroke, ...]:
+def resample_path(
+    spray_path: SprayPath,
+    spacing: float = 0.001,
+    *,
+    default_speed: float | None = None,
+    corner_angle_deg: float = 20.0,
+    corner_rule: str = "blend",
+    blend_radius: float = 0.010,
+) -> tuple[SampledStroke, ...]:
     """Resample every stroke of a path (see :func:`resample` for the parameters and units).
 
     Returns
@@ -1045,6 +1273,17 @@ def resample_path(spray_path: SprayPath, spacing: float = 0.001, *, default_spee
         One per stroke, in order.
     """
     if not isinstance(spray_path, SprayPath):
-        raise InputError(f"expected a SprayPath, found {type(spray_path).__name__}", where="spray_path")
-    return tuple(resample(st, spacing, default_speed=default_speed, corner_angle_deg=corner_angle_deg,
-                          corner_rule=corner_rule, blend_radius=blend_radius) for st in spray_path.strokes)
+        raise InputError(
+            f"expected a SprayPath, found {type(spray_path).__name__}", where="spray_path"
+        )
+    return tuple(
+        resample(
+            st,
+            spacing,
+            default_speed=default_speed,
+            corner_angle_deg=corner_angle_deg,
+            corner_rule=corner_rule,
+            blend_radius=blend_radius,
+        )
+        for st in spray_path.strokes
+    )

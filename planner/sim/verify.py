@@ -1,7 +1,7 @@
 """Verify joint references by simulating the controllers of seeds 000 and 001.
 
 :func:`simulate_references` runs a sampled joint reference (e.g. a plan's ``trajectory.csv``)
-through a plant of :mod:`planner.plants` under a controller of :mod:`planner.controllers` and
+through a plant of :mod:`planner.sim.plants` under a controller of :mod:`planner.sim.controllers` and
 measures the tracking by forward kinematics of the simulated against the reference joints:
 
 * ``"mdc"`` -- manifold deformation control, seed 000 eqs. 45-47 with the Table 7 conditions
@@ -81,12 +81,34 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicHermiteSpline
 from scipy.linalg import expm
 
-from planner.controllers import MDC, MDC_C, PID, DualLoop, Reference, Tracking, simulate, table1_gains
-from planner.plants import CONTROL_RATE_HZ, AxisPlant, Disturbance, RigidBodyPlant, table7_disturbance
-from planner.trajio import atomic_write_text
+from planner.io.trajio import atomic_write_text
+from planner.sim.controllers import (
+    MDC,
+    MDC_C,
+    PID,
+    DualLoop,
+    Reference,
+    Tracking,
+    simulate,
+    table1_gains,
+)
+from planner.sim.plants import (
+    CONTROL_RATE_HZ,
+    AxisPlant,
+    Disturbance,
+    RigidBodyPlant,
+    table7_disturbance,
+)
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
-from solvers.identification import FILTER_CUTOFF_HZ, FitResult, lad_fit, lowpass, pick_better, pso_fit
+from solvers.identification import (
+    FILTER_CUTOFF_HZ,
+    FitResult,
+    lad_fit,
+    lowpass,
+    pick_better,
+    pso_fit,
+)
 
 FloatArray = NDArray[np.float64]
 
@@ -116,7 +138,17 @@ INNER_LOOP_RATIO: Final[float] = 3.0
 # axis would not be stable with margin (spectral radius <= PID_RADIUS_MAX), the fastest of
 # PID_POLES that is (e.g. 50 rad/s on the nearly undamped equivalent axes of the puma robots).
 PID_AXIS_POLE: Final[float] = 100.0
-PID_POLES: Final[tuple[float, ...]] = (PID_AXIS_POLE, 70.0, 50.0, 35.0, 25.0, 18.0, 12.0, 8.0, 5.0)  # rad/s, assumption
+PID_POLES: Final[tuple[float, ...]] = (
+    PID_AXIS_POLE,
+    70.0,
+    50.0,
+    35.0,
+    25.0,
+    18.0,
+    12.0,
+    8.0,
+    5.0,
+)  # rad/s, assumption
 PID_RADIUS_MAX: Final[float] = 0.98  # assumption: stability margin of the sampled PID loop
 # assumption: a joint error above 1 rad (1 m on a rail) is a diverged loop, not a tracking result.
 DIVERGED_JOINT_ERROR: Final[float] = 1.0
@@ -125,7 +157,9 @@ DIVERGED_JOINT_ERROR: Final[float] = 1.0
 VISCOUS_PER_TORQUE: Final[float] = 0.01
 COULOMB_PER_TORQUE: Final[float] = 0.02
 COULOMB_VELOCITY: Final[float] = 0.02  # assumption: tanh smoothing of Coulomb friction, rad/s
-RK4_MAX_SUBSTEP_S: Final[float] = 1e-3  # assumption: the plant's default accuracy at 250 Hz (4 x 1 ms)
+RK4_MAX_SUBSTEP_S: Final[float] = (
+    1e-3  # assumption: the plant's default accuracy at 250 Hz (4 x 1 ms)
+)
 # assumption: explicit-midpoint sub-steps of at most 0.25 ms; at 4 kHz (one sub-step, two aba calls
 # instead of RK4's four) a closed loop differs from RK4 with four sub-steps by 7e-8 rad against a
 # 2e-3 rad tracking error (tests/test_control.py::test_rigid_plant_midpoint_closed_loop_matches_rk4).
@@ -186,28 +220,46 @@ class VerifyOptions:
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
-            raise InputError(f"expected one of {CONTROLLERS}, found {self.controller!r}", where="controller")
+            raise InputError(
+                f"expected one of {CONTROLLERS}, found {self.controller!r}", where="controller"
+            )
         if self.plant is not None and self.plant not in PLANTS:
-            raise InputError(f"expected one of {PLANTS} or None, found {self.plant!r}", where="plant")
+            raise InputError(
+                f"expected one of {PLANTS} or None, found {self.plant!r}", where="plant"
+            )
         if self.rate_hz is not None:
             try:
                 rate = float(self.rate_hz)
             except (TypeError, ValueError):
-                raise InputError(f"expected a positive number of Hz, found {self.rate_hz!r}",
-                                 where="rate_hz") from None
+                raise InputError(
+                    f"expected a positive number of Hz, found {self.rate_hz!r}", where="rate_hz"
+                ) from None
             if not math.isfinite(rate) or rate <= 0.0:
-                raise InputError(f"expected a finite positive rate in Hz, found {self.rate_hz!r}", where="rate_hz")
+                raise InputError(
+                    f"expected a finite positive rate in Hz, found {self.rate_hz!r}",
+                    where="rate_hz",
+                )
         if self.disturbance is not None and not isinstance(self.disturbance, (bool, np.bool_)):
-            raise InputError(f"expected True, False or None, found {self.disturbance!r}", where="disturbance")
-        if isinstance(self.rng_seed, bool) or not isinstance(self.rng_seed, (int, np.integer)) or self.rng_seed < 0:
-            raise InputError(f"expected a non-negative integer, found {self.rng_seed!r}", where="rng_seed")
+            raise InputError(
+                f"expected True, False or None, found {self.disturbance!r}", where="disturbance"
+            )
+        if (
+            isinstance(self.rng_seed, bool)
+            or not isinstance(self.rng_seed, (int, np.integer))
+            or self.rng_seed < 0
+        ):
+            raise InputError(
+                f"expected a non-negative integer, found {self.rng_seed!r}", where="rng_seed"
+            )
         if self.counts_per_rev is not None and (
             isinstance(self.counts_per_rev, bool)
             or not isinstance(self.counts_per_rev, (int, np.integer))
             or self.counts_per_rev <= 0
         ):
-            raise InputError(f"expected a positive integer or None, found {self.counts_per_rev!r}",
-                             where="counts_per_rev")
+            raise InputError(
+                f"expected a positive integer or None, found {self.counts_per_rev!r}",
+                where="counts_per_rev",
+            )
 
     @property
     def plant_kind(self) -> str:
@@ -275,23 +327,32 @@ def _check_references(
     except (TypeError, ValueError):
         raise InputError("expected a numeric 1-D array of times in s", where="t") from None
     if tt.ndim != 1 or tt.size < 2:
-        raise InputError(f"expected a 1-D array of at least 2 times in s, found shape {tt.shape}", where="t")
+        raise InputError(
+            f"expected a 1-D array of at least 2 times in s, found shape {tt.shape}", where="t"
+        )
     if not np.all(np.isfinite(tt)):
         raise InputError("expected finite times, found NaN or Inf", where="t")
     dt = np.diff(tt)
     if np.any(dt <= 0.0):
         k = int(np.argmax(dt <= 0.0))
-        raise InputError(f"expected strictly increasing times, found t[{k + 1}] = {tt[k + 1]:.9g} s after "
-                         f"t[{k}] = {tt[k]:.9g} s", where="t")
+        raise InputError(
+            f"expected strictly increasing times, found t[{k + 1}] = {tt[k + 1]:.9g} s after "
+            f"t[{k}] = {tt[k]:.9g} s",
+            where="t",
+        )
     out = []
     for name, arr in (("q", q), ("qd", qd), ("qdd", qdd)):
         try:
             a = np.asarray(arr, dtype=float)
         except (TypeError, ValueError):
-            raise InputError(f"expected a numeric ({tt.size}, {robot.dof}) array", where=name) from None
+            raise InputError(
+                f"expected a numeric ({tt.size}, {robot.dof}) array", where=name
+            ) from None
         if a.shape != (tt.size, robot.dof):
-            raise InputError(f"expected shape ({tt.size}, {robot.dof}) for robot {robot.name!r}, found {a.shape}",
-                             where=name)
+            raise InputError(
+                f"expected shape ({tt.size}, {robot.dof}) for robot {robot.name!r}, found {a.shape}",
+                where=name,
+            )
         if not np.all(np.isfinite(a)):
             k = int(np.argmax(~np.all(np.isfinite(a), axis=1)))
             raise InputError(f"expected finite values, found NaN or Inf in row {k}", where=name)
@@ -369,8 +430,15 @@ class _RobotOrderPlant:
     def applied_input(self, u: ArrayLike) -> FloatArray:
         return self._from(self.plant.applied_input(self._to(u)))
 
-    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None,
-             *, checked: bool = False) -> None:
+    def step(
+        self,
+        u: ArrayLike,
+        t0: float,
+        h: float,
+        disturbance: Disturbance | None = None,
+        *,
+        checked: bool = False,
+    ) -> None:
         # Table 7's disturbance is the same on every axis, so its order needs no mapping.
         self.plant.step(self._to(u), t0, h, disturbance, checked=checked)
 
@@ -422,9 +490,13 @@ def _inertia_samples(robot: Robot, q: FloatArray) -> FloatArray:
     mr = np.swapaxes(robot.from_pinocchio(np.swapaxes(robot.from_pinocchio(mp), -1, -2)), -1, -2)
     diag = np.diagonal(mr, axis1=-2, axis2=-1)
     if not np.all(np.isfinite(mr)) or np.any(diag <= 0.0):
-        raise InputError(f"expected a positive joint-space inertia on every joint, found diagonal "
-                         f"{diag.min(axis=0)!r} "
-                         "(check the robot's [[inertia]] and armature)", source=robot.source, where="inertia")
+        raise InputError(
+            f"expected a positive joint-space inertia on every joint, found diagonal "
+            f"{diag.min(axis=0)!r} "
+            "(check the robot's [[inertia]] and armature)",
+            source=robot.source,
+            where="inertia",
+        )
     return mr
 
 
@@ -453,7 +525,9 @@ def _gravity(robot: Robot, q0: FloatArray) -> FloatArray:
     """Gravity torque at ``q0`` (robot order), N m (N on the rail)."""
     model = robot.model
     data = model.createData()
-    return robot.from_pinocchio(np.array(pin.computeGeneralizedGravity(model, data, robot.to_pinocchio(q0))))
+    return robot.from_pinocchio(
+        np.array(pin.computeGeneralizedGravity(model, data, robot.to_pinocchio(q0)))
+    )
 
 
 def _equivalent_axis(robot: Robot, m: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -462,18 +536,25 @@ def _equivalent_axis(robot: Robot, m: FloatArray) -> tuple[FloatArray, FloatArra
     return np.zeros(robot.dof), viscous / m, 1.0 / m
 
 
-def _axis_model(robot: Robot, q: FloatArray) -> tuple[tuple[FloatArray, FloatArray, FloatArray], str]:
+def _axis_model(
+    robot: Robot, q: FloatArray
+) -> tuple[tuple[FloatArray, FloatArray, FloatArray], str]:
     """``(a1, a2, b)`` of eq. 41 per joint and where they came from."""
     ap = robot.axis_plant
     if ap is None:
         m = _mean_inertia(_inertia_samples(robot, q))
-        return _equivalent_axis(robot, m), "equivalent axis from the rigid model (no axis_plant in the robot file)"
+        return _equivalent_axis(
+            robot, m
+        ), "equivalent axis from the rigid model (no axis_plant in the robot file)"
     params = []
     for name in ("a1", "a2", "b"):
         arr = np.asarray(getattr(ap, name), dtype=float)
         if arr.shape != (robot.dof,) or not np.all(np.isfinite(arr)):
-            raise InputError(f"expected {robot.dof} finite values, found shape {arr.shape}",
-                             source=robot.source, where=f"axis_plant.{name}")
+            raise InputError(
+                f"expected {robot.dof} finite values, found shape {arr.shape}",
+                source=robot.source,
+                where=f"axis_plant.{name}",
+            )
         params.append(arr)
     if np.any(params[2] == 0.0):
         raise InputError("expected non-zero input gains", source=robot.source, where="axis_plant.b")
@@ -499,8 +580,13 @@ class _Prepared:
         seed 001's PID strategy, i.e. removes ``Gc(s) = s``.
     """
 
-    def __init__(self, inner: MDC | PID | DualLoop, u_hold: FloatArray, q_hold: FloatArray,
-                 drop_reference_rate: bool = False) -> None:
+    def __init__(
+        self,
+        inner: MDC | PID | DualLoop,
+        u_hold: FloatArray,
+        q_hold: FloatArray,
+        drop_reference_rate: bool = False,
+    ) -> None:
         self.inner = inner
         self.u_hold = u_hold
         self.q_hold = q_hold
@@ -517,12 +603,16 @@ class _Prepared:
             gain = c.inertia_ * c.kv_ * c.kp_ / c.ti_
             c.integral = (self.u_hold - c.ff_[2] * self.q_hold) / gain
         elif isinstance(c, PID):
-            c.integral = np.divide(self.u_hold, c.ki, out=np.zeros_like(self.u_hold), where=c.ki != 0.0)
+            c.integral = np.divide(
+                self.u_hold, c.ki, out=np.zeros_like(self.u_hold), where=c.ki != 0.0
+            )
         elif isinstance(c, MDC):
             # at rest on the reference: u = a1 y / b + u_es
             c.u_es = self.u_hold - c.a1 * self.q_hold / c.b
 
-    def command(self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference) -> FloatArray:
+    def command(
+        self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference
+    ) -> FloatArray:
         """The inner controller's command (reference rate removed if asked)."""
         if self.drop_reference_rate:
             ref = Reference(ref.q, self._zero, self._zero)
@@ -561,8 +651,10 @@ def _pid_pole(a1: FloatArray, a2: FloatArray, b: FloatArray, h: float) -> float:
     for pole in PID_POLES:
         if np.all(_pid_radius(a1, a2, b, pole, h) <= PID_RADIUS_MAX):
             return pole
-    raise InfeasibleError(f"no PID pole in {PID_POLES} rad/s gives a stable sampled loop at {1.0 / h:g} Hz; "
-                          "raise rate_hz")
+    raise InfeasibleError(
+        f"no PID pole in {PID_POLES} rad/s gives a stable sampled loop at {1.0 / h:g} Hz; "
+        "raise rate_hz"
+    )
 
 
 def _dual_loop_inertia(nominal: FloatArray) -> FloatArray:
@@ -571,8 +663,9 @@ def _dual_loop_inertia(nominal: FloatArray) -> FloatArray:
     return INNER_LOOP_RATIO * kp * nominal / kv
 
 
-def _dual_loop_radius(inv_mass: FloatArray, a1: FloatArray, damping: FloatArray, inertia: FloatArray,
-                      h: float) -> float:
+def _dual_loop_radius(
+    inv_mass: FloatArray, a1: FloatArray, damping: FloatArray, inertia: FloatArray, h: float
+) -> float:
     """Largest spectral radius of the linearised sampled dual loop over reference samples.
 
     Plant per sample ``q'' = -A1 q - D q' + B u`` (``B = M(q)^-1``, ``D = M^-1 Fv``, ``A1 = 0`` on the
@@ -596,21 +689,21 @@ def _dual_loop_radius(inv_mass: FloatArray, a1: FloatArray, damping: FloatArray,
     gain = inertia * kv
     k = np.zeros((n, 3 * n))  # u = J Kv (Kp (e (1 + h/T) + I/T) - q'), e = -q
     k[:, :n] = np.diag(-gain * kp * (1.0 + h / ti))
-    k[:, n:2 * n] = np.diag(-gain)
-    k[:, 2 * n:] = np.diag(gain * kp / ti)
+    k[:, n : 2 * n] = np.diag(-gain)
+    k[:, 2 * n :] = np.diag(gain * kp / ti)
     worst = 0.0
     for b, d in zip(inv_mass, damping):
         aug = np.zeros((3 * n, 3 * n))
-        aug[:n, n:2 * n] = np.eye(n)
-        aug[n:2 * n, :n] = -np.diag(a1)
-        aug[n:2 * n, n:2 * n] = -d
-        aug[n:2 * n, 2 * n:] = b
+        aug[:n, n : 2 * n] = np.eye(n)
+        aug[n : 2 * n, :n] = -np.diag(a1)
+        aug[n : 2 * n, n : 2 * n] = -d
+        aug[n : 2 * n, 2 * n :] = b
         e = expm(aug * h)
         cl = np.zeros((3 * n, 3 * n))
-        cl[:2 * n, :2 * n] = e[:2 * n, :2 * n]
-        cl[:2 * n] += e[:2 * n, 2 * n:] @ k
-        cl[2 * n:, :n] = -h * np.eye(n)
-        cl[2 * n:, 2 * n:] = np.eye(n)
+        cl[: 2 * n, : 2 * n] = e[: 2 * n, : 2 * n]
+        cl[: 2 * n] += e[: 2 * n, 2 * n :] @ k
+        cl[2 * n :, :n] = -h * np.eye(n)
+        cl[2 * n :, 2 * n :] = np.eye(n)
         worst = max(worst, float(np.max(np.abs(np.linalg.eigvals(cl)))))
     return worst
 
@@ -624,8 +717,16 @@ class _Identified:
     stride: int
 
 
-def _identify(plant: Any, prerun_controller: _Prepared, t: FloatArray, q: FloatArray, qd: FloatArray,
-              qdd: FloatArray, disturbance: Disturbance | None, rng_seed: int) -> _Identified:
+def _identify(
+    plant: Any,
+    prerun_controller: _Prepared,
+    t: FloatArray,
+    q: FloatArray,
+    qd: FloatArray,
+    qdd: FloatArray,
+    disturbance: Disturbance | None,
+    rng_seed: int,
+) -> _Identified:
     """Seed 001 Sec. 4: PID pre-run, filtered torque, LAD and PSO fits of eq. 14, the better kept."""
     pre = simulate(plant, prerun_controller, t, q, qd, qdd, disturbance=disturbance)
     h = float(t[1] - t[0])
@@ -654,10 +755,14 @@ def _check_spans(spans: Sequence[tuple[float, float]] | None, t: FloatArray) -> 
         raise InputError(f"expected shape (k, 2), found {s.shape}", where="spans")
     if not np.all(np.isfinite(s)) or np.any(s[:, 1] < s[:, 0]):
         raise InputError("expected finite pairs with t0 <= t1", where="spans")
-    mask = np.any((t[:, None] >= s[None, :, 0] - 1e-12) & (t[:, None] <= s[None, :, 1] + 1e-12), axis=1)
+    mask = np.any(
+        (t[:, None] >= s[None, :, 0] - 1e-12) & (t[:, None] <= s[None, :, 1] + 1e-12), axis=1
+    )
     if not mask.any():
-        raise InputError(f"expected spans overlapping the trajectory [{t[0]:g}, {t[-1]:g}] s, found none inside",
-                         where="spans")
+        raise InputError(
+            f"expected spans overlapping the trajectory [{t[0]:g}, {t[-1]:g}] s, found none inside",
+            where="spans",
+        )
     return mask
 
 
@@ -730,17 +835,24 @@ def simulate_references(
     start = time.perf_counter()
     opts = VerifyOptions() if options is None else options
     if not isinstance(opts, VerifyOptions):
-        raise InputError(f"expected VerifyOptions or None, found {type(opts).__name__}", where="options")
+        raise InputError(
+            f"expected VerifyOptions or None, found {type(opts).__name__}", where="options"
+        )
     tt, qq, qqd, qqdd = _check_references(robot, t, q, qd, qdd)
     rate = opts.control_rate_hz
     h = 1.0 / rate
     if (tt[-1] - tt[0]) < 2.0 * h:
-        raise InputError(f"expected a trajectory of at least two control periods ({2 * h:g} s), found "
-                         f"{tt[-1] - tt[0]:g} s", where="t")
+        raise InputError(
+            f"expected a trajectory of at least two control periods ({2 * h:g} s), found "
+            f"{tt[-1] - tt[0]:g} s",
+            where="t",
+        )
     tt, qr, qdr, qddr = _resample(tt, qq, qqd, qqdd, h)
     mask = _check_spans(spans, tt)
     plant_kind = opts.plant_kind
-    dist = table7_disturbance() if opts.with_disturbance else None  # seed 000 Table 7: 4 sin(4 pi t)
+    dist = (
+        table7_disturbance() if opts.with_disturbance else None
+    )  # seed 000 Table 7: 4 sin(4 pi t)
     q0 = qr[0]
     assumptions: list[str] = []
 
@@ -753,8 +865,10 @@ def simulate_references(
         u_limit = None
         lin = (np.diag(b)[None], a1, np.diag(a2)[None])
         if robot.axis_plant is None:
-            assumptions.append("axis plant: equivalent decoupled axis y'' + (Fv/m) y' = u/m from the rigid model "
-                               "(gravity and coupling left out)")
+            assumptions.append(
+                "axis plant: equivalent decoupled axis y'' + (Fv/m) y' = u/m from the rigid model "
+                "(gravity and coupling left out)"
+            )
     else:
         lim = _torque_limit(robot)
         viscous, coulomb = _friction(robot)
@@ -777,15 +891,21 @@ def simulate_references(
         m_dec, kappa = _decoupled_inertia(mats)
         model_axis = _equivalent_axis(robot, m_dec)  # used by MDC only
         if opts.controller == "mdc":
-            axis_source = (f"MDC model: decoupled axis y'' + (Fv/m) y' = u/m from the rigid model, "
-                           f"m = {kappa:.3g} x mean diag M (coupling margin)")
+            axis_source = (
+                f"MDC model: decoupled axis y'' + (Fv/m) y' = u/m from the rigid model, "
+                f"m = {kappa:.3g} x mean diag M (coupling margin)"
+            )
         else:
             axis_source = "none (dual loop on the rigid plant)"
         u_hold = np.clip(_gravity(robot, q0), -lim, lim)
         u_limit = lim
-        assumptions.append(f"rigid plant: viscous {VISCOUS_PER_TORQUE} s/rad and Coulomb {COULOMB_PER_TORQUE} "
-                           f"x torque limit, tanh {COULOMB_VELOCITY} rad/s")
-    assumptions.append("hold start: integrators preloaded with the input holding the first reference sample")
+        assumptions.append(
+            f"rigid plant: viscous {VISCOUS_PER_TORQUE} s/rad and Coulomb {COULOMB_PER_TORQUE} "
+            f"x torque limit, tanh {COULOMB_VELOCITY} rad/s"
+        )
+    assumptions.append(
+        "hold start: integrators preloaded with the input holding the first reference sample"
+    )
     if opts.rate_hz is None and opts.control_rate_hz == DUAL_LOOP_RATE_HZ:
         assumptions.append(f"dual-loop rate {DUAL_LOOP_RATE_HZ:g} Hz (seed 001 gives none)")
 
@@ -794,7 +914,9 @@ def simulate_references(
     radius: float | None = None
     if opts.controller == "mdc":
         a1m, a2m, bm = model_axis
-        ctrl = _Prepared(MDC(a1m, a2m, bm, c=MDC_C, u_limit=u_limit), u_hold, q0)  # seed 000 Table 7: c = 20
+        ctrl = _Prepared(
+            MDC(a1m, a2m, bm, c=MDC_C, u_limit=u_limit), u_hold, q0
+        )  # seed 000 Table 7: c = 20
     elif opts.controller == "pid" and plant_kind == "axis":
         a1m, a2m, bm = model_axis
         pole = _pid_pole(a1m, a2m, bm, h)
@@ -802,20 +924,29 @@ def simulate_references(
         assumptions.append(f"PID baseline: triple pole at -{pole:g} rad/s")
     else:
         inertia = _dual_loop_inertia(nominal)
-        assumptions.append(f"dual loop: Table 1 gains, inner bandwidth J Kv / m = {INNER_LOOP_RATIO:g} Kp")
+        assumptions.append(
+            f"dual loop: Table 1 gains, inner bandwidth J Kv / m = {INNER_LOOP_RATIO:g} Kp"
+        )
         radius = _dual_loop_radius(lin[0], lin[1], lin[2], inertia, h)
         if radius >= 1.0:
             # joint coupling (off-diagonal inertia) can destabilise the decoupled sampled loop even
             # when every joint alone is stable; the nonlinear run may still stay bounded (friction)
-            warnings.append(f"the linearised sampled dual loop is unstable at {rate:g} Hz on this reference "
-                            f"(spectral radius {radius:.3f}, joint coupling); raise rate_hz")
-        seed_pid = _Prepared(DualLoop(inertia=inertia, u_limit=u_limit), u_hold, q0, drop_reference_rate=True)
+            warnings.append(
+                f"the linearised sampled dual loop is unstable at {rate:g} Hz on this reference "
+                f"(spectral radius {radius:.3f}, joint coupling); raise rate_hz"
+            )
+        seed_pid = _Prepared(
+            DualLoop(inertia=inertia, u_limit=u_limit), u_hold, q0, drop_reference_rate=True
+        )
         if opts.controller == "pid":
             ctrl = seed_pid
         else:
             if tt.size <= 30:
-                raise InputError(f"expected more than 30 control samples to identify the feedforward, found "
-                                 f"{tt.size}", where="t")
+                raise InputError(
+                    f"expected more than 30 control samples to identify the feedforward, found "
+                    f"{tt.size}",
+                    where="t",
+                )
             ident = _identify(plant, seed_pid, tt, qr, qdr, qddr, dist, int(opts.rng_seed))
             ff = ident.fit
             loop = DualLoop(inertia=inertia, u_limit=u_limit).with_feedforward(ff.m, ff.v, ff.g)
@@ -825,10 +956,12 @@ def simulate_references(
     worst = np.max(np.abs(run.error), axis=0)
     if np.any(worst > DIVERGED_JOINT_ERROR):
         j = int(np.argmax(worst))
-        raise InfeasibleError(f"closed loop diverged: {opts.controller} on the {plant_kind} plant at {rate:g} Hz "
-                              f"left "
-                              f"joint {robot.joint_names[j]} {worst[j]:.3g} {'rad' if robot.revolute[j] else 'm'} "
-                              "off the reference")
+        raise InfeasibleError(
+            f"closed loop diverged: {opts.controller} on the {plant_kind} plant at {rate:g} Hz "
+            f"left "
+            f"joint {robot.joint_names[j]} {worst[j]:.3g} {'rad' if robot.revolute[j] else 'm'} "
+            "off the reference"
+        )
     metrics = _metrics(robot, run, qr, mask)
     saturated: float | None = None
     if plant_kind == "rigid":
@@ -836,14 +969,18 @@ def simulate_references(
         saturated = float(np.mean(np.any(at_limit, axis=1)))
         if saturated > 0.0:
             names = [robot.joint_names[j] for j in np.flatnonzero(at_limit.any(axis=0))]
-            warnings.append(f"torque limit reached in {100 * saturated:.1f} % of the samples (joints "
-                            f"{', '.join(names)}): the reference asks more than the actuators give")
+            warnings.append(
+                f"torque limit reached in {100 * saturated:.1f} % of the samples (joints "
+                f"{', '.join(names)}): the reference asks more than the actuators give"
+            )
     metrics = {
         "robot": robot.name,
         "controller": opts.controller,
         "plant": plant_kind,
         "rate_hz": rate,
-        "disturbance": "4 sin(4 pi t) rad/s^2 on every axis (seed 000 Table 7)" if dist is not None else None,
+        "disturbance": "4 sin(4 pi t) rad/s^2 on every axis (seed 000 Table 7)"
+        if dist is not None
+        else None,
         "axis_model": axis_source,
         "samples": int(tt.size),
         "duration_s": float(tt[-1] - tt[0]),
@@ -857,7 +994,9 @@ def simulate_references(
         "assumptions": assumptions,
     }
     tcp_err = metrics.pop("_tcp_err")
-    return Verification(t=tt, q_ref=qr, q_meas=run.q_true, tcp_err=tcp_err, metrics=metrics, tracking=run)
+    return Verification(
+        t=tt, q_ref=qr, q_meas=run.q_true, tcp_err=tcp_err, metrics=metrics, tracking=run
+    )
 
 
 def _metrics(robot: Robot, run: Tracking, q_ref: FloatArray, mask: FloatArray) -> dict[str, Any]:
@@ -875,7 +1014,9 @@ def _metrics(robot: Robot, run: Tracking, q_ref: FloatArray, mask: FloatArray) -
     v_meas = np.linalg.norm(np.gradient(p_meas, t, axis=0), axis=1)
     dv = (v_meas - v_ref)[mask]
     return {
-        "max_abs_error_mm": {ax: float(1e3 * np.max(np.abs(err[:, i]))) for i, ax in enumerate("xyz")},
+        "max_abs_error_mm": {
+            ax: float(1e3 * np.max(np.abs(err[:, i]))) for i, ax in enumerate("xyz")
+        },
         "mean_tcp_error_mm": float(1e3 * dist.mean()),
         "max_tcp_error_mm": float(1e3 * dist.max()),
         "max_joint_error_deg": [float(x) for x in jerr.max(axis=0)],
@@ -890,12 +1031,14 @@ def _metrics(robot: Robot, run: Tracking, q_ref: FloatArray, mask: FloatArray) -
 # ------------------------------------------------------------------------------------------------
 # output files
 # ------------------------------------------------------------------------------------------------
-def write_tracking(simdir: str | os.PathLike[str], verification: Verification, robot: Robot) -> list[Path]:
+def write_tracking(
+    simdir: str | os.PathLike[str], verification: Verification, robot: Robot
+) -> list[Path]:
     """Write ``tracking.csv``, ``tracking.json`` and the error plots into ``simdir``.
 
     ``tracking.csv``: a ``#`` comment with the units, the header ``t,q1_ref,...,qN_ref,q1,...,qN``
     and one row per control sample (s; rad, rail m; ``%.9g``).  ``tracking.json``: the metrics.
-    PNGs (``tracking_error.png``, ``joint_errors.png``) via :mod:`planner.plots`, skipped if that
+    PNGs (``tracking_error.png``, ``joint_errors.png``) via :mod:`planner.io.plots`, skipped if that
     module cannot be imported.  Every file is written atomically.
 
     Parameters
@@ -913,10 +1056,14 @@ def write_tracking(simdir: str | os.PathLike[str], verification: Verification, r
         The files written.
     """
     if not isinstance(verification, Verification):
-        raise InputError(f"expected a Verification, found {type(verification).__name__}", where="verification")
+        raise InputError(
+            f"expected a Verification, found {type(verification).__name__}", where="verification"
+        )
     if not isinstance(robot, Robot) or robot.dof != verification.q_ref.shape[1]:
-        raise InputError(f"expected the robot of the verification ({verification.q_ref.shape[1]} joints)",
-                         where="robot")
+        raise InputError(
+            f"expected the robot of the verification ({verification.q_ref.shape[1]} joints)",
+            where="robot",
+        )
     out = Path(os.fspath(simdir))
     if out.exists() and not out.is_dir():
         raise InputError("expected a directory, found a file", source=str(out))
@@ -925,8 +1072,10 @@ def write_tracking(simdir: str | os.PathLike[str], verification: Verification, r
     v = verification
     header = ",".join(["t"] + [f"q{j + 1}_ref" for j in range(n)] + [f"q{j + 1}" for j in range(n)])
     m = v.metrics
-    comment = (f"# sprayplan tracking; robot={robot.name}; controller={m.get('controller')}; plant={m.get('plant')}; "
-               f"rate={m.get('rate_hz')} Hz; t [s], qj_ref reference and qj simulated joint [rad, rail m]")
+    comment = (
+        f"# sprayplan tracking; robot={robot.name}; controller={m.get('controller')}; plant={m.get('plant')}; "
+        f"rate={m.get('rate_hz')} Hz; t [s], qj_ref reference and qj simulated joint [rad, rail m]"
+    )
     rows = np.column_stack([v.t, v.q_ref, v.q_meas])
     body = "\n".join(",".join(f"{x:.9g}" for x in row) for row in rows)
     written = []
@@ -936,12 +1085,19 @@ def write_tracking(simdir: str | os.PathLike[str], verification: Verification, r
     json_path = out / "tracking.json"
     atomic_write_text(json_path, json.dumps(m, indent=2, allow_nan=False) + "\n")
     written.append(json_path)
-    from planner import plots
+    from planner.io import plots
 
     title = f"{robot.name}: TCP tracking error ({m.get('controller')}, {m.get('plant')} plant)"
     written.append(plots.plot_tracking_error(out / "tracking_error.png", v.t, v.tcp_err, title))
-    written.append(plots.plot_joint_errors(out / "joint_errors.png", v.t, v.q_meas - v.q_ref,
-                                           list(robot.joint_names), robot.revolute))
+    written.append(
+        plots.plot_joint_errors(
+            out / "joint_errors.png",
+            v.t,
+            v.q_meas - v.q_ref,
+            list(robot.joint_names),
+            robot.revolute,
+        )
+    )
     return written
 
 
@@ -954,8 +1110,9 @@ def _min_jerk(s: FloatArray) -> FloatArray:
     return s**3 * (10.0 - 15.0 * s + 6.0 * s**2)
 
 
-def _joint_path(robot: Robot, t: FloatArray, p: FloatArray, rot: FloatArray, name: str
-                ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+def _joint_path(
+    robot: Robot, t: FloatArray, p: FloatArray, rot: FloatArray, name: str
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """IK of TCP positions ``p`` (M, 3) with fixed orientation on one branch; rates by differences."""
     poses = np.broadcast_to(np.eye(4), (p.shape[0], 4, 4)).copy()
     poses[:, :3, :3] = rot
@@ -965,7 +1122,9 @@ def _joint_path(robot: Robot, t: FloatArray, p: FloatArray, rot: FloatArray, nam
     order = []
     for b in np.flatnonzero(valid.all(axis=0)):
         # the most dexterous branch at the start: largest smallest singular value of J
-        order.append((-float(np.linalg.svd(robot.jacobian(sols[0, b]), compute_uv=False).min()), int(b)))
+        order.append(
+            (-float(np.linalg.svd(robot.jacobian(sols[0, b]), compute_uv=False).min()), int(b))
+        )
     h = float(t[1] - t[0])
     for _, b in sorted(order):
         q = sols[:, b, :].copy()
@@ -977,12 +1136,15 @@ def _joint_path(robot: Robot, t: FloatArray, p: FloatArray, rot: FloatArray, nam
         qd = np.gradient(q, h, axis=0, edge_order=2)
         qdd = np.gradient(qd, h, axis=0, edge_order=2)
         return t, q, qd, qdd
-    raise InfeasibleError(f"seed 001 {name} trajectory: no IK branch of robot {robot.name!r} stays continuous "
-                          "and within its limits along the whole path")
+    raise InfeasibleError(
+        f"seed 001 {name} trajectory: no IK branch of robot {robot.name!r} stays continuous "
+        "and within its limits along the whole path"
+    )
 
 
-def seed001_trajectories(robot: Robot, rate_hz: float = DUAL_LOOP_RATE_HZ
-                         ) -> dict[str, tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
+def seed001_trajectories(
+    robot: Robot, rate_hz: float = DUAL_LOOP_RATE_HZ
+) -> dict[str, tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
     """Seed 001's two 2-second high-speed task trajectories (Sec. 5.2), in simulation.
 
     ``"line"``: back and forth along :data:`SEED001_LINE` (1 s out, 1 s back); ``"circle"``: one
@@ -1015,11 +1177,16 @@ def seed001_trajectories(robot: Robot, rate_hz: float = DUAL_LOOP_RATE_HZ
     if not isinstance(robot, Robot):
         raise InputError(f"expected a robots.Robot, found {type(robot).__name__}", where="robot")
     if robot.redundancy is not None:
-        raise InputError(f"expected a robot without redundancy (spray6), found {robot.name!r} "
-                         f"({robot.redundancy})", where="robot")
+        raise InputError(
+            f"expected a robot without redundancy (spray6), found {robot.name!r} "
+            f"({robot.redundancy})",
+            where="robot",
+        )
     rate = float(rate_hz)
     if not math.isfinite(rate) or rate <= 0.0:
-        raise InputError(f"expected a finite positive rate in Hz, found {rate_hz!r}", where="rate_hz")
+        raise InputError(
+            f"expected a finite positive rate in Hz, found {rate_hz!r}", where="rate_hz"
+        )
     dur = SEED001_DURATION_S
     n = int(round(dur * rate)) + 1
     t = np.linspace(0.0, dur, n)
@@ -1029,7 +1196,9 @@ def seed001_trajectories(robot: Robot, rate_hz: float = DUAL_LOOP_RATE_HZ
     line = a + s[:, None] * (b - a)
     phi = 2.0 * np.pi * _min_jerk(t / dur)
     c = np.array(SEED001_CIRCLE_CENTER)
-    circle = c + SEED001_CIRCLE_RADIUS * np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)
+    circle = c + SEED001_CIRCLE_RADIUS * np.stack(
+        [np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1
+    )
     return {
         "line": _joint_path(robot, t, line, SEED001_TOOL_ROTATION, "line"),
         "circle": _joint_path(robot, t, circle, SEED001_TOOL_ROTATION, "circle"),

@@ -27,12 +27,11 @@ import matplotlib
 # Agg before pyplot: pyplot picks its backend on first import, and there is no display here.
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-import numpy as np  # noqa: E402
-
-from planner.trajio import atomic_write  # noqa: E402
+from planner.io.trajio import atomic_write  # noqa: E402
 from robots.errors import InputError  # noqa: E402
 
 __all__ = [
@@ -77,14 +76,16 @@ def _float_array(name: str, value: Any, ndim: int, allow_nan: bool) -> np.ndarra
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"expected a numeric array, found {type(value).__name__} ({exc})",
-                         where=name) from None
+        raise InputError(
+            f"expected a numeric array, found {type(value).__name__} ({exc})", where=name
+        ) from None
     if arr.ndim != ndim:
         raise InputError(f"expected a {ndim}-D array, found shape {arr.shape}", where=name)
     if allow_nan:
         if np.isinf(arr).any():
-            raise InputError("expected finite values or NaN (gaps), found an infinite value",
-                             where=name)
+            raise InputError(
+                "expected finite values or NaN (gaps), found an infinite value", where=name
+            )
     elif not np.isfinite(arr).all():
         raise InputError("expected finite values, found NaN or infinity", where=name)
     return arr
@@ -118,8 +119,9 @@ def _series(name: str, value: Any, m: int) -> np.ndarray:
 def _names(name: str, value: Any, n: int) -> list[str]:
     """A sequence of ``n`` strings (a single string is rejected: it is a sequence of characters)."""
     if isinstance(value, str) or not isinstance(value, Sequence | np.ndarray):
-        raise InputError(f"expected a sequence of {n} strings, found {type(value).__name__}",
-                         where=name)
+        raise InputError(
+            f"expected a sequence of {n} strings, found {type(value).__name__}", where=name
+        )
     out = [str(v) for v in value]
     if len(out) != n:
         raise InputError(f"expected {n} names, found {len(out)}", where=name)
@@ -129,8 +131,9 @@ def _names(name: str, value: Any, n: int) -> list[str]:
 def _revolute(value: Any, n: int) -> np.ndarray:
     arr = np.asarray(value)
     if arr.shape != (n,) or not (arr.dtype == bool or np.issubdtype(arr.dtype, np.integer)):
-        raise InputError(f"expected {n} booleans, found shape {arr.shape} dtype {arr.dtype}",
-                         where="revolute")
+        raise InputError(
+            f"expected {n} booleans, found shape {arr.shape} dtype {arr.dtype}", where="revolute"
+        )
     return arr.astype(bool)
 
 
@@ -139,7 +142,9 @@ def _limits(name: str, value: Any, n: int) -> np.ndarray:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"expected {n} numbers, found {type(value).__name__}", where=name) from None
+        raise InputError(
+            f"expected {n} numbers, found {type(value).__name__}", where=name
+        ) from None
     if arr.shape != (n,):
         raise InputError(f"expected shape ({n},), found {arr.shape}", where=name)
     if np.isnan(arr).any():
@@ -162,8 +167,9 @@ def _spans(value: Any) -> np.ndarray:
     try:
         arr = np.asarray(list(value), dtype=float)
     except (TypeError, ValueError) as exc:
-        raise InputError(f"expected a list of (t_start, t_end) pairs, found {exc}",
-                         where="spans") from None
+        raise InputError(
+            f"expected a list of (t_start, t_end) pairs, found {exc}", where="spans"
+        ) from None
     if arr.size == 0:
         return np.zeros((0, 2))
     if arr.ndim != 2 or arr.shape[1] != 2:
@@ -172,8 +178,10 @@ def _spans(value: Any) -> np.ndarray:
         raise InputError("expected finite times, found NaN or infinity", where="spans")
     bad = np.flatnonzero(arr[:, 1] < arr[:, 0])
     if bad.size:
-        raise InputError(f"expected t_start <= t_end, found {tuple(arr[bad[0]])} at index {bad[0]}",
-                         where="spans")
+        raise InputError(
+            f"expected t_start <= t_end, found {tuple(arr[bad[0]])} at index {bad[0]}",
+            where="spans",
+        )
     return arr
 
 
@@ -192,11 +200,15 @@ def _out_path(path: PathLike) -> Path:
     try:
         out = Path(os.fspath(path))
     except TypeError:
-        raise InputError(f"expected a file path, found {type(path).__name__}", where="path") from None
+        raise InputError(
+            f"expected a file path, found {type(path).__name__}", where="path"
+        ) from None
     if out.is_dir():
         raise InputError(f"expected a file path, found the directory {out}", where="path")
     if not out.parent.is_dir():
-        raise InputError(f"expected an existing directory, found none at {out.parent}", where="path")
+        raise InputError(
+            f"expected an existing directory, found none at {out.parent}", where="path"
+        )
     return out
 
 
@@ -241,8 +253,10 @@ def _span_handles(spans: np.ndarray) -> list[Patch]:
     """Legend entries explaining the shading (only when there is shading)."""
     if spans.shape[0] == 0:
         return []
-    return [Patch(facecolor=_SPAN_COLOR, alpha=_SPAN_ALPHA * 2.5, label="stroke (spraying)"),
-            Patch(facecolor="white", edgecolor="0.6", label="move (no spray)")]
+    return [
+        Patch(facecolor=_SPAN_COLOR, alpha=_SPAN_ALPHA * 2.5, label="stroke (spraying)"),
+        Patch(facecolor="white", edgecolor="0.6", label="move (no spray)"),
+    ]
 
 
 def _nanmax_abs(a: np.ndarray) -> float:
@@ -266,9 +280,16 @@ def _joint_units(revolute: np.ndarray) -> tuple[list[str], list[float | None]]:
 # --------------------------------------------------------------------------------------------------
 
 
-def plot_joints(path: PathLike, t: np.ndarray, q: np.ndarray, lower: np.ndarray,
-                upper: np.ndarray, names: Sequence[str], revolute: np.ndarray,
-                spans: Sequence[tuple[float, float]] | None = None) -> Path:
+def plot_joints(
+    path: PathLike,
+    t: np.ndarray,
+    q: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    names: Sequence[str],
+    revolute: np.ndarray,
+    spans: Sequence[tuple[float, float]] | None = None,
+) -> Path:
     """Joint values against time, one subplot per joint, with the joint limits dashed.
 
     Parameters
@@ -301,31 +322,47 @@ def plot_joints(path: PathLike, t: np.ndarray, q: np.ndarray, lower: np.ndarray,
     lo, hi = _limits("lower", lower, n), _limits("upper", upper, n)
     bad = np.flatnonzero(lo > hi)
     if bad.size:
-        raise InputError(f"expected lower <= upper, found lower {lo[bad[0]]} > upper {hi[bad[0]]}"
-                         f" for joint {bad[0]}", where="lower")
+        raise InputError(
+            f"expected lower <= upper, found lower {lo[bad[0]]} > upper {hi[bad[0]]}"
+            f" for joint {bad[0]}",
+            where="lower",
+        )
     labels = _names("names", names, n)
     units, scales = _joint_units(_revolute(revolute, n))
     sp = _spans(spans)
 
-    fig, axes = plt.subplots(n, 1, sharex=True, squeeze=False,
-                             figsize=(_WIDTH_IN, _ROW_IN * n + 1.2))
+    fig, axes = plt.subplots(
+        n, 1, sharex=True, squeeze=False, figsize=(_WIDTH_IN, _ROW_IN * n + 1.2)
+    )
     try:
         for j, ax in enumerate(axes[:, 0]):
             _shade_spans(ax, sp)
             ax.plot(t, _apply_scale(q[:, j], scales[j]), color="tab:blue", lw=1.2, label="value")
             for lim in (lo[j], hi[j]):
                 if np.isfinite(lim):
-                    ax.axhline(float(_apply_scale(np.asarray(lim), scales[j])), color="tab:red",
-                               ls="--", lw=1.0)
+                    ax.axhline(
+                        float(_apply_scale(np.asarray(lim), scales[j])),
+                        color="tab:red",
+                        ls="--",
+                        lw=1.0,
+                    )
             ax.set_ylabel(f"{labels[j]} [{units[j]}]")
             ax.grid(True, alpha=0.3)
         axes[-1, 0].set_xlabel("time [s]")
-        handles = [Line2D([], [], color="tab:blue", lw=1.2, label="joint value"),
-                   Line2D([], [], color="tab:red", ls="--", lw=1.0, label="joint limits")]
+        handles = [
+            Line2D([], [], color="tab:blue", lw=1.2, label="joint value"),
+            Line2D([], [], color="tab:red", ls="--", lw=1.0, label="joint limits"),
+        ]
         # Legend between title and first subplot: inside an axes it would hide the curve.
         top = 1.0 - 0.75 / (_ROW_IN * n + 1.2)  # 0.75 in for title and legend
-        fig.legend(handles=handles + _span_handles(sp), loc="lower center", fontsize=8, ncol=4,
-                   bbox_to_anchor=(0.5, top), frameon=False)
+        fig.legend(
+            handles=handles + _span_handles(sp),
+            loc="lower center",
+            fontsize=8,
+            ncol=4,
+            bbox_to_anchor=(0.5, top),
+            frameon=False,
+        )
         fig.suptitle("Joint trajectories")
         fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
     except BaseException:
@@ -334,11 +371,19 @@ def plot_joints(path: PathLike, t: np.ndarray, q: np.ndarray, lower: np.ndarray,
     return _save(fig, out)
 
 
-def plot_indicators(path: PathLike, x: np.ndarray, J: np.ndarray,
-                    thresholds: Sequence[float] | np.ndarray | float,
-                    xlabel: str = "path length [mm]",
-                    names: Sequence[str] = ("J1 joint limits", "J2 wrist near base axis",
-                                            "J3 wrist singularity", "J4 workspace edge")) -> Path:
+def plot_indicators(
+    path: PathLike,
+    x: np.ndarray,
+    J: np.ndarray,
+    thresholds: Sequence[float] | np.ndarray | float,
+    xlabel: str = "path length [mm]",
+    names: Sequence[str] = (
+        "J1 joint limits",
+        "J2 wrist near base axis",
+        "J3 wrist singularity",
+        "J4 workspace edge",
+    ),
+) -> Path:
     """Indicators of undesirable configurations (seed 002 Sec. 4) along the path.
 
     Parameters
@@ -366,7 +411,9 @@ def plot_indicators(path: PathLike, x: np.ndarray, J: np.ndarray,
     out = _out_path(path)
     x = _abscissa("x", x)
     if isinstance(names, str) or not isinstance(names, Sequence | np.ndarray) or not len(names):
-        raise InputError(f"expected a non-empty sequence of strings, found {names!r}", where="names")
+        raise InputError(
+            f"expected a non-empty sequence of strings, found {names!r}", where="names"
+        )
     k = len(names)
     labels = _names("names", names, k)
     J = _rows("J", J, x.size, k)
@@ -378,8 +425,9 @@ def plot_indicators(path: PathLike, x: np.ndarray, J: np.ndarray,
         raise InputError(f"expected {k} thresholds, found shape {th.shape}", where="thresholds")
     vals = J[~np.isnan(J)]
     if vals.size and (vals.min() < -_INDICATOR_TOL or vals.max() > 1.0 + _INDICATOR_TOL):
-        raise InputError(f"expected values in [0, 1], found [{vals.min():.6g}, {vals.max():.6g}]",
-                         where="J")
+        raise InputError(
+            f"expected values in [0, 1], found [{vals.min():.6g}, {vals.max():.6g}]", where="J"
+        )
     xs = _apply_scale(x, _label_scale(str(xlabel)))
 
     fig, ax = plt.subplots(figsize=(_WIDTH_IN, 5.0))
@@ -388,16 +436,18 @@ def plot_indicators(path: PathLike, x: np.ndarray, J: np.ndarray,
         for i in range(k):
             c = colors[i % len(colors)]
             ax.plot(xs, J[:, i], color=c, lw=1.4, label=labels[i])
-            ax.axhline(th[i], color=c, ls="--", lw=1.0, label=f"{labels[i].split()[0]} threshold"
-                       f" {th[i]:g}")
+            ax.axhline(
+                th[i], color=c, ls="--", lw=1.0, label=f"{labels[i].split()[0]} threshold {th[i]:g}"
+            )
         ax.set_ylim(0.0, 1.05)
         ax.set_xlabel(str(xlabel))
         ax.set_ylabel("indicator value [-] (1 = undesirable)")
         ax.set_title("Indicators of undesirable configurations")
         ax.grid(True, alpha=0.3)
         # Below the axes: the region near 1 (undesirable) must stay visible.
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=8, ncol=4,
-                  frameon=False)
+        ax.legend(
+            loc="upper center", bbox_to_anchor=(0.5, -0.13), fontsize=8, ncol=4, frameon=False
+        )
         fig.tight_layout()
     except BaseException:
         plt.close(fig)
@@ -405,9 +455,13 @@ def plot_indicators(path: PathLike, x: np.ndarray, J: np.ndarray,
     return _save(fig, out)
 
 
-def plot_speed(path: PathLike, t: np.ndarray, speed: np.ndarray,
-               commanded: float | np.ndarray,
-               spans: Sequence[tuple[float, float]] | None = None) -> Path:
+def plot_speed(
+    path: PathLike,
+    t: np.ndarray,
+    speed: np.ndarray,
+    commanded: float | np.ndarray,
+    spans: Sequence[tuple[float, float]] | None = None,
+) -> Path:
     """TCP speed against time with the commanded speed dashed.
 
     Parameters
@@ -440,8 +494,13 @@ def plot_speed(path: PathLike, t: np.ndarray, speed: np.ndarray,
     fig, ax = plt.subplots(figsize=(_WIDTH_IN, 4.5))
     try:
         _shade_spans(ax, sp)
-        ax.plot(t, v * _M_TO_MM, color="tab:blue", lw=1.3,
-                label=f"TCP speed (max {_fmt(_nanmax_abs(v) * _M_TO_MM, 'mm/s')})")
+        ax.plot(
+            t,
+            v * _M_TO_MM,
+            color="tab:blue",
+            lw=1.3,
+            label=f"TCP speed (max {_fmt(_nanmax_abs(v) * _M_TO_MM, 'mm/s')})",
+        )
         ax.plot(t, cmd * _M_TO_MM, color="k", ls="--", lw=1.0, label="commanded speed")
         ax.set_xlabel("time [s]")
         ax.set_ylabel("TCP speed [mm/s]")
@@ -456,8 +515,12 @@ def plot_speed(path: PathLike, t: np.ndarray, speed: np.ndarray,
     return _save(fig, out)
 
 
-def plot_path_3d(path: PathLike, strokes: Sequence[np.ndarray],
-                 arms: Sequence[np.ndarray] | None = None, title: str = "") -> Path:
+def plot_path_3d(
+    path: PathLike,
+    strokes: Sequence[np.ndarray],
+    arms: Sequence[np.ndarray] | None = None,
+    title: str = "",
+) -> Path:
     """Spray strokes in 3-D (mm, equal scale on the three axes), optionally with the arm.
 
     Parameters
@@ -480,14 +543,17 @@ def plot_path_3d(path: PathLike, strokes: Sequence[np.ndarray],
     """
     out = _out_path(path)
     if isinstance(strokes, np.ndarray) or not isinstance(strokes, Sequence) or len(strokes) == 0:
-        raise InputError("expected a non-empty list of (N_i, 3) arrays, found "
-                         f"{type(strokes).__name__}", where="strokes")
+        raise InputError(
+            f"expected a non-empty list of (N_i, 3) arrays, found {type(strokes).__name__}",
+            where="strokes",
+        )
     pts = [_points(f"strokes[{i}]", s) for i, s in enumerate(strokes)]
     if arms is None:
         arm = []
     elif isinstance(arms, np.ndarray) or not isinstance(arms, Sequence):
-        raise InputError(f"expected a list of (K, 3) arrays, found {type(arms).__name__}",
-                         where="arms")
+        raise InputError(
+            f"expected a list of (K, 3) arrays, found {type(arms).__name__}", where="arms"
+        )
     else:
         arm = [_points(f"arms[{i}]", a) for i, a in enumerate(arms)]
 
@@ -524,8 +590,17 @@ def plot_path_3d(path: PathLike, strokes: Sequence[np.ndarray],
                 ax.scatter(*e, color=c, marker="x", s=30, depthshade=False)
         for i, a in enumerate(arm):
             mm = a * _M_TO_MM
-            ax.plot(mm[:, 0], mm[:, 1], mm[:, 2], color="0.45", lw=2.0, marker="o", ms=3,
-                    alpha=0.8, label="arm (joint origins)" if i == 0 else None)
+            ax.plot(
+                mm[:, 0],
+                mm[:, 1],
+                mm[:, 2],
+                color="0.45",
+                lw=2.0,
+                marker="o",
+                ms=3,
+                alpha=0.8,
+                label="arm (joint origins)" if i == 0 else None,
+            )
         ax.scatter([], [], [], color="0.5", marker="o", edgecolors="k", label="stroke start")
         ax.scatter([], [], [], color="0.5", marker="x", label="stroke end")
         ax.set_xlim(lo[0], hi[0])
@@ -544,8 +619,9 @@ def plot_path_3d(path: PathLike, strokes: Sequence[np.ndarray],
     return _save(fig, out)
 
 
-def plot_tracking_error(path: PathLike, t: np.ndarray, err_xyz: np.ndarray,
-                        title: str = "TCP tracking error") -> Path:
+def plot_tracking_error(
+    path: PathLike, t: np.ndarray, err_xyz: np.ndarray, title: str = "TCP tracking error"
+) -> Path:
     """TCP position tracking error per world axis against time (as seed 000 Fig. 12).
 
     Parameters
@@ -572,8 +648,13 @@ def plot_tracking_error(path: PathLike, t: np.ndarray, err_xyz: np.ndarray,
     fig, ax = plt.subplots(figsize=(_WIDTH_IN, 4.5))
     try:
         for i, (axis, c) in enumerate(zip("xyz", ("tab:red", "tab:green", "tab:blue"))):
-            ax.plot(t, e[:, i], color=c, lw=1.2,
-                    label=f"{axis} (max |e| = {_fmt(_nanmax_abs(e[:, i]), 'mm')})")
+            ax.plot(
+                t,
+                e[:, i],
+                color=c,
+                lw=1.2,
+                label=f"{axis} (max |e| = {_fmt(_nanmax_abs(e[:, i]), 'mm')})",
+            )
         ax.axhline(0.0, color="k", lw=0.6)
         ax.set_xlabel("time [s]")
         ax.set_ylabel("tracking error [mm]")
@@ -587,8 +668,9 @@ def plot_tracking_error(path: PathLike, t: np.ndarray, err_xyz: np.ndarray,
     return _save(fig, out)
 
 
-def plot_joint_errors(path: PathLike, t: np.ndarray, err: np.ndarray, names: Sequence[str],
-                      revolute: np.ndarray) -> Path:
+def plot_joint_errors(
+    path: PathLike, t: np.ndarray, err: np.ndarray, names: Sequence[str], revolute: np.ndarray
+) -> Path:
     """Per-joint tracking error against time, one subplot per joint.
 
     Parameters
@@ -616,13 +698,19 @@ def plot_joint_errors(path: PathLike, t: np.ndarray, err: np.ndarray, names: Seq
     labels = _names("names", names, n)
     units, scales = _joint_units(_revolute(revolute, n))
 
-    fig, axes = plt.subplots(n, 1, sharex=True, squeeze=False,
-                             figsize=(_WIDTH_IN, _ROW_IN * n + 1.2))
+    fig, axes = plt.subplots(
+        n, 1, sharex=True, squeeze=False, figsize=(_WIDTH_IN, _ROW_IN * n + 1.2)
+    )
     try:
         for j, ax in enumerate(axes[:, 0]):
             ej = _apply_scale(e[:, j], scales[j])
-            ax.plot(t, ej, color="tab:purple", lw=1.1,
-                    label=f"max |e| = {_fmt(_nanmax_abs(ej), units[j])}")
+            ax.plot(
+                t,
+                ej,
+                color="tab:purple",
+                lw=1.1,
+                label=f"max |e| = {_fmt(_nanmax_abs(ej), units[j])}",
+            )
             ax.axhline(0.0, color="k", lw=0.6)
             ax.set_ylabel(f"{labels[j]} error [{units[j]}]")
             ax.grid(True, alpha=0.3)
@@ -636,10 +724,16 @@ def plot_joint_errors(path: PathLike, t: np.ndarray, err: np.ndarray, names: Seq
     return _save(fig, out)
 
 
-def plot_redundancy(path: PathLike, x: np.ndarray, r: np.ndarray | Sequence[np.ndarray],
-                    kind: str, lower: float | None = None, upper: float | None = None,
-                    labels: Sequence[str] | None = None,
-                    xlabel: str = "path length [mm]") -> Path:
+def plot_redundancy(
+    path: PathLike,
+    x: np.ndarray,
+    r: np.ndarray | Sequence[np.ndarray],
+    kind: str,
+    lower: float | None = None,
+    upper: float | None = None,
+    labels: Sequence[str] | None = None,
+    xlabel: str = "path length [mm]",
+) -> Path:
     """The redundancy parameter along the path, for one or several methods, with its range.
 
     Parameters
@@ -672,17 +766,25 @@ def plot_redundancy(path: PathLike, x: np.ndarray, r: np.ndarray | Sequence[np.n
         raise InputError(f"expected 'arm_angle' or 'rail', found {kind!r}", where="kind")
     x = _abscissa("x", x)
     # One array (or a flat list of numbers) is one method; a list of arrays is several.
-    if isinstance(r, np.ndarray) or (isinstance(r, Sequence) and len(r) > 0
-                                     and all(np.ndim(ri) == 0 for ri in r)):
+    if isinstance(r, np.ndarray) or (
+        isinstance(r, Sequence) and len(r) > 0 and all(np.ndim(ri) == 0 for ri in r)
+    ):
         series = [_series("r", r, x.size)]
     elif isinstance(r, Sequence) and len(r) > 0:
         series = [_series(f"r[{i}]", ri, x.size) for i, ri in enumerate(r)]
     else:
-        raise InputError(f"expected an ({x.size},) array or a non-empty list of them, found "
-                         f"{type(r).__name__}", where="r")
-    names = (_names("labels", labels, len(series)) if labels is not None
-             else [f"method {i + 1}" for i in range(len(series))])
-    bounds = [None if b is None else _scalar(nm, b) for nm, b in (("lower", lower), ("upper", upper))]
+        raise InputError(
+            f"expected an ({x.size},) array or a non-empty list of them, found {type(r).__name__}",
+            where="r",
+        )
+    names = (
+        _names("labels", labels, len(series))
+        if labels is not None
+        else [f"method {i + 1}" for i in range(len(series))]
+    )
+    bounds = [
+        None if b is None else _scalar(nm, b) for nm, b in (("lower", lower), ("upper", upper))
+    ]
     if bounds[0] is not None and bounds[1] is not None and bounds[0] > bounds[1]:
         raise InputError(f"expected lower <= upper, found {bounds[0]} > {bounds[1]}", where="lower")
     if kind == "arm_angle":
@@ -697,8 +799,13 @@ def plot_redundancy(path: PathLike, x: np.ndarray, r: np.ndarray | Sequence[np.n
             ax.plot(xs, _apply_scale(s, scale), lw=1.4, label=nm)
         for b, nm in zip(bounds, ("lower limit", "upper limit")):
             if b is not None:
-                ax.axhline(float(_apply_scale(np.asarray(b), scale)), color="tab:red", ls="--", lw=1.0,
-                           label=nm)
+                ax.axhline(
+                    float(_apply_scale(np.asarray(b), scale)),
+                    color="tab:red",
+                    ls="--",
+                    lw=1.0,
+                    label=nm,
+                )
         ax.set_xlabel(str(xlabel))
         ax.set_ylabel(ylabel)
         ax.set_title(ttl)
@@ -744,8 +851,7 @@ def plot_clearance(path: PathLike, t: np.ndarray, clearance: np.ndarray, margin:
         ax.axhline(m, color="tab:red", ls="--", lw=1.0, label=f"margin {m:.3g} mm")
         below = np.nan_to_num(c, nan=np.inf) < m
         if below.any():
-            ax.fill_between(t, c, m, where=below, color="tab:red", alpha=0.25,
-                            label="below margin")
+            ax.fill_between(t, c, m, where=below, color="tab:red", alpha=0.25, label="below margin")
         ax.set_xlabel("time [s]")
         ax.set_ylabel("clearance [mm]")
         ax.set_title("Minimum clearance")

@@ -8,7 +8,7 @@ Every controller is sample-and-hold at the control rate and vectorised over axes
 Controllers: :class:`MDC` (manifold deformation control, seed 000 eqs. 45-47), :class:`PID`
 (parallel PID baseline) and :class:`DualLoop` (seed 001's position-PI / velocity-P cascade with
 internal error compensation and linearised dynamic feedforward, eqs. 9-13).
-:func:`simulate` runs a plant of :mod:`planner.plants` against a controller.
+:func:`simulate` runs a plant of :mod:`planner.sim.plants` against a controller.
 
 Units: joint quantities rad, rad/s, rad/s^2; time s.  ``u`` is whatever the plant takes: the
 input of seed 000 eq. 41 for :class:`~planner.plants.AxisPlant`, joint torque N m for
@@ -24,7 +24,7 @@ from typing import Final, NamedTuple, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planner.plants import AXIS_TABLE6, Disturbance, axis_vector
+from planner.sim.plants import AXIS_TABLE6, Disturbance, axis_vector
 from robots.errors import InfeasibleError, InputError
 
 FloatArray = NDArray[np.float64]
@@ -60,11 +60,13 @@ class Controller(Protocol):
 
     def reset(self, h: float, n_axes: int) -> None: ...
 
-    def command(self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference) -> FloatArray: ...
+    def command(
+        self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference
+    ) -> FloatArray: ...
 
 
 class Plant(Protocol):
-    """Interface every plant of :mod:`planner.plants` follows."""
+    """Interface every plant of :mod:`planner.sim.plants` follows."""
 
     @property
     def n_axes(self) -> int: ...
@@ -78,8 +80,15 @@ class Plant(Protocol):
 
     def applied_input(self, u: ArrayLike) -> FloatArray: ...
 
-    def step(self, u: ArrayLike, t0: float, h: float, disturbance: Disturbance | None = None,
-             *, checked: bool = False) -> None: ...
+    def step(
+        self,
+        u: ArrayLike,
+        t0: float,
+        h: float,
+        disturbance: Disturbance | None = None,
+        *,
+        checked: bool = False,
+    ) -> None: ...
 
     @property
     def state(self) -> tuple[FloatArray, FloatArray]: ...
@@ -96,8 +105,15 @@ def _limits(name: str, value: ArrayLike | None, n: int) -> FloatArray:
     if value is None:
         return np.full(n, np.inf)
     arr = np.asarray(value, dtype=float)
-    if arr.ndim > 1 or (arr.ndim == 1 and arr.shape[0] not in (1, n)) or np.any(np.isnan(arr)) or np.any(arr <= 0):
-        raise InputError(f"expected a positive scalar or ({n},) array (inf allowed), found {arr!r}", where=name)
+    if (
+        arr.ndim > 1
+        or (arr.ndim == 1 and arr.shape[0] not in (1, n))
+        or np.any(np.isnan(arr))
+        or np.any(arr <= 0)
+    ):
+        raise InputError(
+            f"expected a positive scalar or ({n},) array (inf allowed), found {arr!r}", where=name
+        )
     return np.array(np.broadcast_to(arr, (n,)), dtype=float)
 
 
@@ -182,7 +198,9 @@ class MDC:
         self.u_es = np.zeros(n)
         self._x2_star: FloatArray | None = None
 
-    def command(self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference) -> FloatArray:
+    def command(
+        self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference
+    ) -> FloatArray:
         """Eq. 45 input at sample ``k`` from measured ``y`` [rad], ``y'`` [rad/s] and the reference."""
         if yd_meas is None:
             raise InputError("MDC needs the measured rate, found None", where="yd_meas")
@@ -257,7 +275,9 @@ class PID:
         self.kd = axis_vector("kd", self._kd, n)
         self.tf = 2.0 * self.h if self._tf is None else float(self._tf)
         if not np.isfinite(self.tf) or self.tf < 0:
-            raise InputError(f"expected a finite non-negative time constant in s, found {self._tf!r}", where="tf")
+            raise InputError(
+                f"expected a finite non-negative time constant in s, found {self._tf!r}", where="tf"
+            )
         self.u_limit = _limits("u_limit", self._u_limit, n)
         self._limited = bool(np.any(np.isfinite(self.u_limit)))
         self._filter = 1.0 / (self.tf + self.h)
@@ -265,7 +285,9 @@ class PID:
         self._e_prev: FloatArray | None = None
         self.deriv = np.zeros(n)
 
-    def command(self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference) -> FloatArray:
+    def command(
+        self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference
+    ) -> FloatArray:
         """PID output at sample ``k``."""
         e = ref.q - y_meas
         if self._e_prev is None:
@@ -282,7 +304,9 @@ class PID:
             return u
         lim = self.u_limit
         u_sat = np.minimum(np.maximum(u, -lim), lim)
-        winding = (u != u_sat) & (self.ki * e * u > 0.0)  # clipped, and the error pushes further out
+        winding = (u != u_sat) & (
+            self.ki * e * u > 0.0
+        )  # clipped, and the error pushes further out
         self.integral = np.where(winding, self.integral, i_new)
         u = self.kp * e + self.ki * self.integral + self.kd * self.deriv
         return np.minimum(np.maximum(u, -lim), lim)
@@ -357,7 +381,9 @@ class DualLoop:
         self.h = _check_h(h)
         n = int(n_axes)
         kv0, kp0, ti0 = table1_gains(n)
-        self.kv_ = axis_vector("kv", 100.0 if self.kv is None else self.kv, n)  # seed 001 Sec. 4.1: Kv = 100
+        self.kv_ = axis_vector(
+            "kv", 100.0 if self.kv is None else self.kv, n
+        )  # seed 001 Sec. 4.1: Kv = 100
         if self.kp is None and self.ti is None:
             kp, ti = kp0, ti0
         elif self.kp is None:
@@ -369,15 +395,21 @@ class DualLoop:
         else:
             kp, ti = axis_vector("kp", self.kp, n), axis_vector("ti", self.ti, n)
         if np.any(kp <= 0) or np.any(ti <= 0):
-            raise InputError(f"expected positive Kp and T, found Kp={kp!r}, T={ti!r}", where="DualLoop")
+            raise InputError(
+                f"expected positive Kp and T, found Kp={kp!r}, T={ti!r}", where="DualLoop"
+            )
         self.kp_, self.ti_ = kp, ti
         self.inertia_ = axis_vector("inertia", self.inertia, n)
         if self.feedforward is None:
             self.ff_ = np.zeros((3, n))
         else:
             if len(self.feedforward) != 3:
-                raise InputError(f"expected (M, V, G), found {len(self.feedforward)} items", where="feedforward")
-            self.ff_ = np.stack([axis_vector(nm, x, n) for nm, x in zip(("M", "V", "G"), self.feedforward)])
+                raise InputError(
+                    f"expected (M, V, G), found {len(self.feedforward)} items", where="feedforward"
+                )
+            self.ff_ = np.stack(
+                [axis_vector(nm, x, n) for nm, x in zip(("M", "V", "G"), self.feedforward)]
+            )
         self.u_limit_ = _limits("u_limit", self.u_limit, n)
         self._limited = bool(np.any(np.isfinite(self.u_limit_)))
         self._gain = self.inertia_ * self.kv_
@@ -408,7 +440,9 @@ class DualLoop:
         """Eq. 13: ``M q_ref'' + V q_ref' + G q_ref`` per joint."""
         return self.ff_[0] * ref.qdd + self.ff_[1] * ref.qd + self.ff_[2] * ref.q
 
-    def command(self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference) -> FloatArray:
+    def command(
+        self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference
+    ) -> FloatArray:
         """Torque (or eq. 41 input) at sample ``k``."""
         if yd_meas is None:
             raise InputError("DualLoop needs the measured rate, found None", where="yd_meas")
@@ -486,17 +520,24 @@ class Tracking:
         return float((self.t[-1] - self.t[0]) / max(self.wall_time, 1e-12))
 
 
-def _check_trajectory(t: ArrayLike, refs: dict[str, ArrayLike], n: int) -> tuple[FloatArray, list[FloatArray], float]:
+def _check_trajectory(
+    t: ArrayLike, refs: dict[str, ArrayLike], n: int
+) -> tuple[FloatArray, list[FloatArray], float]:
     tt = np.asarray(t, dtype=float)
     if tt.ndim != 1 or tt.size < 2:
-        raise InputError(f"expected a 1-D array of at least 2 sample times, found shape {tt.shape}", where="t")
+        raise InputError(
+            f"expected a 1-D array of at least 2 sample times, found shape {tt.shape}", where="t"
+        )
     if not np.all(np.isfinite(tt)):
         raise InputError("expected finite sample times, found non-finite values", where="t")
     dt = np.diff(tt)
     h = float(dt[0])
     if h <= 0 or np.max(np.abs(dt - h)) > 1e-9 * max(1.0, float(np.max(np.abs(tt)))):
-        raise InputError(f"expected uniformly spaced increasing samples, found steps in "
-                         f"[{dt.min():.3g}, {dt.max():.3g}] s", where="t")
+        raise InputError(
+            f"expected uniformly spaced increasing samples, found steps in "
+            f"[{dt.min():.3g}, {dt.max():.3g}] s",
+            where="t",
+        )
     out = []
     for name, r in refs.items():
         arr = np.asarray(r, dtype=float)
@@ -553,7 +594,9 @@ def simulate(
         its gains at this rate (:class:`DualLoop`).
     """
     n = plant.n_axes
-    tt, (qr, qdr, qddr), h = _check_trajectory(t, {"q_ref": q_ref, "qd_ref": qd_ref, "qdd_ref": qdd_ref}, n)
+    tt, (qr, qdr, qddr), h = _check_trajectory(
+        t, {"q_ref": q_ref, "qd_ref": qd_ref, "qdd_ref": qdd_ref}, n
+    )
     plant.reset(qr[0] if q0 is None else q0, qdr[0] if qd0 is None else qd0)
     controller.reset(h, n)
     nt = tt.size
@@ -565,7 +608,9 @@ def simulate(
         except FloatingPointError as exc:
             raise InfeasibleError(f"closed loop diverged: {exc}") from exc
     wall = time.perf_counter() - start
-    return Tracking(t=tt, q=q_m, qd=qd_m, q_true=q_t, u=u_c, u_applied=u_a, error=qr - q_t, wall_time=wall)
+    return Tracking(
+        t=tt, q=q_m, qd=qd_m, q_true=q_t, u=u_c, u_applied=u_a, error=qr - q_t, wall_time=wall
+    )
 
 
 def _check_commands(u_c: FloatArray, start: int, stop: int, tt: FloatArray) -> None:
@@ -573,12 +618,26 @@ def _check_commands(u_c: FloatArray, start: int, stop: int, tt: FloatArray) -> N
     block = u_c[start:stop]
     if not np.all(np.isfinite(block)):
         k = start + int(np.flatnonzero(~np.all(np.isfinite(block), axis=1))[0])
-        raise InfeasibleError(f"closed loop diverged: non-finite command at sample {k} (t={tt[k]:g} s)")
+        raise InfeasibleError(
+            f"closed loop diverged: non-finite command at sample {k} (t={tt[k]:g} s)"
+        )
 
 
-def _run(plant: Plant, controller: Controller, tt: FloatArray, qr: FloatArray, qdr: FloatArray, qddr: FloatArray,
-         h: float, disturbance: Disturbance | None, q_m: FloatArray, qd_m: FloatArray, q_t: FloatArray,
-         u_c: FloatArray, u_a: FloatArray) -> None:
+def _run(
+    plant: Plant,
+    controller: Controller,
+    tt: FloatArray,
+    qr: FloatArray,
+    qdr: FloatArray,
+    qddr: FloatArray,
+    h: float,
+    disturbance: Disturbance | None,
+    q_m: FloatArray,
+    qd_m: FloatArray,
+    q_t: FloatArray,
+    u_c: FloatArray,
+    u_a: FloatArray,
+) -> None:
     """The time loop of :func:`simulate` (fills the output arrays in place).
 
     This is the hot loop (one pass per control period, 240,000 for a minute at 4 kHz), so the

@@ -28,25 +28,33 @@ MAX_TRAJECTORY_SAMPLES = 5_000_000
 
 def trajectory_header(dof: int) -> list[str]:
     """Column names of a trajectory with ``dof`` joints."""
-    return (["t"] + [f"q{i + 1}" for i in range(dof)] + [f"qd{i + 1}" for i in range(dof)]
-            + [f"qdd{i + 1}" for i in range(dof)])
+    return (
+        ["t"]
+        + [f"q{i + 1}" for i in range(dof)]
+        + [f"qd{i + 1}" for i in range(dof)]
+        + [f"qdd{i + 1}" for i in range(dof)]
+    )
 
 
-def trajectory_text(t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray,
-                    robot_name: str) -> str:
+def trajectory_text(
+    t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, robot_name: str
+) -> str:
     """The CSV text of a trajectory (full double precision)."""
     dof = q.shape[1]
     buf = io.StringIO()
-    buf.write(f"# sprayplan trajectory; robot={robot_name}; t [s], q [rad; rail m], "
-              "qd [rad/s; m/s], qdd [rad/s^2; m/s^2]\n")
+    buf.write(
+        f"# sprayplan trajectory; robot={robot_name}; t [s], q [rad; rail m], "
+        "qd [rad/s; m/s], qdd [rad/s^2; m/s^2]\n"
+    )
     buf.write(",".join(trajectory_header(dof)) + "\n")
     data = np.column_stack([t, q, qd, qdd])
     np.savetxt(buf, data, delimiter=",", fmt="%.17g")
     return buf.getvalue()
 
 
-def read_trajectory(path: str | Path, dof: int | None = None
-                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def read_trajectory(
+    path: str | Path, dof: int | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Read ``trajectory.csv``: (t, q, qd, qdd).
 
     Raises
@@ -67,16 +75,26 @@ def read_trajectory(path: str | Path, dof: int | None = None
     header = [h.strip() for h in lines[header_line].split(",")]
     n = (len(header) - 1) // 3
     if n < 1:
-        raise InputError(f"expected the header t,q1..qN,qd1..qdN,qdd1..qddN (N >= 1), found "
-                         f"{lines[header_line][:60]!r}", source=src, where=header_line + 1)
+        raise InputError(
+            f"expected the header t,q1..qN,qd1..qdN,qdd1..qddN (N >= 1), found "
+            f"{lines[header_line][:60]!r}",
+            source=src,
+            where=header_line + 1,
+        )
     if dof is not None and n != dof:
-        raise InputError(f"header has {len(header)} columns; expected {1 + 3 * dof} for a robot "
-                         f"with {dof} joints ({', '.join(trajectory_header(dof)[:3])}, ...)",
-                         source=src, where=header_line + 1)
+        raise InputError(
+            f"header has {len(header)} columns; expected {1 + 3 * dof} for a robot "
+            f"with {dof} joints ({', '.join(trajectory_header(dof)[:3])}, ...)",
+            source=src,
+            where=header_line + 1,
+        )
     if header != trajectory_header(n):
-        raise InputError(f"header {','.join(header[:6])}... does not match "
-                         f"{','.join(trajectory_header(n)[:6])}...", source=src,
-                         where=header_line + 1)
+        raise InputError(
+            f"header {','.join(header[:6])}... does not match "
+            f"{','.join(trajectory_header(n)[:6])}...",
+            source=src,
+            where=header_line + 1,
+        )
     rows, numbers = [], []
     for i in range(header_line + 1, len(lines)):
         line = lines[i]
@@ -84,21 +102,31 @@ def read_trajectory(path: str | Path, dof: int | None = None
             continue
         parts = line.split(",")
         if len(parts) != len(header):
-            raise InputError(f"expected {len(header)} values, found {len(parts)}", source=src,
-                             where=i + 1)
+            raise InputError(
+                f"expected {len(header)} values, found {len(parts)}", source=src, where=i + 1
+            )
         if len(numbers) >= MAX_TRAJECTORY_SAMPLES:
-            raise InputError(f"expected at most {MAX_TRAJECTORY_SAMPLES} samples, found more",
-                             source=src, where=i + 1)
+            raise InputError(
+                f"expected at most {MAX_TRAJECTORY_SAMPLES} samples, found more",
+                source=src,
+                where=i + 1,
+            )
         try:
             vals = [float(x) for x in parts]
         except ValueError:
             col, text = next((h, x) for h, x in zip(header, parts) if not _is_float(x))
-            raise InputError(f"expected a number in column '{col}', found {_short(text)}",
-                             source=src, where=i + 1) from None
+            raise InputError(
+                f"expected a number in column '{col}', found {_short(text)}",
+                source=src,
+                where=i + 1,
+            ) from None
         if not all(np.isfinite(vals)):
             col = header[int(np.argmin(np.isfinite(vals)))]
-            raise InputError(f"expected finite numbers, found NaN or Inf in column '{col}'",
-                             source=src, where=i + 1)
+            raise InputError(
+                f"expected finite numbers, found NaN or Inf in column '{col}'",
+                source=src,
+                where=i + 1,
+            )
         numbers.append(vals)
         rows.append(i + 1)
     if len(numbers) < 2:
@@ -108,9 +136,10 @@ def read_trajectory(path: str | Path, dof: int | None = None
     dt = np.diff(t)
     if np.any(dt <= 0):
         k = int(np.argmax(dt <= 0)) + 1
-        raise InputError(f"time not increasing ({t[k - 1]:.6g} s then {t[k]:.6g} s)", source=src,
-                         where=rows[k])
-    return t, data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n], data[:, 1 + 2 * n:]
+        raise InputError(
+            f"time not increasing ({t[k - 1]:.6g} s then {t[k]:.6g} s)", source=src, where=rows[k]
+        )
+    return t, data[:, 1 : 1 + n], data[:, 1 + n : 1 + 2 * n], data[:, 1 + 2 * n :]
 
 
 def _is_float(text: str) -> bool:
@@ -133,8 +162,10 @@ def check_uniform_time(t: np.ndarray, source: str, tol: float = 1e-6) -> float:
     bad = np.abs(dt[:-1] - step) > tol * max(step, 1e-9) + 1e-9
     if bad.any() or dt[-1] > step * (1 + tol) + 1e-9:
         k = int(np.argmax(bad)) + 1 if bad.any() else len(dt)
-        raise InputError(f"time step not uniform: {dt[k - 1]:.6g} s at sample {k}, expected "
-                         f"{step:.6g} s", source=source)
+        raise InputError(
+            f"time step not uniform: {dt[k - 1]:.6g} s at sample {k}, expected {step:.6g} s",
+            source=source,
+        )
     return step
 
 
@@ -188,8 +219,10 @@ class OutputDir:
             if not self.outdir.is_dir():
                 raise InputError("exists and is not a directory", source=str(self.outdir))
             if any(self.outdir.iterdir()) and not force:
-                raise InputError("output directory exists and is not empty (use --force to "
-                                 "replace its files)", source=str(self.outdir))
+                raise InputError(
+                    "output directory exists and is not empty (use --force to replace its files)",
+                    source=str(self.outdir),
+                )
         self.outdir.parent.mkdir(parents=True, exist_ok=True)
         self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.outdir.name}.", dir=self.outdir.parent))
         self.names: list[str] = []
@@ -228,7 +261,7 @@ class OutputDir:
 
         shutil.rmtree(self.tmp, ignore_errors=True)
 
-    def __enter__(self) -> "OutputDir":
+    def __enter__(self) -> OutputDir:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> None:

@@ -29,7 +29,13 @@ import math
 import numpy as np
 import trimesh
 
-from planner.path import SprayPath, Stroke, make_stroke, read_waypoints_csv, write_waypoints_csv
+from planner.path.waypoints import (
+    SprayPath,
+    Stroke,
+    make_stroke,
+    read_waypoints_csv,
+    write_waypoints_csv,
+)
 from robots.errors import InfeasibleError, InputError
 
 __all__ = [
@@ -54,7 +60,9 @@ __all__ = [
 _S2 = 1.0 / math.sqrt(2.0)
 
 SHOULDER = np.array([0.0, 0.0, -0.422])  # seed 000 Table 4: l_bs = 422 mm below the ceiling mount
-WRIST_OFFSET = 0.360 + 0.170  # seed 000 Table 4: l_wt = 360 mm, + 170 mm gun (SEED-NOTES convention)
+WRIST_OFFSET = (
+    0.360 + 0.170
+)  # seed 000 Table 4: l_wt = 360 mm, + 170 mm gun (SEED-NOTES convention)
 FULL_STRETCH = 0.760 + 0.516  # seed 000 Table 4: l_se + l_ew, m
 REACH_MIN = 0.45  # assumption: comfortable band from the project brief (folded elbow limit)
 REACH_MAX = 1.22  # assumption: comfortable band (~96 % of full stretch; the IK decides the rest)
@@ -77,7 +85,9 @@ def _vec3(value: object, name: str, *, unit: bool = False) -> np.ndarray:
     try:
         v = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"expected a 3-vector of numbers for {name}, found {value!r}", where=name) from None
+        raise InputError(
+            f"expected a 3-vector of numbers for {name}, found {value!r}", where=name
+        ) from None
     if v.shape != (3,):
         raise InputError(f"expected a 3-vector for {name}, found shape {v.shape}", where=name)
     if not np.isfinite(v).all():
@@ -85,7 +95,9 @@ def _vec3(value: object, name: str, *, unit: bool = False) -> np.ndarray:
     if unit:
         n = float(np.linalg.norm(v))
         if n <= 1e-12:
-            raise InputError(f"expected a non-zero direction for {name}, found {v.tolist()}", where=name)
+            raise InputError(
+                f"expected a non-zero direction for {name}, found {v.tolist()}", where=name
+            )
         v = v / n
     return v
 
@@ -96,8 +108,9 @@ def _positive(value: object, name: str, *, allow_zero: bool = False) -> float:
     except (TypeError, ValueError):
         raise InputError(f"expected a number for {name}, found {value!r}", where=name) from None
     if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
-        raise InputError(f"expected a finite {name} {'>=' if allow_zero else '>'} 0, found {value!r}",
-                         where=name)
+        raise InputError(
+            f"expected a finite {name} {'>=' if allow_zero else '>'} 0, found {value!r}", where=name
+        )
     return v
 
 
@@ -113,7 +126,9 @@ def _finite(value: object, name: str) -> float:
 
 def _orthogonal(a: np.ndarray, b: np.ndarray, na: str, nb: str) -> None:
     if abs(float(a @ b)) > 1e-9:
-        raise InputError(f"expected {na} perpendicular to {nb}, found cos = {float(a @ b):.3g}", where=nb)
+        raise InputError(
+            f"expected {na} perpendicular to {nb}, found cos = {float(a @ b):.3g}", where=nb
+        )
 
 
 def _speed_arg(speed: float | None) -> float | None:
@@ -143,8 +158,10 @@ def wrist_distance(points: np.ndarray, axes: np.ndarray) -> np.ndarray:
     p = np.asarray(points, dtype=float)
     a = np.asarray(axes, dtype=float)
     if p.shape[-1:] != (3,) or a.shape != p.shape:
-        raise InputError(f"expected points and axes of equal shape (..., 3), found {p.shape} and {a.shape}",
-                         where="points")
+        raise InputError(
+            f"expected points and axes of equal shape (..., 3), found {p.shape} and {a.shape}",
+            where="points",
+        )
     return np.linalg.norm(p - WRIST_OFFSET * a - SHOULDER, axis=-1)
 
 
@@ -189,7 +206,8 @@ def check_reach(spray_path: SprayPath, *, step: float = 0.005) -> float:
             raise InfeasibleError(
                 f"{spray_path.name}: stroke {k} ({st.source}) leaves the comfortable reach: TCP "
                 f"{np.round(pw * 1e3, 1).tolist()} mm has its wrist {d[worst]:.3f} m from the shoulder, "
-                f"expected {REACH_MIN}..{REACH_MAX} m")
+                f"expected {REACH_MIN}..{REACH_MAX} m"
+            )
         margin = min(margin, float(np.min(np.minimum(low, high))))
     return margin
 
@@ -199,10 +217,17 @@ def check_reach(spray_path: SprayPath, *, step: float = 0.005) -> float:
 # --------------------------------------------------------------------------------------------------
 
 
-def rectangle(start: object = (-0.900, 0.250, -1.700), width: float = 0.5, height: float = 0.5,
-              u: object = (0.0, -1.0, 0.0), v: object = (-_S2, 0.0, _S2),
-              axis: object = (-_S2, 0.0, -_S2), *, speed: float | None = None,
-              check: bool = True) -> SprayPath:
+def rectangle(
+    start: object = (-0.900, 0.250, -1.700),
+    width: float = 0.5,
+    height: float = 0.5,
+    u: object = (0.0, -1.0, 0.0),
+    v: object = (-_S2, 0.0, _S2),
+    axis: object = (-_S2, 0.0, -_S2),
+    *,
+    speed: float | None = None,
+    check: bool = True,
+) -> SprayPath:
     """Seed 000 Table 7 rectangle: one closed stroke through four corners, start = end.
 
     Parameters
@@ -240,10 +265,17 @@ def rectangle(start: object = (-0.900, 0.250, -1.700), width: float = 0.5, heigh
     return path
 
 
-def circle(start: object = (-0.750, -0.400, -1.400), radius: float = 0.4,
-           center_dir: object = (0.0, 1.0, 0.0), normal: object = (_S2, 0.0, _S2),
-           axis: object = (-_S2, 0.0, -_S2), *, speed: float | None = None,
-           step: float = _CIRCLE_STEP, check: bool = True) -> SprayPath:
+def circle(
+    start: object = (-0.750, -0.400, -1.400),
+    radius: float = 0.4,
+    center_dir: object = (0.0, 1.0, 0.0),
+    normal: object = (_S2, 0.0, _S2),
+    axis: object = (-_S2, 0.0, -_S2),
+    *,
+    speed: float | None = None,
+    step: float = _CIRCLE_STEP,
+    check: bool = True,
+) -> SprayPath:
     """Seed 000 Table 7 circle: one closed stroke starting and ending at ``start``.
 
     Parameters
@@ -288,7 +320,9 @@ def circle(start: object = (-0.750, -0.400, -1.400), radius: float = 0.4,
     pts = centre + r * (np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2)
     pts[-1] = p0  # why: exact closure at the seed's start point
     pts[0] = p0
-    path = SprayPath((make_stroke(pts, ax, speed=_speed_arg(speed), source="circle"),), name="circle")
+    path = SprayPath(
+        (make_stroke(pts, ax, speed=_speed_arg(speed), source="circle"),), name="circle"
+    )
     if check:
         check_reach(path)
     return path
@@ -305,9 +339,19 @@ def _pass_offsets(lo: float, hi: float, spacing: float) -> np.ndarray:
     return lo + 0.5 * ((hi - lo) - (n - 1) * spacing) + spacing * np.arange(n)
 
 
-def raster_plane(origin: object, u: object, v: object, length_u: float, length_v: float,
-                 spacing: float, standoff: float, *, overrun: float = 0.0,
-                 speed: float | None = None, name: str = "raster_plane") -> SprayPath:
+def raster_plane(
+    origin: object,
+    u: object,
+    v: object,
+    length_u: float,
+    length_v: float,
+    spacing: float,
+    standoff: float,
+    *,
+    overrun: float = 0.0,
+    speed: float | None = None,
+    name: str = "raster_plane",
+) -> SprayPath:
     """Zig-zag passes over a plane rectangle.
 
     Parameters
@@ -352,19 +396,28 @@ def raster_plane(origin: object, u: object, v: object, length_u: float, length_v
     return SprayPath(tuple(strokes), name=name)
 
 
-def _raster_frame(direction: np.ndarray, pass_dir: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+def _raster_frame(
+    direction: np.ndarray, pass_dir: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray]:
     """Unit pass direction e_u and step direction e_v = direction x e_u, both perpendicular to it."""
-    cands = [pass_dir] if pass_dir is not None else [np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])]
+    cands = (
+        [pass_dir]
+        if pass_dir is not None
+        else [np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])]
+    )
     for c in cands:
         e = c - (c @ direction) * direction
         if np.linalg.norm(e) > 1e-6:
             e_u = e / np.linalg.norm(e)
             return e_u, np.cross(direction, e_u)
-    raise InputError("expected pass_dir not parallel to direction, found parallel", where="pass_dir")
+    raise InputError(
+        "expected pass_dir not parallel to direction, found parallel", where="pass_dir"
+    )
 
 
-def _first_hits(mesh: trimesh.Trimesh, direction: np.ndarray, e_u: np.ndarray, e_v: np.ndarray,
-                uv: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _first_hits(
+    mesh: trimesh.Trimesh, direction: np.ndarray, e_u: np.ndarray, e_v: np.ndarray, uv: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """First intersection of lines {u e_u + v e_v + t direction} (t increasing) with the mesh.
 
     Parameters
@@ -392,7 +445,9 @@ def _first_hits(mesh: trimesh.Trimesh, direction: np.ndarray, e_u: np.ndarray, e
     t2 = q[F]  # (T, 3, 2)
     lo, hi = t2.min(axis=1), t2.max(axis=1)
     cell = float(np.median(np.max(hi - lo, axis=1)))
-    cell = max(cell, 1e-6)  # assumption: cells of the median triangle size keep candidate lists short
+    cell = max(
+        cell, 1e-6
+    )  # assumption: cells of the median triangle size keep candidate lists short
     g0 = lo.min(axis=0)
     ilo = np.floor((lo - g0) / cell).astype(np.int64)
     ihi = np.floor((hi - g0) / cell).astype(np.int64)
@@ -473,11 +528,20 @@ def _corner_normals(mesh: trimesh.Trimesh, crease_deg: float) -> np.ndarray:
     return out.reshape(T, 3, 3)
 
 
-def raster_mesh(mesh: trimesh.Trimesh, direction: object, spacing: float, standoff: float, *,
-                step: float = _MESH_STEP, pass_dir: object | None = None,
-                max_incidence_deg: float = 60.0, max_gap: float | None = None,
-                crease_deg: float = 30.0, speed: float | None = None,
-                name: str = "raster_mesh") -> SprayPath:
+def raster_mesh(
+    mesh: trimesh.Trimesh,
+    direction: object,
+    spacing: float,
+    standoff: float,
+    *,
+    step: float = _MESH_STEP,
+    pass_dir: object | None = None,
+    max_incidence_deg: float = 60.0,
+    max_gap: float | None = None,
+    crease_deg: float = 30.0,
+    speed: float | None = None,
+    name: str = "raster_mesh",
+) -> SprayPath:
     """Zig-zag passes over a curved workpiece by casting a planar raster of parallel rays.
 
     Rays run along ``direction`` on a grid of the plane perpendicular to it: passes along the
@@ -530,16 +594,22 @@ def raster_mesh(mesh: trimesh.Trimesh, direction: object, spacing: float, stando
         No pass hits the mesh.
     """
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise InputError(f"expected a non-empty trimesh.Trimesh, found {type(mesh).__name__}", where="mesh")
+        raise InputError(
+            f"expected a non-empty trimesh.Trimesh, found {type(mesh).__name__}", where="mesh"
+        )
     d = _vec3(direction, "direction", unit=True)
     pitch = _positive(spacing, "spacing")
     off = _positive(standoff, "standoff", allow_zero=True)
     h = _positive(step, "step")
     inc = _positive(max_incidence_deg, "max_incidence_deg")
     if inc >= 90.0:
-        raise InputError(f"expected max_incidence_deg < 90, found {max_incidence_deg!r}",
-                         where="max_incidence_deg")
-    gap = 4.0 * h / math.cos(math.radians(inc)) if max_gap is None else _positive(max_gap, "max_gap")
+        raise InputError(
+            f"expected max_incidence_deg < 90, found {max_incidence_deg!r}",
+            where="max_incidence_deg",
+        )
+    gap = (
+        4.0 * h / math.cos(math.radians(inc)) if max_gap is None else _positive(max_gap, "max_gap")
+    )
     pd = None if pass_dir is None else _vec3(pass_dir, "pass_dir", unit=True)
     sp = _speed_arg(speed)
     e_u, e_v = _raster_frame(d, pd)
@@ -614,16 +684,24 @@ _SHELL_MAX_INCIDENCE = 45.0
 def _tilt_matrix(tilt_deg: float) -> np.ndarray:
     """Rotation about world y by ``tilt_deg`` (positive turns +z towards +x)."""
     t = math.radians(tilt_deg)
-    return np.array([[math.cos(t), 0.0, math.sin(t)], [0.0, 1.0, 0.0], [-math.sin(t), 0.0, math.cos(t)]])
+    return np.array(
+        [[math.cos(t), 0.0, math.sin(t)], [0.0, 1.0, 0.0], [-math.sin(t), 0.0, math.cos(t)]]
+    )
 
 
 def _spow(x: np.ndarray, e: float) -> np.ndarray:
     return np.sign(x) * np.abs(x) ** e
 
 
-def shell_mesh(*, base: object = _SHELL_BASE, tilt_deg: float = _SHELL_TILT_DEG,
-               size: object = _SHELL_SIZE, exponents: object = _SHELL_EXP, n_around: int = 160,
-               n_up: int = 48) -> trimesh.Trimesh:
+def shell_mesh(
+    *,
+    base: object = _SHELL_BASE,
+    tilt_deg: float = _SHELL_TILT_DEG,
+    size: object = _SHELL_SIZE,
+    exponents: object = _SHELL_EXP,
+    n_around: int = 160,
+    n_up: int = 48,
+) -> trimesh.Trimesh:
     """A motorcycle-shell-like workpiece: the upper half of a superellipsoid on a flat base.
 
     Local surface: x = a C(eta)^e1 C(w)^e2, y = b C(eta)^e1 S(w)^e2, z = c S(eta)^e1 (signed
@@ -655,19 +733,28 @@ def shell_mesh(*, base: object = _SHELL_BASE, tilt_deg: float = _SHELL_TILT_DEG,
     try:
         e1, e2 = (float(x) for x in exponents)  # type: ignore[union-attr]
     except (TypeError, ValueError):
-        raise InputError(f"expected two exponents, found {exponents!r}", where="exponents") from None
+        raise InputError(
+            f"expected two exponents, found {exponents!r}", where="exponents"
+        ) from None
     if not (0.2 <= e1 <= 2.0 and 0.2 <= e2 <= 2.0):
         raise InputError(f"expected exponents in [0.2, 2], found {(e1, e2)}", where="exponents")
     if int(n_around) < 8 or int(n_up) < 2:
-        raise InputError(f"expected n_around >= 8 and n_up >= 2, found {n_around}, {n_up}", where="n_around")
+        raise InputError(
+            f"expected n_around >= 8 and n_up >= 2, found {n_around}, {n_up}", where="n_around"
+        )
     na, nu = int(n_around), int(n_up)
     a, b, c = sz[0] / 2.0, sz[1] / 2.0, sz[2]
     eta = np.linspace(0.0, 0.5 * math.pi, nu + 1)[:-1]  # rings; the top pole is separate
     w = np.linspace(0.0, 2.0 * math.pi, na + 1)[:-1]
     E, W = np.meshgrid(eta, w, indexing="ij")  # (nu, na)
-    ring = np.stack([a * _spow(np.cos(E), e1) * _spow(np.cos(W), e2),
-                     b * _spow(np.cos(E), e1) * _spow(np.sin(W), e2),
-                     c * _spow(np.sin(E), e1)], axis=-1).reshape(-1, 3)
+    ring = np.stack(
+        [
+            a * _spow(np.cos(E), e1) * _spow(np.cos(W), e2),
+            b * _spow(np.cos(E), e1) * _spow(np.sin(W), e2),
+            c * _spow(np.sin(E), e1),
+        ],
+        axis=-1,
+    ).reshape(-1, 3)
     top = len(ring)
     bottom = top + 1
     tilt = _finite(tilt_deg, "tilt_deg")
@@ -676,8 +763,9 @@ def shell_mesh(*, base: object = _SHELL_BASE, tilt_deg: float = _SHELL_TILT_DEG,
     j = np.arange(na)[None, :]
     jn = (j + 1) % na
     q00, q01, q10, q11 = i + j, i + jn, i + na + j, i + na + jn
-    side = np.concatenate([np.stack([q00, q01, q11], -1).reshape(-1, 3),
-                           np.stack([q00, q11, q10], -1).reshape(-1, 3)])
+    side = np.concatenate(
+        [np.stack([q00, q01, q11], -1).reshape(-1, 3), np.stack([q00, q11, q10], -1).reshape(-1, 3)]
+    )
     last = (nu - 1) * na
     cap = np.stack([last + j[0], last + jn[0], np.full(na, top)], -1)
     floor = np.stack([j[0], np.full(na, bottom), jn[0]], -1)
@@ -688,10 +776,16 @@ def shell_mesh(*, base: object = _SHELL_BASE, tilt_deg: float = _SHELL_TILT_DEG,
     return mesh
 
 
-def shell_raster(*, mesh: trimesh.Trimesh | None = None, spacing: float = _SHELL_PITCH,
-                 standoff: float = _SHELL_STANDOFF, step: float = _MESH_STEP,
-                 max_incidence_deg: float = _SHELL_MAX_INCIDENCE, speed: float | None = None,
-                 check: bool = True) -> SprayPath:
+def shell_raster(
+    *,
+    mesh: trimesh.Trimesh | None = None,
+    spacing: float = _SHELL_PITCH,
+    standoff: float = _SHELL_STANDOFF,
+    step: float = _MESH_STEP,
+    max_incidence_deg: float = _SHELL_MAX_INCIDENCE,
+    speed: float | None = None,
+    check: bool = True,
+) -> SprayPath:
     """The bundled example: a zig-zag raster over the top of :func:`shell_mesh`.
 
     Rays run along the shell's (tilted) downward axis -(sin 30, 0, cos 30); passes are horizontal
@@ -713,8 +807,17 @@ def shell_raster(*, mesh: trimesh.Trimesh | None = None, spacing: float = _SHELL
     """
     m = shell_mesh() if mesh is None else mesh
     direction = _tilt_matrix(_SHELL_TILT_DEG) @ np.array([0.0, 0.0, -1.0])
-    path = raster_mesh(m, direction, spacing, standoff, step=step, pass_dir=(0.0, 1.0, 0.0),
-                       max_incidence_deg=max_incidence_deg, speed=speed, name="shell_raster")
+    path = raster_mesh(
+        m,
+        direction,
+        spacing,
+        standoff,
+        step=step,
+        pass_dir=(0.0, 1.0, 0.0),
+        max_incidence_deg=max_incidence_deg,
+        speed=speed,
+        name="shell_raster",
+    )
     if check:
         check_reach(path)
     return path
