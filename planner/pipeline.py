@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+#: Controller rate of the references, seed 000 Table 7 (250 Hz).
+from planner.conventions import DEFAULT_RATE_HZ
 from planner.path.poses import tcp_poses
 from planner.path.waypoints import SampledStroke, SprayPath, resample
 from planner.redundancy.methods import RedundancyOptions, RedundancyResult, resolve
@@ -26,8 +28,6 @@ from planner.timing.stroke import (
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 
-#: Controller rate of the references, seed 000 Table 7 (250 Hz).
-DEFAULT_RATE_HZ = 250.0
 #: Largest number of output samples (about 11 h at 250 Hz). assumption: guards memory.
 MAX_OUTPUT_SAMPLES = 10_000_000
 #: Share of the limits TOPP-RA leaves unused (its grid check tolerance is 1e-4). assumption.

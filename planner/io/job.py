@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 
 import robots
+from planner.conventions import DEFAULT_RATE_HZ
 from planner.path import patterns
 from planner.path.waypoints import SprayPath, read_waypoints_csv
 from planner.pipeline import PlanOptions
@@ -213,7 +214,7 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     speed_mm = ov.get("speed", top.num("speed", positive=True))
     if speed_mm is not None and not (np.isfinite(speed_mm) and speed_mm > 0):
         raise InputError(f"expected a speed > 0 mm/s, found {speed_mm}", where="speed")
-    rate = ov.get("rate", top.num("rate", 250.0, positive=True))  # seed 000 Table 7: 250 Hz
+    rate = ov.get("rate", top.num("rate", DEFAULT_RATE_HZ, positive=True))
     if not (np.isfinite(rate) and 0 < rate <= MAX_RATE_HZ):
         msg = f"expected a rate in (0, {MAX_RATE_HZ:g}] Hz, found {rate}"
         raise InputError(msg, where="--rate") if "rate" in ov else top.err("rate", msg)

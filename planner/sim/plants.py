@@ -33,6 +33,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
 
+from planner.conventions import DEFAULT_RATE_HZ
 from robots.errors import InputError
 
 FloatArray = NDArray[np.float64]
@@ -77,7 +78,7 @@ AXIS_TABLE6: Final[FloatArray] = np.array(
     ]
 )
 
-CONTROL_RATE_HZ: Final[float] = 250.0  # seed 000 Table 7: control sampling rate 250 Hz
+CONTROL_RATE_HZ: Final[float] = DEFAULT_RATE_HZ  # seed 000 Table 7: control sampling rate 250 Hz
 
 
 # ------------------------------------------------------------------------------------------------

@@ -58,7 +58,7 @@ FloatArray = NDArray[np.float64]
 InverseDynamics = Callable[[FloatArray, FloatArray, FloatArray], ArrayLike]
 
 #: Controller sampling rate (Hz): seed 000, Table 7 ("Control Sampling Rate (Hz) 250").
-DEFAULT_RATE_HZ = 250.0
+from planner.conventions import DEFAULT_RATE_HZ
 
 # spec (task brief): a stroke section is reported as slow where sd < 0.99 v.
 SLOW_RATIO = 0.99
