@@ -11,15 +11,21 @@ import json
 import sys
 from pathlib import Path
 
+from planner import EXAMPLES_DIR
+
 EXIT_OK, EXIT_INFEASIBLE, EXIT_INPUT = 0, 1, 2
-EXAMPLES = Path(__file__).resolve().parent / "planner" / "examples"
+EXAMPLES = EXAMPLES_DIR
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="sprayplan", description=__doc__.splitlines()[0])
-    p.add_argument("--debug", action="store_true", help="show tracebacks")
-    sub = p.add_subparsers(dest="command", required=True)
+def _hidden_debug(parser: argparse.ArgumentParser) -> None:
+    """``--debug`` after the sub-command too (the top-level flag is the documented one)."""
+    parser.add_argument(
+        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
+    )
 
+
+def _add_plan(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``plan`` sub-command's arguments."""
     pl = sub.add_parser("plan", help="plan joint references for a spray path or job")
     pl.add_argument("input", nargs="?", help="waypoint CSV (x,y,z,nx,ny,nz in mm) or job TOML")
     pl.add_argument("--robot", help="bundled robot name or robot TOML path")
@@ -41,10 +47,11 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--batch", metavar="JOBS_DIR", help="plan every *.toml job of a directory")
     pl.add_argument("--workers", type=int, default=None, help="worker processes for --batch")
     pl.add_argument("--scheduler", help="dask.distributed scheduler address for --batch")
-    pl.add_argument(
-        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
-    )
+    return pl
 
+
+def _add_simulate(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``simulate`` sub-command's arguments."""
     si = sub.add_parser("simulate", help="simulate controllers tracking a trajectory.csv")
     si.add_argument("trajectory", help="trajectory.csv written by plan")
     si.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
@@ -58,24 +65,27 @@ def _parser() -> argparse.ArgumentParser:
     )
     si.add_argument("-o", "--outdir", required=True, help="output directory")
     si.add_argument("--force", action="store_true")
-    si.add_argument(
-        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
-    )
+    return si
 
+
+def _add_check(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``check`` sub-command's arguments."""
     ch = sub.add_parser("check", help="independent safety check of a trajectory.csv")
     ch.add_argument("trajectory")
     ch.add_argument("--robot", required=True)
     ch.add_argument("--path", help="waypoint CSV the TCP must follow (mm)")
     ch.add_argument("--scene", help="job TOML with a [scene]")
-    ch.add_argument(
-        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
-    )
+    return ch
 
+
+def _add_robots(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``robots`` sub-command's arguments."""
     ro = sub.add_parser("robots", help="list the bundled robots")
-    ro.add_argument(
-        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
-    )
+    return ro
 
+
+def _add_ik(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``ik`` sub-command's arguments."""
     ik = sub.add_parser("ik", help="closed-form IK of a pose (mm, deg)")
     ik.add_argument("--robot", required=True)
     ik.add_argument(
@@ -99,32 +109,50 @@ def _parser() -> argparse.ArgumentParser:
         type=float,
         help="arm angle (deg) or rail position (mm); required for redundant robots",
     )
-    ik.add_argument(
-        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
-    )
+    return ik
 
+
+def _add_fk(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``fk`` sub-command's arguments."""
     fk = sub.add_parser("fk", help="forward kinematics of a configuration (deg; rail mm)")
     fk.add_argument("--robot", required=True)
     fk.add_argument("q", type=float, nargs="+", help="joint values, deg (rail mm)")
-    fk.add_argument(
-        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
-    )
+    return fk
 
+
+def _add_demo(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``demo`` sub-command's arguments."""
     de = sub.add_parser("demo", help="plan the bundled example (motorcycle-shell raster)")
     de.add_argument("-o", "--outdir", default="demo-out")
     de.add_argument("--force", action="store_true")
-    de.add_argument(
-        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
-    )
+    return de
 
+
+def _add_bench(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``bench`` sub-command's arguments."""
     be = sub.add_parser("bench", help="benchmark suite")
     be.add_argument("--quick", action="store_true")
     be.add_argument("--cases", nargs="*")
     be.add_argument("--workers", type=int)
     be.add_argument("-o", "--outdir")
-    be.add_argument(
-        "--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS
-    )
+    return be
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="sprayplan", description=__doc__.splitlines()[0])
+    p.add_argument("--debug", action="store_true", help="show tracebacks")
+    sub = p.add_subparsers(dest="command", required=True)
+    for add in (
+        _add_plan,
+        _add_simulate,
+        _add_check,
+        _add_robots,
+        _add_ik,
+        _add_fk,
+        _add_demo,
+        _add_bench,
+    ):
+        _hidden_debug(add(sub))
     return p
 
 

@@ -214,12 +214,45 @@ def plan_jobs(
     InputError
         A job that does not parse, clashing stems, a non-empty output directory, bad workers.
     """
-    from planner.io.job import read_job
-    from planner.io.trajio import OutputDir, atomic_write_text
+    from planner.io.trajio import atomic_write_text
 
     jobs = [Path(j).resolve() for j in jobs]
     ov = {k: v for k, v in (overrides or {}).items() if v is not None}
     stems = [j.stem for j in jobs]
+    root = Path(out_root)
+    _validate_batch(jobs, stems, ov, workers, root, force)
+    root.mkdir(parents=True, exist_ok=True)
+
+    n_workers = (os.cpu_count() or 1) if workers is None else workers
+    if scheduler:
+        stream = _dask(jobs, ov, plots, scheduler)
+    elif n_workers == 1 or len(jobs) == 1:
+        stream = _serial(jobs, ov, plots)
+    else:
+        stream = _processes(jobs, ov, plots, min(n_workers, len(jobs)))
+    t0 = time.perf_counter()
+    outcomes = _collect(stream, root, len(jobs), force, progress)
+    ordered = [outcomes[s] for s in stems]
+    doc = {
+        "jobs": [{k: v for k, v in o.items() if k != "summary"} for o in ordered],
+        "wall_time_s": time.perf_counter() - t0,
+        "runner": f"dask {scheduler}" if scheduler else f"{min(n_workers, len(jobs))} process(es)",
+    }
+    atomic_write_text(root / SUMMARY_NAME, json.dumps(doc, indent=2, default=str) + "\n")
+    return ordered
+
+
+def _validate_batch(
+    jobs: list[Path],
+    stems: list[str],
+    overrides: dict[str, Any],
+    workers: int | None,
+    root: Path,
+    force: bool,
+) -> None:
+    """Everything that can be refused before planning: names, workers, jobs, output places."""
+    from planner.io.job import read_job
+
     if len(set(stems)) != len(stems):
         dup = next(s for s in stems if stems.count(s) > 1)
         raise InputError(
@@ -232,8 +265,7 @@ def plan_jobs(
             f"expected a positive number of workers, found {workers!r}", where="--workers"
         )
     for j in jobs:  # every job parses before anything runs (a bad one stops the batch: exit 2)
-        read_job(j, ov)
-    root = Path(out_root)
+        read_job(j, overrides)
     if root.exists() and not root.is_dir():
         raise InputError("exists and is not a directory", source=str(root))
     for s in stems:
@@ -246,22 +278,20 @@ def plan_jobs(
     summary_path = root / SUMMARY_NAME
     if summary_path.exists() and not force:
         raise InputError("exists (use --force to replace it)", source=str(summary_path))
-    root.mkdir(parents=True, exist_ok=True)
 
-    n_workers = (os.cpu_count() or 1) if workers is None else workers
-    if scheduler:
-        stream = _dask(jobs, ov, plots, scheduler)
-    elif n_workers == 1 or len(jobs) == 1:
-        stream = _serial(jobs, ov, plots)
-    else:
-        stream = _processes(jobs, ov, plots, min(n_workers, len(jobs)))
+
+def _collect(
+    stream: Iterator[dict[str, Any]], root: Path, n_jobs: int, force: bool, progress: bool
+) -> dict[str, dict[str, Any]]:
+    """Write each finished job's files into ``root/<job>/`` (staged); the outcomes by job name."""
+    from planner.io.trajio import OutputDir
+
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(jobs), desc="jobs", unit="job")
-    t0 = time.perf_counter()
-    outcomes: dict[str, dict] = {}
+        bar = tqdm(total=n_jobs, desc="jobs", unit="job")
+    outcomes: dict[str, dict[str, Any]] = {}
     for res in stream:
         outdir = root / res["job"]
         if res["error"] is None:
@@ -276,14 +306,7 @@ def plan_jobs(
             bar.update(1)
     if bar is not None:
         bar.close()
-    ordered = [outcomes[s] for s in stems]
-    doc = {
-        "jobs": [{k: v for k, v in o.items() if k != "summary"} for o in ordered],
-        "wall_time_s": time.perf_counter() - t0,
-        "runner": f"dask {scheduler}" if scheduler else f"{min(n_workers, len(jobs))} process(es)",
-    }
-    atomic_write_text(summary_path, json.dumps(doc, indent=2, default=str) + "\n")
-    return ordered
+    return outcomes
 
 
 def plan_batch(args: Any) -> int:
