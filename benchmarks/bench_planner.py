@@ -16,8 +16,7 @@ import time  # noqa: E402
 import numpy as np  # noqa: E402
 
 import robots  # noqa: E402
-from planner.path import patterns  # noqa: E402
-from planner.path.waypoints import SprayPath  # noqa: E402
+from planner.path import SprayPath, patterns  # noqa: E402
 from planner.pipeline import PlanOptions, plan  # noqa: E402
 
 

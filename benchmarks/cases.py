@@ -34,9 +34,8 @@ import numpy as np
 from scipy.interpolate import CubicSpline
 
 import robots
-from planner.path import patterns
+from planner.path import SprayPath, make_stroke, patterns, resample
 from planner.path.poses import tcp_poses
-from planner.path.waypoints import SprayPath, make_stroke, resample
 from planner.sim.verify import (
     SEED001_CIRCLE_CENTER,
     SEED001_CIRCLE_RADIUS,

@@ -63,7 +63,7 @@ import numpy as np
 import robots
 from benchmarks.cases import SEED, Case, build_case, case_names, scaling_path
 from planner.io.trajio import atomic_write, atomic_write_text, jsonable
-from planner.path.waypoints import SprayPath
+from planner.path import SprayPath
 from planner.pipeline import (
     PlanOptions,
     StrokePlan,

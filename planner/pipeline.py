@@ -14,8 +14,8 @@ from scipy.interpolate import CubicSpline
 
 #: Controller rate of the references, seed 000 Table 7 (250 Hz).
 from planner.conventions import DEFAULT_RATE_HZ
+from planner.path import SampledStroke, SprayPath, resample
 from planner.path.poses import tcp_poses
-from planner.path.waypoints import SampledStroke, SprayPath, resample
 from planner.redundancy.methods import RedundancyOptions, RedundancyResult, resolve
 from planner.timing.stroke import (
     JointState,

@@ -17,8 +17,8 @@ import cli
 import robots
 from benchmarks import cases as bench_cases
 from benchmarks import suite
+from planner.path import resample
 from planner.path.poses import tcp_poses
-from planner.path.waypoints import resample
 
 SMALL_CASE = "s001-circle"  # spray6, 630 samples: the smallest case of the suite
 

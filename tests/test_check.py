@@ -22,8 +22,7 @@ from planner.check import (
     parse_trajectory_csv,
 )
 from planner.io.trajio import trajectory_text
-from planner.path import patterns
-from planner.path.waypoints import SprayPath, make_stroke, write_waypoints_csv
+from planner.path import SprayPath, make_stroke, patterns, write_waypoints_csv
 from planner.pipeline import PlanOptions, plan
 from robots.errors import InputError
 

@@ -9,6 +9,16 @@ import numpy as np
 import pytest
 import trimesh
 
+from planner.path import (
+    SampledStroke,
+    SprayPath,
+    Stroke,
+    make_stroke,
+    read_waypoints_csv,
+    resample,
+    resample_path,
+    write_waypoints_csv,
+)
 from planner.path.patterns import (
     REACH_MAX,
     REACH_MIN,
@@ -20,16 +30,6 @@ from planner.path.patterns import (
     shell_mesh,
     shell_raster,
     wrist_distance,
-)
-from planner.path.waypoints import (
-    SampledStroke,
-    SprayPath,
-    Stroke,
-    make_stroke,
-    read_waypoints_csv,
-    resample,
-    resample_path,
-    write_waypoints_csv,
 )
 from robots.errors import InfeasibleError, InputError
 

@@ -11,9 +11,8 @@ from scipy.interpolate import CubicSpline
 
 import robots
 from planner.io.trajio import trajectory_text
-from planner.path import patterns
+from planner.path import SprayPath, make_stroke, patterns, resample
 from planner.path.poses import tcp_poses
-from planner.path.waypoints import SprayPath, make_stroke, resample
 from planner.pipeline import PlanOptions, plan
 from planner.redundancy.methods import (
     RedundancyOptions,

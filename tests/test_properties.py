@@ -22,8 +22,7 @@ import cli
 import robots
 from planner.check import check_trajectory
 from planner.io.trajio import trajectory_text
-from planner.path import patterns
-from planner.path.waypoints import SprayPath, make_stroke, write_waypoints_csv
+from planner.path import SprayPath, make_stroke, patterns, write_waypoints_csv
 from planner.pipeline import PlanOptions, plan
 from robots.transforms import rotation_angle_between
 from tests.fuzz_readers import (

@@ -47,8 +47,7 @@ import numpy as np
 
 import robots
 from planner.conventions import DEFAULT_RATE_HZ
-from planner.path import patterns
-from planner.path.waypoints import SprayPath, read_waypoints_csv
+from planner.path import SprayPath, patterns, read_waypoints_csv
 from planner.pipeline import PlanOptions
 from planner.redundancy.methods import RedundancyOptions
 from robots.errors import InfeasibleError, InputError
