@@ -14,6 +14,7 @@ step (m), incidence and crease limits (deg), speed (m/s).  Out: a
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import trimesh
@@ -161,6 +162,116 @@ def _corner_normals(mesh: trimesh.Trimesh, crease_deg: float) -> np.ndarray:
     return out.reshape(T, 3, 3)
 
 
+@dataclass(frozen=True)
+class _RasterSettings:
+    """Checked arguments of :func:`raster_mesh` (internal): unit ray ``direction``, pass
+    ``pitch``, ``standoff`` and ray ``step`` (m), ``incidence_deg`` (deg), ``max_gap`` (m),
+    unit ``pass_dir`` or None, ``speed`` (m/s) or None."""
+
+    direction: np.ndarray
+    pitch: float
+    standoff: float
+    step: float
+    incidence_deg: float
+    max_gap: float
+    pass_dir: np.ndarray | None
+    speed: float | None
+
+
+def _checked_settings(
+    direction: object,
+    spacing: float,
+    standoff: float,
+    step: float,
+    max_incidence_deg: float,
+    max_gap: float | None,
+    pass_dir: object | None,
+    speed: float | None,
+) -> _RasterSettings:
+    """Check the arguments of :func:`raster_mesh` (same names and units) in their order."""
+    d = vec3(direction, "direction", unit=True)
+    pitch = positive(spacing, "spacing")
+    off = positive(standoff, "standoff", allow_zero=True)
+    h = positive(step, "step")
+    inc = positive(max_incidence_deg, "max_incidence_deg")
+    if inc >= 90.0:
+        raise InputError(
+            f"expected max_incidence_deg < 90, found {max_incidence_deg!r}",
+            where="max_incidence_deg",
+        )
+    gap = 4.0 * h / math.cos(math.radians(inc)) if max_gap is None else positive(max_gap, "max_gap")
+    pd = None if pass_dir is None else vec3(pass_dir, "pass_dir", unit=True)
+    sp = speed_arg(speed)
+    return _RasterSettings(d, pitch, off, h, inc, gap, pd, sp)
+
+
+def _ray_grid(
+    V: np.ndarray, e_u: np.ndarray, e_v: np.ndarray, h: float, pitch: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Ray coordinates (passes, rays) along e_u and e_v, m, covering the projection of the
+    vertices V: rays ``h`` apart along a pass, passes ``pitch`` apart (centred)."""
+    qu, qv = V @ e_u, V @ e_v
+    us = np.arange(qu.min() - h, qu.max() + 1.5 * h, h)  # why: one miss beyond each end
+    vs = pass_offsets(float(qv.min()), float(qv.max()), pitch)
+    UU, VV = np.meshgrid(us, vs)  # (passes, rays)
+    return UU, VV
+
+
+def _coatable_hits(
+    mesh: trimesh.Trimesh,
+    V: np.ndarray,
+    d: np.ndarray,
+    hit: np.ndarray,
+    tri: np.ndarray,
+    bary: np.ndarray,
+    crease: float,
+    inc: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Hit points (R, 3) m, smoothed unit surface normals (R, 3) and whether the gun can coat
+    there (R,): a front face hit within ``inc`` deg of facing the ray ``d``."""
+    F = np.asarray(mesh.faces)
+    tri_c = np.where(hit, tri, 0)
+    loc = np.einsum("ij,ijk->ik", bary, V[F[tri_c]])
+    nrm = np.einsum("ij,ijk->ik", bary, _corner_normals(mesh, crease)[tri_c])
+    nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
+    face_n = np.asarray(mesh.face_normals, dtype=float)[tri_c]
+    good = hit & (face_n @ d < 0.0) & (-(nrm @ d) >= math.cos(math.radians(inc)))
+    return loc, nrm, good
+
+
+def _pass_pieces(good: np.ndarray, loc: np.ndarray, gap: float) -> list[np.ndarray]:
+    """Ray indices of the pieces of one pass: maximal runs of good rays without a jump > gap."""
+    g = good.copy()
+    jump = np.linalg.norm(np.diff(loc, axis=0), axis=1) > gap
+    # a stroke is a maximal run of good rays with no jump between neighbours
+    brk = np.r_[True, ~g[:-1] | ~g[1:] | jump] & g
+    run_id = np.cumsum(brk) * g
+    pieces = []
+    for r in np.unique(run_id[run_id > 0]):
+        idx = np.flatnonzero(run_id == r)
+        if idx.size >= 2:
+            pieces.append(idx)
+    return pieces
+
+
+def _pass_strokes(
+    good: np.ndarray, loc: np.ndarray, nrm: np.ndarray, opt: _RasterSettings, name: str
+) -> list[Stroke]:
+    """Strokes of all passes (arrays (passes, rays, ...)), alternate passes reversed, each point
+    offset by the standoff along its normal."""
+    strokes: list[Stroke] = []
+    for k in range(good.shape[0]):  # loop over passes (a handful), not samples
+        pieces = _pass_pieces(good[k], loc[k], opt.max_gap)
+        if k % 2 == 1:
+            pieces = [p[::-1] for p in pieces[::-1]]
+        for j, idx in enumerate(pieces):
+            pts = loc[k, idx] + opt.standoff * nrm[k, idx]
+            strokes.append(
+                make_stroke(pts, -nrm[k, idx], speed=opt.speed, source=f"{name} pass {k}.{j}")
+            )
+    return strokes
+
+
 def raster_mesh(
     mesh: trimesh.Trimesh,
     direction: object,
@@ -230,60 +341,25 @@ def raster_mesh(
         raise InputError(
             f"expected a non-empty trimesh.Trimesh, found {type(mesh).__name__}", where="mesh"
         )
-    d = vec3(direction, "direction", unit=True)
-    pitch = positive(spacing, "spacing")
-    off = positive(standoff, "standoff", allow_zero=True)
-    h = positive(step, "step")
-    inc = positive(max_incidence_deg, "max_incidence_deg")
-    if inc >= 90.0:
-        raise InputError(
-            f"expected max_incidence_deg < 90, found {max_incidence_deg!r}",
-            where="max_incidence_deg",
-        )
-    gap = 4.0 * h / math.cos(math.radians(inc)) if max_gap is None else positive(max_gap, "max_gap")
-    pd = None if pass_dir is None else vec3(pass_dir, "pass_dir", unit=True)
-    sp = speed_arg(speed)
-    e_u, e_v = _raster_frame(d, pd)
+    opt = _checked_settings(
+        direction, spacing, standoff, step, max_incidence_deg, max_gap, pass_dir, speed
+    )
+    d = opt.direction
+    e_u, e_v = _raster_frame(d, opt.pass_dir)
 
     V = np.asarray(mesh.vertices, dtype=float)
     if not np.isfinite(V).all():
         raise InputError("expected finite mesh vertices, found NaN/Inf", where="mesh")
-    qu, qv = V @ e_u, V @ e_v
-    us = np.arange(qu.min() - h, qu.max() + 1.5 * h, h)  # why: one miss beyond each end
-    vs = pass_offsets(float(qv.min()), float(qv.max()), pitch)
-    UU, VV = np.meshgrid(us, vs)  # (passes, rays)
+    UU, VV = _ray_grid(V, e_u, e_v, opt.step, opt.pitch)  # (passes, rays)
     uv = np.stack([UU.ravel(), VV.ravel()], axis=1)
     hit, tri, bary = _first_hits(mesh, d, e_u, e_v, uv)
-
-    F = np.asarray(mesh.faces)
-    tri_c = np.where(hit, tri, 0)
-    loc = np.einsum("ij,ijk->ik", bary, V[F[tri_c]])
     crease = positive(crease_deg, "crease_deg", allow_zero=True)
-    nrm = np.einsum("ij,ijk->ik", bary, _corner_normals(mesh, crease)[tri_c])
-    nrm /= np.maximum(np.linalg.norm(nrm, axis=1, keepdims=True), 1e-300)
-    face_n = np.asarray(mesh.face_normals, dtype=float)[tri_c]
-    good = hit & (face_n @ d < 0.0) & (-(nrm @ d) >= math.cos(math.radians(inc)))
+    loc, nrm, good = _coatable_hits(mesh, V, d, hit, tri, bary, crease, opt.incidence_deg)
 
     n_pass, n_ray = UU.shape
     good = good.reshape(n_pass, n_ray)
     loc, nrm = loc.reshape(n_pass, n_ray, 3), nrm.reshape(n_pass, n_ray, 3)
-    strokes: list[Stroke] = []
-    for k in range(n_pass):  # loop over passes (a handful), not samples
-        g = good[k].copy()
-        jump = np.linalg.norm(np.diff(loc[k], axis=0), axis=1) > gap
-        # a stroke is a maximal run of good rays with no jump between neighbours
-        brk = np.r_[True, ~g[:-1] | ~g[1:] | jump] & g
-        run_id = np.cumsum(brk) * g
-        pieces = []
-        for r in np.unique(run_id[run_id > 0]):
-            idx = np.flatnonzero(run_id == r)
-            if idx.size >= 2:
-                pieces.append(idx)
-        if k % 2 == 1:
-            pieces = [p[::-1] for p in pieces[::-1]]
-        for j, idx in enumerate(pieces):
-            pts = loc[k, idx] + off * nrm[k, idx]
-            strokes.append(make_stroke(pts, -nrm[k, idx], speed=sp, source=f"{name} pass {k}.{j}"))
+    strokes = _pass_strokes(good, loc, nrm, opt, name)
     if not strokes:
         raise InfeasibleError(f"{name}: no raster pass hits the mesh along direction {d.tolist()}")
     return SprayPath(tuple(strokes), name=name)
