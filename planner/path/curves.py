@@ -48,6 +48,7 @@ def slerp(a: np.ndarray, b: np.ndarray, f: np.ndarray) -> np.ndarray:
 
 
 def unit_rows(v: np.ndarray) -> np.ndarray:
+    """Rows of ``v`` scaled to unit length (zero rows stay zero)."""
     n = np.linalg.norm(v, axis=-1, keepdims=True)
     return v / np.where(n > 0.0, n, 1.0)
 
@@ -60,7 +61,9 @@ def orthonormal_x(x: np.ndarray, axes: np.ndarray) -> np.ndarray:
 
 @dataclass
 class PieceSamples:
-    """Evaluated samples of one piece (internal)."""
+    """Evaluated samples of one piece: positions ``p`` (M, 3) m, unit spray axes ``a``, unit
+    tangents ``t``, curvature vectors ``k`` (1/m), speeds ``v`` (M,) m/s, gun x axes ``x`` or
+    None."""
 
     p: np.ndarray
     a: np.ndarray
@@ -88,6 +91,7 @@ class LinePiece:
         self.length = float(np.linalg.norm(self.p1 - self.p0))
 
     def eval(self, sl: np.ndarray) -> PieceSamples:
+        """Samples at arc lengths ``sl`` (M,) from the piece start, m (clipped to the piece)."""
         f = np.clip(sl / self.length, 0.0, 1.0)
         d = (self.p1 - self.p0) / self.length
         p = self.p0 + f[:, None] * (self.p1 - self.p0)
@@ -125,6 +129,7 @@ class ArcPiece:
         self.length = self.r * self.theta
 
     def eval(self, sl: np.ndarray) -> PieceSamples:
+        """Samples at arc lengths ``sl`` (M,) from the piece start, m (clipped to the piece)."""
         f = np.clip(sl / self.length, 0.0, 1.0)
         al = f * self.theta
         ca, sa = np.cos(al)[:, None], np.sin(al)[:, None]
@@ -185,6 +190,7 @@ class SplinePiece:
         self.length = float(self.se[-1])
 
     def _speed(self, u: np.ndarray) -> np.ndarray:
+        """|dp/du| at parameters u (1 for an arc-length parameter)."""
         return np.linalg.norm(self.d1(u), axis=-1)
 
     def _integral(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -214,6 +220,7 @@ class SplinePiece:
         return u
 
     def eval(self, sl: np.ndarray) -> PieceSamples:
+        """Samples at arc lengths ``sl`` (M,) from the piece start, m (clipped to the piece)."""
         u = self.u_of_s(np.clip(sl, 0.0, self.length))
         d1 = self.d1(u)
         d2 = self.d2(u)

@@ -62,6 +62,7 @@ _MAX_SAMPLES = 10_000_000
 
 
 def _check_positive(value: object, name: str) -> float:
+    """``value`` as a finite float > 0, or InputError naming ``name``."""
     try:
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError):
@@ -69,6 +70,35 @@ def _check_positive(value: object, name: str) -> float:
     if not math.isfinite(v) or v <= 0.0:
         raise InputError(f"expected a finite {name} > 0, found {value!r}", where=name)
     return v
+
+
+def _check_corner_angle(corner_angle_deg: object) -> float:
+    """The corner angle as a float in [0, 180) deg, or InputError."""
+    try:
+        ang = float(corner_angle_deg)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(
+            f"expected a number for corner_angle_deg, found {corner_angle_deg!r}",
+            where="corner_angle_deg",
+        ) from None
+    if not (math.isfinite(ang) and 0.0 <= ang < 180.0):
+        raise InputError(
+            f"expected corner_angle_deg in [0, 180), found {corner_angle_deg!r}",
+            where="corner_angle_deg",
+        )
+    return ang
+
+
+def _input_speeds(stroke: Stroke, default_speed: float | None) -> np.ndarray:
+    """TCP speed (N,) at the input points, m/s: the stroke's own, else ``default_speed``."""
+    if stroke.speed is None:
+        if default_speed is None:
+            raise InputError(
+                f"expected default_speed (m/s) for a stroke without speeds ({stroke.source})",
+                where="default_speed",
+            )
+        return np.full(stroke.n_points, _check_positive(default_speed, "default_speed"))
+    return np.asarray(stroke.speed)
 
 
 def _dedup(
@@ -122,6 +152,8 @@ def _run_piece(
     t_end: np.ndarray | None,
     periodic: bool,
 ) -> LinePiece | SplinePiece:
+    """The piece through one run: an exact line for two points, else a spline (tangents clamped
+    to ``t_start`` / ``t_end`` where given)."""
     if len(P) == 2:
         return LinePiece(
             P[0],
@@ -134,77 +166,6 @@ def _run_piece(
             None if X is None else X[1],
         )
     return SplinePiece(P, A, V, X, t_start, t_end, periodic)
-
-
-def _sample_group(pieces: list[Piece], spacing: float) -> tuple[np.ndarray, PieceSamples]:
-    """Uniform arc-length samples over a chain of pieces (one stop-free segment)."""
-    lengths = np.array([p.length for p in pieces])
-    cum = np.r_[0.0, np.cumsum(lengths)]
-    total = float(cum[-1])
-    m = (
-        int(math.ceil(total / spacing * (1.0 - 1e-12))) + 1
-    )  # why: exact multiples get no extra sample
-    m = max(m, 2)
-    if m > _MAX_SAMPLES:
-        raise InputError(
-            f"expected at most {_MAX_SAMPLES} samples per stroke, found {m} "
-            f"(length {total:.6g} m at spacing {spacing:.3g} m)",
-            where="spacing",
-        )
-    s = np.linspace(0.0, total, m)
-    idx = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(pieces) - 1)
-    out: list[PieceSamples] = []
-    order: list[np.ndarray] = []
-    for k, piece in enumerate(pieces):
-        sel = np.flatnonzero(idx == k)
-        if sel.size:
-            out.append(piece.eval(s[sel] - cum[k]))
-            order.append(sel)
-    return s, _merge(out, order, m)
-
-
-def _merge(parts: list[PieceSamples], order: list[np.ndarray], m: int) -> PieceSamples:
-    p = np.empty((m, 3))
-    a = np.empty((m, 3))
-    t = np.empty((m, 3))
-    k = np.empty((m, 3))
-    v = np.empty(m)
-    has_x = parts[0].x is not None
-    x = np.empty((m, 3)) if has_x else None
-    for part, sel in zip(parts, order):
-        p[sel], a[sel], t[sel], k[sel], v[sel] = part.p, part.a, part.t, part.k, part.v
-        if x is not None:
-            x[sel] = part.x
-    return PieceSamples(p, a, t, k, v, x)
-
-
-def _check_corner_angle(corner_angle_deg: object) -> float:
-    """The corner angle as a float in [0, 180) deg, or InputError."""
-    try:
-        ang = float(corner_angle_deg)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InputError(
-            f"expected a number for corner_angle_deg, found {corner_angle_deg!r}",
-            where="corner_angle_deg",
-        ) from None
-    if not (math.isfinite(ang) and 0.0 <= ang < 180.0):
-        raise InputError(
-            f"expected corner_angle_deg in [0, 180), found {corner_angle_deg!r}",
-            where="corner_angle_deg",
-        )
-    return ang
-
-
-def _input_speeds(stroke: Stroke, default_speed: float | None) -> np.ndarray:
-    """TCP speed (N,) at the input points, m/s: the stroke's own, else ``default_speed``."""
-    if stroke.speed is None:
-        if default_speed is None:
-            raise InputError(
-                f"expected default_speed (m/s) for a stroke without speeds ({stroke.source})",
-                where="default_speed",
-            )
-        return np.full(stroke.n_points, _check_positive(default_speed, "default_speed"))
-    return np.asarray(stroke.speed)
 
 
 @dataclass(frozen=True)
@@ -399,6 +360,49 @@ def _pieces(
         if joins.get(i1) == "stop":
             groups.append([])
     return groups
+
+
+def _sample_group(pieces: list[Piece], spacing: float) -> tuple[np.ndarray, PieceSamples]:
+    """Uniform arc-length samples over a chain of pieces (one stop-free segment)."""
+    lengths = np.array([p.length for p in pieces])
+    cum = np.r_[0.0, np.cumsum(lengths)]
+    total = float(cum[-1])
+    m = (
+        int(math.ceil(total / spacing * (1.0 - 1e-12))) + 1
+    )  # why: exact multiples get no extra sample
+    m = max(m, 2)
+    if m > _MAX_SAMPLES:
+        raise InputError(
+            f"expected at most {_MAX_SAMPLES} samples per stroke, found {m} "
+            f"(length {total:.6g} m at spacing {spacing:.3g} m)",
+            where="spacing",
+        )
+    s = np.linspace(0.0, total, m)
+    idx = np.clip(np.searchsorted(cum, s, side="right") - 1, 0, len(pieces) - 1)
+    out: list[PieceSamples] = []
+    order: list[np.ndarray] = []
+    for k, piece in enumerate(pieces):
+        sel = np.flatnonzero(idx == k)
+        if sel.size:
+            out.append(piece.eval(s[sel] - cum[k]))
+            order.append(sel)
+    return s, _merge(out, order, m)
+
+
+def _merge(parts: list[PieceSamples], order: list[np.ndarray], m: int) -> PieceSamples:
+    """Scatter the samples of each piece (``parts``) to their indices ``order`` among m."""
+    p = np.empty((m, 3))
+    a = np.empty((m, 3))
+    t = np.empty((m, 3))
+    k = np.empty((m, 3))
+    v = np.empty(m)
+    has_x = parts[0].x is not None
+    x = np.empty((m, 3)) if has_x else None
+    for part, sel in zip(parts, order):
+        p[sel], a[sel], t[sel], k[sel], v[sel] = part.p, part.a, part.t, part.k, part.v
+        if x is not None:
+            x[sel] = part.x
+    return PieceSamples(p, a, t, k, v, x)
 
 
 def _sampled_stroke(

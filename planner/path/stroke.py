@@ -191,6 +191,43 @@ class Stroke:
         return int(self.points.shape[0])
 
 
+def _normalised_axes(axes: object, n: int, source: str) -> np.ndarray:
+    """Unit spray axes (n, 3) from (n, 3) or (3,) non-zero directions, or InputError."""
+    ax = _to_float(axes, "axes", source)
+    if ax.shape == (3,):
+        ax = np.broadcast_to(ax, (n, 3))
+    ax = _as_array(ax, "axes", (n, 3), source)
+    norm = np.linalg.norm(ax, axis=1)
+    if (norm <= 1e-12).any():
+        i = int(np.argmax(norm <= 1e-12))
+        raise InputError(
+            f"expected a non-zero spray axis, found axes[{i}] = {ax[i].tolist()}",
+            source=source or None,
+            where=None if source else "axes",
+        )
+    return ax / norm[:, None]
+
+
+def _normalised_x_axis(x_axis: object, ax: np.ndarray, source: str) -> np.ndarray:
+    """Unit gun x axes (n, 3) perpendicular to the unit spray axes ``ax`` (Gram-Schmidt) from
+    (n, 3) or (3,) directions, or InputError if one is parallel to its spray axis."""
+    n = ax.shape[0]
+    xa = _to_float(x_axis, "x_axis", source)
+    if xa.shape == (3,):
+        xa = np.broadcast_to(xa, (n, 3))
+    xa = _as_array(xa, "x_axis", (n, 3), source)
+    xa = xa - np.einsum("ij,ij->i", xa, ax)[:, None] * ax  # why: keep only the part about the axis
+    xn = np.linalg.norm(xa, axis=1)
+    if (xn <= 1e-9).any():
+        i = int(np.argmax(xn <= 1e-9))
+        raise InputError(
+            f"expected x_axis not parallel to the spray axis, found parallel at point {i}",
+            source=source or None,
+            where=None if source else "x_axis",
+        )
+    return xa / xn[:, None]
+
+
 def make_stroke(
     points: object,
     axes: object,
@@ -227,42 +264,13 @@ def make_stroke(
     """
     pts = _as_array(points, "points", (None, 3), source)
     n = pts.shape[0]
-    ax = _to_float(axes, "axes", source)
-    if ax.shape == (3,):
-        ax = np.broadcast_to(ax, (n, 3))
-    ax = _as_array(ax, "axes", (n, 3), source)
-    norm = np.linalg.norm(ax, axis=1)
-    if (norm <= 1e-12).any():
-        i = int(np.argmax(norm <= 1e-12))
-        raise InputError(
-            f"expected a non-zero spray axis, found axes[{i}] = {ax[i].tolist()}",
-            source=source or None,
-            where=None if source else "axes",
-        )
-    ax = ax / norm[:, None]
+    ax = _normalised_axes(axes, n, source)
     sp = None
     if speed is not None:
         sp = _to_float(speed, "speed", source)
         if sp.ndim == 0:
             sp = np.full(n, float(sp))
-    xa = None
-    if x_axis is not None:
-        xa = _to_float(x_axis, "x_axis", source)
-        if xa.shape == (3,):
-            xa = np.broadcast_to(xa, (n, 3))
-        xa = _as_array(xa, "x_axis", (n, 3), source)
-        xa = (
-            xa - np.einsum("ij,ij->i", xa, ax)[:, None] * ax
-        )  # why: keep only the part about the axis
-        xn = np.linalg.norm(xa, axis=1)
-        if (xn <= 1e-9).any():
-            i = int(np.argmax(xn <= 1e-9))
-            raise InputError(
-                f"expected x_axis not parallel to the spray axis, found parallel at point {i}",
-                source=source or None,
-                where=None if source else "x_axis",
-            )
-        xa = xa / xn[:, None]
+    xa = None if x_axis is None else _normalised_x_axis(x_axis, ax, source)
     return Stroke(points=pts, axes=ax, speed=sp, x_axis=xa, source=source)
 
 

@@ -49,6 +49,84 @@ def _raster_frame(
     )
 
 
+@dataclass(frozen=True)
+class _TriangleGrid:
+    """Projected triangles bucketed in a uniform grid of the raster plane (internal).
+
+    ``origin`` (2,) and ``cell`` (m): grid origin and cell size; ``key``: sorted cell keys
+    (``ix * ny + iy``) with ``tri_id``, the triangle of each entry; ``ix_max``, ``ny``: largest
+    column index and number of rows.
+    """
+
+    origin: np.ndarray
+    cell: float
+    key: np.ndarray
+    tri_id: np.ndarray
+    ix_max: np.integer
+    ny: int
+
+
+def _triangle_grid(t2: np.ndarray) -> _TriangleGrid:
+    """Bucket the projected triangles t2 (T, 3, 2), m, into the cells their bounding boxes cover."""
+    lo, hi = t2.min(axis=1), t2.max(axis=1)
+    cell = float(np.median(np.max(hi - lo, axis=1)))
+    cell = max(
+        cell, 1e-6
+    )  # assumption: cells of the median triangle size keep candidate lists short
+    g0 = lo.min(axis=0)
+    ilo = np.floor((lo - g0) / cell).astype(np.int64)
+    ihi = np.floor((hi - g0) / cell).astype(np.int64)
+    nxy = ihi - ilo + 1
+    ny_grid = int(ihi[:, 1].max()) + 1
+    cnt = nxy[:, 0] * nxy[:, 1]
+    tri_id = np.repeat(np.arange(len(t2)), cnt)
+    local = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
+    cx = ilo[tri_id, 0] + local % nxy[tri_id, 0]
+    cy = ilo[tri_id, 1] + local // nxy[tri_id, 0]
+    key = cx * ny_grid + cy
+    order = np.argsort(key, kind="stable")
+    key, tri_id = key[order], tri_id[order]
+    return _TriangleGrid(g0, cell, key, tri_id, ihi[:, 0].max(), ny_grid)
+
+
+def _ray_candidates(grid: _TriangleGrid, uv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(ray, triangle) index pairs: every triangle bucketed in the cell of each ray point uv."""
+    R = uv.shape[0]
+    g0, cell, ny_grid = grid.origin, grid.cell, grid.ny
+    rc = np.floor((uv - g0) / cell).astype(np.int64)
+    inside_grid = (rc >= 0).all(axis=1) & (rc[:, 0] <= grid.ix_max) & (rc[:, 1] < ny_grid)
+    rkey = np.where(inside_grid, rc[:, 0] * ny_grid + rc[:, 1], -1)
+    a = np.searchsorted(grid.key, rkey, side="left")
+    b = np.searchsorted(grid.key, rkey, side="right")
+    nc = np.where(inside_grid, b - a, 0)
+    ray = np.repeat(np.arange(R), nc)
+    cand = grid.tri_id[
+        np.repeat(a, nc) + (np.arange(int(nc.sum())) - np.repeat(np.cumsum(nc) - nc, nc))
+    ]
+    return ray, cand
+
+
+def _barycentric_hits(
+    t2: np.ndarray, uv: np.ndarray, ray: np.ndarray, cand: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The candidate pairs whose triangle contains the ray point, with its barycentric (K, 3)."""
+    # 2D barycentric coordinates of the ray point in each candidate triangle
+    A, B, C = t2[cand, 0], t2[cand, 1], t2[cand, 2]
+    P = uv[ray]
+    v0, v1, v2 = B - A, C - A, P - A
+    den = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
+    ok = np.abs(den) > 1e-18  # why: triangles seen edge-on cannot be hit by a parallel ray
+    den = np.where(ok, den, 1.0)
+    l1 = (v2[:, 0] * v1[:, 1] - v1[:, 0] * v2[:, 1]) / den
+    l2 = (v0[:, 0] * v2[:, 1] - v2[:, 0] * v0[:, 1]) / den
+    l0 = 1.0 - l1 - l2
+    eps = -1e-12  # why: rays through a shared edge must hit one of its triangles
+    ok &= (l0 >= eps) & (l1 >= eps) & (l2 >= eps)
+    ray, cand = ray[ok], cand[ok]
+    lam = np.stack([l0[ok], l1[ok], l2[ok]], axis=1)
+    return ray, cand, lam
+
+
 def _first_hits(
     mesh: trimesh.Trimesh, direction: np.ndarray, e_u: np.ndarray, e_v: np.ndarray, uv: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -77,50 +155,10 @@ def _first_hits(
     q = np.stack([V @ e_u, V @ e_v], axis=1)
     depth = V @ direction
     t2 = q[F]  # (T, 3, 2)
-    lo, hi = t2.min(axis=1), t2.max(axis=1)
-    cell = float(np.median(np.max(hi - lo, axis=1)))
-    cell = max(
-        cell, 1e-6
-    )  # assumption: cells of the median triangle size keep candidate lists short
-    g0 = lo.min(axis=0)
-    ilo = np.floor((lo - g0) / cell).astype(np.int64)
-    ihi = np.floor((hi - g0) / cell).astype(np.int64)
-    nxy = ihi - ilo + 1
-    ny_grid = int(ihi[:, 1].max()) + 1
-    cnt = nxy[:, 0] * nxy[:, 1]
-    tri_id = np.repeat(np.arange(len(F)), cnt)
-    local = np.arange(int(cnt.sum())) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-    cx = ilo[tri_id, 0] + local % nxy[tri_id, 0]
-    cy = ilo[tri_id, 1] + local // nxy[tri_id, 0]
-    key = cx * ny_grid + cy
-    order = np.argsort(key, kind="stable")
-    key, tri_id = key[order], tri_id[order]
-
-    R = uv.shape[0]
-    rc = np.floor((uv - g0) / cell).astype(np.int64)
-    inside_grid = (rc >= 0).all(axis=1) & (rc[:, 0] <= ihi[:, 0].max()) & (rc[:, 1] < ny_grid)
-    rkey = np.where(inside_grid, rc[:, 0] * ny_grid + rc[:, 1], -1)
-    a = np.searchsorted(key, rkey, side="left")
-    b = np.searchsorted(key, rkey, side="right")
-    nc = np.where(inside_grid, b - a, 0)
-    ray = np.repeat(np.arange(R), nc)
-    cand = tri_id[np.repeat(a, nc) + (np.arange(int(nc.sum())) - np.repeat(np.cumsum(nc) - nc, nc))]
-
-    # 2D barycentric coordinates of the ray point in each candidate triangle
-    A, B, C = t2[cand, 0], t2[cand, 1], t2[cand, 2]
-    P = uv[ray]
-    v0, v1, v2 = B - A, C - A, P - A
-    den = v0[:, 0] * v1[:, 1] - v1[:, 0] * v0[:, 1]
-    ok = np.abs(den) > 1e-18  # why: triangles seen edge-on cannot be hit by a parallel ray
-    den = np.where(ok, den, 1.0)
-    l1 = (v2[:, 0] * v1[:, 1] - v1[:, 0] * v2[:, 1]) / den
-    l2 = (v0[:, 0] * v2[:, 1] - v2[:, 0] * v0[:, 1]) / den
-    l0 = 1.0 - l1 - l2
-    eps = -1e-12  # why: rays through a shared edge must hit one of its triangles
-    ok &= (l0 >= eps) & (l1 >= eps) & (l2 >= eps)
-    ray, cand = ray[ok], cand[ok]
-    lam = np.stack([l0[ok], l1[ok], l2[ok]], axis=1)
+    ray, cand = _ray_candidates(_triangle_grid(t2), uv)
+    ray, cand, lam = _barycentric_hits(t2, uv, ray, cand)
     d = np.einsum("ij,ij->i", lam, depth[F[cand]])
+    R = uv.shape[0]
     hit = np.zeros(R, dtype=bool)
     tri = np.full(R, -1, dtype=np.int64)
     bary = np.zeros((R, 3))

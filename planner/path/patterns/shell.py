@@ -46,7 +46,44 @@ def _tilt_matrix(tilt_deg: float) -> np.ndarray:
 
 
 def _spow(x: np.ndarray, e: float) -> np.ndarray:
+    """Signed power sign(x) |x|^e."""
     return np.sign(x) * np.abs(x) ** e
+
+
+def _superellipsoid_rings(
+    a: float, b: float, c: float, e1: float, e2: float, nu: int, na: int
+) -> np.ndarray:
+    """Local vertices (nu * na, 3), m, of ``nu`` rings of ``na`` points from the base (eta = 0)
+    upwards; semi-axes a, b and height c, exponents e1 (profile) and e2 (footprint)."""
+    eta = np.linspace(0.0, 0.5 * math.pi, nu + 1)[:-1]  # rings; the top pole is separate
+    w = np.linspace(0.0, 2.0 * math.pi, na + 1)[:-1]
+    E, W = np.meshgrid(eta, w, indexing="ij")  # (nu, na)
+    return np.stack(
+        [
+            a * _spow(np.cos(E), e1) * _spow(np.cos(W), e2),
+            b * _spow(np.cos(E), e1) * _spow(np.sin(W), e2),
+            c * _spow(np.sin(E), e1),
+        ],
+        axis=-1,
+    ).reshape(-1, 3)
+
+
+def _shell_faces(nu: int, na: int) -> np.ndarray:
+    """Triangles (F, 3) of the rings (vertices 0 .. nu*na-1), the top pole (vertex nu*na) and
+    the base centre (vertex nu*na + 1): side quads split in two, the top cap and the floor."""
+    top = nu * na
+    bottom = top + 1
+    i = np.arange(nu - 1)[:, None] * na
+    j = np.arange(na)[None, :]
+    jn = (j + 1) % na
+    q00, q01, q10, q11 = i + j, i + jn, i + na + j, i + na + jn
+    side = np.concatenate(
+        [np.stack([q00, q01, q11], -1).reshape(-1, 3), np.stack([q00, q11, q10], -1).reshape(-1, 3)]
+    )
+    last = (nu - 1) * na
+    cap = np.stack([last + j[0], last + jn[0], np.full(na, top)], -1)
+    floor = np.stack([j[0], np.full(na, bottom), jn[0]], -1)
+    return np.concatenate([side, cap, floor])
 
 
 def shell_mesh(
@@ -100,32 +137,10 @@ def shell_mesh(
         )
     na, nu = int(n_around), int(n_up)
     a, b, c = sz[0] / 2.0, sz[1] / 2.0, sz[2]
-    eta = np.linspace(0.0, 0.5 * math.pi, nu + 1)[:-1]  # rings; the top pole is separate
-    w = np.linspace(0.0, 2.0 * math.pi, na + 1)[:-1]
-    E, W = np.meshgrid(eta, w, indexing="ij")  # (nu, na)
-    ring = np.stack(
-        [
-            a * _spow(np.cos(E), e1) * _spow(np.cos(W), e2),
-            b * _spow(np.cos(E), e1) * _spow(np.sin(W), e2),
-            c * _spow(np.sin(E), e1),
-        ],
-        axis=-1,
-    ).reshape(-1, 3)
-    top = len(ring)
-    bottom = top + 1
+    ring = _superellipsoid_rings(a, b, c, e1, e2, nu, na)
     tilt = finite(tilt_deg, "tilt_deg")
     verts = np.vstack([ring, [[0.0, 0.0, c]], [[0.0, 0.0, 0.0]]]) @ _tilt_matrix(tilt).T + b0
-    i = np.arange(nu - 1)[:, None] * na
-    j = np.arange(na)[None, :]
-    jn = (j + 1) % na
-    q00, q01, q10, q11 = i + j, i + jn, i + na + j, i + na + jn
-    side = np.concatenate(
-        [np.stack([q00, q01, q11], -1).reshape(-1, 3), np.stack([q00, q11, q10], -1).reshape(-1, 3)]
-    )
-    last = (nu - 1) * na
-    cap = np.stack([last + j[0], last + jn[0], np.full(na, top)], -1)
-    floor = np.stack([j[0], np.full(na, bottom), jn[0]], -1)
-    faces = np.concatenate([side, cap, floor])
+    faces = _shell_faces(nu, na)
     mesh = trimesh.Trimesh(vertices=verts, faces=faces, process=True)
     if mesh.volume < 0.0:  # why: keep normals outward whatever the winding above
         mesh.invert()
