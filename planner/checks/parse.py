@@ -1,0 +1,157 @@
+"""The checker's own reader of ``trajectory.csv`` (csv/numpy, not :mod:`planner.io.trajio`).
+
+In: a file path and the robot's joint count.  Out: the arrays (t, q, qd, qdd) in SI units, or an
+:class:`~robots.errors.InputError` naming the file, the line and the column.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from robots.errors import InputError
+
+__all__ = ["parse_trajectory_csv", "MAX_TRAJECTORY_BYTES", "MAX_SAMPLES"]
+
+#: Largest trajectory file read (bytes). assumption: 5 h at 250 Hz of a 7-axis robot is ~1.5 GB
+#: of 17-digit text; a cell file is an order of magnitude below 256 MB.
+MAX_TRAJECTORY_BYTES = 256_000_000
+#: Largest number of samples. assumption: 5.5 h at 250 Hz.
+MAX_SAMPLES = 5_000_000
+
+
+def _header(dof: int) -> list[str]:
+    return (
+        ["t"]
+        + [f"q{i + 1}" for i in range(dof)]
+        + [f"qd{i + 1}" for i in range(dof)]
+        + [f"qdd{i + 1}" for i in range(dof)]
+    )
+
+
+def parse_trajectory_csv(
+    path: str | Path, dof: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Read ``trajectory.csv`` for a robot of ``dof`` joints: (t, q, qd, qdd).
+
+    Format: ``#`` comment lines and blank lines anywhere; the header
+    ``t,q1..qN,qd1..qdN,qdd1..qddN`` (N = ``dof``); then one row of numbers per sample (s; rad or
+    m; rad/s or m/s; rad/s^2 or m/s^2).  ``nan`` and ``inf`` are numbers here: the checker
+    reports them as violations (the file is readable, the trajectory unsafe).
+
+    Raises
+    ------
+    InputError
+        Missing, oversized or non-UTF-8 file; a missing or wrong header; a row with the wrong
+        number of fields or a non-numeric field (naming the line and column); fewer than 2 or
+        more than :data:`MAX_SAMPLES` samples.
+    """
+    src = str(path)
+    if not isinstance(dof, (int, np.integer)) or dof < 1:
+        raise InputError(f"expected a joint count >= 1, found {dof!r}", where="dof")
+    text = _read_text(path, src)
+    want = _header(dof)
+    rows, data_lines = _data_rows(text, want, dof, src)
+    try:
+        data = np.array(rows, dtype=float)
+    except ValueError:
+        data = _locate_bad_number(rows, data_lines, want, src)
+    return data[:, 0], data[:, 1 : 1 + dof], data[:, 1 + dof : 1 + 2 * dof], data[:, 1 + 2 * dof :]
+
+
+def _read_text(path: str | Path, src: str) -> str:
+    """The file's text (UTF-8, an optional BOM removed); InputError if unreadable or binary."""
+    try:
+        p = Path(path)
+        if not p.exists():
+            raise InputError("trajectory file not found", source=src)
+        if not p.is_file():
+            raise InputError(
+                "expected a trajectory CSV file, found a directory or device", source=src
+            )
+        size = p.stat().st_size
+        if size > MAX_TRAJECTORY_BYTES:
+            raise InputError(
+                f"expected a file of at most {MAX_TRAJECTORY_BYTES} bytes, found {size} bytes",
+                source=src,
+            )
+        raw = p.read_bytes()
+    except (OSError, ValueError) as exc:  # ValueError: e.g. an embedded NUL in the name
+        raise InputError(f"cannot read the trajectory file: {exc}", source=src) from None
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"expected UTF-8 text, found undecodable bytes ({exc.reason})",
+            source=src,
+            where=raw[: exc.start].count(b"\n") + 1,
+        ) from None
+    if "\x00" in text:
+        line = text.count("\n", 0, text.index("\x00")) + 1
+        raise InputError("expected text, found a NUL byte", source=src, where=line)
+    return text
+
+
+def _data_rows(text: str, want: list[str], dof: int, src: str) -> tuple[list[list[str]], list[int]]:
+    """The fields of each data row and its line number, after checking the header ``want``."""
+    header_line = 0
+    data_lines: list[int] = []
+    rows: list[list[str]] = []
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        s = line.strip()
+        if not s or s.startswith("#"):
+            continue
+        fields = [f.strip() for f in s.split(",")]
+        if not header_line:
+            header_line = lineno
+            if fields != want:
+                found = ",".join(fields[:8]) + ("..." if len(fields) > 8 else "")
+                raise InputError(
+                    f"expected the header {','.join(want[:4])},...,qdd{dof} "
+                    f"({len(want)} columns for a robot with {dof} joints), found "
+                    f"{found!r} ({len(fields)} columns)",
+                    source=src,
+                    where=lineno,
+                )
+            continue
+        if len(fields) != len(want):
+            raise InputError(
+                f"expected {len(want)} comma-separated values, found {len(fields)}",
+                source=src,
+                where=lineno,
+            )
+        if len(rows) >= MAX_SAMPLES:
+            raise InputError(
+                f"expected at most {MAX_SAMPLES} samples, found more", source=src, where=lineno
+            )
+        rows.append(fields)
+        data_lines.append(lineno)
+    if not header_line:
+        raise InputError(
+            f"expected the header {','.join(want[:4])},...,qdd{dof}, found no "
+            "header line (empty file or comments only)",
+            source=src,
+        )
+    if len(rows) < 2:
+        raise InputError(
+            f"expected at least 2 samples, found {len(rows)}", source=src, where=header_line
+        )
+    return rows, data_lines
+
+
+def _locate_bad_number(
+    rows: list[list[str]], lines: list[int], names: list[str], src: str
+) -> np.ndarray:
+    """Raise the InputError naming the first field that is not a number (the slow path)."""
+    for fields, lineno in zip(rows, lines):
+        for name, f in zip(names, fields):
+            try:
+                float(f)
+            except ValueError:
+                raise InputError(
+                    f"expected a number in column '{name}', found {f[:40]!r}",
+                    source=src,
+                    where=lineno,
+                ) from None
+    raise InputError("expected numbers, found an unreadable value", source=src)  # unreachable
