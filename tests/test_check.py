@@ -382,3 +382,41 @@ def test_position_below_a_positive_lower_limit_reports_the_deepest_sample():
     assert len(pos) == 1 and pos[0].limit == lo
     assert pos[0].value == pytest.approx(lo + 0.05 - 0.1 * np.sin(w * t).max())
     assert pos[0].time == pytest.approx(DT * math.ceil(math.asin(0.5) / w / DT))
+
+
+# ------------------------------------------------------------------------- the list of checks
+def test_report_is_the_merge_of_the_checks_in_order():
+    from planner.check import CHECKS
+    from planner.checks import Finding, checked_trajectory
+
+    t, q, qd, qdd, _ = analytic(ROBOT, J, 1, 1.2, 2.0)
+    qd[300, 1] += 0.01  # a consistency fault beside the velocity one
+    rep = check_trajectory(t, q, qd, qdd, ROBOT)
+    traj = checked_trajectory(t, q, qd, qdd, ROBOT)
+    findings = [check.run(traj) for check in CHECKS]
+    assert all(isinstance(f, Finding) for f in findings)
+    found = [v for f in findings for v in f.violations]
+    assert sorted(found, key=lambda v: (v.time, v.quantity, v.joint_index)) == rep.violations
+    # every line of the report's table comes from a check, in the order of CHECKS
+    lines = [k for f in findings for k in (*f.counts, *f.statuses)]
+    assert list(rep.checks) == list(dict.fromkeys(lines))
+    n_velocity = sum(f.counts.get("velocity", 0) for f in findings)
+    assert rep.checks["velocity"] == f"{n_velocity} violation(s)" and n_velocity >= 2
+
+
+def test_scene_not_checked_without_the_collision_code(tmp_path, monkeypatch):
+    from planner.checks import scene_clearance
+
+    def missing() -> dict:
+        raise ImportError("no collision code")
+
+    monkeypatch.setattr(scene_clearance, "_collision_api", missing)
+    job = tmp_path / "job.toml"
+    job.write_text('robot = "suspended7"\n')
+    t, q, qd, qdd, _ = analytic(ROBOT, J, 1, 0.5, 2.0)
+    rep = check_trajectory(t, q, qd, qdd, ROBOT, scene=job)
+    assert rep.safe and rep.checks["scene"] == "NOT CHECKED" and rep.min_clearance is None
+    assert rep.notes == [
+        f"collisions with the scene {job} were NOT checked: planner.collision.scene is "
+        "not available in this installation"
+    ]

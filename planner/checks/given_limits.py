@@ -1,4 +1,4 @@
-"""Check: the given velocity (qd) or acceleration (qdd) column within its limit."""
+"""Check: a given column (velocity qd, acceleration qdd) within its limit."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 from planner.checks.episodes import episodes
 from planner.checks.finding import Finding, peak_ratio
 from planner.checks.trajectory import Trajectory
-from planner.checks.units import joint_units
+from planner.checks.units import DERIVATIVE_ORDER, joint_units
 
 __all__ = ["GivenColumnLimit", "VELOCITY_LIMITS", "ACCELERATION_LIMITS"]
 
@@ -21,29 +21,29 @@ class GivenColumnLimit:
     Attributes
     ----------
     quantity : str
-        ``velocity`` (column qd) or ``acceleration`` (column qdd): the report line.
+        ``velocity`` or ``acceleration``: the report line and the robot's ``<quantity>_limit``.
+    column : str
+        ``qd`` or ``qdd``: the column of the trajectory compared with it.
     """
 
     quantity: str
+    column: str
 
     def run(self, traj: Trajectory) -> Finding:
         """The line of :attr:`quantity` and its peak ratio, from the given column."""
-        robot, rtol = traj.robot, traj.options.limit_rtol
-        if self.quantity == "velocity":
-            a, lim, k, what = traj.qd, robot.velocity_limit, 1, "given qd"
-        else:
-            a, lim, k, what = traj.qdd, robot.acceleration_limit, 2, "given qdd"
-        key = self.quantity
+        key, robot = self.quantity, traj.robot
+        a = getattr(traj, self.column)
+        lim = getattr(robot, f"{key}_limit")
         with np.errstate(invalid="ignore"):
-            bad = np.abs(a) > lim * (1.0 + rtol)
-        found = episodes(
-            bad, traj.stamps, a, lim, key, "given", traj.names, joint_units(robot, k), what
-        )
+            bad = np.abs(a) > lim * (1.0 + traj.options.limit_rtol)
+        units = joint_units(robot, DERIVATIVE_ORDER[key])
+        what = f"given {self.column}"
+        found = episodes(bad, traj.stamps, a, lim, key, "given", traj.names, units, what)
         r = peak_ratio(a, lim)
         return Finding(found, counts={key: len(found)}, peaks={} if r is None else {key: r})
 
 
 #: Velocity limits on the given qd.
-VELOCITY_LIMITS = GivenColumnLimit("velocity")
+VELOCITY_LIMITS = GivenColumnLimit("velocity", "qd")
 #: Acceleration limits on the given qdd.
-ACCELERATION_LIMITS = GivenColumnLimit("acceleration")
+ACCELERATION_LIMITS = GivenColumnLimit("acceleration", "qdd")
