@@ -482,12 +482,12 @@ def _numik_strokes(robot: Robot, case: Case, fixed_plans: list) -> tuple[list[di
             st = StrokePlan(index=0, sampled=sp_.sampled, poses=T, redundancy=red)
             t0 = time.perf_counter()
             try:
-                traj = _time_and_join(robot, [st], opts)
+                timed, traj = _time_and_join(robot, [st], opts)
             except SprayplanError as exc:
                 failure = f"timing: {exc}"
             else:
                 plan_time = dt + time.perf_counter() - t0
-                report = build_report(robot, opts, [st], traj, plan_time, T.shape[0])
+                report = build_report(robot, opts, timed, traj, plan_time, T.shape[0])
         else:
             k = first_bad(q, s, solved)
             why = "did not converge" if k < len(ok) and not ok[k] else "jumps"

@@ -7,7 +7,7 @@ adds reading and writing around it.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -17,23 +17,9 @@ from planner.conventions import DEFAULT_RATE_HZ
 from planner.path.poses import tcp_poses
 from planner.path.waypoints import SampledStroke, SprayPath, resample
 from planner.redundancy.methods import RedundancyOptions, RedundancyResult, resolve
-from planner.timing.stroke import (
-    JointState,
-    StrokeTiming,
-    concatenate,
-    connect,
-    stroke_segment,
-    time_stroke,
-)
-from robots.errors import InfeasibleError, InputError
+from planner.timing import JointLimits, StrokeJoints, time_and_join
+from robots.errors import InputError
 from robots.model import Robot
-
-#: Largest number of output samples (about 11 h at 250 Hz). assumption: guards memory.
-MAX_OUTPUT_SAMPLES = 10_000_000
-#: Share of the limits TOPP-RA leaves unused (its grid check tolerance is 1e-4). assumption.
-STROKE_LIMIT_MARGIN = 2e-3
-#: Largest share of a joint's velocity limit at a flying stroke start or end. assumption: 0.95.
-BOUNDARY_HEADROOM = 0.95
 
 
 @dataclass(frozen=True)
@@ -86,9 +72,9 @@ class PlanOptions:
     backoff: float = 0.15
 
 
-@dataclass
+@dataclass(frozen=True)
 class StrokePlan:
-    """One stroke's samples and outcome."""
+    """One stroke's samples and outcome (the timing fields are NaN until the stroke is timed)."""
 
     index: int
     sampled: SampledStroke
@@ -242,7 +228,7 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         if scene is not None:
             _stroke_clearance(scene, strokes, report)
         return Plan(robot, False, None, None, None, None, strokes, report, opts)
-    traj = _time_and_join(robot, strokes, opts)
+    strokes, traj = _time_and_join(robot, strokes, opts)
     total = time.perf_counter() - t_start
     report = build_report(robot, opts, strokes, traj, total, n_samples)
     clearance = None
@@ -351,355 +337,6 @@ def _check_reachable(robot: Robot, T: np.ndarray, source: str) -> None:
     )
 
 
-def _joint_spline(s: np.ndarray, q: np.ndarray) -> CubicSpline:
-    return CubicSpline(s, q, axis=0, bc_type="not-a-knot" if s.size > 3 else "natural")
-
-
-def _time_and_join(robot: Robot, strokes: list[StrokePlan], opts: PlanOptions):
-    """TOPP-RA along strokes, Ruckig between them; sample everything at the output rate."""
-    segments = []
-    stroke_segment_ids: list[list[int]] = []
-    vias = [_backoff(robot, sp_, opts) for sp_ in strokes] if opts.obstacles else None
-    if opts.home is not None:
-        home = np.asarray(opts.home, float)
-    elif vias is not None and vias[0][0] is not None:
-        # in a cell with obstacles the default home is above the first stroke's start (the
-        # seed's q = 0 start would swing the gun through the part)
-        home = vias[0][0]
-    else:
-        home = default_home(robot)
-    prev = JointState(home, np.zeros(robot.dof), np.zeros(robot.dof))
-    vlim, alim, jlim = robot.velocity_limit, robot.acceleration_limit, robot.jerk_limit
-    zero = np.zeros(robot.dof)
-    # TOPP-RA checks its limits on a grid (to 1e-4 between grid points): give it limits a hair
-    # inside the robot's so that the sampled output never exceeds them (assumption: 0.2 %)
-    v_stroke, a_stroke = vlim * (1.0 - STROKE_LIMIT_MARGIN), alim * (1.0 - STROKE_LIMIT_MARGIN)
-    for i_stroke, sp_ in enumerate(strokes):
-        keep, segs = unique_samples(sp_.sampled)
-        s_all = sp_.sampled.s[keep]
-        q_all = sp_.redundancy.q
-        ids = []
-        ratios, slow = [], []
-        for a, b in segs:
-            s = s_all[a:b] - s_all[a]
-            q = q_all[a:b]
-            spline = _joint_spline(s, q)
-            d1, d2 = spline.derivative(1), spline.derivative(2)
-            v = _stroke_speed(sp_.sampled, int(keep[a]), int(keep[b - 1]) + 1)
-            sp_.speed = v
-            qs, qss = d1(s), d2(s)
-
-            def cap(k: int) -> float:
-                # flying start/end at the spray speed, with the joints at most at 95 % of their
-                # velocity and acceleration limits there (at constant path speed qdd = q_ss sd^2),
-                # so that the Ruckig move can arrive at (leave) that state
-                vel = np.min(BOUNDARY_HEADROOM * vlim / np.maximum(np.abs(qs[k]), 1e-12))  # noqa: B023 (called inside the loop)
-                acc = np.sqrt(np.min(BOUNDARY_HEADROOM * alim / np.maximum(np.abs(qss[k]), 1e-12)))  # noqa: B023 (called inside the loop)
-                return float(min(vel, acc))
-
-            first, last = a == 0, b == len(s_all)
-            # TOPP-RA finds the largest feasible flying speed at an open end (None) ...
-            timing = time_stroke(
-                s,
-                q,
-                v,
-                v_stroke,
-                a_stroke,
-                q_s=qs,
-                q_ss=qss,
-                start_speed=None if first else 0.0,
-                end_speed=None if last else 0.0,
-            )
-            # ... then the ends are held to the head-room Ruckig needs (or brought to rest)
-            want_start = min(timing.start_speed, cap(0)) if first else 0.0
-            want_end = min(timing.end_speed, cap(-1)) if last else 0.0
-            if want_start < timing.start_speed or want_end < timing.end_speed:
-                try:
-                    timing = time_stroke(
-                        s,
-                        q,
-                        v,
-                        v_stroke,
-                        a_stroke,
-                        q_s=qs,
-                        q_ss=qss,
-                        start_speed=want_start,
-                        end_speed=want_end,
-                    )
-                except InfeasibleError:
-                    timing = time_stroke(
-                        s,
-                        q,
-                        v,
-                        v_stroke,
-                        a_stroke,
-                        q_s=qs,
-                        q_ss=qss,
-                        start_speed=0.0,
-                        end_speed=0.0,
-                    )
-            smooth = _smooth_time_law(
-                timing, s, spline, d1, d2, vlim, alim, robot.jerk_limit, opts.rate_hz
-            )
-            for _retry in range(4):
-                if (
-                    smooth is not timing
-                    or _constant_speed(timing)
-                    or timing.start_speed <= 0.0
-                    or timing.end_speed <= 0.0
-                ):
-                    break
-                # no jerk-limited law with these flying ends: enter and leave the stroke slower
-                try:
-                    timing = time_stroke(
-                        s,
-                        q,
-                        v,
-                        v_stroke,
-                        a_stroke,
-                        q_s=qs,
-                        q_ss=qss,
-                        start_speed=0.8 * timing.start_speed if first else 0.0,
-                        end_speed=0.8 * timing.end_speed if last else 0.0,
-                    )
-                except InfeasibleError:
-                    break
-                smooth = _smooth_time_law(
-                    timing, s, spline, d1, d2, vlim, alim, robot.jerk_limit, opts.rate_hz
-                )
-            timing = smooth
-            ratios.append(timing.min_speed_ratio)
-            slow.extend(
-                {
-                    "s_start_mm": (x.s_start + s_all[a]) * 1000,
-                    "s_end_mm": (x.s_end + s_all[a]) * 1000,
-                    "speed_ratio": x.speed_ratio,
-                    "joint": robot.joint_names[x.joint],
-                    "limit": x.limit,
-                }
-                for x in timing.slow_sections
-            )
-            seg = stroke_segment(timing, spline, d1, d2)
-            sd0, sdd0 = (
-                float(timing.sd_of_t(np.array([0.0]))[0]),
-                float(timing.sdd_of_t(np.array([0.0]))[0]),
-            )
-            start_state = JointState(q[0], d1(0.0) * sd0, d2(0.0) * sd0**2 + d1(0.0) * sdd0)
-            if a == 0:  # approach / stroke-to-stroke move, jerk limited (Ruckig)
-                if vias is not None:
-                    # with obstacles: back off from the last stroke's end, cross over, approach
-                    # the next start along its spray axis (rest at each via point)
-                    for via in (
-                        (vias[i_stroke - 1][1] if i_stroke > 0 else None),
-                        vias[i_stroke][0],
-                    ):
-                        if via is not None and np.abs(via - prev.q).max() > 1e-9:
-                            segments.append(
-                                connect(
-                                    _inside(prev, vlim, alim),
-                                    JointState(via, zero, zero),
-                                    vlim,
-                                    alim,
-                                    jlim,
-                                )
-                            )
-                            prev = JointState(via, zero, zero)
-                segments.append(
-                    connect(
-                        _inside(prev, vlim, alim),
-                        _inside(start_state, vlim, alim),
-                        vlim,
-                        alim,
-                        jlim,
-                    )
-                )
-            segments.append(seg)
-            ids.append(len(segments) - 1)
-            te = timing.duration
-            sd1 = float(timing.sd_of_t(np.array([te]))[0])
-            sdd1 = float(timing.sdd_of_t(np.array([te]))[0])
-            prev = JointState(q[-1], d1(s[-1]) * sd1, d2(s[-1]) * sd1**2 + d1(s[-1]) * sdd1)
-        sp_.min_speed_ratio = float(min(ratios))
-        sp_.slow_sections = slow
-        stroke_segment_ids.append(ids)
-    if vias is not None and vias[-1][1] is not None:
-        segments.append(
-            connect(
-                _inside(prev, vlim, alim), JointState(vias[-1][1], zero, zero), vlim, alim, jlim
-            )
-        )
-        prev = JointState(vias[-1][1], zero, zero)
-    if opts.return_home:
-        segments.append(
-            connect(
-                _inside(prev, vlim, alim),
-                JointState(home, np.zeros(robot.dof), np.zeros(robot.dof)),
-                vlim,
-                alim,
-                jlim,
-            )
-        )
-    total = sum(seg.duration for seg in segments)
-    if total * opts.rate_hz > MAX_OUTPUT_SAMPLES:
-        raise InputError(
-            f"the trajectory would last {total:.0f} s = {total * opts.rate_hz:.3g} "
-            f"samples at {opts.rate_hz:g} Hz, above the limit of "
-            f"{MAX_OUTPUT_SAMPLES:.0e} (speed too low or path too long?)",
-            where="speed",
-        )
-    sampled = concatenate(segments, opts.rate_hz)
-    for sp_, ids in zip(strokes, stroke_segment_ids):
-        sp_.t_start = float(sampled.spans[ids[0]][0])
-        sp_.t_end = float(sampled.spans[ids[-1]][1])
-    return sampled.t, sampled.q, sampled.qd, sampled.qdd
-
-
-@dataclass(frozen=True)
-class SmoothStrokeTiming(StrokeTiming):
-    """A stroke time law whose s(t) is a C2 cubic spline (see :func:`_smooth_time_law`)."""
-
-    law: CubicSpline | None = None
-
-    def s_of_t(self, t):
-        return np.clip(self.law(np.clip(t, 0.0, self.duration)), self.grid_s[0], self.grid_s[-1])
-
-    def sd_of_t(self, t):
-        return np.maximum(self.law(np.clip(t, 0.0, self.duration), 1), 0.0)
-
-    def sdd_of_t(self, t):
-        return self.law(np.clip(t, 0.0, self.duration), 2)
-
-
-def _constant_speed(timing) -> bool:
-    """The stroke runs at its commanded speed everywhere, flying start and end included."""
-    v = timing.speed * (1.0 - 1e-9)
-    return timing.min_speed_ratio > 1.0 - 1e-9 and timing.start_speed >= v and timing.end_speed >= v
-
-
-#: Widths (m) of the smoothing window tried on a stroke's path-speed profile. assumption.
-SMOOTHING_WIDTHS = (0.01, 0.02, 0.04, 0.08, 0.16, 0.32)
-
-
-def _smooth_time_law(
-    timing,
-    s: np.ndarray,
-    spline,
-    d1,
-    d2,
-    vlim: np.ndarray,
-    alim: np.ndarray,
-    jlim: np.ndarray,
-    rate_hz: float,
-):
-    """Make a TOPP-RA time law jerk-limited where its path speed is not constant.
-
-    TOPP-RA's path acceleration is piecewise constant, so the joint acceleration steps where the
-    profile switches (slow sections, capped flying ends) and the jerk limit is broken there.  The
-    path-speed profile x(s) = sd^2 is replaced by a smoothed lower envelope: a running minimum of
-    width 2w, then a Hann window of the same width.  Every value of the result is an average of
-    values <= x(s) (the minimum over a window that contains s), so it never exceeds TOPP-RA's
-    profile and the joint velocity limits keep holding; the acceleration and jerk limits are
-    checked on the output rate's grid and the smallest width that meets both is kept (the TOPP-RA
-    law when none does).  Any monotonic time law keeps the TCP exactly on the path.
-    """
-    from scipy.ndimage import convolve1d, minimum_filter1d
-
-    if _constant_speed(timing):
-        return timing  # constant speed: no switch, nothing to smooth
-    if timing.start_speed <= 0.0 or timing.end_speed <= 0.0 or s.size < 5:
-        return timing  # rest ends (stop corners) keep TOPP-RA's law
-    ds = float(np.median(np.diff(s)))
-    x = np.interp(s, timing.grid_s, timing.grid_sd**2)  # exact: x is linear per interval
-    qs, qss = d1(s), d2(s)
-    qsss = spline.derivative(3)(s)
-    # at constant path speed the joint jerk is q_sss sd^3: cap sd there as well
-    # (assumption: 90 % of the jerk limit, the rest for the speed changes)
-    caps = (0.9 * jlim / np.maximum(np.abs(qsss), 1e-12)) ** (2.0 / 3.0)
-    x_topp = x
-    x = np.minimum(x, caps.min(axis=1))
-    best = None
-    for w in SMOOTHING_WIDTHS:
-        half = int(round(w / ds))
-        if half < 1 or 2 * half + 1 > s.size:
-            continue
-        xm = minimum_filter1d(x, 2 * half + 1, mode="nearest")
-        k = np.hanning(2 * half + 3)[1:-1]
-        xs = convolve1d(xm, k / k.sum(), mode="nearest")
-        xs = np.minimum(xs, x)  # rounding only
-        sd = np.sqrt(np.maximum(xs, 0.0))
-        if sd.min() <= 0.0:
-            continue
-        sdd = np.gradient(xs, s) / 2.0
-        sddd = np.gradient(sdd, s) * sd  # d(sdd)/dt
-        acc = qss * xs[:, None] + qs * sdd[:, None]
-        jerk = qsss * (sd**3)[:, None] + 3 * qss * (sd * sdd)[:, None] + qs * sddd[:, None]
-        # the Ruckig moves must reach (leave) the end states within the jerk limit: from a state
-        # (qd, qdd) the speed still changes by qdd^2 / (2 j) before the acceleration is zero
-        ends = np.abs(qs[[0, -1]] * sd[[0, -1], None]) + acc[[0, -1]] ** 2 / (2.0 * jlim)
-        if np.all(np.abs(acc) <= alim) and np.all(np.abs(jerk) <= jlim) and np.all(ends <= vlim):
-            best = (xs, sd)
-            break
-    if best is None:
-        return timing
-    xs, sd = best
-    dt = 2.0 * np.diff(s) / (sd[1:] + sd[:-1])
-    grid_t = np.concatenate([[0.0], np.cumsum(dt)])
-    # s(t) as a C2 cubic spline through the grid (end slopes = the end speeds): the path
-    # acceleration is continuous, so the joint acceleration has no steps
-    law = CubicSpline(grid_t, s, bc_type=((1, float(sd[0])), (1, float(sd[-1]))))
-    return SmoothStrokeTiming(
-        duration=float(grid_t[-1]),
-        speed=timing.speed,
-        start_speed=float(sd[0]),
-        end_speed=float(sd[-1]),
-        min_speed_ratio=float(sd.min() / timing.speed),
-        slow_sections=_slow_sections(s, sd, timing, x_topp, caps),
-        grid_s=s.copy(),
-        grid_sd=sd,
-        grid_t=grid_t,
-        grid_sdd=np.diff(xs) / (2.0 * np.diff(s)),
-        law=law,
-    )
-
-
-def _slow_sections(s: np.ndarray, sd: np.ndarray, timing, x_topp: np.ndarray, caps: np.ndarray):
-    """Sections below 99 % of the commanded speed of a smoothed law, naming the binding limit:
-    the jerk cap where it is below TOPP-RA's profile at the slowest point, else TOPP-RA's own
-    section there."""
-    from planner.timing.stroke import SlowSection
-
-    slow = sd < 0.99 * timing.speed
-    out = []
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], slow.astype(int), [0]])))
-    for a, b in zip(edges[::2], edges[1::2]):
-        k = a + int(np.argmin(sd[a:b]))
-        ratio = float(sd[k] / timing.speed)
-        j = int(np.argmin(caps[k]))
-        if caps[k, j] < x_topp[k] * (1.0 - 1e-9):
-            out.append(SlowSection(float(s[a]), float(s[b - 1]), ratio, j, "jerk"))
-            continue
-        near = [x for x in timing.slow_sections if x.s_start <= s[k] <= x.s_end]
-        src = (
-            near[0]
-            if near
-            else min(
-                timing.slow_sections,
-                default=None,
-                key=lambda x: abs(0.5 * (x.s_start + x.s_end) - s[k]),
-            )
-        )
-        out.append(
-            SlowSection(
-                float(s[a]),
-                float(s[b - 1]),
-                ratio,
-                src.joint if src else j,
-                src.limit if src else "jerk",
-            )
-        )
-    return tuple(out)
-
-
 def _backoff(
     robot: Robot, sp_: StrokePlan, opts: PlanOptions
 ) -> tuple[np.ndarray | None, np.ndarray | None]:
@@ -724,17 +361,59 @@ def _backoff(
     return out[0], out[1]
 
 
-def _inside(state: JointState, vlim: np.ndarray, alim: np.ndarray) -> JointState:
-    """A stroke boundary state strictly inside the limits for Ruckig.
+def _home(robot: Robot, opts: PlanOptions, vias: list | None) -> np.ndarray:
+    """Start (and end) configuration: the options' home, else a default."""
+    if opts.home is not None:
+        return np.asarray(opts.home, float)
+    if vias is not None and vias[0][0] is not None:
+        # in a cell with obstacles the default home is above the first stroke's start (the
+        # seed's q = 0 start would swing the gun through the part)
+        return vias[0][0]
+    return default_home(robot)
 
-    TOPP-RA's profile may touch a limit exactly at a stroke end; Ruckig refuses a target *at*
-    the limit after rounding, so the state is pulled inside by 1e-9 relative (a velocity step of
-    ~1e-9 rad/s at the junction).
+
+def _stroke_joints(sp_: StrokePlan) -> StrokeJoints:
+    """A stroke's joint path as the timing stage takes it (distinct samples, pieces, speeds)."""
+    keep, segs = unique_samples(sp_.sampled)
+    speeds = tuple(_stroke_speed(sp_.sampled, int(keep[a]), int(keep[b - 1]) + 1) for a, b in segs)
+    return StrokeJoints(sp_.sampled.s[keep], sp_.redundancy.q, tuple(segs), speeds)
+
+
+def _time_and_join(
+    robot: Robot, strokes: list[StrokePlan], opts: PlanOptions
+) -> tuple[list[StrokePlan], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """TOPP-RA along strokes, Ruckig between them; sample everything at the output rate.
+
+    Returns new stroke plans carrying their timing (the given ones are not changed) and the
+    trajectory ``(t, q, qd, qdd)``.
     """
-    k = 1.0 - 1e-9
-    return JointState(
-        state.q, np.clip(state.qd, -k * vlim, k * vlim), np.clip(state.qdd, -k * alim, k * alim)
+    vias = [_backoff(robot, sp_, opts) for sp_ in strokes] if opts.obstacles else None
+    limits = JointLimits(
+        robot.velocity_limit,
+        robot.acceleration_limit,
+        robot.jerk_limit,
+        tuple(robot.joint_names),
     )
+    joined = time_and_join(
+        [_stroke_joints(sp_) for sp_ in strokes],
+        limits,
+        _home(robot, opts, vias),
+        vias,
+        rate_hz=opts.rate_hz,
+        return_home=opts.return_home,
+    )
+    timed = [
+        replace(
+            sp_,
+            t_start=ts.t_start,
+            t_end=ts.t_end,
+            min_speed_ratio=ts.min_speed_ratio,
+            slow_sections=ts.slow_sections,
+            speed=ts.speed,
+        )
+        for sp_, ts in zip(strokes, joined.strokes)
+    ]
+    return timed, (joined.t, joined.q, joined.qd, joined.qdd)
 
 
 # ----------------------------------------------------------------------------- report

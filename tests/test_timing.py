@@ -1,4 +1,4 @@
-"""Tests of planner.timing.stroke: TOPP-RA stroke timing, Ruckig moves, sampling and concatenation.
+"""Tests of planner.timing: TOPP-RA stroke timing, Ruckig moves, sampling and concatenation.
 
 Oracles: analytic synthetic joint paths q_j(s) = A_j sin(w_j s + phi_j) (plus bumps that make
 one joint's limit bind), limits checked by finite differences of densely sampled q(t)
@@ -13,18 +13,18 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from planner.timing.stroke import (
-    DEFAULT_RATE_HZ,
+from planner.conventions import DEFAULT_RATE_HZ
+from planner.timing import (
     JointState,
     Move,
     StrokeTiming,
-    _JointPath,  # the interpolant is checked directly too
     concatenate,
     connect,
     sample_times,
     stroke_segment,
     time_stroke,
 )
+from planner.timing.joint_path import _JointPath  # the interpolant is checked directly too
 from robots.errors import InfeasibleError, InputError
 
 DOF = 6

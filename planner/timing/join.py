@@ -1,0 +1,409 @@
+"""Timing and joining: every stroke timed (TOPP-RA, then jerk-limited), Ruckig moves between.
+
+In: the strokes' joint paths (:class:`StrokeJoints`: distinct arc lengths, joint values, the
+pieces between stop corners and their commanded speeds), the robot's joint limits, the home
+configuration and, in a cell with obstacles, the backed-off via configurations.  Out: one
+:class:`JoinedTrajectory` sampled at the controller rate, with a :class:`TimedStroke` per stroke
+(time span, commanded speed, lowest speed ratio, slow sections).  Nothing given is changed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from planner.timing.checks import FloatArray
+from planner.timing.jerk_law import PathDerivative, _constant_speed, _smooth_time_law
+from planner.timing.moves import JointState, Move, connect
+from planner.timing.segments import Segment, concatenate, stroke_segment
+from planner.timing.stroke import time_stroke
+from planner.timing.stroke_timing import StrokeTiming
+from robots.errors import InfeasibleError, InputError
+
+#: Largest number of output samples (about 11 h at 250 Hz). assumption: guards memory.
+MAX_OUTPUT_SAMPLES = 10_000_000
+#: Share of the limits TOPP-RA leaves unused (its grid check tolerance is 1e-4). assumption.
+STROKE_LIMIT_MARGIN = 2e-3
+#: Largest share of a joint's velocity limit at a flying stroke start or end. assumption: 0.95.
+BOUNDARY_HEADROOM = 0.95
+
+#: Start and end via configurations (rad or m) of every stroke, None where there is none.
+Vias = Sequence[tuple[FloatArray | None, FloatArray | None]]
+
+
+@dataclass(frozen=True, eq=False)
+class JointLimits:
+    """The robot's joint limits and names.
+
+    Attributes
+    ----------
+    velocity, acceleration, jerk
+        (dof,) symmetric limits (rad/s, rad/s^2, rad/s^3; m/s... for a rail).
+    joint_names
+        Names of the joints, in robot order (they name the joint of a slow section).
+    """
+
+    velocity: FloatArray
+    acceleration: FloatArray
+    jerk: FloatArray
+    joint_names: tuple[str, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class StrokeJoints:
+    """One stroke's joint path as the timing stage takes it.
+
+    Attributes
+    ----------
+    s
+        (N,) distinct arc lengths of the stroke's samples (m), increasing.
+    q
+        (N, dof) joint values there (rad or m).
+    pieces
+        Index ranges ``[a, b)`` into ``s`` of the pieces between stop corners (one piece without
+        stop corners).
+    speeds
+        Commanded TCP speed of every piece (m/s).
+    """
+
+    s: FloatArray
+    q: FloatArray
+    pieces: tuple[tuple[int, int], ...]
+    speeds: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class TimedStroke:
+    """The timing stage's outcome for one stroke.
+
+    Attributes
+    ----------
+    t_start, t_end
+        Time span of the stroke in the joined trajectory (s).
+    speed
+        Commanded TCP speed (m/s) of the stroke's last piece.
+    min_speed_ratio
+        Lowest path speed / commanded speed over the stroke (-).
+    slow_sections
+        Report entries of the sections below 99 % of the commanded speed (mm, joint name, limit).
+    """
+
+    t_start: float
+    t_end: float
+    speed: float
+    min_speed_ratio: float
+    slow_sections: list[dict]
+
+
+@dataclass(frozen=True, eq=False)
+class JoinedTrajectory:
+    """Joint references at the controller rate: t (K,) s; q, qd, qdd (K, dof); one
+    :class:`TimedStroke` per stroke."""
+
+    t: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+    strokes: tuple[TimedStroke, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class _Piece:
+    """A piece of a stroke between stop corners, with what TOPP-RA needs to time it.
+
+    ``s`` (m) starts at 0; ``q_s``, ``q_ss`` are the joint spline's derivatives at ``s``;
+    ``first`` / ``last``: the piece starts / ends the stroke (a flying end), else it rests there.
+    """
+
+    s: FloatArray
+    q: FloatArray
+    speed: float
+    q_s: FloatArray
+    q_ss: FloatArray
+    first: bool
+    last: bool
+    velocity_limit: FloatArray
+    acceleration_limit: FloatArray
+
+    def time(self, start_speed: float | None, end_speed: float | None) -> StrokeTiming:
+        """TOPP-RA time law of the piece with these end speeds (m/s, None = largest feasible)."""
+        return time_stroke(
+            self.s,
+            self.q,
+            self.speed,
+            self.velocity_limit,
+            self.acceleration_limit,
+            q_s=self.q_s,
+            q_ss=self.q_ss,
+            start_speed=start_speed,
+            end_speed=end_speed,
+        )
+
+
+def _joint_spline(s: np.ndarray, q: np.ndarray) -> CubicSpline:
+    return CubicSpline(s, q, axis=0, bc_type="not-a-knot" if s.size > 3 else "natural")
+
+
+def _inside(state: JointState, vlim: np.ndarray, alim: np.ndarray) -> JointState:
+    """A stroke boundary state strictly inside the limits for Ruckig.
+
+    TOPP-RA's profile may touch a limit exactly at a stroke end; Ruckig refuses a target *at*
+    the limit after rounding, so the state is pulled inside by 1e-9 relative (a velocity step of
+    ~1e-9 rad/s at the junction).
+    """
+    k = 1.0 - 1e-9
+    return JointState(
+        state.q, np.clip(state.qd, -k * vlim, k * vlim), np.clip(state.qdd, -k * alim, k * alim)
+    )
+
+
+def _move(prev: JointState, goal: JointState, limits: JointLimits) -> Move:
+    """Ruckig move from ``prev`` (pulled inside the limits) to ``goal``."""
+    vlim, alim, jlim = limits.velocity, limits.acceleration, limits.jerk
+    return connect(_inside(prev, vlim, alim), goal, vlim, alim, jlim)
+
+
+def _boundary_cap(piece: _Piece, k: int, limits: JointLimits) -> float:
+    """Largest path speed (m/s) at sample ``k`` of a flying end that Ruckig can arrive at."""
+    vlim, alim = limits.velocity, limits.acceleration
+    qs, qss = piece.q_s, piece.q_ss
+    # flying start/end at the spray speed, with the joints at most at 95 % of their
+    # velocity and acceleration limits there (at constant path speed qdd = q_ss sd^2),
+    # so that the Ruckig move can arrive at (leave) that state
+    vel = np.min(BOUNDARY_HEADROOM * vlim / np.maximum(np.abs(qs[k]), 1e-12))
+    acc = np.sqrt(np.min(BOUNDARY_HEADROOM * alim / np.maximum(np.abs(qss[k]), 1e-12)))
+    return float(min(vel, acc))
+
+
+def _topp_timing(piece: _Piece, limits: JointLimits) -> StrokeTiming:
+    """TOPP-RA time law of a piece, its flying ends held to the head-room Ruckig needs."""
+    first, last = piece.first, piece.last
+    # TOPP-RA finds the largest feasible flying speed at an open end (None) ...
+    timing = piece.time(None if first else 0.0, None if last else 0.0)
+    # ... then the ends are held to the head-room Ruckig needs (or brought to rest)
+    want_start = min(timing.start_speed, _boundary_cap(piece, 0, limits)) if first else 0.0
+    want_end = min(timing.end_speed, _boundary_cap(piece, -1, limits)) if last else 0.0
+    if want_start < timing.start_speed or want_end < timing.end_speed:
+        try:
+            timing = piece.time(want_start, want_end)
+        except InfeasibleError:
+            timing = piece.time(0.0, 0.0)
+    return timing
+
+
+def _jerk_limited_timing(
+    piece: _Piece,
+    timing: StrokeTiming,
+    spline: CubicSpline,
+    derivatives: tuple[PathDerivative, PathDerivative],
+    limits: JointLimits,
+    rate_hz: float,
+) -> StrokeTiming:
+    """The smoothed (jerk-limited) law of ``timing``, entering and leaving slower if need be."""
+    d1, d2 = derivatives
+    vlim, alim, jlim = limits.velocity, limits.acceleration, limits.jerk
+    s, first, last = piece.s, piece.first, piece.last
+    smooth = _smooth_time_law(timing, s, spline, d1, d2, vlim, alim, jlim, rate_hz)
+    for _retry in range(4):
+        if (
+            smooth is not timing
+            or _constant_speed(timing)
+            or timing.start_speed <= 0.0
+            or timing.end_speed <= 0.0
+        ):
+            break
+        # no jerk-limited law with these flying ends: enter and leave the stroke slower
+        try:
+            timing = piece.time(
+                0.8 * timing.start_speed if first else 0.0,
+                0.8 * timing.end_speed if last else 0.0,
+            )
+        except InfeasibleError:
+            break
+        smooth = _smooth_time_law(timing, s, spline, d1, d2, vlim, alim, jlim, rate_hz)
+    return smooth
+
+
+def _slow_entries(timing: StrokeTiming, offset: float, limits: JointLimits) -> list[dict]:
+    """Report entries of a piece's slow sections; ``offset`` (m) is the piece's start on the stroke."""
+    return [
+        {
+            "s_start_mm": (x.s_start + offset) * 1000,
+            "s_end_mm": (x.s_end + offset) * 1000,
+            "speed_ratio": x.speed_ratio,
+            "joint": limits.joint_names[x.joint],
+            "limit": x.limit,
+        }
+        for x in timing.slow_sections
+    ]
+
+
+def _state_at(
+    timing: StrokeTiming,
+    t: float,
+    q: FloatArray,
+    s: float,
+    derivatives: tuple[PathDerivative, PathDerivative],
+) -> JointState:
+    """Joint state at time ``t`` (s) of a timed piece, at arc length ``s`` (m) with joints ``q``."""
+    d1, d2 = derivatives
+    sd = float(timing.sd_of_t(np.array([t]))[0])
+    sdd = float(timing.sdd_of_t(np.array([t]))[0])
+    return JointState(q, d1(s) * sd, d2(s) * sd**2 + d1(s) * sdd)
+
+
+def _approach(
+    prev: JointState,
+    start_state: JointState,
+    vias: tuple[FloatArray | None, ...],
+    limits: JointLimits,
+) -> list[Move]:
+    """Moves from ``prev`` through the via configurations (at rest) to a stroke's start state."""
+    zero = np.zeros(len(limits.velocity))
+    moves: list[Move] = []
+    for via in vias:
+        if via is not None and np.abs(via - prev.q).max() > 1e-9:
+            moves.append(_move(prev, JointState(via, zero, zero), limits))
+            prev = JointState(via, zero, zero)
+    vlim, alim = limits.velocity, limits.acceleration
+    moves.append(_move(prev, _inside(start_state, vlim, alim), limits))
+    return moves
+
+
+def _stroke_vias(vias: Vias | None, i_stroke: int) -> tuple[FloatArray | None, ...]:
+    """Via configurations before stroke ``i_stroke``: the previous stroke's end, its start."""
+    if vias is None:
+        return ()
+    # with obstacles: back off from the last stroke's end, cross over, approach
+    # the next start along its spray axis (rest at each via point)
+    return ((vias[i_stroke - 1][1] if i_stroke > 0 else None), vias[i_stroke][0])
+
+
+def _closing_moves(
+    prev: JointState,
+    last_via: FloatArray | None,
+    home: FloatArray,
+    return_home: bool,
+    limits: JointLimits,
+) -> list[Move]:
+    """Moves after the last stroke: to its backed-off via (if any), then home (if asked)."""
+    dof = len(limits.velocity)
+    zero = np.zeros(dof)
+    moves: list[Move] = []
+    if last_via is not None:
+        moves.append(_move(prev, JointState(last_via, zero, zero), limits))
+        prev = JointState(last_via, zero, zero)
+    if return_home:
+        moves.append(_move(prev, JointState(home, np.zeros(dof), np.zeros(dof)), limits))
+    return moves
+
+
+def _check_sample_count(segments: Sequence[Segment], rate_hz: float) -> None:
+    """Refuse a trajectory of more than MAX_OUTPUT_SAMPLES samples (memory)."""
+    total = sum(seg.duration for seg in segments)
+    if total * rate_hz > MAX_OUTPUT_SAMPLES:
+        raise InputError(
+            f"the trajectory would last {total:.0f} s = {total * rate_hz:.3g} "
+            f"samples at {rate_hz:g} Hz, above the limit of "
+            f"{MAX_OUTPUT_SAMPLES:.0e} (speed too low or path too long?)",
+            where="speed",
+        )
+
+
+def time_and_join(
+    strokes: Sequence[StrokeJoints],
+    limits: JointLimits,
+    home: FloatArray,
+    vias: Vias | None,
+    *,
+    rate_hz: float,
+    return_home: bool,
+) -> JoinedTrajectory:
+    """TOPP-RA along strokes, Ruckig between them; sample everything at the output rate.
+
+    Parameters
+    ----------
+    strokes
+        The strokes' joint paths, in execution order.
+    limits
+        The robot's joint limits; the strokes are timed a hair inside them.
+    home
+        (dof,) start configuration (rad or m), and the end one with ``return_home``.
+    vias
+        With obstacles: per stroke the backed-off configurations before its start and after its
+        end (rest there; None where there is none); None without obstacles.
+    rate_hz
+        Controller rate (Hz).
+    return_home
+        End with a Ruckig move back to ``home``.
+
+    Returns
+    -------
+    JoinedTrajectory
+
+    Raises
+    ------
+    InputError
+        A trajectory above MAX_OUTPUT_SAMPLES samples.
+    InfeasibleError
+        A stroke piece without a time law, or a move Ruckig cannot make.
+    """
+    segments: list[Segment] = []
+    stroke_segment_ids: list[list[int]] = []
+    dof = len(limits.velocity)
+    prev = JointState(home, np.zeros(dof), np.zeros(dof))
+    results = []
+    for i_stroke, stroke in enumerate(strokes):
+        ids: list[int] = []
+        ratios: list[float] = []
+        slow: list[dict] = []
+        for (a, b), v in zip(stroke.pieces, stroke.speeds):
+            piece, spline, derivatives = _piece(stroke, a, b, v, limits)
+            timing = _jerk_limited_timing(
+                piece, _topp_timing(piece, limits), spline, derivatives, limits, rate_hz
+            )
+            ratios.append(timing.min_speed_ratio)
+            slow.extend(_slow_entries(timing, stroke.s[a], limits))
+            start_state = _state_at(timing, 0.0, piece.q[0], 0.0, derivatives)
+            if a == 0:  # approach / stroke-to-stroke move, jerk limited (Ruckig)
+                segments.extend(_approach(prev, start_state, _stroke_vias(vias, i_stroke), limits))
+            segments.append(stroke_segment(timing, spline, *derivatives))
+            ids.append(len(segments) - 1)
+            prev = _state_at(timing, timing.duration, piece.q[-1], piece.s[-1], derivatives)
+        results.append((stroke.speeds[-1], float(min(ratios)), slow))
+        stroke_segment_ids.append(ids)
+    last_via = None if vias is None else vias[-1][1]
+    segments.extend(_closing_moves(prev, last_via, home, return_home, limits))
+    _check_sample_count(segments, rate_hz)
+    sampled = concatenate(segments, rate_hz)
+    timed = tuple(
+        TimedStroke(
+            t_start=float(sampled.spans[ids[0]][0]),
+            t_end=float(sampled.spans[ids[-1]][1]),
+            speed=speed,
+            min_speed_ratio=ratio,
+            slow_sections=slow,
+        )
+        for (speed, ratio, slow), ids in zip(results, stroke_segment_ids)
+    )
+    return JoinedTrajectory(sampled.t, sampled.q, sampled.qd, sampled.qdd, timed)
+
+
+def _piece(
+    stroke: StrokeJoints, a: int, b: int, speed: float, limits: JointLimits
+) -> tuple[_Piece, CubicSpline, tuple[PathDerivative, PathDerivative]]:
+    """Piece ``[a, b)`` of a stroke (arc length from 0), its joint spline and derivatives."""
+    s = stroke.s[a:b] - stroke.s[a]
+    q = stroke.q[a:b]
+    spline = _joint_spline(s, q)
+    d1, d2 = spline.derivative(1), spline.derivative(2)
+    # TOPP-RA checks its limits on a grid (to 1e-4 between grid points): give it limits a hair
+    # inside the robot's so that the sampled output never exceeds them (assumption: 0.2 %)
+    v_stroke = limits.velocity * (1.0 - STROKE_LIMIT_MARGIN)
+    a_stroke = limits.acceleration * (1.0 - STROKE_LIMIT_MARGIN)
+    first, last = a == 0, b == len(stroke.s)
+    piece = _Piece(s, q, speed, d1(s), d2(s), first, last, v_stroke, a_stroke)
+    return piece, spline, (d1, d2)
