@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -15,11 +16,14 @@ from scipy.interpolate import CubicSpline
 #: Controller rate of the references, seed 000 Table 7 (250 Hz).
 from planner.conventions import DEFAULT_RATE_HZ
 from planner.path.poses import tcp_poses
-from planner.path.waypoints import SampledStroke, SprayPath, resample
+from planner.path.waypoints import SampledStroke, SprayPath, Stroke, resample
 from planner.redundancy.methods import RedundancyOptions, RedundancyResult, resolve
 from planner.timing import JointLimits, StrokeJoints, time_and_join
 from robots.errors import InputError
 from robots.model import Robot
+
+if TYPE_CHECKING:
+    from planner.collision.scene import Scene
 
 
 @dataclass(frozen=True)
@@ -196,32 +200,10 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         from tqdm import tqdm
 
         iterator = tqdm(iterator, desc="strokes", unit="stroke", leave=False)
-    n_samples = 0
     for i, stroke in iterator:
-        if stroke.speed is None and opts.speed is None:
-            raise InputError(
-                "no speed: give --speed (mm/s), a job 'speed' or a CSV speed column",
-                where=stroke.source or f"stroke {i + 1}",
-            )
-        sampled = resample(
-            stroke,
-            opts.spacing,
-            default_speed=opts.speed,
-            corner_angle_deg=opts.corner_angle_deg,
-            corner_rule=opts.corner_rule,
-            blend_radius=opts.blend_radius,
-        )
-        keep, _ = unique_samples(sampled)
-        T = tcp_poses(
-            sampled.points[keep],
-            sampled.axes[keep],
-            None if sampled.x_axis is None else sampled.x_axis[keep],
-        )
-        _check_reachable(robot, T, stroke.source or f"stroke {i + 1}")
-        red = resolve(robot, T, sampled.s[keep], sampled.speed[keep], opts.redundancy, scene)
-        strokes.append(StrokePlan(index=i, sampled=sampled, poses=T, redundancy=red))
-        n_samples += keep.size
+        strokes.append(_resolve_stroke(i, stroke, robot, opts, scene))
     planning_time = time.perf_counter() - t_start
+    n_samples = sum(int(sp_.poses.shape[0]) for sp_ in strokes)
     feasible = all(sp_.redundancy.feasible for sp_ in strokes)
     if not feasible:
         report = build_report(robot, opts, strokes, None, planning_time, n_samples)
@@ -246,6 +228,34 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         opts,
         clearance,
     )
+
+
+def _resolve_stroke(
+    i: int, stroke: Stroke, robot: Robot, opts: PlanOptions, scene: Scene | None
+) -> StrokePlan:
+    """Resample stroke ``i``, compute its TCP poses and resolve the redundancy along it."""
+    if stroke.speed is None and opts.speed is None:
+        raise InputError(
+            "no speed: give --speed (mm/s), a job 'speed' or a CSV speed column",
+            where=stroke.source or f"stroke {i + 1}",
+        )
+    sampled = resample(
+        stroke,
+        opts.spacing,
+        default_speed=opts.speed,
+        corner_angle_deg=opts.corner_angle_deg,
+        corner_rule=opts.corner_rule,
+        blend_radius=opts.blend_radius,
+    )
+    keep, _ = unique_samples(sampled)
+    T = tcp_poses(
+        sampled.points[keep],
+        sampled.axes[keep],
+        None if sampled.x_axis is None else sampled.x_axis[keep],
+    )
+    _check_reachable(robot, T, stroke.source or f"stroke {i + 1}")
+    red = resolve(robot, T, sampled.s[keep], sampled.speed[keep], opts.redundancy, scene)
+    return StrokePlan(index=i, sampled=sampled, poses=T, redundancy=red)
 
 
 def _stroke_clearance(scene, strokes: list[StrokePlan], report: dict) -> None:

@@ -355,26 +355,13 @@ def time_and_join(
     stroke_segment_ids: list[list[int]] = []
     dof = len(limits.velocity)
     prev = JointState(home, np.zeros(dof), np.zeros(dof))
-    results = []
+    joined = []
     for i_stroke, stroke in enumerate(strokes):
-        ids: list[int] = []
-        ratios: list[float] = []
-        slow: list[dict] = []
-        for (a, b), v in zip(stroke.pieces, stroke.speeds):
-            piece, spline, derivatives = _piece(stroke, a, b, v, limits)
-            timing = _jerk_limited_timing(
-                piece, _topp_timing(piece, limits), spline, derivatives, limits, rate_hz
-            )
-            ratios.append(timing.min_speed_ratio)
-            slow.extend(_slow_entries(timing, stroke.s[a], limits))
-            start_state = _state_at(timing, 0.0, piece.q[0], 0.0, derivatives)
-            if a == 0:  # approach / stroke-to-stroke move, jerk limited (Ruckig)
-                segments.extend(_approach(prev, start_state, _stroke_vias(vias, i_stroke), limits))
-            segments.append(stroke_segment(timing, spline, *derivatives))
-            ids.append(len(segments) - 1)
-            prev = _state_at(timing, timing.duration, piece.q[-1], piece.s[-1], derivatives)
-        results.append((stroke.speeds[-1], float(min(ratios)), slow))
-        stroke_segment_ids.append(ids)
+        part = _join_stroke(stroke, prev, _stroke_vias(vias, i_stroke), limits, rate_hz)
+        stroke_segment_ids.append([len(segments) + k for k in part.stroke_positions])
+        segments.extend(part.segments)
+        prev = part.end_state
+        joined.append(part)
     last_via = None if vias is None else vias[-1][1]
     segments.extend(_closing_moves(prev, last_via, home, return_home, limits))
     _check_sample_count(segments, rate_hz)
@@ -383,13 +370,57 @@ def time_and_join(
         TimedStroke(
             t_start=float(sampled.spans[ids[0]][0]),
             t_end=float(sampled.spans[ids[-1]][1]),
-            speed=speed,
-            min_speed_ratio=ratio,
-            slow_sections=slow,
+            speed=part.speed,
+            min_speed_ratio=part.min_speed_ratio,
+            slow_sections=part.slow_sections,
         )
-        for (speed, ratio, slow), ids in zip(results, stroke_segment_ids)
+        for part, ids in zip(joined, stroke_segment_ids)
     )
     return JoinedTrajectory(sampled.t, sampled.q, sampled.qd, sampled.qdd, timed)
+
+
+@dataclass(frozen=True, eq=False)
+class _JoinedStroke:
+    """One stroke's segments (approach moves and timed pieces) and outcome.
+
+    ``stroke_positions`` index the timed pieces in ``segments``; ``end_state`` is the joint
+    state at the stroke's end.
+    """
+
+    segments: list[Segment]
+    stroke_positions: list[int]
+    end_state: JointState
+    speed: float
+    min_speed_ratio: float
+    slow_sections: list[dict]
+
+
+def _join_stroke(
+    stroke: StrokeJoints,
+    prev: JointState,
+    vias: tuple[FloatArray | None, ...],
+    limits: JointLimits,
+    rate_hz: float,
+) -> _JoinedStroke:
+    """Time every piece of a stroke and prepend the move from ``prev`` (through ``vias``)."""
+    segments: list[Segment] = []
+    positions: list[int] = []
+    ratios: list[float] = []
+    slow: list[dict] = []
+    for (a, b), v in zip(stroke.pieces, stroke.speeds):
+        piece, spline, derivatives = _piece(stroke, a, b, v, limits)
+        timing = _jerk_limited_timing(
+            piece, _topp_timing(piece, limits), spline, derivatives, limits, rate_hz
+        )
+        ratios.append(timing.min_speed_ratio)
+        slow.extend(_slow_entries(timing, stroke.s[a], limits))
+        start_state = _state_at(timing, 0.0, piece.q[0], 0.0, derivatives)
+        if a == 0:  # approach / stroke-to-stroke move, jerk limited (Ruckig)
+            segments.extend(_approach(prev, start_state, vias, limits))
+        segments.append(stroke_segment(timing, spline, *derivatives))
+        positions.append(len(segments) - 1)
+        prev = _state_at(timing, timing.duration, piece.q[-1], piece.s[-1], derivatives)
+    return _JoinedStroke(segments, positions, prev, stroke.speeds[-1], float(min(ratios)), slow)
 
 
 def _piece(
