@@ -41,7 +41,7 @@ class JointLimits:
     Attributes
     ----------
     velocity, acceleration, jerk
-        (dof,) symmetric limits (rad/s, rad/s^2, rad/s^3; m/s... for a rail).
+        (dof,) symmetric limits (rad/s, rad/s^2, rad/s^3; m/s, m/s^2, m/s^3 for a rail).
     joint_names
         Names of the joints, in robot order (they name the joint of a slow section).
     """
