@@ -6,6 +6,7 @@ TOML file.  Every problem names the file and the key, what was expected and what
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +15,7 @@ import numpy as np
 from robots.chain import LinkInertia
 from robots.errors import RobotDescriptionError
 from robots.model import AxisPlant, Capsule, Rail, Robot
+from robots.tables import ROBOT_WORDING, TomlTable
 from robots.textfile import read_toml
 from robots.transforms import pose_from_xyz_rpy
 
@@ -105,129 +107,7 @@ def load(name_or_path: str | Path) -> Robot:
     return from_dict(data, source=str(path), default_name=path.stem)
 
 
-class _Keys:
-    """Typed access to a TOML table with messages naming the file and key."""
-
-    def __init__(self, table: dict[str, Any], source: str, prefix: str = ""):
-        self.table = table
-        self.source = source
-        self.prefix = prefix
-
-    def error(self, key: str, message: str) -> RobotDescriptionError:
-        return RobotDescriptionError(message, source=self.source, where=f"key '{self.prefix}{key}'")
-
-    def has(self, key: str) -> bool:
-        return key in self.table
-
-    def number(
-        self,
-        key: str,
-        default: float | None = None,
-        *,
-        positive: bool = False,
-        nonnegative: bool = False,
-    ) -> float:
-        if key not in self.table:
-            if default is None:
-                raise self.error(key, "missing (expected a number)")
-            return float(default)
-        v = self.table[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)):
-            raise self.error(key, f"expected a number, found {type(v).__name__} {_short(v)}")
-        try:
-            v = float(v)
-        except OverflowError:  # TOML integers are unbounded
-            raise self.error(key, f"expected a finite number, found {_short(v)}") from None
-        if not np.isfinite(v):
-            raise self.error(key, f"expected a finite number, found {v}")
-        if positive and v <= 0:
-            raise self.error(key, f"expected a positive number, found {v:g}")
-        if nonnegative and v < 0:
-            raise self.error(key, f"expected a number >= 0, found {v:g}")
-        return v
-
-    def integer(self, key: str) -> int:
-        """A required whole number (TOML integer, or a float with an integral value)."""
-        v = self.number(key)
-        if v != int(v):
-            raise self.error(key, f"expected a whole number, found {v:g}")
-        return int(v)
-
-    def string(self, key: str, default: str | None = None) -> str:
-        if key not in self.table:
-            if default is None:
-                raise self.error(key, "missing (expected a string)")
-            return default
-        v = self.table[key]
-        if not isinstance(v, str):
-            raise self.error(key, f"expected a string, found {type(v).__name__} {_short(v)}")
-        return v
-
-    def array(
-        self,
-        key: str,
-        n: int | None,
-        default: Any = None,
-        *,
-        positive: bool = False,
-        allow_scalar: bool = False,
-    ) -> np.ndarray:
-        if key not in self.table:
-            if default is None:
-                raise self.error(key, f"missing (expected a list of {n} numbers)")
-            if n is None:  # any length: the default as it is
-                return np.array(default, dtype=float)
-            return np.broadcast_to(np.asarray(default, float), (n,)).copy()
-        v = self.table[key]
-        if allow_scalar and isinstance(v, (int, float)) and not isinstance(v, bool):
-            v = [v] * (n or 1)
-        if not isinstance(v, list) or not all(
-            isinstance(x, (int, float)) and not isinstance(x, bool) for x in v
-        ):
-            raise self.error(key, f"expected a list of numbers, found {_short(v)}")
-        try:
-            a = np.asarray(v, dtype=float)
-        except OverflowError:  # TOML integers are unbounded
-            raise self.error(key, f"expected finite numbers, found {_short(v)}") from None
-        if n is not None and a.shape != (n,):
-            raise self.error(key, f"expected {n} values, found {a.size}")
-        if not np.all(np.isfinite(a)):
-            raise self.error(key, "expected finite numbers")
-        if positive and np.any(a <= 0):
-            raise self.error(key, f"expected positive numbers, found {_short(v)}")
-        return a
-
-    def sub(self, key: str) -> _Keys | None:
-        if key not in self.table:
-            return None
-        v = self.table[key]
-        if not isinstance(v, dict):
-            raise self.error(key, f"expected a table [{key}], found {type(v).__name__}")
-        return _Keys(v, self.source, f"{self.prefix}{key}.")
-
-    def subs(self, key: str) -> list[_Keys]:
-        if key not in self.table:
-            return []
-        v = self.table[key]
-        if not isinstance(v, list) or not all(isinstance(x, dict) for x in v):
-            raise self.error(key, f"expected an array of tables [[{key}]]")
-        return [_Keys(x, self.source, f"{self.prefix}{key}[{i}].") for i, x in enumerate(v)]
-
-    def reject_unknown(self, allowed: set[str]) -> None:
-        unknown = sorted(set(self.table) - allowed)
-        if unknown:
-            raise self.error(
-                unknown[0], f"unknown key; expected one of {', '.join(sorted(allowed))}"
-            )
-
-
-def _short(v: Any, n: int = 60) -> str:
-    """repr of a TOML value, cut to ``n`` characters for messages."""
-    r = repr(v)
-    return r if len(r) <= n else r[:n] + "..."
-
-
-def _pose(keys: _Keys | None) -> np.ndarray:
+def _pose(keys: TomlTable | None) -> np.ndarray:
     if keys is None:
         return np.eye(4)
     keys.reject_unknown({"xyz", "rpy"})
@@ -236,12 +116,15 @@ def _pose(keys: _Keys | None) -> np.ndarray:
     return pose_from_xyz_rpy(xyz, rpy)
 
 
+def robot_table(data: dict[str, Any], source: str) -> TomlTable:
+    """A robot description as a :class:`TomlTable` (robot wording, RobotDescriptionError)."""
+    return TomlTable(data, source, error=RobotDescriptionError, wording=ROBOT_WORDING)
+
+
 def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = "robot") -> Robot:
     """Build a :class:`Robot` from a parsed description (see :func:`load`)."""
-    keys = _Keys(data, source)
-    kind = keys.string("kind")
-    if kind not in _KIND_KEYS:
-        raise keys.error("kind", f"expected one of {', '.join(sorted(_KIND_KEYS))}, found {kind!r}")
+    keys = robot_table(data, source)
+    kind = keys.string("kind", choices=tuple(sorted(_KIND_KEYS)))
     keys.reject_unknown(_COMMON_KEYS | _KIND_KEYS[kind])
     name = keys.string("name", default_name)
 
@@ -253,137 +136,21 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         arm = _closed_form_arm(kind, keys)
     n = arm.arm_dof
 
-    lower = keys.array("lower", n, default=getattr(arm, "default_lower", None))
-    upper = keys.array("upper", n, default=getattr(arm, "default_upper", None))
-    bad = np.nonzero(lower > upper)[0]
-    if bad.size:
-        i = int(bad[0])
-        raise keys.error("lower", f"lower > upper for joint {i + 1} ({lower[i]:g} > {upper[i]:g})")
-    velocity = keys.array("velocity", n, DEFAULT_VELOCITY, positive=True, allow_scalar=True)
-    acceleration = keys.array(
-        "acceleration", n, DEFAULT_ACCELERATION, positive=True, allow_scalar=True
-    )
-    jerk = keys.array("jerk", n, DEFAULT_JERK, positive=True, allow_scalar=True)
-    torque = (
-        keys.array("torque", n, positive=True, allow_scalar=True) if keys.has("torque") else None
-    )
+    limits = _arm_limits(keys, arm)
     names = [f"q{i + 1}" for i in range(n)]
     kinds = ["revolute"] * n
-
-    rail = None
-    rail_keys = keys.sub("rail")
-    if rail_keys is not None:
-        rail_keys.reject_unknown(
-            {
-                "axis",
-                "lower",
-                "upper",
-                "velocity",
-                "acceleration",
-                "jerk",
-                "home",
-                "relay_speed",
-                "torque",
-            }
-        )
-        axis = rail_keys.array("axis", 3, default=[1.0, 0.0, 0.0])
-        norm = np.linalg.norm(axis)
-        if norm < 1e-9:
-            raise rail_keys.error("axis", "expected a non-zero direction")
-        r_lo, r_hi = rail_keys.number("lower"), rail_keys.number("upper")
-        if r_lo > r_hi:
-            raise rail_keys.error("lower", f"lower > upper ({r_lo:g} > {r_hi:g})")
-        home = rail_keys.number("home", 0.0)
-        if not r_lo <= home <= r_hi:
-            raise rail_keys.error(
-                "home", f"expected a value within [{r_lo:g}, {r_hi:g}], found {home:g}"
-            )
-        rail = Rail(
-            axis=axis / norm,
-            lower=r_lo,
-            upper=r_hi,
-            velocity=rail_keys.number("velocity", positive=True),
-            acceleration=rail_keys.number("acceleration", positive=True),
-            jerk=rail_keys.number("jerk", positive=True),
-            home=home,
-            relay_speed=rail_keys.number("relay_speed", 0.0, nonnegative=True),
-        )
+    rail, rail_torque = _rail(keys, need_torque=limits.torque is not None)
+    if rail is not None:
         names.append(f"q{n + 1}")
         kinds.append("prismatic")
-        lower = np.append(lower, r_lo)
-        upper = np.append(upper, r_hi)
-        velocity = np.append(velocity, rail.velocity)
-        acceleration = np.append(acceleration, rail.acceleration)
-        jerk = np.append(jerk, rail.jerk)
-        if torque is not None:
-            torque = np.append(torque, rail_keys.number("torque", positive=True))
+        limits = limits.with_rail(rail, rail_torque)
     dof = len(names)
 
-    # Inertias are given per robot joint (1-based, rail = dof) and stored in kinematic order.
-    inertias: list[LinkInertia | None] = [None] * dof
-    for ik_ in keys.subs("inertia"):
-        ik_.reject_unknown({"joint", "mass", "com", "inertia"})
-        j = ik_.integer("joint")
-        if not 1 <= j <= dof:
-            raise ik_.error("joint", f"expected a joint number 1..{dof}, found {j}")
-        I = ik_.array("inertia", None, default=[0.0, 0.0, 0.0])
-        if I.shape == (3,):
-            I = np.diag(I)
-        elif I.shape == (6,):  # ixx, ixy, ixz, iyy, iyz, izz as in URDF
-            I = np.array([[I[0], I[1], I[2]], [I[1], I[3], I[4]], [I[2], I[4], I[5]]])
-        else:
-            raise ik_.error(
-                "inertia", "expected 3 (diagonal) or 6 (ixx ixy ixz iyy iyz izz) values"
-            )
-        if np.linalg.eigvalsh(I).min() < -1e-12 * max(1.0, float(np.abs(I).max())):
-            raise ik_.error(
-                "inertia",
-                f"expected a positive semi-definite inertia matrix, found "
-                f"eigenvalues {np.round(np.linalg.eigvalsh(I), 9).tolist()}",
-            )
-        chain_pos = (j - 1 + (1 if rail is not None else 0)) if j <= n else 0
-        inertias[chain_pos] = LinkInertia(
-            ik_.number("mass", positive=True), ik_.array("com", 3, default=[0.0, 0.0, 0.0]), I
-        )
-    armature = None
-    if keys.has("armature"):
-        arm_robot_order = keys.array("armature", dof)
-        if np.any(arm_robot_order < 0):
-            raise keys.error("armature", f"expected numbers >= 0, found {arm_robot_order.tolist()}")
-        order = ([dof - 1] if rail is not None else []) + list(range(n))
-        armature = arm_robot_order[order]
-
-    capsules = []
-    for ck in keys.subs("capsule"):
-        ck.reject_unknown({"frame", "p0", "p1", "radius", "name"})
-        frame = ck.integer("frame")
-        if not 0 <= frame <= n + 1:
-            raise ck.error("frame", f"expected 0..{n + 1} (0 base, {n + 1} flange), found {frame}")
-        capsules.append(
-            Capsule(
-                frame,
-                ck.array("p0", 3),
-                ck.array("p1", 3),
-                ck.number("radius", positive=True),
-                ck.string("name", ""),
-            )
-        )
-
-    plant = None
-    pk = keys.sub("axis_plant")
-    if pk is not None:
-        pk.reject_unknown({"a1", "a2", "b"})
-        plant = AxisPlant(pk.array("a1", n), pk.array("a2", n), pk.array("b", n, positive=True))
-
-    thresholds = np.array([0.8, 0.8, 0.8, 0.7])  # seed 002 Sec. 6.3: J_th 0.8 (J1-J3), 0.7 (J4)
-    ind = keys.sub("indicators")
-    if ind is not None:
-        ind.reject_unknown({"thresholds"})
-        thresholds = ind.array("thresholds", 4)
-        if np.any(thresholds <= 0) or np.any(thresholds > 1):
-            raise ind.error(
-                "thresholds", f"expected 4 thresholds in (0, 1], found {thresholds.tolist()}"
-            )
+    inertias = _inertias(keys, n, dof, rail is not None)
+    armature = _armature(keys, n, dof, rail is not None)
+    capsules = _capsules(keys, n)
+    plant = _axis_plant(keys, n)
+    thresholds = _indicator_thresholds(keys)
 
     redundancy_home = None
     if keys.has("redundancy_home"):
@@ -391,35 +158,19 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
     elif rail is not None:
         redundancy_home = rail.home
 
-    exclude: list[tuple[str, str]] = []
-    if keys.has("collision_exclude"):
-        raw = keys.table["collision_exclude"]
-        cap_names = {c.name for c in capsules}
-        if not isinstance(raw, list) or not all(
-            isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) for x in p) for p in raw
-        ):
-            raise keys.error(
-                "collision_exclude", f"expected a list of [name, name] pairs, found {raw!r}"
-            )
-        for a, b in raw:
-            if a not in cap_names:
-                raise keys.error(
-                    "collision_exclude",
-                    f"no capsule named {a!r}; capsules: {', '.join(sorted(cap_names))}",
-                )
-            exclude.append((a, b))
+    exclude = _collision_exclude(keys, capsules)
     robot = Robot(
         name=name,
         kind=kind,
         arm=arm,
         joint_names=tuple(names),
         joint_kinds=tuple(kinds),
-        lower=lower,
-        upper=upper,
-        velocity_limit=velocity,
-        acceleration_limit=acceleration,
-        jerk_limit=jerk,
-        torque_limit=torque,
+        lower=limits.lower,
+        upper=limits.upper,
+        velocity_limit=limits.velocity,
+        acceleration_limit=limits.acceleration,
+        jerk_limit=limits.jerk,
+        torque_limit=limits.torque,
         mount=_pose(keys.sub("mount")),
         tool=_pose(keys.sub("tool")),
         rail=rail,
@@ -435,7 +186,197 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
     return robot
 
 
-def _closed_form_arm(kind: str, keys: _Keys):
+@dataclass(frozen=True)
+class _JointLimits:
+    """Per-joint limits in robot order (rad or m, per s, s^2, s^3; N m or N)."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+    jerk: np.ndarray
+    torque: np.ndarray | None
+
+    def with_rail(self, rail: Rail, rail_torque: float | None) -> _JointLimits:
+        """These limits with the rail appended as the last joint."""
+        return _JointLimits(
+            lower=np.append(self.lower, rail.lower),
+            upper=np.append(self.upper, rail.upper),
+            velocity=np.append(self.velocity, rail.velocity),
+            acceleration=np.append(self.acceleration, rail.acceleration),
+            jerk=np.append(self.jerk, rail.jerk),
+            torque=None if self.torque is None else np.append(self.torque, rail_torque),
+        )
+
+
+def _arm_limits(keys: TomlTable, arm: Any) -> _JointLimits:
+    """Position, velocity, acceleration, jerk and torque limits of the arm joints."""
+    n = arm.arm_dof
+    lower = keys.array("lower", n, default=getattr(arm, "default_lower", None))
+    upper = keys.array("upper", n, default=getattr(arm, "default_upper", None))
+    bad = np.nonzero(lower > upper)[0]
+    if bad.size:
+        i = int(bad[0])
+        raise keys.err("lower", f"lower > upper for joint {i + 1} ({lower[i]:g} > {upper[i]:g})")
+    velocity = keys.array("velocity", n, DEFAULT_VELOCITY, positive=True, allow_scalar=True)
+    acceleration = keys.array(
+        "acceleration", n, DEFAULT_ACCELERATION, positive=True, allow_scalar=True
+    )
+    jerk = keys.array("jerk", n, DEFAULT_JERK, positive=True, allow_scalar=True)
+    torque = (
+        keys.array("torque", n, positive=True, allow_scalar=True) if keys.has("torque") else None
+    )
+    return _JointLimits(lower, upper, velocity, acceleration, jerk, torque)
+
+
+def _rail(keys: TomlTable, *, need_torque: bool) -> tuple[Rail | None, float | None]:
+    """The ``[rail]`` table (or ``None``) and its torque limit (read when ``need_torque``)."""
+    rail_keys = keys.sub("rail")
+    if rail_keys is None:
+        return None, None
+    rail_keys.reject_unknown(
+        {
+            "axis",
+            "lower",
+            "upper",
+            "velocity",
+            "acceleration",
+            "jerk",
+            "home",
+            "relay_speed",
+            "torque",
+        }
+    )
+    axis = rail_keys.array("axis", 3, default=[1.0, 0.0, 0.0])
+    norm = np.linalg.norm(axis)
+    if norm < 1e-9:
+        raise rail_keys.err("axis", "expected a non-zero direction")
+    r_lo, r_hi = rail_keys.number("lower"), rail_keys.number("upper")
+    if r_lo > r_hi:
+        raise rail_keys.err("lower", f"lower > upper ({r_lo:g} > {r_hi:g})")
+    home = rail_keys.number("home", 0.0)
+    if not r_lo <= home <= r_hi:
+        raise rail_keys.err("home", f"expected a value within [{r_lo:g}, {r_hi:g}], found {home:g}")
+    rail = Rail(
+        axis=axis / norm,
+        lower=r_lo,
+        upper=r_hi,
+        velocity=rail_keys.number("velocity", positive=True),
+        acceleration=rail_keys.number("acceleration", positive=True),
+        jerk=rail_keys.number("jerk", positive=True),
+        home=home,
+        relay_speed=rail_keys.number("relay_speed", 0.0, nonnegative=True),
+    )
+    torque = rail_keys.number("torque", positive=True) if need_torque else None
+    return rail, torque
+
+
+def _inertias(keys: TomlTable, n: int, dof: int, has_rail: bool) -> list[LinkInertia | None]:
+    """The ``[[inertia]]`` tables, in kinematic order (``None`` for a link without one)."""
+    # Inertias are given per robot joint (1-based, rail = dof) and stored in kinematic order.
+    inertias: list[LinkInertia | None] = [None] * dof
+    for ik_ in keys.subs("inertia"):
+        ik_.reject_unknown({"joint", "mass", "com", "inertia"})
+        j = ik_.integer("joint")
+        if not 1 <= j <= dof:
+            raise ik_.err("joint", f"expected a joint number 1..{dof}, found {j}")
+        I = ik_.array("inertia", None, default=[0.0, 0.0, 0.0])
+        if I.shape == (3,):
+            I = np.diag(I)
+        elif I.shape == (6,):  # ixx, ixy, ixz, iyy, iyz, izz as in URDF
+            I = np.array([[I[0], I[1], I[2]], [I[1], I[3], I[4]], [I[2], I[4], I[5]]])
+        else:
+            raise ik_.err("inertia", "expected 3 (diagonal) or 6 (ixx ixy ixz iyy iyz izz) values")
+        if np.linalg.eigvalsh(I).min() < -1e-12 * max(1.0, float(np.abs(I).max())):
+            raise ik_.err(
+                "inertia",
+                f"expected a positive semi-definite inertia matrix, found "
+                f"eigenvalues {np.round(np.linalg.eigvalsh(I), 9).tolist()}",
+            )
+        chain_pos = (j - 1 + (1 if has_rail else 0)) if j <= n else 0
+        inertias[chain_pos] = LinkInertia(
+            ik_.number("mass", positive=True), ik_.array("com", 3, default=[0.0, 0.0, 0.0]), I
+        )
+    return inertias
+
+
+def _armature(keys: TomlTable, n: int, dof: int, has_rail: bool) -> np.ndarray | None:
+    """Rotor inertias: given in robot order, returned in kinematic order (rail first)."""
+    if not keys.has("armature"):
+        return None
+    arm_robot_order = keys.array("armature", dof)
+    if np.any(arm_robot_order < 0):
+        raise keys.err("armature", f"expected numbers >= 0, found {arm_robot_order.tolist()}")
+    order = ([dof - 1] if has_rail else []) + list(range(n))
+    return arm_robot_order[order]
+
+
+def _capsules(keys: TomlTable, n: int) -> list[Capsule]:
+    """The ``[[capsule]]`` collision shapes (frame 0 base .. n + 1 flange)."""
+    capsules = []
+    for ck in keys.subs("capsule"):
+        ck.reject_unknown({"frame", "p0", "p1", "radius", "name"})
+        frame = ck.integer("frame")
+        if not 0 <= frame <= n + 1:
+            raise ck.err("frame", f"expected 0..{n + 1} (0 base, {n + 1} flange), found {frame}")
+        capsules.append(
+            Capsule(
+                frame,
+                ck.array("p0", 3),
+                ck.array("p1", 3),
+                ck.number("radius", positive=True),
+                ck.string("name", ""),
+            )
+        )
+    return capsules
+
+
+def _axis_plant(keys: TomlTable, n: int) -> AxisPlant | None:
+    """The ``[axis_plant]`` table (or ``None``)."""
+    pk = keys.sub("axis_plant")
+    if pk is None:
+        return None
+    pk.reject_unknown({"a1", "a2", "b"})
+    return AxisPlant(pk.array("a1", n), pk.array("a2", n), pk.array("b", n, positive=True))
+
+
+def _indicator_thresholds(keys: TomlTable) -> np.ndarray:
+    """The 4 indicator thresholds of ``[indicators]`` (or the seed's defaults)."""
+    thresholds = np.array([0.8, 0.8, 0.8, 0.7])  # seed 002 Sec. 6.3: J_th 0.8 (J1-J3), 0.7 (J4)
+    ind = keys.sub("indicators")
+    if ind is not None:
+        ind.reject_unknown({"thresholds"})
+        thresholds = ind.array("thresholds", 4)
+        if np.any(thresholds <= 0) or np.any(thresholds > 1):
+            raise ind.err(
+                "thresholds", f"expected 4 thresholds in (0, 1], found {thresholds.tolist()}"
+            )
+    return thresholds
+
+
+def _collision_exclude(keys: TomlTable, capsules: list[Capsule]) -> list[tuple[str, str]]:
+    """The ``collision_exclude`` capsule pairs (the first name must be a capsule)."""
+    exclude: list[tuple[str, str]] = []
+    if keys.has("collision_exclude"):
+        raw = keys.table["collision_exclude"]
+        cap_names = {c.name for c in capsules}
+        if not isinstance(raw, list) or not all(
+            isinstance(p, list) and len(p) == 2 and all(isinstance(x, str) for x in p) for p in raw
+        ):
+            raise keys.err(
+                "collision_exclude", f"expected a list of [name, name] pairs, found {raw!r}"
+            )
+        for a, b in raw:
+            if a not in cap_names:
+                raise keys.err(
+                    "collision_exclude",
+                    f"no capsule named {a!r}; capsules: {', '.join(sorted(cap_names))}",
+                )
+            exclude.append((a, b))
+    return exclude
+
+
+def _closed_form_arm(kind: str, keys: TomlTable) -> Any:
     from robots import families, puma, srs, ur
     from robots.errors import InputError
 

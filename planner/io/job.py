@@ -38,7 +38,7 @@ acceleration_scale = 1.0
 
 from __future__ import annotations
 
-import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -53,6 +53,7 @@ from planner.pipeline import PlanOptions
 from planner.redundancy.methods import RedundancyOptions
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
+from robots.tables import JOB_WORDING, TomlTable
 from robots.textfile import read_toml
 
 _TOP = {
@@ -99,86 +100,13 @@ class Job:
     source: str
 
 
-class _T:
-    """Typed access to a TOML table, errors naming the file and key."""
+#: The job reader's table class under its former name (tests and :func:`load_mesh` use it).
+_T = TomlTable
 
-    def __init__(self, table: dict, source: str, prefix: str = ""):
-        self.table, self.source, self.prefix = table, source, prefix
 
-    def err(self, key: str, msg: str) -> InputError:
-        return InputError(msg, source=self.source, where=f"key '{self.prefix}{key}'")
-
-    def allow(self, keys: set[str]) -> None:
-        extra = sorted(set(self.table) - keys)
-        if extra:
-            raise self.err(extra[0], f"unknown key; expected one of {', '.join(sorted(keys))}")
-
-    def num(
-        self,
-        key: str,
-        default: float | None = None,
-        positive: bool = False,
-        nonnegative: bool = False,
-        bounds: tuple[float, float] | None = None,
-    ) -> float | None:
-        if key not in self.table:
-            return default
-        v = self.table[key]
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v):
-            raise self.err(key, f"expected a finite number, found {_short(v)}")
-        if positive and v <= 0:
-            raise self.err(key, f"expected a number > 0, found {v!r}")
-        if nonnegative and v < 0:
-            raise self.err(key, f"expected a number >= 0, found {v!r}")
-        if bounds is not None and not bounds[0] <= v <= bounds[1]:
-            raise self.err(key, f"expected a number in [{bounds[0]:g}, {bounds[1]:g}], found {v!r}")
-        return float(v)
-
-    def vec(self, key: str, default=None) -> np.ndarray | None:
-        if key not in self.table:
-            return None if default is None else np.asarray(default, float)
-        v = self.table[key]
-        if (
-            not isinstance(v, list)
-            or len(v) != 3
-            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
-        ):
-            raise self.err(key, f"expected a list of 3 numbers, found {_short(v)}")
-        if not all(_finite(x) for x in v):
-            raise self.err(key, f"expected 3 finite numbers, found {_short(v)}")
-        a = np.asarray(v, float)
-        if np.any(np.abs(a) > MAX_ABS_MM):
-            raise self.err(
-                key, f"expected 3 finite numbers of magnitude <= {MAX_ABS_MM:g}, found {v!r}"
-            )
-        return a
-
-    def file(self, key: str) -> str | None:
-        """A file name: a non-empty string without NUL bytes (relative to the job file)."""
-        v = self.text(key)
-        if v is not None and (not v.strip() or "\x00" in v):
-            raise self.err(key, f"expected a file name, found {v!r}")
-        return v
-
-    def text(
-        self, key: str, default: str | None = None, choices: tuple[str, ...] | None = None
-    ) -> str | None:
-        if key not in self.table:
-            return default
-        v = self.table[key]
-        if not isinstance(v, str):
-            raise self.err(key, f"expected a string, found {_short(v)}")
-        if choices and v not in choices:
-            raise self.err(key, f"expected one of {', '.join(choices)}, found {v!r}")
-        return v
-
-    def sub(self, key: str) -> _T | None:
-        if key not in self.table:
-            return None
-        v = self.table[key]
-        if not isinstance(v, dict):
-            raise self.err(key, f"expected a table [{key}], found {type(v).__name__} {_short(v)}")
-        return _T(v, self.source, f"{self.prefix}{key}.")
+def job_table(data: dict[str, Any], source: str) -> TomlTable:
+    """A job file as a :class:`TomlTable` (job wording, InputError, coordinates <= MAX_ABS_MM)."""
+    return TomlTable(data, source, error=InputError, wording=JOB_WORDING, max_abs=MAX_ABS_MM)
 
 
 def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> Job:
@@ -187,11 +115,25 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     src = str(job_path)
     job_path = Path(job_path)
     data = read_toml(job_path, "job TOML", MAX_JOB_BYTES)
-    top = _T(data, src)
-    top.allow(_TOP)
+    top = job_table(data, src)
+    top.reject_unknown(_TOP)
     ov = {k: v for k, v in (overrides or {}).items() if v is not None}
     base = job_path.parent
 
+    robot = _robot(top, ov, base)
+    popts = _plan_options(top, ov)
+    robot = _scaled_limits(top, robot)
+    spray = _spray_path(top, base)
+    if "scene" in data:
+        # booth boxes and workpiece meshes (planner.collision.scene reads [[scene.box]], [[scene.mesh]])
+        from planner.collision.scene import scene_from_job
+
+        popts = replace(popts, obstacles=tuple(scene_from_job(job_path, robot)))
+    return Job(path=spray, robot=robot, options=popts, source=src)
+
+
+def _robot(top: TomlTable, ov: dict[str, Any], base: Path) -> Robot:
+    """The job's robot: ``--robot`` or key ``robot``, a file beside the job or a bundled name."""
     robot_ref = ov.get("robot") or top.file("robot")
     if robot_ref is None:
         raise top.err("robot", "missing (a bundled robot name or a robot TOML path)")
@@ -201,96 +143,98 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     except (OSError, ValueError):  # a name the file system refuses
         local = False
     try:
-        robot = robots.load(candidate if local else robot_ref)
+        return robots.load(candidate if local else robot_ref)
     except InputError as exc:
         if exc.source is not None:  # the robot file's own message names that file
             raise
         raise InputError(
             exc.detail,
-            source=src if "robot" not in ov else None,
+            source=top.source if "robot" not in ov else None,
             where="key 'robot'" if "robot" not in ov else "--robot",
         ) from None
 
-    speed_mm = ov.get("speed", top.num("speed", positive=True))
+
+def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
+    """Speed, rate, redundancy method and solver, ``[weights]`` and ``[path_options]``."""
+    speed_mm = ov.get("speed", top.number("speed", positive=True))
     if speed_mm is not None and not (np.isfinite(speed_mm) and speed_mm > 0):
         raise InputError(f"expected a speed > 0 mm/s, found {speed_mm}", where="speed")
-    rate = ov.get("rate", top.num("rate", DEFAULT_RATE_HZ, positive=True))
+    rate = ov.get("rate", top.number("rate", DEFAULT_RATE_HZ, positive=True))
     if not (np.isfinite(rate) and 0 < rate <= MAX_RATE_HZ):
         msg = f"expected a rate in (0, {MAX_RATE_HZ:g}] Hz, found {rate}"
         raise InputError(msg, where="--rate") if "rate" in ov else top.err("rate", msg)
-    method = ov.get("redundancy") or top.text("redundancy", "qp", ("qp", "relay", "fixed"))
-    solver = ov.get("solver") or top.text("solver", "proxqp", ("proxqp", "osqp", "daqp"))
+    method = ov.get("redundancy") or top.string("redundancy", "qp", ("qp", "relay", "fixed"))
+    solver = ov.get("solver") or top.string("solver", "proxqp", ("proxqp", "osqp", "daqp"))
 
-    weights = top.sub("weights")
-    ropts = RedundancyOptions(method=method, solver=solver)
-    if weights is not None:
-        weights.allow({"indicator", "rate", "accel"})
-        ropts = replace(
-            ropts,
-            w_indicator=weights.num("indicator", ropts.w_indicator, True),
-            w_rate=weights.num("rate", ropts.w_rate, nonnegative=True),
-            w_accel=weights.num("accel", ropts.w_accel, nonnegative=True),
-        )
+    ropts = _redundancy_weights(top, RedundancyOptions(method=method, solver=solver))
     popts = PlanOptions(
         speed=None if speed_mm is None else speed_mm / 1000.0, redundancy=ropts, rate_hz=rate
     )
-    po = top.sub("path_options")
-    if po is not None:
-        po.allow({"spacing", "corner_rule", "blend_radius", "corner_angle"})
-        popts = replace(
-            popts,
-            spacing=po.num("spacing", 1.0, True, bounds=SPACING_RANGE_MM) / 1000.0,
-            corner_rule=po.text("corner_rule", "blend", ("blend", "stop")),
-            blend_radius=po.num("blend_radius", 10.0, True, bounds=(0.0, MAX_ABS_MM)) / 1000.0,
-            corner_angle_deg=po.num("corner_angle", 20.0, True, bounds=(0.0, 180.0)),
-        )
-    lim = top.sub("limits")
-    if lim is not None:
-        lim.allow({"velocity_scale", "acceleration_scale"})
-        vs = lim.num("velocity_scale", 1.0, True)
-        as_ = lim.num("acceleration_scale", 1.0, True)
-        for key, v in (("velocity_scale", vs), ("acceleration_scale", as_)):
-            if v > 1.0:
-                raise lim.err(key, f"expected a scale in (0, 1], found {v}")
-        robot = replace(
-            robot,
-            velocity_limit=robot.velocity_limit * vs,
-            acceleration_limit=robot.acceleration_limit * as_,
-        )
+    return _path_options(top, popts)
 
+
+def _redundancy_weights(top: TomlTable, ropts: RedundancyOptions) -> RedundancyOptions:
+    """``ropts`` with the QP weights of ``[weights]``."""
+    weights = top.sub("weights")
+    if weights is None:
+        return ropts
+    weights.reject_unknown({"indicator", "rate", "accel"})
+    return replace(
+        ropts,
+        w_indicator=weights.number("indicator", ropts.w_indicator, positive=True),
+        w_rate=weights.number("rate", ropts.w_rate, nonnegative=True),
+        w_accel=weights.number("accel", ropts.w_accel, nonnegative=True),
+    )
+
+
+def _path_options(top: TomlTable, popts: PlanOptions) -> PlanOptions:
+    """``popts`` with the resampling and corner settings of ``[path_options]`` (mm, deg -> SI)."""
+    po = top.sub("path_options")
+    if po is None:
+        return popts
+    po.reject_unknown({"spacing", "corner_rule", "blend_radius", "corner_angle"})
+    return replace(
+        popts,
+        spacing=po.number("spacing", 1.0, positive=True, bounds=SPACING_RANGE_MM) / 1000.0,
+        corner_rule=po.string("corner_rule", "blend", ("blend", "stop")),
+        blend_radius=po.number("blend_radius", 10.0, positive=True, bounds=(0.0, MAX_ABS_MM))
+        / 1000.0,
+        corner_angle_deg=po.number("corner_angle", 20.0, positive=True, bounds=(0.0, 180.0)),
+    )
+
+
+def _scaled_limits(top: TomlTable, robot: Robot) -> Robot:
+    """``robot`` with its velocity and acceleration limits scaled by ``[limits]``."""
+    lim = top.sub("limits")
+    if lim is None:
+        return robot
+    lim.reject_unknown({"velocity_scale", "acceleration_scale"})
+    vs = lim.number("velocity_scale", 1.0, positive=True)
+    as_ = lim.number("acceleration_scale", 1.0, positive=True)
+    for key, v in (("velocity_scale", vs), ("acceleration_scale", as_)):
+        if v > 1.0:
+            raise lim.err(key, f"expected a scale in (0, 1], found {v}")
+    return replace(
+        robot,
+        velocity_limit=robot.velocity_limit * vs,
+        acceleration_limit=robot.acceleration_limit * as_,
+    )
+
+
+def _spray_path(top: TomlTable, base: Path) -> SprayPath:
+    """The path to spray: the waypoint CSV of key ``path`` or the ``[pattern]`` table."""
     path_ref = top.file("path")
     pattern = top.sub("pattern")
     if path_ref is not None and pattern is not None:
         raise top.err("pattern", "give either 'path' (a CSV) or a [pattern] table, not both")
     if path_ref is not None:
-        spray = read_waypoints_csv(base / path_ref)
-    elif pattern is not None:
-        spray = _pattern(pattern, base)
-    else:
-        raise top.err("path", "missing (a waypoint CSV file, or a [pattern] table)")
-    if "scene" in data:
-        # booth boxes and workpiece meshes (planner.collision.scene reads [[scene.box]], [[scene.mesh]])
-        from planner.collision.scene import scene_from_job
-
-        popts = replace(popts, obstacles=tuple(scene_from_job(job_path, robot)))
-    return Job(path=spray, robot=robot, options=popts, source=src)
+        return read_waypoints_csv(base / path_ref)
+    if pattern is not None:
+        return _pattern(pattern, base)
+    raise top.err("path", "missing (a waypoint CSV file, or a [pattern] table)")
 
 
-def _finite(v: int | float) -> bool:
-    """True for a number that converts to a finite float (TOML integers are unbounded)."""
-    try:
-        return math.isfinite(float(v))
-    except OverflowError:
-        return False
-
-
-def _short(v: Any, n: int = 60) -> str:
-    """repr of a TOML value, cut to ``n`` characters for messages."""
-    r = repr(v)
-    return r if len(r) <= n else r[:n] + "..."
-
-
-def _check_passes(p: _T, length: float, spacing: float) -> None:
+def _check_passes(p: TomlTable, length: float, spacing: float) -> None:
     """Refuse rasters with more than MAX_PASSES passes (a tiny spacing over a large part)."""
     if length / spacing > MAX_PASSES:
         raise p.err(
@@ -305,66 +249,97 @@ def _mm(v: np.ndarray | None) -> np.ndarray | None:
     return None if v is None else v / 1000.0
 
 
-def _pattern(p: _T, base: Path) -> SprayPath:
-    kind = p.text("kind", None, ("rectangle", "circle", "raster_plane", "raster_mesh", "shell"))
+def _length(p: TomlTable, key: str) -> float:
+    """A pattern length (mm, > 0, within LENGTH_RANGE_MM) in m."""
+    return p.number(key, positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
+
+
+def _rectangle(p: TomlTable, base: Path) -> SprayPath:
+    p.reject_unknown({"kind", "start", "width", "height", "u", "v", "axis"})
+    kw: dict[str, Any] = {}
+    for key in ("u", "v", "axis"):
+        if p.vec(key) is not None:
+            kw[key] = p.vec(key)
+    if p.vec("start") is not None:
+        kw["start"] = _mm(p.vec("start"))
+    for key in ("width", "height"):
+        if p.number(key) is not None:
+            kw[key] = _length(p, key)
+    return patterns.rectangle(**kw)
+
+
+def _circle(p: TomlTable, base: Path) -> SprayPath:
+    p.reject_unknown({"kind", "start", "radius", "center_dir", "normal", "axis"})
+    kw: dict[str, Any] = {}
+    for key in ("center_dir", "normal", "axis"):
+        if p.vec(key) is not None:
+            kw[key] = p.vec(key)
+    if p.vec("start") is not None:
+        kw["start"] = _mm(p.vec("start"))
+    if p.number("radius") is not None:
+        kw["radius"] = _length(p, "radius")
+    return patterns.circle(**kw)
+
+
+def _raster_plane(p: TomlTable, base: Path) -> SprayPath:
+    p.reject_unknown({"kind", "origin", "u", "v", "length_u", "length_v", "spacing", "standoff"})
+    need = {}
+    for key in ("origin", "u", "v"):
+        if p.vec(key) is None:
+            raise p.err(key, "missing (a list of 3 numbers)")
+        need[key] = p.vec(key)
+    for key in ("length_u", "length_v", "spacing", "standoff"):
+        if p.number(key) is None:
+            raise p.err(key, "missing (mm)")
+        need[key] = _length(p, key)
+    need["origin"] = _mm(need["origin"])
+    _check_passes(p, need["length_v"], need["spacing"])
+    return patterns.raster_plane(**need)
+
+
+def _raster_mesh(p: TomlTable, base: Path) -> SprayPath:
+    p.reject_unknown(
+        {"kind", "mesh", "unit", "direction", "spacing", "standoff", "position", "rpy"}
+    )
+    mesh = load_mesh(base, p)
+    direction = p.vec("direction", [0.0, 0.0, -1.0])
+    spacing = p.number("spacing", 50.0, positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
+    _check_passes(p, float(np.linalg.norm(mesh.extents)), spacing)
+    return patterns.raster_mesh(
+        mesh,
+        direction,
+        spacing,
+        p.number("standoff", 200.0, positive=True, bounds=LENGTH_RANGE_MM) / 1000.0,
+    )
+
+
+def _shell(p: TomlTable, base: Path) -> SprayPath:
+    p.reject_unknown({"kind", "spacing", "standoff"})
+    kw: dict[str, Any] = {}
+    if p.number("spacing") is not None:
+        kw["spacing"] = _length(p, "spacing")
+        _check_passes(p, 2.0, kw["spacing"])  # the bundled shell is under 2 m across
+    if p.number("standoff") is not None:
+        kw["standoff"] = _length(p, "standoff")
+    return patterns.shell_raster(**kw)
+
+
+#: Readers of the ``[pattern]`` kinds (the order is that of the messages).
+PATTERN_READERS: dict[str, Callable[[TomlTable, Path], SprayPath]] = {
+    "rectangle": _rectangle,
+    "circle": _circle,
+    "raster_plane": _raster_plane,
+    "raster_mesh": _raster_mesh,
+    "shell": _shell,
+}
+
+
+def _pattern(p: TomlTable, base: Path) -> SprayPath:
+    kind = p.string("kind", None, tuple(PATTERN_READERS))
     if kind is None:
         raise p.err("kind", "missing (rectangle, circle, raster_plane, raster_mesh or shell)")
-    kw: dict[str, Any] = {}
     try:
-        if kind == "rectangle":
-            p.allow({"kind", "start", "width", "height", "u", "v", "axis"})
-            for key in ("u", "v", "axis"):
-                if p.vec(key) is not None:
-                    kw[key] = p.vec(key)
-            if p.vec("start") is not None:
-                kw["start"] = _mm(p.vec("start"))
-            for key in ("width", "height"):
-                if p.num(key) is not None:
-                    kw[key] = p.num(key, positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
-            return patterns.rectangle(**kw)
-        if kind == "circle":
-            p.allow({"kind", "start", "radius", "center_dir", "normal", "axis"})
-            for key in ("center_dir", "normal", "axis"):
-                if p.vec(key) is not None:
-                    kw[key] = p.vec(key)
-            if p.vec("start") is not None:
-                kw["start"] = _mm(p.vec("start"))
-            if p.num("radius") is not None:
-                kw["radius"] = p.num("radius", positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
-            return patterns.circle(**kw)
-        if kind == "raster_plane":
-            p.allow({"kind", "origin", "u", "v", "length_u", "length_v", "spacing", "standoff"})
-            need = {}
-            for key in ("origin", "u", "v"):
-                if p.vec(key) is None:
-                    raise p.err(key, "missing (a list of 3 numbers)")
-                need[key] = p.vec(key)
-            for key in ("length_u", "length_v", "spacing", "standoff"):
-                if p.num(key) is None:
-                    raise p.err(key, "missing (mm)")
-                need[key] = p.num(key, positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
-            need["origin"] = _mm(need["origin"])
-            _check_passes(p, need["length_v"], need["spacing"])
-            return patterns.raster_plane(**need)
-        if kind == "raster_mesh":
-            p.allow({"kind", "mesh", "unit", "direction", "spacing", "standoff", "position", "rpy"})
-            mesh = load_mesh(base, p)
-            direction = p.vec("direction", [0.0, 0.0, -1.0])
-            spacing = p.num("spacing", 50.0, True, bounds=LENGTH_RANGE_MM) / 1000.0
-            _check_passes(p, float(np.linalg.norm(mesh.extents)), spacing)
-            return patterns.raster_mesh(
-                mesh,
-                direction,
-                spacing,
-                p.num("standoff", 200.0, True, bounds=LENGTH_RANGE_MM) / 1000.0,
-            )
-        p.allow({"kind", "spacing", "standoff"})
-        if p.num("spacing") is not None:
-            kw["spacing"] = p.num("spacing", positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
-            _check_passes(p, 2.0, kw["spacing"])  # the bundled shell is under 2 m across
-        if p.num("standoff") is not None:
-            kw["standoff"] = p.num("standoff", positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
-        return patterns.shell_raster(**kw)
+        return PATTERN_READERS[kind](p, base)
     except InfeasibleError as exc:  # a pattern placed out of the robot's reach is bad input
         raise InputError(str(exc), source=p.source, where="[pattern]") from exc
     except InputError as exc:
