@@ -14,6 +14,9 @@ import numpy as np
 from robots import puma, srs, ur
 from robots.chain import ChainJoint, chain_from_standard_dh
 
+# The indicators use |wrap(q)| only, so (-pi, pi] of wrap_angle equals the former [-pi, pi) copy.
+from robots.transforms import wrap_angle as _wrap
+
 
 def _unit_axis(name: str) -> np.ndarray:
     return {
@@ -186,7 +189,3 @@ class URArm:
             "J3": 1.0 - np.abs(_wrap(q[..., 4])) / np.pi,
             "J4": 1.0 - np.abs(_wrap(q[..., 2])) / np.pi,
         }
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    return np.mod(np.asarray(a, float) + np.pi, 2.0 * np.pi) - np.pi
