@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robots.branches import bit_selectors
+from robots.branches import Selector, bit_selectors
 from robots.errors import InputError, PoseError
 
 __all__ = [
@@ -445,17 +445,38 @@ def ik(
     _check_geom(geom)
     Ta = _as_pose(T) if check else np.asarray(T, dtype=np.float64)
     sel1, sel2, sel3 = bit_selectors(branch)
-    L1, L2, L3, L4 = geom.L1, geom.L2, geom.L3, geom.L4
     a = Ta[..., :3, 2]
     b = Ta[..., :3, 0]
-    R = Ta[..., :3, 3] - L4 * a  # wrist point R' (eq. 2, R'_x = r'_x - a'_x L4, ...)
+    R = Ta[..., :3, 3] - geom.L4 * a  # wrist point R' (eq. 2, R'_x = r'_x - a'_x L4, ...)
     Rx, Ry, Rz = R[..., 0], R[..., 1], R[..., 2]
+    rho, q1 = _waist_angles(Rx, Ry, sel1)
+    reach, q2, q3 = _arm_angles(geom, rho, Rz, sel1, sel2)
+    q4, q5, q6 = _wrist_angles(a, b, q1, q2, q3, sel3)
+    out = _branch_rows(q1, q2, q3, q4, q5, q6)
+    out[~reach] = np.nan
+    return out if branch is None else out[..., 0, :]
 
+
+def _waist_angles(
+    Rx: NDArray[np.float64], Ry: NDArray[np.float64], sel1: Selector
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Horizontal wrist distance rho [m] and q1 of eq. 2 for k1 = 0, 1 [rad], shape (..., 2)."""
     # --- q1, eq. 2 (k1 = 0, 1); on the z' axis any q1 works: take 0 / pi.
     rho = np.hypot(Rx, Ry)
     phi = np.where(rho <= _AXIS_TOL, 0.0, np.arctan2(Rx, Ry))
     q1 = _wrap(np.stack((-phi, _PI - phi), axis=-1))[..., sel1]  # (..., 2): k1
+    return rho, q1
 
+
+def _arm_angles(
+    geom: PumaGeometry,
+    rho: NDArray[np.float64],
+    Rz: NDArray[np.float64],
+    sel1: Selector,
+    sel2: Selector,
+) -> tuple[NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
+    """Reach mask and q2, q3 [rad] of eqs. 3-9, 20-21, shape (..., k1, k2)."""
+    L1, L2, L3 = geom.L1, geom.L2, geom.L3
     # --- q3_0, eqs. 3-5 (planar two-link problem with L2, L3 = eq. 20).
     zr = Rz - L1
     d = np.hypot(rho, zr)  # |P'R'|, with the typo of d fixed (SEED-NOTES)
@@ -476,7 +497,18 @@ def ik(
     beta = np.arctan2(L3 * s3k, L2 + L3 * c3k)  # eq. 9, (..., 2): k2
     q2 = _wrap(alpha[..., :, None] - beta[..., None, :])  # eq. 6, (..., 2, 2)
     q3 = _wrap(np.broadcast_to(q30[..., None, :] - geom.theta, q2.shape))  # eq. 21
+    return reach, q2, q3
 
+
+def _wrist_angles(
+    a: NDArray[np.float64],
+    b: NDArray[np.float64],
+    q1: NDArray[np.float64],
+    q2: NDArray[np.float64],
+    q3: NDArray[np.float64],
+    sel3: Selector,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """q4, q5, q6 [rad] of eqs. 10-15 for approach ``a`` and ``b`` = x column, (..., k1, k2, k3)."""
     # --- q4..q6, eqs. 10-15 in atan2 form; axes (..., k1, k2, k3).
     c1 = np.cos(q1)[..., :, None, None]
     s1 = np.sin(q1)[..., :, None, None]
@@ -503,7 +535,19 @@ def ik(
     # b'.(a' x e5) = (e5 x b').a' = k6 of eq. 15 = s6
     b_axe5 = bx * (ay * e5z - az * e5y) + by * (az * e5x - ax * e5z) + bz * (ax * e5y - ay * e5x)
     q6 = _wrap(np.arctan2(b_axe5, b_e5))  # eqs. 12, 15
+    return q4, q5, q6
 
+
+def _branch_rows(
+    q1: NDArray[np.float64],
+    q2: NDArray[np.float64],
+    q3: NDArray[np.float64],
+    q4: NDArray[np.float64],
+    q5: NDArray[np.float64],
+    q6: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """Joint angles q1 (..., k1), q2, q3 (..., k1, k2), q4, q5, q6 (..., k1, k2, k3) [rad] as rows
+    ``4*k1 + 2*k2 + k3`` of shape (..., 8, 6) (or (..., 1, 6) for a held branch)."""
     shape = q4.shape
     out = np.stack(
         (
@@ -516,9 +560,7 @@ def ik(
         ),
         axis=-1,
     )
-    out = out.reshape(shape[:-3] + (shape[-3] * shape[-2] * shape[-1], 6))  # 8 rows, or 1 held
-    out[~reach] = np.nan
-    return out if branch is None else out[..., 0, :]
+    return out.reshape(shape[:-3] + (shape[-3] * shape[-2] * shape[-1], 6))  # 8 rows, or 1 held
 
 
 def branch_of(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.int64]:

@@ -77,7 +77,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from robots.branches import bit_selectors
+from robots.branches import Selector, bit_selectors
 from robots.errors import InputError, PoseError
 
 __all__ = [
@@ -487,10 +487,23 @@ def ik(
     geom = _check_geom(geom)
     Ta = _as_pose(T) if check else np.asarray(T, dtype=np.float64)
     sel1, sel5, sel3 = bit_selectors(branch)
-    batch = Ta.shape[:-2]
-    a2, a3, d1, d4, d5, d6 = geom.a2, geom.a3, geom.d1, geom.d4, geom.d5, geom.d6
     x6, y6, z6, p = Ta[..., :3, 0], Ta[..., :3, 1], Ta[..., :3, 2], Ta[..., :3, 3]
+    p05, th1 = _shoulder_pan(geom, p, z6, sel1)
+    c1, s1 = np.cos(th1), np.sin(th1)  # (..., 2)
+    th5, th6 = _wrist_angles(geom, p05, x6, y6, z6, c1, s1, sel5)
+    c6, s6 = np.cos(th6), np.sin(th6)
+    th2, th3, th4 = _arm_angles(geom, p05, x6, y6, c1, s1, c6, s6, sel3)
+    th = _branch_rows(Ta.shape[:-2], th1, th2, th3, th4, th5, th6)
+    q = _wrap(th - np.asarray(geom.offsets))
+    _drop_rows_off_pose(geom, q, Ta)
+    return q if branch is None else q[..., 0, :]
 
+
+def _shoulder_pan(
+    geom: URGeometry, p: NDArray[np.float64], z6: NDArray[np.float64], sel1: Selector
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Wrist-2 centre p05 (m) and theta1 (rad) of the branches ``sel1``, shape (..., 2)."""
+    d4, d6 = geom.d4, geom.d6
     # theta1 (2 choices of r = +-sqrt(rho^2 - d4^2)) -> shape (..., 2)
     p05 = p - d6 * z6
     px, py = p05[..., 0], p05[..., 1]
@@ -499,7 +512,20 @@ def ik(
     r_abs = np.sqrt(rad1)
     r = np.stack((r_abs, -r_abs), axis=-1)[..., sel1]  # b1 = 0, 1
     th1 = np.arctan2(r * py[..., None] + d4 * px[..., None], r * px[..., None] - d4 * py[..., None])
-    c1, s1 = np.cos(th1), np.sin(th1)  # (..., 2)
+    return p05, th1
+
+
+def _wrist_angles(
+    geom: URGeometry,
+    p05: NDArray[np.float64],
+    x6: NDArray[np.float64],
+    y6: NDArray[np.float64],
+    z6: NDArray[np.float64],
+    c1: NDArray[np.float64],
+    s1: NDArray[np.float64],
+    sel5: Selector,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """theta5 and theta6 (rad) for each theta1, shape (..., 2, 2) [b1, b5]."""
 
     # theta5, theta6 for each theta1 -> shape (..., 2, 2)  [b1, b5]
     def dot_n(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -517,8 +543,22 @@ def ik(
         th6 = np.where(
             singular[..., None], _wrist_fallback_theta6(geom, p05, x6, y6, c1, s1)[..., None], th6
         )
-    c6, s6 = np.cos(th6), np.sin(th6)
+    return th5, th6
 
+
+def _arm_angles(
+    geom: URGeometry,
+    p05: NDArray[np.float64],
+    x6: NDArray[np.float64],
+    y6: NDArray[np.float64],
+    c1: NDArray[np.float64],
+    s1: NDArray[np.float64],
+    c6: NDArray[np.float64],
+    s6: NDArray[np.float64],
+    sel3: Selector,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """theta2, theta3, theta4 (rad) of the planar two-link problem, (..., 2, 2, 2) [b1, b5, b3]."""
+    a2, a3, d1, d5 = geom.a2, geom.a3, geom.d1, geom.d5
     # z4 = -s6 x6 - c6 y6 ; theta234 ; planar target (x, y)   shape (..., 2, 2, 3)
     z4 = -s6[..., None] * x6[..., None, None, :] - c6[..., None] * y6[..., None, None, :]
     c1b, s1b = c1[..., :, None], s1[..., :, None]
@@ -542,8 +582,20 @@ def ik(
     xe, ye = xp[..., None], yp[..., None]
     th2 = np.arctan2(ye * k1 - xe * k2, xe * k1 + ye * k2)
     th4 = th234[..., None] - th2 - th3
+    return th2, th3, th4
 
-    shape8 = batch + (r.shape[-1], sgn5.size, sgn3.size)
+
+def _branch_rows(
+    batch: tuple[int, ...],
+    th1: NDArray[np.float64],
+    th2: NDArray[np.float64],
+    th3: NDArray[np.float64],
+    th4: NDArray[np.float64],
+    th5: NDArray[np.float64],
+    th6: NDArray[np.float64],
+) -> NDArray[np.float64]:
+    """DH angles (rad) as rows ``4*b1 + 2*b5 + b3``, shape (*batch, 8, 6) (or 1 held row)."""
+    shape8 = batch + (th1.shape[-1], th5.shape[-1], th3.shape[-1])
     th = np.empty(shape8 + (6,))
     th[..., 0] = np.broadcast_to(th1[..., :, None, None], shape8)
     th[..., 1] = th2
@@ -551,9 +603,11 @@ def ik(
     th[..., 3] = th4
     th[..., 4] = np.broadcast_to(th5[..., :, :, None], shape8)
     th[..., 5] = np.broadcast_to(th6[..., :, :, None], shape8)
-    th = th.reshape(batch + (math.prod(shape8[-3:]), 6))  # C order: index = 4*b1 + 2*b5 + b3
+    return th.reshape(batch + (math.prod(shape8[-3:]), 6))  # C order: index = 4*b1 + 2*b5 + b3
 
-    q = _wrap(th - np.asarray(geom.offsets))
+
+def _drop_rows_off_pose(geom: URGeometry, q: NDArray[np.float64], Ta: NDArray[np.float64]) -> None:
+    """Set to NaN (in place) every row of ``q`` that does not reproduce ``Ta`` under fk."""
     # Guard: every returned row must reproduce the pose under fk (which adds the offsets exactly
     # as here, so this is the very check a caller would make); NaN rows stay NaN through fk.
     with np.errstate(invalid="ignore"):
@@ -565,7 +619,6 @@ def ik(
     rot_lim = 2.0 * math.sqrt(2.0) * math.sin(0.5 * IK_ROT_TOL)
     ok = (pos2 <= IK_POS_TOL**2) & (fro2 <= rot_lim**2)
     q[~ok] = np.nan
-    return q if branch is None else q[..., 0, :]
 
 
 def branch_of(geom: URGeometry, q: ArrayLike) -> NDArray[np.int64]:
