@@ -7,6 +7,7 @@ leaves: sorted, disjoint closed psi intervals (rad).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -55,27 +56,8 @@ def psi_intervals(
     Ta = _as_pose(T)
     if Ta.shape != (4, 4):
         raise PoseError(f"expected one pose of shape (4, 4), found shape {Ta.shape}", where="T")
-    lo = np.asarray(lower, dtype=float)
-    hi = np.asarray(upper, dtype=float)
-    for name, arr in (("lower", lo), ("upper", hi)):
-        if arr.shape != (7,) or np.any(np.isnan(arr)):
-            raise InputError(
-                f"expected shape (7,) without NaN (rad), found shape {arr.shape}", where=name
-            )
-    if np.any(lo > hi):
-        raise InputError(
-            f"expected lower <= upper for every joint, found lower={lo.tolist()}, "
-            f"upper={hi.tolist()}",
-            where="lower",
-        )
-    if (
-        isinstance(branch, bool)
-        or not isinstance(branch, (int, np.integer))
-        or not 0 <= int(branch) <= 7
-    ):
-        raise InputError(f"expected an integer branch in 0..7, found {branch!r}", where="branch")
-    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0.0):
-        raise InputError(f"expected a positive finite tolerance in rad, found {tol!r}", where="tol")
+    lo, hi = _check_limits(lower, upper)
+    _check_branch_and_tol(branch, tol)
     br = int(branch)
     R, p = _rot_components(Ta)
     valid, elbows = _pre(_NumpyOps, g, R, p)
@@ -94,6 +76,48 @@ def psi_intervals(
     if np.all(f):
         return [(-math.pi, math.pi)]
     change = np.flatnonzero(f[1:] != f[:-1])  # boundary inside (grid[k], grid[k+1])
+    good = _bisect_boundaries(feasible, grid, f, change, tol)
+    return _runs(f, change, good, tol)
+
+
+def _check_limits(lower: Any, upper: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Joint limits as float arrays of shape (7,) (rad), lower <= upper."""
+    lo = np.asarray(lower, dtype=float)
+    hi = np.asarray(upper, dtype=float)
+    for name, arr in (("lower", lo), ("upper", hi)):
+        if arr.shape != (7,) or np.any(np.isnan(arr)):
+            raise InputError(
+                f"expected shape (7,) without NaN (rad), found shape {arr.shape}", where=name
+            )
+    if np.any(lo > hi):
+        raise InputError(
+            f"expected lower <= upper for every joint, found lower={lo.tolist()}, "
+            f"upper={hi.tolist()}",
+            where="lower",
+        )
+    return lo, hi
+
+
+def _check_branch_and_tol(branch: Any, tol: Any) -> None:
+    """A branch index 0..7 and a positive finite bisection tolerance (rad)."""
+    if (
+        isinstance(branch, bool)
+        or not isinstance(branch, (int, np.integer))
+        or not 0 <= int(branch) <= 7
+    ):
+        raise InputError(f"expected an integer branch in 0..7, found {branch!r}", where="branch")
+    if not (isinstance(tol, (int, float)) and math.isfinite(tol) and tol > 0.0):
+        raise InputError(f"expected a positive finite tolerance in rad, found {tol!r}", where="tol")
+
+
+def _bisect_boundaries(
+    feasible: Callable[[np.ndarray], np.ndarray],
+    grid: np.ndarray,
+    f: np.ndarray,
+    change: np.ndarray,
+    tol: float,
+) -> np.ndarray:
+    """The feasible side (rad) of each boundary inside (grid[k], grid[k+1]), k in ``change``."""
     good = np.where(f[change], grid[change], grid[change + 1])
     bad = np.where(f[change], grid[change + 1], grid[change])
     for _ in range(200):  # halving from ~3e-3 rad; the cap only guards against tol < ulp(psi)
@@ -103,6 +127,13 @@ def psi_intervals(
         fm = feasible(mid)
         good = np.where(fm, mid, good)
         bad = np.where(fm, bad, mid)
+    return good
+
+
+def _runs(
+    f: np.ndarray, change: np.ndarray, good: np.ndarray, tol: float
+) -> list[tuple[float, float]]:
+    """The feasible intervals from the grid flags ``f`` and the boundaries ``good`` (rad)."""
     # Assemble runs: a run starts at -pi or at a rising boundary, ends at a falling one or pi.
     starts: list[float] = [-math.pi] if f[0] else []
     ends: list[float] = []
