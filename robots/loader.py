@@ -152,12 +152,7 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
     plant = _axis_plant(keys, n)
     thresholds = _indicator_thresholds(keys)
 
-    redundancy_home = None
-    if keys.has("redundancy_home"):
-        redundancy_home = keys.number("redundancy_home")
-    elif rail is not None:
-        redundancy_home = rail.home
-
+    redundancy_home = _redundancy_home(keys, rail)
     exclude = _collision_exclude(keys, capsules)
     robot = Robot(
         name=name,
@@ -352,6 +347,15 @@ def _indicator_thresholds(keys: TomlTable) -> np.ndarray:
                 "thresholds", f"expected 4 thresholds in (0, 1], found {thresholds.tolist()}"
             )
     return thresholds
+
+
+def _redundancy_home(keys: TomlTable, rail: Rail | None) -> float | None:
+    """Key ``redundancy_home`` (m or rad), else the rail's home, else ``None``."""
+    if keys.has("redundancy_home"):
+        return keys.number("redundancy_home")
+    if rail is not None:
+        return rail.home
+    return None
 
 
 def _collision_exclude(keys: TomlTable, capsules: list[Capsule]) -> list[tuple[str, str]]:
