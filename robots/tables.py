@@ -172,7 +172,7 @@ class TomlTable:
         """
         if key not in self.table:
             d = self._missing(key, "a number", default)
-            return d if d is None or not self.wording.missing_raises else float(d)
+            return None if d is None else float(d)
         raw = self.table[key]
         w = self.wording
         if not _is_number(raw):
