@@ -220,7 +220,8 @@ def _cmd_plan(args) -> int:
         write_plan(out, result, plots=not args.no_plots)
         code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
         if result.feasible and args.verify:
-            from planner.sim.verify import VerifyOptions, simulate_references, write_tracking
+            from planner.io.tracking import write_tracking
+            from planner.sim import VerifyOptions, simulate_references
 
             ver = simulate_references(
                 robot,
@@ -242,8 +243,9 @@ def _cmd_plan(args) -> int:
 
 def _cmd_simulate(args) -> int:
     import robots
+    from planner.io.tracking import write_tracking
     from planner.io.trajio import OutputDir, read_trajectory
-    from planner.sim.verify import VerifyOptions, simulate_references, write_tracking
+    from planner.sim import VerifyOptions, simulate_references
 
     robot = robots.load(args.robot)
     t, q, qd, qdd = read_trajectory(args.trajectory, robot.dof)

@@ -27,7 +27,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 import robots  # noqa: E402
-from planner.sim.verify import VerifyOptions, simulate_references  # noqa: E402
+from planner.sim import VerifyOptions, simulate_references  # noqa: E402
 
 TARGETS = {"axis": 50.0, "rigid": 5.0}  # simulated s per wall-clock s (issue targets)
 

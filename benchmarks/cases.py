@@ -37,7 +37,7 @@ import robots
 from planner.path import patterns
 from planner.path.poses import tcp_poses
 from planner.path.waypoints import SprayPath, make_stroke, resample
-from planner.sim.verify import (
+from planner.sim.seed001 import (
     SEED001_CIRCLE_CENTER,
     SEED001_CIRCLE_RADIUS,
     SEED001_DURATION_S,

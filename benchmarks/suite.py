@@ -709,7 +709,7 @@ def run_controllers(which: str, quick: bool = False) -> list[dict]:
     all three on the rigid plant.  The seeds' own numbers follow as rows of their own.
     """
     from planner.path import patterns
-    from planner.sim.verify import VerifyOptions, seed001_trajectories, simulate_references
+    from planner.sim import VerifyOptions, seed001_trajectories, simulate_references
     from robots.errors import InfeasibleError
 
     rows: list[dict] = []

@@ -11,9 +11,10 @@ Two solvers:
 * :func:`lad_fit` -- the exact least-absolute-deviation fit as a linear program (HiGHS):
   eq. 14 is linear in ``(M, V, G)``, so its global minimum is an LP optimum.
 
-:func:`pick_better` keeps, per joint, the lower objective; :func:`identify_feedforward` is the
-pipeline of seed 001 Sec. 4 (pre-run, record, zero-phase filter, fit).  Nothing here reads or
-writes files.
+:func:`pick_better` keeps, per joint, the lower objective; :func:`lowpass` is the zero-phase filter
+of the recorded torque.  This is pure optimisation: the pipeline of seed 001 Sec. 4 (pre-run,
+record, filter, fit) is :func:`planner.sim.identify.identify_feedforward`, and nothing here
+imports the planner, reads or writes files.
 
 Units: q rad, q' rad/s, q'' rad/s^2, tau in the plant's input unit (N m for a torque plant);
 then M is in N m s^2/rad, V in N m s/rad, G in N m/rad.
@@ -21,8 +22,9 @@ then M is in N m s^2/rad, V in N m s/rad, G in N m/rad.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Final
+from typing import Final
 
 import numpy as np
 import scipy.sparse as sp
@@ -31,10 +33,6 @@ from scipy.optimize import linprog
 from scipy.signal import butter, filtfilt
 
 from robots.errors import InputError, SolverError
-
-if TYPE_CHECKING:  # imported lazily at run time: planner may import solvers
-    from planner.sim.controllers import Controller, Plant, Tracking
-    from planner.sim.plants import Disturbance
 
 FloatArray = NDArray[np.float64]
 
@@ -206,6 +204,21 @@ def pso_fit(
     FitResult
         ``method`` "pso" for every joint.
     """
+    _check_swarm_arguments(rng, iterations, n_particles, w, c1, c2)
+    phi, tt = _regressors(q, qd, qdd, tau)
+    nj = phi.shape[0]
+    box = _search_box(phi, tt, bounds)
+    lo, hi = box[..., 0][:, None, :], box[..., 1][:, None, :]  # (J, 1, 3)
+    gbest, gval = _swarm_minimum(
+        _swarm_cost(phi, tt), lo, hi, rng, int(iterations), int(n_particles), w, c1, c2
+    )
+    return FitResult(coef=gbest[:, 0, :].copy(), objective=gval.copy(), method=("pso",) * nj)
+
+
+def _check_swarm_arguments(
+    rng: np.random.Generator, iterations: int, n_particles: int, w: float, c1: float, c2: float
+) -> None:
+    """Refuse a non-Generator ``rng``, non-positive counts and negative or non-finite weights."""
     if not isinstance(rng, np.random.Generator):
         raise InputError(
             f"expected a numpy.random.Generator, found {type(rng).__name__}", where="rng"
@@ -217,30 +230,38 @@ def pso_fit(
     for name, val in (("w", w), ("c1", c1), ("c2", c2)):
         if not np.isfinite(float(val)) or float(val) < 0:
             raise InputError(f"expected a finite non-negative weight, found {val!r}", where=name)
-    phi, tt = _regressors(q, qd, qdd, tau)
+
+
+def _search_box(phi: FloatArray, tt: FloatArray, bounds: ArrayLike | None) -> FloatArray:
+    """The PSO search box ``(J, 3, 2)`` of ``[low, high]`` per joint and coefficient.
+
+    ``None`` takes ``+-PSO_BOX_FACTOR max|tau| / max|regressor|`` per coefficient (assumption);
+    a given ``(3, 2)`` box is used for every joint.
+    """
     nj = phi.shape[0]
     if bounds is None:
         col = np.max(np.abs(phi), axis=1)  # (J, 3)
         col[col == 0.0] = 1.0
         half = PSO_BOX_FACTOR * np.max(np.abs(tt), axis=1, keepdims=True) / col
         half[half == 0.0] = 1.0
-        box = np.stack([-half, half], axis=-1)
-    else:
-        box = np.asarray(bounds, dtype=float)
-        if box.shape == (3, 2):
-            box = np.broadcast_to(box, (nj, 3, 2))
-        if (
-            box.shape != (nj, 3, 2)
-            or not np.all(np.isfinite(box))
-            or np.any(box[..., 1] <= box[..., 0])
-        ):
-            raise InputError(
-                f"expected finite [low, high] boxes of shape (3, 2) or ({nj}, 3, 2), found {box.shape}",
-                where="bounds",
-            )
-    lo, hi = box[..., 0][:, None, :], box[..., 1][:, None, :]  # (J, 1, 3)
-    vmax = 0.5 * (hi - lo)  # assumption: velocity clamp at half the box width
+        return np.stack([-half, half], axis=-1)
+    box = np.asarray(bounds, dtype=float)
+    if box.shape == (3, 2):
+        box = np.broadcast_to(box, (nj, 3, 2))
+    if (
+        box.shape != (nj, 3, 2)
+        or not np.all(np.isfinite(box))
+        or np.any(box[..., 1] <= box[..., 0])
+    ):
+        raise InputError(
+            f"expected finite [low, high] boxes of shape (3, 2) or ({nj}, 3, 2), found {box.shape}",
+            where="bounds",
+        )
+    return box
 
+
+def _swarm_cost(phi: FloatArray, tt: FloatArray) -> Callable[[FloatArray], FloatArray]:
+    """Eq. 14 for a whole swarm: positions ``x (J, P, 3)`` -> objectives ``(J, P)``."""
     phi_t = np.ascontiguousarray(
         np.swapaxes(phi, 1, 2)
     )  # (J, 3, K): batched matmul, not einsum (speed)
@@ -249,15 +270,41 @@ def pso_fit(
     def cost(x: FloatArray) -> FloatArray:  # x (J, P, 3) -> (J, P)
         return np.mean(np.abs(np.matmul(x, phi_t) - target), axis=2)
 
-    p = int(n_particles)
+    return cost
+
+
+def _global_best(pbest: FloatArray, fbest: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Best position ``(J, 1, 3)`` and its objective ``(J,)`` over the swarm, per joint."""
+    nj = pbest.shape[0]
+    g_idx = np.argmin(fbest, axis=1)
+    return pbest[np.arange(nj), g_idx][:, None, :], fbest[np.arange(nj), g_idx]
+
+
+def _swarm_minimum(
+    cost: Callable[[FloatArray], FloatArray],
+    lo: FloatArray,
+    hi: FloatArray,
+    rng: np.random.Generator,
+    iterations: int,
+    p: int,
+    w: float,
+    c1: float,
+    c2: float,
+) -> tuple[FloatArray, FloatArray]:
+    """Fly ``p`` particles per joint in the box ``[lo, hi]`` (eqs. 15-16); the best ever seen.
+
+    ``lo``, ``hi`` are ``(J, 1, 3)``; ``r1, r2 ~ U[0, 1]`` are drawn from ``rng`` per iteration,
+    particle and coordinate.  Returns the global best position ``(J, 1, 3)`` and its objective
+    ``(J,)``.
+    """
+    nj = lo.shape[0]
+    vmax = 0.5 * (hi - lo)  # assumption: velocity clamp at half the box width
     x = lo + (hi - lo) * rng.random((nj, p, 3))
     v = vmax * (2.0 * rng.random((nj, p, 3)) - 1.0)
     f = cost(x)
     pbest, fbest = x.copy(), f.copy()
-    g_idx = np.argmin(fbest, axis=1)
-    gbest = pbest[np.arange(nj), g_idx][:, None, :]
-    gval = fbest[np.arange(nj), g_idx]
-    for _ in range(int(iterations)):
+    gbest, gval = _global_best(pbest, fbest)
+    for _ in range(iterations):
         r1, r2 = rng.random((2, nj, p, 3))
         v = w * v + c1 * r1 * (pbest - x) + c2 * r2 * (gbest - x)  # eq. 15
         v = np.clip(v, -vmax, vmax)
@@ -269,10 +316,8 @@ def pso_fit(
         better = f < fbest
         pbest = np.where(better[..., None], x, pbest)
         fbest = np.where(better, f, fbest)
-        g_idx = np.argmin(fbest, axis=1)
-        gbest = pbest[np.arange(nj), g_idx][:, None, :]
-        gval = fbest[np.arange(nj), g_idx]
-    return FitResult(coef=gbest[:, 0, :].copy(), objective=gval.copy(), method=("pso",) * nj)
+        gbest, gval = _global_best(pbest, fbest)
+    return gbest, gval
 
 
 def pick_better(*fits: FitResult) -> FitResult:
@@ -324,84 +369,3 @@ def lowpass(
             f"expected more than {padlen} samples to filter, found {x.shape[0]}", where="signal"
         )
     return filtfilt(b, a, x, axis=0)
-
-
-@dataclass(frozen=True)
-class FeedforwardIdentification:
-    """Result of :func:`identify_feedforward`.
-
-    Attributes
-    ----------
-    fit
-        The chosen coefficients per joint (:func:`pick_better` of LAD and PSO).
-    lad, pso
-        The two fits (``pso`` is ``None`` if it was not run).
-    tau_filtered
-        The filtered recorded command ``tau*`` used for the fit, ``(N, n_joints)``.
-    prerun
-        The pre-run simulation.
-    """
-
-    fit: FitResult
-    lad: FitResult
-    pso: FitResult | None
-    tau_filtered: FloatArray
-    prerun: Tracking
-
-
-def identify_feedforward(
-    plant: Plant,
-    controller: Controller,
-    t: ArrayLike,
-    q_ref: ArrayLike,
-    qd_ref: ArrayLike,
-    qdd_ref: ArrayLike,
-    *,
-    rng: np.random.Generator | None = None,
-    disturbance: Disturbance | None = None,
-    cutoff_hz: float = FILTER_CUTOFF_HZ,
-    regressor: str = "reference",
-    pso_kwargs: dict[str, object] | None = None,
-) -> FeedforwardIdentification:
-    """Seed 001 Sec. 4 pipeline: pre-run, record the command, filter it, fit eq. 13 per joint.
-
-    Parameters
-    ----------
-    plant, controller
-        The plant and the feedback-only controller of the pre-run (seed 001 uses PID with the
-        feedback gains of Table 1; e.g. :class:`~planner.controllers.DualLoop` without
-        feedforward or :class:`~planner.controllers.PID`).
-    t, q_ref, qd_ref, qdd_ref
-        The task trajectory (see :func:`planner.controllers.simulate`).
-    rng
-        Generator for PSO; ``None`` skips PSO (LAD only).
-    disturbance
-        Passed to the pre-run simulation.
-    cutoff_hz
-        Butterworth cut-off for the recorded command (assumption: 20 Hz).
-    regressor
-        ``"reference"`` (default: the feedforward is evaluated on the reference, so fit on it)
-        or ``"measured"`` (measured q, q', and q'' by central differences of q').
-    pso_kwargs
-        Extra keyword arguments of :func:`pso_fit`.
-    """
-    from planner.sim.controllers import simulate  # lazy: avoid an import cycle planner <-> solvers
-
-    if regressor not in ("reference", "measured"):
-        raise InputError(
-            f"expected 'reference' or 'measured', found {regressor!r}", where="regressor"
-        )
-    run = simulate(plant, controller, t, q_ref, qd_ref, qdd_ref, disturbance=disturbance)
-    h = float(run.t[1] - run.t[0])
-    tau_f = lowpass(run.u_applied, h, cutoff_hz)
-    if regressor == "reference":
-        q_r, qd_r, qdd_r = (np.asarray(a, dtype=float) for a in (q_ref, qd_ref, qdd_ref))
-    else:
-        q_r, qd_r = run.q, lowpass(run.qd, h, cutoff_hz)
-        qdd_r = np.gradient(qd_r, h, axis=0)
-    lad = lad_fit(q_r, qd_r, qdd_r, tau_f)
-    pso = None
-    if rng is not None:
-        pso = pso_fit(q_r, qd_r, qdd_r, tau_f, rng, **(pso_kwargs or {}))  # type: ignore[arg-type]
-    fit = lad if pso is None else pick_better(lad, pso)
-    return FeedforwardIdentification(fit=fit, lad=lad, pso=pso, tau_filtered=tau_f, prerun=run)

@@ -1,5 +1,5 @@
 """Plants, controllers and feedforward identification (planner.sim.plants, planner.sim.controllers,
-solvers.identification).
+planner.sim.identify, solvers.identification).
 
 Oracles: scipy.integrate.solve_ivp on independent ODE formulations, an Euler plant on which the
 MDC law must be dead-beat, energy conservation, exact synthetic data for the LAD fit.
@@ -20,6 +20,7 @@ from planner.sim.controllers import (
     simulate,
     table1_gains,
 )
+from planner.sim.identify import identify_feedforward
 from planner.sim.plants import (
     AXIS_TABLE6,
     AXIS_TABLE6_OTHER,
@@ -31,7 +32,6 @@ from planner.sim.plants import (
 from robots.errors import InfeasibleError, InputError
 from solvers.identification import (
     FitResult,
-    identify_feedforward,
     lad_fit,
     lowpass,
     objective,
@@ -422,7 +422,7 @@ def test_rigid_plant_midpoint_is_second_order_and_matches_the_oracle() -> None:
 
 
 def test_rigid_plant_midpoint_closed_loop_matches_rk4() -> None:
-    """The integrator choice of planner.sim.verify (midpoint at 4 kHz) against RK4 with 4 sub-steps."""
+    """The integrator choice of planner.sim.rates (midpoint at 4 kHz) against RK4 with 4 sub-steps."""
     model = _sample_model()
     h = 1.0 / 4000.0
     t = np.arange(0.0, 2.0 + 1e-12, h)
@@ -432,7 +432,7 @@ def test_rigid_plant_midpoint_closed_loop_matches_rk4() -> None:
     model.armature = arm
     mass = np.diag(pin.crba(model, model.createData(), q[0]))
     kp = 40.0
-    inertia = 3.0 * kp * mass / 100.0  # inner bandwidth 3 Kp with Kv = 100, as planner.sim.verify
+    inertia = 3.0 * kp * mass / 100.0  # inner bandwidth 3 Kp with Kv = 100, as planner.sim.controller_setup
     runs = {}
     for integ, sub in (("rk4", 4), ("midpoint", 1)):
         plant = RigidBodyPlant(

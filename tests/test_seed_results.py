@@ -12,7 +12,7 @@ import pytest
 import robots
 from planner.path import patterns
 from planner.pipeline import PlanOptions, plan
-from planner.sim.verify import VerifyOptions, simulate_references
+from planner.sim import VerifyOptions, simulate_references
 
 TABLE8_MAX_MM = 0.20  # seed 000 Table 8: simulated max error per axis below 0.20 mm
 

@@ -1,4 +1,4 @@
-"""Tests of planner.sim.verify: simulated tracking of joint references (seeds 000 and 001).
+"""Tests of the verification run of planner.sim: simulated tracking of joint references (seeds 000 and 001).
 
 Oracles: the seeds' published results as bounds (seed 000 Table 8, seed 001 Tables 6/8-10 as
 relative improvements), the TCP error against its first-order Jacobian prediction, TCP speeds from
@@ -16,8 +16,8 @@ import pinocchio as pin
 import pytest
 
 import robots
-from planner.sim.controllers import table1_gains
-from planner.sim.verify import (
+from planner.io.tracking import write_tracking
+from planner.sim import (
     DUAL_LOOP_RATE_HZ,
     SEED001_CIRCLE_CENTER,
     SEED001_CIRCLE_RADIUS,
@@ -27,8 +27,8 @@ from planner.sim.verify import (
     VerifyOptions,
     seed001_trajectories,
     simulate_references,
-    write_tracking,
 )
+from planner.sim.controllers import table1_gains
 from robots.errors import InputError
 
 RATE_000 = 250.0  # seed 000 Table 7: 250 Hz
@@ -263,7 +263,7 @@ def test_seed001_pid_is_the_dual_loop_without_gc_and_feedforward(spray6_trajecto
     xg = x + np.diff(qd, axis=0)
     gain_g = np.sum(xg * du, axis=0) / np.sum(xg * xg, axis=0)
     assert np.abs(du - gain_g * xg).max(axis=0)[:4].min() > 1e3 * resid[:4].max()
-    # G = J Kv = 3 Kp m with m the mean joint inertia (assumption of planner.sim.verify)
+    # G = J Kv = 3 Kp m with m the mean joint inertia (assumption of planner.sim.controller_setup)
     model, data = robot.model, robot.model.createData()
     m = np.mean([np.diag(pin.crba(model, data, robot.to_pinocchio(qi))) for qi in q[::20]], axis=0)
     ratio = gain / (kp * robot.from_pinocchio(m))

@@ -1,0 +1,88 @@
+"""The tracking files of a verification run: ``tracking.csv``, ``tracking.json`` and two plots.
+
+In: a :class:`~planner.sim.Verification` (from :func:`planner.sim.simulate_references`) and the
+robot simulated.  Out: the files in the output directory, each written atomically.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+from planner.io.trajio import atomic_write_text
+from planner.sim import Verification
+from robots.errors import InputError
+from robots.model import Robot
+
+
+def write_tracking(
+    simdir: str | os.PathLike[str], verification: Verification, robot: Robot
+) -> list[Path]:
+    """Write ``tracking.csv``, ``tracking.json`` and the error plots into ``simdir``.
+
+    ``tracking.csv``: a ``#`` comment with the units, the header ``t,q1_ref,...,qN_ref,q1,...,qN``
+    and one row per control sample (s; rad, rail m; ``%.9g``).  ``tracking.json``: the metrics.
+    PNGs (``tracking_error.png``, ``joint_errors.png``) via :mod:`planner.io.plots`, skipped if that
+    module cannot be imported.  Every file is written atomically.
+
+    Parameters
+    ----------
+    simdir
+        Output directory (created if missing).
+    verification
+        Result of :func:`planner.sim.simulate_references`.
+    robot
+        The robot simulated (joint names and kinds for the plot).
+
+    Returns
+    -------
+    list[pathlib.Path]
+        The files written.
+    """
+    if not isinstance(verification, Verification):
+        raise InputError(
+            f"expected a Verification, found {type(verification).__name__}", where="verification"
+        )
+    if not isinstance(robot, Robot) or robot.dof != verification.q_ref.shape[1]:
+        raise InputError(
+            f"expected the robot of the verification ({verification.q_ref.shape[1]} joints)",
+            where="robot",
+        )
+    out = Path(os.fspath(simdir))
+    if out.exists() and not out.is_dir():
+        raise InputError("expected a directory, found a file", source=str(out))
+    out.mkdir(parents=True, exist_ok=True)
+    n = robot.dof
+    v = verification
+    header = ",".join(["t"] + [f"q{j + 1}_ref" for j in range(n)] + [f"q{j + 1}" for j in range(n)])
+    m = v.metrics
+    comment = (
+        f"# sprayplan tracking; robot={robot.name}; controller={m.get('controller')}; plant={m.get('plant')}; "
+        f"rate={m.get('rate_hz')} Hz; t [s], qj_ref reference and qj simulated joint [rad, rail m]"
+    )
+    rows = np.column_stack([v.t, v.q_ref, v.q_meas])
+    body = "\n".join(",".join(f"{x:.9g}" for x in row) for row in rows)
+    written = []
+    csv_path = out / "tracking.csv"
+    atomic_write_text(csv_path, f"{comment}\n{header}\n{body}\n")
+    written.append(csv_path)
+    json_path = out / "tracking.json"
+    atomic_write_text(json_path, json.dumps(m, indent=2, allow_nan=False) + "\n")
+    written.append(json_path)
+    from planner.io import plots
+
+    title = f"{robot.name}: TCP tracking error ({m.get('controller')}, {m.get('plant')} plant)"
+    written.append(plots.plot_tracking_error(out / "tracking_error.png", v.t, v.tcp_err, title))
+    written.append(
+        plots.plot_joint_errors(
+            out / "joint_errors.png",
+            v.t,
+            v.q_meas - v.q_ref,
+            list(robot.joint_names),
+            robot.revolute,
+        )
+    )
+    return written

@@ -1,0 +1,200 @@
+"""Controller set-up of the verification run, picked by name from :data:`CONTROLLERS`.
+
+In: the :class:`~planner.sim.plant_setup.PlantSetup` and a :class:`ControlRequest` (the reference
+on the control grid, the period, the disturbance, the PSO seed).  Out: a :class:`ControllerSetup`
+-- the controller started from holding the first sample, the feedforward identification (dff),
+the linearised loop's spectral radius, assumptions and warnings:
+
+* ``"mdc"`` -- manifold deformation control, seed 000 eqs. 45-47 with the Table 7 conditions
+  (250 Hz, c = 20, disturbance ``4 sin(4 pi t)``);
+* ``"pid"`` -- the PID baseline.  On the per-axis plant: a parallel PID placing a triple pole at
+  -100 rad/s on the identified plant (assumption, see :data:`~planner.sim.stability.PID_AXIS_POLE`).
+  On the rigid plant: seed 001's PID strategy, i.e. the dual loop's feedback gains (Table 1)
+  without the internal error compensation ``Gc(s) = s`` and without the dynamic feedforward (seed
+  001 Sec. 5.2: "we set the parameters in the PID strategy to be the same as the feedback
+  parameters");
+* ``"dff"`` -- seed 001's dual loop (outer position PI, inner velocity P, ``Gc(s) = s``) with the
+  linearised dynamic feedforward of eq. 13, identified as in seed 001 Sec. 4: a pre-run with the
+  PID strategy, the recorded torque low-pass filtered, eq. 14 fitted per joint by LAD (exact LP)
+  and by PSO (eqs. 15-16), the better of the two kept per joint.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Final
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.sim.controllers import (
+    MDC,
+    MDC_C,
+    PID,
+    Controller,
+    DualLoop,
+    HoldStart,
+    table1_gains,
+)
+from planner.sim.identify import FeedforwardIdentification, identify_feedforward
+from planner.sim.plant_setup import PlantSetup
+from planner.sim.plants import Disturbance
+from planner.sim.stability import dual_loop_radius, pid_pole
+from robots.errors import InputError
+
+FloatArray = NDArray[np.float64]
+
+# assumption: inner velocity-loop bandwidth J Kv / m = 3 Kp per joint (continuous closed loop
+# s^3 + 3 s^2 + 3 s + 1.5 in units of Kp: poles -1.79 and -0.60 +- 0.69j, damping 0.66).
+INNER_LOOP_RATIO: Final[float] = 3.0
+
+
+@dataclass(frozen=True)
+class ControlRequest:
+    """What a controller of the verification run is built for.
+
+    Attributes
+    ----------
+    t
+        Control sample times, s, ``(M,)`` (uniform).
+    q, qd, qdd
+        The reference on ``t`` (rad, rad/s, rad/s^2; rail m, m/s, m/s^2), ``(M, dof)``.
+    h, rate_hz
+        Control period, s, and rate, Hz.
+    disturbance
+        The disturbance of the run (also of the identification pre-run), or ``None``.
+    rng_seed
+        Seed of the PSO generator (dff).
+    """
+
+    t: FloatArray
+    q: FloatArray
+    qd: FloatArray
+    qdd: FloatArray
+    h: float
+    rate_hz: float
+    disturbance: Disturbance | None
+    rng_seed: int
+
+
+@dataclass(frozen=True)
+class ControllerSetup:
+    """A controller ready to run, and what its set-up found.
+
+    Attributes
+    ----------
+    controller
+        The controller, started from holding the first reference sample.
+    identification
+        The feedforward identification (dff) or ``None``.
+    spectral_radius
+        Largest spectral radius of the linearised sampled dual loop (pid on the rigid plant, dff)
+        or ``None``.
+    assumptions, warnings
+        In words.
+    """
+
+    controller: Controller
+    identification: FeedforwardIdentification | None = None
+    spectral_radius: float | None = None
+    assumptions: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+
+
+def build_mdc(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
+    """MDC (seed 000 eqs. 45-47) on the set-up's per-axis model."""
+    a1m, a2m, bm = setup.model_axis
+    mdc = MDC(a1m, a2m, bm, c=MDC_C, u_limit=setup.u_limit)  # seed 000 Table 7: c = 20
+    return ControllerSetup(HoldStart(mdc, setup.u_hold, request.q[0]))
+
+
+def build_pid(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
+    """The PID baseline: pole placement on the axis plant, seed 001's PID strategy on the rigid one."""
+    if setup.kind != "axis":
+        return _dual_loop_feedback(setup, request)[1]
+    a1m, a2m, bm = setup.model_axis
+    pole = pid_pole(a1m, a2m, bm, request.h)
+    pid = PID.pole_placement(a1m, a2m, bm, pole, u_limit=setup.u_limit)
+    return ControllerSetup(
+        HoldStart(pid, setup.u_hold, request.q[0]),
+        assumptions=(f"PID baseline: triple pole at -{pole:g} rad/s",),
+    )
+
+
+def build_dff(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
+    """Seed 001's dual loop with the feedforward identified on a pre-run of its PID strategy."""
+    inertia, seed_pid = _dual_loop_feedback(setup, request)
+    r = request
+    if r.t.size <= 30:
+        raise InputError(
+            f"expected more than 30 control samples to identify the feedforward, found {r.t.size}",
+            where="t",
+        )
+    ident = identify_feedforward(
+        setup.plant,
+        seed_pid.controller,
+        r.t,
+        r.q,
+        r.qd,
+        r.qdd,
+        rng=np.random.default_rng(r.rng_seed),
+        disturbance=r.disturbance,
+    )
+    ff = ident.fit
+    loop = DualLoop(inertia=inertia, u_limit=setup.u_limit).with_feedforward(ff.m, ff.v, ff.g)
+    return ControllerSetup(
+        HoldStart(loop, setup.u_hold, r.q[0]),
+        identification=ident,
+        spectral_radius=seed_pid.spectral_radius,
+        assumptions=seed_pid.assumptions,
+        warnings=seed_pid.warnings,
+    )
+
+
+def _dual_loop_inertia(nominal: FloatArray) -> FloatArray:
+    """``J`` per joint such that the inner bandwidth ``J Kv / m`` is ``INNER_LOOP_RATIO Kp``."""
+    kv, kp, _ = table1_gains(nominal.size)  # seed 001 Table 1 (joints 5.. assumed)
+    return INNER_LOOP_RATIO * kp * nominal / kv
+
+
+def _dual_loop_feedback(
+    setup: PlantSetup, request: ControlRequest
+) -> tuple[FloatArray, ControllerSetup]:
+    """The dual loop's ``J`` and seed 001's PID strategy (Table 1 gains, no ``Gc``, no feedforward).
+
+    The spectral radius of the linearised sampled loop is reported, with a warning when >= 1.
+    """
+    inertia = _dual_loop_inertia(setup.nominal)
+    b, a1, damping = setup.linearised
+    radius = dual_loop_radius(b, a1, damping, inertia, request.h)
+    warnings: tuple[str, ...] = ()
+    if radius >= 1.0:
+        # joint coupling (off-diagonal inertia) can destabilise the decoupled sampled loop even
+        # when every joint alone is stable; the nonlinear run may still stay bounded (friction)
+        warnings = (
+            f"the linearised sampled dual loop is unstable at {request.rate_hz:g} Hz on this "
+            f"reference (spectral radius {radius:.3f}, joint coupling); raise rate_hz",
+        )
+    seed_pid = HoldStart(
+        DualLoop(inertia=inertia, u_limit=setup.u_limit),
+        setup.u_hold,
+        request.q[0],
+        drop_reference_rate=True,
+    )
+    return inertia, ControllerSetup(
+        seed_pid,
+        spectral_radius=radius,
+        assumptions=(
+            f"dual loop: Table 1 gains, inner bandwidth J Kv / m = {INNER_LOOP_RATIO:g} Kp",
+        ),
+        warnings=warnings,
+    )
+
+
+#: Controller set-up by user-facing name: ``(PlantSetup, ControlRequest) -> ControllerSetup``.
+CONTROLLERS: Final[dict[str, Callable[[PlantSetup, ControlRequest], ControllerSetup]]] = {
+    "mdc": build_mdc,
+    "pid": build_pid,
+    "dff": build_dff,
+}

@@ -1,0 +1,133 @@
+"""What the verification reads from the robot model: limits, friction, inertia, gravity, axes.
+
+In: a ``Robot`` and its joint reference (rad, rail m), robot joint order.  Out: per-joint torque
+limits (N m, rail N), the assumed friction, samples of the joint-space inertia along the
+reference and their mean diagonal (kg m^2, rail kg), the gravity torque, and the per-axis model
+``(a1, a2, b)`` of seed 000 eq. 41 (the robot's ``axis_plant`` or an equivalent decoupled axis).
+"""
+
+from __future__ import annotations
+
+from typing import Final
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+
+from robots.errors import InputError
+from robots.model import Robot
+
+FloatArray = NDArray[np.float64]
+
+# assumption: viscous friction per joint = 0.01 s/rad times its torque limit (N m s/rad), Coulomb
+# friction = 0.02 times its torque limit (N m); zero when the robot gives no limit.
+VISCOUS_PER_TORQUE: Final[float] = 0.01
+COULOMB_PER_TORQUE: Final[float] = 0.02
+COULOMB_VELOCITY: Final[float] = 0.02  # assumption: tanh smoothing of Coulomb friction, rad/s
+INERTIA_SAMPLES: Final[int] = 50  # samples of M(q) along the reference for the mean joint inertia
+
+
+def torque_limit(robot: Robot) -> FloatArray:
+    """Per-joint torque (force) limit in robot order, ``inf`` where unknown."""
+    if robot.torque_limit is None:
+        return np.full(robot.dof, np.inf)
+    lim = np.asarray(robot.torque_limit, dtype=float)
+    return np.where(np.isfinite(lim) & (lim > 0.0), lim, np.inf)
+
+
+def friction(robot: Robot) -> tuple[FloatArray, FloatArray]:
+    """Assumed viscous [N m s/rad] and Coulomb [N m] friction per joint, robot order."""
+    lim = torque_limit(robot)
+    known = np.isfinite(lim)
+    viscous = np.where(known, VISCOUS_PER_TORQUE * np.where(known, lim, 0.0), 0.0)  # assumption
+    coulomb = np.where(known, COULOMB_PER_TORQUE * np.where(known, lim, 0.0), 0.0)  # assumption
+    return viscous, coulomb
+
+
+def inertia_samples(robot: Robot, q: FloatArray) -> FloatArray:
+    """Joint-space inertia (with armature) at up to INERTIA_SAMPLES samples of ``q``, robot order.
+
+    Returns shape ``(S, dof, dof)``.
+    """
+    model = robot.model
+    data = model.createData()
+    idx = np.unique(np.linspace(0, q.shape[0] - 1, min(INERTIA_SAMPLES, q.shape[0])).astype(int))
+    mats = []
+    for qi in robot.to_pinocchio(q[idx]):
+        mp = pin.crba(model, data, qi)  # upper triangle; crba adds model.armature on the diagonal
+        mp = np.triu(mp) + np.triu(mp, 1).T
+        mats.append(mp)
+    mp = np.stack(mats)
+    # reorder rows and columns from pinocchio (kinematic) to robot order
+    mr = np.swapaxes(robot.from_pinocchio(np.swapaxes(robot.from_pinocchio(mp), -1, -2)), -1, -2)
+    diag = np.diagonal(mr, axis1=-2, axis2=-1)
+    if not np.all(np.isfinite(mr)) or np.any(diag <= 0.0):
+        raise InputError(
+            f"expected a positive joint-space inertia on every joint, found diagonal "
+            f"{diag.min(axis=0)!r} "
+            "(check the robot's [[inertia]] and armature)",
+            source=robot.source,
+            where="inertia",
+        )
+    return mr
+
+
+def mean_inertia(mats: FloatArray) -> FloatArray:
+    """Mean diagonal of inertia samples ``(S, dof, dof)`` (kg m^2, kg on a rail)."""
+    return np.diagonal(mats, axis1=-2, axis2=-1).mean(axis=0)
+
+
+def decoupled_inertia(mats: FloatArray) -> tuple[FloatArray, float]:
+    """Per-joint inertia for a decoupled controller on the coupled arm, and its scale ``kappa``.
+
+    ``m = kappa * mean diag M`` with ``kappa = min(1, 1 / max_s lambda_max(M_s^-1 D))``, so that
+    every eigenvalue of ``M(q)^-1 diag(m)`` along the reference is at most 1.  A one-step (dead-beat)
+    law such as MDC eqs. 45-47 built on a per-axis model is only stable while the true-to-model
+    gain ratio stays below about 1.29 at 250 Hz (c = 20, with the u_es estimator of eq. 46); the
+    plain diagonal overshoots that where joints are strongly coupled (e.g. an SRS arm near
+    its shoulder singularity, where joints 1 and 3 roll about almost the same axis).
+    """
+    d0 = mean_inertia(mats)
+    lam = np.linalg.eigvals(np.linalg.solve(mats, np.broadcast_to(np.diag(d0), mats.shape))).real
+    kappa = float(min(1.0, 1.0 / float(np.max(lam))))
+    return kappa * d0, kappa
+
+
+def gravity(robot: Robot, q0: FloatArray) -> FloatArray:
+    """Gravity torque at ``q0`` (robot order), N m (N on the rail)."""
+    model = robot.model
+    data = model.createData()
+    return robot.from_pinocchio(
+        np.array(pin.computeGeneralizedGravity(model, data, robot.to_pinocchio(q0)))
+    )
+
+
+def equivalent_axis(robot: Robot, m: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Axis model ``y'' + (Fv/m) y' = u/m`` per joint (a1, a2, b) for inertias ``m``, ``u`` in N m / N."""
+    viscous, _ = friction(robot)
+    return np.zeros(robot.dof), viscous / m, 1.0 / m
+
+
+def axis_model(
+    robot: Robot, q: FloatArray
+) -> tuple[tuple[FloatArray, FloatArray, FloatArray], str]:
+    """``(a1, a2, b)`` of eq. 41 per joint and where they came from."""
+    ap = robot.axis_plant
+    if ap is None:
+        m = mean_inertia(inertia_samples(robot, q))
+        return equivalent_axis(
+            robot, m
+        ), "equivalent axis from the rigid model (no axis_plant in the robot file)"
+    params = []
+    for name in ("a1", "a2", "b"):
+        arr = np.asarray(getattr(ap, name), dtype=float)
+        if arr.shape != (robot.dof,) or not np.all(np.isfinite(arr)):
+            raise InputError(
+                f"expected {robot.dof} finite values, found shape {arr.shape}",
+                source=robot.source,
+                where=f"axis_plant.{name}",
+            )
+        params.append(arr)
+    if np.any(params[2] == 0.0):
+        raise InputError("expected non-zero input gains", source=robot.source, where="axis_plant.b")
+    return (params[0], params[1], params[2]), "robot axis_plant (seed 000 Table 6)"
