@@ -42,6 +42,23 @@ def write_tracking(
     list[pathlib.Path]
         The files written.
     """
+    out = _output_directory(simdir, verification, robot)
+    m = verification.metrics
+    written = []
+    csv_path = out / "tracking.csv"
+    atomic_write_text(csv_path, tracking_csv_text(verification, robot))
+    written.append(csv_path)
+    json_path = out / "tracking.json"
+    atomic_write_text(json_path, json.dumps(m, indent=2, allow_nan=False) + "\n")
+    written.append(json_path)
+    written.extend(_write_plots(out, verification, robot))
+    return written
+
+
+def _output_directory(
+    simdir: str | os.PathLike[str], verification: Verification, robot: Robot
+) -> Path:
+    """Check the arguments of :func:`write_tracking`; the output directory, created if missing."""
     if not isinstance(verification, Verification):
         raise InputError(
             f"expected a Verification, found {type(verification).__name__}", where="verification"
@@ -55,6 +72,11 @@ def write_tracking(
     if out.exists() and not out.is_dir():
         raise InputError("expected a directory, found a file", source=str(out))
     out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def tracking_csv_text(verification: Verification, robot: Robot) -> str:
+    """The text of ``tracking.csv``: comment, header, one ``%.9g`` row per control sample."""
     n = robot.dof
     v = verification
     header = ",".join(["t"] + [f"q{j + 1}_ref" for j in range(n)] + [f"q{j + 1}" for j in range(n)])
@@ -65,24 +87,23 @@ def write_tracking(
     )
     rows = np.column_stack([v.t, v.q_ref, v.q_meas])
     body = "\n".join(",".join(f"{x:.9g}" for x in row) for row in rows)
-    written = []
-    csv_path = out / "tracking.csv"
-    atomic_write_text(csv_path, f"{comment}\n{header}\n{body}\n")
-    written.append(csv_path)
-    json_path = out / "tracking.json"
-    atomic_write_text(json_path, json.dumps(m, indent=2, allow_nan=False) + "\n")
-    written.append(json_path)
+    return f"{comment}\n{header}\n{body}\n"
+
+
+def _write_plots(out: Path, verification: Verification, robot: Robot) -> list[Path]:
+    """``tracking_error.png`` (TCP error) and ``joint_errors.png`` in ``out``."""
     from planner.io import plots
 
+    v = verification
+    m = v.metrics
     title = f"{robot.name}: TCP tracking error ({m.get('controller')}, {m.get('plant')} plant)"
-    written.append(plots.plot_tracking_error(out / "tracking_error.png", v.t, v.tcp_err, title))
-    written.append(
+    return [
+        plots.plot_tracking_error(out / "tracking_error.png", v.t, v.tcp_err, title),
         plots.plot_joint_errors(
             out / "joint_errors.png",
             v.t,
             v.q_meas - v.q_ref,
             list(robot.joint_names),
             robot.revolute,
-        )
-    )
-    return written
+        ),
+    ]
