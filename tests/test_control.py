@@ -432,7 +432,7 @@ def test_rigid_plant_midpoint_closed_loop_matches_rk4() -> None:
     model.armature = arm
     mass = np.diag(pin.crba(model, model.createData(), q[0]))
     kp = 40.0
-    inertia = 3.0 * kp * mass / 100.0  # inner bandwidth 3 Kp with Kv = 100, as planner.sim.controller_setup
+    inertia = 3.0 * kp * mass / 100.0  # inner bandwidth 3 Kp with Kv = 100, as in planner.sim
     runs = {}
     for integ, sub in (("rk4", 4), ("midpoint", 1)):
         plant = RigidBodyPlant(
