@@ -36,7 +36,7 @@ from scipy.interpolate import CubicSpline
 import robots
 from planner.path import SprayPath, make_stroke, patterns, resample
 from planner.path.poses import tcp_poses
-from planner.sim.verify import (
+from planner.sim.seed001 import (
     SEED001_CIRCLE_CENTER,
     SEED001_CIRCLE_RADIUS,
     SEED001_DURATION_S,
