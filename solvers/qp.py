@@ -10,22 +10,14 @@ every backend answers with the same :class:`Solution` (found / x / solve time), 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
 
 from robots.errors import InputError, SolverError
-
-#: Backends in order of preference; ``proxqp`` is the default (sparse, warm-startable).
-BACKENDS = ("proxqp", "osqp", "daqp")
-#: Backends that need dense matrices.
-_DENSE = {"daqp"}
-_INSTALL = {
-    "proxqp": "pip install proxsuite",
-    "osqp": "pip install osqp",
-    "daqp": "pip install daqp",
-}
 
 
 @dataclass(frozen=True)
@@ -84,11 +76,84 @@ class Solution:
     backend: str
 
 
+# ----------------------------------------------------------------------------- backends
+@dataclass(frozen=True)
+class Backend:
+    """One QP backend behind qpsolvers, as qpsolvers names it.
+
+    Attributes
+    ----------
+    name : str
+        The qpsolvers solver name (also the user-facing ``--solver`` choice).
+    dense : bool
+        The backend needs dense matrices (otherwise scipy CSC).
+    install : str
+        The command that installs it (quoted when it is missing).
+    options : Callable[[float], dict[str, Any]]
+        Backend keyword arguments for an absolute tolerance ``eps_abs``.
+    """
+
+    name: str
+    dense: bool
+    install: str
+    options: Callable[[float], dict[str, Any]]
+
+
+def _proxqp_options(eps_abs: float) -> dict[str, Any]:
+    return {"eps_abs": eps_abs, "eps_rel": 0.0, "max_iter": 10000}
+
+
+def _osqp_options(eps_abs: float) -> dict[str, Any]:
+    return {
+        "eps_abs": eps_abs,
+        "eps_rel": 0.0,
+        "polishing": True,
+        "max_iter": 20000,
+        "verbose": False,
+    }
+
+
+def _no_options(eps_abs: float) -> dict[str, Any]:  # noqa: ARG001 - the backend's defaults
+    return {}
+
+
+#: The QP backends by user-facing name, in order of preference; ``proxqp`` is the default
+#: (sparse, warm-startable).  ``daqp`` needs dense matrices.
+BACKENDS: dict[str, Backend] = {
+    "proxqp": Backend("proxqp", False, "pip install proxsuite", _proxqp_options),
+    "osqp": Backend("osqp", False, "pip install osqp", _osqp_options),
+    "daqp": Backend("daqp", True, "pip install daqp", _no_options),
+}
+
+
 def available_backends() -> list[str]:
     """Backends of :data:`BACKENDS` that are installed."""
     import qpsolvers
 
     return [b for b in BACKENDS if b in qpsolvers.available_solvers]
+
+
+def _qpsolvers_problem(problem: QPProblem, dense: bool) -> Any:
+    """``problem`` as a ``qpsolvers.Problem``, matrices dense or scipy CSC as the backend wants."""
+    import qpsolvers
+
+    def conv(M: Any) -> Any:
+        if M is None:
+            return None
+        if dense:
+            return M.toarray() if sp.issparse(M) else np.asarray(M, float)
+        return sp.csc_matrix(M)
+
+    return qpsolvers.Problem(
+        conv(problem.P),
+        np.asarray(problem.q, float),
+        conv(problem.G),
+        problem.h,
+        conv(problem.A),
+        problem.b,
+        problem.lb,
+        problem.ub,
+    )
 
 
 def solve(
@@ -103,7 +168,7 @@ def solve(
     Parameters
     ----------
     backend : str
-        One of :data:`BACKENDS`.
+        One of :data:`BACKENDS` (its registry entry gives the matrix format and options).
     initvals : np.ndarray | None
         Warm start (primal guess).
     eps_abs : float
@@ -122,38 +187,11 @@ def solve(
         raise InputError(
             f"unknown QP backend {backend!r}; expected one of {', '.join(BACKENDS)}", where="solver"
         )
+    adapter = BACKENDS[backend]
     if backend not in qpsolvers.available_solvers:
-        raise SolverError(f"QP backend {backend!r} is not installed: {_INSTALL[backend]}")
-    dense = backend in _DENSE
-
-    def conv(M):
-        if M is None:
-            return None
-        if dense:
-            return M.toarray() if sp.issparse(M) else np.asarray(M, float)
-        return sp.csc_matrix(M)
-
-    prob = qpsolvers.Problem(
-        conv(problem.P),
-        np.asarray(problem.q, float),
-        conv(problem.G),
-        problem.h,
-        conv(problem.A),
-        problem.b,
-        problem.lb,
-        problem.ub,
-    )
-    kwargs: dict = {}
-    if backend == "proxqp":
-        kwargs = {"eps_abs": eps_abs, "eps_rel": 0.0, "max_iter": 10000}
-    elif backend == "osqp":
-        kwargs = {
-            "eps_abs": eps_abs,
-            "eps_rel": 0.0,
-            "polishing": True,
-            "max_iter": 20000,
-            "verbose": False,
-        }
+        raise SolverError(f"QP backend {backend!r} is not installed: {adapter.install}")
+    prob = _qpsolvers_problem(problem, adapter.dense)
+    kwargs = adapter.options(eps_abs)
     t0 = time.perf_counter()
     try:
         sol = qpsolvers.solve_problem(prob, solver=backend, initvals=initvals, **kwargs)
@@ -167,3 +205,6 @@ def solve(
         solve_time=elapsed,
         backend=backend,
     )
+
+
+__all__ = ["BACKENDS", "Backend", "QPProblem", "Solution", "available_backends", "solve"]
