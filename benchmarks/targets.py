@@ -1,0 +1,142 @@
+"""The issue's targets against what the suite measured (no seed gives them).
+
+In: a suite result (rows, IK speed, scaling).  Out: one entry per target with what is required,
+what was measured and whether it is met; absent parts of the result are skipped.
+"""
+
+from __future__ import annotations
+
+import math
+
+#: Issue targets (no seed gives them).
+TARGET_IK_RATIO = 50.0
+TARGET_MS_PER_SAMPLE = 0.5
+TARGET_EXPONENT = (0.9, 1.1)
+
+
+def targets(result: dict) -> list[dict]:
+    """The issue's targets against what was measured (absent parts are skipped)."""
+    out = _ik_speed_targets(result)
+    out += _qp_vs_relay_targets(result)
+    out += _scaling_targets(result)
+    out += _qp_time_targets(result)
+    return out
+
+
+def _ik_speed_targets(result: dict) -> list[dict]:
+    """Closed-form (held branch) over numerical IK samples per second, the worst case."""
+    out = []
+    if result["ik_speed"]:
+        worst = min(result["ik_speed"], key=lambda x: x["ratio"] or math.inf)
+        out.append(
+            {
+                "name": "closed-form (held branch) / numerical IK samples per second (worst case)",
+                "required": f">= {TARGET_IK_RATIO:g}",
+                "measured": worst["ratio"],
+                "detail": f"{worst['case']} ({worst['robot']}); "
+                + ", ".join(f"{x['case']} {x['ratio']:.0f}" for x in result["ik_speed"]),
+                "met": bool(worst["ratio"] is not None and worst["ratio"] >= TARGET_IK_RATIO),
+            }
+        )
+    return out
+
+
+def _qp_vs_relay_targets(result: dict) -> list[dict]:
+    """On the seed 002 cases: each QP backend feasible, lower indicator and rail acceleration."""
+    out = []
+    by = {(r["case"], r["method"]): r for r in result["rows"]}
+    for case in sorted({r["case"] for r in result["rows"] if r["group"] == "seed002"}):
+        relay = by.get((case, "relay"))
+        for (c, m), row in sorted(by.items()):
+            if c != case or not m.startswith("qp-") or relay is None:
+                continue
+            if not relay["feasible"]:
+                out.append(
+                    {
+                        "name": f"{case}: {m} completes where the relay completes",
+                        "required": "relay infeasible: nothing to compare",
+                        "measured": row["feasible"],
+                        "detail": relay["failure"],
+                        "met": True,
+                    }
+                )
+                continue
+            ind_ok = (
+                row["max_indicator"] is not None and row["max_indicator"] < relay["max_indicator"]
+            )
+            acc_q, acc_r = (
+                row.get("peak_rail_accel_traj_mm_s2"),
+                relay.get("peak_rail_accel_traj_mm_s2"),
+            )
+            acc_ok = acc_q is not None and acc_r is not None and acc_q < acc_r
+            out.append(
+                {
+                    "name": f"{case}: {m} vs relay",
+                    "required": "QP feasible, lower largest indicator, lower peak rail acceleration",
+                    "measured": {
+                        "feasible": row["feasible"],
+                        "max_indicator": row["max_indicator"],
+                        "relay_max_indicator": relay["max_indicator"],
+                        "peak_rail_accel_mm_s2": acc_q,
+                        "relay_peak_rail_accel_mm_s2": acc_r,
+                    },
+                    "detail": (
+                        f"J {row['max_indicator']:.4f} vs {relay['max_indicator']:.4f}; "
+                        f"rail acc {acc_q if acc_q is None else round(acc_q, 1)} vs "
+                        f"{acc_r if acc_r is None else round(acc_r, 1)} mm/s^2"
+                    ),
+                    "met": bool(row["feasible"] and ind_ok and acc_ok),
+                }
+            )
+    return out
+
+
+def _scaling_targets(result: dict) -> list[dict]:
+    """Time per sample at the worst size of the scaling runs, and the fitted exponent."""
+    out = []
+    sc = result["scaling"]
+    if sc:
+        worst = max(sc["points"], key=lambda x: x["time_per_sample_ms"])
+        out.append(
+            {
+                "name": "planner time per sample (scaling runs, worst size)",
+                "required": f"<= {TARGET_MS_PER_SAMPLE:g} ms",
+                "measured": worst["time_per_sample_ms"],
+                "detail": ", ".join(
+                    f"{x['samples']}: {x['time_per_sample_ms']:.3f} ms" for x in sc["points"]
+                ),
+                "met": bool(worst["time_per_sample_ms"] <= TARGET_MS_PER_SAMPLE),
+            }
+        )
+        lo, hi = TARGET_EXPONENT
+        out.append(
+            {
+                "name": "planner scaling exponent",
+                "required": f"{lo:g} .. {hi:g}",
+                "measured": sc["exponent"],
+                "detail": f"t = {sc['coefficient_s']:.3g} s n^k",
+                "met": bool(lo <= sc["exponent"] <= hi),
+            }
+        )
+    return out
+
+
+def _qp_time_targets(result: dict) -> list[dict]:
+    """The QP planner's (proxqp) time per sample, worst case of the suite."""
+    out = []
+    qp_rows = [r for r in result["rows"] if r["method"] == "qp-proxqp" and r["time_per_sample_ms"]]
+    if qp_rows:
+        worst = max(qp_rows, key=lambda r: r["time_per_sample_ms"])
+        out.append(
+            {
+                "name": "planner (qp-proxqp) time per sample, worst case of the suite",
+                "required": f"<= {TARGET_MS_PER_SAMPLE:g} ms",
+                "measured": worst["time_per_sample_ms"],
+                "detail": f"{worst['case']}",
+                "met": bool(worst["time_per_sample_ms"] <= TARGET_MS_PER_SAMPLE),
+            }
+        )
+    return out
+
+
+__all__ = ["TARGET_EXPONENT", "TARGET_IK_RATIO", "TARGET_MS_PER_SAMPLE", "targets"]
