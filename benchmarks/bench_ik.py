@@ -246,37 +246,26 @@ def _counts(poses: int, quick: bool) -> tuple[int, int, int]:
 
 
 # ---------------------------------------------------------------------------- one robot
-def bench_robot(robot: Robot, n_batch: int, n_single: int, n_num: int) -> dict[str, Any]:
-    """Every measurement of one closed-form robot (see the module docstring).
-
-    Parameters
-    ----------
-    robot : Robot
-        A robot of kind ``srs``, ``puma`` or ``ur``.
-    n_batch, n_single, n_num : int
-        Poses of the batched runs, of the single-call runs (the first ones of the batch) and of
-        the numerical-IK run.
-
-    Returns
-    -------
-    dict
-        JSON-ready measurements; rates in poses/s, latencies in us, errors in m and rad.
-    """
+def _samples(robot: Robot, n_batch: int) -> tuple[int, np.ndarray, np.ndarray, np.ndarray | None]:
+    """The robot's seeded stream, ``n_batch`` joint vectors within limits, their poses and r."""
     stream = zlib.crc32(robot.name.encode())  # stable per robot, independent of list order
     rng = np.random.default_rng([SEED, stream])
     q = rng.uniform(robot.lower, robot.upper, size=(n_batch, robot.dof))
     T = robot.fk(q)
     r = robot.redundancy_of(q)
-    Tb = _family_targets(robot, q, T)
-    psi = r if robot.kind == "srs" else None
-    family_name, family = _family_call(robot)
+    return stream, q, T, r
 
-    # 1-2: batched
-    robot_rate, sols = _best_rate(lambda: robot.ik_all(T, r), n_batch)
-    family_rate, fam_sols = _best_rate(lambda: family(Tb, psi), n_batch)
-    fam_valid = ~np.isnan(fam_sols).any(axis=-1)
 
-    # 3: single calls
+def _single_latencies(
+    robot: Robot,
+    family: Callable[[np.ndarray, Any], np.ndarray],
+    T: np.ndarray,
+    r: np.ndarray | None,
+    Tb: np.ndarray,
+    psi: np.ndarray | None,
+    n_single: int,
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Step 3: single-call latency of ``Robot.ik`` and of the family function (us)."""
     if r is None:
         robot_single = _latency_us(lambda i: robot.ik(T[i], None), n_single)
     else:
@@ -285,8 +274,20 @@ def bench_robot(robot: Robot, n_batch: int, n_single: int, n_num: int) -> dict[s
         family_single = _latency_us(lambda i: family(Tb[i], None), n_single)
     else:
         family_single = _latency_us(lambda i: family(Tb[i], psi[i]), n_single)
+    return robot_single, family_single
 
-    # 4: numerical IK from a perturbed start (the rail is locked by ik_from at q0[-1])
+
+def _numerical(
+    robot: Robot, q: np.ndarray, T: np.ndarray, stream: int, n_num: int
+) -> tuple[np.ndarray, float, float, float | None]:
+    """Step 4: numerical IK from a perturbed start (the rail is locked by ik_from at q0[-1]).
+
+    Returns
+    -------
+    ok, num_time, num_rate, num_pos
+        Converged flags, total seconds, poses/s and the largest TCP position error (m) of the
+        converged solutions (None if none converged).
+    """
     noise_rng = np.random.default_rng([SEED, stream, 1])
     q0 = q[:n_num] + noise_rng.normal(0.0, START_NOISE, size=(n_num, robot.dof))
     q0 = np.clip(q0, robot.lower, robot.upper)
@@ -307,9 +308,18 @@ def bench_robot(robot: Robot, n_batch: int, n_single: int, n_num: int) -> dict[s
         if ok.any()
         else None
     )
+    return ok, num_time, num_rate, num_pos
 
-    # 5: speed-up of the closed form (full Robot path) over DLS
-    speedup = robot_rate / num_rate
+
+def _robot_targets(
+    robot: Robot,
+    speedup: float,
+    robot_rate: float,
+    family_rate: float,
+    robot_single: dict[str, float],
+    family_single: dict[str, float],
+) -> list[dict[str, Any]]:
+    """Step 5: the speed-up target, and for suspended7 the SRS batch and single-call targets."""
     targets = [
         {
             "name": "speedup closed-form batched (Robot.ik_all) / numerical",
@@ -350,6 +360,44 @@ def bench_robot(robot: Robot, n_batch: int, n_single: int, n_num: int) -> dict[s
                 "met": bool(robot_single["median_us"] <= SRS_SINGLE_TARGET),
             },
         ]
+    return targets
+
+
+def bench_robot(robot: Robot, n_batch: int, n_single: int, n_num: int) -> dict[str, Any]:
+    """Every measurement of one closed-form robot (see the module docstring).
+
+    Parameters
+    ----------
+    robot : Robot
+        A robot of kind ``srs``, ``puma`` or ``ur``.
+    n_batch, n_single, n_num : int
+        Poses of the batched runs, of the single-call runs (the first ones of the batch) and of
+        the numerical-IK run.
+
+    Returns
+    -------
+    dict
+        JSON-ready measurements; rates in poses/s, latencies in us, errors in m and rad.
+    """
+    stream, q, T, r = _samples(robot, n_batch)
+    Tb = _family_targets(robot, q, T)
+    psi = r if robot.kind == "srs" else None
+    family_name, family = _family_call(robot)
+
+    # 1-2: batched
+    robot_rate, sols = _best_rate(lambda: robot.ik_all(T, r), n_batch)
+    family_rate, fam_sols = _best_rate(lambda: family(Tb, psi), n_batch)
+    fam_valid = ~np.isnan(fam_sols).any(axis=-1)
+
+    # 3: single calls
+    robot_single, family_single = _single_latencies(robot, family, T, r, Tb, psi, n_single)
+
+    # 4: numerical IK from a perturbed start
+    ok, num_time, num_rate, num_pos = _numerical(robot, q, T, stream, n_num)
+
+    # 5: speed-up of the closed form (full Robot path) over DLS
+    speedup = robot_rate / num_rate
+    targets = _robot_targets(robot, speedup, robot_rate, family_rate, robot_single, family_single)
 
     return {
         "robot": robot.name,
