@@ -232,7 +232,7 @@ def run_reader(kind: str, data: bytes, workdir: Path, ext: str | None = None) ->
 _ROBOT_CACHE: dict[str, Any] = {}
 
 
-def _robot(name: str):
+def _robot(name: str) -> Any:
     import robots
 
     if name not in _ROBOT_CACHE:
@@ -339,7 +339,7 @@ def fuzz(
     write_support(workdir)
     use_alarm = hasattr(signal, "SIGALRM")
 
-    def on_alarm(signum, frame):  # noqa: ARG001
+    def on_alarm(signum: int, frame: Any) -> None:  # noqa: ARG001
         raise Hang(f"input took more than {INPUT_TIMEOUT_S} s")
 
     if use_alarm:
