@@ -19,7 +19,7 @@ paths, and two runs on two machines benchmark the same samples.  Groups:
 ``shell``
     The bundled shell raster (:func:`planner.patterns.shell_raster`) on ``suspended7``.
 ``s001-line``, ``s001-circle``
-    Seed 001's back-and-forth line and circle (:mod:`planner.sim.verify` geometry) on ``spray6``, as
+    Seed 001's back-and-forth line and circle (:mod:`planner.sim.seed001` geometry) on ``spray6``, as
     spray strokes at the seed's mean TCP speed over its 2 s.
 
 Units: SI (m, m/s, rad).
@@ -181,7 +181,7 @@ def seed002_rv2fb_path() -> SprayPath:
 def seed001_paths() -> dict[str, tuple[SprayPath, float]]:
     """Seed 001's line and circle as spray strokes for spray6: ``{name: (path, speed m/s)}``.
 
-    Geometry from :mod:`planner.sim.verify` (``SEED001_LINE``, ``SEED001_CIRCLE_*``), gun pointing
+    Geometry from :mod:`planner.sim.seed001` (``SEED001_LINE``, ``SEED001_CIRCLE_*``), gun pointing
     down.  The back-and-forth line is two strokes (out, back: a reversal is a stop anyway).  Speed:
     the seed trajectories' mean TCP speed over their 2 s (seed 001 Sec. 5.2), here held constant.
     """
