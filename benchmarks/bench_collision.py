@@ -47,10 +47,13 @@ from typing import Any
 
 import numpy as np  # noqa: E402
 
+import planner.collision as col  # noqa: E402
 import robots  # noqa: E402
 from benchmarks.bench_ik import _git_commit  # noqa: E402
 from planner import EXAMPLES_DIR  # noqa: E402
-from planner.collision import scene as col  # noqa: E402
+from planner.collision.mesh_tree import LEAF_SIZE  # noqa: E402
+from planner.collision.scene import _frame_to_z  # noqa: E402
+from planner.io.scene import scene_from_job  # noqa: E402
 from planner.path.patterns import shell_mesh, shell_raster  # noqa: E402
 from planner.pipeline import PlanOptions, plan  # noqa: E402
 from planner.redundancy.methods import RedundancyOptions  # noqa: E402
@@ -82,7 +85,7 @@ def _best(fn: Callable[[], Any], repeats: int = REPEATS) -> tuple[float, Any]:
 
 def build_scene(robot) -> col.Scene:
     """suspended7 + shell_mesh() + the example's booth boxes."""
-    boxes = [o for o in col.scene_from_job(EXAMPLE, robot) if isinstance(o, col.BoxObstacle)]
+    boxes = [o for o in scene_from_job(EXAMPLE, robot) if isinstance(o, col.BoxObstacle)]
     return col.Scene(robot, [col.mesh_obstacle(shell_mesh(), "shell")] + boxes)
 
 
@@ -103,7 +106,7 @@ def fcl_per_pair(scene: col.Scene, q: np.ndarray) -> dict[str, float]:
     def place(i: int) -> None:
         for ci, obj in enumerate(caps):
             a, b = A[i, ci], B[i, ci]
-            obj.setTransform(fcl.Transform(col._frame_to_z(b - a), 0.5 * (a + b)))
+            obj.setTransform(fcl.Transform(_frame_to_z(b - a), 0.5 * (a + b)))
 
     t0 = time.perf_counter()
     for i in range(q.shape[0]):
@@ -167,7 +170,7 @@ def run(quick: bool = False) -> dict[str, Any]:
             "speed_m_s": SPEED,
             "influence_m": INFLUENCE,
             "repeats": REPEATS,
-            "leaf_size": col.LEAF_SIZE,
+            "leaf_size": LEAF_SIZE,
         },
         "scene": {
             "capsules": [c.name for c in scene.capsules],

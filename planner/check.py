@@ -1122,7 +1122,7 @@ def _check_scene(
     if not found:
         raise InputError("scene job file not found", source=str(scene))
     try:
-        collision = importlib.import_module("planner.collision.scene")
+        collision = importlib.import_module("planner.io.scene")
     except ImportError:
         return (
             [],

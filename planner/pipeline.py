@@ -296,7 +296,7 @@ def _collision_report(robot: Robot, scene, traj, report: dict, margin: float) ->
     """Validate the whole output against the scene; a colliding plan is infeasible.
 
     Returns the minimum clearance (m) at every output sample."""
-    from planner.collision.scene import validate
+    from planner.collision import validate
 
     t, q, qd, qdd = traj
     val = validate(robot, t, q, scene, margin=0.0, qd=qd, qdd=qdd)

@@ -12,18 +12,19 @@ from scipy.spatial import ConvexHull
 
 import robots
 from planner import EXAMPLES_DIR
-from planner.collision import scene as col
-from planner.collision.scene import (
+from planner.collision import (
     BoxObstacle,
     MeshObstacle,
     Scene,
     box_obstacle,
     clearance_slope,
+    geometry,
     mesh_obstacle,
     motion_levers,
-    scene_from_job,
     validate,
 )
+from planner.collision import scene as col
+from planner.io.scene import scene_from_job
 from robots.errors import InputError
 from robots.transforms import pose_from_xyz_rpy
 
@@ -206,7 +207,7 @@ def test_mesh_matches_brute_force_and_closed_box(s7):
         for i in range(q.shape[0]):
             a = np.broadcast_to(A[i, c], (len(tri), 3))
             b = np.broadcast_to(B[i, c], (len(tri), 3))
-            sd, *_ = col._seg_tri(a, b, tri[:, 0], tri[:, 1], tri[:, 2])
+            sd, *_ = geometry._seg_tri(a, b, tri[:, 0], tri[:, 1], tri[:, 2])
             brute = sd.min() - sc.radii[c]
             if db[i] >= 0:  # outside the solid box: the exact distance, whatever the engine
                 worst = max(worst, abs(dm[i] - brute), abs(dm[i] - db[i]))

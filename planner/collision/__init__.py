@@ -3,4 +3,39 @@
 In: a ``Robot`` (capsules, gun body) and obstacles.  Out: signed distances and their gradients
 (QP clearance rows), and the validation of a sampled trajectory with a motion bound between
 samples (certified clearance or the first collision).
+
+Modules: ``geometry`` (exact segment-box / segment-triangle kernels), ``obstacles`` (boxes,
+meshes, the base check), ``mesh_tree`` (the compiled bounding-sphere hierarchy), ``scene``
+(:class:`Scene`: pairs, distances, QP rows, fcl), ``clearance`` (dq/dr, motion levers) and
+``certify`` (:func:`validate`).  The job file's ``[scene]`` table is read in
+:mod:`planner.io.scene`.
 """
+
+from planner.collision.certify import Validation, validate
+from planner.collision.clearance import clearance_slope, motion_levers
+from planner.collision.obstacles import (
+    BoxObstacle,
+    MeshObstacle,
+    Obstacle,
+    box_obstacle,
+    check_base,
+    mesh_obstacle,
+)
+from planner.collision.scene import DEFAULT_GUN, Collision, DistanceRows, Scene
+
+__all__ = [
+    "BoxObstacle",
+    "MeshObstacle",
+    "Obstacle",
+    "box_obstacle",
+    "mesh_obstacle",
+    "check_base",
+    "Scene",
+    "Collision",
+    "DistanceRows",
+    "Validation",
+    "clearance_slope",
+    "validate",
+    "motion_levers",
+    "DEFAULT_GUN",
+]

@@ -47,6 +47,8 @@ import numpy as np
 
 import robots
 from planner.conventions import DEFAULT_RATE_HZ
+from planner.io.mesh import load_mesh
+from planner.io.scene import MAX_JOB_BYTES, scene_from_job
 from planner.path import patterns
 from planner.path.waypoints import SprayPath, read_waypoints_csv
 from planner.pipeline import PlanOptions
@@ -70,11 +72,6 @@ _TOP = {
     "description",
     "scene",
 }
-MAX_JOB_BYTES = 1_000_000
-#: Largest mesh file read (bytes). assumption: a workpiece STL of 5 million triangles is 250 MB.
-MAX_MESH_BYTES = 256_000_000
-#: Largest mesh (triangles). assumption: the raster casts rays against every triangle.
-MAX_MESH_FACES = 5_000_000
 #: Output rate bound, Hz. assumption: no servo interface takes references faster than 10 kHz.
 MAX_RATE_HZ = 10_000.0
 #: Resampling step bounds, mm. assumption: below 0.01 mm the sample count explodes, above 1 m
@@ -269,9 +266,7 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     else:
         raise top.err("path", "missing (a waypoint CSV file, or a [pattern] table)")
     if "scene" in data:
-        # booth boxes and workpiece meshes (planner.collision.scene reads [[scene.box]], [[scene.mesh]])
-        from planner.collision.scene import scene_from_job
-
+        # booth boxes and workpiece meshes (planner.io.scene reads [[scene.box]], [[scene.mesh]])
         popts = replace(popts, obstacles=tuple(scene_from_job(job_path, robot)))
     return Job(path=spray, robot=robot, options=popts, source=src)
 
@@ -375,63 +370,3 @@ def _pattern(p: _T, base: Path) -> SprayPath:
                 where=f"[pattern] {exc.where}" if exc.where else "[pattern]",
             ) from exc
         raise
-
-
-def load_mesh(base: Path, p: _T):
-    """A workpiece mesh (STL/OBJ) from a [pattern] or [[scene.mesh]] table, in metres, placed."""
-    import trimesh
-
-    from robots.transforms import pose_from_xyz_rpy
-
-    name = p.file("mesh")
-    if name is None:
-        raise p.err("mesh", "missing (an STL or OBJ file)")
-    f = base / name
-    try:
-        if not f.is_file():
-            raise InputError(
-                "mesh file not found"
-                if not f.exists()
-                else "expected a mesh file, found a directory or device",
-                source=str(f),
-            )
-        size = f.stat().st_size
-    except InputError:
-        raise
-    except (OSError, ValueError) as exc:
-        raise InputError(f"cannot read the mesh file: {exc}", source=str(f)) from None
-    if size == 0:
-        raise InputError("expected an STL or OBJ mesh, found an empty file", source=str(f))
-    if size > MAX_MESH_BYTES:
-        raise InputError(
-            f"expected a mesh file of at most {MAX_MESH_BYTES} bytes, found {size} bytes",
-            source=str(f),
-        )
-    try:
-        mesh = trimesh.load(str(f), force="mesh")
-    except Exception as exc:  # trimesh raises many types for malformed files
-        raise InputError(f"unreadable mesh: {str(exc)[:200]}", source=str(f)) from None
-    if not hasattr(mesh, "faces") or len(mesh.faces) == 0:
-        raise InputError("expected a mesh with triangles, found none", source=str(f))
-    verts = np.asarray(mesh.vertices)
-    if verts.ndim != 2 or verts.shape[1] != 3:
-        raise InputError(
-            f"expected 3-D vertices, found vertex array of shape {verts.shape}", source=str(f)
-        )
-    if len(mesh.faces) > MAX_MESH_FACES:
-        raise InputError(
-            f"expected at most {MAX_MESH_FACES} triangles, found {len(mesh.faces)}", source=str(f)
-        )
-    if not np.all(np.isfinite(mesh.vertices)):
-        raise InputError("expected finite vertex coordinates, found NaN or Inf", source=str(f))
-    if float(np.ptp(mesh.vertices, axis=0).max()) <= 0.0:
-        raise InputError(
-            "expected a mesh of non-zero size, found all vertices equal", source=str(f)
-        )
-    unit = p.text("unit", "mm", ("mm", "m"))
-    if unit == "mm":
-        mesh.apply_scale(0.001)
-    pos = p.vec("position", [0.0, 0.0, 0.0]) / 1000.0
-    rpy = np.radians(p.vec("rpy", [0.0, 0.0, 0.0]))
-    mesh.apply_transform(pose_from_xyz_rpy(pos, rpy))
-    return mesh
