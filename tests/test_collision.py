@@ -566,6 +566,22 @@ def test_bad_scene_input(tmp_path, scene, expect):
     assert "job.toml" in msg or Path(expect).suffix in (".stl", ".obj")
 
 
+@pytest.mark.parametrize(
+    "cap, unit", [("MAX_MESH_FACES", "triangles"), ("MAX_MESH_BYTES", "bytes")]
+)
+def test_oversized_scene_mesh(tmp_path, monkeypatch, cap, unit):
+    """A [[scene.mesh]] file over the mesh reader's caps is refused as a pattern mesh is, named."""
+    import planner.io.mesh as mesh_io
+
+    trimesh.creation.box(extents=[10.0, 10.0, 10.0]).export(tmp_path / "big.obj")  # 12 triangles
+    monkeypatch.setattr(mesh_io, cap, 5)
+    job = write_job(tmp_path, '[[scene.mesh]]\nfile = "big.obj"\nposition = [-800.0, 0.0, 0.0]\n')
+    with pytest.raises(InputError) as err:
+        scene_from_job(job)
+    msg = str(err.value)
+    assert f"at most 5 {unit}" in msg and "big.obj" in msg and "scene.mesh[1].file" in msg
+
+
 def test_bad_arguments(s7):
     sc = Scene(s7, [box_obstacle([0.2, 0.2, 0.2], [-0.8, 0.0, -1.0])])
     with pytest.raises(InputError, match="q_samples"):
