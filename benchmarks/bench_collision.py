@@ -51,8 +51,8 @@ import planner.collision as col  # noqa: E402
 import robots  # noqa: E402
 from benchmarks.bench_ik import _git_commit  # noqa: E402
 from planner import EXAMPLES_DIR  # noqa: E402
+from planner.collision.fcl_check import _frame_to_z  # noqa: E402
 from planner.collision.mesh_tree import LEAF_SIZE  # noqa: E402
-from planner.collision.scene import _frame_to_z  # noqa: E402
 from planner.io.scene import scene_from_job  # noqa: E402
 from planner.path.patterns import shell_mesh, shell_raster  # noqa: E402
 from planner.pipeline import PlanOptions, plan  # noqa: E402

@@ -6,9 +6,9 @@ samples (certified clearance or the first collision).
 
 Modules: ``geometry`` (exact segment-box / segment-triangle kernels), ``obstacles`` (boxes,
 meshes, the base check), ``mesh_tree`` (the compiled bounding-sphere hierarchy), ``scene``
-(:class:`Scene`: pairs, distances, QP rows, fcl), ``clearance`` (dq/dr, motion levers) and
-``certify`` (:func:`validate`).  The job file's ``[scene]`` table is read in
-:mod:`planner.io.scene`.
+(:class:`Scene`: pairs, distances, QP rows), ``fcl_check`` (fcl's boolean second opinion),
+``clearance`` (dq/dr, motion levers) and ``certify`` (:func:`validate`).  The job file's
+``[scene]`` table is read in :mod:`planner.io.scene`.
 """
 
 from planner.collision.certify import Validation, validate

@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from planner.collision.fcl_check import FclModels, fcl_collide, fcl_models
 from planner.collision.geometry import _point_box_sd, _seg_box, _seg_seg, _unit
 from planner.collision.mesh_tree import _CompiledBox, _CompiledMesh
 from planner.collision.obstacles import (
@@ -140,15 +141,6 @@ class _Pairs:
     n: np.ndarray  # (N, P, 3)
     p_robot: np.ndarray  # (N, P, 3)
     p_other: np.ndarray  # (N, P, 3)
-
-
-def _frame_to_z(u: np.ndarray) -> np.ndarray:
-    """A rotation (3, 3) whose z axis is the unit vector u."""
-    z = u / np.linalg.norm(u)
-    a = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(a, z)
-    x /= np.linalg.norm(x)
-    return np.column_stack([x, np.cross(z, x), z])
 
 
 def _check_times(t: Any, n: int) -> np.ndarray:
@@ -272,7 +264,7 @@ class Scene:
             )
             for ci, k, o in self._pairs
         )
-        self._fcl = None
+        self._fcl: FclModels | None = None
 
     def _check_unique_names(self) -> None:
         """InputError when two capsules or obstacles share a name (pairs are named by them)."""
@@ -706,36 +698,14 @@ class Scene:
 
     # ------------------------------------------------------------------ fcl
     def _fcl_setup(self) -> None:
-        import fcl
-
-        caps = []
-        for ci, c in enumerate(self.capsules):
-            length = float(np.linalg.norm(self._cap_p1[ci] - self._cap_p0[ci]))
-            geom = (
-                fcl.Capsule(float(c.radius), length) if length > 0 else fcl.Sphere(float(c.radius))
-            )
-            caps.append(fcl.CollisionObject(geom, fcl.Transform()))
-        obs = []
-        for ob in self.obstacles:
-            if isinstance(ob, BoxObstacle):
-                geom = fcl.Box(*map(float, ob.size))
-                obs.append(
-                    fcl.CollisionObject(
-                        geom, fcl.Transform(ob.pose[:3, :3].copy(), ob.pose[:3, 3].copy())
-                    )
-                )
-            else:
-                m = fcl.BVHModel()
-                V = np.asarray(ob.mesh.vertices, dtype=float)
-                Fc = np.asarray(ob.mesh.faces, dtype=int)
-                m.beginModel(len(V), len(Fc))
-                m.addSubModel(V, Fc)
-                m.endModel()
-                obs.append(fcl.CollisionObject(m, fcl.Transform()))
-        box_obj = [obs[i] for i, _ in self._boxes]
-        mesh_obj = [obs[i] for i, _ in self._meshes]
-        # GJK solver "independent" (1): no crash seen with it on meshes (libccd segfaulted once).
-        self._fcl = (fcl, caps, box_obj, mesh_obj, fcl.CollisionRequest(gjk_solver_type=1))
+        self._fcl = fcl_models(
+            self.capsules,
+            self._cap_p0,
+            self._cap_p1,
+            self.obstacles,
+            [i for i, _ in self._boxes],
+            [i for i, _ in self._meshes],
+        )
 
     @property
     def fcl_objects(self) -> tuple[list, list]:
@@ -756,16 +726,5 @@ class Scene:
         q = self._check_q(q_samples)
         if self._fcl is None:
             self._fcl_setup()
-        fcl, caps, box_obj, mesh_obj, req = self._fcl
         A, B, _ = self.segments(q)
-        out = np.zeros((q.shape[0], self._pairs.shape[0]), dtype=bool)
-        for i in range(q.shape[0]):
-            for ci, obj in enumerate(caps):
-                a, b = A[i, ci], B[i, ci]
-                u = b - a
-                R = _frame_to_z(u) if np.linalg.norm(u) > 0 else np.eye(3)
-                obj.setTransform(fcl.Transform(R, 0.5 * (a + b)))
-            for p, (ci, kind, oi) in enumerate(self._pairs):
-                other = box_obj[oi] if kind == 0 else mesh_obj[oi] if kind == 1 else caps[oi]
-                out[i, p] = fcl.collide(caps[ci], other, req, fcl.CollisionResult()) > 0
-        return out
+        return fcl_collide(self._fcl, A, B, self._pairs)
