@@ -341,7 +341,7 @@ def test_cli_exit_2_on_missing_files(planned, tmp_path, capsys):
 
 
 def test_scene_collisions(planned, tmp_path, capsys):
-    pytest.importorskip("planner.collision.scene")
+    pytest.importorskip("planner.collision")
     _, _, d = planned
     far = tmp_path / "far.toml"
     far.write_text(
@@ -416,6 +416,6 @@ def test_scene_not_checked_without_the_collision_code(tmp_path, monkeypatch):
     rep = check_trajectory(t, q, qd, qdd, ROBOT, scene=job)
     assert rep.safe and rep.checks["scene"] == "NOT CHECKED" and rep.min_clearance is None
     assert rep.notes == [
-        f"collisions with the scene {job} were NOT checked: planner.collision.scene is "
-        "not available in this installation"
+        f"collisions with the scene {job} were NOT checked: planner.io.scene or "
+        "planner.collision is not available in this installation"
     ]

@@ -12,18 +12,19 @@ from scipy.spatial import ConvexHull
 
 import robots
 from planner import EXAMPLES_DIR
-from planner.collision import scene as col
-from planner.collision.scene import (
+from planner.collision import (
     BoxObstacle,
     MeshObstacle,
     Scene,
     box_obstacle,
     clearance_slope,
+    geometry,
     mesh_obstacle,
     motion_levers,
-    scene_from_job,
     validate,
 )
+from planner.collision import scene as col
+from planner.io.scene import scene_from_job
 from robots.errors import InputError
 from robots.transforms import pose_from_xyz_rpy
 
@@ -206,7 +207,7 @@ def test_mesh_matches_brute_force_and_closed_box(s7):
         for i in range(q.shape[0]):
             a = np.broadcast_to(A[i, c], (len(tri), 3))
             b = np.broadcast_to(B[i, c], (len(tri), 3))
-            sd, *_ = col._seg_tri(a, b, tri[:, 0], tri[:, 1], tri[:, 2])
+            sd, *_ = geometry._seg_tri(a, b, tri[:, 0], tri[:, 1], tri[:, 2])
             brute = sd.min() - sc.radii[c]
             if db[i] >= 0:  # outside the solid box: the exact distance, whatever the engine
                 worst = max(worst, abs(dm[i] - brute), abs(dm[i] - db[i]))
@@ -563,6 +564,22 @@ def test_bad_scene_input(tmp_path, scene, expect):
     msg = str(err.value)
     assert expect in msg
     assert "job.toml" in msg or Path(expect).suffix in (".stl", ".obj")
+
+
+@pytest.mark.parametrize(
+    "cap, unit", [("MAX_MESH_FACES", "triangles"), ("MAX_MESH_BYTES", "bytes")]
+)
+def test_oversized_scene_mesh(tmp_path, monkeypatch, cap, unit):
+    """A [[scene.mesh]] file over the mesh reader's caps is refused as a pattern mesh is, named."""
+    import planner.io.mesh as mesh_io
+
+    trimesh.creation.box(extents=[10.0, 10.0, 10.0]).export(tmp_path / "big.obj")  # 12 triangles
+    monkeypatch.setattr(mesh_io, cap, 5)
+    job = write_job(tmp_path, '[[scene.mesh]]\nfile = "big.obj"\nposition = [-800.0, 0.0, 0.0]\n')
+    with pytest.raises(InputError) as err:
+        scene_from_job(job)
+    msg = str(err.value)
+    assert f"at most 5 {unit}" in msg and "big.obj" in msg and "scene.mesh[1].file" in msg
 
 
 def test_bad_arguments(s7):

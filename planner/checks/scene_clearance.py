@@ -29,11 +29,10 @@ COLLISION_API = ("scene_from_job", "Scene", "validate")
 def _collision_api() -> dict[str, Any]:
     """``scene_from_job``, ``Scene`` and ``validate`` by name (those the installation has).
 
-    The one place that imports them (ImportError when the module is not installed): when
-    ``scene_from_job`` moves (to ``planner.io.scene``), change the ``reader`` line.
+    The one place that imports them (ImportError when a module is not installed).
     """
-    reader = importlib.import_module("planner.collision.scene")  # scene_from_job
-    collision = importlib.import_module("planner.collision.scene")  # Scene, validate
+    reader = importlib.import_module("planner.io.scene")  # scene_from_job
+    collision = importlib.import_module("planner.collision")  # Scene, validate
     owner = {"scene_from_job": reader, "Scene": collision, "validate": collision}
     return {n: getattr(owner[n], n) for n in COLLISION_API if hasattr(owner[n], n)}
 
@@ -74,7 +73,7 @@ class SceneClearance:
 def check_scene(
     robot: Robot, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, scene: str | Path
 ) -> tuple[list[Violation], str | None, float | None]:
-    """Collisions with a job's ``[scene]`` through :mod:`planner.collision.scene`, if it is installed.
+    """Collisions with a job's ``[scene]`` through :mod:`planner.io.scene` and :mod:`planner.collision`, if installed.
 
     Uses ``scene_from_job(path, robot)``, ``Scene(robot, obstacles)`` and ``validate(robot, t, q,
     scene, qd=, qdd=)`` (every sample, plus its motion bound between samples).  Returns
@@ -92,8 +91,8 @@ def check_scene(
         return (
             [],
             (
-                f"collisions with the scene {scene} were NOT checked: planner.collision.scene is "
-                "not available in this installation"
+                f"collisions with the scene {scene} were NOT checked: planner.io.scene or "
+                "planner.collision is not available in this installation"
             ),
             None,
         )
@@ -101,8 +100,8 @@ def check_scene(
         return (
             [],
             (
-                f"collisions with the scene {scene} were NOT checked: planner.collision.scene has "
-                "no scene_from_job / Scene / validate"
+                f"collisions with the scene {scene} were NOT checked: planner.io.scene / "
+                "planner.collision have no scene_from_job / Scene / validate"
             ),
             None,
         )
