@@ -170,7 +170,7 @@ def _cmd_plan(args) -> int:
     from planner.io.trajio import OutputDir
     from planner.path.waypoints import read_waypoints_csv
     from planner.pipeline import PlanOptions, plan
-    from planner.redundancy.methods import RedundancyOptions
+    from planner.redundancy import RedundancyOptions
     from robots.errors import InputError
 
     if args.batch:

@@ -53,7 +53,7 @@ from planner import EXAMPLES_DIR  # noqa: E402
 from planner.collision import scene as col  # noqa: E402
 from planner.path.patterns import shell_mesh, shell_raster  # noqa: E402
 from planner.pipeline import PlanOptions, plan  # noqa: E402
-from planner.redundancy.methods import RedundancyOptions  # noqa: E402
+from planner.redundancy import RedundancyOptions  # noqa: E402
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 EXAMPLE = EXAMPLES_DIR / "shell_scene.toml"

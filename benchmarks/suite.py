@@ -72,7 +72,7 @@ from planner.pipeline import (
     plan,
     unique_samples,
 )
-from planner.redundancy.methods import JUMP_MIN, JUMP_RATE, RedundancyOptions, RedundancyResult
+from planner.redundancy import JUMP_MIN, JUMP_RATE, RedundancyOptions, RedundancyResult
 from robots import numik
 from robots.errors import InputError, SprayplanError
 from robots.indicators import indicators

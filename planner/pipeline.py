@@ -16,7 +16,7 @@ from scipy.interpolate import CubicSpline
 from planner.conventions import DEFAULT_RATE_HZ
 from planner.path.poses import tcp_poses
 from planner.path.waypoints import SampledStroke, SprayPath, resample
-from planner.redundancy.methods import RedundancyOptions, RedundancyResult, resolve
+from planner.redundancy import RedundancyOptions, RedundancyResult, resolve
 from planner.timing.stroke import (
     JointState,
     StrokeTiming,

@@ -56,7 +56,8 @@ class ArmKinematics(Protocol):
         """Arm joints (first placement relative to the DH base) and the flange placement."""
 
     def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
-        """Family-specific indicators J2, J3, J4 (each (...) in [0, 1]) of arm configurations."""
+        """Family-specific indicators (each (...) in [0, 1]) of arm configurations, by the name of
+        their class in ``robots.indicators.INDICATORS`` (J2, J3, J4)."""
 
 
 @dataclass(frozen=True)
@@ -160,7 +161,8 @@ class Robot:
     axis_plant : AxisPlant | None
         Seed 000 Table 6 style identified plant, if given.
     indicator_thresholds : np.ndarray
-        J_th for J1..J4 (seed 002 Sec. 6.3: 0.8, 0.8, 0.8, 0.7).
+        (K,) J_th, one per indicator of ``robots.indicators.INDICATORS`` (seed 002 Sec. 6.3:
+        0.8, 0.8, 0.8, 0.7 for J1..J4).
     redundancy_home : float
         Default value of the redundancy for the ``fixed`` baseline (rad or m).
     collision_exclude : tuple[tuple[str, str], ...]

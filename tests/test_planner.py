@@ -15,14 +15,14 @@ from planner.path import patterns
 from planner.path.poses import tcp_poses
 from planner.path.waypoints import SprayPath, make_stroke, resample
 from planner.pipeline import PlanOptions, plan
-from planner.redundancy.methods import (
+from planner.redundancy import (
     RedundancyOptions,
-    _dynamic_programme,
-    _residuals,
     branch_solutions,
     build_qp,
     make_continuous,
 )
+from planner.redundancy import residuals as _residuals
+from planner.redundancy.dynamic_programme import dynamic_programme as _dynamic_programme
 from robots.errors import InputError
 from solvers.qp import available_backends, solve
 

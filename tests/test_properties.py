@@ -141,7 +141,7 @@ PLANNED = {"feasible": 0, "infeasible": 0}
 @settings(max_examples=10, **COMMON)
 @given(spray=small_path(), method=st.sampled_from(["qp", "fixed"]))
 def test_every_feasible_plan_passes_check(spray, method):
-    from planner.redundancy.methods import RedundancyOptions
+    from planner.redundancy import RedundancyOptions
 
     robot = _ROBOTS["suspended7"]
     result = plan(spray, robot, PlanOptions(redundancy=RedundancyOptions(method=method)))
@@ -154,7 +154,7 @@ def test_every_feasible_plan_passes_check(spray, method):
 
 
 def test_planner_respects_the_jerk_limit():
-    from planner.redundancy.methods import RedundancyOptions
+    from planner.redundancy import RedundancyOptions
 
     robot = _ROBOTS["suspended7"]
     # found by test_every_feasible_plan_passes_check: a 0.21 m line at 0.25 m/s, fixed psi

@@ -50,7 +50,7 @@ from planner.conventions import DEFAULT_RATE_HZ
 from planner.path import patterns
 from planner.path.waypoints import SprayPath, read_waypoints_csv
 from planner.pipeline import PlanOptions
-from planner.redundancy.methods import RedundancyOptions
+from planner.redundancy import RedundancyOptions
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 from robots.textfile import read_toml

@@ -1,0 +1,144 @@
+"""The QP method's coarse global start: a shortest path over stages x a grid of redundancy values.
+
+In: TCP poses, arc length and commanded speed of one stroke.  Out: the branch and r at every
+sample (smoothed over ~2 stages), or None when no branch is feasible on the grid.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner.redundancy.common import redundancy_grid
+from planner.redundancy.options import JUMP_RATE, RedundancyOptions
+from planner.redundancy.terms import residuals
+from robots.model import Robot
+
+
+def dynamic_programme(
+    robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray, opts: RedundancyOptions
+) -> tuple[int, np.ndarray] | None:
+    """Coarse global start: a shortest path over stages x redundancy grid, per branch.
+
+    Stage cost: sum of squared indicator residuals times the stage length; transitions: the rate
+    term, forbidden when the redundancy would exceed its speed or a joint would jump.
+    Returns (branch, r at every sample) or None when no branch is feasible on the grid.
+    """
+    n = T.shape[0]
+    idx = _stage_indices(s, n, opts)
+    m = idx.size
+    rs = redundancy_grid(robot, opts.grid)
+    q, stage = _stage_costs(robot, T, s, idx, rs, opts)
+    ds = np.diff(s[idx])
+    dr = rs[None, :] - rs[:, None]  # (R_from, R_to)
+    if robot.redundancy == "arm_angle":
+        dr = np.mod(dr + np.pi, 2 * np.pi) - np.pi
+    qz = np.nan_to_num(q, nan=0.0)  # infeasible nodes already cost inf
+
+    def transition(k: int) -> np.ndarray:
+        return _transition_cost(robot, opts, rs, dr, qz, ds[k - 1], speed[idx[k]], k)
+
+    best = _shortest_path(stage, transition)
+    if best is None:
+        return None
+    b, path = best
+    return b, _smooth_start(robot, s, idx, rs[path], n, m)
+
+
+def _stage_indices(s: np.ndarray, n: int, opts: RedundancyOptions) -> np.ndarray:
+    """The samples used as stages: at least dp_spacing apart (and at most opts.stages of them)."""
+    m = int(min(n, opts.stages, max(3, np.ceil((s[-1] - s[0]) / opts.dp_spacing) + 1)))
+    return np.unique(np.linspace(0, n - 1, m).round().astype(int))
+
+
+def _stage_costs(
+    robot: Robot,
+    T: np.ndarray,
+    s: np.ndarray,
+    idx: np.ndarray,
+    rs: np.ndarray,
+    opts: RedundancyOptions,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Every branch's joint values (m, R, B, dof) at the stage x grid nodes, and the node costs
+    (m, R, B): the squared indicator residuals times the stage length (inf where infeasible)."""
+    m, R = idx.size, rs.size
+    Tg = np.broadcast_to(T[idx][:, None], (m, R, 4, 4))
+    q = robot.ik_all(Tg, np.broadcast_to(rs, (m, R)))  # (m, R, B, dof)
+    B = q.shape[2]
+    cost = (residuals(robot, q.reshape(-1, robot.dof), opts) ** 2).sum(axis=1).reshape(m, R, B)
+    cost = np.where(np.isnan(cost), np.inf, cost)
+    ds = np.diff(s[idx])
+    seg = np.concatenate(
+        [
+            [ds[0] if m > 1 else 1.0],
+            0.5 * (ds[1:] + ds[:-1]) if m > 2 else [],
+            [ds[-1]] if m > 1 else [],
+        ]
+    )[:m]
+    return q, opts.w_indicator * cost * seg[:, None, None]
+
+
+def _transition_cost(
+    robot: Robot,
+    opts: RedundancyOptions,
+    rs: np.ndarray,
+    dr: np.ndarray,
+    qz: np.ndarray,
+    ds_k: float,
+    speed_k: float,
+    k: int,
+) -> np.ndarray:
+    """(R_from, R_to, B) costs from stage k - 1 to stage k (a stage length ds_k, speed_k)."""
+    v_max = np.inf
+    if robot.redundancy == "rail":
+        # at least one grid step per stage: the QP enforces the true speed afterwards
+        v_max = max(robot.rail.velocity * ds_k / max(speed_k, 1e-9), 1.01 * (rs[1] - rs[0]))
+    trans_r = np.where(np.abs(dr) <= v_max, opts.w_rate * dr**2 / ds_k, np.inf)
+    # joint continuity on the held branch: no 2 pi wrap (both ends lie within the limits,
+    # so the joint moves the direct way) and no jump between consecutive stage nodes
+    dq = np.abs(qz[k][None, :, :, :] - qz[k - 1][:, None, :, :])  # (R, R, B, dof)
+    jump_lim = max(JUMP_RATE * ds_k, 0.5)
+    ok = ~(dq > jump_lim).any(axis=-1)
+    # joint speeds above their limits at the commanded speed cost like the QP's elastic rows
+    # (the start should not lead the QP into a slow, singular region)
+    excess = np.maximum(dq * (speed_k / ds_k) - robot.velocity_limit, 0.0)
+    pen = opts.w_elastic * ds_k * np.einsum("ijbd,ijbd->ijb", excess, excess)
+    return np.where(ok, trans_r[:, :, None] + pen, np.inf)
+
+
+def _shortest_path(stage: np.ndarray, transition) -> tuple[int, np.ndarray] | None:
+    """All branches at once over the (m, R, B) node costs: the best branch and its grid index per
+    stage, or None when every path costs inf.  ``transition(k)`` gives (R_from, R_to, B)."""
+    m, R, B = stage.shape
+    # all branches at once: acc (R, B); per stage the (R_from, R_to, B) transition costs
+    acc = stage[0].copy()
+    back = np.zeros((m, R, B), dtype=int)
+    for k in range(1, m):
+        tot = acc[:, None, :] + transition(k)  # (R_from, R_to, B)
+        back[k] = np.argmin(tot, axis=0)
+        acc = np.take_along_axis(tot, back[k][None], axis=0)[0] + stage[k]
+    j, b = np.unravel_index(int(np.argmin(acc)), acc.shape)
+    if not np.isfinite(acc[j, b]):
+        return None
+    path = np.empty(m, dtype=int)
+    path[-1] = j
+    for k in range(m - 1, 0, -1):
+        path[k - 1] = back[k, path[k], b]
+    return int(b), path
+
+
+def _smooth_start(
+    robot: Robot, s: np.ndarray, idx: np.ndarray, r_stage: np.ndarray, n: int, m: int
+) -> np.ndarray:
+    """r at every sample from the stages' grid values, smoothed over ~2 stages."""
+    if robot.redundancy == "arm_angle":
+        r_stage = np.unwrap(r_stage)
+    r = np.interp(s, s[idx], r_stage)
+    # smooth the grid's staircase over ~2 stages so the QP starts near its rate limits
+    from scipy.ndimage import gaussian_filter1d
+
+    sigma = 2.0 * n / max(m - 1, 1)
+    lo, hi = robot.redundancy_range
+    r_s = gaussian_filter1d(r, sigma, mode="nearest")
+    if robot.redundancy == "rail":
+        r_s = np.clip(r_s, lo, hi)
+    return r_s
