@@ -26,6 +26,7 @@ from planner.timing.stroke import (
     time_stroke,
 )
 from robots.errors import InfeasibleError, InputError
+from robots.indicators import INDICATOR_NAMES
 from robots.model import Robot
 
 #: Largest number of output samples (about 11 h at 250 Hz). assumption: guards memory.
@@ -943,8 +944,8 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
         "failure": red.failure,
         "max_indicator": float(np.nanmax(ind)) if not np.isnan(ind).all() else None,
         "max_indicators": {
-            f"J{i + 1}": (float(np.nanmax(ind[:, i])) if not np.isnan(ind[:, i]).all() else None)
-            for i in range(4)
+            name: (float(np.nanmax(ind[:, i])) if not np.isnan(ind[:, i]).all() else None)
+            for i, name in enumerate(INDICATOR_NAMES)
         },
         "redundancy_stats": {
             k: v for k, v in red.stats.items() if isinstance(v, (int, float, str))

@@ -1,0 +1,65 @@
+"""Minimum clearance between the robot and its surroundings against time, with the margin."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from planner.io.plots.common import (
+    _M_TO_MM,
+    _WIDTH_IN,
+    PathLike,
+    _abscissa,
+    _fmt,
+    _out_path,
+    _save,
+    _scalar,
+    _series,
+    plt,
+)
+
+
+def plot_clearance(path: PathLike, t: np.ndarray, clearance: np.ndarray, margin: float) -> Path:
+    """Minimum clearance between the robot and its surroundings against time, with the margin.
+
+    Parameters
+    ----------
+    path
+        Output PNG file.
+    t
+        (M,) time [s].
+    clearance
+        (M,) minimum distance [m] (negative = penetration); NaN = gap.
+    margin
+        Required safety margin [m], dashed; the samples below it are shaded red.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    out = _out_path(path)
+    t = _abscissa("t", t)
+    c = _series("clearance", clearance, t.size) * _M_TO_MM
+    m = _scalar("margin", margin) * _M_TO_MM
+    finite = c[~np.isnan(c)]
+    cmin = float(finite.min()) if finite.size else float("nan")
+
+    fig, ax = plt.subplots(figsize=(_WIDTH_IN, 4.5))
+    try:
+        ax.plot(t, c, color="tab:blue", lw=1.3, label=f"minimum clearance (min {_fmt(cmin, 'mm')})")
+        ax.axhline(m, color="tab:red", ls="--", lw=1.0, label=f"margin {m:.3g} mm")
+        below = np.nan_to_num(c, nan=np.inf) < m
+        if below.any():
+            ax.fill_between(t, c, m, where=below, color="tab:red", alpha=0.25, label="below margin")
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("clearance [mm]")
+        ax.set_title("Minimum clearance")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+        fig.tight_layout()
+    except BaseException:
+        plt.close(fig)
+        raise
+    return _save(fig, out)

@@ -1,0 +1,253 @@
+"""The plots' shared helpers: input validation, unit conversion, atomic saving, shading.
+
+Every plot function validates its plain numpy inputs here (SI units; NaN allowed as gaps in the
+plotted data, never in the abscissa, limits or thresholds; infinite values and wrong shapes raise
+:class:`robots.errors.InputError`), converts them for display and saves through :func:`_save`,
+which writes atomically and closes the figure also when saving fails.  The leading underscores
+mark the package's own helpers (not part of ``planner.io.plots``'s public API).
+
+Importing this module selects matplotlib's non-interactive Agg backend (a headless machine).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+# Agg before pyplot: pyplot picks its backend on first import, and there is no display here.
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.patches import Patch  # noqa: E402
+
+from planner.io.trajio import atomic_write  # noqa: E402
+from robots.errors import InputError  # noqa: E402
+
+PathLike = str | os.PathLike
+
+# assumption: 100 dpi with the figure sizes below gives images of roughly 1000 px width, readable
+# on a screen and in a report without being large files.
+_DPI = 100
+# assumption: figure width in inches (1000 px at _DPI).
+_WIDTH_IN = 10.0
+# assumption: height of one joint subplot in inches (170 px; 7 joints give a 1300 px tall image).
+_ROW_IN = 1.7
+# assumption: light green, 12 % opaque, for spraying strokes: visible but does not hide the curves.
+_SPAN_COLOR = "tab:green"
+_SPAN_ALPHA = 0.12
+
+_M_TO_MM = 1e3
+
+
+# --------------------------------------------------------------------------------------------------
+# validation helpers
+# --------------------------------------------------------------------------------------------------
+
+
+def _float_array(name: str, value: Any, ndim: int, allow_nan: bool) -> np.ndarray:
+    """``value`` as a float array of ``ndim`` dimensions; NaN allowed only if ``allow_nan``."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(
+            f"expected a numeric array, found {type(value).__name__} ({exc})", where=name
+        ) from None
+    if arr.ndim != ndim:
+        raise InputError(f"expected a {ndim}-D array, found shape {arr.shape}", where=name)
+    if allow_nan:
+        if np.isinf(arr).any():
+            raise InputError(
+                "expected finite values or NaN (gaps), found an infinite value", where=name
+            )
+    elif not np.isfinite(arr).all():
+        raise InputError("expected finite values, found NaN or infinity", where=name)
+    return arr
+
+
+def _abscissa(name: str, value: Any) -> np.ndarray:
+    """Finite 1-D abscissa (time or path length) with at least one sample."""
+    arr = _float_array(name, value, 1, allow_nan=False)
+    if arr.size == 0:
+        raise InputError("expected at least one sample, found an empty array", where=name)
+    return arr
+
+
+def _rows(name: str, value: Any, m: int, cols: int | None) -> np.ndarray:
+    """(m, cols) data array (NaN allowed); ``cols`` None accepts any column count >= 1."""
+    arr = _float_array(name, value, 2, allow_nan=True)
+    if arr.shape[0] != m or (cols is not None and arr.shape[1] != cols) or arr.shape[1] < 1:
+        want = f"({m}, {cols if cols is not None else 'n'})"
+        raise InputError(f"expected shape {want}, found {arr.shape}", where=name)
+    return arr
+
+
+def _series(name: str, value: Any, m: int) -> np.ndarray:
+    """(m,) data array (NaN allowed)."""
+    arr = _float_array(name, value, 1, allow_nan=True)
+    if arr.shape != (m,):
+        raise InputError(f"expected shape ({m},), found {arr.shape}", where=name)
+    return arr
+
+
+def _names(name: str, value: Any, n: int) -> list[str]:
+    """A sequence of ``n`` strings (a single string is rejected: it is a sequence of characters)."""
+    if isinstance(value, str) or not isinstance(value, Sequence | np.ndarray):
+        raise InputError(
+            f"expected a sequence of {n} strings, found {type(value).__name__}", where=name
+        )
+    out = [str(v) for v in value]
+    if len(out) != n:
+        raise InputError(f"expected {n} names, found {len(out)}", where=name)
+    return out
+
+
+def _revolute(value: Any, n: int) -> np.ndarray:
+    arr = np.asarray(value)
+    if arr.shape != (n,) or not (arr.dtype == bool or np.issubdtype(arr.dtype, np.integer)):
+        raise InputError(
+            f"expected {n} booleans, found shape {arr.shape} dtype {arr.dtype}", where="revolute"
+        )
+    return arr.astype(bool)
+
+
+def _limits(name: str, value: Any, n: int) -> np.ndarray:
+    """(n,) joint limits; +-inf means 'no limit' (continuous joint) and is not drawn."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(
+            f"expected {n} numbers, found {type(value).__name__}", where=name
+        ) from None
+    if arr.shape != (n,):
+        raise InputError(f"expected shape ({n},), found {arr.shape}", where=name)
+    if np.isnan(arr).any():
+        raise InputError("expected finite limits (or +-inf for none), found NaN", where=name)
+    return arr
+
+
+def _points(name: str, value: Any) -> np.ndarray:
+    """(N, 3) points [m] with N >= 1 (NaN rows allowed as gaps)."""
+    arr = _float_array(name, value, 2, allow_nan=True)
+    if arr.shape[1] != 3 or arr.shape[0] < 1:
+        raise InputError(f"expected shape (N, 3) with N >= 1, found {arr.shape}", where=name)
+    return arr
+
+
+def _spans(value: Any) -> np.ndarray:
+    """(S, 2) finite stroke intervals [s] with start <= end; None gives no interval."""
+    if value is None:
+        return np.zeros((0, 2))
+    try:
+        arr = np.asarray(list(value), dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(
+            f"expected a list of (t_start, t_end) pairs, found {exc}", where="spans"
+        ) from None
+    if arr.size == 0:
+        return np.zeros((0, 2))
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise InputError(f"expected (t_start, t_end) pairs, found shape {arr.shape}", where="spans")
+    if not np.isfinite(arr).all():
+        raise InputError("expected finite times, found NaN or infinity", where="spans")
+    bad = np.flatnonzero(arr[:, 1] < arr[:, 0])
+    if bad.size:
+        raise InputError(
+            f"expected t_start <= t_end, found {tuple(arr[bad[0]])} at index {bad[0]}",
+            where="spans",
+        )
+    return arr
+
+
+def _scalar(name: str, value: Any) -> float:
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        raise InputError(f"expected a number, found {value!r}", where=name) from None
+    if not np.isfinite(out):
+        raise InputError(f"expected a finite number, found {out}", where=name)
+    return out
+
+
+def _out_path(path: PathLike) -> Path:
+    """Target file: its directory must exist (the temporary file is created there)."""
+    try:
+        out = Path(os.fspath(path))
+    except TypeError:
+        raise InputError(
+            f"expected a file path, found {type(path).__name__}", where="path"
+        ) from None
+    if out.is_dir():
+        raise InputError(f"expected a file path, found the directory {out}", where="path")
+    if not out.parent.is_dir():
+        raise InputError(
+            f"expected an existing directory, found none at {out.parent}", where="path"
+        )
+    return out
+
+
+_UNIT_RE = re.compile(r"\[([^\]]*)\]\s*$")
+
+
+def _label_scale(label: str) -> float | None:
+    """Factor from SI to the unit in the label's final brackets: [mm] 1e3 (from m), [deg] None
+    (radians to degrees), [mm/s] 1e3; anything else (s, -, ...) is shown as given (1.0)."""
+    match = _UNIT_RE.search(label)
+    unit = match.group(1).strip() if match else ""
+    if unit in ("mm", "mm/s"):
+        return _M_TO_MM
+    if unit == "deg":
+        return None
+    return 1.0
+
+
+def _apply_scale(x: np.ndarray, scale: float | None) -> np.ndarray:
+    return np.degrees(x) if scale is None else x * scale
+
+
+# --------------------------------------------------------------------------------------------------
+# drawing helpers
+# --------------------------------------------------------------------------------------------------
+
+
+def _save(fig: Any, out: Path) -> Path:
+    """Write ``fig`` to ``out`` atomically and close it (also on failure)."""
+    try:
+        return atomic_write(out, lambda fh: fig.savefig(fh, format="png", dpi=_DPI))
+    finally:
+        plt.close(fig)
+
+
+def _shade_spans(ax: Any, spans: np.ndarray) -> None:
+    for t0, t1 in spans:
+        ax.axvspan(t0, t1, color=_SPAN_COLOR, alpha=_SPAN_ALPHA, lw=0, zorder=0)
+
+
+def _span_handles(spans: np.ndarray) -> list[Patch]:
+    """Legend entries explaining the shading (only when there is shading)."""
+    if spans.shape[0] == 0:
+        return []
+    return [
+        Patch(facecolor=_SPAN_COLOR, alpha=_SPAN_ALPHA * 2.5, label="stroke (spraying)"),
+        Patch(facecolor="white", edgecolor="0.6", label="move (no spray)"),
+    ]
+
+
+def _nanmax_abs(a: np.ndarray) -> float:
+    """Largest |a| ignoring NaN; NaN if every sample is NaN."""
+    finite = np.abs(a[~np.isnan(a)])
+    return float(finite.max()) if finite.size else float("nan")
+
+
+def _fmt(v: float, unit: str) -> str:
+    return "n/a" if np.isnan(v) else f"{v:.3g} {unit}"
+
+
+def _joint_units(revolute: np.ndarray) -> tuple[list[str], list[float | None]]:
+    units = ["deg" if r else "mm" for r in revolute]
+    scales: list[float | None] = [None if r else _M_TO_MM for r in revolute]
+    return units, scales

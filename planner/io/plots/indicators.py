@@ -1,0 +1,123 @@
+"""The indicators of undesirable configurations along the path, with their thresholds."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planner.io.plots.common import (
+    _WIDTH_IN,
+    InputError,
+    PathLike,
+    _abscissa,
+    _apply_scale,
+    _float_array,
+    _label_scale,
+    _names,
+    _out_path,
+    _rows,
+    _save,
+    _scalar,
+    plt,
+)
+from robots.indicators import INDICATOR_LABELS
+
+# assumption: indicator values may exceed [0, 1] by this much through round-off.
+_INDICATOR_TOL = 1e-6
+# assumption: 4 legend columns (two indicators with their thresholds per row) fit the width.
+_LEGEND_COLUMNS = 4
+
+
+def plot_indicators(
+    path: PathLike,
+    x: np.ndarray,
+    J: np.ndarray,
+    thresholds: Sequence[float] | np.ndarray | float,
+    xlabel: str = "path length [mm]",
+    names: Sequence[str] = INDICATOR_LABELS,
+) -> Path:
+    """Indicators of undesirable configurations (seed 002 Sec. 4) along the path.
+
+    Parameters
+    ----------
+    path
+        Output PNG file.
+    x
+        (M,) abscissa in SI units; the unit in the final brackets of ``xlabel`` selects the display
+        conversion: ``[mm]`` from m, ``[deg]`` from rad, anything else (e.g. ``[s]``) as given.
+    J
+        (M, K) indicator values in [0, 1], one column per name; NaN = gap.
+    thresholds
+        (K,) thresholds (or one for all), dashed in the indicator's colour; seed 002 Sec. 6.2 uses
+        0.8 for J1-J3 and 0.7 for J4 (``Robot.indicator_thresholds``).
+    xlabel
+        Label of the abscissa, with its unit in brackets.
+    names
+        K legend names (default: the labels of ``robots.indicators.INDICATORS``).
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    out = _out_path(path)
+    x = _abscissa("x", x)
+    labels, J, th = _checked_indicators(x, J, thresholds, names)
+    k = len(labels)
+    xs = _apply_scale(x, _label_scale(str(xlabel)))
+
+    fig, ax = plt.subplots(figsize=(_WIDTH_IN, 5.0))
+    try:
+        colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+        for i in range(k):
+            c = colors[i % len(colors)]
+            ax.plot(xs, J[:, i], color=c, lw=1.4, label=labels[i])
+            ax.axhline(
+                th[i], color=c, ls="--", lw=1.0, label=f"{labels[i].split()[0]} threshold {th[i]:g}"
+            )
+        ax.set_ylim(0.0, 1.05)
+        ax.set_xlabel(str(xlabel))
+        ax.set_ylabel("indicator value [-] (1 = undesirable)")
+        ax.set_title("Indicators of undesirable configurations")
+        ax.grid(True, alpha=0.3)
+        # Below the axes: the region near 1 (undesirable) must stay visible.
+        ax.legend(
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.13),
+            fontsize=8,
+            ncol=_LEGEND_COLUMNS,
+            frameon=False,
+        )
+        fig.tight_layout()
+    except BaseException:
+        plt.close(fig)
+        raise
+    return _save(fig, out)
+
+
+def _checked_indicators(
+    x: np.ndarray, J: Any, thresholds: Any, names: Any
+) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """The K legend names, the (M, K) values in [0, 1] and the (K,) thresholds, validated."""
+    if isinstance(names, str) or not isinstance(names, Sequence | np.ndarray) or not len(names):
+        raise InputError(
+            f"expected a non-empty sequence of strings, found {names!r}", where="names"
+        )
+    k = len(names)
+    labels = _names("names", names, k)
+    J = _rows("J", J, x.size, k)
+    if np.ndim(thresholds) == 0:
+        th = np.full(k, _scalar("thresholds", thresholds))
+    else:
+        th = _float_array("thresholds", thresholds, 1, allow_nan=False)
+    if th.shape != (k,):
+        raise InputError(f"expected {k} thresholds, found shape {th.shape}", where="thresholds")
+    vals = J[~np.isnan(J)]
+    if vals.size and (vals.min() < -_INDICATOR_TOL or vals.max() > 1.0 + _INDICATOR_TOL):
+        raise InputError(
+            f"expected values in [0, 1], found [{vals.min():.6g}, {vals.max():.6g}]", where="J"
+        )
+    return labels, J, th

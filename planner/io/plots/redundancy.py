@@ -1,0 +1,130 @@
+"""The redundancy parameter (arm angle or rail position) along the path, per method."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planner.io.plots.common import (
+    _M_TO_MM,
+    _WIDTH_IN,
+    InputError,
+    PathLike,
+    _abscissa,
+    _apply_scale,
+    _label_scale,
+    _names,
+    _out_path,
+    _save,
+    _scalar,
+    _series,
+    plt,
+)
+
+
+def plot_redundancy(
+    path: PathLike,
+    x: np.ndarray,
+    r: np.ndarray | Sequence[np.ndarray],
+    kind: str,
+    lower: float | None = None,
+    upper: float | None = None,
+    labels: Sequence[str] | None = None,
+    xlabel: str = "path length [mm]",
+) -> Path:
+    """The redundancy parameter along the path, for one or several methods, with its range.
+
+    Parameters
+    ----------
+    path
+        Output PNG file.
+    x
+        (M,) abscissa in SI units, converted as in :func:`plot_indicators` from the unit in
+        ``xlabel`` (default path length, m shown in mm).
+    r
+        (M,) array or a list of (M,) arrays (one per method): arm angle [rad] (``kind`` =
+        "arm_angle", shown in deg) or rail position [m] (``kind`` = "rail", shown in mm); NaN = gap.
+    kind
+        "arm_angle" or "rail".
+    lower, upper
+        Optional range of the parameter [rad or m], dashed.
+    labels
+        Method names, one per array of ``r`` (default "method 1", ...; no legend entry for a
+        single unnamed array).
+    xlabel
+        Label of the abscissa with its unit in brackets.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    out = _out_path(path)
+    if kind not in ("arm_angle", "rail"):
+        raise InputError(f"expected 'arm_angle' or 'rail', found {kind!r}", where="kind")
+    x = _abscissa("x", x)
+    series = _checked_series(r, x.size)
+    names = (
+        _names("labels", labels, len(series))
+        if labels is not None
+        else [f"method {i + 1}" for i in range(len(series))]
+    )
+    bounds = _checked_bounds(lower, upper)
+    if kind == "arm_angle":
+        scale, ylabel, ttl = None, "arm angle [deg]", "Arm angle along the path"
+    else:
+        scale, ylabel, ttl = _M_TO_MM, "rail position [mm]", "Rail position along the path"
+    xs = _apply_scale(x, _label_scale(str(xlabel)))
+
+    fig, ax = plt.subplots(figsize=(_WIDTH_IN, 4.5))
+    try:
+        for s, nm in zip(series, names):
+            ax.plot(xs, _apply_scale(s, scale), lw=1.4, label=nm)
+        for b, nm in zip(bounds, ("lower limit", "upper limit")):
+            if b is not None:
+                ax.axhline(
+                    float(_apply_scale(np.asarray(b), scale)),
+                    color="tab:red",
+                    ls="--",
+                    lw=1.0,
+                    label=nm,
+                )
+        ax.set_xlabel(str(xlabel))
+        ax.set_ylabel(ylabel)
+        ax.set_title(ttl)
+        ax.grid(True, alpha=0.3)
+        if len(series) > 1 or labels is not None or any(b is not None for b in bounds):
+            ax.legend(loc="upper right", fontsize=8)
+        fig.tight_layout()
+    except BaseException:
+        plt.close(fig)
+        raise
+    return _save(fig, out)
+
+
+def _checked_series(r: Any, m: int) -> list[np.ndarray]:
+    """The (m,) series of every method (one array, or a flat list of numbers, is one method)."""
+    # One array (or a flat list of numbers) is one method; a list of arrays is several.
+    if isinstance(r, np.ndarray) or (
+        isinstance(r, Sequence) and len(r) > 0 and all(np.ndim(ri) == 0 for ri in r)
+    ):
+        return [_series("r", r, m)]
+    if isinstance(r, Sequence) and len(r) > 0:
+        return [_series(f"r[{i}]", ri, m) for i, ri in enumerate(r)]
+    raise InputError(
+        f"expected an ({m},) array or a non-empty list of them, found {type(r).__name__}",
+        where="r",
+    )
+
+
+def _checked_bounds(lower: Any, upper: Any) -> list[float | None]:
+    """The optional range [lower, upper] of the parameter, lower <= upper."""
+    bounds = [
+        None if b is None else _scalar(nm, b) for nm, b in (("lower", lower), ("upper", upper))
+    ]
+    if bounds[0] is not None and bounds[1] is not None and bounds[0] > bounds[1]:
+        raise InputError(f"expected lower <= upper, found {bounds[0]} > {bounds[1]}", where="lower")
+    return bounds

@@ -1,0 +1,131 @@
+"""Tracking errors of a simulated run: the TCP per world axis, and every joint."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from planner.io.plots.common import (
+    _M_TO_MM,
+    _ROW_IN,
+    _WIDTH_IN,
+    PathLike,
+    _abscissa,
+    _apply_scale,
+    _fmt,
+    _joint_units,
+    _names,
+    _nanmax_abs,
+    _out_path,
+    _revolute,
+    _rows,
+    _save,
+    plt,
+)
+
+
+def plot_tracking_error(
+    path: PathLike, t: np.ndarray, err_xyz: np.ndarray, title: str = "TCP tracking error"
+) -> Path:
+    """TCP position tracking error per world axis against time (as seed 000 Fig. 12).
+
+    Parameters
+    ----------
+    path
+        Output PNG file.
+    t
+        (M,) time [s].
+    err_xyz
+        (M, 3) error (actual - reference) along world x, y, z [m]; shown in mm, the largest |error|
+        per axis in the legend; NaN = gap.
+    title
+        Figure title.
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    out = _out_path(path)
+    t = _abscissa("t", t)
+    e = _rows("err_xyz", err_xyz, t.size, 3) * _M_TO_MM
+
+    fig, ax = plt.subplots(figsize=(_WIDTH_IN, 4.5))
+    try:
+        for i, (axis, c) in enumerate(zip("xyz", ("tab:red", "tab:green", "tab:blue"))):
+            ax.plot(
+                t,
+                e[:, i],
+                color=c,
+                lw=1.2,
+                label=f"{axis} (max |e| = {_fmt(_nanmax_abs(e[:, i]), 'mm')})",
+            )
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_xlabel("time [s]")
+        ax.set_ylabel("tracking error [mm]")
+        ax.set_title(str(title))
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+        fig.tight_layout()
+    except BaseException:
+        plt.close(fig)
+        raise
+    return _save(fig, out)
+
+
+def plot_joint_errors(
+    path: PathLike, t: np.ndarray, err: np.ndarray, names: Sequence[str], revolute: np.ndarray
+) -> Path:
+    """Per-joint tracking error against time, one subplot per joint.
+
+    Parameters
+    ----------
+    path
+        Output PNG file.
+    t
+        (M,) time [s].
+    err
+        (M, n) joint error (actual - reference) [rad or m]; NaN = gap.
+    names
+        n joint names.
+    revolute
+        (n,) True for revolute joints (deg), False for prismatic ones (mm).
+
+    Returns
+    -------
+    Path
+        The written file.
+    """
+    out = _out_path(path)
+    t = _abscissa("t", t)
+    e = _rows("err", err, t.size, None)
+    n = e.shape[1]
+    labels = _names("names", names, n)
+    units, scales = _joint_units(_revolute(revolute, n))
+
+    fig, axes = plt.subplots(
+        n, 1, sharex=True, squeeze=False, figsize=(_WIDTH_IN, _ROW_IN * n + 1.2)
+    )
+    try:
+        for j, ax in enumerate(axes[:, 0]):
+            ej = _apply_scale(e[:, j], scales[j])
+            ax.plot(
+                t,
+                ej,
+                color="tab:purple",
+                lw=1.1,
+                label=f"max |e| = {_fmt(_nanmax_abs(ej), units[j])}",
+            )
+            ax.axhline(0.0, color="k", lw=0.6)
+            ax.set_ylabel(f"{labels[j]} error [{units[j]}]")
+            ax.grid(True, alpha=0.3)
+            ax.legend(loc="upper right", fontsize=8)
+        axes[-1, 0].set_xlabel("time [s]")
+        fig.suptitle("Joint tracking error")
+        fig.tight_layout()
+    except BaseException:
+        plt.close(fig)
+        raise
+    return _save(fig, out)
