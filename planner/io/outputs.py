@@ -1,11 +1,18 @@
-"""Write a plan to OUTDIR: trajectory.csv, report.json and the plots (all or nothing)."""
+"""Write a plan to OUTDIR: trajectory.csv, report.json and the plots (all or nothing).
+
+In: a ``Plan`` and a staging ``OutputDir``.  Out: the files of :data:`WRITERS` (one small writer
+per output, run in order by :func:`write_plan`) and the terminal summary.
+"""
 
 from __future__ import annotations
+
+from typing import Protocol
 
 import numpy as np
 
 from planner.io.trajio import OutputDir, trajectory_text
 from planner.pipeline import Plan, tcp_speed, unique_samples
+from robots.indicators import INDICATORS
 
 
 def arm_polylines(plan: Plan, count: int = 5) -> list[np.ndarray]:
@@ -30,66 +37,141 @@ def arm_polylines(plan: Plan, count: int = 5) -> list[np.ndarray]:
     return lines
 
 
-def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
-    """Stage the plan's files in ``out`` (call ``out.commit()`` afterwards).
+class Writer(Protocol):
+    """One output of a plan: a file (or a plot) staged in OUTDIR."""
 
-    An infeasible plan gets ``report.json`` (where and why) and diagnostic plots, never a
-    ``trajectory.csv``.
-    """
-    from planner.io import plots as P
+    #: A PNG plot (skipped with ``plots=False``).
+    plot: bool
+    #: Written only for a feasible plan with a trajectory.
+    needs_trajectory: bool
 
-    robot = plan.robot
-    out.write_json("report.json", plan.report)
-    if plots:
-        x_all, J_all, r_all = [], [], []
-        offset = 0.0
-        for sp_ in plan.strokes:
-            keep, _ = unique_samples(sp_.sampled)
-            s = sp_.sampled.s[keep]
-            x_all.append(s + offset)  # m; the plot converts to mm
-            J_all.append(np.clip(sp_.redundancy.indicators, 0.0, 1.0))  # > 1: beyond a limit
-            if sp_.redundancy.r is not None:
-                r_all.append(sp_.redundancy.r)
-            offset += s[-1]
-            x_all.append(np.array([offset]))  # a NaN sample: gap between strokes
-            J_all.append(np.full((1, 4), np.nan))
-            if sp_.redundancy.r is not None:
-                r_all.append(np.array([np.nan]))
-        P.plot_indicators(
-            out.path("indicators.png"),
-            np.concatenate(x_all),
-            np.concatenate(J_all),
-            robot.indicator_thresholds,
+    def write(self, out: OutputDir, plan: Plan) -> None:
+        """Stage the output in ``out`` (nothing when it does not apply to this plan)."""
+
+
+def _path_series(plan: Plan) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """Path length (m, strokes end to end), indicators (clipped to [0, 1]) and redundancy values
+    of every stroke, with one NaN sample between strokes (a gap in the plots)."""
+    x_all, J_all, r_all = [], [], []
+    offset = 0.0
+    for sp_ in plan.strokes:
+        keep, _ = unique_samples(sp_.sampled)
+        s = sp_.sampled.s[keep]
+        x_all.append(s + offset)  # m; the plot converts to mm
+        J_all.append(np.clip(sp_.redundancy.indicators, 0.0, 1.0))  # > 1: beyond a limit
+        if sp_.redundancy.r is not None:
+            r_all.append(sp_.redundancy.r)
+        offset += s[-1]
+        x_all.append(np.array([offset]))  # a NaN sample: gap between strokes
+        J_all.append(np.full((1, len(INDICATORS)), np.nan))
+        if sp_.redundancy.r is not None:
+            r_all.append(np.array([np.nan]))
+    return np.concatenate(x_all), np.concatenate(J_all), r_all
+
+
+class ReportWriter:
+    """``report.json``: the figures of the plan, also where and why it is infeasible."""
+
+    plot, needs_trajectory = False, False
+
+    def write(self, out: OutputDir, plan: Plan) -> None:
+        out.write_json("report.json", plan.report)
+
+
+class IndicatorsPlot:
+    """``indicators.png``: every indicator along the path with its threshold."""
+
+    plot, needs_trajectory = True, False
+
+    def write(self, out: OutputDir, plan: Plan) -> None:
+        from planner.io import plots as P
+
+        x, J, _ = _path_series(plan)
+        P.plot_indicators(out.path("indicators.png"), x, J, plan.robot.indicator_thresholds)
+
+
+class RedundancyPlot:
+    """``redundancy.png``: the arm angle or the rail position along the path, with its range."""
+
+    plot, needs_trajectory = True, False
+
+    def write(self, out: OutputDir, plan: Plan) -> None:
+        from planner.io import plots as P
+
+        x, _, r_all = _path_series(plan)
+        if not r_all:
+            return
+        robot = plan.robot
+        lo, hi = robot.redundancy_range
+        P.plot_redundancy(
+            out.path("redundancy.png"),
+            x,
+            np.concatenate(r_all),
+            robot.redundancy,
+            lower=lo,
+            upper=hi,
         )
-        if r_all:
-            x = np.concatenate(x_all)
-            lo, hi = robot.redundancy_range
-            P.plot_redundancy(
-                out.path("redundancy.png"),
-                x,
-                np.concatenate(r_all),
-                robot.redundancy,
-                lower=lo,
-                upper=hi,
-            )
+
+
+class PathPlot:
+    """``path3d.png``: the strokes in 3-D with the arm at a few samples."""
+
+    plot, needs_trajectory = True, False
+
+    def write(self, out: OutputDir, plan: Plan) -> None:
+        from planner.io import plots as P
+
         P.plot_path_3d(
             out.path("path3d.png"),
             [sp_.sampled.points for sp_ in plan.strokes],
             arms=arm_polylines(plan),
-            title=f"{robot.name}: spray path",
+            title=f"{plan.robot.name}: spray path",
         )
-    if plots and plan.clearance is not None:
+
+
+class ClearancePlot:
+    """``clearance.png``: the minimum clearance against time, with a collision scene."""
+
+    plot, needs_trajectory = True, False
+
+    def write(self, out: OutputDir, plan: Plan) -> None:
+        from planner.io import plots as P
+
+        if plan.clearance is None:
+            return
         P.plot_clearance(
             out.path("clearance.png"),
             plan.t,
             plan.clearance,
             plan.options.redundancy.clearance_margin,
         )
-    if not plan.feasible or plan.q is None:
-        return
-    out.write_text("trajectory.csv", trajectory_text(plan.t, plan.q, plan.qd, plan.qdd, robot.name))
-    if plots:
-        spans = [(sp_.t_start, sp_.t_end) for sp_ in plan.strokes]
+
+
+class TrajectoryWriter:
+    """``trajectory.csv``: the joint references (never for an infeasible plan)."""
+
+    plot, needs_trajectory = False, True
+
+    def write(self, out: OutputDir, plan: Plan) -> None:
+        out.write_text(
+            "trajectory.csv",
+            trajectory_text(plan.t, plan.q, plan.qd, plan.qdd, plan.robot.name),
+        )
+
+
+def _stroke_spans(plan: Plan) -> list[tuple[float, float]]:
+    return [(sp_.t_start, sp_.t_end) for sp_ in plan.strokes]
+
+
+class JointsPlot:
+    """``joints.png``: the joint references against time with their limits."""
+
+    plot, needs_trajectory = True, True
+
+    def write(self, out: OutputDir, plan: Plan) -> None:
+        from planner.io import plots as P
+
+        robot = plan.robot
         P.plot_joints(
             out.path("joints.png"),
             plan.t,
@@ -98,15 +180,56 @@ def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
             robot.upper,
             list(robot.joint_names),
             robot.revolute,
-            spans=spans,
+            spans=_stroke_spans(plan),
         )
+
+
+class SpeedPlot:
+    """``speed.png``: the TCP speed against time with the commanded speed on the strokes."""
+
+    plot, needs_trajectory = True, True
+
+    def write(self, out: OutputDir, plan: Plan) -> None:
+        from planner.io import plots as P
+
         commanded = np.full(plan.t.size, np.nan)
         for sp_ in plan.strokes:
             on = (plan.t >= sp_.t_start) & (plan.t <= sp_.t_end)
             commanded[on] = sp_.speed
         P.plot_speed(
-            out.path("speed.png"), plan.t, tcp_speed(robot, plan.q, plan.qd), commanded, spans=spans
+            out.path("speed.png"),
+            plan.t,
+            tcp_speed(plan.robot, plan.q, plan.qd),
+            commanded,
+            spans=_stroke_spans(plan),
         )
+
+
+#: The outputs of a plan by name, in the order :func:`write_plan` stages them.
+WRITERS: dict[str, Writer] = {
+    "report": ReportWriter(),
+    "indicators": IndicatorsPlot(),
+    "redundancy": RedundancyPlot(),
+    "path3d": PathPlot(),
+    "clearance": ClearancePlot(),
+    "trajectory": TrajectoryWriter(),
+    "joints": JointsPlot(),
+    "speed": SpeedPlot(),
+}
+
+
+def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
+    """Stage the plan's files in ``out`` (call ``out.commit()`` afterwards): every writer of
+    :data:`WRITERS` in order, the plots only with ``plots``.
+
+    An infeasible plan gets ``report.json`` (where and why) and diagnostic plots, never a
+    ``trajectory.csv``.
+    """
+    has_trajectory = plan.feasible and plan.q is not None
+    for writer in WRITERS.values():
+        if (writer.plot and not plots) or (writer.needs_trajectory and not has_trajectory):
+            continue
+        writer.write(out, plan)
 
 
 def summary(plan: Plan) -> str:
