@@ -2,7 +2,9 @@
 
 Each adapter wraps a pure-numpy module (``robots.srs``, ``robots.puma``, ``robots.ur``) and adds
 the family's chain (for pinocchio) and its singularity / workspace-edge indicators (seed 002
-eqs. 17-19 and 23, and their SRS / UR analogues).  Indicators are in [0, 1], 1 = undesirable.
+eqs. 17-19 and 23, and their SRS / UR analogues).  Indicators are in [0, 1], 1 = undesirable;
+``indicator_parts`` returns them under the names of their classes in
+``robots.indicators.INDICATORS`` (J2, J3, J4).
 """
 
 from __future__ import annotations

@@ -236,6 +236,35 @@ def test_qp_is_data_and_backends_agree():
         )
 
 
+def test_methods_registry_dispatches_and_names_the_choices(s7):
+    from planner.redundancy import METHODS, resolve
+
+    assert list(METHODS) == ["qp", "relay", "fixed"]
+    st = resample(patterns.circle().strokes[0], 0.05, default_speed=SPEED)
+    T = tcp_poses(st.points, st.axes)
+    res = resolve(s7, T, st.s, st.speed, RedundancyOptions(method="fixed"))
+    assert res.indicators.shape[0] == st.s.size
+    with pytest.raises(InputError, match="expected qp, relay or fixed"):
+        resolve(s7, T, st.s, st.speed, RedundancyOptions(method="nope"))
+
+
+def test_objective_is_the_sum_of_the_cost_terms():
+    """The same term objects give the QP's blocks and the objective's value."""
+    from planner.redundancy import objective
+    from planner.redundancy.terms import COSTS, PathState
+
+    pr = robots.load("puma-rail")
+    st = resample(seed002_scenario().strokes[0], 0.05, default_speed=0.25)
+    T = tcp_poses(st.points, st.axes)
+    opts = RedundancyOptions()
+    branch, r = _dynamic_programme(pr, T, st.s, st.speed, opts)
+    q = make_continuous(pr, branch_solutions(pr, T, r, branch))
+    path = PathState(pr, q, r, st.s, opts)
+    values = [v for v in (t.value(path) for t in COSTS) if v is not None]
+    assert len(values) == 3 and all(v >= 0.0 for v in values)
+    assert objective(pr, q, r, st.s, opts) == pytest.approx(sum(values), rel=1e-12)
+
+
 def test_unreachable_waypoint_is_bad_input(s7):
     far = SprayPath((make_stroke([[-3.0, 0.0, -1.0], [-3.1, 0.0, -1.0]], (0, 0, -1.0)),), "far")
     with pytest.raises(InputError, match="outside the reach"):

@@ -8,7 +8,13 @@ import pytest
 import robots
 from robots.chain import dh_standard
 from robots.errors import InputError, PoseError, RobotDescriptionError
-from robots.indicators import indicator_slope, indicators, manipulability
+from robots.indicators import (
+    INDICATOR_NAMES,
+    INDICATORS,
+    indicator_slope,
+    indicators,
+    manipulability,
+)
 from robots.numik import ik_from
 from robots.transforms import rotation_angle_between
 
@@ -219,6 +225,27 @@ def test_indicators_at_hand_picked_configurations():
 def test_indicators_in_unit_interval(robot):
     ind = indicators(robot, random_q(robot, 2000, seed=6)).stacked
     assert np.all(ind >= 0.0) and np.all(ind <= 1.0)
+
+
+def test_indicators_follow_the_list(robot):
+    """Every indicator of INDICATORS is one named column, with the robot's threshold; a NaN row
+    gives NaN in every column."""
+    q = random_q(robot, 50, seed=11)
+    q[3] = np.nan
+    ind = indicators(robot, q)
+    assert ind.names == INDICATOR_NAMES and len(robot.indicator_thresholds) == len(INDICATORS)
+    assert ind.stacked.shape == (50, len(INDICATORS))
+    assert np.isnan(ind.stacked[3]).all() and np.isnan(ind.per_joint[3]).all()
+    good = np.delete(np.arange(50), 3)
+    for k, indicator in enumerate(INDICATORS):
+        assert np.array_equal(ind[indicator.name], ind.stacked[:, k], equal_nan=True)
+        assert np.array_equal(getattr(ind, indicator.name), ind.stacked[:, k], equal_nan=True)
+        assert np.array_equal(indicator.value(robot, q[good]), ind.stacked[good, k])
+        assert indicator.threshold(robot) == robot.indicator_thresholds[k]
+        assert indicator.label.startswith(indicator.name + " ")
+    assert np.array_equal(ind.largest, ind.stacked.max(axis=-1), equal_nan=True)
+    with pytest.raises(AttributeError):
+        _ = ind.J99
 
 
 def test_manipulability_vanishes_at_wrist_singularity():
