@@ -56,7 +56,7 @@ from planner.collision.mesh_tree import LEAF_SIZE  # noqa: E402
 from planner.io.scene import scene_from_job  # noqa: E402
 from planner.path.patterns import shell_mesh, shell_raster  # noqa: E402
 from planner.pipeline import PlanOptions, plan  # noqa: E402
-from planner.redundancy.methods import RedundancyOptions  # noqa: E402
+from planner.redundancy import RedundancyOptions  # noqa: E402
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 EXAMPLE = EXAMPLES_DIR / "shell_scene.toml"

@@ -26,7 +26,7 @@ from planner.pipeline import (
     plan,
     unique_samples,
 )
-from planner.redundancy.methods import RedundancyOptions, RedundancyResult
+from planner.redundancy import RedundancyOptions, RedundancyResult
 from robots import numik
 from robots.errors import SprayplanError
 from robots.indicators import indicators

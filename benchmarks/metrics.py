@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from planner.redundancy.methods import JUMP_MIN, JUMP_RATE
+from planner.redundancy import JUMP_MIN, JUMP_RATE
 from robots.errors import InputError
 from robots.indicators import indicators
 from robots.model import Robot

@@ -16,9 +16,10 @@ from scipy.interpolate import CubicSpline
 from planner.conventions import DEFAULT_RATE_HZ
 from planner.path import SampledStroke, SprayPath, Stroke, resample
 from planner.path.poses import tcp_poses
-from planner.redundancy.methods import RedundancyOptions, RedundancyResult, resolve
+from planner.redundancy import RedundancyOptions, RedundancyResult, resolve
 from planner.timing import JointLimits, StrokeJoints, time_and_join
 from robots.errors import InputError
+from robots.indicators import INDICATOR_NAMES
 from robots.model import Robot
 
 if TYPE_CHECKING:
@@ -631,8 +632,8 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
         "failure": red.failure,
         "max_indicator": float(np.nanmax(ind)) if not np.isnan(ind).all() else None,
         "max_indicators": {
-            f"J{i + 1}": (float(np.nanmax(ind[:, i])) if not np.isnan(ind[:, i]).all() else None)
-            for i in range(4)
+            name: (float(np.nanmax(ind[:, i])) if not np.isnan(ind[:, i]).all() else None)
+            for i, name in enumerate(INDICATOR_NAMES)
         },
         "redundancy_stats": {
             k: v for k, v in red.stats.items() if isinstance(v, (int, float, str))

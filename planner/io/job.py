@@ -51,7 +51,7 @@ from planner.io.mesh import load_mesh
 from planner.io.scene import MAX_JOB_BYTES, scene_from_job
 from planner.path import SprayPath, patterns, read_waypoints_csv
 from planner.pipeline import PlanOptions
-from planner.redundancy.methods import RedundancyOptions
+from planner.redundancy import RedundancyOptions
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 from robots.tables import JOB_WORDING, TomlTable
