@@ -495,49 +495,14 @@ def build_report(
     n_samples: int,
 ) -> dict:
     """The figures of report.json (mm, deg, s at this edge)."""
-    rep: dict = {
-        "robot": robot.name,
-        "redundancy": {
-            "method": opts.redundancy.method,
-            "parameter": robot.redundancy,
-            "units": None
-            if robot.redundancy is None
-            else ("deg" if robot.redundancy == "arm_angle" else "mm"),
-        },
-        "rate_hz": opts.rate_hz,
-        "planning_time_s": planning_time,
-        "path_samples": n_samples,
-        "time_per_sample_ms": 1000.0 * planning_time / max(n_samples, 1),
-        "strokes": [],
-    }
+    rep = _report_header(robot, opts, planning_time, n_samples)
     failures = [
         dict(stroke=sp_.index + 1, **sp_.redundancy.failure)
         for sp_ in strokes
         if sp_.redundancy.failure
     ]
-    red_values = [sp_.redundancy.r for sp_ in strokes if sp_.redundancy.r is not None]
-    if red_values:
-        allr = (
-            np.concatenate([r[np.isfinite(r)] for r in red_values]) if red_values else np.array([])
-        )
-        scale = np.degrees(1.0) if robot.redundancy == "arm_angle" else 1000.0
-        if allr.size:
-            rep["redundancy"]["range"] = [float(allr.min() * scale), float(allr.max() * scale)]
-    max_ind = (
-        float(
-            np.nanmax(
-                [
-                    np.nanmax(sp_.redundancy.indicators)
-                    if not np.isnan(sp_.redundancy.indicators).all()
-                    else np.nan
-                    for sp_ in strokes
-                ]
-            )
-        )
-        if strokes
-        else float("nan")
-    )
-    rep["max_indicator"] = max_ind
+    _add_redundancy_range(rep, robot, strokes)
+    rep["max_indicator"] = _max_indicator(strokes)
     if traj is None:
         rep.update(
             {
@@ -559,6 +524,76 @@ def build_report(
         rep["strokes"].append(entry)
         dev_all.append(entry["max_tcp_deviation_mm"])
         ang_all.append(entry["max_axis_deviation_deg"])
+    limits_ok = _output_limits(rep, robot, t, q, qd, qdd)
+    ok_all = all(limits_ok.values())
+    rep.update(
+        {
+            "feasible": ok_all,
+            "failure": [] if ok_all else [_limits_failure(rep, limits_ok)],
+            "duration_s": float(t[-1]),
+            "samples": int(t.size),
+            "max_tcp_deviation_mm": float(max(dev_all)) if dev_all else 0.0,
+            "max_axis_deviation_deg": float(max(ang_all)) if ang_all else 0.0,
+            "min_speed_ratio": float(min(sp_.min_speed_ratio for sp_ in strokes))
+            if strokes
+            else 1.0,
+            "limits_ok": limits_ok,
+        }
+    )
+    return rep
+
+
+def _report_header(robot: Robot, opts: PlanOptions, planning_time: float, n_samples: int) -> dict:
+    """The opening keys of report.json: robot, method, rate and planning time."""
+    return {
+        "robot": robot.name,
+        "redundancy": {
+            "method": opts.redundancy.method,
+            "parameter": robot.redundancy,
+            "units": None
+            if robot.redundancy is None
+            else ("deg" if robot.redundancy == "arm_angle" else "mm"),
+        },
+        "rate_hz": opts.rate_hz,
+        "planning_time_s": planning_time,
+        "path_samples": n_samples,
+        "time_per_sample_ms": 1000.0 * planning_time / max(n_samples, 1),
+        "strokes": [],
+    }
+
+
+def _add_redundancy_range(rep: dict, robot: Robot, strokes: list[StrokePlan]) -> None:
+    """``redundancy.range`` (deg or mm) over every stroke's finite redundancy values."""
+    red_values = [sp_.redundancy.r for sp_ in strokes if sp_.redundancy.r is not None]
+    if red_values:
+        allr = (
+            np.concatenate([r[np.isfinite(r)] for r in red_values]) if red_values else np.array([])
+        )
+        scale = np.degrees(1.0) if robot.redundancy == "arm_angle" else 1000.0
+        if allr.size:
+            rep["redundancy"]["range"] = [float(allr.min() * scale), float(allr.max() * scale)]
+
+
+def _max_indicator(strokes: list[StrokePlan]) -> float:
+    """The largest indicator value over all strokes (NaN where none was computed)."""
+    return (
+        float(
+            np.nanmax(
+                [
+                    np.nanmax(sp_.redundancy.indicators)
+                    if not np.isnan(sp_.redundancy.indicators).all()
+                    else np.nan
+                    for sp_ in strokes
+                ]
+            )
+        )
+        if strokes
+        else float("nan")
+    )
+
+
+def _output_limits(rep: dict, robot: Robot, t, q, qd, qdd) -> dict[str, bool]:
+    """Whether the sampled output holds each limit; records the jerk ratio (and warning)."""
     # the whole output within limits (positions; rates are TOPP-RA / Ruckig's job, checked here)
     tol = 1e-6
     pos_ok = bool(np.all(q >= robot.lower - tol) and np.all(q <= robot.upper + tol))
@@ -578,45 +613,17 @@ def build_report(
             "(a corner blend or a speed change on a stroke)"
         )
     jerk_ok = rep["max_jerk_ratio"] <= 1.0 + 1e-6
-    ok_all = pos_ok and vel_ok and acc_ok and jerk_ok
-    rep.update(
-        {
-            "feasible": ok_all,
-            "failure": []
-            if ok_all
-            else [
-                {
-                    "reason": "output exceeds "
-                    + ", ".join(
-                        n
-                        for n, ok in (
-                            ("position", pos_ok),
-                            ("velocity", vel_ok),
-                            ("acceleration", acc_ok),
-                            ("jerk", jerk_ok),
-                        )
-                        if not ok
-                    )
-                    + " limits"
-                    + (f" ({rep['jerk_warning']})" if not jerk_ok else "")
-                }
-            ],
-            "duration_s": float(t[-1]),
-            "samples": int(t.size),
-            "max_tcp_deviation_mm": float(max(dev_all)) if dev_all else 0.0,
-            "max_axis_deviation_deg": float(max(ang_all)) if ang_all else 0.0,
-            "min_speed_ratio": float(min(sp_.min_speed_ratio for sp_ in strokes))
-            if strokes
-            else 1.0,
-            "limits_ok": {
-                "position": pos_ok,
-                "velocity": vel_ok,
-                "acceleration": acc_ok,
-                "jerk": jerk_ok,
-            },
-        }
-    )
-    return rep
+    return {"position": pos_ok, "velocity": vel_ok, "acceleration": acc_ok, "jerk": jerk_ok}
+
+
+def _limits_failure(rep: dict, limits_ok: dict[str, bool]) -> dict:
+    """The failure entry naming every limit the output exceeds."""
+    return {
+        "reason": "output exceeds "
+        + ", ".join(n for n, ok in limits_ok.items() if not ok)
+        + " limits"
+        + (f" ({rep['jerk_warning']})" if not limits_ok["jerk"] else "")
+    }
 
 
 def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
