@@ -24,24 +24,36 @@ def _hidden_debug(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_plan(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``plan`` sub-command's arguments."""
-    pl = sub.add_parser("plan", help="plan joint references for a spray path or job")
+    from planner.conventions import DEFAULT_RATE_HZ
+    from planner.redundancy import METHODS, RedundancyOptions
+    from planner.sim import CONTROLLERS
+    from solvers.qp import BACKENDS
+
     pl.add_argument("input", nargs="?", help="waypoint CSV (x,y,z,nx,ny,nz in mm) or job TOML")
     pl.add_argument("--robot", help="bundled robot name or robot TOML path")
     pl.add_argument("--speed", type=float, help="commanded TCP spray speed, mm/s")
-    pl.add_argument("--redundancy", choices=("qp", "relay", "fixed"), help="method (default qp)")
     pl.add_argument(
-        "--solver", choices=("proxqp", "osqp", "daqp"), help="QP backend (default proxqp)"
+        "--redundancy",
+        choices=tuple(METHODS),
+        help=f"method (default {RedundancyOptions.method})",
     )
-    pl.add_argument("--rate", type=float, help="output sample rate, Hz (default 250)")
+    pl.add_argument(
+        "--solver",
+        choices=tuple(BACKENDS),
+        help=f"QP backend (default {RedundancyOptions.solver})",
+    )
+    pl.add_argument(
+        "--rate", type=float, help=f"output sample rate, Hz (default {DEFAULT_RATE_HZ:g})"
+    )
     pl.add_argument("-o", "--outdir", help="output directory")
     pl.add_argument("--force", action="store_true", help="replace the files of a non-empty OUTDIR")
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     pl.add_argument("--progress", action="store_true", help="progress bar over strokes")
     pl.add_argument(
         "--verify",
-        choices=("mdc", "pid", "dff"),
+        choices=tuple(CONTROLLERS),
         help="simulate the controller on the plan right after planning",
     )
     pl.add_argument("--batch", metavar="JOBS_DIR", help="plan every *.toml job of a directory")
@@ -50,15 +62,16 @@ def _add_plan(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return pl
 
 
-def _add_simulate(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``simulate`` sub-command's arguments."""
-    si = sub.add_parser("simulate", help="simulate controllers tracking a trajectory.csv")
+    from planner.sim import CONTROLLERS, PLANTS
+
     si.add_argument("trajectory", help="trajectory.csv written by plan")
     si.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
-    si.add_argument("--controller", choices=("mdc", "pid", "dff"), default="mdc")
+    si.add_argument("--controller", choices=tuple(CONTROLLERS), default="mdc")
     si.add_argument(
         "--plant",
-        choices=("axis", "rigid"),
+        choices=tuple(PLANTS),
         default=None,
         help="per-axis identified plant (seed 000) or rigid body (default: axis for "
         "mdc/pid, rigid for dff)",
@@ -68,9 +81,8 @@ def _add_simulate(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return si
 
 
-def _add_check(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def _args_check(ch: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``check`` sub-command's arguments."""
-    ch = sub.add_parser("check", help="independent safety check of a trajectory.csv")
     ch.add_argument("trajectory")
     ch.add_argument("--robot", required=True)
     ch.add_argument("--path", help="waypoint CSV the TCP must follow (mm)")
@@ -78,15 +90,13 @@ def _add_check(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return ch
 
 
-def _add_robots(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def _args_robots(ro: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``robots`` sub-command's arguments."""
-    ro = sub.add_parser("robots", help="list the bundled robots")
     return ro
 
 
-def _add_ik(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def _args_ik(ik: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``ik`` sub-command's arguments."""
-    ik = sub.add_parser("ik", help="closed-form IK of a pose (mm, deg)")
     ik.add_argument("--robot", required=True)
     ik.add_argument(
         "--xyz",
@@ -112,25 +122,22 @@ def _add_ik(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return ik
 
 
-def _add_fk(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def _args_fk(fk: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``fk`` sub-command's arguments."""
-    fk = sub.add_parser("fk", help="forward kinematics of a configuration (deg; rail mm)")
     fk.add_argument("--robot", required=True)
     fk.add_argument("q", type=float, nargs="+", help="joint values, deg (rail mm)")
     return fk
 
 
-def _add_demo(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def _args_demo(de: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``demo`` sub-command's arguments."""
-    de = sub.add_parser("demo", help="plan the bundled example (motorcycle-shell raster)")
     de.add_argument("-o", "--outdir", default="demo-out")
     de.add_argument("--force", action="store_true")
     return de
 
 
-def _add_bench(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+def _args_bench(be: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``bench`` sub-command's arguments."""
-    be = sub.add_parser("bench", help="benchmark suite")
     be.add_argument("--quick", action="store_true")
     be.add_argument("--cases", nargs="*")
     be.add_argument("--workers", type=int)
@@ -138,26 +145,39 @@ def _add_bench(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     return be
 
 
-def _parser() -> argparse.ArgumentParser:
+#: Sub-commands: name -> (one-line help, the builder of its arguments).
+SUBCOMMANDS = {
+    "plan": ("plan joint references for a spray path or job", _args_plan),
+    "simulate": ("simulate controllers tracking a trajectory.csv", _args_simulate),
+    "check": ("independent safety check of a trajectory.csv", _args_check),
+    "robots": ("list the bundled robots", _args_robots),
+    "ik": ("closed-form IK of a pose (mm, deg)", _args_ik),
+    "fk": ("forward kinematics of a configuration (deg; rail mm)", _args_fk),
+    "demo": ("plan the bundled example (motorcycle-shell raster)", _args_demo),
+    "bench": ("benchmark suite", _args_bench),
+}
+
+
+def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
+    """The argument parser; with ``argv``, only the named sub-command's arguments are built.
+
+    Building one sub-command keeps start-up low: the plan and simulate choices come from the
+    registries (redundancy methods, QP backends, controllers, plants), which import numerics.
+    """
     p = argparse.ArgumentParser(prog="sprayplan", description=__doc__.splitlines()[0])
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = p.add_subparsers(dest="command", required=True)
-    for add in (
-        _add_plan,
-        _add_simulate,
-        _add_check,
-        _add_robots,
-        _add_ik,
-        _add_fk,
-        _add_demo,
-        _add_bench,
-    ):
-        _hidden_debug(add(sub))
+    chosen = None if argv is None else next((a for a in argv if not a.startswith("-")), None)
+    for name, (help_, build) in SUBCOMMANDS.items():
+        parser = sub.add_parser(name, help=help_)
+        if chosen is None or chosen == name:
+            _hidden_debug(build(parser))
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = _parser(argv).parse_args(argv)
     from robots.errors import InfeasibleError, InputError, SprayplanError
 
     try:

@@ -16,7 +16,7 @@ from scipy.interpolate import CubicSpline
 from planner.conventions import DEFAULT_RATE_HZ
 from planner.path import SampledStroke, SprayPath, Stroke, resample
 from planner.path.poses import tcp_poses
-from planner.redundancy import RedundancyOptions, RedundancyResult, resolve
+from planner.redundancy import METHODS, RedundancyOptions, RedundancyResult, resolve
 from planner.timing import JointLimits, StrokeJoints, time_and_join
 from robots.errors import InputError
 from robots.indicators import INDICATOR_NAMES
@@ -144,9 +144,11 @@ def _validate_options(opts: PlanOptions) -> None:
         raise InputError(
             f"expected 'blend' or 'stop', found {opts.corner_rule!r}", where="corner_rule"
         )
-    if opts.redundancy.method not in ("qp", "relay", "fixed"):
+    if opts.redundancy.method not in METHODS:
+        *first, last = METHODS
         raise InputError(
-            f"expected qp, relay or fixed, found {opts.redundancy.method!r}", where="redundancy"
+            f"expected {', '.join(first)} or {last}, found {opts.redundancy.method!r}",
+            where="redundancy",
         )
 
 

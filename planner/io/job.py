@@ -46,16 +46,17 @@ from typing import Any
 import numpy as np
 
 import robots
-from planner.conventions import DEFAULT_RATE_HZ
+from planner.conventions import DEFAULT_RATE_HZ, MAX_ABS_MM
 from planner.io.mesh import load_mesh
 from planner.io.scene import MAX_JOB_BYTES, scene_from_job
 from planner.path import SprayPath, patterns, read_waypoints_csv
 from planner.pipeline import PlanOptions
-from planner.redundancy import RedundancyOptions
+from planner.redundancy import METHODS, RedundancyOptions
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 from robots.tables import JOB_WORDING, TomlTable
 from robots.textfile import read_toml
+from solvers.qp import BACKENDS
 
 _TOP = {
     "robot",
@@ -79,8 +80,6 @@ MAX_RATE_HZ = 10_000.0
 SPACING_RANGE_MM = (0.01, 1000.0)
 #: Largest number of raster passes. assumption: 10 000 passes (a 10 m part at 1 mm).
 MAX_PASSES = 10_000
-#: Largest |coordinate| in a job, mm. assumption: no cell is larger than 1 km.
-MAX_ABS_MM = 1e6
 #: Range of pattern lengths (width, radius, spacing, standoff, ...), mm. assumption: no pattern
 #: is larger than 100 m (a 100 m circle is already 3e5 generated points).
 LENGTH_RANGE_MM = (0.0, 1e5)
@@ -157,8 +156,10 @@ def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
     if not (np.isfinite(rate) and 0 < rate <= MAX_RATE_HZ):
         msg = f"expected a rate in (0, {MAX_RATE_HZ:g}] Hz, found {rate}"
         raise InputError(msg, where="--rate") if "rate" in ov else top.err("rate", msg)
-    method = ov.get("redundancy") or top.string("redundancy", "qp", ("qp", "relay", "fixed"))
-    solver = ov.get("solver") or top.string("solver", "proxqp", ("proxqp", "osqp", "daqp"))
+    method = ov.get("redundancy") or top.string(
+        "redundancy", RedundancyOptions.method, tuple(METHODS)
+    )
+    solver = ov.get("solver") or top.string("solver", RedundancyOptions.solver, tuple(BACKENDS))
 
     ropts = _redundancy_weights(top, RedundancyOptions(method=method, solver=solver))
     popts = PlanOptions(

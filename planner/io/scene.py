@@ -8,7 +8,6 @@ frame (m), checked not to contain the robot's base.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -25,9 +24,11 @@ from planner.collision import (
     check_base,
     validate,
 )
+from planner.conventions import MAX_ABS_MM
 from planner.io.mesh import place_mesh, read_mesh
 from robots.errors import InputError
 from robots.model import Robot
+from robots.tables import TomlTable
 from robots.textfile import read_toml
 from robots.transforms import pose_from_xyz_rpy
 
@@ -42,56 +43,13 @@ _BOX_KEYS = {"size", "position", "rpy", "name"}
 _MESH_KEYS = {"file", "unit", "position", "rpy", "name"}
 
 
-def _table_vec(
-    table: dict, key: str, src: str, where: str, default: Any = None, positive: bool = False
-) -> np.ndarray:
-    if key not in table:
-        if default is None:
-            raise InputError(
-                "missing (a list of 3 numbers)", source=src, where=f"key '{where}.{key}'"
-            )
-        return np.asarray(default, dtype=float)
-    v = table[key]
-    if (
-        not isinstance(v, list)
-        or len(v) != 3
-        or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)
-        or not all(math.isfinite(x) for x in v)
-    ):
-        raise InputError(
-            f"expected a list of 3 finite numbers, found {v!r}",
-            source=src,
-            where=f"key '{where}.{key}'",
-        )
-    arr = np.asarray(v, dtype=float)
-    if positive and np.any(arr <= 0):
-        raise InputError(
-            f"expected 3 numbers > 0, found {v!r}", source=src, where=f"key '{where}.{key}'"
-        )
-    return arr
-
-
-def _table_text(
-    table: dict,
-    key: str,
-    src: str,
-    where: str,
-    default: str | None,
-    choices: tuple[str, ...] | None = None,
-) -> str | None:
-    if key not in table:
-        return default
-    v = table[key]
-    if not isinstance(v, str):
-        raise InputError(
-            f"expected a string, found {v!r}", source=src, where=f"key '{where}.{key}'"
-        )
-    if choices and v not in choices:
-        raise InputError(
-            f"expected one of {', '.join(choices)}, found {v!r}",
-            source=src,
-            where=f"key '{where}.{key}'",
-        )
+def _vec(table: TomlTable, key: str, default: Any = None, positive: bool = False) -> np.ndarray:
+    """A list of 3 finite numbers (mm or deg, |x| <= MAX_ABS_MM) of a scene table."""
+    v = table.vec(key, default)
+    if v is None:
+        raise table.err(key, "missing (a list of 3 numbers)")
+    if positive and np.any(v <= 0):
+        raise table.err(key, f"expected 3 numbers > 0, found {table.table[key]!r}")
     return v
 
 
@@ -134,8 +92,9 @@ def scene_from_job(job_toml_path: str | Path, robot: Robot | None = None) -> tup
     if scene is None:
         return ()
     obstacles: list[Obstacle] = []
-    for kind, i, table, where in _scene_tables(scene, src):
-        rpy = np.radians(_table_vec(table, "rpy", src, where, [0.0, 0.0, 0.0]))
+    for kind, i, raw, where in _scene_tables(scene, src):
+        table = TomlTable(raw, src, f"{where}.", error=InputError, max_abs=MAX_ABS_MM)
+        rpy = np.radians(_vec(table, "rpy", [0.0, 0.0, 0.0]))
         if kind == "box":
             obstacles.append(_box_from_table(table, src, where, i, rpy))
         else:
@@ -182,26 +141,26 @@ def _scene_tables(scene: Any, src: str) -> Iterator[tuple[str, int, dict, str]]:
             yield kind, i, table, where
 
 
-def _box_from_table(table: dict, src: str, where: str, i: int, rpy: np.ndarray) -> BoxObstacle:
+def _box_from_table(table: TomlTable, src: str, where: str, i: int, rpy: np.ndarray) -> BoxObstacle:
     """A ``[[scene.box]]`` table (number i) as a box, m; ``rpy`` already in rad."""
-    size = _table_vec(table, "size", src, where, positive=True) / 1000.0
-    pos = _table_vec(table, "position", src, where) / 1000.0
-    name = _table_text(table, "name", src, where, f"box{i}")
+    size = _vec(table, "size", positive=True) / 1000.0
+    pos = _vec(table, "position") / 1000.0
+    name = table.string("name", f"box{i}")
     return BoxObstacle(size, pose_from_xyz_rpy(pos, rpy), name, src, where)
 
 
-def _mesh_from_table(table: dict, path: Path, where: str, rpy: np.ndarray) -> MeshObstacle:
+def _mesh_from_table(table: TomlTable, path: Path, where: str, rpy: np.ndarray) -> MeshObstacle:
     """A ``[[scene.mesh]]`` table of the job ``path`` as a placed mesh, m; ``rpy`` in rad."""
     src = str(path)
-    file = _table_text(table, "file", src, where, None)
+    file = table.string("file")
     if file is None:
-        raise InputError("missing (an STL or OBJ file)", source=src, where=f"key '{where}.file'")
-    unit = _table_text(table, "unit", src, where, "mm", ("mm", "m"))
-    pos = _table_vec(table, "position", src, where, [0.0, 0.0, 0.0]) / 1000.0
+        raise table.err("file", "missing (an STL or OBJ file)")
+    unit = table.string("unit", "mm", ("mm", "m"))
+    pos = _vec(table, "position", [0.0, 0.0, 0.0]) / 1000.0
     f = path.parent / file
     mesh = _load_mesh_file(f, src, where)
     place_mesh(mesh, unit, pos, rpy)
-    name = _table_text(table, "name", src, where, Path(file).stem)
+    name = table.string("name", Path(file).stem)
     return MeshObstacle(mesh, name, str(f), where)
 
 

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.conventions import MAX_ABS_MM
 from planner.path.stroke import DUPLICATE_TOL, SprayPath, Stroke, make_stroke
 from robots.errors import InputError
 
@@ -23,9 +24,9 @@ __all__ = ["MAX_WAYPOINT_BYTES", "read_waypoints_csv", "write_waypoints_csv"]
 
 # assumption: a waypoint file of 1e6 points of 11 columns at 17 digits is ~200 MB; refuse more.
 MAX_WAYPOINT_BYTES = 256_000_000
-# assumption: no spray cell is larger than 1 km, no gun faster than 1 km/s; the bound keeps
-# squares of coordinates and direction components finite (1e300 mm would overflow to inf).
-_MAX_ABS_MM = 1e6
+# assumption: no gun faster than 1 km/s; the bounds keep squares of coordinates and direction
+# components finite (1e300 mm would overflow to inf); coordinates: planner.conventions.
+_MAX_ABS_MM = MAX_ABS_MM
 _MAX_ABS_DIR = 1e6
 _MAX_SPEED_MM_S = 1e6
 # assumption: stroke ids are integers exactly representable as floats.
