@@ -3,7 +3,7 @@
 ``python cli.py plan --batch JOBS_DIR -o OUT [--workers N] [--scheduler ADDRESS] [--force]``
 
 Each ``JOBS_DIR/<stem>.toml`` is planned exactly as ``cli.py plan <stem>.toml -o OUT/<stem>`` would
-(:func:`planner.job.read_job`, :func:`planner.pipeline.plan`, :func:`planner.outputs.write_plan`),
+(:func:`planner.io.job.read_job`, :func:`planner.pipeline.plan`, :func:`planner.io.outputs.write_plan`),
 so the results are identical to serial planning: the planner is deterministic and a worker runs the
 same code on the same input.
 
@@ -16,7 +16,7 @@ Where the work runs:
   under the same absolute paths, e.g. on a shared file system.
 
 Workers do not write into OUT: each returns its files' bytes, and this process writes them into
-``OUT/<stem>/`` through :class:`planner.trajio.OutputDir` (all files of a job or none), so a cluster
+``OUT/<stem>/`` through :class:`planner.io.trajio.OutputDir` (all files of a job or none), so a cluster
 needs no shared output directory.  ``OUT/batch.json`` lists every job's outcome.
 
 Exit codes (as ``cli.py plan``): 0 every job feasible, 1 any job infeasible (or failed), 2 bad
@@ -72,7 +72,7 @@ def plan_job_files(
     job_path : str
         Absolute path of the job TOML.
     overrides : dict | None
-        CLI overrides for :func:`planner.job.read_job` (robot, speed mm/s, redundancy, rate, solver).
+        CLI overrides for :func:`planner.io.job.read_job` (robot, speed mm/s, redundancy, rate, solver).
     plots : bool
         Write the PNG plots.
 

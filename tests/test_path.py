@@ -1,4 +1,4 @@
-"""Tests of planner.path.waypoints (strokes, waypoint CSV, arc-length resampling) and planner.patterns."""
+"""Tests of planner.path (strokes, waypoint CSV, arc-length resampling) and planner.path.patterns."""
 
 from __future__ import annotations
 
