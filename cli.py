@@ -9,7 +9,9 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import NamedTuple
 
 from planner import EXAMPLES_DIR
 
@@ -145,19 +147,6 @@ def _args_bench(be: argparse.ArgumentParser) -> argparse.ArgumentParser:
     return be
 
 
-#: Sub-commands: name -> (one-line help, the builder of its arguments).
-SUBCOMMANDS = {
-    "plan": ("plan joint references for a spray path or job", _args_plan),
-    "simulate": ("simulate controllers tracking a trajectory.csv", _args_simulate),
-    "check": ("independent safety check of a trajectory.csv", _args_check),
-    "robots": ("list the bundled robots", _args_robots),
-    "ik": ("closed-form IK of a pose (mm, deg)", _args_ik),
-    "fk": ("forward kinematics of a configuration (deg; rail mm)", _args_fk),
-    "demo": ("plan the bundled example (motorcycle-shell raster)", _args_demo),
-    "bench": ("benchmark suite", _args_bench),
-}
-
-
 def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     """The argument parser; with ``argv``, only the named sub-command's arguments are built.
 
@@ -168,10 +157,10 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     p.add_argument("--debug", action="store_true", help="show tracebacks")
     sub = p.add_subparsers(dest="command", required=True)
     chosen = None if argv is None else next((a for a in argv if not a.startswith("-")), None)
-    for name, (help_, build) in SUBCOMMANDS.items():
-        parser = sub.add_parser(name, help=help_)
+    for name, command in SUBCOMMANDS.items():
+        parser = sub.add_parser(name, help=command.help)
         if chosen is None or chosen == name:
-            _hidden_debug(build(parser))
+            _hidden_debug(command.build(parser))
     return p
 
 
@@ -181,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     from robots.errors import InfeasibleError, InputError, SprayplanError
 
     try:
-        return _COMMANDS[args.command](args)
+        return SUBCOMMANDS[args.command].run(args)
     except InputError as exc:
         if args.debug:
             raise
@@ -429,15 +418,26 @@ def _cmd_bench(args) -> int:
     return main_bench(args)
 
 
-_COMMANDS = {
-    "plan": _cmd_plan,
-    "simulate": _cmd_simulate,
-    "check": _cmd_check,
-    "robots": _cmd_robots,
-    "ik": _cmd_ik,
-    "fk": _cmd_fk,
-    "demo": _cmd_demo,
-    "bench": _cmd_bench,
+class Subcommand(NamedTuple):
+    """One sub-command: its one-line help, the builder of its arguments, the command itself."""
+
+    help: str
+    build: Callable[[argparse.ArgumentParser], argparse.ArgumentParser]
+    run: Callable[[argparse.Namespace], int]
+
+
+#: The sub-commands by name.
+SUBCOMMANDS: dict[str, Subcommand] = {
+    "plan": Subcommand("plan joint references for a spray path or job", _args_plan, _cmd_plan),
+    "simulate": Subcommand(
+        "simulate controllers tracking a trajectory.csv", _args_simulate, _cmd_simulate
+    ),
+    "check": Subcommand("independent safety check of a trajectory.csv", _args_check, _cmd_check),
+    "robots": Subcommand("list the bundled robots", _args_robots, _cmd_robots),
+    "ik": Subcommand("closed-form IK of a pose (mm, deg)", _args_ik, _cmd_ik),
+    "fk": Subcommand("forward kinematics of a configuration (deg; rail mm)", _args_fk, _cmd_fk),
+    "demo": Subcommand("plan the bundled example (motorcycle-shell raster)", _args_demo, _cmd_demo),
+    "bench": Subcommand("benchmark suite", _args_bench, _cmd_bench),
 }
 
 
