@@ -7,8 +7,8 @@ paths, and two runs on two machines benchmark the same samples.  Groups:
     Seed 000 Table 7 shapes on ``suspended7`` (:func:`planner.patterns.rectangle`, ``circle``).
 ``s002-puma-rail``
     Seed 002 Sec. 5-style path on ``puma-rail``: with the rail at 0 it passes near the base axis
-    (Fig. 4a), then runs to the workspace edge and out of reach (Fig. 7a); the same waypoints as
-    ``tests/test_planner.py::seed002_scenario``, at 0.25 m/s.
+    (Fig. 4a), then runs to the workspace edge and out of reach (Fig. 7a); the path
+    ``tests/test_planner.py`` plans too, at 0.25 m/s.
 ``s002-rv2fb-rail``
     The same kind of path scaled into the RV-2FB-D's small reach (seed 002 Table 2), which a
     stationary conveyor cannot follow (joint limit near the base axis, then the workspace edge);
@@ -143,12 +143,12 @@ def _spline_stroke(P: np.ndarray, n: int, source: str) -> SprayPath:
 
 
 def seed002_puma_path() -> SprayPath:
-    """Seed 002 Sec. 5-style path for puma-rail (waypoints of tests/test_planner.py, m).
+    """Seed 002 Sec. 5-style path for puma-rail (waypoints in m; tests/test_planner.py plans it too).
 
     With the rail at 0 it passes near the base axis (seed 002 Fig. 4a: the wrist point over the
     base axis, J2), then runs to the workspace edge and out of reach (Fig. 7a, J4).
     """
-    # assumption: the same waypoints as tests/test_planner.py::seed002_scenario (tool down, z 0.3 m)
+    # assumption: the seed 002 scenario that tests/test_planner.py plans (tool down, z 0.3 m)
     P = np.array(
         [
             [0.7, 0.45, 0.3],

@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
 import tomllib
-from scipy.interpolate import CubicSpline
 
 import robots
+from benchmarks.cases import seed002_puma_path
 from planner.io.trajio import trajectory_text
-from planner.path import SprayPath, make_stroke, patterns, resample
+from planner.path import SampledStroke, SprayPath, make_stroke, patterns, resample
 from planner.path.poses import tcp_poses
 from planner.pipeline import PlanOptions, plan
 from planner.redundancy import (
@@ -29,25 +30,28 @@ ROBOT_DIR = Path(robots.__file__).parent
 SPEED = 0.2  # m/s
 
 
-def seed002_scenario() -> SprayPath:
-    """A path that, with the rail at 0, passes near the base axis (seed 002 Fig. 4a), then runs
-    to the workspace edge and out of reach (Fig. 7a): waypoints in m, tool pointing down."""
-    P = np.array(
-        [
-            [0.7, 0.45, 0.3],
-            [0.35, 0.2, 0.3],
-            [0.0, 0.03, 0.3],
-            [-0.4, 0.3, 0.3],
-            [-0.9, 0.5, 0.3],
-            [-1.3, 0.35, 0.3],
-        ]
-    )
-    u = np.linspace(0.0, 1.0, len(P))
-    pts = CubicSpline(u, P)(np.linspace(0.0, 1.0, 400))
-    return SprayPath(
-        (make_stroke(pts, np.tile([0.0, 0.0, -1.0], (len(pts), 1)), source="seed002-scenario"),),
-        "seed002",
-    )
+class DPStart(NamedTuple):
+    """puma-rail on the seed 002 path: the dynamic programme's branch and rail, the joint path."""
+
+    robot: robots.Robot
+    stroke: SampledStroke
+    T: np.ndarray
+    opts: RedundancyOptions
+    branch: np.ndarray
+    r: np.ndarray
+    q: np.ndarray
+
+
+def seed002_dp_start(spacing: float) -> DPStart:
+    """The seed 002 path resampled every ``spacing`` m at 0.25 m/s, started by the dynamic
+    programme for puma-rail with the default options (what the QP then refines)."""
+    pr = robots.load("puma-rail")
+    st = resample(seed002_puma_path().strokes[0], spacing, default_speed=0.25)
+    T = tcp_poses(st.points, st.axes)
+    opts = RedundancyOptions()
+    branch, r = _dynamic_programme(pr, T, st.s, st.speed, opts)
+    q = make_continuous(pr, branch_solutions(pr, T, r, branch))
+    return DPStart(pr, st, T, opts, branch, r, q)
 
 
 @pytest.fixture(scope="module")
@@ -177,7 +181,7 @@ def test_branch_held_no_joint_jump(table7_plans):
 @pytest.fixture(scope="module")
 def seed002_plans():
     pr = robots.load("puma-rail")
-    path = seed002_scenario()
+    path = seed002_puma_path()
     return {
         m: plan(path, pr, PlanOptions(speed=0.25, redundancy=RedundancyOptions(method=m)))
         for m in ("fixed", "relay", "qp")
@@ -208,12 +212,7 @@ def test_seed002_relay_and_qp_complete_and_qp_is_better(seed002_plans):
 
 
 def test_qp_is_data_and_backends_agree():
-    pr = robots.load("puma-rail")
-    st = resample(seed002_scenario().strokes[0], 0.02, default_speed=0.25)
-    T = tcp_poses(st.points, st.axes)
-    opts = RedundancyOptions()
-    branch, r = _dynamic_programme(pr, T, st.s, st.speed, opts)
-    q = make_continuous(pr, branch_solutions(pr, T, r, branch))
+    pr, st, T, opts, branch, r, q = seed002_dp_start(0.02)
     h = 1e-6
     qp_ = make_continuous(pr, branch_solutions(pr, T, r + h, branch))
     qm = make_continuous(pr, branch_solutions(pr, T, r - h, branch))
@@ -252,12 +251,7 @@ def test_objective_is_the_sum_of_the_cost_terms():
     from planner.redundancy import objective
     from planner.redundancy.terms import COSTS, PathState
 
-    pr = robots.load("puma-rail")
-    st = resample(seed002_scenario().strokes[0], 0.05, default_speed=0.25)
-    T = tcp_poses(st.points, st.axes)
-    opts = RedundancyOptions()
-    branch, r = _dynamic_programme(pr, T, st.s, st.speed, opts)
-    q = make_continuous(pr, branch_solutions(pr, T, r, branch))
+    pr, st, _, opts, _, r, q = seed002_dp_start(0.05)
     path = PathState(pr, q, r, st.s, opts)
     values = [v for v in (t.value(path) for t in COSTS) if v is not None]
     assert len(values) == 3 and all(v >= 0.0 for v in values)

@@ -75,6 +75,29 @@ def with_bump(
     return add(q0, 0), add(qs0, 1), add(qss0, 2)
 
 
+def bumped_case(
+    seed: int, bump: tuple[str, float, float, float], length: float, n: int
+) -> tuple[np.random.Generator, Fn, Fn, Fn, np.ndarray]:
+    """A seeded sine path with ``bump`` = (kind, centre, width, height) on joint 2, sampled at
+    ``n`` points on [0, length]; the generator is returned for further draws."""
+    rng = np.random.default_rng(seed)
+    q, q_s, q_ss = with_bump(sine_path(rng), 2, *bump)
+    return rng, q, q_s, q_ss, np.linspace(0.0, length, n)
+
+
+def limits(
+    vmax: float, amax: float, *, v2: float | None = None, a2: float | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity and acceleration limits alike on every joint, joint 2 (the bumped one) tighter
+    where ``v2`` or ``a2`` is given."""
+    vlim, alim = np.full(DOF, vmax), np.full(DOF, amax)
+    if v2 is not None:
+        vlim[2] = v2
+    if a2 is not None:
+        alim[2] = a2
+    return vlim, alim
+
+
 def dense_fd(timing: StrokeTiming, q: Fn, n: int = 100_001) -> tuple[np.ndarray, np.ndarray]:
     """Largest |velocity| and |acceleration| per joint from finite differences of q(s(t))."""
     t = np.linspace(0.0, timing.duration, n)
@@ -111,9 +134,7 @@ def test_hermite_path_matches_knots_and_is_c2() -> None:
 
 
 def test_evaluators_are_consistent() -> None:
-    rng = np.random.default_rng(2)
-    q, q_s, q_ss = with_bump(sine_path(rng), 2, "step", 0.5, 0.05, 0.3)
-    s = np.linspace(0.0, 1.0, 400)
+    _, q, q_s, q_ss, s = bumped_case(2, ("step", 0.5, 0.05, 0.3), 1.0, 400)
     tm = time_stroke(s, q(s), 0.5, np.full(DOF, 1.0), np.full(DOF, 4.0), q_s=q_s(s), q_ss=q_ss(s))
     t = np.linspace(0.0, tm.duration, 20_001)
     dt = t[1] - t[0]
@@ -157,13 +178,9 @@ def test_loose_limits_give_constant_speed(seed: int) -> None:
 
 
 def test_tight_velocity_limit_on_joint_2() -> None:
-    rng = np.random.default_rng(3)
-    q, q_s, q_ss = with_bump(sine_path(rng), 2, "step", 1.0, 0.1, 0.8)
-    s = np.linspace(0.0, 2.0, 2000)
+    _, q, q_s, q_ss, s = bumped_case(3, ("step", 1.0, 0.1, 0.8), 2.0, 2000)
     v = 0.5
-    vlim = np.full(DOF, 5.0)
-    vlim[2] = 1.5
-    alim = np.full(DOF, 30.0)
+    vlim, alim = limits(5.0, 30.0, v2=1.5)
     tm = time_stroke(s, q(s), v, vlim, alim, q_s=q_s(s), q_ss=q_ss(s))
     t = np.linspace(0.0, tm.duration, 100_001)
     sd = tm.sd_of_t(t)
@@ -193,13 +210,9 @@ def test_tight_velocity_limit_on_joint_2() -> None:
 
 
 def test_grid_refinement_keeps_limits_between_grid_points() -> None:
-    rng = np.random.default_rng(8)
-    q, q_s, q_ss = with_bump(sine_path(rng), 2, "step", 1.0, 0.1, 0.8)
-    s = np.linspace(0.0, 2.0, 40)  # coarse samples: the default grid must refine itself
-    vlim = np.full(DOF, 5.0)
-    vlim[2] = 1.5
-    alim = np.full(DOF, 30.0)
-    alim[2] = 3.0
+    # coarse samples: the default grid must refine itself
+    _, q, q_s, q_ss, s = bumped_case(8, ("step", 1.0, 0.1, 0.8), 2.0, 40)
+    vlim, alim = limits(5.0, 30.0, v2=1.5, a2=3.0)
     kw = {"q_s": q_s(s), "q_ss": q_ss(s)}
     path = _JointPath(s, q(s), q_s(s), q_ss(s))  # the path TOPP-RA times: check against it
 
@@ -215,13 +228,9 @@ def test_grid_refinement_keeps_limits_between_grid_points() -> None:
 
 
 def test_tight_acceleration_limit_on_joint_2() -> None:
-    rng = np.random.default_rng(4)
-    q, q_s, q_ss = with_bump(sine_path(rng), 2, "gauss", 0.8, 0.08, 0.3)
-    s = np.linspace(0.0, 1.6, 1600)
+    _, q, q_s, q_ss, s = bumped_case(4, ("gauss", 0.8, 0.08, 0.3), 1.6, 1600)
     v = 0.5
-    vlim = np.full(DOF, 10.0)
-    alim = np.full(DOF, 20.0)
-    alim[2] = 2.0
+    vlim, alim = limits(10.0, 20.0, a2=2.0)
     tm = time_stroke(s, q(s), v, vlim, alim, q_s=q_s(s), q_ss=q_ss(s))
     vel, acc = dense_fd(tm, q)
     assert np.all(vel <= vlim * (1 + 1e-3))
@@ -242,14 +251,10 @@ def test_tight_acceleration_limit_on_joint_2() -> None:
 
 
 def test_rest_to_rest_and_infeasible_flying_start() -> None:
-    rng = np.random.default_rng(5)
     # joint 2 is steep at s = 0: a flying start at v is not possible there
-    q, q_s, q_ss = with_bump(sine_path(rng), 2, "step", 0.0, 0.2, 0.6)
-    s = np.linspace(0.0, 1.0, 800)
+    rng, q, q_s, q_ss, s = bumped_case(5, ("step", 0.0, 0.2, 0.6), 1.0, 800)
     v = 0.5
-    vlim = np.full(DOF, 5.0)
-    vlim[2] = 1.0
-    alim = np.full(DOF, 10.0)
+    vlim, alim = limits(5.0, 10.0, v2=1.0)
     args = (s, q(s), v, vlim, alim)
     kw = {"q_s": q_s(s), "q_ss": q_ss(s)}
     tm = time_stroke(*args, **kw)
@@ -295,7 +300,7 @@ def test_torque_limit() -> None:
         return inv_dyn(qq, qd, qdd)
 
     v = 0.6
-    vlim, alim = np.full(DOF, 10.0), np.full(DOF, 50.0)
+    vlim, alim = limits(10.0, 50.0)
     tlim = grav + 1.0
     tlim[3] = grav[3] + 0.25
     kw = {"q_s": q_s(s), "q_ss": q_ss(s)}
@@ -500,10 +505,8 @@ def test_sample_times() -> None:
 
 
 def test_concatenate_move_stroke_move() -> None:
-    rng = np.random.default_rng(11)
-    q, q_s, q_ss = with_bump(sine_path(rng), 2, "step", 0.6, 0.1, 0.3)
-    s = np.linspace(0.0, 1.2, 1200)
-    vlim, alim = np.full(DOF, 2.0), np.full(DOF, 8.0)
+    _, q, q_s, q_ss, s = bumped_case(11, ("step", 0.6, 0.1, 0.3), 1.2, 1200)
+    vlim, alim = limits(2.0, 8.0)
     jlim = np.full(DOF, 60.0)
     tm = time_stroke(s, q(s), 0.4, vlim, alim, q_s=q_s(s), q_ss=q_ss(s))
     stroke = stroke_segment(tm, q, q_s, q_ss)
