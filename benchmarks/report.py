@@ -85,101 +85,120 @@ def _rows_table(rows: list[dict]) -> list[str]:
     return lines
 
 
+def _table(head: str, align: str, rows: list[str], intro: tuple[str, ...] = ()) -> list[str]:
+    """A Markdown table after a blank line (and the ``intro`` lines): header, alignment, rows."""
+    return ["", *intro, head, align, *rows]
+
+
 def _rail_table(rows: list[dict]) -> list[str]:
     """The rail of every row of a robot with a rail (travel, speeds, accelerations, failure)."""
     rail = [r for r in rows if "rail_travel_mm" in r]
     if not rail:
         return []
-    lines = [
-        "",
+    return _table(
         "| case | method | rail travel [mm] | peak rail speed (path) [mm/s] "
         "| peak rail acc (path) [mm/s^2] | peak rail acc (trajectory) [mm/s^2] "
         "| min rail limit dist [mm] | first failure |",
         "|---|---|---:|---:|---:|---:|---:|---|",
-    ]
-    for r in rail:
-        lines.append(
-            f"| {r['case']} | {r['method']} | {_f(r['rail_travel_mm'], '.0f')} "
-            f"| {_f(r.get('peak_rail_speed_mm_s'), '.1f')} "
-            f"| {_f(r.get('peak_rail_accel_mm_s2'), '.1f')} "
-            f"| {_f(r.get('peak_rail_accel_traj_mm_s2'), '.1f')} "
-            f"| {_f(r.get('min_rail_limit_distance_mm'), '.0f')} "
-            f"| {(r['failure'] or '-').replace('|', '/')} |"
-        )
-    return lines
+        [_rail_row(r) for r in rail],
+    )
+
+
+def _rail_row(r: dict) -> str:
+    """A row's rail line."""
+    return (
+        f"| {r['case']} | {r['method']} | {_f(r['rail_travel_mm'], '.0f')} "
+        f"| {_f(r.get('peak_rail_speed_mm_s'), '.1f')} "
+        f"| {_f(r.get('peak_rail_accel_mm_s2'), '.1f')} "
+        f"| {_f(r.get('peak_rail_accel_traj_mm_s2'), '.1f')} "
+        f"| {_f(r.get('min_rail_limit_distance_mm'), '.0f')} "
+        f"| {(r['failure'] or '-').replace('|', '/')} |"
+    )
 
 
 def _ik_speed_table(ik_speed: list[dict]) -> list[str]:
     """Closed-form vs numerical IK samples per second per case."""
-    lines = [
-        "",
-        "Closed form: batched, limits applied; the held branch (`Robot.ik_branch`, what a path "
-        "follower needs, like the numerical IK) and every branch (`Robot.ik_all`).",
-        "",
+    return _table(
         "| case | robot | samples | closed form, held branch [samples/s] | closed form, all 8 branches "
         "[samples/s] | numerical [samples/s] | ratio (held) | ratio (all) |",
         "|---|---|---:|---:|---:|---:|---:|---:|",
-    ]
-    for x in ik_speed:
-        lines.append(
-            f"| {x['case']} | {x['robot']} | {x['samples']} "
-            f"| {_f(x['closed_form_samples_per_s'], ',.0f')} "
-            f"| {_f(x.get('closed_form_all_branches_samples_per_s'), ',.0f')} "
-            f"| {_f(x['numerical_samples_per_s'], ',.0f')} | {_f(x['ratio'], ',.0f')} "
-            f"| {_f(x.get('ratio_all_branches'), ',.0f')} |"
-        )
-    return lines
+        [_ik_speed_row(x) for x in ik_speed],
+        intro=(
+            "Closed form: batched, limits applied; the held branch (`Robot.ik_branch`, what a path "
+            "follower needs, like the numerical IK) and every branch (`Robot.ik_all`).",
+            "",
+        ),
+    )
+
+
+def _ik_speed_row(x: dict) -> str:
+    """A case's IK speed line."""
+    return (
+        f"| {x['case']} | {x['robot']} | {x['samples']} "
+        f"| {_f(x['closed_form_samples_per_s'], ',.0f')} "
+        f"| {_f(x.get('closed_form_all_branches_samples_per_s'), ',.0f')} "
+        f"| {_f(x['numerical_samples_per_s'], ',.0f')} | {_f(x['ratio'], ',.0f')} "
+        f"| {_f(x.get('ratio_all_branches'), ',.0f')} |"
+    )
 
 
 def _scaling_table(sc: dict) -> list[str]:
     """Planning time per size of the scaling runs and the fitted exponent."""
-    lines = [
-        "",
-        f"Planner scaling ({sc['robot']}, {sc['method']} / {sc['solver']}, {sc['path']}): "
-        f"exponent {sc['exponent']:.3f}",
-        "",
+    return _table(
         "| path samples | planning time [s] | ms/sample |",
         "|---:|---:|---:|",
-    ]
-    for x in sc["points"]:
-        lines.append(
+        [
             f"| {x['samples']} | {x['planning_time_s']:.2f} | {x['time_per_sample_ms']:.3f} |"
-        )
-    return lines
+            for x in sc["points"]
+        ],
+        intro=(
+            f"Planner scaling ({sc['robot']}, {sc['method']} / {sc['solver']}, {sc['path']}): "
+            f"exponent {sc['exponent']:.3f}",
+            "",
+        ),
+    )
 
 
 def _controllers_table(controllers: list[dict]) -> list[str]:
     """Controller errors on the seed trajectories, ours beside the seeds'."""
-    lines = [
-        "",
+    return _table(
         "| trajectory | controller | plant | source | max abs x / y / z [mm] "
         "| mean TCP [mm] | max TCP [mm] | mean speed err [mm/s] | notes |",
         "|---|---|---|---|---:|---:|---:|---:|---|",
-    ]
-    for c in controllers:
-        mx = c.get("max_abs_error_mm")
-        xyz = " / ".join(_f(mx[a], ".3f") for a in "xyz") if mx else "-"
-        note = c.get("error") or "; ".join(c.get("warnings") or []) or ""
-        lines.append(
-            f"| {c['trajectory']} | {c['controller']} | {c['plant']} | {c['source']} "
-            f"| {xyz} | {_f(c['mean_tcp_error_mm'])} | {_f(c['max_tcp_error_mm'])} "
-            f"| {_f(c['mean_speed_error_mm_s'])} | {note.replace('|', '/')} |"
-        )
-    return lines
+        [_controllers_row(c) for c in controllers],
+    )
+
+
+def _controllers_row(c: dict) -> str:
+    """A controller run's line (the x / y / z maxima in one cell)."""
+    mx = c.get("max_abs_error_mm")
+    xyz = " / ".join(_f(mx[a], ".3f") for a in "xyz") if mx else "-"
+    note = c.get("error") or "; ".join(c.get("warnings") or []) or ""
+    return (
+        f"| {c['trajectory']} | {c['controller']} | {c['plant']} | {c['source']} "
+        f"| {xyz} | {_f(c['mean_tcp_error_mm'])} | {_f(c['max_tcp_error_mm'])} "
+        f"| {_f(c['mean_speed_error_mm_s'])} | {note.replace('|', '/')} |"
+    )
 
 
 def _targets_table(targets: list[dict]) -> list[str]:
     """The issue's targets: required, measured, met."""
-    lines = ["", "| target | required | measured | met | detail |", "|---|---|---|---|---|"]
-    for t in targets:
-        m = t["measured"]
-        if isinstance(m, dict):
-            m = "feasible " + _f(m.get("feasible"))
-        lines.append(
-            f"| {t['name']} | {t['required']} | {_f(m)} | {'yes' if t['met'] else 'NO'} "
-            f"| {t['detail']} |"
-        )
-    return lines
+    return _table(
+        "| target | required | measured | met | detail |",
+        "|---|---|---|---|---|",
+        [_targets_row(t) for t in targets],
+    )
+
+
+def _targets_row(t: dict) -> str:
+    """A target's line (a dict measure shown by its feasibility)."""
+    m = t["measured"]
+    if isinstance(m, dict):
+        m = "feasible " + _f(m.get("feasible"))
+    return (
+        f"| {t['name']} | {t['required']} | {_f(m)} | {'yes' if t['met'] else 'NO'} "
+        f"| {t['detail']} |"
+    )
 
 
 def write(result: dict, out_dir: str | Path | None = None) -> dict[str, Any]:

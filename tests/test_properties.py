@@ -274,6 +274,17 @@ def _assert_input_error(
         assert not any(p.name.startswith(f".{out.name}.") for p in out.parent.iterdir())
 
 
+def _write_bad(tmp_path_factory, prefix: str, name: str, data: str | bytes) -> tuple[Path, Path]:
+    """A malformed file ``name`` in a fresh directory (text as UTF-8), and the OUTDIR beside it."""
+    d = tmp_path_factory.mktemp(prefix)
+    bad = d / name
+    if isinstance(data, bytes):
+        bad.write_bytes(data)
+    else:
+        bad.write_text(data, encoding="utf-8")
+    return bad, d / "out"
+
+
 @st.composite
 def bad_waypoints(draw) -> str:
     """A waypoint CSV with one fault that the reader must refuse."""
@@ -324,12 +335,9 @@ def bad_waypoints(draw) -> str:
 @settings(max_examples=100, **COMMON)
 @given(text=bad_waypoints())
 def test_malformed_waypoint_csv_exit_2(tmp_path_factory, capsys, text):
-    d = tmp_path_factory.mktemp("wp")
-    (d / "bad.csv").write_text(text, encoding="utf-8")
-    out = d / "out"
+    bad, out = _write_bad(tmp_path_factory, "wp", "bad.csv", text)
     code, err = _run(
-        ["plan", str(d / "bad.csv"), "--robot", "suspended7", "--speed", "200", "-o", str(out)],
-        capsys,
+        ["plan", str(bad), "--robot", "suspended7", "--speed", "200", "-o", str(out)], capsys
     )
     _assert_input_error(code, err, "bad.csv", out)
 
@@ -369,10 +377,8 @@ def bad_trajectory(draw) -> bytes:
 @settings(max_examples=100, **COMMON)
 @given(data=bad_trajectory(), command=st.sampled_from(["check", "simulate"]))
 def test_malformed_trajectory_csv_exit_2(tmp_path_factory, capsys, data, command):
-    d = tmp_path_factory.mktemp("tr")
-    (d / "bad_traj.csv").write_bytes(data)
-    out = d / "out"
-    argv = [command, str(d / "bad_traj.csv"), "--robot", "suspended7"]
+    bad, out = _write_bad(tmp_path_factory, "tr", "bad_traj.csv", data)
+    argv = [command, str(bad), "--robot", "suspended7"]
     argv += ["-o", str(out)] if command == "simulate" else []
     code, err = _run(argv, capsys)
     _assert_input_error(code, err, "bad_traj.csv", out if command == "simulate" else None)
@@ -429,10 +435,8 @@ def bad_job(draw) -> str:
 @settings(max_examples=100, **COMMON)
 @given(text=bad_job())
 def test_malformed_job_toml_exit_2(tmp_path_factory, capsys, text):
-    d = tmp_path_factory.mktemp("job")
-    (d / "bad_job.toml").write_text(text, encoding="utf-8")
-    out = d / "out"
-    code, err = _run(["plan", str(d / "bad_job.toml"), "-o", str(out)], capsys)
+    bad, out = _write_bad(tmp_path_factory, "job", "bad_job.toml", text)
+    code, err = _run(["plan", str(bad), "-o", str(out)], capsys)
     _assert_input_error(code, err, ("bad_job.toml", "missing.csv"), out)
 
 
@@ -507,11 +511,8 @@ def bad_robot(draw) -> str:
 @settings(max_examples=100, **COMMON)
 @given(text=bad_robot())
 def test_malformed_robot_toml_exit_2(tmp_path_factory, capsys, text):
-    d = tmp_path_factory.mktemp("rob")
-    (d / "bad_robot.toml").write_text(text, encoding="utf-8")
-    code, err = _run(
-        ["fk", "--robot", str(d / "bad_robot.toml"), "0", "0", "0", "0", "0", "0", "0"], capsys
-    )
+    bad, _ = _write_bad(tmp_path_factory, "rob", "bad_robot.toml", text)
+    code, err = _run(["fk", "--robot", str(bad), "0", "0", "0", "0", "0", "0", "0"], capsys)
     _assert_input_error(code, err, "bad_robot.toml")
 
 

@@ -44,6 +44,13 @@ def rand_q(seed: int, n: int) -> np.ndarray:
     return np.random.default_rng(seed).uniform(-PI, PI, size=(n, 6))
 
 
+def rand_ik(geom: PumaGeometry, seed: int, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``n`` random configurations (:func:`rand_q`), their poses and every IK branch of those."""
+    q = rand_q(seed, n)
+    T = fk(geom, q)
+    return q, T, ik(geom, T)
+
+
 def rand_rot(rng: np.random.Generator, n: int) -> np.ndarray:
     """Uniform random rotations (QR of Gaussian matrices, signs fixed to det +1)."""
     m = rng.standard_normal((n, 3, 3))
@@ -272,9 +279,7 @@ def literal_position_ik(geom: PumaGeometry, T: np.ndarray, k1: int, k2: int) -> 
 
 @pytest.mark.parametrize("geom", GEOMS)
 def test_position_ik_matches_literal_seed_equations(geom: PumaGeometry) -> None:
-    q = rand_q(5, 3000)
-    T = fk(geom, q)
-    S = ik(geom, T)
+    q, T, S = rand_ik(geom, 5, 3000)
     # Away from the reach boundary, where the literal sqrt(1 - c3^2) loses digits.
     L2, L3 = geom.L2, geom.L3
     s30 = np.abs(np.sin(q[:, 2] + geom.theta))
@@ -317,9 +322,7 @@ def literal_orientation_ik(T: np.ndarray, q123: np.ndarray, k3: int) -> np.ndarr
 
 @pytest.mark.parametrize("geom", GEOMS)
 def test_orientation_ik_matches_literal_seed_equations(geom: PumaGeometry) -> None:
-    q = rand_q(6, 3000)
-    T = fk(geom, q)
-    S = ik(geom, T)
+    q, T, S = rand_ik(geom, 6, 3000)
     worst = 0.0
     for branch in range(N_BRANCHES):
         k3 = -1 if branch & 1 else 1
@@ -345,9 +348,7 @@ def test_orientation_ik_matches_literal_seed_equations(geom: PumaGeometry) -> No
 @pytest.mark.parametrize("geom", GEOMS)
 def test_ik_fk_round_trip(geom: PumaGeometry) -> None:
     n = 10_000
-    q = rand_q(7, n)
-    T = fk(geom, q)
-    S = ik(geom, T)
+    q, T, S = rand_ik(geom, 7, n)
     assert S.shape == (n, N_BRANCHES, 6)
     assert np.all(np.isfinite(S))  # every pose made by fk is in reach
     assert np.all((S > -PI) & (S <= PI))
@@ -368,8 +369,7 @@ def test_ik_fk_round_trip(geom: PumaGeometry) -> None:
 @pytest.mark.parametrize("geom", GEOMS)
 def test_ik_rows_are_distinct_and_labelled(geom: PumaGeometry) -> None:
     """Each row lies in its own branch (branch_of(row i) == i) and the eight rows differ."""
-    q = rand_q(8, 2000)
-    S = ik(geom, fk(geom, q))
+    q, _, S = rand_ik(geom, 8, 2000)
     labels = branch_of(geom, S)
     v = seed_angles(geom, S)
     generic = (np.abs(np.sin(S[..., 2] + geom.theta)) > 1e-9) & (np.abs(v["s5"]) > 1e-9)
