@@ -62,11 +62,6 @@ def _trajectory_seed(dof: int = 7, n: int = 12) -> bytes:
     ).encode()
 
 
-def _pattern_job(robot: str, speed: int, pattern: str) -> bytes:
-    """A job TOML planning a pattern: the robot and the speed, then the ``[pattern]`` lines."""
-    return f'robot = "{robot}"\nspeed = {speed}\n[pattern]\n{pattern}'.encode()
-
-
 TRAJECTORY = _trajectory_seed()
 JOBS = [
     b"""robot = "suspended7"
@@ -87,30 +82,28 @@ accel = 0.0001
 velocity_scale = 0.9
 acceleration_scale = 0.8
 """,
-    _pattern_job(
-        "suspended7",
-        150,
-        """kind = "circle"
+    b"""robot = "suspended7"
+speed = 150
+[pattern]
+kind = "circle"
 start = [-750.0, -100.0, -1300.0]
 radius = 100.0
 center_dir = [0.0, 1.0, 0.0]
 normal = [0.70710678, 0.0, 0.70710678]
 axis = [-0.70710678, 0.0, -0.70710678]
 """,
-    ),
-    _pattern_job(
-        "suspended7",
-        150,
-        """kind = "rectangle"
+    b"""robot = "suspended7"
+speed = 150
+[pattern]
+kind = "rectangle"
 start = [-900.0, 0.0, -1500.0]
 width = 200.0
 height = 200.0
 """,
-    ),
-    _pattern_job(
-        "suspended7",
-        300,
-        """kind = "raster_plane"
+    b"""robot = "suspended7"
+speed = 300
+[pattern]
+kind = "raster_plane"
 origin = [-1000.0, -200.0, -1500.0]
 u = [0.0, 1.0, 0.0]
 v = [0.0, 0.0, 1.0]
@@ -119,11 +112,10 @@ length_v = 300.0
 spacing = 50.0
 standoff = 200.0
 """,
-    ),
-    _pattern_job(
-        "ok_robot.toml",
-        100,
-        """kind = "raster_mesh"
+    b"""robot = "ok_robot.toml"
+speed = 100
+[pattern]
+kind = "raster_mesh"
 mesh = "ok.stl"
 unit = "mm"
 direction = [0.0, 0.0, -1.0]
@@ -132,7 +124,6 @@ standoff = 150.0
 position = [-900.0, 0.0, -1700.0]
 rpy = [0.0, 0.0, 0.0]
 """,
-    ),
 ]
 ROBOTS = [
     (ROOT / "robots" / f"{n}.toml").read_bytes()
