@@ -37,6 +37,32 @@ def episodes(
     """
     out: list[Violation] = []
     limits = np.broadcast_to(limits, values.shape)
+
+    def record(a: int, b: int, j: int) -> Violation:
+        """The record of the run of rows ``a..b`` of column ``j``."""
+        seg = values[a : b + 1, j]
+        ratio = (
+            np.abs(seg) / np.maximum(np.abs(limits[a : b + 1, j]), 1e-300)
+            if severity is None
+            else severity[a : b + 1, j]
+        )
+        ratio = np.where(np.isnan(ratio), np.inf, ratio)
+        w = a + int(np.argmax(ratio))
+        v, lim = float(values[w, j]), float(limits[w, j])
+        n = b - a + 1
+        extent = (
+            f"at t={times[a]:.6f} s"
+            if n == 1
+            else f"{n} samples from t={times[a]:.6f} s to {times[b]:.6f} s, worst at {times[w]:.6f} s"
+        )
+        msg = (
+            f"{names[j]} {quantity} ({what}) {v:.6g} {unit[j]} beyond the limit {lim:.6g} "
+            f"{unit[j]}, {extent}"
+        )
+        return Violation(
+            float(times[a]), names[j], quantity, v, lim, msg, method, int(j), float(times[b])
+        )
+
     cols = np.flatnonzero(bad.any(axis=0))
     for j in cols:
         idx = np.flatnonzero(bad[:, j])
@@ -60,56 +86,5 @@ def episodes(
                     )
                 )
                 break
-            out.append(
-                _episode(
-                    a, b, j, times, values, limits, quantity, method, names, unit, what, severity
-                )
-            )
+            out.append(record(a, b, j))
     return out
-
-
-def _episode(
-    a: int,
-    b: int,
-    j: int,
-    times: np.ndarray,
-    values: np.ndarray,
-    limits: np.ndarray,
-    quantity: str,
-    method: str,
-    names: Sequence[str],
-    unit: Sequence[str],
-    what: str,
-    severity: np.ndarray | None,
-) -> Violation:
-    """The record of the run of rows ``a..b`` of column ``j`` (see :func:`episodes`)."""
-    seg = values[a : b + 1, j]
-    ratio = (
-        np.abs(seg) / np.maximum(np.abs(limits[a : b + 1, j]), 1e-300)
-        if severity is None
-        else severity[a : b + 1, j]
-    )
-    ratio = np.where(np.isnan(ratio), np.inf, ratio)
-    w = a + int(np.argmax(ratio))
-    v, lim = float(values[w, j]), float(limits[w, j])
-    n = b - a + 1
-    extent = (
-        f"at t={times[a]:.6f} s"
-        if n == 1
-        else f"{n} samples from t={times[a]:.6f} s to {times[b]:.6f} s, worst at {times[w]:.6f} s"
-    )
-    msg = (
-        f"{names[j]} {quantity} ({what}) {v:.6g} {unit[j]} beyond the limit {lim:.6g} "
-        f"{unit[j]}, {extent}"
-    )
-    return Violation(
-        float(times[a]),
-        names[j],
-        quantity,
-        v,
-        lim,
-        msg,
-        method,
-        int(j),
-        float(times[b]),
-    )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from planner.checks.episodes import MAX_EPISODES
@@ -32,39 +34,40 @@ class TimeGrid:
 
 def _non_increasing(t: np.ndarray, dt: np.ndarray, nonpos: np.ndarray) -> list[Violation]:
     """One record per step <= 0 (at most MAX_EPISODES)."""
-    tv: list[Violation] = []
-    for i in np.flatnonzero(nonpos)[:MAX_EPISODES]:
-        tv.append(
-            Violation(
-                float(t[i + 1]),
-                None,
-                "time",
-                float(dt[i]),
-                0.0,
-                f"time not increasing: t={t[i]:.9g} s then {t[i + 1]:.9g} s (samples {i}, {i + 1})",
-                "given",
-            )
-        )
-    return tv
+    return _step_violations(
+        t,
+        dt,
+        nonpos,
+        0.0,
+        lambda i: (
+            f"time not increasing: t={t[i]:.9g} s then {t[i + 1]:.9g} s (samples {i}, {i + 1})"
+        ),
+    )
 
 
 def _irregular(t: np.ndarray, dt: np.ndarray, step: float) -> list[Violation]:
     """One record per step off the uniform ``step`` (s) by more than TIME_RTOL relative."""
-    tv: list[Violation] = []
     tol = TIME_RTOL * step
     irregular = np.abs(dt - step) > tol
     irregular[-1] = dt[-1] > step + tol  # the last step may be shorter
-    for i in np.flatnonzero(irregular)[:MAX_EPISODES]:
-        tv.append(
-            Violation(
-                float(t[i + 1]),
-                None,
-                "time",
-                float(dt[i]),
-                step,
-                f"time step {dt[i]:.9g} s from t={t[i]:.9g} s to "
-                f"{t[i + 1]:.9g} s, expected the uniform step {step:.9g} s",
-                "given",
-            )
-        )
-    return tv
+    return _step_violations(
+        t,
+        dt,
+        irregular,
+        step,
+        lambda i: (
+            f"time step {dt[i]:.9g} s from t={t[i]:.9g} s to "
+            f"{t[i + 1]:.9g} s, expected the uniform step {step:.9g} s"
+        ),
+    )
+
+
+def _step_violations(
+    t: np.ndarray, dt: np.ndarray, bad: np.ndarray, limit: float, message: Callable[[int], str]
+) -> list[Violation]:
+    """One record per bad step ``i`` (``t[i]`` to ``t[i + 1]``, at most MAX_EPISODES) against
+    ``limit`` (s), its text ``message(i)``."""
+    return [
+        Violation(float(t[i + 1]), None, "time", float(dt[i]), limit, message(i), "given")
+        for i in np.flatnonzero(bad)[:MAX_EPISODES]
+    ]

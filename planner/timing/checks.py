@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robots.arrays import float_array
 from robots.errors import InputError
 
 FloatArray = NDArray[np.float64]
@@ -73,12 +74,7 @@ def _scalar(value: float, name: str, *, low: float = 0.0, strict: bool = True) -
 
 def _times(t: ArrayLike, duration: float, name: str = "t") -> FloatArray:
     """Validate evaluation times against [0, duration] and clip rounding overshoot."""
-    try:
-        arr = np.asarray(t, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(
-            f"expected an array of times (s), found {type(t).__name__}", where=name
-        ) from None
+    arr = float_array(t, "expected an array of times (s), found {type}", where=name)
     if not np.all(np.isfinite(arr)):
         raise InputError("expected finite times (s), found a non-finite value", where=name)
     if arr.size and (arr.min() < -_T_TOL or arr.max() > duration + _T_TOL):

@@ -13,31 +13,16 @@ raster over a mesh) and :mod:`~planner.path.patterns.shell` (the bundled shell w
 
 from __future__ import annotations
 
+from planner.path.patterns import reach
 from planner.path.patterns.mesh_raster import raster_mesh
 from planner.path.patterns.plane_raster import raster_plane
-from planner.path.patterns.reach import (
-    FULL_STRETCH,
-    REACH_MAX,
-    REACH_MIN,
-    SHOULDER,
-    WORKSPACE_BOX,
-    WRIST_OFFSET,
-    check_reach,
-    wrist_distance,
-)
+from planner.path.patterns.reach import *  # noqa: F403  (its __all__, re-exported below)
 from planner.path.patterns.seed_shapes import circle, rectangle
 from planner.path.patterns.shell import shell_mesh, shell_raster
 from planner.path.waypoints import read_waypoints_csv, write_waypoints_csv
 
 __all__ = [
-    "SHOULDER",
-    "WRIST_OFFSET",
-    "REACH_MIN",
-    "REACH_MAX",
-    "FULL_STRETCH",
-    "WORKSPACE_BOX",
-    "wrist_distance",
-    "check_reach",
+    *reach.__all__,
     "rectangle",
     "circle",
     "raster_plane",

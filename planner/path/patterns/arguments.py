@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 
+from robots.arrays import float_array
 from robots.errors import InputError
 
 __all__ = ["vec3", "positive", "finite", "orthogonal", "speed_arg"]
@@ -17,12 +18,9 @@ __all__ = ["vec3", "positive", "finite", "orthogonal", "speed_arg"]
 
 def vec3(value: object, name: str, *, unit: bool = False) -> np.ndarray:
     """A finite 3-vector (normalised if ``unit``) or InputError naming ``name``."""
-    try:
-        v = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(
-            f"expected a 3-vector of numbers for {name}, found {value!r}", where=name
-        ) from None
+    v = float_array(
+        value, "expected a 3-vector of numbers for {where}, found {value!r}", where=name
+    )
     if v.shape != (3,):
         raise InputError(f"expected a 3-vector for {name}, found shape {v.shape}", where=name)
     if not np.isfinite(v).all():
@@ -39,10 +37,7 @@ def vec3(value: object, name: str, *, unit: bool = False) -> np.ndarray:
 
 def positive(value: object, name: str, *, allow_zero: bool = False) -> float:
     """A finite number > 0 (>= 0 if ``allow_zero``) or InputError naming ``name``."""
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InputError(f"expected a number for {name}, found {value!r}", where=name) from None
+    v = _number(value, name)
     if not math.isfinite(v) or v < 0.0 or (v == 0.0 and not allow_zero):
         raise InputError(
             f"expected a finite {name} {'>=' if allow_zero else '>'} 0, found {value!r}", where=name
@@ -52,13 +47,18 @@ def positive(value: object, name: str, *, allow_zero: bool = False) -> float:
 
 def finite(value: object, name: str) -> float:
     """A finite number or InputError naming ``name``."""
-    try:
-        v = float(value)  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        raise InputError(f"expected a number for {name}, found {value!r}", where=name) from None
+    v = _number(value, name)
     if not math.isfinite(v):
         raise InputError(f"expected a finite {name}, found {value!r}", where=name)
     return v
+
+
+def _number(value: object, name: str) -> float:
+    """``float(value)`` or InputError naming ``name``."""
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise InputError(f"expected a number for {name}, found {value!r}", where=name) from None
 
 
 def orthogonal(a: np.ndarray, b: np.ndarray, na: str, nb: str) -> None:
