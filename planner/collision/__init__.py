@@ -11,25 +11,14 @@ meshes, the base check), ``mesh_tree`` (the compiled bounding-sphere hierarchy),
 ``[scene]`` table is read in :mod:`planner.io.scene`.
 """
 
+from planner.collision import obstacles
 from planner.collision.certify import Validation, validate
 from planner.collision.clearance import clearance_slope, motion_levers
-from planner.collision.obstacles import (
-    BoxObstacle,
-    MeshObstacle,
-    Obstacle,
-    box_obstacle,
-    check_base,
-    mesh_obstacle,
-)
+from planner.collision.obstacles import *  # noqa: F403  (its __all__, re-exported below)
 from planner.collision.scene import DEFAULT_GUN, Collision, DistanceRows, Scene
 
 __all__ = [
-    "BoxObstacle",
-    "MeshObstacle",
-    "Obstacle",
-    "box_obstacle",
-    "mesh_obstacle",
-    "check_base",
+    *obstacles.__all__,
     "Scene",
     "Collision",
     "DistanceRows",
