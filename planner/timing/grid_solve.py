@@ -199,29 +199,20 @@ def _start_x(
         return min(lim.speed**2, float(k_sets[0, 1]))
     x0 = start_speed**2
     lo, hi = k_sets[0]
+    wrong = None
     if x0 > hi * (1 + _X_RTOL):
-        raise _failure(
-            grid,
-            co,
-            lim,
-            0,
-            x0,
-            0.0,
+        wrong = (
             f"start_speed = {start_speed:.6g} m/s is above the largest "
-            f"feasible {np.sqrt(hi):.6g} m/s (given the end speed)",
+            f"feasible {np.sqrt(hi):.6g} m/s (given the end speed)"
         )
-    if x0 < lo * (1 - _X_RTOL):
-        raise _failure(
-            grid,
-            co,
-            lim,
-            0,
-            x0,
-            0.0,
+    elif x0 < lo * (1 - _X_RTOL):
+        wrong = (
             f"start_speed = {start_speed:.6g} m/s is below "
             f"{np.sqrt(lo):.6g} m/s, the slowest start from which end_speed "
-            f"can be reached",
+            f"can be reached"
         )
+    if wrong is not None:
+        raise _failure(grid, co, lim, 0, x0, 0.0, wrong)
     return min(max(x0, lo), hi)
 
 

@@ -26,8 +26,24 @@ def trapezoid_weights(ds: np.ndarray) -> np.ndarray:
     return w
 
 
+class _Spacings:
+    """Knot spacings and path-integral weights of a class with knot arc lengths ``s`` (N,), m."""
+
+    s: np.ndarray
+
+    @cached_property
+    def ds(self) -> np.ndarray:
+        """(N - 1,) knot spacings (m)."""
+        return np.diff(self.s)
+
+    @cached_property
+    def weights(self) -> np.ndarray:
+        """(N,) trapezoid weights of the path integral (m)."""
+        return trapezoid_weights(self.ds)
+
+
 @dataclass(frozen=True)
-class Linearisation:
+class Linearisation(_Spacings):
     """The stroke QP's data: the knots linearised at their current redundancy values.
 
     Attributes
@@ -64,16 +80,6 @@ class Linearisation:
     def n(self) -> int:
         """Number of knots (unknowns delta)."""
         return self.q.shape[0]
-
-    @cached_property
-    def ds(self) -> np.ndarray:
-        """(N - 1,) knot spacings (m)."""
-        return np.diff(self.s)
-
-    @cached_property
-    def weights(self) -> np.ndarray:
-        """(N,) trapezoid weights of the path integral (m)."""
-        return trapezoid_weights(self.ds)
 
     @cached_property
     def D1(self) -> sp.spmatrix:
@@ -113,7 +119,7 @@ class Linearisation:
 
 
 @dataclass(frozen=True)
-class PathState:
+class PathState(_Spacings):
     """A candidate path at the knots: joint values q (N, dof) at redundancy r (N,) on s (N,)."""
 
     robot: Robot
@@ -121,16 +127,6 @@ class PathState:
     r: np.ndarray
     s: np.ndarray
     opts: RedundancyOptions
-
-    @cached_property
-    def ds(self) -> np.ndarray:
-        """(N - 1,) knot spacings (m)."""
-        return np.diff(self.s)
-
-    @cached_property
-    def weights(self) -> np.ndarray:
-        """(N,) trapezoid weights of the path integral (m)."""
-        return trapezoid_weights(self.ds)
 
     @cached_property
     def d1(self) -> np.ndarray:
