@@ -169,12 +169,7 @@ def _seg_box_apart(
         cand_d.append(d_)
         cand_c.append(c_)
         cand_y.append(y_)
-    D = np.stack(cand_d, axis=1)
-    k = np.argmin(D, axis=1)
-    idx = np.arange(D.shape[0])
-    dmin = D[idx, k]
-    cc = np.stack(cand_c, axis=1)[idx, k]
-    yy = np.stack(cand_y, axis=1)[idx, k]
+    dmin, cc, yy = _nearest(cand_d, cand_c, cand_y)
     nn, ok = _unit(cc - yy, 1e-300)
     return dmin, np.where(ok[:, None], nn, 0.0), cc, yy
 
@@ -291,13 +286,18 @@ def _seg_tri_apart(
         cand_d.append(np.where(inside, np.abs(h_), np.inf))
         cand_c.append(p)
         cand_y.append(p - h_[:, None] * nrm)
+    return _nearest(cand_d, cand_c, cand_y)
+
+
+def _nearest(
+    cand_d: list[np.ndarray], cand_c: list[np.ndarray], cand_y: list[np.ndarray]
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per row, the candidate of least distance: (distance m, segment point, obstacle point) from
+    the candidates' distances (M,) and point pairs (M, 3)."""
     D = np.stack(cand_d, axis=1)
     k = np.argmin(D, axis=1)
-    idx = np.arange(a.shape[0])
-    dist = D[idx, k]
-    c = np.stack(cand_c, axis=1)[idx, k]
-    y = np.stack(cand_y, axis=1)[idx, k]
-    return dist, c, y
+    idx = np.arange(D.shape[0])
+    return D[idx, k], np.stack(cand_c, axis=1)[idx, k], np.stack(cand_y, axis=1)[idx, k]
 
 
 def _seg_crosses_tri(

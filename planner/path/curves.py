@@ -73,12 +73,11 @@ class PieceSamples:
     x: np.ndarray | None
 
 
-@dataclass
-class LinePiece:
-    """Straight piece p0 -> p1 (exact)."""
+@dataclass(kw_only=True)
+class _Ends:
+    """The ends of a line or arc piece: unit spray axes a0, a1, speeds v0, v1 (m/s) and gun x
+    axes x0, x1 (or None), interpolated at fractions of the piece's ``length`` (m)."""
 
-    p0: np.ndarray
-    p1: np.ndarray
     a0: np.ndarray
     a1: np.ndarray
     v0: float
@@ -87,29 +86,40 @@ class LinePiece:
     x1: np.ndarray | None
     length: float = field(init=False)
 
+    def _fraction(self, sl: np.ndarray) -> np.ndarray:
+        """Fractions of the piece at arc lengths ``sl`` (M,) m, clipped to [0, 1]."""
+        return np.clip(sl / self.length, 0.0, 1.0)
+
+    def _between(self, f: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """Spray axes (slerp), speeds (linear) and gun x axes (slerp, made perpendicular to the
+        axes; None if free) at fractions ``f`` (M,)."""
+        a = slerp(self.a0, self.a1, f)
+        x = None if self.x0 is None else orthonormal_x(slerp(self.x0, self.x1, f), a)
+        return a, self.v0 + f * (self.v1 - self.v0), x
+
+
+@dataclass
+class LinePiece(_Ends):
+    """Straight piece p0 -> p1 (exact)."""
+
+    p0: np.ndarray
+    p1: np.ndarray
+
     def __post_init__(self) -> None:
         self.length = float(np.linalg.norm(self.p1 - self.p0))
 
     def eval(self, sl: np.ndarray) -> PieceSamples:
         """Samples at arc lengths ``sl`` (M,) from the piece start, m (clipped to the piece)."""
-        f = np.clip(sl / self.length, 0.0, 1.0)
+        f = self._fraction(sl)
         d = (self.p1 - self.p0) / self.length
         p = self.p0 + f[:, None] * (self.p1 - self.p0)
-        a = slerp(self.a0, self.a1, f)
-        x = None if self.x0 is None else orthonormal_x(slerp(self.x0, self.x1, f), a)
+        a, v, x = self._between(f)
         n = f.shape[0]
-        return PieceSamples(
-            p,
-            a,
-            np.broadcast_to(d, (n, 3)).copy(),
-            np.zeros((n, 3)),
-            self.v0 + f * (self.v1 - self.v0),
-            x,
-        )
+        return PieceSamples(p, a, np.broadcast_to(d, (n, 3)).copy(), np.zeros((n, 3)), v, x)
 
 
 @dataclass
-class ArcPiece:
+class ArcPiece(_Ends):
     """Circular blend arc: starts at p0 with unit tangent e2, centre c, radius r, angle theta."""
 
     c: np.ndarray
@@ -117,28 +127,20 @@ class ArcPiece:
     e2: np.ndarray
     r: float
     theta: float
-    a0: np.ndarray
-    a1: np.ndarray
-    v0: float
-    v1: float
-    x0: np.ndarray | None
-    x1: np.ndarray | None
-    length: float = field(init=False)
 
     def __post_init__(self) -> None:
         self.length = self.r * self.theta
 
     def eval(self, sl: np.ndarray) -> PieceSamples:
         """Samples at arc lengths ``sl`` (M,) from the piece start, m (clipped to the piece)."""
-        f = np.clip(sl / self.length, 0.0, 1.0)
+        f = self._fraction(sl)
         al = f * self.theta
         ca, sa = np.cos(al)[:, None], np.sin(al)[:, None]
         radial = ca * self.e1 + sa * self.e2
         p = self.c + self.r * radial
         t = -sa * self.e1 + ca * self.e2
-        a = slerp(self.a0, self.a1, f)
-        x = None if self.x0 is None else orthonormal_x(slerp(self.x0, self.x1, f), a)
-        return PieceSamples(p, a, t, -radial / self.r, self.v0 + f * (self.v1 - self.v0), x)
+        a, v, x = self._between(f)
+        return PieceSamples(p, a, t, -radial / self.r, v, x)
 
 
 class SplinePiece:

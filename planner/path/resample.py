@@ -143,29 +143,18 @@ def _straight_segments(L: np.ndarray, corner: np.ndarray) -> np.ndarray:
     return L >= _LONG_RATIO * np.minimum(left, right)
 
 
-def _run_piece(
-    P: np.ndarray,
-    A: np.ndarray,
-    V: np.ndarray,
-    X: np.ndarray | None,
-    t_start: np.ndarray | None,
-    t_end: np.ndarray | None,
-    periodic: bool,
-) -> LinePiece | SplinePiece:
-    """The piece through one run: an exact line for two points, else a spline (tangents clamped
-    to ``t_start`` / ``t_end`` where given)."""
-    if len(P) == 2:
-        return LinePiece(
-            P[0],
-            P[1],
-            A[0],
-            A[1],
-            float(V[0]),
-            float(V[1]),
-            None if X is None else X[0],
-            None if X is None else X[1],
-        )
-    return SplinePiece(P, A, V, X, t_start, t_end, periodic)
+def _line_piece(P: np.ndarray, A: np.ndarray, V: np.ndarray, X: np.ndarray | None) -> LinePiece:
+    """The exact line through a run of two points."""
+    return LinePiece(
+        P[0],
+        P[1],
+        a0=A[0],
+        a1=A[1],
+        v0=float(V[0]),
+        v1=float(V[1]),
+        x0=None if X is None else X[0],
+        x1=None if X is None else X[1],
+    )
 
 
 @dataclass(frozen=True)
@@ -310,7 +299,17 @@ def _blend_arc(
     d1, d2 = poly.D[v - 1], poly.D[v]
     centre = poly.P[v] + unit_rows(d2 - d1) * rad / math.cos(0.5 * poly.turn[v])
     return ArcPiece(
-        centre, (p0 - centre) / rad, d1, rad, float(poly.turn[v]), a0, a1, v0, v1, x0, x1
+        centre,
+        (p0 - centre) / rad,
+        d1,
+        rad,
+        float(poly.turn[v]),
+        a0=a0,
+        a1=a1,
+        v0=v0,
+        v1=v1,
+        x0=x0,
+        x1=x1,
     )
 
 
@@ -345,16 +344,13 @@ def _pieces(
         if (
             np.linalg.norm(RP[-1] - RP[0]) > DUPLICATE_TOL or len(RP) > 2
         ):  # two blends may meet exactly
+            # an exact line for two points, else a spline (tangents clamped where given)
+            t_start = _clamp(poly, joins, i0, "start") if i0 in joins else None
+            t_end = _clamp(poly, joins, i1, "end") if i1 in joins else None
             groups[-1].append(
-                _run_piece(
-                    RP,
-                    RA,
-                    RV,
-                    RX,
-                    _clamp(poly, joins, i0, "start") if i0 in joins else None,
-                    _clamp(poly, joins, i1, "end") if i1 in joins else None,
-                    periodic,
-                )
+                _line_piece(RP, RA, RV, RX)
+                if len(RP) == 2
+                else SplinePiece(RP, RA, RV, RX, t_start, t_end, periodic)
             )
         pending_arc_start = arc_in
         if joins.get(i1) == "stop":

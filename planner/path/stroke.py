@@ -193,39 +193,46 @@ class Stroke:
 
 def _normalised_axes(axes: object, n: int, source: str) -> np.ndarray:
     """Unit spray axes (n, 3) from (n, 3) or (3,) non-zero directions, or InputError."""
-    ax = _to_float(axes, "axes", source)
-    if ax.shape == (3,):
-        ax = np.broadcast_to(ax, (n, 3))
-    ax = _as_array(ax, "axes", (n, 3), source)
-    norm = np.linalg.norm(ax, axis=1)
-    if (norm <= 1e-12).any():
-        i = int(np.argmax(norm <= 1e-12))
-        raise InputError(
-            f"expected a non-zero spray axis, found axes[{i}] = {ax[i].tolist()}",
-            source=source or None,
-            where=None if source else "axes",
-        )
-    return ax / norm[:, None]
+    ax = _per_point(axes, "axes", n, source)
+    return _normalised_rows(
+        ax, 1e-12, "expected a non-zero spray axis, found axes[{i}] = {row}", "axes", source
+    )
 
 
 def _normalised_x_axis(x_axis: object, ax: np.ndarray, source: str) -> np.ndarray:
     """Unit gun x axes (n, 3) perpendicular to the unit spray axes ``ax`` (Gram-Schmidt) from
     (n, 3) or (3,) directions, or InputError if one is parallel to its spray axis."""
-    n = ax.shape[0]
-    xa = _to_float(x_axis, "x_axis", source)
-    if xa.shape == (3,):
-        xa = np.broadcast_to(xa, (n, 3))
-    xa = _as_array(xa, "x_axis", (n, 3), source)
+    xa = _per_point(x_axis, "x_axis", ax.shape[0], source)
     xa = xa - np.einsum("ij,ij->i", xa, ax)[:, None] * ax  # why: keep only the part about the axis
-    xn = np.linalg.norm(xa, axis=1)
-    if (xn <= 1e-9).any():
-        i = int(np.argmax(xn <= 1e-9))
+    return _normalised_rows(
+        xa,
+        1e-9,
+        "expected x_axis not parallel to the spray axis, found parallel at point {i}",
+        "x_axis",
+        source,
+    )
+
+
+def _per_point(value: object, name: str, n: int, source: str) -> np.ndarray:
+    """(n, 3) directions from (n, 3) ones or one (3,) used at every point, or InputError."""
+    v = _to_float(value, name, source)
+    if v.shape == (3,):
+        v = np.broadcast_to(v, (n, 3))
+    return _as_array(v, name, (n, 3), source)
+
+
+def _normalised_rows(v: np.ndarray, tol: float, message: str, name: str, source: str) -> np.ndarray:
+    """Rows of ``v`` scaled to unit length, or InputError ``message`` (fields ``i``, ``row``)
+    naming the first row of length <= ``tol``."""
+    norm = np.linalg.norm(v, axis=1)
+    if (norm <= tol).any():
+        i = int(np.argmax(norm <= tol))
         raise InputError(
-            f"expected x_axis not parallel to the spray axis, found parallel at point {i}",
+            message.format(i=i, row=v[i].tolist()),
             source=source or None,
-            where=None if source else "x_axis",
+            where=None if source else name,
         )
-    return xa / xn[:, None]
+    return v / norm[:, None]
 
 
 def make_stroke(
