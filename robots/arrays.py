@@ -3,7 +3,8 @@
 Library entry points take array-likes from cell software; a value numpy cannot convert (a string,
 a ragged list, ``None``) is bad input, reported with a message that names the argument.  Each
 caller keeps its own wording (users and tests know it), given as a ``str.format`` template with
-the fields ``value`` (the value found), ``type`` (its type name) and ``where``.
+the fields ``value`` (the value found), ``type`` (its type name), ``where`` and ``reason`` (numpy's
+own words for the failure).
 """
 
 from __future__ import annotations
@@ -27,8 +28,8 @@ def float_array(
     value
         Any array-like (numbers in the caller's units; nothing is scaled).
     message
-        The failure message, a template with the fields ``value``, ``type`` and ``where``
-        (formatted only on failure).
+        The failure message, a template with the fields ``value``, ``type``, ``where`` and
+        ``reason`` (formatted only on failure).
     where
         The argument or key named in the error.
     error
@@ -36,6 +37,6 @@ def float_array(
     """
     try:
         return np.asarray(value, dtype=float)
-    except (TypeError, ValueError, OverflowError):
-        text = message.format(value=value, type=type(value).__name__, where=where)
+    except (TypeError, ValueError, OverflowError) as exc:
+        text = message.format(value=value, type=type(value).__name__, where=where, reason=exc)
         raise error(text, where=where) from None

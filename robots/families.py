@@ -15,9 +15,7 @@ import numpy as np
 
 from robots import puma, srs, ur
 from robots.chain import ChainJoint, chain_from_standard_dh
-
-# The indicators use |wrap(q)| only, so (-pi, pi] of wrap_angle equals the former [-pi, pi) copy.
-from robots.transforms import wrap_angle as _wrap
+from robots.transforms import wrap_angle
 
 
 def _unit_axis(name: str) -> np.ndarray:
@@ -79,8 +77,8 @@ class SRSArm:
         shoulder = 1.0 - np.abs(np.sin(q[..., 1]))
         return {
             "J2": np.clip(np.maximum(1.0 - rho / reach, shoulder), 0.0, 1.0),
-            "J3": 1.0 - np.abs(_wrap(q[..., 5])) / np.pi,
-            "J4": 1.0 - np.abs(_wrap(q[..., 3])) / np.pi,
+            "J3": 1.0 - np.abs(wrap_angle(q[..., 5])) / np.pi,
+            "J4": 1.0 - np.abs(wrap_angle(q[..., 3])) / np.pi,
         }
 
 
@@ -126,12 +124,12 @@ class PumaArm:
         g = self.geom
         R = puma.wrist_point(g, puma.fk(g, q))
         J2 = 1.0 - np.hypot(R[..., 0], R[..., 1]) / (g.L2 + g.L3)  # eq. 17 (L3 by eq. 20)
-        J3 = 1.0 - np.abs(_wrap(q[..., 4])) / np.pi  # eq. 18
+        J3 = 1.0 - np.abs(wrap_angle(q[..., 4])) / np.pi  # eq. 18
         if g.d23 > 0.0:
             # eq. 23: the workspace edge is q3 = -theta; q3 > -theta is past it (clipped to 1).
             J4 = 1.0 - (q[..., 2] + g.theta) / (self.q3_min + g.theta)
         else:
-            J4 = 1.0 - np.abs(_wrap(q[..., 2])) / np.pi  # eq. 19
+            J4 = 1.0 - np.abs(wrap_angle(q[..., 2])) / np.pi  # eq. 19
         return {"J2": np.clip(J2, 0.0, 1.0), "J3": J3, "J4": np.clip(J4, 0.0, 1.0)}
 
 
@@ -188,6 +186,6 @@ class URArm:
         J2 = 1.0 - r / (abs(g.a2) + abs(g.a3))
         return {
             "J2": np.clip(J2, 0.0, 1.0),
-            "J3": 1.0 - np.abs(_wrap(q[..., 4])) / np.pi,
-            "J4": 1.0 - np.abs(_wrap(q[..., 2])) / np.pi,
+            "J3": 1.0 - np.abs(wrap_angle(q[..., 4])) / np.pi,
+            "J4": 1.0 - np.abs(wrap_angle(q[..., 2])) / np.pi,
         }

@@ -74,11 +74,15 @@ class Indicator:
         What it measures, for plot legends.
     singular : bool
         A singular-position indicator (named in the reason of a joint jump).
+    default_threshold : float
+        J_th of a robot file without ``[indicators]`` (seed 002 Sec. 6.3).
     """
 
     name: ClassVar[str]
     description: ClassVar[str]
     singular: ClassVar[bool] = False
+    #: seed 002 Sec. 6.3: J_th = 0.8 for J1-J3, 0.7 for J4.
+    default_threshold: ClassVar[float] = 0.8
 
     @property
     def label(self) -> str:
@@ -148,6 +152,7 @@ class WorkspaceEdge(FamilyIndicator):
 
     name = "J4"
     description = "workspace edge"
+    default_threshold = 0.7  # seed 002 Sec. 6.3
 
 
 #: The indicators, in the order of every (..., K) array, report and plot.

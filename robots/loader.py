@@ -14,6 +14,7 @@ import numpy as np
 
 from robots.chain import LinkInertia
 from robots.errors import RobotDescriptionError
+from robots.indicators import INDICATORS
 from robots.model import AxisPlant, Capsule, Rail, Robot
 from robots.tables import ROBOT_WORDING, TomlTable
 from robots.textfile import read_toml
@@ -336,15 +337,17 @@ def _axis_plant(keys: TomlTable, n: int) -> AxisPlant | None:
 
 
 def _indicator_thresholds(keys: TomlTable) -> np.ndarray:
-    """The 4 indicator thresholds of ``[indicators]`` (or the seed's defaults)."""
-    thresholds = np.array([0.8, 0.8, 0.8, 0.7])  # seed 002 Sec. 6.3: J_th 0.8 (J1-J3), 0.7 (J4)
+    """The thresholds of ``[indicators]``, one per indicator of ``robots.indicators.INDICATORS``
+    (or their defaults, seed 002 Sec. 6.3: J_th 0.8 for J1-J3, 0.7 for J4)."""
+    thresholds = np.array([i.default_threshold for i in INDICATORS])
     ind = keys.sub("indicators")
     if ind is not None:
         ind.reject_unknown({"thresholds"})
-        thresholds = ind.array("thresholds", 4)
+        thresholds = ind.array("thresholds", len(INDICATORS))
         if np.any(thresholds <= 0) or np.any(thresholds > 1):
             raise ind.err(
-                "thresholds", f"expected 4 thresholds in (0, 1], found {thresholds.tolist()}"
+                "thresholds",
+                f"expected {len(INDICATORS)} thresholds in (0, 1], found {thresholds.tolist()}",
             )
     return thresholds
 

@@ -15,6 +15,7 @@ from typing import Protocol
 
 import numpy as np
 
+from robots.arrays import float_array
 from robots.branches import check_branch
 from robots.chain import TCP_FRAME, Chain, ChainJoint, LinkInertia
 from robots.errors import InputError
@@ -287,10 +288,7 @@ class Robot:
     # ------------------------------------------------------------------ kinematics
     def check_q(self, q: np.ndarray, name: str = "q") -> np.ndarray:
         """Validate joint arrays (..., dof): numeric and finite."""
-        try:
-            q = np.asarray(q, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"expected a numeric (..., {self.dof}) array", where=name) from exc
+        q = float_array(q, f"expected a numeric (..., {self.dof}) array", where=name)
         if q.ndim < 1 or q.shape[-1] != self.dof:
             raise InputError(
                 f"expected shape (..., {self.dof}) for robot {self.name!r}, found {q.shape}",
@@ -350,10 +348,7 @@ class Robot:
                 f"({self.redundancy}: {'rad' if self.rail is None else 'm'})",
                 where="redundancy",
             )
-        try:
-            r = np.asarray(redundancy, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError("expected a number or array", where="redundancy") from exc
+        r = float_array(redundancy, "expected a number or array", where="redundancy")
         if not np.all(np.isfinite(r)):
             raise InputError("expected a finite value, found NaN or Inf", where="redundancy")
         try:

@@ -34,8 +34,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robots.arrays import float_array
 from robots.branches import Selector, bit_selectors
 from robots.errors import InputError, PoseError
+from robots.transforms import wrap_angle as _wrap
 
 __all__ = [
     "PumaGeometry",
@@ -54,7 +56,6 @@ __all__ = [
 N_BRANCHES = 8
 
 _PI = math.pi
-_TWO_PI = 2.0 * math.pi
 
 # assumption: a wrist point closer than 1e-12 m to the z' axis is "on the axis" (seed 002, first
 # singular position, Fig. 12a); q1 then falls back to 0 (k1 = 0) or pi (k1 = 1).
@@ -139,25 +140,13 @@ RV_2FB_D = PumaGeometry(L1=0.295, L2=0.23, L3t=0.27, L4=0.07, d23=0.05)
 # helpers
 
 
-def _wrap(x: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Wrap angles to (-pi, pi] [rad], leaving in-range values bit-exact."""
-    out = np.array(x, dtype=float)
-    outside = (out > _PI) | (out <= -_PI)
-    if outside.any():  # most IK angles come from atan2, already in range: np.mod only where needed
-        out[outside] = _PI - np.mod(_PI - out[outside], _TWO_PI)
-    return out
-
-
 def _check_geom(geom: PumaGeometry) -> None:
     if not isinstance(geom, PumaGeometry):
         raise InputError(f"expected a PumaGeometry, found {type(geom).__name__}", where="geom")
 
 
 def _as_q(q: ArrayLike, name: str = "q") -> NDArray[np.float64]:
-    try:
-        arr = np.asarray(q, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError("expected a real array of shape (..., 6) [rad]", where=name) from None
+    arr = float_array(q, "expected a real array of shape (..., 6) [rad]", where=name)
     if arr.ndim < 1 or arr.shape[-1] != 6:
         raise InputError(f"expected shape (..., 6) [rad], found shape {arr.shape}", where=name)
     if not np.all(np.isfinite(arr)):
@@ -166,10 +155,7 @@ def _as_q(q: ArrayLike, name: str = "q") -> NDArray[np.float64]:
 
 
 def _as_pose(T: ArrayLike, name: str = "T") -> NDArray[np.float64]:
-    try:
-        arr = np.asarray(T, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise PoseError("expected a real array of shape (..., 4, 4)", where=name) from None
+    arr = float_array(T, "expected a real array of shape (..., 4, 4)", where=name, error=PoseError)
     if arr.ndim < 2 or arr.shape[-2:] != (4, 4):
         raise PoseError(f"expected shape (..., 4, 4), found shape {arr.shape}", where=name)
     if not np.all(np.isfinite(arr)):

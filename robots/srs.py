@@ -65,11 +65,11 @@ Departures from the printed equations (and why)
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
 
+from robots.arrays import float_array
 from robots.branches import check_branch
 from robots.errors import InputError, PoseError
 from robots.srs_core import (
@@ -84,6 +84,7 @@ from robots.srs_core import (
     _ScalarOps,
 )
 from robots.srs_geometry import (
+    NOT_A_POSE,
     SEED_000_GEOMETRY,
     SRSGeometry,
     _as_pose,
@@ -93,6 +94,7 @@ from robots.srs_geometry import (
     _pose_py,
 )
 from robots.srs_intervals import psi_intervals
+from robots.transforms import wrap_angle
 
 __all__ = [
     "SRSGeometry",
@@ -147,12 +149,7 @@ def ik(
         ``psi`` is not finite or does not broadcast with ``T``.
     """
     g = _check_geom(geom)
-    try:
-        Ta = np.asarray(T, dtype=float)
-    except (TypeError, ValueError):
-        raise PoseError(
-            f"expected a real array of shape (..., 4, 4), found {T!r}", where="T"
-        ) from None
+    Ta = float_array(T, NOT_A_POSE, where="T", error=PoseError)
     psa = _as_psi(psi)
     b = check_branch(branch)
     if Ta.shape == (4, 4) and psa.ndim == 0:
@@ -205,8 +202,7 @@ def branch_of(q: Any) -> np.ndarray:
     The signs are taken after wrapping each angle to (-pi, pi]; ``b = 0`` for an angle >= 0.
     """
     a = _as_q(q)
-    w = math.pi - np.mod(math.pi - a[..., 1:6:2], 2.0 * math.pi)
-    neg = (w < 0.0).astype(np.int64)
+    neg = (wrap_angle(a[..., 1:6:2]) < 0.0).astype(np.int64)
     return 4 * neg[..., 0] + 2 * neg[..., 1] + neg[..., 2]
 
 
@@ -402,6 +398,4 @@ def arm_angle(geom: SRSGeometry, q: Any) -> np.ndarray:
     m = (P1[0], -P3[0], P2[0], P1[1], -P3[1], P2[1], P1[2], -P3[2], P2[2])
     sa = sum(m[i] * A[i] for i in range(9))
     cb = sum(m[i] * B[i] for i in range(9))
-    psi = np.arctan2(sa, cb)
-    psi = np.where(psi <= -math.pi, math.pi, psi)
-    return psi
+    return wrap_angle(np.arctan2(sa, cb))  # atan2 gives [-pi, pi]: -pi becomes pi

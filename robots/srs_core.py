@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from robots.srs_geometry import SRSGeometry
+from robots.transforms import wrap_angle
 
 # assumption: a wrist point outside reach by less than this in sin^2(q4) (dimensionless, ~3e-13 m
 # in distance for the seed-000 lengths) is treated as on the boundary, so that FK poses of
@@ -225,9 +226,10 @@ def _assemble_np(pairs: list, shape: tuple) -> np.ndarray:
     both = np.empty((28, n))
     th = both[:14]
     np.arctan2(Y.reshape(14, n), X.reshape(14, n), out=th)
-    _wrap_in_place(th)
-    both[14:] = np.where(_FLIP_ROWS, np.where(th > 0.0, th - math.pi, th + math.pi), -th)
-    _wrap_in_place(both[14:])
+    wrap_angle(th, out=th)  # atan2 gives [-pi, pi]: -pi becomes pi
+    flipped = both[14:]
+    flipped[...] = np.where(_FLIP_ROWS, np.where(th > 0.0, th - math.pi, th + math.pi), -th)
+    wrap_angle(flipped, out=flipped)
     # Contiguous transpose of the 28 distinct values, then one gather (fast in numpy).
     out = np.take(np.ascontiguousarray(both.T), _GATHER, axis=1)
     return out.reshape(shape + (8, 7))
@@ -244,12 +246,12 @@ def _assemble_branch_np(pair: list, shape: tuple, b2: int, b6: int) -> np.ndarra
     for j in range(7):
         Y[j], X[j] = pair[j]
     th = np.arctan2(Y.reshape(7, n), X.reshape(7, n))
-    _wrap_in_place(th)
+    wrap_angle(th, out=th)  # atan2 gives [-pi, pi]: -pi becomes pi
     rows = [j for j in range(7) if (b2 and j < 3) or (b6 and j > 3)]
     if rows:
         sub = th[rows]
         flip = np.where(_FLIP_ROWS[rows], np.where(sub > 0.0, sub - math.pi, sub + math.pi), -sub)
-        th[rows] = _wrap_in_place(flip)
+        th[rows] = wrap_angle(flip, out=flip)
     return np.ascontiguousarray(th.T).reshape(shape + (7,))
 
 
@@ -257,23 +259,15 @@ def _assemble_py(pairs: list) -> np.ndarray:
     """Scalar-path twin of :func:`_assemble_np` (one numpy atan2 call, identical values)."""
     ys = [pairs[e][j][0] for e in range(2) for j in range(7)]
     xs = [pairs[e][j][1] for e in range(2) for j in range(7)]
-    th = np.arctan2(np.array(ys), np.array(xs)).tolist()
-    th = [math.pi if t <= -math.pi else t for t in th]
+    th = wrap_angle(np.arctan2(np.array(ys), np.array(xs))).tolist()
     fl = []
     for k, t in enumerate(th):
         if _PLUS_PI_FLIP[k % 7]:
-            f = t - math.pi if t > 0.0 else t + math.pi
+            fl.append(t - math.pi if t > 0.0 else t + math.pi)
         else:
-            f = -t
-        fl.append(math.pi if f <= -math.pi else f)
-    both = th + fl
+            fl.append(-t)
+    both = th + wrap_angle(np.array(fl)).tolist()
     return np.array([both[i] for i in _GATHER_PY]).reshape(8, 7)
-
-
-def _wrap_in_place(q: np.ndarray) -> np.ndarray:
-    """atan2 gives [-pi, pi]; map the single value -pi to +pi so angles lie in (-pi, pi]."""
-    q[q <= -math.pi] = math.pi
-    return q
 
 
 def _rot_components(T: np.ndarray) -> tuple[tuple, tuple]:

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from robots.arrays import float_array
 from robots.errors import InputError, PoseError
 
 __all__ = ["SRSGeometry", "SEED_000_GEOMETRY"]
@@ -20,6 +21,8 @@ __all__ = ["SRSGeometry", "SEED_000_GEOMETRY"]
 # assumption: tolerance on |R^T R - I| (max entry) and on the bottom row of a pose.
 _ORTHO_TOL = 1e-6
 _BOTTOM_TOL = 1e-9
+#: Message of a pose numpy cannot convert (a :func:`~robots.arrays.float_array` template).
+NOT_A_POSE = "expected a real array of shape (..., 4, 4), found {value!r}"
 
 
 @dataclass(frozen=True)
@@ -79,12 +82,9 @@ def _check_geom(geom: Any) -> SRSGeometry:
 
 
 def _as_q(q: Any, name: str = "q") -> np.ndarray:
-    try:
-        a = np.asarray(q, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(
-            f"expected a real array of shape (..., 7) in rad, found {q!r}", where=name
-        ) from None
+    a = float_array(
+        q, "expected a real array of shape (..., 7) in rad, found {value!r}", where=name
+    )
     if a.ndim < 1 or a.shape[-1] != 7:
         raise InputError(f"expected shape (..., 7) in rad, found shape {a.shape}", where=name)
     if not np.all(np.isfinite(a)):
@@ -94,12 +94,7 @@ def _as_q(q: Any, name: str = "q") -> np.ndarray:
 
 def _as_pose(T: Any, name: str = "T") -> np.ndarray:
     """Validate a batch of homogeneous transforms (..., 4, 4)."""
-    try:
-        a = np.asarray(T, dtype=float)
-    except (TypeError, ValueError):
-        raise PoseError(
-            f"expected a real array of shape (..., 4, 4), found {T!r}", where=name
-        ) from None
+    a = float_array(T, NOT_A_POSE, where=name, error=PoseError)
     if a.ndim < 2 or a.shape[-2:] != (4, 4):
         raise PoseError(f"expected shape (..., 4, 4), found shape {a.shape}", where=name)
     if not np.all(np.isfinite(a)):
@@ -166,12 +161,7 @@ def _pose_py(T: np.ndarray, name: str = "T") -> list[list[float]]:
 
 
 def _as_psi(psi: Any) -> np.ndarray:
-    try:
-        a = np.asarray(psi, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(
-            f"expected a real array of arm angles in rad, found {psi!r}", where="psi"
-        ) from None
+    a = float_array(psi, "expected a real array of arm angles in rad, found {value!r}", where="psi")
     if not np.all(np.isfinite(a)):
         raise InputError("expected finite arm angles, found NaN or inf", where="psi")
     return a

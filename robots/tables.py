@@ -22,7 +22,7 @@ __all__ = ["JOB_WORDING", "ROBOT_WORDING", "TableWording", "TomlTable", "short_r
 
 @dataclass(frozen=True)
 class TableWording:
-    """How a family of files phrases a table's messages.
+    """How a family of files phrases a table's messages (by default, as the job files do).
 
     The templates are ``str.format`` strings with the fields ``type`` (type name of the value
     found), ``found`` (its repr, cut by :func:`short_repr`), ``value`` (the number found, see
@@ -40,35 +40,26 @@ class TableWording:
         value.
     """
 
-    missing_raises: bool
-    not_a_number: str
-    not_positive: str
-    negative: str
-    not_a_string: str
-    not_a_table: str
-    value_as_g: bool
+    missing_raises: bool = False
+    not_a_number: str = "expected a finite number, found {found}"
+    not_positive: str = "expected a number > 0, found {value}"
+    negative: str = "expected a number >= 0, found {value}"
+    not_a_string: str = "expected a string, found {found}"
+    not_a_table: str = "expected a table [{key}], found {type} {found}"
+    value_as_g: bool = False
 
 
-#: Robot description files (robots.loader, robots.urdf).
+#: Job files (planner.io.job) and the default.
+JOB_WORDING = TableWording()
+
+#: Robot description files (robots.loader, robots.urdf): the same ``negative``, the rest their own.
 ROBOT_WORDING = TableWording(
     missing_raises=True,
     not_a_number="expected a number, found {type} {found}",
     not_positive="expected a positive number, found {value}",
-    negative="expected a number >= 0, found {value}",
     not_a_string="expected a string, found {type} {found}",
     not_a_table="expected a table [{key}], found {type}",
     value_as_g=True,
-)
-
-#: Job files (planner.io.job) and the default.
-JOB_WORDING = TableWording(
-    missing_raises=False,
-    not_a_number="expected a finite number, found {found}",
-    not_positive="expected a number > 0, found {value}",
-    negative="expected a number >= 0, found {value}",
-    not_a_string="expected a string, found {found}",
-    not_a_table="expected a table [{key}], found {type} {found}",
-    value_as_g=False,
 )
 
 

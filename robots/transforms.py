@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from robots.arrays import float_array
 from robots.errors import PoseError
 
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
@@ -142,12 +143,9 @@ def check_pose(T: np.ndarray, name: str = "T") -> np.ndarray:
         Wrong shape, non-finite entries, a last row other than [0, 0, 0, 1], or a rotation part
         that is not orthonormal with determinant +1 (tolerance :data:`ORTHONORMAL_TOL`).
     """
-    try:
-        T = np.asarray(T, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise PoseError(
-            f"expected a numeric (..., 4, 4) transform, found {type(T).__name__}", where=name
-        ) from exc
+    T = float_array(
+        T, "expected a numeric (..., 4, 4) transform, found {type}", where=name, error=PoseError
+    )
     if T.ndim < 2 or T.shape[-2:] != (4, 4):
         raise PoseError(f"expected shape (..., 4, 4), found {T.shape}", where=name)
     if not np.isfinite(T).all():
@@ -173,8 +171,28 @@ def check_pose(T: np.ndarray, name: str = "T") -> np.ndarray:
     return T
 
 
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wrap angles (rad) to (-pi, pi]."""
+def wrap_angle(a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Wrap angles (rad) to (-pi, pi]; values already in range are returned unchanged, bit for bit.
+
+    Only values outside are mapped, by ``pi - mod(pi - a, 2 pi)`` (most angles come from atan2
+    and are in range already); where that lands on -pi by rounding (``a`` one ulp above an odd
+    multiple of pi) the result is pi.
+
+    Parameters
+    ----------
+    a
+        Angles (rad), any shape.
+    out
+        Array to write the result into (may be ``a`` itself, for in-place use on hot paths);
+        by default a new array.
+    """
     a = np.asarray(a, dtype=float)
-    w = np.mod(a + np.pi, 2.0 * np.pi) - np.pi
-    return np.where(w == -np.pi, np.pi, w)
+    if out is None:
+        out = a.copy()
+    elif out is not a:
+        out[...] = a
+    outside = (out > np.pi) | (out <= -np.pi)
+    if outside.any():
+        w = np.pi - np.mod(np.pi - out[outside], 2.0 * np.pi)
+        out[outside] = np.where(w <= -np.pi, np.pi, w)
+    return out

@@ -77,8 +77,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from robots.arrays import float_array
 from robots.branches import Selector, bit_selectors
 from robots.errors import InputError, PoseError
+from robots.transforms import wrap_angle
 
 __all__ = [
     "URGeometry",
@@ -192,12 +194,7 @@ def _check_geom(geom: object) -> URGeometry:
 
 
 def _as_q(q: ArrayLike) -> NDArray[np.float64]:
-    try:
-        arr = np.asarray(q, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InputError(
-            f"expected a real array of shape (..., 6) (rad), found {exc}", where="q"
-        ) from None
+    arr = float_array(q, "expected a real array of shape (..., 6) (rad), found {reason}", where="q")
     if arr.ndim < 1 or arr.shape[-1] != 6:
         raise InputError(f"expected shape (..., 6) (rad), found {arr.shape}", where="q")
     if not np.all(np.isfinite(arr)):
@@ -206,12 +203,9 @@ def _as_q(q: ArrayLike) -> NDArray[np.float64]:
 
 
 def _as_pose(T: ArrayLike) -> NDArray[np.float64]:
-    try:
-        arr = np.asarray(T, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise PoseError(
-            f"expected a real array of shape (..., 4, 4), found {exc}", where="T"
-        ) from None
+    arr = float_array(
+        T, "expected a real array of shape (..., 4, 4), found {reason}", where="T", error=PoseError
+    )
     if arr.ndim < 2 or arr.shape[-2:] != (4, 4):
         raise PoseError(f"expected shape (..., 4, 4), found {arr.shape}", where="T")
     if not np.all(np.isfinite(arr)):
@@ -231,16 +225,6 @@ def _as_pose(T: ArrayLike) -> NDArray[np.float64]:
     if np.any(np.linalg.det(R) <= 0.0):
         raise PoseError("expected a proper rotation (det R = +1), found det R = -1", where="T")
     return arr
-
-
-def _wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Wrap angles (rad) to (-pi, pi]."""
-    # round form (faster and more exact than np.mod); rounding can land just outside, fix both ends
-    two_pi = 2.0 * math.pi
-    r = a - two_pi * np.round(a * (1.0 / two_pi))
-    r[r <= -math.pi] += two_pi
-    r[r > math.pi] -= two_pi
-    return r
 
 
 # --------------------------------------------------------------------------------------------
@@ -494,7 +478,8 @@ def ik(
     c6, s6 = np.cos(th6), np.sin(th6)
     th2, th3, th4 = _arm_angles(geom, p05, x6, y6, c1, s1, c6, s6, sel3)
     th = _branch_rows(Ta.shape[:-2], th1, th2, th3, th4, th5, th6)
-    q = _wrap(th - np.asarray(geom.offsets))
+    q = th - np.asarray(geom.offsets)
+    wrap_angle(q, out=q)
     _drop_rows_off_pose(geom, q, Ta)
     return q if branch is None else q[..., 0, :]
 

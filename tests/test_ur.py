@@ -471,7 +471,7 @@ def test_bad_pose() -> None:
 
 
 def test_wrap_range_and_value() -> None:
-    from robots.ur import _wrap
+    from robots.transforms import wrap_angle as _wrap
 
     rng = np.random.default_rng(11)
     edge = np.array(

@@ -12,6 +12,7 @@ from planner.redundancy.common import redundancy_grid
 from planner.redundancy.options import JUMP_RATE, RedundancyOptions
 from planner.redundancy.terms import residuals
 from robots.model import Robot
+from robots.transforms import wrap_angle
 
 
 def dynamic_programme(
@@ -31,7 +32,7 @@ def dynamic_programme(
     ds = np.diff(s[idx])
     dr = rs[None, :] - rs[:, None]  # (R_from, R_to)
     if robot.redundancy == "arm_angle":
-        dr = np.mod(dr + np.pi, 2 * np.pi) - np.pi
+        dr = wrap_angle(dr)
     qz = np.nan_to_num(q, nan=0.0)  # infeasible nodes already cost inf
 
     def transition(k: int) -> np.ndarray:
