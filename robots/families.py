@@ -10,10 +10,13 @@ eqs. 17-19 and 23, and their SRS / UR analogues).  Indicators are in [0, 1], 1 =
 from __future__ import annotations
 
 from dataclasses import dataclass
+from types import ModuleType
+from typing import ClassVar
 
 import numpy as np
 
 from robots import puma, srs, ur
+from robots.arm import ArmKinematics
 from robots.chain import ChainJoint, chain_from_standard_dh
 from robots.transforms import wrap_angle
 
@@ -26,25 +29,53 @@ def _unit_axis(name: str) -> np.ndarray:
     }[name]
 
 
-@dataclass(frozen=True)
-class SRSArm:
-    """Seed 000's SRS arm: standard DH of Table 4, arm-angle IK of eqs. 18-37."""
+def _revolute_joints(
+    placements: list[np.ndarray], axes: list[np.ndarray], flange: np.ndarray
+) -> tuple[list[ChainJoint], np.ndarray]:
+    """Joints ``q1..qn`` (revolute, in robot joint order) and the flange placement."""
+    joints = [
+        ChainJoint(f"q{i + 1}", "revolute", np.asarray(P, float), axis, i)
+        for i, (P, axis) in enumerate(zip(placements, axes, strict=True))
+    ]
+    return joints, np.asarray(flange, float)
 
-    geom: srs.SRSGeometry
-    arm_dof: int = 7
-    n_branches: int = 8
-    internal_redundancy: str | None = "arm_angle"
+
+class _ClosedForm(ArmKinematics):
+    """What the adapters share: the family module's ``fk``, ``ik`` and ``branch_of`` on ``geom``."""
+
+    #: The pure-numpy module of the family.
+    family: ClassVar[ModuleType]
+    #: The family's name in the message of :meth:`arm_angle`.
+    title: ClassVar[str]
+    n_branches: ClassVar[int] = 8
+    internal_redundancy: ClassVar[str | None] = None
 
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
-        return srs.fk(self.geom, q)
+        return self.family.fk(self.geom, q)
 
-    def ik_flange(
-        self,
-        T: np.ndarray,
-        psi: np.ndarray | None,
-        branch: int | None = None,
-        *,
-        check: bool = True,
+    def _ik(
+        self, T: np.ndarray, psi: np.ndarray | None, branch: int | None, check: bool
+    ) -> np.ndarray:
+        return self.family.ik(self.geom, T, branch, check=check)
+
+    def branch_of(self, q: np.ndarray) -> np.ndarray:
+        return self.family.branch_of(self.geom, q)
+
+    def arm_angle(self, q: np.ndarray) -> np.ndarray:
+        raise NotImplementedError(f"{self.title} has no internal redundancy")
+
+
+@dataclass(frozen=True)
+class SRSArm(_ClosedForm):
+    """Seed 000's SRS arm: standard DH of Table 4, arm-angle IK of eqs. 18-37."""
+
+    family = srs
+    arm_dof: ClassVar[int] = 7
+    internal_redundancy = "arm_angle"
+    geom: srs.SRSGeometry
+
+    def _ik(
+        self, T: np.ndarray, psi: np.ndarray | None, branch: int | None, check: bool
     ) -> np.ndarray:
         return srs.ik(self.geom, T, psi, branch, check=check)
 
@@ -83,41 +114,20 @@ class SRSArm:
 
 
 @dataclass(frozen=True)
-class PumaArm:
+class PumaArm(_ClosedForm):
     """Seed 002's PUMA-type arm (eqs. 2-15; RV-2FB-D with eqs. 20-21)."""
 
+    family = puma
+    title = "a PUMA arm"
+    arm_dof: ClassVar[int] = 6
     geom: puma.PumaGeometry
     q3_min: float = -np.pi
-    arm_dof: int = 6
-    n_branches: int = 8
-    internal_redundancy: str | None = None
-
-    def fk_flange(self, q: np.ndarray) -> np.ndarray:
-        return puma.fk(self.geom, q)
-
-    def ik_flange(
-        self,
-        T: np.ndarray,
-        psi: np.ndarray | None,
-        branch: int | None = None,
-        *,
-        check: bool = True,
-    ) -> np.ndarray:
-        return puma.ik(self.geom, T, branch, check=check)
-
-    def branch_of(self, q: np.ndarray) -> np.ndarray:
-        return puma.branch_of(self.geom, q)
-
-    def arm_angle(self, q: np.ndarray) -> np.ndarray:
-        raise NotImplementedError("a PUMA arm has no internal redundancy")
 
     def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:
         entries = puma.chain(self.geom)  # 6 joints (placement, axis name), then the end frame
-        joints = [
-            ChainJoint(f"q{i + 1}", "revolute", np.asarray(P, float), _unit_axis(a), i)
-            for i, (P, a) in enumerate(entries[:6])
-        ]
-        return joints, np.asarray(entries[6][0], float)
+        return _revolute_joints(
+            [P for P, _ in entries[:6]], [_unit_axis(a) for _, a in entries[:6]], entries[6][0]
+        )
 
     def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """Seed 002 eq. 17 (J2), eq. 18 (J3), eq. 19 or, with a two-segment forearm, eq. 23 (J4)."""
@@ -134,41 +144,17 @@ class PumaArm:
 
 
 @dataclass(frozen=True)
-class URArm:
+class URArm(_ClosedForm):
     """Seed 001's 6-DoF spraying robot: modified DH of Table 4, UR-type closed form."""
 
+    family = ur
+    title = "a UR-type arm"
+    arm_dof: ClassVar[int] = 6
     geom: ur.URGeometry
-    arm_dof: int = 6
-    n_branches: int = 8
-    internal_redundancy: str | None = None
-
-    def fk_flange(self, q: np.ndarray) -> np.ndarray:
-        return ur.fk(self.geom, q)
-
-    def ik_flange(
-        self,
-        T: np.ndarray,
-        psi: np.ndarray | None,
-        branch: int | None = None,
-        *,
-        check: bool = True,
-    ) -> np.ndarray:
-        return ur.ik(self.geom, T, branch, check=check)
-
-    def branch_of(self, q: np.ndarray) -> np.ndarray:
-        return ur.branch_of(self.geom, q)
-
-    def arm_angle(self, q: np.ndarray) -> np.ndarray:
-        raise NotImplementedError("a UR-type arm has no internal redundancy")
 
     def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:
         entries = ur.chain(self.geom)  # 6 joint placements (rotation about local z), then flange
-        z = np.array([0.0, 0.0, 1.0])
-        joints = [
-            ChainJoint(f"q{i + 1}", "revolute", np.asarray(P, float), z, i)
-            for i, P in enumerate(entries[:6])
-        ]
-        return joints, np.asarray(entries[6], float)
+        return _revolute_joints(entries[:6], [np.array([0.0, 0.0, 1.0])] * 6, entries[6])
 
     def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
         """UR-type analogues of seed 002's J2-J4.

@@ -11,54 +11,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Protocol
 
 import numpy as np
 
+from robots.arm import ArmKinematics
 from robots.arrays import float_array
 from robots.branches import check_branch
 from robots.chain import TCP_FRAME, Chain, ChainJoint, LinkInertia
 from robots.errors import InputError
 from robots.transforms import check_pose, homogeneous, inverse
-
-
-class ArmKinematics(Protocol):
-    """What a kinematic family provides for the arm part (no mount, tool or rail)."""
-
-    #: Number of arm joints.
-    arm_dof: int
-    #: Number of IK branches returned by :meth:`ik_flange` (fixed order).
-    n_branches: int
-    #: ``"arm_angle"`` when the family itself is redundant (SRS), else ``None``.
-    internal_redundancy: str | None
-
-    def fk_flange(self, q: np.ndarray) -> np.ndarray:
-        """Base <- flange (..., 4, 4) of arm joints (..., arm_dof)."""
-
-    def ik_flange(
-        self,
-        T: np.ndarray,
-        psi: np.ndarray | None,
-        branch: int | None = None,
-        *,
-        check: bool = True,
-    ) -> np.ndarray:
-        """All branches (..., n_branches, arm_dof), NaN rows where a branch does not exist; with
-        ``branch``, that row only (..., arm_dof).  ``check=False``: ``T`` is known to be a valid
-        transform (built by :class:`Robot` from validated ones), skip validating it again."""
-
-    def branch_of(self, q: np.ndarray) -> np.ndarray:
-        """Branch index (...) of arm configurations."""
-
-    def arm_angle(self, q: np.ndarray) -> np.ndarray:
-        """Internal redundancy value (...) of arm configurations (SRS only)."""
-
-    def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:
-        """Arm joints (first placement relative to the DH base) and the flange placement."""
-
-    def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
-        """Family-specific indicators (each (...) in [0, 1]) of arm configurations, by the name of
-        their class in ``robots.indicators.INDICATORS`` (J2, J3, J4)."""
 
 
 @dataclass(frozen=True)

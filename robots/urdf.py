@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from robots.arm import ArmKinematics
 from robots.branches import check_branch
 from robots.chain import FLANGE_FRAME, TCP_FRAME
 from robots.errors import RobotDescriptionError
@@ -23,7 +24,7 @@ SAME_SOLUTION_TOL = 1e-6
 
 
 @dataclass(frozen=True)
-class URDFArm:
+class URDFArm(ArmKinematics):
     """A URDF serial arm (revolute / prismatic joints only) ending at a named frame."""
 
     model: object
@@ -67,13 +68,8 @@ class URDFArm:
             out[k] = self.data.oMf[self.frame_id].homogeneous
         return out.reshape(q.shape[:-1] + (4, 4))
 
-    def ik_flange(
-        self,
-        T: np.ndarray,
-        psi: np.ndarray | None,
-        branch: int | None = None,
-        *,
-        check: bool = True,
+    def _ik(
+        self, T: np.ndarray, psi: np.ndarray | None, branch: int | None, check: bool
     ) -> np.ndarray:
         """Distinct DLS solutions from seeded restarts, NaN-padded to ``n_branches`` rows.
 
