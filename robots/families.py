@@ -41,14 +41,24 @@ def _revolute_joints(
 
 
 class _ClosedForm(ArmKinematics):
-    """What the adapters share: the family module's ``fk``, ``ik`` and ``branch_of`` on ``geom``."""
+    """What the adapters share: the family module's ``fk``, ``ik`` and ``branch_of`` on ``geom``.
+
+    A subclass names its module and (for the message of :meth:`arm_angle`) its title in the class
+    statement: ``class URArm(_ClosedForm, family=ur, title="a UR-type arm")``.
+    """
 
     #: The pure-numpy module of the family.
     family: ClassVar[ModuleType]
     #: The family's name in the message of :meth:`arm_angle`.
     title: ClassVar[str]
+    arm_dof: ClassVar[int] = 6
     n_branches: ClassVar[int] = 8
     internal_redundancy: ClassVar[str | None] = None
+
+    def __init_subclass__(cls, *, family: ModuleType, title: str = "", **kwargs: object) -> None:
+        super().__init_subclass__(**kwargs)
+        cls.family = family
+        cls.title = title
 
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         return self.family.fk(self.geom, q)
@@ -66,11 +76,10 @@ class _ClosedForm(ArmKinematics):
 
 
 @dataclass(frozen=True)
-class SRSArm(_ClosedForm):
+class SRSArm(_ClosedForm, family=srs):
     """Seed 000's SRS arm: standard DH of Table 4, arm-angle IK of eqs. 18-37."""
 
-    family = srs
-    arm_dof: ClassVar[int] = 7
+    arm_dof = 7
     internal_redundancy = "arm_angle"
     geom: srs.SRSGeometry
 
@@ -114,12 +123,9 @@ class SRSArm(_ClosedForm):
 
 
 @dataclass(frozen=True)
-class PumaArm(_ClosedForm):
+class PumaArm(_ClosedForm, family=puma, title="a PUMA arm"):
     """Seed 002's PUMA-type arm (eqs. 2-15; RV-2FB-D with eqs. 20-21)."""
 
-    family = puma
-    title = "a PUMA arm"
-    arm_dof: ClassVar[int] = 6
     geom: puma.PumaGeometry
     q3_min: float = -np.pi
 
@@ -144,12 +150,9 @@ class PumaArm(_ClosedForm):
 
 
 @dataclass(frozen=True)
-class URArm(_ClosedForm):
+class URArm(_ClosedForm, family=ur, title="a UR-type arm"):
     """Seed 001's 6-DoF spraying robot: modified DH of Table 4, UR-type closed form."""
 
-    family = ur
-    title = "a UR-type arm"
-    arm_dof: ClassVar[int] = 6
     geom: ur.URGeometry
 
     def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:

@@ -19,43 +19,33 @@ _I3 = np.eye(3)
 ORTHONORMAL_TOL = 1e-6
 
 
-def rot_x(angle: np.ndarray | float) -> np.ndarray:
-    """Rotation about x by ``angle`` (rad); shape ``(..., 3, 3)``."""
+def _rotation(angle: np.ndarray | float, i: int, j: int) -> np.ndarray:
+    """Rotation by ``angle`` (rad) turning axis ``i`` towards axis ``j``; shape ``(..., 3, 3)``."""
     a = np.asarray(angle, dtype=float)
     c, s = np.cos(a), np.sin(a)
     R = np.zeros(a.shape + (3, 3))
-    R[..., 0, 0] = 1.0
-    R[..., 1, 1] = c
-    R[..., 1, 2] = -s
-    R[..., 2, 1] = s
-    R[..., 2, 2] = c
+    k = 3 - i - j  # the axis of rotation
+    R[..., k, k] = 1.0
+    R[..., i, i] = c
+    R[..., i, j] = -s
+    R[..., j, i] = s
+    R[..., j, j] = c
     return R
+
+
+def rot_x(angle: np.ndarray | float) -> np.ndarray:
+    """Rotation about x by ``angle`` (rad); shape ``(..., 3, 3)``."""
+    return _rotation(angle, 1, 2)
 
 
 def rot_y(angle: np.ndarray | float) -> np.ndarray:
     """Rotation about y by ``angle`` (rad); shape ``(..., 3, 3)``."""
-    a = np.asarray(angle, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    R = np.zeros(a.shape + (3, 3))
-    R[..., 1, 1] = 1.0
-    R[..., 0, 0] = c
-    R[..., 0, 2] = s
-    R[..., 2, 0] = -s
-    R[..., 2, 2] = c
-    return R
+    return _rotation(angle, 2, 0)
 
 
 def rot_z(angle: np.ndarray | float) -> np.ndarray:
     """Rotation about z by ``angle`` (rad); shape ``(..., 3, 3)``."""
-    a = np.asarray(angle, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    R = np.zeros(a.shape + (3, 3))
-    R[..., 2, 2] = 1.0
-    R[..., 0, 0] = c
-    R[..., 0, 1] = -s
-    R[..., 1, 0] = s
-    R[..., 1, 1] = c
-    return R
+    return _rotation(angle, 0, 1)
 
 
 def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
