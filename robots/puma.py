@@ -36,7 +36,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from robots.arrays import float_array
 from robots.branches import Selector, bit_selectors
-from robots.docstrings import shared_doc
 from robots.errors import InputError, PoseError
 from robots.transforms import wrap_angle as _wrap
 
@@ -70,15 +69,6 @@ _REACH_TOL = 1e-12
 # assumption: a pose's rotation part is accepted when |R^T R - I| and the bottom-row error are
 # below 1e-6 (a homogeneous transform produced by float arithmetic, not hand-typed to 3 digits).
 _ORTHO_TOL = 1e-6
-
-
-#: The parameters of the functions of a configuration (numpydoc).
-_GEOM_Q = """
-geom
-    Arm geometry [m].
-q
-    Joint angles, shape (..., 6) [rad].
-"""
 
 
 @dataclass(frozen=True)
@@ -298,13 +288,15 @@ def chain(geom: PumaGeometry) -> list[tuple[np.ndarray, str]]:
     ]
 
 
-@shared_doc(params=_GEOM_Q)
 def fk(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.float64]:
     """Forward kinematics: pose of the end frame in the base frame O'x'y'z'.
 
     Parameters
     ----------
-    {params}
+    geom
+        Arm geometry [m].
+    q
+        Joint angles, shape (..., 6) [rad].
 
     Returns
     -------
@@ -324,13 +316,15 @@ def fk(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.float64]:
     return _transform(b, _cross(a, b), a, v["R"] + geom.L4 * a)
 
 
-@shared_doc(params=_GEOM_Q)
 def frames(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.float64]:
     """Frames of the chain documented in :func:`chain`: F_0 = I and the frames after joints 1..6.
 
     Parameters
     ----------
-    {params}
+    geom
+        Arm geometry [m].
+    q
+        Joint angles, shape (..., 6) [rad].
 
     Returns
     -------
@@ -555,7 +549,6 @@ def _branch_rows(
     return out.reshape(shape[:-3] + (shape[-3] * shape[-2] * shape[-1], 6))  # 8 rows, or 1 held
 
 
-@shared_doc(params=_GEOM_Q)
 def branch_of(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.int64]:
     """Configuration index of joint vectors, consistent with the row order of :func:`ik`.
 
@@ -567,7 +560,10 @@ def branch_of(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.int64]:
 
     Parameters
     ----------
-    {params}
+    geom
+        Arm geometry [m].
+    q
+        Joint angles, shape (..., 6) [rad].
 
     Returns
     -------

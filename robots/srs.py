@@ -71,7 +71,6 @@ import numpy as np
 
 from robots.arrays import float_array
 from robots.branches import check_branch
-from robots.docstrings import shared_doc
 from robots.errors import InputError, PoseError
 from robots.srs_core import (
     _abc,
@@ -109,14 +108,6 @@ __all__ = [
     "elbow_wrist_points",
 ]
 
-
-#: The parameters of the functions of a configuration (numpydoc).
-_GEOM_Q = """
-geom
-    Link lengths.
-q
-    Joint angles, shape (..., 7) (rad).
-"""
 
 # ----------------------------------------------------------------------------------------------
 # Public API
@@ -245,13 +236,15 @@ def _chain(q: np.ndarray) -> tuple[list, np.ndarray, np.ndarray]:
     return Ps, c, s
 
 
-@shared_doc(params=_GEOM_Q)
 def fk(geom: SRSGeometry, q: Any) -> np.ndarray:
     """Flange pose in the DH base frame (seed 000, eq. 5), batched.
 
     Parameters
     ----------
-    {params}
+    geom
+        Link lengths.
+    q
+        Joint angles, shape (..., 7) (rad).
 
     Returns
     -------
@@ -293,13 +286,15 @@ def fk(geom: SRSGeometry, q: Any) -> np.ndarray:
     return out
 
 
-@shared_doc(params=_GEOM_Q)
 def frames(geom: SRSGeometry, q: Any) -> np.ndarray:
     """All DH frames 0..7 w.r.t. frame 0 (seed 000, eqs. 3-4, Table 4).
 
     Parameters
     ----------
-    {params}
+    geom
+        Link lengths.
+    q
+        Joint angles, shape (..., 7) (rad).
 
     Returns
     -------
@@ -330,13 +325,15 @@ def frames(geom: SRSGeometry, q: Any) -> np.ndarray:
     return out
 
 
-@shared_doc(params=_GEOM_Q)
 def elbow_wrist_points(geom: SRSGeometry, q: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Shoulder, elbow and wrist centres in the DH base frame.
 
     Parameters
     ----------
-    {params}
+    geom
+        Link lengths.
+    q
+        Joint angles, shape (..., 7) (rad).
 
     Returns
     -------
@@ -362,7 +359,6 @@ def elbow_wrist_points(geom: SRSGeometry, q: Any) -> tuple[np.ndarray, np.ndarra
     return shoulder, elbow, wrist
 
 
-@shared_doc(params=_GEOM_Q)
 def arm_angle(geom: SRSGeometry, q: Any) -> np.ndarray:
     """Arm angle psi of configuration(s) ``q``, consistent with :func:`ik` (rad).
 
@@ -372,7 +368,10 @@ def arm_angle(geom: SRSGeometry, q: Any) -> np.ndarray:
 
     Parameters
     ----------
-    {params}
+    geom
+        Link lengths.
+    q
+        Joint angles, shape (..., 7) (rad).
 
     Returns
     -------

@@ -79,7 +79,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from robots.arrays import float_array
 from robots.branches import Selector, bit_selectors
-from robots.docstrings import shared_doc
 from robots.errors import InputError, PoseError
 from robots.transforms import wrap_angle
 
@@ -114,15 +113,6 @@ _RADICAND_TOL: float = 1e-12
 
 # Modified-DH twists alpha_{i-1} of the UR family (seed 001, Table 4); fixed by the family.
 _ALPHA_MOD: tuple[float, ...] = (0.0, math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2)
-
-
-#: The parameters of :func:`frames` and :func:`branch_of` (numpydoc).
-_GEOM_Q = """
-geom
-    Arm geometry.
-q
-    Joint angles, shape (..., 6) (rad).
-"""
 
 
 def _check_real(name: str, value: object) -> float:
@@ -360,13 +350,15 @@ def chain(geom: URGeometry) -> list[NDArray[np.float64]]:
     return out
 
 
-@shared_doc(params=_GEOM_Q)
 def frames(geom: URGeometry, q: ArrayLike) -> NDArray[np.float64]:
     """Poses of the base, the six joint frames and (as frame 6) the flange.
 
     Parameters
     ----------
-    {params}
+    geom
+        Arm geometry.
+    q
+        Joint angles, shape (..., 6) (rad).
 
     Returns
     -------
@@ -614,13 +606,15 @@ def _drop_rows_off_pose(geom: URGeometry, q: NDArray[np.float64], Ta: NDArray[np
     q[~ok] = np.nan
 
 
-@shared_doc(params=_GEOM_Q)
 def branch_of(geom: URGeometry, q: ArrayLike) -> NDArray[np.int64]:
     """Index of the :func:`ik` row that contains the configuration ``q``.
 
     Parameters
     ----------
-    {params}
+    geom
+        Arm geometry.
+    q
+        Joint angles, shape (..., 6) (rad).
 
     Returns
     -------
