@@ -233,6 +233,15 @@ def _vectors(geom: PumaGeometry, q: NDArray[np.float64]) -> dict[str, NDArray[np
     }  # fmt: skip
 
 
+def _checked_vectors(
+    geom: PumaGeometry, q: ArrayLike
+) -> tuple[NDArray[np.float64], dict[str, NDArray[np.float64]]]:
+    """``q`` checked (:func:`_as_q`) and its :func:`_vectors`, for :func:`fk` and :func:`frames`."""
+    _check_geom(geom)
+    qa = _as_q(q)
+    return qa, _vectors(geom, qa)
+
+
 # ----------------------------------------------------------------------------------------------
 # forward kinematics
 
@@ -309,9 +318,7 @@ def fk(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.float64]:
     InputError
         If ``q`` is not a finite array of shape (..., 6).
     """
-    _check_geom(geom)
-    qa = _as_q(q)
-    v = _vectors(geom, qa)
+    _, v = _checked_vectors(geom, q)
     a, b = v["a"], v["b"]
     return _transform(b, _cross(a, b), a, v["R"] + geom.L4 * a)
 
@@ -319,12 +326,7 @@ def fk(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.float64]:
 def frames(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.float64]:
     """Frames of the chain documented in :func:`chain`: F_0 = I and the frames after joints 1..6.
 
-    Parameters
-    ----------
-    geom
-        Arm geometry [m].
-    q
-        Joint angles, shape (..., 6) [rad].
+    ``geom`` and ``q`` as in :func:`fk`.
 
     Returns
     -------
@@ -336,9 +338,7 @@ def frames(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.float64]:
     InputError
         If ``q`` is not a finite array of shape (..., 6).
     """
-    _check_geom(geom)
-    qa = _as_q(q)
-    v = _vectors(geom, qa)
+    qa, v = _checked_vectors(geom, q)
     c4 = np.cos(qa[..., 3])[..., None]
     s4 = np.sin(qa[..., 3])[..., None]
     zero3 = np.zeros_like(v["e2"])
@@ -438,7 +438,7 @@ def ik(
     rho, q1 = _waist_angles(Rx, Ry, sel1)
     reach, q2, q3 = _arm_angles(geom, rho, Rz, sel1, sel2)
     q4, q5, q6 = _wrist_angles(a, b, q1, q2, q3, sel3)
-    out = _branch_rows(q1, q2, q3, q4, q5, q6)
+    out = _branch_rows((q1, q2, q3, q4, q5, q6))
     out[~reach] = np.nan
     return out if branch is None else out[..., 0, :]
 
@@ -524,26 +524,13 @@ def _wrist_angles(
     return q4, q5, q6
 
 
-def _branch_rows(
-    q1: NDArray[np.float64],
-    q2: NDArray[np.float64],
-    q3: NDArray[np.float64],
-    q4: NDArray[np.float64],
-    q5: NDArray[np.float64],
-    q6: NDArray[np.float64],
-) -> NDArray[np.float64]:
+def _branch_rows(q: tuple[NDArray[np.float64], ...]) -> NDArray[np.float64]:
     """Joint angles q1 (..., k1), q2, q3 (..., k1, k2), q4, q5, q6 (..., k1, k2, k3) [rad] as rows
     ``4*k1 + 2*k2 + k3`` of shape (..., 8, 6) (or (..., 1, 6) for a held branch)."""
-    shape = q4.shape
+    shape = q[3].shape
+    # the trailing branch axes a joint does not depend on: size 1, broadcast
     out = np.stack(
-        (
-            np.broadcast_to(q1[..., :, None, None], shape),
-            np.broadcast_to(q2[..., None], shape),
-            np.broadcast_to(q3[..., None], shape),
-            q4,
-            np.broadcast_to(q5, shape),
-            q6,
-        ),
+        [np.broadcast_to(qi.reshape(qi.shape + (1,) * (len(shape) - qi.ndim)), shape) for qi in q],
         axis=-1,
     )
     return out.reshape(shape[:-3] + (shape[-3] * shape[-2] * shape[-1], 6))  # 8 rows, or 1 held
@@ -558,12 +545,7 @@ def branch_of(geom: PumaGeometry, q: ArrayLike) -> NDArray[np.int64]:
     ``ik(geom, fk(geom, q))[..., branch_of(geom, q), :]`` equals ``q`` modulo 2 pi away from the
     singular sets.
 
-    Parameters
-    ----------
-    geom
-        Arm geometry [m].
-    q
-        Joint angles, shape (..., 6) [rad].
+    ``geom`` and ``q`` as in :func:`fk`.
 
     Returns
     -------

@@ -289,12 +289,7 @@ def fk(geom: SRSGeometry, q: Any) -> np.ndarray:
 def frames(geom: SRSGeometry, q: Any) -> np.ndarray:
     """All DH frames 0..7 w.r.t. frame 0 (seed 000, eqs. 3-4, Table 4).
 
-    Parameters
-    ----------
-    geom
-        Link lengths.
-    q
-        Joint angles, shape (..., 7) (rad).
+    ``geom`` and ``q`` as in :func:`fk`.
 
     Returns
     -------
@@ -328,12 +323,7 @@ def frames(geom: SRSGeometry, q: Any) -> np.ndarray:
 def elbow_wrist_points(geom: SRSGeometry, q: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Shoulder, elbow and wrist centres in the DH base frame.
 
-    Parameters
-    ----------
-    geom
-        Link lengths.
-    q
-        Joint angles, shape (..., 7) (rad).
+    ``geom`` and ``q`` as in :func:`fk`.
 
     Returns
     -------
@@ -366,12 +356,7 @@ def arm_angle(geom: SRSGeometry, q: Any) -> np.ndarray:
     relations ``<As, As> = <Bs, Bs> = 2``, ``<As, Bs> = <As, Cs> = <Bs, Cs> = 0`` (``K^3 = -K``),
     ``psi = atan2(<R_0^3, As>, <R_0^3, Bs>)``.  The reference plane uses the configuration's own q4.
 
-    Parameters
-    ----------
-    geom
-        Link lengths.
-    q
-        Joint angles, shape (..., 7) (rad).
+    ``geom`` and ``q`` as in :func:`fk`.
 
     Returns
     -------

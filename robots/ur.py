@@ -73,6 +73,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -353,12 +354,7 @@ def chain(geom: URGeometry) -> list[NDArray[np.float64]]:
 def frames(geom: URGeometry, q: ArrayLike) -> NDArray[np.float64]:
     """Poses of the base, the six joint frames and (as frame 6) the flange.
 
-    Parameters
-    ----------
-    geom
-        Arm geometry.
-    q
-        Joint angles, shape (..., 6) (rad).
+    ``geom`` and ``q`` as in :func:`fk`.
 
     Returns
     -------
@@ -398,13 +394,18 @@ def _clip_radicand(v: NDArray[np.float64], scale: ArrayLike) -> NDArray[np.float
     return np.where(v >= -_RADICAND_TOL * np.asarray(scale), np.maximum(v, 0.0), np.nan)
 
 
+class _Shoulder(NamedTuple):
+    """The shoulder-pan solution the wrist and arm angles start from (:func:`_shoulder_pan`)."""
+
+    #: Wrist-2 centre p05 (m), (..., 3).
+    p05: NDArray[np.float64]
+    #: cos and sin of theta1 of the branches ``sel1``, (..., 2).
+    c1: NDArray[np.float64]
+    s1: NDArray[np.float64]
+
+
 def _wrist_fallback_theta6(
-    geom: URGeometry,
-    p05: NDArray[np.float64],
-    x6: NDArray[np.float64],
-    y6: NDArray[np.float64],
-    c1: NDArray[np.float64],
-    s1: NDArray[np.float64],
+    geom: URGeometry, sh: _Shoulder, x6: NDArray[np.float64], y6: NDArray[np.float64]
 ) -> NDArray[np.float64]:
     """theta6 (rad) at the wrist singularity sin(theta5) = 0, one per theta1 choice (..., 2).
 
@@ -418,6 +419,7 @@ def _wrist_fallback_theta6(
     Then theta6 = atan2(-z4 . x6, -z4 . y6).
     """
     d1, d4, d5 = geom.d1, geom.d4, geom.d5
+    p05, c1, s1 = sh
     n = np.stack((s1, -c1, np.zeros_like(c1)), axis=-1)  # (..., 2, 3)
     w = p05 - np.array([0.0, 0.0, d1])
     wp = w[..., None, :] - d4 * n  # w . n = d4 exactly for the computed theta1
@@ -471,13 +473,13 @@ def ik(
     geom = _check_geom(geom)
     Ta = _as_pose(T) if check else np.asarray(T, dtype=np.float64)
     sel1, sel5, sel3 = bit_selectors(branch)
-    x6, y6, z6, p = Ta[..., :3, 0], Ta[..., :3, 1], Ta[..., :3, 2], Ta[..., :3, 3]
-    p05, th1 = _shoulder_pan(geom, p, z6, sel1)
-    c1, s1 = np.cos(th1), np.sin(th1)  # (..., 2)
-    th5, th6 = _wrist_angles(geom, p05, x6, y6, z6, c1, s1, sel5)
+    R, p = Ta[..., :3, :3], Ta[..., :3, 3]
+    p05, th1 = _shoulder_pan(geom, p, R[..., :, 2], sel1)
+    sh = _Shoulder(p05, np.cos(th1), np.sin(th1))
+    th5, th6 = _wrist_angles(geom, sh, R, sel5)
     c6, s6 = np.cos(th6), np.sin(th6)
-    th2, th3, th4 = _arm_angles(geom, p05, x6, y6, c1, s1, c6, s6, sel3)
-    th = _branch_rows(Ta.shape[:-2], th1, th2, th3, th4, th5, th6)
+    th2, th3, th4 = _arm_angles(geom, sh, R, c6, s6, sel3)
+    th = _branch_rows(Ta.shape[:-2], (th1, th2, th3, th4, th5, th6))
     q = th - np.asarray(geom.offsets)
     wrap_angle(q, out=q)
     _drop_rows_off_pose(geom, q, Ta)
@@ -501,16 +503,12 @@ def _shoulder_pan(
 
 
 def _wrist_angles(
-    geom: URGeometry,
-    p05: NDArray[np.float64],
-    x6: NDArray[np.float64],
-    y6: NDArray[np.float64],
-    z6: NDArray[np.float64],
-    c1: NDArray[np.float64],
-    s1: NDArray[np.float64],
-    sel5: Selector,
+    geom: URGeometry, sh: _Shoulder, R: NDArray[np.float64], sel5: Selector
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """theta5 and theta6 (rad) for each theta1, shape (..., 2, 2) [b1, b5]."""
+    """theta5 and theta6 (rad) for each theta1, shape (..., 2, 2) [b1, b5]; ``R`` the flange's
+    rotation (..., 3, 3)."""
+    _, c1, s1 = sh
+    x6, y6, z6 = R[..., :, 0], R[..., :, 1], R[..., :, 2]
 
     # theta5, theta6 for each theta1 -> shape (..., 2, 2)  [b1, b5]
     def dot_n(v: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -526,24 +524,23 @@ def _wrist_angles(
     singular = h < WRIST_EPS
     if np.any(singular):
         th6 = np.where(
-            singular[..., None], _wrist_fallback_theta6(geom, p05, x6, y6, c1, s1)[..., None], th6
+            singular[..., None], _wrist_fallback_theta6(geom, sh, x6, y6)[..., None], th6
         )
     return th5, th6
 
 
 def _arm_angles(
     geom: URGeometry,
-    p05: NDArray[np.float64],
-    x6: NDArray[np.float64],
-    y6: NDArray[np.float64],
-    c1: NDArray[np.float64],
-    s1: NDArray[np.float64],
+    sh: _Shoulder,
+    R: NDArray[np.float64],
     c6: NDArray[np.float64],
     s6: NDArray[np.float64],
     sel3: Selector,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """theta2, theta3, theta4 (rad) of the planar two-link problem, (..., 2, 2, 2) [b1, b5, b3]."""
     a2, a3, d1, d5 = geom.a2, geom.a3, geom.d1, geom.d5
+    p05, c1, s1 = sh
+    x6, y6 = R[..., :, 0], R[..., :, 1]
     # z4 = -s6 x6 - c6 y6 ; theta234 ; planar target (x, y)   shape (..., 2, 2, 3)
     z4 = -s6[..., None] * x6[..., None, None, :] - c6[..., None] * y6[..., None, None, :]
     c1b, s1b = c1[..., :, None], s1[..., :, None]
@@ -571,23 +568,17 @@ def _arm_angles(
 
 
 def _branch_rows(
-    batch: tuple[int, ...],
-    th1: NDArray[np.float64],
-    th2: NDArray[np.float64],
-    th3: NDArray[np.float64],
-    th4: NDArray[np.float64],
-    th5: NDArray[np.float64],
-    th6: NDArray[np.float64],
+    batch: tuple[int, ...], angles: tuple[NDArray[np.float64], ...]
 ) -> NDArray[np.float64]:
-    """DH angles (rad) as rows ``4*b1 + 2*b5 + b3``, shape (*batch, 8, 6) (or 1 held row)."""
+    """DH angles (rad) as rows ``4*b1 + 2*b5 + b3``, shape (*batch, 8, 6) (or 1 held row).
+
+    ``angles``: theta1 (..., b1), theta2..theta4 (..., b1, b5, b3), theta5, theta6 (..., b1, b5).
+    """
+    th1, th3, th5 = angles[0], angles[2], angles[4]
     shape8 = batch + (th1.shape[-1], th5.shape[-1], th3.shape[-1])
     th = np.empty(shape8 + (6,))
-    th[..., 0] = np.broadcast_to(th1[..., :, None, None], shape8)
-    th[..., 1] = th2
-    th[..., 2] = th3
-    th[..., 3] = th4
-    th[..., 4] = np.broadcast_to(th5[..., :, :, None], shape8)
-    th[..., 5] = np.broadcast_to(th6[..., :, :, None], shape8)
+    for j, t in enumerate(angles):  # trailing branch axes a joint does not depend on: size 1
+        th[..., j] = t.reshape(t.shape + (1,) * (len(shape8) - t.ndim))
     return th.reshape(batch + (math.prod(shape8[-3:]), 6))  # C order: index = 4*b1 + 2*b5 + b3
 
 
@@ -609,12 +600,7 @@ def _drop_rows_off_pose(geom: URGeometry, q: NDArray[np.float64], Ta: NDArray[np
 def branch_of(geom: URGeometry, q: ArrayLike) -> NDArray[np.int64]:
     """Index of the :func:`ik` row that contains the configuration ``q``.
 
-    Parameters
-    ----------
-    geom
-        Arm geometry.
-    q
-        Joint angles, shape (..., 6) (rad).
+    ``geom`` and ``q`` as in :func:`fk`.
 
     Returns
     -------
