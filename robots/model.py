@@ -11,53 +11,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Protocol
 
 import numpy as np
 
+from robots.arm import ArmKinematics
+from robots.arrays import float_array
 from robots.branches import check_branch
 from robots.chain import TCP_FRAME, Chain, ChainJoint, LinkInertia
 from robots.errors import InputError
 from robots.transforms import check_pose, homogeneous, inverse
-
-
-class ArmKinematics(Protocol):
-    """What a kinematic family provides for the arm part (no mount, tool or rail)."""
-
-    #: Number of arm joints.
-    arm_dof: int
-    #: Number of IK branches returned by :meth:`ik_flange` (fixed order).
-    n_branches: int
-    #: ``"arm_angle"`` when the family itself is redundant (SRS), else ``None``.
-    internal_redundancy: str | None
-
-    def fk_flange(self, q: np.ndarray) -> np.ndarray:
-        """Base <- flange (..., 4, 4) of arm joints (..., arm_dof)."""
-
-    def ik_flange(
-        self,
-        T: np.ndarray,
-        psi: np.ndarray | None,
-        branch: int | None = None,
-        *,
-        check: bool = True,
-    ) -> np.ndarray:
-        """All branches (..., n_branches, arm_dof), NaN rows where a branch does not exist; with
-        ``branch``, that row only (..., arm_dof).  ``check=False``: ``T`` is known to be a valid
-        transform (built by :class:`Robot` from validated ones), skip validating it again."""
-
-    def branch_of(self, q: np.ndarray) -> np.ndarray:
-        """Branch index (...) of arm configurations."""
-
-    def arm_angle(self, q: np.ndarray) -> np.ndarray:
-        """Internal redundancy value (...) of arm configurations (SRS only)."""
-
-    def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:
-        """Arm joints (first placement relative to the DH base) and the flange placement."""
-
-    def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
-        """Family-specific indicators (each (...) in [0, 1]) of arm configurations, by the name of
-        their class in ``robots.indicators.INDICATORS`` (J2, J3, J4)."""
 
 
 @dataclass(frozen=True)
@@ -287,10 +249,7 @@ class Robot:
     # ------------------------------------------------------------------ kinematics
     def check_q(self, q: np.ndarray, name: str = "q") -> np.ndarray:
         """Validate joint arrays (..., dof): numeric and finite."""
-        try:
-            q = np.asarray(q, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError(f"expected a numeric (..., {self.dof}) array", where=name) from exc
+        q = float_array(q, f"expected a numeric (..., {self.dof}) array", where=name)
         if q.ndim < 1 or q.shape[-1] != self.dof:
             raise InputError(
                 f"expected shape (..., {self.dof}) for robot {self.name!r}, found {q.shape}",
@@ -350,10 +309,7 @@ class Robot:
                 f"({self.redundancy}: {'rad' if self.rail is None else 'm'})",
                 where="redundancy",
             )
-        try:
-            r = np.asarray(redundancy, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputError("expected a number or array", where="redundancy") from exc
+        r = float_array(redundancy, "expected a number or array", where="redundancy")
         if not np.all(np.isfinite(r)):
             raise InputError("expected a finite value, found NaN or Inf", where="redundancy")
         try:

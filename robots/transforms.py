@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from robots.arrays import float_array
 from robots.errors import PoseError
 
 _LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
@@ -18,43 +19,33 @@ _I3 = np.eye(3)
 ORTHONORMAL_TOL = 1e-6
 
 
-def rot_x(angle: np.ndarray | float) -> np.ndarray:
-    """Rotation about x by ``angle`` (rad); shape ``(..., 3, 3)``."""
+def _rotation(angle: np.ndarray | float, i: int, j: int) -> np.ndarray:
+    """Rotation by ``angle`` (rad) turning axis ``i`` towards axis ``j``; shape ``(..., 3, 3)``."""
     a = np.asarray(angle, dtype=float)
     c, s = np.cos(a), np.sin(a)
     R = np.zeros(a.shape + (3, 3))
-    R[..., 0, 0] = 1.0
-    R[..., 1, 1] = c
-    R[..., 1, 2] = -s
-    R[..., 2, 1] = s
-    R[..., 2, 2] = c
+    k = 3 - i - j  # the axis of rotation
+    R[..., k, k] = 1.0
+    R[..., i, i] = c
+    R[..., i, j] = -s
+    R[..., j, i] = s
+    R[..., j, j] = c
     return R
+
+
+def rot_x(angle: np.ndarray | float) -> np.ndarray:
+    """Rotation about x by ``angle`` (rad); shape ``(..., 3, 3)``."""
+    return _rotation(angle, 1, 2)
 
 
 def rot_y(angle: np.ndarray | float) -> np.ndarray:
     """Rotation about y by ``angle`` (rad); shape ``(..., 3, 3)``."""
-    a = np.asarray(angle, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    R = np.zeros(a.shape + (3, 3))
-    R[..., 1, 1] = 1.0
-    R[..., 0, 0] = c
-    R[..., 0, 2] = s
-    R[..., 2, 0] = -s
-    R[..., 2, 2] = c
-    return R
+    return _rotation(angle, 2, 0)
 
 
 def rot_z(angle: np.ndarray | float) -> np.ndarray:
     """Rotation about z by ``angle`` (rad); shape ``(..., 3, 3)``."""
-    a = np.asarray(angle, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    R = np.zeros(a.shape + (3, 3))
-    R[..., 2, 2] = 1.0
-    R[..., 0, 0] = c
-    R[..., 0, 1] = -s
-    R[..., 1, 0] = s
-    R[..., 1, 1] = c
-    return R
+    return _rotation(angle, 0, 1)
 
 
 def rpy_to_matrix(rpy: np.ndarray) -> np.ndarray:
@@ -142,12 +133,9 @@ def check_pose(T: np.ndarray, name: str = "T") -> np.ndarray:
         Wrong shape, non-finite entries, a last row other than [0, 0, 0, 1], or a rotation part
         that is not orthonormal with determinant +1 (tolerance :data:`ORTHONORMAL_TOL`).
     """
-    try:
-        T = np.asarray(T, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise PoseError(
-            f"expected a numeric (..., 4, 4) transform, found {type(T).__name__}", where=name
-        ) from exc
+    T = float_array(
+        T, "expected a numeric (..., 4, 4) transform, found {type}", where=name, error=PoseError
+    )
     if T.ndim < 2 or T.shape[-2:] != (4, 4):
         raise PoseError(f"expected shape (..., 4, 4), found {T.shape}", where=name)
     if not np.isfinite(T).all():
@@ -173,8 +161,28 @@ def check_pose(T: np.ndarray, name: str = "T") -> np.ndarray:
     return T
 
 
-def wrap_angle(a: np.ndarray) -> np.ndarray:
-    """Wrap angles (rad) to (-pi, pi]."""
+def wrap_angle(a: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Wrap angles (rad) to (-pi, pi]; values already in range are returned unchanged, bit for bit.
+
+    Only values outside are mapped, by ``pi - mod(pi - a, 2 pi)`` (most angles come from atan2
+    and are in range already); where that lands on -pi by rounding (``a`` one ulp above an odd
+    multiple of pi) the result is pi.
+
+    Parameters
+    ----------
+    a
+        Angles (rad), any shape.
+    out
+        Array to write the result into (may be ``a`` itself, for in-place use on hot paths);
+        by default a new array.
+    """
     a = np.asarray(a, dtype=float)
-    w = np.mod(a + np.pi, 2.0 * np.pi) - np.pi
-    return np.where(w == -np.pi, np.pi, w)
+    if out is None:
+        out = a.copy()
+    elif out is not a:
+        out[...] = a
+    outside = (out > np.pi) | (out <= -np.pi)
+    if outside.any():
+        w = np.pi - np.mod(np.pi - out[outside], 2.0 * np.pi)
+        out[outside] = np.where(w <= -np.pi, np.pi, w)
+    return out
