@@ -8,15 +8,15 @@ import numpy as np
 
 from planner.io.plots.common import (
     _M_TO_MM,
-    _WIDTH_IN,
     PathLike,
     _abscissa,
+    _figure,
     _fmt,
+    _labels,
+    _legend,
     _out_path,
-    _save,
     _scalar,
     _series,
-    plt,
 )
 
 
@@ -46,20 +46,12 @@ def plot_clearance(path: PathLike, t: np.ndarray, clearance: np.ndarray, margin:
     finite = c[~np.isnan(c)]
     cmin = float(finite.min()) if finite.size else float("nan")
 
-    fig, ax = plt.subplots(figsize=(_WIDTH_IN, 4.5))
-    try:
+    with _figure(out, "Minimum clearance") as (_, ax):
         ax.plot(t, c, color="tab:blue", lw=1.3, label=f"minimum clearance (min {_fmt(cmin, 'mm')})")
         ax.axhline(m, color="tab:red", ls="--", lw=1.0, label=f"margin {m:.3g} mm")
         below = np.nan_to_num(c, nan=np.inf) < m
         if below.any():
             ax.fill_between(t, c, m, where=below, color="tab:red", alpha=0.25, label="below margin")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("clearance [mm]")
-        ax.set_title("Minimum clearance")
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8)
-        fig.tight_layout()
-    except BaseException:
-        plt.close(fig)
-        raise
-    return _save(fig, out)
+        _labels(ax, "time [s]", "clearance [mm]")
+        _legend(ax)
+    return out

@@ -1,9 +1,10 @@
-"""The plots' shared helpers: input validation, unit conversion, atomic saving, shading.
+"""The plots' shared helpers: input validation, unit conversion, figure set-up, saving, shading.
 
 Every plot function validates its plain numpy inputs here (SI units; NaN allowed as gaps in the
 plotted data, never in the abscissa, limits or thresholds; infinite values and wrong shapes raise
-:class:`robots.errors.InputError`), converts them for display and saves through :func:`_save`,
-which writes atomically and closes the figure also when saving fails.  The leading underscores
+:class:`robots.errors.InputError`), converts them for display and draws inside :func:`_figure`,
+which lays the figure out, saves it atomically through :func:`_save` and closes it also when
+drawing or saving fails.  The leading underscores
 mark the package's own helpers (not part of ``planner.io.plots``'s public API).
 
 Importing this module selects matplotlib's non-interactive Agg backend (a headless machine).
@@ -13,7 +14,8 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Sequence
+from collections.abc import Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +28,7 @@ import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
 from planner.io.trajio import atomic_write  # noqa: E402
+from robots.arrays import float_array  # noqa: E402
 from robots.errors import InputError  # noqa: E402
 
 PathLike = str | os.PathLike
@@ -37,6 +40,8 @@ _DPI = 100
 _WIDTH_IN = 10.0
 # assumption: height of one joint subplot in inches (170 px; 7 joints give a 1300 px tall image).
 _ROW_IN = 1.7
+# assumption: height in inches of a figure with one axes (450 px).
+_HEIGHT_IN = 4.5
 # assumption: light green, 12 % opaque, for spraying strokes: visible but does not hide the curves.
 _SPAN_COLOR = "tab:green"
 _SPAN_ALPHA = 0.12
@@ -117,12 +122,7 @@ def _revolute(value: Any, n: int) -> np.ndarray:
 
 def _limits(name: str, value: Any, n: int) -> np.ndarray:
     """(n,) joint limits; +-inf means 'no limit' (continuous joint) and is not drawn."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(
-            f"expected {n} numbers, found {type(value).__name__}", where=name
-        ) from None
+    arr = float_array(value, f"expected {n} numbers, found {{type}}", where=name)
     if arr.shape != (n,):
         raise InputError(f"expected shape ({n},), found {arr.shape}", where=name)
     if np.isnan(arr).any():
@@ -209,6 +209,21 @@ def _apply_scale(x: np.ndarray, scale: float | None) -> np.ndarray:
     return np.degrees(x) if scale is None else x * scale
 
 
+def _x_axis(name: str, value: Any, xlabel: str) -> tuple[np.ndarray, np.ndarray]:
+    """The abscissa validated (SI) and as shown: in the unit of ``xlabel``'s final brackets."""
+    x = _abscissa(name, value)
+    return x, _apply_scale(x, _label_scale(str(xlabel)))
+
+
+def _joint_axes(
+    names: Any, revolute: Any, n: int
+) -> tuple[list[str], list[str], list[float | None]]:
+    """The n joints' names, display units (deg revolute, mm prismatic) and scales from SI."""
+    labels = _names("names", names, n)
+    units, scales = _joint_units(_revolute(revolute, n))
+    return labels, units, scales
+
+
 # --------------------------------------------------------------------------------------------------
 # drawing helpers
 # --------------------------------------------------------------------------------------------------
@@ -222,13 +237,81 @@ def _save(fig: Any, out: Path) -> Path:
         plt.close(fig)
 
 
-def _shade_spans(ax: Any, spans: np.ndarray) -> None:
-    for t0, t1 in spans:
-        ax.axvspan(t0, t1, color=_SPAN_COLOR, alpha=_SPAN_ALPHA, lw=0, zorder=0)
+def _column_height(rows: int) -> float:
+    """Height [in] of a figure with a column of ``rows`` joint subplots (1.2 in for title, axis)."""
+    return _ROW_IN * rows + 1.2
 
 
-def _span_handles(spans: np.ndarray) -> list[Patch]:
-    """Legend entries explaining the shading (only when there is shading)."""
+@contextmanager
+def _figure(
+    out: Path,
+    title: str,
+    *,
+    height: float = _HEIGHT_IN,
+    rows: int | None = None,
+    projection: str | None = None,
+    top: float = 1.0,
+) -> Iterator[tuple[Any, Any]]:
+    """A new figure ``title``d, for the block to draw on; then laid out and saved to ``out``.
+
+    ``rows`` None: one axes (2-D, or of ``projection``) of the given ``height``, titled; else a
+    column of ``rows`` axes sharing the time axis (labelled on the lowest), under the figure's
+    title.  The block gets ``(fig, ax)``, ``ax`` the one axes or the column's axes, top to
+    bottom.  The layout fits everything below ``top`` (a fraction of the height; the rest is for a
+    legend).  The figure is closed after saving, also when drawing or saving fails.
+    """
+    if rows is None:
+        fig = plt.figure(figsize=(_WIDTH_IN, height))
+    else:
+        fig, axes = plt.subplots(
+            rows, 1, sharex=True, squeeze=False, figsize=(_WIDTH_IN, _column_height(rows))
+        )
+    try:
+        if rows is None:
+            ax = fig.add_subplot(projection=projection)
+            ax.set_title(title)
+        else:
+            ax = axes[:, 0]
+            ax[-1].set_xlabel("time [s]")
+            fig.suptitle(title)
+        yield fig, ax
+        fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
+    except BaseException:
+        plt.close(fig)
+        raise
+    _save(fig, out)
+
+
+def _labels(ax: Any, xlabel: str | None, ylabel: str) -> None:
+    """The axis labels (``xlabel`` None: a column's subplot, labelled on the lowest) and grid."""
+    if xlabel is not None:
+        ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+
+
+def _legend(ax: Any, extra: Sequence[Any] = ()) -> None:
+    """The legend of the axes' labelled curves, then ``extra`` entries, in the upper right."""
+    handles, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=handles + list(extra), loc="upper right", fontsize=8)
+
+
+def _legend_outside(
+    owner: Any, handles: list[Any] | None, loc: str, anchor: tuple[float, float], ncol: int
+) -> None:
+    """A frameless legend of ``owner`` (an axes or the figure) anchored outside the data, where
+    it hides no curve; ``handles`` None: the axes' labelled curves."""
+    owner.legend(
+        handles=handles, loc=loc, fontsize=8, ncol=ncol, bbox_to_anchor=anchor, frameon=False
+    )
+
+
+def _shade_spans(axes: Iterable[Any], spans: np.ndarray) -> list[Patch]:
+    """Shade the stroke ``spans`` on every one of ``axes``; the legend entries explaining the
+    shading (none when there is no shading)."""
+    for ax in axes:
+        for t0, t1 in spans:
+            ax.axvspan(t0, t1, color=_SPAN_COLOR, alpha=_SPAN_ALPHA, lw=0, zorder=0)
     if spans.shape[0] == 0:
         return []
     return [

@@ -9,18 +9,17 @@ from typing import Any
 import numpy as np
 
 from planner.io.plots.common import (
-    _WIDTH_IN,
     InputError,
     PathLike,
-    _abscissa,
-    _apply_scale,
+    _figure,
     _float_array,
-    _label_scale,
+    _labels,
+    _legend_outside,
     _names,
     _out_path,
     _rows,
-    _save,
     _scalar,
+    _x_axis,
     plt,
 )
 from robots.indicators import INDICATOR_LABELS
@@ -64,13 +63,11 @@ def plot_indicators(
         The written file.
     """
     out = _out_path(path)
-    x = _abscissa("x", x)
+    x, xs = _x_axis("x", x, xlabel)
     labels, J, th = _checked_indicators(x, J, thresholds, names)
     k = len(labels)
-    xs = _apply_scale(x, _label_scale(str(xlabel)))
 
-    fig, ax = plt.subplots(figsize=(_WIDTH_IN, 5.0))
-    try:
+    with _figure(out, "Indicators of undesirable configurations", height=5.0) as (_, ax):
         colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
         for i in range(k):
             c = colors[i % len(colors)]
@@ -79,23 +76,10 @@ def plot_indicators(
                 th[i], color=c, ls="--", lw=1.0, label=f"{labels[i].split()[0]} threshold {th[i]:g}"
             )
         ax.set_ylim(0.0, 1.05)
-        ax.set_xlabel(str(xlabel))
-        ax.set_ylabel("indicator value [-] (1 = undesirable)")
-        ax.set_title("Indicators of undesirable configurations")
-        ax.grid(True, alpha=0.3)
+        _labels(ax, str(xlabel), "indicator value [-] (1 = undesirable)")
         # Below the axes: the region near 1 (undesirable) must stay visible.
-        ax.legend(
-            loc="upper center",
-            bbox_to_anchor=(0.5, -0.13),
-            fontsize=8,
-            ncol=_LEGEND_COLUMNS,
-            frameon=False,
-        )
-        fig.tight_layout()
-    except BaseException:
-        plt.close(fig)
-        raise
-    return _save(fig, out)
+        _legend_outside(ax, None, "upper center", (0.5, -0.13), _LEGEND_COLUMNS)
+    return out
 
 
 def _checked_indicators(

@@ -10,23 +10,20 @@ import numpy as np
 from matplotlib.lines import Line2D
 
 from planner.io.plots.common import (
-    _ROW_IN,
-    _WIDTH_IN,
     InputError,
     PathLike,
     _abscissa,
     _apply_scale,
-    _joint_units,
+    _column_height,
+    _figure,
+    _joint_axes,
+    _labels,
+    _legend_outside,
     _limits,
-    _names,
     _out_path,
-    _revolute,
     _rows,
-    _save,
     _shade_spans,
-    _span_handles,
     _spans,
-    plt,
 )
 
 
@@ -70,37 +67,21 @@ def plot_joints(
     q = _rows("q", q, t.size, None)
     n = q.shape[1]
     lo, hi = _checked_limits(lower, upper, n)
-    labels = _names("names", names, n)
-    units, scales = _joint_units(_revolute(revolute, n))
+    labels, units, scales = _joint_axes(names, revolute, n)
     sp = _spans(spans)
 
-    fig, axes = plt.subplots(
-        n, 1, sharex=True, squeeze=False, figsize=(_WIDTH_IN, _ROW_IN * n + 1.2)
-    )
-    try:
-        for j, ax in enumerate(axes[:, 0]):
-            _draw_joint(ax, t, q[:, j], lo[j], hi[j], scales[j], f"{labels[j]} [{units[j]}]", sp)
-        axes[-1, 0].set_xlabel("time [s]")
+    # Legend between title and first subplot: inside an axes it would hide the curve.
+    top = 1.0 - 0.75 / _column_height(n)  # 0.75 in for title and legend
+    with _figure(out, "Joint trajectories", rows=n, top=top) as (fig, axes):
+        shading = _shade_spans(axes, sp)
+        for j, ax in enumerate(axes):
+            _draw_joint(ax, t, q[:, j], lo[j], hi[j], scales[j], f"{labels[j]} [{units[j]}]")
         handles = [
             Line2D([], [], color="tab:blue", lw=1.2, label="joint value"),
             Line2D([], [], color="tab:red", ls="--", lw=1.0, label="joint limits"),
         ]
-        # Legend between title and first subplot: inside an axes it would hide the curve.
-        top = 1.0 - 0.75 / (_ROW_IN * n + 1.2)  # 0.75 in for title and legend
-        fig.legend(
-            handles=handles + _span_handles(sp),
-            loc="lower center",
-            fontsize=8,
-            ncol=4,
-            bbox_to_anchor=(0.5, top),
-            frameon=False,
-        )
-        fig.suptitle("Joint trajectories")
-        fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
-    except BaseException:
-        plt.close(fig)
-        raise
-    return _save(fig, out)
+        _legend_outside(fig, handles + shading, "lower center", (0.5, top), 4)
+    return out
 
 
 def _checked_limits(lower: Any, upper: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -124,10 +105,8 @@ def _draw_joint(
     hi: float,
     scale: float | None,
     ylabel: str,
-    sp: np.ndarray,
 ) -> None:
-    """One joint's subplot: the shaded strokes, its value and its finite limits dashed."""
-    _shade_spans(ax, sp)
+    """One joint's subplot (its strokes shaded already): its value and its finite limits dashed."""
     ax.plot(t, _apply_scale(qj, scale), color="tab:blue", lw=1.2, label="value")
     for lim in (lo, hi):
         if np.isfinite(lim):
@@ -137,5 +116,4 @@ def _draw_joint(
                 ls="--",
                 lw=1.0,
             )
-    ax.set_ylabel(ylabel)
-    ax.grid(True, alpha=0.3)
+    _labels(ax, None, ylabel)

@@ -10,12 +10,11 @@ import numpy as np
 
 from planner.io.plots.common import (
     _M_TO_MM,
-    _WIDTH_IN,
     InputError,
     PathLike,
+    _figure,
     _out_path,
     _points,
-    _save,
     plt,
 )
 
@@ -55,9 +54,7 @@ def plot_path_3d(
     lo, hi = _equal_scale_box(pts, arm)
     rng = hi - lo
 
-    fig = plt.figure(figsize=(_WIDTH_IN, 8.0))
-    try:
-        ax = fig.add_subplot(projection="3d")
+    with _figure(out, title or "Spray path", height=8.0, projection="3d") as (_, ax):
         _draw_strokes(ax, pts)
         _draw_arms(ax, arm)
         ax.scatter([], [], [], color="0.5", marker="o", edgecolors="k", label="stroke start")
@@ -69,13 +66,8 @@ def plot_path_3d(
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]")
         ax.set_zlabel("z [mm]")
-        ax.set_title(title or "Spray path")
         ax.legend(loc="upper left", fontsize=8)
-        fig.tight_layout()
-    except BaseException:
-        plt.close(fig)
-        raise
-    return _save(fig, out)
+    return out
 
 
 def _checked_polylines(strokes: Any, arms: Any) -> tuple[list[np.ndarray], list[np.ndarray]]:

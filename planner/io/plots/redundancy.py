@@ -10,18 +10,17 @@ import numpy as np
 
 from planner.io.plots.common import (
     _M_TO_MM,
-    _WIDTH_IN,
     InputError,
     PathLike,
-    _abscissa,
     _apply_scale,
-    _label_scale,
+    _figure,
+    _labels,
+    _legend,
     _names,
     _out_path,
-    _save,
     _scalar,
     _series,
-    plt,
+    _x_axis,
 )
 
 
@@ -65,7 +64,7 @@ def plot_redundancy(
     out = _out_path(path)
     if kind not in ("arm_angle", "rail"):
         raise InputError(f"expected 'arm_angle' or 'rail', found {kind!r}", where="kind")
-    x = _abscissa("x", x)
+    x, xs = _x_axis("x", x, xlabel)
     series = _checked_series(r, x.size)
     names = (
         _names("labels", labels, len(series))
@@ -77,10 +76,8 @@ def plot_redundancy(
         scale, ylabel, ttl = None, "arm angle [deg]", "Arm angle along the path"
     else:
         scale, ylabel, ttl = _M_TO_MM, "rail position [mm]", "Rail position along the path"
-    xs = _apply_scale(x, _label_scale(str(xlabel)))
 
-    fig, ax = plt.subplots(figsize=(_WIDTH_IN, 4.5))
-    try:
+    with _figure(out, ttl) as (_, ax):
         for s, nm in zip(series, names):
             ax.plot(xs, _apply_scale(s, scale), lw=1.4, label=nm)
         for b, nm in zip(bounds, ("lower limit", "upper limit")):
@@ -92,17 +89,10 @@ def plot_redundancy(
                     lw=1.0,
                     label=nm,
                 )
-        ax.set_xlabel(str(xlabel))
-        ax.set_ylabel(ylabel)
-        ax.set_title(ttl)
-        ax.grid(True, alpha=0.3)
+        _labels(ax, str(xlabel), ylabel)
         if len(series) > 1 or labels is not None or any(b is not None for b in bounds):
-            ax.legend(loc="upper right", fontsize=8)
-        fig.tight_layout()
-    except BaseException:
-        plt.close(fig)
-        raise
-    return _save(fig, out)
+            _legend(ax)
+    return out
 
 
 def _checked_series(r: Any, m: int) -> list[np.ndarray]:

@@ -9,19 +9,18 @@ import numpy as np
 
 from planner.io.plots.common import (
     _M_TO_MM,
-    _WIDTH_IN,
     PathLike,
     _abscissa,
+    _figure,
     _fmt,
+    _labels,
+    _legend,
     _nanmax_abs,
     _out_path,
-    _save,
     _scalar,
     _series,
     _shade_spans,
-    _span_handles,
     _spans,
-    plt,
 )
 
 
@@ -61,9 +60,8 @@ def plot_speed(
         cmd = _series("commanded", commanded, t.size)
     sp = _spans(spans)
 
-    fig, ax = plt.subplots(figsize=(_WIDTH_IN, 4.5))
-    try:
-        _shade_spans(ax, sp)
+    with _figure(out, "TCP speed") as (_, ax):
+        shading = _shade_spans([ax], sp)
         ax.plot(
             t,
             v * _M_TO_MM,
@@ -72,14 +70,6 @@ def plot_speed(
             label=f"TCP speed (max {_fmt(_nanmax_abs(v) * _M_TO_MM, 'mm/s')})",
         )
         ax.plot(t, cmd * _M_TO_MM, color="k", ls="--", lw=1.0, label="commanded speed")
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("TCP speed [mm/s]")
-        ax.set_title("TCP speed")
-        ax.grid(True, alpha=0.3)
-        handles, _ = ax.get_legend_handles_labels()
-        ax.legend(handles=handles + _span_handles(sp), loc="upper right", fontsize=8)
-        fig.tight_layout()
-    except BaseException:
-        plt.close(fig)
-        raise
-    return _save(fig, out)
+        _labels(ax, "time [s]", "TCP speed [mm/s]")
+        _legend(ax, shading)
+    return out

@@ -9,20 +9,17 @@ import numpy as np
 
 from planner.io.plots.common import (
     _M_TO_MM,
-    _ROW_IN,
-    _WIDTH_IN,
     PathLike,
     _abscissa,
     _apply_scale,
+    _figure,
     _fmt,
-    _joint_units,
-    _names,
+    _joint_axes,
+    _labels,
+    _legend,
     _nanmax_abs,
     _out_path,
-    _revolute,
     _rows,
-    _save,
-    plt,
 )
 
 
@@ -52,8 +49,7 @@ def plot_tracking_error(
     t = _abscissa("t", t)
     e = _rows("err_xyz", err_xyz, t.size, 3) * _M_TO_MM
 
-    fig, ax = plt.subplots(figsize=(_WIDTH_IN, 4.5))
-    try:
+    with _figure(out, str(title)) as (_, ax):
         for i, (axis, c) in enumerate(zip("xyz", ("tab:red", "tab:green", "tab:blue"))):
             ax.plot(
                 t,
@@ -63,16 +59,9 @@ def plot_tracking_error(
                 label=f"{axis} (max |e| = {_fmt(_nanmax_abs(e[:, i]), 'mm')})",
             )
         ax.axhline(0.0, color="k", lw=0.6)
-        ax.set_xlabel("time [s]")
-        ax.set_ylabel("tracking error [mm]")
-        ax.set_title(str(title))
-        ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=8)
-        fig.tight_layout()
-    except BaseException:
-        plt.close(fig)
-        raise
-    return _save(fig, out)
+        _labels(ax, "time [s]", "tracking error [mm]")
+        _legend(ax)
+    return out
 
 
 def plot_joint_errors(
@@ -102,14 +91,10 @@ def plot_joint_errors(
     t = _abscissa("t", t)
     e = _rows("err", err, t.size, None)
     n = e.shape[1]
-    labels = _names("names", names, n)
-    units, scales = _joint_units(_revolute(revolute, n))
+    labels, units, scales = _joint_axes(names, revolute, n)
 
-    fig, axes = plt.subplots(
-        n, 1, sharex=True, squeeze=False, figsize=(_WIDTH_IN, _ROW_IN * n + 1.2)
-    )
-    try:
-        for j, ax in enumerate(axes[:, 0]):
+    with _figure(out, "Joint tracking error", rows=n) as (_, axes):
+        for j, ax in enumerate(axes):
             ej = _apply_scale(e[:, j], scales[j])
             ax.plot(
                 t,
@@ -119,13 +104,6 @@ def plot_joint_errors(
                 label=f"max |e| = {_fmt(_nanmax_abs(ej), units[j])}",
             )
             ax.axhline(0.0, color="k", lw=0.6)
-            ax.set_ylabel(f"{labels[j]} error [{units[j]}]")
-            ax.grid(True, alpha=0.3)
-            ax.legend(loc="upper right", fontsize=8)
-        axes[-1, 0].set_xlabel("time [s]")
-        fig.suptitle("Joint tracking error")
-        fig.tight_layout()
-    except BaseException:
-        plt.close(fig)
-        raise
-    return _save(fig, out)
+            _labels(ax, None, f"{labels[j]} error [{units[j]}]")
+            _legend(ax)
+    return out
