@@ -249,31 +249,29 @@ def _length(p: TomlTable, key: str) -> float:
     return p.number(key, positive=True, bounds=LENGTH_RANGE_MM) / 1000.0
 
 
-def _rectangle(p: TomlTable, base: Path) -> SprayPath:
-    p.reject_unknown({"kind", "start", "width", "height", "u", "v", "axis"})
+def _given(p: TomlTable, directions: tuple[str, ...], lengths: tuple[str, ...]) -> dict[str, Any]:
+    """The keyword arguments of a seed shape the table gives: the ``directions`` as read, the
+    ``start`` point (mm) and the ``lengths`` (mm) in m; the keys it leaves out keep the defaults."""
     kw: dict[str, Any] = {}
-    for key in ("u", "v", "axis"):
+    for key in directions:
         if p.vec(key) is not None:
             kw[key] = p.vec(key)
     if p.vec("start") is not None:
         kw["start"] = _mm(p.vec("start"))
-    for key in ("width", "height"):
+    for key in lengths:
         if p.number(key) is not None:
             kw[key] = _length(p, key)
-    return patterns.rectangle(**kw)
+    return kw
+
+
+def _rectangle(p: TomlTable, base: Path) -> SprayPath:
+    p.reject_unknown({"kind", "start", "width", "height", "u", "v", "axis"})
+    return patterns.rectangle(**_given(p, ("u", "v", "axis"), ("width", "height")))
 
 
 def _circle(p: TomlTable, base: Path) -> SprayPath:
     p.reject_unknown({"kind", "start", "radius", "center_dir", "normal", "axis"})
-    kw: dict[str, Any] = {}
-    for key in ("center_dir", "normal", "axis"):
-        if p.vec(key) is not None:
-            kw[key] = p.vec(key)
-    if p.vec("start") is not None:
-        kw["start"] = _mm(p.vec("start"))
-    if p.number("radius") is not None:
-        kw["radius"] = _length(p, "radius")
-    return patterns.circle(**kw)
+    return patterns.circle(**_given(p, ("center_dir", "normal", "axis"), ("radius",)))
 
 
 def _raster_plane(p: TomlTable, base: Path) -> SprayPath:
