@@ -17,27 +17,24 @@ from planner.io.plots.common import (
     _out_path,
     _scalar,
     _series,
+    _shared_doc,
 )
 
 
+@_shared_doc
 def plot_clearance(path: PathLike, t: np.ndarray, clearance: np.ndarray, margin: float) -> Path:
     """Minimum clearance between the robot and its surroundings against time, with the margin.
 
     Parameters
     ----------
-    path
-        Output PNG file.
-    t
-        (M,) time [s].
+    {path}
+    {t}
     clearance
         (M,) minimum distance [m] (negative = penetration); NaN = gap.
     margin
         Required safety margin [m], dashed; the samples below it are shaded red.
 
-    Returns
-    -------
-    Path
-        The written file.
+    {returns}
     """
     out = _out_path(path)
     t = _abscissa("t", t)

@@ -4,8 +4,10 @@ Every plot function validates its plain numpy inputs here (SI units; NaN allowed
 plotted data, never in the abscissa, limits or thresholds; infinite values and wrong shapes raise
 :class:`robots.errors.InputError`), converts them for display and draws inside :func:`_figure`,
 which lays the figure out, saves it atomically through :func:`_save` and closes it also when
-drawing or saving fails.  The leading underscores
-mark the package's own helpers (not part of ``planner.io.plots``'s public API).
+drawing or saving fails.  The parts of the docstrings that the plots share (the output file,
+the time axis, what is returned) stand here once, in :data:`_DOC_PARTS`; :func:`_shared_doc`
+puts them into each docstring.  The leading underscores mark the package's own helpers (not part
+of ``planner.io.plots``'s public API).
 
 Importing this module selects matplotlib's non-interactive Agg backend (a headless machine).
 """
@@ -14,7 +16,7 @@ from __future__ import annotations
 
 import os
 import re
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -47,6 +49,31 @@ _SPAN_COLOR = "tab:green"
 _SPAN_ALPHA = 0.12
 
 _M_TO_MM = 1e3
+
+#: The docstring parts the plot functions share, by the line that stands for one of them in a
+#: docstring.
+_DOC_PARTS = {
+    "{path}": "path\n    Output PNG file.",
+    "{t}": "t\n    (M,) time [s].",
+    "{returns}": "Returns\n-------\nPath\n    The written file.",
+}
+
+
+def _shared_doc(func: Callable[..., Path]) -> Callable[..., Path]:
+    """``func`` with each line of its docstring that names a part of :data:`_DOC_PARTS` replaced by
+    that part, indented as the line."""
+    if func.__doc__ is None:  # python -OO drops docstrings
+        return func
+    lines = []
+    for line in func.__doc__.split("\n"):
+        part = _DOC_PARTS.get(line.strip())
+        if part is None:
+            lines.append(line)
+        else:
+            indent = line[: len(line) - len(line.lstrip())]
+            lines += [indent + row for row in part.split("\n")]
+    func.__doc__ = "\n".join(lines)
+    return func
 
 
 # --------------------------------------------------------------------------------------------------

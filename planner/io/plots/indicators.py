@@ -19,6 +19,7 @@ from planner.io.plots.common import (
     _out_path,
     _rows,
     _scalar,
+    _shared_doc,
     _x_axis,
     plt,
 )
@@ -30,6 +31,7 @@ _INDICATOR_TOL = 1e-6
 _LEGEND_COLUMNS = 4
 
 
+@_shared_doc
 def plot_indicators(
     path: PathLike,
     x: np.ndarray,
@@ -42,8 +44,7 @@ def plot_indicators(
 
     Parameters
     ----------
-    path
-        Output PNG file.
+    {path}
     x
         (M,) abscissa in SI units; the unit in the final brackets of ``xlabel`` selects the display
         conversion: ``[mm]`` from m, ``[deg]`` from rad, anything else (e.g. ``[s]``) as given.
@@ -57,10 +58,7 @@ def plot_indicators(
     names
         K legend names (default: the labels of ``robots.indicators.INDICATORS``).
 
-    Returns
-    -------
-    Path
-        The written file.
+    {returns}
     """
     out = _out_path(path)
     x, xs = _x_axis("x", x, xlabel)

@@ -23,10 +23,12 @@ from planner.io.plots.common import (
     _out_path,
     _rows,
     _shade_spans,
+    _shared_doc,
     _spans,
 )
 
 
+@_shared_doc
 def plot_joints(
     path: PathLike,
     t: np.ndarray,
@@ -57,10 +59,7 @@ def plot_joints(
         Optional list of (t_start, t_end) [s] stroke intervals, shaded as spraying; the unshaded
         rest are moves.
 
-    Returns
-    -------
-    Path
-        The written file.
+    {returns}
     """
     out = _out_path(path)
     t = _abscissa("t", t)

@@ -15,6 +15,7 @@ from planner.io.plots.common import (
     _figure,
     _out_path,
     _points,
+    _shared_doc,
     plt,
 )
 
@@ -23,6 +24,7 @@ from planner.io.plots.common import (
 _MAX_STROKE_LEGEND = 12
 
 
+@_shared_doc
 def plot_path_3d(
     path: PathLike,
     strokes: Sequence[np.ndarray],
@@ -33,8 +35,7 @@ def plot_path_3d(
 
     Parameters
     ----------
-    path
-        Output PNG file.
+    {path}
     strokes
         Non-empty list of (N_i, 3) TCP points [m, world frame]; one colour per stroke, the start
         marked with a circle and the end with a cross; NaN rows = gaps.
@@ -44,10 +45,7 @@ def plot_path_3d(
     title
         Figure title (default "Spray path").
 
-    Returns
-    -------
-    Path
-        The written file.
+    {returns}
     """
     out = _out_path(path)
     pts, arm = _checked_polylines(strokes, arms)

@@ -20,10 +20,12 @@ from planner.io.plots.common import (
     _out_path,
     _scalar,
     _series,
+    _shared_doc,
     _x_axis,
 )
 
 
+@_shared_doc
 def plot_redundancy(
     path: PathLike,
     x: np.ndarray,
@@ -38,8 +40,7 @@ def plot_redundancy(
 
     Parameters
     ----------
-    path
-        Output PNG file.
+    {path}
     x
         (M,) abscissa in SI units, converted as in :func:`plot_indicators` from the unit in
         ``xlabel`` (default path length, m shown in mm).
@@ -56,10 +57,7 @@ def plot_redundancy(
     xlabel
         Label of the abscissa with its unit in brackets.
 
-    Returns
-    -------
-    Path
-        The written file.
+    {returns}
     """
     out = _out_path(path)
     if kind not in ("arm_angle", "rail"):

@@ -20,10 +20,12 @@ from planner.io.plots.common import (
     _scalar,
     _series,
     _shade_spans,
+    _shared_doc,
     _spans,
 )
 
 
+@_shared_doc
 def plot_speed(
     path: PathLike,
     t: np.ndarray,
@@ -35,10 +37,8 @@ def plot_speed(
 
     Parameters
     ----------
-    path
-        Output PNG file.
-    t
-        (M,) time [s].
+    {path}
+    {t}
     speed
         (M,) TCP speed [m/s]; NaN = gap.
     commanded
@@ -46,10 +46,7 @@ def plot_speed(
     spans
         Optional (t_start, t_end) [s] stroke intervals, shaded as spraying.
 
-    Returns
-    -------
-    Path
-        The written file.
+    {returns}
     """
     out = _out_path(path)
     t = _abscissa("t", t)

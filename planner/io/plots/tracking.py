@@ -20,9 +20,11 @@ from planner.io.plots.common import (
     _nanmax_abs,
     _out_path,
     _rows,
+    _shared_doc,
 )
 
 
+@_shared_doc
 def plot_tracking_error(
     path: PathLike, t: np.ndarray, err_xyz: np.ndarray, title: str = "TCP tracking error"
 ) -> Path:
@@ -30,20 +32,15 @@ def plot_tracking_error(
 
     Parameters
     ----------
-    path
-        Output PNG file.
-    t
-        (M,) time [s].
+    {path}
+    {t}
     err_xyz
         (M, 3) error (actual - reference) along world x, y, z [m]; shown in mm, the largest |error|
         per axis in the legend; NaN = gap.
     title
         Figure title.
 
-    Returns
-    -------
-    Path
-        The written file.
+    {returns}
     """
     out = _out_path(path)
     t = _abscissa("t", t)
@@ -64,6 +61,7 @@ def plot_tracking_error(
     return out
 
 
+@_shared_doc
 def plot_joint_errors(
     path: PathLike, t: np.ndarray, err: np.ndarray, names: Sequence[str], revolute: np.ndarray
 ) -> Path:
@@ -71,10 +69,8 @@ def plot_joint_errors(
 
     Parameters
     ----------
-    path
-        Output PNG file.
-    t
-        (M,) time [s].
+    {path}
+    {t}
     err
         (M, n) joint error (actual - reference) [rad or m]; NaN = gap.
     names
@@ -82,10 +78,7 @@ def plot_joint_errors(
     revolute
         (n,) True for revolute joints (deg), False for prismatic ones (mm).
 
-    Returns
-    -------
-    Path
-        The written file.
+    {returns}
     """
     out = _out_path(path)
     t = _abscissa("t", t)
