@@ -279,26 +279,21 @@ def _figure(
     projection: str | None = None,
     top: float = 1.0,
 ) -> Iterator[tuple[Any, Any]]:
-    """A new figure ``title``d, for the block to draw on; then laid out and saved to ``out``.
+    """A new figure with its title, for the block to draw on; then laid out and saved to ``out``.
 
-    ``rows`` None: one axes (2-D, or of ``projection``) of the given ``height``, titled; else a
-    column of ``rows`` axes sharing the time axis (labelled on the lowest), under the figure's
-    title.  The block gets ``(fig, ax)``, ``ax`` the one axes or the column's axes, top to
-    bottom.  The layout fits everything below ``top`` (a fraction of the height; the rest is for a
-    legend).  The figure is closed after saving, also when drawing or saving fails.
+    ``rows`` None: one axes (2-D, or of ``projection``) of the given ``height``, titled ``title``;
+    else a column of ``rows`` axes sharing the time axis (labelled on the lowest) under the
+    figure's title ``title``.  The block gets ``(fig, ax)``, ``ax`` the one axes or the column's
+    axes from the top.  The layout fits everything below ``top`` (a fraction of the height; the
+    rest is for a legend).  The figure is closed after saving, also when drawing or saving fails.
     """
-    if rows is None:
-        fig = plt.figure(figsize=(_WIDTH_IN, height))
-    else:
-        fig, axes = plt.subplots(
-            rows, 1, sharex=True, squeeze=False, figsize=(_WIDTH_IN, _column_height(rows))
-        )
+    fig = plt.figure(figsize=(_WIDTH_IN, height if rows is None else _column_height(rows)))
     try:
         if rows is None:
             ax = fig.add_subplot(projection=projection)
             ax.set_title(title)
         else:
-            ax = axes[:, 0]
+            ax = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
             ax[-1].set_xlabel("time [s]")
             fig.suptitle(title)
         yield fig, ax
