@@ -2,7 +2,8 @@
 
 In: nothing (protocols).  Out: :class:`Reference` (q rad, q' rad/s, q'' rad/s^2 at one sample),
 :class:`Controller` (``reset``, ``command``) and :class:`Plant` (``reset``, ``measure``,
-``step`` ...), the contract of :func:`planner.sim.controllers.simulate`.
+``step`` ...; defined with the plants, :mod:`planner.sim.plants.interface`), the contract of
+:func:`planner.sim.controllers.simulate`.
 """
 
 from __future__ import annotations
@@ -10,9 +11,11 @@ from __future__ import annotations
 from typing import NamedTuple, Protocol
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
-from planner.sim.plants import Disturbance
+from planner.sim.plants.interface import Plant
+
+__all__ = ["Controller", "Plant", "Reference"]
 
 FloatArray = NDArray[np.float64]
 
@@ -33,32 +36,3 @@ class Controller(Protocol):
     def command(
         self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference
     ) -> FloatArray: ...
-
-
-class Plant(Protocol):
-    """Interface every plant of :mod:`planner.sim.plants` follows."""
-
-    @property
-    def n_axes(self) -> int: ...
-
-    def reset(self, q0: ArrayLike, qd0: ArrayLike) -> None: ...
-
-    def measure(self) -> tuple[FloatArray, FloatArray]: ...
-
-    @property
-    def position(self) -> FloatArray: ...
-
-    def applied_input(self, u: ArrayLike) -> FloatArray: ...
-
-    def step(
-        self,
-        u: ArrayLike,
-        t0: float,
-        h: float,
-        disturbance: Disturbance | None = None,
-        *,
-        checked: bool = False,
-    ) -> None: ...
-
-    @property
-    def state(self) -> tuple[FloatArray, FloatArray]: ...

@@ -16,7 +16,8 @@ measures.  Two plants, both stepped once per control period with the command hel
 Both plants share one small interface used by :func:`planner.sim.controllers.simulate`:
 ``reset(q0, qd0)``, ``measure() -> (q, qd)``, ``position`` (the exact position),
 ``applied_input(u) -> u_applied`` (also for a stack of commands) and
-``step(u, t0, h, disturbance, checked=False)``.
+``step(u, t0, h, disturbance, checked=False)`` -- :class:`Plant`
+(:mod:`planner.sim.plants.interface`), whose ``step`` the plants inherit.
 
 Units: joint positions rad, rates rad/s, time s.  The axis plant's input ``u`` is the input
 of seed 000 eq. 41 (``b u`` is an acceleration in rad/s^2; the seed does not name the
@@ -25,6 +26,7 @@ physical unit of ``u``).  The rigid plant's input is a joint torque in N m.
 
 from planner.sim.plants.axis import AXIS_TABLE6, AXIS_TABLE6_ORIGIN, AXIS_TABLE6_OTHER, AxisPlant
 from planner.sim.plants.disturbance import Disturbance, SineDisturbance, table7_disturbance
+from planner.sim.plants.interface import Plant
 from planner.sim.plants.rigid import RigidBodyPlant
 from planner.sim.plants.robot_order import RobotOrderPlant
 from planner.sim.plants.validation import axis_vector
@@ -35,6 +37,7 @@ __all__ = [
     "AXIS_TABLE6_OTHER",
     "AxisPlant",
     "Disturbance",
+    "Plant",
     "RigidBodyPlant",
     "RobotOrderPlant",
     "SineDisturbance",

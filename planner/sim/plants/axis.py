@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
 
 from planner.sim.plants.disturbance import Disturbance, SineDisturbance, eval_disturbance
+from planner.sim.plants.interface import Plant
 from planner.sim.plants.validation import axis_vector, check_state, quantise
 from robots.errors import InputError
 
@@ -63,7 +64,7 @@ AXIS_TABLE6: Final[FloatArray] = np.array(
 # ------------------------------------------------------------------------------------------------
 # per-axis plant, seed 000 eq. 41
 # ------------------------------------------------------------------------------------------------
-class AxisPlant:
+class AxisPlant(Plant):
     """Decoupled per-axis plant ``y'' + a2 y' + a1 y = b u + g d(t)`` (seed 000 eq. 41).
 
     One second-order system per axis, state ``z = [y, y']`` (rad, rad/s).  Between control
@@ -200,20 +201,14 @@ class AxisPlant:
             self._cache[key] = blk
         return blk
 
-    def step(
-        self,
-        u: ArrayLike,
-        t0: float,
-        h: float,
-        disturbance: Disturbance | None = None,
-        *,
-        checked: bool = False,
+    def _advance(
+        self, uu: FloatArray, t0: float, h: float, disturbance: Disturbance | None
     ) -> None:
-        """Advance the state exactly from ``t0`` to ``t0 + h`` with ``u`` held.
+        """Advance the state exactly from ``t0`` to ``t0 + h`` with ``u`` held (:meth:`step`).
 
         Parameters
         ----------
-        u
+        uu
             Input per axis, shape ``(n_axes,)`` (units of eq. 41).
         t0
             Start time of the step, s (used by the disturbance).
@@ -221,13 +216,8 @@ class AxisPlant:
             Step length, s.
         disturbance
             ``None``, a :class:`SineDisturbance` (exact) or a callable ``d(t)`` (first-order hold).
-        checked
-            Skip the shape and finiteness check of ``u`` (the caller checked it).
         """
         n = self.n_axes
-        uu = np.asarray(u, dtype=float)
-        if not checked and (uu.shape != (n,) or not np.all(np.isfinite(uu))):
-            raise InputError(f"expected a finite array of shape ({n},), found {uu!r}", where="u")
         y_prev_q = quantise(self._z[:, 0], self._resolution)
         omega = float(disturbance.omega) if isinstance(disturbance, SineDisturbance) else 0.0
         blk = self.transition(h, omega)

@@ -16,6 +16,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from planner.sim.plants.disturbance import Disturbance, SineDisturbance, eval_disturbance
+from planner.sim.plants.interface import Plant
 from planner.sim.plants.validation import (
     axis_vector,
     check_state,
@@ -32,7 +33,7 @@ def _no_disturbance(t: float) -> None:
     return None
 
 
-class RigidBodyPlant:
+class RigidBodyPlant(Plant):
     """Coupled rigid-body arm: ``(M(q) + Ja) q'' + h(q, q') = sat(tau) - tau_f(q') + tau_d``.
 
     Forward dynamics by ``pinocchio.aba`` (which includes ``model.armature``, the reflected
@@ -223,29 +224,16 @@ class RigidBodyPlant:
                 )
         return lambda t: eval_disturbance(disturbance, t, n)
 
-    def step(
-        self,
-        u: ArrayLike,
-        t0: float,
-        h: float,
-        disturbance: Disturbance | None = None,
-        *,
-        checked: bool = False,
+    def _advance(
+        self, uu: FloatArray, t0: float, h: float, disturbance: Disturbance | None
     ) -> None:
         """Advance from ``t0`` to ``t0 + h`` [s] with the saturated torque ``u`` [N m] held.
 
-        ``checked=True`` skips the shape and finiteness check of ``u`` (for a caller that
-        checks its commands itself, such as :func:`planner.sim.controllers.simulate`).
+        The step of :meth:`step` (``checked=True`` there skips the shape and finiteness check
+        of ``u``, for a caller that checks its commands itself, such as
+        :func:`planner.sim.controllers.simulate`).
         """
         n = self.n_axes
-        if checked:
-            uu = u
-        else:
-            uu = np.asarray(u, dtype=float)
-            if uu.shape != (n,) or not np.all(np.isfinite(uu)):
-                raise InputError(
-                    f"expected a finite array of shape ({n},), found {uu!r}", where="u"
-                )
         lim = self.torque_limit
         tau = np.minimum(np.maximum(uu, -lim), lim)
         qq_prev = self._q if self._resolution is None else quantise(self._q, self._resolution)

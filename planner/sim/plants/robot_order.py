@@ -10,13 +10,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.sim.plants.disturbance import Disturbance
+from planner.sim.plants.interface import Plant
 from planner.sim.plants.rigid import RigidBodyPlant
 from robots.model import Robot
 
 FloatArray = NDArray[np.float64]
 
 
-class RobotOrderPlant:
+class RobotOrderPlant(Plant):
     """A :class:`~planner.sim.plants.RigidBodyPlant` seen in robot joint order (rail last).
 
     pinocchio orders the joints kinematically (rail first); the controllers' per-joint gains
@@ -61,14 +62,8 @@ class RobotOrderPlant:
     def applied_input(self, u: ArrayLike) -> FloatArray:
         return self._from(self.plant.applied_input(self._to(u)))
 
-    def step(
-        self,
-        u: ArrayLike,
-        t0: float,
-        h: float,
-        disturbance: Disturbance | None = None,
-        *,
-        checked: bool = False,
+    def _advance(
+        self, uu: FloatArray, t0: float, h: float, disturbance: Disturbance | None
     ) -> None:
         # Table 7's disturbance is the same on every axis, so its order needs no mapping.
-        self.plant.step(self._to(u), t0, h, disturbance, checked=checked)
+        self.plant.step(self._to(uu), t0, h, disturbance, checked=True)
