@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicHermiteSpline
 
+from robots.arrays import float_array
 from robots.errors import InputError
 from robots.model import Robot
 
@@ -47,10 +48,7 @@ def check_references(
     """Validate shapes, finiteness and strictly increasing time."""
     if not isinstance(robot, Robot):
         raise InputError(f"expected a robots.Robot, found {type(robot).__name__}", where="robot")
-    try:
-        tt = np.asarray(t, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError("expected a numeric 1-D array of times in s", where="t") from None
+    tt = float_array(t, "expected a numeric 1-D array of times in s", where="t")
     if tt.ndim != 1 or tt.size < 2:
         raise InputError(
             f"expected a 1-D array of at least 2 times in s, found shape {tt.shape}", where="t"
@@ -67,12 +65,7 @@ def check_references(
         )
     out = []
     for name, arr in (("q", q), ("qd", qd), ("qdd", qdd)):
-        try:
-            a = np.asarray(arr, dtype=float)
-        except (TypeError, ValueError):
-            raise InputError(
-                f"expected a numeric ({tt.size}, {robot.dof}) array", where=name
-            ) from None
+        a = float_array(arr, f"expected a numeric ({tt.size}, {robot.dof}) array", where=name)
         if a.shape != (tt.size, robot.dof):
             raise InputError(
                 f"expected shape ({tt.size}, {robot.dof}) for robot {robot.name!r}, found {a.shape}",
@@ -111,10 +104,7 @@ def span_mask(spans: Sequence[tuple[float, float]] | None, t: FloatArray) -> Flo
     """Boolean mask of the samples inside any span (all samples for ``None``)."""
     if spans is None:
         return np.ones(t.size, dtype=bool)
-    try:
-        s = np.asarray(spans, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError("expected a sequence of (t0, t1) pairs in s", where="spans") from None
+    s = float_array(spans, "expected a sequence of (t0, t1) pairs in s", where="spans")
     if s.size == 0:
         raise InputError("expected at least one (t0, t1) pair, found none", where="spans")
     if s.ndim != 2 or s.shape[1] != 2:

@@ -15,50 +15,38 @@ from scipy.linalg import expm
 
 from planner.sim.plants.disturbance import Disturbance, SineDisturbance, eval_disturbance
 from planner.sim.plants.interface import Plant
-from planner.sim.plants.validation import axis_vector, check_state, quantise
+from planner.sim.plants.validation import (
+    axis_vector,
+    check_state,
+    encoder_resolution,
+    quantise,
+)
 from robots.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
 # --- seed 000 Table 6: identified per-axis plant parameters of eq. 41 --------------------------
-# Columns: a1 [1/s^2], a2 [1/s], b [(rad/s^2) per unit u]; rows: axes 1..7.
-# seed 000 Table 6, "The origin position" rows.
-AXIS_TABLE6_ORIGIN: Final[FloatArray] = np.array(
+# Rows: axes 1..7.  Columns: a1 [1/s^2], a2 [1/s], b [(rad/s^2) per unit u], three times: at
+# "The origin position", at "Another position" and "The average values".  (Axis 6 at the other
+# position repeats axis 7's origin a2 and b, 109.18 and 5843.03 -- probably a copy slip in the
+# seed, kept as printed.)
+_TABLE6: Final[FloatArray] = np.array(
     [
-        [27.49, 51.61, 11040.38],
-        [30.27, 118.80, 12778.80],
-        [32.08, 172.41, 15161.34],
-        [26.85, 199.16, 13076.1],
-        [24.96, 212.36, 9965.6],
-        [10.11, 82.94, 5278.8],
-        [9.80, 109.18, 5843.03],
+        [27.49, 51.61, 11040.38, 47.82, 336.44, 21973.4, 37.66, 194.03, 16506.89],
+        [30.27, 118.80, 12778.80, 28.41, 71.96, 2078.33, 29.34, 95.38, 7428.57],
+        [32.08, 172.41, 15161.34, 30.83, 262.84, 16473.30, 31.46, 217.635, 15817.32],
+        [26.85, 199.16, 13076.1, 24.09, 287.34, 12901.37, 25.47, 243.25, 12988.74],
+        [24.96, 212.36, 9965.6, 25.44, 240.94, 13842.1, 25.20, 226.65, 11433.49],
+        [10.11, 82.94, 5278.8, 14.83, 109.18, 5843.03, 12.47, 96.06, 5560.92],
+        [9.80, 109.18, 5843.03, 11.89, 115.27, 9083.61, 10.85, 112.23, 7463.32],
     ]
 )
-# seed 000 Table 6, "Another position" rows.  (Axis 6 there repeats axis 7's origin a2 and b,
-# 109.18 and 5843.03 -- probably a copy slip in the seed, kept as printed.)
-AXIS_TABLE6_OTHER: Final[FloatArray] = np.array(
-    [
-        [47.82, 336.44, 21973.4],
-        [28.41, 71.96, 2078.33],
-        [30.83, 262.84, 16473.30],
-        [24.09, 287.34, 12901.37],
-        [25.44, 240.94, 13842.1],
-        [14.83, 109.18, 5843.03],
-        [11.89, 115.27, 9083.61],
-    ]
-)
+# seed 000 Table 6, "The origin position" rows, ``(7, 3)``: a1, a2, b.
+AXIS_TABLE6_ORIGIN: Final[FloatArray] = _TABLE6[:, 0:3].copy()
+# seed 000 Table 6, "Another position" rows.
+AXIS_TABLE6_OTHER: Final[FloatArray] = _TABLE6[:, 3:6].copy()
 # seed 000 Table 6, "The average values" rows -- the parameters the seed (and this project) uses.
-AXIS_TABLE6: Final[FloatArray] = np.array(
-    [
-        [37.66, 194.03, 16506.89],
-        [29.34, 95.38, 7428.57],
-        [31.46, 217.635, 15817.32],
-        [25.47, 243.25, 12988.74],
-        [25.20, 226.65, 11433.49],
-        [12.47, 96.06, 5560.92],
-        [10.85, 112.23, 7463.32],
-    ]
-)
+AXIS_TABLE6: Final[FloatArray] = _TABLE6[:, 6:9].copy()
 
 
 # ------------------------------------------------------------------------------------------------
@@ -124,13 +112,7 @@ class AxisPlant(Plant):
             )
         self.disturbance_entry = disturbance_entry
         self._gd = np.ones(n) if disturbance_entry == "acceleration" else self.b.copy()
-        self._resolution: float | None = None
-        if counts_per_rev is not None:
-            if int(counts_per_rev) != counts_per_rev or counts_per_rev <= 0:
-                raise InputError(
-                    f"expected a positive integer, found {counts_per_rev!r}", where="counts_per_rev"
-                )
-            self._resolution = 2.0 * np.pi / int(counts_per_rev)
+        self._resolution = encoder_resolution(counts_per_rev)
         self._cache: dict[tuple[float, float], FloatArray] = {}
         self._z = np.zeros((n, 2))
         self._yq_prev = np.zeros(n)

@@ -20,6 +20,7 @@ from planner.sim.plants.interface import Plant
 from planner.sim.plants.validation import (
     axis_vector,
     check_state,
+    encoder_resolution,
     limit_vector,
     positive_scalar,
     quantise,
@@ -124,13 +125,7 @@ class RigidBodyPlant(Plant):
                 where="disturbance_entry",
             )
         self.disturbance_entry = disturbance_entry
-        self._resolution: float | None = None
-        if counts_per_rev is not None:
-            if int(counts_per_rev) != counts_per_rev or counts_per_rev <= 0:
-                raise InputError(
-                    f"expected a positive integer, found {counts_per_rev!r}", where="counts_per_rev"
-                )
-            self._resolution = 2.0 * np.pi / int(counts_per_rev)
+        self._resolution = encoder_resolution(counts_per_rev)
         self._inv_vc = 1.0 / self.coulomb_velocity
         self._q = pin.neutral(self.model).astype(float)
         self._v = np.zeros(n)

@@ -78,6 +78,20 @@ def check_state(name: str, value: ArrayLike, n: int) -> FloatArray:
     return arr.copy()
 
 
+def encoder_resolution(counts_per_rev: int | None) -> float | None:
+    """Encoder resolution [rad per count] of ``counts_per_rev`` counts per joint revolution.
+
+    ``None`` (no encoder model: the exact state is measured) stays ``None``.
+    """
+    if counts_per_rev is None:
+        return None
+    if int(counts_per_rev) != counts_per_rev or counts_per_rev <= 0:
+        raise InputError(
+            f"expected a positive integer, found {counts_per_rev!r}", where="counts_per_rev"
+        )
+    return 2.0 * np.pi / int(counts_per_rev)
+
+
 def quantise(q: FloatArray, resolution: float | None) -> FloatArray:
     """``q`` rounded to the encoder ``resolution`` [rad per count]; a copy for ``None``."""
     if resolution is None:
