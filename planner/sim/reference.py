@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicHermiteSpline
 
+from planner.sim.plants.validation import sample_times
 from robots.arrays import float_array
 from robots.errors import InputError
 from robots.model import Robot
@@ -48,13 +49,11 @@ def check_references(
     """Validate shapes, finiteness and strictly increasing time."""
     if not isinstance(robot, Robot):
         raise InputError(f"expected a robots.Robot, found {type(robot).__name__}", where="robot")
-    tt = float_array(t, "expected a numeric 1-D array of times in s", where="t")
-    if tt.ndim != 1 or tt.size < 2:
-        raise InputError(
-            f"expected a 1-D array of at least 2 times in s, found shape {tt.shape}", where="t"
-        )
-    if not np.all(np.isfinite(tt)):
-        raise InputError("expected finite times, found NaN or Inf", where="t")
+    tt = sample_times(
+        float_array(t, "expected a numeric 1-D array of times in s", where="t"),
+        "expected a 1-D array of at least 2 times in s, found shape {shape}",
+        "expected finite times, found NaN or Inf",
+    )
     dt = np.diff(tt)
     if np.any(dt <= 0.0):
         k = int(np.argmax(dt <= 0.0))

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from planner.sim.controllers.interfaces import Controller, Plant, Reference
 from planner.sim.plants import Disturbance
+from planner.sim.plants.validation import sample_times
 from robots.errors import InfeasibleError, InputError
 
 FloatArray = NDArray[np.float64]
@@ -73,13 +74,11 @@ class Tracking:
 def _check_trajectory(
     t: ArrayLike, refs: dict[str, ArrayLike], n: int
 ) -> tuple[FloatArray, list[FloatArray], float]:
-    tt = np.asarray(t, dtype=float)
-    if tt.ndim != 1 or tt.size < 2:
-        raise InputError(
-            f"expected a 1-D array of at least 2 sample times, found shape {tt.shape}", where="t"
-        )
-    if not np.all(np.isfinite(tt)):
-        raise InputError("expected finite sample times, found non-finite values", where="t")
+    tt = sample_times(
+        np.asarray(t, dtype=float),
+        "expected a 1-D array of at least 2 sample times, found shape {shape}",
+        "expected finite sample times, found non-finite values",
+    )
     dt = np.diff(tt)
     h = float(dt[0])
     if h <= 0 or np.max(np.abs(dt - h)) > 1e-9 * max(1.0, float(np.max(np.abs(tt)))):

@@ -97,3 +97,16 @@ def quantise(q: FloatArray, resolution: float | None) -> FloatArray:
     if resolution is None:
         return q.copy()
     return np.round(q / resolution) * resolution
+
+
+def sample_times(tt: FloatArray, too_few: str, non_finite: str) -> FloatArray:
+    """``tt`` if it is a 1-D array of at least two finite times [s], else an InputError on ``t``.
+
+    ``too_few`` (a ``str.format`` template with the field ``shape``) and ``non_finite`` are the
+    caller's own messages.
+    """
+    if tt.ndim != 1 or tt.size < 2:
+        raise InputError(too_few.format(shape=tt.shape), where="t")
+    if not np.all(np.isfinite(tt)):
+        raise InputError(non_finite, where="t")
+    return tt
