@@ -61,6 +61,19 @@ def _axis_rhs(a1, a2, b, u_of_t, d_of_t):
     return rhs
 
 
+def _axis_reference(a1, a2, b, u_of_t, d_of_t, y0, yd0, t_eval, atol):
+    """Eq. 41 from ``(y0, yd0)`` at ``t = 0`` by ``solve_ivp`` (DOP853), sampled at ``t_eval``."""
+    return solve_ivp(
+        _axis_rhs(a1, a2, b, u_of_t, d_of_t),
+        (0, t_eval[-1]),
+        np.concatenate([y0, yd0]),
+        method="DOP853",
+        rtol=1e-13,
+        atol=atol,
+        t_eval=t_eval,
+    )
+
+
 # ------------------------------------------------------------------------------------------------
 # AxisPlant
 # ------------------------------------------------------------------------------------------------
@@ -78,15 +91,7 @@ def test_axis_plant_exact_step_matches_solve_ivp() -> None:
     ys = np.array([s[0] for s in traj])
     yds = np.array([s[1] for s in traj])
     t_eval = np.arange(n_steps + 1) * H250
-    sol = solve_ivp(
-        _axis_rhs(a1, a2, b, lambda t: u, lambda t: 0.0),
-        (0, t_eval[-1]),
-        np.concatenate([y0, yd0]),
-        method="DOP853",
-        rtol=1e-13,
-        atol=1e-14,
-        t_eval=t_eval,
-    )
+    sol = _axis_reference(a1, a2, b, lambda t: u, lambda t: 0.0, y0, yd0, t_eval, atol=1e-14)
     err_y = np.max(np.abs(ys - sol.y[:7].T))
     err_yd = np.max(np.abs(yds - sol.y[7:].T))
     print(f"\nAxisPlant step: max |y err| {err_y:.2e} rad, |y' err| {err_yd:.2e} rad/s")
@@ -129,14 +134,8 @@ def test_axis_plant_zoh_sine_input_and_exact_sine_disturbance() -> None:
     for k in range(n_steps):
         plant.step(np.zeros(7), t_k[k], H250, dist)
         states.append(plant.state)
-    sol = solve_ivp(
-        _axis_rhs(a1, a2, b, lambda t: 0.0, lambda t: 4.0 * np.sin(4 * np.pi * t)),
-        (0, t_k[-1]),
-        np.concatenate([y0, yd0]),
-        method="DOP853",
-        rtol=1e-13,
-        atol=1e-15,
-        t_eval=t_k,
+    sol = _axis_reference(
+        a1, a2, b, lambda t: 0.0, lambda t: 4.0 * np.sin(4 * np.pi * t), y0, yd0, t_k, atol=1e-15
     )
     err = max(
         np.max(np.abs(np.array([x[0] for x in states]) - sol.y[:7].T)),
@@ -327,6 +326,41 @@ def _oracle_rhs(model: pin.Model, armature, viscous, coulomb, vc, tau):
     return rhs
 
 
+def _oracle_errors(
+    model: pin.Model, q0, v0, tau, substeps, integrator: str = "rk4"
+) -> dict[int, float]:
+    """Final joint error [rad] against ``solve_ivp`` on :func:`_oracle_rhs` after 100 steps at
+    250 Hz, per sub-step count, of the plant with friction and the constant torque ``tau``."""
+    arm = np.full(6, 0.1)
+    visc, coul, vc = np.full(6, 0.5), np.full(6, 1.0), 0.05
+    h, n_steps = H250, 100
+    ref = solve_ivp(
+        _oracle_rhs(model, arm, visc, coul, vc, tau),
+        (0, n_steps * h),
+        np.concatenate([q0, v0]),
+        method="DOP853",
+        rtol=1e-12,
+        atol=1e-12,
+    )
+    errs = {}
+    for sub in substeps:
+        plant = RigidBodyPlant(
+            model,
+            armature=arm,
+            viscous=visc,
+            coulomb=coul,
+            coulomb_velocity=vc,
+            torque_limit=np.inf,
+            substeps=sub,
+            integrator=integrator,
+        )
+        plant.reset(q0, v0)
+        for k in range(n_steps):
+            plant.step(tau, k * h, h)
+        errs[sub] = np.max(np.abs(plant.state[0] - ref.y[:6, -1]))
+    return errs
+
+
 def test_rigid_plant_rk4_accuracy_and_energy() -> None:
     model = _sample_model()
     rng = np.random.default_rng(2)
@@ -349,30 +383,7 @@ def test_rigid_plant_rk4_accuracy_and_energy() -> None:
     assert drift[2] > 8 * drift[4]  # fourth order: ideally 16x
     # with friction and a constant torque vs solve_ivp on an independent formulation
     tau = rng.uniform(-5, 5, 6)
-    visc, coul, vc = np.full(6, 0.5), np.full(6, 1.0), 0.05
-    ref = solve_ivp(
-        _oracle_rhs(model, arm, visc, coul, vc, tau),
-        (0, n_steps * h),
-        np.concatenate([q0, v0]),
-        method="DOP853",
-        rtol=1e-12,
-        atol=1e-12,
-    )
-    errs = {}
-    for sub in (4, 8):
-        plant = RigidBodyPlant(
-            model,
-            armature=arm,
-            viscous=visc,
-            coulomb=coul,
-            coulomb_velocity=vc,
-            torque_limit=np.inf,
-            substeps=sub,
-        )
-        plant.reset(q0, v0)
-        for k in range(n_steps):
-            plant.step(tau, k * h, h)
-        errs[sub] = np.max(np.abs(plant.state[0] - ref.y[:6, -1]))
+    errs = _oracle_errors(model, q0, v0, tau, (4, 8))
     print(
         f"RK4 vs solve_ivp after {n_steps * h:.1f} s: 4 sub-steps {errs[4]:.2e} rad, 8 sub-steps {errs[8]:.2e} rad"
     )
@@ -384,34 +395,10 @@ def test_rigid_plant_midpoint_is_second_order_and_matches_the_oracle() -> None:
     model = _sample_model()
     rng = np.random.default_rng(3)
     q0, v0 = rng.uniform(-1, 1, 6), rng.uniform(-0.5, 0.5, 6)
-    arm = np.full(6, 0.1)
     tau = rng.uniform(-5, 5, 6)
-    visc, coul, vc = np.full(6, 0.5), np.full(6, 1.0), 0.05
     h, n_steps = H250, 100
-    ref = solve_ivp(
-        _oracle_rhs(model, arm, visc, coul, vc, tau),
-        (0, n_steps * h),
-        np.concatenate([q0, v0]),
-        method="DOP853",
-        rtol=1e-12,
-        atol=1e-12,
-    )
-    errs = {}
-    for sub in (16, 32):  # 0.25 ms (the verify default at 4 kHz) and 0.125 ms sub-steps
-        plant = RigidBodyPlant(
-            model,
-            armature=arm,
-            viscous=visc,
-            coulomb=coul,
-            coulomb_velocity=vc,
-            torque_limit=np.inf,
-            substeps=sub,
-            integrator="midpoint",
-        )
-        plant.reset(q0, v0)
-        for k in range(n_steps):
-            plant.step(tau, k * h, h)
-        errs[sub] = np.max(np.abs(plant.state[0] - ref.y[:6, -1]))
+    # 0.25 ms (the verify default at 4 kHz) and 0.125 ms sub-steps
+    errs = _oracle_errors(model, q0, v0, tau, (16, 32), integrator="midpoint")
     print(
         f"\nmidpoint vs solve_ivp after {n_steps * h:.1f} s: 0.25 ms {errs[16]:.2e} rad, 0.125 ms {errs[32]:.2e} rad"
     )

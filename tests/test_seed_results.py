@@ -28,26 +28,16 @@ def test_mdc_tracks_planned_table7_paths_within_table8(s7, shape):
     result = plan(path, s7, PlanOptions(speed=0.2))
     assert result.feasible
     spans = [(sp_.t_start, sp_.t_end) for sp_ in result.strokes]
-    ver = simulate_references(
-        s7,
-        result.t,
-        result.q,
-        result.qd,
-        result.qdd,
-        VerifyOptions(controller="mdc", plant="axis"),
-        spans=spans,
-    )
-    m = ver.metrics
+
+    def track(controller: str):
+        options = VerifyOptions(controller=controller, plant="axis")
+        return simulate_references(
+            s7, result.t, result.q, result.qd, result.qdd, options, spans=spans
+        )
+
+    m = track("mdc").metrics
     for axis in "xyz":
         assert m["max_abs_error_mm"][axis] <= TABLE8_MAX_MM, m["max_abs_error_mm"]
     # the baseline PID on the same plant does worse (it has no disturbance estimate)
-    pid = simulate_references(
-        s7,
-        result.t,
-        result.q,
-        result.qd,
-        result.qdd,
-        VerifyOptions(controller="pid", plant="axis"),
-        spans=spans,
-    )
+    pid = track("pid")
     assert pid.metrics["mean_tcp_error_mm"] > m["mean_tcp_error_mm"]
