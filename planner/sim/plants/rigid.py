@@ -16,9 +16,11 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from planner.sim.plants.disturbance import Disturbance, SineDisturbance, eval_disturbance
+from planner.sim.plants.interface import Plant
 from planner.sim.plants.validation import (
     axis_vector,
     check_state,
+    encoder_resolution,
     limit_vector,
     positive_scalar,
     quantise,
@@ -32,7 +34,7 @@ def _no_disturbance(t: float) -> None:
     return None
 
 
-class RigidBodyPlant:
+class RigidBodyPlant(Plant):
     """Coupled rigid-body arm: ``(M(q) + Ja) q'' + h(q, q') = sat(tau) - tau_f(q') + tau_d``.
 
     Forward dynamics by ``pinocchio.aba`` (which includes ``model.armature``, the reflected
@@ -123,13 +125,7 @@ class RigidBodyPlant:
                 where="disturbance_entry",
             )
         self.disturbance_entry = disturbance_entry
-        self._resolution: float | None = None
-        if counts_per_rev is not None:
-            if int(counts_per_rev) != counts_per_rev or counts_per_rev <= 0:
-                raise InputError(
-                    f"expected a positive integer, found {counts_per_rev!r}", where="counts_per_rev"
-                )
-            self._resolution = 2.0 * np.pi / int(counts_per_rev)
+        self._resolution = encoder_resolution(counts_per_rev)
         self._inv_vc = 1.0 / self.coulomb_velocity
         self._q = pin.neutral(self.model).astype(float)
         self._v = np.zeros(n)
@@ -223,29 +219,16 @@ class RigidBodyPlant:
                 )
         return lambda t: eval_disturbance(disturbance, t, n)
 
-    def step(
-        self,
-        u: ArrayLike,
-        t0: float,
-        h: float,
-        disturbance: Disturbance | None = None,
-        *,
-        checked: bool = False,
+    def _advance(
+        self, uu: FloatArray, t0: float, h: float, disturbance: Disturbance | None
     ) -> None:
         """Advance from ``t0`` to ``t0 + h`` [s] with the saturated torque ``u`` [N m] held.
 
-        ``checked=True`` skips the shape and finiteness check of ``u`` (for a caller that
-        checks its commands itself, such as :func:`planner.sim.controllers.simulate`).
+        The step of :meth:`step` (``checked=True`` there skips the shape and finiteness check
+        of ``u``, for a caller that checks its commands itself, such as
+        :func:`planner.sim.controllers.simulate`).
         """
         n = self.n_axes
-        if checked:
-            uu = u
-        else:
-            uu = np.asarray(u, dtype=float)
-            if uu.shape != (n,) or not np.all(np.isfinite(uu)):
-                raise InputError(
-                    f"expected a finite array of shape ({n},), found {uu!r}", where="u"
-                )
         lim = self.torque_limit
         tau = np.minimum(np.maximum(uu, -lim), lim)
         qq_prev = self._q if self._resolution is None else quantise(self._q, self._resolution)

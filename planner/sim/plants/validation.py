@@ -78,8 +78,35 @@ def check_state(name: str, value: ArrayLike, n: int) -> FloatArray:
     return arr.copy()
 
 
+def encoder_resolution(counts_per_rev: int | None) -> float | None:
+    """Encoder resolution [rad per count] of ``counts_per_rev`` counts per joint revolution.
+
+    ``None`` (no encoder model: the exact state is measured) stays ``None``.
+    """
+    if counts_per_rev is None:
+        return None
+    if int(counts_per_rev) != counts_per_rev or counts_per_rev <= 0:
+        raise InputError(
+            f"expected a positive integer, found {counts_per_rev!r}", where="counts_per_rev"
+        )
+    return 2.0 * np.pi / int(counts_per_rev)
+
+
 def quantise(q: FloatArray, resolution: float | None) -> FloatArray:
     """``q`` rounded to the encoder ``resolution`` [rad per count]; a copy for ``None``."""
     if resolution is None:
         return q.copy()
     return np.round(q / resolution) * resolution
+
+
+def sample_times(tt: FloatArray, too_few: str, non_finite: str) -> FloatArray:
+    """``tt`` if it is a 1-D array of at least two finite times [s], else an InputError on ``t``.
+
+    ``too_few`` (a ``str.format`` template with the field ``shape``) and ``non_finite`` are the
+    caller's own messages.
+    """
+    if tt.ndim != 1 or tt.size < 2:
+        raise InputError(too_few.format(shape=tt.shape), where="t")
+    if not np.all(np.isfinite(tt)):
+        raise InputError(non_finite, where="t")
+    return tt
