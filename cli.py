@@ -26,6 +26,40 @@ def _hidden_debug(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def _force(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--force",
+        action="store_true",
+        help="replace sprayplan's own files (*.csv, *.json, *.png) in a non-empty OUTDIR "
+        "(default: a non-empty OUTDIR is refused, exit 2)",
+    )
+
+
+def _progress(parser: argparse.ArgumentParser, what: str) -> None:
+    parser.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help=f"progress bar over {what} on stderr (default: on when stderr is a terminal)",
+    )
+
+
+def show_progress(flag: bool | None) -> bool:
+    """``--progress`` / ``--no-progress``, or by default whether stderr is a terminal."""
+    return sys.stderr.isatty() if flag is None else bool(flag)
+
+
+EPILOG_PLAN = """\
+examples:
+  python cli.py plan examples/01_plan_csv/panel.csv --robot suspended7 --speed 200 -o out/panel
+  python cli.py plan planner/examples/shell.toml -o out/shell --verify mdc --force
+  python cli.py plan --batch jobs/ -o results/ --workers 2
+
+exit codes: 0 feasible, 1 infeasible (only report.json is written: where and why), 2 bad input.
+Job file keys: docs/job-toml.md; waypoint CSV: docs/waypoint-csv.md; outputs: docs/outputs.md.
+"""
+
+
 def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``plan`` sub-command's arguments."""
     from planner.conventions import DEFAULT_RATE_HZ
@@ -33,62 +67,144 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     from planner.sim import CONTROLLERS
     from solvers.qp import BACKENDS
 
-    pl.add_argument("input", nargs="?", help="waypoint CSV (x,y,z,nx,ny,nz in mm) or job TOML")
-    pl.add_argument("--robot", help="bundled robot name or robot TOML path")
-    pl.add_argument("--speed", type=float, help="commanded TCP spray speed, mm/s")
+    pl.add_argument(
+        "input",
+        nargs="?",
+        help="waypoint CSV (x,y,z,nx,ny,nz in mm, world frame; optional stroke, speed in mm/s) "
+        "or job TOML (docs/job-toml.md)",
+    )
+    pl.add_argument(
+        "--robot",
+        help="bundled robot name (see `robots`) or robot TOML path; required with a CSV, "
+        "overrides the job's `robot`",
+    )
+    pl.add_argument(
+        "--speed",
+        type=float,
+        metavar="MM_S",
+        help="commanded TCP spray speed, mm/s (overrides the job's `speed`; a CSV speed column "
+        "wins for its strokes; default: each robot's limits decide)",
+    )
     pl.add_argument(
         "--redundancy",
         choices=tuple(METHODS),
-        help=f"method (default {RedundancyOptions.method})",
+        help=f"redundancy method (default {RedundancyOptions.method}; docs/redundancy.md)",
     )
     pl.add_argument(
         "--solver",
         choices=tuple(BACKENDS),
-        help=f"QP backend (default {RedundancyOptions.solver})",
+        help=f"QP backend of the qp method (default {RedundancyOptions.solver})",
     )
     pl.add_argument(
-        "--rate", type=float, help=f"output sample rate, Hz (default {DEFAULT_RATE_HZ:g})"
+        "--rate",
+        type=float,
+        metavar="HZ",
+        help=f"output sample rate, Hz (default {DEFAULT_RATE_HZ:g}, seed 000 Table 7)",
     )
-    pl.add_argument("-o", "--outdir", help="output directory")
-    pl.add_argument("--force", action="store_true", help="replace the files of a non-empty OUTDIR")
-    pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    pl.add_argument("--progress", action="store_true", help="progress bar over strokes")
+    pl.add_argument(
+        "-o", "--outdir", help="output directory (created; required; refused when not empty)"
+    )
+    _force(pl)
+    pl.add_argument(
+        "--no-plots", action="store_true", help="skip the PNG plots (default: write them)"
+    )
+    _progress(pl, "strokes (with --batch: over jobs)")
     pl.add_argument(
         "--verify",
         choices=tuple(CONTROLLERS),
-        help="simulate the controller on the plan right after planning",
+        help="simulate this controller on a feasible plan right after planning, into "
+        "OUTDIR/verify/ (default: no simulation)",
     )
-    pl.add_argument("--batch", metavar="JOBS_DIR", help="plan every *.toml job of a directory")
-    pl.add_argument("--workers", type=int, default=None, help="worker processes for --batch")
-    pl.add_argument("--scheduler", help="dask.distributed scheduler address for --batch")
+    pl.add_argument(
+        "--batch",
+        metavar="JOBS_DIR",
+        help="plan every *.toml job of a directory into OUTDIR/<job name>/ (summary "
+        "OUTDIR/batch.json)",
+    )
+    pl.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker processes for --batch (default: the number of CPUs; 1: in this process)",
+    )
+    pl.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="dask.distributed scheduler address for --batch, e.g. tcp://10.0.0.5:8786 "
+        "(default: local worker processes)",
+    )
     return pl
+
+
+EPILOG_SIMULATE = """\
+examples:
+  python cli.py simulate out/panel/trajectory.csv --robot suspended7 -o out/panel-sim
+  python cli.py simulate out/panel/trajectory.csv --robot suspended7 --controller pid -o sim/
+
+Writes tracking.json (errors per axis, mm; per joint, deg), tracking.csv and plots
+(docs/outputs.md).  Exit codes: 0 done, 2 bad input.
+"""
 
 
 def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``simulate`` sub-command's arguments."""
     from planner.sim import CONTROLLERS, PLANTS
 
-    si.add_argument("trajectory", help="trajectory.csv written by plan")
-    si.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
-    si.add_argument("--controller", choices=tuple(CONTROLLERS), default="mdc")
+    si.add_argument(
+        "trajectory", help="trajectory.csv written by plan (t in s, q in rad, rail in m)"
+    )
+    si.add_argument(
+        "--robot", required=True, help="bundled robot name or robot TOML path (the plan's robot)"
+    )
+    si.add_argument(
+        "--controller",
+        choices=tuple(CONTROLLERS),
+        default="mdc",
+        help="mdc: manifold deformation control (seed 000 eqs. 45-47); pid: PID per axis; dff: "
+        "seed 001 dual loop with dynamic feedforward (needs [[inertia]]) (default mdc)",
+    )
     si.add_argument(
         "--plant",
         choices=tuple(PLANTS),
         default=None,
-        help="per-axis identified plant (seed 000) or rigid body (default: axis for "
-        "mdc/pid, rigid for dff)",
+        help="per-axis identified plant (seed 000, needs [axis_plant]) or rigid body "
+        "(pinocchio, needs [[inertia]]) (default: axis for mdc/pid, rigid for dff)",
     )
-    si.add_argument("-o", "--outdir", required=True, help="output directory")
-    si.add_argument("--force", action="store_true")
+    si.add_argument("-o", "--outdir", required=True, help="output directory (required)")
+    _force(si)
     return si
+
+
+EPILOG_CHECK = """\
+examples:
+  python cli.py check out/panel/trajectory.csv --robot suspended7
+  python cli.py check out/panel/trajectory.csv --robot suspended7 \\
+      --path examples/01_plan_csv/panel.csv
+
+Exit codes: 0 safe, 1 unsafe (every violation listed with time, joint, value and limit),
+2 bad input.  The checker shares no planning code with `plan` (docs/outputs.md).
+"""
 
 
 def _args_check(ch: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``check`` sub-command's arguments."""
-    ch.add_argument("trajectory")
-    ch.add_argument("--robot", required=True)
-    ch.add_argument("--path", help="waypoint CSV the TCP must follow (mm)")
-    ch.add_argument("--scene", help="job TOML with a [scene]")
+    ch.add_argument(
+        "trajectory", help="trajectory CSV to check (t,q1..qN,qd1..qdN,qdd1..qddN; s, rad, m)"
+    )
+    ch.add_argument(
+        "--robot", required=True, help="bundled robot name or robot TOML path (its limits)"
+    )
+    ch.add_argument(
+        "--path",
+        help="waypoint CSV the TCP must follow (mm; within 1 mm, corners cut by <= 10 mm "
+        "blends allowed) (default: no path check)",
+    )
+    ch.add_argument(
+        "--scene",
+        help="job TOML with [[scene.box]] / [[scene.mesh]] obstacles: collisions at and between "
+        "samples (default: no collision check)",
+    )
     return ch
 
 
@@ -97,16 +213,25 @@ def _args_robots(ro: argparse.ArgumentParser) -> argparse.ArgumentParser:
     return ro
 
 
+EPILOG_IK = """\
+examples:
+  python cli.py ik --robot spray6 --xyz 300 100 200 --rpy 180 0 0
+  python cli.py ik --robot suspended7 --xyz -1000 0 -1200 --rpy 0 -90 0 --redundancy 90
+
+Prints every branch within the joint limits (deg; a rail in mm).  Exit 1: no solution.
+"""
+
+
 def _args_ik(ik: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``ik`` sub-command's arguments."""
-    ik.add_argument("--robot", required=True)
+    ik.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
     ik.add_argument(
         "--xyz",
         type=float,
         nargs=3,
         required=True,
         metavar=("X", "Y", "Z"),
-        help="TCP position, mm",
+        help="TCP position, mm, world frame",
     )
     ik.add_argument(
         "--rpy",
@@ -114,37 +239,132 @@ def _args_ik(ik: argparse.ArgumentParser) -> argparse.ArgumentParser:
         nargs=3,
         default=(0.0, 0.0, 0.0),
         metavar=("ROLL", "PITCH", "YAW"),
-        help="TCP orientation, deg (URDF rpy)",
+        help="TCP orientation, deg (URDF rpy: about fixed x, then y, then z; the TCP z axis is "
+        "the spray axis) (default 0 0 0)",
     )
     ik.add_argument(
         "--redundancy",
         type=float,
-        help="arm angle (deg) or rail position (mm); required for redundant robots",
+        help="arm angle, deg (SRS arms) or rail position, mm (rail robots); required for "
+        "redundant robots, refused for others",
     )
     return ik
 
 
+EPILOG_FK = """\
+example:
+  python cli.py fk --robot spray6 0 -90 90 0 90 0
+"""
+
+
 def _args_fk(fk: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``fk`` sub-command's arguments."""
-    fk.add_argument("--robot", required=True)
-    fk.add_argument("q", type=float, nargs="+", help="joint values, deg (rail mm)")
+    fk.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
+    fk.add_argument(
+        "q", type=float, nargs="+", help="joint values q1..qN, deg (a rail, last, in mm)"
+    )
     return fk
 
 
 def _args_demo(de: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``demo`` sub-command's arguments."""
-    de.add_argument("-o", "--outdir", default="demo-out")
-    de.add_argument("--force", action="store_true")
+    de.add_argument(
+        "-o", "--outdir", default="demo-out", help="output directory (default demo-out)"
+    )
+    _force(de)
     return de
+
+
+EPILOG_BENCH = """\
+examples:
+  python cli.py bench --quick                      # about 20 s on 2 cores
+  python cli.py bench --cases s000-circle shell -o /tmp/bench
+
+Writes <date>-<commit>.json, .md and plots; prints the Markdown table.  Exit 0 (a report,
+even when a target is missed).  Progress is always shown (the suite has no switch for it).
+"""
 
 
 def _args_bench(be: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``bench`` sub-command's arguments."""
-    be.add_argument("--quick", action="store_true")
-    be.add_argument("--cases", nargs="*")
-    be.add_argument("--workers", type=int)
-    be.add_argument("-o", "--outdir")
+    be.add_argument(
+        "--quick",
+        action="store_true",
+        help="shorter random and shell cases (under 2 minutes) (default: the full suite)",
+    )
+    be.add_argument(
+        "--cases",
+        nargs="*",
+        metavar="NAME",
+        help="run only these cases: s000-rectangle, s000-circle, s002-puma-rail, "
+        "s002-rv2fb-rail, random-<robot>, shell, s001-line, s001-circle, and the tasks "
+        "scaling, controllers (default: all)",
+    )
+    be.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="worker processes (default: chosen from the CPUs and the task count)",
+    )
+    be.add_argument(
+        "-o",
+        "--outdir",
+        help="directory of the result files (default benchmarks/results/)",
+    )
     return be
+
+
+EPILOG_WORKSPACE = """\
+examples:
+  python cli.py workspace --robot suspended7 --axis -1 0 0 -o out/ws
+  python cli.py workspace --robot spray6 --axis 0 0 -1 --step 50 -o out/ws6 --force
+
+Prints the bounding box of the reachable TCP positions (x [min, max] mm ...) and writes
+OUTDIR/workspace.png (an x-z and an x-y slice through the box) and OUTDIR/workspace.json.
+Place the part so that the gun positions (part surface + standoff) lie in the green region.
+Closed-form robots only (srs, puma, ur).  Exit 0; 1 when nothing is reachable; 2 bad input.
+"""
+
+
+def _args_workspace(ws: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The ``workspace`` sub-command's arguments."""
+    ws.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
+    ws.add_argument(
+        "--axis",
+        type=float,
+        nargs=3,
+        default=(0.0, 0.0, -1.0),
+        metavar=("NX", "NY", "NZ"),
+        help="spray axis, gun -> part, world frame (any length) (default 0 0 -1: straight down)",
+    )
+    ws.add_argument(
+        "--step",
+        type=float,
+        default=100.0,
+        metavar="MM",
+        help="grid step, mm: the box is exact to one step (default 100; the slices use half)",
+    )
+    ws.add_argument("-o", "--outdir", required=True, help="output directory (required)")
+    _force(ws)
+    return ws
+
+
+DESCRIPTION = """\
+sprayplan: trajectory and redundancy planning for spray-coating robots.
+
+Give it a spray path (a waypoint CSV, or a job TOML with a pattern over a part) and a robot; it
+writes joint references (trajectory.csv) that keep the gun on the path at the commanded speed,
+a report (report.json) and plots, and can verify them by simulating a controller.
+Units at this edge: mm, mm/s, degrees, Hz.  Exit codes: 0 success, 1 infeasible or unsafe
+result, 2 bad input or usage.  User's guide: docs/README.md.
+"""
+
+EPILOG_TOP = """\
+start here:
+  python cli.py robots
+  python cli.py plan examples/01_plan_csv/panel.csv --robot suspended7 --speed 200 -o out/panel
+  python cli.py <command> --help     # every option, its unit and default, an example
+"""
 
 
 def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
@@ -153,12 +373,21 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     Building one sub-command keeps start-up low: the plan and simulate choices come from the
     registries (redundancy methods, QP backends, controllers, plants), which import numerics.
     """
-    p = argparse.ArgumentParser(prog="sprayplan", description=__doc__.splitlines()[0])
-    p.add_argument("--debug", action="store_true", help="show tracebacks")
-    sub = p.add_subparsers(dest="command", required=True)
+    raw = argparse.RawDescriptionHelpFormatter
+    p = argparse.ArgumentParser(
+        prog="sprayplan", description=DESCRIPTION, epilog=EPILOG_TOP, formatter_class=raw
+    )
+    p.add_argument("--debug", action="store_true", help="show tracebacks (default: one line)")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     chosen = None if argv is None else next((a for a in argv if not a.startswith("-")), None)
     for name, command in SUBCOMMANDS.items():
-        parser = sub.add_parser(name, help=command.help)
+        parser = sub.add_parser(
+            name,
+            help=command.help,
+            description=command.help[0].upper() + command.help[1:] + ".",
+            epilog=command.epilog,
+            formatter_class=raw,
+        )
         if chosen is None or chosen == name:
             _hidden_debug(command.build(parser))
     return p
@@ -213,6 +442,7 @@ def _cmd_plan(args) -> int:
     if args.batch:
         from planner.batch import plan_batch
 
+        args.progress = show_progress(args.progress)
         return plan_batch(args)
     if not args.input:
         raise InputError("give a waypoint CSV or a job TOML", where="plan")
@@ -223,7 +453,7 @@ def _cmd_plan(args) -> int:
         if v is not None and not v > 0:
             raise InputError(f"expected a value > 0, found {v}", where=f"--{name}")
     out = OutputDir(args.outdir, force=args.force)  # refuse a non-empty OUTDIR before working
-    progress = args.progress or sys.stderr.isatty()  # a progress bar on an interactive terminal
+    progress = show_progress(args.progress)  # default: a progress bar on an interactive terminal
     with out:
         src = Path(args.input)
         overrides = {
@@ -412,6 +642,34 @@ def _cmd_demo(args) -> int:
     return _cmd_plan(ns)
 
 
+def _cmd_workspace(args) -> int:
+    """Reachable TCP positions with one spray axis: the box (printed), a PNG and a JSON."""
+    import robots
+    from planner.io.trajio import OutputDir
+    from planner.workspace import plot_workspace, workspace
+
+    robot = robots.load(args.robot)
+    out = OutputDir(args.outdir, force=args.force)
+    with out:
+        ws = workspace(robot, args.axis, step=args.step / 1000.0)
+        plot_workspace(ws, out.path("workspace.png"))
+        out.write_json(
+            "workspace.json",
+            {
+                "robot": ws.robot,
+                "axis": ws.axis.tolist(),
+                "step_mm": ws.step * 1000.0,
+                "grid_points": ws.n_points,
+                "reachable_points": ws.n_reachable,
+                "box_mm": None if ws.n_reachable == 0 else ws.box_mm().tolist(),
+            },
+        )
+        out.commit()
+    print(ws.summary())
+    print(f"wrote {args.outdir}/workspace.png, workspace.json")
+    return EXIT_OK if ws.n_reachable else EXIT_INFEASIBLE
+
+
 def _cmd_bench(args) -> int:
     from benchmarks.suite import main_bench
 
@@ -424,20 +682,44 @@ class Subcommand(NamedTuple):
     help: str
     build: Callable[[argparse.ArgumentParser], argparse.ArgumentParser]
     run: Callable[[argparse.Namespace], int]
+    #: Examples and exit codes under the sub-command's ``--help``.
+    epilog: str | None = None
 
 
 #: The sub-commands by name.
 SUBCOMMANDS: dict[str, Subcommand] = {
-    "plan": Subcommand("plan joint references for a spray path or job", _args_plan, _cmd_plan),
-    "simulate": Subcommand(
-        "simulate controllers tracking a trajectory.csv", _args_simulate, _cmd_simulate
+    "plan": Subcommand(
+        "plan joint references for a spray path or job", _args_plan, _cmd_plan, EPILOG_PLAN
     ),
-    "check": Subcommand("independent safety check of a trajectory.csv", _args_check, _cmd_check),
-    "robots": Subcommand("list the bundled robots", _args_robots, _cmd_robots),
-    "ik": Subcommand("closed-form IK of a pose (mm, deg)", _args_ik, _cmd_ik),
-    "fk": Subcommand("forward kinematics of a configuration (deg; rail mm)", _args_fk, _cmd_fk),
-    "demo": Subcommand("plan the bundled example (motorcycle-shell raster)", _args_demo, _cmd_demo),
-    "bench": Subcommand("benchmark suite", _args_bench, _cmd_bench),
+    "simulate": Subcommand(
+        "simulate a controller tracking a trajectory.csv",
+        _args_simulate,
+        _cmd_simulate,
+        EPILOG_SIMULATE,
+    ),
+    "check": Subcommand(
+        "independent safety check of a trajectory.csv", _args_check, _cmd_check, EPILOG_CHECK
+    ),
+    "robots": Subcommand(
+        "list the bundled robots", _args_robots, _cmd_robots, "example:\n  python cli.py robots\n"
+    ),
+    "ik": Subcommand("closed-form IK of a pose (mm, deg)", _args_ik, _cmd_ik, EPILOG_IK),
+    "fk": Subcommand(
+        "forward kinematics of a configuration (deg; rail mm)", _args_fk, _cmd_fk, EPILOG_FK
+    ),
+    "workspace": Subcommand(
+        "where the robot can place the TCP with a spray axis (box in mm, slice PNG)",
+        _args_workspace,
+        _cmd_workspace,
+        EPILOG_WORKSPACE,
+    ),
+    "demo": Subcommand(
+        "plan the bundled example (motorcycle-shell raster)",
+        _args_demo,
+        _cmd_demo,
+        "example:\n  python cli.py demo -o demo-out --force\n",
+    ),
+    "bench": Subcommand("benchmark suite", _args_bench, _cmd_bench, EPILOG_BENCH),
 }
 
 

@@ -30,6 +30,7 @@ PLANNER_RANK = {
     "checks": 5,
     "check": 6,
     "batch": 6,
+    "workspace": 6,
 }
 
 MAX_FILE_LINES = 800
