@@ -1,0 +1,29 @@
+"""Example 04 - a robot described by a URDF (any serial arm of revolute/prismatic joints).
+
+    python examples/04_urdf_robot.py [OUTDIR]     (default examples/out/04/)
+
+``examples/spray6_urdf.toml`` names ``spray6.urdf`` (seed 001's 6-axis arm written as a URDF) and
+its TCP frame.  A URDF arm has no closed-form IK here: the planner follows the path with damped
+least squares from the previous sample (slower than the closed form).  The example compares the
+URDF's forward kinematics with the bundled closed-form spray6 and plans ``examples/line6.csv``.
+"""
+
+import json
+
+from _common import HERE, out_dir, sprayplan
+
+out = out_dir("04")
+urdf_robot = HERE / "spray6_urdf.toml"
+q = [20, -60, 70, -30, 45, 10]  # deg
+print("the same joint values through the URDF and through the closed form:")
+sprayplan("fk", "--robot", urdf_robot, *q)
+sprayplan("fk", "--robot", "spray6", *q)
+sprayplan(
+    "plan", HERE / "line6.csv", "--robot", urdf_robot, "--speed", 100, "-o", out / "plan",
+    "--no-plots", "--force",
+)
+report = json.loads((out / "plan" / "report.json").read_text())
+print(
+    f"\nURDF robot {report['robot']}: feasible {report['feasible']}, "
+    f"method {report['redundancy']['method']}, TCP deviation {report['max_tcp_deviation_mm']:.1e} mm"
+)
