@@ -14,7 +14,7 @@ import json
 from _common import HERE, out_dir, rel, sprayplan
 
 out = out_dir("01") / "plan"
-sprayplan("plan", HERE / "panel.csv", "--robot", "suspended7", "--speed", 200, "-o", out, "--force")
+sprayplan("plan", HERE / "panel.csv", "--robot suspended7 --speed 200 -o", out, "--force")
 
 report = json.loads((out / "report.json").read_text())
 print(f"\nfeasible: {report['feasible']}, duration {report['duration_s']:.2f} s")

@@ -18,5 +18,7 @@ sprayplan("plan", HERE / "hood_raster.toml", "-o", out, "--force")
 report = json.loads((out / "report.json").read_text())
 print(f"\n{len(report['strokes'])} passes generated over the mesh, feasible: {report['feasible']}")
 for st in report["strokes"]:
-    print(f"  pass {st['index']}: {st['length_mm']:.0f} mm, min speed ratio {st['min_speed_ratio']:.2f}")
+    print(
+        f"  pass {st['index']}: {st['length_mm']:.0f} mm, min speed ratio {st['min_speed_ratio']:.2f}"
+    )
 print(f"see {rel(out)}/path3d.png for the passes over the part")

@@ -14,13 +14,12 @@ from _common import HERE, out_dir, sprayplan
 
 out = out_dir("04")
 urdf_robot = HERE / "spray6_urdf.toml"
-q = [20, -60, 70, -30, 45, 10]  # deg
+q = "20 -60 70 -30 45 10"  # deg
 print("the same joint values through the URDF and through the closed form:")
-sprayplan("fk", "--robot", urdf_robot, *q)
-sprayplan("fk", "--robot", "spray6", *q)
+sprayplan("fk --robot", urdf_robot, q)
+sprayplan("fk --robot spray6", q)
 sprayplan(
-    "plan", HERE / "line6.csv", "--robot", urdf_robot, "--speed", 100, "-o", out / "plan",
-    "--no-plots", "--force",
+    "plan", HERE / "line6.csv", "--robot", urdf_robot, "--speed 100 -o", out / "plan", "--force"
 )
 report = json.loads((out / "plan" / "report.json").read_text())
 print(

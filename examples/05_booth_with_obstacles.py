@@ -14,14 +14,19 @@ import json
 from _common import HERE, out_dir, sprayplan
 
 out = out_dir("05")
-sprayplan("plan", HERE / "booth.toml", "-o", out / "plan", "--no-plots", "--force")
+sprayplan("plan", HERE / "booth.toml", "-o", out / "plan", "--no-plots --force")
 report = json.loads((out / "plan" / "report.json").read_text())
 print(
     f"\nfeasible {report['feasible']}: smallest clearance {report['min_clearance_mm']:.1f} mm "
     f"(certified at least {report['clearance_lower_bound_mm']:.1f} mm between samples), "
     f"closest pair {report['closest_pair']}"
 )
+trajectory = out / "plan" / "trajectory.csv"
 sprayplan(
-    "check", out / "plan" / "trajectory.csv", "--robot", "suspended7", "--path",
-    HERE / "panel.csv", "--scene", HERE / "booth.toml",
+    "check",
+    trajectory,
+    "--robot suspended7 --path",
+    HERE / "panel.csv",
+    "--scene",
+    HERE / "booth.toml",
 )

@@ -13,14 +13,12 @@ from _common import HERE, out_dir, sprayplan
 
 out = out_dir("06")
 plan_dir = out / "plan"
+panel = HERE / "panel.csv"
 sprayplan(
-    "plan", HERE / "panel.csv", "--robot", "suspended7", "--speed", 200, "-o", plan_dir,
-    "--no-plots", "--verify", "mdc", "--force",
+    "plan", panel, "--robot suspended7 --speed 200 -o", plan_dir, "--verify mdc --no-plots --force"
 )
-sprayplan(
-    "simulate", plan_dir / "trajectory.csv", "--robot", "suspended7", "--controller", "pid",
-    "-o", out / "pid", "--force",
-)
+trajectory = plan_dir / "trajectory.csv"
+sprayplan("simulate", trajectory, "--robot suspended7 --controller pid -o", out / "pid", "--force")
 for name, path in (("mdc", plan_dir / "verify"), ("pid", out / "pid")):
     tr = json.loads((path / "tracking.json").read_text())
     ax = ", ".join(f"{k} {v:.3f}" for k, v in tr["max_abs_error_mm"].items())

@@ -39,11 +39,19 @@ if __name__ == "__main__":  # the worker processes import this file: start the c
         silence_logs=logging.ERROR,
     ) as cluster:
         print(f"local Dask cluster at {cluster.scheduler_address}")
+        address = cluster.scheduler_address
         sprayplan(
-            "plan", "--batch", jobs, "-o", out / "results", "--scheduler",
-            cluster.scheduler_address, "--no-plots", "--no-progress", "--force",
+            "plan --batch",
+            jobs,
+            "-o",
+            out / "results",
+            "--scheduler",
+            address,
+            "--no-plots --force",
         )
     summary = json.loads((out / "results" / "batch.json").read_text())
     print(f"runner: {summary['runner']}, wall time {summary['wall_time_s']:.1f} s")
     for job in summary["jobs"]:
-        print(f"  {job['job']}: feasible {job['feasible']}, planning {job['planning_time_s']:.2f} s")
+        print(
+            f"  {job['job']}: feasible {job['feasible']}, planning {job['planning_time_s']:.2f} s"
+        )

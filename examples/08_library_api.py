@@ -48,7 +48,9 @@ print(f"planned {len(result.t)} samples at {options.rate_hz:g} Hz, {result.t[-1]
 print(f"TCP deviation {result.report['max_tcp_deviation_mm']:.1e} mm")
 for st in result.strokes:
     r = np.degrees(st.redundancy.r)
-    print(f"  stroke {st.index + 1}: branch {st.redundancy.branch}, arm angle {r.min():.1f}..{r.max():.1f} deg")
+    print(
+        f"  stroke {st.index + 1}: branch {st.redundancy.branch}, arm angle {r.min():.1f}..{r.max():.1f} deg"
+    )
 
 # An independent check (limits, jerk, path) before the references go to the drives.
 check = check_trajectory(result.t, result.q, result.qd, result.qdd, robot, path=path)

@@ -34,10 +34,14 @@ def rel(path: Path) -> str:
 
 
 def sprayplan(*args: object, expect: int = 0) -> int:
-    """Run ``python cli.py ARGS...`` in this process; print the command; check the exit code."""
+    """Run ``python cli.py ARGS...`` in this process; print the command; check the exit code.
+
+    A ``str`` argument is split at white space (``"--robot suspended7 --speed 200"``); a path
+    or a number is one argument.
+    """
     import cli
 
-    argv = [str(a) for a in args]
+    argv = [w for a in args for w in (a.split() if isinstance(a, str) else [str(a)])]
     line = " ".join(shlex.quote(rel(a) if Path(a).exists() else a) for a in argv)
     print(f"$ python cli.py {line}", flush=True)
     code = cli.main(argv)
