@@ -143,7 +143,8 @@ examples:
   python cli.py simulate out/panel/trajectory.csv --robot suspended7 --controller pid -o sim/
 
 Writes tracking.json (errors per axis, mm; per joint, deg), tracking.csv and plots
-(docs/outputs.md).  Exit codes: 0 done, 2 bad input.
+(docs/outputs.md).  Exit codes: 0 done, 1 the simulation diverged, 2 bad input.  No progress
+bar: the simulation has no progress hook.
 """
 
 
@@ -168,8 +169,9 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--plant",
         choices=tuple(PLANTS),
         default=None,
-        help="per-axis identified plant (seed 000, needs [axis_plant]) or rigid body "
-        "(pinocchio, needs [[inertia]]) (default: axis for mdc/pid, rigid for dff)",
+        help="per-axis identified plant (seed 000 eq. 41: the robot's [axis_plant], else derived "
+        "from [[inertia]]) or rigid body (pinocchio, needs [[inertia]]) (default: axis for "
+        "mdc/pid, rigid for dff)",
     )
     si.add_argument("-o", "--outdir", required=True, help="output directory (required)")
     _force(si)
