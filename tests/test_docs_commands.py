@@ -141,3 +141,26 @@ def test_every_command_runs_as_written(fresh_copy):
                 f"  {proc.stdout[-800:]}\n  {proc.stderr[-800:]}"
             )
     assert not failures, "\n".join(failures)
+
+
+def test_every_option_has_help_and_every_command_an_example():
+    """``--help``: a text on every option (its unit and default are in the texts), an example in
+    every sub-command's epilog, and a top-level description of the program."""
+    import argparse
+
+    import cli
+
+    top = cli._parser()
+    assert "spray" in top.description and "Exit codes" in top.description
+    sub = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
+    assert set(sub.choices) == set(cli.SUBCOMMANDS)
+    for name, parser in sub.choices.items():
+        assert parser.epilog and "python cli.py " + name in parser.epilog, name
+        assert parser.formatter_class is argparse.RawDescriptionHelpFormatter
+        for action in parser._actions:
+            if action.help == argparse.SUPPRESS or isinstance(action, argparse._HelpAction):
+                continue
+            assert action.help and len(action.help) > 10, f"{name} {action.dest}: no help text"
+            has_default = action.default not in (None, False, argparse.SUPPRESS)
+            if has_default and not isinstance(action, argparse.BooleanOptionalAction):
+                assert "default" in action.help, f"{name} {action.dest}: default not stated"
