@@ -13,7 +13,8 @@ branch exists within the joint limits.  The IK is the robot's batched closed for
 
 The candidate region is the box of the TCP positions of random configurations within the joint
 limits (forward kinematics), widened by 5 %; the grid covers it.  The box is that of the reachable
-grid points: the true boundary lies within one grid step outside it.  SI units inside (m, rad);
+points of the grid and of the (finer) slices: the true boundary lies within one grid step outside
+it.  SI units inside (m, rad);
 :meth:`Workspace.box_mm` and the picture use mm.
 """
 
@@ -234,6 +235,18 @@ def workspace(
         "xz": _slice(robot, box0, ss, z, 1, float(centre[1]), **kw),
         "xy": _slice(robot, box0, ss, z, 2, float(centre[2]), **kw),
     }
+    for key, fixed_axis in (("xz", 1), ("xy", 2)):  # the slices' finer points widen the box
+        u, v, mask, fixed = slices[key]
+        if mask.any():
+            free = [i for i in range(3) if i != fixed_axis]
+            U, V = np.meshgrid(u, v)
+            for i, vals in zip(free, (U[mask], V[mask])):
+                box[i, 0] = np.fmin(box[i, 0], vals.min())
+                box[i, 1] = np.fmax(box[i, 1], vals.max())
+            box[fixed_axis] = [
+                np.fmin(box[fixed_axis, 0], fixed),
+                np.fmax(box[fixed_axis, 1], fixed),
+            ]
     return Workspace(robot.name, z, box, step, len(pts), int(ok.sum()), slices)
 
 
@@ -264,7 +277,7 @@ def plot_workspace(ws: Workspace, path: str | Path) -> None:
                     fill=False,
                     ls="--",
                     color="k",
-                    label="reachable box (3-D grid)",
+                    label="reachable box",
                 )
             )
             ax.legend(loc="upper right", fontsize=8)
