@@ -210,20 +210,56 @@ def _chunks(points: np.ndarray, length: float, most: int) -> list[slice]:
 def _block_rate(
     fs: FineSamples, sl: slice, verts: np.ndarray, normals: np.ndarray, gun: GunParameters, win
 ) -> np.ndarray:
-    """Film per vertex (m) from the sub-steps ``sl`` on ``verts`` / ``normals`` (K, 3)."""
+    """Film per vertex (m) from the sub-steps ``sl`` on ``verts`` / ``normals`` (K, 3).
+
+    Dense only for the cheap part (the gun-frame coordinates by matrix products and the
+    footprint box test); the density and the distance and incidence factors are evaluated on
+    the (sub-step, vertex) pairs inside the footprint only, and summed per vertex.
+    """
     g, z, x = fs.position[sl], fs.axis[sl], fs.major[sl]
     y = np.cross(z, x)
-    h = z @ verts.T - np.sum(g * z, axis=1)[:, None]
-    inside = (h > win[0]) & (h < win[1])
-    nd = np.sum(normals * verts, axis=1)[None, :] - g @ normals.T  # n . (p - g)
-    inside &= nd < 0.0
-    hh = np.where(inside, h, gun.standoff)
-    s = gun.standoff / hh
-    u = (x @ verts.T - np.sum(g * x, axis=1)[:, None]) * s
-    v = (y @ verts.T - np.sum(g * y, axis=1)[:, None]) * s
-    rate = gun.model.density(u, v) * (s * s) * (-nd / hh)
-    rate[~inside] = 0.0
-    return gun.solids_rate * (fs.dt[sl] @ rate)
+    h0 = gun.standoff
+    ra, rb = gun.model.reach()
+    # dense part in float32 about the block's mean gun position (|p - g| < 1 m: 1e-7 m rounding)
+    o = g.mean(axis=0)
+    pl = np.ascontiguousarray((verts - o).T, dtype=np.float32)  # (3, K)
+    gl = g - o
+    h = z.astype(np.float32) @ pl - np.sum(gl * z, axis=1, dtype=np.float32)[:, None]
+    u = x.astype(np.float32) @ pl - np.sum(gl * x, axis=1, dtype=np.float32)[:, None]
+    v = y.astype(np.float32) @ pl - np.sum(gl * y, axis=1, dtype=np.float32)[:, None]
+    nl = normals.astype(np.float32)
+    nd = np.sum(nl * pl.T, axis=1)[None, :] - (gl @ normals.T).astype(np.float32)
+    inside = (h > win[0]) & (h < win[1]) & (nd < 0.0)
+    inside &= (np.abs(u) <= np.float32(ra / h0) * h) & (np.abs(v) <= np.float32(rb / h0) * h)
+    k = np.flatnonzero(inside)
+    if k.size == 0:
+        return np.zeros(verts.shape[0])
+    i, j = np.divmod(k, verts.shape[0])
+    hs = h.ravel()[k].astype(float)
+    s = h0 / hs
+    dens = gun.model.density(u.ravel()[k] * s, v.ravel()[k] * s)
+    rate = dens * (s * s) * (-nd.ravel()[k].astype(float) / hs) * fs.dt[sl][i]
+    return gun.solids_rate * np.bincount(j, weights=rate, minlength=verts.shape[0])
+
+
+def _near_chunk(
+    fs: FineSamples, sl: slice, verts: np.ndarray, gun: GunParameters, win
+) -> np.ndarray:
+    """Mask of ``verts`` that any footprint of the chunk ``sl`` can reach: inside the depth
+    window and the spray cone (the larger reach, any rotation) about the chunk's mean pose,
+    widened by how far the gun and its axis wander within the chunk."""
+    g, z = fs.position[sl], fs.axis[sl]
+    gm = g.mean(axis=0)
+    zm = z.sum(axis=0)
+    zm /= np.linalg.norm(zm)
+    spread = float(np.linalg.norm(g - gm, axis=1).max())
+    tilt = float(np.arccos(np.clip((z @ zm).min(), -1.0, 1.0)))
+    margin = spread + win[1] * np.tan(min(tilt, 1.2))
+    d = verts - gm
+    h = d @ zm
+    r = np.linalg.norm(d - h[:, None] * zm, axis=1)
+    reach = max(gun.model.reach()) / gun.standoff
+    return (h > win[0] - margin) & (h < win[1] + margin) & (r <= reach * h + margin)
 
 
 def predict(
@@ -247,7 +283,7 @@ def predict(
     win = (opts.depth_window[0] * gun.standoff, opts.depth_window[1] * gun.standoff)
     hc, rho = _cone_ball(gun, opts.depth_window)
     centres = fs.position + hc * fs.axis
-    length = max(gun.model.reach())
+    length = 0.5 * max(gun.model.reach())  # assumption: chunks of half the footprint
     if opts.occlusion:
         length = min(length, opts.occlusion_step)
     tree = cKDTree(surface.vertices)
@@ -257,6 +293,9 @@ def predict(
         c = centres[sl].mean(axis=0)
         r = rho + float(np.linalg.norm(centres[sl] - c, axis=1).max())
         idx = np.asarray(tree.query_ball_point(c, r), dtype=np.int64)
+        if idx.size == 0:
+            continue
+        idx = idx[_near_chunk(fs, sl, surface.vertices[idx], gun, win)]
         if idx.size == 0:
             continue
         verts, normals = surface.vertices[idx], surface.normals[idx]

@@ -18,6 +18,11 @@ kind = "rectangle"           # rectangle | circle | raster_plane | raster_mesh |
 # raster_mesh: mesh = "part.stl", unit = "mm"|"m", direction, spacing, standoff (mm),
 #              position (mm), rpy (deg)
 # shell: spacing, standoff (mm)
+# raster_plane, raster_mesh, shell: spacing = "auto" picks the pitch of the most uniform film
+# for the job's gun ([gun] or [coat] gun, planner/io/gun_file.py) at the standoff
+
+[coat]                       # coat prediction (planner/io/coat_files.py): gun, mesh, target_um,
+                             # occlusion, [[coat.probe]] name + position_mm
 
 [path_options]
 spacing = 1.0                # mm
@@ -68,6 +73,8 @@ _TOP = {
     "name",
     "description",
     "scene",
+    "gun",  # planner.io.gun_file: the spray gun (coat prediction, spacing = "auto")
+    "coat",  # planner.io.coat_files: workpiece, target band, probes
 }
 MAX_JOB_BYTES = 1_000_000
 #: Largest mesh file read (bytes). assumption: a workpiece STL of 5 million triangles is 250 MB.
@@ -264,6 +271,11 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     if path_ref is not None:
         spray = read_waypoints_csv(base / path_ref)
     elif pattern is not None:
+        if pattern.table.get("spacing") == "auto":  # the pitch for a uniform film
+            from planner.io.gun_file import auto_spacing_mm
+
+            auto = {**pattern.table, "spacing": auto_spacing_mm(data, base, src, pattern.table)}
+            pattern = _T(auto, pattern.source, pattern.prefix)
         spray = _pattern(pattern, base)
     else:
         raise top.err("path", "missing (a waypoint CSV file, or a [pattern] table)")
