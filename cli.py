@@ -44,6 +44,11 @@ def _add_plan(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         choices=("mdc", "pid", "dff"),
         help="simulate the controller on the plan right after planning",
     )
+    pl.add_argument(
+        "--coat",
+        action="store_true",
+        help="predict the film on the job's workpiece: statistics in the report, coat_map.png",
+    )
     pl.add_argument("--batch", metavar="JOBS_DIR", help="plan every *.toml job of a directory")
     pl.add_argument("--workers", type=int, default=None, help="worker processes for --batch")
     pl.add_argument("--scheduler", help="dask.distributed scheduler address for --batch")
@@ -76,6 +81,39 @@ def _add_check(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     ch.add_argument("--path", help="waypoint CSV the TCP must follow (mm)")
     ch.add_argument("--scene", help="job TOML with a [scene]")
     return ch
+
+
+def _add_coat(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """The ``coat`` sub-command's arguments (``coat PLANDIR`` or ``coat calibrate STRIPE.csv``)."""
+    co = sub.add_parser(
+        "coat",
+        help="predict the film thickness of a plan (coat PLANDIR), or fit a gun to a measured "
+        "stripe (coat calibrate STRIPE.csv)",
+    )
+    co.add_argument("target", nargs="+", metavar="PLANDIR | calibrate STRIPE.csv")
+    co.add_argument("--job", help="job TOML naming the workpiece, gun, target and probes")
+    co.add_argument("--workpiece", metavar="MESH", help="workpiece STL/OBJ (instead of the job's)")
+    co.add_argument("--unit", choices=("mm", "m"), default="mm", help="unit of --workpiece")
+    co.add_argument("--gun", help="gun TOML (calibrate: the base gun)")
+    co.add_argument(
+        "--from",
+        dest="source",
+        nargs="+",
+        default=["plan"],
+        metavar="plan | tracking SIMDIR",
+        help="the plan's references (default) or a simulated tracking run (default SIMDIR: "
+        "PLANDIR/verify)",
+    )
+    co.add_argument("--target", dest="band", metavar="MIN,MAX", help="film band, um")
+    co.add_argument("--occlusion", action="store_true", default=None, help="ray test the part")
+    co.add_argument("--robot", help="robot (default: the plan report's)")
+    co.add_argument("-o", "--outdir", help="output directory (default PLANDIR/coat) or gun TOML")
+    co.add_argument("--force", action="store_true", help="replace existing outputs")
+    co.add_argument("--no-plots", action="store_true", help="skip coat_map.png")
+    co.add_argument("--model", choices=("gaussian", "double_beta"), help="calibrate: the model")
+    co.add_argument("--speed", type=float, help="calibrate: stripe stroke speed, mm/s")
+    co.add_argument("--standoff", type=float, help="calibrate: stripe standoff, mm")
+    return co
 
 
 def _add_robots(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
@@ -146,6 +184,7 @@ def _parser() -> argparse.ArgumentParser:
         _add_plan,
         _add_simulate,
         _add_check,
+        _add_coat,
         _add_robots,
         _add_ik,
         _add_fk,
@@ -245,6 +284,12 @@ def _cmd_plan(args) -> int:
                 progress=progress,
             )
         result = plan(path, robot, opts)
+        if getattr(args, "coat", False) and result.feasible:
+            if src.suffix.lower() != ".toml":
+                raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
+            from planner.io.coat_run import coat_for_plan
+
+            coat_for_plan(out, src, result, plots=not args.no_plots)
         write_plan(out, result, plots=not args.no_plots)
         code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
         if result.feasible and args.verify:
@@ -295,6 +340,62 @@ def _cmd_simulate(args) -> int:
             indent=1,
         )
     )
+    return EXIT_OK
+
+
+def _cmd_coat(args) -> int:
+    """``coat PLANDIR``: the film of a plan; ``coat calibrate STRIPE.csv``: a gun from a stripe."""
+    from robots.errors import InputError
+
+    if args.target[0] == "calibrate":
+        if len(args.target) != 2:
+            raise InputError("usage: coat calibrate STRIPE.csv -o GUN.toml", where="coat")
+        if not args.outdir:
+            raise InputError("give the gun TOML to write with -o GUN.toml", where="coat calibrate")
+        from planner.io.coat_run import calibrate
+
+        rep = calibrate(
+            args.target[1],
+            args.outdir,
+            args.gun,
+            args.model,
+            args.speed,
+            args.standoff,
+            force=args.force,
+        )
+        print(json.dumps(rep, indent=1))
+        print(f"wrote {args.outdir}")
+        return EXIT_OK
+    if len(args.target) != 1:
+        raise InputError("expected one PLANDIR (or: calibrate STRIPE.csv)", where="coat")
+    source = args.source
+    if (
+        source[0] not in ("plan", "tracking")
+        or len(source) > 2
+        or (source[0] == "plan" and len(source) > 1)
+    ):
+        raise InputError(f"expected plan or tracking SIMDIR, found {' '.join(source)}", "--from")
+    import robots
+    from planner.io.coat_files import coat_setup
+    from planner.io.coat_run import run_coat
+
+    plan_dir = Path(args.target[0])
+    sim_dir = source[1] if len(source) == 2 else None
+    default = (
+        (Path(sim_dir) if sim_dir else plan_dir / "verify") if source[0] == "tracking" else plan_dir
+    )
+    outdir = args.outdir or str(default / "coat")
+    setup = coat_setup(args.job, args.workpiece, args.unit, args.gun, args.band, args.occlusion)
+    robot = robots.load(args.robot) if args.robot else None
+    rep = run_coat(
+        plan_dir, outdir, setup, source[0], sim_dir, robot, args.force, not args.no_plots
+    )
+    st = rep["statistics"]
+    keys = ("mean_um", "min_um", "max_um", "std_um", "cv", "in_band_share")
+    print(json.dumps({k: st[k] for k in keys if k in st}, indent=1))
+    for p in rep["probes"]:
+        print(f"  {p['name']}: {p['thickness_um']:.1f} um")
+    print(f"wrote {outdir}/")
     return EXIT_OK
 
 
@@ -411,6 +512,7 @@ _COMMANDS = {
     "plan": _cmd_plan,
     "simulate": _cmd_simulate,
     "check": _cmd_check,
+    "coat": _cmd_coat,
     "robots": _cmd_robots,
     "ik": _cmd_ik,
     "fk": _cmd_fk,

@@ -24,7 +24,14 @@ from planner.coat.gun import GunParameters
 from planner.coat.models.double_beta import BETA_RANGE
 from robots.errors import InputError
 
-__all__ = ["Stripe", "CalibrationResult", "fit_stripe", "stripe_profile", "MIN_STRIPE_POINTS"]
+__all__ = [
+    "Stripe",
+    "CalibrationResult",
+    "fit_stripe",
+    "stripe_profile",
+    "synthetic_stripe",
+    "MIN_STRIPE_POINTS",
+]
 
 #: Fewest stripe points accepted. assumption: the fit has up to 4 parameters; 5 points leave a
 #: residual to judge it by.
@@ -161,3 +168,37 @@ def fit_stripe(stripe: Stripe, base: GunParameters | None = None) -> Calibration
     return CalibrationResult(
         gun, float(sol.x[-1]), rms, float(np.abs(r).max()), rms / scale, int(sol.nfev)
     )
+
+
+def synthetic_stripe(
+    gun: GunParameters,
+    offsets: np.ndarray,
+    speed: float,
+    standoff: float,
+    noise: float = 0.0,
+    seed: int = 0,
+) -> Stripe:
+    """A stripe simulated with :func:`planner.coat.predict` (not the closed form): one straight
+    stroke at ``speed`` (m/s), spray normal to a flat plate at ``standoff`` (m), the film read at
+    ``offsets`` (m, uniformly spaced) across the stroke's middle, times (1 + ``noise`` N(0, 1)).
+    """
+    from planner.coat.deposit import predict
+    from planner.coat.surface import Surface
+    from planner.coat.trajectory import straight_stroke
+
+    y = np.asarray(offsets, float)
+    step = float(np.min(np.diff(y)))
+    length = 8.0 * max(gun.model.reach()) * standoff / gun.standoff  # ends far from the middle
+    width = float(y.max() - y.min())
+    plate = Surface.panel(
+        [0.0, 0.5 * (y.max() + y.min()), 0.0], [0, 0, 1.0], [1.0, 0, 0], (length, width), step
+    )
+    run = straight_stroke(
+        [-0.5 * length, 0.0, standoff], [1.0, 0, 0], [0, 0, -1.0], length, speed, rate=500.0
+    )
+    film = predict(run, plate, gun).thickness
+    mid = np.abs(plate.vertices[:, 0]) < 0.5 * step
+    order = np.argsort(plate.vertices[mid, 1])
+    yy, tt = plate.vertices[mid, 1][order], film[mid][order]
+    tt = np.interp(y, yy, tt) * (1.0 + noise * np.random.default_rng(seed).standard_normal(y.size))
+    return Stripe(y, tt, speed, standoff, "synthetic")

@@ -60,9 +60,9 @@ __all__ = [
 ]
 
 COAT_KEYS = {"gun", "mesh", "unit", "position", "rpy", "target_um", "occlusion", "probe"}
-#: Bundled shell resolution for the coat. assumption: 4x the planning mesh (about 5 mm between
-#: vertices), fine against the 12.5 mm footprint sigma.
-SHELL_COAT_RESOLUTION = (320, 96)
+#: Bundled shell resolution for the coat. assumption: 1.6x the planning mesh (about 6-8 mm between
+#: vertices, finer near the top), fine against the 12.5 mm footprint sigma.
+SHELL_COAT_RESOLUTION = (200, 60)
 #: Panel resolution for a raster_plane job, m. assumption: 5 mm.
 PANEL_RESOLUTION = 0.005
 
