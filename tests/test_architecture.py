@@ -22,6 +22,7 @@ PLANNER_RANK = {
     "conventions": -1,
     "path": 0,
     "collision": 1,
+    "coat": 1,
     "timing": 1,
     "sim": 1,
     "redundancy": 2,

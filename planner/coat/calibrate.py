@@ -180,7 +180,8 @@ def synthetic_stripe(
 ) -> Stripe:
     """A stripe simulated with :func:`planner.coat.predict` (not the closed form): one straight
     stroke at ``speed`` (m/s), spray normal to a flat plate at ``standoff`` (m), the film read at
-    ``offsets`` (m, uniformly spaced) across the stroke's middle, times (1 + ``noise`` N(0, 1)).
+    ``offsets`` (m, uniformly spaced) across the stroke's middle, times (1 + ``noise`` N(0, 1));
+    points without paint (beyond a double beta's edge) are left out.
     """
     from planner.coat.deposit import predict
     from planner.coat.surface import Surface
@@ -201,4 +202,5 @@ def synthetic_stripe(
     order = np.argsort(plate.vertices[mid, 1])
     yy, tt = plate.vertices[mid, 1][order], film[mid][order]
     tt = np.interp(y, yy, tt) * (1.0 + noise * np.random.default_rng(seed).standard_normal(y.size))
-    return Stripe(y, tt, speed, standoff, "synthetic")
+    wet = tt > 0.0  # a gauge reads nothing beyond the footprint's edge: those points are dropped
+    return Stripe(y[wet], tt[wet], speed, standoff, "synthetic")

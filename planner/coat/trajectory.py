@@ -15,7 +15,7 @@ import numpy as np
 from robots.errors import InputError
 from robots.model import Robot
 
-__all__ = ["SprayTrajectory", "straight_stroke"]
+__all__ = ["SprayTrajectory", "straight_stroke", "raster_trajectory"]
 
 
 @dataclass(frozen=True)
@@ -106,3 +106,46 @@ def straight_stroke(
     t = np.linspace(0.0, duration, n)
     pos = np.asarray(start, float) + (speed * t)[:, None] * d
     return SprayTrajectory(t, pos, np.tile(z, (n, 1)), np.tile(d, (n, 1)), ((0.0, duration),))
+
+
+def raster_trajectory(
+    centre: np.ndarray,
+    length: float,
+    pitch: float,
+    passes: int,
+    standoff: float,
+    speed: float,
+    rate: float = 250.0,
+    turn: float = 0.5,
+) -> SprayTrajectory:
+    """A zig-zag raster over the plane z = centre[2]: ``passes`` straight passes along world x,
+    ``length`` m long, ``pitch`` m apart in y, centred on ``centre`` (m), the gun ``standoff`` m
+    above the plane spraying straight down at ``speed`` m/s, sampled at ``rate`` Hz; the gun is
+    off during the ``turn`` s step between passes (a straight move to the next pass's start)."""
+    c = np.asarray(centre, float)
+    n_step = max(2, int(np.ceil(length / speed * rate)) + 1)
+    n_turn = max(2, int(np.ceil(turn * rate)) + 1)
+    ts, ps, spans, t = [], [], [], 0.0
+    for k in range(passes):
+        y = c[1] + (k - 0.5 * (passes - 1)) * pitch
+        x0, x1 = (c[0] - 0.5 * length, c[0] + 0.5 * length)[:: 1 if k % 2 == 0 else -1]
+        tt = t + np.linspace(0.0, length / speed, n_step)
+        ps.append(np.column_stack([np.linspace(x0, x1, n_step), np.full(n_step, y)]))
+        ts.append(tt)
+        spans.append((tt[0], tt[-1]))
+        t = tt[-1]
+        if k + 1 < passes:
+            tm = t + np.linspace(0.0, turn, n_turn)[1:-1]
+            ps.append(np.column_stack([np.full(tm.size, x1), y + pitch * (tm - t) / turn]))
+            ts.append(tm)
+            t += turn
+    xy = np.concatenate(ps)
+    pos = np.column_stack([xy, np.full(xy.shape[0], c[2] + standoff)])
+    m = pos.shape[0]
+    return SprayTrajectory(
+        np.concatenate(ts),
+        pos,
+        np.tile([0.0, 0.0, -1.0], (m, 1)),
+        np.tile([1.0, 0.0, 0.0], (m, 1)),
+        tuple(spans),
+    )

@@ -80,6 +80,7 @@ class DoubleBeta:
         """Density, 1/m^2, at ``u``, ``v`` (m); zero outside the ellipse."""
         a, b = self.half_major, self.half_minor
         c = 1.0 / (a * b * beta_fn(0.5, self.beta2) * beta_fn(0.5, self.beta1 + 0.5))
+        u, v = np.broadcast_arrays(np.asarray(u, float), np.asarray(v, float))
         one_s2 = np.clip(1.0 - (u / a) ** 2, 0.0, None)
         t2 = np.divide((v / b) ** 2, one_s2, out=np.full_like(one_s2, 2.0), where=one_s2 > 0.0)
         one_t2 = np.clip(1.0 - t2, 0.0, None)
