@@ -309,6 +309,20 @@ def _cmd_plan(args) -> int:
             write_tracking(simdir, ver, robot)
         out.commit()
     print(summary(result))
+    if "coat" in result.report:
+        st = result.report["coat"]["statistics"]
+        print(
+            f"coat: mean {st['mean_um']:.1f} um, min {st['min_um']:.1f}, max {st['max_um']:.1f}, "
+            f"CV {100 * st['cv']:.1f} %"
+            + (
+                f", {100 * st['in_band_share']:.0f} % of the area in band"
+                if "target_um" in st
+                else ""
+            )
+            + "".join(
+                f"; {p['name']} {p['thickness_um']:.1f}" for p in result.report["coat"]["probes"]
+            )
+        )
     print(f"wrote {args.outdir}/" + ("" if result.feasible else " (report.json only: infeasible)"))
     return code
 
@@ -495,6 +509,7 @@ def _cmd_demo(args) -> int:
         no_plots=False,
         progress=True,
         verify=None,
+        coat=True,  # the film on the shell (planner/examples/shell.toml [coat])
         batch=None,
         debug=args.debug,
     )
