@@ -285,11 +285,7 @@ def _cmd_plan(args) -> int:
             )
         result = plan(path, robot, opts)
         if getattr(args, "coat", False) and result.feasible:
-            if src.suffix.lower() != ".toml":
-                raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
-            from planner.io.coat_run import coat_for_plan
-
-            coat_for_plan(out, src, result, plots=not args.no_plots)
+            _plan_coat(src, out, result, plots=not args.no_plots)
         write_plan(out, result, plots=not args.no_plots)
         code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
         if result.feasible and args.verify:
@@ -309,22 +305,32 @@ def _cmd_plan(args) -> int:
             write_tracking(simdir, ver, robot)
         out.commit()
     print(summary(result))
-    if "coat" in result.report:
-        st = result.report["coat"]["statistics"]
-        print(
-            f"coat: mean {st['mean_um']:.1f} um, min {st['min_um']:.1f}, max {st['max_um']:.1f}, "
-            f"CV {100 * st['cv']:.1f} %"
-            + (
-                f", {100 * st['in_band_share']:.0f} % of the area in band"
-                if "target_um" in st
-                else ""
-            )
-            + "".join(
-                f"; {p['name']} {p['thickness_um']:.1f}" for p in result.report["coat"]["probes"]
-            )
-        )
+    _print_coat(result.report)
     print(f"wrote {args.outdir}/" + ("" if result.feasible else " (report.json only: infeasible)"))
     return code
+
+
+def _plan_coat(src: Path, out, result, plots: bool) -> None:
+    """``plan --coat``: the film on the job's workpiece into the report (and coat_map.png)."""
+    from planner.io.coat_run import coat_for_plan
+    from robots.errors import InputError
+
+    if src.suffix.lower() != ".toml":
+        raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
+    coat_for_plan(out, src, result, plots=plots)
+
+
+def _print_coat(report: dict) -> None:
+    """One line of coat statistics when the report has them (um)."""
+    if "coat" not in report:
+        return
+    st = report["coat"]["statistics"]
+    band = f", {100 * st['in_band_share']:.0f} % of the area in band" if "target_um" in st else ""
+    probes = "".join(f"; {p['name']} {p['thickness_um']:.1f}" for p in report["coat"]["probes"])
+    print(
+        f"coat: mean {st['mean_um']:.1f} um, min {st['min_um']:.1f}, max {st['max_um']:.1f}, "
+        f"CV {100 * st['cv']:.1f} %{band}{probes}"
+    )
 
 
 def _cmd_simulate(args) -> int:

@@ -34,6 +34,10 @@ from planner.coat.surface import Surface
 from planner.coat.trajectory import SprayTrajectory
 from robots.errors import InfeasibleError, InputError
 
+#: Most sub-steps in one chunk (one spatial query). assumption: 4096 keeps the query's ball
+#: close to the footprint even for a standing gun.
+_CHUNK_SAMPLES = 4096
+
 __all__ = ["DepositOptions", "CoatResult", "FineSamples", "fine_samples", "predict"]
 
 
@@ -289,7 +293,7 @@ def predict(
     tree = cKDTree(surface.vertices)
     occluder = Occluder(surface) if opts.occlusion else None
     film = np.zeros(surface.vertices.shape[0])
-    for sl in _chunks(centres, length, 4096):
+    for sl in _chunks(centres, length, _CHUNK_SAMPLES):
         c = centres[sl].mean(axis=0)
         r = rho + float(np.linalg.norm(centres[sl] - c, axis=1).max())
         idx = np.asarray(tree.query_ball_point(c, r), dtype=np.int64)

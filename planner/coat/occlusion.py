@@ -76,7 +76,7 @@ class Occluder:
         straddle = depth.min(axis=1) <= 1e-9
         tab = dt[..., :2] / np.where(depth > 1e-9, depth, 1.0)[..., None]
         lo, hi = ab.min(axis=0), ab.max(axis=0)
-        g = int(np.clip(np.sqrt(pts.shape[0] / 2.0), 1, 256))
+        g = int(np.clip(np.sqrt(pts.shape[0] / 2.0), 1, 256))  # assumption: ~2 rays per cell
         size = np.maximum((hi - lo) / g, 1e-12)
         cell_xy = np.clip(((ab - lo) / size).astype(np.int64), 0, g - 1)
         cell = cell_xy[:, 0] * g + cell_xy[:, 1]

@@ -29,7 +29,7 @@ PITCH_RANGE = (0.05, 1.0)
 
 def raster_cv(model: DepositionModel, pitch: float, scale: float = 1.0, n: int = 256) -> float:
     """CV of the film across an infinite raster of pitch ``pitch`` (m), the footprint scaled by
-    ``scale`` = h / h0 (standoff over the reference standoff)."""
+    ``scale`` = h / h0 (standoff over the reference standoff), from ``n`` points per period."""
     if not pitch > 0.0:
         raise InputError(f"expected a pitch > 0, found {pitch}", where="pitch")
     reach = model.reach()[0] * scale
@@ -42,7 +42,8 @@ def raster_cv(model: DepositionModel, pitch: float, scale: float = 1.0, n: int =
 
 def optimal_pitch(gun: GunParameters, standoff: float | None = None, samples: int = 400) -> float:
     """The raster pitch, m, for a uniform film with ``gun`` at ``standoff`` (m; default the
-    gun's reference standoff).  See the module docstring for the rule."""
+    gun's reference standoff), searched on ``samples`` pitches over ``PITCH_RANGE`` (0.24 % of
+    the footprint width apart).  See the module docstring for the rule."""
     h = gun.standoff if standoff is None else float(standoff)
     if not h > 0.0:
         raise InputError(f"expected a standoff > 0, found {standoff}", where="standoff")

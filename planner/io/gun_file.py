@@ -27,7 +27,13 @@ from pathlib import Path
 from typing import Any
 
 from planner.coat import DoubleBeta, Gaussian, GunParameters
-from planner.coat.gun import DEFAULT_SIGMAS
+from planner.coat.gun import (
+    DEFAULT_EFFICIENCY,
+    DEFAULT_FLOW,
+    DEFAULT_SIGMAS,
+    DEFAULT_SOLIDS,
+    DEFAULT_STANDOFF,
+)
 from planner.io.trajio import atomic_write_text
 from robots.errors import InputError
 from robots.textfile import read_toml
@@ -82,7 +88,7 @@ def gun_from_table(table: dict[str, Any], source: str, prefix: str = "") -> GunP
         raise InputError(
             f"expected gaussian or double_beta, found {model!r}", source, f"key '{prefix}model'"
         )
-    standoff = _num(table, "standoff_mm", 200.0, source, prefix) / 1e3
+    standoff = _num(table, "standoff_mm", DEFAULT_STANDOFF * 1e3, source, prefix) / 1e3
     try:
         if model == "gaussian":
             shape = Gaussian(
@@ -99,9 +105,11 @@ def gun_from_table(table: dict[str, Any], source: str, prefix: str = "") -> GunP
                 standoff,
             )
         return GunParameters(
-            flow_rate=_num(table, "flow_ml_min", 150.0, source, prefix) * 1e-6 / 60.0,
-            solids_fraction=_num(table, "solids_fraction", 0.3, source, prefix),
-            transfer_efficiency=_num(table, "transfer_efficiency", 0.5, source, prefix),
+            flow_rate=_num(table, "flow_ml_min", DEFAULT_FLOW * 60e6, source, prefix) * 1e-6 / 60.0,
+            solids_fraction=_num(table, "solids_fraction", DEFAULT_SOLIDS, source, prefix),
+            transfer_efficiency=_num(
+                table, "transfer_efficiency", DEFAULT_EFFICIENCY, source, prefix
+            ),
             standoff=standoff,
             model=shape,
             fan=str(table.get("fan", "across")),
@@ -168,7 +176,7 @@ def auto_spacing_mm(
     from planner.coat import optimal_pitch
 
     gun, _ = job_gun(data, base, source)
-    standoff = pattern.get("standoff", 200.0)  # mm; the raster patterns' default
+    standoff = pattern.get("standoff", 200.0)  # mm; the raster patterns' default (job.py)
     ok = isinstance(standoff, (int, float)) and not isinstance(standoff, bool)
     h = float(standoff) / 1e3 if ok and math.isfinite(standoff) and standoff > 0 else None
     return optimal_pitch(gun, h) * 1e3
