@@ -90,7 +90,12 @@ def _add_coat(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         help="predict the film thickness of a plan (coat PLANDIR), or fit a gun to a measured "
         "stripe (coat calibrate STRIPE.csv)",
     )
-    co.add_argument("target", nargs="+", metavar="PLANDIR | calibrate STRIPE.csv")
+    co.add_argument(
+        "target",
+        nargs="+",
+        metavar="PLANDIR",
+        help="a plan's output directory (trajectory.csv, report.json); or: calibrate STRIPE.csv",
+    )
     co.add_argument("--job", help="job TOML naming the workpiece, gun, target and probes")
     co.add_argument("--workpiece", metavar="MESH", help="workpiece STL/OBJ (instead of the job's)")
     co.add_argument("--unit", choices=("mm", "m"), default="mm", help="unit of --workpiece")
@@ -100,7 +105,7 @@ def _add_coat(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
         dest="source",
         nargs="+",
         default=["plan"],
-        metavar="plan | tracking SIMDIR",
+        metavar=("plan|tracking", "SIMDIR"),
         help="the plan's references (default) or a simulated tracking run (default SIMDIR: "
         "PLANDIR/verify)",
     )
@@ -252,6 +257,8 @@ def _cmd_plan(args) -> int:
         v = getattr(args, name)
         if v is not None and not v > 0:
             raise InputError(f"expected a value > 0, found {v}", where=f"--{name}")
+    if getattr(args, "coat", False) and Path(args.input).suffix.lower() != ".toml":
+        raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
     out = OutputDir(args.outdir, force=args.force)  # refuse a non-empty OUTDIR before working
     progress = args.progress or sys.stderr.isatty()  # a progress bar on an interactive terminal
     with out:
@@ -313,10 +320,7 @@ def _cmd_plan(args) -> int:
 def _plan_coat(src: Path, out, result, plots: bool) -> None:
     """``plan --coat``: the film on the job's workpiece into the report (and coat_map.png)."""
     from planner.io.coat_run import coat_for_plan
-    from robots.errors import InputError
 
-    if src.suffix.lower() != ".toml":
-        raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
     coat_for_plan(out, src, result, plots=plots)
 
 

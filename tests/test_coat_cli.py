@@ -196,3 +196,32 @@ def test_coat_without_workpiece_or_with_a_bad_source_exits_2(planned, tmp_path, 
     assert cli.main(["coat", str(out), "--from", "plans", "-o", str(dest)]) == 2
     assert "--from" in capsys.readouterr().err
     _nothing(dest)
+
+
+def test_bad_gun_keys_name_the_file_and_key(planned, tmp_path, capsys) -> None:
+    _, out = planned
+    job = tmp_path / "job.toml"
+    job.write_text(JOB.replace("flow_ml_min = 100.0", "flow_ml_min = -1.0"))
+    dest = tmp_path / "c"
+    assert cli.main(["coat", str(out), "--job", str(job), "-o", str(dest)]) == 2
+    err = capsys.readouterr().err
+    assert str(job) in err and "gun.flow_ml_min" in err
+    gun = tmp_path / "gun.toml"
+    gun.write_text('model = "gaussian"\nsigma_mayor_mm = 20.0\n')
+    assert cli.main(["coat", str(out), "--job", str(job), "--gun", str(gun), "-o", str(dest)]) == 2
+    err = capsys.readouterr().err
+    assert str(gun) in err and "sigma_mayor_mm" in err
+    _nothing(dest)
+
+
+def test_plan_coat_needs_a_job(tmp_path, capsys) -> None:
+    from planner.path import patterns
+    from planner.path.waypoints import write_waypoints_csv
+
+    csv = tmp_path / "circle.csv"
+    write_waypoints_csv(csv, patterns.circle())
+    out = tmp_path / "out"
+    code = cli.main(["plan", str(csv), "--robot", "suspended7", "-o", str(out), "--coat"])
+    assert code == 2
+    assert "--coat" in capsys.readouterr().err
+    _nothing(out)
