@@ -134,6 +134,12 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help="dask.distributed scheduler address for --batch, e.g. tcp://10.0.0.5:8786 "
         "(default: local worker processes)",
     )
+    pl.add_argument(
+        "--coat",
+        action="store_true",
+        help="predict the film on the job's workpiece: statistics in report.json, coat_map.png "
+        "(default: off; needs a job with a [coat] table)",
+    )
     return pl
 
 
@@ -208,6 +214,39 @@ def _args_check(ch: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "samples (default: no collision check)",
     )
     return ch
+
+
+def _args_coat(co: argparse.ArgumentParser) -> argparse.ArgumentParser:
+    """The ``coat`` sub-command's arguments (``coat PLANDIR`` or ``coat calibrate STRIPE.csv``)."""
+    co.add_argument(
+        "target",
+        nargs="+",
+        metavar="PLANDIR",
+        help="a plan's output directory (trajectory.csv, report.json); or: calibrate STRIPE.csv",
+    )
+    co.add_argument("--job", help="job TOML naming the workpiece, gun, target and probes")
+    co.add_argument("--workpiece", metavar="MESH", help="workpiece STL/OBJ (instead of the job's)")
+    co.add_argument("--unit", choices=("mm", "m"), default="mm", help="unit of --workpiece")
+    co.add_argument("--gun", help="gun TOML (calibrate: the base gun)")
+    co.add_argument(
+        "--from",
+        dest="source",
+        nargs="+",
+        default=["plan"],
+        metavar=("plan|tracking", "SIMDIR"),
+        help="the plan's references (default) or a simulated tracking run (default SIMDIR: "
+        "PLANDIR/verify)",
+    )
+    co.add_argument("--target", dest="band", metavar="MIN,MAX", help="film band, um")
+    co.add_argument("--occlusion", action="store_true", default=None, help="ray test the part")
+    co.add_argument("--robot", help="robot (default: the plan report's)")
+    co.add_argument("-o", "--outdir", help="output directory (default PLANDIR/coat) or gun TOML")
+    co.add_argument("--force", action="store_true", help="replace existing outputs")
+    co.add_argument("--no-plots", action="store_true", help="skip coat_map.png")
+    co.add_argument("--model", choices=("gaussian", "double_beta"), help="calibrate: the model")
+    co.add_argument("--speed", type=float, help="calibrate: stripe stroke speed, mm/s")
+    co.add_argument("--standoff", type=float, help="calibrate: stripe standoff, mm")
+    return co
 
 
 def _args_robots(ro: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -351,6 +390,19 @@ def _args_workspace(ws: argparse.ArgumentParser) -> argparse.ArgumentParser:
     return ws
 
 
+EPILOG_COAT = """\
+examples:
+  python cli.py plan planner/examples/shell.toml -o out/shell --force
+  python cli.py coat out/shell --job planner/examples/shell.toml -o out/shell-coat --force
+  python cli.py coat calibrate planner/examples/stripe.csv -o out/gun.toml --force
+
+Writes per-vertex thickness (coat.ply, coat.csv), coat.json (mean, min, max, standard deviation,
+coefficient of variation, share of area in the target band, worst spots, probe points),
+coat_map.png and coat.html (offline 3-D view).  Film in um, positions in mm.
+Exit 0; 1 when no paint lands; 2 bad input.
+"""
+
+
 DESCRIPTION = """\
 sprayplan: trajectory and redundancy planning for spray-coating robots.
 
@@ -454,6 +506,8 @@ def _cmd_plan(args) -> int:
         v = getattr(args, name)
         if v is not None and not v > 0:
             raise InputError(f"expected a value > 0, found {v}", where=f"--{name}")
+    if getattr(args, "coat", False) and Path(args.input).suffix.lower() != ".toml":
+        raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
     out = OutputDir(args.outdir, force=args.force)  # refuse a non-empty OUTDIR before working
     progress = show_progress(args.progress)  # default: a progress bar on an interactive terminal
     with out:
@@ -486,6 +540,8 @@ def _cmd_plan(args) -> int:
                 progress=progress,
             )
         result = plan(path, robot, opts)
+        if getattr(args, "coat", False) and result.feasible:
+            _plan_coat(src, out, result, plots=not args.no_plots)
         write_plan(out, result, plots=not args.no_plots)
         code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
         if result.feasible and args.verify:
@@ -506,8 +562,29 @@ def _cmd_plan(args) -> int:
             write_tracking(simdir, ver, robot)
         out.commit()
     print(summary(result))
+    _print_coat(result.report)
     print(f"wrote {args.outdir}/" + ("" if result.feasible else " (report.json only: infeasible)"))
     return code
+
+
+def _plan_coat(src: Path, out, result, plots: bool) -> None:
+    """``plan --coat``: the film on the job's workpiece into the report (and coat_map.png)."""
+    from planner.io.coat_run import coat_for_plan
+
+    coat_for_plan(out, src, result, plots=plots)
+
+
+def _print_coat(report: dict) -> None:
+    """One line of coat statistics when the report has them (um)."""
+    if "coat" not in report:
+        return
+    st = report["coat"]["statistics"]
+    band = f", {100 * st['in_band_share']:.0f} % of the area in band" if "target_um" in st else ""
+    probes = "".join(f"; {p['name']} {p['thickness_um']:.1f}" for p in report["coat"]["probes"])
+    print(
+        f"coat: mean {st['mean_um']:.1f} um, min {st['min_um']:.1f}, max {st['max_um']:.1f}, "
+        f"CV {100 * st['cv']:.1f} %{band}{probes}"
+    )
 
 
 def _cmd_simulate(args) -> int:
@@ -539,6 +616,12 @@ def _cmd_simulate(args) -> int:
         )
     )
     return EXIT_OK
+
+
+def _cmd_coat(args) -> int:
+    from planner.io.coat_run import main_coat
+
+    return main_coat(args)
 
 
 def _cmd_check(args) -> int:
@@ -637,6 +720,7 @@ def _cmd_demo(args) -> int:
         no_plots=False,
         progress=True,
         verify=None,
+        coat=True,  # the film on the shell (planner/examples/shell.toml [coat])
         batch=None,
         debug=args.debug,
     )
@@ -645,31 +729,9 @@ def _cmd_demo(args) -> int:
 
 
 def _cmd_workspace(args) -> int:
-    """Reachable TCP positions with one spray axis: the box (printed), a PNG and a JSON."""
-    import robots
-    from planner.io.trajio import OutputDir
-    from planner.workspace import plot_workspace, workspace
+    from planner.workspace import main_workspace
 
-    robot = robots.load(args.robot)
-    out = OutputDir(args.outdir, force=args.force)
-    with out:
-        ws = workspace(robot, args.axis, step=args.step / 1000.0)
-        plot_workspace(ws, out.path("workspace.png"))
-        out.write_json(
-            "workspace.json",
-            {
-                "robot": ws.robot,
-                "axis": ws.axis.tolist(),
-                "step_mm": ws.step * 1000.0,
-                "grid_points": ws.n_points,
-                "reachable_points": ws.n_reachable,
-                "box_mm": None if ws.n_reachable == 0 else ws.box_mm().tolist(),
-            },
-        )
-        out.commit()
-    print(ws.summary())
-    print(f"wrote {args.outdir}/workspace.png, workspace.json")
-    return EXIT_OK if ws.n_reachable else EXIT_INFEASIBLE
+    return main_workspace(args)
 
 
 def _cmd_bench(args) -> int:
@@ -722,6 +784,13 @@ SUBCOMMANDS: dict[str, Subcommand] = {
         "example:\n  python cli.py demo -o demo-out --force\n",
     ),
     "bench": Subcommand("benchmark suite", _args_bench, _cmd_bench, EPILOG_BENCH),
+    "coat": Subcommand(
+        "predict the film thickness of a plan (coat PLANDIR), or fit a gun to a measured "
+        "stripe (coat calibrate STRIPE.csv)",
+        _args_coat,
+        _cmd_coat,
+        EPILOG_COAT,
+    ),
 }
 
 

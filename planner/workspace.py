@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -290,3 +291,31 @@ def plot_workspace(ws: Workspace, path: str | Path) -> None:
     fig.suptitle(f"{ws.robot}: TCP positions reachable with spray axis ({a}); + world origin")
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def main_workspace(args: Any) -> int:
+    """``cli.py workspace``: the box (printed), workspace.png and workspace.json; the exit code
+    (0, or 1 when nothing is reachable)."""
+    import robots
+    from planner.io.trajio import OutputDir
+
+    robot = robots.load(args.robot)
+    out = OutputDir(args.outdir, force=args.force)
+    with out:
+        ws = workspace(robot, args.axis, step=args.step / 1000.0)
+        plot_workspace(ws, out.path("workspace.png"))
+        out.write_json(
+            "workspace.json",
+            {
+                "robot": ws.robot,
+                "axis": ws.axis.tolist(),
+                "step_mm": ws.step * 1000.0,
+                "grid_points": ws.n_points,
+                "reachable_points": ws.n_reachable,
+                "box_mm": None if ws.n_reachable == 0 else ws.box_mm().tolist(),
+            },
+        )
+        out.commit()
+    print(ws.summary())
+    print(f"wrote {args.outdir}/workspace.png, workspace.json")
+    return 0 if ws.n_reachable else 1

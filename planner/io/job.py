@@ -18,6 +18,11 @@ kind = "rectangle"           # rectangle | circle | raster_plane | raster_mesh |
 # raster_mesh: mesh = "part.stl", unit = "mm"|"m", direction, spacing, standoff (mm),
 #              position (mm), rpy (deg)
 # shell: spacing, standoff (mm)
+# raster_plane, raster_mesh, shell: spacing = "auto" picks the pitch of the most uniform film
+# for the job's gun ([gun] or [coat] gun, planner/io/gun_file.py) at the standoff
+
+[coat]                       # coat prediction (planner/io/coat_files.py): gun, mesh, target_um,
+                             # occlusion, [[coat.probe]] name + position_mm
 
 [path_options]
 spacing = 1.0                # mm
@@ -72,6 +77,8 @@ _TOP = {
     "name",
     "description",
     "scene",
+    "gun",  # planner.io.gun_file: the spray gun (coat prediction, spacing = "auto")
+    "coat",  # planner.io.coat_files: workpiece, target band, probes
 }
 #: Output rate bound, Hz. assumption: no servo interface takes references faster than 10 kHz.
 MAX_RATE_HZ = 10_000.0
@@ -225,6 +232,12 @@ def _spray_path(top: TomlTable, base: Path) -> SprayPath:
     if path_ref is not None:
         return read_waypoints_csv(base / path_ref)
     if pattern is not None:
+        if pattern.table.get("spacing") == "auto":  # the pitch for a uniform film
+            from planner.io.gun_file import auto_spacing_mm
+
+            spacing = auto_spacing_mm(top.table, base, top.source, pattern.table)
+            auto = {**pattern.table, "spacing": spacing}
+            pattern = TomlTable(auto, pattern.source, pattern.prefix, max_abs=MAX_ABS_MM)
         return _pattern(pattern, base)
     raise top.err("path", "missing (a waypoint CSV file, or a [pattern] table)")
 
