@@ -330,9 +330,14 @@ def _cmd_ik(args) -> int:
     import robots
     from robots.transforms import pose_from_xyz_rpy
 
+    from robots.errors import InputError
+
     robot = robots.load(args.robot)
     T = pose_from_xyz_rpy(np.array(args.xyz) / 1000.0, np.radians(args.rpy))
     red = None
+    if args.redundancy is None and robot.redundancy is not None:
+        what = "arm angle, deg" if robot.redundancy == "arm_angle" else "rail position, mm"
+        raise InputError(f"robot {robot.name!r} needs --redundancy ({what})", where="--redundancy")
     if args.redundancy is not None:
         red = (
             np.radians(args.redundancy)
@@ -347,13 +352,20 @@ def _cmd_ik(args) -> int:
 def _format_solutions(robot, sols) -> str:
     import numpy as np
 
+    from robots.display import format_redundancy, joint_value
+
     lines = []
     for row in sols:
         vals = [
-            f"{np.degrees(v):8.3f}" if rev else f"{v * 1000:8.1f}mm"
-            for v, rev in zip(row, robot.revolute)
+            f"{joint_value(robot, j, v):8.3f} deg" if rev else f"{joint_value(robot, j, v):8.1f} mm"
+            for j, (v, rev) in enumerate(zip(row, robot.revolute))
         ]
-        lines.append(f"  branch {int(robot.branch_of(row)):d}: " + " ".join(vals))
+        red = (
+            ""
+            if robot.redundancy is None
+            else f" ({format_redundancy(robot, robot.redundancy_of(row))})"
+        )
+        lines.append(f"  branch {int(robot.branch_of(row)):d}{red}: " + " ".join(vals))
     return "\n".join(lines) if lines else "  no solution within the limits"
 
 

@@ -18,6 +18,7 @@ from planner.path import SampledStroke, SprayPath, Stroke, resample
 from planner.path.poses import tcp_poses
 from planner.redundancy import METHODS, RedundancyOptions, RedundancyResult, resolve
 from planner.timing import JointLimits, StrokeJoints, time_and_join
+from robots.display import redundancy_unit, redundancy_values
 from robots.errors import InputError
 from robots.indicators import INDICATOR_NAMES
 from robots.model import Robot
@@ -499,7 +500,7 @@ def build_report(
     """The figures of report.json (mm, deg, s at this edge)."""
     rep = _report_header(robot, opts, planning_time, n_samples)
     failures = [
-        dict(stroke=sp_.index + 1, **sp_.redundancy.failure)
+        dict(stroke=sp_.index + 1, **_failure_entry(sp_.redundancy.failure))
         for sp_ in strokes
         if sp_.redundancy.failure
     ]
@@ -552,9 +553,7 @@ def _report_header(robot: Robot, opts: PlanOptions, planning_time: float, n_samp
         "redundancy": {
             "method": opts.redundancy.method,
             "parameter": robot.redundancy,
-            "units": None
-            if robot.redundancy is None
-            else ("deg" if robot.redundancy == "arm_angle" else "mm"),
+            "units": redundancy_unit(robot),
         },
         "rate_hz": opts.rate_hz,
         "planning_time_s": planning_time,
@@ -565,15 +564,29 @@ def _report_header(robot: Robot, opts: PlanOptions, planning_time: float, n_samp
 
 
 def _add_redundancy_range(rep: dict, robot: Robot, strokes: list[StrokePlan]) -> None:
-    """``redundancy.range`` (deg or mm) over every stroke's finite redundancy values."""
+    """``redundancy.range_deg`` (arm angle in (-180, 180]) or ``range_mm`` (rail) over every
+    stroke's finite redundancy values."""
     red_values = [sp_.redundancy.r for sp_ in strokes if sp_.redundancy.r is not None]
     if red_values:
-        allr = (
-            np.concatenate([r[np.isfinite(r)] for r in red_values]) if red_values else np.array([])
-        )
-        scale = np.degrees(1.0) if robot.redundancy == "arm_angle" else 1000.0
+        allr = np.concatenate([r[np.isfinite(r)] for r in red_values])
         if allr.size:
-            rep["redundancy"]["range"] = [float(allr.min() * scale), float(allr.max() * scale)]
+            rep["redundancy"][f"range_{redundancy_unit(robot)}"] = _value_range(robot, allr)
+
+
+def _value_range(robot: Robot, r: np.ndarray) -> list[float]:
+    """[min, max] of finite redundancy values r (rad or m) in display units (deg wrapped, mm)."""
+    shown = redundancy_values(robot, r[np.isfinite(r)])
+    return [float(shown.min()), float(shown.max())]
+
+
+def _failure_entry(failure: dict | None) -> dict | None:
+    """A redundancy failure as report.json shows it: the path position ``s`` (m) as ``s_mm``."""
+    if failure is None:
+        return None
+    entry = {k: v for k, v in failure.items() if k != "s"}
+    if "s" in failure:
+        entry["s_mm"] = float(failure["s"]) * 1000.0
+    return entry
 
 
 def _max_indicator(strokes: list[StrokePlan]) -> float:
@@ -610,12 +623,19 @@ def _output_limits(rep: dict, robot: Robot, t, q, qd, qdd) -> dict[str, bool]:
     rep["max_jerk_ratio"] = float(ratio.max()) if ratio.size else 0.0
     if rep["max_jerk_ratio"] > 1.0 + 1e-6:
         rep["jerk_warning"] = (
-            f"joint {robot.joint_names[kj[1]]} jerk {jerk[kj]:.3g} at t = "
+            f"joint {robot.joint_names[kj[1]]} jerk {_jerk_shown(robot, kj[1], jerk[kj])} at t = "
             f"{t[kj[0]]:.3f} s is {rep['max_jerk_ratio']:.1f} x its limit "
             "(a corner blend or a speed change on a stroke)"
         )
     jerk_ok = rep["max_jerk_ratio"] <= 1.0 + 1e-6
     return {"position": pos_ok, "velocity": vel_ok, "acceleration": acc_ok, "jerk": jerk_ok}
+
+
+def _jerk_shown(robot: Robot, j: int, jerk: float) -> str:
+    """A joint jerk (rad/s^3 or m/s^3) in deg/s^3 or mm/s^3."""
+    if robot.revolute[j]:
+        return f"{np.degrees(jerk):.3g} deg/s^3"
+    return f"{jerk * 1000:.3g} mm/s^3"
 
 
 def _limits_failure(rep: dict, limits_ok: dict[str, bool]) -> dict:
@@ -638,7 +658,7 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
         "samples": int(sp_.poses.shape[0]),
         "branch": int(red.branch),
         "feasible": bool(red.feasible),
-        "failure": red.failure,
+        "failure": _failure_entry(red.failure),
         "max_indicator": float(np.nanmax(ind)) if not np.isnan(ind).all() else None,
         "max_indicators": {
             name: (float(np.nanmax(ind[:, i])) if not np.isnan(ind[:, i]).all() else None)
@@ -649,11 +669,7 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
         },
     }
     if red.r is not None and np.isfinite(red.r).any():
-        scale = np.degrees(1.0) if robot.redundancy == "arm_angle" else 1000.0
-        entry["redundancy_range"] = [
-            float(np.nanmin(red.r) * scale),
-            float(np.nanmax(red.r) * scale),
-        ]
+        entry[f"redundancy_range_{redundancy_unit(robot)}"] = _value_range(robot, red.r)
     if traj is None:
         return entry
     t, q, qd = traj[:3]
@@ -670,8 +686,8 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
         )
     entry.update(
         {
-            "t_start": sp_.t_start,
-            "t_end": sp_.t_end,
+            "t_start_s": sp_.t_start,
+            "t_end_s": sp_.t_end,
             "speed_mm_s": sp_.speed * 1000,
             "max_tcp_deviation_mm": float(dist.max() * 1000) if dist.size else 0.0,
             "max_axis_deviation_deg": float(np.degrees(ang.max())) if ang.size else 0.0,

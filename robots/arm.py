@@ -24,6 +24,9 @@ class ArmKinematics:
     n_branches: int
     #: ``"arm_angle"`` when the family itself is redundant (SRS), else ``None``.
     internal_redundancy: str | None
+    #: ``(a, m, b, sign)``: at ``sin q_m = 0`` the pose fixes only ``q_a + sign cos(q_m) q_b``;
+    #: the IK moves that split within the joint limits (``robots.srs_core.split_within_limits``).
+    singular_splits: tuple = ()
 
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         """Base <- flange (..., 4, 4) of arm joints (..., arm_dof)."""

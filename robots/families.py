@@ -81,6 +81,7 @@ class SRSArm(_ClosedForm, family=srs):
 
     arm_dof = 7
     internal_redundancy = "arm_angle"
+    singular_splits = ((0, 1, 2, 1.0), (4, 5, 6, 1.0))  # q1 + q3 at sin q2 = 0, q5 + q7 at q6
     geom: srs.SRSGeometry
 
     def _ik(
@@ -126,6 +127,7 @@ class SRSArm(_ClosedForm, family=srs):
 class PumaArm(_ClosedForm, family=puma, title="a PUMA arm"):
     """Seed 002's PUMA-type arm (eqs. 2-15; RV-2FB-D with eqs. 20-21)."""
 
+    singular_splits = ((3, 4, 5, 1.0),)  # q4 + q6 at sin q5 = 0 (the IK falls back to q4 = 0)
     geom: puma.PumaGeometry
     q3_min: float = -np.pi
 

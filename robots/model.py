@@ -19,6 +19,7 @@ from robots.arrays import float_array
 from robots.branches import check_branch
 from robots.chain import TCP_FRAME, Chain, ChainJoint, LinkInertia
 from robots.errors import InputError
+from robots.srs_core import split_within_limits
 from robots.transforms import check_pose, homogeneous, inverse
 
 
@@ -382,7 +383,14 @@ class Robot:
             q = self.arm.ik_flange(
                 self._target_in_base(T, None), r, branch, check=False
             )  # T checked above
-        return self.apply_limits(q) if limits else q
+        if not limits:
+            return q
+        if self.arm.singular_splits:
+            n = self.arm_dof
+            q[..., :n] = split_within_limits(
+                q[..., :n], self.lower[:n], self.upper[:n], self.arm.singular_splits
+            )
+        return self.apply_limits(q)
 
     def ik(self, T: np.ndarray, redundancy=None) -> np.ndarray:
         """IK solutions within limits.

@@ -275,3 +275,85 @@ def _rot_components(T: np.ndarray) -> tuple[tuple, tuple]:
     c = np.ascontiguousarray(np.moveaxis(T[..., :3, :], (-2, -1), (0, 1)))
     R = (c[0, 0], c[0, 1], c[0, 2], c[1, 0], c[1, 1], c[1, 2], c[2, 0], c[2, 1], c[2, 2])
     return R, (c[0, 3], c[1, 3], c[2, 3])
+
+
+# ----------------------------------------------------------------------------------------------
+# Singular splits: at sin(q_m) = 0 the closed form fixes only q_a + sign q_b (SRS: q1 + q3 at
+# sin q2 = 0, q5 + q7 at sin q6 = 0; sign = cos q_m); the atan2 of rounding noise then picks an
+# arbitrary split, which may leave the joint limits although a split within them exists.
+# ----------------------------------------------------------------------------------------------
+
+# assumption: |sin q_m| <= 1e-10 is the singular split; moving the split there changes the pose by
+# at most 2 |sin q_m| l (2e-10 m for a 1 m link), within the 1e-9 round trip of the closed forms.
+SPLIT_TOL = 1e-10
+_TWO_PI = 2.0 * math.pi
+
+
+def _fits(x: np.ndarray, lo: Any, hi: Any) -> np.ndarray:
+    """Whether x (rad, in (-pi, pi]) or x -+ 2 pi lies in [lo, hi] (what the limit shift tries)."""
+    return (
+        ((x >= lo) & (x <= hi))
+        | ((x + _TWO_PI >= lo) & (x + _TWO_PI <= hi))
+        | ((x - _TWO_PI >= lo) & (x - _TWO_PI <= hi))
+    )
+
+
+def _best_split(
+    total: np.ndarray, lo_a: float, hi_a: float, lo_y: float, hi_y: float
+) -> np.ndarray:
+    """q_a with q_a + y = total (mod 2 pi), both within limits, nearest the range centres.
+
+    For each 2 pi shift k the feasible q_a form an interval; the least-squares distance to the
+    centres is minimised on it in closed form; NaN where no split fits.
+    """
+    ca, cy = 0.5 * (lo_a + hi_a), 0.5 * (lo_y + hi_y)
+    best_a = np.full(total.shape, np.nan)
+    best_cost = np.full(total.shape, np.inf)
+    for k in range(-3, 4):  # |total| <= pi and ranges within [-2 pi, 2 pi] need |k| <= 3
+        s = total + _TWO_PI * k
+        a_lo = np.maximum(lo_a, s - hi_y)
+        a_hi = np.minimum(hi_a, s - lo_y)
+        a = np.clip(0.5 * (ca + s - cy), a_lo, a_hi)
+        cost = (a - ca) ** 2 + (s - a - cy) ** 2
+        take = (a_lo <= a_hi) & (cost < best_cost)
+        best_a = np.where(take, a, best_a)
+        best_cost = np.where(take, cost, best_cost)
+    return best_a
+
+
+def split_within_limits(
+    q: np.ndarray, lower: Any, upper: Any, splits: tuple, tol: float = SPLIT_TOL
+) -> np.ndarray:
+    """Configurations q (..., dof) with every singular split moved within the limits if it can be.
+
+    ``splits`` lists ``(a, m, b, sign)``: at ``|sin q_m| <= tol`` only ``q_a + sign cos(q_m) q_b``
+    is fixed by the pose.  A row whose split leaves the limits of ``a`` or ``b`` (modulo 2 pi)
+    gets the split within them nearest the centres of both ranges; every other row is unchanged
+    (so regular poses, and singular ones already within limits, keep their values).
+    """
+    q0 = np.asarray(q, dtype=float)
+    q = np.array(q0.reshape(-1, q0.shape[-1]), copy=True)
+    lo = np.asarray(lower, dtype=float)
+    hi = np.asarray(upper, dtype=float)
+    for a, m, b, sign in splits:
+        qa, qm, qb = q[:, a], q[:, m], q[:, b]
+        with np.errstate(invalid="ignore"):
+            move = (np.abs(np.sin(qm)) <= tol) & ~(
+                _fits(qa, lo[a], hi[a]) & _fits(qb, lo[b], hi[b])
+            )
+        if not move.any():
+            continue
+        flip = np.where(np.cos(qm[move]) >= 0.0, 1.0, -1.0) * sign
+        total = wrap_angle(qa[move] + flip * qb[move])
+        new_a = np.empty_like(total)
+        new_y = np.empty_like(total)
+        for f in (1.0, -1.0):  # y = f q_b: its range is [lo_b, hi_b] or [-hi_b, -lo_b]
+            rows = flip == f
+            ylo, yhi = (lo[b], hi[b]) if f > 0 else (-hi[b], -lo[b])
+            new_a[rows] = _best_split(total[rows], lo[a], hi[a], ylo, yhi)
+            new_y[rows] = total[rows] - new_a[rows]
+        ok = ~np.isnan(new_a)
+        rows_ok = np.flatnonzero(move)[ok]
+        q[rows_ok, a] = new_a[ok]
+        q[rows_ok, b] = wrap_angle(flip[ok] * new_y[ok])  # the limit shift adds the 2 pi back
+    return q.reshape(q0.shape)

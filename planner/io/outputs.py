@@ -102,7 +102,8 @@ class RedundancyPlot:
         if not r_all:
             return
         robot = plan.robot
-        lo, hi = robot.redundancy_range
+        # the rail has limits; the arm angle's range is its period, no limit (none drawn)
+        lo, hi = robot.redundancy_range if robot.redundancy == "rail" else (None, None)
         P.plot_redundancy(
             out.path("redundancy.png"),
             x,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner.redundancy.options import JUMP_MIN, JUMP_RATE, RedundancyResult
+from robots.display import format_joint, format_joint_change, format_redundancy
 from robots.indicators import INDICATORS, indicators
 from robots.model import Robot
 
@@ -62,7 +63,7 @@ def first_failure(
     k = int(np.argmax(fail))
     rk = None if r is None else float(r[k])
     where = f"sample {k} (s = {s[k] * 1000:.1f} mm)"
-    red = "" if rk is None else f" at {robot.redundancy} = {rk:.4g}"
+    red = "" if rk is None else f" at {format_redundancy(robot, rk)}"
     if bad[k]:
         reason = _missing_reason(robot, T[k], rk, branch, red)
     elif outside[k]:
@@ -86,8 +87,8 @@ def _outside_reason(robot: Robot, qk: np.ndarray, red: str) -> str:
     """The joint furthest outside its limits in configuration qk."""
     j = int(np.argmax(np.maximum(robot.lower - qk, qk - robot.upper)))
     return (
-        f"joint {robot.joint_names[j]} = {_fmt(robot, j, qk[j])} outside its limits "
-        f"[{_fmt(robot, j, robot.lower[j])}, {_fmt(robot, j, robot.upper[j])}]{red}"
+        f"joint {robot.joint_names[j]} = {format_joint(robot, j, qk[j])} outside its limits "
+        f"[{format_joint(robot, j, robot.lower[j])}, {format_joint(robot, j, robot.upper[j])}]{red}"
     )
 
 
@@ -97,15 +98,9 @@ def _jump_reason(robot: Robot, q_before: np.ndarray, dq: np.ndarray, red: str) -
     ind = indicators(robot, q_before)
     singular = ", ".join(f"{i.name} = {float(ind[i.name]):.2f}" for i in INDICATORS if i.singular)
     return (
-        f"joint {robot.joint_names[j]} jumps by {_fmt(robot, j, dq[j])} between "
+        f"joint {robot.joint_names[j]} jumps by {format_joint_change(robot, j, dq[j])} between "
         f"two samples{red} (singular position or branch flip: {singular})"
     )
-
-
-def _fmt(robot: Robot, j: int, value: float) -> str:
-    if robot.revolute[j]:
-        return f"{np.degrees(value):.1f} deg"
-    return f"{value * 1000:.1f} mm"
 
 
 def finish(

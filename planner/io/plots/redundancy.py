@@ -23,6 +23,7 @@ from planner.io.plots.common import (
     _shared_doc,
     _x_axis,
 )
+from robots.transforms import wrap_angle
 
 
 @_shared_doc
@@ -50,7 +51,9 @@ def plot_redundancy(
     kind
         "arm_angle" or "rail".
     lower, upper
-        Optional range of the parameter [rad or m], dashed.
+        Optional limits of the parameter [rad or m], dashed.  The arm angle is shown wrapped to
+        (-180, 180] deg (its line broken where it wraps) and a bound at that window's edge
+        (+-pi: the period, no limit) is not drawn.
     labels
         Method names, one per array of ``r`` (default "method 1", ...; no legend entry for a
         single unnamed array).
@@ -72,12 +75,18 @@ def plot_redundancy(
     bounds = _checked_bounds(lower, upper)
     if kind == "arm_angle":
         scale, ylabel, ttl = None, "arm angle [deg]", "Arm angle along the path"
+        bounds = [None if b is None or abs(b) >= np.pi else float(wrap_angle(b)) for b in bounds]
     else:
         scale, ylabel, ttl = _M_TO_MM, "rail position [mm]", "Rail position along the path"
 
     with _figure(out, ttl) as (_, ax):
         for s, nm in zip(series, names):
-            ax.plot(xs, _apply_scale(s, scale), lw=1.4, label=nm)
+            if kind == "arm_angle":
+                ax.plot(*_wrapped_deg(xs, s), lw=1.4, label=nm)
+            else:
+                ax.plot(xs, _apply_scale(s, scale), lw=1.4, label=nm)
+        if kind == "arm_angle":
+            ax.set_ylim(-180.0, 180.0)
         for b, nm in zip(bounds, ("lower limit", "upper limit")):
             if b is not None:
                 ax.axhline(
@@ -91,6 +100,14 @@ def plot_redundancy(
         if len(series) > 1 or labels is not None or any(b is not None for b in bounds):
             _legend(ax)
     return out
+
+
+def _wrapped_deg(xs: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """An arm angle series (rad) as shown: deg in (-180, 180], a NaN break where it wraps."""
+    y = np.degrees(wrap_angle(r))
+    with np.errstate(invalid="ignore"):
+        jump = np.flatnonzero(np.abs(np.diff(y)) > 180.0) + 1
+    return np.insert(np.asarray(xs, float), jump, np.nan), np.insert(y, jump, np.nan)
 
 
 def _checked_series(r: Any, m: int) -> list[np.ndarray]:
