@@ -437,3 +437,73 @@ def test_other_geometry_round_trip():
     assert ang_diff(rows, q).max() <= 1e-9
     Tq = fk(g, Q)
     assert np.max(np.abs(Tq - T[:, None])) <= 1e-9
+
+
+# ---- singular splits (issue 14): sin q2 = 0 or q6 = 0 fixes only q1 + q3 or q5 + q7 ----------
+
+
+def _singular_samples(robot, joint: int, n: int, seed: int) -> np.ndarray:
+    """n within-limits configurations with joint ``joint`` exactly 0 (seeded, reproducible)."""
+    rng = np.random.default_rng(seed)
+    q = robot.lower + (robot.upper - robot.lower) * rng.random((n, robot.dof))
+    q[:, joint] = 0.0
+    assert robot.within_limits(q).all()
+    return q
+
+
+def _assert_no_pose_lost(robot, q: np.ndarray) -> None:
+    """Every pose of q gets a within-limits IK solution that reproduces it (fk round trip)."""
+    T = robot.fk(q)
+    red = robot.redundancy_of(q)
+    sols = robot.ik_all(T, red)  # (n, B, dof), NaN rows outside the limits
+    found = ~np.isnan(sols).any(axis=-1)
+    lost = np.flatnonzero(~found.any(axis=-1))
+    assert lost.size == 0, f"{lost.size} of {len(q)} poses lost, e.g. q = {q[lost[0]].tolist()}"
+    good = sols[found]
+    assert robot.within_limits(good).all()
+    err = np.abs(robot.fk(good) - np.repeat(T, found.sum(axis=-1), axis=0)).max()
+    assert err < 1e-9
+
+
+@pytest.mark.parametrize("joint", [1, 5])  # q2 = 0 (shoulder split), q6 = 0 (wrist split)
+def test_singular_split_keeps_every_pose_within_limits(joint):
+    """suspended7 (q1 in [10, 350] deg): the split is chosen within the limits, no pose lost.
+
+    On the old code 47 (q2 = 0) and 27 (q6 = 0) of 2,000 such poses had no IK solution.
+    """
+    import robots
+
+    s7 = robots.load("suspended7")
+    reported = np.array([4.771482, 0.0, 1.53853, 0.507827, 2.478636, 0.794321, 0.002115])
+    q = np.vstack([reported, _singular_samples(s7, joint, 3000, 14 + joint)])
+    _assert_no_pose_lost(s7, q)
+
+
+def test_singular_split_puma_wrist_q4_q6():
+    """PUMA at q5 = 0 (the IK falls back to q4 = 0): with q4 limits that exclude 0, the split
+    q4 + q6 is moved within them (1,107 of 2,000 poses were lost before)."""
+    import dataclasses
+
+    import robots
+
+    r = robots.load("rv2fb-rail")
+    lo, hi = r.lower.copy(), r.upper.copy()
+    lo[3], hi[3] = 0.5, 2.5  # q4 in [28.6, 143.2] deg
+    r = dataclasses.replace(r, lower=lo, upper=hi)
+    _assert_no_pose_lost(r, _singular_samples(r, 4, 2000, 3))
+
+
+@pytest.mark.parametrize("name", ["suspended7", "rv2fb-rail", "puma-rail", "spray6"])
+def test_singular_split_leaves_regular_poses_alone(name):
+    """Away from the singular sets the branches (count and values) are those of the plain limit
+    shift of the closed form, bit for bit."""
+    import robots
+
+    r = robots.load(name)
+    rng = np.random.default_rng(5)
+    q = r.lower + (r.upper - r.lower) * rng.random((2000, r.dof))
+    T = r.fk(q)
+    red = r.redundancy_of(q)
+    plain = r.apply_limits(r.ik_all(T, red, limits=False))
+    np.testing.assert_array_equal(r.ik_all(T, red), plain)
+    assert (~np.isnan(plain).any(axis=-1)).sum() > 2000  # several branches per pose

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from planner.redundancy.options import JUMP_MIN, JUMP_RATE, RedundancyResult
-from robots.display import format_joint, format_joint_change, format_redundancy
+from robots.display import format_joint, format_joint_change, format_redundancy, joint_in_window
 from robots.indicators import INDICATORS, indicators
 from robots.model import Robot
 
@@ -84,8 +84,15 @@ def _missing_reason(robot: Robot, Tk: np.ndarray, rk: float | None, branch: int,
 
 
 def _outside_reason(robot: Robot, qk: np.ndarray, red: str) -> str:
-    """The joint furthest outside its limits in configuration qk."""
-    j = int(np.argmax(np.maximum(robot.lower - qk, qk - robot.upper)))
+    """The joint furthest outside its limits in configuration qk (angles read in the 360 deg
+    window of their limits, so a joint inside them modulo a turn is not the one named)."""
+    shown = np.array(
+        [
+            joint_in_window(v, lo, hi) if rev else v
+            for v, lo, hi, rev in zip(qk, robot.lower, robot.upper, robot.revolute)
+        ]
+    )
+    j = int(np.argmax(np.maximum(robot.lower - shown, shown - robot.upper)))
     return (
         f"joint {robot.joint_names[j]} = {format_joint(robot, j, qk[j])} outside its limits "
         f"[{format_joint(robot, j, robot.lower[j])}, {format_joint(robot, j, robot.upper[j])}]{red}"
