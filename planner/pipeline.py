@@ -583,10 +583,10 @@ def _failure_entry(failure: dict | None) -> dict | None:
     """A redundancy failure as report.json shows it: the path position ``s`` (m) as ``s_mm``."""
     if failure is None:
         return None
-    entry = {k: v for k, v in failure.items() if k != "s"}
-    if "s" in failure:
-        entry["s_mm"] = float(failure["s"]) * 1000.0
-    return entry
+    return {
+        ("s_mm" if k == "s" else k): (float(v) * 1000.0 if k == "s" else v)
+        for k, v in failure.items()
+    }
 
 
 def _max_indicator(strokes: list[StrokePlan]) -> float:

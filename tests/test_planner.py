@@ -284,8 +284,8 @@ def test_report_fields(table7_plans):
     ):
         assert key in rep
     st = rep["strokes"][0]
-    assert st["t_end"] > st["t_start"] >= 0.0
-    assert rep["redundancy"]["method"] == "qp" and len(rep["redundancy"]["range"]) == 2
+    assert st["t_end_s"] > st["t_start_s"] >= 0.0  # issue 14: keys carry their unit
+    assert rep["redundancy"]["method"] == "qp" and len(rep["redundancy"]["range_deg"]) == 2
 
 
 def _urdf_of(robot, path) -> None:
@@ -340,3 +340,66 @@ def test_urdf_arm_plans_numerically(tmp_path):
     result = plan(line, arm, PlanOptions(speed=0.1))
     assert result.feasible, result.report["failure"]
     assert result.report["max_tcp_deviation_mm"] <= 0.01
+
+
+# ---- issue 14: one convention at the edges (deg, mm), joint values read like their limits ----
+
+
+def test_joint_shown_in_the_window_of_its_limits(s7):
+    """A revolute value is shown shifted by whole turns into its limits when that fits, else
+    nearest to them: q1 in [10, 350] deg shows -156.4 deg as 203.6 deg."""
+    from robots.display import format_joint, joint_in_window
+
+    lo, hi = s7.lower[0], s7.upper[0]
+    assert format_joint(s7, 0, np.radians(-156.4)) == "203.6 deg"
+    rng = np.random.default_rng(14)
+    for v in rng.uniform(-3 * np.pi, 3 * np.pi, 2000):
+        w = joint_in_window(v, lo, hi)
+        turns = (w - v) / (2 * np.pi)
+        assert abs(turns - round(turns)) < 1e-9
+        cands = v + 2 * np.pi * np.arange(-3, 4)
+        dist = np.maximum(np.maximum(lo - cands, cands - hi), 0.0)
+        assert max(lo - w, w - hi, 0.0) <= dist.min() + 1e-12
+
+
+def test_failure_names_the_joint_really_outside_in_degrees(s7):
+    """The held branch fails at a pose whose q4 is 160 deg (limit 150 deg) and whose q1 is
+    203.6 deg (inside [10, 350] deg, -156.4 deg as the closed form returns it): the message
+    names q4, in degrees, and gives the arm angle wrapped to (-180, 180] deg, s in mm."""
+    from planner.redundancy.common import first_failure
+
+    q = np.radians([203.6, 40.0, 20.0, 160.0, 30.0, 40.0, 10.0])
+    psi = float(s7.redundancy_of(q))
+    f = first_failure(
+        s7,
+        s7.fk(q)[None],
+        np.array([psi + 4 * np.pi]),  # an unwrapped arm angle, as a method may carry it
+        int(s7.branch_of(q)),
+        np.full((1, 7), np.nan),
+        np.array([0.1234]),
+    )
+    j4 = s7.joint_names[3]
+    reason = f["reason"]
+    assert f"joint {j4} = 160.0 deg outside its limits [-150.0 deg, 150.0 deg]" in reason
+    assert f"arm_angle = {np.degrees(psi):.1f} deg" in reason
+    assert "s = 123.4 mm" in reason
+
+
+def test_report_arm_angle_range_wrapped_and_failure_s_in_mm(seed002_plans, s7):
+    """redundancy.range_deg lies in (-180, 180] even for an arm angle carried unwrapped (-416 ..
+    193 deg seen on main); a failure's path position is ``s_mm`` (mm), matching its message."""
+    from types import SimpleNamespace
+
+    from planner.pipeline import _add_redundancy_range
+
+    r = np.radians(np.linspace(-416.0, 193.0, 50))
+    rep = {"redundancy": {}}
+    _add_redundancy_range(rep, s7, [SimpleNamespace(redundancy=SimpleNamespace(r=r))])
+    lo, hi = rep["redundancy"]["range_deg"]
+    assert -180.0 < lo <= hi <= 180.0
+    shown = np.degrees(np.angle(np.exp(1j * r)))
+    assert lo == pytest.approx(shown.min()) and hi == pytest.approx(shown.max())
+    (failure,) = seed002_plans["fixed"].report["failure"]
+    assert "s" not in failure
+    assert f"(s = {failure['s_mm']:.1f} mm)" in failure["reason"]
+    assert "rail = " in failure["reason"] and " mm" in failure["reason"]
