@@ -237,3 +237,50 @@ def test_simulate_command_and_its_bad_inputs(circle_csv, tmp_path, capsys):
         cli.main(["simulate", str(f), "--robot", "suspended7", "-o", str(tmp_path / "bad3")]) == 2
     )
     assert "NaN" in capsys.readouterr().err
+
+
+# ---- issue 14: the ik / fk edge in degrees and millimetres ---------------------------------
+
+
+def test_ik_without_redundancy_asks_in_degrees(capsys):
+    """suspended7 needs an arm angle: the error names --redundancy in deg (not rad), exit 2."""
+    code = cli.main(
+        ["ik", "--robot", "suspended7", "--xyz", "0", "0", "-2000", "--rpy", "0", "0", "0"]
+    )
+    err = capsys.readouterr().err
+    assert code == 2 and "--redundancy" in err and "deg" in err and "rad" not in err
+
+
+def test_ik_prints_degrees_and_millimetres_that_round_trip(capsys):
+    """Every printed value carries its unit; the printed joint values (deg, rail mm), fed back
+    through the API, reproduce the pose, and the printed arm angle / rail is the one asked for."""
+    import re
+
+    from scipy.spatial.transform import Rotation
+
+    import robots
+
+    for name in ("suspended7", "rv2fb-rail"):
+        r = robots.load(name)
+        q = 0.5 * (r.lower + r.upper) + 0.2 * (r.upper - r.lower) * np.sin(np.arange(r.dof) + 2.0)
+        T = r.fk(q)
+        rpy = Rotation.from_matrix(T[:3, :3]).as_euler("xyz", degrees=True)
+        red = r.redundancy_of(q)
+        shown = float(np.degrees(red)) if r.redundancy == "arm_angle" else float(red) * 1000
+        args = ["ik", "--robot", name, "--xyz", *[f"{v:.9f}" for v in T[:3, 3] * 1000]]
+        args += ["--rpy", *[f"{v:.9f}" for v in rpy], "--redundancy", f"{shown:.9f}"]
+        assert cli.main(args) == 0
+        lines = [ln for ln in capsys.readouterr().out.splitlines() if "branch" in ln]
+        assert lines
+        for ln in lines:
+            head, vals = ln.split(":", 1)
+            unit = "deg" if r.redundancy == "arm_angle" else "mm"
+            assert f"{r.redundancy} = {shown:.1f} {unit}" in head
+            pairs = re.findall(r"(-?\d+\.\d+) (deg|mm)", vals)
+            assert len(pairs) == r.dof and len(vals.split()) == 2 * r.dof
+            qp = np.array(
+                [np.radians(float(v)) if u == "deg" else float(v) / 1000 for v, u in pairs]
+            )
+            assert [u == "deg" for _, u in pairs] == list(r.revolute)
+            assert r.within_limits(qp, tol=1e-3)
+            assert np.abs(r.fk(qp) - T).max() < 1e-3  # 3 printed decimals (deg), 0.1 mm

@@ -380,3 +380,48 @@ def test_bad_output_path(tmp_path: Path) -> None:
         fn(tmp_path / "missing" / "s.png", **kw)
     with pytest.raises(InputError, match="directory"):
         fn(tmp_path, **kw)
+
+
+# ---- issue 14: the arm angle wrapped to (-180, 180] deg, limits only where one exists --------
+
+
+def test_redundancy_arm_angle_wrapped_without_period_lines(tmp_path: Path, captured: list) -> None:
+    """An arm angle carried unwrapped (-416 .. 193 deg) is drawn in (-180, 180] deg, broken
+    where it wraps, every drawn point the wrapped value of a sample; the period +-180 deg is no
+    limit and draws no dashed line, a rail's limits still do."""
+    x = np.linspace(0.0, 1.0, M)
+    r = np.radians(np.linspace(-416.0, 193.0, M))
+    plot_redundancy(tmp_path / "a.png", x, r, "arm_angle", lower=-math.pi, upper=math.pi)
+    ax = captured[-1].axes[0]
+    assert not [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    (line,) = ax.get_lines()
+    xd, yd = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+    keep = ~np.isnan(yd)
+    assert keep.sum() == M and (~keep).sum() >= 2  # two wraps, each a break in the line
+    assert np.all((yd[keep] > -180.0) & (yd[keep] <= 180.0))
+    np.testing.assert_allclose(xd[keep], 1000.0 * x)  # path length shown in mm
+    wrapped = np.degrees(np.angle(np.exp(1j * r)))
+    np.testing.assert_allclose(yd[keep], wrapped, atol=1e-9)
+
+
+def test_redundancy_writer_draws_limits_only_for_the_rail(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The redundancy.png writer passes the rail's limits, none for the arm angle (its range
+    is the period)."""
+    from types import SimpleNamespace
+
+    import planner.io.plots as P
+    import robots
+    from planner.io import outputs
+
+    calls = []
+    monkeypatch.setattr(
+        P, "plot_redundancy", lambda *a, lower=None, upper=None: calls.append((a[3], lower, upper))
+    )
+    monkeypatch.setattr(outputs, "_path_series", lambda _p: (np.zeros(3), None, [np.zeros(3)]))
+    out = SimpleNamespace(path=lambda n: tmp_path / n)
+    for name in ("suspended7", "puma-rail"):
+        outputs.RedundancyPlot().write(out, SimpleNamespace(robot=robots.load(name)))
+    assert calls[0] == ("arm_angle", None, None)
+    assert calls[1] == ("rail", *robots.load("puma-rail").redundancy_range)
