@@ -328,9 +328,8 @@ def _cmd_ik(args) -> int:
     import numpy as np
 
     import robots
-    from robots.transforms import pose_from_xyz_rpy
-
     from robots.errors import InputError
+    from robots.transforms import pose_from_xyz_rpy
 
     robot = robots.load(args.robot)
     T = pose_from_xyz_rpy(np.array(args.xyz) / 1000.0, np.radians(args.rpy))
@@ -350,7 +349,6 @@ def _cmd_ik(args) -> int:
 
 
 def _format_solutions(robot, sols) -> str:
-    import numpy as np
 
     from robots.display import format_redundancy, joint_value
 
