@@ -18,6 +18,7 @@ import numpy as np
 from robots import puma, srs, ur
 from robots.arm import ArmKinematics
 from robots.chain import ChainJoint, chain_from_standard_dh
+from robots.srs_core import SRS_SPLITS
 from robots.transforms import wrap_angle
 
 
@@ -81,7 +82,7 @@ class SRSArm(_ClosedForm, family=srs):
 
     arm_dof = 7
     internal_redundancy = "arm_angle"
-    singular_splits = ((0, 1, 2, 1.0), (4, 5, 6, 1.0))  # q1 + q3 at sin q2 = 0, q5 + q7 at q6
+    singular_splits = SRS_SPLITS  # q1 + q3 at sin q2 = 0, q5 + q7 at sin q6 = 0
     geom: srs.SRSGeometry
 
     def _ik(

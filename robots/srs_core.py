@@ -286,10 +286,12 @@ def _rot_components(T: np.ndarray) -> tuple[tuple, tuple]:
 # assumption: |sin q_m| <= 1e-10 is the singular split; moving the split there changes the pose by
 # at most 2 |sin q_m| l (2e-10 m for a 1 m link), within the 1e-9 round trip of the closed forms.
 SPLIT_TOL = 1e-10
+#: The SRS arm's splits: q1 + q3 at sin q2 = 0, q5 + q7 at sin q6 = 0 (R = Rz Ry Rz Ry Rz Ry Rz).
+SRS_SPLITS = ((0, 1, 2, 1.0), (4, 5, 6, 1.0))
 _TWO_PI = 2.0 * math.pi
 
 
-def _fits(x: np.ndarray, lo: Any, hi: Any) -> np.ndarray:
+def fits_limits(x: np.ndarray, lo: Any, hi: Any) -> np.ndarray:
     """Whether x (rad, in (-pi, pi]) or x -+ 2 pi lies in [lo, hi] (what the limit shift tries)."""
     return (
         ((x >= lo) & (x <= hi))
@@ -339,7 +341,7 @@ def split_within_limits(
         qa, qm, qb = q[:, a], q[:, m], q[:, b]
         with np.errstate(invalid="ignore"):
             move = (np.abs(np.sin(qm)) <= tol) & ~(
-                _fits(qa, lo[a], hi[a]) & _fits(qb, lo[b], hi[b])
+                fits_limits(qa, lo[a], hi[a]) & fits_limits(qb, lo[b], hi[b])
             )
         if not move.any():
             continue

@@ -13,7 +13,16 @@ from typing import Any
 import numpy as np
 
 from robots.errors import InputError, PoseError
-from robots.srs_core import _assemble_np, _NumpyOps, _post, _pre, _rot_components
+from robots.srs_core import (
+    SRS_SPLITS,
+    _assemble_np,
+    _NumpyOps,
+    _post,
+    _pre,
+    _rot_components,
+    fits_limits,
+    split_within_limits,
+)
 from robots.srs_geometry import SRSGeometry, _as_pose, _check_geom
 
 __all__ = ["psi_intervals"]
@@ -41,7 +50,8 @@ def psi_intervals(
     T
         Flange pose in the DH base frame, shape (4, 4) (m).
     lower, upper
-        Joint limits, shape (7,) (rad); angles are compared in (-pi, pi].
+        Joint limits, shape (7,) (rad); an angle fits when it or it -+ 2 pi lies within them, and a
+        singular split (sin q2 = 0, sin q6 = 0) is chosen within them, as :meth:`Robot.ik` does.
     branch
         Branch index 0..7 (``4*b2 + 2*b4 + b6``).
     tol
@@ -66,8 +76,8 @@ def psi_intervals(
 
     def feasible(ps: np.ndarray) -> np.ndarray:
         pairs = _post(_NumpyOps, elbows, np.sin(ps), np.cos(ps), R)
-        q = _assemble_np(pairs, ps.shape)[..., br, :]
-        return np.all((q >= lo) & (q <= hi), axis=-1)
+        q = split_within_limits(_assemble_np(pairs, ps.shape)[..., br, :], lo, hi, SRS_SPLITS)
+        return np.all(fits_limits(q, lo, hi), axis=-1)  # as Robot.ik reads them (2 pi shifts)
 
     grid = np.linspace(-math.pi, math.pi, _PSI_GRID + 1)
     f = feasible(grid)

@@ -507,3 +507,20 @@ def test_singular_split_leaves_regular_poses_alone(name):
     plain = r.apply_limits(r.ik_all(T, red, limits=False))
     np.testing.assert_array_equal(r.ik_all(T, red), plain)
     assert (~np.isnan(plain).any(axis=-1)).sum() > 2000  # several branches per pose
+
+
+def test_psi_intervals_agree_with_ik_at_singular_splits():
+    """Robot.psi_intervals reads the limits as Robot.ik does (2 pi shifts, the split chosen
+    within the limits): the arm angle of a within-limits singular configuration lies in the
+    intervals of the branch its IK solution is on."""
+    import robots
+
+    s7 = robots.load("suspended7")
+    reported = np.array([4.771482, 0.0, 1.53853, 0.507827, 2.478636, 0.794321, 0.002115])
+    q = np.vstack([reported, _singular_samples(s7, 1, 20, 1), _singular_samples(s7, 5, 20, 2)])
+    for qk in q:
+        T, psi = s7.fk(qk), float(s7.redundancy_of(qk))
+        sols = s7.ik(T, psi)
+        assert len(sols)
+        ivs = s7.psi_intervals(T, int(s7.branch_of(sols[0])))
+        assert any(a - 1e-9 <= psi <= b + 1e-9 for a, b in ivs), (qk.tolist(), ivs)
