@@ -403,3 +403,16 @@ def test_report_arm_angle_range_wrapped_and_failure_s_in_mm(seed002_plans, s7):
     assert "s" not in failure
     assert f"(s = {failure['s_mm']:.1f} mm)" in failure["reason"]
     assert "rail = " in failure["reason"] and " mm" in failure["reason"]
+
+
+def test_divergence_message_in_degrees(s7):
+    """A diverged closed loop names the joint's error in deg (mm on a rail), not rad."""
+    from types import SimpleNamespace
+
+    from planner.sim.metrics import check_divergence
+    from robots.errors import InfeasibleError
+
+    err = np.zeros((5, 7))
+    err[3, 2] = 2.0  # rad
+    with pytest.raises(InfeasibleError, match=f"{s7.joint_names[2]} {np.degrees(2.0):.1f} deg"):
+        check_divergence(s7, SimpleNamespace(error=err), "pid", "axis", 250.0)

@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from planner.sim.controllers import Tracking
 from planner.sim.robot_model import torque_limit
+from robots.display import format_joint_change
 from robots.errors import InfeasibleError
 from robots.model import Robot
 
@@ -33,7 +34,7 @@ def check_divergence(
         raise InfeasibleError(
             f"closed loop diverged: {controller} on the {plant_kind} plant at {rate:g} Hz "
             f"left "
-            f"joint {robot.joint_names[j]} {worst[j]:.3g} {'rad' if robot.revolute[j] else 'm'} "
+            f"joint {robot.joint_names[j]} {format_joint_change(robot, j, worst[j])} "
             "off the reference"
         )
 
