@@ -20,7 +20,7 @@ report = json.loads((out / "report.json").read_text())
 print(f"\nfeasible: {report['feasible']}, duration {report['duration_s']:.2f} s")
 print(f"largest TCP deviation from the path: {report['max_tcp_deviation_mm']:.2e} mm")
 for st in report["strokes"]:
-    lo, hi = st["redundancy_range"]
+    lo, hi = st["redundancy_range_deg"]
     print(
         f"stroke {st['index']}: {st['length_mm']:.0f} mm at {st['speed_mm_s']:.0f} mm/s, "
         f"IK branch {st['branch']}, arm angle {lo:.1f}..{hi:.1f} deg, "

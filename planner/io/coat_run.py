@@ -49,10 +49,10 @@ def plan_spans(plan_dir: Path) -> tuple[list[tuple[float, float]], str]:
     spans = []
     for i, st in enumerate(rep.get("strokes", [])):
         try:
-            spans.append((float(st["t_start"]), float(st["t_end"])))
+            spans.append((float(st["t_start_s"]), float(st["t_end_s"])))
         except (KeyError, TypeError, ValueError):
             raise InputError(
-                "expected t_start and t_end", str(src), f"key 'strokes[{i}]'"
+                "expected t_start_s and t_end_s", str(src), f"key 'strokes[{i}]'"
             ) from None
     return spans, str(rep.get("robot", ""))
 
