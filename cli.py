@@ -49,6 +49,14 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     pl.add_argument(
         "--rate", type=float, help=f"output sample rate, Hz (default {DEFAULT_RATE_HZ:g})"
     )
+    pl.add_argument(
+        "--clearance-margin",
+        type=float,
+        metavar="MM",
+        help="clearance the links and gun body keep from the job's [scene] obstacles, mm "
+        "(default: the job's [scene] clearance_margin, else 20 mm, an assumption); below it the "
+        "plan is refused or warned as the job's clearance_rule says (default refuse)",
+    )
     pl.add_argument("-o", "--outdir", help="output directory")
     pl.add_argument("--force", action="store_true", help="replace the files of a non-empty OUTDIR")
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -89,6 +97,14 @@ def _args_check(ch: argparse.ArgumentParser) -> argparse.ArgumentParser:
     ch.add_argument("--robot", required=True)
     ch.add_argument("--path", help="waypoint CSV the TCP must follow (mm)")
     ch.add_argument("--scene", help="job TOML with a [scene]")
+    ch.add_argument(
+        "--clearance-margin",
+        type=float,
+        metavar="MM",
+        help="clearance asked for against the --scene obstacles, mm (default: the job's [scene] "
+        "clearance_margin, else 20 mm, an assumption); below it the check is UNSAFE, or warns "
+        "when the job's clearance_rule is warn",
+    )
     return ch
 
 
@@ -232,6 +248,7 @@ def _cmd_plan(args) -> int:
             "redundancy": args.redundancy,
             "rate": args.rate,
             "solver": args.solver,
+            "clearance_margin": args.clearance_margin,
         }
         if src.suffix.lower() == ".toml":
             from dataclasses import replace
@@ -245,10 +262,15 @@ def _cmd_plan(args) -> int:
                 raise InputError("give --robot NAME (or use a job TOML)", where="plan")
             robot = robots.load(args.robot)
             path = read_waypoints_csv(src)
+            margin = (
+                {}
+                if args.clearance_margin is None
+                else {"clearance_margin": args.clearance_margin / 1000.0}
+            )
             opts = PlanOptions(
                 speed=None if args.speed is None else args.speed / 1000.0,
                 redundancy=RedundancyOptions(
-                    method=args.redundancy or "qp", solver=args.solver or "proxqp"
+                    method=args.redundancy or "qp", solver=args.solver or "proxqp", **margin
                 ),
                 rate_hz=args.rate or 250.0,
                 progress=progress,
@@ -402,6 +424,7 @@ def _cmd_demo(args) -> int:
         redundancy=None,
         rate=None,
         solver=None,
+        clearance_margin=None,
         no_plots=False,
         progress=True,
         verify=None,

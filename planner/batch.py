@@ -338,7 +338,8 @@ def plan_batch(args: Any) -> int:
             raise InputError(f"expected a value > 0, found {v}", where=f"--{name}")
     jobs = find_jobs(args.batch)
     overrides = {
-        k: getattr(args, k, None) for k in ("robot", "speed", "redundancy", "rate", "solver")
+        k: getattr(args, k, None)
+        for k in ("robot", "speed", "redundancy", "rate", "solver", "clearance_margin")
     }
     outcomes = plan_jobs(
         jobs,

@@ -28,7 +28,10 @@ the quantity, the value and the limit), in the order of :data:`CHECKS`, one modu
   within ``path_tol`` of the path between the first and the last waypoint of each stroke;
 * with a scene (a job TOML's ``[[scene.box]]`` / ``[[scene.mesh]]``): collisions at every sample
   and between samples (:func:`planner.collision.validate`, imported only when asked; without
-  that module a note says they were NOT checked).
+  that module a note says they were NOT checked), and the clearance against the margin asked
+  for (``check --clearance-margin`` MM, else the job's ``[scene] clearance_margin``, else 20 mm):
+  below it a ``clearance`` violation, or a warning note where the job's ``clearance_rule`` is
+  ``"warn"``.
 
 Why the limits get no O(dt^2) slack and how the consistency bounds follow from the jerk limit:
 :mod:`planner.checks.tolerances`.  The path rule: :mod:`planner.checks.waypoint_path`.
@@ -226,8 +229,13 @@ def main_check(args: Any) -> int:
     import robots
 
     robot = robots.load(args.robot)
+    margin = getattr(args, "clearance_margin", None)
     report = check_file(
-        args.trajectory, robot, getattr(args, "path", None), scene=getattr(args, "scene", None)
+        args.trajectory,
+        robot,
+        getattr(args, "path", None),
+        scene=getattr(args, "scene", None),
+        options=None if margin is None else CheckOptions(clearance_margin=margin / 1000.0),
     )
     print(report.summary(revolute=list(robot.revolute)))
     return 0 if report.safe else 1

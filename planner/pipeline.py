@@ -17,7 +17,7 @@ from planner.conventions import DEFAULT_RATE_HZ
 from planner.path import SampledStroke, SprayPath, Stroke, resample
 from planner.path.poses import tcp_poses
 from planner.redundancy import METHODS, RedundancyOptions, RedundancyResult, resolve
-from planner.timing import JointLimits, StrokeJoints, time_and_join
+from planner.timing import JointLimits, StrokeJoints, segment_at, segment_name, time_and_join
 from robots.errors import InputError
 from robots.indicators import INDICATOR_NAMES
 from robots.model import Robot
@@ -57,6 +57,10 @@ class PlanOptions:
         Collision obstacles (``planner.collision.scene`` boxes and meshes, world frame); with any, the
         QP keeps the links and gun body ``redundancy.clearance_margin`` away from them and every
         plan is validated against them at every output sample and between samples.
+    clearance_rule : str
+        With obstacles, what a plan whose clearance is below ``redundancy.clearance_margin``
+        gets: ``"refuse"`` (infeasible, a failure entry) or ``"warn"`` (``clearance_warning``).
+        assumption: ``"refuse"`` (``planner.collision.DEFAULT_CLEARANCE_RULE``).
     backoff : float
         With obstacles, moves between strokes pass through poses backed off this far along the
         spray axis from the stroke ends (m). assumption: 150 mm.
@@ -74,6 +78,7 @@ class PlanOptions:
     progress: bool = False
     obstacles: tuple = ()
     backoff: float = 0.15
+    clearance_rule: str = "refuse"
 
 
 @dataclass(frozen=True)
@@ -144,6 +149,17 @@ def _validate_options(opts: PlanOptions) -> None:
         raise InputError(
             f"expected 'blend' or 'stop', found {opts.corner_rule!r}", where="corner_rule"
         )
+    if opts.clearance_rule not in ("refuse", "warn"):
+        raise InputError(
+            f"expected 'refuse' or 'warn', found {opts.clearance_rule!r}", where="clearance_rule"
+        )
+    m, infl = opts.redundancy.clearance_margin, opts.redundancy.clearance_influence
+    if not (isinstance(m, (int, float)) and np.isfinite(m) and 0 <= m < infl):
+        raise InputError(
+            f"expected a clearance margin in [0, {infl * 1000:g}) mm (the QP's clearance rows "
+            f"reach {infl * 1000:g} mm), found {m * 1000:g} mm",
+            where="clearance_margin",
+        )
     if opts.redundancy.method not in METHODS:
         *first, last = METHODS
         raise InputError(
@@ -210,14 +226,17 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
     if not feasible:
         report = build_report(robot, opts, strokes, None, planning_time, n_samples)
         if scene is not None:
-            _stroke_clearance(scene, strokes, report)
+            from planner.collision.report import stroke_clearance
+
+            strokes_q = [(sp_.index + 1, sp_.redundancy.q) for sp_ in strokes]
+            stroke_clearance(scene, strokes_q, opts.redundancy.clearance_margin, report)
         return Plan(robot, False, None, None, None, None, strokes, report, opts)
     strokes, traj = _time_and_join(robot, strokes, opts)
     total = time.perf_counter() - t_start
     report = build_report(robot, opts, strokes, traj, total, n_samples)
     clearance = None
     if scene is not None:
-        clearance = _collision_report(robot, scene, traj, report, opts.redundancy.clearance_margin)
+        clearance = _collision_report(robot, scene, traj, report, opts, strokes)
     return Plan(
         robot,
         report["feasible"],
@@ -260,66 +279,31 @@ def _resolve_stroke(
     return StrokePlan(index=i, sampled=sampled, poses=T, redundancy=red)
 
 
-def _stroke_clearance(scene, strokes: list[StrokePlan], report: dict) -> None:
-    """Clearance of the stroke samples of an infeasible plan (no trajectory to validate)."""
-    best = (np.inf, None, None, None)
-    for sp_ in strokes:
-        q = sp_.redundancy.q
-        ok = ~np.isnan(q).any(axis=1)
-        if not ok.any():
-            continue
-        d, pair, _ = scene.distances(q[ok])
-        k = int(np.argmin(d))
-        if d[k] < best[0]:
-            best = (float(d[k]), sp_.index + 1, int(np.nonzero(ok)[0][k]), pair[k])
-    if best[1] is None:
-        return
-    names = scene.pair_names[best[3]] if best[3] is not None else None
-    report["min_clearance_mm"] = best[0] * 1000.0
-    report["closest_pair"] = list(names) if names is not None else None
-    if best[0] < 0:
-        report["collision"] = {
-            "stroke": best[1],
-            "sample": best[2],
-            "pair": report["closest_pair"],
-            "depth_mm": -best[0] * 1000.0,
-            "reason": f"stroke {best[1]} sample {best[2]}: "
-            f"{' with '.join(report['closest_pair'] or [])} "
-            f"penetrate by {-best[0] * 1000.0:.1f} mm",
-        }
-        report["failure"] = list(report.get("failure", [])) + [report["collision"]]
-
-
-def _collision_report(robot: Robot, scene, traj, report: dict, margin: float) -> np.ndarray:
-    """Validate the whole output against the scene; a colliding plan is infeasible.
+def _collision_report(
+    robot: Robot, scene, traj, report: dict, opts: PlanOptions, strokes: list[StrokePlan]
+) -> np.ndarray:
+    """Validate the whole output against the scene (:func:`planner.collision.report.
+    clearance_report`): a collision, or a clearance below the margin under the rule
+    ``"refuse"``, makes the plan infeasible; failures name the stroke or move of their time.
 
     Returns the minimum clearance (m) at every output sample."""
     from planner.collision import validate
+    from planner.collision.report import clearance_report
 
     t, q, qd, qdd = traj
-    val = validate(robot, t, q, scene, margin=0.0, qd=qd, qdd=qdd)
-    report["min_clearance_mm"] = float(val.min_clearance * 1000.0)
-    report["clearance_lower_bound_mm"] = float(val.lower_bound * 1000.0)
-    report["closest_pair"] = list(val.closest_pair) if val.closest_pair else None
-    report["clearance_margin_mm"] = margin * 1000.0
-    if not val.collision_free:
-        c = val.collision
-        info = {
-            "reason": "collision" if c is not None else "clearance not certified between samples"
-        }
-        if c is not None:
-            info.update(
-                {
-                    "pair": list(c.pair),
-                    "time_s": float(c.time),
-                    "depth_mm": float(c.depth * 1000.0),
-                    "reason": f"collision of {c.pair[0]} with {c.pair[1]} at t = {c.time:.3f} s, "
-                    f"depth {c.depth * 1000.0:.1f} mm",
-                }
-            )
-        report["collision"] = info
+    margin = opts.redundancy.clearance_margin
+    val = validate(robot, t, q, scene, margin=margin, qd=qd, qdd=qdd)
+    spans = [(sp_.t_start, sp_.t_end) for sp_ in strokes]
+
+    def locate(time: float) -> tuple[dict, str]:
+        where = segment_at(spans, time, return_home=opts.return_home)
+        return where, segment_name(where)
+
+    figures, failure = clearance_report(val, locate, opts.clearance_rule)
+    report.update(figures)
+    if failure is not None:
         report["feasible"] = False
-        report["failure"] = list(report.get("failure", [])) + [info]
+        report["failure"] = list(report.get("failure", [])) + [failure]
     return val.clearance
 
 
@@ -526,12 +510,15 @@ def build_report(
         rep["strokes"].append(entry)
         dev_all.append(entry["max_tcp_deviation_mm"])
         ang_all.append(entry["max_axis_deviation_deg"])
-    limits_ok = _output_limits(rep, robot, t, q, qd, qdd)
+    spans = [(sp_.t_start, sp_.t_end) for sp_ in strokes]
+    limits_ok, worst_t = _output_limits(rep, robot, (t, q, qd, qdd), spans, opts.return_home)
     ok_all = all(limits_ok.values())
     rep.update(
         {
             "feasible": ok_all,
-            "failure": [] if ok_all else [_limits_failure(rep, limits_ok)],
+            "failure": []
+            if ok_all
+            else [_limits_failure(rep, limits_ok, worst_t, spans, opts.return_home)],
             "duration_s": float(t[-1]),
             "samples": int(t.size),
             "max_tcp_deviation_mm": float(max(dev_all)) if dev_all else 0.0,
@@ -594,8 +581,12 @@ def _max_indicator(strokes: list[StrokePlan]) -> float:
     )
 
 
-def _output_limits(rep: dict, robot: Robot, t, q, qd, qdd) -> dict[str, bool]:
-    """Whether the sampled output holds each limit; records the jerk ratio (and warning)."""
+def _output_limits(
+    rep: dict, robot: Robot, traj, spans: list, return_home: bool
+) -> tuple[dict[str, bool], dict[str, float]]:
+    """Whether the sampled output holds each limit, and the time (s) of each limit's worst
+    sample; records the jerk ratio (and a warning naming the stroke or move of its time)."""
+    t, q, qd, qdd = traj
     # the whole output within limits (positions; rates are TOPP-RA / Ruckig's job, checked here)
     tol = 1e-6
     pos_ok = bool(np.all(q >= robot.lower - tol) and np.all(q <= robot.upper + tol))
@@ -609,22 +600,42 @@ def _output_limits(rep: dict, robot: Robot, t, q, qd, qdd) -> dict[str, bool]:
     kj = np.unravel_index(int(np.argmax(ratio)), ratio.shape) if ratio.size else (0, 0)
     rep["max_jerk_ratio"] = float(ratio.max()) if ratio.size else 0.0
     if rep["max_jerk_ratio"] > 1.0 + 1e-6:
+        where = segment_name(segment_at(spans, float(t[kj[0]]), return_home=return_home))
         rep["jerk_warning"] = (
             f"joint {robot.joint_names[kj[1]]} jerk {jerk[kj]:.3g} at t = "
-            f"{t[kj[0]]:.3f} s is {rep['max_jerk_ratio']:.1f} x its limit "
+            f"{t[kj[0]]:.3f} s ({where}) is {rep['max_jerk_ratio']:.1f} x its limit "
             "(a corner blend or a speed change on a stroke)"
         )
     jerk_ok = rep["max_jerk_ratio"] <= 1.0 + 1e-6
-    return {"position": pos_ok, "velocity": vel_ok, "acceleration": acc_ok, "jerk": jerk_ok}
+    span = np.maximum(robot.upper - robot.lower, 1e-12)
+    outside = np.maximum(robot.lower - q, q - robot.upper) / span
+    worst = {
+        "position": float(t[int(np.argmax(outside.max(axis=1)))]),
+        "velocity": float(t[int(np.argmax((np.abs(qd) / robot.velocity_limit).max(axis=1)))]),
+        "acceleration": float(
+            t[int(np.argmax((np.abs(qdd) / robot.acceleration_limit).max(axis=1)))]
+        ),
+        "jerk": float(t[kj[0]]),
+    }
+    ok = {"position": pos_ok, "velocity": vel_ok, "acceleration": acc_ok, "jerk": jerk_ok}
+    return ok, worst
 
 
-def _limits_failure(rep: dict, limits_ok: dict[str, bool]) -> dict:
-    """The failure entry naming every limit the output exceeds."""
+def _limits_failure(
+    rep: dict, limits_ok: dict[str, bool], worst_t: dict[str, float], spans: list, return_home
+) -> dict:
+    """The failure entry naming every limit the output exceeds, at the stroke or move of the
+    first exceeded limit's worst sample."""
+    bad = [n for n, ok in limits_ok.items() if not ok]
+    when = worst_t[bad[0]]
+    where = segment_at(spans, when, return_home=return_home)
     return {
+        **where,
+        "time_s": when,
         "reason": "output exceeds "
-        + ", ".join(n for n, ok in limits_ok.items() if not ok)
-        + " limits"
-        + (f" ({rep['jerk_warning']})" if not limits_ok["jerk"] else "")
+        + ", ".join(bad)
+        + f" limits (worst {bad[0]} at t = {when:.3f} s, {segment_name(where)})"
+        + (f" ({rep['jerk_warning']})" if not limits_ok["jerk"] else ""),
     }
 
 

@@ -639,3 +639,179 @@ def test_planted_obstacle_makes_a_plan_infeasible(tmp_path):
     rep = json.loads((out / "report.json").read_text())
     assert rep["feasible"] is False and rep["min_clearance_mm"] < 0.0
     assert not (out / "trajectory.csv").exists()
+
+
+# ------------------------------------------------------------------ issue 14: clearance, naming
+def test_collision_names_the_deepest_pair_gun_only_obstacle(s7):
+    """A pillar the gun body sweeps through (the wrist grazes it first): the collision is named
+    by the pair of its deepest penetration, and that pair is the report's closest pair."""
+    q0 = np.array([np.pi, 0.8, 0.0, 1.4, 0.0, 0.4, 0.0])
+    bare = Scene(s7)
+    A, B, _ = bare.segments(q0[None])
+    g = [c.name for c in bare.capsules].index("gun")
+    pillar = box_obstacle([0.03, 0.03, 0.05], 0.5 * (A[0, g] + B[0, g]), name="pillar")
+    sc = Scene(s7, [pillar])
+    t = np.linspace(0.0, 2.0, 201)
+    q = q0 + np.outer(np.sin(np.pi * t / 2.0) - 0.5, [0.5, 0, 0, 0, 0, 0, 0])
+    d, _, _ = sc.distances(q)
+    dd, _ = sc.pair_distances(q)
+    k = int(np.argmin(d))
+    deepest = sc.pair_names[int(np.argmin(dd[k]))]  # the oracle: every pair at the deepest time
+    assert deepest == ("gun", "pillar")
+    v = validate(s7, t, q, sc)
+    assert v.collision.pair == deepest == v.closest_pair
+    assert v.collision.depth == pytest.approx(-d[k]) and v.collision.deepest_time == t[k]
+    hit = sc.first_collision(q, t)
+    assert hit.pair == deepest and hit.depth == pytest.approx(-d[k])
+    assert hit.time < hit.deepest_time  # first contact (the wrist) before the deepest (the gun)
+
+
+def test_failures_name_their_stroke_or_move(s7):
+    """segment_at maps a time to the stroke or move holding it; a collision and a limit failure
+    carry that name."""
+    from planner.collision.report import clearance_report
+    from planner.pipeline import _limits_failure, _output_limits
+    from planner.timing import segment_at, segment_name
+
+    spans = [(1.0, 2.0), (3.0, 4.0)]
+    assert segment_at(spans, 0.5) == {"move": "approach (home -> stroke 1)"}
+    assert segment_at(spans, 1.5) == {"stroke": 1} and segment_at(spans, 4.0) == {"stroke": 2}
+    assert segment_at(spans, 2.5) == {"move": "between strokes 1 and 2"}
+    assert segment_at(spans, 5.0) == {"move": "retract (stroke 2 -> home)"}
+    assert segment_name(segment_at(spans, 2.5)) == "the move between strokes 1 and 2"
+    # a collision between the strokes (the forearm crosses a bar at t ~ 1 s)
+    q0 = np.array([np.pi, 0.8, 0.0, 1.4, 0.0, 0.4, 0.0])
+    A, B, _ = Scene(s7).segments(q0[None])
+    sc = Scene(s7, [box_obstacle([0.04, 0.04, 0.8], 0.5 * (A[0, 2] + B[0, 2]), [0.3, 0, 0])])
+    t = np.linspace(0.0, 2.0, 201)
+    q = q0 + np.outer(np.sin(np.pi * t / 2.0) - 0.5, [0.5, 0, 0, 0, 0, 0, 0])
+    val = validate(s7, t, q, sc)
+    moves = [(0.0, 0.2), (1.8, 2.0)]
+
+    def locate(x):
+        w = segment_at(moves, x)
+        return w, segment_name(w)
+
+    figures, failure = clearance_report(val, locate, "refuse")
+    assert failure["move"] == "between strokes 1 and 2" and "stroke" not in failure
+    assert "between strokes 1 and 2" in failure["reason"] and failure["pair"][0] == "forearm"
+    # a jerk step inside the second stroke
+    tt = np.arange(0.0, 5.0, 0.004)
+    qq = np.tile(0.5 * (s7.lower + s7.upper), (tt.size, 1))
+    qdd = np.zeros_like(qq)
+    qdd[tt >= 3.5, 0] = 0.5 * s7.acceleration_limit[0]
+    rep: dict = {}
+    ok, worst = _output_limits(rep, s7, (tt, qq, np.zeros_like(qq), qdd), spans, True)
+    assert not ok["jerk"] and "stroke 2" in rep["jerk_warning"]
+    entry = _limits_failure(rep, ok, worst, spans, True)
+    assert entry["stroke"] == 2 and abs(entry["time_s"] - 3.5) < 0.01
+
+
+def _floor_job(tmp_path: Path, z_top_mm: float, extra: str = "") -> Path:
+    job = tmp_path / "floor.toml"
+    job.write_text(
+        'robot = "suspended7"\nspeed = 200.0\n[pattern]\nkind = "circle"\n' + extra + "\n"
+        '[[scene.box]]\nname = "floor"\nsize = [3000.0, 3000.0, 100.0]\n'
+        f"position = [-750.0, 0.0, {z_top_mm - 50.0}]\n"
+    )
+    return job
+
+
+def test_clearance_below_the_margin_is_refused_or_warned(tmp_path):
+    """A floor 30 mm under the gun body's lowest stroke point: margin 60 mm refuses the plan
+    (exit 1, a failure naming stroke or move) or warns (exit 0), margin 10 mm passes clean."""
+    import json
+
+    import cli
+    from planner.io.job import read_job
+    from planner.pipeline import plan
+
+    far = read_job(_floor_job(tmp_path, -3000.0))
+    base = plan(far.path, far.robot, far.options)
+    assert base.feasible and base.report["clearance_margin_mm"] == 20.0
+    z_top = -3000.0 + base.report["min_clearance_mm"] - 30.0  # 30 mm clearance at the closest
+    job = _floor_job(tmp_path, z_top)
+    out = tmp_path / "refuse"
+    assert (
+        cli.main(["plan", str(job), "--no-plots", "-o", str(out), "--clearance-margin", "60"]) == 1
+    )
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["clearance_margin_mm"] == 60.0 and rep["clearance_rule"] == "refuse"
+    assert 0.0 < rep["min_clearance_mm"] < 60.0
+    (entry,) = rep["failure"]
+    assert "below the clearance margin 60.0 mm" in entry["reason"]
+    assert ("stroke" in entry) != ("move" in entry) and entry["pair"][1] == "floor"
+    warn = _floor_job(tmp_path, z_top, '[scene]\nclearance_margin = 60.0\nclearance_rule = "warn"')
+    res = plan(*(lambda j: (j.path, j.robot, j.options))(read_job(warn)))
+    assert res.feasible and "below the clearance margin" in res.report["clearance_warning"]
+    ok = read_job(job, {"clearance_margin": 10.0})
+    res = plan(ok.path, ok.robot, ok.options)
+    assert res.feasible and res.report["min_clearance_mm"] > 10.0
+    assert "clearance_warning" not in res.report
+
+
+@pytest.mark.parametrize(
+    "scene, key",
+    [
+        ("[scene]\nclearance_margin = -1.0\n", "scene.clearance_margin"),
+        ("[scene]\nclearance_margin = 150.0\n", "scene.clearance_margin"),
+        ('[scene]\nclearance_rule = "maybe"\n', "scene.clearance_rule"),
+    ],
+)
+def test_bad_clearance_keys(tmp_path, scene, key):
+    from planner.io.job import read_job
+
+    with pytest.raises(InputError) as err:
+        read_job(write_job(tmp_path, scene))
+    assert key in str(err.value) and "job.toml" in str(err.value)
+
+
+def test_clearance_defaults_agree():
+    from planner.collision import DEFAULT_CLEARANCE_MARGIN, DEFAULT_CLEARANCE_RULE
+    from planner.pipeline import PlanOptions
+    from planner.redundancy import RedundancyOptions
+
+    assert RedundancyOptions().clearance_margin == DEFAULT_CLEARANCE_MARGIN
+    assert PlanOptions().clearance_rule == DEFAULT_CLEARANCE_RULE
+
+
+def test_huge_mesh_coordinates_are_refused(tmp_path, capsys):
+    """A triangle at +-1e11 mm spanning the arm's way: bad input naming the file and the key."""
+    import cli
+
+    (tmp_path / "tri.obj").write_text(
+        "v -1e11 -1e11 -1300\nv 1e11 -1e11 -1300\nv 0 1e11 -1300\nf 1 2 3\n"
+    )
+    job = write_job(tmp_path, '[[scene.mesh]]\nfile = "tri.obj"\n')
+    with pytest.raises(InputError) as err:
+        scene_from_job(job)
+    msg = str(err.value)
+    assert "tri.obj" in msg and "scene.mesh[1].file" in msg and "1e+06 mm" in msg
+    assert cli.main(["plan", str(job), "--no-plots", "-o", str(tmp_path / "o")]) == 2
+    assert "tri.obj" in capsys.readouterr().err
+    m = trimesh.Trimesh(
+        np.array([[-1e8, -1e8, -1.3], [1e8, -1e8, -1.3], [0, 1e8, -1.3]]), [[0, 1, 2]]
+    )
+    with pytest.raises(InputError, match="1e"):
+        mesh_obstacle(m, "huge")
+
+
+def test_large_legal_mesh_gives_exact_finite_clearance(s7):
+    """Triangles of +-900 m (inside the 1 km bound): a floor under the arm gives the clearance
+    of the lowest capsule point, a far one its distance (finite)."""
+    rng = np.random.default_rng(14)
+    q = random_q(s7, 20, rng)
+    A, B, _ = Scene(s7).segments(q)
+    radii = Scene(s7).radii
+    L = 900.0
+    z = -3.0
+    floor = trimesh.Trimesh(np.array([[-L, -L, z], [L, -L, z], [0.0, L, z]]), [[0, 1, 2]])
+    sc = Scene(s7, [mesh_obstacle(floor, "floor")], check_base_inside=False)
+    d, _, _ = sc.distances(q)
+    low = np.minimum(A[..., 2], B[..., 2]) - z - radii  # (N, C): plane distance of each capsule
+    assert np.allclose(d, low.min(axis=1), atol=TOL)
+    far = trimesh.Trimesh(np.array([[-L, -L, 900.0], [L, -L, 900.0], [0.0, L, 900.0]]), [[0, 1, 2]])
+    sc_far = Scene(s7, [mesh_obstacle(far, "far")], check_base_inside=False)
+    d_far, _, _ = sc_far.distances(q)
+    high = 900.0 - np.maximum(A[..., 2], B[..., 2]) - radii
+    assert np.all(np.isfinite(d_far)) and np.allclose(d_far, high.min(axis=1), atol=TOL)

@@ -23,11 +23,15 @@ class CheckOptions:
         Largest blend radius at corners of the path, m (corners it may cut are not visited).
     limit_rtol : float
         Relative slack on the limits.
+    clearance_margin : float | None
+        Clearance asked for against a scene, m (``check --clearance-margin``); None: the scene
+        job's ``[scene] clearance_margin``, else its default (20 mm, an assumption).
     """
 
     path_tol: float = PATH_TOL
     blend_radius: float = BLEND_RADIUS
     limit_rtol: float = LIMIT_RTOL
+    clearance_margin: float | None = None
 
 
 def validated_options(options: CheckOptions | None) -> CheckOptions:
@@ -39,7 +43,8 @@ def validated_options(options: CheckOptions | None) -> CheckOptions:
         An option that is not a finite number >= 0 (naming it).
     """
     opts = options or CheckOptions()
-    for name in ("path_tol", "blend_radius", "limit_rtol"):
+    names = ("path_tol", "blend_radius", "limit_rtol")
+    for name in names + (("clearance_margin",) if opts.clearance_margin is not None else ()):
         v = getattr(opts, name)
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
             raise InputError(f"expected a finite number >= 0, found {v!r}", where=name)

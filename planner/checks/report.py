@@ -129,7 +129,7 @@ def _display(v: Violation, revolute: bool) -> tuple[str, str, str]:
         scale, unit = (180.0 / math.pi, "deg") if revolute else (1e3, "mm")
         unit += "" if k == 0 else ("/s" if k == 1 else f"/s^{k}")
         return f"{v.value * scale:.6g}", f"{v.limit * scale:.6g}", unit
-    if v.quantity in ("path", "collision"):
+    if v.quantity in ("path", "collision", "clearance"):
         return f"{v.value * 1e3:.6g}", f"{v.limit * 1e3:.6g}", "mm"
     if v.quantity == "time":
         return f"{v.value:.6g}", f"{v.limit:.6g}", "s"

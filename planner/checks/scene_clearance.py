@@ -22,8 +22,8 @@ from robots.model import Robot
 
 __all__ = ["SceneClearance", "check_scene"]
 
-#: What the checker uses of the product's collision code.
-COLLISION_API = ("scene_from_job", "Scene", "validate")
+#: What the checker uses of the product's collision code (and the scene's clearance keys).
+COLLISION_API = ("scene_from_job", "scene_clearance", "Scene", "validate")
 
 
 def _collision_api() -> dict[str, Any]:
@@ -33,7 +33,12 @@ def _collision_api() -> dict[str, Any]:
     """
     reader = importlib.import_module("planner.io.scene")  # scene_from_job
     collision = importlib.import_module("planner.collision")  # Scene, validate
-    owner = {"scene_from_job": reader, "Scene": collision, "validate": collision}
+    owner = {
+        "scene_from_job": reader,
+        "scene_clearance": reader,
+        "Scene": collision,
+        "validate": collision,
+    }
     return {n: getattr(owner[n], n) for n in COLLISION_API if hasattr(owner[n], n)}
 
 
@@ -57,27 +62,43 @@ class SceneClearance:
                     "(see the violations above)",
                 ),
             )
-        found, note, clearance = check_scene(
-            traj.robot, traj.t, traj.q, traj.qd, traj.qdd, traj.scene
+        found, note, clearance, margin = check_scene(
+            traj.robot,
+            traj.t,
+            traj.q,
+            traj.qd,
+            traj.qdd,
+            traj.scene,
+            traj.options.clearance_margin,
         )
-        if note:
+        if note and clearance is None:
             return Finding(statuses={"scene": "NOT CHECKED"}, notes=(note,))
         status = count_status(len(found)) + (
             " (no obstacles in the scene)"
             if clearance == math.inf
-            else f" (min clearance {clearance * 1e3:.4g} mm)"
+            else f" (min clearance {clearance * 1e3:.4g} mm, margin {margin * 1e3:.4g} mm)"
         )
-        return Finding(found, statuses={"scene": status}, min_clearance=clearance)
+        notes = (note,) if note else ()
+        return Finding(found, statuses={"scene": status}, notes=notes, min_clearance=clearance)
 
 
 def check_scene(
-    robot: Robot, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, scene: str | Path
-) -> tuple[list[Violation], str | None, float | None]:
+    robot: Robot,
+    t: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    scene: str | Path,
+    margin: float | None = None,
+) -> tuple[list[Violation], str | None, float | None, float | None]:
     """Collisions with a job's ``[scene]`` through :mod:`planner.io.scene` and :mod:`planner.collision`, if installed.
 
-    Uses ``scene_from_job(path, robot)``, ``Scene(robot, obstacles)`` and ``validate(robot, t, q,
-    scene, qd=, qdd=)`` (every sample, plus its motion bound between samples).  Returns
-    (violations, note, min clearance m); the note says why nothing was checked.
+    Uses ``scene_from_job(path, robot)``, ``scene_clearance(path)`` (the job's clearance margin
+    and rule), ``Scene(robot, obstacles)`` and ``validate(robot, t, q, scene, qd=, qdd=)``
+    (every sample, plus its motion bound between samples).  ``margin`` (m) replaces the job's
+    margin.  A collision-free clearance below the margin is a ``clearance`` violation under the
+    rule ``"refuse"``, a warning note under ``"warn"``.  Returns (violations, note, min clearance
+    m, margin m); the note says why nothing was checked (clearance None) or warns.
     """
     try:
         found = Path(scene).is_file()
@@ -95,21 +116,50 @@ def check_scene(
                 "planner.collision is not available in this installation"
             ),
             None,
+            None,
         )
     if len(api) < len(COLLISION_API):
         return (
             [],
             (
                 f"collisions with the scene {scene} were NOT checked: planner.io.scene / "
-                "planner.collision have no scene_from_job / Scene / validate"
+                "planner.collision have no scene_from_job / scene_clearance / Scene / validate"
             ),
+            None,
             None,
         )
     obstacles = api["scene_from_job"](scene, robot)
+    job_margin, rule = api["scene_clearance"](scene)
+    margin = job_margin if margin is None else float(margin)
     if not obstacles:
-        return [], None, math.inf  # nothing to hit
-    val = api["validate"](robot, t, q, api["Scene"](robot, obstacles), qd=qd, qdd=qdd)
-    return _validation_violations(val), None, float(val.min_clearance)
+        return [], None, math.inf, margin  # nothing to hit
+    val = api["validate"](
+        robot, t, q, api["Scene"](robot, obstacles), margin=margin, qd=qd, qdd=qdd
+    )
+    found = _validation_violations(val)
+    note = None
+    if val.collision_free and val.below_margin:
+        below = _below_margin(val)
+        if rule == "warn":
+            note = f"WARNING: {below.message} (the scene's clearance_rule is warn)"
+        else:
+            found.append(below)
+    return found, note, float(val.min_clearance), margin
+
+
+def _below_margin(val: Any) -> Violation:
+    """The record of a collision-free clearance below the margin asked for."""
+    pair = " - ".join(val.closest_pair) if val.closest_pair else "?"
+    return Violation(
+        float(val.closest_time),
+        None,
+        "clearance",
+        float(val.min_clearance),
+        float(val.margin),
+        f"clearance {val.min_clearance * 1e3:.4g} mm of {pair} at t={val.closest_time:.6f} s is "
+        f"below the clearance margin {val.margin * 1e3:.4g} mm",
+        "scene",
+    )
 
 
 def _validation_violations(val: Any) -> list[Violation]:

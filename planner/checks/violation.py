@@ -20,7 +20,7 @@ class Violation:
         Joint name (``q1``...), None for time, path and scene violations.
     quantity : str
         ``finite``, ``time``, ``position``, ``velocity``, ``acceleration``, ``jerk``,
-        ``consistency``, ``path`` or ``collision``.
+        ``consistency``, ``path``, ``collision`` or ``clearance`` (below the scene's margin).
     value : float
         The worst value of the episode (SI: rad, rad/s, ..., m, s; signed).
     limit : float

@@ -12,7 +12,13 @@ meshes, the base check), ``mesh_tree`` (the compiled bounding-sphere hierarchy),
 """
 
 from planner.collision import obstacles
-from planner.collision.certify import Validation, validate
+from planner.collision.certify import (
+    CLEARANCE_RULES,
+    DEFAULT_CLEARANCE_MARGIN,
+    DEFAULT_CLEARANCE_RULE,
+    Validation,
+    validate,
+)
 from planner.collision.clearance import clearance_slope, motion_levers
 from planner.collision.obstacles import *  # noqa: F403  (its __all__, re-exported below)
 from planner.collision.scene import DEFAULT_GUN, Collision, DistanceRows, Scene
@@ -27,4 +33,7 @@ __all__ = [
     "validate",
     "motion_levers",
     "DEFAULT_GUN",
+    "CLEARANCE_RULES",
+    "DEFAULT_CLEARANCE_MARGIN",
+    "DEFAULT_CLEARANCE_RULE",
 ]

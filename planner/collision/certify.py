@@ -13,11 +13,27 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.collision.clearance import motion_levers
-from planner.collision.scene import Collision, Scene, _check_times
+from planner.collision.scene import Collision, Scene, _check_times, contact_run
 from robots.errors import InputError
 from robots.model import Robot
 
-__all__ = ["Validation", "validate"]
+__all__ = [
+    "CLEARANCE_RULES",
+    "DEFAULT_CLEARANCE_MARGIN",
+    "DEFAULT_CLEARANCE_RULE",
+    "Validation",
+    "validate",
+]
+
+#: Clearance (m) the links and gun body are asked to keep from every obstacle: the QP's row
+#: target and the figure a plan and ``check --scene`` are held to. assumption: 20 mm (the same
+#: as :attr:`planner.redundancy.RedundancyOptions.clearance_margin`; a test holds them equal).
+DEFAULT_CLEARANCE_MARGIN = 0.02
+#: What a clearance below the margin does: ``"refuse"`` (the plan is infeasible, the check
+#: UNSAFE) or ``"warn"`` (a warning in the report and the summary, exit 0).
+CLEARANCE_RULES = ("refuse", "warn")
+#: assumption: a margin is a requirement unless the user says otherwise (refused below it).
+DEFAULT_CLEARANCE_RULE = "refuse"
 
 #: validate(): exact clearances below this (m) are also checked with fcl's boolean test.
 #: assumption: 1 mm, far above both engines' rounding.
@@ -363,21 +379,19 @@ def _first_contact(
     H_all: np.ndarray,
     names: tuple,
 ) -> Collision | None:
-    """The first contact among the time-sorted instants (d < 0 or an fcl contact), with the
-    deepest penetration over the run of touching instants that starts there."""
+    """The first contact among the time-sorted instants (d < 0 or an fcl contact), named by the
+    pair of the deepest penetration over the run of touching instants that starts there."""
     N = t.size
-    touching = (D_all < 0.0) | H_all
-    contact = np.nonzero(touching)[0]
-    if not contact.size:
+    run = contact_run((D_all < 0.0) | H_all, D_all)
+    if run is None:
         return None
-    i = int(contact[0])
-    j = i
-    while j + 1 < D_all.size and touching[j + 1]:
-        j += 1
+    i, k = run
     sample = int(np.searchsorted(t, T_all[i]))
+    # the pair and depth of the deepest instant of the run (an fcl-only contact has depth 0)
     return Collision(
-        names[P_all[i]] if P_all[i] >= 0 else ("?", "?"),
+        names[P_all[k]] if P_all[k] >= 0 else ("?", "?"),
         float(T_all[i]),
         min(sample, N - 1),
-        float(max(0.0, -D_all[i : j + 1].min())),
+        float(max(0.0, -D_all[k])),
+        float(T_all[k]),
     )

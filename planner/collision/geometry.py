@@ -381,7 +381,19 @@ def _seg_tri(
 
     Separated: minimum over segment-edge distances and end points projecting inside the triangle.
     Intersecting: the support-function penetration depth of the (convex) triangle.
+
+    Computed in the frame of each segment's own end point ``a`` (the witness points are moved
+    back): a triangle far from the world origin (large coordinates) then enters the dot and cross
+    products only through its offsets from the segment, never as products of large coordinates.
     """
+    sd, n, c, y = _seg_tri_local(a - a, b - a, v0 - a, v1 - a, v2 - a)
+    return sd, n, c + a, y + a
+
+
+def _seg_tri_local(
+    a: np.ndarray, b: np.ndarray, v0: np.ndarray, v1: np.ndarray, v2: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`_seg_tri` in the frame it is given."""
     e1, e2 = v1 - v0, v2 - v0
     nrm, nok = _triangle_normals(e1, e2)
     dist, c, y = _seg_tri_apart(a, b, v0, v1, v2, e1, e2, nrm, nok)

@@ -16,6 +16,7 @@ import numpy as np
 import trimesh
 
 from planner.collision.geometry import _triangles, _winding_number
+from planner.conventions import MAX_ABS_MM
 from robots.errors import InputError
 from robots.model import Robot
 from robots.transforms import pose_from_xyz_rpy
@@ -27,6 +28,7 @@ __all__ = [
     "box_obstacle",
     "mesh_obstacle",
     "check_base",
+    "check_mesh_coordinates",
 ]
 
 
@@ -120,6 +122,28 @@ def _check_mesh(mesh: Any, source: str, where: str | None) -> None:
         raise InputError("mesh has no triangles", source=source, where=where)
     if not np.all(np.isfinite(mesh.vertices)):
         raise InputError("mesh has non-finite vertex coordinates", source=source, where=where)
+    check_mesh_coordinates(mesh, source, where)
+
+
+def check_mesh_coordinates(
+    mesh: trimesh.Trimesh, source: str | None, where: str | None, origin: str = ""
+) -> None:
+    """InputError when a world-frame vertex (m) lies beyond :data:`MAX_ABS_MM` of any axis.
+
+    The bound of every other coordinate input (job keys, waypoints): beyond it the distances
+    lose their meaning (and trimesh's vertex merging overflows).  ``origin`` ends the message
+    (e.g. which job key named the file)."""
+    if len(mesh.vertices) == 0:
+        return
+    v = np.abs(np.asarray(mesh.vertices, dtype=float))
+    worst = float(v.max()) * 1000.0
+    if not worst <= MAX_ABS_MM:
+        raise InputError(
+            f"expected mesh vertex coordinates within +-{MAX_ABS_MM:.0e} mm of the world origin "
+            f"(after placing), found {worst:.6g} mm{origin}",
+            source=source,
+            where=where,
+        )
 
 
 def _base_points(robot: Robot) -> np.ndarray:

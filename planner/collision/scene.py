@@ -71,7 +71,8 @@ class Collision:
     Attributes
     ----------
     pair : tuple[str, str]
-        Robot capsule and obstacle (or second capsule).
+        Robot capsule and obstacle (or second capsule) of the deepest penetration over the
+        contact (the pair that ``depth`` belongs to).
     time : float
         First time of contact, s.
     sample : int
@@ -79,12 +80,15 @@ class Collision:
         found between samples).
     depth : float
         Largest penetration depth over the contact, m (>= 0).
+    deepest_time : float
+        Time of that deepest penetration, s (NaN: not recorded).
     """
 
     pair: tuple[str, str]
     time: float
     sample: int
     depth: float
+    deepest_time: float = float("nan")
 
     def as_dict(self) -> dict:
         return {
@@ -92,7 +96,20 @@ class Collision:
             "time_s": self.time,
             "sample": self.sample,
             "depth_mm": self.depth * 1000.0,
+            "deepest_time_s": self.deepest_time,
         }
+
+
+def contact_run(touching: np.ndarray, d: np.ndarray) -> tuple[int, int] | None:
+    """The first run of touching instants (time-sorted): (its first index, the index of its
+    deepest penetration, i.e. least d), or None without contact."""
+    contact = np.nonzero(touching)[0]
+    if not contact.size:
+        return None
+    i = j = int(contact[0])
+    while j + 1 < d.size and touching[j + 1]:
+        j += 1
+    return i, i + int(np.argmin(d[i : j + 1]))
 
 
 @dataclass(frozen=True)
@@ -601,21 +618,18 @@ class Scene:
         Returns
         -------
         Collision | None
-            Pair and time of the first sample in contact; depth = the deepest penetration over
-            the run of consecutive samples in contact that starts there.
+            Time of the first sample in contact; depth, pair and deepest time of the deepest
+            penetration over the run of consecutive samples in contact that starts there.
         """
         q = self._check_q(q_samples)
         t = _check_times(t, q.shape[0])
         res = self._evaluate(q, "cut", 0.0)
         d, pair, _ = self._reduce(res)
-        hit = np.nonzero(d < 0.0)[0]
-        if hit.size == 0:
+        run = contact_run(d < 0.0, d)
+        if run is None:
             return None
-        i = int(hit[0])
-        j = i
-        while j + 1 < d.size and d[j + 1] < 0.0:
-            j += 1
-        return Collision(self.pair_names[pair[i]], float(t[i]), i, float(-d[i : j + 1].min()))
+        i, k = run
+        return Collision(self.pair_names[pair[k]], float(t[i]), i, float(-d[k]), float(t[k]))
 
     def distance_rows(
         self, q: np.ndarray, influence: float, margin: float, *, dq_dr: np.ndarray | None = None

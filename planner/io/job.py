@@ -33,6 +33,14 @@ accel = 0.0001
 [limits]                     # scale the robot file's limits (0 < scale <= 1)
 velocity_scale = 1.0
 acceleration_scale = 1.0
+
+[scene]                      # collision obstacles (planner.io.scene) and the clearance asked for
+clearance_margin = 20.0      # mm the links and gun body keep from every obstacle (the QP's row
+                             # target; `plan --clearance-margin MM` overrides). assumption: 20 mm
+clearance_rule = "refuse"    # below the margin: "refuse" (infeasible, exit 1) or "warn" (a
+                             # warning, exit 0). assumption: "refuse"
+[[scene.box]]                # size, position (mm), rpy (deg), name
+[[scene.mesh]]               # file, unit, position (mm), rpy (deg), name
 ```
 """
 
@@ -48,7 +56,7 @@ import numpy as np
 import robots
 from planner.conventions import DEFAULT_RATE_HZ, MAX_ABS_MM
 from planner.io.mesh import load_mesh
-from planner.io.scene import MAX_JOB_BYTES, scene_from_job
+from planner.io.scene import MAX_JOB_BYTES, scene_clearance, scene_from_job
 from planner.path import SprayPath, patterns, read_waypoints_csv
 from planner.pipeline import PlanOptions
 from planner.redundancy import METHODS, RedundancyOptions
@@ -105,8 +113,8 @@ def job_table(data: dict[str, Any], source: str) -> TomlTable:
 
 
 def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> Job:
-    """Parse a job TOML; ``overrides`` (CLI flags: robot, speed [mm/s], redundancy, rate, solver)
-    take precedence over the file."""
+    """Parse a job TOML; ``overrides`` (CLI flags: robot, speed [mm/s], redundancy, rate, solver,
+    clearance_margin [mm]) take precedence over the file."""
     src = str(job_path)
     job_path = Path(job_path)
     data = read_toml(job_path, "job TOML", MAX_JOB_BYTES)
@@ -122,7 +130,28 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     if "scene" in data:
         # booth boxes and workpiece meshes (planner.io.scene reads [[scene.box]], [[scene.mesh]])
         popts = replace(popts, obstacles=tuple(scene_from_job(job_path, robot)))
+    popts = _clearance(data, src, ov, popts)
     return Job(path=spray, robot=robot, options=popts, source=src)
+
+
+def _clearance(data: dict, src: str, ov: dict[str, Any], popts: PlanOptions) -> PlanOptions:
+    """``popts`` with the ``[scene]`` clearance margin (mm; ``--clearance-margin`` first) and
+    rule; the margin must lie below the QP's clearance influence distance."""
+    margin, rule = scene_clearance(src, data)
+    given = "clearance_margin" in ov
+    if given:
+        margin = float(ov["clearance_margin"]) / 1000.0
+    infl = popts.redundancy.clearance_influence
+    if not (np.isfinite(margin) and 0.0 <= margin < infl):
+        msg = (
+            f"expected a clearance margin in [0, {infl * 1000:g}) mm (the QP's clearance rows "
+            f"reach {infl * 1000:g} mm), found {margin * 1000:g} mm"
+        )
+        if given:
+            raise InputError(msg, where="--clearance-margin")
+        raise InputError(msg, source=src, where="key 'scene.clearance_margin'")
+    ropts = replace(popts.redundancy, clearance_margin=margin)
+    return replace(popts, redundancy=ropts, clearance_rule=rule)
 
 
 def _robot(top: TomlTable, ov: dict[str, Any], base: Path) -> Robot:

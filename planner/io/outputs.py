@@ -253,8 +253,11 @@ def summary(plan: Plan) -> str:
         if r.get("min_clearance_mm") is not None:
             lines.append(
                 f"min clearance {r['min_clearance_mm']:.1f} mm "
-                f"({' - '.join(r.get('closest_pair') or [])})"
+                f"({' - '.join(r.get('closest_pair') or [])}), margin "
+                f"{r.get('clearance_margin_mm', float('nan')):.1f} mm"
             )
+        if r.get("clearance_warning"):
+            lines.append("WARNING: " + r["clearance_warning"])
         for st in r["strokes"]:
             if st.get("slow_sections"):
                 worst = min(st["slow_sections"], key=lambda x: x["speed_ratio"])
@@ -267,5 +270,6 @@ def summary(plan: Plan) -> str:
     else:
         lines.append("INFEASIBLE:")
         for f in r["failure"]:
-            lines.append(f"  stroke {f.get('stroke', '?')}: {f['reason']}")
+            where = f"stroke {f['stroke']}" if "stroke" in f else f.get("move", "plan")
+            lines.append(f"  {where}: {f['reason']}")
     return "\n".join(lines)

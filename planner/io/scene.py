@@ -17,11 +17,15 @@ import trimesh
 
 import robots
 from planner.collision import (
+    CLEARANCE_RULES,
+    DEFAULT_CLEARANCE_MARGIN,
+    DEFAULT_CLEARANCE_RULE,
     BoxObstacle,
     MeshObstacle,
     Obstacle,
     Scene,
     check_base,
+    check_mesh_coordinates,
     validate,
 )
 from planner.conventions import MAX_ABS_MM
@@ -33,12 +37,12 @@ from robots.textfile import read_toml
 from robots.transforms import pose_from_xyz_rpy
 
 # Scene and validate are re-exported: planner.check finds scene_from_job, Scene and validate here.
-__all__ = ["MAX_JOB_BYTES", "scene_from_job", "Scene", "validate"]
+__all__ = ["MAX_JOB_BYTES", "scene_from_job", "scene_clearance", "Scene", "validate"]
 
 #: Largest job TOML read (bytes), by the job reader (planner.io.job) and the scene reader alike.
 MAX_JOB_BYTES = 1_000_000
 
-_SCENE_KEYS = {"box", "mesh"}
+_SCENE_KEYS = {"box", "mesh", "clearance_margin", "clearance_rule"}
 _BOX_KEYS = {"size", "position", "rpy", "name"}
 _MESH_KEYS = {"file", "unit", "position", "rpy", "name"}
 
@@ -106,6 +110,26 @@ def scene_from_job(job_toml_path: str | Path, robot: Robot | None = None) -> tup
     return tuple(obstacles)
 
 
+def scene_clearance(job_toml_path: str | Path, data: dict | None = None) -> tuple[float, str]:
+    """The ``[scene]`` table's ``clearance_margin`` (mm, >= 0; returned in m) and
+    ``clearance_rule`` (``"refuse"`` or ``"warn"``), the defaults where not given
+    (:data:`planner.collision.DEFAULT_CLEARANCE_MARGIN`, ``DEFAULT_CLEARANCE_RULE``).
+
+    ``data``: the job's parsed TOML, if already read.  InputError naming the file and key."""
+    src = str(job_toml_path)
+    if data is None:
+        data = read_toml(Path(job_toml_path), "job TOML", MAX_JOB_BYTES)
+    scene = data.get("scene")
+    if not isinstance(scene, dict):
+        return DEFAULT_CLEARANCE_MARGIN, DEFAULT_CLEARANCE_RULE
+    table = TomlTable(scene, src, "scene.", error=InputError, max_abs=MAX_ABS_MM)
+    margin = table.number(
+        "clearance_margin", DEFAULT_CLEARANCE_MARGIN * 1000.0, bounds=(0.0, MAX_ABS_MM)
+    )
+    rule = table.string("clearance_rule", DEFAULT_CLEARANCE_RULE, CLEARANCE_RULES)
+    return margin / 1000.0, rule
+
+
 def _scene_tables(scene: Any, src: str) -> Iterator[tuple[str, int, dict, str]]:
     """Yield (kind, number from 1, table, "scene.<kind>[<number>]") of every ``[[scene.box]]``,
     then every ``[[scene.mesh]]`` table, each checked for unknown keys when it is reached."""
@@ -118,7 +142,9 @@ def _scene_tables(scene: Any, src: str) -> Iterator[tuple[str, int, dict, str]]:
     extra = sorted(set(scene) - _SCENE_KEYS)
     if extra:
         raise InputError(
-            "unknown key; expected box or mesh", source=src, where=f"key 'scene.{extra[0]}'"
+            "unknown key; expected box, mesh, clearance_margin or clearance_rule",
+            source=src,
+            where=f"key 'scene.{extra[0]}'",
         )
     for kind in ("box", "mesh"):
         entries = scene.get(kind, [])
@@ -160,6 +186,9 @@ def _mesh_from_table(table: TomlTable, path: Path, where: str, rpy: np.ndarray) 
     f = path.parent / file
     mesh = _load_mesh_file(f, src, where)
     place_mesh(mesh, unit, pos, rpy)
+    check_mesh_coordinates(
+        mesh, str(f), None, f" (from key '{where}.file' of {src}, placed by its position and rpy)"
+    )
     name = table.string("name", Path(file).stem)
     return MeshObstacle(mesh, name, str(f), where)
 

@@ -20,6 +20,8 @@ from planner.timing.join import (
     JointLimits,
     StrokeJoints,
     TimedStroke,
+    segment_at,
+    segment_name,
     time_and_join,
 )
 from planner.timing.moves import JointState, Move, connect
@@ -56,6 +58,8 @@ __all__ = [
     "concatenate",
     "connect",
     "sample_times",
+    "segment_at",
+    "segment_name",
     "stroke_segment",
     "time_and_join",
     "time_stroke",

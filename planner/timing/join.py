@@ -438,3 +438,47 @@ def _piece(
     first, last = a == 0, b == len(stroke.s)
     piece = _Piece(s, q, speed, d1(s), d2(s), first, last, v_stroke, a_stroke)
     return piece, spline, (d1, d2)
+
+
+def segment_at(spans: Sequence[tuple[float, float]], t: float, *, return_home: bool = True) -> dict:
+    """Where time ``t`` (s) of a joined trajectory lies, for failure entries.
+
+    Parameters
+    ----------
+    spans
+        ``(t_start, t_end)`` of every stroke, s, in execution order (:class:`TimedStroke`).
+    t
+        A time of the trajectory, s.
+    return_home
+        Whether the trajectory ends with the move home (names the last move).
+
+    Returns
+    -------
+    dict
+        ``{"stroke": i}`` (from 1) for a time on stroke i (its ends included), else ``{"move":
+        name}`` with name ``"approach (home -> stroke 1)"``, ``"between strokes i and i+1"`` or
+        ``"retract (stroke n -> home)"`` (``"retract (after stroke n)"`` without the move home).
+    """
+    tol = 1e-9  # s, assumption: far below one output sample
+    for i, (a, b) in enumerate(spans):
+        if a - tol <= t <= b + tol:
+            return {"stroke": i + 1}
+    n_before = sum(1 for a, _ in spans if a <= t)
+    if not spans or n_before == 0:
+        return {"move": "approach (home -> stroke 1)"}
+    if n_before == len(spans):
+        n = len(spans)
+        return {
+            "move": f"retract (stroke {n} -> home)"
+            if return_home
+            else f"retract (after stroke {n})"
+        }
+    return {"move": f"between strokes {n_before} and {n_before + 1}"}
+
+
+def segment_name(where: dict) -> str:
+    """The words for a :func:`segment_at` result: ``"stroke 9"`` or the move's name."""
+    if "stroke" in where:
+        return f"stroke {where['stroke']}"
+    move = where["move"]
+    return f"the move {move}" if move.startswith("between") else f"the {move}"
