@@ -419,3 +419,59 @@ def test_scene_not_checked_without_the_collision_code(tmp_path, monkeypatch):
         f"collisions with the scene {job} were NOT checked: planner.io.scene or "
         "planner.collision is not available in this installation"
     ]
+
+
+# ------------------------------------------------------------------ issue 14: clearance margin
+def _box_job(tmp_path, z_top_mm: float, extra: str = "", name: str = "box.toml"):
+    job = tmp_path / name
+    job.write_text(
+        'robot = "suspended7"\n' + extra + "\n"
+        '[[scene.box]]\nname = "floor"\nsize = [3000.0, 3000.0, 100.0]\n'
+        f"position = [-750.0, 0.0, {z_top_mm - 50.0}]\n"
+    )
+    return job
+
+
+def test_scene_clearance_below_the_margin(planned, tmp_path, capsys):
+    """A floor at a known clearance (the oracle: the distance of the lowest capsule point, from
+    the FK of the trajectory): a margin above it is UNSAFE (or a warning under the rule warn),
+    one below it SAFE; the margin comes from --clearance-margin or the job's [scene] key."""
+    from planner.collision import Scene
+
+    _, _, d = planned
+    t, q, qd, qdd = parse_trajectory_csv(d / "trajectory.csv", ROBOT.dof)
+    bare = Scene(ROBOT)
+    A, B, _ = bare.segments(q)
+    lowest = float((np.minimum(A[..., 2], B[..., 2]) - bare.radii).min())  # m
+    clearance = 0.030  # m
+    job = _box_job(tmp_path, (lowest - clearance) * 1000.0)
+    traj = str(d / "trajectory.csv")
+    rep = check_file(traj, ROBOT, scene=job)  # default margin 20 mm < 30 mm
+    assert rep.safe and rep.min_clearance == pytest.approx(clearance, abs=1e-6)
+    assert "margin 20 mm" in rep.checks["scene"]
+    rep = check_file(traj, ROBOT, scene=job, options=CheckOptions(clearance_margin=0.05))
+    (v,) = rep.violations
+    assert not rep.safe and v.quantity == "clearance" and v.limit == 0.05
+    assert v.value == pytest.approx(clearance, abs=1e-6) and "floor" in v.message
+    code = cli.main(
+        ["check", traj, "--robot", "suspended7", "--scene", str(job)] + ["--clearance-margin", "50"]
+    )
+    out = capsys.readouterr().out
+    assert code == 1 and "UNSAFE" in out and "margin 50 mm" in out
+    assert " clearance " in out and "30" in out.splitlines()[-1]
+    in_job = _box_job(
+        tmp_path, (lowest - clearance) * 1000.0, "[scene]\nclearance_margin = 50.0", "margin.toml"
+    )
+    assert cli.main(["check", traj, "--robot", "suspended7", "--scene", str(in_job)]) == 1
+    warn = _box_job(
+        tmp_path,
+        (lowest - clearance) * 1000.0,
+        '[scene]\nclearance_margin = 50.0\nclearance_rule = "warn"',
+        "warn.toml",
+    )
+    capsys.readouterr()
+    assert cli.main(["check", traj, "--robot", "suspended7", "--scene", str(warn)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("SAFE") and "WARNING: clearance" in out
+    with pytest.raises(InputError, match="clearance_margin"):
+        check_file(traj, ROBOT, scene=job, options=CheckOptions(clearance_margin=-1.0))
