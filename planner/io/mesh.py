@@ -128,19 +128,27 @@ def _file_size(f: Path, origin: str | None) -> int:
     return size
 
 
+def _load(name: str):
+    """trimesh's reading of a file, without numpy's cast warnings: trimesh's vertex merging casts
+    coordinates to integers, which overflows for coordinates far beyond any cell (those are
+    refused after placing, :func:`planner.collision.check_mesh_coordinates`)."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        return trimesh.load(name, force="mesh")
+
+
 def _parse(f: Path, origin: str | None) -> trimesh.Trimesh:
     """trimesh's reading of the file, with at least one triangle."""
     name = str(f)
     if origin is None:
         try:
-            mesh = trimesh.load(name, force="mesh")
+            mesh = _load(name)
         except Exception as exc:  # trimesh raises many types for malformed files
             raise InputError(f"unreadable mesh: {str(exc)[:200]}", source=name) from None
         if not hasattr(mesh, "faces") or len(mesh.faces) == 0:
             raise InputError("expected a mesh with triangles, found none", source=name)
         return mesh
     try:
-        mesh = trimesh.load(name, force="mesh")
+        mesh = _load(name)
     except Exception as exc:  # trimesh raises many different types for malformed files
         raise InputError(
             _from(f"unreadable mesh ({type(exc).__name__}: {exc})", origin), source=name

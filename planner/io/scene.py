@@ -3,7 +3,10 @@
 In: a job TOML with ``[[scene.box]]`` and ``[[scene.mesh]]`` tables (mm, degrees; mesh files
 relative to the job file, read by :func:`planner.io.mesh.read_mesh` with its size caps).  Out:
 :class:`~planner.collision.BoxObstacle` and :class:`~planner.collision.MeshObstacle` in the world
-frame (m), checked not to contain the robot's base.
+frame (m), checked not to contain the robot's base, every mesh vertex within
+:data:`planner.conventions.MAX_ABS_MM` of the world origin after placing.  The ``[scene]`` table
+itself may hold ``clearance_margin`` (mm) and ``clearance_rule`` (``"refuse"`` | ``"warn"``), read
+by :func:`scene_clearance`.
 """
 
 from __future__ import annotations
