@@ -110,6 +110,14 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     _progress(pl, "strokes (with --batch: over jobs)")
     pl.add_argument(
+        "--clearance-margin",
+        type=float,
+        metavar="MM",
+        help="clearance the links and gun body keep from the job's [scene] obstacles, mm "
+        "(default: the job's [scene] clearance_margin, else 20 mm, an assumption); below it the "
+        "plan is refused or warned as the job's clearance_rule says (default refuse)",
+    )
+    pl.add_argument(
         "--verify",
         choices=tuple(CONTROLLERS),
         help="simulate this controller on a feasible plan right after planning, into "
@@ -212,6 +220,14 @@ def _args_check(ch: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--scene",
         help="job TOML with [[scene.box]] / [[scene.mesh]] obstacles: collisions at and between "
         "samples (default: no collision check)",
+    )
+    ch.add_argument(
+        "--clearance-margin",
+        type=float,
+        metavar="MM",
+        help="clearance asked for against the --scene obstacles, mm (default: the job's [scene] "
+        "clearance_margin, else 20 mm, an assumption); below it the check is UNSAFE, or warns "
+        "when the job's clearance_rule is warn",
     )
     return ch
 
@@ -518,6 +534,7 @@ def _cmd_plan(args) -> int:
             "redundancy": args.redundancy,
             "rate": args.rate,
             "solver": args.solver,
+            "clearance_margin": args.clearance_margin,
         }
         if src.suffix.lower() == ".toml":
             from dataclasses import replace
@@ -531,10 +548,15 @@ def _cmd_plan(args) -> int:
                 raise InputError("give --robot NAME (or use a job TOML)", where="plan")
             robot = robots.load(args.robot)
             path = read_waypoints_csv(src)
+            margin = (
+                {}
+                if args.clearance_margin is None
+                else {"clearance_margin": args.clearance_margin / 1000.0}
+            )
             opts = PlanOptions(
                 speed=None if args.speed is None else args.speed / 1000.0,
                 redundancy=RedundancyOptions(
-                    method=args.redundancy or "qp", solver=args.solver or "proxqp"
+                    method=args.redundancy or "qp", solver=args.solver or "proxqp", **margin
                 ),
                 rate_hz=args.rate or 250.0,
                 progress=progress,
@@ -727,6 +749,7 @@ def _cmd_demo(args) -> int:
         redundancy=None,
         rate=None,
         solver=None,
+        clearance_margin=None,
         no_plots=False,
         progress=True,
         verify=None,
