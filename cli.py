@@ -35,7 +35,9 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
     pl.add_argument("input", nargs="?", help="waypoint CSV (x,y,z,nx,ny,nz in mm) or job TOML")
     pl.add_argument("--robot", help="bundled robot name or robot TOML path")
-    pl.add_argument("--speed", type=float, help="commanded TCP spray speed, mm/s")
+    pl.add_argument(
+        "--speed", type=float, help="commanded TCP spray speed, mm/s (at most 1e6, as in a job)"
+    )
     pl.add_argument(
         "--redundancy",
         choices=tuple(METHODS),
@@ -47,7 +49,9 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help=f"QP backend (default {RedundancyOptions.solver})",
     )
     pl.add_argument(
-        "--rate", type=float, help=f"output sample rate, Hz (default {DEFAULT_RATE_HZ:g})"
+        "--rate",
+        type=float,
+        help=f"output sample rate, Hz (default {DEFAULT_RATE_HZ:g}, at most 10000 as in a job)",
     )
     pl.add_argument("-o", "--outdir", help="output directory")
     pl.add_argument("--force", action="store_true", help="replace the files of a non-empty OUTDIR")
@@ -167,42 +171,54 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = _parser(argv).parse_args(argv)
+    import warnings
+
+    with warnings.catch_warnings():
+        if not args.debug:  # a Python warning is one line of ours, never a source-line dump
+            warnings.showwarning = _one_line_warning
+        return _run(args)
+
+
+def _one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Show a warning that escaped the library as one ``sprayplan: warning:`` line."""
+    text = " ".join(str(message).split())
+    print(f"sprayplan: warning: {text} ({category.__name__})", file=sys.stderr)
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Run the sub-command; map its exception to the exit code (with ``--debug`` the traceback
+    is printed too, and the exit code is the same)."""
     from robots.errors import InfeasibleError, InputError, SprayplanError
 
     try:
         return SUBCOMMANDS[args.command].run(args)
-    except InputError as exc:
-        if args.debug:
-            raise
-        print(f"sprayplan: error: {exc}", file=sys.stderr)
-        return EXIT_INPUT
-    except InfeasibleError as exc:
-        if args.debug:
-            raise
-        print(f"sprayplan: infeasible: {exc}", file=sys.stderr)
-        return EXIT_INFEASIBLE
-    except SprayplanError as exc:
-        if args.debug:
-            raise
-        print(f"sprayplan: error: {exc}", file=sys.stderr)
-        return EXIT_INFEASIBLE
     except KeyboardInterrupt:
         print("sprayplan: interrupted; nothing was written", file=sys.stderr)
         return 130
-    except Exception as exc:  # a defect of ours: say so in one line, never a half-written output
+    except Exception as exc:
+        if isinstance(exc, InputError):
+            code, text = EXIT_INPUT, f"sprayplan: error: {exc}"
+        elif isinstance(exc, InfeasibleError):
+            code, text = EXIT_INFEASIBLE, f"sprayplan: infeasible: {exc}"
+        elif isinstance(exc, SprayplanError):
+            code, text = EXIT_INFEASIBLE, f"sprayplan: error: {exc}"
+        else:  # a defect of ours: say so in one line, never a half-written output
+            code = EXIT_INFEASIBLE
+            text = (
+                f"sprayplan: internal error: {type(exc).__name__}: {exc} (run with --debug for "
+                "the traceback; nothing was written)"
+            )
         if args.debug:
-            raise
-        print(
-            f"sprayplan: internal error: {type(exc).__name__}: {exc} (run with --debug for the "
-            "traceback; nothing was written)",
-            file=sys.stderr,
-        )
-        return EXIT_INFEASIBLE
+            import traceback
+
+            traceback.print_exc()
+        print(text, file=sys.stderr)
+        return code
 
 
 # ----------------------------------------------------------------------------- commands
 def _cmd_plan(args) -> int:
-    from planner.io.job import read_job
+    from planner.io.job import check_bounds, read_job
     from planner.io.outputs import summary, write_plan
     from planner.io.trajio import OutputDir
     from planner.path.waypoints import read_waypoints_csv
@@ -218,10 +234,7 @@ def _cmd_plan(args) -> int:
         raise InputError("give a waypoint CSV or a job TOML", where="plan")
     if not args.outdir:
         raise InputError("give an output directory with -o OUTDIR", where="plan")
-    for name in ("speed", "rate"):
-        v = getattr(args, name)
-        if v is not None and not v > 0:
-            raise InputError(f"expected a value > 0, found {v}", where=f"--{name}")
+    check_bounds(args.speed, args.rate)  # the job file's bounds, before OUTDIR is touched
     out = OutputDir(args.outdir, force=args.force)  # refuse a non-empty OUTDIR before working
     progress = args.progress or sys.stderr.isatty()  # a progress bar on an interactive terminal
     with out:

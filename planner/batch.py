@@ -146,19 +146,25 @@ def _processes(jobs: list[Path], overrides: dict, plots: bool, workers: int) -> 
             yield fut.result()
 
 
-def _dask(jobs: list[Path], overrides: dict, plots: bool, address: str) -> Iterator[dict]:
+def _connect(address: str) -> Any:
+    """A ``dask.distributed`` client of the scheduler at ``address`` (InputError if none answers)."""
     try:
-        from dask.distributed import Client, as_completed
+        from dask.distributed import Client
     except ImportError as exc:  # pragma: no cover - dask[distributed] is a dependency
         raise SprayplanError(
             "dask.distributed is not installed: pip install 'dask[distributed]'"
         ) from exc
     try:
-        client = Client(address, timeout="10s")  # assumption: 10 s to reach a scheduler
+        return Client(address, timeout="10s")  # assumption: 10 s to reach a scheduler
     except (OSError, TimeoutError, ValueError) as exc:
         raise InputError(
             f"no dask scheduler answers at {address!r}: {exc}", where="--scheduler"
         ) from exc
+
+
+def _dask(jobs: list[Path], overrides: dict, plots: bool, client: Any) -> Iterator[dict]:
+    from dask.distributed import as_completed
+
     with client:
         # pure=False: two jobs with equal arguments are still two tasks (no result sharing)
         futures = client.map(
@@ -221,11 +227,13 @@ def plan_jobs(
     stems = [j.stem for j in jobs]
     root = Path(out_root)
     _validate_batch(jobs, stems, ov, workers, root, force)
+    # the scheduler answers before anything is created: an unreachable one leaves nothing behind
+    client = _connect(scheduler) if scheduler else None
     root.mkdir(parents=True, exist_ok=True)
 
     n_workers = (os.cpu_count() or 1) if workers is None else workers
-    if scheduler:
-        stream = _dask(jobs, ov, plots, scheduler)
+    if client is not None:
+        stream = _dask(jobs, ov, plots, client)
     elif n_workers == 1 or len(jobs) == 1:
         stream = _serial(jobs, ov, plots)
     else:
@@ -332,10 +340,9 @@ def plan_batch(args: Any) -> int:
     """
     if not getattr(args, "outdir", None):
         raise InputError("give an output directory with -o OUT", where="plan --batch")
-    for name in ("speed", "rate"):
-        v = getattr(args, name, None)
-        if v is not None and not v > 0:
-            raise InputError(f"expected a value > 0, found {v}", where=f"--{name}")
+    from planner.io.job import check_bounds
+
+    check_bounds(getattr(args, "speed", None), getattr(args, "rate", None))
     jobs = find_jobs(args.batch)
     overrides = {
         k: getattr(args, k, None) for k in ("robot", "speed", "redundancy", "rate", "solver")

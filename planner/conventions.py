@@ -12,3 +12,13 @@ DEFAULT_RATE_HZ: Final[float] = 250.0
 #: cell is larger than 1 km; the bound keeps squares of coordinates finite (1e300 mm would
 #: overflow to inf) and distances meaningful.
 MAX_ABS_MM: Final[float] = 1e6
+
+#: Largest trajectory.csv (bytes) that the readers (planner.io.trajio for simulate, the checker's
+#: planner.checks.parse) accept and the planner writes.  assumption: 256 MB, about 30 min of a
+#: 7-axis robot at 250 Hz (a row of 22 values at 17 digits is ~320 bytes).
+TRAJECTORY_MAX_BYTES: Final[int] = 256_000_000
+#: Largest number of trajectory samples read or written.  assumption: 5.5 h at 250 Hz.
+TRAJECTORY_MAX_SAMPLES: Final[int] = 5_000_000
+#: Longest text of one value of trajectory.csv (``%.17g``: sign, 17 digits, point, ``e-308``)
+#: plus its separator, so the planner bounds a file's size before writing it.
+TRAJECTORY_VALUE_CHARS: Final[int] = 25

@@ -13,12 +13,18 @@ from typing import TYPE_CHECKING
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from planner.conventions import DEFAULT_RATE_HZ
+from planner.conventions import (
+    DEFAULT_RATE_HZ,
+    TRAJECTORY_MAX_BYTES,
+    TRAJECTORY_MAX_SAMPLES,
+    TRAJECTORY_VALUE_CHARS,
+)
 from planner.path import SampledStroke, SprayPath, Stroke, resample
 from planner.path.poses import tcp_poses
+from planner.path.waypoints import check_units
 from planner.redundancy import METHODS, RedundancyOptions, RedundancyResult, resolve
 from planner.timing import JointLimits, StrokeJoints, time_and_join
-from robots.errors import InputError
+from robots.errors import InfeasibleError, InputError
 from robots.indicators import INDICATOR_NAMES
 from robots.model import Robot
 
@@ -152,6 +158,15 @@ def _validate_options(opts: PlanOptions) -> None:
         )
 
 
+def _reach(robot: Robot) -> float:
+    """How far the TCP gets from the mount, m: the largest distance over 64 configurations spread
+    over the joint ranges (a plausibility figure, not an exact workspace)."""
+    lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
+    q = lo + (hi - lo) * np.random.default_rng(0).random((64, robot.dof))
+    p = robot.fk(q)[:, :3, 3]
+    return float(np.linalg.norm(p - robot.mount[:3, 3], axis=1).max())
+
+
 def unique_samples(sampled: SampledStroke) -> tuple[np.ndarray, list[tuple[int, int]]]:
     """Indices of distinct samples (stop corners appear twice) and the segments on them."""
     keep = np.ones(sampled.s.size, dtype=bool)
@@ -190,6 +205,7 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
     """
     opts = options or PlanOptions()
     _validate_options(opts)
+    check_units(path, _reach(robot))
     scene = None
     if opts.obstacles:
         from planner.collision.scene import Scene
@@ -208,12 +224,16 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
     n_samples = sum(int(sp_.poses.shape[0]) for sp_ in strokes)
     feasible = all(sp_.redundancy.feasible for sp_ in strokes)
     if not feasible:
-        report = build_report(robot, opts, strokes, None, planning_time, n_samples)
-        if scene is not None:
-            _stroke_clearance(scene, strokes, report)
-        return Plan(robot, False, None, None, None, None, strokes, report, opts)
-    strokes, traj = _time_and_join(robot, strokes, opts)
+        return _infeasible(robot, opts, strokes, (planning_time, n_samples), None, scene)
+    try:
+        strokes, traj = _time_and_join(robot, strokes, opts)
+    except InfeasibleError as exc:  # a stroke or a move that cannot be timed: where and why
+        failure = {"stage": "timing", "reason": str(exc)}
+        return _infeasible(robot, opts, strokes, (planning_time, n_samples), failure, scene)
     total = time.perf_counter() - t_start
+    too_large = _size_failure(robot, traj[0], opts.rate_hz)
+    if too_large is not None:  # a file its own readers (simulate, check) would refuse
+        return _infeasible(robot, opts, strokes, (total, n_samples), too_large, None)
     report = build_report(robot, opts, strokes, traj, total, n_samples)
     clearance = None
     if scene is not None:
@@ -230,6 +250,47 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         opts,
         clearance,
     )
+
+
+def _infeasible(
+    robot: Robot,
+    opts: PlanOptions,
+    strokes: list[StrokePlan],
+    timing: tuple[float, int],
+    failure: dict | None,
+    scene: Scene | None,
+) -> Plan:
+    """An infeasible plan (no trajectory): the report with ``failure`` added, and with a scene
+    the clearance of the stroke samples; ``timing`` is (planning time s, path samples)."""
+    report = build_report(robot, opts, strokes, None, *timing)
+    if failure is not None:
+        report["failure"].append(failure)
+        report.update({k: failure[k] for k in ("duration_s", "samples") if k in failure})
+    if scene is not None:
+        _stroke_clearance(scene, strokes, report)
+    return Plan(robot, False, None, None, None, None, strokes, report, opts)
+
+
+def _size_failure(robot: Robot, t: np.ndarray, rate_hz: float) -> dict | None:
+    """The failure entry of an output larger than trajectory.csv's readers accept, else None.
+
+    The file's size is bounded before it is written: every value takes at most
+    TRAJECTORY_VALUE_CHARS characters, so a sample (t, q, qd, qdd) at most that many per column.
+    """
+    row_bytes = (1 + 3 * robot.dof) * TRAJECTORY_VALUE_CHARS
+    limit = min(TRAJECTORY_MAX_SAMPLES, TRAJECTORY_MAX_BYTES // row_bytes)
+    if t.size <= limit:
+        return None
+    return {
+        "stage": "output",
+        "duration_s": float(t[-1]),
+        "samples": int(t.size),
+        "max_samples": int(limit),
+        "reason": f"the trajectory would last {t[-1]:.1f} s = {t.size} samples at {rate_hz:g} Hz, "
+        f"above the {limit} samples a trajectory.csv may hold for {robot.dof} joints (its readers "
+        f"accept {TRAJECTORY_MAX_BYTES / 1e6:g} MB at up to {row_bytes} bytes per sample and "
+        f"{TRAJECTORY_MAX_SAMPLES} samples); raise the speed or the limits, or split the path",
+    }
 
 
 def _resolve_stroke(
@@ -578,20 +639,10 @@ def _add_redundancy_range(rep: dict, robot: Robot, strokes: list[StrokePlan]) ->
 
 def _max_indicator(strokes: list[StrokePlan]) -> float:
     """The largest indicator value over all strokes (NaN where none was computed)."""
-    return (
-        float(
-            np.nanmax(
-                [
-                    np.nanmax(sp_.redundancy.indicators)
-                    if not np.isnan(sp_.redundancy.indicators).all()
-                    else np.nan
-                    for sp_ in strokes
-                ]
-            )
-        )
-        if strokes
-        else float("nan")
-    )
+    # the finite values only: np.nanmax of all-NaN values warns (a stroke failed at its start)
+    values = [sp_.redundancy.indicators[~np.isnan(sp_.redundancy.indicators)] for sp_ in strokes]
+    values = [v for v in values if v.size]
+    return float(max(v.max() for v in values)) if values else float("nan")
 
 
 def _output_limits(rep: dict, robot: Robot, t, q, qd, qdd) -> dict[str, bool]:

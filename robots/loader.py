@@ -30,6 +30,19 @@ DEFAULT_JERK = 50.0  # rad/s^3
 
 #: Largest robot description file read (bytes). assumption: real files are a few kB.
 MAX_FILE_BYTES = 2_000_000
+#: Largest |joint position limit| of a revolute joint, rad. assumption: no joint of a spray robot
+#: turns more than 4 turns either way (8 pi rad); larger values (1e300) break the timing stage.
+MAX_REVOLUTE_LIMIT = 8 * np.pi
+#: Largest |rail position limit|, m. assumption: no rail is longer than 1 km.
+MAX_RAIL_LIMIT = 1000.0
+#: Largest link length of a closed-form arm, m. assumption: no spray arm has a 20 m link; a larger
+#: value is a length written in millimetres.
+MAX_LINK_LENGTH = 20.0
+_LENGTH_KEYS = {
+    "srs": ("l_bs", "l_se", "l_ew", "l_wt"),
+    "puma": ("L1", "L2", "L3", "L4", "d23"),
+    "ur": ("d1", "a2", "a3", "d4", "d5", "d6"),
+}
 
 _COMMON_KEYS = {
     "name",
@@ -214,6 +227,8 @@ def _arm_limits(keys: TomlTable, arm: Any) -> _JointLimits:
     if bad.size:
         i = int(bad[0])
         raise keys.err("lower", f"lower > upper for joint {i + 1} ({lower[i]:g} > {upper[i]:g})")
+    for key, values in (("lower", lower), ("upper", upper)):
+        _check_bound(keys, key, values, MAX_REVOLUTE_LIMIT, "rad")
     velocity = keys.array("velocity", n, DEFAULT_VELOCITY, positive=True, allow_scalar=True)
     acceleration = keys.array(
         "acceleration", n, DEFAULT_ACCELERATION, positive=True, allow_scalar=True
@@ -223,6 +238,30 @@ def _arm_limits(keys: TomlTable, arm: Any) -> _JointLimits:
         keys.array("torque", n, positive=True, allow_scalar=True) if keys.has("torque") else None
     )
     return _JointLimits(lower, upper, velocity, acceleration, jerk, torque)
+
+
+def _check_bound(keys: TomlTable, key: str, values: Any, bound: float, unit: str) -> None:
+    """Refuse position limits of magnitude above ``bound`` (naming the key and the joint)."""
+    values = np.atleast_1d(np.asarray(values, dtype=float))
+    over = np.nonzero(np.abs(values) > bound)[0]
+    if over.size:
+        i = int(over[0])
+        joint = f" for joint {i + 1}" if values.size > 1 else ""
+        raise keys.err(
+            key, f"expected a limit within +-{bound:.4g} {unit}{joint}, found {values[i]:g}"
+        )
+
+
+def _check_metres(keys: TomlTable, kind: str) -> None:
+    """Refuse link lengths that look like millimetres (robot files are in metres)."""
+    for key in _LENGTH_KEYS.get(kind, ()):
+        v = keys.number(key) if keys.has(key) else None
+        if v is not None and abs(v) > MAX_LINK_LENGTH:
+            raise keys.err(
+                key,
+                f"lengths look like millimetres: robot files are in metres (expected at most "
+                f"{MAX_LINK_LENGTH:g} m, found {v:g})",
+            )
 
 
 def _rail(keys: TomlTable, *, need_torque: bool) -> tuple[Rail | None, float | None]:
@@ -248,6 +287,9 @@ def _rail(keys: TomlTable, *, need_torque: bool) -> tuple[Rail | None, float | N
     if norm < 1e-9:
         raise rail_keys.err("axis", "expected a non-zero direction")
     r_lo, r_hi = rail_keys.number("lower"), rail_keys.number("upper")
+    for key, value in (("lower", r_lo), ("upper", r_hi)):
+        if value is not None:
+            _check_bound(rail_keys, key, value, MAX_RAIL_LIMIT, "m")
     if r_lo > r_hi:
         raise rail_keys.err("lower", f"lower > upper ({r_lo:g} > {r_hi:g})")
     home = rail_keys.number("home", 0.0)
@@ -387,6 +429,7 @@ def _closed_form_arm(kind: str, keys: TomlTable) -> Any:
     from robots import families, puma, srs, ur
     from robots.errors import InputError
 
+    _check_metres(keys, kind)
     try:
         if kind == "srs":
             geom = srs.SRSGeometry(

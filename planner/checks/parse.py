@@ -10,15 +10,15 @@ from pathlib import Path
 
 import numpy as np
 
+from planner.conventions import TRAJECTORY_MAX_BYTES, TRAJECTORY_MAX_SAMPLES
 from robots.errors import InputError
 
 __all__ = ["parse_trajectory_csv", "MAX_TRAJECTORY_BYTES", "MAX_SAMPLES"]
 
-#: Largest trajectory file read (bytes). assumption: 5 h at 250 Hz of a 7-axis robot is ~1.5 GB
-#: of 17-digit text; a cell file is an order of magnitude below 256 MB.
-MAX_TRAJECTORY_BYTES = 256_000_000
-#: Largest number of samples. assumption: 5.5 h at 250 Hz.
-MAX_SAMPLES = 5_000_000
+#: Largest trajectory file read (bytes) and number of samples: the bounds the planner writes
+#: within (planner.conventions, the one definition).
+MAX_TRAJECTORY_BYTES = TRAJECTORY_MAX_BYTES
+MAX_SAMPLES = TRAJECTORY_MAX_SAMPLES
 
 
 def _header(dof: int) -> list[str]:

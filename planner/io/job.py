@@ -50,6 +50,7 @@ from planner.conventions import DEFAULT_RATE_HZ, MAX_ABS_MM
 from planner.io.mesh import load_mesh
 from planner.io.scene import MAX_JOB_BYTES, scene_from_job
 from planner.path import SprayPath, patterns, read_waypoints_csv
+from planner.path.waypoints import MAX_SPEED_MM_S as MAX_WAYPOINT_SPEED_MM_S
 from planner.pipeline import PlanOptions
 from planner.redundancy import METHODS, RedundancyOptions
 from robots.errors import InfeasibleError, InputError
@@ -75,6 +76,8 @@ _TOP = {
 }
 #: Output rate bound, Hz. assumption: no servo interface takes references faster than 10 kHz.
 MAX_RATE_HZ = 10_000.0
+#: Spray speed bound, mm/s: the waypoint CSV's (planner.path.waypoints, no gun faster than 1 km/s).
+MAX_SPEED_MM_S = MAX_WAYPOINT_SPEED_MM_S
 #: Resampling step bounds, mm. assumption: below 0.01 mm the sample count explodes, above 1 m
 #: the path is not resolved.
 SPACING_RANGE_MM = (0.01, 1000.0)
@@ -150,12 +153,9 @@ def _robot(top: TomlTable, ov: dict[str, Any], base: Path) -> Robot:
 def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
     """Speed, rate, redundancy method and solver, ``[weights]`` and ``[path_options]``."""
     speed_mm = ov.get("speed", top.number("speed", positive=True))
-    if speed_mm is not None and not (np.isfinite(speed_mm) and speed_mm > 0):
-        raise InputError(f"expected a speed > 0 mm/s, found {speed_mm}", where="speed")
     rate = ov.get("rate", top.number("rate", DEFAULT_RATE_HZ, positive=True))
-    if not (np.isfinite(rate) and 0 < rate <= MAX_RATE_HZ):
-        msg = f"expected a rate in (0, {MAX_RATE_HZ:g}] Hz, found {rate}"
-        raise InputError(msg, where="--rate") if "rate" in ov else top.err("rate", msg)
+    for key, msg in bounds_errors(speed_mm, rate).items():
+        raise InputError(msg, where=f"--{key}") if key in ov else top.err(key, msg)
     method = ov.get("redundancy") or top.string(
         "redundancy", RedundancyOptions.method, tuple(METHODS)
     )
@@ -166,6 +166,23 @@ def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
         speed=None if speed_mm is None else speed_mm / 1000.0, redundancy=ropts, rate_hz=rate
     )
     return _path_options(top, popts)
+
+
+def bounds_errors(speed_mm: float | None, rate_hz: float | None) -> dict[str, str]:
+    """What is wrong with a speed (mm/s) and a rate (Hz), by key (``speed``, ``rate``); the same
+    bounds for a job file's keys and the command line's ``--speed`` and ``--rate``."""
+    errors = {}
+    if speed_mm is not None and not (np.isfinite(speed_mm) and 0 < speed_mm <= MAX_SPEED_MM_S):
+        errors["speed"] = f"expected a speed in (0, {MAX_SPEED_MM_S:g}] mm/s, found {speed_mm}"
+    if rate_hz is not None and not (np.isfinite(rate_hz) and 0 < rate_hz <= MAX_RATE_HZ):
+        errors["rate"] = f"expected a rate in (0, {MAX_RATE_HZ:g}] Hz, found {rate_hz}"
+    return errors
+
+
+def check_bounds(speed_mm: float | None, rate_hz: float | None) -> None:
+    """InputError naming ``--speed`` or ``--rate`` when a command-line value is out of bounds."""
+    for key, msg in bounds_errors(speed_mm, rate_hz).items():
+        raise InputError(msg, where=f"--{key}")
 
 
 def _redundancy_weights(top: TomlTable, ropts: RedundancyOptions) -> RedundancyOptions:

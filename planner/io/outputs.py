@@ -1,4 +1,5 @@
-"""Write a plan to OUTDIR: trajectory.csv, report.json and the plots (all or nothing).
+"""Write a plan to OUTDIR: trajectory.csv, report.json and the plots (all or nothing); an
+infeasible plan writes report.json only.
 
 In: a ``Plan`` and a staging ``OutputDir``.  Out: the files of :data:`WRITERS` (one small writer
 per output, run in order by :func:`write_plan`) and the terminal summary.
@@ -222,12 +223,14 @@ def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
     """Stage the plan's files in ``out`` (call ``out.commit()`` afterwards): every writer of
     :data:`WRITERS` in order, the plots only with ``plots``.
 
-    An infeasible plan gets ``report.json`` (where and why) and diagnostic plots, never a
-    ``trajectory.csv``.
+    An infeasible plan gets only ``report.json`` (where and why; README "Use"): no
+    ``trajectory.csv`` and no plots.
     """
     has_trajectory = plan.feasible and plan.q is not None
     for writer in WRITERS.values():
-        if (writer.plot and not plots) or (writer.needs_trajectory and not has_trajectory):
+        if writer.plot and not (plots and has_trajectory):
+            continue
+        if writer.needs_trajectory and not has_trajectory:
             continue
         writer.write(out, plan)
 
@@ -267,5 +270,6 @@ def summary(plan: Plan) -> str:
     else:
         lines.append("INFEASIBLE:")
         for f in r["failure"]:
-            lines.append(f"  stroke {f.get('stroke', '?')}: {f['reason']}")
+            where = f"stroke {f['stroke']}" if "stroke" in f else f.get("stage", "plan")
+            lines.append(f"  {where}: {f['reason']}")
     return "\n".join(lines)

@@ -17,13 +17,14 @@ from typing import BinaryIO
 
 import numpy as np
 
+from planner.conventions import TRAJECTORY_MAX_BYTES, TRAJECTORY_MAX_SAMPLES
 from robots.errors import InputError
 from robots.textfile import read_text
 
-#: Largest trajectory file read. assumption: 1 h at 250 Hz of a 7-axis robot is ~60 MB.
-MAX_TRAJECTORY_BYTES = 200_000_000
-#: Largest number of samples read. assumption: 5.5 h at 250 Hz.
-MAX_TRAJECTORY_SAMPLES = 5_000_000
+#: Largest trajectory file read, and largest number of samples (the planner writes no larger
+#: file: planner.pipeline); defined once in planner.conventions.
+MAX_TRAJECTORY_BYTES = TRAJECTORY_MAX_BYTES
+MAX_TRAJECTORY_SAMPLES = TRAJECTORY_MAX_SAMPLES
 
 
 def trajectory_header(dof: int) -> list[str]:
@@ -215,16 +216,29 @@ class OutputDir:
     def __init__(self, outdir: str | Path, force: bool = False):
         self.outdir = Path(outdir)
         self.force = force
+        src = str(self.outdir)
+        if self.outdir.is_symlink() and not self.outdir.exists():
+            raise InputError("expected an output directory, found a dangling symbolic link", src)
         if self.outdir.exists():
             if not self.outdir.is_dir():
-                raise InputError("exists and is not a directory", source=str(self.outdir))
+                raise InputError("exists and is not a directory", source=src)
             if any(self.outdir.iterdir()) and not force:
                 raise InputError(
                     "output directory exists and is not empty (use --force to replace its files)",
-                    source=str(self.outdir),
+                    source=src,
                 )
-        self.outdir.parent.mkdir(parents=True, exist_ok=True)
-        self.tmp = Path(tempfile.mkdtemp(prefix=f".{self.outdir.name}.", dir=self.outdir.parent))
+        try:  # a parent that is a file, a read-only or virtual file system (/proc): bad input
+            self.outdir.parent.mkdir(parents=True, exist_ok=True)
+            self.tmp = Path(
+                tempfile.mkdtemp(prefix=f".{self.outdir.name}.", dir=self.outdir.parent)
+            )
+        except OSError as exc:
+            found = (
+                "a parent that is a file"
+                if isinstance(exc, (FileExistsError, NotADirectoryError))
+                else f"it cannot be created ({exc.strerror or exc})"
+            )
+            raise InputError(f"expected a writable output directory, found {found}", src) from None
         self.names: list[str] = []
 
     def path(self, name: str) -> Path:

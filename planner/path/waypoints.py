@@ -20,7 +20,13 @@ from planner.conventions import MAX_ABS_MM
 from planner.path.stroke import DUPLICATE_TOL, SprayPath, Stroke, make_stroke
 from robots.errors import InputError
 
-__all__ = ["MAX_WAYPOINT_BYTES", "read_waypoints_csv", "write_waypoints_csv"]
+__all__ = [
+    "MAX_WAYPOINT_BYTES",
+    "MAX_SPEED_MM_S",
+    "check_units",
+    "read_waypoints_csv",
+    "write_waypoints_csv",
+]
 
 # assumption: a waypoint file of 1e6 points of 11 columns at 17 digits is ~200 MB; refuse more.
 MAX_WAYPOINT_BYTES = 256_000_000
@@ -28,9 +34,15 @@ MAX_WAYPOINT_BYTES = 256_000_000
 # components finite (1e300 mm would overflow to inf); coordinates: planner.conventions.
 _MAX_ABS_MM = MAX_ABS_MM
 _MAX_ABS_DIR = 1e6
-_MAX_SPEED_MM_S = 1e6
+MAX_SPEED_MM_S = 1e6
+_MAX_SPEED_MM_S = MAX_SPEED_MM_S
 # assumption: stroke ids are integers exactly representable as floats.
 _MAX_STROKE_ID = 2.0**53
+
+#: assumption: a path whose every |x|, |y| and |z| is below 5 mm, for a robot that reaches farther
+#: than 0.3 m, was written in metres (a spray path is not a few millimetres around the origin).
+METRES_LOOK_MM = 5.0
+METRES_LOOK_REACH_M = 0.3
 
 _REQUIRED_COLUMNS = ("x", "y", "z", "nx", "ny", "nz")
 _OPTIONAL_COLUMNS = ("stroke", "speed", "gx", "gy", "gz")
@@ -177,7 +189,7 @@ def _parse_row(fields: list[str], col: dict[str, int], src: str, lineno: int, ro
     sp: float | None = None
     if "speed" in col and fields[col["speed"]] != "":
         sp = _parse_float(fields[col["speed"]], "speed", src, lineno, _MAX_SPEED_MM_S)
-        if sp <= 0.0:
+        if not sp * 1e-3 > 0.0:  # also a speed that underflows to 0 m/s
             raise InputError(
                 f"expected speed > 0 mm/s, found {fields[col['speed']]}",
                 source=src,
@@ -333,6 +345,24 @@ def read_waypoints_csv(path: str | Path, *, max_points: int = 1_000_000) -> Spra
         _stroke_of_rows(rows, vals_arr, int(sid_arr[a]), a, b, src) for a, b in zip(starts, stops)
     ]
     return SprayPath(strokes=tuple(strokes), name=Path(src).name)
+
+
+def check_units(spray_path: SprayPath, reach: float) -> None:
+    """InputError when the path's coordinates look like metres in a file that is in mm.
+
+    The rule (an assumption, :data:`METRES_LOOK_MM`): every |x|, |y|, |z| below 5 mm while the
+    robot reaches (``reach``, m) farther than :data:`METRES_LOOK_REACH_M`.
+    """
+    if not spray_path.strokes or not reach > METRES_LOOK_REACH_M:
+        return
+    largest = max(float(np.abs(st.points).max()) for st in spray_path.strokes) * 1e3  # mm
+    if largest < METRES_LOOK_MM:
+        raise InputError(
+            f"coordinates look like metres: the waypoint file is in mm (expected a path of the "
+            f"robot's size, {reach * 1e3:.0f} mm reach; found every |x|, |y|, |z| below "
+            f"{METRES_LOOK_MM:g} mm, largest {largest:.4g} mm)",
+            source=spray_path.strokes[0].source or spray_path.name,
+        )
 
 
 def write_waypoints_csv(path: str | Path, spray_path: SprayPath) -> None:
