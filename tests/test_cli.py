@@ -123,7 +123,8 @@ def test_infeasible_plan_exit_1_report_only(tmp_path):
         ]
     )
     assert code == 1
-    assert (out / "report.json").exists() and not (out / "trajectory.csv").exists()
+    # README: an infeasible plan writes only report.json (no trajectory, no plots)
+    assert [p.name for p in out.iterdir()] == ["report.json"]
     rep = json.loads((out / "report.json").read_text())
     assert rep["feasible"] is False and "sample" in rep["failure"][0]["reason"]
 
@@ -237,3 +238,118 @@ def test_simulate_command_and_its_bad_inputs(circle_csv, tmp_path, capsys):
         cli.main(["simulate", str(f), "--robot", "suspended7", "-o", str(tmp_path / "bad3")]) == 2
     )
     assert "NaN" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- issue 14: inputs
+@pytest.mark.parametrize(
+    "args,match",
+    [
+        (["--speed", "1e300"], "--speed: expected a speed in (0, 1e+06] mm/s"),
+        (["--speed", "200", "--rate", "1e6"], "--rate: expected a rate in (0, 10000] Hz"),
+    ],
+)
+def test_speed_and_rate_have_the_job_bounds_on_the_command_line(
+    circle_csv, tmp_path, capsys, args, match
+):
+    out = tmp_path / "o"
+    code = cli.main(["plan", str(circle_csv), "--robot", "suspended7", *args, "-o", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and match in err and len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def _unusable_outdir(tmp_path: Path, kind: str) -> str:
+    if kind == "under a file":
+        (tmp_path / "afile").write_text("x")
+        return str(tmp_path / "afile" / "sub")
+    if kind == "dangling symlink":
+        (tmp_path / "link").symlink_to(tmp_path / "missing")
+        return str(tmp_path / "link")
+    return "/proc/sprayplan-x"  # a virtual file system: nothing can be created there
+
+
+@pytest.mark.parametrize("kind", ["under a file", "dangling symlink", "in /proc"])
+@pytest.mark.parametrize("debug", [False, True])
+def test_unusable_outdir_is_bad_input_exit_2(circle_csv, tmp_path, capsys, kind, debug):
+    outdir = _unusable_outdir(tmp_path, kind)
+    argv = ["plan", str(circle_csv), "--robot", "suspended7", "--speed", "200", "-o", outdir]
+    code = cli.main((["--debug"] if debug else []) + argv)
+    err = capsys.readouterr().err
+    assert code == 2, err  # --debug shows the traceback and keeps the exit code
+    assert err.strip().splitlines()[-1].startswith(f"sprayplan: error: {outdir}: expected ")
+    assert ("Traceback" in err) == debug
+    assert sorted(p.name for p in tmp_path.iterdir()) in (["afile"], ["link"], [])
+
+
+def test_unreachable_scheduler_leaves_nothing_behind(tmp_path, capsys):
+    jobs = tmp_path / "jobs"
+    jobs.mkdir()
+    (jobs / "a.toml").write_text('robot = "suspended7"\nspeed = 200.0\n[pattern]\nkind = "circle"\n')
+    out = tmp_path / "results"
+    argv = ["plan", "--batch", str(jobs), "--scheduler", "tcp://127.0.0.1:9", "-o", str(out)]
+    assert cli.main(argv) == 2
+    assert "--scheduler" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_a_stage_that_cannot_time_the_path_writes_report_json(tmp_path, capsys):
+    # a CSV speed of 1e-300 mm/s: the timing stage finds a zero path speed (InfeasibleError)
+    src = tmp_path / "crawl.csv"
+    src.write_text(
+        "x,y,z,nx,ny,nz,speed\n-750,-400,-1400,0,0,-1,1e-300\n-750,-100,-1400,0,0,-1,1e-300\n"
+    )
+    out = tmp_path / "out"
+    code = cli.main(["plan", str(src), "--robot", "suspended7", "-o", str(out)])
+    assert code == 1
+    assert [p.name for p in out.iterdir()] == ["report.json"]
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["feasible"] is False
+    assert any(f.get("stage") == "timing" and "speed" in f["reason"] for f in rep["failure"])
+    assert "timing: stroke timing" in capsys.readouterr().out
+
+
+def test_plan_larger_than_its_readers_accept_is_infeasible(tmp_path, capsys):
+    from planner.checks.parse import MAX_SAMPLES, MAX_TRAJECTORY_BYTES
+    from planner.conventions import TRAJECTORY_VALUE_CHARS
+    from planner.io.trajio import MAX_TRAJECTORY_BYTES as SIM_BYTES
+
+    # a 60 mm line at 0.1 mm/s sampled at 1 kHz: about 6e5 samples, above the bound of a 7-joint
+    # robot's trajectory.csv (256 MB at up to 22 x 25 bytes a sample = 465,454 samples)
+    src = tmp_path / "slow.csv"
+    src.write_text("x,y,z,nx,ny,nz\n-750,-400,-1400,0,0,-1\n-750,-340,-1400,0,0,-1\n")
+    out = tmp_path / "out"
+    argv = ["plan", str(src), "--robot", "suspended7", "--speed", "0.1", "--rate", "1000"]
+    assert cli.main([*argv, "-o", str(out)]) == 1
+    assert [p.name for p in out.iterdir()] == ["report.json"]  # no trajectory.csv written
+    rep = json.loads((out / "report.json").read_text())
+    bound = min(MAX_SAMPLES, min(MAX_TRAJECTORY_BYTES, SIM_BYTES) // (22 * TRAJECTORY_VALUE_CHARS))
+    (fail,) = [f for f in rep["failure"] if f.get("stage") == "output"]
+    assert fail["max_samples"] == bound < fail["samples"] == rep["samples"]
+    assert rep["duration_s"] == pytest.approx(fail["samples"] / 1000.0, rel=1e-2)
+    assert rep["duration_s"] > 60.0 / 0.1  # at least the line's length over the speed
+    assert f"{fail['samples']} samples" in fail["reason"] and str(bound) in fail["reason"]
+
+
+def test_warnings_reach_the_console_as_one_line(monkeypatch, capsys):
+    import warnings
+
+    def run(args):
+        warnings.warn("first line\nsecond line", RuntimeWarning, stacklevel=1)
+        return 0
+
+    monkeypatch.setitem(cli.SUBCOMMANDS, "robots", cli.SUBCOMMANDS["robots"]._replace(run=run))
+    assert cli.main(["robots"]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["sprayplan: warning: first line second line (RuntimeWarning)"]
+
+
+def test_report_of_strokes_without_indicators_does_not_warn():
+    import warnings
+    from types import SimpleNamespace
+
+    from planner.pipeline import _max_indicator
+
+    stroke = SimpleNamespace(redundancy=SimpleNamespace(indicators=np.full((5, 4), np.nan)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's All-NaN RuntimeWarning would raise here
+        assert np.isnan(_max_indicator([stroke, stroke]))
