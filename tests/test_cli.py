@@ -284,7 +284,9 @@ def test_unusable_outdir_is_bad_input_exit_2(circle_csv, tmp_path, capsys, kind,
 def test_unreachable_scheduler_leaves_nothing_behind(tmp_path, capsys):
     jobs = tmp_path / "jobs"
     jobs.mkdir()
-    (jobs / "a.toml").write_text('robot = "suspended7"\nspeed = 200.0\n[pattern]\nkind = "circle"\n')
+    (jobs / "a.toml").write_text(
+        'robot = "suspended7"\nspeed = 200.0\n[pattern]\nkind = "circle"\n'
+    )
     out = tmp_path / "results"
     argv = ["plan", "--batch", str(jobs), "--scheduler", "tcp://127.0.0.1:9", "-o", str(out)]
     assert cli.main(argv) == 2
