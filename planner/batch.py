@@ -229,7 +229,14 @@ def plan_jobs(
     _validate_batch(jobs, stems, ov, workers, root, force)
     # the scheduler answers before anything is created: an unreachable one leaves nothing behind
     client = _connect(scheduler) if scheduler else None
-    root.mkdir(parents=True, exist_ok=True)
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:  # a parent that is a file, a read-only file system
+        if client is not None:
+            client.close()
+        raise InputError(
+            f"expected a writable output directory, found: {exc.strerror or exc}", str(root)
+        ) from None
 
     n_workers = (os.cpu_count() or 1) if workers is None else workers
     if client is not None:

@@ -195,13 +195,16 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
     Returns
     -------
     Plan
-        ``feasible`` False (with ``report["failure"]``) when a stroke cannot be followed; the
+        ``feasible`` False (with ``report["failure"]``) when a stroke cannot be followed, a
+        stroke or a move cannot be timed (the stage's InfeasibleError, ``stage`` "timing") or
+        the output would exceed the trajectory file's bounds (``stage`` "output"); the
         trajectory arrays are then None.
 
     Raises
     ------
     InputError
-        Bad options or a path no redundancy value can reach (outside the robot's reach).
+        Bad options, a path no redundancy value can reach (outside the robot's reach) or one
+        whose coordinates look like metres (:func:`planner.path.waypoints.check_units`).
     """
     opts = options or PlanOptions()
     _validate_options(opts)

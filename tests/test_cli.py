@@ -355,3 +355,15 @@ def test_report_of_strokes_without_indicators_does_not_warn():
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # numpy's All-NaN RuntimeWarning would raise here
         assert np.isnan(_max_indicator([stroke, stroke]))
+
+
+def test_batch_output_root_under_a_file_is_bad_input(tmp_path, capsys):
+    jobs = tmp_path / "jobs"
+    jobs.mkdir()
+    (jobs / "a.toml").write_text(
+        'robot = "suspended7"\nspeed = 200.0\n[pattern]\nkind = "circle"\n'
+    )
+    (tmp_path / "afile").write_text("x")
+    argv = ["plan", "--batch", str(jobs), "--workers", "1", "-o", str(tmp_path / "afile" / "r")]
+    assert cli.main(argv) == 2
+    assert "expected a writable output directory" in capsys.readouterr().err
