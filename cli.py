@@ -49,6 +49,12 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     pl.add_argument(
         "--rate", type=float, help=f"output sample rate, Hz (default {DEFAULT_RATE_HZ:g})"
     )
+    pl.add_argument(
+        "--tolerance-mm",
+        type=float,
+        help="largest TCP deviation from the input path on its straight parts, mm (default "
+        "0.01, an assumption: the planner's TCP target; corner blends add their own)",
+    )
     pl.add_argument("-o", "--outdir", help="output directory")
     pl.add_argument("--force", action="store_true", help="replace the files of a non-empty OUTDIR")
     pl.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -202,6 +208,8 @@ def main(argv: list[str] | None = None) -> int:
 
 # ----------------------------------------------------------------------------- commands
 def _cmd_plan(args) -> int:
+    from dataclasses import replace
+
     from planner.io.job import read_job
     from planner.io.outputs import summary, write_plan
     from planner.io.trajio import OutputDir
@@ -232,10 +240,9 @@ def _cmd_plan(args) -> int:
             "redundancy": args.redundancy,
             "rate": args.rate,
             "solver": args.solver,
+            "tolerance": args.tolerance_mm,
         }
         if src.suffix.lower() == ".toml":
-            from dataclasses import replace
-
             job = read_job(src, overrides)
             robot, path, opts = job.robot, job.path, replace(job.options, progress=progress)
         else:
@@ -253,6 +260,8 @@ def _cmd_plan(args) -> int:
                 rate_hz=args.rate or 250.0,
                 progress=progress,
             )
+            if args.tolerance_mm is not None:
+                opts = replace(opts, tolerance=args.tolerance_mm / 1000.0)
         result = plan(path, robot, opts)
         write_plan(out, result, plots=not args.no_plots)
         code = EXIT_OK if result.feasible else EXIT_INFEASIBLE

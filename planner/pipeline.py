@@ -15,6 +15,7 @@ from scipy.interpolate import CubicSpline
 
 from planner.conventions import DEFAULT_RATE_HZ
 from planner.path import SampledStroke, SprayPath, Stroke, resample
+from planner.path.deviation import PathReference, corner_entries, deviation_entry, path_reference
 from planner.path.poses import tcp_poses
 from planner.redundancy import METHODS, RedundancyOptions, RedundancyResult, resolve
 from planner.timing import JointLimits, StrokeJoints, time_and_join
@@ -60,6 +61,11 @@ class PlanOptions:
     backoff : float
         With obstacles, moves between strokes pass through poses backed off this far along the
         spray axis from the stroke ends (m). assumption: 150 mm.
+    tolerance : float
+        Largest TCP deviation (m) of the output samples from the user's path (the polyline of
+        the stroke's input points) on its straight parts; a corner blend may add its own
+        R (1 - cos(turn / 2)), a smooth (spline) run its own chord sag.  A plan beyond it is
+        infeasible.  assumption: 0.01 mm, the planner's TCP target (seed brief "<= 0.01 mm").
     """
 
     speed: float | None = None
@@ -74,6 +80,12 @@ class PlanOptions:
     progress: bool = False
     obstacles: tuple = ()
     backoff: float = 0.15
+    tolerance: float = 1e-5
+
+
+#: Spacing (m) of the resampling the TCP's allowed deviation on smooth runs is measured on.
+#: assumption: 1 mm, the default spacing (a coarser planning spacing is measured on this one).
+_REFERENCE_SPACING = 0.001
 
 
 @dataclass(frozen=True)
@@ -89,6 +101,7 @@ class StrokePlan:
     min_speed_ratio: float = float("nan")
     slow_sections: list = field(default_factory=list)
     speed: float = float("nan")
+    reference: PathReference | None = None
 
 
 @dataclass
@@ -140,6 +153,10 @@ def _validate_options(opts: PlanOptions) -> None:
         )
     if not (np.isfinite(opts.rate_hz) and opts.rate_hz > 0):
         raise InputError(f"expected a rate > 0 Hz, found {opts.rate_hz}", where="rate")
+    if not (np.isfinite(opts.tolerance) and opts.tolerance > 0):
+        raise InputError(
+            f"expected a tolerance > 0 (mm at the CLI), found {opts.tolerance}", where="tolerance"
+        )
     if opts.corner_rule not in ("blend", "stop"):
         raise InputError(
             f"expected 'blend' or 'stop', found {opts.corner_rule!r}", where="corner_rule"
@@ -241,14 +258,19 @@ def _resolve_stroke(
             "no speed: give --speed (mm/s), a job 'speed' or a CSV speed column",
             where=stroke.source or f"stroke {i + 1}",
         )
-    sampled = resample(
-        stroke,
-        opts.spacing,
-        default_speed=opts.speed,
-        corner_angle_deg=opts.corner_angle_deg,
-        corner_rule=opts.corner_rule,
-        blend_radius=opts.blend_radius,
-    )
+
+    def resampled(spacing: float) -> SampledStroke:
+        return resample(
+            stroke,
+            spacing,
+            default_speed=opts.speed,
+            corner_angle_deg=opts.corner_angle_deg,
+            corner_rule=opts.corner_rule,
+            blend_radius=opts.blend_radius,
+        )
+
+    sampled = resampled(opts.spacing)
+    fine = sampled if opts.spacing <= _REFERENCE_SPACING else resampled(_REFERENCE_SPACING)
     keep, _ = unique_samples(sampled)
     T = tcp_poses(
         sampled.points[keep],
@@ -257,7 +279,9 @@ def _resolve_stroke(
     )
     _check_reachable(robot, T, stroke.source or f"stroke {i + 1}")
     red = resolve(robot, T, sampled.s[keep], sampled.speed[keep], opts.redundancy, scene)
-    return StrokePlan(index=i, sampled=sampled, poses=T, redundancy=red)
+    return StrokePlan(
+        index=i, sampled=sampled, poses=T, redundancy=red, reference=path_reference(fine)
+    )
 
 
 def _stroke_clearance(scene, strokes: list[StrokePlan], report: dict) -> None:
@@ -432,7 +456,8 @@ def _time_and_join(
 def tcp_deviation(
     robot: Robot, t: np.ndarray, q: np.ndarray, sp_: StrokePlan
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Distance (m) and spray-axis angle (rad) of the output samples on a stroke from the path.
+    """Distance (m) and spray-axis angle (rad) of the output samples on a stroke from the
+    resampled path (the user's own path: :mod:`planner.path.deviation`).
 
     Each output sample in [t_start, t_end] is compared with the nearest point of the resampled
     stroke (its C2 spline, refined around the nearest sample), independently of the time law.
@@ -512,29 +537,38 @@ def build_report(
                 "failure": failures,
                 "duration_s": None,
                 "max_tcp_deviation_mm": None,
+                "max_tcp_deviation_from_resampled_mm": None,
+                "tcp_tolerance_mm": opts.tolerance * 1000.0,
                 "max_axis_deviation_deg": None,
                 "min_speed_ratio": None,
             }
         )
         for sp_ in strokes:
-            rep["strokes"].append(_stroke_entry(robot, sp_, None))
+            rep["strokes"].append(_stroke_entry(robot, sp_, None, opts.tolerance))
         return rep
     t, q, qd, qdd = traj
-    dev_all, ang_all = [], []
+    dev_all, dev_resampled, ang_all, off_path = [], [], [], []
     for sp_ in strokes:
-        entry = _stroke_entry(robot, sp_, (t, q, qd, qdd))
+        entry = _stroke_entry(robot, sp_, (t, q, qd, qdd), opts.tolerance)
         rep["strokes"].append(entry)
         dev_all.append(entry["max_tcp_deviation_mm"])
+        dev_resampled.append(entry["max_tcp_deviation_from_resampled_mm"])
         ang_all.append(entry["max_axis_deviation_deg"])
+        if entry["off_path"] is not None:
+            off_path.append(dict(stroke=sp_.index + 1, **entry["off_path"]))
     limits_ok = _output_limits(rep, robot, t, q, qd, qdd)
     ok_all = all(limits_ok.values())
     rep.update(
         {
-            "feasible": ok_all,
-            "failure": [] if ok_all else [_limits_failure(rep, limits_ok)],
+            "feasible": ok_all and not off_path,
+            "failure": ([] if ok_all else [_limits_failure(rep, limits_ok)]) + off_path,
             "duration_s": float(t[-1]),
             "samples": int(t.size),
             "max_tcp_deviation_mm": float(max(dev_all)) if dev_all else 0.0,
+            "max_tcp_deviation_from_resampled_mm": float(max(dev_resampled))
+            if dev_resampled
+            else 0.0,
+            "tcp_tolerance_mm": opts.tolerance * 1000.0,
             "max_axis_deviation_deg": float(max(ang_all)) if ang_all else 0.0,
             "min_speed_ratio": float(min(sp_.min_speed_ratio for sp_ in strokes))
             if strokes
@@ -628,7 +662,16 @@ def _limits_failure(rep: dict, limits_ok: dict[str, bool]) -> dict:
     }
 
 
-def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
+def _span_tcp(robot: Robot, q: np.ndarray, on: np.ndarray) -> np.ndarray:
+    """TCP positions (m) of the output samples ``on`` a stroke and one sample either side."""
+    idx = np.nonzero(on)[0]
+    if idx.size == 0:
+        return np.zeros((0, 3))
+    lo, hi = max(int(idx[0]) - 1, 0), min(int(idx[-1]) + 2, q.shape[0])
+    return robot.fk(q[lo:hi])[:, :3, 3]
+
+
+def _stroke_entry(robot: Robot, sp_: StrokePlan, traj, tolerance: float) -> dict:
     red = sp_.redundancy
     ind = red.indicators
     entry = {
@@ -655,6 +698,7 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
             float(np.nanmax(red.r) * scale),
         ]
     if traj is None:
+        entry["corners"] = corner_entries(sp_.reference, None)
         return entry
     t, q, qd = traj[:3]
     times, dist, ang, p = tcp_deviation(robot, t, q, sp_)
@@ -673,7 +717,14 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj) -> dict:
             "t_start": sp_.t_start,
             "t_end": sp_.t_end,
             "speed_mm_s": sp_.speed * 1000,
-            "max_tcp_deviation_mm": float(dist.max() * 1000) if dist.size else 0.0,
+            "max_tcp_deviation_from_resampled_mm": float(dist.max() * 1000) if dist.size else 0.0,
+            **deviation_entry(
+                sp_.reference,
+                p,
+                _span_tcp(robot, q, on),
+                tolerance,
+                f"stroke {sp_.index + 1} ({sp_.sampled.source or 'no source'})",
+            ),
             "max_axis_deviation_deg": float(np.degrees(ang.max())) if ang.size else 0.0,
             "min_speed_ratio": sp_.min_speed_ratio,
             "measured_speed_mm_s": [float(speed.min() * 1000), float(speed.max() * 1000)]

@@ -24,6 +24,7 @@ spacing = 1.0                # mm
 corner_rule = "blend"        # blend | stop
 blend_radius = 10.0          # mm
 corner_angle = 20.0          # deg
+tolerance = 0.01             # mm, TCP off the user's path (assumption: the planner's target)
 
 [weights]                    # redundancy QP weights (per metre of path)
 indicator = 1.0
@@ -165,7 +166,17 @@ def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
     popts = PlanOptions(
         speed=None if speed_mm is None else speed_mm / 1000.0, redundancy=ropts, rate_hz=rate
     )
-    return _path_options(top, popts)
+    popts = _path_options(top, popts)
+    if ov.get("tolerance") is not None:
+        popts = replace(popts, tolerance=_tolerance_mm(ov["tolerance"], "--tolerance-mm") / 1000.0)
+    return popts
+
+
+def _tolerance_mm(value: float, where: str) -> float:
+    """A TCP tolerance in mm, finite and > 0, or InputError."""
+    if not (np.isfinite(value) and value > 0):
+        raise InputError(f"expected a tolerance > 0 mm, found {value}", where=where)
+    return float(value)
 
 
 def _redundancy_weights(top: TomlTable, ropts: RedundancyOptions) -> RedundancyOptions:
@@ -187,7 +198,7 @@ def _path_options(top: TomlTable, popts: PlanOptions) -> PlanOptions:
     po = top.sub("path_options")
     if po is None:
         return popts
-    po.reject_unknown({"spacing", "corner_rule", "blend_radius", "corner_angle"})
+    po.reject_unknown({"spacing", "corner_rule", "blend_radius", "corner_angle", "tolerance"})
     return replace(
         popts,
         spacing=po.number("spacing", 1.0, positive=True, bounds=SPACING_RANGE_MM) / 1000.0,
@@ -195,6 +206,10 @@ def _path_options(top: TomlTable, popts: PlanOptions) -> PlanOptions:
         blend_radius=po.number("blend_radius", 10.0, positive=True, bounds=(0.0, MAX_ABS_MM))
         / 1000.0,
         corner_angle_deg=po.number("corner_angle", 20.0, positive=True, bounds=(0.0, 180.0)),
+        tolerance=po.number(
+            "tolerance", popts.tolerance * 1000.0, positive=True, bounds=(0.0, MAX_ABS_MM)
+        )
+        / 1000.0,
     )
 
 

@@ -47,7 +47,7 @@ from planner.path.curves import (
     slerp,
     unit_rows,
 )
-from planner.path.stroke import DUPLICATE_TOL, SampledStroke, SprayPath, Stroke
+from planner.path.stroke import DUPLICATE_TOL, Corner, SampledStroke, SprayPath, Stroke
 from robots.errors import InputError
 
 __all__ = ["resample", "resample_path"]
@@ -401,6 +401,19 @@ def _merge(parts: list[PieceSamples], order: list[np.ndarray], m: int) -> PieceS
     return PieceSamples(p, a, t, k, v, x)
 
 
+def _corners(
+    poly: _Polyline, joins: dict[int, str], arcs: dict[int, tuple[float, float]]
+) -> tuple[Corner, ...]:
+    """The blend and stop joins of the polyline, with their place along it (m) and radius."""
+    s_vertex = np.r_[0.0, np.cumsum(poly.L)]
+    out = []
+    for v in sorted(joins):
+        if joins[v] in ("blend", "stop"):
+            t, rad = arcs.get(v, (0.0, 0.0))
+            out.append(Corner(float(s_vertex[v]), rad, float(poly.turn[v]), t, joins[v]))
+    return tuple(out)
+
+
 def _sampled_stroke(
     groups: list[list[Piece]], spacing: float, source: str, with_x: bool
 ) -> SampledStroke:
@@ -493,7 +506,8 @@ def resample(
     arcs = _blend_arcs(poly, joins, blend_radius)
     poly, periodic = _close_periodic(poly, joins, ang)
     groups = _pieces(poly, joins, arcs, periodic)
-    return _sampled_stroke(groups, spacing, stroke.source, poly.X is not None)
+    out = _sampled_stroke(groups, spacing, stroke.source, poly.X is not None)
+    return replace(out, polyline=poly.P, corners=_corners(poly, joins, arcs))
 
 
 def resample_path(

@@ -19,6 +19,7 @@ __all__ = [
     "Stroke",
     "SprayPath",
     "SampledStroke",
+    "Corner",
     "make_stroke",
 ]
 
@@ -312,6 +313,37 @@ class SprayPath:
 
 
 @dataclass(frozen=True)
+class Corner:
+    """A join of the user's polyline where the resampled path leaves it (SI units).
+
+    Attributes
+    ----------
+    s
+        Arc length of the vertex along the polyline, m.
+    radius
+        Blend radius actually used, m (0 at a stop corner).
+    turn
+        Turn angle at the vertex, rad.
+    tangent
+        Distance from the vertex to where the blend begins and ends, m (0 at a stop).
+    kind
+        ``"blend"`` or ``"stop"``.
+    """
+
+    s: float
+    radius: float
+    turn: float
+    tangent: float
+    kind: str
+
+    @property
+    def bound(self) -> float:
+        """Largest distance (m) of the blend arc from the polyline: R (1 - cos(turn / 2)), at the
+        arc's midpoint (its distance to either line); 0 at a stop."""
+        return self.radius * (1.0 - float(np.cos(0.5 * self.turn)))
+
+
+@dataclass(frozen=True)
 class SampledStroke:
     """A stroke resampled uniformly in arc length.
 
@@ -339,6 +371,11 @@ class SampledStroke:
         The stroke's source, for messages.
     x_axis
         (M, 3) unit gun x axes perpendicular to ``axes``, or None if the stroke leaves it free.
+    polyline
+        (N, 3) the user's input points (duplicates merged), m: the path the TCP is measured
+        against (:mod:`planner.path.deviation`); None if not kept.
+    corners
+        The :class:`Corner` joins of that polyline (blends and stops), in order.
     """
 
     s: np.ndarray
@@ -350,12 +387,15 @@ class SampledStroke:
     segments: tuple[tuple[int, int], ...]
     source: str = ""
     x_axis: np.ndarray | None = None
+    polyline: np.ndarray | None = None
+    corners: tuple[Corner, ...] = ()
 
     def __post_init__(self) -> None:
         for name in ("s", "points", "axes", "tangent", "curvature_vec", "speed"):
             object.__setattr__(self, name, _frozen(getattr(self, name)))
-        if self.x_axis is not None:
-            object.__setattr__(self, "x_axis", _frozen(self.x_axis))
+        for name in ("x_axis", "polyline"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _frozen(getattr(self, name)))
 
     @property
     def length(self) -> float:

@@ -89,20 +89,17 @@ def stroke_segment(
 
 
 def sample_times(duration: float, rate_hz: float = DEFAULT_RATE_HZ) -> FloatArray:
-    """Uniform times k / rate_hz in [0, duration], ending exactly at ``duration`` (s).
+    """Times t_k = k / rate_hz (s), k = 0..n, the first n with n / rate_hz >= ``duration``.
 
-    The last interval is shorter than 1 / rate_hz unless ``duration`` is a multiple of it (a
-    remainder below 1e-9 s is absorbed into the last regular sample instead).
+    Every sample lies on the controller's grid (a controller streaming at a fixed rate cannot take
+    a shorter last period): the last sample is the grid point at or after ``duration``, so up to
+    one period past it (a remainder below 1e-9 s is absorbed: that grid point is the end).
+    :func:`concatenate` holds the end at rest over that remainder.
     """
     dur = _scalar(duration, "duration", strict=False)
     rate = _scalar(rate_hz, "rate_hz")
-    n = int(np.floor(dur * rate + _T_TOL * rate))
-    t = np.arange(n + 1) / rate
-    if dur - t[-1] > _T_TOL:
-        t = np.append(t, dur)
-    else:
-        t[-1] = dur
-    return t
+    n = max(int(np.ceil(dur * rate - _T_TOL * rate)), 0)
+    return np.arange(n + 1) / rate
 
 
 class SampledTrajectory(NamedTuple):
@@ -116,7 +113,7 @@ class SampledTrajectory(NamedTuple):
 
 
 def concatenate(segments: Sequence[Segment], rate_hz: float = DEFAULT_RATE_HZ) -> SampledTrajectory:
-    """Lay segments end to end and sample them on t_k = k / rate_hz (last sample at the end).
+    """Lay segments end to end and sample them on t_k = k / rate_hz (every sample on the grid).
 
     Parameters
     ----------
@@ -130,7 +127,9 @@ def concatenate(segments: Sequence[Segment], rate_hz: float = DEFAULT_RATE_HZ) -
     -------
     SampledTrajectory
         ``(t, q, qd, qdd, spans)``; ``spans[i] = [t_start, t_end]`` of segment i (s).  A sample
-        at a junction time is taken from the later segment.
+        at a junction time is taken from the later segment.  The last sample is the grid point
+        at or after the end (:func:`sample_times`); samples past the end hold the final position
+        at rest (qd = qdd = 0: the trajectory ends at rest, a move home or a stop).
     """
     if len(segments) == 0:
         raise InputError("expected at least one segment, found none", where="segments")
@@ -170,4 +169,7 @@ def concatenate(segments: Sequence[Segment], rate_hz: float = DEFAULT_RATE_HZ) -
             continue
         sel = idx == i
         q_all[sel], qd_all[sel], qdd_all[sel] = o
+    held = t > ends[-1] + _T_TOL  # the remainder of the last period: the end held at rest
+    qd_all[held] = 0.0
+    qdd_all[held] = 0.0
     return SampledTrajectory(t, q_all, qd_all, qdd_all, np.column_stack((starts, ends)))

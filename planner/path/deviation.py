@@ -1,0 +1,203 @@
+"""Distance from the user's own path: the polyline through the stroke's input points.
+
+The user's input is the polyline of a stroke's (deduplicated) input points: straight segments
+between waypoints, or for a pattern its own dense points (a circle's 2 mm chords, within
+0.0013 mm of the true arc).  :func:`polyline_distance` measures points against it exactly,
+vectorised: the polyline is cut into pieces no longer than its mean segment, a KD-tree over the
+piece midpoints gives an upper bound (the nearest midpoint) and then only the pieces that can be
+nearer (midpoint within that bound plus half a piece) are measured, so long strokes cost
+O(K log M), not O(K M).
+
+:class:`PathReference` adds what the planner itself may add to that distance: at a corner blend
+(the user's ``blend_radius``) the blend's own deviation, R (1 - cos(theta / 2)) for a circular arc
+of radius R at a turn theta (its midpoint's distance to either line; the vertex is
+R (1 / cos(theta / 2) - 1) away, but the polyline is nearer); on a smooth (spline) run the
+spline's own sag from the chords, measured on the finely resampled stroke.  Elsewhere (straight
+parts) only the tolerance is allowed.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from planner.path.stroke import Corner, SampledStroke
+
+__all__ = [
+    "PathReference",
+    "corner_entries",
+    "deviation_entry",
+    "path_reference",
+    "polyline_distance",
+]
+
+
+def _pieces(V: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Pieces (a, b) of the polyline V no longer than its mean segment, their segment and the
+    arc length (m) at each piece start."""
+    L = np.linalg.norm(np.diff(V, axis=0), axis=1)
+    h = max(float(L.mean()), 1e-12)
+    n_sub = np.maximum(np.ceil(L / h * (1.0 - 1e-12)), 1).astype(int)
+    seg = np.repeat(np.arange(L.size), n_sub)
+    k = np.arange(seg.size) - np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
+    f0 = k / n_sub[seg]
+    f1 = (k + 1) / n_sub[seg]
+    d = V[1:] - V[:-1]
+    a = V[:-1][seg] + f0[:, None] * d[seg]
+    b = V[:-1][seg] + f1[:, None] * d[seg]
+    s0 = np.r_[0.0, np.cumsum(L)][seg] + f0 * L[seg]
+    return a, b, seg, s0
+
+
+def polyline_distance(p: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distance (m) of points p (K, 3) from the polyline V (N, 3), N >= 2.
+
+    Returns
+    -------
+    distance, s, segment
+        (K,) each: the distance, the arc length (m along the polyline) of the nearest point and
+        the index of its segment (V[i] -> V[i + 1]).
+    """
+    p = np.atleast_2d(np.asarray(p, float))
+    if p.shape[0] == 0:
+        return np.zeros(0), np.zeros(0), np.zeros(0, dtype=int)
+    a, b, seg, s0 = _pieces(np.asarray(V, float))
+    ab = b - a
+    ll = np.einsum("ij,ij->i", ab, ab)
+    mid = 0.5 * (a + b)
+    half = 0.5 * float(np.sqrt(ll.max()))
+    tree = cKDTree(mid)
+    upper, _ = tree.query(p)  # the nearest midpoint: the distance is at most this
+    cand = tree.query_ball_point(p, upper + half + 1e-12)
+    counts = np.fromiter((len(c) for c in cand), dtype=int, count=len(cand))
+    piece = np.concatenate([np.asarray(c, dtype=int) for c in cand])
+    row = np.repeat(np.arange(p.shape[0]), counts)
+    u = np.einsum("ij,ij->i", p[row] - a[piece], ab[piece]) / np.maximum(ll[piece], 1e-300)
+    u = np.clip(u, 0.0, 1.0)
+    dist = np.linalg.norm(a[piece] + u[:, None] * ab[piece] - p[row], axis=1)
+    order = np.lexsort((dist, row))
+    first = order[np.r_[0, np.cumsum(counts)[:-1]]]
+    best = piece[first]
+    s = s0[best] + u[first] * np.sqrt(ll[best])
+    return dist[first], s, seg[best]
+
+
+@dataclass(frozen=True)
+class PathReference:
+    """A stroke's polyline (m), its corners and the deviation the planner's own path may add.
+
+    ``spline_sag``: (N-1,) m, the largest distance of the finely resampled stroke from each
+    segment outside the corner blends (0 on straight segments, the chord sag on smooth runs).
+    ``points``: (F, 3) m, the finely resampled stroke (points on the user's path, blends
+    included), ``points_s`` their arc length along the polyline (m) and ``points_extra`` what
+    the planner's path may deviate there (m; the sag of their segment or their blend's bound).
+    """
+
+    polyline: np.ndarray
+    corners: tuple[Corner, ...]
+    spline_sag: np.ndarray
+    points: np.ndarray
+    points_s: np.ndarray
+    points_extra: np.ndarray
+
+    def _extra(self, s: np.ndarray, seg: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]]:
+        """What the path may deviate (m) at arc lengths s on segments seg; who is in each blend."""
+        extra = self.spline_sag[seg]
+        inside = [np.abs(s - c.s) <= c.tangent + 1e-9 for c in self.corners]
+        for c, ins in zip(self.corners, inside):
+            extra[ins] = np.maximum(extra[ins], c.bound)
+        return extra, inside
+
+    def measure(self, p: np.ndarray, tolerance: float) -> tuple[np.ndarray, ...]:
+        """Distance (m) of TCP points p (K, 3) from the polyline, the arc length (m) of their
+        nearest points, what each may deviate (m: tolerance plus the blend's or the spline's
+        own) and the largest distance within each corner's blend (m, NaN without samples)."""
+        d, s, seg = polyline_distance(p, self.polyline)
+        extra, inside = self._extra(s, seg)
+        at_corner = np.array([float(d[ins].max()) if ins.any() else np.nan for ins in inside])
+        return d, s, tolerance + extra, at_corner
+
+    def missed(self, p: np.ndarray, tolerance: float) -> tuple[np.ndarray, ...]:
+        """Distance (m) of the user's path (``points``) from the TCP's polyline p (K, 3) through
+        the output samples (what a controller streaming them passes between samples), their arc
+        length (m) and what each may deviate (m).  Catches an output that skips the path between
+        samples (a rate too low for the path's curvature)."""
+        if p.shape[0] < 2:
+            d = np.linalg.norm(self.points - p[:1], axis=1)
+        else:
+            d, _, _ = polyline_distance(self.points, p)
+        return d, self.points_s, tolerance + self.points_extra
+
+
+def path_reference(fine: SampledStroke) -> PathReference:
+    """The reference of a stroke from its fine resampling (which carries polyline and corners)."""
+    V = fine.polyline
+    d, s, seg = polyline_distance(fine.points, V)
+    outside = np.ones(d.size, dtype=bool)
+    for c in fine.corners:
+        outside &= np.abs(s - c.s) > c.tangent
+    sag = np.zeros(V.shape[0] - 1)
+    np.maximum.at(sag, seg[outside], d[outside])
+    ref = PathReference(V, fine.corners, sag, fine.points, s, np.zeros(s.size))
+    return replace(ref, points_extra=ref._extra(s, seg)[0])
+
+
+def corner_entries(ref: PathReference | None, at_corner: np.ndarray | None) -> list[dict]:
+    """Each corner of a stroke for report.json: kind, place (mm along the polyline), turn (deg),
+    blend radius, its bound and the TCP's largest deviation within it (mm; None untimed)."""
+    if ref is None:
+        return []
+    return [
+        {
+            "kind": c.kind,
+            "s_mm": c.s * 1000.0,
+            "turn_deg": float(np.degrees(c.turn)),
+            "blend_radius_mm": c.radius * 1000.0,
+            "blend_bound_mm": c.bound * 1000.0,
+            "deviation_mm": None
+            if at_corner is None or np.isnan(at_corner[k])
+            else float(at_corner[k] * 1000.0),
+        }
+        for k, c in enumerate(ref.corners)
+    ]
+
+
+def deviation_entry(
+    ref: PathReference, p: np.ndarray, p_span: np.ndarray, tolerance: float, name: str
+) -> dict:
+    """A stroke's deviation from the user's polyline for report.json (mm): the largest, the
+    corners, and ``off_path``, where it goes furthest beyond what it may deviate (None when it
+    never does).  Measured both ways: the output samples from the polyline and the user's path
+    from the polyline through the output samples.
+
+    ``p``: TCP positions (K, 3), m, of the output samples on the stroke; ``p_span``: the same with
+    one sample either side (the stroke's ends lie between samples); ``tolerance`` m; ``name`` the
+    stroke in messages.
+    """
+    d, s, allowed, at_corner = ref.measure(p, tolerance)
+    out = {
+        "max_tcp_deviation_mm": float(d.max() * 1000) if d.size else 0.0,
+        "corners": corner_entries(ref, at_corner),
+        "off_path": None,
+    }
+    if p.shape[0]:  # and the user's path from the output's polyline (samples skipping it)
+        missed = ref.missed(p_span, tolerance)
+        out["max_path_missed_mm"] = float(missed[0].max() * 1000)
+        d, s, allowed = (np.r_[a, b] for a, b in zip((d, s, allowed), missed))
+    excess = d - allowed
+    if d.size and excess.max() > 1e-12:
+        k = int(np.argmax(excess))
+        more = allowed[k] - tolerance > 1e-12
+        out["off_path"] = {
+            "s_mm": float(s[k] * 1000),
+            "deviation_mm": float(d[k] * 1000),
+            "allowed_mm": float(allowed[k] * 1000),
+            "tolerance_mm": tolerance * 1000,
+            "reason": f"TCP leaves the input path of {name} at s = {s[k] * 1000:.1f} mm along "
+            f"it by {d[k] * 1000:.3g} mm (tolerance {tolerance * 1000:g} mm"
+            + (f", {allowed[k] * 1000:.3g} mm allowed there" if more else "")
+            + ")",
+        }
+    return out
