@@ -93,8 +93,14 @@ def limits_from_file(name: str) -> dict[str, np.ndarray]:
 def test_table7_paths_followed_exactly(table7_plans, s7, name):
     path, result = table7_plans[name]
     assert result.feasible, result.report["failure"]
-    assert result.report["max_tcp_deviation_mm"] <= 0.01
-    assert result.report["max_axis_deviation_deg"] <= 0.05
+    # the resampled path is followed exactly; the user's polyline up to each corner blend's own
+    # deviation R (1 - cos(turn / 2)) (the rectangle's 10 mm blends at 90 deg: 2.93 mm)
+    rep = result.report
+    assert rep["max_tcp_deviation_from_resampled_mm"] <= 0.01
+    corners = rep["strokes"][0]["corners"]
+    bound = max([c["blend_bound_mm"] for c in corners], default=0.0)
+    assert rep["max_tcp_deviation_mm"] <= bound + rep["tcp_tolerance_mm"]
+    assert rep["max_axis_deviation_deg"] <= 0.05
     # independent check: FK of every output sample on the stroke against a dense (0.05 mm)
     # resampling of the same stroke (chord error < 1e-7 m even on the 10 mm corner blends)
     sp_ = result.strokes[0]

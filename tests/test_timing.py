@@ -493,10 +493,10 @@ def test_sample_times() -> None:
     t = sample_times(1.0, 250.0)
     assert len(t) == 251 and t[-1] == 1.0
     np.testing.assert_allclose(np.diff(t), 1 / 250.0, rtol=1e-12)
+    # an end between grid points: the grid runs on to the next one (no short last period)
     t = sample_times(1.0013, 250.0)
-    assert t[-1] == 1.0013 and np.isclose(t[-2], 1.0)
-    np.testing.assert_allclose(np.diff(t)[:-1], 1 / 250.0, rtol=1e-12)
-    assert 0.0 < t[-1] - t[-2] < 1 / 250.0
+    assert len(t) == 252 and t[-1] >= 1.0013 and t[-2] < 1.0013
+    np.testing.assert_array_equal(t, np.arange(t.size) / 250.0)
     assert np.array_equal(sample_times(0.0), np.array([0.0]))
     with pytest.raises(InputError):
         sample_times(-1.0)
@@ -531,10 +531,9 @@ def test_concatenate_move_stroke_move() -> None:
     out = concatenate([approach, stroke, retract], rate)
     t, qq, qd, qdd, spans = out
     total = approach.duration + tm.duration + retract.duration
-    assert abs(t[-1] - total) < 1e-12
-    dt = np.diff(t)
-    np.testing.assert_allclose(dt[:-1], 1 / rate, rtol=1e-9)
-    assert 0.0 < dt[-1] <= 1 / rate * (1 + 1e-9)
+    # every sample on the grid (no short last period): the end held at rest up to the next one
+    np.testing.assert_array_equal(t, np.arange(t.size) / rate)
+    assert total - 1e-9 <= t[-1] < total + 1 / rate
     np.testing.assert_allclose(
         spans[:, 1] - spans[:, 0], [approach.duration, tm.duration, retract.duration], rtol=1e-12
     )
@@ -552,7 +551,7 @@ def test_concatenate_move_stroke_move() -> None:
     ref = stroke.sample(np.array([t[k] - spans[1, 0]]))
     np.testing.assert_allclose(qq[k], ref[0][0], atol=1e-12)
     # finite differences of q agree with qd everywhere (no velocity step at the junctions)
-    fd = np.diff(qq, axis=0) / dt[:, None]
+    fd = np.diff(qq, axis=0) / np.diff(t)[:, None]
     mid_qd = 0.5 * (qd[1:] + qd[:-1])
     assert np.max(np.abs(fd - mid_qd)) < alim.max() / rate
 
