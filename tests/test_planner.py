@@ -346,3 +346,193 @@ def test_urdf_arm_plans_numerically(tmp_path):
     result = plan(line, arm, PlanOptions(speed=0.1))
     assert result.feasible, result.report["failure"]
     assert result.report["max_tcp_deviation_mm"] <= 0.01
+
+
+# ------------------------------------------------------------ deviation from the user's path
+#: A sharp 500 mm square at z = -1700 mm (m), closed, sprayed straight down.
+SQUARE = (
+    np.array(
+        [
+            (-250, -250, -1700),
+            (250, -250, -1700),
+            (250, 250, -1700),
+            (-250, 250, -1700),
+            (-250, -250, -1700),
+        ],
+        float,
+    )
+    / 1000.0
+)
+
+
+def _brute_polyline_distance(p: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """Oracle: the distance of every point to every segment, the least (no tree, no windows)."""
+    best = np.full(p.shape[0], np.inf)
+    for a, b in zip(V[:-1], V[1:]):
+        ab = b - a
+        u = np.clip((p - a) @ ab / (ab @ ab), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(a + u[:, None] * ab - p, axis=1))
+    return best
+
+
+def _stroke_tcp(result, robot, extra: int = 0) -> np.ndarray:
+    """TCP positions of the output samples on stroke 1 (and ``extra`` samples either side)."""
+    sp_ = result.strokes[0]
+    idx = np.nonzero((result.t >= sp_.t_start - 1e-12) & (result.t <= sp_.t_end + 1e-12))[0]
+    lo, hi = max(idx[0] - extra, 0), min(idx[-1] + 1 + extra, result.t.size)
+    return robot.fk(result.q[lo:hi])[:, :3, 3]
+
+
+def _circle_job(tmp_path: Path, spacing_mm: float, extra: str = "") -> Path:
+    job = tmp_path / f"circle_{spacing_mm:g}.toml"
+    job.write_text(
+        'robot = "suspended7"\nspeed = 200.0\n[pattern]\nkind = "circle"\n'
+        f"[path_options]\nspacing = {spacing_mm}\n{extra}"
+    )
+    return job
+
+
+@pytest.fixture(scope="module")
+def square_plan(s7):
+    stroke = make_stroke(SQUARE, (0, 0, -1.0), speed=SPEED, source="square")
+    return plan(SprayPath((stroke,), "square"), s7, PlanOptions())
+
+
+def test_polyline_distance_is_exact_against_brute_force():
+    from planner.path.deviation import polyline_distance
+
+    rng = np.random.default_rng(14)
+    # long straight segments next to densely sampled curve (the windows must not miss any)
+    arc = np.c_[np.cos(np.linspace(0, 3, 200)), np.sin(np.linspace(0, 3, 200)), np.zeros(200)]
+    V = np.vstack([[[3.0, -2.0, 0.0]], arc, [[-4.0, 5.0, 1.0]], rng.normal(size=(20, 3))])
+    p = np.vstack([rng.normal(scale=3.0, size=(500, 3)), V[::7] + 1e-4 * rng.normal(size=(32, 3))])
+    d, s, seg = polyline_distance(p, V)
+    np.testing.assert_allclose(d, _brute_polyline_distance(p, V), rtol=0, atol=1e-12)
+    # s is the arc length of the nearest point, on segment seg
+    cum = np.r_[0.0, np.cumsum(np.linalg.norm(np.diff(V, axis=0), axis=1))]
+    assert np.all((s >= cum[seg] - 1e-12) & (s <= cum[seg + 1] + 1e-12))
+    f = (s - cum[seg]) / (cum[seg + 1] - cum[seg])
+    nearest = V[seg] + f[:, None] * (V[seg + 1] - V[seg])
+    np.testing.assert_allclose(np.linalg.norm(nearest - p, axis=1), d, atol=1e-12)
+
+
+def test_corners_kept_with_the_resampled_stroke():
+    stroke = make_stroke(SQUARE, (0, 0, -1.0), speed=SPEED)
+    blend = resample(stroke, corner_rule="blend", blend_radius=0.010)
+    stop = resample(stroke, corner_rule="stop")
+    np.testing.assert_array_equal(blend.polyline, SQUARE)
+    for sampled, kind, radius in ((blend, "blend", 0.010), (stop, "stop", 0.0)):
+        assert [c.kind for c in sampled.corners] == [kind] * 3
+        np.testing.assert_allclose([c.s for c in sampled.corners], [0.5, 1.0, 1.5])
+        np.testing.assert_allclose([c.radius for c in sampled.corners], radius)
+    # the resampled blend leaves the polyline by R (1 - cos(45 deg)) at most, and reaches it
+    d = _brute_polyline_distance(blend.points, SQUARE)
+    bound = 0.010 * (1 - np.cos(np.pi / 4))
+    assert blend.corners[0].bound == pytest.approx(bound)
+    assert bound * 0.999 < d.max() <= bound + 1e-12
+
+
+def test_sharp_square_deviation_is_measured_from_the_users_polyline(square_plan, s7):
+    rep = square_plan.report
+    assert rep["feasible"], rep["failure"]
+    p = _stroke_tcp(square_plan, s7)
+    d = _brute_polyline_distance(p, SQUARE)
+    # the blends leave the user's polyline by mm: the report says so (it said 1e-4 mm before,
+    # measured against the planner's own resampled path)
+    assert rep["max_tcp_deviation_mm"] == pytest.approx(d.max() * 1000, abs=1e-6)
+    assert rep["strokes"][0]["max_tcp_deviation_mm"] == pytest.approx(d.max() * 1000, abs=1e-6)
+    assert rep["max_tcp_deviation_mm"] > 1.0
+    assert rep["max_tcp_deviation_from_resampled_mm"] <= 0.01
+    bound_mm = 10.0 * (1 - np.cos(np.pi / 4))
+    corners = rep["strokes"][0]["corners"]
+    assert [c["s_mm"] for c in corners] == pytest.approx([500.0, 1000.0, 1500.0])
+    for c, vertex in zip(corners, SQUARE[1:4]):
+        assert c["kind"] == "blend" and c["blend_radius_mm"] == pytest.approx(10.0)
+        assert c["blend_bound_mm"] == pytest.approx(bound_mm)
+        near = np.linalg.norm(p - vertex, axis=1) <= 0.0101  # the blend: within R tan 45 deg
+        assert c["deviation_mm"] == pytest.approx(d[near].max() * 1000, abs=1e-6)
+        assert 0.9 * bound_mm < c["deviation_mm"] <= bound_mm + rep["tcp_tolerance_mm"]
+    # away from the blends the TCP stays within the tolerance of the straight sides
+    far = np.min(np.linalg.norm(p[:, None] - SQUARE[None, 1:4], axis=2), axis=1) > 0.0101
+    assert d[far].max() * 1000 <= rep["tcp_tolerance_mm"] == pytest.approx(0.01)
+
+
+def test_coarse_resampling_of_a_circle_is_infeasible(s7):
+    path = patterns.circle()
+    result = plan(path, s7, PlanOptions(speed=SPEED, spacing=0.2))
+    rep = result.report
+    assert not result.feasible and rep["feasible"] is False
+    # the oracle: the output samples against the circle's own dense points
+    d = _brute_polyline_distance(_stroke_tcp(result, s7), path.strokes[0].points)
+    assert rep["max_tcp_deviation_mm"] == pytest.approx(d.max() * 1000, rel=1e-9)
+    assert d.max() > 0.1  # ~232 mm: the 200 mm samples cut across the circle
+    (fail,) = [f for f in rep["failure"] if "s_mm" in f]
+    assert fail["stroke"] == 1 and fail["tolerance_mm"] == pytest.approx(0.01)
+    assert fail["deviation_mm"] > fail["allowed_mm"] >= fail["tolerance_mm"]
+    assert 0.0 <= fail["s_mm"] <= 2 * np.pi * 400.0 + 1e-6
+    assert "stroke 1" in fail["reason"] and "tolerance 0.01 mm" in fail["reason"]
+    assert f"s = {fail['s_mm']:.1f} mm" in fail["reason"]
+
+
+def test_coarse_circle_through_the_cli_writes_only_the_report(tmp_path, capsys):
+    import json
+
+    import cli
+
+    out = tmp_path / "out"
+    code = cli.main(["plan", str(_circle_job(tmp_path, 200)), "-o", str(out), "--no-plots"])
+    assert code == 1
+    assert {q.name for q in out.iterdir()} == {"report.json"}
+    rep = json.loads((out / "report.json").read_text())
+    (fail,) = [f for f in rep["failure"] if "s_mm" in f]
+    text = capsys.readouterr().out
+    assert "INFEASIBLE" in text and f"by {fail['deviation_mm']:.3g} mm" in text
+    assert "stroke 1" in text and "tolerance 0.01 mm" in text
+
+
+@pytest.mark.parametrize("how", ["default", "job key", "flag"])
+def test_tolerance_option(tmp_path, how):
+    """spacing 50 mm: the TCP leaves the circle by ~0.5 mm between samples; infeasible at the
+    default 0.01 mm, feasible when the user allows 1 mm (job key or flag)."""
+    import json
+
+    import cli
+
+    extra = "tolerance = 1.0\n" if how == "job key" else ""
+    args = ["plan", str(_circle_job(tmp_path, 50, extra)), "-o", str(tmp_path / "o"), "--no-plots"]
+    code = cli.main(args + (["--tolerance-mm", "1"] if how == "flag" else []))
+    rep = json.loads((tmp_path / "o" / "report.json").read_text())
+    assert 0.1 < rep["max_tcp_deviation_mm"] < 1.0
+    if how == "default":
+        assert code == 1 and rep["tcp_tolerance_mm"] == pytest.approx(0.01)
+    else:
+        assert code == 0 and rep["feasible"] and rep["tcp_tolerance_mm"] == pytest.approx(1.0)
+
+
+def test_bad_tolerance_is_bad_input(s7, tmp_path):
+    import cli
+
+    with pytest.raises(InputError, match="tolerance"):
+        plan(patterns.circle(), s7, PlanOptions(speed=SPEED, tolerance=0.0))
+    job = _circle_job(tmp_path, 1, "tolerance = -1.0\n")
+    assert cli.main(["plan", str(job), "-o", str(tmp_path / "o")]) == 2
+
+
+def test_rate_too_low_skips_the_path_and_is_infeasible(table7_plans, s7):
+    """At 1 Hz the samples lie on the circle but 200 mm apart: between them the output cuts
+    across it.  The same check (the user's path against the output samples' polyline) fails it;
+    at 250 Hz the same measure is within the tolerance."""
+    path = table7_plans["circle"][0]
+    dense = path.strokes[0].points
+    fine_rep = table7_plans["circle"][1].report["strokes"][0]
+    assert fine_rep["max_path_missed_mm"] <= 0.01 and fine_rep["off_path"] is None
+    result = plan(path, s7, PlanOptions(speed=SPEED, rate_hz=1.0))
+    rep = result.report
+    assert not result.feasible
+    oracle = _brute_polyline_distance(dense, _stroke_tcp(result, s7, extra=1))
+    st = rep["strokes"][0]
+    assert st["max_path_missed_mm"] == pytest.approx(oracle.max() * 1000, rel=0.05)
+    assert oracle.max() > 1e-3  # mm off the circle between samples
+    assert st["off_path"]["deviation_mm"] > 1.0 and st["off_path"] in [
+        {k: v for k, v in f.items() if k != "stroke"} for f in rep["failure"]
+    ]
