@@ -719,7 +719,7 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj, tolerance: float) -> dict
             "speed_mm_s": sp_.speed * 1000,
             "max_tcp_deviation_from_resampled_mm": float(dist.max() * 1000) if dist.size else 0.0,
             **deviation_entry(
-                sp_.reference,
+                sp_.reference or path_reference(sp_.sampled),  # a StrokePlan built by hand
                 p,
                 _span_tcp(robot, q, on),
                 tolerance,

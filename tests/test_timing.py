@@ -574,3 +574,74 @@ def test_concatenate_bad_input() -> None:
 
     with pytest.raises(InputError):
         concatenate([NoDuration()])  # type: ignore[list-item]
+
+
+# --------------------------------------------------------------------------------------------
+# every output row on the controller's grid
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("rate", [250.0, 100.0, 333.0, 1000.0 / 3.0, 7.0, 1.0])
+def test_every_row_on_the_rate_grid(rate: float) -> None:
+    """Moves and a stroke of arbitrary durations: t[k] = k / rate for every row (no short last
+    period), the rows are the segments' own states, and past the end the final rest is held."""
+    rng = np.random.default_rng(int(rate * 3))
+    vlim, alim = limits(2.0, 8.0)
+    jlim = np.full(DOF, 60.0)
+    _, q, q_s, q_ss, s = bumped_case(11, ("step", 0.6, 0.1, 0.3), 1.2, 1200)
+    tm = time_stroke(s, q(s), 0.4, vlim, alim, q_s=q_s(s), q_ss=q_ss(s))
+    stroke = stroke_segment(tm, q, q_s, q_ss)
+    first = JointState(*(x[0] for x in stroke.sample(np.array([0.0]))))
+    last = JointState(*(x[0] for x in stroke.sample(np.array([tm.duration]))))
+    zero = np.zeros(DOF)
+    home = JointState(rng.uniform(-0.5, 0.5, DOF), zero, zero)
+    segments = [
+        connect(home, first, vlim, alim, jlim),
+        stroke,
+        connect(last, home, vlim, alim, jlim),
+    ]
+    t, qq, qd, qdd, spans = concatenate(segments, rate)
+    total = float(spans[-1, 1])
+    k = np.arange(t.size)
+    np.testing.assert_array_equal(t, k / rate)
+    assert total - 1e-9 <= t[-1] < total + 1.0 / rate
+    # rows inside a segment are its own state at that time
+    inside = (t > spans[1, 0]) & (t < spans[1, 1])
+    ref = stroke.sample(t[inside] - spans[1, 0])
+    np.testing.assert_allclose(qq[inside], ref[0], atol=1e-12)
+    # the end: home at rest
+    np.testing.assert_allclose(qq[-1], home.q, atol=1e-8)
+    np.testing.assert_allclose(qd[-1], zero, atol=1e-8)
+    np.testing.assert_allclose(qdd[-1], zero, atol=1e-6)
+
+
+@pytest.mark.parametrize("rate", [250.0, 90.0, 61.0])
+@pytest.mark.parametrize("shape", ["line", "square"])
+def test_planned_trajectory_csv_on_the_rate_grid(rate: float, shape: str) -> None:
+    """Planned paths written as trajectory.csv: every row's t is k / rate (read back from the
+    text), the last row included; the plan ends at home at rest."""
+    import robots
+    from planner.io.trajio import trajectory_text
+    from planner.path import SprayPath, make_stroke
+    from planner.pipeline import PlanOptions, default_home, plan
+    from planner.redundancy import RedundancyOptions
+
+    s7 = robots.load("suspended7")
+    c = np.array([-0.85, 0.0, -1.6])
+    u, v = np.array([0.0, 0.1, 0.0]), np.array([-0.0707, 0.0, 0.0707])
+    pts = (
+        [c - u, c + u]
+        if shape == "line"
+        else [c - u - v, c + u - v, c + u + v, c - u + v, c - u - v]
+    )
+    path = SprayPath((make_stroke(pts, (-0.7071, 0.0, -0.7071), speed=0.2),), shape)
+    opts = PlanOptions(rate_hz=rate, redundancy=RedundancyOptions(method="fixed"))
+    result = plan(path, s7, opts)
+    assert result.feasible, result.report["failure"]
+    text = trajectory_text(result.t, result.q, result.qd, result.qdd, s7.name)
+    rows = [r for r in text.splitlines() if r and not r.startswith("#")][1:]
+    t_file = np.array([float(r.split(",", 1)[0]) for r in rows])
+    np.testing.assert_array_equal(t_file, np.arange(t_file.size) / rate)
+    assert result.report["duration_s"] == t_file[-1]
+    np.testing.assert_allclose(result.q[-1], default_home(s7), atol=1e-8)
+    np.testing.assert_allclose(result.qd[-1], 0.0, atol=1e-8)

@@ -94,7 +94,7 @@ def sample_times(duration: float, rate_hz: float = DEFAULT_RATE_HZ) -> FloatArra
     Every sample lies on the controller's grid (a controller streaming at a fixed rate cannot take
     a shorter last period): the last sample is the grid point at or after ``duration``, so up to
     one period past it (a remainder below 1e-9 s is absorbed: that grid point is the end).
-    :func:`concatenate` holds the end at rest over that remainder.
+    :func:`concatenate` holds the end state over that remainder (at rest after a move home).
     """
     dur = _scalar(duration, "duration", strict=False)
     rate = _scalar(rate_hz, "rate_hz")
@@ -128,8 +128,9 @@ def concatenate(segments: Sequence[Segment], rate_hz: float = DEFAULT_RATE_HZ) -
     SampledTrajectory
         ``(t, q, qd, qdd, spans)``; ``spans[i] = [t_start, t_end]`` of segment i (s).  A sample
         at a junction time is taken from the later segment.  The last sample is the grid point
-        at or after the end (:func:`sample_times`); samples past the end hold the final position
-        at rest (qd = qdd = 0: the trajectory ends at rest, a move home or a stop).
+        at or after the end (:func:`sample_times`); the samples past the end (less than one
+        period) hold the last segment's end state: at rest after a move home (a flying end,
+        without a move home, keeps its end velocity, as its last row did before).
     """
     if len(segments) == 0:
         raise InputError("expected at least one segment, found none", where="segments")
@@ -169,7 +170,4 @@ def concatenate(segments: Sequence[Segment], rate_hz: float = DEFAULT_RATE_HZ) -
             continue
         sel = idx == i
         q_all[sel], qd_all[sel], qdd_all[sel] = o
-    held = t > ends[-1] + _T_TOL  # the remainder of the last period: the end held at rest
-    qd_all[held] = 0.0
-    qdd_all[held] = 0.0
     return SampledTrajectory(t, q_all, qd_all, qdd_all, np.column_stack((starts, ends)))
