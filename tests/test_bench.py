@@ -85,8 +85,9 @@ def test_rows_are_consistent(quick_result):
     assert num["completion"] == 1.0
     assert abs(num["max_indicator"] - fixed["max_indicator"]) < 1e-6
     assert abs(num["joint_path_length_rad"] - fixed["joint_path_length_rad"]) < 1e-6
-    # a closed circle at constant speed on a held branch: joints come back, speed is feasible
-    assert fixed["min_speed_ratio"] > 0.99 and fixed["max_tcp_deviation_mm"] < 1e-3
+    # a closed circle at constant speed on a held branch: joints come back, speed is feasible;
+    # the deviation is from the circle's own points (their chords: the true arc sags from them)
+    assert fixed["min_speed_ratio"] > 0.99 and fixed["max_tcp_deviation_mm"] <= 0.01
 
 
 def test_unknown_case_is_bad_input(tmp_path, capsys):

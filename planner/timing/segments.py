@@ -20,6 +20,17 @@ from planner.timing.checks import _T_TOL, FloatArray, _scalar
 from planner.timing.stroke_timing import StrokeTiming
 from robots.errors import InputError
 
+#: Joint rates (rad/s, rad/s^2; m/s, m/s^2) at or below which a held end is at rest (its exact
+#: zeros, not the last Ruckig knot's round-off). assumption: 1e-9.
+_REST = 1e-9
+
+
+def _hold_rest(held: np.ndarray, qd: FloatArray, qdd: FloatArray) -> None:
+    """Zero the rates of the held samples (past the end) when the end is at rest."""
+    if held.any() and max(np.abs(qd[held]).max(), np.abs(qdd[held]).max()) <= _REST:
+        qd[held] = 0.0
+        qdd[held] = 0.0
+
 
 class Segment(Protocol):
     """Anything with a duration (s) and ``sample(t) -> (q, qd, qdd)`` for local t in [0, duration]."""
@@ -170,4 +181,5 @@ def concatenate(segments: Sequence[Segment], rate_hz: float = DEFAULT_RATE_HZ) -
             continue
         sel = idx == i
         q_all[sel], qd_all[sel], qdd_all[sel] = o
+    _hold_rest(t > ends[-1] + _T_TOL, qd_all, qdd_all)
     return SampledTrajectory(t, q_all, qd_all, qdd_all, np.column_stack((starts, ends)))
