@@ -72,7 +72,8 @@ def plan_job_files(
     job_path : str
         Absolute path of the job TOML.
     overrides : dict | None
-        CLI overrides for :func:`planner.io.job.read_job` (robot, speed mm/s, redundancy, rate, solver).
+        CLI overrides for :func:`planner.io.job.read_job` (robot, speed mm/s, redundancy, rate, solver,
+        tolerance mm).
     plots : bool
         Write the PNG plots.
 
@@ -340,6 +341,7 @@ def plan_batch(args: Any) -> int:
     overrides = {
         k: getattr(args, k, None) for k in ("robot", "speed", "redundancy", "rate", "solver")
     }
+    overrides["tolerance"] = getattr(args, "tolerance_mm", None)  # mm, plan --tolerance-mm
     outcomes = plan_jobs(
         jobs,
         args.outdir,

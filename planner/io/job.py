@@ -106,8 +106,8 @@ def job_table(data: dict[str, Any], source: str) -> TomlTable:
 
 
 def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> Job:
-    """Parse a job TOML; ``overrides`` (CLI flags: robot, speed [mm/s], redundancy, rate, solver)
-    take precedence over the file."""
+    """Parse a job TOML; ``overrides`` (CLI flags: robot, speed [mm/s], redundancy, rate, solver,
+    tolerance [mm]) take precedence over the file."""
     src = str(job_path)
     job_path = Path(job_path)
     data = read_toml(job_path, "job TOML", MAX_JOB_BYTES)
