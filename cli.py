@@ -118,6 +118,13 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "plan is refused or warned as the job's clearance_rule says (default refuse)",
     )
     pl.add_argument(
+        "--tolerance-mm",
+        type=float,
+        metavar="MM",
+        help="largest TCP deviation from the input path on its straight parts, mm (default "
+        "0.01, an assumption: the planner's TCP target; corner blends add their own)",
+    )
+    pl.add_argument(
         "--verify",
         choices=tuple(CONTROLLERS),
         help="simulate this controller on a feasible plan right after planning, into "
@@ -513,6 +520,8 @@ def _run(args: argparse.Namespace) -> int:
 
 # ----------------------------------------------------------------------------- commands
 def _cmd_plan(args) -> int:
+    from dataclasses import replace
+
     from planner.io.job import check_bounds, read_job
     from planner.io.outputs import summary, write_plan
     from planner.io.trajio import OutputDir
@@ -544,10 +553,9 @@ def _cmd_plan(args) -> int:
             "rate": args.rate,
             "solver": args.solver,
             "clearance_margin": args.clearance_margin,
+            "tolerance": args.tolerance_mm,
         }
         if src.suffix.lower() == ".toml":
-            from dataclasses import replace
-
             job = read_job(src, overrides)
             robot, path, opts = job.robot, job.path, replace(job.options, progress=progress)
         else:
@@ -570,6 +578,8 @@ def _cmd_plan(args) -> int:
                 rate_hz=args.rate or 250.0,
                 progress=progress,
             )
+            if args.tolerance_mm is not None:
+                opts = replace(opts, tolerance=args.tolerance_mm / 1000.0)
         result = plan(path, robot, opts)
         if getattr(args, "coat", False) and result.feasible:
             _plan_coat(src, out, result, plots=not args.no_plots)

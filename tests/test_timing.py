@@ -493,10 +493,10 @@ def test_sample_times() -> None:
     t = sample_times(1.0, 250.0)
     assert len(t) == 251 and t[-1] == 1.0
     np.testing.assert_allclose(np.diff(t), 1 / 250.0, rtol=1e-12)
+    # an end between grid points: the grid runs on to the next one (no short last period)
     t = sample_times(1.0013, 250.0)
-    assert t[-1] == 1.0013 and np.isclose(t[-2], 1.0)
-    np.testing.assert_allclose(np.diff(t)[:-1], 1 / 250.0, rtol=1e-12)
-    assert 0.0 < t[-1] - t[-2] < 1 / 250.0
+    assert len(t) == 252 and t[-1] >= 1.0013 and t[-2] < 1.0013
+    np.testing.assert_array_equal(t, np.arange(t.size) / 250.0)
     assert np.array_equal(sample_times(0.0), np.array([0.0]))
     with pytest.raises(InputError):
         sample_times(-1.0)
@@ -531,10 +531,9 @@ def test_concatenate_move_stroke_move() -> None:
     out = concatenate([approach, stroke, retract], rate)
     t, qq, qd, qdd, spans = out
     total = approach.duration + tm.duration + retract.duration
-    assert abs(t[-1] - total) < 1e-12
-    dt = np.diff(t)
-    np.testing.assert_allclose(dt[:-1], 1 / rate, rtol=1e-9)
-    assert 0.0 < dt[-1] <= 1 / rate * (1 + 1e-9)
+    # every sample on the grid (no short last period): the end held at rest up to the next one
+    np.testing.assert_array_equal(t, np.arange(t.size) / rate)
+    assert total - 1e-9 <= t[-1] < total + 1 / rate
     np.testing.assert_allclose(
         spans[:, 1] - spans[:, 0], [approach.duration, tm.duration, retract.duration], rtol=1e-12
     )
@@ -552,7 +551,7 @@ def test_concatenate_move_stroke_move() -> None:
     ref = stroke.sample(np.array([t[k] - spans[1, 0]]))
     np.testing.assert_allclose(qq[k], ref[0][0], atol=1e-12)
     # finite differences of q agree with qd everywhere (no velocity step at the junctions)
-    fd = np.diff(qq, axis=0) / dt[:, None]
+    fd = np.diff(qq, axis=0) / np.diff(t)[:, None]
     mid_qd = 0.5 * (qd[1:] + qd[:-1])
     assert np.max(np.abs(fd - mid_qd)) < alim.max() / rate
 
@@ -575,3 +574,74 @@ def test_concatenate_bad_input() -> None:
 
     with pytest.raises(InputError):
         concatenate([NoDuration()])  # type: ignore[list-item]
+
+
+# --------------------------------------------------------------------------------------------
+# every output row on the controller's grid
+# --------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("rate", [250.0, 100.0, 333.0, 1000.0 / 3.0, 7.0, 1.0])
+def test_every_row_on_the_rate_grid(rate: float) -> None:
+    """Moves and a stroke of arbitrary durations: t[k] = k / rate for every row (no short last
+    period), the rows are the segments' own states, and past the end the final rest is held."""
+    rng = np.random.default_rng(int(rate * 3))
+    vlim, alim = limits(2.0, 8.0)
+    jlim = np.full(DOF, 60.0)
+    _, q, q_s, q_ss, s = bumped_case(11, ("step", 0.6, 0.1, 0.3), 1.2, 1200)
+    tm = time_stroke(s, q(s), 0.4, vlim, alim, q_s=q_s(s), q_ss=q_ss(s))
+    stroke = stroke_segment(tm, q, q_s, q_ss)
+    first = JointState(*(x[0] for x in stroke.sample(np.array([0.0]))))
+    last = JointState(*(x[0] for x in stroke.sample(np.array([tm.duration]))))
+    zero = np.zeros(DOF)
+    home = JointState(rng.uniform(-0.5, 0.5, DOF), zero, zero)
+    segments = [
+        connect(home, first, vlim, alim, jlim),
+        stroke,
+        connect(last, home, vlim, alim, jlim),
+    ]
+    t, qq, qd, qdd, spans = concatenate(segments, rate)
+    total = float(spans[-1, 1])
+    k = np.arange(t.size)
+    np.testing.assert_array_equal(t, k / rate)
+    assert total - 1e-9 <= t[-1] < total + 1.0 / rate
+    # rows inside a segment are its own state at that time
+    inside = (t > spans[1, 0]) & (t < spans[1, 1])
+    ref = stroke.sample(t[inside] - spans[1, 0])
+    np.testing.assert_allclose(qq[inside], ref[0], atol=1e-12)
+    # the end: home at rest
+    np.testing.assert_allclose(qq[-1], home.q, atol=1e-8)
+    np.testing.assert_allclose(qd[-1], zero, atol=1e-8)
+    np.testing.assert_allclose(qdd[-1], zero, atol=1e-6)
+
+
+@pytest.mark.parametrize("rate", [250.0, 90.0, 61.0])
+@pytest.mark.parametrize("shape", ["line", "square"])
+def test_planned_trajectory_csv_on_the_rate_grid(rate: float, shape: str) -> None:
+    """Planned paths written as trajectory.csv: every row's t is k / rate (read back from the
+    text), the last row included; the plan ends at home at rest."""
+    import robots
+    from planner.io.trajio import trajectory_text
+    from planner.path import SprayPath, make_stroke
+    from planner.pipeline import PlanOptions, default_home, plan
+    from planner.redundancy import RedundancyOptions
+
+    s7 = robots.load("suspended7")
+    c = np.array([-0.85, 0.0, -1.6])
+    u, v = np.array([0.0, 0.1, 0.0]), np.array([-0.0707, 0.0, 0.0707])
+    pts = (
+        [c - u, c + u]
+        if shape == "line"
+        else [c - u - v, c + u - v, c + u + v, c - u + v, c - u - v]
+    )
+    path = SprayPath((make_stroke(pts, (-0.7071, 0.0, -0.7071), speed=0.2),), shape)
+    opts = PlanOptions(rate_hz=rate, redundancy=RedundancyOptions(method="fixed"))
+    result = plan(path, s7, opts)
+    assert result.feasible, result.report["failure"]
+    text = trajectory_text(result.t, result.q, result.qd, result.qdd, s7.name)
+    rows = [r for r in text.splitlines() if r and not r.startswith("#")][1:]
+    t_file = np.array([float(r.split(",", 1)[0]) for r in rows])
+    np.testing.assert_array_equal(t_file, np.arange(t_file.size) / rate)
+    assert result.report["duration_s"] == t_file[-1]
+    np.testing.assert_allclose(result.q[-1], default_home(s7), atol=1e-8)
+    np.testing.assert_allclose(result.qd[-1], 0.0, atol=1e-8)

@@ -20,6 +20,17 @@ from planner.timing.checks import _T_TOL, FloatArray, _scalar
 from planner.timing.stroke_timing import StrokeTiming
 from robots.errors import InputError
 
+#: Joint rates (rad/s, rad/s^2; m/s, m/s^2) at or below which a held end is at rest (its exact
+#: zeros, not the last Ruckig knot's round-off). assumption: 1e-9.
+_REST = 1e-9
+
+
+def _hold_rest(held: np.ndarray, qd: FloatArray, qdd: FloatArray) -> None:
+    """Zero the rates of the held samples (past the end) when the end is at rest."""
+    if held.any() and max(np.abs(qd[held]).max(), np.abs(qdd[held]).max()) <= _REST:
+        qd[held] = 0.0
+        qdd[held] = 0.0
+
 
 class Segment(Protocol):
     """Anything with a duration (s) and ``sample(t) -> (q, qd, qdd)`` for local t in [0, duration]."""
@@ -89,20 +100,17 @@ def stroke_segment(
 
 
 def sample_times(duration: float, rate_hz: float = DEFAULT_RATE_HZ) -> FloatArray:
-    """Uniform times k / rate_hz in [0, duration], ending exactly at ``duration`` (s).
+    """Times t_k = k / rate_hz (s), k = 0..n, the first n with n / rate_hz >= ``duration``.
 
-    The last interval is shorter than 1 / rate_hz unless ``duration`` is a multiple of it (a
-    remainder below 1e-9 s is absorbed into the last regular sample instead).
+    Every sample lies on the controller's grid (a controller streaming at a fixed rate cannot take
+    a shorter last period): the last sample is the grid point at or after ``duration``, so up to
+    one period past it (a remainder below 1e-9 s is absorbed: that grid point is the end).
+    :func:`concatenate` holds the end state over that remainder (at rest after a move home).
     """
     dur = _scalar(duration, "duration", strict=False)
     rate = _scalar(rate_hz, "rate_hz")
-    n = int(np.floor(dur * rate + _T_TOL * rate))
-    t = np.arange(n + 1) / rate
-    if dur - t[-1] > _T_TOL:
-        t = np.append(t, dur)
-    else:
-        t[-1] = dur
-    return t
+    n = max(int(np.ceil(dur * rate - _T_TOL * rate)), 0)
+    return np.arange(n + 1) / rate
 
 
 class SampledTrajectory(NamedTuple):
@@ -116,7 +124,7 @@ class SampledTrajectory(NamedTuple):
 
 
 def concatenate(segments: Sequence[Segment], rate_hz: float = DEFAULT_RATE_HZ) -> SampledTrajectory:
-    """Lay segments end to end and sample them on t_k = k / rate_hz (last sample at the end).
+    """Lay segments end to end and sample them on t_k = k / rate_hz (every sample on the grid).
 
     Parameters
     ----------
@@ -130,7 +138,10 @@ def concatenate(segments: Sequence[Segment], rate_hz: float = DEFAULT_RATE_HZ) -
     -------
     SampledTrajectory
         ``(t, q, qd, qdd, spans)``; ``spans[i] = [t_start, t_end]`` of segment i (s).  A sample
-        at a junction time is taken from the later segment.
+        at a junction time is taken from the later segment.  The last sample is the grid point
+        at or after the end (:func:`sample_times`); the samples past the end (less than one
+        period) hold the last segment's end state: at rest after a move home (a flying end,
+        without a move home, keeps its end velocity, as its last row did before).
     """
     if len(segments) == 0:
         raise InputError("expected at least one segment, found none", where="segments")
@@ -170,4 +181,5 @@ def concatenate(segments: Sequence[Segment], rate_hz: float = DEFAULT_RATE_HZ) -
             continue
         sel = idx == i
         q_all[sel], qd_all[sel], qdd_all[sel] = o
+    _hold_rest(t > ends[-1] + _T_TOL, qd_all, qdd_all)
     return SampledTrajectory(t, q_all, qd_all, qdd_all, np.column_stack((starts, ends)))
