@@ -672,110 +672,32 @@ def _cmd_check(args) -> int:
 
 
 def _cmd_robots(args) -> int:
-    import robots
+    from planner.commands import main_robots
 
-    for name in robots.bundled_names():
-        r = robots.load(name)
-        print(f"{name:12s} {r.kind:5s} dof={r.dof} redundancy={r.redundancy or '-'}")
-    return EXIT_OK
+    return main_robots(args)
 
 
 def _cmd_ik(args) -> int:
-    import numpy as np
+    from planner.commands import main_ik
 
-    import robots
-    from robots.errors import InputError
-    from robots.transforms import pose_from_xyz_rpy
-
-    robot = robots.load(args.robot)
-    T = pose_from_xyz_rpy(np.array(args.xyz) / 1000.0, np.radians(args.rpy))
-    red = None
-    if args.redundancy is None and robot.redundancy is not None:
-        what = "arm angle, deg" if robot.redundancy == "arm_angle" else "rail position, mm"
-        raise InputError(f"robot {robot.name!r} needs --redundancy ({what})", where="--redundancy")
-    if args.redundancy is not None:
-        red = (
-            np.radians(args.redundancy)
-            if robot.redundancy == "arm_angle"
-            else args.redundancy / 1000
-        )
-    sols = robot.ik(T, red)
-    print(_format_solutions(robot, sols))
-    return EXIT_OK if len(sols) else EXIT_INFEASIBLE
-
-
-def _format_solutions(robot, sols) -> str:
-
-    from robots.display import format_redundancy, joint_value
-
-    lines = []
-    for row in sols:
-        vals = [
-            f"{joint_value(robot, j, v):8.3f} deg" if rev else f"{joint_value(robot, j, v):8.1f} mm"
-            for j, (v, rev) in enumerate(zip(row, robot.revolute))
-        ]
-        red = (
-            ""
-            if robot.redundancy is None
-            else f" ({format_redundancy(robot, robot.redundancy_of(row))})"
-        )
-        lines.append(f"  branch {int(robot.branch_of(row)):d}{red}: " + " ".join(vals))
-    return "\n".join(lines) if lines else "  no solution within the limits"
+    return main_ik(args)
 
 
 def _cmd_fk(args) -> int:
-    import numpy as np
+    from planner.commands import main_fk
 
-    import robots
-    from robots.errors import InputError
-
-    robot = robots.load(args.robot)
-    if len(args.q) != robot.dof:
-        raise InputError(f"expected {robot.dof} joint values, found {len(args.q)}", where="q")
-    q = np.where(robot.revolute, np.radians(args.q), np.array(args.q) / 1000.0)
-    T = robot.fk(q)
-    x, y, z = T[:3, 3] * 1000
-    print(f"TCP position [mm]: {x:.3f} {y:.3f} {z:.3f}")
-    print("TCP rotation (columns x, y, z = spray axis):")
-    for row in T[:3, :3]:
-        print("  " + " ".join(f"{v:+.6f}" for v in row))
-    return EXIT_OK
+    return main_fk(args)
 
 
 def _cmd_demo(args) -> int:
-    """Plan the bundled example job and print, per robot, the kinematics at a sample pose."""
-    import numpy as np
+    """Print the bundled robots' kinematics at a sample pose, then plan the bundled example job
+    (with its coat) as ``plan planner/examples/shell.toml --coat`` would."""
+    from planner.commands import print_bundled_kinematics
 
-    import robots
-
-    print("Bundled robots - FK at a sample configuration, then every IK solution of that pose:")
-    for name in robots.bundled_names():
-        r = robots.load(name)
-        q = 0.5 * (r.lower + r.upper) + 0.25 * (r.upper - r.lower) * np.sin(np.arange(r.dof) + 1.0)
-        T = r.fk(q)
-        sols = r.ik(T, r.redundancy_of(q))
-        print(
-            f"{name}: TCP at {np.array2string(T[:3, 3] * 1000, precision=1)} mm, "
-            f"{len(sols)} IK solutions"
-        )
-        print(_format_solutions(r, sols))
-    ns = argparse.Namespace(
-        input=str(EXAMPLES / "shell.toml"),
-        outdir=args.outdir,
-        force=args.force,
-        robot=None,
-        speed=None,
-        redundancy=None,
-        rate=None,
-        solver=None,
-        clearance_margin=None,
-        no_plots=False,
-        progress=True,
-        verify=None,
-        coat=True,  # the film on the shell (planner/examples/shell.toml [coat])
-        batch=None,
-        debug=args.debug,
-    )
+    print_bundled_kinematics()
+    argv = ["plan", str(EXAMPLES / "shell.toml"), "-o", args.outdir, "--coat", "--progress"]
+    ns = _parser(argv).parse_args(argv + (["--force"] if args.force else []))
+    ns.debug = args.debug
     print("\nPlanning the bundled example", ns.input)
     return _cmd_plan(ns)
 

@@ -31,6 +31,7 @@ PLANNER_RANK = {
     "checks": 5,
     "check": 6,
     "batch": 6,
+    "commands": 6,
     "workspace": 6,
 }
 

@@ -1,0 +1,102 @@
+"""The command glue of the small sub-commands (``robots``, ``ik``, ``fk``, the demo's kinematics).
+
+In: the parsed command line (``argparse.Namespace``; mm and degrees at this edge).  Out: lines on
+stdout and the exit code.  ``cli.py`` stays thin: it parses and maps exceptions to exit codes.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+
+def print_bundled_kinematics() -> None:
+    """Per bundled robot: FK at a sample configuration, then every IK solution of that pose."""
+    import numpy as np
+
+    import robots
+
+    print("Bundled robots - FK at a sample configuration, then every IK solution of that pose:")
+    for name in robots.bundled_names():
+        r = robots.load(name)
+        q = 0.5 * (r.lower + r.upper) + 0.25 * (r.upper - r.lower) * np.sin(np.arange(r.dof) + 1.0)
+        T = r.fk(q)
+        sols = r.ik(T, r.redundancy_of(q))
+        print(
+            f"{name}: TCP at {np.array2string(T[:3, 3] * 1000, precision=1)} mm, "
+            f"{len(sols)} IK solutions"
+        )
+        print(format_solutions(r, sols))
+
+
+def main_robots(args: Any) -> int:
+    """``cli.py robots``: the bundled robots, one line each."""
+    import robots
+
+    for name in robots.bundled_names():
+        r = robots.load(name)
+        print(f"{name:12s} {r.kind:5s} dof={r.dof} redundancy={r.redundancy or '-'}")
+    return 0
+
+
+def main_ik(args: Any) -> int:
+    """``cli.py ik``: every IK solution of a pose (mm, deg) within the limits; 1 when none."""
+    import numpy as np
+
+    import robots
+    from robots.errors import InputError
+    from robots.transforms import pose_from_xyz_rpy
+
+    robot = robots.load(args.robot)
+    T = pose_from_xyz_rpy(np.array(args.xyz) / 1000.0, np.radians(args.rpy))
+    red = None
+    if args.redundancy is None and robot.redundancy is not None:
+        what = "arm angle, deg" if robot.redundancy == "arm_angle" else "rail position, mm"
+        raise InputError(f"robot {robot.name!r} needs --redundancy ({what})", where="--redundancy")
+    if args.redundancy is not None:
+        red = (
+            np.radians(args.redundancy)
+            if robot.redundancy == "arm_angle"
+            else args.redundancy / 1000
+        )
+    sols = robot.ik(T, red)
+    print(format_solutions(robot, sols))
+    return 0 if len(sols) else 1
+
+
+def format_solutions(robot: Any, sols: Any) -> str:
+    """IK solutions, one line each: branch, redundancy and joint values (deg; rail mm)."""
+    from robots.display import format_redundancy, joint_value
+
+    lines = []
+    for row in sols:
+        vals = [
+            f"{joint_value(robot, j, v):8.3f} deg" if rev else f"{joint_value(robot, j, v):8.1f} mm"
+            for j, (v, rev) in enumerate(zip(row, robot.revolute))
+        ]
+        red = (
+            ""
+            if robot.redundancy is None
+            else f" ({format_redundancy(robot, robot.redundancy_of(row))})"
+        )
+        lines.append(f"  branch {int(robot.branch_of(row)):d}{red}: " + " ".join(vals))
+    return "\n".join(lines) if lines else "  no solution within the limits"
+
+
+def main_fk(args: Any) -> int:
+    """``cli.py fk``: the TCP pose (mm) of joint values (deg; rail mm)."""
+    import numpy as np
+
+    import robots
+    from robots.errors import InputError
+
+    robot = robots.load(args.robot)
+    if len(args.q) != robot.dof:
+        raise InputError(f"expected {robot.dof} joint values, found {len(args.q)}", where="q")
+    q = np.where(robot.revolute, np.radians(args.q), np.array(args.q) / 1000.0)
+    T = robot.fk(q)
+    x, y, z = T[:3, 3] * 1000
+    print(f"TCP position [mm]: {x:.3f} {y:.3f} {z:.3f}")
+    print("TCP rotation (columns x, y, z = spray axis):")
+    for row in T[:3, :3]:
+        print("  " + " ".join(f"{v:+.6f}" for v in row))
+    return 0
