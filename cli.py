@@ -7,7 +7,6 @@ unless ``--debug``.  Units at this edge: mm, mm/s, degrees, Hz.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -56,17 +55,25 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     pl.add_argument(
         "--verify",
         choices=tuple(CONTROLLERS),
-        help="simulate the controller on the plan right after planning",
+        help="simulate the controller on the plan right after planning (into OUTDIR/verify/); "
+        "a failed verification exits 1 and keeps the plan's files",
     )
+    _verdict_args(pl)
     pl.add_argument("--batch", metavar="JOBS_DIR", help="plan every *.toml job of a directory")
     pl.add_argument("--workers", type=int, default=None, help="worker processes for --batch")
     pl.add_argument("--scheduler", help="dask.distributed scheduler address for --batch")
+    pl.epilog = (
+        "exit codes: 0 the plan is feasible (and, with --verify, the verification passed); "
+        "1 the plan is infeasible (report.json only) or the verification failed (the plan's "
+        "files stay, the reasons are printed); 2 bad input or usage"
+    )
     return pl
 
 
 def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``simulate`` sub-command's arguments."""
-    from planner.sim import CONTROLLERS, PLANTS
+    from planner.io.job import MAX_RATE_HZ
+    from planner.sim import CONTROLLERS, DUAL_LOOP_RATE_HZ, MDC_RATE_HZ, PLANTS
 
     si.add_argument("trajectory", help="trajectory.csv written by plan")
     si.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
@@ -78,9 +85,67 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help="per-axis identified plant (seed 000) or rigid body (default: axis for "
         "mdc/pid, rigid for dff)",
     )
+    si.add_argument(
+        "--rate",
+        type=float,
+        metavar="HZ",
+        help=f"control rate, Hz, in (0, {MAX_RATE_HZ:g}] (default: {MDC_RATE_HZ:g} for mdc and "
+        f"for pid on the axis plant, seed 000 Table 7; {DUAL_LOOP_RATE_HZ:g} for dff and for pid "
+        "on the rigid plant, an assumption: seed 001 gives none)",
+    )
+    _verdict_args(si)
     si.add_argument("-o", "--outdir", required=True, help="output directory")
     si.add_argument("--force", action="store_true")
+    si.epilog = (
+        "exit codes: 0 the verification passed; 1 it failed (unstable loop, torque saturation "
+        "or an error above the tolerance: the files are written, FAILED and the reasons are "
+        "printed) or the closed loop diverged (nothing written); 2 bad input or usage"
+    )
     return si
+
+
+def _verdict_args(parser: argparse.ArgumentParser) -> None:
+    """The pass criteria of a verification (``simulate``, ``plan --verify``)."""
+    from planner.sim import MAX_SATURATION_PERCENT, TOLERANCE_MM
+
+    parser.add_argument(
+        "--tolerance-mm",
+        type=float,
+        default=TOLERANCE_MM,
+        metavar="MM",
+        help="the verification fails when the largest TCP error along a world axis exceeds "
+        f"this, mm (default {TOLERANCE_MM:g}: seed 000 Table 8, assumed for every controller)",
+    )
+    parser.add_argument(
+        "--max-saturation",
+        type=float,
+        default=MAX_SATURATION_PERCENT,
+        metavar="PERCENT",
+        help="the verification fails when more than this share of the samples has a joint at "
+        f"its torque limit, percent (default {MAX_SATURATION_PERCENT:g}: an assumption)",
+    )
+
+
+def _verify_options(args: argparse.Namespace, **fields: object):
+    """``VerifyOptions`` from the criteria flags and ``fields``; a bad value names its flag."""
+    from planner.sim import VerifyOptions
+    from robots.errors import InputError
+
+    flags = {
+        "rate_hz": "--rate",
+        "tolerance_mm": "--tolerance-mm",
+        "max_saturation_percent": "--max-saturation",
+    }
+    try:
+        return VerifyOptions(
+            tolerance_mm=args.tolerance_mm,
+            max_saturation_percent=args.max_saturation,
+            **fields,  # type: ignore[arg-type]
+        )
+    except InputError as exc:
+        if exc.where in flags:
+            raise InputError(exc.detail, where=flags[exc.where]) from None
+        raise
 
 
 def _args_check(ch: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -222,6 +287,7 @@ def _cmd_plan(args) -> int:
         v = getattr(args, name)
         if v is not None and not v > 0:
             raise InputError(f"expected a value > 0, found {v}", where=f"--{name}")
+    verify = _verify_options(args, controller=args.verify) if args.verify else None
     out = OutputDir(args.outdir, force=args.force)  # refuse a non-empty OUTDIR before working
     progress = args.progress or sys.stderr.isatty()  # a progress bar on an interactive terminal
     with out:
@@ -256,34 +322,56 @@ def _cmd_plan(args) -> int:
         result = plan(path, robot, opts)
         write_plan(out, result, plots=not args.no_plots)
         code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
-        if result.feasible and args.verify:
-            from planner.io.tracking import write_tracking
-            from planner.sim import VerifyOptions, simulate_references
-
-            ver = simulate_references(
-                robot,
-                result.t,
-                result.q,
-                result.qd,
-                result.qdd,
-                VerifyOptions(controller=args.verify),
-                spans=[(s.t_start, s.t_end) for s in result.strokes],
-            )
-            simdir = out.path("verify")
-            simdir.mkdir()
-            write_tracking(simdir, ver, robot)
+        verified = _plan_verify(out, result, robot, verify) if result.feasible and verify else None
         out.commit()
     print(summary(result))
     print(f"wrote {args.outdir}/" + ("" if result.feasible else " (report.json only: infeasible)"))
+    if verified is not None:
+        print(verified[0])
+        code = EXIT_OK if verified[1] else EXIT_INFEASIBLE
     return code
+
+
+def _plan_verify(out, result, robot, options) -> tuple[str, bool]:
+    """Simulate the plan into ``OUTDIR/verify/``: the console summary and whether it passed.
+
+    A diverged closed loop is a failed verification too (the plan's files stay, no verify/).
+    """
+    from planner.io.tracking import verification_summary, write_tracking
+    from planner.sim import simulate_references
+    from robots.errors import InfeasibleError
+
+    try:
+        ver = simulate_references(
+            robot,
+            result.t,
+            result.q,
+            result.qd,
+            result.qdd,
+            options,
+            spans=[(s.t_start, s.t_end) for s in result.strokes],
+        )
+    except InfeasibleError as exc:
+        return f"verification FAILED: {exc}", False
+    simdir = out.path("verify")
+    simdir.mkdir()
+    write_tracking(simdir, ver, robot)
+    return verification_summary(ver), ver.passed
 
 
 def _cmd_simulate(args) -> int:
     import robots
-    from planner.io.tracking import write_tracking
+    from planner.io.job import MAX_RATE_HZ
+    from planner.io.tracking import verification_summary, write_tracking
     from planner.io.trajio import OutputDir, read_trajectory
-    from planner.sim import VerifyOptions, simulate_references
+    from planner.sim import simulate_references
+    from robots.errors import InputError
 
+    if args.rate is not None and not 0.0 < args.rate <= MAX_RATE_HZ:  # NaN fails too
+        raise InputError(
+            f"expected a rate in (0, {MAX_RATE_HZ:g}] Hz, found {args.rate:g}", where="--rate"
+        )
+    opts = _verify_options(args, controller=args.controller, plant=args.plant, rate_hz=args.rate)
     robot = robots.load(args.robot)
     t, q, qd, qdd = read_trajectory(args.trajectory, robot.dof)
     from planner.io.trajio import check_uniform_time
@@ -291,22 +379,12 @@ def _cmd_simulate(args) -> int:
     check_uniform_time(t, args.trajectory)
     out = OutputDir(args.outdir, force=args.force)
     with out:
-        opts = VerifyOptions(controller=args.controller, plant=args.plant)
         ver = simulate_references(robot, t, q, qd, qdd, opts)
         write_tracking(out.tmp, ver, robot)
         out.commit()
-    m = ver.metrics
-    print(
-        json.dumps(
-            {
-                k: m[k]
-                for k in ("max_abs_error_mm", "mean_tcp_error_mm", "max_tcp_error_mm")
-                if k in m
-            },
-            indent=1,
-        )
-    )
-    return EXIT_OK
+    print(verification_summary(ver))
+    print(f"wrote {args.outdir}/")
+    return EXIT_OK if ver.passed else EXIT_INFEASIBLE
 
 
 def _cmd_check(args) -> int:

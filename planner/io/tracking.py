@@ -1,7 +1,8 @@
 """The tracking files of a verification run: ``tracking.csv``, ``tracking.json`` and two plots.
 
 In: a :class:`~planner.sim.Verification` (from :func:`planner.sim.simulate_references`) and the
-robot simulated.  Out: the files in the output directory, each written atomically.
+robot simulated.  Out: the files in the output directory, each written atomically, and the
+console summary of the run (:func:`verification_summary`: errors in mm, warnings, the verdict).
 """
 
 from __future__ import annotations
@@ -107,3 +108,26 @@ def _write_plots(out: Path, verification: Verification, robot: Robot) -> list[Pa
             robot.revolute,
         ),
     ]
+
+
+def verification_summary(verification: Verification) -> str:
+    """The console lines of a run: what ran, errors (mm), warnings, ``PASSED`` or ``FAILED: ...``.
+
+    The largest absolute TCP error per world axis (with the tolerance), the mean and largest
+    Euclidean TCP error, one ``warning:`` line per warning, then the verdict with its reasons.
+    """
+    m = verification.metrics
+    verdict = verification.verdict
+    per_axis = ", ".join(f"{ax} {err:.3f} mm" for ax, err in m["max_abs_error_mm"].items())
+    lines = [
+        f"verification: {m['controller']} on the {m['plant']} plant at {m['rate_hz']:g} Hz, "
+        f"{m['duration_s']:.2f} s",
+        f"  largest error per axis: {per_axis} (tolerance {verdict.tolerance_mm:g} mm)",
+        f"  mean TCP error {m['mean_tcp_error_mm']:.3f} mm, largest {m['max_tcp_error_mm']:.3f} mm",
+        *(f"  warning: {w}" for w in m["warnings"]),
+    ]
+    if verdict.passed:
+        lines.append("verification PASSED")
+    else:
+        lines.append("verification FAILED: " + "; ".join(verdict.reasons))
+    return "\n".join(lines)

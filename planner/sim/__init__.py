@@ -5,8 +5,8 @@ errors, torques, warnings) from the seeds' controllers (MDC, PID, dual loop with
 feedforward) on the per-axis (seed 000) or rigid-body (pinocchio) plant.
 
 :func:`simulate_references` is the verification run (options :class:`VerifyOptions`, result
-:class:`Verification`); it takes the plant and the controller by name from :data:`PLANTS` and
-:data:`CONTROLLERS`.  :func:`identify_feedforward` is seed 001's identification procedure and
+:class:`Verification`, whose :class:`Verdict` says whether it passed); it takes the plant and
+the controller by name from :data:`PLANTS` and :data:`CONTROLLERS`.  :func:`identify_feedforward` is seed 001's identification procedure and
 :func:`seed001_trajectories` gives seed 001's task trajectories.  The plants and controllers
 themselves are in :mod:`planner.sim.plants` and :mod:`planner.sim.controllers`; the files of a
 run are written by :mod:`planner.io.tracking`.
@@ -25,7 +25,7 @@ from planner.sim.controllers import (
     simulate,
 )
 from planner.sim.identify import FIT_MAX_SAMPLES, FeedforwardIdentification, identify_feedforward
-from planner.sim.options import VerifyOptions
+from planner.sim.options import MAX_SATURATION_PERCENT, TOLERANCE_MM, VerifyOptions
 from planner.sim.plant_setup import PLANTS
 from planner.sim.plants import (
     AxisPlant,
@@ -44,12 +44,14 @@ from planner.sim.seed001 import (
     SEED001_TOOL_ROTATION,
     seed001_trajectories,
 )
+from planner.sim.verdict import Verdict
 
 __all__ = [
     "CONTROLLERS",
     "DUAL_LOOP_RATE_HZ",
     "FIT_MAX_SAMPLES",
     "INNER_LOOP_RATIO",
+    "MAX_SATURATION_PERCENT",
     "MDC",
     "MDC_RATE_HZ",
     "PID",
@@ -59,6 +61,7 @@ __all__ = [
     "SEED001_DURATION_S",
     "SEED001_LINE",
     "SEED001_TOOL_ROTATION",
+    "TOLERANCE_MM",
     "AxisPlant",
     "Controller",
     "Disturbance",
@@ -70,6 +73,7 @@ __all__ = [
     "RigidBodyPlant",
     "SineDisturbance",
     "Tracking",
+    "Verdict",
     "Verification",
     "VerifyOptions",
     "identify_feedforward",

@@ -1,14 +1,16 @@
 """What a verification run simulates: controller, plant, rate, disturbance, encoder, PSO seed.
 
 In: the user's choices (names of :data:`~planner.sim.controller_setup.CONTROLLERS` and
-:data:`~planner.sim.plant_setup.PLANTS`, a rate in Hz or ``None`` ...).  Out: checked
-:class:`VerifyOptions` whose properties resolve the defaults (plant, control rate, disturbance).
+:data:`~planner.sim.plant_setup.PLANTS`, a rate in Hz or ``None`` ..., the pass criteria in mm and
+percent).  Out: checked :class:`VerifyOptions` whose properties resolve the defaults (plant,
+control rate, disturbance).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 
@@ -16,6 +18,14 @@ from planner.sim.controller_setup import CONTROLLERS
 from planner.sim.plant_setup import PLANTS
 from planner.sim.rates import DUAL_LOOP_RATE_HZ, MDC_RATE_HZ
 from robots.errors import InputError
+
+# seed 000 Table 8: MDC's simulated largest absolute error per axis on Table 7's paths is at most
+# 0.20 mm.  assumption: the same tolerance for every controller (pid, dff too): it is what the
+# coat asks of the path, not what one controller achieves, so a controller that tracks worse fails.
+TOLERANCE_MM: Final[float] = 0.20
+# assumption: at most 5 % of the control samples with a joint at its torque limit; beyond that the
+# reference asks more than the actuators give for a tracking result to mean anything.
+MAX_SATURATION_PERCENT: Final[float] = 5.0
 
 
 @dataclass(frozen=True)
@@ -39,6 +49,12 @@ class VerifyOptions:
         Seed of the PSO generator (dff).
     counts_per_rev
         Encoder counts per revolution (``None``: ideal measurement).
+    tolerance_mm
+        The verification fails when the largest absolute TCP error along a world axis exceeds it,
+        mm (default :data:`TOLERANCE_MM`, seed 000 Table 8, for every controller: an assumption).
+    max_saturation_percent
+        The verification fails when more than this share of the control samples has a joint at
+        its torque limit, percent (default :data:`MAX_SATURATION_PERCENT`, an assumption).
     """
 
     controller: str = "mdc"
@@ -47,6 +63,8 @@ class VerifyOptions:
     disturbance: bool | None = None
     rng_seed: int = 0
     counts_per_rev: int | None = None
+    tolerance_mm: float = TOLERANCE_MM
+    max_saturation_percent: float = MAX_SATURATION_PERCENT
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -91,6 +109,15 @@ class VerifyOptions:
                 f"expected a positive integer or None, found {self.counts_per_rev!r}",
                 where="counts_per_rev",
             )
+        _check_number(self.tolerance_mm, "tolerance_mm", "a finite tolerance > 0 mm", 0.0, False)
+        _check_number(
+            self.max_saturation_percent,
+            "max_saturation_percent",
+            "a share in [0, 100] %",
+            0.0,
+            True,
+            100.0,
+        )
 
     @property
     def plant_kind(self) -> str:
@@ -114,3 +141,13 @@ class VerifyOptions:
         if self.disturbance is not None:
             return bool(self.disturbance)
         return self.plant_kind == "axis"
+
+
+def _check_number(
+    value: object, where: str, expected: str, low: float, low_ok: bool, high: float = math.inf
+) -> None:
+    """Refuse ``value`` unless it is a real number above ``low`` (or at it, ``low_ok``), <= ``high``."""
+    ok = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    x = float(value) if ok else math.nan  # type: ignore[arg-type]
+    if not (math.isfinite(x) and (x > low or (low_ok and x == low)) and x <= high):
+        raise InputError(f"expected {expected}, found {value!r}", where=where)

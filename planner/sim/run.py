@@ -29,7 +29,12 @@ Assumptions that shape the numbers (each also next to its constant in this packa
   joint's mean inertia along the reference (:data:`~planner.sim.controller_setup.INNER_LOOP_RATIO`); at 4 kHz this gives
   ``h * 3 * 2000 = 1.5 < 2`` for the fastest joint.  Joint coupling can still destabilise the
   decoupled sampled loop (suspended7's roll joints: the linearised loop needs about 16 kHz); the
-  spectral radius of the linearised loop is reported, with a warning when it is >= 1.
+  spectral radius of the linearised loop is reported, with a warning when it is >= 1, and the
+  verification fails (:mod:`planner.sim.verdict`).
+* Verdict: the run fails on an unstable linearised loop, on more than
+  :data:`~planner.sim.options.MAX_SATURATION_PERCENT` % of samples at a torque limit, or on a
+  largest per-axis TCP error above :data:`~planner.sim.options.TOLERANCE_MM` (seed 000 Table 8,
+  used for every controller); both bounds are :class:`~planner.sim.options.VerifyOptions` fields.
 * Rigid plant: viscous friction 0.01 s/rad and Coulomb friction 0.02 times the joint's torque limit
   (none when the robot file gives no limit), ``tanh`` smoothing 0.02 rad/s; RK4 sub-steps of at
   most 1 ms or midpoint sub-steps of at most 0.25 ms, whichever is cheaper (:func:`~planner.sim.rates.rigid_integrator`:
@@ -77,6 +82,7 @@ from planner.sim.plant_setup import PLANTS, PlantSetup
 from planner.sim.plants import Disturbance, table7_disturbance
 from planner.sim.rates import DUAL_LOOP_RATE_HZ
 from planner.sim.reference import control_grid_reference, span_mask
+from planner.sim.verdict import Verdict, judge
 from robots.errors import InputError
 from robots.model import Robot
 
@@ -101,6 +107,9 @@ class Verification:
         JSON-ready dictionary (see :func:`simulate_references`).
     tracking
         The raw closed-loop run (commands, applied inputs, measured rates).
+    verdict
+        Whether the run passed :class:`~planner.sim.options.VerifyOptions`' criteria (stable
+        loop, torque saturation, tolerance) and, if not, which failed; also ``metrics["verdict"]``.
     """
 
     t: FloatArray
@@ -109,6 +118,12 @@ class Verification:
     tcp_err: FloatArray
     metrics: dict[str, Any]
     tracking: Tracking
+    verdict: Verdict
+
+    @property
+    def passed(self) -> bool:
+        """``True`` when the verification met every criterion (``verdict.passed``)."""
+        return self.verdict.passed
 
 
 def simulate_references(
@@ -153,7 +168,8 @@ def simulate_references(
         ``dual_loop_spectral_radius`` (pid on the rigid plant and dff: the largest spectral radius
         of the linearised sampled loop over the reference, < 1 stable),
         ``torque_saturation_fraction`` (rigid plant: share of samples with a joint at its torque
-        limit), ``warnings``,
+        limit), ``warnings``, ``verdict`` (:meth:`~planner.sim.verdict.Verdict.as_dict`: ``passed``,
+        ``failed`` criteria, ``reasons``, ``tolerance_mm``, ``max_saturation_percent``),
         ``realtime_factor`` (simulated s per wall-clock s of the final run), ``wall_time_s``
         (everything, identification included) and ``assumptions``.
 
@@ -163,7 +179,9 @@ def simulate_references(
         Wrong shapes, non-finite values, non-increasing ``t``, bad ``spans``, a robot file
         whose axis plant or inertias are unusable.
     InfeasibleError
-        The closed loop diverged, or the dual loop's gains are unstable at the chosen rate.
+        The closed loop diverged (a joint more than 1 rad off; an unstable loop that stays
+        bounded, torque saturation or an error above the tolerance are not raised but reported
+        in ``verdict``).
     """
     start = time.perf_counter()
     opts = _checked_options(options)
@@ -198,8 +216,16 @@ def simulate_references(
         "wall_time_s": float(time.perf_counter() - start),
         "assumptions": [*setup.assumptions, *_run_assumptions(opts), *control.assumptions],
     }
+    verdict = judge(metrics, opts)
+    metrics["verdict"] = verdict.as_dict()
     return Verification(
-        t=tt, q_ref=qr, q_meas=run.q_true, tcp_err=tcp_err, metrics=metrics, tracking=run
+        t=tt,
+        q_ref=qr,
+        q_meas=run.q_true,
+        tcp_err=tcp_err,
+        metrics=metrics,
+        tracking=run,
+        verdict=verdict,
     )
 
 
