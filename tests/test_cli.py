@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import subprocess
 import sys
@@ -237,3 +239,120 @@ def test_simulate_command_and_its_bad_inputs(circle_csv, tmp_path, capsys):
         cli.main(["simulate", str(f), "--robot", "suspended7", "-o", str(tmp_path / "bad3")]) == 2
     )
     assert "NaN" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- verification
+@pytest.fixture(scope="module")
+def short_s7_trajectory(tmp_path_factory) -> Path:
+    """A 0.5 s suspended7 circle (r = 50 mm, 250 Hz) as a trajectory.csv: a short dff run."""
+    from planner.io.trajio import trajectory_text
+    from tests.test_verify import _suspended7_circle
+
+    robot, t, q, qd, qdd = _suspended7_circle(duration=0.5, radius=0.05)
+    path = tmp_path_factory.mktemp("traj") / "trajectory.csv"
+    path.write_text(trajectory_text(t, q, qd, qdd, robot.name))
+    return path
+
+
+@pytest.fixture(scope="module")
+def shell_verified(tmp_path_factory):
+    """The bundled example planned with ``--verify mdc`` and a tolerance below what MDC gives.
+
+    Returns the exit code, what was printed (stdout, stderr) and the output directory.
+    """
+    out = tmp_path_factory.mktemp("shell") / "out"
+    argv = ["plan", str(cli.EXAMPLES / "shell.toml"), "--no-plots", "-o", str(out)]
+    stdout, stderr = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+        code = cli.main([*argv, "--verify", "mdc", "--tolerance-mm", "0.05"])
+    return code, stdout.getvalue(), stderr.getvalue(), out
+
+
+def _simulate(trajectory: Path, out: Path, *extra: str) -> int:
+    return cli.main(["simulate", str(trajectory), "--robot", "suspended7", "-o", str(out), *extra])
+
+
+def test_plan_verify_prints_the_verdict_and_a_failed_one_exits_1(shell_verified):
+    code, printed, err, out = shell_verified
+    # the plan is feasible and its files stay; the verification is a result of its own
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["feasible"] is True and (out / "trajectory.csv").exists()
+    metrics = json.loads((out / "verify" / "tracking.json").read_text())
+    worst = max(metrics["max_abs_error_mm"].values())
+    verdict = metrics["verdict"]
+    assert verdict["tolerance_mm"] == 0.05 and worst > 0.05
+    assert verdict["passed"] is False and verdict["failed"] == ["error above tolerance"]
+    assert code == 1 and "Traceback" not in err
+    for text in (
+        "largest error per axis",
+        "mean TCP error",
+        f"y {metrics['max_abs_error_mm']['y']:.3f} mm",
+    ):
+        assert text in printed
+    assert "verification FAILED: error above tolerance" in printed
+
+
+def test_simulate_bundled_example_passes(shell_verified, capsys):
+    out = shell_verified[-1]
+    traj = out / "trajectory.csv"
+    sim = out.parent / "sim"
+    # MDC on the identified axis plant (seed 000 Table 7 conditions) meets Table 8's 0.20 mm
+    assert _simulate(traj, sim, "--controller", "mdc") == 0
+    assert "verification PASSED" in capsys.readouterr().out
+    metrics = json.loads((sim / "tracking.json").read_text())
+    worst = max(metrics["max_abs_error_mm"].values())
+    assert metrics["verdict"]["passed"] is True and worst <= metrics["verdict"]["tolerance_mm"]
+    assert metrics["verdict"]["tolerance_mm"] == 0.20  # seed 000 Table 8
+
+
+def test_simulate_dff_unstable_on_suspended7_exits_1(short_s7_trajectory, tmp_path, capsys):
+    sim = tmp_path / "sim"
+    code = _simulate(short_s7_trajectory, sim, "--controller", "dff")
+    printed = capsys.readouterr().out
+    metrics = json.loads((sim / "tracking.json").read_text())
+    assert metrics["plant"] == "rigid" and metrics["dual_loop_spectral_radius"] >= 1.0
+    assert code == 1
+    assert "verification FAILED" in printed and "unstable" in printed
+    assert "unstable loop" in metrics["verdict"]["failed"]
+    assert metrics["verdict"]["passed"] is False
+    assert (sim / "tracking.csv").exists()
+
+
+def test_simulate_rate_and_a_tolerance_below_the_error(short_s7_trajectory, tmp_path, capsys):
+    sim = tmp_path / "sim"
+    _simulate(short_s7_trajectory, sim, "--controller", "mdc", "--rate", "1000")
+    metrics = json.loads((sim / "tracking.json").read_text())
+    assert metrics["rate_hz"] == 1000.0
+    t = np.loadtxt(sim / "tracking.csv", delimiter=",", skiprows=2)[:, 0]
+    np.testing.assert_allclose(np.diff(t), 1e-3, rtol=1e-9)
+    capsys.readouterr()
+    # the same run against a tolerance below its own error fails, and still writes its files
+    worst = max(metrics["max_abs_error_mm"].values())
+    strict = tmp_path / "strict"
+    extra = ("--rate", "1000", "--tolerance-mm", f"{0.5 * worst:.6f}")
+    assert _simulate(short_s7_trajectory, strict, *extra) == 1
+    printed = capsys.readouterr().out
+    assert "verification FAILED" in printed and "error above tolerance" in printed
+    again = json.loads((strict / "tracking.json").read_text())
+    assert again["max_abs_error_mm"] == metrics["max_abs_error_mm"]
+    assert again["verdict"]["failed"] == ["error above tolerance"]
+    assert again["verdict"]["tolerance_mm"] == pytest.approx(0.5 * worst, rel=1e-5)
+    assert (strict / "tracking.csv").exists()
+
+
+@pytest.mark.parametrize(
+    "extra,flag",
+    [
+        (["--rate", "0"], "--rate"),
+        (["--rate", "-250"], "--rate"),
+        (["--rate", "20000"], "--rate"),  # above the 10 kHz cap of the job's rate
+        (["--rate", "nan"], "--rate"),
+        (["--tolerance-mm", "0"], "--tolerance-mm"),
+        (["--max-saturation", "150"], "--max-saturation"),
+    ],
+)
+def test_simulate_bad_criteria_and_rate_exit_2(short_s7_trajectory, tmp_path, capsys, extra, flag):
+    sim = tmp_path / "sim"
+    assert _simulate(short_s7_trajectory, sim, *extra) == 2
+    err = capsys.readouterr().err
+    assert flag in err and "Traceback" not in err and not sim.exists()

@@ -421,3 +421,66 @@ def test_write_tracking_files(tmp_path) -> None:
     # writing again replaces the files in place
     write_tracking(simdir, ver, robot)
     assert sorted(p.name for p in simdir.iterdir()) == sorted(names)
+
+
+# ------------------------------------------------------------------------------------------------
+# the verdict: a verification that fails is a result with its reasons, not a pass
+# ------------------------------------------------------------------------------------------------
+def test_verdict_passes_within_tolerance_and_fails_below_the_measured_error(s7_runs) -> None:
+    robot, (t, q, qd, qdd), spans, mdc, _ = s7_runs
+    worst = max(mdc.metrics["max_abs_error_mm"].values())
+    # seed 000 Table 8's 0.20 mm is the default tolerance; MDC on the axis plant meets it
+    assert mdc.verdict.tolerance_mm == 0.20 and worst <= 0.20
+    assert mdc.passed and mdc.verdict.failed == () and mdc.metrics["verdict"]["passed"] is True
+    assert mdc.metrics["verdict"] == mdc.verdict.as_dict()
+    strict = simulate_references(
+        robot, t, q, qd, qdd, VerifyOptions(tolerance_mm=0.5 * worst), spans=spans
+    )
+    assert strict.metrics["max_abs_error_mm"] == mdc.metrics["max_abs_error_mm"]  # same run
+    assert not strict.passed and strict.verdict.failed == ("error above tolerance",)
+    assert f"{worst:.3f} mm" in strict.verdict.reasons[0]
+    assert strict.metrics["verdict"]["failed"] == ["error above tolerance"]
+    assert strict.metrics["verdict"]["tolerance_mm"] == pytest.approx(0.5 * worst)
+
+
+def test_verdict_fails_an_unstable_dual_loop_and_torque_saturation() -> None:
+    # seed 001's PID strategy (the dual loop's feedback) on suspended7's rigid plant: the
+    # linearised sampled loop is unstable at the default 4 kHz (joint coupling), and the torques
+    # sit at their limits; both are reported as failures, not only as warnings
+    robot, t, q, qd, qdd = _suspended7_circle(duration=0.5, radius=0.05)
+    ver = simulate_references(robot, t, q, qd, qdd, VerifyOptions(controller="pid", plant="rigid"))
+    m = ver.metrics
+    assert m["dual_loop_spectral_radius"] >= 1.0 and not ver.passed
+    assert "unstable loop" in ver.verdict.failed and "unstable loop" in m["verdict"]["failed"]
+    assert any("spectral radius" in r for r in ver.verdict.reasons)
+    saturated = 100.0 * m["torque_saturation_fraction"]
+    assert ("torque saturation" in ver.verdict.failed) == (saturated > 5.0)  # default 5 %
+    lenient = simulate_references(
+        robot,
+        t,
+        q,
+        qd,
+        qdd,
+        VerifyOptions(controller="pid", plant="rigid", max_saturation_percent=100.0),
+    )
+    assert "torque saturation" not in lenient.verdict.failed
+    assert "unstable loop" in lenient.verdict.failed
+    assert lenient.verdict.max_saturation_percent == 100.0
+
+
+@pytest.mark.parametrize(
+    "field,value",
+    [
+        ("tolerance_mm", 0.0),
+        ("tolerance_mm", -0.1),
+        ("tolerance_mm", float("nan")),
+        ("tolerance_mm", True),
+        ("tolerance_mm", "0.2"),
+        ("max_saturation_percent", -1.0),
+        ("max_saturation_percent", 100.5),
+        ("max_saturation_percent", float("inf")),
+    ],
+)
+def test_bad_verdict_options_are_refused(field: str, value: object) -> None:
+    with pytest.raises(InputError, match=field):
+        VerifyOptions(**{field: value})
