@@ -329,14 +329,14 @@ def test_simulate_rate_and_a_tolerance_below_the_error(short_s7_trajectory, tmp_
     # the same run against a tolerance below its own error fails, and still writes its files
     worst = max(metrics["max_abs_error_mm"].values())
     strict = tmp_path / "strict"
-    extra = ("--rate", "1000", "--tolerance-mm", f"{0.5 * worst:.6f}")
+    extra = ("--rate", "1000", "--tolerance-mm", repr(0.5 * worst))
     assert _simulate(short_s7_trajectory, strict, *extra) == 1
     printed = capsys.readouterr().out
     assert "verification FAILED" in printed and "error above tolerance" in printed
     again = json.loads((strict / "tracking.json").read_text())
     assert again["max_abs_error_mm"] == metrics["max_abs_error_mm"]
     assert again["verdict"]["failed"] == ["error above tolerance"]
-    assert again["verdict"]["tolerance_mm"] == pytest.approx(0.5 * worst, rel=1e-5)
+    assert again["verdict"]["tolerance_mm"] == 0.5 * worst
     assert (strict / "tracking.csv").exists()
 
 
