@@ -329,6 +329,8 @@ def _cmd_plan(args) -> int:
     if verified is not None:
         print(verified[0])
         code = EXIT_OK if verified[1] else EXIT_INFEASIBLE
+    elif args.verify:
+        print("verification skipped: the plan is infeasible")
     return code
 
 

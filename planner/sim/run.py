@@ -179,9 +179,8 @@ def simulate_references(
         Wrong shapes, non-finite values, non-increasing ``t``, bad ``spans``, a robot file
         whose axis plant or inertias are unusable.
     InfeasibleError
-        The closed loop diverged (a joint more than 1 rad off; an unstable loop that stays
-        bounded, torque saturation or an error above the tolerance are not raised but reported
-        in ``verdict``).
+        The closed loop diverged (a joint 1 rad off); an unstable loop, torque saturation or an
+        error above the tolerance are not raised: ``verdict`` reports them.
     """
     start = time.perf_counter()
     opts = _checked_options(options)
@@ -218,15 +217,7 @@ def simulate_references(
     }
     verdict = judge(metrics, opts)
     metrics["verdict"] = verdict.as_dict()
-    return Verification(
-        t=tt,
-        q_ref=qr,
-        q_meas=run.q_true,
-        tcp_err=tcp_err,
-        metrics=metrics,
-        tracking=run,
-        verdict=verdict,
-    )
+    return Verification(tt, qr, run.q_true, tcp_err, metrics, run, verdict)
 
 
 def _checked_options(options: VerifyOptions | None) -> VerifyOptions:
