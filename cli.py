@@ -7,7 +7,6 @@ unless ``--debug``.  Units at this edge: mm, mm/s, degrees, Hz.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -55,7 +54,9 @@ examples:
   python cli.py plan planner/examples/shell.toml -o out/shell --verify mdc --force
   python cli.py plan --batch jobs/ -o results/ --workers 2
 
-exit codes: 0 feasible, 1 infeasible (only report.json is written: where and why), 2 bad input.
+exit codes: 0 feasible (and, with --verify, the verification passed); 1 infeasible (only
+report.json is written: where and why) or the verification failed (the plan's files stay, the
+reasons are printed); 2 bad input.
 Job file keys: docs/job-toml.md; waypoint CSV: docs/waypoint-csv.md; outputs: docs/outputs.md.
 """
 
@@ -128,8 +129,10 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--verify",
         choices=tuple(CONTROLLERS),
         help="simulate this controller on a feasible plan right after planning, into "
-        "OUTDIR/verify/ (default: no simulation)",
+        "OUTDIR/verify/; a failed verification exits 1 and keeps the plan's files "
+        "(default: no simulation)",
     )
+    _verdict_args(pl)
     pl.add_argument(
         "--batch",
         metavar="JOBS_DIR",
@@ -164,14 +167,17 @@ examples:
   python cli.py simulate out/panel/trajectory.csv --robot suspended7 --controller pid -o sim/
 
 Writes tracking.json (errors per axis, mm; per joint, deg), tracking.csv and plots
-(docs/outputs.md).  Exit codes: 0 done, 1 the simulation diverged, 2 bad input.  No progress
-bar: the simulation has no progress hook.
+(docs/outputs.md).  Exit codes: 0 the verification passed; 1 it failed (unstable loop, torque
+saturation or an error above --tolerance-mm: the files are written, FAILED and the reasons are
+printed) or the closed loop diverged (nothing written); 2 bad input.  No progress bar: the
+simulation has no progress hook.
 """
 
 
 def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``simulate`` sub-command's arguments."""
-    from planner.sim import CONTROLLERS, PLANTS
+    from planner.io.job import MAX_RATE_HZ
+    from planner.sim import CONTROLLERS, DUAL_LOOP_RATE_HZ, MDC_RATE_HZ, PLANTS
 
     si.add_argument(
         "trajectory", help="trajectory.csv written by plan (t in s, q in rad, rail in m)"
@@ -194,9 +200,62 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "from [[inertia]]) or rigid body (pinocchio, needs [[inertia]]) (default: axis for "
         "mdc/pid, rigid for dff)",
     )
+    si.add_argument(
+        "--rate",
+        type=float,
+        metavar="HZ",
+        help=f"control rate, Hz, in (0, {MAX_RATE_HZ:g}] (default: {MDC_RATE_HZ:g} for mdc and "
+        f"for pid on the axis plant, seed 000 Table 7; {DUAL_LOOP_RATE_HZ:g} for dff and for pid "
+        "on the rigid plant, an assumption: seed 001 gives none)",
+    )
+    _verdict_args(si)
     si.add_argument("-o", "--outdir", required=True, help="output directory (required)")
     _force(si)
     return si
+
+
+def _verdict_args(parser: argparse.ArgumentParser) -> None:
+    """The pass criteria of a verification (``simulate``, ``plan --verify``)."""
+    from planner.sim import MAX_SATURATION_PERCENT, TOLERANCE_MM
+
+    parser.add_argument(
+        "--tolerance-mm",
+        type=float,
+        default=TOLERANCE_MM,
+        metavar="MM",
+        help="the verification fails when the largest TCP error along a world axis exceeds "
+        f"this, mm (default {TOLERANCE_MM:g}: seed 000 Table 8, assumed for every controller)",
+    )
+    parser.add_argument(
+        "--max-saturation",
+        type=float,
+        default=MAX_SATURATION_PERCENT,
+        metavar="PERCENT",
+        help="the verification fails when more than this share of the samples has a joint at "
+        f"its torque limit, percent (default {MAX_SATURATION_PERCENT:g}: an assumption)",
+    )
+
+
+def _verify_options(args: argparse.Namespace, **fields: object):
+    """``VerifyOptions`` from the criteria flags and ``fields``; a bad value names its flag."""
+    from planner.sim import VerifyOptions
+    from robots.errors import InputError
+
+    flags = {
+        "rate_hz": "--rate",
+        "tolerance_mm": "--tolerance-mm",
+        "max_saturation_percent": "--max-saturation",
+    }
+    try:
+        return VerifyOptions(
+            tolerance_mm=args.tolerance_mm,
+            max_saturation_percent=args.max_saturation,
+            **fields,  # type: ignore[arg-type]
+        )
+    except InputError as exc:
+        if exc.where in flags:
+            raise InputError(exc.detail, where=flags[exc.where]) from None
+        raise
 
 
 EPILOG_CHECK = """\
@@ -522,6 +581,7 @@ def _run(args: argparse.Namespace) -> int:
 def _cmd_plan(args) -> int:
     from dataclasses import replace
 
+    from planner.commands import plan_coat, plan_verify, print_coat
     from planner.io.job import check_bounds, read_job
     from planner.io.outputs import summary, write_plan
     from planner.io.trajio import OutputDir
@@ -542,6 +602,7 @@ def _cmd_plan(args) -> int:
     check_bounds(args.speed, args.rate)  # the job file's bounds, before OUTDIR is touched
     if getattr(args, "coat", False) and Path(args.input).suffix.lower() != ".toml":
         raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
+    verify = _verify_options(args, controller=args.verify) if args.verify else None
     out = OutputDir(args.outdir, force=args.force)  # refuse a non-empty OUTDIR before working
     progress = show_progress(args.progress)  # default: a progress bar on an interactive terminal
     with out:
@@ -582,58 +643,35 @@ def _cmd_plan(args) -> int:
                 opts = replace(opts, tolerance=args.tolerance_mm / 1000.0)
         result = plan(path, robot, opts)
         if getattr(args, "coat", False) and result.feasible:
-            _plan_coat(src, out, result, plots=not args.no_plots)
+            plan_coat(src, out, result, plots=not args.no_plots)
         write_plan(out, result, plots=not args.no_plots)
         code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
-        if result.feasible and args.verify:
-            from planner.io.tracking import write_tracking
-            from planner.sim import VerifyOptions, simulate_references
-
-            ver = simulate_references(
-                robot,
-                result.t,
-                result.q,
-                result.qd,
-                result.qdd,
-                VerifyOptions(controller=args.verify),
-                spans=[(s.t_start, s.t_end) for s in result.strokes],
-            )
-            simdir = out.path("verify")
-            simdir.mkdir()
-            write_tracking(simdir, ver, robot)
+        verified = plan_verify(out, result, robot, verify) if result.feasible and verify else None
         out.commit()
     print(summary(result))
-    _print_coat(result.report)
+    print_coat(result.report)
     print(f"wrote {args.outdir}/" + ("" if result.feasible else " (report.json only: infeasible)"))
+    if verified is not None:
+        print(verified[0])
+        code = EXIT_OK if verified[1] else EXIT_INFEASIBLE
+    elif args.verify:
+        print("verification skipped: the plan is infeasible")
     return code
-
-
-def _plan_coat(src: Path, out, result, plots: bool) -> None:
-    """``plan --coat``: the film on the job's workpiece into the report (and coat_map.png)."""
-    from planner.io.coat_run import coat_for_plan
-
-    coat_for_plan(out, src, result, plots=plots)
-
-
-def _print_coat(report: dict) -> None:
-    """One line of coat statistics when the report has them (um)."""
-    if "coat" not in report:
-        return
-    st = report["coat"]["statistics"]
-    band = f", {100 * st['in_band_share']:.0f} % of the area in band" if "target_um" in st else ""
-    probes = "".join(f"; {p['name']} {p['thickness_um']:.1f}" for p in report["coat"]["probes"])
-    print(
-        f"coat: mean {st['mean_um']:.1f} um, min {st['min_um']:.1f}, max {st['max_um']:.1f}, "
-        f"CV {100 * st['cv']:.1f} %{band}{probes}"
-    )
 
 
 def _cmd_simulate(args) -> int:
     import robots
-    from planner.io.tracking import write_tracking
+    from planner.io.job import MAX_RATE_HZ
+    from planner.io.tracking import verification_summary, write_tracking
     from planner.io.trajio import OutputDir, read_trajectory
-    from planner.sim import VerifyOptions, simulate_references
+    from planner.sim import simulate_references
+    from robots.errors import InputError
 
+    if args.rate is not None and not 0.0 < args.rate <= MAX_RATE_HZ:  # NaN fails too
+        raise InputError(
+            f"expected a rate in (0, {MAX_RATE_HZ:g}] Hz, found {args.rate:g}", where="--rate"
+        )
+    opts = _verify_options(args, controller=args.controller, plant=args.plant, rate_hz=args.rate)
     robot = robots.load(args.robot)
     t, q, qd, qdd = read_trajectory(args.trajectory, robot.dof)
     from planner.io.trajio import check_uniform_time
@@ -641,22 +679,12 @@ def _cmd_simulate(args) -> int:
     check_uniform_time(t, args.trajectory)
     out = OutputDir(args.outdir, force=args.force)
     with out:
-        opts = VerifyOptions(controller=args.controller, plant=args.plant)
         ver = simulate_references(robot, t, q, qd, qdd, opts)
         write_tracking(out.tmp, ver, robot)
         out.commit()
-    m = ver.metrics
-    print(
-        json.dumps(
-            {
-                k: m[k]
-                for k in ("max_abs_error_mm", "mean_tcp_error_mm", "max_tcp_error_mm")
-                if k in m
-            },
-            indent=1,
-        )
-    )
-    return EXIT_OK
+    print(verification_summary(ver))
+    print(f"wrote {args.outdir}/")
+    return EXIT_OK if ver.passed else EXIT_INFEASIBLE
 
 
 def _cmd_coat(args) -> int:

@@ -6,6 +6,7 @@ stdout and the exit code.  ``cli.py`` stays thin: it parses and maps exceptions 
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 
@@ -100,3 +101,50 @@ def main_fk(args: Any) -> int:
     for row in T[:3, :3]:
         print("  " + " ".join(f"{v:+.6f}" for v in row))
     return 0
+
+
+def plan_coat(src: Path, out, result, plots: bool) -> None:
+    """``plan --coat``: the film on the job's workpiece into the report (and coat_map.png)."""
+    from planner.io.coat_run import coat_for_plan
+
+    coat_for_plan(out, src, result, plots=plots)
+
+
+def print_coat(report: dict) -> None:
+    """One line of coat statistics when the report has them (um)."""
+    if "coat" not in report:
+        return
+    st = report["coat"]["statistics"]
+    band = f", {100 * st['in_band_share']:.0f} % of the area in band" if "target_um" in st else ""
+    probes = "".join(f"; {p['name']} {p['thickness_um']:.1f}" for p in report["coat"]["probes"])
+    print(
+        f"coat: mean {st['mean_um']:.1f} um, min {st['min_um']:.1f}, max {st['max_um']:.1f}, "
+        f"CV {100 * st['cv']:.1f} %{band}{probes}"
+    )
+
+
+def plan_verify(out, result, robot, options) -> tuple[str, bool]:
+    """Simulate the plan into ``OUTDIR/verify/``: the console summary and whether it passed.
+
+    A diverged closed loop is a failed verification too (the plan's files stay, no verify/).
+    """
+    from planner.io.tracking import verification_summary, write_tracking
+    from planner.sim import simulate_references
+    from robots.errors import InfeasibleError
+
+    try:
+        ver = simulate_references(
+            robot,
+            result.t,
+            result.q,
+            result.qd,
+            result.qdd,
+            options,
+            spans=[(s.t_start, s.t_end) for s in result.strokes],
+        )
+    except InfeasibleError as exc:
+        return f"verification FAILED: {exc}", False
+    simdir = out.path("verify")
+    simdir.mkdir()
+    write_tracking(simdir, ver, robot)
+    return verification_summary(ver), ver.passed

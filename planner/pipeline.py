@@ -11,7 +11,6 @@ from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from planner.conventions import (
     DEFAULT_RATE_HZ,
@@ -20,11 +19,19 @@ from planner.conventions import (
     TRAJECTORY_VALUE_CHARS,
 )
 from planner.path import SampledStroke, SprayPath, Stroke, resample
-from planner.path.deviation import PathReference, corner_entries, deviation_entry, path_reference
+from planner.path.deviation import (
+    PathReference,
+    corner_entries,
+    deviation_entry,
+    path_reference,
+    tcp_deviation,
+    unique_samples,
+)
 from planner.path.poses import tcp_poses
 from planner.path.waypoints import check_units
 from planner.redundancy import METHODS, RedundancyOptions, RedundancyResult, resolve
 from planner.timing import JointLimits, StrokeJoints, segment_at, segment_name, time_and_join
+from planner.timing.output_limits import limits_failure, output_limits
 from robots.display import redundancy_unit, redundancy_values
 from robots.errors import InfeasibleError, InputError
 from robots.indicators import INDICATOR_NAMES
@@ -199,17 +206,6 @@ def _reach(robot: Robot) -> float:
     q = lo + (hi - lo) * np.random.default_rng(0).random((64, robot.dof))
     p = robot.fk(q)[:, :3, 3]
     return float(np.linalg.norm(p - robot.mount[:3, 3], axis=1).max())
-
-
-def unique_samples(sampled: SampledStroke) -> tuple[np.ndarray, list[tuple[int, int]]]:
-    """Indices of distinct samples (stop corners appear twice) and the segments on them."""
-    keep = np.ones(sampled.s.size, dtype=bool)
-    keep[1:] = np.diff(sampled.s) > 0
-    new_index = np.cumsum(keep) - 1
-    segs = []
-    for a, b in sampled.segments:
-        segs.append((int(new_index[a]), int(new_index[b - 1]) + 1))
-    return np.nonzero(keep)[0], segs
 
 
 def _stroke_speed(sampled: SampledStroke, lo: int, hi: int) -> float:
@@ -502,66 +498,6 @@ def _time_and_join(
 
 
 # ----------------------------------------------------------------------------- report
-def tcp_deviation(
-    robot: Robot, t: np.ndarray, q: np.ndarray, sp_: StrokePlan
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Distance (m) and spray-axis angle (rad) of the output samples on a stroke from the
-    resampled path (the user's own path: :mod:`planner.path.deviation`).
-
-    Each output sample in [t_start, t_end] is compared with the nearest point of the resampled
-    stroke (its C2 spline, refined around the nearest sample), independently of the time law.
-
-    Returns
-    -------
-    times, distance, axis_angle, speed
-        For the samples on the stroke; ``speed`` is |J qd| (m/s) where available (NaN otherwise).
-    """
-    on = (t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12)
-    T = robot.fk(q[on])
-    p = T[:, :3, 3]
-    keep, _ = unique_samples(sp_.sampled)
-    s = sp_.sampled.s[keep]
-    pts = sp_.sampled.points[keep]
-    axes = sp_.sampled.axes[keep]
-    # nearest sample, then the nearest point of the stroke's C2 spline within one sample of it
-    from scipy.spatial import cKDTree
-
-    path = CubicSpline(s, pts, axis=0)
-    axis_spline = CubicSpline(s, axes, axis=0)
-    # several nearest samples: on a closed stroke the start and the end are the same point
-    _, kk = cKDTree(pts).query(p, k=min(4, len(s)))
-    kk = np.atleast_2d(kk.T).T if kk.ndim == 1 else kk
-    ds = np.diff(s).max() if s.size > 1 else 0.0
-    u = np.linspace(-1.0, 1.0, 41)
-    rows = np.arange(p.shape[0])
-    best = np.full(p.shape[0], np.inf)
-    best_c = np.zeros(p.shape[0])
-    for col in range(kk.shape[1]):
-        cand = np.clip(s[kk[:, col]][:, None] + u[None, :] * ds, s[0], s[-1])
-        d = np.linalg.norm(path(cand) - p[:, None, :], axis=2)
-        j = np.argmin(d, axis=1)
-        # refine around the best candidate (spacing / 20 -> / 400)
-        cand2 = np.clip(cand[rows, j][:, None] + u[None, :] * ds / 20, s[0], s[-1])
-        d2 = np.linalg.norm(path(cand2) - p[:, None, :], axis=2)
-        j2 = np.argmin(d2, axis=1)
-        c = cand2[rows, j2]
-        # remove the along-track part of the residual (the candidate grid's resolution)
-        resid = p - path(c)
-        tangent = path(c, 1)
-        tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-30)
-        interior = ((c > s[0]) & (c < s[-1]))[:, None]  # beyond an end the full distance counts
-        resid -= interior * np.sum(resid * tangent, axis=1, keepdims=True) * tangent
-        dist = np.linalg.norm(resid, axis=1)
-        better = dist < best
-        best = np.where(better, dist, best)
-        best_c = np.where(better, c, best_c)
-    best_axis = axis_spline(best_c)
-    best_axis /= np.linalg.norm(best_axis, axis=1, keepdims=True)
-    cosang = np.clip(np.sum(T[:, :3, 2] * best_axis, axis=1), -1.0, 1.0)
-    angle = np.arccos(cosang)
-    return t[on], best, angle, p
-
-
 def build_report(
     robot: Robot,
     opts: PlanOptions,
@@ -606,15 +542,13 @@ def build_report(
         if entry["off_path"] is not None:
             off_path.append(dict(stroke=sp_.index + 1, **entry["off_path"]))
     spans = [(sp_.t_start, sp_.t_end) for sp_ in strokes]
-    limits_ok, worst_t = _output_limits(rep, robot, (t, q, qd, qdd), spans, opts.return_home)
+    limits_ok, worst_t = output_limits(rep, robot, (t, q, qd, qdd), spans, opts.return_home)
     ok_all = all(limits_ok.values())
     rep.update(
         {
             "feasible": ok_all and not off_path,
             "failure": (
-                []
-                if ok_all
-                else [_limits_failure(rep, limits_ok, worst_t, spans, opts.return_home)]
+                [] if ok_all else [limits_failure(rep, limits_ok, worst_t, spans, opts.return_home)]
             )
             + off_path,
             "duration_s": float(t[-1]),
@@ -683,71 +617,6 @@ def _max_indicator(strokes: list[StrokePlan]) -> float:
     values = [sp_.redundancy.indicators[~np.isnan(sp_.redundancy.indicators)] for sp_ in strokes]
     values = [v for v in values if v.size]
     return float(max(v.max() for v in values)) if values else float("nan")
-
-
-def _output_limits(
-    rep: dict, robot: Robot, traj, spans: list, return_home: bool
-) -> tuple[dict[str, bool], dict[str, float]]:
-    """Whether the sampled output holds each limit, and the time (s) of each limit's worst
-    sample; records the jerk ratio (and a warning naming the stroke or move of its time)."""
-    t, q, qd, qdd = traj
-    # the whole output within limits (positions; rates are TOPP-RA / Ruckig's job, checked here)
-    tol = 1e-6
-    pos_ok = bool(np.all(q >= robot.lower - tol) and np.all(q <= robot.upper + tol))
-    vel_ok = bool(np.all(np.abs(qd) <= robot.velocity_limit * (1 + 1e-3) + 1e-9))
-    acc_ok = bool(np.all(np.abs(qdd) <= robot.acceleration_limit * (1 + 1e-3) + 1e-9))
-    # jerk: Ruckig's moves are jerk limited; the strokes' time laws are smoothed where their
-    # speed changes, but a corner blend (circular arc) has a curvature step, so at constant
-    # speed the joint jerk is unbounded there: reported, not hidden
-    jerk = np.abs(np.diff(qdd, axis=0)) / np.diff(t)[:, None]
-    ratio = jerk / robot.jerk_limit
-    kj = np.unravel_index(int(np.argmax(ratio)), ratio.shape) if ratio.size else (0, 0)
-    rep["max_jerk_ratio"] = float(ratio.max()) if ratio.size else 0.0
-    if rep["max_jerk_ratio"] > 1.0 + 1e-6:
-        where = segment_name(segment_at(spans, float(t[kj[0]]), return_home=return_home))
-        rep["jerk_warning"] = (
-            f"joint {robot.joint_names[kj[1]]} jerk {_jerk_shown(robot, kj[1], jerk[kj])} at t = "
-            f"{t[kj[0]]:.3f} s ({where}) is {rep['max_jerk_ratio']:.1f} x its limit "
-            "(a corner blend or a speed change on a stroke)"
-        )
-    jerk_ok = rep["max_jerk_ratio"] <= 1.0 + 1e-6
-    span = np.maximum(robot.upper - robot.lower, 1e-12)
-    outside = np.maximum(robot.lower - q, q - robot.upper) / span
-    worst = {
-        "position": float(t[int(np.argmax(outside.max(axis=1)))]),
-        "velocity": float(t[int(np.argmax((np.abs(qd) / robot.velocity_limit).max(axis=1)))]),
-        "acceleration": float(
-            t[int(np.argmax((np.abs(qdd) / robot.acceleration_limit).max(axis=1)))]
-        ),
-        "jerk": float(t[kj[0]]),
-    }
-    ok = {"position": pos_ok, "velocity": vel_ok, "acceleration": acc_ok, "jerk": jerk_ok}
-    return ok, worst
-
-
-def _jerk_shown(robot: Robot, j: int, jerk: float) -> str:
-    """A joint jerk (rad/s^3 or m/s^3) in deg/s^3 or mm/s^3."""
-    if robot.revolute[j]:
-        return f"{np.degrees(jerk):.3g} deg/s^3"
-    return f"{jerk * 1000:.3g} mm/s^3"
-
-
-def _limits_failure(
-    rep: dict, limits_ok: dict[str, bool], worst_t: dict[str, float], spans: list, return_home
-) -> dict:
-    """The failure entry naming every limit the output exceeds, at the stroke or move of the
-    first exceeded limit's worst sample."""
-    bad = [n for n, ok in limits_ok.items() if not ok]
-    when = worst_t[bad[0]]
-    where = segment_at(spans, when, return_home=return_home)
-    return {
-        **where,
-        "time_s": when,
-        "reason": "output exceeds "
-        + ", ".join(bad)
-        + f" limits (worst {bad[0]} at t = {when:.3f} s, {segment_name(where)})"
-        + (f" ({rep['jerk_warning']})" if not limits_ok["jerk"] else ""),
-    }
 
 
 def _span_tcp(robot: Robot, q: np.ndarray, on: np.ndarray) -> np.ndarray:

@@ -19,11 +19,14 @@ parts) only the tolerance is allowed.
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 from scipy.spatial import cKDTree
 
 from planner.path.stroke import Corner, SampledStroke
+from robots.model import Robot
 
 __all__ = [
     "PathReference",
@@ -201,3 +204,74 @@ def deviation_entry(
             + ")",
         }
     return out
+
+
+def unique_samples(sampled: SampledStroke) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """Indices of distinct samples (stop corners appear twice) and the segments on them."""
+    keep = np.ones(sampled.s.size, dtype=bool)
+    keep[1:] = np.diff(sampled.s) > 0
+    new_index = np.cumsum(keep) - 1
+    segs = []
+    for a, b in sampled.segments:
+        segs.append((int(new_index[a]), int(new_index[b - 1]) + 1))
+    return np.nonzero(keep)[0], segs
+
+
+def tcp_deviation(
+    robot: Robot, t: np.ndarray, q: np.ndarray, sp_: Any
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Distance (m) and spray-axis angle (rad) of the output samples on a stroke from the
+    resampled path (the user's own path: :mod:`planner.path.deviation`).
+
+    Each output sample in [t_start, t_end] is compared with the nearest point of the resampled
+    stroke (its C2 spline, refined around the nearest sample), independently of the time law.
+
+    Returns
+    -------
+    times, distance, axis_angle, speed
+        For the samples on the stroke; ``speed`` is |J qd| (m/s) where available (NaN otherwise).
+    """
+    on = (t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12)
+    T = robot.fk(q[on])
+    p = T[:, :3, 3]
+    keep, _ = unique_samples(sp_.sampled)
+    s = sp_.sampled.s[keep]
+    pts = sp_.sampled.points[keep]
+    axes = sp_.sampled.axes[keep]
+    # nearest sample, then the nearest point of the stroke's C2 spline within one sample of it
+    from scipy.spatial import cKDTree
+
+    path = CubicSpline(s, pts, axis=0)
+    axis_spline = CubicSpline(s, axes, axis=0)
+    # several nearest samples: on a closed stroke the start and the end are the same point
+    _, kk = cKDTree(pts).query(p, k=min(4, len(s)))
+    kk = np.atleast_2d(kk.T).T if kk.ndim == 1 else kk
+    ds = np.diff(s).max() if s.size > 1 else 0.0
+    u = np.linspace(-1.0, 1.0, 41)
+    rows = np.arange(p.shape[0])
+    best = np.full(p.shape[0], np.inf)
+    best_c = np.zeros(p.shape[0])
+    for col in range(kk.shape[1]):
+        cand = np.clip(s[kk[:, col]][:, None] + u[None, :] * ds, s[0], s[-1])
+        d = np.linalg.norm(path(cand) - p[:, None, :], axis=2)
+        j = np.argmin(d, axis=1)
+        # refine around the best candidate (spacing / 20 -> / 400)
+        cand2 = np.clip(cand[rows, j][:, None] + u[None, :] * ds / 20, s[0], s[-1])
+        d2 = np.linalg.norm(path(cand2) - p[:, None, :], axis=2)
+        j2 = np.argmin(d2, axis=1)
+        c = cand2[rows, j2]
+        # remove the along-track part of the residual (the candidate grid's resolution)
+        resid = p - path(c)
+        tangent = path(c, 1)
+        tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-30)
+        interior = ((c > s[0]) & (c < s[-1]))[:, None]  # beyond an end the full distance counts
+        resid -= interior * np.sum(resid * tangent, axis=1, keepdims=True) * tangent
+        dist = np.linalg.norm(resid, axis=1)
+        better = dist < best
+        best = np.where(better, dist, best)
+        best_c = np.where(better, c, best_c)
+    best_axis = axis_spline(best_c)
+    best_axis /= np.linalg.norm(best_axis, axis=1, keepdims=True)
+    cosang = np.clip(np.sum(T[:, :3, 2] * best_axis, axis=1), -1.0, 1.0)
+    angle = np.arccos(cosang)
+    return t[on], best, angle, p
