@@ -63,6 +63,7 @@ Job file keys: docs/job-toml.md; waypoint CSV: docs/waypoint-csv.md; outputs: do
 
 def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``plan`` sub-command's arguments."""
+    from planner.commands import verdict_args
     from planner.conventions import DEFAULT_RATE_HZ
     from planner.redundancy import METHODS, RedundancyOptions
     from planner.sim import CONTROLLERS
@@ -119,7 +120,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "plan is refused or warned as the job's clearance_rule says (default refuse)",
     )
     pl.add_argument(
-        "--tolerance-mm",
+        "--path-tolerance-mm",
         type=float,
         metavar="MM",
         help="largest TCP deviation from the input path on its straight parts, mm (default "
@@ -132,7 +133,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "OUTDIR/verify/; a failed verification exits 1 and keeps the plan's files "
         "(default: no simulation)",
     )
-    _verdict_args(pl)
+    verdict_args(pl)
     pl.add_argument(
         "--batch",
         metavar="JOBS_DIR",
@@ -176,6 +177,7 @@ simulation has no progress hook.
 
 def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``simulate`` sub-command's arguments."""
+    from planner.commands import verdict_args
     from planner.io.job import MAX_RATE_HZ
     from planner.sim import CONTROLLERS, DUAL_LOOP_RATE_HZ, MDC_RATE_HZ, PLANTS
 
@@ -208,54 +210,10 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
         f"for pid on the axis plant, seed 000 Table 7; {DUAL_LOOP_RATE_HZ:g} for dff and for pid "
         "on the rigid plant, an assumption: seed 001 gives none)",
     )
-    _verdict_args(si)
+    verdict_args(si)
     si.add_argument("-o", "--outdir", required=True, help="output directory (required)")
     _force(si)
     return si
-
-
-def _verdict_args(parser: argparse.ArgumentParser) -> None:
-    """The pass criteria of a verification (``simulate``, ``plan --verify``)."""
-    from planner.sim import MAX_SATURATION_PERCENT, TOLERANCE_MM
-
-    parser.add_argument(
-        "--tolerance-mm",
-        type=float,
-        default=TOLERANCE_MM,
-        metavar="MM",
-        help="the verification fails when the largest TCP error along a world axis exceeds "
-        f"this, mm (default {TOLERANCE_MM:g}: seed 000 Table 8, assumed for every controller)",
-    )
-    parser.add_argument(
-        "--max-saturation",
-        type=float,
-        default=MAX_SATURATION_PERCENT,
-        metavar="PERCENT",
-        help="the verification fails when more than this share of the samples has a joint at "
-        f"its torque limit, percent (default {MAX_SATURATION_PERCENT:g}: an assumption)",
-    )
-
-
-def _verify_options(args: argparse.Namespace, **fields: object):
-    """``VerifyOptions`` from the criteria flags and ``fields``; a bad value names its flag."""
-    from planner.sim import VerifyOptions
-    from robots.errors import InputError
-
-    flags = {
-        "rate_hz": "--rate",
-        "tolerance_mm": "--tolerance-mm",
-        "max_saturation_percent": "--max-saturation",
-    }
-    try:
-        return VerifyOptions(
-            tolerance_mm=args.tolerance_mm,
-            max_saturation_percent=args.max_saturation,
-            **fields,  # type: ignore[arg-type]
-        )
-    except InputError as exc:
-        if exc.where in flags:
-            raise InputError(exc.detail, where=flags[exc.where]) from None
-        raise
 
 
 EPILOG_CHECK = """\
@@ -300,16 +258,27 @@ def _args_check(ch: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 def _args_coat(co: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``coat`` sub-command's arguments (``coat PLANDIR`` or ``coat calibrate STRIPE.csv``)."""
+    from planner.coat import MODELS
+
     co.add_argument(
         "target",
         nargs="+",
         metavar="PLANDIR",
         help="a plan's output directory (trajectory.csv, report.json); or: calibrate STRIPE.csv",
     )
-    co.add_argument("--job", help="job TOML naming the workpiece, gun, target and probes")
-    co.add_argument("--workpiece", metavar="MESH", help="workpiece STL/OBJ (instead of the job's)")
-    co.add_argument("--unit", choices=("mm", "m"), default="mm", help="unit of --workpiece")
-    co.add_argument("--gun", help="gun TOML (calibrate: the base gun)")
+    co.add_argument(
+        "--job", help="job TOML naming the workpiece, gun, target and probes (default: none)"
+    )
+    co.add_argument(
+        "--workpiece", metavar="MESH", help="workpiece STL/OBJ (default: the job's workpiece)"
+    )
+    co.add_argument(
+        "--unit", choices=("mm", "m"), default="mm", help="unit of --workpiece (default mm)"
+    )
+    co.add_argument(
+        "--gun",
+        help="gun TOML (calibrate: the base gun) (default: the job's, else the default gun)",
+    )
     co.add_argument(
         "--from",
         dest="source",
@@ -319,15 +288,28 @@ def _args_coat(co: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help="the plan's references (default) or a simulated tracking run (default SIMDIR: "
         "PLANDIR/verify)",
     )
-    co.add_argument("--target", dest="band", metavar="MIN,MAX", help="film band, um")
-    co.add_argument("--occlusion", action="store_true", default=None, help="ray test the part")
+    co.add_argument(
+        "--target", dest="band", metavar="MIN,MAX", help="film band, um (default: the job's)"
+    )
+    co.add_argument(
+        "--occlusion",
+        action="store_true",
+        default=None,
+        help="ray test the part (default: the job's [coat] occlusion, else off)",
+    )
     co.add_argument("--robot", help="robot (default: the plan report's)")
     co.add_argument("-o", "--outdir", help="output directory (default PLANDIR/coat) or gun TOML")
-    co.add_argument("--force", action="store_true", help="replace existing outputs")
-    co.add_argument("--no-plots", action="store_true", help="skip coat_map.png")
-    co.add_argument("--model", choices=("gaussian", "double_beta"), help="calibrate: the model")
-    co.add_argument("--speed", type=float, help="calibrate: stripe stroke speed, mm/s")
-    co.add_argument("--standoff", type=float, help="calibrate: stripe standoff, mm")
+    _force(co)
+    co.add_argument("--no-plots", action="store_true", help="skip coat_map.png (default: write it)")
+    co.add_argument(
+        "--model", choices=tuple(MODELS), help="calibrate: the model (default: the base gun's)"
+    )
+    co.add_argument(
+        "--speed", type=float, help="calibrate: stripe stroke speed, mm/s (default: the file's)"
+    )
+    co.add_argument(
+        "--standoff", type=float, help="calibrate: stripe standoff, mm (default: the file's)"
+    )
     return co
 
 
@@ -581,7 +563,7 @@ def _run(args: argparse.Namespace) -> int:
 def _cmd_plan(args) -> int:
     from dataclasses import replace
 
-    from planner.commands import plan_coat, plan_verify, print_coat
+    from planner.commands import plan_coat, plan_verify, print_coat, verify_options
     from planner.io.job import check_bounds, read_job
     from planner.io.outputs import summary, write_plan
     from planner.io.trajio import OutputDir
@@ -602,7 +584,7 @@ def _cmd_plan(args) -> int:
     check_bounds(args.speed, args.rate)  # the job file's bounds, before OUTDIR is touched
     if getattr(args, "coat", False) and Path(args.input).suffix.lower() != ".toml":
         raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
-    verify = _verify_options(args, controller=args.verify) if args.verify else None
+    verify = verify_options(args, controller=args.verify) if args.verify else None
     out = OutputDir(args.outdir, force=args.force)  # refuse a non-empty OUTDIR before working
     progress = show_progress(args.progress)  # default: a progress bar on an interactive terminal
     with out:
@@ -614,7 +596,7 @@ def _cmd_plan(args) -> int:
             "rate": args.rate,
             "solver": args.solver,
             "clearance_margin": args.clearance_margin,
-            "tolerance": args.tolerance_mm,
+            "tolerance": args.path_tolerance_mm,
         }
         if src.suffix.lower() == ".toml":
             job = read_job(src, overrides)
@@ -639,8 +621,8 @@ def _cmd_plan(args) -> int:
                 rate_hz=args.rate or 250.0,
                 progress=progress,
             )
-            if args.tolerance_mm is not None:
-                opts = replace(opts, tolerance=args.tolerance_mm / 1000.0)
+            if args.path_tolerance_mm is not None:
+                opts = replace(opts, tolerance=args.path_tolerance_mm / 1000.0)
         result = plan(path, robot, opts)
         if getattr(args, "coat", False) and result.feasible:
             plan_coat(src, out, result, plots=not args.no_plots)
@@ -661,6 +643,7 @@ def _cmd_plan(args) -> int:
 
 def _cmd_simulate(args) -> int:
     import robots
+    from planner.commands import verify_options
     from planner.io.job import MAX_RATE_HZ
     from planner.io.tracking import verification_summary, write_tracking
     from planner.io.trajio import OutputDir, read_trajectory
@@ -671,7 +654,7 @@ def _cmd_simulate(args) -> int:
         raise InputError(
             f"expected a rate in (0, {MAX_RATE_HZ:g}] Hz, found {args.rate:g}", where="--rate"
         )
-    opts = _verify_options(args, controller=args.controller, plant=args.plant, rate_hz=args.rate)
+    opts = verify_options(args, controller=args.controller, plant=args.plant, rate_hz=args.rate)
     robot = robots.load(args.robot)
     t, q, qd, qdd = read_trajectory(args.trajectory, robot.dof)
     from planner.io.trajio import check_uniform_time

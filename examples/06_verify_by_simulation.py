@@ -18,7 +18,16 @@ sprayplan(
     "plan", panel, "--robot suspended7 --speed 200 -o", plan_dir, "--verify mdc --no-plots --force"
 )
 trajectory = plan_dir / "trajectory.csv"
-sprayplan("simulate", trajectory, "--robot suspended7 --controller pid -o", out / "pid", "--force")
+# PID cannot reject the disturbance (seed 000's own finding): its verification fails the
+# 0.20 mm tolerance of Table 8, so simulate exits 1 - with its files written
+sprayplan(
+    "simulate",
+    trajectory,
+    "--robot suspended7 --controller pid -o",
+    out / "pid",
+    "--force",
+    expect=1,
+)
 for name, path in (("mdc", plan_dir / "verify"), ("pid", out / "pid")):
     tr = json.loads((path / "tracking.json").read_text())
     ax = ", ".join(f"{k} {v:.3f}" for k, v in tr["max_abs_error_mm"].items())

@@ -356,7 +356,7 @@ def plan_batch(args: Any) -> int:
         k: getattr(args, k, None)
         for k in ("robot", "speed", "redundancy", "rate", "solver", "clearance_margin")
     }
-    overrides["tolerance"] = getattr(args, "tolerance_mm", None)  # mm, plan --tolerance-mm
+    overrides["tolerance"] = getattr(args, "path_tolerance_mm", None)  # mm, --path-tolerance-mm
     outcomes = plan_jobs(
         jobs,
         args.outdir,

@@ -148,3 +148,47 @@ def plan_verify(out, result, robot, options) -> tuple[str, bool]:
     simdir.mkdir()
     write_tracking(simdir, ver, robot)
     return verification_summary(ver), ver.passed
+
+
+def verdict_args(parser: Any) -> None:
+    """The pass criteria of a verification (``simulate``, ``plan --verify``)."""
+    from planner.sim import MAX_SATURATION_PERCENT, TOLERANCE_MM
+
+    parser.add_argument(
+        "--tolerance-mm",
+        type=float,
+        default=TOLERANCE_MM,
+        metavar="MM",
+        help="the verification fails when the largest TCP error along a world axis exceeds "
+        f"this, mm (default {TOLERANCE_MM:g}: seed 000 Table 8, assumed for every controller)",
+    )
+    parser.add_argument(
+        "--max-saturation",
+        type=float,
+        default=MAX_SATURATION_PERCENT,
+        metavar="PERCENT",
+        help="the verification fails when more than this share of the samples has a joint at "
+        f"its torque limit, percent (default {MAX_SATURATION_PERCENT:g}: an assumption)",
+    )
+
+
+def verify_options(args: Any, **fields: object):
+    """``VerifyOptions`` from the criteria flags and ``fields``; a bad value names its flag."""
+    from planner.sim import VerifyOptions
+    from robots.errors import InputError
+
+    flags = {
+        "rate_hz": "--rate",
+        "tolerance_mm": "--tolerance-mm",
+        "max_saturation_percent": "--max-saturation",
+    }
+    try:
+        return VerifyOptions(
+            tolerance_mm=args.tolerance_mm,
+            max_saturation_percent=args.max_saturation,
+            **fields,  # type: ignore[arg-type]
+        )
+    except InputError as exc:
+        if exc.where in flags:
+            raise InputError(exc.detail, where=flags[exc.where]) from None
+        raise

@@ -38,12 +38,14 @@ def _report(path: Path) -> dict:
 
 
 def _feasible_plan(path: Path, strokes: int) -> dict:
-    """A feasible plan with its trajectory and ``strokes`` strokes on the path (<= 0.01 mm)."""
+    """A feasible plan with its trajectory and ``strokes`` strokes on the path: within 0.01 mm of
+    the resampled path, and (feasible) within the tolerance of the input path."""
     assert (path / "trajectory.csv").is_file()
     rep = _report(path)
     assert rep["feasible"] is True
     assert len(rep["strokes"]) == strokes
-    assert 0.0 <= rep["max_tcp_deviation_mm"] <= 0.01
+    assert 0.0 <= rep["max_tcp_deviation_from_resampled_mm"] <= 0.01
+    assert rep["max_tcp_deviation_mm"] >= rep["max_tcp_deviation_from_resampled_mm"] - 1e-9
     return rep
 
 

@@ -576,7 +576,7 @@ def test_tolerance_option(tmp_path, how):
 
     extra = "tolerance = 1.0\n" if how == "job key" else ""
     args = ["plan", str(_circle_job(tmp_path, 50, extra)), "-o", str(tmp_path / "o"), "--no-plots"]
-    code = cli.main(args + (["--tolerance-mm", "1"] if how == "flag" else []))
+    code = cli.main(args + (["--path-tolerance-mm", "1"] if how == "flag" else []))
     rep = json.loads((tmp_path / "o" / "report.json").read_text())
     assert 0.1 < rep["max_tcp_deviation_mm"] < 1.0
     if how == "default":

@@ -204,7 +204,9 @@ def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
     )
     popts = _path_options(top, popts)
     if ov.get("tolerance") is not None:
-        popts = replace(popts, tolerance=_tolerance_mm(ov["tolerance"], "--tolerance-mm") / 1000.0)
+        popts = replace(
+            popts, tolerance=_tolerance_mm(ov["tolerance"], "--path-tolerance-mm") / 1000.0
+        )
     return popts
 
 
