@@ -11,6 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
+from tests.jobs import job_toml
+
 ROOT = Path(__file__).resolve().parent.parent
 
 KINDS = ("waypoints", "trajectory", "job", "robot", "urdf", "mesh")
@@ -63,68 +65,74 @@ def _trajectory_seed(dof: int = 7, n: int = 12) -> bytes:
 
 
 TRAJECTORY = _trajectory_seed()
-JOBS = [
-    b"""robot = "suspended7"
-path = "ok.csv"
-speed = 200.0
-redundancy = "fixed"
-rate = 250.0
-[path_options]
-spacing = 2.0
-corner_rule = "blend"
-blend_radius = 10.0
-corner_angle = 20.0
-[weights]
-indicator = 1.0
-rate = 0.01
-accel = 0.0001
-[limits]
-velocity_scale = 0.9
-acceleration_scale = 0.8
-""",
-    b"""robot = "suspended7"
-speed = 150
-[pattern]
-kind = "circle"
-start = [-750.0, -100.0, -1300.0]
-radius = 100.0
-center_dir = [0.0, 1.0, 0.0]
-normal = [0.70710678, 0.0, 0.70710678]
-axis = [-0.70710678, 0.0, -0.70710678]
-""",
-    b"""robot = "suspended7"
-speed = 150
-[pattern]
-kind = "rectangle"
-start = [-900.0, 0.0, -1500.0]
-width = 200.0
-height = 200.0
-""",
-    b"""robot = "suspended7"
-speed = 300
-[pattern]
-kind = "raster_plane"
-origin = [-1000.0, -200.0, -1500.0]
-u = [0.0, 1.0, 0.0]
-v = [0.0, 0.0, 1.0]
-length_u = 400.0
-length_v = 300.0
-spacing = 50.0
-standoff = 200.0
-""",
-    b"""robot = "ok_robot.toml"
-speed = 100
-[pattern]
-kind = "raster_mesh"
-mesh = "ok.stl"
-unit = "mm"
-direction = [0.0, 0.0, -1.0]
-spacing = 40.0
-standoff = 150.0
-position = [-900.0, 0.0, -1700.0]
-rpy = [0.0, 0.0, 0.0]
-""",
+JOB_TEXTS = [
+    job_toml(
+        robot="suspended7",
+        path="ok.csv",
+        speed=200.0,
+        redundancy="fixed",
+        rate=250.0,
+        path_options={
+            "spacing": 2.0,
+            "corner_rule": "blend",
+            "blend_radius": 10.0,
+            "corner_angle": 20.0,
+        },
+        weights={"indicator": 1.0, "rate": 0.01, "accel": 0.0001},
+        limits={"velocity_scale": 0.9, "acceleration_scale": 0.8},
+    ),
+    job_toml(
+        robot="suspended7",
+        speed=150,
+        pattern={
+            "kind": "circle",
+            "start": [-750.0, -100.0, -1300.0],
+            "radius": 100.0,
+            "center_dir": [0.0, 1.0, 0.0],
+            "normal": [0.70710678, 0.0, 0.70710678],
+            "axis": [-0.70710678, 0.0, -0.70710678],
+        },
+    ),
+    job_toml(
+        robot="suspended7",
+        speed=150,
+        pattern={
+            "kind": "rectangle",
+            "start": [-900.0, 0.0, -1500.0],
+            "width": 200.0,
+            "height": 200.0,
+        },
+    ),
+    job_toml(
+        robot="suspended7",
+        speed=300,
+        pattern={
+            "kind": "raster_plane",
+            "origin": [-1000.0, -200.0, -1500.0],
+            "u": [0.0, 1.0, 0.0],
+            "v": [0.0, 0.0, 1.0],
+            "length_u": 400.0,
+            "length_v": 300.0,
+            "spacing": 50.0,
+            "standoff": 200.0,
+        },
+    ),
+    job_toml(
+        robot="ok_robot.toml",
+        speed=100,
+        pattern={
+            "kind": "raster_mesh",
+            "mesh": "ok.stl",
+            "unit": "mm",
+            "direction": [0.0, 0.0, -1.0],
+            "spacing": 40.0,
+            "standoff": 150.0,
+            "position": [-900.0, 0.0, -1700.0],
+            "rpy": [0.0, 0.0, 0.0],
+        },
+    ),
 ]
+JOBS = [text.encode() for text in JOB_TEXTS]
 ROBOTS = [
     (ROOT / "robots" / f"{n}.toml").read_bytes()
     for n in ("suspended7", "puma-rail", "rv2fb-rail", "spray6")
