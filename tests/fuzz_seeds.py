@@ -1,8 +1,8 @@
 """Valid seed files of every reader the fuzz target feeds (mutated by :mod:`tests.fuzz_inputs`).
 
-In: nothing (the bundled robot TOMLs are read from ``robots/``).  Out: per reader kind the valid
-seed bytes (:data:`SEEDS`), the file extension of each kind, and the helper files the seeds refer
-to (:func:`write_support`).
+In: nothing (the bundled robot TOMLs are read from ``robots/``, the job seeds from
+``tests/seeds/``).  Out: per reader kind the valid seed bytes (:data:`SEEDS`), the file extension
+of each kind, and the helper files the seeds refer to (:func:`write_support`).
 """
 
 from __future__ import annotations
@@ -11,9 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from tests.jobs import job_toml
-
 ROOT = Path(__file__).resolve().parent.parent
+SEED_DIR = ROOT / "tests" / "seeds"
 
 KINDS = ("waypoints", "trajectory", "job", "robot", "urdf", "mesh")
 EXT = {
@@ -65,74 +64,12 @@ def _trajectory_seed(dof: int = 7, n: int = 12) -> bytes:
 
 
 TRAJECTORY = _trajectory_seed()
-JOB_TEXTS = [
-    job_toml(
-        robot="suspended7",
-        path="ok.csv",
-        speed=200.0,
-        redundancy="fixed",
-        rate=250.0,
-        path_options={
-            "spacing": 2.0,
-            "corner_rule": "blend",
-            "blend_radius": 10.0,
-            "corner_angle": 20.0,
-        },
-        weights={"indicator": 1.0, "rate": 0.01, "accel": 0.0001},
-        limits={"velocity_scale": 0.9, "acceleration_scale": 0.8},
-    ),
-    job_toml(
-        robot="suspended7",
-        speed=150,
-        pattern={
-            "kind": "circle",
-            "start": [-750.0, -100.0, -1300.0],
-            "radius": 100.0,
-            "center_dir": [0.0, 1.0, 0.0],
-            "normal": [0.70710678, 0.0, 0.70710678],
-            "axis": [-0.70710678, 0.0, -0.70710678],
-        },
-    ),
-    job_toml(
-        robot="suspended7",
-        speed=150,
-        pattern={
-            "kind": "rectangle",
-            "start": [-900.0, 0.0, -1500.0],
-            "width": 200.0,
-            "height": 200.0,
-        },
-    ),
-    job_toml(
-        robot="suspended7",
-        speed=300,
-        pattern={
-            "kind": "raster_plane",
-            "origin": [-1000.0, -200.0, -1500.0],
-            "u": [0.0, 1.0, 0.0],
-            "v": [0.0, 0.0, 1.0],
-            "length_u": 400.0,
-            "length_v": 300.0,
-            "spacing": 50.0,
-            "standoff": 200.0,
-        },
-    ),
-    job_toml(
-        robot="ok_robot.toml",
-        speed=100,
-        pattern={
-            "kind": "raster_mesh",
-            "mesh": "ok.stl",
-            "unit": "mm",
-            "direction": [0.0, 0.0, -1.0],
-            "spacing": 40.0,
-            "standoff": 150.0,
-            "position": [-900.0, 0.0, -1700.0],
-            "rpy": [0.0, 0.0, 0.0],
-        },
-    ),
+#: The job seeds, one TOML file each in ``tests/seeds`` (a path job with every options table, and
+#: one job per pattern kind).
+JOBS = [
+    (SEED_DIR / f"job_{n}.toml").read_bytes()
+    for n in ("path_options", "circle", "rectangle", "raster_plane", "raster_mesh")
 ]
-JOBS = [text.encode() for text in JOB_TEXTS]
 ROBOTS = [
     (ROOT / "robots" / f"{n}.toml").read_bytes()
     for n in ("suspended7", "puma-rail", "rv2fb-rail", "spray6")

@@ -14,28 +14,10 @@ from planner import EXAMPLES_DIR
 from planner.coat import GunParameters, optimal_pitch
 from planner.io.gun_file import read_gun
 from planner.io.job import read_job
-from tests.jobs import job_toml
 
-#: A small raster a quick plan covers: a 200 x 100 mm plate under the suspended arm.
-JOB = job_toml(
-    robot="suspended7",
-    speed=200.0,
-    pattern={
-        "kind": "raster_plane",
-        "origin": [-1000.0, -100.0, -1600.0],
-        "u": [1.0, 0.0, 0.0],
-        "v": [0.0, 1.0, 0.0],
-        "length_u": 200.0,
-        "length_v": 100.0,
-        "spacing": "auto",
-        "standoff": 200.0,
-    },
-    gun={"flow_ml_min": 100.0},
-    coat={
-        "target_um": [35.0, 40.0],
-        "probe": [{"name": "centre", "position_mm": [-900.0, -50.0, -1600.0]}],
-    },
-)
+#: A small raster a quick plan covers: a 200 x 100 mm plate under the suspended arm (the job
+#: file ``tests/seeds/coat_job.toml``).
+JOB = (Path(__file__).resolve().parent / "seeds" / "coat_job.toml").read_text()
 
 
 @pytest.fixture(scope="module")
