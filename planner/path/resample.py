@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -510,16 +511,9 @@ def resample(
     return replace(out, polyline=poly.P, corners=_corners(poly, joins, arcs))
 
 
-def resample_path(
-    spray_path: SprayPath,
-    spacing: float = 0.001,
-    *,
-    default_speed: float | None = None,
-    corner_angle_deg: float = 20.0,
-    corner_rule: str = "blend",
-    blend_radius: float = 0.010,
-) -> tuple[SampledStroke, ...]:
-    """Resample every stroke of a path (see :func:`resample` for the parameters and units).
+def resample_path(spray_path: SprayPath, *args: Any, **options: Any) -> tuple[SampledStroke, ...]:
+    """Resample every stroke of a path; the other arguments are those of :func:`resample` (see it
+    for the parameters, their defaults and units).
 
     Returns
     -------
@@ -530,14 +524,4 @@ def resample_path(
         raise InputError(
             f"expected a SprayPath, found {type(spray_path).__name__}", where="spray_path"
         )
-    return tuple(
-        resample(
-            st,
-            spacing,
-            default_speed=default_speed,
-            corner_angle_deg=corner_angle_deg,
-            corner_rule=corner_rule,
-            blend_radius=blend_radius,
-        )
-        for st in spray_path.strokes
-    )
+    return tuple(resample(st, *args, **options) for st in spray_path.strokes)

@@ -52,18 +52,8 @@ def build_qp(
 ) -> QPProblem:
     """The stroke QP in the step delta (N,) plus one elastic slack per sample (N,).
 
-    Parameters
-    ----------
-    q, Q : np.ndarray
-        (N, dof) joint values at r and their derivative dq/dr.
-    e, de : np.ndarray
-        (N, m) indicator residuals and their derivatives d e / d r.
-    r : np.ndarray
-        (N,) current redundancy values.
-    s, speed : np.ndarray
-        (N,) arc length (m) and commanded speed (m/s).
-    clearance : planner.collision.DistanceRows | None
-        Linearised link / gun-body distances with their slope dd/dr (``dr``), per sample.
+    The arguments are the fields of :class:`planner.redundancy.terms.base.Linearisation`, in its
+    order; their shapes and units are documented there once.
     """
     lin = Linearisation(robot, q, Q, e, de, r, s, speed, opts, trust, clearance)
     # objective: sum_k w_k sum_i (e + de delta)^2 + rate + accel terms (in r = r0 + delta)
