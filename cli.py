@@ -175,17 +175,22 @@ simulation has no progress hook.
 """
 
 
+def _trajectory_and_robot(parser: argparse.ArgumentParser, trajectory: str, robot: str) -> None:
+    """The trajectory file and ``--robot`` arguments that ``simulate`` and ``check`` share."""
+    parser.add_argument("trajectory", help=trajectory)
+    parser.add_argument(
+        "--robot", required=True, help=f"bundled robot name or robot TOML path ({robot})"
+    )
+
+
 def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``simulate`` sub-command's arguments."""
     from planner.commands import verdict_args
     from planner.io.job import MAX_RATE_HZ
     from planner.sim import CONTROLLERS, DUAL_LOOP_RATE_HZ, MDC_RATE_HZ, PLANTS
 
-    si.add_argument(
-        "trajectory", help="trajectory.csv written by plan (t in s, q in rad, rail in m)"
-    )
-    si.add_argument(
-        "--robot", required=True, help="bundled robot name or robot TOML path (the plan's robot)"
+    _trajectory_and_robot(
+        si, "trajectory.csv written by plan (t in s, q in rad, rail in m)", "the plan's robot"
     )
     si.add_argument(
         "--controller",
@@ -229,11 +234,8 @@ Exit codes: 0 safe, 1 unsafe (every violation listed with time, joint, value and
 
 def _args_check(ch: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``check`` sub-command's arguments."""
-    ch.add_argument(
-        "trajectory", help="trajectory CSV to check (t,q1..qN,qd1..qdN,qdd1..qddN; s, rad, m)"
-    )
-    ch.add_argument(
-        "--robot", required=True, help="bundled robot name or robot TOML path (its limits)"
+    _trajectory_and_robot(
+        ch, "trajectory CSV to check (t,q1..qN,qd1..qdN,qdd1..qddN; s, rad, m)", "its limits"
     )
     ch.add_argument(
         "--path",

@@ -131,8 +131,7 @@ def ik(
         ``None``: every branch.  An index ``4*b2 + 2*b4 + b6``: that branch only (one elbow is
         solved instead of two: what a path follower holding its configuration needs).
     check
-        Validate ``T`` (shape, finite, proper rigid transform).  ``False`` is for a caller that
-        built ``T`` from transforms it has validated itself (:class:`robots.model.Robot`).
+        Validate ``T``; ``False`` as in :meth:`robots.arm.ArmKinematics.ik_flange`.
 
     Returns
     -------

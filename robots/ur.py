@@ -455,8 +455,7 @@ def ik(
         ``None``: all eight.  A branch index ``4*b1 + 2*b5 + b3``: that one only, shape (..., 6)
         (the same values as its row, at an eighth of the work and of the fk check).
     check
-        Validate ``T`` (shape, finite, proper rigid transform).  ``False`` is for a caller that
-        built ``T`` from transforms it has validated itself (:class:`robots.model.Robot`).
+        Validate ``T``; ``False`` as in :meth:`robots.arm.ArmKinematics.ik_flange`.
 
     Returns
     -------

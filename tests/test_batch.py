@@ -61,23 +61,10 @@ def serial_reference(jobs_dir):
     return ref
 
 
-def _args(jobs_dir, out, **kw) -> argparse.Namespace:
-    base = dict(
-        batch=str(jobs_dir),
-        outdir=str(out),
-        workers=None,
-        scheduler=None,
-        force=False,
-        robot=None,
-        speed=None,
-        redundancy=None,
-        rate=None,
-        solver=None,
-        no_plots=True,
-        progress=False,
-    )
-    base.update(kw)
-    return argparse.Namespace(**base)
+def _args(jobs_dir, out, *extra: str) -> argparse.Namespace:
+    """The parsed ``plan --batch JOBS_DIR -o OUT --no-plots --no-progress EXTRA...`` line."""
+    argv = ["plan", "--batch", str(jobs_dir), "-o", str(out), "--no-plots", "--no-progress"]
+    return cli._parser([*argv, *extra]).parse_args([*argv, *extra])
 
 
 def _check_outputs(out, reference):
@@ -106,7 +93,7 @@ def test_reference_has_feasible_and_infeasible_jobs(serial_reference):
 def test_serial_and_process_pool_match_serial_planning(jobs_dir, serial_reference, tmp_path):
     for workers in (1, 2):
         out = tmp_path / f"out{workers}"
-        code = plan_batch(_args(jobs_dir, out, workers=workers))
+        code = plan_batch(_args(jobs_dir, out, "--workers", str(workers)))
         assert code == 1  # one job is infeasible
         _check_outputs(out, serial_reference)
     # the arrays read back agree as well (not only the text)
@@ -121,7 +108,7 @@ def test_dask_local_cluster_matches_serial_planning(jobs_dir, serial_reference, 
         n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
     ) as cluster:
         out = tmp_path / "dask"
-        code = plan_batch(_args(jobs_dir, out, scheduler=cluster.scheduler_address))
+        code = plan_batch(_args(jobs_dir, out, "--scheduler", cluster.scheduler_address))
     assert code == 1
     _check_outputs(out, serial_reference)
     assert json.loads((out / "batch.json").read_text())["runner"].startswith("dask")
@@ -132,7 +119,7 @@ def test_non_empty_output_refused_before_planning(jobs_dir, tmp_path):
     (out / "b_r220").mkdir(parents=True)
     (out / "b_r220" / "keep.txt").write_text("user file")
     with pytest.raises(InputError, match="not empty"):
-        plan_batch(_args(jobs_dir, out, workers=1))
+        plan_batch(_args(jobs_dir, out, "--workers", "1"))
     assert sorted(p.name for p in out.iterdir()) == ["b_r220"]  # nothing planned or written
 
 
