@@ -329,25 +329,22 @@ Prints every branch within the joint limits (deg; a rail in mm).  Exit 1: no sol
 """
 
 
+def _triple(parser: argparse.ArgumentParser, flag: str, names: str, help: str, **kw) -> None:
+    """An option of three numbers (``names``: their metavars, e.g. ``"X Y Z"``)."""
+    parser.add_argument(flag, type=float, nargs=3, metavar=tuple(names.split()), help=help, **kw)
+
+
 def _args_ik(ik: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``ik`` sub-command's arguments."""
     ik.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
-    ik.add_argument(
-        "--xyz",
-        type=float,
-        nargs=3,
-        required=True,
-        metavar=("X", "Y", "Z"),
-        help="TCP position, mm, world frame",
-    )
-    ik.add_argument(
+    _triple(ik, "--xyz", "X Y Z", "TCP position, mm, world frame", required=True)
+    _triple(
+        ik,
         "--rpy",
-        type=float,
-        nargs=3,
-        default=(0.0, 0.0, 0.0),
-        metavar=("ROLL", "PITCH", "YAW"),
-        help="TCP orientation, deg (URDF rpy: about fixed x, then y, then z; the TCP z axis is "
+        "ROLL PITCH YAW",
+        "TCP orientation, deg (URDF rpy: about fixed x, then y, then z; the TCP z axis is "
         "the spray axis) (default 0 0 0)",
+        default=(0.0, 0.0, 0.0),
     )
     ik.add_argument(
         "--redundancy",
@@ -436,12 +433,11 @@ Closed-form robots only (srs, puma, ur).  Exit 0; 1 when nothing is reachable; 2
 def _args_workspace(ws: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``workspace`` sub-command's arguments."""
     ws.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
-    ws.add_argument(
+    _triple(
+        ws,
         "--axis",
-        type=float,
-        nargs=3,
+        "NX NY NZ",
         default=(0.0, 0.0, -1.0),
-        metavar=("NX", "NY", "NZ"),
         help="spray axis, gun -> part, world frame (any length) (default 0 0 -1: straight down)",
     )
     ws.add_argument(

@@ -22,3 +22,17 @@ TRAJECTORY_MAX_SAMPLES: Final[int] = 5_000_000
 #: Longest text of one value of trajectory.csv (``%.17g``: sign, 17 digits, point, ``e-308``)
 #: plus its separator, so the planner bounds a file's size before writing it.
 TRAJECTORY_VALUE_CHARS: Final[int] = 25
+
+
+def trajectory_columns(dof: int) -> list[str]:
+    """The columns of a trajectory file with ``dof`` joints: t, q1..qN, qd1..qdN, qdd1..qddN.
+
+    The file format's one definition: the writer (planner.io.trajio) and the independent checker
+    (planner.checks.parse) each read and write the numbers with their own code.
+    """
+    return (
+        ["t"]
+        + [f"q{i + 1}" for i in range(dof)]
+        + [f"qd{i + 1}" for i in range(dof)]
+        + [f"qdd{i + 1}" for i in range(dof)]
+    )

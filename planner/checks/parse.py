@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.conventions import TRAJECTORY_MAX_BYTES, TRAJECTORY_MAX_SAMPLES
+from planner.conventions import TRAJECTORY_MAX_BYTES, TRAJECTORY_MAX_SAMPLES, trajectory_columns
 from robots.errors import InputError
 
 __all__ = ["parse_trajectory_csv", "MAX_TRAJECTORY_BYTES", "MAX_SAMPLES"]
@@ -19,15 +19,6 @@ __all__ = ["parse_trajectory_csv", "MAX_TRAJECTORY_BYTES", "MAX_SAMPLES"]
 #: within (planner.conventions, the one definition).
 MAX_TRAJECTORY_BYTES = TRAJECTORY_MAX_BYTES
 MAX_SAMPLES = TRAJECTORY_MAX_SAMPLES
-
-
-def _header(dof: int) -> list[str]:
-    return (
-        ["t"]
-        + [f"q{i + 1}" for i in range(dof)]
-        + [f"qd{i + 1}" for i in range(dof)]
-        + [f"qdd{i + 1}" for i in range(dof)]
-    )
 
 
 def parse_trajectory_csv(
@@ -51,7 +42,7 @@ def parse_trajectory_csv(
     if not isinstance(dof, (int, np.integer)) or dof < 1:
         raise InputError(f"expected a joint count >= 1, found {dof!r}", where="dof")
     text = _read_text(path, src)
-    want = _header(dof)
+    want = trajectory_columns(dof)
     rows, data_lines = _data_rows(text, want, dof, src)
     try:
         data = np.array(rows, dtype=float)

@@ -17,7 +17,7 @@ from typing import BinaryIO
 
 import numpy as np
 
-from planner.conventions import TRAJECTORY_MAX_BYTES, TRAJECTORY_MAX_SAMPLES
+from planner.conventions import TRAJECTORY_MAX_BYTES, TRAJECTORY_MAX_SAMPLES, trajectory_columns
 from robots.errors import InputError
 from robots.textfile import read_text
 
@@ -28,13 +28,8 @@ MAX_TRAJECTORY_SAMPLES = TRAJECTORY_MAX_SAMPLES
 
 
 def trajectory_header(dof: int) -> list[str]:
-    """Column names of a trajectory with ``dof`` joints."""
-    return (
-        ["t"]
-        + [f"q{i + 1}" for i in range(dof)]
-        + [f"qd{i + 1}" for i in range(dof)]
-        + [f"qdd{i + 1}" for i in range(dof)]
-    )
+    """Column names of a trajectory with ``dof`` joints (:func:`planner.conventions.trajectory_columns`)."""
+    return trajectory_columns(dof)
 
 
 def trajectory_text(
