@@ -645,3 +645,31 @@ def test_planned_trajectory_csv_on_the_rate_grid(rate: float, shape: str) -> Non
     assert result.report["duration_s"] == t_file[-1]
     np.testing.assert_allclose(result.q[-1], default_home(s7), atol=1e-8)
     np.testing.assert_allclose(result.qd[-1], 0.0, atol=1e-8)
+
+
+@pytest.mark.parametrize("failing", [1, 2])
+def test_a_move_ruckig_cannot_make_is_named(monkeypatch, failing: int) -> None:
+    """A move that cannot be timed names its place in the plan: the approach (first move) or the
+    retract (last move of a one-stroke plan), never a bare Ruckig message."""
+    import robots
+    from planner.path import SprayPath, make_stroke
+    from planner.pipeline import PlanOptions, plan
+    from planner.timing import join
+
+    calls = {"n": 0}
+    real = join.connect
+
+    def connect(*args, **kw):
+        calls["n"] += 1
+        if calls["n"] == failing:
+            raise InfeasibleError("connect: no jerk-limited move")
+        return real(*args, **kw)
+
+    monkeypatch.setattr(join, "connect", connect)
+    line = np.array([[-0.75, -0.40, -1.40], [-0.75, -0.10, -1.40]])
+    stroke = make_stroke(line, np.tile([0.0, 0.0, -1.0], (2, 1)), source="line")
+    result = plan(SprayPath([stroke]), robots.load("suspended7"), PlanOptions(speed=0.2))
+    assert not result.feasible
+    reasons = " ".join(f["reason"] for f in result.report["failure"])
+    want = "approach (home -> stroke 1)" if failing == 1 else "retract (stroke 1 -> home)"
+    assert want in reasons and "no jerk-limited move" in reasons

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -282,6 +283,14 @@ def _stroke_vias(vias: Vias | None, i_stroke: int) -> tuple[FloatArray | None, .
     return ((vias[i_stroke - 1][1] if i_stroke > 0 else None), vias[i_stroke][0])
 
 
+def _named_move(name: str, make: Any, *args: Any) -> list[Move]:
+    """``make(*args)``, a move Ruckig cannot make named by its place (``name``) in the plan."""
+    try:
+        return make(*args)
+    except InfeasibleError as exc:
+        raise InfeasibleError(f"the {name}: {exc}") from None
+
+
 def _closing_moves(
     prev: JointState,
     last_via: FloatArray | None,
@@ -357,13 +366,19 @@ def time_and_join(
     prev = JointState(home, np.zeros(dof), np.zeros(dof))
     joined = []
     for i_stroke, stroke in enumerate(strokes):
-        part = _join_stroke(stroke, prev, _stroke_vias(vias, i_stroke), limits, rate_hz)
+        move = (
+            "approach (home -> stroke 1)"
+            if i_stroke == 0
+            else f"between strokes {i_stroke} and {i_stroke + 1}"
+        )
+        part = _join_stroke(stroke, prev, _stroke_vias(vias, i_stroke), limits, rate_hz, move)
         stroke_segment_ids.append([len(segments) + k for k in part.stroke_positions])
         segments.extend(part.segments)
         prev = part.end_state
         joined.append(part)
     last_via = None if vias is None else vias[-1][1]
-    segments.extend(_closing_moves(prev, last_via, home, return_home, limits))
+    retract = f"retract (stroke {len(strokes)} -> home)"
+    segments.extend(_named_move(retract, _closing_moves, prev, last_via, home, return_home, limits))
     _check_sample_count(segments, rate_hz)
     sampled = concatenate(segments, rate_hz)
     timed = tuple(
@@ -401,8 +416,10 @@ def _join_stroke(
     vias: tuple[FloatArray | None, ...],
     limits: JointLimits,
     rate_hz: float,
+    move: str,
 ) -> _JoinedStroke:
-    """Time every piece of a stroke and prepend the move from ``prev`` (through ``vias``)."""
+    """Time every piece of a stroke and prepend the move from ``prev`` (through ``vias``);
+    ``move`` names that move in a failure (``"approach (home -> stroke 1)"``, ...)."""
     segments: list[Segment] = []
     positions: list[int] = []
     ratios: list[float] = []
@@ -416,7 +433,7 @@ def _join_stroke(
         slow.extend(_slow_entries(timing, stroke.s[a], limits))
         start_state = _state_at(timing, 0.0, piece.q[0], 0.0, derivatives)
         if a == 0:  # approach / stroke-to-stroke move, jerk limited (Ruckig)
-            segments.extend(_approach(prev, start_state, vias, limits))
+            segments.extend(_named_move(move, _approach, prev, start_state, vias, limits))
         segments.append(stroke_segment(timing, spline, *derivatives))
         positions.append(len(segments) - 1)
         prev = _state_at(timing, timing.duration, piece.q[-1], piece.s[-1], derivatives)
