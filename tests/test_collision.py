@@ -674,8 +674,8 @@ def test_failures_name_their_stroke_or_move(s7):
     """segment_at maps a time to the stroke or move holding it; a collision and a limit failure
     carry that name."""
     from planner.collision.report import clearance_report
-    from planner.pipeline import _limits_failure, _output_limits
     from planner.timing import segment_at, segment_name
+    from planner.timing.output_limits import limits_failure, output_limits
 
     spans = [(1.0, 2.0), (3.0, 4.0)]
     assert segment_at(spans, 0.5) == {"move": "approach (home -> stroke 1)"}
@@ -705,9 +705,9 @@ def test_failures_name_their_stroke_or_move(s7):
     qdd = np.zeros_like(qq)
     qdd[tt >= 3.5, 0] = 0.5 * s7.acceleration_limit[0]
     rep: dict = {}
-    ok, worst = _output_limits(rep, s7, (tt, qq, np.zeros_like(qq), qdd), spans, True)
+    ok, worst = output_limits(rep, s7, (tt, qq, np.zeros_like(qq), qdd), spans, True)
     assert not ok["jerk"] and "stroke 2" in rep["jerk_warning"]
-    entry = _limits_failure(rep, ok, worst, spans, True)
+    entry = limits_failure(rep, ok, worst, spans, True)
     assert entry["stroke"] == 2 and abs(entry["time_s"] - 3.5) < 0.01
 
 

@@ -12,7 +12,8 @@ from typing import Protocol
 import numpy as np
 
 from planner.io.trajio import OutputDir, trajectory_text
-from planner.pipeline import Plan, tcp_speed, unique_samples
+from planner.path.deviation import unique_samples
+from planner.pipeline import Plan, tcp_speed
 from robots.indicators import INDICATORS
 
 
