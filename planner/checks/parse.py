@@ -12,6 +12,7 @@ import numpy as np
 
 from planner.conventions import TRAJECTORY_MAX_BYTES, TRAJECTORY_MAX_SAMPLES, trajectory_columns
 from robots.errors import InputError
+from robots.textfile import read_text
 
 __all__ = ["parse_trajectory_csv", "MAX_TRAJECTORY_BYTES", "MAX_SAMPLES"]
 
@@ -52,32 +53,9 @@ def parse_trajectory_csv(
 
 
 def _read_text(path: str | Path, src: str) -> str:
-    """The file's text (UTF-8, an optional BOM removed); InputError if unreadable or binary."""
-    try:
-        p = Path(path)
-        if not p.exists():
-            raise InputError("trajectory file not found", source=src)
-        if not p.is_file():
-            raise InputError(
-                "expected a trajectory CSV file, found a directory or device", source=src
-            )
-        size = p.stat().st_size
-        if size > MAX_TRAJECTORY_BYTES:
-            raise InputError(
-                f"expected a file of at most {MAX_TRAJECTORY_BYTES} bytes, found {size} bytes",
-                source=src,
-            )
-        raw = p.read_bytes()
-    except (OSError, ValueError) as exc:  # ValueError: e.g. an embedded NUL in the name
-        raise InputError(f"cannot read the trajectory file: {exc}", source=src) from None
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError as exc:
-        raise InputError(
-            f"expected UTF-8 text, found undecodable bytes ({exc.reason})",
-            source=src,
-            where=raw[: exc.start].count(b"\n") + 1,
-        ) from None
+    """The file's text (UTF-8, an optional BOM removed), read by the one bounded reader of user
+    files; InputError if missing, too large, unreadable or binary."""
+    text = read_text(path, "trajectory CSV", MAX_TRAJECTORY_BYTES)
     if "\x00" in text:
         line = text.count("\n", 0, text.index("\x00")) + 1
         raise InputError("expected text, found a NUL byte", source=src, where=line)

@@ -359,10 +359,8 @@ def raster_mesh(
     max_gap
         Largest distance between consecutive hits in one stroke, m; default 4 * step / cos(max
         incidence).  # assumption: steeper jumps are steps in the part, not one surface.
-    speed
-        TCP speed, m/s, or None for the job default.
-    name
-        Name of the path.
+    speed, name
+        As in :func:`~planner.path.patterns.plane_raster.raster_plane`.
 
     Returns
     -------
