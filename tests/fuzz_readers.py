@@ -189,13 +189,14 @@ def _read_robot(data: bytes, workdir: Path, ext: str, outcomes: _Outcomes, kind:
 
 
 def _read_mesh(data: bytes, workdir: Path, ext: str, outcomes: _Outcomes) -> None:
-    from planner.io.job import _T, load_mesh
+    from planner.io.job import load_mesh
+    from robots.tables import TomlTable
 
     name = f"in.{ext}"
     (workdir / name).write_bytes(data)
 
     def mesh() -> None:
-        m = load_mesh(workdir, _T({"mesh": name, "unit": "mm"}, str(workdir / "job.toml")))
+        m = load_mesh(workdir, TomlTable({"mesh": name, "unit": "mm"}, str(workdir / "job.toml")))
         if not np.isfinite(m.vertices).all():
             raise AssertionError("mesh loaded with non-finite vertices")
 

@@ -44,9 +44,10 @@ from planner.coat import (
     probe_thickness,
 )
 from planner.io.gun_file import job_gun, read_gun
-from planner.io.job import _T, MAX_JOB_BYTES, load_mesh
+from planner.io.job import MAX_JOB_BYTES, load_mesh
 from planner.io.trajio import OutputDir
 from robots.errors import InputError
+from robots.tables import TomlTable
 from robots.textfile import read_toml
 
 __all__ = [
@@ -98,13 +99,13 @@ def _band(lo: float, hi: float, source: str | None, where: str) -> tuple[float, 
     return lo * 1e-6, hi * 1e-6
 
 
-def _coat_table(data: dict[str, Any], src: str) -> _T:
-    coat = _T(data, src).sub("coat") or _T({}, src, "coat.")
+def _coat_table(data: dict[str, Any], src: str) -> TomlTable:
+    coat = TomlTable(data, src).sub("coat") or TomlTable({}, src, "coat.")
     coat.reject_unknown(COAT_KEYS)
     return coat
 
 
-def _target(coat: _T) -> tuple[float, float] | None:
+def _target(coat: TomlTable) -> tuple[float, float] | None:
     v = coat.table.get("target_um")
     if v is None:
         return None
@@ -115,13 +116,13 @@ def _target(coat: _T) -> tuple[float, float] | None:
     return _band(float(v[0]), float(v[1]), coat.source, "key 'coat.target_um'")
 
 
-def _probes(coat: _T) -> tuple[tuple[str, tuple[float, float, float]], ...]:
+def _probes(coat: TomlTable) -> tuple[tuple[str, tuple[float, float, float]], ...]:
     items = coat.table.get("probe", [])
     if not isinstance(items, list) or not all(isinstance(p, dict) for p in items):
         raise coat.err("probe", "expected [[coat.probe]] tables (name, position_mm)")
     out = []
     for i, item in enumerate(items):
-        p = _T(item, coat.source, f"coat.probe[{i}].")
+        p = TomlTable(item, coat.source, f"coat.probe[{i}].")
         p.reject_unknown({"name", "position_mm"})
         pos = p.vec("position_mm")
         if pos is None:
@@ -130,12 +131,14 @@ def _probes(coat: _T) -> tuple[tuple[str, tuple[float, float, float]], ...]:
     return tuple(out)
 
 
-def _job_surface(data: dict[str, Any], coat: _T, base: Path, src: str) -> tuple[Surface, str]:
+def _job_surface(
+    data: dict[str, Any], coat: TomlTable, base: Path, src: str
+) -> tuple[Surface, str]:
     """The workpiece a job names: [coat] mesh, else its [pattern]'s."""
     if "mesh" in coat.table:
         mesh = load_mesh(base, coat)
         return Surface.from_mesh(mesh, str(base / coat.table["mesh"])), str(coat.table["mesh"])
-    pattern = _T(data, src).sub("pattern")
+    pattern = TomlTable(data, src).sub("pattern")
     kind = pattern.table.get("kind") if pattern is not None else None
     if kind == "shell":
         from planner.path.patterns import shell_mesh
@@ -154,7 +157,7 @@ def _job_surface(data: dict[str, Any], coat: _T, base: Path, src: str) -> tuple[
     )
 
 
-def _plane_surface(p: _T) -> Surface:
+def _plane_surface(p: TomlTable) -> Surface:
     """The rectangle of a raster_plane pattern (mm keys), grown by 100 mm on every side."""
     for key in ("origin", "u", "v", "length_u", "length_v"):
         if key not in p.table:
@@ -191,7 +194,9 @@ def coat_setup(
     if workpiece is not None:
         if unit not in ("mm", "m"):
             raise InputError(f"expected mm or m, found {unit!r}", where="--unit")
-        mesh = load_mesh(Path.cwd(), _T({"mesh": str(workpiece), "unit": unit}, "--workpiece"))
+        mesh = load_mesh(
+            Path.cwd(), TomlTable({"mesh": str(workpiece), "unit": unit}, "--workpiece")
+        )
         surface, wp = Surface.from_mesh(mesh, str(workpiece)), str(workpiece)
     elif job is not None:
         surface, wp = _job_surface(data, coat, base, src)

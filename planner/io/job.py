@@ -114,10 +114,6 @@ class Job:
     source: str
 
 
-#: The job reader's table class under its former name (tests and :func:`load_mesh` use it).
-_T = TomlTable
-
-
 def job_table(data: dict[str, Any], source: str) -> TomlTable:
     """A job file as a :class:`TomlTable` (job wording, InputError, coordinates <= MAX_ABS_MM)."""
     return TomlTable(data, source, error=InputError, wording=JOB_WORDING, max_abs=MAX_ABS_MM)

@@ -27,7 +27,7 @@ MAX_MESH_FACES = 5_000_000
 
 
 class MeshTable(Protocol):
-    """What :func:`load_mesh` asks of a job table (the job reader's ``planner.io.job._T``)."""
+    """What :func:`load_mesh` asks of a job table (a :class:`robots.tables.TomlTable`)."""
 
     def err(self, key: str, msg: str) -> InputError: ...
 
