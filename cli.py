@@ -93,6 +93,13 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help=f"redundancy method (default {RedundancyOptions.method}; docs/redundancy.md)",
     )
     pl.add_argument(
+        "--spin",
+        metavar="free|fixed|DEG",
+        help="the gun's turn about its spray axis: free (a round gun; the planner picks it, "
+        "the default), fixed (TCP x across the stroke) or DEG, degrees of TCP x from the "
+        "stroke direction (overrides the job's `spin`; docs/redundancy.md)",
+    )
+    pl.add_argument(
         "--solver",
         choices=tuple(BACKENDS),
         help=f"QP backend of the qp method (default {RedundancyOptions.solver})",
@@ -562,7 +569,7 @@ def _cmd_plan(args) -> int:
     from dataclasses import replace
 
     from planner.commands import plan_coat, plan_verify, print_coat, verify_options
-    from planner.io.job import check_bounds, read_job
+    from planner.io.job import check_bounds, parse_spin, read_job
     from planner.io.outputs import summary, write_plan
     from planner.io.trajio import OutputDir
     from planner.path.waypoints import read_waypoints_csv
@@ -580,6 +587,7 @@ def _cmd_plan(args) -> int:
     if not args.outdir:
         raise InputError("give an output directory with -o OUTDIR", where="plan")
     check_bounds(args.speed, args.rate)  # the job file's bounds, before OUTDIR is touched
+    spin = RedundancyOptions.spin if args.spin is None else parse_spin(args.spin, "--spin")
     if getattr(args, "coat", False) and Path(args.input).suffix.lower() != ".toml":
         raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
     verify = verify_options(args, controller=args.verify) if args.verify else None
@@ -591,6 +599,7 @@ def _cmd_plan(args) -> int:
             "robot": args.robot,
             "speed": args.speed,
             "redundancy": args.redundancy,
+            "spin": args.spin,
             "rate": args.rate,
             "solver": args.solver,
             "clearance_margin": args.clearance_margin,
@@ -614,7 +623,10 @@ def _cmd_plan(args) -> int:
             opts = PlanOptions(
                 speed=None if args.speed is None else args.speed / 1000.0,
                 redundancy=RedundancyOptions(
-                    method=args.redundancy or "qp", solver=args.solver or "proxqp", **margin
+                    method=args.redundancy or "qp",
+                    solver=args.solver or "proxqp",
+                    spin=spin,
+                    **margin,
                 ),
                 rate_hz=args.rate or 250.0,
                 progress=progress,

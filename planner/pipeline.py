@@ -30,6 +30,7 @@ from planner.path.deviation import (
 from planner.path.poses import tcp_poses
 from planner.path.waypoints import check_units
 from planner.redundancy import METHODS, RedundancyOptions, RedundancyResult, resolve
+from planner.redundancy.spin import FIXED_ANGLE, SPIN_MODES, spin_angle, stroke_spin_poses
 from planner.timing import JointLimits, StrokeJoints, segment_at, segment_name, time_and_join
 from planner.timing.output_limits import limits_failure, output_limits
 from robots.display import redundancy_unit, redundancy_values
@@ -121,6 +122,7 @@ class StrokePlan:
     slow_sections: list = field(default_factory=list)
     speed: float = float("nan")
     reference: PathReference | None = None
+    spin: np.ndarray | None = None  # (N,) rad about the spray axis from the reference x
 
 
 @dataclass
@@ -165,6 +167,15 @@ def default_home(robot: Robot) -> np.ndarray:
     return q
 
 
+def _finite_number(value) -> bool:
+    """A real finite number (bool and strings excluded)."""
+    return (
+        isinstance(value, (int, float, np.floating, np.integer))
+        and not isinstance(value, bool)
+        and bool(np.isfinite(value))
+    )
+
+
 def _validate_options(opts: PlanOptions) -> None:
     if opts.speed is not None and not (np.isfinite(opts.speed) and opts.speed > 0):
         raise InputError(
@@ -190,6 +201,13 @@ def _validate_options(opts: PlanOptions) -> None:
             f"expected a clearance margin in [0, {infl * 1000:g}) mm (the QP's clearance rows "
             f"reach {infl * 1000:g} mm), found {m * 1000:g} mm",
             where="clearance_margin",
+        )
+    spin = opts.redundancy.spin
+    if not (spin in SPIN_MODES or _finite_number(spin)):
+        raise InputError(
+            f"expected spin 'free', 'fixed' or a finite angle (degrees in files and at the CLI), "
+            f"found {spin!r}",
+            where="spin",
         )
     if opts.redundancy.method not in METHODS:
         *first, last = METHODS
@@ -352,15 +370,32 @@ def _resolve_stroke(
     sampled = resampled(opts.spacing)
     fine = sampled if opts.spacing <= _REFERENCE_SPACING else resampled(_REFERENCE_SPACING)
     keep, _ = unique_samples(sampled)
-    T = tcp_poses(
-        sampled.points[keep],
-        sampled.axes[keep],
-        None if sampled.x_axis is None else sampled.x_axis[keep],
+    given_x = sampled.x_axis is not None
+    reference = tcp_poses(
+        sampled.points[keep], sampled.axes[keep], sampled.x_axis[keep] if given_x else None
     )
+    spin = opts.redundancy.spin
+    T = reference
+    if not given_x and spin != "free":  # the fan held at an angle to the stroke direction
+        T = stroke_spin_poses(reference, FIXED_ANGLE if spin == "fixed" else float(spin))
     _check_reachable(robot, T, stroke.source or f"stroke {i + 1}")
-    red = resolve(robot, T, sampled.s[keep], sampled.speed[keep], opts.redundancy, scene)
+    red = resolve(
+        robot,
+        T,
+        sampled.s[keep],
+        sampled.speed[keep],
+        opts.redundancy,
+        scene,
+        free_spin=spin == "free" and not given_x,
+    )
+    poses = T if red.poses is None else red.poses
     return StrokePlan(
-        index=i, sampled=sampled, poses=T, redundancy=red, reference=path_reference(fine)
+        index=i,
+        sampled=sampled,
+        poses=poses,
+        redundancy=red,
+        reference=path_reference(fine),
+        spin=spin_angle(poses, reference),
     )
 
 
@@ -650,6 +685,11 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj, tolerance: float) -> dict
     }
     if red.r is not None and np.isfinite(red.r).any():
         entry[f"redundancy_range_{redundancy_unit(robot)}"] = _value_range(robot, red.r)
+    if sp_.spin is not None and sp_.spin.size:
+        entry["spin_range_deg"] = [
+            float(np.degrees(sp_.spin.min())),
+            float(np.degrees(sp_.spin.max())),
+        ]
     if traj is None:
         entry["corners"] = corner_entries(sp_.reference, None)
         return entry

@@ -7,6 +7,9 @@ robot = "suspended7"         # a bundled name or a robot TOML path (relative to 
 path = "strokes.csv"         # a waypoint CSV (relative to the job file) ... or a [pattern] table
 speed = 200.0                # mm/s
 redundancy = "qp"            # qp | relay | fixed
+spin = "free"                # free | fixed | degrees: the gun's turn about its spray axis
+                             # (free: a round gun, the planner picks it; fixed: TCP x across
+                             # the stroke; a number: TCP x at that angle from the stroke)
 rate = 250.0                 # Hz
 solver = "proxqp"            # proxqp | osqp | daqp
 
@@ -52,6 +55,7 @@ clearance_rule = "refuse"    # below the margin: "refuse" (infeasible, exit 1) o
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -67,6 +71,7 @@ from planner.path import SprayPath, patterns, read_waypoints_csv
 from planner.path.waypoints import MAX_SPEED_MM_S as MAX_WAYPOINT_SPEED_MM_S
 from planner.pipeline import PlanOptions
 from planner.redundancy import METHODS, RedundancyOptions
+from planner.redundancy.spin import SPIN_MODES
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 from robots.tables import JOB_WORDING, TomlTable
@@ -87,6 +92,7 @@ _TOP = {
     "name",
     "description",
     "scene",
+    "spin",  # planner.redundancy.spin: free | fixed | degrees
     "gun",  # planner.io.gun_file: the spray gun (coat prediction, spacing = "auto")
     "coat",  # planner.io.coat_files: workpiece, target band, probes
 }
@@ -194,7 +200,8 @@ def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
     )
     solver = ov.get("solver") or top.string("solver", RedundancyOptions.solver, tuple(BACKENDS))
 
-    ropts = _redundancy_weights(top, RedundancyOptions(method=method, solver=solver))
+    spin = _spin(top, ov.get("spin"))
+    ropts = _redundancy_weights(top, RedundancyOptions(method=method, solver=solver, spin=spin))
     popts = PlanOptions(
         speed=None if speed_mm is None else speed_mm / 1000.0, redundancy=ropts, rate_hz=rate
     )
@@ -204,6 +211,35 @@ def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
             popts, tolerance=_tolerance_mm(ov["tolerance"], "--path-tolerance-mm") / 1000.0
         )
     return popts
+
+
+def _spin(top: TomlTable, given: str | None) -> str | float:
+    """The spin option: ``--spin`` (a word or degrees) over the job's ``spin`` key; degrees are
+    returned in rad, ``"free"`` and ``"fixed"`` as they are."""
+    if given is not None:
+        return parse_spin(given, "--spin")
+    if not top.has("spin"):
+        return RedundancyOptions.spin
+    raw = top.table["spin"]
+    if isinstance(raw, str):
+        return top.string("spin", None, SPIN_MODES)
+    return math.radians(top.number("spin", bounds=(-360.0, 360.0)))
+
+
+def parse_spin(text: str, where: str) -> str | float:
+    """``free``, ``fixed`` or a finite angle in degrees (returned in rad), else InputError."""
+    word = str(text).strip()
+    if word in SPIN_MODES:
+        return word
+    try:
+        deg = float(word)
+    except ValueError:
+        deg = math.nan
+    if not math.isfinite(deg) or abs(deg) > 360.0:
+        raise InputError(
+            f"expected free, fixed or an angle in [-360, 360] degrees, found {word!r}", where=where
+        )
+    return math.radians(deg)
 
 
 def _tolerance_mm(value: float, where: str) -> float:

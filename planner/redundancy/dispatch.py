@@ -21,11 +21,16 @@ the stroke, and r_k per sample:
 
 A stroke that cannot be followed on one branch without a joint jump is reported infeasible at the
 first such sample, with the reason.
+
+With a free spin about the spray axis (``RedundancyOptions.spin = "free"``) every method solves on
+the robot whose last arm joint is pinned (``planner.redundancy.spin``) and the result carries the
+spin and the turned poses.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
@@ -33,6 +38,7 @@ from planner.redundancy.fixed import resolve_fixed
 from planner.redundancy.options import RedundancyOptions, RedundancyResult
 from planner.redundancy.qp import resolve_qp
 from planner.redundancy.relay import resolve_relay
+from planner.redundancy.spin import pinned_robot, pinned_spin, rotate_about_z, wrist_pin
 from robots.model import Robot
 
 #: ``(robot, T, s, speed, opts, scene) -> RedundancyResult`` of one method.
@@ -62,20 +68,48 @@ def resolve(
     speed: np.ndarray,
     opts: RedundancyOptions,
     scene=None,
+    *,
+    free_spin: bool = False,
 ) -> RedundancyResult:
     """Dispatch on ``opts.method`` (``qp``, ``relay``, ``fixed``: :data:`METHODS`).
 
     ``scene`` (a ``planner.collision.Scene``) adds clearance rows to the QP method; the
     baselines ignore it (the pipeline validates every method's result against the scene).
+    ``free_spin``: the spin about the spray axis is the planner's to choose (a round gun and no
+    TCP x given by the input); where the tool makes it the last joint alone, that joint is held
+    and ``result.spin`` / ``result.poses`` say how the poses were turned.
     """
     method = METHODS.get(opts.method)
-    if method is not None:
-        return method(robot, T, s, speed, opts, scene)
+    if method is None:
+        _unknown(opts.method)
+    pin = _pin(robot, T) if free_spin else None
+    if pin is None:
+        out = method(robot, T, s, speed, opts, scene)
+        return replace(out, stats={**out.stats, "spin": "reference" if free_spin else "given"})
+    out = method(pinned_robot(robot, pin), T, s, speed, opts, scene)
+    phi = pinned_spin(robot, T, out.r, out.branch, pin)
+    stats = {**out.stats, "spin": "free", "held_joint": robot.joint_names[pin.joint]}
+    return replace(out, spin=phi, poses=rotate_about_z(T, phi), stats=stats)
+
+
+def _pin(robot: Robot, T: np.ndarray):
+    """The wrist pin of the spin at the stroke's first pose (tested at a few redundancy values,
+    as one may have no solution there), or None when the spin is not the last joint alone."""
+    if robot.redundancy is None:
+        return wrist_pin(robot, T[0], None)
+    lo, hi = robot.redundancy_range
+    for r in np.linspace(lo, hi, 8, endpoint=robot.redundancy != "arm_angle"):
+        pin = wrist_pin(robot, T[0], float(r))
+        if pin is not None:
+            return pin
+    return None
+
+
+def _unknown(name: str) -> None:
     from robots.errors import InputError
 
     names = list(METHODS)
     raise InputError(
-        f"unknown redundancy method {opts.method!r}; expected "
-        f"{', '.join(names[:-1])} or {names[-1]}",
+        f"unknown redundancy method {name!r}; expected {', '.join(names[:-1])} or {names[-1]}",
         where="redundancy",
     )

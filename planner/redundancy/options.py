@@ -69,6 +69,10 @@ class RedundancyOptions:
         Above ``soft_threshold`` an indicator also costs ``w_excess (J - soft)^2`` per metre,
         so the QP pushes hardest on the largest indicators. assumption: 0.7 (just below the
         seed's thresholds J_th = 0.7..0.8) and 1e4.
+    spin : str | float
+        The spin about the spray axis (``planner.redundancy.spin``): ``"free"`` (a round gun: the
+        planner chooses it), ``"fixed"`` (TCP x across the stroke, a flat fan held across) or an
+        angle (rad) of TCP x from the stroke direction. assumption: ``"free"``.
     """
 
     method: str = "qp"
@@ -92,6 +96,7 @@ class RedundancyOptions:
     soft_threshold: float = 0.7  # assumption, see the docstring
     w_elastic: float = 1e3  # assumption, see build_qp
     w_excess: float = 1e4  # assumption, see the docstring
+    spin: str | float = "free"  # assumption, see the docstring
 
 
 @dataclass(frozen=True)
@@ -112,6 +117,11 @@ class RedundancyResult:
         (N, K) one column per indicator of ``robots.indicators.INDICATORS`` (J1..J4).
     stats : dict
         ``iterations``, ``qp_time_s``, ``time_s`` and similar.
+    spin : np.ndarray | None
+        (N,) spin about the spray axis (rad) the method added to the poses it was given (free
+        spin), else None.
+    poses : np.ndarray | None
+        (N, 4, 4) the poses the joint path follows when the method turned them (free spin).
     """
 
     q: np.ndarray
@@ -121,3 +131,5 @@ class RedundancyResult:
     failure: dict | None
     indicators: np.ndarray
     stats: dict = field(default_factory=dict)
+    spin: np.ndarray | None = None
+    poses: np.ndarray | None = None
