@@ -85,7 +85,7 @@ def _coefficients(
 
 def _x_bound(co: _Coefficients, lim: _Limits) -> FloatArray:
     """Upper bound on x = sd^2 from the speed cap and the joint velocity limits: (M,)."""
-    with np.errstate(divide="ignore"):
+    with np.errstate(divide="ignore", over="ignore"):  # a still joint: no bound (inf)
         x_joint = np.min((lim.velocity / np.abs(co.q_s)) ** 2, axis=1)
     return np.minimum(lim.speed**2, x_joint)
 
