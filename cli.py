@@ -63,11 +63,8 @@ Job file keys: docs/job-toml.md; waypoint CSV: docs/waypoint-csv.md; outputs: do
 
 def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``plan`` sub-command's arguments."""
-    from planner.commands import verdict_args
-    from planner.conventions import DEFAULT_RATE_HZ
-    from planner.redundancy import METHODS, RedundancyOptions
+    from planner.commands import planning_args, verdict_args
     from planner.sim import CONTROLLERS
-    from solvers.qp import BACKENDS
 
     pl.add_argument(
         "input",
@@ -87,29 +84,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help="commanded TCP spray speed, mm/s (overrides the job's `speed`; a CSV speed column "
         "wins for its strokes; at most 1e6 as in a job; default: each robot's limits decide)",
     )
-    pl.add_argument(
-        "--redundancy",
-        choices=tuple(METHODS),
-        help=f"redundancy method (default {RedundancyOptions.method}; docs/redundancy.md)",
-    )
-    pl.add_argument(
-        "--spin",
-        metavar="free|fixed|DEG",
-        help="the gun's turn about its spray axis: free (a round gun; the planner picks it, "
-        "the default), fixed (TCP x across the stroke) or DEG, degrees of TCP x from the "
-        "stroke direction (overrides the job's `spin`; docs/redundancy.md)",
-    )
-    pl.add_argument(
-        "--solver",
-        choices=tuple(BACKENDS),
-        help=f"QP backend of the qp method (default {RedundancyOptions.solver})",
-    )
-    pl.add_argument(
-        "--rate",
-        type=float,
-        metavar="HZ",
-        help=f"output sample rate, Hz (default {DEFAULT_RATE_HZ:g}, seed 000 Table 7; at most 10000 as in a job)",
-    )
+    planning_args(pl)
     pl.add_argument(
         "-o", "--outdir", help="output directory (created; required; refused when not empty)"
     )
@@ -118,21 +93,6 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--no-plots", action="store_true", help="skip the PNG plots (default: write them)"
     )
     _progress(pl, "strokes (with --batch: over jobs)")
-    pl.add_argument(
-        "--clearance-margin",
-        type=float,
-        metavar="MM",
-        help="clearance the links and gun body keep from the job's [scene] obstacles, mm "
-        "(default: the job's [scene] clearance_margin, else 20 mm, an assumption); below it the "
-        "plan is refused or warned as the job's clearance_rule says (default refuse)",
-    )
-    pl.add_argument(
-        "--path-tolerance-mm",
-        type=float,
-        metavar="MM",
-        help="largest TCP deviation from the input path on its straight parts, mm (default "
-        "0.01, an assumption: the planner's TCP target; corner blends add their own)",
-    )
     pl.add_argument(
         "--verify",
         choices=tuple(CONTROLLERS),

@@ -150,6 +150,52 @@ def plan_verify(out, result, robot, options) -> tuple[str, bool]:
     return verification_summary(ver), ver.passed
 
 
+def planning_args(pl: Any) -> None:
+    """How ``plan`` plans: redundancy method, spin, QP backend, rate, clearance, tolerance."""
+    from planner.conventions import DEFAULT_RATE_HZ
+    from planner.redundancy import METHODS, RedundancyOptions
+    from solvers.qp import BACKENDS
+
+    pl.add_argument(
+        "--redundancy",
+        choices=tuple(METHODS),
+        help=f"redundancy method (default {RedundancyOptions.method}; docs/redundancy.md)",
+    )
+    pl.add_argument(
+        "--spin",
+        metavar="free|fixed|DEG",
+        help="the gun's turn about its spray axis: free (a round gun; the planner picks it, "
+        "the default), fixed (TCP x across the stroke) or DEG, degrees of TCP x from the "
+        "stroke direction (overrides the job's `spin`; docs/redundancy.md)",
+    )
+    pl.add_argument(
+        "--solver",
+        choices=tuple(BACKENDS),
+        help=f"QP backend of the qp method (default {RedundancyOptions.solver})",
+    )
+    pl.add_argument(
+        "--rate",
+        type=float,
+        metavar="HZ",
+        help=f"output sample rate, Hz (default {DEFAULT_RATE_HZ:g}, seed 000 Table 7; at most 10000 as in a job)",
+    )
+    pl.add_argument(
+        "--clearance-margin",
+        type=float,
+        metavar="MM",
+        help="clearance the links and gun body keep from the job's [scene] obstacles, mm "
+        "(default: the job's [scene] clearance_margin, else 20 mm, an assumption); below it the "
+        "plan is refused or warned as the job's clearance_rule says (default refuse)",
+    )
+    pl.add_argument(
+        "--path-tolerance-mm",
+        type=float,
+        metavar="MM",
+        help="largest TCP deviation from the input path on its straight parts, mm (default "
+        "0.01, an assumption: the planner's TCP target; corner blends add their own)",
+    )
+
+
 def verdict_args(parser: Any) -> None:
     """The pass criteria of a verification (``simulate``, ``plan --verify``)."""
     from planner.sim import MAX_SATURATION_PERCENT, TOLERANCE_MM

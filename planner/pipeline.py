@@ -276,6 +276,36 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
     feasible = all(sp_.redundancy.feasible for sp_ in strokes)
     if not feasible:
         return _infeasible(robot, opts, strokes, (planning_time, n_samples), None, scene)
+    result = _timed_plan(robot, opts, strokes, scene, (t_start, planning_time, n_samples))
+    if result.feasible or not any(sp_.redundancy.fallback is not None for sp_ in strokes):
+        return result
+    # the speed stage's joint path could not be timed within the limits: the QP's stands
+    undone = [_undo_speed_stage(sp_) for sp_ in strokes]
+    return _timed_plan(robot, opts, undone, scene, (t_start, planning_time, n_samples))
+
+
+def _undo_speed_stage(sp_: StrokePlan) -> StrokePlan:
+    """The stroke with the redundancy stage's fallback (the QP's result) in place of its own."""
+    red = sp_.redundancy
+    if red.fallback is None:
+        return sp_
+    note = "undone: the refined joint path could not be timed within the limits"
+    back = replace(red.fallback, stats={**red.fallback.stats, "speed_stage": note})
+    if back.poses is None or red.spin is None or back.spin is None or sp_.spin is None:
+        return replace(sp_, redundancy=back)
+    return replace(sp_, redundancy=back, poses=back.poses, spin=sp_.spin - red.spin + back.spin)
+
+
+def _timed_plan(
+    robot: Robot,
+    opts: PlanOptions,
+    strokes: list[StrokePlan],
+    scene: Scene | None,
+    clock: tuple[float, float, int],
+) -> Plan:
+    """Time and join resolved strokes and build the plan (``clock``: the planning's start time,
+    its redundancy time s and the path samples)."""
+    t_start, planning_time, n_samples = clock
     try:
         strokes, traj = _time_and_join(robot, strokes, opts)
     except InfeasibleError as exc:  # a stroke or a move that cannot be timed: where and why

@@ -18,6 +18,11 @@ the stroke, and r_k per sample:
     rate and acceleration terms (``planner.redundancy.terms``).  It is re-linearised a few
     times (sequential QP with a trust region); the start comes from a dynamic programme over a
     coarse grid of r, which also picks the branch.
+``speed``
+    the ``qp`` result refined by one whole-stroke NLP (CasADi, IPOPT) over the redundancy and
+    the path speed together, with the joint velocity, acceleration and jerk at that speed as
+    constraints and the shortfall below the commanded speed first in the objective
+    (``planner.redundancy.speed``); the QP's result stands where the NLP does not improve it.
 
 A stroke that cannot be followed on one branch without a joint jump is reported infeasible at the
 first such sample, with the reason.
@@ -38,6 +43,7 @@ from planner.redundancy.fixed import resolve_fixed
 from planner.redundancy.options import RedundancyOptions, RedundancyResult
 from planner.redundancy.qp import resolve_qp
 from planner.redundancy.relay import resolve_relay
+from planner.redundancy.speed import resolve_speed
 from planner.redundancy.spin import pinned_robot, pinned_spin, rotate_about_z, wrist_pin
 from robots.model import Robot
 
@@ -49,6 +55,10 @@ def _qp(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray, opts, sce
     return resolve_qp(robot, T, s, speed, opts, scene)
 
 
+def _speed(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray, opts, scene=None):
+    return resolve_speed(robot, T, s, speed, opts, scene)
+
+
 def _relay(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray, opts, scene=None):
     return resolve_relay(robot, T, s, speed, opts)
 
@@ -58,7 +68,7 @@ def _fixed(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray, opts, 
 
 
 #: The methods by their user-facing name (``RedundancyOptions.method``).
-METHODS: dict[str, Method] = {"qp": _qp, "relay": _relay, "fixed": _fixed}
+METHODS: dict[str, Method] = {"speed": _speed, "qp": _qp, "relay": _relay, "fixed": _fixed}
 
 
 def resolve(
@@ -86,10 +96,16 @@ def resolve(
     if pin is None:
         out = method(robot, T, s, speed, opts, scene)
         return replace(out, stats={**out.stats, "spin": "reference" if free_spin else "given"})
-    out = method(pinned_robot(robot, pin), T, s, speed, opts, scene)
+    return _turned(robot, T, pin, method(pinned_robot(robot, pin), T, s, speed, opts, scene))
+
+
+def _turned(robot: Robot, T: np.ndarray, pin, out: RedundancyResult) -> RedundancyResult:
+    """A pinned solve's result with the spin it implies and the turned poses (its fallback too:
+    the spin depends on the redundancy, so each result has its own)."""
     phi = pinned_spin(robot, T, out.r, out.branch, pin)
     stats = {**out.stats, "spin": "free", "held_joint": robot.joint_names[pin.joint]}
-    return replace(out, spin=phi, poses=rotate_about_z(T, phi), stats=stats)
+    back = None if out.fallback is None else _turned(robot, T, pin, out.fallback)
+    return replace(out, spin=phi, poses=rotate_about_z(T, phi), stats=stats, fallback=back)
 
 
 def _pin(robot: Robot, T: np.ndarray):

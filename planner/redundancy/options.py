@@ -122,6 +122,9 @@ class RedundancyResult:
         spin), else None.
     poses : np.ndarray | None
         (N, 4, 4) the poses the joint path follows when the method turned them (free spin).
+    fallback : RedundancyResult | None
+        A result to use instead when this one cannot be timed within the limits (the ``speed``
+        method's QP result), else None.
     """
 
     q: np.ndarray
@@ -133,3 +136,4 @@ class RedundancyResult:
     stats: dict = field(default_factory=dict)
     spin: np.ndarray | None = None
     poses: np.ndarray | None = None
+    fallback: RedundancyResult | None = None

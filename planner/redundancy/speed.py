@@ -1,0 +1,282 @@
+"""The ``speed`` method: the ``qp`` result refined by one whole-stroke NLP (CasADi + IPOPT) that
+chooses the redundancy for the time law.
+
+The QP chooses r(s) for the indicators and the joint speed at the commanded TCP speed; the
+acceleration and jerk that the time law must then live with are not in it.  This stage takes
+the QP's r(s) and branch and solves, in sequential convex steps around it, one NLP over the whole
+stroke:
+
+- unknowns: a cubic B-spline increment dr(s) of the redundancy (coefficients every
+  ``knot_spacing``), and the squared path speed b = sd^2 (m^2/s^2) on a grid every
+  :data:`GRID_SPACING` along the stroke;
+- the joint path linearised in dr: q(s) = q0(s) + dq/dr(s) dr(s) (dq/dr by central differences
+  of the held branch's closed form, exact to the closed form's accuracy), its path derivatives
+  q', q'', q''' by finite differences on the samples (linear maps of the coefficients);
+- constraints at every grid point and joint: velocity q' sqrt(b), acceleration q'' b + q' b'/2,
+  jerk (q''' b + 3/2 q'' b' + 1/2 q' b'') sqrt(b) within the limits (b', b'' differences on the
+  grid), b at most the commanded speed squared, joint positions within their limits (less the
+  QP's margin), the rail within its travel, |dr| within the trust region;
+- objective: first the shortfall sum (1 - sqrt(b) / v)^2 below the commanded speed v, then a
+  small proximal term keeping r near the QP's (its indicators) and the smoothness of dr.
+
+The step is accepted only if the stroke it gives is feasible on the held branch, its
+speed cap (the pointwise TCP speed the joint velocity, acceleration and jerk limits allow, see
+:func:`speed_cap`) is higher where it was lowest, and its largest indicator is at most the QP's
+plus :data:`INDICATOR_SLACK`; otherwise (or when IPOPT fails) the QP's result stands and
+``stats["speed_stage"]`` says why.  With a collision scene the QP's clearance rows are not
+repeated here: the stage keeps the QP result when a scene is given (assumption: clearance before
+speed).  The spin about the spray axis is resolved before, by the pin of
+``planner.redundancy.spin`` (it moves the last joint only, so it does not enter this NLP).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from planner.redundancy.common import branch_solutions, finish
+from planner.redundancy.options import FD_STEP, RedundancyOptions, RedundancyResult
+from planner.redundancy.qp import resolve_qp
+from robots.model import Robot
+
+#: Spacing of the time-law grid, m. assumption: 5 mm resolves a 10 mm corner blend.
+GRID_SPACING = 0.005
+#: Largest indicator the stage may add to the QP's (the issue's target). assumption: 0.02.
+INDICATOR_SLACK = 0.02
+#: Sequential steps (re-linearisations). assumption: the QP's r is close already.
+STEPS = 2
+#: Lowest path speed the NLP may choose, as a fraction of the commanded one (keeps sqrt(b)
+#: differentiable). assumption: 1 %.
+MIN_RATIO = 0.01
+#: Weights of the proximal and smoothness terms per metre of path (the shortfall term has weight
+#: 1 per grid point). assumption: small, so that speed comes first.
+W_PROXIMAL = 1e-3
+W_SMOOTH = 1e-6
+#: Share of the joint velocity, acceleration and jerk limits the NLP and the speed cap use: the
+#: time law and the sampled output meet the limits, the linearised NLP only near them.
+#: assumption: 90 %.
+LIMIT_SHARE = 0.9
+#: How far a slow stretch's window reaches either side, m. assumption: 60 mm (three QP knots).
+WINDOW_WIDENING = 0.06
+
+
+def speed_cap(s: np.ndarray, q: np.ndarray, robot: Robot, v: np.ndarray) -> np.ndarray:
+    """Pointwise TCP speed ratio (N,) the joint limits allow along a joint path, at most 1.
+
+    min(1, vlim / |q'| / v, sqrt(alim / |q''|) / v, cbrt(jlim / |q'''|) / v) over the joints: the
+    speed of a time law that is constant near s (transitions ignored), a figure to compare two
+    redundancy choices by, not the time law itself.
+    """
+    d1 = np.gradient(q, s, axis=0)
+    d2 = np.gradient(d1, s, axis=0)
+    d3 = np.gradient(d2, s, axis=0)
+    with np.errstate(divide="ignore"):
+        cap = np.minimum.reduce(
+            [
+                (LIMIT_SHARE * robot.velocity_limit / np.abs(d1)).min(axis=1),
+                np.sqrt(LIMIT_SHARE * robot.acceleration_limit / np.abs(d2)).min(axis=1),
+                np.cbrt(LIMIT_SHARE * robot.jerk_limit / np.abs(d3)).min(axis=1),
+            ]
+        )
+    return np.minimum(1.0, cap / v)
+
+
+def _basis(s: np.ndarray, spacing: float):
+    """Cubic B-spline design matrix (N, K) over s with knots about ``spacing`` apart."""
+    from scipy.interpolate import BSpline
+
+    n_int = max(1, int(np.ceil((s[-1] - s[0]) / spacing)))
+    inner = np.linspace(s[0], s[-1], n_int + 1)
+    t = np.concatenate([[s[0]] * 3, inner, [s[-1]] * 3])
+    x = np.clip(s, s[0], s[-1] - 1e-12 * max(1.0, abs(s[-1])))
+    return BSpline.design_matrix(x, t, 3).toarray()
+
+
+def _dq_dr(robot: Robot, T: np.ndarray, r: np.ndarray, branch: int, q: np.ndarray) -> np.ndarray:
+    """dq/dr (N, dof) on the held branch by central differences, NaN where a side is missing."""
+    qp = branch_solutions(robot, T, r + FD_STEP, branch, limits=False)
+    qm = branch_solutions(robot, T, r - FD_STEP, branch, limits=False)
+    d = qp - qm
+    d[:, robot.revolute] = (d[:, robot.revolute] + np.pi) % (2 * np.pi) - np.pi
+    return d / (2 * FD_STEP)
+
+
+class _Step:
+    """One NLP step around a joint path: the linear maps of the B-spline coefficients."""
+
+    def __init__(self, robot: Robot, s, q, Q, basis, grid, v) -> None:
+        self.robot, self.grid, self.v = robot, grid, v
+        n, dof = q.shape
+        # dq_j(samples) = Q_j * (basis @ z): (dof, N, K), then path derivatives per column
+        M = Q.T[:, :, None] * basis[None, :, :]
+        self.q0 = q[grid]
+        self.Mq = M[:, grid, :]
+        d1q, d1M = np.gradient(q, s, axis=0), np.gradient(M, s, axis=1)
+        d2q, d2M = np.gradient(d1q, s, axis=0), np.gradient(d1M, s, axis=1)
+        d3q, d3M = np.gradient(d2q, s, axis=0), np.gradient(d2M, s, axis=1)
+        self.c = [d[grid] for d in (d1q, d2q, d3q)]  # (G, dof) each
+        self.A = [d[:, grid, :] for d in (d1M, d2M, d3M)]  # (dof, G, K) each
+        self.h = np.diff(s[grid])
+
+    def solve(self, trust: float, margin: float, lower: np.ndarray, upper: np.ndarray):
+        """(z, b) of the NLP, or None when IPOPT does not succeed."""
+        import casadi as ca
+
+        rob, G = self.robot, self.grid.size
+        K = self.A[0].shape[2]
+        opti = ca.Opti()
+        z = opti.variable(K)
+        b = opti.variable(G)
+        vmax2 = self.v**2
+        h = self.h
+        # b' and b'' on the (non-uniform) grid: central differences, one-sided at the ends
+        db = ca.vertcat(
+            (b[1] - b[0]) / h[0],
+            (b[2:] - b[:-2]) / (h[1:] + h[:-1]),
+            (b[-1] - b[-2]) / h[-1],
+        )
+        ddb_in = 2 * ((b[2:] - b[1:-1]) / h[1:] - (b[1:-1] - b[:-2]) / h[:-1]) / (h[1:] + h[:-1])
+        ddb = ca.vertcat(ddb_in[0], ddb_in, ddb_in[-1])
+        root = ca.sqrt(b)
+        cost = ca.sumsqr(1 - root / self.v)
+        cost += W_PROXIMAL * ca.sumsqr(z) + W_SMOOTH * ca.sumsqr(ca.diff(z, 2))
+        for j in range(rob.dof):
+            if not (np.any(self.Mq[j]) or np.any(self.c[0][:, j])):
+                continue  # a joint that does not move (the pinned wrist): no rows
+            d1 = self.c[0][:, j] + ca.mtimes(_sparse(self.A[0][j]), z)
+            d2 = self.c[1][:, j] + ca.mtimes(_sparse(self.A[1][j]), z)
+            d3 = self.c[2][:, j] + ca.mtimes(_sparse(self.A[2][j]), z)
+            qj = self.q0[:, j] + ca.mtimes(_sparse(self.Mq[j]), z)
+            vl, al, jl = (
+                LIMIT_SHARE * rob.velocity_limit[j],
+                LIMIT_SHARE * rob.acceleration_limit[j],
+                LIMIT_SHARE * rob.jerk_limit[j],
+            )
+            opti.subject_to(d1**2 * b <= vl**2)
+            acc = d2 * b + 0.5 * d1 * db
+            opti.subject_to(opti.bounded(-al, acc, al))
+            jerk = (d3 * b + 1.5 * d2 * db + 0.5 * d1 * ddb) * root
+            opti.subject_to(opti.bounded(-jl, jerk, jl))
+            if np.any(self.Mq[j]):  # a joint the redundancy moves (the pinned one does not)
+                opti.subject_to(opti.bounded(lower[j] + margin, qj, upper[j] - margin))
+        opti.subject_to(opti.bounded((MIN_RATIO * self.v) ** 2, b, vmax2))
+        opti.subject_to(opti.bounded(-trust, z, trust))
+        opti.minimize(cost)
+        opti.set_initial(z, 0.0)
+        opti.set_initial(b, 0.25 * vmax2)
+        opti.solver(
+            "ipopt",
+            {"print_time": False},
+            {
+                "print_level": 0,
+                "sb": "yes",
+                "max_iter": 200,
+                "tol": 1e-6,
+            },
+        )
+        try:
+            sol = opti.solve()
+        except RuntimeError:  # IPOPT did not converge: the QP's result stands
+            return None
+        return np.asarray(sol.value(z)).ravel(), np.asarray(sol.value(b)).ravel()
+
+
+def _sparse(A: np.ndarray):
+    """A CasADi matrix with A's zeros structural (the B-spline basis is local: a sparse
+    Jacobian, which is what keeps IPOPT's factorisations small)."""
+    import casadi as ca
+    from scipy.sparse import csc_matrix
+
+    A = np.where(np.abs(A) > 1e-14 * max(1.0, float(np.abs(A).max(initial=0.0))), A, 0.0)
+    m = csc_matrix(A)
+    return ca.DM(ca.Sparsity(m.shape[0], m.shape[1], m.indptr, m.indices), m.data)
+
+
+def _slow_windows(s: np.ndarray, cap: np.ndarray) -> list[np.ndarray]:
+    """Sample indices of each stretch where the speed cap is below 1, widened by
+    :data:`WINDOW_WIDENING` either side (the redundancy must change ahead of a corner)."""
+    slow = cap < 1.0 - 1e-6
+    if not slow.any():
+        return []
+    near = np.zeros_like(slow)
+    for k in np.nonzero(slow)[0]:
+        near |= np.abs(s - s[k]) <= WINDOW_WIDENING
+    edges = np.diff(np.concatenate([[0], near.astype(int), [0]]))
+    starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
+    return [np.arange(a, b) for a, b in zip(starts, ends) if b - a >= 8]
+
+
+def _refined(robot, T, s, best, basis, window, v, trust, margin) -> RedundancyResult | str:
+    """One NLP step over one window: the candidate result, or why there is none."""
+    r = best.r
+    Q = _dq_dr(robot, T, r, best.branch, best.q)
+    if not np.isfinite(Q[window]).all():
+        return "dq/dr undefined on the stroke"
+    step_grid = max(1, int(round(GRID_SPACING / max(float(np.median(np.diff(s))), 1e-6))))
+    grid = np.unique(np.append(window[::step_grid], window[-1]))
+    cols = np.nonzero(np.abs(basis[window]).sum(axis=0) > 0)[0]
+    step = _Step(robot, s, best.q, Q, basis[:, cols], grid, v)
+    found = step.solve(trust, margin, robot.lower, robot.upper)
+    if found is None:
+        return "IPOPT did not converge"
+    r_new = r + basis[:, cols] @ found[0]
+    if robot.redundancy == "rail":
+        r_new = np.clip(r_new, *robot.redundancy_range)
+    return finish(robot, T, s, r_new, best.branch, {})
+
+
+def _largest(res: RedundancyResult) -> float:
+    ind = res.indicators
+    return float(np.nanmax(ind)) if ind.size and not np.isnan(ind).all() else float("inf")
+
+
+def resolve_speed(
+    robot: Robot,
+    T: np.ndarray,
+    s: np.ndarray,
+    speed: np.ndarray,
+    opts: RedundancyOptions,
+    scene=None,
+) -> RedundancyResult:
+    """``speed``: the ``qp`` result, then the whole-stroke NLP described in the module notes."""
+    t0 = time.perf_counter()
+    base = resolve_qp(robot, T, s, speed, opts, scene)
+    stats = dict(base.stats)
+    if robot.redundancy is None or base.r is None or not base.feasible:
+        return replace(base, stats={**stats, "speed_stage": "skipped: no redundancy or QP failed"})
+    if scene is not None:
+        return replace(base, stats={**stats, "speed_stage": "skipped: collision scene"})
+    if s.size < 8 or s[-1] - s[0] < 4 * GRID_SPACING:
+        return replace(base, stats={**stats, "speed_stage": "skipped: stroke too short"})
+    v = float(np.min(speed))
+    basis = _basis(s, opts.knot_spacing)
+    trust = opts.trust if robot.redundancy == "arm_angle" else min(opts.trust, 0.1)
+    best, best_cap = base, speed_cap(s, base.q, robot, speed)
+    windows = _slow_windows(s, best_cap)
+    outcome = "not needed: the QP's joint path holds the commanded speed"
+    if windows:
+        outcome = "kept the QP result: no step raised the speed cap"
+    for window in windows:
+        for _ in range(STEPS):
+            cand = _refined(robot, T, s, best, basis, window, v, trust, opts.limit_margin)
+            if isinstance(cand, str):
+                outcome = f"kept the QP result: {cand}" if best is base else outcome
+                break
+            if not cand.feasible or _largest(cand) > _largest(base) + INDICATOR_SLACK:
+                break
+            cap = speed_cap(s, cand.q, robot, speed)
+            if cap.min() < best_cap.min() - 1e-9 or np.sum(1 - cap) >= np.sum(1 - best_cap):
+                break
+            best, best_cap = cand, cap
+            outcome = "refined by the whole-stroke NLP"
+    stats.update(
+        {
+            "speed_stage": outcome,
+            "speed_cap_min": float(best_cap.min()),
+            "speed_time_s": time.perf_counter() - t0 - float(base.stats.get("time_s", 0.0)),
+            "time_s": time.perf_counter() - t0,
+        }
+    )
+    return replace(best, stats=stats, fallback=None if best is base else base)
