@@ -243,12 +243,12 @@ def test_qp_is_data_and_backends_agree():
 def test_methods_registry_dispatches_and_names_the_choices(s7):
     from planner.redundancy import METHODS, resolve
 
-    assert list(METHODS) == ["qp", "relay", "fixed"]
+    assert list(METHODS) == ["qp", "relay", "fixed", "speed"]
     st = resample(patterns.circle().strokes[0], 0.05, default_speed=SPEED)
     T = tcp_poses(st.points, st.axes)
     res = resolve(s7, T, st.s, st.speed, RedundancyOptions(method="fixed"))
     assert res.indicators.shape[0] == st.s.size
-    with pytest.raises(InputError, match="expected qp, relay or fixed"):
+    with pytest.raises(InputError, match="expected qp, relay, fixed or speed"):
         resolve(s7, T, st.s, st.speed, RedundancyOptions(method="nope"))
 
 

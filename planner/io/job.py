@@ -6,7 +6,7 @@ Units at this edge: mm, mm/s, degrees, Hz (converted to SI on reading).
 robot = "suspended7"         # a bundled name or a robot TOML path (relative to the job file)
 path = "strokes.csv"         # a waypoint CSV (relative to the job file) ... or a [pattern] table
 speed = 200.0                # mm/s
-redundancy = "qp"            # qp | relay | fixed
+redundancy = "qp"            # qp | relay | fixed | speed
 spin = "free"                # free | fixed | degrees: the gun's turn about its spray axis
                              # (free: a round gun, the planner picks it; fixed: TCP x across
                              # the stroke; a number: TCP x at that angle from the stroke)

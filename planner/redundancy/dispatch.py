@@ -68,7 +68,7 @@ def _fixed(robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray, opts, 
 
 
 #: The methods by their user-facing name (``RedundancyOptions.method``).
-METHODS: dict[str, Method] = {"speed": _speed, "qp": _qp, "relay": _relay, "fixed": _fixed}
+METHODS: dict[str, Method] = {"qp": _qp, "relay": _relay, "fixed": _fixed, "speed": _speed}
 
 
 def resolve(
