@@ -276,12 +276,25 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
     feasible = all(sp_.redundancy.feasible for sp_ in strokes)
     if not feasible:
         return _infeasible(robot, opts, strokes, (planning_time, n_samples), None, scene)
-    result = _timed_plan(robot, opts, strokes, scene, (t_start, planning_time, n_samples))
-    if result.feasible or not any(sp_.redundancy.fallback is not None for sp_ in strokes):
+    clock = (t_start, planning_time, n_samples)
+    result = _timed_plan(robot, opts, strokes, scene, clock)
+    if not any(sp_.redundancy.fallback is not None for sp_ in strokes):
         return result
-    # the speed stage's joint path could not be timed within the limits: the QP's stands
-    undone = [_undo_speed_stage(sp_) for sp_ in strokes]
-    return _timed_plan(robot, opts, undone, scene, (t_start, planning_time, n_samples))
+    # the speed stage's refined joint paths stand only where their time law is better
+    undone = _timed_plan(robot, opts, [_undo_speed_stage(sp_) for sp_ in strokes], scene, clock)
+    return result if _time_law_rank(result) > _time_law_rank(undone) else undone
+
+
+def _time_law_rank(result: Plan) -> tuple[bool, float, float]:
+    """Feasible first, then the lowest spray speed ratio, then the shorter trajectory."""
+    rep = result.report
+    ratio = rep.get("min_speed_ratio")
+    duration = rep.get("duration_s")
+    return (
+        bool(result.feasible),
+        float(ratio) if ratio is not None and np.isfinite(ratio) else -1.0,
+        -float(duration) if duration is not None else -np.inf,
+    )
 
 
 def _undo_speed_stage(sp_: StrokePlan) -> StrokePlan:
@@ -289,7 +302,7 @@ def _undo_speed_stage(sp_: StrokePlan) -> StrokePlan:
     red = sp_.redundancy
     if red.fallback is None:
         return sp_
-    note = "undone: the refined joint path could not be timed within the limits"
+    note = "undone: the QP's joint path times better (or the refined one not within the limits)"
     back = replace(red.fallback, stats={**red.fallback.stats, "speed_stage": note})
     if back.poses is None or red.spin is None or back.spin is None or sp_.spin is None:
         return replace(sp_, redundancy=back)

@@ -23,7 +23,9 @@ The step is accepted only if the stroke it gives is feasible on the held branch,
 speed cap (the pointwise TCP speed the joint velocity, acceleration and jerk limits allow, see
 :func:`speed_cap`) is higher where it was lowest, and its largest indicator is at most the QP's
 plus :data:`INDICATOR_SLACK`; otherwise (or when IPOPT fails) the QP's result stands and
-``stats["speed_stage"]`` says why.  With a collision scene the QP's clearance rows are not
+``stats["speed_stage"]`` says why.  An accepted result carries the QP's as its ``fallback``:
+the pipeline times both and keeps the better time law (``planner.pipeline``), so the method is
+never worse than ``qp`` on the same stroke.  With a collision scene the QP's clearance rows are not
 repeated here: the stage keeps the QP result when a scene is given (assumption: clearance before
 speed).  The spin about the spray axis is resolved before, by the pin of
 ``planner.redundancy.spin`` (it moves the last joint only, so it does not enter this NLP).
