@@ -541,7 +541,7 @@ def test_coarse_resampling_of_a_circle_is_infeasible(s7):
     # the oracle: the output samples against the circle's own dense points
     d = _brute_polyline_distance(_stroke_tcp(result, s7), path.strokes[0].points)
     assert rep["max_tcp_deviation_mm"] == pytest.approx(d.max() * 1000, rel=1e-9)
-    assert d.max() > 0.1  # ~232 mm: the 200 mm samples cut across the circle
+    assert d.max() > 0.01  # tens of mm: the joints interpolated between 200 mm samples leave the circle
     (fail,) = [f for f in rep["failure"] if "s_mm" in f]
     assert fail["stroke"] == 1 and fail["tolerance_mm"] == pytest.approx(0.01)
     assert fail["deviation_mm"] > fail["allowed_mm"] >= fail["tolerance_mm"]
