@@ -19,6 +19,7 @@ from planner.path import (
     resample_path,
     write_waypoints_csv,
 )
+from planner.path.blends import clothoid_shape
 from planner.path.patterns import (
     REACH_MAX,
     REACH_MIN,
@@ -309,29 +310,43 @@ def test_rectangle_corner_rules() -> None:
         assert np.max(seg_distance(r.points[a:b], corners[k], corners[k + 1])) <= 1e-12
     assert np.max(np.abs(r.curvature_vec)) == 0.0
     assert fd_tangent_error(r) <= 1e-9
-    # "blend": one segment, arcs of the requested radius, straight elsewhere, tangent continuous
+    # "blend": one segment, G2 clothoid pairs of smallest radius R, straight elsewhere
     R = 0.01
+    half = R * math.pi / 2  # L_h = R theta
+    f, g = clothoid_shape(math.pi / 2)
+    t = f * half
     r = resample(st, 0.001, default_speed=0.3, corner_rule="blend", blend_radius=R)
     segments_ok(r)
     assert len(r.segments) == 1
-    assert abs(r.length - (2.0 - 3 * (2 * R - math.pi * R / 2))) <= 1e-9
+    assert abs(r.length - (2.0 - 3 * (2 * t - 2 * half))) <= 1e-9
     near = np.min(np.linalg.norm(r.points[:, None, :] - corners[None, 1:4, :], axis=2), axis=1)
-    away = near > R * 1.01  # tangent distance t = R tan(45 deg) = R
+    away = near > t * 1.01
     assert np.max(polyline_distance(r.points[away], corners)) <= 1e-9
     kap = np.linalg.norm(r.curvature_vec, axis=1)
-    assert np.all((np.abs(kap[~away] - 1 / R) <= 1e-9) | (kap[~away] == 0.0))
-    assert np.max(kap) == pytest.approx(1 / R, rel=1e-9)
-    # blend points lie at distance R from their arc centres: inside the corner, not on the edges
-    assert np.max(polyline_distance(r.points, corners)) == pytest.approx(R * (1 - S2), rel=1e-3)
+    assert np.all(kap[away] == 0.0)
+    assert np.max(kap) <= 1 / R * (1 + 1e-9) and np.max(kap) >= 1 / R * (1 - 0.001 / half)
+    # curvature continuous: between samples it changes at most by its slope 1 / (R L_h) times ds
+    assert np.max(np.abs(np.diff(kap))) <= 0.001 / (R * half) * 1.001
+    # the finite-difference curvature of the samples is the curvature vector (an independent
+    # oracle for the Fresnel evaluation)
+    dd = (r.points[2:] - 2 * r.points[1:-1] + r.points[:-2]) / np.diff(r.s)[0] ** 2
+    assert np.max(np.linalg.norm(dd - r.curvature_vec[1:-1], axis=1)) <= 1e-2 / R
+    # the blend leaves the polyline by its midpoint's distance g L_h (the corner's bound); the
+    # distance has a kink of slope sin(45 deg) there, so a sample within ds / 2 of it sees less
+    dmax = np.max(polyline_distance(r.points, corners))
+    assert g * half - S2 * 0.0005 <= dmax <= g * half * (1 + 1e-9)
+    assert r.corners[0].bound == pytest.approx(g * half, rel=1e-12)
     turn = angle_between(r.tangent[:-1], r.tangent[1:])
     assert turn.max() <= 0.001 / R * 1.001  # no tangent jump: at most kappa * ds
-    assert fd_tangent_error(r) <= 1.05 * (0.001 / R) ** 2 / 6
     ds = np.diff(r.s)
     chord = np.linalg.norm(np.diff(r.points, axis=0), axis=1)
     assert np.max(np.abs(chord / ds - 1)) <= 0.001**2 / (24 * R**2) * 1.01 + 1e-12
     # the radius shrinks to fit: a 1 m blend on 0.5 m sides uses t = 0.25 m, i.e. R = 0.25 m
     r = resample(st, 0.001, default_speed=0.3, blend_radius=1.0)
-    assert np.max(np.linalg.norm(r.curvature_vec, axis=1)) == pytest.approx(4.0, rel=1e-9)
+    # the blend shrinks to fit: t = 0.25 m on 0.5 m sides, so L_h = t / f, R = L_h / theta
+    r_fit = 0.25 / f / (math.pi / 2)
+    assert r.corners[0].radius == pytest.approx(r_fit, rel=1e-12)
+    assert np.max(np.linalg.norm(r.curvature_vec, axis=1)) == pytest.approx(1 / r_fit, rel=1e-3)
 
 
 def random_polyline(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -425,7 +440,9 @@ def test_blend_is_tangent_continuous_and_hairpin_stops() -> None:
     kmax = np.maximum(k[:-1], k[1:])
     turn = angle_between(r.tangent[:-1], r.tangent[1:])
     assert np.all(turn <= 1.01 * kmax * h + 1e-9)  # G1: the tangent turns only by the curvature
-    assert np.max(k) == pytest.approx(50.0, rel=1e-6)  # the 20 mm blends are the sharpest part
+    # the 20 mm blends are the sharpest part (their curvature peaks at 1 / R, mid-blend)
+    assert np.max(k) <= 50.0 * (1 + 1e-9)
+    assert all(c.radius == pytest.approx(0.02) for c in r.corners if c.kind == "blend")
     # the legs stay exactly straight and the dense quarter circle stays a circle
     leg = r.s < 0.3 - 1e-9
     assert (

@@ -14,39 +14,45 @@ Resampling (:func:`resample`) turns a stroke into samples uniformly spaced in ar
   kept exactly straight and the neighbouring spline is clamped to its direction (G1 join; a C2
   spline through a line followed by a densely sampled arc would bulge the line by centimetres);
   two straight segments meeting at a small turn are joined by a blend arc;
-* a *corner* (turn angle above ``corner_angle_deg``) is either replaced by a circular arc tangent to
-  both neighbouring segments (rule ``"blend"``) or kept sharp and recorded as a stop (rule
-  ``"stop"``; the timing stage brings the gun to rest there).
+* a *corner* (turn angle above ``corner_angle_deg``) is either replaced by a curvature-continuous
+  blend tangent to both neighbouring segments (rule ``"blend"``: a symmetric clothoid pair,
+  :mod:`planner.path.blends`) or kept sharp and recorded as a stop (rule ``"stop"``; the timing
+  stage brings the gun to rest there).
 
-Blend sizing: a blend of radius R at a corner of turn angle theta starts and ends at the tangent
-distance t = R tan(theta/2) from the corner along the two neighbouring input segments.  t is
-limited to half of the shorter neighbouring segment, so that two blends never overlap and every
-input segment keeps (part of) its straight line; the radius actually used is then
-t / tan(theta/2), smaller than requested (so a corner next to densely sampled points gets a small
-blend: its neighbouring segment is short).  A turn above ``_REVERSAL_DEG`` (a hairpin) is always a
-stop: an arc tangent to two nearly opposite lines degenerates to a point.
+Blend sizing: the blend radius R is the blend's smallest radius of curvature (at its midpoint; the
+TCP's largest centripetal acceleration is v^2 / R).  A clothoid pair of smallest radius R at a
+turn theta has half length L_h = R theta and starts and ends at the tangent distance
+t = f(theta) L_h from the corner along the two neighbouring input segments
+(:func:`planner.path.blends.clothoid_shape`).  t is limited to half of the shorter neighbouring
+segment, so that two blends never overlap and every input segment keeps (part of) its straight
+line; the radius actually used is then smaller than requested (so a corner next to densely sampled
+points gets a small blend: its neighbouring segment is short).  Each corner's radius can be given
+on its own (``blend_radii``: the corner sizing of :mod:`planner.corners`).  A turn above
+``_REVERSAL_DEG`` (a hairpin) is always a stop: a blend tangent to two nearly opposite lines
+degenerates to a point.
 
-The path is G1 everywhere inside a segment; the curvature jumps where an arc or a line meets
-another piece (as any line-arc path does), and is continuous inside a spline run.
+The path is G1 everywhere inside a segment and G2 across a corner blend (its curvature is 0 where
+it meets the lines); the curvature is continuous inside a spline run and may jump where a spline
+run meets a line (a smooth run of the user's own points).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from planner.path.blends import ClothoidPair, clothoid_shape
 from planner.path.curves import (
-    ArcPiece,
     LinePiece,
     Piece,
     PieceSamples,
     SplinePiece,
     orthonormal_x,
     slerp,
-    unit_rows,
 )
 from planner.path.stroke import DUPLICATE_TOL, Corner, SampledStroke, SprayPath, Stroke
 from robots.errors import InputError
@@ -221,16 +227,25 @@ def _joins(poly: _Polyline, corner_rule: str) -> dict[int, str]:
 
 
 def _blend_arcs(
-    poly: _Polyline, joins: dict[int, str], blend_radius: float
-) -> dict[int, tuple[float, float]]:
-    """Blend vertex -> (tangent distance t, radius), both m, fitted as in the module docstring."""
+    poly: _Polyline,
+    joins: dict[int, str],
+    blend_radius: float,
+    blend_radii: Mapping[int, float] | None = None,
+) -> dict[int, tuple[float, float, float]]:
+    """Blend vertex -> (tangent distance t, smallest radius R, half length L_h), all m, fitted as
+    in the module docstring; ``blend_radii`` overrides the requested radius of corner k (its index
+    among the stroke's blend and stop joins, as in ``SampledStroke.corners``)."""
     turn, L = poly.turn, poly.L
-    arcs: dict[int, tuple[float, float]] = {}  # vertex -> (tangent distance t, radius)
-    for v, kind in joins.items():
-        if kind == "blend":
-            tan_h = math.tan(0.5 * turn[v])
-            t = min(blend_radius * tan_h, 0.5 * L[v - 1], 0.5 * L[v])  # fit: see module docstring
-            arcs[v] = (t, t / tan_h)
+    wanted = dict(blend_radii or {})
+    order = [v for v in sorted(joins) if joins[v] in ("blend", "stop")]
+    arcs: dict[int, tuple[float, float, float]] = {}
+    for k, v in enumerate(order):
+        if joins[v] != "blend":
+            continue
+        f, _ = clothoid_shape(float(turn[v]))
+        half = wanted.get(k, blend_radius) * turn[v]  # kappa_max = turn / L_h = 1 / R
+        t = min(f * half, 0.5 * L[v - 1], 0.5 * L[v])  # fit: see module docstring
+        arcs[v] = (t, t / f / turn[v], t / f)
     return arcs
 
 
@@ -266,19 +281,19 @@ _ArcStart = tuple[np.ndarray, np.ndarray, float, np.ndarray | None]
 
 
 def _run_vertices(
-    poly: _Polyline, arcs: dict[int, tuple[float, float]], i0: int, i1: int
+    poly: _Polyline, arcs: dict[int, tuple[float, float, float]], i0: int, i1: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
     """Points, axes, speeds and x axes of the run i0..i1, its ends moved to blend tangent points."""
     P, A, V, X, L = poly.P, poly.A, poly.V, poly.X, poly.L
     RP, RA, RV = P[i0 : i1 + 1].copy(), A[i0 : i1 + 1].copy(), V[i0 : i1 + 1].copy()
     RX = None if X is None else X[i0 : i1 + 1].copy()
     if i0 in arcs:  # run starts at the end of a blend: tangent point on segment i0 -> i0+1
-        t, _ = arcs[i0]
+        t = arcs[i0][0]
         RP[0], RA[0], RV[0], x = _on_segment(P, A, V, X, i0, i0 + 1, t / L[i0])
         if RX is not None:
             RX[0] = x
     if i1 in arcs:  # run ends at the start of a blend: tangent point on segment i1-1 -> i1
-        t, _ = arcs[i1]
+        t = arcs[i1][0]
         RP[-1], RA[-1], RV[-1], x = _on_segment(P, A, V, X, i1, i1 - 1, t / L[i1 - 1])
         if RX is not None:
             RX[-1] = x
@@ -287,24 +302,22 @@ def _run_vertices(
 
 def _blend_arc(
     poly: _Polyline,
-    arcs: dict[int, tuple[float, float]],
+    arcs: dict[int, tuple[float, float, float]],
     v: int,
     start: _ArcStart,
     a1: np.ndarray,
     v1: float,
     x1: np.ndarray | None,
-) -> ArcPiece:
-    """The blend arc at vertex v from ``start`` to the run that follows (axis a1, speed v1, x x1)."""
-    t, rad = arcs[v]
+) -> ClothoidPair:
+    """The G2 blend at vertex v from ``start`` to the run that follows (axis a1, speed v1, x x1)."""
+    _, _, half = arcs[v]
     p0, a0, v0, x0 = start
-    d1, d2 = poly.D[v - 1], poly.D[v]
-    centre = poly.P[v] + unit_rows(d2 - d1) * rad / math.cos(0.5 * poly.turn[v])
-    return ArcPiece(
-        centre,
-        (p0 - centre) / rad,
-        d1,
-        rad,
-        float(poly.turn[v]),
+    return ClothoidPair(
+        p0=p0,
+        d1=poly.D[v - 1],
+        d2=poly.D[v],
+        turn=float(poly.turn[v]),
+        half=half,
         a0=a0,
         a1=a1,
         v0=v0,
@@ -317,7 +330,7 @@ def _blend_arc(
 def _pieces(
     poly: _Polyline,
     joins: dict[int, str],
-    arcs: dict[int, tuple[float, float]],
+    arcs: dict[int, tuple[float, float, float]],
     periodic: bool,
 ) -> list[list[Piece]]:
     """Pieces run by run, in groups: a stop join closes a group (one stop-free segment)."""
@@ -403,14 +416,14 @@ def _merge(parts: list[PieceSamples], order: list[np.ndarray], m: int) -> PieceS
 
 
 def _corners(
-    poly: _Polyline, joins: dict[int, str], arcs: dict[int, tuple[float, float]]
+    poly: _Polyline, joins: dict[int, str], arcs: dict[int, tuple[float, float, float]]
 ) -> tuple[Corner, ...]:
     """The blend and stop joins of the polyline, with their place along it (m) and radius."""
     s_vertex = np.r_[0.0, np.cumsum(poly.L)]
     out = []
     for v in sorted(joins):
         if joins[v] in ("blend", "stop"):
-            t, rad = arcs.get(v, (0.0, 0.0))
+            t, rad, _ = arcs.get(v, (0.0, 0.0, 0.0))
             out.append(Corner(float(s_vertex[v]), rad, float(poly.turn[v]), t, joins[v]))
     return tuple(out)
 
@@ -451,6 +464,7 @@ def resample(
     corner_angle_deg: float = 20.0,
     corner_rule: str = "blend",
     blend_radius: float = 0.010,
+    blend_radii: Mapping[int, float] | None = None,
 ) -> SampledStroke:
     """Resample a stroke uniformly in arc length.
 
@@ -468,10 +482,15 @@ def resample(
         Turn angle between successive input segments above which a vertex is a corner, deg.
         # assumption: 20 deg - a polyline sampled from a smooth curve turns far less per vertex.
     corner_rule
-        ``"blend"``: replace each corner by a tangent circular arc of ``blend_radius`` (reduced to
-        fit, see module docstring); ``"stop"``: keep the sharp corner and end a segment there.
+        ``"blend"``: replace each corner by a G2 clothoid-pair blend of smallest radius
+        ``blend_radius`` (reduced to fit, see module docstring); ``"stop"``: keep the sharp corner
+        and end a segment there.
     blend_radius
-        Requested blend radius, m.  # assumption: 10 mm, small against a spray fan.
+        Requested smallest radius of curvature of a blend, m.  # assumption: 10 mm, small
+        against a spray fan.
+    blend_radii
+        Corner index (among ``SampledStroke.corners``) -> requested radius (m) for that corner
+        instead of ``blend_radius`` (the corner sizing sets them).
 
     Returns
     -------
@@ -489,7 +508,8 @@ def resample(
     A closed stroke (last point = first point) whose closing turn is not a corner and that has no
     other join is interpolated by a periodic spline (smooth through its start).  The spray axis
     (and the gun x axis, if fixed) is interpolated by the same spline parameter and normalised;
-    across a blend it is slerped from its value at the blend start to its value at the blend end.
+    across a blend it is slerped from its value at the blend start to its value at the blend end
+    (by arc length).
     The speed is interpolated linearly between input points (no overshoot below zero).
     """
     if not isinstance(stroke, Stroke):
@@ -504,7 +524,7 @@ def resample(
     v_in = _input_speeds(stroke, default_speed)
     poly = _polyline(stroke, v_in, ang)
     joins = _joins(poly, corner_rule)
-    arcs = _blend_arcs(poly, joins, blend_radius)
+    arcs = _blend_arcs(poly, joins, blend_radius, blend_radii)
     poly, periodic = _close_periodic(poly, joins, ang)
     groups = _pieces(poly, joins, arcs, periodic)
     out = _sampled_stroke(groups, spacing, stroke.source, poly.X is not None)

@@ -321,7 +321,7 @@ class Corner:
     s
         Arc length of the vertex along the polyline, m.
     radius
-        Blend radius actually used, m (0 at a stop corner).
+        Smallest radius of curvature of the blend actually used, m (0 at a stop corner).
     turn
         Turn angle at the vertex, rad.
     tangent
@@ -338,9 +338,11 @@ class Corner:
 
     @property
     def bound(self) -> float:
-        """Largest distance (m) of the blend arc from the polyline: R (1 - cos(turn / 2)), at the
-        arc's midpoint (its distance to either line); 0 at a stop."""
-        return self.radius * (1.0 - float(np.cos(0.5 * self.turn)))
+        """Largest distance (m) of the blend from the polyline: the clothoid pair's midpoint
+        distance from either line (:func:`planner.path.blends.blend_deviation`); 0 at a stop."""
+        from planner.path.blends import blend_deviation  # why: blends imports the pieces
+
+        return blend_deviation(self.radius, self.turn)
 
 
 @dataclass(frozen=True)
