@@ -127,6 +127,20 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "0.01, an assumption: the planner's TCP target; corner blends add their own)",
     )
     pl.add_argument(
+        "--min-speed-ratio",
+        type=float,
+        metavar="RATIO",
+        help="lowest spray speed / commanded speed on the spraying parts, in (0, 1]; below it "
+        "the plan is infeasible (default 0.95, an assumption)",
+    )
+    pl.add_argument(
+        "--corner-tolerance-mm",
+        type=float,
+        metavar="MM",
+        help="largest deviation of a corner blend sized to the robot from the input path, mm "
+        "(default 10, an assumption: like a controller's zone)",
+    )
+    pl.add_argument(
         "--verify",
         choices=tuple(CONTROLLERS),
         help="simulate this controller on a feasible plan right after planning, into "
@@ -562,7 +576,7 @@ def _cmd_plan(args) -> int:
     from dataclasses import replace
 
     from planner.commands import plan_coat, plan_verify, print_coat, verify_options
-    from planner.io.job import check_bounds, read_job
+    from planner.io.job import check_bounds, read_job, speed_options
     from planner.io.outputs import summary, write_plan
     from planner.io.trajio import OutputDir
     from planner.path.waypoints import read_waypoints_csv
@@ -595,6 +609,8 @@ def _cmd_plan(args) -> int:
             "solver": args.solver,
             "clearance_margin": args.clearance_margin,
             "tolerance": args.path_tolerance_mm,
+            "min_speed_ratio": args.min_speed_ratio,
+            "corner_tolerance": args.corner_tolerance_mm,
         }
         if src.suffix.lower() == ".toml":
             job = read_job(src, overrides)
@@ -621,6 +637,7 @@ def _cmd_plan(args) -> int:
             )
             if args.path_tolerance_mm is not None:
                 opts = replace(opts, tolerance=args.path_tolerance_mm / 1000.0)
+            opts = speed_options(None, overrides, opts)
         result = plan(path, robot, opts)
         if getattr(args, "coat", False) and result.feasible:
             plan_coat(src, out, result, plots=not args.no_plots)

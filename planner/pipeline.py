@@ -12,12 +12,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.conventions import (
-    DEFAULT_RATE_HZ,
-    TRAJECTORY_MAX_BYTES,
-    TRAJECTORY_MAX_SAMPLES,
-    TRAJECTORY_VALUE_CHARS,
-)
+from planner.conventions import DEFAULT_RATE_HZ
+from planner.corners import size_corners, speed_requirement
 from planner.path import SampledStroke, SprayPath, Stroke, resample
 from planner.path.deviation import (
     PathReference,
@@ -28,10 +24,17 @@ from planner.path.deviation import (
     unique_samples,
 )
 from planner.path.poses import tcp_poses
+from planner.path.split import split_stroke
 from planner.path.waypoints import check_units
 from planner.redundancy import METHODS, RedundancyOptions, RedundancyResult, resolve
-from planner.timing import JointLimits, StrokeJoints, segment_at, segment_name, time_and_join
-from planner.timing.output_limits import limits_failure, output_limits
+from planner.timing import (
+    JointLimits,
+    StrokeJoints,
+    segment_at,
+    segment_name,
+    time_and_join,
+)
+from planner.timing.output_limits import limits_failure, output_limits, size_failure
 from robots.display import redundancy_unit, redundancy_values
 from robots.errors import InfeasibleError, InputError
 from robots.indicators import INDICATOR_NAMES
@@ -56,9 +59,23 @@ class PlanOptions:
     spacing : float
         Arc-length resampling step, m.  assumption: 1 mm.
     corner_rule : str
-        ``"blend"`` (a tangent arc of ``blend_radius``) or ``"stop"`` (the gun stops at corners).
+        ``"blend"`` (a G2 clothoid-pair blend, sized to the robot: :mod:`planner.corners`),
+        ``"stop"`` (the gun stops at corners and goes again) or ``"split"`` (the stroke ends at a
+        corner, runs ``overrun`` beyond it gun-off, and the next starts ``overrun`` before it:
+        a turn-around outside the painted area, :mod:`planner.path.split`).
     blend_radius : float
-        m. assumption: 10 mm.
+        Smallest radius of curvature of a blend before sizing, m. assumption: 10 mm.
+    corner_tolerance : float
+        Largest deviation (m) of a sized corner blend from the user's polyline (like a
+        controller's zone): blends are enlarged while the spray speed falls short at them, up to
+        this. assumption: 10 mm, well inside a spray fan of 100+ mm.
+    min_speed_ratio : float
+        Lowest spray speed / commanded speed allowed on the spraying parts of strokes (stops of
+        ``"stop"`` corners and split overruns excepted); below it the plan is infeasible.
+        assumption: 0.95 (film thickness goes as 1 / speed: at most ~5 % thicker).
+    overrun : float
+        With ``"split"``: the gun-off run beyond a corner and before the next stroke, m.
+        assumption: 50 mm.
     corner_angle_deg : float
         Turns above this are corners. assumption: 20 deg.
     home : np.ndarray | None
@@ -92,6 +109,9 @@ class PlanOptions:
     spacing: float = 0.001
     corner_rule: str = "blend"
     blend_radius: float = 0.010
+    corner_tolerance: float = 0.010
+    min_speed_ratio: float = 0.95
+    overrun: float = 0.05
     corner_angle_deg: float = 20.0
     home: np.ndarray | None = None
     return_home: bool = True
@@ -109,7 +129,11 @@ _REFERENCE_SPACING = 0.001
 
 @dataclass(frozen=True)
 class StrokePlan:
-    """One stroke's samples and outcome (the timing fields are NaN until the stroke is timed)."""
+    """One stroke's samples and outcome (the timing fields are NaN until the stroke is timed).
+
+    ``stops``: report entries of the stop-corner stops; ``spray``: the arc length range (m) where
+    the gun sprays (a split stroke's overruns outside it; None: all of it); ``corner_sizes``: the
+    :class:`planner.corners.CornerSize` of every corner once sized."""
 
     index: int
     sampled: SampledStroke
@@ -121,6 +145,9 @@ class StrokePlan:
     slow_sections: list = field(default_factory=list)
     speed: float = float("nan")
     reference: PathReference | None = None
+    stops: list = field(default_factory=list)
+    spray: tuple[float, float] | None = None
+    corner_sizes: tuple = ()
 
 
 @dataclass
@@ -176,10 +203,20 @@ def _validate_options(opts: PlanOptions) -> None:
         raise InputError(
             f"expected a tolerance > 0 (mm at the CLI), found {opts.tolerance}", where="tolerance"
         )
-    if opts.corner_rule not in ("blend", "stop"):
+    if opts.corner_rule not in ("blend", "stop", "split"):
         raise InputError(
-            f"expected 'blend' or 'stop', found {opts.corner_rule!r}", where="corner_rule"
+            f"expected 'blend', 'stop' or 'split', found {opts.corner_rule!r}", where="corner_rule"
         )
+    if not (np.isfinite(opts.min_speed_ratio) and 0.0 < opts.min_speed_ratio <= 1.0):
+        raise InputError(
+            f"expected a min_speed_ratio in (0, 1], found {opts.min_speed_ratio}",
+            where="min_speed_ratio",
+        )
+    for name, value in (("corner_tolerance", opts.corner_tolerance), ("overrun", opts.overrun)):
+        if not (np.isfinite(value) and value >= 0.0):
+            raise InputError(
+                f"expected a {name} >= 0 (mm at the CLI), found {value * 1000:g} mm", where=name
+            )
     if opts.clearance_rule not in ("refuse", "warn"):
         raise InputError(
             f"expected 'refuse' or 'warn', found {opts.clearance_rule!r}", where="clearance_rule"
@@ -246,13 +283,14 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         scene = Scene(robot, opts.obstacles)
     t_start = time.perf_counter()
     strokes: list[StrokePlan] = []
-    iterator = list(enumerate(path.strokes))
+    inputs = _stroke_inputs(path, opts)
+    iterator = list(enumerate(inputs))
     if opts.progress:
         from tqdm import tqdm
 
         iterator = tqdm(iterator, desc="strokes", unit="stroke", leave=False)
-    for i, stroke in iterator:
-        strokes.append(_resolve_stroke(i, stroke, robot, opts, scene))
+    for i, (stroke, spray) in iterator:
+        strokes.append(_resolve_stroke(i, stroke, robot, opts, scene, spray=spray))
     planning_time = time.perf_counter() - t_start
     n_samples = sum(int(sp_.poses.shape[0]) for sp_ in strokes)
     feasible = all(sp_.redundancy.feasible for sp_ in strokes)
@@ -260,11 +298,13 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         return _infeasible(robot, opts, strokes, (planning_time, n_samples), None, scene)
     try:
         strokes, traj = _time_and_join(robot, strokes, opts)
+        if opts.corner_rule == "blend":
+            strokes, traj = _sized(robot, opts, scene, inputs, strokes, traj)
     except InfeasibleError as exc:  # a stroke or a move that cannot be timed: where and why
         failure = {"stage": "timing", "reason": str(exc)}
         return _infeasible(robot, opts, strokes, (planning_time, n_samples), failure, scene)
     total = time.perf_counter() - t_start
-    too_large = _size_failure(robot, traj[0], opts.rate_hz)
+    too_large = size_failure(robot, traj[0], opts.rate_hz)
     if too_large is not None:  # a file its own readers (simulate, check) would refuse
         return _infeasible(robot, opts, strokes, (total, n_samples), too_large, None)
     report = build_report(robot, opts, strokes, traj, total, n_samples)
@@ -283,6 +323,31 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         opts,
         clearance,
     )
+
+
+def _stroke_inputs(path: SprayPath, opts: PlanOptions) -> list[tuple[Stroke, tuple | None]]:
+    """The strokes to plan and where each sprays (m; None: all of it): the path's own, or
+    with corner rule "split" their parts between sharp corners with gun-off overruns."""
+    if opts.corner_rule != "split":
+        return [(st, None) for st in path.strokes]
+    return [
+        part
+        for st in path.strokes
+        for part in split_stroke(st, opts.corner_angle_deg, opts.overrun)
+    ]
+
+
+def _sized(robot: Robot, opts: PlanOptions, scene, inputs, strokes, traj):
+    """The plan with its corner blends sized to the robot (:func:`planner.corners.size_corners`)."""
+
+    def replan(k: int, radii: dict[int, float]) -> StrokePlan:
+        stroke, spray = inputs[k]
+        return _resolve_stroke(k, stroke, robot, opts, scene, radii, spray)
+
+    strokes, traj, sizes = size_corners(
+        strokes, traj, opts, replan, lambda trial: _time_and_join(robot, trial, opts)
+    )
+    return [replace(sp_, corner_sizes=tuple(cs)) for sp_, cs in zip(strokes, sizes)], traj
 
 
 def _infeasible(
@@ -307,32 +372,17 @@ def _infeasible(
     return Plan(robot, False, None, None, None, None, strokes, report, opts)
 
 
-def _size_failure(robot: Robot, t: np.ndarray, rate_hz: float) -> dict | None:
-    """The failure entry of an output larger than trajectory.csv's readers accept, else None.
-
-    The file's size is bounded before it is written: every value takes at most
-    TRAJECTORY_VALUE_CHARS characters, so a sample (t, q, qd, qdd) at most that many per column.
-    """
-    row_bytes = (1 + 3 * robot.dof) * TRAJECTORY_VALUE_CHARS
-    limit = min(TRAJECTORY_MAX_SAMPLES, TRAJECTORY_MAX_BYTES // row_bytes)
-    if t.size <= limit:
-        return None
-    return {
-        "stage": "output",
-        "duration_s": float(t[-1]),
-        "samples": int(t.size),
-        "max_samples": int(limit),
-        "reason": f"the trajectory would last {t[-1]:.1f} s = {t.size} samples at {rate_hz:g} Hz, "
-        f"above the {limit} samples a trajectory.csv may hold for {robot.dof} joints (its readers "
-        f"accept {TRAJECTORY_MAX_BYTES / 1e6:g} MB at up to {row_bytes} bytes per sample and "
-        f"{TRAJECTORY_MAX_SAMPLES} samples); raise the speed or the limits, or split the path",
-    }
-
-
 def _resolve_stroke(
-    i: int, stroke: Stroke, robot: Robot, opts: PlanOptions, scene: Scene | None
+    i: int,
+    stroke: Stroke,
+    robot: Robot,
+    opts: PlanOptions,
+    scene: Scene | None,
+    blend_radii: dict[int, float] | None = None,
+    spray: tuple[float, float] | None = None,
 ) -> StrokePlan:
-    """Resample stroke ``i``, compute its TCP poses and resolve the redundancy along it."""
+    """Resample stroke ``i`` (corner k blended at ``blend_radii[k]`` m where given), compute its
+    TCP poses and resolve the redundancy along it; ``spray``: where the gun sprays (m)."""
     if stroke.speed is None and opts.speed is None:
         raise InputError(
             "no speed: give --speed (mm/s), a job 'speed' or a CSV speed column",
@@ -345,8 +395,9 @@ def _resolve_stroke(
             spacing,
             default_speed=opts.speed,
             corner_angle_deg=opts.corner_angle_deg,
-            corner_rule=opts.corner_rule,
+            corner_rule="blend" if opts.corner_rule == "split" else opts.corner_rule,
             blend_radius=opts.blend_radius,
+            blend_radii=blend_radii,
         )
 
     sampled = resampled(opts.spacing)
@@ -360,7 +411,12 @@ def _resolve_stroke(
     _check_reachable(robot, T, stroke.source or f"stroke {i + 1}")
     red = resolve(robot, T, sampled.s[keep], sampled.speed[keep], opts.redundancy, scene)
     return StrokePlan(
-        index=i, sampled=sampled, poses=T, redundancy=red, reference=path_reference(fine)
+        index=i,
+        sampled=sampled,
+        poses=T,
+        redundancy=red,
+        reference=path_reference(fine),
+        spray=spray,
     )
 
 
@@ -491,6 +547,7 @@ def _time_and_join(
             min_speed_ratio=ts.min_speed_ratio,
             slow_sections=ts.slow_sections,
             speed=ts.speed,
+            stops=ts.stops,
         )
         for sp_, ts in zip(strokes, joined.strokes)
     ]
@@ -541,16 +598,18 @@ def build_report(
         ang_all.append(entry["max_axis_deviation_deg"])
         if entry["off_path"] is not None:
             off_path.append(dict(stroke=sp_.index + 1, **entry["off_path"]))
+    slow = speed_requirement(opts, strokes, rep["strokes"])
     spans = [(sp_.t_start, sp_.t_end) for sp_ in strokes]
     limits_ok, worst_t = output_limits(rep, robot, (t, q, qd, qdd), spans, opts.return_home)
     ok_all = all(limits_ok.values())
     rep.update(
         {
-            "feasible": ok_all and not off_path,
+            "feasible": ok_all and not off_path and not slow,
             "failure": (
                 [] if ok_all else [limits_failure(rep, limits_ok, worst_t, spans, opts.return_home)]
             )
-            + off_path,
+            + off_path
+            + slow,
             "duration_s": float(t[-1]),
             "samples": int(t.size),
             "max_tcp_deviation_mm": float(max(dev_all)) if dev_all else 0.0,
@@ -559,7 +618,7 @@ def build_report(
             else 0.0,
             "tcp_tolerance_mm": opts.tolerance * 1000.0,
             "max_axis_deviation_deg": float(max(ang_all)) if ang_all else 0.0,
-            "min_speed_ratio": float(min(sp_.min_speed_ratio for sp_ in strokes))
+            "min_speed_ratio": float(min(e["min_speed_ratio"] for e in rep["strokes"]))
             if strokes
             else 1.0,
             "limits_ok": limits_ok,
@@ -581,6 +640,9 @@ def _report_header(robot: Robot, opts: PlanOptions, planning_time: float, n_samp
         "planning_time_s": planning_time,
         "path_samples": n_samples,
         "time_per_sample_ms": 1000.0 * planning_time / max(n_samples, 1),
+        "corner_rule": opts.corner_rule,
+        "corner_tolerance_mm": opts.corner_tolerance * 1000.0,
+        "min_speed_ratio_required": opts.min_speed_ratio,
         "strokes": [],
     }
 
@@ -684,8 +746,11 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj, tolerance: float) -> dict
             if speed.size
             else None,
             "slow_sections": sp_.slow_sections,
+            "stops": sp_.stops,
         }
     )
+    for c, size in zip(entry["corners"], sp_.corner_sizes):
+        c["sizing"] = size.bound or ("enlarged" if size.grown else "as requested")
     return entry
 
 

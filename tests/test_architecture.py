@@ -26,6 +26,7 @@ PLANNER_RANK = {
     "timing": 1,
     "sim": 1,
     "redundancy": 2,
+    "corners": 2.5,
     "pipeline": 3,
     "io": 4,
     "checks": 5,

@@ -6,6 +6,7 @@ Units at this edge: mm, mm/s, degrees, Hz (converted to SI on reading).
 robot = "suspended7"         # a bundled name or a robot TOML path (relative to the job file)
 path = "strokes.csv"         # a waypoint CSV (relative to the job file) ... or a [pattern] table
 speed = 200.0                # mm/s
+min_speed_ratio = 0.95       # lowest spray speed / speed on the spraying parts (assumption)
 redundancy = "qp"            # qp | relay | fixed
 rate = 250.0                 # Hz
 solver = "proxqp"            # proxqp | osqp | daqp
@@ -26,8 +27,10 @@ kind = "rectangle"           # rectangle | circle | raster_plane | raster_mesh |
 
 [path_options]
 spacing = 1.0                # mm
-corner_rule = "blend"        # blend | stop
-blend_radius = 10.0          # mm
+corner_rule = "blend"        # blend | stop | split
+blend_radius = 10.0          # mm, a blend's smallest radius of curvature before sizing
+corner_tolerance = 10.0      # mm, a sized blend's largest deviation (assumption: a zone)
+overrun = 50.0               # mm, split: gun-off run beyond a corner (assumption)
 corner_angle = 20.0          # deg
 tolerance = 0.01             # mm, TCP off the user's path (assumption: the planner's target)
 
@@ -77,6 +80,7 @@ _TOP = {
     "robot",
     "path",
     "speed",
+    "min_speed_ratio",
     "redundancy",
     "rate",
     "solver",
@@ -121,7 +125,8 @@ def job_table(data: dict[str, Any], source: str) -> TomlTable:
 
 def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> Job:
     """Parse a job TOML; ``overrides`` (CLI flags: robot, speed [mm/s], redundancy, rate, solver,
-    clearance_margin [mm], tolerance [mm]) take precedence over the file."""
+    clearance_margin [mm], tolerance [mm], min_speed_ratio, corner_tolerance [mm]) take
+    precedence over the file."""
     src = str(job_path)
     job_path = Path(job_path)
     data = read_toml(job_path, "job TOML", MAX_JOB_BYTES)
@@ -203,7 +208,28 @@ def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
         popts = replace(
             popts, tolerance=_tolerance_mm(ov["tolerance"], "--path-tolerance-mm") / 1000.0
         )
-    return popts
+    return speed_options(top, ov, popts)
+
+
+def speed_options(top: TomlTable | None, ov: dict[str, Any], popts: PlanOptions) -> PlanOptions:
+    """``popts`` with ``min_speed_ratio`` in (0, 1] and ``corner_tolerance`` >= 0 mm (the CLI's
+    ``--min-speed-ratio`` and ``--corner-tolerance-mm`` first, then the job's ``top``, if any)."""
+    ratio = ov.get("min_speed_ratio")
+    if ratio is None and top is None:
+        ratio = popts.min_speed_ratio
+    elif ratio is None:
+        ratio = top.number("min_speed_ratio", popts.min_speed_ratio, positive=True)
+        if ratio > 1.0:
+            raise top.err("min_speed_ratio", f"expected a ratio in (0, 1], found {ratio}")
+    elif not (np.isfinite(ratio) and 0.0 < ratio <= 1.0):
+        raise InputError(f"expected a ratio in (0, 1], found {ratio}", where="--min-speed-ratio")
+    tol = ov.get("corner_tolerance")
+    if tol is not None and not (np.isfinite(tol) and tol >= 0.0):
+        raise InputError(
+            f"expected a tolerance >= 0 mm, found {tol}", where="--corner-tolerance-mm"
+        )
+    tol = popts.corner_tolerance if tol is None else tol / 1000.0
+    return replace(popts, min_speed_ratio=float(ratio), corner_tolerance=tol)
 
 
 def _tolerance_mm(value: float, where: str) -> float:
@@ -249,11 +275,32 @@ def _path_options(top: TomlTable, popts: PlanOptions) -> PlanOptions:
     po = top.sub("path_options")
     if po is None:
         return popts
-    po.reject_unknown({"spacing", "corner_rule", "blend_radius", "corner_angle", "tolerance"})
+    po.reject_unknown(
+        {
+            "spacing",
+            "corner_rule",
+            "blend_radius",
+            "corner_angle",
+            "tolerance",
+            "corner_tolerance",
+            "overrun",
+        }
+    )
     return replace(
         popts,
         spacing=po.number("spacing", 1.0, positive=True, bounds=SPACING_RANGE_MM) / 1000.0,
-        corner_rule=po.string("corner_rule", "blend", ("blend", "stop")),
+        corner_rule=po.string("corner_rule", "blend", ("blend", "stop", "split")),
+        corner_tolerance=po.number(
+            "corner_tolerance",
+            popts.corner_tolerance * 1000,
+            nonnegative=True,
+            bounds=(0.0, MAX_ABS_MM),
+        )
+        / 1000.0,
+        overrun=po.number(
+            "overrun", popts.overrun * 1000, nonnegative=True, bounds=(0.0, MAX_ABS_MM)
+        )
+        / 1000.0,
         blend_radius=po.number("blend_radius", 10.0, positive=True, bounds=(0.0, MAX_ABS_MM))
         / 1000.0,
         corner_angle_deg=po.number("corner_angle", 20.0, positive=True, bounds=(0.0, 180.0)),

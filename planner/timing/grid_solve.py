@@ -39,6 +39,9 @@ _CHECK_FRACTIONS = (0.25, 0.5, 0.75)
 _GRID_MAX_ROUNDS = 8
 # assumption: relative slack when comparing squared speeds with the controllable sets.
 _X_RTOL = 1e-9
+# assumption: absolute slack on squared speeds, (m/s)^2: a rest start (x = 0) is accepted when
+# the controllable set starts above it by round-off only (1e-14 = (1e-7 m/s)^2).
+_X_ATOL = 1e-14
 # assumption: stage LPs that fail numerically are retried with x lowered by 1e-9 .. 1e-3.
 _FORWARD_SHRINK = (1e-9, 1e-7, 1e-5, 1e-3)
 
@@ -205,7 +208,7 @@ def _start_x(
             f"start_speed = {start_speed:.6g} m/s is above the largest "
             f"feasible {np.sqrt(hi):.6g} m/s (given the end speed)"
         )
-    elif x0 < lo * (1 - _X_RTOL):
+    elif x0 < lo * (1 - _X_RTOL) - _X_ATOL:
         wrong = (
             f"start_speed = {start_speed:.6g} m/s is below "
             f"{np.sqrt(lo):.6g} m/s, the slowest start from which end_speed "

@@ -10,7 +10,7 @@ configuration and, in a cell with obstacles, the backed-off via configurations. 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -19,6 +19,7 @@ from scipy.interpolate import CubicSpline
 from planner.timing.checks import FloatArray
 from planner.timing.jerk_law import PathDerivative, _constant_speed, _smooth_time_law
 from planner.timing.moves import JointState, Move, connect
+from planner.timing.rest_law import RestLaw, rest_law
 from planner.timing.segments import Segment, concatenate, stroke_segment
 from planner.timing.stroke import time_stroke
 from planner.timing.stroke_timing import StrokeTiming
@@ -90,6 +91,9 @@ class TimedStroke:
         Lowest path speed / commanded speed over the stroke (-).
     slow_sections
         Report entries of the sections below 99 % of the commanded speed (mm, joint name, limit).
+    stops
+        Report entries of the stops at stop corners (mm): where the gun slows to rest and
+        where it is back at its cruise speed (not counted as slow).
     """
 
     t_start: float
@@ -97,6 +101,7 @@ class TimedStroke:
     speed: float
     min_speed_ratio: float
     slow_sections: list[dict]
+    stops: list[dict] = field(default_factory=list)
 
 
 @dataclass(frozen=True, eq=False)
@@ -226,6 +231,32 @@ def _jerk_limited_timing(
             break
         smooth = _smooth_time_law(timing, s, spline, d1, d2, vlim, alim, jlim, rate_hz)
     return smooth
+
+
+def _piece_timing(
+    piece: _Piece,
+    spline: CubicSpline,
+    derivatives: tuple[PathDerivative, PathDerivative],
+    limits: JointLimits,
+    rate_hz: float,
+) -> StrokeTiming:
+    """The time law of a piece: stop and go (:func:`rest_law`) when it rests at a stop corner,
+    else TOPP-RA made jerk-limited (also the fallback when no stop-and-go law keeps the limits)."""
+    d1, d2 = derivatives
+    if not (piece.first and piece.last):  # a stop corner: rest, then go (jerk-limited ramps)
+        cap = min(_boundary_cap(piece, 0, limits), _boundary_cap(piece, -1, limits))
+        law = rest_law(
+            float(piece.s[-1]),
+            piece.speed,
+            (not piece.first, not piece.last),
+            (d1, d2, spline.derivative(3)),
+            (piece.velocity_limit, piece.acceleration_limit, limits.jerk),
+            cap,
+        )
+        if law is not None:
+            return law
+    topp = _topp_timing(piece, limits)
+    return _jerk_limited_timing(piece, topp, spline, derivatives, limits, rate_hz)
 
 
 def _slow_entries(timing: StrokeTiming, offset: float, limits: JointLimits) -> list[dict]:
@@ -388,6 +419,7 @@ def time_and_join(
             speed=part.speed,
             min_speed_ratio=part.min_speed_ratio,
             slow_sections=part.slow_sections,
+            stops=part.stops,
         )
         for part, ids in zip(joined, stroke_segment_ids)
     )
@@ -408,6 +440,17 @@ class _JoinedStroke:
     speed: float
     min_speed_ratio: float
     slow_sections: list[dict]
+    stops: list[dict]
+
+
+def _stop_entries(timing: StrokeTiming, offset: float) -> list[dict]:
+    """Report entries (mm) of the stop ramps of a piece that rests at a stop corner."""
+    if not isinstance(timing, RestLaw):
+        return []
+    return [
+        {"s_start_mm": (a + offset) * 1000, "s_end_mm": (b + offset) * 1000}
+        for a, b in timing.stops
+    ]
 
 
 def _join_stroke(
@@ -424,20 +467,22 @@ def _join_stroke(
     positions: list[int] = []
     ratios: list[float] = []
     slow: list[dict] = []
+    stops: list[dict] = []
     for (a, b), v in zip(stroke.pieces, stroke.speeds):
         piece, spline, derivatives = _piece(stroke, a, b, v, limits)
-        timing = _jerk_limited_timing(
-            piece, _topp_timing(piece, limits), spline, derivatives, limits, rate_hz
-        )
+        timing = _piece_timing(piece, spline, derivatives, limits, rate_hz)
         ratios.append(timing.min_speed_ratio)
         slow.extend(_slow_entries(timing, stroke.s[a], limits))
+        stops.extend(_stop_entries(timing, stroke.s[a]))
         start_state = _state_at(timing, 0.0, piece.q[0], 0.0, derivatives)
         if a == 0:  # approach / stroke-to-stroke move, jerk limited (Ruckig)
             segments.extend(_named_move(move, _approach, prev, start_state, vias, limits))
         segments.append(stroke_segment(timing, spline, *derivatives))
         positions.append(len(segments) - 1)
         prev = _state_at(timing, timing.duration, piece.q[-1], piece.s[-1], derivatives)
-    return _JoinedStroke(segments, positions, prev, stroke.speeds[-1], float(min(ratios)), slow)
+    return _JoinedStroke(
+        segments, positions, prev, stroke.speeds[-1], float(min(ratios)), slow, stops
+    )
 
 
 def _piece(

@@ -10,6 +10,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from planner.conventions import (
+    TRAJECTORY_MAX_BYTES,
+    TRAJECTORY_MAX_SAMPLES,
+    TRAJECTORY_VALUE_CHARS,
+)
 from planner.timing.join import segment_at, segment_name
 from robots.model import Robot
 
@@ -78,4 +83,26 @@ def limits_failure(
         + ", ".join(bad)
         + f" limits (worst {bad[0]} at t = {when:.3f} s, {segment_name(where)})"
         + (f" ({rep['jerk_warning']})" if not limits_ok["jerk"] else ""),
+    }
+
+
+def size_failure(robot: Robot, t: np.ndarray, rate_hz: float) -> dict | None:
+    """The failure entry of an output larger than trajectory.csv's readers accept, else None.
+
+    The file's size is bounded before it is written: every value takes at most
+    TRAJECTORY_VALUE_CHARS characters, so a sample (t, q, qd, qdd) at most that many per column.
+    """
+    row_bytes = (1 + 3 * robot.dof) * TRAJECTORY_VALUE_CHARS
+    limit = min(TRAJECTORY_MAX_SAMPLES, TRAJECTORY_MAX_BYTES // row_bytes)
+    if t.size <= limit:
+        return None
+    return {
+        "stage": "output",
+        "duration_s": float(t[-1]),
+        "samples": int(t.size),
+        "max_samples": int(limit),
+        "reason": f"the trajectory would last {t[-1]:.1f} s = {t.size} samples at {rate_hz:g} Hz, "
+        f"above the {limit} samples a trajectory.csv may hold for {robot.dof} joints (its readers "
+        f"accept {TRAJECTORY_MAX_BYTES / 1e6:g} MB at up to {row_bytes} bytes per sample and "
+        f"{TRAJECTORY_MAX_SAMPLES} samples); raise the speed or the limits, or split the path",
     }
