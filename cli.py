@@ -138,7 +138,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         type=float,
         metavar="MM",
         help="largest deviation of a corner blend sized to the robot from the input path, mm "
-        "(default 10, an assumption: like a controller's zone)",
+        "(default 20, an assumption: like a controller zone z20)",
     )
     pl.add_argument(
         "--verify",

@@ -88,12 +88,12 @@ def _grow(sp_: Any, sizes: list[CornerSize], slow: dict[int, list[int]], opts: A
     grew = False
     for k in slow:
         c, size = sp_.sampled.corners[k], sizes[k]
+        top = _largest_radius(c, opts.corner_tolerance)
+        if c.radius >= top * (1 - 1e-9):
+            sizes[k] = replace(size, bound="tolerance")
+            continue
         if c.radius < size.radius * (1 - 1e-9):  # the fit to the segments shrank it
             sizes[k] = replace(size, bound="segment")
-            continue
-        top = _largest_radius(c, opts.corner_tolerance)
-        if size.radius >= top * (1 - 1e-9):
-            sizes[k] = replace(size, bound="tolerance")
             continue
         sizes[k] = CornerSize(min(size.radius * _GROWTH, top), None, True)
         grew = True

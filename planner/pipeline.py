@@ -68,7 +68,7 @@ class PlanOptions:
     corner_tolerance : float
         Largest deviation (m) of a sized corner blend from the user's polyline (like a
         controller's zone): blends are enlarged while the spray speed falls short at them, up to
-        this. assumption: 10 mm, well inside a spray fan of 100+ mm.
+        this. assumption: 20 mm (a controller zone "z20"), small against a spray fan of 150+ mm.
     min_speed_ratio : float
         Lowest spray speed / commanded speed allowed on the spraying parts of strokes (stops of
         ``"stop"`` corners and split overruns excepted); below it the plan is infeasible.
@@ -109,7 +109,7 @@ class PlanOptions:
     spacing: float = 0.001
     corner_rule: str = "blend"
     blend_radius: float = 0.010
-    corner_tolerance: float = 0.010
+    corner_tolerance: float = 0.020
     min_speed_ratio: float = 0.95
     overrun: float = 0.05
     corner_angle_deg: float = 20.0
@@ -212,10 +212,13 @@ def _validate_options(opts: PlanOptions) -> None:
             f"expected a min_speed_ratio in (0, 1], found {opts.min_speed_ratio}",
             where="min_speed_ratio",
         )
-    for name, value in (("corner_tolerance", opts.corner_tolerance), ("overrun", opts.overrun)):
-        if not (np.isfinite(value) and value >= 0.0):
+    for name, value, low in (
+        ("corner_tolerance", opts.corner_tolerance, 1e-6),  # a blend needs some room
+        ("overrun", opts.overrun, 0.0),
+    ):
+        if not (np.isfinite(value) and value >= low):
             raise InputError(
-                f"expected a {name} >= 0 (mm at the CLI), found {value * 1000:g} mm", where=name
+                f"expected a {name} >= {low * 1000:g} mm, found {value * 1000:g} mm", where=name
             )
     if opts.clearance_rule not in ("refuse", "warn"):
         raise InputError(
@@ -398,6 +401,7 @@ def _resolve_stroke(
             corner_rule="blend" if opts.corner_rule == "split" else opts.corner_rule,
             blend_radius=opts.blend_radius,
             blend_radii=blend_radii,
+            max_blend_deviation=opts.corner_tolerance,
         )
 
     sampled = resampled(opts.spacing)

@@ -29,7 +29,7 @@ kind = "rectangle"           # rectangle | circle | raster_plane | raster_mesh |
 spacing = 1.0                # mm
 corner_rule = "blend"        # blend | stop | split
 blend_radius = 10.0          # mm, a blend's smallest radius of curvature before sizing
-corner_tolerance = 10.0      # mm, a sized blend's largest deviation (assumption: a zone)
+corner_tolerance = 20.0      # mm, a sized blend's largest deviation (assumption: a zone)
 overrun = 50.0               # mm, split: gun-off run beyond a corner (assumption)
 corner_angle = 20.0          # deg
 tolerance = 0.01             # mm, TCP off the user's path (assumption: the planner's target)
@@ -212,7 +212,7 @@ def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
 
 
 def speed_options(top: TomlTable | None, ov: dict[str, Any], popts: PlanOptions) -> PlanOptions:
-    """``popts`` with ``min_speed_ratio`` in (0, 1] and ``corner_tolerance`` >= 0 mm (the CLI's
+    """``popts`` with ``min_speed_ratio`` in (0, 1] and ``corner_tolerance`` > 0 mm (the CLI's
     ``--min-speed-ratio`` and ``--corner-tolerance-mm`` first, then the job's ``top``, if any)."""
     ratio = ov.get("min_speed_ratio")
     if ratio is None and top is None:
@@ -293,7 +293,7 @@ def _path_options(top: TomlTable, popts: PlanOptions) -> PlanOptions:
         corner_tolerance=po.number(
             "corner_tolerance",
             popts.corner_tolerance * 1000,
-            nonnegative=True,
+            positive=True,
             bounds=(0.0, MAX_ABS_MM),
         )
         / 1000.0,

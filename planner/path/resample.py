@@ -231,10 +231,12 @@ def _blend_arcs(
     joins: dict[int, str],
     blend_radius: float,
     blend_radii: Mapping[int, float] | None = None,
+    max_deviation: float | None = None,
 ) -> dict[int, tuple[float, float, float]]:
     """Blend vertex -> (tangent distance t, smallest radius R, half length L_h), all m, fitted as
     in the module docstring; ``blend_radii`` overrides the requested radius of corner k (its index
-    among the stroke's blend and stop joins, as in ``SampledStroke.corners``)."""
+    among the stroke's blend and stop joins, as in ``SampledStroke.corners``); a blend never
+    leaves the polyline by more than ``max_deviation`` (m)."""
     turn, L = poly.turn, poly.L
     wanted = dict(blend_radii or {})
     order = [v for v in sorted(joins) if joins[v] in ("blend", "stop")]
@@ -242,8 +244,10 @@ def _blend_arcs(
     for k, v in enumerate(order):
         if joins[v] != "blend":
             continue
-        f, _ = clothoid_shape(float(turn[v]))
+        f, g = clothoid_shape(float(turn[v]))
         half = wanted.get(k, blend_radius) * turn[v]  # kappa_max = turn / L_h = 1 / R
+        if max_deviation is not None:
+            half = min(half, max_deviation / g)
         t = min(f * half, 0.5 * L[v - 1], 0.5 * L[v])  # fit: see module docstring
         arcs[v] = (t, t / f / turn[v], t / f)
     return arcs
@@ -465,6 +469,7 @@ def resample(
     corner_rule: str = "blend",
     blend_radius: float = 0.010,
     blend_radii: Mapping[int, float] | None = None,
+    max_blend_deviation: float | None = None,
 ) -> SampledStroke:
     """Resample a stroke uniformly in arc length.
 
@@ -491,6 +496,9 @@ def resample(
     blend_radii
         Corner index (among ``SampledStroke.corners``) -> requested radius (m) for that corner
         instead of ``blend_radius`` (the corner sizing sets them).
+    max_blend_deviation
+        Largest distance (m) of a blend from the polyline (the corner tolerance): a blend that
+        would leave it further is made smaller.  None: no bound.
 
     Returns
     -------
@@ -524,7 +532,7 @@ def resample(
     v_in = _input_speeds(stroke, default_speed)
     poly = _polyline(stroke, v_in, ang)
     joins = _joins(poly, corner_rule)
-    arcs = _blend_arcs(poly, joins, blend_radius, blend_radii)
+    arcs = _blend_arcs(poly, joins, blend_radius, blend_radii, max_blend_deviation)
     poly, periodic = _close_periodic(poly, joins, ang)
     groups = _pieces(poly, joins, arcs, periodic)
     out = _sampled_stroke(groups, spacing, stroke.source, poly.X is not None)
