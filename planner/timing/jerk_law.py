@@ -156,13 +156,27 @@ def _smooth_timing(
     # s(t) as a C2 cubic spline through the grid (end slopes = the end speeds): the path
     # acceleration is continuous, so the joint acceleration has no steps
     law = CubicSpline(grid_t, s, bc_type=((1, float(sd[0])), (1, float(sd[-1]))))
+    # the spline's speed between its knots may dip below the knots' (by ~1e-4): the lowest
+    # speed and each section's are taken on a grid 8 times finer than the knots
+    t_fine = np.linspace(0.0, grid_t[-1], 8 * (grid_t.size - 1) + 1)
+    s_fine, sd_fine = law(t_fine), law(t_fine, 1)
+    sections = [
+        x._replace(
+            speed_ratio=min(
+                x.speed_ratio,
+                float(sd_fine[(s_fine >= x.s_start) & (s_fine <= x.s_end)].min(initial=np.inf))
+                / timing.speed,
+            )
+        )
+        for x in _slow_sections(s, sd, timing, x_topp, caps)
+    ]
     return SmoothStrokeTiming(
         duration=float(grid_t[-1]),
         speed=timing.speed,
         start_speed=float(sd[0]),
         end_speed=float(sd[-1]),
-        min_speed_ratio=float(sd.min() / timing.speed),
-        slow_sections=_slow_sections(s, sd, timing, x_topp, caps),
+        min_speed_ratio=float(min(sd.min(), sd_fine.min()) / timing.speed),
+        slow_sections=tuple(sections),
         grid_s=s.copy(),
         grid_sd=sd,
         grid_t=grid_t,

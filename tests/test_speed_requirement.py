@@ -1,0 +1,155 @@
+"""Speed is a requirement: min_speed_ratio on the spraying parts, its failures, its bad inputs."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import cli
+import robots
+from planner.io.outputs import summary
+from planner.path import make_stroke
+from planner.path.stroke import SprayPath
+from planner.pipeline import PlanOptions, plan, tcp_speed
+from planner.redundancy import RedundancyOptions
+from robots.errors import InputError
+
+Z = -1.7  # m, spraying down (issue 12)
+SPEED = 0.3  # m/s
+L_SHAPE = np.array([[-0.9, 0.25, Z], [-0.9, -0.25, Z], [-0.5, -0.25, Z]])
+
+
+@pytest.fixture(scope="module")
+def s7() -> robots.Robot:
+    return robots.load("suspended7")
+
+
+@pytest.fixture(scope="module")
+def l_path() -> SprayPath:
+    return SprayPath((make_stroke(L_SHAPE, (0, 0, -1), speed=SPEED, source="L"),))
+
+
+#: A corner held to a 2 mm blend: too tight for 300 mm/s on suspended7, so the speed dips there.
+TIGHT = PlanOptions(redundancy=RedundancyOptions(method="fixed"), corner_tolerance=0.002)
+
+
+@pytest.fixture(scope="module")
+def slow_plan(s7, l_path):
+    return plan(l_path, s7, replace(TIGHT, min_speed_ratio=0.05))
+
+
+def test_reported_ratio_is_the_written_trajectorys_speed(slow_plan, s7) -> None:
+    rep = slow_plan.report
+    assert rep["feasible"], rep["failure"]
+    sp_ = slow_plan.strokes[0]
+    on = (slow_plan.t >= sp_.t_start) & (slow_plan.t <= sp_.t_end)
+    measured = tcp_speed(s7, slow_plan.q[on], slow_plan.qd[on]) / SPEED
+    # an independent figure: |J(q) qd| of the written samples over the commanded speed.  The TCP
+    # speed is sd |dp/ds|, and the joint spline through samples 1 mm apart traces the blend of
+    # radius R with |dp/ds| = 1 to O((ds / R)^2 / 6); the 4 ms samples straddle the minimum
+    assert rep["min_speed_ratio"] < 0.9  # the case does dip
+    radius = sp_.sampled.corners[0].radius
+    param = (0.001 / radius) ** 2 / 6
+    assert measured.min() == pytest.approx(rep["min_speed_ratio"], rel=2e-3)
+    assert measured.min() >= rep["min_speed_ratio"] * (1 - param)
+    lowest = min(x["speed_ratio"] for x in rep["strokes"][0]["slow_sections"])
+    assert lowest == pytest.approx(rep["min_speed_ratio"], rel=1e-12)
+
+
+def test_speed_below_the_ratio_is_infeasible_and_every_section_named(slow_plan, s7, l_path):
+    p = plan(l_path, s7, TIGHT)  # the default 0.95
+    rep = p.report
+    assert not rep["feasible"]
+    failures = [f for f in rep["failure"] if f["stage"] == "speed"]
+    # the same plan as with a low requirement (the corner cannot grow): every slow section
+    # below 95 % is a failure, with its place, ratio, joint and limit
+    expected = [
+        x for x in slow_plan.report["strokes"][0]["slow_sections"] if x["speed_ratio"] < 0.95
+    ]
+    assert expected
+    keys = ("s_start_mm", "s_end_mm", "speed_ratio", "joint", "limit")
+    assert [{k: f[k] for k in keys} for f in failures] == [
+        {k: x[k] for k in keys} for x in expected
+    ]
+    assert all(f["stroke"] == 1 for f in failures)
+    # the console lists the same sections as report.json
+    text = summary(p)
+    assert "INFEASIBLE" in text
+    for f in failures:
+        assert f["reason"] in text
+
+
+def test_cli_infeasible_speed_writes_report_only(tmp_path, capsys) -> None:
+    src = tmp_path / "L.csv"
+    rows = "\n".join(f"{x * 1000:.1f},{y * 1000:.1f},{z * 1000:.1f},0,0,-1" for x, y, z in L_SHAPE)
+    src.write_text("x,y,z,nx,ny,nz\n" + rows + "\n")
+    out = tmp_path / "out"
+    args = ["plan", str(src), "--robot", "suspended7", "--speed", "300", "--redundancy", "fixed"]
+    code = cli.main([*args, "--corner-tolerance-mm", "2", "-o", str(out)])
+    assert code == 1
+    assert [p.name for p in out.iterdir()] == ["report.json"]
+    rep = json.loads((out / "report.json").read_text())
+    said = capsys.readouterr().out
+    for f in rep["failure"]:
+        assert f["reason"] in said
+    assert rep["corner_tolerance_mm"] == pytest.approx(2.0)
+    assert rep["min_speed_ratio_required"] == pytest.approx(0.95)
+
+
+@pytest.mark.parametrize(
+    "flag,value",
+    [
+        ("--min-speed-ratio", "0"),
+        ("--min-speed-ratio", "1.5"),
+        ("--min-speed-ratio", "nan"),
+        ("--corner-tolerance-mm", "-1"),
+    ],
+)
+def test_bad_cli_values_exit_2_naming_the_option(tmp_path, capsys, flag, value) -> None:
+    src = tmp_path / "L.csv"
+    src.write_text("x,y,z,nx,ny,nz\n-900,250,-1700,0,0,-1\n-900,-250,-1700,0,0,-1\n")
+    out = tmp_path / "o"
+    code = cli.main(
+        ["plan", str(src), "--robot", "suspended7", "--speed", "300", flag, value, "-o", str(out)]
+    )
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and flag in err and len(err.splitlines()) == 1
+    assert not out.exists() or not any(out.iterdir())
+
+
+@pytest.mark.parametrize(
+    "text,key",
+    [
+        ("min_speed_ratio = 1.5\n", "min_speed_ratio"),
+        ("min_speed_ratio = 0\n", "min_speed_ratio"),
+        ("[path_options]\ncorner_tolerance = -1.0\n", "corner_tolerance"),
+    ],
+)
+def test_bad_job_keys_exit_2_naming_the_key(tmp_path: Path, capsys, text: str, key: str) -> None:
+    (tmp_path / "L.csv").write_text(
+        "x,y,z,nx,ny,nz\n-900,250,-1700,0,0,-1\n-900,-250,-1700,0,0,-1\n"
+    )
+    job = tmp_path / "job.toml"
+    top, _, table = text.partition("[")
+    body = (
+        'robot = "suspended7"\npath = "L.csv"\nspeed = 300.0\n'
+        + top
+        + (("[" + table) if table else "")
+    )
+    job.write_text(body)
+    assert cli.main(["plan", str(job), "-o", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert key in err and "job.toml" in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    "field,value",
+    [("min_speed_ratio", 0.0), ("min_speed_ratio", 1.01), ("corner_tolerance", -0.001)],
+)
+def test_plan_options_refused(s7, l_path, field: str, value: float) -> None:
+    with pytest.raises(InputError, match=field):
+        plan(l_path, s7, replace(TIGHT, **{field: value}))
