@@ -94,7 +94,7 @@ def test_table7_paths_followed_exactly(table7_plans, s7, name):
     path, result = table7_plans[name]
     assert result.feasible, result.report["failure"]
     # the resampled path is followed exactly; the user's polyline up to each corner blend's own
-    # deviation R (1 - cos(turn / 2)) (the rectangle's 10 mm blends at 90 deg: 2.93 mm)
+    # deviation (the clothoid pair's midpoint offset; blends sized to the robot)
     rep = result.report
     assert rep["max_tcp_deviation_from_resampled_mm"] <= 0.01
     corners = rep["strokes"][0]["corners"]
@@ -102,9 +102,11 @@ def test_table7_paths_followed_exactly(table7_plans, s7, name):
     assert rep["max_tcp_deviation_mm"] <= bound + rep["tcp_tolerance_mm"]
     assert rep["max_axis_deviation_deg"] <= 0.05
     # independent check: FK of every output sample on the stroke against a dense (0.05 mm)
-    # resampling of the same stroke (chord error < 1e-7 m even on the 10 mm corner blends)
+    # resampling of the same stroke with the corner radii the plan chose (chord error < 1e-7 m
+    # even on the 10 mm corner blends)
     sp_ = result.strokes[0]
-    dense = resample(path.strokes[0], 5e-5, default_speed=SPEED)
+    radii = {k: c.radius for k, c in enumerate(sp_.sampled.corners)}
+    dense = resample(path.strokes[0], 5e-5, default_speed=SPEED, blend_radii=radii)
     on = (result.t >= sp_.t_start) & (result.t <= sp_.t_end)
     T = s7.fk(result.q[on])
     from scipy.spatial import cKDTree

@@ -265,11 +265,29 @@ def summary(plan: Plan) -> str:
             )
         if r.get("clearance_warning"):
             lines.append("WARNING: " + r["clearance_warning"])
+        devs = [c["deviation_mm"] for st in r["strokes"] for c in st.get("corners", [])]
+        devs = [d for d in devs if d is not None]
+        if devs:
+            lines.append(
+                f"corners {len(devs)}: largest deviation {max(devs):.2f} mm from the input path "
+                f"(corner tolerance {r.get('corner_tolerance_mm', float('nan')):g} mm)"
+            )
         for st in r["strokes"]:
+            for x in st.get("stops", []):
+                lines.append(
+                    f"  stroke {st['index']}: stop corner, the gun stops and goes from "
+                    f"{x['s_start_mm']:.0f} to {x['s_end_mm']:.0f} mm"
+                )
+            if st.get("spray_s_mm"):
+                a, b = st["spray_s_mm"]
+                lines.append(
+                    f"  stroke {st['index']}: split at a corner, sprays from {a:.0f} to {b:.0f} mm "
+                    "(gun off beyond)"
+                )
             if st.get("slow_sections"):
                 worst = min(st["slow_sections"], key=lambda x: x["speed_ratio"])
                 lines.append(
-                    f"  stroke {st['index']}: spray speed not feasible from "
+                    f"  stroke {st['index']}: spray speed below 99 % from "
                     f"{worst['s_start_mm']:.0f} to {worst['s_end_mm']:.0f} mm "
                     f"({100 * worst['speed_ratio']:.0f} % of commanded; {worst['joint']} "
                     f"{worst['limit']} limit)"
