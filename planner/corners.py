@@ -170,7 +170,8 @@ def corner_note(sp_: Any, section: dict, sizes: list[CornerSize]) -> str | None:
         half = c.radius * c.turn
         why = {
             "tolerance": "its deviation is at the corner tolerance",
-            "segment": "its neighbouring segments leave no more room",
+            "segment": "its neighbouring segments leave no more room; corner_rule = "
+            '"split" turns around outside the painted area instead',
             "rounds": "the sizing rounds ran out",
             None: "not enlarged",
         }[sizes[k].bound if k < len(sizes) else None]

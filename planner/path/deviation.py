@@ -217,6 +217,25 @@ def unique_samples(sampled: SampledStroke) -> tuple[np.ndarray, list[tuple[int, 
     return np.nonzero(keep)[0], segs
 
 
+class _Piecewise:
+    """C2 splines of values (N, 3) over arc lengths s (N,), one per segment ``[a, b)`` (the pieces
+    between stop corners share their corner sample): evaluated like one CubicSpline."""
+
+    def __init__(self, s: np.ndarray, values: np.ndarray, segs: list[tuple[int, int]]) -> None:
+        self.bounds = np.array([s[a] for a, _ in segs[1:]])
+        self.splines = [CubicSpline(s[a:b], values[a:b], axis=0) for a, b in segs]
+
+    def __call__(self, x: np.ndarray, nu: int = 0) -> np.ndarray:
+        x = np.asarray(x, float)
+        which = np.searchsorted(self.bounds, x, side="right")
+        out = np.empty(x.shape + (3,))
+        for g, spline in enumerate(self.splines):
+            sel = which == g
+            if sel.any():
+                out[sel] = spline(x[sel], nu)
+        return out
+
+
 def tcp_deviation(
     robot: Robot, t: np.ndarray, q: np.ndarray, sp_: Any
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -234,15 +253,15 @@ def tcp_deviation(
     on = (t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12)
     T = robot.fk(q[on])
     p = T[:, :3, 3]
-    keep, _ = unique_samples(sp_.sampled)
+    keep, segs = unique_samples(sp_.sampled)
     s = sp_.sampled.s[keep]
     pts = sp_.sampled.points[keep]
     axes = sp_.sampled.axes[keep]
     # nearest sample, then the nearest point of the stroke's C2 spline within one sample of it
     from scipy.spatial import cKDTree
 
-    path = CubicSpline(s, pts, axis=0)
-    axis_spline = CubicSpline(s, axes, axis=0)
+    path = _Piecewise(s, pts, segs)  # one spline per stop-free segment (none across a stop)
+    axis_spline = _Piecewise(s, axes, segs)
     # several nearest samples: on a closed stroke the start and the end are the same point
     _, kk = cKDTree(pts).query(p, k=min(4, len(s)))
     kk = np.atleast_2d(kk.T).T if kk.ndim == 1 else kk
