@@ -13,6 +13,7 @@ import robots
 from benchmarks.cases import seed002_puma_path
 from planner.io.trajio import trajectory_text
 from planner.path import SampledStroke, SprayPath, make_stroke, patterns, resample
+from planner.path.blends import clothoid_shape
 from planner.path.poses import tcp_poses
 from planner.pipeline import PlanOptions, plan
 from planner.redundancy import (
@@ -503,11 +504,12 @@ def test_corners_kept_with_the_resampled_stroke():
         assert [c.kind for c in sampled.corners] == [kind] * 3
         np.testing.assert_allclose([c.s for c in sampled.corners], [0.5, 1.0, 1.5])
         np.testing.assert_allclose([c.radius for c in sampled.corners], radius)
-    # the resampled blend leaves the polyline by R (1 - cos(45 deg)) at most, and reaches it
+    # the resampled blend (a clothoid pair, L_h = R theta) leaves the polyline by its midpoint's
+    # offset g L_h at most, and reaches it to within the kink of the distance at the midpoint
     d = _brute_polyline_distance(blend.points, SQUARE)
-    bound = 0.010 * (1 - np.cos(np.pi / 4))
+    bound = clothoid_shape(np.pi / 2)[1] * 0.010 * np.pi / 2
     assert blend.corners[0].bound == pytest.approx(bound)
-    assert bound * 0.999 < d.max() <= bound + 1e-12
+    assert bound - np.sin(np.pi / 4) * 0.0005 < d.max() <= bound + 1e-12
 
 
 def test_sharp_square_deviation_is_measured_from_the_users_polyline(square_plan, s7):
@@ -521,17 +523,23 @@ def test_sharp_square_deviation_is_measured_from_the_users_polyline(square_plan,
     assert rep["strokes"][0]["max_tcp_deviation_mm"] == pytest.approx(d.max() * 1000, abs=1e-6)
     assert rep["max_tcp_deviation_mm"] > 1.0
     assert rep["max_tcp_deviation_from_resampled_mm"] <= 0.01
-    bound_mm = 10.0 * (1 - np.cos(np.pi / 4))
     corners = rep["strokes"][0]["corners"]
     assert [c["s_mm"] for c in corners] == pytest.approx([500.0, 1000.0, 1500.0])
+    f, g = clothoid_shape(np.pi / 2)
+    reach = []
     for c, vertex in zip(corners, SQUARE[1:4]):
-        assert c["kind"] == "blend" and c["blend_radius_mm"] == pytest.approx(10.0)
+        # a clothoid pair of the radius the sizing chose, within the corner tolerance
+        bound_mm = g * c["blend_radius_mm"] * np.pi / 2
+        assert c["kind"] == "blend" and c["blend_radius_mm"] >= 10.0 - 1e-9
         assert c["blend_bound_mm"] == pytest.approx(bound_mm)
-        near = np.linalg.norm(p - vertex, axis=1) <= 0.0101  # the blend: within R tan 45 deg
+        assert bound_mm <= rep["corner_tolerance_mm"] * (1 + 1e-9)
+        t_mm = f * c["blend_radius_mm"] * np.pi / 2  # the blend: within its tangent distance
+        reach.append(t_mm / 1000 + 1e-4)
+        near = np.linalg.norm(p - vertex, axis=1) <= t_mm / 1000 + 1e-4
         assert c["deviation_mm"] == pytest.approx(d[near].max() * 1000, abs=1e-6)
         assert 0.9 * bound_mm < c["deviation_mm"] <= bound_mm + rep["tcp_tolerance_mm"]
     # away from the blends the TCP stays within the tolerance of the straight sides
-    far = np.min(np.linalg.norm(p[:, None] - SQUARE[None, 1:4], axis=2), axis=1) > 0.0101
+    far = np.min(np.linalg.norm(p[:, None] - SQUARE[None, 1:4], axis=2), axis=1) > max(reach)
     assert d[far].max() * 1000 <= rep["tcp_tolerance_mm"] == pytest.approx(0.01)
 
 

@@ -70,16 +70,16 @@ def _smooth_time_law(
     checked on the output rate's grid and the smallest width that meets both is kept (the TOPP-RA
     law when none does).  Any monotonic time law keeps the TCP exactly on the path.
     """
-    if _constant_speed(timing):
-        return timing  # constant speed: no switch, nothing to smooth
     if timing.start_speed <= 0.0 or timing.end_speed <= 0.0 or s.size < 5:
         return timing  # rest ends (stop corners) keep TOPP-RA's law
     x = np.interp(s, timing.grid_s, timing.grid_sd**2)  # exact: x is linear per interval
-    qs, qss = d1(s), d2(s)
     qsss = spline.derivative(3)(s)
     # at constant path speed the joint jerk is q_sss sd^3: cap sd there as well
     # (assumption: 90 % of the jerk limit, the rest for the speed changes)
     caps = (0.9 * jlim / np.maximum(np.abs(qsss), 1e-12)) ** (2.0 / 3.0)
+    if _constant_speed(timing) and np.all(caps.min(axis=1) >= x):
+        return timing  # constant speed within the jerk limits: no switch, nothing to smooth
+    qs, qss = d1(s), d2(s)
     x_topp = x
     x = np.minimum(x, caps.min(axis=1))
     best = _smallest_admissible_smoothing(s, x, (qs, qss, qsss), (vlim, alim, jlim))
