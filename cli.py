@@ -63,7 +63,7 @@ Job file keys: docs/job-toml.md; waypoint CSV: docs/waypoint-csv.md; outputs: do
 
 def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``plan`` sub-command's arguments."""
-    from planner.commands import verdict_args
+    from planner.commands import speed_args, verdict_args
     from planner.conventions import DEFAULT_RATE_HZ
     from planner.redundancy import METHODS, RedundancyOptions
     from planner.sim import CONTROLLERS
@@ -126,20 +126,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         help="largest TCP deviation from the input path on its straight parts, mm (default "
         "0.01, an assumption: the planner's TCP target; corner blends add their own)",
     )
-    pl.add_argument(
-        "--min-speed-ratio",
-        type=float,
-        metavar="RATIO",
-        help="lowest spray speed / commanded speed on the spraying parts, in (0, 1]; below it "
-        "the plan is infeasible (default 0.95, an assumption)",
-    )
-    pl.add_argument(
-        "--corner-tolerance-mm",
-        type=float,
-        metavar="MM",
-        help="largest deviation of a corner blend sized to the robot from the input path, mm "
-        "(default 20, an assumption: like a controller zone z20)",
-    )
+    speed_args(pl)
     pl.add_argument(
         "--verify",
         choices=tuple(CONTROLLERS),

@@ -150,6 +150,27 @@ def plan_verify(out, result, robot, options) -> tuple[str, bool]:
     return verification_summary(ver), ver.passed
 
 
+def speed_args(parser: Any) -> None:
+    """``plan``'s spray speed requirement and corner tolerance (their defaults from PlanOptions)."""
+    from planner.pipeline import PlanOptions
+
+    parser.add_argument(
+        "--min-speed-ratio",
+        type=float,
+        metavar="RATIO",
+        help="lowest spray speed / commanded speed on the spraying parts, in (0, 1]; below it "
+        f"the plan is infeasible (default {PlanOptions.min_speed_ratio:g}, an assumption)",
+    )
+    parser.add_argument(
+        "--corner-tolerance-mm",
+        type=float,
+        metavar="MM",
+        help="largest deviation of a corner blend sized to the robot from the input path, mm "
+        f"(default {PlanOptions.corner_tolerance * 1000:g}, an assumption: like a controller "
+        "zone)",
+    )
+
+
 def verdict_args(parser: Any) -> None:
     """The pass criteria of a verification (``simulate``, ``plan --verify``)."""
     from planner.sim import MAX_SATURATION_PERCENT, TOLERANCE_MM
