@@ -301,7 +301,7 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         return _infeasible(robot, opts, strokes, (planning_time, n_samples), None, scene)
     try:
         strokes, traj = _time_and_join(robot, strokes, opts)
-        if opts.corner_rule == "blend":
+        if opts.corner_rule in ("blend", "split"):  # split parts keep their gentle corners
             strokes, traj = _sized(robot, opts, scene, inputs, strokes, traj)
     except InfeasibleError as exc:  # a stroke or a move that cannot be timed: where and why
         failure = {"stage": "timing", "reason": str(exc)}
