@@ -98,8 +98,9 @@ class PlanOptions:
         spray axis from the stroke ends (m). assumption: 150 mm.
     tolerance : float
         Largest TCP deviation (m) of the output samples from the user's path (the polyline of
-        the stroke's input points) on its straight parts; a corner blend may add its own
-        R (1 - cos(turn / 2)), a smooth (spline) run its own chord sag.  A plan beyond it is
+        the stroke's input points) on its straight parts; a corner blend may add its own largest
+        distance (``Corner.bound``, at most ``corner_tolerance``), a smooth (spline) run its own
+        chord sag.  A plan beyond it is
         infeasible.  assumption: 0.01 mm, the planner's TCP target (seed brief "<= 0.01 mm").
     """
 

@@ -9,10 +9,10 @@ nearer (midpoint within that bound plus half a piece) are measured, so long stro
 O(K log M), not O(K M).
 
 :class:`PathReference` adds what the planner itself may add to that distance: at a corner blend
-(the user's ``blend_radius``) the blend's own deviation, R (1 - cos(theta / 2)) for a circular arc
-of radius R at a turn theta (its midpoint's distance to either line; the vertex is
-R (1 / cos(theta / 2) - 1) away, but the polyline is nearer); on a smooth (spline) run the
-spline's own sag from the chords, measured on the finely resampled stroke.  Elsewhere (straight
+(its radius as sized, at most the corner tolerance away) the blend's own deviation, the clothoid
+pair's midpoint offset from either line (``Corner.bound``, :mod:`planner.path.blends`); on a
+smooth (spline) run the spline's own sag from the chords, measured on the finely resampled
+stroke.  Elsewhere (straight
 parts) only the tolerance is allowed.
 """
 
