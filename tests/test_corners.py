@@ -184,3 +184,22 @@ def _method(name: str):
     from planner.redundancy import RedundancyOptions
 
     return RedundancyOptions(method=name)
+
+
+def test_stop_and_go_law_is_consistent_by_finite_differences() -> None:
+    from planner.timing.rest_law import _law
+
+    law = _law(0.4, 0.3, 0.3, (0.2, 0.3))  # rest at both ends, ramps of 0.2 s and 0.3 s
+    t = np.linspace(0.0, law.duration, 200001)
+    h = t[1] - t[0]
+    s, sd, sdd, _ = law._parts(t)
+    assert s[0] == 0.0 and s[-1] == pytest.approx(0.4, abs=1e-15)
+    assert sd[0] == 0.0 and sd[-1] == pytest.approx(0.0, abs=1e-15)
+    # sd = ds/dt and sdd = d(sd)/dt (central differences), continuous at the ramp ends
+    assert np.max(np.abs(np.gradient(s, h)[1:-1] - sd[1:-1])) <= 1e-6
+    assert np.max(np.abs(np.gradient(sd, h)[1:-1] - sdd[1:-1])) <= 1e-3
+    assert np.max(np.abs(np.diff(sd))) <= 0.3 * 1.5 / 0.2 * h * 1.01  # |sdd| <= 1.5 V / T
+    # the ramps are the stops: V T / 2 of path each; the cruise runs at the commanded speed
+    np.testing.assert_allclose(law.stops, [[0.0, 0.03], [0.4 - 0.045, 0.4]], atol=1e-15)
+    cruise = (s > 0.03 + 1e-9) & (s < 0.4 - 0.045 - 1e-9)
+    np.testing.assert_allclose(sd[cruise], 0.3, rtol=1e-12)
