@@ -439,10 +439,6 @@ def shell_verified(tmp_path_factory):
     """
     out = tmp_path_factory.mktemp("shell") / "out"
     argv = ["plan", str(cli.EXAMPLES / "shell.toml"), "--no-plots", "-o", str(out)]
-    # the qp plan of the shell slows to ~50 % on two strokes (q1 jerk; issue 12's speed method is
-    # to hold it): below the default min_speed_ratio, so asked for less here, where the
-    # verification is what is tested
-    argv += ["--min-speed-ratio", "0.4"]
     stdout, stderr = io.StringIO(), io.StringIO()
     with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
         code = cli.main([*argv, "--verify", "mdc", "--tolerance-mm", "0.05"])

@@ -167,7 +167,10 @@ def test_planner_respects_the_jerk_limit():
         ),
         name="line",
     )
-    result = plan(spray, robot, PlanOptions(redundancy=RedundancyOptions(method="fixed")))
+    # with psi fixed the line dips to 89 % of its speed (q1 velocity): asked for less than the
+    # default 95 % here, where the jerk limit is what is tested
+    opts = PlanOptions(redundancy=RedundancyOptions(method="fixed"), min_speed_ratio=0.8)
+    result = plan(spray, robot, opts)
     assert result.feasible
     rep = check_trajectory(result.t, result.q, result.qd, result.qdd, robot, path=spray)
     assert rep.safe, rep.summary()
