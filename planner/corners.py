@@ -2,8 +2,9 @@
 
 The pipeline plans every stroke with its corners blended at the requested smallest radius
 (``PlanOptions.blend_radius``).  Where the timed plan's spray speed falls below
-``min_speed_ratio`` in a section that covers a corner blend, that corner's radius is multiplied by
-``_GROWTH`` (bounded by the radius whose clothoid pair leaves the user's polyline by
+``min_speed_ratio`` in a section that covers a corner blend, that corner's radius grows by the
+factor the section's shortfall asks for under its binding limit (``_SPEED_POWER``, within
+``_GROWTH``; bounded by the radius whose clothoid pair leaves the user's polyline by
 ``corner_tolerance``, and by the room its neighbouring segments leave), only the strokes whose
 corners changed are resampled and their redundancy resolved again, and the plan is timed again.
 The loop stops when no section at a corner falls short, when every such corner is at its bound,
@@ -33,9 +34,13 @@ from robots.errors import InfeasibleError
 
 __all__ = ["CornerSize", "corner_note", "size_corners", "speed_requirement"]
 
-#: Factor a slow corner's radius grows by per round. assumption: 1.6 (a slow corner reaches
-#: 25 mm from 10 mm in two rounds; the result is within 1.6x of the smallest sufficient radius).
-_GROWTH = 1.6
+#: Bounds of the factor a slow corner's radius grows by per round. assumption: 1.25 to 4.
+_GROWTH = (1.25, 4.0)
+#: How the speed a blend allows scales with its radius R, by the binding limit: acceleration
+#: v^2 / R (sd ~ R^(1/2)), jerk v^3 / (R L_h) with L_h ~ R (sd ~ R^(2/3)); a joint velocity limit
+#: is barely eased by R (assumption: sd ~ R).  The radius is grown by (1 / ratio)^(1 / p) times
+#: a margin of 1.1 (assumption), within _GROWTH.
+_SPEED_POWER = {"acceleration": 0.5, "torque": 0.5, "jerk": 2.0 / 3.0, "velocity": 1.0}
 #: Rounds of sizing at most. assumption: 8 (1.6^8 = 43x the requested radius).
 _MAX_ROUNDS = 8
 
@@ -95,7 +100,11 @@ def _grow(sp_: Any, sizes: list[CornerSize], slow: dict[int, list[int]], opts: A
         if c.radius < size.radius * (1 - 1e-9):  # the fit to the segments shrank it
             sizes[k] = replace(size, bound="segment")
             continue
-        sizes[k] = CornerSize(min(size.radius * _GROWTH, top), None, True)
+        worst = min((sp_.slow_sections[j] for j in slow[k]), key=lambda x: x["speed_ratio"])
+        power = _SPEED_POWER.get(worst["limit"], 1.0)
+        factor = 1.1 * (1.0 / max(worst["speed_ratio"], 1e-3)) ** (1.0 / power)
+        factor = float(np.clip(factor, *_GROWTH))
+        sizes[k] = CornerSize(min(size.radius * factor, top), None, True)
         grew = True
     return grew
 
