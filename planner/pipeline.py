@@ -341,8 +341,16 @@ def _stroke_inputs(path: SprayPath, opts: PlanOptions) -> list[tuple[Stroke, tup
     ]
 
 
-def _sized(robot: Robot, opts: PlanOptions, scene, inputs, strokes, traj):
-    """The plan with its corner blends sized to the robot (:func:`planner.corners.size_corners`)."""
+def _sized(
+    robot: Robot,
+    opts: PlanOptions,
+    scene: Scene | None,
+    inputs: list[tuple[Stroke, tuple | None]],
+    strokes: list[StrokePlan],
+    traj: tuple[np.ndarray, ...],
+) -> tuple[list[StrokePlan], tuple[np.ndarray, ...]]:
+    """The plan with its corner blends sized to the robot (:func:`planner.corners.size_corners`):
+    the stroke plans, each with its ``corner_sizes``, and the trajectory."""
 
     def replan(k: int, radii: dict[int, float]) -> StrokePlan:
         stroke, spray = inputs[k]
