@@ -63,7 +63,7 @@ Job file keys: docs/job-toml.md; waypoint CSV: docs/waypoint-csv.md; outputs: do
 
 def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``plan`` sub-command's arguments."""
-    from planner.commands import planning_args, verdict_args
+    from planner.commands import planning_args, speed_args, verdict_args
     from planner.sim import CONTROLLERS
 
     pl.add_argument(
@@ -93,6 +93,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--no-plots", action="store_true", help="skip the PNG plots (default: write them)"
     )
     _progress(pl, "strokes (with --batch: over jobs)")
+    speed_args(pl)
     pl.add_argument(
         "--verify",
         choices=tuple(CONTROLLERS),
@@ -529,7 +530,7 @@ def _cmd_plan(args) -> int:
     from dataclasses import replace
 
     from planner.commands import plan_coat, plan_verify, print_coat, verify_options
-    from planner.io.job import check_bounds, parse_spin, read_job
+    from planner.io.job import check_bounds, parse_spin, read_job, speed_options
     from planner.io.outputs import summary, write_plan
     from planner.io.trajio import OutputDir
     from planner.path.waypoints import read_waypoints_csv
@@ -564,6 +565,8 @@ def _cmd_plan(args) -> int:
             "solver": args.solver,
             "clearance_margin": args.clearance_margin,
             "tolerance": args.path_tolerance_mm,
+            "min_speed_ratio": args.min_speed_ratio,
+            "corner_tolerance": args.corner_tolerance_mm,
         }
         if src.suffix.lower() == ".toml":
             job = read_job(src, overrides)
@@ -593,6 +596,7 @@ def _cmd_plan(args) -> int:
             )
             if args.path_tolerance_mm is not None:
                 opts = replace(opts, tolerance=args.path_tolerance_mm / 1000.0)
+            opts = speed_options(None, overrides, opts)
         result = plan(path, robot, opts)
         if getattr(args, "coat", False) and result.feasible:
             plan_coat(src, out, result, plots=not args.no_plots)

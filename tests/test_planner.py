@@ -13,6 +13,7 @@ import robots
 from benchmarks.cases import seed002_puma_path
 from planner.io.trajio import trajectory_text
 from planner.path import SampledStroke, SprayPath, make_stroke, patterns, resample
+from planner.path.blends import clothoid_shape
 from planner.path.poses import tcp_poses
 from planner.pipeline import PlanOptions, plan
 from planner.redundancy import (
@@ -94,7 +95,7 @@ def test_table7_paths_followed_exactly(table7_plans, s7, name):
     path, result = table7_plans[name]
     assert result.feasible, result.report["failure"]
     # the resampled path is followed exactly; the user's polyline up to each corner blend's own
-    # deviation R (1 - cos(turn / 2)) (the rectangle's 10 mm blends at 90 deg: 2.93 mm)
+    # deviation (the clothoid pair's midpoint offset; blends sized to the robot)
     rep = result.report
     assert rep["max_tcp_deviation_from_resampled_mm"] <= 0.01
     corners = rep["strokes"][0]["corners"]
@@ -102,9 +103,11 @@ def test_table7_paths_followed_exactly(table7_plans, s7, name):
     assert rep["max_tcp_deviation_mm"] <= bound + rep["tcp_tolerance_mm"]
     assert rep["max_axis_deviation_deg"] <= 0.05
     # independent check: FK of every output sample on the stroke against a dense (0.05 mm)
-    # resampling of the same stroke (chord error < 1e-7 m even on the 10 mm corner blends)
+    # resampling of the same stroke with the corner radii the plan chose (chord error < 1e-7 m
+    # even on the 10 mm corner blends)
     sp_ = result.strokes[0]
-    dense = resample(path.strokes[0], 5e-5, default_speed=SPEED)
+    radii = {k: c.radius for k, c in enumerate(sp_.sampled.corners)}
+    dense = resample(path.strokes[0], 5e-5, default_speed=SPEED, blend_radii=radii)
     on = (result.t >= sp_.t_start) & (result.t <= sp_.t_end)
     T = s7.fk(result.q[on])
     from scipy.spatial import cKDTree
@@ -501,11 +504,12 @@ def test_corners_kept_with_the_resampled_stroke():
         assert [c.kind for c in sampled.corners] == [kind] * 3
         np.testing.assert_allclose([c.s for c in sampled.corners], [0.5, 1.0, 1.5])
         np.testing.assert_allclose([c.radius for c in sampled.corners], radius)
-    # the resampled blend leaves the polyline by R (1 - cos(45 deg)) at most, and reaches it
+    # the resampled blend (a clothoid pair, L_h = R theta) leaves the polyline by its midpoint's
+    # offset g L_h at most, and reaches it to within the kink of the distance at the midpoint
     d = _brute_polyline_distance(blend.points, SQUARE)
-    bound = 0.010 * (1 - np.cos(np.pi / 4))
+    bound = clothoid_shape(np.pi / 2)[1] * 0.010 * np.pi / 2
     assert blend.corners[0].bound == pytest.approx(bound)
-    assert bound * 0.999 < d.max() <= bound + 1e-12
+    assert bound - np.sin(np.pi / 4) * 0.0005 < d.max() <= bound + 1e-12
 
 
 def test_sharp_square_deviation_is_measured_from_the_users_polyline(square_plan, s7):
@@ -519,17 +523,23 @@ def test_sharp_square_deviation_is_measured_from_the_users_polyline(square_plan,
     assert rep["strokes"][0]["max_tcp_deviation_mm"] == pytest.approx(d.max() * 1000, abs=1e-6)
     assert rep["max_tcp_deviation_mm"] > 1.0
     assert rep["max_tcp_deviation_from_resampled_mm"] <= 0.01
-    bound_mm = 10.0 * (1 - np.cos(np.pi / 4))
     corners = rep["strokes"][0]["corners"]
     assert [c["s_mm"] for c in corners] == pytest.approx([500.0, 1000.0, 1500.0])
+    f, g = clothoid_shape(np.pi / 2)
+    reach = []
     for c, vertex in zip(corners, SQUARE[1:4]):
-        assert c["kind"] == "blend" and c["blend_radius_mm"] == pytest.approx(10.0)
+        # a clothoid pair of the radius the sizing chose, within the corner tolerance
+        bound_mm = g * c["blend_radius_mm"] * np.pi / 2
+        assert c["kind"] == "blend" and c["blend_radius_mm"] >= 10.0 - 1e-9
         assert c["blend_bound_mm"] == pytest.approx(bound_mm)
-        near = np.linalg.norm(p - vertex, axis=1) <= 0.0101  # the blend: within R tan 45 deg
+        assert bound_mm <= rep["corner_tolerance_mm"] * (1 + 1e-9)
+        t_mm = f * c["blend_radius_mm"] * np.pi / 2  # the blend: within its tangent distance
+        reach.append(t_mm / 1000 + 1e-4)
+        near = np.linalg.norm(p - vertex, axis=1) <= t_mm / 1000 + 1e-4
         assert c["deviation_mm"] == pytest.approx(d[near].max() * 1000, abs=1e-6)
         assert 0.9 * bound_mm < c["deviation_mm"] <= bound_mm + rep["tcp_tolerance_mm"]
     # away from the blends the TCP stays within the tolerance of the straight sides
-    far = np.min(np.linalg.norm(p[:, None] - SQUARE[None, 1:4], axis=2), axis=1) > 0.0101
+    far = np.min(np.linalg.norm(p[:, None] - SQUARE[None, 1:4], axis=2), axis=1) > max(reach)
     assert d[far].max() * 1000 <= rep["tcp_tolerance_mm"] == pytest.approx(0.01)
 
 
@@ -541,7 +551,9 @@ def test_coarse_resampling_of_a_circle_is_infeasible(s7):
     # the oracle: the output samples against the circle's own dense points
     d = _brute_polyline_distance(_stroke_tcp(result, s7), path.strokes[0].points)
     assert rep["max_tcp_deviation_mm"] == pytest.approx(d.max() * 1000, rel=1e-9)
-    assert d.max() > 0.01  # tens of mm: the joints interpolated between 200 mm samples leave the circle
+    assert (
+        d.max() > 0.01
+    )  # tens of mm: the joints interpolated between 200 mm samples leave the circle
     (fail,) = [f for f in rep["failure"] if "s_mm" in f]
     assert fail["stroke"] == 1 and fail["tolerance_mm"] == pytest.approx(0.01)
     assert fail["deviation_mm"] > fail["allowed_mm"] >= fail["tolerance_mm"]
