@@ -4,6 +4,8 @@ the QP it starts from (its fallback) on the same stroke."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -39,8 +41,10 @@ def test_speed_cap_of_a_parabola_is_the_acceleration_bound(s7):
 
 def test_speed_method_is_never_worse_than_the_qp(s7):
     path = patterns.circle()
-    qp = plan(path, s7, PlanOptions(speed=0.3, redundancy=RedundancyOptions(method="qp")))
-    sp = plan(path, s7, PlanOptions(speed=0.3, redundancy=RedundancyOptions(method="speed")))
+    # a lenient speed requirement, so that both plans are complete and their speeds compared
+    lenient = PlanOptions(speed=0.3, min_speed_ratio=0.05)
+    qp = plan(path, s7, replace(lenient, redundancy=RedundancyOptions(method="qp")))
+    sp = plan(path, s7, replace(lenient, redundancy=RedundancyOptions(method="speed")))
     assert qp.feasible and sp.feasible
     assert sp.report["min_speed_ratio"] >= qp.report["min_speed_ratio"] - 1e-9
     assert sp.report["max_indicator"] <= qp.report["max_indicator"] + 0.02 + 1e-9
