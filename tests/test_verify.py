@@ -428,7 +428,8 @@ def test_write_tracking_files(tmp_path) -> None:
 # ------------------------------------------------------------------------------------------------
 def test_verdict_passes_within_tolerance_and_fails_below_the_measured_error(s7_runs) -> None:
     robot, (t, q, qd, qdd), spans, mdc, _ = s7_runs
-    worst = max(mdc.metrics["max_abs_error_mm"].values())
+    worst = max(mdc.metrics["max_abs_error_strokes_mm"].values())
+    assert worst <= max(mdc.metrics["max_abs_error_mm"].values())  # the strokes are a part
     # seed 000 Table 8's 0.20 mm is the default tolerance; MDC on the axis plant meets it
     assert mdc.verdict.tolerance_mm == 0.20 and worst <= 0.20
     assert mdc.passed and mdc.verdict.failed == () and mdc.metrics["verdict"]["passed"] is True

@@ -7,6 +7,10 @@ the linearised loop's spectral radius, assumptions and warnings:
 
 * ``"mdc"`` -- manifold deformation control, seed 000 eqs. 45-47 with the Table 7 conditions
   (250 Hz, c = 20, disturbance ``4 sin(4 pi t)``);
+* ``"mdc-ff"`` -- beyond the seed: MDC with the model's feedforward of the reference
+  (:class:`~planner.sim.controllers.MDCFeedforward`, the exact sampled inverse of eq. 41), same
+  Table 7 conditions.  Both MDC variants run on the per-axis plant only: on the rigid plant
+  they are refused (``InputError``, exit 2) with a message naming the plant they were designed for;
 * ``"pid"`` -- the PID baseline.  On the per-axis plant: a parallel PID placing a triple pole at
   -100 rad/s on the identified plant (assumption, see :data:`~planner.sim.stability.PID_AXIS_POLE`).
   On the rigid plant: seed 001's PID strategy, i.e. the dual loop's feedback gains (Table 1)
@@ -32,6 +36,7 @@ from planner.sim.controllers import (
     MDC,
     MDC_C,
     PID,
+    MDCFeedforward,
     Controller,
     DualLoop,
     HoldStart,
@@ -102,11 +107,40 @@ class ControllerSetup:
     warnings: tuple[str, ...] = ()
 
 
+def _axis_plant_only(name: str, setup: PlantSetup) -> None:
+    """Refuse an MDC variant on any plant but seed 000's identified per-axis plant."""
+    if setup.kind != "axis":
+        raise InputError(
+            f"controller {name!r} is designed for seed 000's identified per-axis plant (eq. 41, "
+            f"plant 'axis', Table 7: 250 Hz, c = 20), found plant {setup.kind!r}; on the "
+            f"{setup.kind} plant its one-step law meets the arm's joint coupling and oscillates: "
+            "use --plant axis, or --controller dff (or pid) on the rigid plant",
+            where="controller",
+        )
+
+
 def build_mdc(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
-    """MDC (seed 000 eqs. 45-47) on the set-up's per-axis model."""
+    """MDC (seed 000 eqs. 45-47) on the set-up's per-axis model (the axis plant only)."""
+    _axis_plant_only("mdc", setup)
     a1m, a2m, bm = setup.model_axis
     mdc = MDC(a1m, a2m, bm, c=MDC_C, u_limit=setup.u_limit)  # seed 000 Table 7: c = 20
     return ControllerSetup(HoldStart(mdc, setup.u_hold, request.q[0]))
+
+
+def build_mdc_ff(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
+    """MDC with the model's feedforward of the reference (beyond the seed; the axis plant only)."""
+    _axis_plant_only("mdc-ff", setup)
+    a1m, a2m, bm = setup.model_axis
+    ctl = MDCFeedforward(
+        request.q, request.qd[0], a1m, a2m, bm, c=MDC_C, u_limit=setup.u_limit
+    )  # seed 000 Table 7: c = 20
+    return ControllerSetup(
+        HoldStart(ctl, setup.u_hold, request.q[0]),
+        assumptions=(
+            "mdc-ff (beyond seed 000): exact sampled inverse of eq. 41 along the reference as "
+            "feedforward, eq. 47 on the exact ZOH model, u_es extrapolated by one sample",
+        ),
+    )
 
 
 def build_pid(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
@@ -195,6 +229,7 @@ def _dual_loop_feedback(
 #: Controller set-up by user-facing name: ``(PlantSetup, ControlRequest) -> ControllerSetup``.
 CONTROLLERS: Final[dict[str, Callable[[PlantSetup, ControlRequest], ControllerSetup]]] = {
     "mdc": build_mdc,
+    "mdc-ff": build_mdc_ff,
     "pid": build_pid,
     "dff": build_dff,
 }

@@ -63,6 +63,11 @@ def tracking_metrics(
         "max_abs_error_mm": {
             ax: float(1e3 * np.max(np.abs(err[:, i]))) for i, ax in enumerate("xyz")
         },
+        # the same over the spraying spans only (the path, where seed 000 Table 8 measures it;
+        # the moves between strokes run at the joints' acceleration limits with the gun off)
+        "max_abs_error_strokes_mm": {
+            ax: float(1e3 * np.max(np.abs(err[mask, i]))) for i, ax in enumerate("xyz")
+        },
         "mean_tcp_error_mm": float(1e3 * dist.mean()),
         "max_tcp_error_mm": float(1e3 * dist.max()),
         "max_joint_error_deg": [float(x) for x in jerr.max(axis=0)],

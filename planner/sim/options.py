@@ -35,12 +35,13 @@ class VerifyOptions:
     Attributes
     ----------
     controller
-        ``"mdc"``, ``"pid"`` or ``"dff"`` (:data:`~planner.sim.controller_setup.CONTROLLERS`).
+        ``"mdc"``, ``"mdc-ff"``, ``"pid"`` or ``"dff"``
+        (:data:`~planner.sim.controller_setup.CONTROLLERS`).
     plant
         ``"axis"`` (seed 000 eq. 41 per axis) or ``"rigid"`` (coupled rigid body); ``None``:
         ``"axis"`` for mdc/pid, ``"rigid"`` for dff.
     rate_hz
-        Control rate, Hz; ``None``: 250 Hz for mdc (seed 000 Table 7) and for pid on the axis
+        Control rate, Hz; ``None``: 250 Hz for mdc and mdc-ff (seed 000 Table 7) and for pid on the axis
         plant, :data:`~planner.sim.rates.DUAL_LOOP_RATE_HZ` for dff and for pid on the rigid plant (same gains).
     disturbance
         Apply seed 000 Table 7's ``4 sin(4 pi t)`` (rad/s^2) to every axis; ``None``: on for the
@@ -131,7 +132,9 @@ class VerifyOptions:
         """The control rate after defaults, Hz."""
         if self.rate_hz is not None:
             return float(self.rate_hz)
-        if self.controller == "mdc" or (self.controller == "pid" and self.plant_kind == "axis"):
+        if self.controller in ("mdc", "mdc-ff") or (
+            self.controller == "pid" and self.plant_kind == "axis"
+        ):
             return MDC_RATE_HZ
         return DUAL_LOOP_RATE_HZ
 

@@ -24,7 +24,6 @@ from planner.sim.robot_model import (
     COULOMB_VELOCITY,
     VISCOUS_PER_TORQUE,
     axis_model,
-    decoupled_inertia,
     equivalent_axis,
     friction,
     gravity,
@@ -121,18 +120,10 @@ def setup_rigid_plant(
     )
     mats = inertia_samples(robot, q_ref)
     inv_m = np.linalg.inv(mats)
-    m_dec, kappa = decoupled_inertia(mats)
-    if controller == "mdc":
-        axis_source = (
-            f"MDC model: decoupled axis y'' + (Fv/m) y' = u/m from the rigid model, "
-            f"m = {kappa:.3g} x mean diag M (coupling margin)"
-        )
-    else:
-        axis_source = "none (dual loop on the rigid plant)"
     return PlantSetup(
         kind="rigid",
         plant=RobotOrderPlant(rigid, robot),
-        model_axis=equivalent_axis(robot, m_dec),  # used by MDC only
+        model_axis=equivalent_axis(robot, mean_inertia(mats)),  # MDC is refused on this plant
         nominal=mean_inertia(mats),
         linearised=(
             inv_m,
@@ -141,7 +132,7 @@ def setup_rigid_plant(
         ),  # M^-1, A1 = 0, M^-1 Fv
         u_hold=np.clip(gravity(robot, q_ref[0]), -lim, lim),
         u_limit=lim,
-        axis_source=axis_source,
+        axis_source="none (the rigid plant takes the dual loop or pid)",
         assumptions=(
             f"rigid plant: viscous {VISCOUS_PER_TORQUE} s/rad and Coulomb {COULOMB_PER_TORQUE} "
             f"x torque limit, tanh {COULOMB_VELOCITY} rad/s",

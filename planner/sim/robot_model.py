@@ -77,20 +77,6 @@ def mean_inertia(mats: FloatArray) -> FloatArray:
     return np.diagonal(mats, axis1=-2, axis2=-1).mean(axis=0)
 
 
-def decoupled_inertia(mats: FloatArray) -> tuple[FloatArray, float]:
-    """Per-joint inertia for a decoupled controller on the coupled arm, and its scale ``kappa``.
-
-    ``m = kappa * mean diag M`` with ``kappa = min(1, 1 / max_s lambda_max(M_s^-1 D))``, so that
-    every eigenvalue of ``M(q)^-1 diag(m)`` along the reference is at most 1.  A one-step (dead-beat)
-    law such as MDC eqs. 45-47 built on a per-axis model is only stable while the true-to-model
-    gain ratio stays below about 1.29 at 250 Hz (c = 20, with the u_es estimator of eq. 46); the
-    plain diagonal overshoots that where joints are strongly coupled (e.g. an SRS arm near
-    its shoulder singularity, where joints 1 and 3 roll about almost the same axis).
-    """
-    d0 = mean_inertia(mats)
-    lam = np.linalg.eigvals(np.linalg.solve(mats, np.broadcast_to(np.diag(d0), mats.shape))).real
-    kappa = float(min(1.0, 1.0 / float(np.max(lam))))
-    return kappa * d0, kappa
 
 
 def gravity(robot: Robot, q0: FloatArray) -> FloatArray:

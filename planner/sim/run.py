@@ -3,7 +3,7 @@
 :func:`simulate_references` runs a sampled joint reference (e.g. a plan's ``trajectory.csv``)
 through a plant of :mod:`planner.sim.plants` under a controller of :mod:`planner.sim.controllers` and
 measures the tracking by forward kinematics of the simulated against the reference joints.
-The controllers ``"mdc"``, ``"pid"`` and ``"dff"`` (described at
+The controllers ``"mdc"``, ``"mdc-ff"``, ``"pid"`` and ``"dff"`` (described at
 :data:`~planner.sim.controller_setup.CONTROLLERS`) run on the ``"axis"`` or ``"rigid"`` plant
 (:data:`~planner.sim.plant_setup.PLANTS`).  The run goes along its steps: reference on the control grid (:mod:`planner.sim.reference`), plant set-up,
 controller set-up (with the feedforward identification of :mod:`planner.sim.identify` for dff),
@@ -46,10 +46,10 @@ Assumptions that shape the numbers (each also next to its constant in this packa
   decoupled axis per joint from the rigid model, ``y'' + (Fv/m) y' = u/m`` (``a1 = 0``,
   ``a2 = Fv/m``, ``b = 1/m``, ``u`` in N m or N), ``m`` the mean diagonal of the joint-space
   inertia (with armature) along the reference; gravity and coupling are left out.
-* MDC on the rigid plant uses the same decoupled axis model with ``m`` scaled by
-  ``kappa = min(1, 1 / max lambda(M(q)^-1 diag m))`` along the reference: the one-step law with
-  its ``u_es`` estimator is stable only for a true-to-model gain ratio of about 0.07-1.29 (250 Hz,
-  c = 20), and joint coupling pushes the plain diagonal beyond that.
+* MDC (and mdc-ff) on the rigid plant is refused (``InputError``, exit 2): the seed designs it
+  for its identified per-axis plant, and on the coupled arm its one-step law with the ``u_es``
+  estimator is stable only for a true-to-model gain ratio of about 0.07-1.29 (250 Hz, c = 20),
+  which the joint coupling exceeds (measured on main: +-65-71 mm oscillation on suspended7).
 * PID baseline on the axis plant: triple pole at -100 rad/s, or the fastest slower pole of
   :data:`~planner.sim.stability.PID_POLES` for which every sampled axis loop has spectral radius <= 0.98.
 * Disturbance: Table 7's ``4 sin(4 pi t)`` entered as an acceleration (rad/s^2, m/s^2 on a rail;

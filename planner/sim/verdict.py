@@ -63,8 +63,11 @@ def judge(metrics: dict[str, Any], options: VerifyOptions) -> Verdict:
       plant, dff; the other runs have none);
     * torque saturation: more than ``options.max_saturation_percent`` % of the samples have a
       joint at its torque limit (rigid plant; the axis plant has none);
-    * error above tolerance: the largest absolute TCP error along a world axis (as seed 000
-      Table 8) exceeds ``options.tolerance_mm``.
+    * error above tolerance: the largest absolute TCP error along a world axis on the spraying
+      strokes (``max_abs_error_strokes_mm``: the path, where seed 000 Table 8 measures it; the
+      whole run without spans) exceeds ``options.tolerance_mm``.  The moves between strokes
+      (gun off, at the joints' acceleration limits) are reported in ``max_abs_error_mm`` and
+      not judged against the coat's tolerance.
     """
     failed: list[str] = []
     reasons: list[str] = []
@@ -83,14 +86,14 @@ def judge(metrics: dict[str, Any], options: VerifyOptions) -> Verdict:
             f"{TORQUE_SATURATION}: a joint is at its torque limit in {100.0 * saturated:.1f} % "
             f"of the samples (at most {limit:g} % allowed)"
         )
-    per_axis = metrics["max_abs_error_mm"]
+    per_axis = metrics.get("max_abs_error_strokes_mm", metrics["max_abs_error_mm"])
     axis = max(per_axis, key=per_axis.get)
     tolerance = float(options.tolerance_mm)
     if per_axis[axis] > tolerance:
         failed.append(ERROR_ABOVE_TOLERANCE)
         reasons.append(
-            f"{ERROR_ABOVE_TOLERANCE}: largest TCP error {per_axis[axis]:.3f} mm along {axis} "
-            f"(at most {tolerance:g} mm allowed)"
+            f"{ERROR_ABOVE_TOLERANCE}: largest TCP error on the strokes {per_axis[axis]:.3f} mm "
+            f"along {axis} (at most {tolerance:g} mm allowed)"
         )
     return Verdict(
         passed=not failed,

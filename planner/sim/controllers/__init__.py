@@ -11,7 +11,9 @@ Every controller is sample-and-hold at the control rate and vectorised over axes
 
 Controllers: :class:`MDC` (manifold deformation control, seed 000 eqs. 45-47), :class:`PID`
 (parallel PID baseline) and :class:`DualLoop` (seed 001's position-PI / velocity-P cascade with
-internal error compensation and linearised dynamic feedforward, eqs. 9-13); :class:`HoldStart`
+internal error compensation and linearised dynamic feedforward, eqs. 9-13),
+:class:`MDCFeedforward` (beyond the seed: MDC on the exact sampled model with the model's
+feedforward of the reference); :class:`HoldStart`
 starts any of them from holding the first reference sample.
 
 Units: joint quantities rad, rad/s, rad/s^2; time s.  ``u`` is whatever the plant takes: the
@@ -29,6 +31,7 @@ from planner.sim.controllers.dual_loop import (
 from planner.sim.controllers.hold_start import HoldStart
 from planner.sim.controllers.interfaces import Controller, Plant, Reference
 from planner.sim.controllers.mdc import MDC, MDC_C
+from planner.sim.controllers.mdc_feedforward import MDCFeedforward
 from planner.sim.controllers.pid import PID
 
 __all__ = [
@@ -36,6 +39,7 @@ __all__ = [
     "DUAL_LOOP_TABLE1",
     "MDC",
     "MDC_C",
+    "MDCFeedforward",
     "PID",
     "Controller",
     "DualLoop",
