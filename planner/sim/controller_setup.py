@@ -42,17 +42,15 @@ from planner.sim.controllers import (
     HoldStart,
     table1_gains,
 )
+from planner.sim.dual_loop_design import INNER_LOOP_RATIO, DualLoopGains, design_gains
 from planner.sim.identify import FeedforwardIdentification, identify_feedforward
 from planner.sim.plant_setup import PlantSetup
 from planner.sim.plants import Disturbance
-from planner.sim.stability import dual_loop_radius, pid_pole
+from planner.sim.stability import pid_pole
 from robots.errors import InputError
 
 FloatArray = NDArray[np.float64]
 
-# assumption: inner velocity-loop bandwidth J Kv / m = 3 Kp per joint (continuous closed loop
-# s^3 + 3 s^2 + 3 s + 1.5 in units of Kp: poles -1.79 and -0.60 +- 0.69j, damping 0.66).
-INNER_LOOP_RATIO: Final[float] = 3.0
 
 
 @dataclass(frozen=True)
@@ -158,7 +156,7 @@ def build_pid(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
 
 def build_dff(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
     """Seed 001's dual loop with the feedforward identified on a pre-run of its PID strategy."""
-    inertia, seed_pid = _dual_loop_feedback(setup, request)
+    gains, seed_pid = _dual_loop_feedback(setup, request)
     r = request
     if r.t.size <= 30:
         raise InputError(
@@ -176,7 +174,7 @@ def build_dff(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
         disturbance=r.disturbance,
     )
     ff = ident.fit
-    loop = DualLoop(inertia=inertia, u_limit=setup.u_limit).with_feedforward(ff.m, ff.v, ff.g)
+    loop = _dual_loop(setup, gains).with_feedforward(ff.m, ff.v, ff.g)
     return ControllerSetup(
         HoldStart(loop, setup.u_hold, r.q[0]),
         identification=ident,
@@ -186,41 +184,50 @@ def build_dff(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
     )
 
 
-def _dual_loop_inertia(nominal: FloatArray) -> FloatArray:
-    """``J`` per joint such that the inner bandwidth ``J Kv / m`` is ``INNER_LOOP_RATIO Kp``."""
-    kv, kp, _ = table1_gains(nominal.size)  # seed 001 Table 1 (joints 5.. assumed)
-    return INNER_LOOP_RATIO * kp * nominal / kv
+def _dual_loop(setup: PlantSetup, gains: DualLoopGains) -> DualLoop:
+    """The dual loop (no feedforward) with the designed gains of :func:`design_gains`."""
+    if not gains.coupled:
+        return DualLoop(
+            kv=gains.kv, kp=gains.kp, ti=gains.ti, inertia=gains.inertia, u_limit=setup.u_limit
+        )
+    inertia_at, scale = setup.inertia_at, gains.inertia
+    if inertia_at is None:  # coupled gains are designed only where M(q) is known
+        raise InputError("expected the plant's M(q) for coupled gains, found none", where="plant")
+
+    def scaled(q: FloatArray) -> FloatArray:
+        return inertia_at(q) * scale  # M(q) diag(J per unit inertia)
+
+    return DualLoop(
+        kv=gains.kv, kp=gains.kp, ti=gains.ti, inertia_matrix=scaled, u_limit=setup.u_limit
+    )
 
 
 def _dual_loop_feedback(
     setup: PlantSetup, request: ControlRequest
-) -> tuple[FloatArray, ControllerSetup]:
-    """The dual loop's ``J`` and seed 001's PID strategy (Table 1 gains, no ``Gc``, no feedforward).
+) -> tuple[DualLoopGains, ControllerSetup]:
+    """The dual loop's gains (:mod:`planner.sim.dual_loop_design`) and seed 001's PID strategy
+    (those gains, no ``Gc``, no feedforward).
 
     The spectral radius of the linearised sampled loop is reported, with a warning when >= 1.
     """
-    inertia = _dual_loop_inertia(setup.nominal)
     b, a1, damping = setup.linearised
-    radius = dual_loop_radius(b, a1, damping, inertia, request.h)
+    gains = design_gains(
+        b, a1, damping, setup.nominal, request.h, coupled=setup.inertia_at is not None
+    )
     warnings: tuple[str, ...] = ()
-    if radius >= 1.0:
-        # joint coupling (off-diagonal inertia) can destabilise the decoupled sampled loop even
-        # when every joint alone is stable; the nonlinear run may still stay bounded (friction)
+    if gains.radius >= 1.0:
         warnings = (
             f"the linearised sampled dual loop is unstable at {request.rate_hz:g} Hz on this "
-            f"reference (spectral radius {radius:.3f}, joint coupling); raise rate_hz",
+            f"reference (spectral radius {gains.radius:.3f}); raise rate_hz",
         )
     seed_pid = HoldStart(
-        DualLoop(inertia=inertia, u_limit=setup.u_limit),
-        setup.u_hold,
-        request.q[0],
-        drop_reference_rate=True,
+        _dual_loop(setup, gains), setup.u_hold, request.q[0], drop_reference_rate=True
     )
-    return inertia, ControllerSetup(
+    return gains, ControllerSetup(
         seed_pid,
-        spectral_radius=radius,
+        spectral_radius=gains.radius,
         assumptions=(
-            f"dual loop: Table 1 gains, inner bandwidth J Kv / m = {INNER_LOOP_RATIO:g} Kp",
+            f"dual loop: {gains.source}; inner bandwidth J Kv / m = {INNER_LOOP_RATIO:g} Kp",
         ),
         warnings=warnings,
     )

@@ -27,6 +27,7 @@ from planner.sim.robot_model import (
     equivalent_axis,
     friction,
     gravity,
+    inertia_function,
     inertia_samples,
     mean_inertia,
     torque_limit,
@@ -63,6 +64,9 @@ class PlantSetup:
         Where the per-axis model came from (the metrics' ``axis_model``).
     assumptions
         The assumptions of this set-up, in words.
+    inertia_at
+        ``q -> M(q)`` in robot order (rigid plant; ``None`` on the axis plant), for a dual loop
+        whose velocity loop is scaled by the arm's inertia (:mod:`planner.sim.dual_loop_design`).
     """
 
     kind: str
@@ -74,6 +78,7 @@ class PlantSetup:
     u_limit: FloatArray | None
     axis_source: str
     assumptions: tuple[str, ...]
+    inertia_at: Callable[[FloatArray], FloatArray] | None = None
 
 
 def setup_axis_plant(
@@ -137,6 +142,7 @@ def setup_rigid_plant(
             f"rigid plant: viscous {VISCOUS_PER_TORQUE} s/rad and Coulomb {COULOMB_PER_TORQUE} "
             f"x torque limit, tanh {COULOMB_VELOCITY} rad/s",
         ),
+        inertia_at=inertia_function(robot),
     )
 
 

@@ -8,6 +8,7 @@ reference and their mean diagonal (kg m^2, rail kg), the gravity torque, and the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Final
 
 import numpy as np
@@ -44,22 +45,34 @@ def friction(robot: Robot) -> tuple[FloatArray, FloatArray]:
     return viscous, coulomb
 
 
+def inertia_function(robot: Robot) -> Callable[[FloatArray], FloatArray]:
+    """``q -> M(q)``: the joint-space inertia (with armature) at one configuration, robot order.
+
+    One pinocchio ``crba`` per call on a data object of its own (for a controller's hot loop).
+    """
+    model = robot.model
+    data = model.createData()
+    to_pin = np.asarray(robot.to_pinocchio(np.arange(robot.dof, dtype=float)), dtype=int)
+    order = np.argsort(to_pin)  # robot index -> pinocchio index
+    identity = bool(np.all(order == np.arange(robot.dof)))
+    crba = pin.crba
+
+    def inertia(q: FloatArray) -> FloatArray:
+        mp = crba(model, data, q if identity else q[to_pin])  # upper triangle (+ armature)
+        mp = np.triu(mp) + np.triu(mp, 1).T
+        return mp if identity else mp[np.ix_(order, order)]
+
+    return inertia
+
+
 def inertia_samples(robot: Robot, q: FloatArray) -> FloatArray:
     """Joint-space inertia (with armature) at up to INERTIA_SAMPLES samples of ``q``, robot order.
 
     Returns shape ``(S, dof, dof)``.
     """
-    model = robot.model
-    data = model.createData()
     idx = np.unique(np.linspace(0, q.shape[0] - 1, min(INERTIA_SAMPLES, q.shape[0])).astype(int))
-    mats = []
-    for qi in robot.to_pinocchio(q[idx]):
-        mp = pin.crba(model, data, qi)  # upper triangle; crba adds model.armature on the diagonal
-        mp = np.triu(mp) + np.triu(mp, 1).T
-        mats.append(mp)
-    mp = np.stack(mats)
-    # reorder rows and columns from pinocchio (kinematic) to robot order
-    mr = np.swapaxes(robot.from_pinocchio(np.swapaxes(robot.from_pinocchio(mp), -1, -2)), -1, -2)
+    inertia = inertia_function(robot)
+    mr = np.stack([inertia(qi) for qi in np.asarray(q, dtype=float)[idx]])
     diag = np.diagonal(mr, axis1=-2, axis2=-1)
     if not np.all(np.isfinite(mr)) or np.any(diag <= 0.0):
         raise InputError(

@@ -76,14 +76,20 @@ def pid_pole(a1: FloatArray, a2: FloatArray, b: FloatArray, h: float) -> float:
 
 
 def dual_loop_radius(
-    inv_mass: FloatArray, a1: FloatArray, damping: FloatArray, inertia: FloatArray, h: float
+    inv_mass: FloatArray,
+    a1: FloatArray,
+    damping: FloatArray,
+    inertia: FloatArray,
+    h: float,
+    gains: tuple[FloatArray, FloatArray, FloatArray] | None = None,
 ) -> float:
     """Largest spectral radius of the linearised sampled dual loop over reference samples.
 
     Plant per sample ``q'' = -A1 q - D q' + B u`` (``B = M(q)^-1``, ``D = M^-1 Fv``, ``A1 = 0`` on the
     rigid plant without the gravity gradient and Coriolis terms; diagonal on the axis plant),
-    zero-order hold at ``h``; controller :class:`~planner.sim.controllers.DualLoop` with Table 1 gains
-    and ``J = inertia``; reference zero.  ``< 1`` means the loop is stable at this rate.
+    zero-order hold at ``h``; controller :class:`~planner.sim.controllers.DualLoop` with ``gains``
+    (default seed 001 Table 1) and ``J = inertia``; reference zero.  ``< 1`` means the loop is
+    stable at this rate.
 
     Parameters
     ----------
@@ -92,19 +98,21 @@ def dual_loop_radius(
     a1
         ``(n,)`` stiffness per axis (1/s^2).
     inertia
-        ``(n,)`` the loop's ``J``.
+        ``(n,)`` the loop's ``J``, or ``(S, n, n)`` the matrix ``M(q)`` per sample of a
+        :class:`~planner.sim.controllers.DualLoop` with ``inertia_matrix``.
     h
         Control period, s.
+    gains
+        ``(Kv, Kp, T)`` per joint (N m s/rad per unit J, 1/s, s); ``None``: seed 001 Table 1.
     """
-    n = inertia.size
-    kv, kp, ti = table1_gains(n)  # seed 001 Table 1 (joints 5.. assumed)
-    gain = inertia * kv
-    k = np.zeros((n, 3 * n))  # u = J Kv (Kp (e (1 + h/T) + I/T) - q'), e = -q
-    k[:, :n] = np.diag(-gain * kp * (1.0 + h / ti))
-    k[:, n : 2 * n] = np.diag(-gain)
-    k[:, 2 * n :] = np.diag(gain * kp / ti)
+    n = inv_mass.shape[-1]
+    kv, kp, ti = table1_gains(n) if gains is None else gains  # seed 001 Table 1 (5.. assumed)
+    per_sample = inertia.ndim == 3
     worst = 0.0
-    for b, d in zip(inv_mass, damping):
+    for s, (b, d) in enumerate(zip(inv_mass, damping)):
+        # u = G (Kp (e (1 + h/T) + I/T) - q'), e = -q; G = diag(J Kv) or M(q_s) diag(Kv)
+        g = inertia[s] * kv[None, :] if per_sample else np.diag(inertia * kv)
+        k = np.hstack([-g * (kp * (1.0 + h / ti))[None, :], -g, g * (kp / ti)[None, :]])
         aug = np.zeros((3 * n, 3 * n))
         aug[:n, n : 2 * n] = np.eye(n)
         aug[n : 2 * n, :n] = -np.diag(a1)

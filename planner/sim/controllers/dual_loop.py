@@ -7,6 +7,7 @@ reference.  Out: the joint torque (N m) or eq. 41 input held over the sample.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Final
 
@@ -71,6 +72,10 @@ class DualLoop:
         ``kv = None`` -> 100 (seed 001 Sec. 4.1).
     inertia
         Scale ``J`` of the velocity loop, per joint (default 1).
+    inertia_matrix
+        Optional ``q -> M(q)`` (robot order, ``(n, n)``): the velocity loop's scale becomes the
+        joint-space inertia at the measured joints, ``u = M(q) Kv (v_cmd - q') + ff`` (a
+        decoupled inner loop on a coupled arm; ``inertia`` is then ignored).
     feedforward
         ``(M, V, G)`` per joint (eq. 13) or ``None`` for no dynamic feedforward.
     u_limit
@@ -86,6 +91,7 @@ class DualLoop:
     kp: ArrayLike | None = None
     ti: ArrayLike | None = None
     inertia: ArrayLike = 1.0
+    inertia_matrix: Callable[[FloatArray], FloatArray] | None = None
     feedforward: tuple[ArrayLike, ArrayLike, ArrayLike] | None = None
     u_limit: ArrayLike | None = None
     check_rate: bool = True
@@ -155,6 +161,22 @@ class DualLoop:
         a[:, 1, 1] = 1.0
         return np.max(np.abs(np.linalg.eigvals(a)), axis=-1)
 
+    @staticmethod
+    def inner_loop(gain: FloatArray, v_err: FloatArray) -> FloatArray:
+        """The velocity loop's output: ``J Kv v_err`` (per joint) or ``M(q) Kv v_err`` (matrix)."""
+        return gain * v_err if gain.ndim == 1 else gain @ v_err
+
+    def holding_integral(self, u_hold: FloatArray, q_hold: FloatArray) -> FloatArray:
+        """The integral that holds the plant at rest at ``q_hold`` with input ``u_hold``.
+
+        At rest on the reference ``u = J Kv Kp I / T + G q`` (``M(q) Kv Kp I / T`` with the matrix).
+        """
+        rest = u_hold - self.ff_[2] * q_hold
+        if self.inertia_matrix is not None:
+            rest = np.linalg.solve(self.inertia_matrix(q_hold), rest)
+            return rest / (self.kv_ * self.kp_ / self.ti_)
+        return rest / (self.inertia_ * self.kv_ * self.kp_ / self.ti_)
+
     def feedforward_torque(self, ref: Reference) -> FloatArray:
         """Eq. 13: ``M q_ref'' + V q_ref' + G q_ref`` per joint."""
         return self.ff_[0] * ref.qdd + self.ff_[1] * ref.qd + self.ff_[2] * ref.q
@@ -168,7 +190,9 @@ class DualLoop:
         e = ref.q - y_meas
         i_new = self.integral + self.h * e
         gain = self._gain
-        u = gain * (self.kp_ * (e + i_new / self.ti_) + ref.qd - yd_meas)
+        if self.inertia_matrix is not None:
+            gain = self.inertia_matrix(y_meas) * self.kv_  # M(q) diag(Kv)
+        u = self.inner_loop(gain, self.kp_ * (e + i_new / self.ti_) + ref.qd - yd_meas)
         if self._has_ff:
             ff = self.feedforward_torque(ref)
             u += ff
@@ -183,7 +207,8 @@ class DualLoop:
         winding = (u != u_sat) & (e * u > 0.0)  # clipped, and the error pushes further out
         if winding.any():
             self.integral = np.where(winding, self.integral, i_new)
-            u = gain * (self.kp_ * (e + self.integral / self.ti_) + ref.qd - yd_meas) + ff
+            w = self.kp_ * (e + self.integral / self.ti_) + ref.qd - yd_meas
+            u = self.inner_loop(gain, w) + ff
             return np.minimum(np.maximum(u, -lim), lim)
         self.integral = i_new
         return u_sat

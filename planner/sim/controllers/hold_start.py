@@ -54,9 +54,7 @@ class HoldStart:
         c.reset(h, n_axes)
         self._zero = np.zeros(n_axes)
         if isinstance(c, DualLoop):
-            # at rest on the reference: u = J Kv Kp I / T + G q  ->  I
-            gain = c.inertia_ * c.kv_ * c.kp_ / c.ti_
-            c.integral = (self.u_hold - c.ff_[2] * self.q_hold) / gain
+            c.integral = c.holding_integral(self.u_hold, self.q_hold)
         elif isinstance(c, PID):
             c.integral = np.divide(
                 self.u_hold, c.ki, out=np.zeros_like(self.u_hold), where=c.ki != 0.0
