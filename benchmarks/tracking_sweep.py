@@ -52,7 +52,9 @@ FACING_MIN: Final[float] = 0.3
 _MAX_DRAWS: Final[int] = 400
 
 
-def _plane(rng: np.random.Generator, centre: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _plane(
+    rng: np.random.Generator, centre: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """A random plane through ``centre`` facing the shoulder: in-plane ``u``, ``v`` and normal."""
     to_arm = (SHOULDER - centre) / np.linalg.norm(SHOULDER - centre)
     while True:
@@ -225,7 +227,9 @@ def markdown(result: dict[str, Any]) -> str:
         strokes = " / ".join(f"{w['strokes_mm'].get(a, math.nan):.4f}" for a in "xyz")
         tgt = "" if w["target_mm"] is None else f"<= {w['target_mm']:g}"
         met = "" if w["met"] is None else ("yes" if w["met"] else "NO")
-        lines.append(f"| {name} | {whole} | {strokes} | {tgt} | {met} | {w['runs']} ({w['errors']}) |")
+        lines.append(
+            f"| {name} | {whole} | {strokes} | {tgt} | {met} | {w['runs']} ({w['errors']}) |"
+        )
     lines.append("seed 000 Table 8 (MDC, their simulation): <= 0.20 mm per axis")
     return "\n".join(lines)
 

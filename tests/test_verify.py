@@ -445,28 +445,28 @@ def test_verdict_passes_within_tolerance_and_fails_below_the_measured_error(s7_r
 
 
 def test_verdict_fails_an_unstable_dual_loop_and_torque_saturation() -> None:
-    # seed 001's PID strategy (the dual loop's feedback) on suspended7's rigid plant: the
-    # linearised sampled loop is unstable at the default 4 kHz (joint coupling), and the torques
-    # sit at their limits; both are reported as failures, not only as warnings
+    # seed 001's PID strategy (the dual loop's feedback) on suspended7's rigid plant: Table 1 with
+    # the decoupled J is unstable there (joint coupling), so the arm design scales the velocity
+    # loop by M(q) (planner.sim.dual_loop_design) and the loop is stable; the verdict then fails a
+    # run whose radius or saturation is beyond its bounds, each with its reason
+    from planner.sim.verdict import judge
+
     robot, t, q, qd, qdd = _suspended7_circle(duration=0.5, radius=0.05)
-    ver = simulate_references(robot, t, q, qd, qdd, VerifyOptions(controller="pid", plant="rigid"))
+    opts = VerifyOptions(controller="pid", plant="rigid")
+    ver = simulate_references(robot, t, q, qd, qdd, opts)
     m = ver.metrics
-    assert m["dual_loop_spectral_radius"] >= 1.0 and not ver.passed
-    assert "unstable loop" in ver.verdict.failed and "unstable loop" in m["verdict"]["failed"]
-    assert any("spectral radius" in r for r in ver.verdict.reasons)
-    saturated = 100.0 * m["torque_saturation_fraction"]
-    assert ("torque saturation" in ver.verdict.failed) == (saturated > 5.0)  # default 5 %
-    lenient = simulate_references(
-        robot,
-        t,
-        q,
-        qd,
-        qdd,
-        VerifyOptions(controller="pid", plant="rigid", max_saturation_percent=100.0),
+    assert m["dual_loop_spectral_radius"] < 1.0 and "unstable loop" not in ver.verdict.failed
+    assert any("arm design" in a for a in m["assumptions"])
+    unstable = judge({**m, "dual_loop_spectral_radius": 1.2}, opts)
+    assert "unstable loop" in unstable.failed and not unstable.passed
+    assert any("spectral radius 1.200" in r for r in unstable.reasons)
+    saturated = judge({**m, "torque_saturation_fraction": 0.06}, opts)
+    assert "torque saturation" in saturated.failed  # default 5 %
+    lenient = VerifyOptions(controller="pid", plant="rigid", max_saturation_percent=100.0)
+    assert (
+        "torque saturation" not in judge({**m, "torque_saturation_fraction": 0.06}, lenient).failed
     )
-    assert "torque saturation" not in lenient.verdict.failed
-    assert "unstable loop" in lenient.verdict.failed
-    assert lenient.verdict.max_saturation_percent == 100.0
+    assert lenient.max_saturation_percent == 100.0
 
 
 @pytest.mark.parametrize(

@@ -52,7 +52,6 @@ from robots.errors import InputError
 FloatArray = NDArray[np.float64]
 
 
-
 @dataclass(frozen=True)
 class ControlRequest:
     """What a controller of the verification run is built for.

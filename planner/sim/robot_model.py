@@ -56,10 +56,12 @@ def inertia_function(robot: Robot) -> Callable[[FloatArray], FloatArray]:
     order = np.argsort(to_pin)  # robot index -> pinocchio index
     identity = bool(np.all(order == np.arange(robot.dof)))
     crba = pin.crba
+    lower = np.tril_indices(robot.dof, -1)
+    upper = (lower[1], lower[0])
 
     def inertia(q: FloatArray) -> FloatArray:
-        mp = crba(model, data, q if identity else q[to_pin])  # upper triangle (+ armature)
-        mp = np.triu(mp) + np.triu(mp, 1).T
+        mp = np.array(crba(model, data, q if identity else q[to_pin]))  # upper triangle, armature
+        mp[lower] = mp[upper]  # crba fills the upper triangle only (cheaper than np.triu twice)
         return mp if identity else mp[np.ix_(order, order)]
 
     return inertia
@@ -88,8 +90,6 @@ def inertia_samples(robot: Robot, q: FloatArray) -> FloatArray:
 def mean_inertia(mats: FloatArray) -> FloatArray:
     """Mean diagonal of inertia samples ``(S, dof, dof)`` (kg m^2, kg on a rail)."""
     return np.diagonal(mats, axis1=-2, axis2=-1).mean(axis=0)
-
-
 
 
 def gravity(robot: Robot, q0: FloatArray) -> FloatArray:

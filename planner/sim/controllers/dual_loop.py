@@ -33,6 +33,9 @@ DUAL_LOOP_TABLE1: Final[FloatArray] = np.array(
 # assumption: joints 5.. (not in seed 001 Table 1) take joint 4's gains (the table's gains grow
 # toward the lighter distal joints; joint 4's are the highest given).
 DUAL_LOOP_DISTAL: Final[FloatArray] = DUAL_LOOP_TABLE1[3]
+# assumption: with ``inertia_matrix`` the velocity loop's M(q) is refreshed every 4 samples (1 ms at
+# 4 kHz: at joint rates of ~1 rad/s M changes by ~0.1 % in that time; one crba call saved in 4).
+INERTIA_EVERY: Final[int] = 4
 
 
 def table1_gains(n_axes: int) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -75,7 +78,10 @@ class DualLoop:
     inertia_matrix
         Optional ``q -> M(q)`` (robot order, ``(n, n)``): the velocity loop's scale becomes the
         joint-space inertia at the measured joints, ``u = M(q) Kv (v_cmd - q') + ff`` (a
-        decoupled inner loop on a coupled arm; ``inertia`` is then ignored).
+        decoupled inner loop on a coupled arm; ``inertia`` is then ignored), evaluated every
+        ``inertia_every`` samples.
+    inertia_every
+        Samples between evaluations of ``inertia_matrix`` (default :data:`INERTIA_EVERY`).
     feedforward
         ``(M, V, G)`` per joint (eq. 13) or ``None`` for no dynamic feedforward.
     u_limit
@@ -92,6 +98,7 @@ class DualLoop:
     ti: ArrayLike | None = None
     inertia: ArrayLike = 1.0
     inertia_matrix: Callable[[FloatArray], FloatArray] | None = None
+    inertia_every: int = INERTIA_EVERY
     feedforward: tuple[ArrayLike, ArrayLike, ArrayLike] | None = None
     u_limit: ArrayLike | None = None
     check_rate: bool = True
@@ -138,6 +145,10 @@ class DualLoop:
         self.u_limit_ = command_limits("u_limit", self.u_limit, n)
         self._limited = bool(np.any(np.isfinite(self.u_limit_)))
         self._gain = self.inertia_ * self.kv_
+        if int(self.inertia_every) != self.inertia_every or self.inertia_every < 1:
+            raise InputError(
+                f"expected a positive integer, found {self.inertia_every!r}", where="inertia_every"
+            )
         self._has_ff = bool(np.any(self.ff_ != 0.0))
         if self.check_rate:
             rho = self.outer_loop_spectral_radius(self.h)
@@ -191,7 +202,9 @@ class DualLoop:
         i_new = self.integral + self.h * e
         gain = self._gain
         if self.inertia_matrix is not None:
-            gain = self.inertia_matrix(y_meas) * self.kv_  # M(q) diag(Kv)
+            if k % self.inertia_every == 0 or self._gain.ndim == 1:
+                self._gain = self.inertia_matrix(y_meas) * self.kv_  # M(q) diag(Kv)
+            gain = self._gain
         u = self.inner_loop(gain, self.kp_ * (e + i_new / self.ti_) + ref.qd - yd_meas)
         if self._has_ff:
             ff = self.feedforward_torque(ref)

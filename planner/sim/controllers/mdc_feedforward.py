@@ -26,7 +26,9 @@ FloatArray = NDArray[np.float64]
 ZERO_RADIUS_MAX: Final[float] = 0.99
 
 
-def zoh_model(a1: FloatArray, a2: FloatArray, b: FloatArray, h: float) -> tuple[FloatArray, FloatArray]:
+def zoh_model(
+    a1: FloatArray, a2: FloatArray, b: FloatArray, h: float
+) -> tuple[FloatArray, FloatArray]:
     """Exact zero-order-hold discretisation of eq. 41 per axis at period ``h`` [s].
 
     Returns ``Phi`` ``(n, 2, 2)`` and ``Gamma`` ``(n, 2)``: ``x(k+1) = Phi x(k) + Gamma u(k)`` for
