@@ -36,11 +36,10 @@ from planner.sim.controllers import (
     MDC,
     MDC_C,
     PID,
-    MDCFeedforward,
     Controller,
     DualLoop,
     HoldStart,
-    table1_gains,
+    MDCFeedforward,
 )
 from planner.sim.dual_loop_design import INNER_LOOP_RATIO, DualLoopGains, design_gains
 from planner.sim.identify import FeedforwardIdentification, identify_feedforward
