@@ -70,8 +70,9 @@ def _controller_row(
     return row
 
 
-def run_controllers(which: str, quick: bool = False) -> list[dict]:
-    """Controller rows for ``which`` = ``"s000"`` (suspended7 Table 7 plans) or ``"s001"`` (spray6).
+def run_controllers(which: str, quick: bool = False) -> list[dict] | dict:
+    """Controller rows for ``which`` = ``"s000"`` (suspended7 Table 7 plans) or ``"s001"`` (spray6);
+    ``"sweep"``: the tracking sweep's result (:func:`benchmarks.tracking_sweep.run`, a dict).
 
     seed 000: the rectangle and circle planned with the QP at 0.2 m/s, MDC and PID on the identified
     axis plant with the Table 7 disturbance, the dual loop on the rigid plant (full suite only: it
@@ -80,6 +81,10 @@ def run_controllers(which: str, quick: bool = False) -> list[dict]:
     """
     if which == "s000":
         return _seed000_rows(quick)
+    if which == "sweep":
+        from benchmarks.tracking_sweep import run as run_sweep
+
+        return run_sweep(quick)
     return _seed001_rows()
 
 
@@ -91,7 +96,7 @@ def _seed000_rows(quick: bool) -> list[dict]:
 
     rows: list[dict] = []
     robot = robots.load("suspended7")
-    runs = [("mdc", None), ("pid", None)] + ([] if quick else [("dff", None)])
+    runs = [("mdc", None), ("mdc-ff", None), ("pid", None)] + ([] if quick else [("dff", None)])
     for traj, path in (
         ("s000-rectangle", patterns.rectangle()),
         ("s000-circle", patterns.circle()),
@@ -125,7 +130,7 @@ def _seed000_rows(quick: bool) -> list[dict]:
 def _seed001_rows() -> list[dict]:
     """seed 001: our controllers on the line and circle (rigid plant), then its Tables 6 and 8."""
     from planner.sim import VerifyOptions, seed001_trajectories, simulate_references
-    from robots.errors import InfeasibleError
+    from robots.errors import InfeasibleError, InputError
 
     rows: list[dict] = []
     robot = robots.load("spray6")
@@ -135,7 +140,7 @@ def _seed001_rows() -> list[dict]:
             try:
                 ver = simulate_references(robot, t, q, qd, qdd, opts)
                 rows.append(_controller_row(f"s001-{traj}", robot, ver.metrics, ctrl, "rigid"))
-            except InfeasibleError as exc:
+            except (InfeasibleError, InputError) as exc:  # mdc is refused on the rigid plant
                 rows.append(_controller_row(f"s001-{traj}", robot, None, ctrl, "rigid", str(exc)))
         for ctrl in ("pid", "dff"):
             mx, mean, vel = SEED001_TABLES[(traj, ctrl)]

@@ -106,6 +106,9 @@ def run(
         "ik_speed": ik,
         "scaling": results["scaling"][0] if "scaling" in results else None,
         "controllers": _collect_controllers(results),
+        "tracking_sweep": results["controllers-sweep"][0]
+        if "controllers-sweep" in results
+        else None,
         "wall_time_s": wall,
     }
     result["targets"] = targets(result)

@@ -20,6 +20,34 @@ def targets(result: dict) -> list[dict]:
     out += _qp_vs_relay_targets(result)
     out += _scaling_targets(result)
     out += _qp_time_targets(result)
+    out += _sweep_targets(result)
+    return out
+
+
+def _sweep_targets(result: dict) -> list[dict]:
+    """Issue 18: worst TCP error per axis of MDC (strokes) and MDC-FF (whole run) on the sweep."""
+    sweep = result.get("tracking_sweep")
+    if not sweep:
+        return []
+    out = []
+    for name, part, what in (
+        ("mdc", "strokes_mm", "on the strokes (seed 000 Table 8)"),
+        ("mdc-ff", "whole_mm", "whole trajectory"),
+    ):
+        w = sweep["worst"].get(name)
+        if w is None or w["target_mm"] is None or not w[part]:
+            continue
+        worst = max(w[part].values())
+        out.append(
+            {
+                "name": f"tracking sweep: {name} worst TCP error per axis, {what}",
+                "required": f"<= {w['target_mm']:g} mm",
+                "measured": worst,
+                "detail": ", ".join(f"{a} {v:.4f}" for a, v in w[part].items())
+                + f" mm over {w['runs']} runs ({w['errors']} failed)",
+                "met": bool(worst <= w["target_mm"] and w["errors"] == 0),
+            }
+        )
     return out
 
 

@@ -57,8 +57,15 @@ def task_list(cases: list[str] | None) -> list[str]:
         chosen = list(dict.fromkeys(cases))
     tasks = []
     for c in chosen:
-        tasks += ["controllers-s000", "controllers-s001"] if c == "controllers" else [c]
-    order = {"scaling": 0, "controllers-s001": 1, "shell": 2, "controllers-s000": 3}
+        groups = ["controllers-s000", "controllers-s001", "controllers-sweep"]
+        tasks += groups if c == "controllers" else [c]
+    order = {
+        "scaling": 0,
+        "controllers-s001": 1,
+        "controllers-sweep": 1,
+        "shell": 2,
+        "controllers-s000": 3,
+    }
     return sorted(tasks, key=lambda t: (order.get(t, 10 if not t.startswith("random") else 5), t))
 
 

@@ -35,7 +35,8 @@ from robots.errors import InfeasibleError, InputError
 
 #: Base seed of the sweep's random draws (fixed: the sweep is reproducible).
 SWEEP_SEED: Final[int] = 18
-#: Cases per shape: full sweep and ``--quick``.  assumption: 6 (18 plans, ~3 min), 1 in quick.
+#: Cases per shape: full sweep and ``--quick`` (which draws random strokes only, plus the known
+#: case).  assumption: 6 (19 plans, ~3 min), 1 in quick (~10 s).
 CASES_PER_SHAPE: Final[dict[bool, int]] = {False: 6, True: 1}
 SPEED_RANGE: Final[tuple[float, float]] = (0.100, 0.300)  # m/s, issue 18: 100-300 mm/s
 #: Controllers on the axis plant (Table 7 conditions) and on the rigid plant (full sweep only).
@@ -106,7 +107,7 @@ def sweep_cases(quick: bool) -> list[dict[str, Any]]:
     """The sweep's paths: ``CASES_PER_SHAPE`` reachable ones per shape, seeded (SI units)."""
     rng = np.random.default_rng(SWEEP_SEED)
     cases = []
-    for kind in ("rectangle", "circle", "random"):
+    for kind in ("random",) if quick else ("rectangle", "circle", "random"):
         found = 0
         for _ in range(_MAX_DRAWS):
             path, pts = _shape(kind, rng)
@@ -197,7 +198,7 @@ def worst_cases(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
 
 
 def run(quick: bool = False) -> dict[str, Any]:
-    """The sweep (``quick``: one case per shape plus the known case, axis plant only)."""
+    """The sweep (``quick``: one random stroke plus the known case, axis plant only)."""
     robot = robots.load("suspended7")
     controllers = AXIS_CONTROLLERS + (() if quick else RIGID_CONTROLLERS)
     t0 = time.perf_counter()
@@ -236,7 +237,7 @@ def markdown(result: dict[str, Any]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="one case per shape, axis plant only")
+    ap.add_argument("--quick", action="store_true", help="two cases, axis plant only")
     ap.add_argument("-o", "--outdir", default=str(Path(__file__).parent / "results"))
     args = ap.parse_args(argv)
     res = run(args.quick)
