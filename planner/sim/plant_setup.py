@@ -127,7 +127,8 @@ def setup_rigid_plant(
     inv_m = np.linalg.inv(mats)
     return PlantSetup(
         kind="rigid",
-        plant=RobotOrderPlant(rigid, robot),
+        # pinocchio order = robot order (no rail): the plant itself, one wrapper call less per step
+        plant=rigid if RobotOrderPlant.is_identity(robot) else RobotOrderPlant(rigid, robot),
         model_axis=equivalent_axis(robot, mean_inertia(mats)),  # MDC is refused on this plant
         nominal=mean_inertia(mats),
         linearised=(

@@ -195,18 +195,21 @@ def _run(
     is still reported at its own sample, with the plant stepped at most one block past it.
     """
     nt = tt.size
-    measure, command, step = plant.measure, controller.command, plant.step
+    measure, command = plant.measure, controller.command
+    advance = plant._advance  # Plant.step minus its input check: the commands are checked here
+    exact = getattr(plant, "_resolution", 0) is None  # measured = exact state (no encoder)
     checked_to = 0
     for k in range(nt):
         y, yd = measure()
-        u_c[k] = command(k, y, yd, Reference(qr[k], qdr[k], qddr[k]))
+        u = command(k, y, yd, Reference(qr[k], qdr[k], qddr[k]))
+        u_c[k] = u
         q_m[k] = y
         qd_m[k] = yd
-        q_t[k] = plant.position
+        q_t[k] = y if exact else plant.position
         if k - checked_to >= _CHECK_BLOCK:
             _check_commands(u_c, checked_to, k + 1, tt)
             checked_to = k + 1
         if k + 1 < nt:
-            step(u_c[k], tt[k], h, disturbance, checked=True)
+            advance(u_c[k], tt[k], h, disturbance)
     _check_commands(u_c, checked_to, nt, tt)
     u_a[:] = plant.applied_input(u_c)

@@ -219,6 +219,29 @@ class RigidBodyPlant(Plant):
                 )
         return lambda t: eval_disturbance(disturbance, t, n)
 
+    def _midpoint_undisturbed(
+        self, q: FloatArray, v: FloatArray, tau: FloatArray, dt: float
+    ) -> tuple[FloatArray, FloatArray]:
+        """``substeps`` explicit-midpoint sub-steps of ``dt`` [s] without a disturbance.
+
+        The same arithmetic as the general branch of :meth:`_advance` with the friction inlined
+        and no per-call dispatch: this is the rigid plant's hot loop at 4 kHz (profiled: the
+        method calls and the disturbance closure cost as much as the two ``aba`` calls).
+        """
+        aba, model, data = pin.aba, self.model, self.data
+        fv, fc, inv_vc = self.viscous, self.coulomb, self._inv_vc
+        tanh = np.tanh
+        half = 0.5 * dt
+        for _ in range(self.substeps):
+            k1v = aba(model, data, q, v, tau - (fv * v + fc * tanh(v * inv_vc)))
+            v_mid = v + half * k1v
+            k2v = aba(
+                model, data, q + half * v, v_mid, tau - (fv * v_mid + fc * tanh(v_mid * inv_vc))
+            )
+            q = q + dt * v_mid
+            v = v + dt * k2v
+        return q, v
+
     def _advance(
         self, uu: FloatArray, t0: float, h: float, disturbance: Disturbance | None
     ) -> None:
@@ -236,8 +259,14 @@ class RigidBodyPlant(Plant):
         half = 0.5 * dt
         q, v = self._q, self._v
         acc = self.acceleration
-        dist = self._disturbance_at(disturbance, n)
         t = t0
+        if disturbance is None and self.integrator == "midpoint":
+            q, v = self._midpoint_undisturbed(q, v, tau, dt)
+            self._q, self._v = q, v
+            self._qq_prev = qq_prev
+            self._h_last = float(h)
+            return
+        dist = self._disturbance_at(disturbance, n)
         if self.integrator == "midpoint":
             for _ in range(self.substeps):
                 k1v = acc(q, v, tau, dist(t))

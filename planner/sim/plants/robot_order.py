@@ -32,6 +32,12 @@ class RobotOrderPlant(Plant):
         self._to_pin = to_pin
         self._from_pin = np.argsort(to_pin)
 
+    @staticmethod
+    def is_identity(robot: Robot) -> bool:
+        """Whether the robot's joint order is pinocchio's (then no wrapper is needed)."""
+        to_pin = np.asarray(robot.to_pinocchio(np.arange(robot.dof, dtype=float)), dtype=int)
+        return bool(np.all(to_pin == np.arange(robot.dof)))
+
     def _to(self, x: ArrayLike) -> FloatArray:
         xx = np.asarray(x, dtype=float)
         return xx if self._identity else xx[..., self._to_pin]
