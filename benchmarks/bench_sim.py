@@ -2,9 +2,10 @@
 
 A 60 s, 7-axis joint reference on suspended7 (smooth sines inside the limits, 250 Hz) is tracked
 by every controller on the per-axis plant (seed 000 eq. 41, Table 6) and on the rigid-body plant
-(pinocchio).  Targets: >= 50 (per-axis plant) and >= 5 (rigid plant) on one core, for the
-closed-loop simulation of each controller; the end-to-end factor (with dff's identification
-pre-run and fit) is reported next to it.
+(pinocchio, 4 kHz).  Targets on one core: closed loop >= 50 on the per-axis plant and >= 20 on the
+rigid plant (issue 17); end to end (the whole ``simulate_references`` call, with dff's
+identification pre-run and fit) >= 10 for dff on the rigid plant (issue 17).  The rigid rows use
+suspended7's dual-loop design (velocity loop scaled by ``M(q)``, planner.sim.dual_loop_design).
 
     python -m benchmarks.bench_sim [--seconds 60] [-o DIR]
 """
@@ -29,7 +30,15 @@ import numpy as np  # noqa: E402
 import robots  # noqa: E402
 from planner.sim import VerifyOptions, simulate_references  # noqa: E402
 
-TARGETS = {"axis": 50.0, "rigid": 5.0}  # simulated s per wall-clock s (issue targets)
+#: Simulated s per wall-clock s, per (plant, controller): closed loop, end to end (issue targets;
+#: None: not a target, reported).
+TARGETS: dict[tuple[str, str], tuple[float, float | None]] = {
+    ("axis", "mdc"): (50.0, None),
+    ("axis", "mdc-ff"): (50.0, None),
+    ("axis", "pid"): (50.0, None),
+    ("rigid", "pid"): (20.0, None),  # issue 17: rigid plant >= 20x real time closed loop
+    ("rigid", "dff"): (20.0, 10.0),  # issue 17: simulate --controller dff >= 10x end to end
+}
 
 
 def reference(robot, seconds: float, rate: float = 250.0):
@@ -48,14 +57,15 @@ def run(seconds: float = 60.0) -> dict:
     robot = robots.load("suspended7")
     t, q, qd, qdd = reference(robot, seconds)
     rows = []
-    for plant, controller in (("axis", "mdc"), ("axis", "pid"), ("rigid", "pid"), ("rigid", "dff")):
-        t0 = time.perf_counter()
+    for plant, controller in TARGETS:
+        t0, c0 = time.perf_counter(), time.process_time()
         ver = simulate_references(
             robot, t, q, qd, qdd, VerifyOptions(controller=controller, plant=plant)
         )
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         m = ver.metrics
         loop = ver.tracking.realtime_factor  # the closed-loop time loop alone
+        target, target_e2e = TARGETS[(plant, controller)]
         rows.append(
             {
                 "plant": plant,
@@ -65,9 +75,11 @@ def run(seconds: float = 60.0) -> dict:
                 "wall_s": wall,
                 "realtime_factor": loop,
                 "realtime_factor_end_to_end": seconds / wall,
-                "target": TARGETS[plant],
-                "met": loop >= TARGETS[plant],
-                "met_end_to_end": seconds / wall >= TARGETS[plant],
+                "target": target,
+                "target_end_to_end": target_e2e,
+                "met": loop >= target,
+                "met_end_to_end": None if target_e2e is None else seconds / wall >= target_e2e,
+                "cpu_s": cpu,
                 "mean_tcp_error_mm": m.get("mean_tcp_error_mm"),
                 "warnings": m.get("warnings", []),
             }
@@ -99,14 +111,19 @@ def main(argv: list[str] | None = None) -> int:
     f = out / f"sim-{res['date']}-{res['commit']}.json"
     f.write_text(json.dumps(res, indent=2))
     print(
-        "| plant | controller | rate [Hz] | closed loop: sim s / wall s | end to end | target | met (loop / end to end) |"
+        "| plant | controller | rate [Hz] | closed loop: sim s / wall s | end to end | "
+        "end to end per CPU s | target (loop / end to end) | met |"
     )
-    print("|---|---|---:|---:|---:|---:|---|")
+    print("|---|---|---:|---:|---:|---:|---|---|")
     for r in res["rows"]:
+        e2e = "-" if r["target_end_to_end"] is None else f">= {r['target_end_to_end']:g}"
+        met = "yes" if r["met"] else "NO"
+        if r["met_end_to_end"] is not None:
+            met += " / " + ("yes" if r["met_end_to_end"] else "NO")
         print(
             f"| {r['plant']} | {r['controller']} | {r['rate_hz']:g} | {r['realtime_factor']:.1f} | "
-            f"{r['realtime_factor_end_to_end']:.1f} | >= {r['target']:g} | {'yes' if r['met'] else 'NO'} / "
-            f"{'yes' if r['met_end_to_end'] else 'NO'} |"
+            f"{r['realtime_factor_end_to_end']:.1f} | {r['simulated_s'] / r['cpu_s']:.1f} | "
+            f">= {r['target']:g} / {e2e} | {met} |"
         )
     print(
         "end to end = the whole simulate_references call: resampling, model set-up, for dff the PID pre-run and "
