@@ -106,6 +106,24 @@ def test_feedforward_with_the_table7_disturbance_beats_seed_mdc_and_is_refused_o
     assert "mdc-ff" in CONTROLLERS and VerifyOptions(controller="mdc-ff").control_rate_hz == 250.0
 
 
+def test_feedforward_without_lead_is_as_robust_as_seed_mdc_on_table6_rows() -> None:
+    # the plant at Table 6's other rows, the model at the averages (gain ratios 0.28-1.72)
+    from planner.sim.plants import AXIS_TABLE6_ORIGIN, AXIS_TABLE6_OTHER
+
+    t, q, qd, qdd = _reference(4.0, 5)
+    dist = table7_disturbance()
+    for rows in (AXIS_TABLE6_ORIGIN, AXIS_TABLE6_OTHER):
+        pa1, pa2, pb = rows.T
+        plant = AxisPlant(pa1, pa2, pb)
+        runs = {}
+        for name, ctl in (("mdc", MDC()), ("mdc-ff", MDCFeedforward(q, qd[0], lead=0.0))):
+            held = HoldStart(ctl, pa1 * q[0] / pb, q[0])
+            runs[name] = np.max(
+                np.abs(simulate(plant, held, t, q, qd, qdd, disturbance=dist).error)
+            )
+        assert runs["mdc-ff"] < 3.0 * runs["mdc"] and runs["mdc-ff"] < 0.01  # bounded, rad
+
+
 @pytest.mark.parametrize("controller", ["mdc", "mdc-ff"])
 def test_mdc_on_the_rigid_plant_is_refused_naming_its_plant(controller: str) -> None:
     robot = robots.load("suspended7")

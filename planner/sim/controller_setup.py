@@ -133,8 +133,8 @@ def build_mdc_ff(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
     return ControllerSetup(
         HoldStart(ctl, setup.u_hold, request.q[0]),
         assumptions=(
-            "mdc-ff (beyond seed 000): exact sampled inverse of eq. 41 along the reference as "
-            "feedforward, eq. 47 on the exact ZOH model, u_es extrapolated by one sample",
+            "mdc-ff (beyond seed 000): MDC eqs. 45-47 on the model's exact sampled inverse of "
+            "the reference (ZOH of eq. 41), u_es led by one sample",
         ),
     )
 

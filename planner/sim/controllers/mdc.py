@@ -67,6 +67,11 @@ class MDC:
         Manifold coefficient ``c_1``, 1/s (seed 000 Table 7: 20).
     u_limit
         Optional symmetric limit on ``u`` (units of eq. 41).
+    lead
+        Beyond the seed (0 = eq. 46 as printed): the input applied adds ``lead`` times the last
+        step of ``u_es``, i.e. extrapolates the estimate of what the model missed by one sample
+        (``lead = 1`` is exact for a disturbance that ramps); the prediction of eq. 47 and the
+        update of eq. 46 keep ``u_es`` itself, so the estimate stays the seed's.
     """
 
     def __init__(
@@ -77,9 +82,11 @@ class MDC:
         *,
         c: ArrayLike = MDC_C,
         u_limit: ArrayLike | None = None,
+        lead: float = 0.0,
     ) -> None:
         self._a1, self._a2, self._b = a1, a2, b
         self._c, self._u_limit = c, u_limit
+        self.lead = float(lead)
         self.h = 0.0
         self.n_axes = 0
 
@@ -98,6 +105,7 @@ class MDC:
         self.c = axis_vector("c", self._c, n)
         self.u_limit = command_limits("u_limit", self._u_limit, n)
         self.u_es = np.zeros(n)
+        self._es_step = np.zeros(n)
         self._x2_star: FloatArray | None = None
 
     def command(
@@ -111,9 +119,12 @@ class MDC:
         x2 = ref.qd - yd_meas
         f = ref.qdd + self.a2 * yd_meas + self.a1 * y_meas
         if self._x2_star is not None:
-            self.u_es = self.u_es - (x2 - self._x2_star) / (beta * h)  # eq. 46
+            u_es = self.u_es - (x2 - self._x2_star) / (beta * h)  # eq. 46
+            self._es_step = u_es - self.u_es
+            self.u_es = u_es
         s_next = self.c * (x1 + h * x2)  # sum_i c_i [x_i + h x_{i+1}]
-        u = -f / beta - (s_next + x2) / (beta * h) + self.u_es  # eq. 45
+        u_est = self.u_es + self.lead * self._es_step if self.lead else self.u_es
+        u = -f / beta - (s_next + x2) / (beta * h) + u_est  # eq. 45
         u_app = np.clip(u, -self.u_limit, self.u_limit)
         # eq. 47 (identical to -s_next when u is not clipped)
         self._x2_star = x2 + h * (f + beta * (u_app - self.u_es))

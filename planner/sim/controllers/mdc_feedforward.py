@@ -45,42 +45,52 @@ def zoh_model(
 
 
 class MDCFeedforward(MDC):
-    r"""Seed 000's manifold law on the exact sampled model, plus the model's feedforward of the reference.
+    r"""Seed 000's MDC (eqs. 45-47) fed with the model's exact sampled inverse of the reference.
 
-    Beyond the seed (issue 18).  Two departures from :class:`MDC`, each removing one error the
-    seed's law keeps at 250 Hz:
+    Beyond the seed (issue 18).  MDC's law contains eq. 41's continuous inverse of the reference,
+    ``(y_d'' + a2 y_d' + a1 y_d)/b``, held over the sample.  A held input cannot follow a
+    reference whose required input ramps within the sample: with Table 6's damping (``a2 h`` =
+    0.4-0.97 at 250 Hz) it ramps by about ``a2 y_d'' h / b`` per sample wherever the reference
+    accelerates, and the manifold law (``c`` = 20: a 50 ms time constant) accumulates the miss --
+    0.2 mm at the TCP on moves at suspended7's joint acceleration limits.  This controller feeds
+    MDC a reference the held input *can* follow, with its exact input:
 
-    1. *Feedforward by the exact sampled inverse of eq. 41.*  A held input cannot follow a
-       reference whose required input ramps within the sample (with Table 6's damping,
-       ``a2 h`` = 0.4-0.97 at 250 Hz, the input ``(y_d'' + a2 y_d' + a1 y_d)/b`` ramps by
-       ``a2 y_d'' h / b`` per sample wherever the reference accelerates).  The feedforward is the
-       model's own trajectory ``z(k)`` driven by ``u_ff(k)`` chosen so that its position meets the
-       reference at every sample: ``z(k+1) = Phi z(k) + Gamma u_ff(k)`` with
-       ``z_1(k+1) = y_d(k+1)``, ``z(0) = (y_d(0), y_d'(0))`` (``Phi, Gamma``: :func:`zoh_model`).
-       Hence ``u_ff(k) = (y_d(k+1) - Phi_11 y_d(k) - Phi_12 z_2(k)) / Gamma_1`` and the rate obeys
-       ``z_2(k+1) = p z_2(k) + ...`` with the sampled zero ``p = Phi_22 - Gamma_2 Phi_12 / Gamma_1``
-       (|p| < 1 checked).  For a slow reference ``u_ff`` is eq. 41's inverse
-       ``(y_d'' + a2 y_d' + a1 y_d)/b`` averaged over the sample, ``z_2`` the reference's rate.
-    2. *Manifold law on the exact model.*  With ``e = z - x`` (``x = [y, y']`` measured), eq. 47's
-       Euler prediction becomes exact: ``e(k+1) = Phi e - Gamma v`` for the feedback part ``v`` of
-       ``u = u_ff + v + u_es``; ``v = w Phi e / (w Gamma)`` with ``w = [c, 1]`` puts the next
-       sample on the manifold ``e_2 + c e_1 = 0`` (eq. 47's ``x_2^* = -c x_1``), and eq. 46's
-       estimator reads ``u_es(k) = u_es(k-1) + (e_2(k) - e_2^*(k)) / Gamma_2``.
+    * the model's own trajectory ``z(k)`` driven by ``u_ff(k)`` chosen so that its position meets
+      the reference at every sample: ``z(k+1) = Phi z(k) + Gamma u_ff(k)`` (exact ZOH of eq. 41,
+      :func:`zoh_model`) with ``z_1(k+1) = y_d(k+1)``, ``z(0) = (y_d(0), y_d'(0))``.  Hence
+      ``u_ff(k) = (y_d(k+1) - Phi_11 y_d(k) - Phi_12 z_2(k)) / Gamma_1``, and the rate obeys
+      ``z_2(k+1) = p z_2(k) + ...`` with the sampled zero ``p = Phi_22 - Gamma_2 Phi_12 / Gamma_1``
+      (``|p| <`` :data:`ZERO_RADIUS_MAX` checked; -0.72 .. -0.88 on Table 6 at 250 Hz).  For a slow
+      reference ``u_ff`` is eq. 41's inverse averaged over the sample and ``z_2`` the reference rate;
+    * MDC's law unchanged (eqs. 45-47, ``c`` of Table 7) on the reference ``(z_1, z_2)`` with the
+      acceleration ``b u_ff - a2 z_2 - a1 z_1``, so that its model inverse is ``u_ff``;
+    * ``u_es`` of eq. 46 led by one sample (:class:`MDC` ``lead``, default 1): the disturbance is
+      seen one sample late, the lead extrapolates it.
 
-    On the exact plant without disturbance, started on the reference, ``e`` stays zero: the
-    position is exact at every sample (tests).  What remains is the disturbance, seen one sample
-    late by ``u_es``, and the model error.
+    On the exact plant without disturbance, started on the reference, the error stays zero: the
+    position is exact at every sample (tests).  What remains is the disturbance (as sampled by
+    ``u_es``) and the model error.
+
+    Robustness (measured, issue 18's known circle): with the plant at Table 6's "origin" or
+    "another position" rows and the model at the averages (gain ratios 0.28-1.72), ``lead = 0``
+    stays bounded like the seed's MDC (0.76 / 1.57 mm against MDC's 0.62 / 0.83 mrad-level
+    errors), while ``lead >= 0.25`` diverges on the origin row: the lead doubles the loop gain of
+    eq. 46's estimator.  The verification's plant is the model itself, where ``lead = 1`` gives
+    0.01 mm against 0.10 mm with ``lead = 0``; on a real cell with a model off by more than
+    ~25 % use ``lead = 0``.
 
     Parameters
     ----------
     q_ref
         Reference positions on the control grid, ``(N, n_axes)`` [rad]; ``command(k, ...)`` uses
-        sample ``k`` and ``k + 1``.
+        samples ``k`` and ``k + 1`` (the planned reference is known ahead).
     qd0
         Reference rate at the first sample, ``(n_axes,)`` [rad/s].
     a1, a2, b, c, u_limit
         As :class:`MDC` (``None`` model parameters: seed 000 Table 6 averages; ``c`` seed 000
         Table 7: 20).
+    lead
+        As :class:`MDC` (default 1: one sample of extrapolation of ``u_es``).
     """
 
     def __init__(
@@ -93,8 +103,9 @@ class MDCFeedforward(MDC):
         *,
         c: ArrayLike = MDC_C,
         u_limit: ArrayLike | None = None,
+        lead: float = 1.0,
     ) -> None:
-        super().__init__(a1, a2, b, c=c, u_limit=u_limit)
+        super().__init__(a1, a2, b, c=c, u_limit=u_limit, lead=lead)
         qr = np.asarray(q_ref, dtype=float)
         if qr.ndim != 2 or qr.shape[0] < 2 or not np.all(np.isfinite(qr)):
             raise InputError(
@@ -123,13 +134,12 @@ class MDCFeedforward(MDC):
             j = int(bad[0])
             raise InfeasibleError(
                 f"MDCFeedforward: the sampled zero of axis {j + 1} is {self.zero[j]:.3f} at "
-                f"h={self.h:g} s (|p| >= {ZERO_RADIUS_MAX}): the exact inverse rings; change the rate"
+                f"h={self.h:g} s (|p| >= {ZERO_RADIUS_MAX}): the exact inverse rings; "
+                "change the rate"
             )
         self.z, self.u_ff = self._feedforward()
-        self._w = np.stack([self.c, np.ones(self.n_axes)], axis=1)
-        self._wg = np.sum(self._w * self.gamma, axis=1)
-        self._e2_star: FloatArray | None = None
-        self._slope = np.zeros(self.n_axes)
+        # the acceleration whose model inverse (y'' + a2 y' + a1 y)/b is u_ff along z
+        self.qdd_ff = self.b * self.u_ff - self.a2 * self.z[..., 1] - self.a1 * self.z[..., 0]
 
     def _feedforward(self) -> tuple[FloatArray, FloatArray]:
         """The model trajectory ``z`` ``(N, n, 2)`` and the input ``u_ff`` ``(N, n)`` (vectorised)."""
@@ -151,26 +161,9 @@ class MDCFeedforward(MDC):
     def command(
         self, k: int, y_meas: FloatArray, yd_meas: FloatArray | None, ref: Reference
     ) -> FloatArray:
-        """Input at sample ``k``: feedforward, manifold feedback on the exact model, ``u_es``."""
-        if yd_meas is None:
-            raise InputError("MDCFeedforward needs the measured rate, found None", where="yd_meas")
+        """MDC's input at sample ``k`` on the model trajectory (``ref`` itself is not used)."""
         z = self.z[k]
-        e1 = z[:, 0] - y_meas
-        e2 = z[:, 1] - yd_meas
-        if self._e2_star is not None:
-            u_es_new = self.u_es + (e2 - self._e2_star) / self.gamma[:, 1]  # eq. 46, exact model
-            self._slope = u_es_new - self.u_es
-            self.u_es = u_es_new
-        phi = self.phi
-        pe1 = phi[:, 0, 0] * e1 + phi[:, 0, 1] * e2
-        pe2 = phi[:, 1, 0] * e1 + phi[:, 1, 1] * e2
-        v = (self.c * pe1 + pe2) / self._wg  # next sample on the manifold (eq. 47)
-        u_ff = self.u_ff[k]
-        u_es = self.u_es + self._slope
-        u = u_ff + v + u_es
-        u_app = np.clip(u, -self.u_limit, self.u_limit)
-        self._e2_star = pe2 - self.gamma[:, 1] * (u_app - u_ff - self.u_es)
-        return u_app
+        return super().command(k, y_meas, yd_meas, Reference(z[:, 0], z[:, 1], self.qdd_ff[k]))
 
 
 __all__ = ["MDCFeedforward", "ZERO_RADIUS_MAX", "zoh_model"]
