@@ -482,16 +482,21 @@ def test_simulate_bundled_example_passes(shell_verified, capsys):
     assert metrics["verdict"]["tolerance_mm"] == 0.20  # seed 000 Table 8
 
 
-def test_simulate_dff_unstable_on_suspended7_exits_1(short_s7_trajectory, tmp_path, capsys):
+def test_simulate_dff_on_suspended7_is_stable_and_unsaturated(
+    short_s7_trajectory, tmp_path, capsys
+):
+    # Table 1's decoupled dual loop is unstable on suspended7 (joint coupling); the arm design
+    # (velocity loop scaled by M(q), planner.sim.dual_loop_design) is stable and unsaturated
     sim = tmp_path / "sim"
     code = _simulate(short_s7_trajectory, sim, "--controller", "dff")
     printed = capsys.readouterr().out
     metrics = json.loads((sim / "tracking.json").read_text())
-    assert metrics["plant"] == "rigid" and metrics["dual_loop_spectral_radius"] >= 1.0
-    assert code == 1
-    assert "verification FAILED" in printed and "unstable" in printed
-    assert "unstable loop" in metrics["verdict"]["failed"]
-    assert metrics["verdict"]["passed"] is False
+    assert metrics["plant"] == "rigid" and metrics["dual_loop_spectral_radius"] < 1.0
+    assert metrics["torque_saturation_fraction"] == 0.0
+    assert "unstable loop" not in metrics["verdict"]["failed"]
+    assert "torque saturation" not in metrics["verdict"]["failed"]
+    assert code == (0 if metrics["verdict"]["passed"] else 1)
+    assert ("verification PASSED" in printed) == metrics["verdict"]["passed"]
     assert (sim / "tracking.csv").exists()
 
 
