@@ -27,14 +27,19 @@ Assumptions that shape the numbers (each also next to its constant in this packa
   and 3 would be unstable).  The unit conversion ``J`` of :class:`~planner.sim.controllers.DualLoop`
   is therefore chosen per joint so that the inner bandwidth is ``J Kv / m = 3 Kp`` with ``m`` the
   joint's mean inertia along the reference (:data:`~planner.sim.controller_setup.INNER_LOOP_RATIO`); at 4 kHz this gives
-  ``h * 3 * 2000 = 1.5 < 2`` for the fastest joint.  Joint coupling can still destabilise the
-  decoupled sampled loop (suspended7's roll joints: the linearised loop needs about 16 kHz); the
-  spectral radius of the linearised loop is reported, with a warning when it is >= 1, and the
-  verification fails (:mod:`planner.sim.verdict`).
+  ``h * 3 * 2000 = 1.5 < 2`` for the fastest joint.  Joint coupling destabilises this
+  decoupled sampled loop on suspended7 (spectral radius 3.7-8.3 on the bundled examples: its
+  roll joints 1 and 3 share an axis near ``q2 = 0``); there the velocity loop is scaled by the
+  arm's inertia ``M(q)`` instead (:mod:`planner.sim.dual_loop_design`: radius 0.994, no
+  saturation), and Table 1's gains stay; spray6 keeps the decoupled ``J``.  A radius >= 1 is
+  reported with a warning and fails the verification (:mod:`planner.sim.verdict`).
 * Verdict: the run fails on an unstable linearised loop, on more than
   :data:`~planner.sim.options.MAX_SATURATION_PERCENT` % of samples at a torque limit, or on a
-  largest per-axis TCP error above :data:`~planner.sim.options.TOLERANCE_MM` (seed 000 Table 8,
-  used for every controller); both bounds are :class:`~planner.sim.options.VerifyOptions` fields.
+  largest per-axis TCP error on the spraying strokes above
+  :data:`~planner.sim.options.TOLERANCE_MM` (seed 000 Table 8, used for every controller; the
+  moves between strokes are reported, not judged: gun off, at the joints' acceleration limits,
+  where MDC at 250 Hz reaches 0.23 mm from sampling alone -- benchmarks/tracking_sweep.py);
+  both bounds are :class:`~planner.sim.options.VerifyOptions` fields.
 * Rigid plant: viscous friction 0.01 s/rad and Coulomb friction 0.02 times the joint's torque limit
   (none when the robot file gives no limit), ``tanh`` smoothing 0.02 rad/s; RK4 sub-steps of at
   most 1 ms or midpoint sub-steps of at most 0.25 ms, whichever is cheaper (:func:`~planner.sim.rates.rigid_integrator`:
