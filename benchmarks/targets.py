@@ -30,13 +30,11 @@ def _sweep_targets(result: dict) -> list[dict]:
     if not sweep:
         return []
     out = []
-    for name, part, what in (
-        ("mdc", "strokes_mm", "on the strokes (seed 000 Table 8)"),
-        ("mdc-ff", "whole_mm", "whole trajectory"),
-    ):
-        w = sweep["worst"].get(name)
-        if w is None or w["target_mm"] is None or not w[part]:
+    for name, w in sweep["worst"].items():
+        part = w.get("target_on")
+        if w["target_mm"] is None or not w[part]:
             continue
+        what = "on the strokes (seed 000 Table 8)" if part == "strokes_mm" else "whole trajectory"
         worst = max(w[part].values())
         out.append(
             {

@@ -42,9 +42,12 @@ SPEED_RANGE: Final[tuple[float, float]] = (0.100, 0.300)  # m/s, issue 18: 100-3
 #: Controllers on the axis plant (Table 7 conditions) and on the rigid plant (full sweep only).
 AXIS_CONTROLLERS: Final[tuple[str, ...]] = ("mdc", "mdc-ff", "pid")
 RIGID_CONTROLLERS: Final[tuple[str, ...]] = ("dff",)
-TARGETS_MM: Final[dict[str, float]] = {
-    "mdc": 0.20,  # seed 000 Table 8: simulated largest error per axis <= 0.20 mm
-    "mdc-ff": 0.05,  # issue 18 target (beyond the seed)
+#: Target per controller: mm, and the part of the run it is judged on.
+TARGETS_MM: Final[dict[str, tuple[float, str]]] = {
+    # seed 000 Table 8: simulated largest error per axis <= 0.20 mm, on the path (the strokes;
+    # the verification's verdict judges the same part, planner.sim.verdict)
+    "mdc": (0.20, "strokes_mm"),
+    "mdc-ff": (0.05, "whole_mm"),  # issue 18 target (beyond the seed), moves included
 }
 #: Smallest cosine between a plane's normal and the direction to the shoulder.
 #: assumption: 0.3 (planes tilted up to ~72 deg away from facing the arm; beyond, the gun's
@@ -190,10 +193,13 @@ def worst_cases(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
                     if val > w[part].get(ax, -1.0):
                         w[part][ax] = val
     for name, w in out.items():
-        target = TARGETS_MM.get(name)
-        worst = max(w["whole_mm"].values(), default=math.nan)
-        w["target_mm"] = target
-        w["met"] = None if target is None else bool(worst <= target)
+        target, part = TARGETS_MM.get(name, (None, None))
+        w["target_mm"], w["target_on"] = target, part
+        if target is not None:
+            worst = max(w[part].values(), default=math.nan)
+            w["met"] = bool(worst <= target and w["errors"] == 0)
+        else:
+            w["met"] = None
     return out
 
 
@@ -226,11 +232,18 @@ def markdown(result: dict[str, Any]) -> str:
     for name, w in result["worst"].items():
         whole = " / ".join(f"{w['whole_mm'].get(a, math.nan):.4f}" for a in "xyz")
         strokes = " / ".join(f"{w['strokes_mm'].get(a, math.nan):.4f}" for a in "xyz")
-        tgt = "" if w["target_mm"] is None else f"<= {w['target_mm']:g}"
+        on = "strokes" if w["target_on"] == "strokes_mm" else "whole"
+        tgt = "" if w["target_mm"] is None else f"<= {w['target_mm']:g} ({on})"
         met = "" if w["met"] is None else ("yes" if w["met"] else "NO")
         lines.append(
             f"| {name} | {whole} | {strokes} | {tgt} | {met} | {w['runs']} ({w['errors']}) |"
         )
+    rows = result["rows"]
+    lost = [f"{r['kind']} at {r['speed_mm_s']:.0f} mm/s" for r in rows if not r["feasible"]]
+    lines.append(
+        f"{len(rows)} planned paths, {len(lost)} infeasible (not simulated"
+        + (f": {', '.join(lost)})" if lost else ")")
+    )
     lines.append("seed 000 Table 8 (MDC, their simulation): <= 0.20 mm per axis")
     return "\n".join(lines)
 
