@@ -196,8 +196,17 @@ def _run(
     """
     nt = tt.size
     measure, command = plant.measure, controller.command
-    advance = plant._advance  # Plant.step minus its input check: the commands are checked here
-    exact = getattr(plant, "_resolution", 0) is None  # measured = exact state (no encoder)
+    # Plant.step minus its input check (the commands are checked here in blocks); a plant with
+    # its own ``step`` is stepped through it
+    if getattr(type(plant), "step", None) is Plant.step:
+        advance = plant._advance
+    else:
+
+        def advance(u: FloatArray, t0: float, hh: float, d: Disturbance | None) -> None:
+            plant.step(u, t0, hh, d, checked=True)
+
+    # the bundled plants measure their exact state when they have no encoder: reuse it
+    exact = getattr(plant, "_resolution", 0) is None
     checked_to = 0
     for k in range(nt):
         y, yd = measure()
