@@ -71,13 +71,13 @@ class MDCFeedforward(MDC):
     position is exact at every sample (tests).  What remains is the disturbance (as sampled by
     ``u_es``) and the model error.
 
-    Robustness (measured, issue 18's known circle): with the plant at Table 6's "origin" or
-    "another position" rows and the model at the averages (gain ratios 0.28-1.72), ``lead = 0``
-    stays bounded like the seed's MDC (0.76 / 1.57 mm against MDC's 0.62 / 0.83 mrad-level
-    errors), while ``lead >= 0.25`` diverges on the origin row: the lead doubles the loop gain of
-    eq. 46's estimator.  The verification's plant is the model itself, where ``lead = 1`` gives
-    0.01 mm against 0.10 mm with ``lead = 0``; on a real cell with a model off by more than
-    ~25 % use ``lead = 0``.
+    Robustness (measured on issue 18's known circle, largest TCP error per axis): with the plant
+    at Table 6's "origin" / "another position" rows and the model at the averages (input-gain
+    ratios 0.28-1.72), ``lead = 0`` stays bounded like the seed's MDC (0.76 / 1.57 mm against
+    MDC's 0.91 / 1.40 mm), while ``lead = 1`` diverges (``lead >= 0.25`` on the origin row): the
+    lead doubles the loop gain of eq. 46's estimator.  The verification's plant is the model
+    itself, where ``lead = 1`` gives 0.011 mm against 0.098 mm with ``lead = 0`` (MDC: 0.229 mm);
+    on a real cell whose model is off by more than ~25 % use ``lead = 0``.
 
     Parameters
     ----------
