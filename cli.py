@@ -196,8 +196,9 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--controller",
         choices=tuple(CONTROLLERS),
         default="mdc",
-        help="mdc: manifold deformation control (seed 000 eqs. 45-47); pid: PID per axis; dff: "
-        "seed 001 dual loop with dynamic feedforward (needs [[inertia]]) (default mdc)",
+        help="mdc: manifold deformation control (seed 000 eqs. 45-47); mdc-ff: mdc with the "
+        "model's feedforward; pid: PID per axis; dff: seed 001 dual loop with dynamic "
+        "feedforward (needs [[inertia]]) (default mdc)",
     )
     si.add_argument(
         "--plant",
