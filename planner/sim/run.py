@@ -156,7 +156,8 @@ def simulate_references(
         :class:`VerifyOptions` (default: MDC on the axis plant at 250 Hz with the Table 7
         disturbance).
     spans
-        Spraying strokes ``[(t0, t1), ...]`` in s over which the speed error is averaged;
+        Spraying strokes ``[(t0, t1), ...]`` in s over which the speed error is averaged and
+        ``max_abs_error_strokes_mm`` measured;
         ``None``: the whole trajectory.
 
     Returns
@@ -164,7 +165,8 @@ def simulate_references(
     Verification
         ``metrics`` holds: ``controller``, ``plant``, ``rate_hz``, ``disturbance``,
         ``axis_model`` (axis plant / MDC model source), ``max_abs_error_mm`` ``{x, y, z}`` (largest
-        absolute TCP error per world axis, as seed 000 Table 8), ``mean_tcp_error_mm``,
+        absolute TCP error per world axis over the whole run), ``max_abs_error_strokes_mm`` (the
+        same over ``spans``: seed 000 Table 8's figure, judged by the verdict), ``mean_tcp_error_mm``,
         ``max_tcp_error_mm`` (Euclidean), ``max_joint_error_deg`` and ``mean_joint_error_deg``
         (per joint; mm on a prismatic joint, see ``joint_error_units``),
         ``mean_speed_error_mm_s`` (mean ``| |v_meas| - |v_ref| |`` of the TCP over ``spans``),
