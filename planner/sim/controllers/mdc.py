@@ -54,6 +54,13 @@ class MDC:
     (Eq. 45's sum is printed ``sum_{n=1}^{n-1}``; it is ``sum_{i=1}^{n-1}``.)
     At the first sample there is no prediction yet: ``x2^*(0) = x2(0)``, ``u_es(0) = 0``.
 
+    Measured limit at Table 7's 250 Hz (benchmarks/tracking_sweep.py, issue 18): on the moves
+    between strokes, at suspended7's joint acceleration limits (10 rad/s^2, jerk 120 rad/s^3),
+    the held input cannot follow the input ramp that Table 6's damping asks (``a2 h`` up to
+    0.97) and the TCP error reaches 0.25 mm (0.23 mm without the disturbance, 0.014 mm at
+    1 kHz: sampling, not the disturbance); on the strokes it stays <= 0.17 mm.  The law is kept
+    as the seed gives it; :class:`~planner.sim.controllers.MDCFeedforward` removes the ramp.
+
     If ``u_limit`` clips the command, the prediction uses the applied input,
     ``x2^*(k+1) = x2 + h (f + beta (u_applied - u_es))``, which is eq. 47 when nothing is
     clipped and keeps ``u_es`` from winding up when it is.
