@@ -7,6 +7,10 @@ the linearised loop's spectral radius, assumptions and warnings:
 
 * ``"mdc"`` -- manifold deformation control, seed 000 eqs. 45-47 with the Table 7 conditions
   (250 Hz, c = 20, disturbance ``4 sin(4 pi t)``);
+* ``"mdc-ff"`` -- beyond the seed: MDC with the model's feedforward of the reference
+  (:class:`~planner.sim.controllers.MDCFeedforward`, the exact sampled inverse of eq. 41), same
+  Table 7 conditions.  Both MDC variants run on the per-axis plant only: on the rigid plant
+  they are refused (``InputError``, exit 2) with a message naming the plant they were designed for;
 * ``"pid"`` -- the PID baseline.  On the per-axis plant: a parallel PID placing a triple pole at
   -100 rad/s on the identified plant (assumption, see :data:`~planner.sim.stability.PID_AXIS_POLE`).
   On the rigid plant: seed 001's PID strategy, i.e. the dual loop's feedback gains (Table 1)
@@ -35,19 +39,16 @@ from planner.sim.controllers import (
     Controller,
     DualLoop,
     HoldStart,
-    table1_gains,
+    MDCFeedforward,
 )
+from planner.sim.dual_loop_design import INNER_LOOP_RATIO, DualLoopGains, design_gains
 from planner.sim.identify import FeedforwardIdentification, identify_feedforward
 from planner.sim.plant_setup import PlantSetup
 from planner.sim.plants import Disturbance
-from planner.sim.stability import dual_loop_radius, pid_pole
+from planner.sim.stability import pid_pole
 from robots.errors import InputError
 
 FloatArray = NDArray[np.float64]
-
-# assumption: inner velocity-loop bandwidth J Kv / m = 3 Kp per joint (continuous closed loop
-# s^3 + 3 s^2 + 3 s + 1.5 in units of Kp: poles -1.79 and -0.60 +- 0.69j, damping 0.66).
-INNER_LOOP_RATIO: Final[float] = 3.0
 
 
 @dataclass(frozen=True)
@@ -102,11 +103,40 @@ class ControllerSetup:
     warnings: tuple[str, ...] = ()
 
 
+def _axis_plant_only(name: str, setup: PlantSetup) -> None:
+    """Refuse an MDC variant on any plant but seed 000's identified per-axis plant."""
+    if setup.kind != "axis":
+        raise InputError(
+            f"controller {name!r} is designed for seed 000's identified per-axis plant (eq. 41, "
+            f"plant 'axis', Table 7: 250 Hz, c = 20), found plant {setup.kind!r}; on the "
+            f"{setup.kind} plant its one-step law meets the arm's joint coupling and oscillates: "
+            "use --plant axis, or --controller dff (or pid) on the rigid plant",
+            where="controller",
+        )
+
+
 def build_mdc(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
-    """MDC (seed 000 eqs. 45-47) on the set-up's per-axis model."""
+    """MDC (seed 000 eqs. 45-47) on the set-up's per-axis model (the axis plant only)."""
+    _axis_plant_only("mdc", setup)
     a1m, a2m, bm = setup.model_axis
     mdc = MDC(a1m, a2m, bm, c=MDC_C, u_limit=setup.u_limit)  # seed 000 Table 7: c = 20
     return ControllerSetup(HoldStart(mdc, setup.u_hold, request.q[0]))
+
+
+def build_mdc_ff(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
+    """MDC with the model's feedforward of the reference (beyond the seed; the axis plant only)."""
+    _axis_plant_only("mdc-ff", setup)
+    a1m, a2m, bm = setup.model_axis
+    ctl = MDCFeedforward(
+        request.q, request.qd[0], a1m, a2m, bm, c=MDC_C, u_limit=setup.u_limit
+    )  # seed 000 Table 7: c = 20
+    return ControllerSetup(
+        HoldStart(ctl, setup.u_hold, request.q[0]),
+        assumptions=(
+            "mdc-ff (beyond seed 000): MDC eqs. 45-47 on the model's exact sampled inverse of "
+            "the reference (ZOH of eq. 41), u_es led by one sample",
+        ),
+    )
 
 
 def build_pid(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
@@ -124,7 +154,7 @@ def build_pid(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
 
 def build_dff(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
     """Seed 001's dual loop with the feedforward identified on a pre-run of its PID strategy."""
-    inertia, seed_pid = _dual_loop_feedback(setup, request)
+    gains, seed_pid = _dual_loop_feedback(setup, request)
     r = request
     if r.t.size <= 30:
         raise InputError(
@@ -142,7 +172,7 @@ def build_dff(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
         disturbance=r.disturbance,
     )
     ff = ident.fit
-    loop = DualLoop(inertia=inertia, u_limit=setup.u_limit).with_feedforward(ff.m, ff.v, ff.g)
+    loop = _dual_loop(setup, gains).with_feedforward(ff.m, ff.v, ff.g)
     return ControllerSetup(
         HoldStart(loop, setup.u_hold, r.q[0]),
         identification=ident,
@@ -152,41 +182,50 @@ def build_dff(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
     )
 
 
-def _dual_loop_inertia(nominal: FloatArray) -> FloatArray:
-    """``J`` per joint such that the inner bandwidth ``J Kv / m`` is ``INNER_LOOP_RATIO Kp``."""
-    kv, kp, _ = table1_gains(nominal.size)  # seed 001 Table 1 (joints 5.. assumed)
-    return INNER_LOOP_RATIO * kp * nominal / kv
+def _dual_loop(setup: PlantSetup, gains: DualLoopGains) -> DualLoop:
+    """The dual loop (no feedforward) with the designed gains of :func:`design_gains`."""
+    if not gains.coupled:
+        return DualLoop(
+            kv=gains.kv, kp=gains.kp, ti=gains.ti, inertia=gains.inertia, u_limit=setup.u_limit
+        )
+    inertia_at, scale = setup.inertia_at, gains.inertia
+    if inertia_at is None:  # coupled gains are designed only where M(q) is known
+        raise InputError("expected the plant's M(q) for coupled gains, found none", where="plant")
+
+    def scaled(q: FloatArray) -> FloatArray:
+        return inertia_at(q) * scale  # M(q) diag(J per unit inertia)
+
+    return DualLoop(
+        kv=gains.kv, kp=gains.kp, ti=gains.ti, inertia_matrix=scaled, u_limit=setup.u_limit
+    )
 
 
 def _dual_loop_feedback(
     setup: PlantSetup, request: ControlRequest
-) -> tuple[FloatArray, ControllerSetup]:
-    """The dual loop's ``J`` and seed 001's PID strategy (Table 1 gains, no ``Gc``, no feedforward).
+) -> tuple[DualLoopGains, ControllerSetup]:
+    """The dual loop's gains (:mod:`planner.sim.dual_loop_design`) and seed 001's PID strategy
+    (those gains, no ``Gc``, no feedforward).
 
     The spectral radius of the linearised sampled loop is reported, with a warning when >= 1.
     """
-    inertia = _dual_loop_inertia(setup.nominal)
     b, a1, damping = setup.linearised
-    radius = dual_loop_radius(b, a1, damping, inertia, request.h)
+    gains = design_gains(
+        b, a1, damping, setup.nominal, request.h, coupled=setup.inertia_at is not None
+    )
     warnings: tuple[str, ...] = ()
-    if radius >= 1.0:
-        # joint coupling (off-diagonal inertia) can destabilise the decoupled sampled loop even
-        # when every joint alone is stable; the nonlinear run may still stay bounded (friction)
+    if gains.radius >= 1.0:
         warnings = (
             f"the linearised sampled dual loop is unstable at {request.rate_hz:g} Hz on this "
-            f"reference (spectral radius {radius:.3f}, joint coupling); raise rate_hz",
+            f"reference (spectral radius {gains.radius:.3f}); raise rate_hz",
         )
     seed_pid = HoldStart(
-        DualLoop(inertia=inertia, u_limit=setup.u_limit),
-        setup.u_hold,
-        request.q[0],
-        drop_reference_rate=True,
+        _dual_loop(setup, gains), setup.u_hold, request.q[0], drop_reference_rate=True
     )
-    return inertia, ControllerSetup(
+    return gains, ControllerSetup(
         seed_pid,
-        spectral_radius=radius,
+        spectral_radius=gains.radius,
         assumptions=(
-            f"dual loop: Table 1 gains, inner bandwidth J Kv / m = {INNER_LOOP_RATIO:g} Kp",
+            f"dual loop: {gains.source}; inner bandwidth J Kv / m = {INNER_LOOP_RATIO:g} Kp",
         ),
         warnings=warnings,
     )
@@ -195,6 +234,7 @@ def _dual_loop_feedback(
 #: Controller set-up by user-facing name: ``(PlantSetup, ControlRequest) -> ControllerSetup``.
 CONTROLLERS: Final[dict[str, Callable[[PlantSetup, ControlRequest], ControllerSetup]]] = {
     "mdc": build_mdc,
+    "mdc-ff": build_mdc_ff,
     "pid": build_pid,
     "dff": build_dff,
 }

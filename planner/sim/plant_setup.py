@@ -24,10 +24,10 @@ from planner.sim.robot_model import (
     COULOMB_VELOCITY,
     VISCOUS_PER_TORQUE,
     axis_model,
-    decoupled_inertia,
     equivalent_axis,
     friction,
     gravity,
+    inertia_function,
     inertia_samples,
     mean_inertia,
     torque_limit,
@@ -64,6 +64,9 @@ class PlantSetup:
         Where the per-axis model came from (the metrics' ``axis_model``).
     assumptions
         The assumptions of this set-up, in words.
+    inertia_at
+        ``q -> M(q)`` in robot order (rigid plant; ``None`` on the axis plant), for a dual loop
+        whose velocity loop is scaled by the arm's inertia (:mod:`planner.sim.dual_loop_design`).
     """
 
     kind: str
@@ -75,6 +78,7 @@ class PlantSetup:
     u_limit: FloatArray | None
     axis_source: str
     assumptions: tuple[str, ...]
+    inertia_at: Callable[[FloatArray], FloatArray] | None = None
 
 
 def setup_axis_plant(
@@ -121,18 +125,11 @@ def setup_rigid_plant(
     )
     mats = inertia_samples(robot, q_ref)
     inv_m = np.linalg.inv(mats)
-    m_dec, kappa = decoupled_inertia(mats)
-    if controller == "mdc":
-        axis_source = (
-            f"MDC model: decoupled axis y'' + (Fv/m) y' = u/m from the rigid model, "
-            f"m = {kappa:.3g} x mean diag M (coupling margin)"
-        )
-    else:
-        axis_source = "none (dual loop on the rigid plant)"
     return PlantSetup(
         kind="rigid",
-        plant=RobotOrderPlant(rigid, robot),
-        model_axis=equivalent_axis(robot, m_dec),  # used by MDC only
+        # pinocchio order = robot order (no rail): the plant itself, one wrapper call less per step
+        plant=rigid if RobotOrderPlant.is_identity(robot) else RobotOrderPlant(rigid, robot),
+        model_axis=equivalent_axis(robot, mean_inertia(mats)),  # MDC is refused on this plant
         nominal=mean_inertia(mats),
         linearised=(
             inv_m,
@@ -141,11 +138,12 @@ def setup_rigid_plant(
         ),  # M^-1, A1 = 0, M^-1 Fv
         u_hold=np.clip(gravity(robot, q_ref[0]), -lim, lim),
         u_limit=lim,
-        axis_source=axis_source,
+        axis_source="none (the rigid plant takes the dual loop or pid)",
         assumptions=(
             f"rigid plant: viscous {VISCOUS_PER_TORQUE} s/rad and Coulomb {COULOMB_PER_TORQUE} "
             f"x torque limit, tanh {COULOMB_VELOCITY} rad/s",
         ),
+        inertia_at=inertia_function(robot),
     )
 
 

@@ -8,6 +8,7 @@ reference and their mean diagonal (kg m^2, rail kg), the gravity torque, and the
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Final
 
 import numpy as np
@@ -44,22 +45,36 @@ def friction(robot: Robot) -> tuple[FloatArray, FloatArray]:
     return viscous, coulomb
 
 
+def inertia_function(robot: Robot) -> Callable[[FloatArray], FloatArray]:
+    """``q -> M(q)``: the joint-space inertia (with armature) at one configuration, robot order.
+
+    One pinocchio ``crba`` per call on a data object of its own (for a controller's hot loop).
+    """
+    model = robot.model
+    data = model.createData()
+    to_pin = np.asarray(robot.to_pinocchio(np.arange(robot.dof, dtype=float)), dtype=int)
+    order = np.argsort(to_pin)  # robot index -> pinocchio index
+    identity = bool(np.all(order == np.arange(robot.dof)))
+    crba = pin.crba
+    lower = np.tril_indices(robot.dof, -1)
+    upper = (lower[1], lower[0])
+
+    def inertia(q: FloatArray) -> FloatArray:
+        mp = np.array(crba(model, data, q if identity else q[to_pin]))  # upper triangle, armature
+        mp[lower] = mp[upper]  # crba fills the upper triangle only (cheaper than np.triu twice)
+        return mp if identity else mp[np.ix_(order, order)]
+
+    return inertia
+
+
 def inertia_samples(robot: Robot, q: FloatArray) -> FloatArray:
     """Joint-space inertia (with armature) at up to INERTIA_SAMPLES samples of ``q``, robot order.
 
     Returns shape ``(S, dof, dof)``.
     """
-    model = robot.model
-    data = model.createData()
     idx = np.unique(np.linspace(0, q.shape[0] - 1, min(INERTIA_SAMPLES, q.shape[0])).astype(int))
-    mats = []
-    for qi in robot.to_pinocchio(q[idx]):
-        mp = pin.crba(model, data, qi)  # upper triangle; crba adds model.armature on the diagonal
-        mp = np.triu(mp) + np.triu(mp, 1).T
-        mats.append(mp)
-    mp = np.stack(mats)
-    # reorder rows and columns from pinocchio (kinematic) to robot order
-    mr = np.swapaxes(robot.from_pinocchio(np.swapaxes(robot.from_pinocchio(mp), -1, -2)), -1, -2)
+    inertia = inertia_function(robot)
+    mr = np.stack([inertia(qi) for qi in np.asarray(q, dtype=float)[idx]])
     diag = np.diagonal(mr, axis1=-2, axis2=-1)
     if not np.all(np.isfinite(mr)) or np.any(diag <= 0.0):
         raise InputError(
@@ -75,22 +90,6 @@ def inertia_samples(robot: Robot, q: FloatArray) -> FloatArray:
 def mean_inertia(mats: FloatArray) -> FloatArray:
     """Mean diagonal of inertia samples ``(S, dof, dof)`` (kg m^2, kg on a rail)."""
     return np.diagonal(mats, axis1=-2, axis2=-1).mean(axis=0)
-
-
-def decoupled_inertia(mats: FloatArray) -> tuple[FloatArray, float]:
-    """Per-joint inertia for a decoupled controller on the coupled arm, and its scale ``kappa``.
-
-    ``m = kappa * mean diag M`` with ``kappa = min(1, 1 / max_s lambda_max(M_s^-1 D))``, so that
-    every eigenvalue of ``M(q)^-1 diag(m)`` along the reference is at most 1.  A one-step (dead-beat)
-    law such as MDC eqs. 45-47 built on a per-axis model is only stable while the true-to-model
-    gain ratio stays below about 1.29 at 250 Hz (c = 20, with the u_es estimator of eq. 46); the
-    plain diagonal overshoots that where joints are strongly coupled (e.g. an SRS arm near
-    its shoulder singularity, where joints 1 and 3 roll about almost the same axis).
-    """
-    d0 = mean_inertia(mats)
-    lam = np.linalg.eigvals(np.linalg.solve(mats, np.broadcast_to(np.diag(d0), mats.shape))).real
-    kappa = float(min(1.0, 1.0 / float(np.max(lam))))
-    return kappa * d0, kappa
 
 
 def gravity(robot: Robot, q0: FloatArray) -> FloatArray:

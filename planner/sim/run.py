@@ -3,7 +3,7 @@
 :func:`simulate_references` runs a sampled joint reference (e.g. a plan's ``trajectory.csv``)
 through a plant of :mod:`planner.sim.plants` under a controller of :mod:`planner.sim.controllers` and
 measures the tracking by forward kinematics of the simulated against the reference joints.
-The controllers ``"mdc"``, ``"pid"`` and ``"dff"`` (described at
+The controllers ``"mdc"``, ``"mdc-ff"``, ``"pid"`` and ``"dff"`` (described at
 :data:`~planner.sim.controller_setup.CONTROLLERS`) run on the ``"axis"`` or ``"rigid"`` plant
 (:data:`~planner.sim.plant_setup.PLANTS`).  The run goes along its steps: reference on the control grid (:mod:`planner.sim.reference`), plant set-up,
 controller set-up (with the feedforward identification of :mod:`planner.sim.identify` for dff),
@@ -27,14 +27,19 @@ Assumptions that shape the numbers (each also next to its constant in this packa
   and 3 would be unstable).  The unit conversion ``J`` of :class:`~planner.sim.controllers.DualLoop`
   is therefore chosen per joint so that the inner bandwidth is ``J Kv / m = 3 Kp`` with ``m`` the
   joint's mean inertia along the reference (:data:`~planner.sim.controller_setup.INNER_LOOP_RATIO`); at 4 kHz this gives
-  ``h * 3 * 2000 = 1.5 < 2`` for the fastest joint.  Joint coupling can still destabilise the
-  decoupled sampled loop (suspended7's roll joints: the linearised loop needs about 16 kHz); the
-  spectral radius of the linearised loop is reported, with a warning when it is >= 1, and the
-  verification fails (:mod:`planner.sim.verdict`).
+  ``h * 3 * 2000 = 1.5 < 2`` for the fastest joint.  Joint coupling destabilises this
+  decoupled sampled loop on suspended7 (spectral radius 3.7-8.3 on the bundled examples: its
+  roll joints 1 and 3 share an axis near ``q2 = 0``); there the velocity loop is scaled by the
+  arm's inertia ``M(q)`` instead (:mod:`planner.sim.dual_loop_design`: radius 0.994, no
+  saturation), and Table 1's gains stay; spray6 keeps the decoupled ``J``.  A radius >= 1 is
+  reported with a warning and fails the verification (:mod:`planner.sim.verdict`).
 * Verdict: the run fails on an unstable linearised loop, on more than
   :data:`~planner.sim.options.MAX_SATURATION_PERCENT` % of samples at a torque limit, or on a
-  largest per-axis TCP error above :data:`~planner.sim.options.TOLERANCE_MM` (seed 000 Table 8,
-  used for every controller); both bounds are :class:`~planner.sim.options.VerifyOptions` fields.
+  largest per-axis TCP error on the spraying strokes above
+  :data:`~planner.sim.options.TOLERANCE_MM` (seed 000 Table 8, used for every controller; the
+  moves between strokes are reported, not judged: gun off, at the joints' acceleration limits,
+  where MDC at 250 Hz reaches 0.23 mm from sampling alone -- benchmarks/tracking_sweep.py);
+  both bounds are :class:`~planner.sim.options.VerifyOptions` fields.
 * Rigid plant: viscous friction 0.01 s/rad and Coulomb friction 0.02 times the joint's torque limit
   (none when the robot file gives no limit), ``tanh`` smoothing 0.02 rad/s; RK4 sub-steps of at
   most 1 ms or midpoint sub-steps of at most 0.25 ms, whichever is cheaper (:func:`~planner.sim.rates.rigid_integrator`:
@@ -46,10 +51,10 @@ Assumptions that shape the numbers (each also next to its constant in this packa
   decoupled axis per joint from the rigid model, ``y'' + (Fv/m) y' = u/m`` (``a1 = 0``,
   ``a2 = Fv/m``, ``b = 1/m``, ``u`` in N m or N), ``m`` the mean diagonal of the joint-space
   inertia (with armature) along the reference; gravity and coupling are left out.
-* MDC on the rigid plant uses the same decoupled axis model with ``m`` scaled by
-  ``kappa = min(1, 1 / max lambda(M(q)^-1 diag m))`` along the reference: the one-step law with
-  its ``u_es`` estimator is stable only for a true-to-model gain ratio of about 0.07-1.29 (250 Hz,
-  c = 20), and joint coupling pushes the plain diagonal beyond that.
+* MDC (and mdc-ff) on the rigid plant is refused (``InputError``, exit 2): the seed designs it
+  for its identified per-axis plant, and on the coupled arm its one-step law with the ``u_es``
+  estimator is stable only for a true-to-model gain ratio of about 0.07-1.29 (250 Hz, c = 20),
+  which the joint coupling exceeds (measured on main: +-65-71 mm oscillation on suspended7).
 * PID baseline on the axis plant: triple pole at -100 rad/s, or the fastest slower pole of
   :data:`~planner.sim.stability.PID_POLES` for which every sampled axis loop has spectral radius <= 0.98.
 * Disturbance: Table 7's ``4 sin(4 pi t)`` entered as an acceleration (rad/s^2, m/s^2 on a rail;
@@ -151,7 +156,8 @@ def simulate_references(
         :class:`VerifyOptions` (default: MDC on the axis plant at 250 Hz with the Table 7
         disturbance).
     spans
-        Spraying strokes ``[(t0, t1), ...]`` in s over which the speed error is averaged;
+        Spraying strokes ``[(t0, t1), ...]`` in s over which the speed error is averaged and
+        ``max_abs_error_strokes_mm`` measured;
         ``None``: the whole trajectory.
 
     Returns
@@ -159,7 +165,8 @@ def simulate_references(
     Verification
         ``metrics`` holds: ``controller``, ``plant``, ``rate_hz``, ``disturbance``,
         ``axis_model`` (axis plant / MDC model source), ``max_abs_error_mm`` ``{x, y, z}`` (largest
-        absolute TCP error per world axis, as seed 000 Table 8), ``mean_tcp_error_mm``,
+        absolute TCP error per world axis over the whole run), ``max_abs_error_strokes_mm`` (the
+        same over ``spans``: seed 000 Table 8's figure, judged by the verdict), ``mean_tcp_error_mm``,
         ``max_tcp_error_mm`` (Euclidean), ``max_joint_error_deg`` and ``mean_joint_error_deg``
         (per joint; mm on a prismatic joint, see ``joint_error_units``),
         ``mean_speed_error_mm_s`` (mean ``| |v_meas| - |v_ref| |`` of the TCP over ``spans``),

@@ -195,18 +195,30 @@ def _run(
     is still reported at its own sample, with the plant stepped at most one block past it.
     """
     nt = tt.size
-    measure, command, step = plant.measure, controller.command, plant.step
+    measure, command = plant.measure, controller.command
+    # Plant.step minus its input check (the commands are checked here in blocks); a plant with
+    # its own ``step`` is stepped through it
+    if getattr(type(plant), "step", None) is Plant.step:
+        advance = plant._advance
+    else:
+
+        def advance(u: FloatArray, t0: float, hh: float, d: Disturbance | None) -> None:
+            plant.step(u, t0, hh, d, checked=True)
+
+    # the bundled plants measure their exact state when they have no encoder: reuse it
+    exact = getattr(plant, "_resolution", 0) is None
     checked_to = 0
     for k in range(nt):
         y, yd = measure()
-        u_c[k] = command(k, y, yd, Reference(qr[k], qdr[k], qddr[k]))
+        u = command(k, y, yd, Reference(qr[k], qdr[k], qddr[k]))
+        u_c[k] = u
         q_m[k] = y
         qd_m[k] = yd
-        q_t[k] = plant.position
+        q_t[k] = y if exact else plant.position
         if k - checked_to >= _CHECK_BLOCK:
             _check_commands(u_c, checked_to, k + 1, tt)
             checked_to = k + 1
         if k + 1 < nt:
-            step(u_c[k], tt[k], h, disturbance, checked=True)
+            advance(u_c[k], tt[k], h, disturbance)
     _check_commands(u_c, checked_to, nt, tt)
     u_a[:] = plant.applied_input(u_c)

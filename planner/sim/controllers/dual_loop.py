@@ -7,6 +7,7 @@ reference.  Out: the joint torque (N m) or eq. 41 input held over the sample.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Final
 
@@ -32,6 +33,9 @@ DUAL_LOOP_TABLE1: Final[FloatArray] = np.array(
 # assumption: joints 5.. (not in seed 001 Table 1) take joint 4's gains (the table's gains grow
 # toward the lighter distal joints; joint 4's are the highest given).
 DUAL_LOOP_DISTAL: Final[FloatArray] = DUAL_LOOP_TABLE1[3]
+# assumption: with ``inertia_matrix`` the velocity loop's M(q) is refreshed every 4 samples (1 ms at
+# 4 kHz: at joint rates of ~1 rad/s M changes by ~0.1 % in that time; one crba call saved in 4).
+INERTIA_EVERY: Final[int] = 4
 
 
 def table1_gains(n_axes: int) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -71,6 +75,13 @@ class DualLoop:
         ``kv = None`` -> 100 (seed 001 Sec. 4.1).
     inertia
         Scale ``J`` of the velocity loop, per joint (default 1).
+    inertia_matrix
+        Optional ``q -> M(q)`` (robot order, ``(n, n)``): the velocity loop's scale becomes the
+        joint-space inertia at the measured joints, ``u = M(q) Kv (v_cmd - q') + ff`` (a
+        decoupled inner loop on a coupled arm; ``inertia`` is then ignored), evaluated every
+        ``inertia_every`` samples.
+    inertia_every
+        Samples between evaluations of ``inertia_matrix`` (default :data:`INERTIA_EVERY`).
     feedforward
         ``(M, V, G)`` per joint (eq. 13) or ``None`` for no dynamic feedforward.
     u_limit
@@ -86,6 +97,8 @@ class DualLoop:
     kp: ArrayLike | None = None
     ti: ArrayLike | None = None
     inertia: ArrayLike = 1.0
+    inertia_matrix: Callable[[FloatArray], FloatArray] | None = None
+    inertia_every: int = INERTIA_EVERY
     feedforward: tuple[ArrayLike, ArrayLike, ArrayLike] | None = None
     u_limit: ArrayLike | None = None
     check_rate: bool = True
@@ -132,6 +145,10 @@ class DualLoop:
         self.u_limit_ = command_limits("u_limit", self.u_limit, n)
         self._limited = bool(np.any(np.isfinite(self.u_limit_)))
         self._gain = self.inertia_ * self.kv_
+        if int(self.inertia_every) != self.inertia_every or self.inertia_every < 1:
+            raise InputError(
+                f"expected a positive integer, found {self.inertia_every!r}", where="inertia_every"
+            )
         self._has_ff = bool(np.any(self.ff_ != 0.0))
         if self.check_rate:
             rho = self.outer_loop_spectral_radius(self.h)
@@ -155,6 +172,22 @@ class DualLoop:
         a[:, 1, 1] = 1.0
         return np.max(np.abs(np.linalg.eigvals(a)), axis=-1)
 
+    @staticmethod
+    def inner_loop(gain: FloatArray, v_err: FloatArray) -> FloatArray:
+        """The velocity loop's output: ``J Kv v_err`` (per joint) or ``M(q) Kv v_err`` (matrix)."""
+        return gain * v_err if gain.ndim == 1 else gain @ v_err
+
+    def holding_integral(self, u_hold: FloatArray, q_hold: FloatArray) -> FloatArray:
+        """The integral that holds the plant at rest at ``q_hold`` with input ``u_hold``.
+
+        At rest on the reference ``u = J Kv Kp I / T + G q`` (``M(q) Kv Kp I / T`` with the matrix).
+        """
+        rest = u_hold - self.ff_[2] * q_hold
+        if self.inertia_matrix is not None:
+            rest = np.linalg.solve(self.inertia_matrix(q_hold), rest)
+            return rest / (self.kv_ * self.kp_ / self.ti_)
+        return rest / (self.inertia_ * self.kv_ * self.kp_ / self.ti_)
+
     def feedforward_torque(self, ref: Reference) -> FloatArray:
         """Eq. 13: ``M q_ref'' + V q_ref' + G q_ref`` per joint."""
         return self.ff_[0] * ref.qdd + self.ff_[1] * ref.qd + self.ff_[2] * ref.q
@@ -168,7 +201,11 @@ class DualLoop:
         e = ref.q - y_meas
         i_new = self.integral + self.h * e
         gain = self._gain
-        u = gain * (self.kp_ * (e + i_new / self.ti_) + ref.qd - yd_meas)
+        if self.inertia_matrix is not None:
+            if k % self.inertia_every == 0 or self._gain.ndim == 1:
+                self._gain = self.inertia_matrix(y_meas) * self.kv_  # M(q) diag(Kv)
+            gain = self._gain
+        u = self.inner_loop(gain, self.kp_ * (e + i_new / self.ti_) + ref.qd - yd_meas)
         if self._has_ff:
             ff = self.feedforward_torque(ref)
             u += ff
@@ -183,7 +220,8 @@ class DualLoop:
         winding = (u != u_sat) & (e * u > 0.0)  # clipped, and the error pushes further out
         if winding.any():
             self.integral = np.where(winding, self.integral, i_new)
-            u = gain * (self.kp_ * (e + self.integral / self.ti_) + ref.qd - yd_meas) + ff
+            w = self.kp_ * (e + self.integral / self.ti_) + ref.qd - yd_meas
+            u = self.inner_loop(gain, w) + ff
             return np.minimum(np.maximum(u, -lim), lim)
         self.integral = i_new
         return u_sat
