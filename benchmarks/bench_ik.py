@@ -9,14 +9,15 @@ limits (``numpy.random.default_rng`` with a fixed seed per robot), takes their p
 ``T = robot.fk(q)`` and redundancy values ``r = robot.redundancy_of(q)``, and measures on one core:
 
 1. batched ``robot.ik_all(T, r)`` (all branches, limits applied), poses/s, best of 3;
-2. batched family-level IK (``robots.srs.ik`` / ``robots.puma.ik`` / ``robots.ur.ik``) on the
+2. batched family-level IK (``robots.srs.ik`` / ``puma.ik`` / ``ur.ik`` / ``opw.ik``) on the
    base <- flange targets (no limits, mount, rail or tool handling), poses/s, best of 3;
 3. single-call latency of ``robot.ik(T[i], r[i])`` and of the family call, median and 95th
    percentile (us);
 4. numerical IK ``robots.numik.ik_from(robot, T[i], q0)`` from ``q0 = q[i] + N(0, 0.1 rad)``
    (clipped to the limits; the rail held at its true value), poses/s and success rate;
 5. the targets: closed-form / numerical speed-up >= 50 for every robot and, for suspended7, the
-   issue's batched SRS IK >= 200,000 poses/s on one core and a single call <= 100 us.
+   issue's batched SRS IK >= 200,000 poses/s on one core and a single call <= 100 us; for the
+   OPW arms, batched IK within 2x of suspended7's (:func:`opw_vs_srs_targets`).
 
 It also records the round-trip error of the batched ``ik_all`` run (largest TCP position and
 rotation error of every returned solution against its target) and how often the original ``q`` is
@@ -57,7 +58,7 @@ from typing import Any
 import numpy as np  # noqa: E402
 
 import robots  # noqa: E402
-from robots import numik, puma, srs, ur  # noqa: E402
+from robots import numik, opw, puma, srs, ur  # noqa: E402
 from robots.errors import InputError  # noqa: E402
 from robots.model import Robot  # noqa: E402
 from robots.transforms import inverse, rotation_angle_between  # noqa: E402
@@ -178,6 +179,8 @@ def _family_call(robot: Robot) -> tuple[str, Callable[[np.ndarray, Any], np.ndar
         return "robots.puma.ik", lambda Tb, psi: puma.ik(geom, Tb)
     if robot.kind == "ur":
         return "robots.ur.ik", lambda Tb, psi: ur.ik(geom, Tb)
+    if robot.kind == "opw":
+        return "robots.opw.ik", lambda Tb, psi: opw.ik(geom, Tb)
     raise InputError(
         f"expected a closed-form robot (srs, puma, ur), found kind {robot.kind!r}", where="robot"
     )
@@ -453,6 +456,7 @@ def run(poses: int = DEFAULT_POSES, quick: bool = False) -> dict[str, Any]:
     for name in robots.bundled_names():
         results.append(bench_robot(robots.load(name), n_batch, n_single, n_num))
     targets = [dict(t, robot=res["robot"]) for res in results for t in res["targets"]]
+    targets += opw_vs_srs_targets(results)
     return {
         "benchmark": "ik",
         "date": datetime.date.today().isoformat(),
@@ -472,6 +476,37 @@ def run(poses: int = DEFAULT_POSES, quick: bool = False) -> dict[str, Any]:
         "targets": targets,
         "all_targets_met": all(t["met"] for t in targets),
     }
+
+
+#: Issue 16: batched OPW IK within 2x of the SRS family's poses/s on the same machine.
+OPW_VS_SRS_TARGET = 0.5
+
+
+def opw_vs_srs_targets(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Each OPW robot's batched IK rate as a fraction of suspended7's (SRS), for the family
+    function and for ``Robot.ik_all`` (issue 16: within 2x, i.e. a ratio >= 0.5)."""
+    by_name = {res["robot"]: res["batched"] for res in results}
+    srs_rates = by_name.get("suspended7")
+    if srs_rates is None:
+        return []
+    out = []
+    for res in results:
+        if res["kind"] != "opw":
+            continue
+        for key, what in (("family_poses_per_s", "family"), ("robot_ik_all_poses_per_s", "Robot")):
+            ratio = res["batched"][key] / srs_rates[key]
+            out.append(
+                {
+                    "name": f"batched OPW IK / SRS IK ({what}: {res['batched'][key]:,.0f} vs "
+                    f"{srs_rates[key]:,.0f} poses/s)",
+                    "target": OPW_VS_SRS_TARGET,
+                    "measured": ratio,
+                    "unit": "ratio",
+                    "met": bool(ratio >= OPW_VS_SRS_TARGET),
+                    "robot": res["robot"],
+                }
+            )
+    return out
 
 
 def markdown(result: dict[str, Any]) -> str:

@@ -81,13 +81,30 @@ RANDOM_LENGTH = {
     "puma-rail": (0.3, 0.5),
     "rv2fb-rail": (0.12, 0.2),
     "spray6": (0.15, 0.25),
+    "irb2400": (0.3, 0.5),  # assumption: reach 1.55 m
+    "kr6r700": (0.15, 0.25),  # assumption: reach 0.7 m
 }
 RANDOM_SPEED = {
     "suspended7": SPEED_S7,
     "puma-rail": SPEED_PUMA,
     "rv2fb-rail": SPEED_RV2FB,
     "spray6": SPEED_SPRAY6,
+    "irb2400": SPEED_S7,  # assumption: the same 200 mm/s air-spray traverse as suspended7
+    "kr6r700": SPEED_S7,  # assumption: as above
 }
+#: Stream of each robot's random case: the first four keep the numbers they had before the OPW arms
+#: were bundled (their place in the sorted names), so earlier suite results stay comparable.
+_LEGACY_STREAMS = {"puma-rail": 1, "rv2fb-rail": 2, "spray6": 3, "suspended7": 4}
+
+
+def _random_stream(name: str) -> int:
+    """The seeded stream of robot ``name``'s random case (legacy number, else after them)."""
+    if name in _LEGACY_STREAMS:
+        return _LEGACY_STREAMS[name]
+    others = [n for n in robots.bundled_names() if n not in _LEGACY_STREAMS]
+    return len(_LEGACY_STREAMS) + 1 + others.index(name)
+
+
 #: Random strokes per robot (full suite, --quick).  assumption: enough to show a spread.
 RANDOM_COUNT = (6, 2)
 #: Largest tilt of the spray axis along a random stroke. assumption: 15 deg.
@@ -359,7 +376,7 @@ def build_case(name: str, quick: bool = False) -> Case:
         rname = name[len("random-") :]
         if rname in robots.bundled_names():
             robot = robots.load(rname)
-            stream = robots.bundled_names().index(rname) + 1
+            stream = _random_stream(rname)
             count = RANDOM_COUNT[1] if quick else RANDOM_COUNT[0]
             return Case(
                 name,

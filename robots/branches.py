@@ -7,6 +7,11 @@ A path follower holds one branch, so each family can also solve for one branch o
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable
+
+import numpy as np
+
 from robots.errors import InputError
 
 N_BRANCHES = 8  # three configuration bits
@@ -39,3 +44,27 @@ def bit_selectors(branch: object) -> tuple[Selector, Selector, Selector]:
     if b is None:
         return slice(None), slice(None), slice(None)
     return [(b >> 2) & 1], [(b >> 1) & 1], [b & 1]
+
+
+def drop_rows_off_pose(
+    fk: Callable[[np.ndarray], np.ndarray],
+    q: np.ndarray,
+    T: np.ndarray,
+    pos_tol: float,
+    rot_tol: float,
+) -> None:
+    """Set to NaN (in place) every row of ``q`` (..., B, n) that does not reproduce ``T`` (..., 4, 4).
+
+    ``fk`` maps rows to base <- flange poses (..., B, 4, 4); a row passes when the position is
+    within ``pos_tol`` (m) and the rotation within ``rot_tol`` (rad) of its target.  NaN rows stay
+    NaN through ``fk`` and fail.
+    """
+    with np.errstate(invalid="ignore"):
+        diff = fk(q)[..., :3, :] - T[..., None, :3, :]
+        sq = diff * diff
+        pos2 = sq[..., 3].sum(axis=-1)
+        fro2 = sq[..., :3].sum(axis=(-2, -1))
+    # ||R1 - R2||_F = 2 sqrt(2) sin(angle / 2) for rotations: compare squares, no arcsin needed
+    rot_lim = 2.0 * math.sqrt(2.0) * math.sin(0.5 * rot_tol)
+    ok = (pos2 <= pos_tol**2) & (fro2 <= rot_lim**2)
+    q[~ok] = np.nan

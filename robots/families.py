@@ -1,6 +1,7 @@
 """Adapters that give each closed-form kinematic family the one interface ``Robot`` uses.
 
-Each adapter wraps a pure-numpy module (``robots.srs``, ``robots.puma``, ``robots.ur``) and adds
+Each adapter wraps a pure-numpy module (``robots.srs``, ``robots.puma``, ``robots.ur``,
+``robots.opw``) and adds
 the family's chain (for pinocchio) and its singularity / workspace-edge indicators (seed 002
 eqs. 17-19 and 23, and their SRS / UR analogues).  Indicators are in [0, 1], 1 = undesirable;
 ``indicator_parts`` returns them under the names of their classes in
@@ -15,7 +16,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from robots import puma, srs, ur
+from robots import opw, puma, srs, ur
 from robots.arm import ArmKinematics
 from robots.chain import ChainJoint, chain_from_standard_dh
 from robots.srs_core import SRS_SPLITS
@@ -180,4 +181,36 @@ class URArm(_ClosedForm, family=ur, title="a UR-type arm"):
             "J2": np.clip(J2, 0.0, 1.0),
             "J3": 1.0 - np.abs(wrap_angle(q[..., 4])) / np.pi,
             "J4": 1.0 - np.abs(wrap_angle(q[..., 2])) / np.pi,
+        }
+
+
+@dataclass(frozen=True)
+class OPWArm(_ClosedForm, family=opw, title="an OPW arm"):
+    """An ortho-parallel arm with a spherical wrist (Brandstötter et al. 2014; ``robots.opw``)."""
+
+    singular_splits = ((3, 4, 5, 1.0),)  # q4 + q6 at sin q5 = 0 (the IK falls back to q4 = 0)
+    geom: opw.OPWGeometry
+
+    def chain_joints(self) -> tuple[list[ChainJoint], np.ndarray]:
+        places, axes, flange = opw.chain(self.geom)
+        return _revolute_joints(places, [_unit_axis(a) for a in axes], flange)
+
+    def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
+        """OPW analogues of seed 002's J2-J4 (eqs. 17-19).
+
+        J2: shoulder singularity, the wrist centre on the joint-1 axis where the two theta1
+        branches merge: 1 - m / (|a1| + c2 + k), m = sqrt(Cx^2 + Cy^2 - b^2) the wrist centre's
+        distance from that axis in the arm plane (cf. eq. 17).
+        J3: wrist singularity, 1 - |theta5| / pi (cf. eq. 18).
+        J4: elbow stretched (workspace edge), 1 - |theta3 + psi3| / pi, psi3 = atan2(a2, c3): the
+        upper arm and the elbow-to-wrist line aligned (cf. eq. 19).
+        """
+        g = self.geom
+        C = opw.wrist_centre(g, opw.fk(g, q))
+        m = np.sqrt(np.clip(C[..., 0] ** 2 + C[..., 1] ** 2 - g.b**2, 0.0, None))
+        J2 = 1.0 - m / (abs(g.a1) + g.c2 + g.k)
+        return {
+            "J2": np.clip(J2, 0.0, 1.0),
+            "J3": 1.0 - np.abs(wrap_angle(q[..., 4])) / np.pi,
+            "J4": 1.0 - np.abs(wrap_angle(q[..., 2] + g.psi3)) / np.pi,
         }

@@ -15,6 +15,7 @@ import numpy as np
 from robots.chain import LinkInertia
 from robots.errors import RobotDescriptionError
 from robots.indicators import INDICATORS
+from robots.joint_convention import JointConvention, read_convention, read_joint_names
 from robots.model import AxisPlant, Capsule, Rail, Robot
 from robots.tables import ROBOT_WORDING, TomlTable
 from robots.textfile import read_toml
@@ -42,6 +43,7 @@ _LENGTH_KEYS = {
     "srs": ("l_bs", "l_se", "l_ew", "l_wt"),
     "puma": ("L1", "L2", "L3", "L4", "d23"),
     "ur": ("d1", "a2", "a3", "d4", "d5", "d6"),
+    "opw": ("a1", "a2", "b", "c1", "c2", "c3", "c4"),
 }
 
 _COMMON_KEYS = {
@@ -65,15 +67,18 @@ _COMMON_KEYS = {
     "redundancy_home",
     "home",
     "joint_names",
+    "joint_signs",
+    "joint_offsets",
     "collision_exclude",
 }
 _KIND_KEYS = {
     "srs": {"l_bs", "l_se", "l_ew", "l_wt"},
     "puma": {"L1", "L2", "L3", "L4", "d23", "q3_min"},
     "ur": {"d1", "a2", "a3", "d4", "d5", "d6", "offsets"},
+    "opw": {"a1", "a2", "b", "c1", "c2", "c3", "c4"},
     "urdf": {"urdf", "tcp_frame", "tcp"},
 }
-_ARM_DOF = {"srs": 7, "puma": 6, "ur": 6}
+_ARM_DOF = {"srs": 7, "puma": 6, "ur": 6, "opw": 6}
 
 
 def bundled_names() -> list[str]:
@@ -150,15 +155,16 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         arm = _closed_form_arm(kind, keys)
     n = arm.arm_dof
 
-    limits = _arm_limits(keys, arm)
-    names = [f"q{i + 1}" for i in range(n)]
+    convention = read_convention(keys, n)  # limits in the file are the controller's values
+    limits = _arm_limits(keys, arm, convention)
     kinds = ["revolute"] * n
     rail, rail_torque = _rail(keys, need_torque=limits.torque is not None)
     if rail is not None:
-        names.append(f"q{n + 1}")
         kinds.append("prismatic")
         limits = limits.with_rail(rail, rail_torque)
-    dof = len(names)
+        convention = convention.with_rail()
+    dof = len(kinds)
+    names = read_joint_names(keys, dof)
 
     inertias = _inertias(keys, n, dof, rail is not None)
     armature = _armature(keys, n, dof, rail is not None)
@@ -191,6 +197,7 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         redundancy_home=redundancy_home,
         collision_exclude=tuple(exclude),
         source=source,
+        convention=convention,
     )
     return robot
 
@@ -218,17 +225,19 @@ class _JointLimits:
         )
 
 
-def _arm_limits(keys: TomlTable, arm: Any) -> _JointLimits:
-    """Position, velocity, acceleration, jerk and torque limits of the arm joints."""
+def _arm_limits(keys: TomlTable, arm: Any, convention: JointConvention) -> _JointLimits:
+    """Position (in the family's convention), velocity, acceleration, jerk and torque limits of
+    the arm joints; the file's ``lower`` / ``upper`` are the controller's values."""
     n = arm.arm_dof
-    lower = keys.array("lower", n, default=getattr(arm, "default_lower", None))
-    upper = keys.array("upper", n, default=getattr(arm, "default_upper", None))
+    lower = keys.array("lower", n, default=_controller_default(arm, "default_lower", convention))
+    upper = keys.array("upper", n, default=_controller_default(arm, "default_upper", convention))
     bad = np.nonzero(lower > upper)[0]
     if bad.size:
         i = int(bad[0])
         raise keys.err("lower", f"lower > upper for joint {i + 1} ({lower[i]:g} > {upper[i]:g})")
     for key, values in (("lower", lower), ("upper", upper)):
         _check_bound(keys, key, values, MAX_REVOLUTE_LIMIT, "rad")
+    lower, upper = convention.limits_to_family(lower, upper)
     velocity = keys.array("velocity", n, DEFAULT_VELOCITY, positive=True, allow_scalar=True)
     acceleration = keys.array(
         "acceleration", n, DEFAULT_ACCELERATION, positive=True, allow_scalar=True
@@ -238,6 +247,12 @@ def _arm_limits(keys: TomlTable, arm: Any) -> _JointLimits:
         keys.array("torque", n, positive=True, allow_scalar=True) if keys.has("torque") else None
     )
     return _JointLimits(lower, upper, velocity, acceleration, jerk, torque)
+
+
+def _controller_default(arm: Any, name: str, convention: JointConvention) -> np.ndarray | None:
+    """An arm's own default limit (a URDF's, in its convention) as a controller value."""
+    value = getattr(arm, name, None)
+    return None if value is None else convention.to_controller(value)
 
 
 def _check_bound(keys: TomlTable, key: str, values: Any, bound: float, unit: str) -> None:
@@ -426,7 +441,7 @@ def _collision_exclude(keys: TomlTable, capsules: list[Capsule]) -> list[tuple[s
 
 
 def _closed_form_arm(kind: str, keys: TomlTable) -> Any:
-    from robots import families, puma, srs, ur
+    from robots import families, opw, puma, srs, ur
     from robots.errors import InputError
 
     _check_metres(keys, kind)
@@ -451,6 +466,8 @@ def _closed_form_arm(kind: str, keys: TomlTable) -> Any:
                     "q3_min", keys.array("lower", 6)[2] if keys.has("lower") else -np.pi
                 ),
             )
+        if kind == "opw":
+            return families.OPWArm(opw.OPWGeometry(*(keys.number(k) for k in _LENGTH_KEYS["opw"])))
         geom = ur.URGeometry(
             *(keys.number(k) for k in ("d1", "a2", "a3", "d4", "d5", "d6")),
             **({"offsets": tuple(keys.array("offsets", 6))} if keys.has("offsets") else {}),

@@ -19,6 +19,7 @@ from robots.arrays import float_array
 from robots.branches import check_branch
 from robots.chain import TCP_FRAME, Chain, ChainJoint, LinkInertia
 from robots.errors import InputError
+from robots.joint_convention import JointConvention
 from robots.srs_core import split_within_limits
 from robots.transforms import check_pose, homogeneous, inverse
 
@@ -133,6 +134,10 @@ class Robot:
         robot file (adjacent links) and skipped by every collision query.
     source : str
         Where the description came from (file path), for messages.
+    convention : JointConvention | None
+        The controller's per-joint signs and offsets (``robots.joint_convention``); every array
+        here is in the family's convention, files and commands convert at the edges.  ``None``:
+        the family's own (:attr:`joint_convention` gives the identity then).
     """
 
     name: str
@@ -159,12 +164,18 @@ class Robot:
     redundancy_home: float | None = None
     collision_exclude: tuple[tuple[str, str], ...] = ()
     source: str = ""
+    convention: JointConvention | None = None
 
     # ------------------------------------------------------------------ structure
     @property
     def dof(self) -> int:
         """Number of joints including the rail."""
         return len(self.joint_names)
+
+    @cached_property
+    def joint_convention(self) -> JointConvention:
+        """The controller's joint convention (identity when the robot file gives none)."""
+        return self.convention or JointConvention.identity(self.dof)
 
     @property
     def arm_dof(self) -> int:

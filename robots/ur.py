@@ -79,7 +79,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robots.arrays import float_array
-from robots.branches import Selector, bit_selectors
+from robots.branches import Selector, bit_selectors, drop_rows_off_pose
 from robots.errors import InputError, PoseError
 from robots.transforms import wrap_angle
 
@@ -584,16 +584,9 @@ def _branch_rows(
 def _drop_rows_off_pose(geom: URGeometry, q: NDArray[np.float64], Ta: NDArray[np.float64]) -> None:
     """Set to NaN (in place) every row of ``q`` that does not reproduce ``Ta`` under fk."""
     # Guard: every returned row must reproduce the pose under fk (which adds the offsets exactly
-    # as here, so this is the very check a caller would make); NaN rows stay NaN through fk.
-    with np.errstate(invalid="ignore"):
-        diff = _fk_theta(geom, q + np.asarray(geom.offsets))[..., :3, :] - Ta[..., None, :3, :]
-        sq = diff * diff
-        pos2 = sq[..., 3].sum(axis=-1)
-        fro2 = sq[..., :3].sum(axis=(-2, -1))
-    # ||R1 - R2||_F = 2 sqrt(2) sin(angle / 2) for rotations: compare squares, no arcsin needed
-    rot_lim = 2.0 * math.sqrt(2.0) * math.sin(0.5 * IK_ROT_TOL)
-    ok = (pos2 <= IK_POS_TOL**2) & (fro2 <= rot_lim**2)
-    q[~ok] = np.nan
+    # as here, so this is the very check a caller would make).
+    offsets = np.asarray(geom.offsets)
+    drop_rows_off_pose(lambda rows: _fk_theta(geom, rows + offsets), q, Ta, IK_POS_TOL, IK_ROT_TOL)
 
 
 def branch_of(geom: URGeometry, q: ArrayLike) -> NDArray[np.int64]:

@@ -53,6 +53,8 @@ def test_bundled_names_and_attributes(robot):
         "puma-rail": (7, "rail"),
         "rv2fb-rail": (7, "rail"),
         "spray6": (6, None),
+        "irb2400": (6, None),
+        "kr6r700": (7, "rail"),
     }[robot.name]
     assert (robot.dof, robot.redundancy) == expected
 
