@@ -61,6 +61,16 @@ Job file keys: docs/job-toml.md; waypoint CSV: docs/waypoint-csv.md; outputs: do
 """
 
 
+def _format(p) -> None:
+    """``plan --format``: the extra trajectory format (planner.io.outputs.FORMATS)."""
+    p.add_argument(
+        "--format",
+        choices=("csv", "ros2"),
+        default="csv",
+        help="csv: trajectory.csv (default); ros2: also trajectory.yaml, a ROS 2 JointTrajectory",
+    )
+
+
 def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``plan`` sub-command's arguments."""
     from planner.commands import verdict_args
@@ -110,6 +120,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     pl.add_argument(
         "--no-plots", action="store_true", help="skip the PNG plots (default: write them)"
     )
+    _format(pl)
     _progress(pl, "strokes (with --batch: over jobs)")
     pl.add_argument(
         "--clearance-margin",
@@ -624,7 +635,7 @@ def _cmd_plan(args) -> int:
         result = plan(path, robot, opts)
         if getattr(args, "coat", False) and result.feasible:
             plan_coat(src, out, result, plots=not args.no_plots)
-        write_plan(out, result, plots=not args.no_plots)
+        write_plan(out, result, plots=not args.no_plots, formats=(args.format,))
         code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
         verified = plan_verify(out, result, robot, verify) if result.feasible and verify else None
         out.commit()
@@ -654,7 +665,8 @@ def _cmd_simulate(args) -> int:
         )
     opts = verify_options(args, controller=args.controller, plant=args.plant, rate_hz=args.rate)
     robot = robots.load(args.robot)
-    t, q, qd, qdd = read_trajectory(args.trajectory, robot.dof)
+    t, *qs = read_trajectory(args.trajectory, robot.dof)  # the controller's joint values
+    q, qd, qdd = robot.joint_convention.trajectory_to_family(*qs)
     from planner.io.trajio import check_uniform_time
 
     check_uniform_time(t, args.trajectory)

@@ -478,13 +478,13 @@ def run(poses: int = DEFAULT_POSES, quick: bool = False) -> dict[str, Any]:
     }
 
 
-#: Issue 16: batched OPW IK within 2x of the SRS family's poses/s on the same machine.
-OPW_VS_SRS_TARGET = 0.5
+#: Issue 16: batched OPW IK within 2x of the SRS family's poses/s on the same machine (>= 50 %).
+OPW_VS_SRS_TARGET = 50.0
 
 
 def opw_vs_srs_targets(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Each OPW robot's batched IK rate as a fraction of suspended7's (SRS), for the family
-    function and for ``Robot.ik_all`` (issue 16: within 2x, i.e. a ratio >= 0.5)."""
+    function and for ``Robot.ik_all``, in per cent (issue 16: within 2x, i.e. >= 50 %)."""
     by_name = {res["robot"]: res["batched"] for res in results}
     srs_rates = by_name.get("suspended7")
     if srs_rates is None:
@@ -494,14 +494,14 @@ def opw_vs_srs_targets(results: list[dict[str, Any]]) -> list[dict[str, Any]]:
         if res["kind"] != "opw":
             continue
         for key, what in (("family_poses_per_s", "family"), ("robot_ik_all_poses_per_s", "Robot")):
-            ratio = res["batched"][key] / srs_rates[key]
+            ratio = 100.0 * res["batched"][key] / srs_rates[key]
             out.append(
                 {
                     "name": f"batched OPW IK / SRS IK ({what}: {res['batched'][key]:,.0f} vs "
                     f"{srs_rates[key]:,.0f} poses/s)",
                     "target": OPW_VS_SRS_TARGET,
                     "measured": ratio,
-                    "unit": "ratio",
+                    "unit": "%",
                     "met": bool(ratio >= OPW_VS_SRS_TARGET),
                     "robot": res["robot"],
                 }

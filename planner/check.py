@@ -211,7 +211,8 @@ def check_file(
         import robots
 
         robot = robots.load(robot)
-    t, q, qd, qdd = parse_trajectory_csv(traj_path, robot.dof)
+    t, *qs = parse_trajectory_csv(traj_path, robot.dof)  # the controller's joint values
+    q, qd, qdd = robot.joint_convention.trajectory_to_family(*qs)
     spray = None
     if path_csv is not None:
         # the product's validated waypoint reader: the format is the product's; the geometry

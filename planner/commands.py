@@ -65,7 +65,8 @@ def main_ik(args: Any) -> int:
 
 
 def format_solutions(robot: Any, sols: Any) -> str:
-    """IK solutions, one line each: branch, redundancy and joint values (deg; rail mm)."""
+    """IK solutions, one line each: branch, redundancy and the controller's joint values (deg;
+    rail mm; ``robots.display.joint_value``)."""
     from robots.display import format_redundancy, joint_value
 
     lines = []
@@ -84,7 +85,7 @@ def format_solutions(robot: Any, sols: Any) -> str:
 
 
 def main_fk(args: Any) -> int:
-    """``cli.py fk``: the TCP pose (mm) of joint values (deg; rail mm)."""
+    """``cli.py fk``: the TCP pose (mm) of the controller's joint values (deg; rail mm)."""
     import numpy as np
 
     import robots
@@ -94,7 +95,7 @@ def main_fk(args: Any) -> int:
     if len(args.q) != robot.dof:
         raise InputError(f"expected {robot.dof} joint values, found {len(args.q)}", where="q")
     q = np.where(robot.revolute, np.radians(args.q), np.array(args.q) / 1000.0)
-    T = robot.fk(q)
+    T = robot.fk(robot.joint_convention.to_family(q))  # the arguments are the controller's values
     x, y, z = T[:3, 3] * 1000
     print(f"TCP position [mm]: {x:.3f} {y:.3f} {z:.3f}")
     print("TCP rotation (columns x, y, z = spray axis):")

@@ -24,15 +24,23 @@ TRAJECTORY_MAX_SAMPLES: Final[int] = 5_000_000
 TRAJECTORY_VALUE_CHARS: Final[int] = 25
 
 
-def trajectory_columns(dof: int) -> list[str]:
-    """The columns of a trajectory file with ``dof`` joints: t, q1..qN, qd1..qdN, qdd1..qddN.
+#: The event columns after the joints: ``stroke`` (1-based stroke index, 0 between strokes) and
+#: ``gun`` (1 while spraying, else 0).  Files written before them (without) are still read.
+TRAJECTORY_EVENT_COLUMNS: Final[tuple[str, ...]] = ("stroke", "gun")
+
+
+def trajectory_columns(dof: int, events: bool = True) -> list[str]:
+    """The columns of a trajectory file with ``dof`` joints: t, q1..qN, qd1..qdN, qdd1..qddN,
+    then (``events``) stroke, gun.
 
     The file format's one definition: the writer (planner.io.trajio) and the independent checker
-    (planner.checks.parse) each read and write the numbers with their own code.
+    (planner.checks.parse) each read and write the numbers with their own code.  Joint values
+    are the controller's (``robots.joint_convention``).
     """
     return (
         ["t"]
         + [f"q{i + 1}" for i in range(dof)]
         + [f"qd{i + 1}" for i in range(dof)]
         + [f"qdd{i + 1}" for i in range(dof)]
+        + (list(TRAJECTORY_EVENT_COLUMNS) if events else [])
     )

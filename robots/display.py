@@ -33,10 +33,14 @@ def joint_in_window(value: float, lower: float, upper: float) -> float:
 
 
 def joint_value(robot, j: int, value: float) -> float:
-    """Joint ``j``'s value (rad or m) in display units: degrees in its limit window, or mm."""
+    """Joint ``j``'s value (rad or m, the family's) in display units, as the controller counts it
+    (``Robot.joint_convention``): degrees in its limit window, or mm."""
+    sign, offset = robot.joint_convention.signs[j], robot.joint_convention.offsets[j]
+    shown = sign * (float(value) + offset)
     if robot.revolute[j]:
-        return float(np.degrees(joint_in_window(value, robot.lower[j], robot.upper[j])))
-    return float(value) * 1000.0
+        lo, hi = sorted((sign * (robot.lower[j] + offset), sign * (robot.upper[j] + offset)))
+        return float(np.degrees(joint_in_window(shown, lo, hi)))
+    return shown * 1000.0
 
 
 def format_joint(robot, j: int, value: float) -> str:
@@ -46,7 +50,9 @@ def format_joint(robot, j: int, value: float) -> str:
 
 
 def format_joint_change(robot, j: int, delta: float) -> str:
-    """A change of joint ``j`` (rad or m) in deg or mm (not wrapped: a jump is a jump)."""
+    """A change of joint ``j`` (rad or m) in deg or mm (not wrapped: a jump is a jump), with the
+    controller's sign."""
+    delta = robot.joint_convention.signs[j] * delta
     if robot.revolute[j]:
         return f"{np.degrees(delta):.1f} deg"
     return f"{delta * 1000:.1f} mm"

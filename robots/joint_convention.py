@@ -73,6 +73,18 @@ class JointConvention:
         dq = np.asarray(dq, dtype=float)
         return dq.copy() if self._identity else self.signs * dq
 
+    def trajectory_to_controller(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Family positions, velocities, accelerations (..., dof) -> the controller's."""
+        return self.to_controller(q), self.rates(qd), self.rates(qdd)
+
+    def trajectory_to_family(
+        self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Controller positions, velocities, accelerations (..., dof) -> the family's."""
+        return self.to_family(q), self.rates(qd), self.rates(qdd)
+
     def limits_to_family(
         self, lower: np.ndarray, upper: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:

@@ -28,8 +28,9 @@ def parse_trajectory_csv(
     """Read ``trajectory.csv`` for a robot of ``dof`` joints: (t, q, qd, qdd).
 
     Format: ``#`` comment lines and blank lines anywhere; the header
-    ``t,q1..qN,qd1..qdN,qdd1..qddN`` (N = ``dof``); then one row of numbers per sample (s; rad or
-    m; rad/s or m/s; rad/s^2 or m/s^2).  ``nan`` and ``inf`` are numbers here: the checker
+    ``t,q1..qN,qd1..qdN,qdd1..qddN,stroke,gun`` (N = ``dof``; files without ``stroke,gun`` are
+    read too); then one row of numbers per sample (s; rad or m; rad/s or m/s; rad/s^2 or
+    m/s^2; stroke index; gun 0/1, both not checked here).  ``nan`` and ``inf`` are numbers here: the checker
     reports them as violations (the file is readable, the trajectory unsafe).
 
     Raises
@@ -43,13 +44,17 @@ def parse_trajectory_csv(
     if not isinstance(dof, (int, np.integer)) or dof < 1:
         raise InputError(f"expected a joint count >= 1, found {dof!r}", where="dof")
     text = _read_text(path, src)
-    want = trajectory_columns(dof)
-    rows, data_lines = _data_rows(text, want, dof, src)
+    rows, data_lines, want = _data_rows(text, dof, src)
     try:
         data = np.array(rows, dtype=float)
     except ValueError:
         data = _locate_bad_number(rows, data_lines, want, src)
-    return data[:, 0], data[:, 1 : 1 + dof], data[:, 1 + dof : 1 + 2 * dof], data[:, 1 + 2 * dof :]
+    return (
+        data[:, 0],
+        data[:, 1 : 1 + dof],
+        data[:, 1 + dof : 1 + 2 * dof],
+        data[:, 1 + 2 * dof : 1 + 3 * dof],
+    )
 
 
 def _read_text(path: str | Path, src: str) -> str:
@@ -62,8 +67,10 @@ def _read_text(path: str | Path, src: str) -> str:
     return text
 
 
-def _data_rows(text: str, want: list[str], dof: int, src: str) -> tuple[list[list[str]], list[int]]:
-    """The fields of each data row and its line number, after checking the header ``want``."""
+def _data_rows(text: str, dof: int, src: str) -> tuple[list[list[str]], list[int], list[str]]:
+    """The fields of each data row, its line number and the header (with or without the event
+    columns), after checking the header."""
+    want = trajectory_columns(dof)
     header_line = 0
     data_lines: list[int] = []
     rows: list[list[str]] = []
@@ -74,11 +81,14 @@ def _data_rows(text: str, want: list[str], dof: int, src: str) -> tuple[list[lis
         fields = [f.strip() for f in s.split(",")]
         if not header_line:
             header_line = lineno
-            if fields != want:
+            if fields == trajectory_columns(dof, events=False):
+                want = fields  # a file written before the stroke and gun columns
+            elif fields != want:
                 found = ",".join(fields[:8]) + ("..." if len(fields) > 8 else "")
                 raise InputError(
-                    f"expected the header {','.join(want[:4])},...,qdd{dof} "
-                    f"({len(want)} columns for a robot with {dof} joints), found "
+                    f"expected the header {','.join(want[:4])},...,qdd{dof},stroke,gun "
+                    f"({len(want)} columns for a robot with {dof} joints; files without "
+                    f"stroke,gun are read too), found "
                     f"{found!r} ({len(fields)} columns)",
                     source=src,
                     where=lineno,
@@ -106,7 +116,7 @@ def _data_rows(text: str, want: list[str], dof: int, src: str) -> tuple[list[lis
         raise InputError(
             f"expected at least 2 samples, found {len(rows)}", source=src, where=header_line
         )
-    return rows, data_lines
+    return rows, data_lines, want
 
 
 def _locate_bad_number(

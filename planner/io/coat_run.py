@@ -84,10 +84,12 @@ def motion(
     rb = robot if robot is not None else robots.load(name or "suspended7")
     if source == "plan":
         t, q, _, _ = read_trajectory(pdir / "trajectory.csv", rb.dof)
+        q = rb.joint_convention.to_family(q)  # the file holds the controller's values
         label = "plan"
     elif source == "tracking":
         sdir = Path(sim_dir) if sim_dir is not None else pdir / "verify"
         t, q = read_tracking(sdir / "tracking.csv", rb.dof)
+        q = rb.joint_convention.to_family(q)  # the file holds the controller's values
         meta = sdir / "tracking.json"
         ctrl = "?"
         if meta.is_file():

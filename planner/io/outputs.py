@@ -11,6 +11,7 @@ from typing import Protocol
 
 import numpy as np
 
+from planner.io.ros2 import Ros2TrajectoryWriter
 from planner.io.trajio import OutputDir, trajectory_text
 from planner.path.deviation import unique_samples
 from planner.pipeline import Plan, tcp_speed
@@ -46,6 +47,8 @@ class Writer(Protocol):
     plot: bool
     #: Written only for a feasible plan with a trajectory.
     needs_trajectory: bool
+    # A writer with a ``format`` attribute (e.g. ``"ros2"``) is written only when that format is
+    # asked for (``plan --format``); the others always.
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         """Stage the output in ``out`` (nothing when it does not apply to this plan)."""
@@ -150,15 +153,26 @@ class ClearancePlot:
         )
 
 
+def stroke_events(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
+    """Per sample of ``plan.t``: the 1-based stroke index (0 between strokes) and the gun (0/1),
+    on from each stroke's start time to its end time (inclusive)."""
+    stroke = np.zeros(plan.t.size, dtype=np.int64)
+    for i, sp_ in enumerate(plan.strokes):
+        stroke[(plan.t >= sp_.t_start) & (plan.t <= sp_.t_end)] = i + 1
+    return stroke, (stroke > 0).astype(np.int64)
+
+
 class TrajectoryWriter:
-    """``trajectory.csv``: the joint references (never for an infeasible plan)."""
+    """``trajectory.csv``: the joint references in the controller's values, with the stroke and
+    gun columns (never for an infeasible plan)."""
 
     plot, needs_trajectory = False, True
 
     def write(self, out: OutputDir, plan: Plan) -> None:
+        q, qd, qdd = plan.robot.joint_convention.trajectory_to_controller(plan.q, plan.qd, plan.qdd)
         out.write_text(
             "trajectory.csv",
-            trajectory_text(plan.t, plan.q, plan.qd, plan.qdd, plan.robot.name),
+            trajectory_text(plan.t, q, qd, qdd, plan.robot.name, events=stroke_events(plan)),
         )
 
 
@@ -216,14 +230,22 @@ WRITERS: dict[str, Writer] = {
     "path3d": PathPlot(),
     "clearance": ClearancePlot(),
     "trajectory": TrajectoryWriter(),
+    "ros2": Ros2TrajectoryWriter(),
     "joints": JointsPlot(),
     "speed": SpeedPlot(),
 }
 
 
-def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
+#: The extra formats ``plan --format`` may ask for (the writers with that ``format``).
+FORMATS: tuple[str, ...] = ("csv", "ros2")
+
+
+def write_plan(
+    out: OutputDir, plan: Plan, plots: bool = True, formats: tuple[str, ...] = ("csv",)
+) -> None:
     """Stage the plan's files in ``out`` (call ``out.commit()`` afterwards): every writer of
-    :data:`WRITERS` in order, the plots only with ``plots``.
+    :data:`WRITERS` in order, the plots only with ``plots``, a writer with a ``format`` only
+    when ``formats`` names it (``trajectory.csv`` is always written).
 
     An infeasible plan gets only ``report.json`` (where and why; README "Use"): no
     ``trajectory.csv`` and no plots.
@@ -233,6 +255,8 @@ def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
         if writer.plot and not (plots and has_trajectory):
             continue
         if writer.needs_trajectory and not has_trajectory:
+            continue
+        if getattr(writer, "format", None) not in (None, *formats):
             continue
         writer.write(out, plan)
 

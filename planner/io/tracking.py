@@ -86,7 +86,8 @@ def tracking_csv_text(verification: Verification, robot: Robot) -> str:
         f"# sprayplan tracking; robot={robot.name}; controller={m.get('controller')}; plant={m.get('plant')}; "
         f"rate={m.get('rate_hz')} Hz; t [s], qj_ref reference and qj simulated joint [rad, rail m]"
     )
-    rows = np.column_stack([v.t, v.q_ref, v.q_meas])
+    conv = robot.joint_convention  # the file holds the controller's joint values
+    rows = np.column_stack([v.t, conv.to_controller(v.q_ref), conv.to_controller(v.q_meas)])
     body = "\n".join(",".join(f"{x:.9g}" for x in row) for row in rows)
     return f"{comment}\n{header}\n{body}\n"
 

@@ -1,7 +1,10 @@
 """Reading and writing joint trajectories (``trajectory.csv``) and atomic output files.
 
-File format: optional ``#`` comment lines, then the header ``t,q1..qN,qd1..qdN,qdd1..qddN``;
-t in s, q in rad (m for a rail), qd in rad/s (m/s), qdd in rad/s^2 (m/s^2), one row per sample.
+File format: optional ``#`` comment lines, then the header
+``t,q1..qN,qd1..qdN,qdd1..qddN,stroke,gun``; t in s, q in rad (m for a rail), qd in rad/s (m/s),
+qdd in rad/s^2 (m/s^2), stroke the 1-based stroke index (0 between strokes), gun 0 or 1; one
+row per sample.  Files without the two event columns (written before them) are read too.  Joint
+values are the controller's (``robots.joint_convention``): the callers convert.
 """
 
 from __future__ import annotations
@@ -17,7 +20,12 @@ from typing import BinaryIO
 
 import numpy as np
 
-from planner.conventions import TRAJECTORY_MAX_BYTES, TRAJECTORY_MAX_SAMPLES, trajectory_columns
+from planner.conventions import (
+    TRAJECTORY_EVENT_COLUMNS,
+    TRAJECTORY_MAX_BYTES,
+    TRAJECTORY_MAX_SAMPLES,
+    trajectory_columns,
+)
 from robots.errors import InputError
 from robots.textfile import read_text
 
@@ -27,24 +35,40 @@ MAX_TRAJECTORY_BYTES = TRAJECTORY_MAX_BYTES
 MAX_TRAJECTORY_SAMPLES = TRAJECTORY_MAX_SAMPLES
 
 
-def trajectory_header(dof: int) -> list[str]:
+def trajectory_header(dof: int, events: bool = True) -> list[str]:
     """Column names of a trajectory with ``dof`` joints (:func:`planner.conventions.trajectory_columns`)."""
-    return trajectory_columns(dof)
+    return trajectory_columns(dof, events)
 
 
 def trajectory_text(
-    t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray, robot_name: str
+    t: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    qdd: np.ndarray,
+    robot_name: str,
+    events: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> str:
-    """The CSV text of a trajectory (full double precision)."""
+    """The CSV text of a trajectory (full double precision).
+
+    ``events``: the ``stroke`` (1-based index, 0 between strokes) and ``gun`` (0/1) columns, one
+    integer per sample; ``None`` writes the file without them (the format before them).
+    """
     dof = q.shape[1]
     buf = io.StringIO()
     buf.write(
         f"# sprayplan trajectory; robot={robot_name}; t [s], q [rad; rail m], "
-        "qd [rad/s; m/s], qdd [rad/s^2; m/s^2]\n"
+        "qd [rad/s; m/s], qdd [rad/s^2; m/s^2]"
+        + ("; stroke [index, 0 between strokes], gun [0/1]" if events is not None else "")
+        + "\n"
     )
-    buf.write(",".join(trajectory_header(dof)) + "\n")
+    buf.write(",".join(trajectory_header(dof, events is not None)) + "\n")
     data = np.column_stack([t, q, qd, qdd])
-    np.savetxt(buf, data, delimiter=",", fmt="%.17g")
+    if events is None:
+        np.savetxt(buf, data, delimiter=",", fmt="%.17g")
+    else:
+        ints = np.column_stack(events).astype(np.int64)
+        fmt = ["%.17g"] * data.shape[1] + ["%d"] * ints.shape[1]
+        np.savetxt(buf, np.column_stack([data, ints]), delimiter=",", fmt=fmt)
     return buf.getvalue()
 
 
@@ -69,7 +93,8 @@ def read_trajectory(
     if header_line is None:
         raise InputError("no header line (expected t,q1..qN,qd1..qdN,qdd1..qddN)", source=src)
     header = [h.strip() for h in lines[header_line].split(",")]
-    n = (len(header) - 1) // 3
+    events = header[-len(TRAJECTORY_EVENT_COLUMNS) :] == list(TRAJECTORY_EVENT_COLUMNS)
+    n = (len(header) - 1 - (len(TRAJECTORY_EVENT_COLUMNS) if events else 0)) // 3
     if n < 1:
         raise InputError(
             f"expected the header t,q1..qN,qd1..qdN,qdd1..qddN (N >= 1), found "
@@ -79,15 +104,16 @@ def read_trajectory(
         )
     if dof is not None and n != dof:
         raise InputError(
-            f"header has {len(header)} columns; expected {1 + 3 * dof} for a robot "
+            f"header has {len(header)} columns; expected {len(trajectory_header(dof))} "
+            f"(or {1 + 3 * dof} without stroke, gun) for a robot "
             f"with {dof} joints ({', '.join(trajectory_header(dof)[:3])}, ...)",
             source=src,
             where=header_line + 1,
         )
-    if header != trajectory_header(n):
+    if header != trajectory_header(n, events):
         raise InputError(
             f"header {','.join(header[:6])}... does not match "
-            f"{','.join(trajectory_header(n)[:6])}...",
+            f"{','.join(trajectory_header(n, events)[:6])}...",
             source=src,
             where=header_line + 1,
         )
@@ -135,7 +161,7 @@ def read_trajectory(
         raise InputError(
             f"time not increasing ({t[k - 1]:.6g} s then {t[k]:.6g} s)", source=src, where=rows[k]
         )
-    return t, data[:, 1 : 1 + n], data[:, 1 + n : 1 + 2 * n], data[:, 1 + 2 * n :]
+    return t, data[:, 1 : 1 + n], data[:, 1 + n : 1 + 2 * n], data[:, 1 + 2 * n : 1 + 3 * n]
 
 
 def _is_float(text: str) -> bool:
