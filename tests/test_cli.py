@@ -51,6 +51,7 @@ def test_plan_csv_writes_outputs(circle_csv, tmp_path, capsys):
         + [f"q{i}" for i in range(1, 8)]
         + [f"qd{i}" for i in range(1, 8)]
         + [f"qdd{i}" for i in range(1, 8)]
+        + ["stroke", "gun"]
     )
     rep = json.loads((out / "report.json").read_text())
     assert rep["feasible"] is True and rep["max_tcp_deviation_mm"] <= 0.01

@@ -86,9 +86,9 @@ def _data_rows(text: str, dof: int, src: str) -> tuple[list[list[str]], list[int
             elif fields != want:
                 found = ",".join(fields[:8]) + ("..." if len(fields) > 8 else "")
                 raise InputError(
-                    f"expected the header {','.join(want[:4])},...,qdd{dof},stroke,gun "
-                    f"({len(want)} columns for a robot with {dof} joints; files without "
-                    f"stroke,gun are read too), found "
+                    f"expected the header {','.join(want[:4])},...,qdd{dof} ({len(want) - 2} "
+                    f"columns), or with ,stroke,gun ({len(want)} columns), for a robot with "
+                    f"{dof} joints, found "
                     f"{found!r} ({len(fields)} columns)",
                     source=src,
                     where=lineno,
