@@ -232,7 +232,7 @@ class OutputDir:
 
     #: Outputs of a previous run that a forced run removes, so that a stale trajectory.csv is
     #: never left beside a report that says the new plan is infeasible.
-    OWN_SUFFIXES = (".csv", ".json", ".png")
+    OWN_SUFFIXES = (".csv", ".json", ".png", ".yaml")
 
     def __init__(self, outdir: str | Path, force: bool = False):
         self.outdir = Path(outdir)
