@@ -35,7 +35,10 @@ def main_robots(args: Any) -> int:
 
     for name in robots.bundled_names():
         r = robots.load(name)
-        print(f"{name:12s} {r.kind:5s} dof={r.dof} redundancy={r.redundancy or '-'}")
+        print(
+            f"{name:12s} {r.kind:5s} dof={r.dof} redundancy={r.redundancy or '-'} "
+            f"ik={r.solver or '-'}"
+        )
     return 0
 
 
@@ -97,6 +100,7 @@ def main_fk(args: Any) -> int:
     q = np.where(robot.revolute, np.radians(args.q), np.array(args.q) / 1000.0)
     T = robot.fk(robot.joint_convention.to_family(q))  # the arguments are the controller's values
     x, y, z = T[:3, 3] * 1000
+    print(f"kinematics: {robot.solver}")
     print(f"TCP position [mm]: {x:.3f} {y:.3f} {z:.3f}")
     print("TCP rotation (columns x, y, z = spray axis):")
     for row in T[:3, :3]:

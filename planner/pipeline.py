@@ -572,6 +572,7 @@ def _report_header(robot: Robot, opts: PlanOptions, planning_time: float, n_samp
     """The opening keys of report.json: robot, method, rate and planning time."""
     return {
         "robot": robot.name,
+        "ik_solver": robot.solver,
         "redundancy": {
             "method": opts.redundancy.method,
             "parameter": robot.redundancy,

@@ -97,10 +97,10 @@ def _unit(axis) -> np.ndarray:
 
 
 def _check_robot(robot: Robot) -> None:
-    if robot.kind == "urdf":
+    if hasattr(robot.arm, "pinocchio_model"):  # a URDF arm without a closed form
         raise InputError(
-            "the workspace needs a closed-form robot (srs, puma or ur family); a URDF arm is "
-            "solved numerically, too slowly for a grid",
+            "the workspace needs a closed-form robot (srs, puma, ur or opw family, or a URDF "
+            "found to be one); this URDF arm is solved numerically, too slowly for a grid",
             source=robot.source,
         )
 

@@ -49,6 +49,11 @@ class JointConvention:
         """The family's own convention (signs 1, offsets 0)."""
         return cls(np.ones(dof), np.zeros(dof))
 
+    def after(self, first: JointConvention) -> JointConvention:
+        """The convention of ``first`` followed by this one: ``self.to_family(first.to_family(q))``
+        (a robot file's own signs and offsets on top of those a URDF fit found)."""
+        return JointConvention(self.signs * first.signs, self.signs * first.offsets + self.offsets)
+
     def with_rail(self) -> JointConvention:
         """This convention with a rail joint appended (sign 1, offset 0 m)."""
         return JointConvention(np.append(self.signs, 1.0), np.append(self.offsets, 0.0))
@@ -110,8 +115,9 @@ def read_convention(keys: TomlTable, arm_dof: int) -> JointConvention:
     return JointConvention(signs, keys.array("joint_offsets", arm_dof, default=0.0))
 
 
-def read_joint_names(keys: TomlTable, dof: int) -> list[str]:
-    """The ``joint_names`` of a robot file, arm joints then the rail (default q1..qN).
+def read_joint_names(keys: TomlTable, dof: int, default: list[str] | None = None) -> list[str]:
+    """The ``joint_names`` of a robot file, arm joints then the rail (default ``default``, else
+    q1..qN).
 
     Raises
     ------
@@ -119,7 +125,7 @@ def read_joint_names(keys: TomlTable, dof: int) -> list[str]:
         Not ``dof`` distinct non-empty names without commas.
     """
     if not keys.has("joint_names"):
-        return [f"q{i + 1}" for i in range(dof)]
+        return list(default) if default is not None else [f"q{i + 1}" for i in range(dof)]
     raw = keys.table["joint_names"]
     if (
         not isinstance(raw, list)

@@ -147,16 +147,21 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
     keys.reject_unknown(_COMMON_KEYS | _KIND_KEYS[kind])
     name = keys.string("name", default_name)
 
+    fit, urdf = None, None
     if kind == "urdf":
         from robots.urdf import urdf_arm  # pinocchio's parser; only needed for URDF robots
 
-        arm = urdf_arm(keys, Path(source).parent)
+        urdf = urdf_arm(keys, Path(source).parent)
+        fit, solver = urdf.closed_form()
+        arm = fit.arm if fit is not None else urdf
     else:
         arm = _closed_form_arm(kind, keys)
+        solver = f"closed form ({kind})"
     n = arm.arm_dof
 
-    convention = read_convention(keys, n)  # limits in the file are the controller's values
-    limits = _arm_limits(keys, arm, convention)
+    file_convention = read_convention(keys, n)  # limits in the file are the controller's values
+    convention = file_convention if fit is None else fit.convention.after(file_convention)
+    limits = _arm_limits(keys, urdf or arm, file_convention, convention)
     kinds = ["revolute"] * n
     rail, rail_torque = _rail(keys, need_torque=limits.torque is not None)
     if rail is not None:
@@ -164,7 +169,9 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         limits = limits.with_rail(rail, rail_torque)
         convention = convention.with_rail()
     dof = len(kinds)
-    names = read_joint_names(keys, dof)
+    names = read_joint_names(
+        keys, dof, None if urdf is None else urdf.joint_names + ["rail"][: dof - n]
+    )
 
     inertias = _inertias(keys, n, dof, rail is not None)
     armature = _armature(keys, n, dof, rail is not None)
@@ -186,8 +193,8 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         acceleration_limit=limits.acceleration,
         jerk_limit=limits.jerk,
         torque_limit=limits.torque,
-        mount=_pose(keys.sub("mount")),
-        tool=_pose(keys.sub("tool")),
+        mount=_pose(keys.sub("mount")) @ (np.eye(4) if fit is None else fit.mount),
+        tool=(np.eye(4) if fit is None else fit.tool) @ _pose(keys.sub("tool")),
         rail=rail,
         capsules=tuple(capsules),
         inertias=tuple(inertias) if any(i is not None for i in inertias) else (),
@@ -198,6 +205,7 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         collision_exclude=tuple(exclude),
         source=source,
         convention=convention,
+        solver=solver,
     )
     return robot
 
@@ -225,12 +233,17 @@ class _JointLimits:
         )
 
 
-def _arm_limits(keys: TomlTable, arm: Any, convention: JointConvention) -> _JointLimits:
+def _arm_limits(
+    keys: TomlTable, arm: Any, file_convention: JointConvention, convention: JointConvention
+) -> _JointLimits:
     """Position (in the family's convention), velocity, acceleration, jerk and torque limits of
-    the arm joints; the file's ``lower`` / ``upper`` are the controller's values."""
+    the arm joints; the file's ``lower`` / ``upper`` are the controller's values (a URDF's own
+    limits are in its joint values, which ``file_convention`` maps; ``convention`` maps the
+    controller's values to the family's)."""
     n = arm.arm_dof
-    lower = keys.array("lower", n, default=_controller_default(arm, "default_lower", convention))
-    upper = keys.array("upper", n, default=_controller_default(arm, "default_upper", convention))
+    default_lower, default_upper = _controller_defaults(arm, file_convention)
+    lower = keys.array("lower", n, default=default_lower)
+    upper = keys.array("upper", n, default=default_upper)
     bad = np.nonzero(lower > upper)[0]
     if bad.size:
         i = int(bad[0])
@@ -249,10 +262,16 @@ def _arm_limits(keys: TomlTable, arm: Any, convention: JointConvention) -> _Join
     return _JointLimits(lower, upper, velocity, acceleration, jerk, torque)
 
 
-def _controller_default(arm: Any, name: str, convention: JointConvention) -> np.ndarray | None:
-    """An arm's own default limit (a URDF's, in its convention) as a controller value."""
-    value = getattr(arm, name, None)
-    return None if value is None else convention.to_controller(value)
+def _controller_defaults(
+    arm: Any, convention: JointConvention
+) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """An arm's own default limits (a URDF's, in its joint values) as the controller's values
+    (lower, upper; a negative sign swaps them), or ``(None, None)``."""
+    lo, hi = getattr(arm, "default_lower", None), getattr(arm, "default_upper", None)
+    if lo is None or hi is None:
+        return None, None
+    a, b = convention.to_controller(lo), convention.to_controller(hi)
+    return np.minimum(a, b), np.maximum(a, b)
 
 
 def _check_bound(keys: TomlTable, key: str, values: Any, bound: float, unit: str) -> None:

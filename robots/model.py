@@ -138,6 +138,9 @@ class Robot:
         The controller's per-joint signs and offsets (``robots.joint_convention``); every array
         here is in the family's convention, files and commands convert at the edges.  ``None``:
         the family's own (:attr:`joint_convention` gives the identity then).
+    solver : str
+        How the IK is solved, for the user: ``"closed form (srs)"``, or for a URDF arm whether a
+        closed form was found in it (and proven) or it is solved numerically, and why.
     """
 
     name: str
@@ -165,6 +168,7 @@ class Robot:
     collision_exclude: tuple[tuple[str, str], ...] = ()
     source: str = ""
     convention: JointConvention | None = None
+    solver: str = ""
 
     # ------------------------------------------------------------------ structure
     @property

@@ -1,4 +1,5 @@
-"""Arbitrary serial arms from URDF, solved numerically (pinocchio's URDF parser, DLS IK)."""
+"""Arbitrary serial arms from URDF, solved numerically (pinocchio's URDF parser, DLS IK) unless
+their axes are those of a closed-form family (``URDFArm.closed_form``, robots.urdf_closed_form)."""
 
 from __future__ import annotations
 
@@ -127,6 +128,18 @@ class URDFArm(ArmKinematics):
         tcp_place = f.placement * pin.SE3(tool[:3, :3].copy(), tool[:3, 3].copy())
         model.addFrame(pin.Frame(TCP_FRAME, f.parentJoint, fid, tcp_place, pin.FrameType.OP_FRAME))
         return model
+
+    @property
+    def joint_names(self) -> list[str]:
+        """The URDF's joint names, in joint order."""
+        return [str(self.model.names[j]) for j in range(1, self.model.njoints)]
+
+    def closed_form(self):
+        """``(fit, note)``: the closed-form family this URDF's axes are, proven against pinocchio
+        at load (``robots.urdf_closed_form``), or ``(None, note)`` saying why it stays numerical."""
+        from robots.urdf_closed_form import find_closed_form
+
+        return find_closed_form(self.model, self.frame_id, self.default_lower, self.default_upper)
 
     def indicator_parts(self, q: np.ndarray) -> dict[str, np.ndarray]:
         # No closed-form singular sets are known for an arbitrary arm: only J1 (limits) and the

@@ -331,7 +331,8 @@ def _urdf_of(robot, path) -> None:
 
 
 def test_urdf_arm_plans_numerically(tmp_path):
-    """spray6 written as a URDF: same FK, and the planner follows a line with numerical IK."""
+    """spray6 written as a URDF: same FK, found to be a UR-type arm (closed form, proven at load),
+    and the planner follows a line with it."""
     s6 = robots.load("spray6")
     _urdf_of(s6, tmp_path / "arm.urdf")
     (tmp_path / "arm.toml").write_text(
@@ -340,6 +341,7 @@ def test_urdf_arm_plans_numerically(tmp_path):
         f"jerk = {s6.jerk_limit.tolist()}\n"
     )
     arm = robots.load(tmp_path / "arm.toml")
+    assert arm.solver.startswith("closed form (ur)")
     q = np.array([0.3, -1.0, 1.2, -0.5, 0.8, 0.2])
     assert np.abs(arm.fk(q) - s6.fk(q)).max() < 1e-12
     line = SprayPath((make_stroke([[0.30, -0.15, 0.15], [0.30, 0.15, 0.15]], (0, 0, -1.0)),), "l")

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -96,9 +98,16 @@ def test_bad_axis_and_urdf_refused(suspended7):
         workspace(suspended7, (0.0, 0.0, 0.0))
     with pytest.raises(InputError, match="grid step"):
         workspace(suspended7, (0.0, 0.0, -1.0), step=0.0)
-    urdf = robots.load("examples/spray6_urdf.toml")
+    # a URDF arm that is no closed-form family (3 joints) stays numerical: refused
+    from tests.test_robots import URDF_ARM
+
+    d = tempfile.mkdtemp()
+    (Path(d) / "arm.urdf").write_text(URDF_ARM)
+    (Path(d) / "arm.toml").write_text('kind = "urdf"\nurdf = "arm.urdf"\ntcp_frame = "tool0"\n')
     with pytest.raises(InputError, match="closed-form"):
-        workspace(urdf, (0.0, 0.0, -1.0))
+        workspace(robots.load(Path(d) / "arm.toml"), (0.0, 0.0, -1.0))
+    # spray6 written as a URDF is found to be a UR-type arm: its workspace is computed
+    assert "closed form (ur)" in robots.load("examples/spray6_urdf.toml").solver
 
 
 def test_cli_workspace(tmp_path, capsys):
