@@ -3,9 +3,11 @@
     python examples/04_urdf_robot.py [OUTDIR]     (default examples/out/04/)
 
 ``examples/spray6_urdf.toml`` names ``spray6.urdf`` (seed 001's 6-axis arm written as a URDF) and
-its TCP frame.  A URDF arm has no closed-form IK here: the planner follows the path with damped
-least squares from the previous sample (slower than the closed form).  The example compares the
-URDF's forward kinematics with the bundled closed-form spray6 and plans ``examples/line6.csv``.
+its TCP frame.  Its joint axes are those of a UR-type arm, so the loader finds that closed form in
+it and proves it against pinocchio's forward kinematics at load (a URDF that is no SRS, UR or OPW
+arm would be followed with damped least squares instead, more slowly; ``fk`` prints which).  The
+example compares the URDF's forward kinematics with the bundled closed-form spray6 and plans
+``examples/line6.csv``.
 """
 
 import json
@@ -26,3 +28,4 @@ print(
     f"\nURDF robot {report['robot']}: feasible {report['feasible']}, "
     f"method {report['redundancy']['method']}, TCP deviation {report['max_tcp_deviation_mm']:.1e} mm"
 )
+print(f"IK: {report['ik_solver']}")

@@ -16,6 +16,7 @@ import pytest
 import cli
 from planner.batch import find_jobs, plan_batch, plan_jobs
 from planner.io.job import read_job
+from planner.io.outputs import stroke_events
 from planner.io.trajio import read_trajectory, trajectory_text
 from planner.pipeline import plan
 from robots.errors import InputError
@@ -56,7 +57,9 @@ def serial_reference(jobs_dir):
         p = plan(job.path, job.robot, job.options)
         ref[path.stem] = (
             p.feasible,
-            trajectory_text(p.t, p.q, p.qd, p.qdd, job.robot.name) if p.feasible else None,
+            trajectory_text(p.t, p.q, p.qd, p.qdd, job.robot.name, events=stroke_events(p))
+            if p.feasible
+            else None,
         )
     return ref
 

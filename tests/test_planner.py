@@ -342,8 +342,8 @@ def test_urdf_arm_plans_numerically(tmp_path):
     )
     arm = robots.load(tmp_path / "arm.toml")
     assert arm.solver.startswith("closed form (ur)")
-    q = np.array([0.3, -1.0, 1.2, -0.5, 0.8, 0.2])
-    assert np.abs(arm.fk(q) - s6.fk(q)).max() < 1e-12
+    q = np.array([0.3, -1.0, 1.2, -0.5, 0.8, 0.2])  # the URDF's joint values (= spray6's)
+    assert np.abs(arm.fk(arm.joint_convention.to_family(q)) - s6.fk(q)).max() < 1e-12
     line = SprayPath((make_stroke([[0.30, -0.15, 0.15], [0.30, 0.15, 0.15]], (0, 0, -1.0)),), "l")
     result = plan(line, arm, PlanOptions(speed=0.1))
     assert result.feasible, result.report["failure"]

@@ -93,9 +93,10 @@ def _outside_reason(robot: Robot, qk: np.ndarray, red: str) -> str:
         ]
     )
     j = int(np.argmax(np.maximum(robot.lower - shown, shown - robot.upper)))
+    ends = (robot.lower[j], robot.upper[j])[:: int(robot.joint_convention.signs[j])]  # controller's
     return (
         f"joint {robot.joint_names[j]} = {format_joint(robot, j, qk[j])} outside its limits "
-        f"[{format_joint(robot, j, robot.lower[j])}, {format_joint(robot, j, robot.upper[j])}]{red}"
+        f"[{format_joint(robot, j, ends[0])}, {format_joint(robot, j, ends[1])}]{red}"
     )
 
 
