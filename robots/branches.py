@@ -46,14 +46,14 @@ def bit_selectors(branch: object) -> tuple[Selector, Selector, Selector]:
     return [(b >> 2) & 1], [(b >> 1) & 1], [b & 1]
 
 
-def drop_rows_off_pose(
+def rows_on_pose(
     fk: Callable[[np.ndarray], np.ndarray],
     q: np.ndarray,
     T: np.ndarray,
     pos_tol: float,
     rot_tol: float,
-) -> None:
-    """Set to NaN (in place) every row of ``q`` (..., B, n) that does not reproduce ``T`` (..., 4, 4).
+) -> np.ndarray:
+    """Boolean (..., B): which rows of ``q`` (..., B, n) reproduce ``T`` (..., 4, 4).
 
     ``fk`` maps rows to base <- flange poses (..., B, 4, 4); a row passes when the position is
     within ``pos_tol`` (m) and the rotation within ``rot_tol`` (rad) of its target.  NaN rows stay
@@ -66,5 +66,16 @@ def drop_rows_off_pose(
         fro2 = sq[..., :3].sum(axis=(-2, -1))
     # ||R1 - R2||_F = 2 sqrt(2) sin(angle / 2) for rotations: compare squares, no arcsin needed
     rot_lim = 2.0 * math.sqrt(2.0) * math.sin(0.5 * rot_tol)
-    ok = (pos2 <= pos_tol**2) & (fro2 <= rot_lim**2)
-    q[~ok] = np.nan
+    return (pos2 <= pos_tol**2) & (fro2 <= rot_lim**2)
+
+
+def drop_rows_off_pose(
+    fk: Callable[[np.ndarray], np.ndarray],
+    q: np.ndarray,
+    T: np.ndarray,
+    pos_tol: float,
+    rot_tol: float,
+) -> None:
+    """Set to NaN (in place) every row of ``q`` (..., B, n) that does not reproduce ``T``
+    (:func:`rows_on_pose`)."""
+    q[~rows_on_pose(fk, q, T, pos_tol, rot_tol)] = np.nan

@@ -57,7 +57,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from robots.arrays import float_array
-from robots.branches import Selector, bit_selectors, drop_rows_off_pose
+from robots.branches import Selector, bit_selectors, rows_on_pose
 from robots.errors import InputError
 from robots.transforms import check_pose, wrap_angle
 from robots.ur import IK_POS_TOL, IK_ROT_TOL, _check_real, _clip_radicand
@@ -226,24 +226,42 @@ def ik(
 
 
 def _solve(geom: OPWGeometry, Ta: NDArray[np.float64], branch: int | None) -> NDArray[np.float64]:
-    """The branches ``branch`` selects (all, or one) of poses (n, 4, 4): (n, rows, 6) (rad)."""
+    """The branches ``branch`` selects (all, or one) of poses (n, 4, 4): (n, rows, 6) (rad).
+
+    The fk check runs on the wrist-unflipped rows only: a flipped row (theta4 + pi, -theta5,
+    theta6 + pi; the same theta1..theta3) is the same pose exactly (Rz(a + pi) Ry(-b) Rz(c + pi)
+    = Rz(a) Ry(b) Rz(c)), so its verdict is its sibling's; this halves the check's cost.
+    """
     sel_w, sel_s, sel_e = bit_selectors(branch)
     R = Ta[..., :3, :3]
     C = wrist_centre(geom, Ta)
     th1, u, h = _shoulder(geom, C, sel_s)  # (..., S)
     th2, th3 = _elbow(geom, u, h, sel_e)  # (..., S, E)
-    th4, th5, th6 = _wrist(R, th1, th2 + th3, sel_w)  # (..., S, E, W)
-    shape = th4.shape
-    th = np.empty(shape + (6,))
+    th = _rows(th1, th2, th3, _wrist(R, th1, th2 + th3, sel_w))  # (..., S, E, W, 6)
+    ref = th[..., :1, :] if sel_w != [1] else _rows(th1, th2, th3, _wrist(R, th1, th2 + th3, [0]))
+    n_se = ref.shape[-4] * ref.shape[-3]
+    flat = ref.reshape(ref.shape[:-4] + (n_se, 6))
+    ok = rows_on_pose(lambda q: _fk_theta(geom, q), flat, Ta, IK_POS_TOL, IK_ROT_TOL)
+    bad = np.broadcast_to(~ok.reshape(ref.shape[:-1]), th.shape[:-1])  # over the wrist axis
+    th[bad] = np.nan
+    # (..., S, E, W, 6) -> (..., W, S, E, 6): index = 4 b_wrist + 2 b_shoulder + b_elbow
+    return np.moveaxis(th, -2, -4).reshape(th.shape[:-4] + (-1, 6))
+
+
+def _rows(
+    th1: NDArray[np.float64],
+    th2: NDArray[np.float64],
+    th3: NDArray[np.float64],
+    wrist: tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]],
+) -> NDArray[np.float64]:
+    """The angles as rows (..., S, E, W, 6), wrapped to (-pi, pi]."""
+    th4, th5, th6 = wrist
+    th = np.empty(th4.shape + (6,))
     th[..., 0] = th1[..., :, None, None]
     th[..., 1] = th2[..., None]
     th[..., 2] = th3[..., None]
     th[..., 3], th[..., 4], th[..., 5] = th4, th5, th6
-    # (..., S, E, W, 6) -> (..., W, S, E, 6): index = 4 b_wrist + 2 b_shoulder + b_elbow
-    th = np.moveaxis(th, -2, -4).reshape(shape[:-3] + (-1, 6))
-    wrap_angle(th, out=th)
-    drop_rows_off_pose(lambda q: _fk_theta(geom, q), th, Ta, IK_POS_TOL, IK_ROT_TOL)
-    return th
+    return wrap_angle(th, out=th)
 
 
 def _shoulder(
@@ -281,31 +299,37 @@ def _elbow(
 def _wrist(
     R: NDArray[np.float64], th1: NDArray[np.float64], th23: NDArray[np.float64], sel: Selector
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """theta4, theta5, theta6 (rad), (..., S, E, W), from E = Ry(-th23) Rz(-th1) R."""
+    """theta4, theta5, theta6 (rad), (..., S, E, W), from E = Ry(-th23) Rz(-th1) R.
+
+    The unflipped wrist (sin theta5 >= 0) by atan2; the flipped one is (theta4 + pi, -theta5,
+    theta6 + pi), the same rotation (wrapped by the caller).
+    """
     c1, s1 = np.cos(th1)[..., None], np.sin(th1)[..., None]  # (..., S, 1)
     c23, s23 = np.cos(th23), np.sin(th23)  # (..., S, E)
 
-    def e_row(j: int) -> tuple[NDArray[np.float64], ...]:
-        """Rows 0, 1, 2 of E at column j, each (..., S, E)."""
+    def rz_rows(j: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Rows 0, 1, 2 of Rz(-th1) R at column j, each broadcastable to (..., S, E)."""
         r0 = R[..., 0, j][..., None, None]
         r1 = R[..., 1, j][..., None, None]
-        r2 = R[..., 2, j][..., None, None]
-        a0 = c1 * r0 + s1 * r1
-        a1 = c1 * r1 - s1 * r0
-        return c23 * a0 - s23 * r2, a1, s23 * a0 + c23 * r2
+        return c1 * r0 + s1 * r1, c1 * r1 - s1 * r0, R[..., 2, j][..., None, None]
 
-    e02, e12, e22 = e_row(2)
-    _, e10, e20 = e_row(0)
-    _, e11, e21 = e_row(1)
-    sgn = np.array([1.0, -1.0])[sel]  # b_wrist = 0: sin(th5) >= 0
-    hyp = np.hypot(e02, e12)[..., None]
-    th5 = np.arctan2(hyp * sgn, e22[..., None])
-    th4 = np.arctan2(e12[..., None] * sgn, e02[..., None] * sgn)
-    th6 = np.arctan2(e21[..., None] * sgn, -e20[..., None] * sgn)
+    a0, e12, r2 = rz_rows(2)
+    e02, e22 = c23 * a0 - s23 * r2, s23 * a0 + c23 * r2
+    b0, b1, b2 = rz_rows(0)
+    e20 = s23 * b0 + c23 * b2
+    d0, d1, d2 = rz_rows(1)
+    e21 = s23 * d0 + c23 * d2
+    hyp = np.hypot(e02, e12)
+    t5 = np.arctan2(hyp, e22)
+    t4 = np.arctan2(np.broadcast_to(e12, e02.shape), e02)
+    t6 = np.arctan2(e21, -e20)
     singular = hyp < WRIST_EPS
     if np.any(singular):  # th4 = 0: E = Ry(th5) Rz(th6), row 1 = (s6, c6, 0)
-        th4 = np.where(singular, 0.0, th4)
-        th6 = np.where(singular, np.arctan2(e10, e11)[..., None], th6)
+        t4 = np.where(singular, 0.0, t4)
+        t6 = np.where(singular, np.arctan2(np.broadcast_to(b1, d1.shape), d1), t6)
+    th4 = np.stack((t4, t4 + np.pi), axis=-1)[..., sel]
+    th5 = np.stack((t5, -t5), axis=-1)[..., sel]
+    th6 = np.stack((t6, t6 + np.pi), axis=-1)[..., sel]
     return th4, th5, th6
 
 
