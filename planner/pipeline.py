@@ -7,18 +7,14 @@ adds reading and writing around it.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.conventions import DEFAULT_RATE_HZ
-from planner.corners import size_corners, speed_requirement
+from planner.corners import size_corners
 from planner.path import SampledStroke, SprayPath, Stroke, resample
 from planner.path.deviation import (
-    PathReference,
-    corner_entries,
-    deviation_entry,
     path_reference,
     tcp_deviation,
     unique_samples,
@@ -26,7 +22,9 @@ from planner.path.deviation import (
 from planner.path.poses import tcp_poses
 from planner.path.split import split_stroke
 from planner.path.waypoints import check_units
-from planner.redundancy import METHODS, RedundancyOptions, RedundancyResult, resolve
+from planner.plan_report import build_report, tcp_speed
+from planner.plan_types import REFERENCE_SPACING, Plan, PlanOptions, StrokePlan
+from planner.redundancy import METHODS, resolve
 from planner.redundancy.spin import FIXED_ANGLE, SPIN_MODES, spin_angle, stroke_spin_poses
 from planner.timing import (
     JointLimits,
@@ -35,156 +33,12 @@ from planner.timing import (
     segment_name,
     time_and_join,
 )
-from planner.timing.output_limits import limits_failure, output_limits, size_failure
-from robots.display import redundancy_unit, redundancy_values
+from planner.timing.output_limits import size_failure
 from robots.errors import InfeasibleError, InputError
-from robots.indicators import INDICATOR_NAMES
 from robots.model import Robot
 
 if TYPE_CHECKING:
     from planner.collision.scene import Scene
-
-
-@dataclass(frozen=True)
-class PlanOptions:
-    """What to plan and how (SI units).
-
-    Attributes
-    ----------
-    speed : float | None
-        Commanded TCP spray speed, m/s (per-point speeds of the path take precedence).
-    redundancy : RedundancyOptions
-        Method (qp, relay, fixed), weights, QP backend.
-    rate_hz : float
-        Output sample rate, Hz (seed 000 Table 7: 250 Hz).
-    spacing : float
-        Arc-length resampling step, m.  assumption: 1 mm.
-    corner_rule : str
-        ``"blend"`` (a G2 clothoid-pair blend, sized to the robot: :mod:`planner.corners`),
-        ``"stop"`` (the gun stops at corners and goes again) or ``"split"`` (the stroke ends at a
-        corner, runs ``overrun`` beyond it gun-off, and the next starts ``overrun`` before it:
-        a turn-around outside the painted area, :mod:`planner.path.split`).
-    blend_radius : float
-        Smallest radius of curvature of a blend before sizing, m. assumption: 10 mm.
-    corner_tolerance : float
-        Largest deviation (m) of a sized corner blend from the user's polyline (like a
-        controller's zone): blends are enlarged while the spray speed falls short at them, up to
-        this. assumption: 20 mm (a controller zone "z20"), small against a spray fan of 150+ mm.
-    min_speed_ratio : float
-        Lowest spray speed / commanded speed allowed on the spraying parts of strokes (stops of
-        ``"stop"`` corners and split overruns excepted); below it the plan is infeasible.
-        assumption: 0.95 (film thickness goes as 1 / speed: at most ~5 % thicker).
-    overrun : float
-        With ``"split"``: the gun-off run beyond a corner and before the next stroke, m.
-        assumption: 50 mm.
-    corner_angle_deg : float
-        Turns above this are corners. assumption: 20 deg.
-    home : np.ndarray | None
-        Start and end configuration (robot joint order); None = zeros (seed 000 Table 7 starts
-        from q = 0) shifted into the limits, with the rail at its home.
-    return_home : bool
-        End with a Ruckig move back to ``home``.
-    progress : bool
-        Show a progress bar over strokes.
-    obstacles : tuple
-        Collision obstacles (``planner.collision.scene`` boxes and meshes, world frame); with any, the
-        QP keeps the links and gun body ``redundancy.clearance_margin`` away from them and every
-        plan is validated against them at every output sample and between samples.
-    clearance_rule : str
-        With obstacles, what a plan whose clearance is below ``redundancy.clearance_margin``
-        gets: ``"refuse"`` (infeasible, a failure entry) or ``"warn"`` (``clearance_warning``).
-        assumption: ``"refuse"`` (``planner.collision.DEFAULT_CLEARANCE_RULE``).
-    backoff : float
-        With obstacles, moves between strokes pass through poses backed off this far along the
-        spray axis from the stroke ends (m). assumption: 150 mm.
-    tolerance : float
-        Largest TCP deviation (m) of the output samples from the user's path (the polyline of
-        the stroke's input points) on its straight parts; a corner blend may add its own largest
-        distance (``Corner.bound``, at most ``corner_tolerance``), a smooth (spline) run its own
-        chord sag.  A plan beyond it is
-        infeasible.  assumption: 0.01 mm, the planner's TCP target (seed brief "<= 0.01 mm").
-    """
-
-    speed: float | None = None
-    redundancy: RedundancyOptions = field(default_factory=RedundancyOptions)
-    rate_hz: float = DEFAULT_RATE_HZ
-    spacing: float = 0.001
-    corner_rule: str = "blend"
-    blend_radius: float = 0.010
-    corner_tolerance: float = 0.020
-    min_speed_ratio: float = 0.95
-    overrun: float = 0.05
-    corner_angle_deg: float = 20.0
-    home: np.ndarray | None = None
-    return_home: bool = True
-    progress: bool = False
-    obstacles: tuple = ()
-    backoff: float = 0.15
-    clearance_rule: str = "refuse"
-    tolerance: float = 1e-5
-
-
-#: Spacing (m) of the resampling the TCP's allowed deviation on smooth runs is measured on.
-#: assumption: 1 mm, the default spacing (a coarser planning spacing is measured on this one).
-_REFERENCE_SPACING = 0.001
-
-
-@dataclass(frozen=True)
-class StrokePlan:
-    """One stroke's samples and outcome (the timing fields are NaN until the stroke is timed).
-
-    ``stops``: report entries of the stop-corner stops; ``spray``: the arc length range (m) where
-    the gun sprays (a split stroke's overruns outside it; None: all of it); ``corner_sizes``: the
-    :class:`planner.corners.CornerSize` of every corner once sized."""
-
-    index: int
-    sampled: SampledStroke
-    poses: np.ndarray
-    redundancy: RedundancyResult
-    t_start: float = float("nan")
-    t_end: float = float("nan")
-    min_speed_ratio: float = float("nan")
-    slow_sections: list = field(default_factory=list)
-    speed: float = float("nan")
-    reference: PathReference | None = None
-    stops: list = field(default_factory=list)
-    spray: tuple[float, float] | None = None
-    corner_sizes: tuple = ()
-    spin: np.ndarray | None = None  # (N,) rad about the spray axis from the reference x
-
-
-@dataclass
-class Plan:
-    """The planner's answer.
-
-    Attributes
-    ----------
-    feasible : bool
-        True when every stroke is followed within the limits on one branch.
-    t, q, qd, qdd : np.ndarray | None
-        Joint references at the output rate (s; rad or m and their rates), None if infeasible.
-    strokes : list[StrokePlan]
-    report : dict
-        The figures of ``report.json``.
-    clearance : np.ndarray | None
-        Minimum link / gun-body clearance (m) at every output sample, with a collision scene.
-    """
-
-    robot: Robot
-    feasible: bool
-    t: np.ndarray | None
-    q: np.ndarray | None
-    qd: np.ndarray | None
-    qdd: np.ndarray | None
-    strokes: list[StrokePlan]
-    report: dict
-    options: PlanOptions
-    clearance: np.ndarray | None = None
-
-
-def tcp_speed(robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """TCP speed |J(q)[:3] qd| (m/s) of samples (M, dof)."""
-    return np.array([np.linalg.norm(robot.jacobian(qi)[:3] @ vi) for qi, vi in zip(q, qd)])
 
 
 def default_home(robot: Robot) -> np.ndarray:
@@ -478,7 +332,7 @@ def _resolve_stroke(
         )
 
     sampled = resampled(opts.spacing)
-    fine = sampled if opts.spacing <= _REFERENCE_SPACING else resampled(_REFERENCE_SPACING)
+    fine = sampled if opts.spacing <= REFERENCE_SPACING else resampled(REFERENCE_SPACING)
     keep, _ = unique_samples(sampled)
     given_x = sampled.x_axis is not None
     reference = tcp_poses(
@@ -645,211 +499,6 @@ def _time_and_join(
 
 
 # ----------------------------------------------------------------------------- report
-def build_report(
-    robot: Robot,
-    opts: PlanOptions,
-    strokes: list[StrokePlan],
-    traj,
-    planning_time: float,
-    n_samples: int,
-) -> dict:
-    """The figures of report.json (mm, deg, s at this edge)."""
-    rep = _report_header(robot, opts, planning_time, n_samples)
-    failures = [
-        dict(stroke=sp_.index + 1, **_failure_entry(sp_.redundancy.failure))
-        for sp_ in strokes
-        if sp_.redundancy.failure
-    ]
-    _add_redundancy_range(rep, robot, strokes)
-    rep["max_indicator"] = _max_indicator(strokes)
-    if traj is None:
-        rep.update(
-            {
-                "feasible": False,
-                "failure": failures,
-                "duration_s": None,
-                "max_tcp_deviation_mm": None,
-                "max_tcp_deviation_from_resampled_mm": None,
-                "tcp_tolerance_mm": opts.tolerance * 1000.0,
-                "max_axis_deviation_deg": None,
-                "min_speed_ratio": None,
-            }
-        )
-        for sp_ in strokes:
-            rep["strokes"].append(_stroke_entry(robot, sp_, None, opts.tolerance))
-        return rep
-    t, q, qd, qdd = traj
-    dev_all, dev_resampled, ang_all, off_path = [], [], [], []
-    for sp_ in strokes:
-        entry = _stroke_entry(robot, sp_, (t, q, qd, qdd), opts.tolerance)
-        rep["strokes"].append(entry)
-        dev_all.append(entry["max_tcp_deviation_mm"])
-        dev_resampled.append(entry["max_tcp_deviation_from_resampled_mm"])
-        ang_all.append(entry["max_axis_deviation_deg"])
-        if entry["off_path"] is not None:
-            off_path.append(dict(stroke=sp_.index + 1, **entry["off_path"]))
-    slow = speed_requirement(opts, strokes, rep["strokes"])
-    spans = [(sp_.t_start, sp_.t_end) for sp_ in strokes]
-    limits_ok, worst_t = output_limits(rep, robot, (t, q, qd, qdd), spans, opts.return_home)
-    ok_all = all(limits_ok.values())
-    rep.update(
-        {
-            "feasible": ok_all and not off_path and not slow,
-            "failure": (
-                [] if ok_all else [limits_failure(rep, limits_ok, worst_t, spans, opts.return_home)]
-            )
-            + off_path
-            + slow,
-            "duration_s": float(t[-1]),
-            "samples": int(t.size),
-            "max_tcp_deviation_mm": float(max(dev_all)) if dev_all else 0.0,
-            "max_tcp_deviation_from_resampled_mm": float(max(dev_resampled))
-            if dev_resampled
-            else 0.0,
-            "tcp_tolerance_mm": opts.tolerance * 1000.0,
-            "max_axis_deviation_deg": float(max(ang_all)) if ang_all else 0.0,
-            "min_speed_ratio": float(min(e["min_speed_ratio"] for e in rep["strokes"]))
-            if strokes
-            else 1.0,
-            "limits_ok": limits_ok,
-        }
-    )
-    return rep
-
-
-def _report_header(robot: Robot, opts: PlanOptions, planning_time: float, n_samples: int) -> dict:
-    """The opening keys of report.json: robot, method, rate and planning time."""
-    return {
-        "robot": robot.name,
-        "ik_solver": robot.solver,
-        "redundancy": {
-            "method": opts.redundancy.method,
-            "parameter": robot.redundancy,
-            "units": redundancy_unit(robot),
-        },
-        "rate_hz": opts.rate_hz,
-        "planning_time_s": planning_time,
-        "path_samples": n_samples,
-        "time_per_sample_ms": 1000.0 * planning_time / max(n_samples, 1),
-        "corner_rule": opts.corner_rule,
-        "corner_tolerance_mm": opts.corner_tolerance * 1000.0,
-        "min_speed_ratio_required": opts.min_speed_ratio,
-        "strokes": [],
-    }
-
-
-def _add_redundancy_range(rep: dict, robot: Robot, strokes: list[StrokePlan]) -> None:
-    """``redundancy.range_deg`` (arm angle in (-180, 180]) or ``range_mm`` (rail) over every
-    stroke's finite redundancy values."""
-    red_values = [sp_.redundancy.r for sp_ in strokes if sp_.redundancy.r is not None]
-    if red_values:
-        allr = np.concatenate([r[np.isfinite(r)] for r in red_values])
-        if allr.size:
-            rep["redundancy"][f"range_{redundancy_unit(robot)}"] = _value_range(robot, allr)
-
-
-def _value_range(robot: Robot, r: np.ndarray) -> list[float]:
-    """[min, max] of finite redundancy values r (rad or m) in display units (deg wrapped, mm)."""
-    shown = redundancy_values(robot, r[np.isfinite(r)])
-    return [float(shown.min()), float(shown.max())]
-
-
-def _failure_entry(failure: dict | None) -> dict | None:
-    """A redundancy failure as report.json shows it: the path position ``s`` (m) as ``s_mm``."""
-    if failure is None:
-        return None
-    return {
-        ("s_mm" if k == "s" else k): (float(v) * 1000.0 if k == "s" else v)
-        for k, v in failure.items()
-    }
-
-
-def _max_indicator(strokes: list[StrokePlan]) -> float:
-    """The largest indicator value over all strokes (NaN where none was computed)."""
-    # the finite values only: np.nanmax of all-NaN values warns (a stroke failed at its start)
-    values = [sp_.redundancy.indicators[~np.isnan(sp_.redundancy.indicators)] for sp_ in strokes]
-    values = [v for v in values if v.size]
-    return float(max(v.max() for v in values)) if values else float("nan")
-
-
-def _span_tcp(robot: Robot, q: np.ndarray, on: np.ndarray) -> np.ndarray:
-    """TCP positions (m) of the output samples ``on`` a stroke and one sample either side."""
-    idx = np.nonzero(on)[0]
-    if idx.size == 0:
-        return np.zeros((0, 3))
-    lo, hi = max(int(idx[0]) - 1, 0), min(int(idx[-1]) + 2, q.shape[0])
-    return robot.fk(q[lo:hi])[:, :3, 3]
-
-
-def _stroke_entry(robot: Robot, sp_: StrokePlan, traj, tolerance: float) -> dict:
-    red = sp_.redundancy
-    ind = red.indicators
-    entry = {
-        "index": sp_.index + 1,
-        "source": sp_.sampled.source,
-        "length_mm": float(sp_.sampled.length * 1000),
-        "samples": int(sp_.poses.shape[0]),
-        "branch": int(red.branch),
-        "feasible": bool(red.feasible),
-        "failure": _failure_entry(red.failure),
-        "max_indicator": float(np.nanmax(ind)) if not np.isnan(ind).all() else None,
-        "max_indicators": {
-            name: (float(np.nanmax(ind[:, i])) if not np.isnan(ind[:, i]).all() else None)
-            for i, name in enumerate(INDICATOR_NAMES)
-        },
-        "redundancy_stats": {
-            k: v for k, v in red.stats.items() if isinstance(v, (int, float, str))
-        },
-    }
-    if red.r is not None and np.isfinite(red.r).any():
-        entry[f"redundancy_range_{redundancy_unit(robot)}"] = _value_range(robot, red.r)
-    if sp_.spin is not None and sp_.spin.size:
-        entry["spin_range_deg"] = [
-            float(np.degrees(sp_.spin.min())),
-            float(np.degrees(sp_.spin.max())),
-        ]
-    if traj is None:
-        entry["corners"] = corner_entries(sp_.reference, None)
-        return entry
-    t, q, qd = traj[:3]
-    times, dist, ang, p = tcp_deviation(robot, t, q, sp_)
-    on = (t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12)
-    step = max(1, int(on.sum()) // 400)  # the speed of ~400 samples is plenty for a range
-    speed = tcp_speed(robot, q[on][::step], qd[on][::step])
-    if robot.redundancy == "rail":  # the rail's motion while spraying (the moves excluded)
-        entry["peak_rail_velocity_mm_s"] = (
-            float(np.abs(qd[on, -1]).max() * 1000) if on.any() else 0.0
-        )
-        entry["peak_rail_acceleration_mm_s2"] = (
-            float(np.abs(traj[3][on, -1]).max() * 1000) if on.any() else 0.0
-        )
-    entry.update(
-        {
-            "t_start_s": sp_.t_start,
-            "t_end_s": sp_.t_end,
-            "speed_mm_s": sp_.speed * 1000,
-            "max_tcp_deviation_from_resampled_mm": float(dist.max() * 1000) if dist.size else 0.0,
-            **deviation_entry(
-                sp_.reference or path_reference(sp_.sampled),  # a StrokePlan built by hand
-                p,
-                _span_tcp(robot, q, on),
-                tolerance,
-                f"stroke {sp_.index + 1} ({sp_.sampled.source or 'no source'})",
-            ),
-            "max_axis_deviation_deg": float(np.degrees(ang.max())) if ang.size else 0.0,
-            "min_speed_ratio": sp_.min_speed_ratio,
-            "measured_speed_mm_s": [float(speed.min() * 1000), float(speed.max() * 1000)]
-            if speed.size
-            else None,
-            "slow_sections": sp_.slow_sections,
-            "stops": sp_.stops,
-        }
-    )
-    for c, size in zip(entry["corners"], sp_.corner_sizes):
-        c["sizing"] = size.bound or ("enlarged" if size.grown else "as requested")
-    return entry
-
-
 __all__ = [
     "Plan",
     "PlanOptions",

@@ -27,6 +27,8 @@ PLANNER_RANK = {
     "sim": 1,
     "redundancy": 2,
     "corners": 2.5,
+    "plan_types": 2.6,
+    "plan_report": 2.8,
     "pipeline": 3,
     "io": 4,
     "checks": 5,

@@ -399,7 +399,7 @@ def test_report_of_strokes_without_indicators_does_not_warn():
     import warnings
     from types import SimpleNamespace
 
-    from planner.pipeline import _max_indicator
+    from planner.plan_report import _max_indicator
 
     stroke = SimpleNamespace(redundancy=SimpleNamespace(indicators=np.full((5, 4), np.nan)))
     with warnings.catch_warnings():

@@ -401,7 +401,7 @@ def test_report_arm_angle_range_wrapped_and_failure_s_in_mm(seed002_plans, s7):
     193 deg seen on main); a failure's path position is ``s_mm`` (mm), matching its message."""
     from types import SimpleNamespace
 
-    from planner.pipeline import _add_redundancy_range
+    from planner.plan_report import _add_redundancy_range
 
     r = np.radians(np.linspace(-416.0, 193.0, 50))
     rep = {"redundancy": {}}
