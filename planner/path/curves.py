@@ -1,4 +1,5 @@
-"""The pieces a resampled stroke is made of: exact lines, blend arcs and C2 spline runs.
+"""The pieces a resampled stroke is made of: exact lines and C2 spline runs (the corner blends,
+G2 clothoid pairs, are in :mod:`planner.path.blends`).
 
 Each piece is evaluated at arc lengths (m, from its start) and returns positions, unit spray axes,
 unit tangents, curvature vectors (1/m), speeds (m/s) and, if the stroke fixes it, the gun x axis
@@ -15,7 +16,6 @@ from scipy.interpolate import CubicSpline
 __all__ = [
     "PieceSamples",
     "LinePiece",
-    "ArcPiece",
     "SplinePiece",
     "Piece",
     "slerp",
@@ -118,31 +118,6 @@ class LinePiece(_Ends):
         return PieceSamples(p, a, np.broadcast_to(d, (n, 3)).copy(), np.zeros((n, 3)), v, x)
 
 
-@dataclass
-class ArcPiece(_Ends):
-    """Circular blend arc: starts at p0 with unit tangent e2, centre c, radius r, angle theta."""
-
-    c: np.ndarray
-    e1: np.ndarray
-    e2: np.ndarray
-    r: float
-    theta: float
-
-    def __post_init__(self) -> None:
-        self.length = self.r * self.theta
-
-    def eval(self, sl: np.ndarray) -> PieceSamples:
-        """Samples at arc lengths ``sl`` (M,) from the piece start, m (clipped to the piece)."""
-        f = self._fraction(sl)
-        al = f * self.theta
-        ca, sa = np.cos(al)[:, None], np.sin(al)[:, None]
-        radial = ca * self.e1 + sa * self.e2
-        p = self.c + self.r * radial
-        t = -sa * self.e1 + ca * self.e2
-        a, v, x = self._between(f)
-        return PieceSamples(p, a, t, -radial / self.r, v, x)
-
-
 class SplinePiece:
     """C2 cubic spline through a smooth run, chord-length parameter u, with arc-length inversion."""
 
@@ -235,4 +210,4 @@ class SplinePiece:
 
 
 #: Any piece of a resampled stroke.
-Piece = LinePiece | ArcPiece | SplinePiece
+Piece = LinePiece | SplinePiece

@@ -48,16 +48,19 @@ import numpy as np
 from planner.path.blends import ClothoidPair, clothoid_shape
 from planner.path.curves import (
     LinePiece,
-    Piece,
     PieceSamples,
     SplinePiece,
     orthonormal_x,
     slerp,
 )
+from planner.path.curves import Piece as CurvePiece
 from planner.path.stroke import DUPLICATE_TOL, Corner, SampledStroke, SprayPath, Stroke
 from robots.errors import InputError
 
 __all__ = ["resample", "resample_path"]
+
+#: A piece of a resampled stroke: a line, a spline run or a G2 corner blend.
+Piece = CurvePiece | ClothoidPair
 
 # assumption: a turn sharper than 175 deg is a reversal; it is always a stop corner.
 _REVERSAL_DEG = 175.0
