@@ -342,7 +342,15 @@ def _resolve_stroke(
     T = reference
     if not given_x and spin != "free":  # the fan held at an angle to the stroke direction
         T = stroke_spin_poses(reference, FIXED_ANGLE if spin == "fixed" else float(spin))
-    _check_reachable(robot, T, stroke.source or f"stroke {i + 1}")
+    # bad input is a sprayed point out of reach; an unreachable gun-off overrun of a split
+    # stroke is the plan's failure (the redundancy stage names it), not the user's
+    s_kept = sampled.s[keep]
+    painted = (
+        np.ones(s_kept.size, bool)
+        if spray is None
+        else ((s_kept >= spray[0] - 1e-9) & (s_kept <= spray[1] + 1e-9))
+    )
+    _check_reachable(robot, T[painted], stroke.source or f"stroke {i + 1}")
     red = resolve(
         robot,
         T,
