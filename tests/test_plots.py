@@ -216,16 +216,19 @@ def test_indicators_axis_and_scaling(tmp_path: Path, captured: list) -> None:
     assert ax.get_ylim() == (0.0, 1.05)
     assert ax.get_xlabel() == "path length [mm]"
     np.testing.assert_allclose(ax.get_lines()[0].get_xdata(), 1000.0 * kw["x"])
-    dashed = [float(ln.get_ydata()[0]) for ln in ax.get_lines() if ln.get_linestyle() == "--"]
-    np.testing.assert_allclose(dashed, kw["thresholds"])
+    # one threshold line per distinct value, named with the indicators it applies to
+    th = {ln.get_label(): float(ln.get_ydata()[0]) for ln in ax.get_lines()}
+    th = {k: v for k, v in th.items() if k.startswith("threshold")}
+    assert th == {"threshold 0.8 (J1, J2, J3)": 0.8, "threshold 0.7 (J4)": 0.7}
     texts = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert "J4 workspace edge" in texts
+    assert "J4 workspace edge" in texts and "threshold 0.7 (J4)" in texts
     # time on the abscissa: shown as given; one threshold for all indicators.
     plot_indicators(tmp_path / "i2.png", kw["x"], kw["J"], 0.75, xlabel="time [s]")
     ax = captured[-1].axes[0]
     np.testing.assert_allclose(ax.get_lines()[0].get_xdata(), kw["x"])
-    dashed = [float(ln.get_ydata()[0]) for ln in ax.get_lines() if ln.get_linestyle() == "--"]
-    np.testing.assert_allclose(dashed, [0.75] * 4)
+    th = [ln for ln in ax.get_lines() if ln.get_label().startswith("threshold")]
+    assert [float(ln.get_ydata()[0]) for ln in th] == [0.75]
+    assert th[0].get_label() == "threshold 0.75 (J1, J2, J3, J4)"
 
 
 def test_speed_mm_per_s(tmp_path: Path, captured: list) -> None:
@@ -417,11 +420,17 @@ def test_redundancy_writer_draws_limits_only_for_the_rail(
 
     calls = []
     monkeypatch.setattr(
-        P, "plot_redundancy", lambda *a, lower=None, upper=None: calls.append((a[3], lower, upper))
+        P,
+        "plot_redundancy",
+        lambda *a, lower=None, upper=None, **kw: calls.append((a[3], lower, upper, kw["labels"])),
     )
-    monkeypatch.setattr(outputs, "_path_series", lambda _p: (np.zeros(3), None, [np.zeros(3)]))
+    monkeypatch.setattr(
+        outputs, "_path_series", lambda _p: (np.zeros(3), None, [np.zeros(3)], np.zeros(1))
+    )
     out = SimpleNamespace(path=lambda n: tmp_path / n)
+    opts = SimpleNamespace(redundancy=SimpleNamespace(method="relay"))
     for name in ("suspended7", "puma-rail"):
-        outputs.RedundancyPlot().write(out, SimpleNamespace(robot=robots.load(name)))
-    assert calls[0] == ("arm_angle", None, None)
-    assert calls[1] == ("rail", *robots.load("puma-rail").redundancy_range)
+        outputs.RedundancyPlot().write(out, SimpleNamespace(robot=robots.load(name), options=opts))
+    # the legend names the method, not "method 1"
+    assert calls[0] == ("arm_angle", None, None, ["relay (planned)"])
+    assert calls[1] == ("rail", *robots.load("puma-rail").redundancy_range, ["relay (planned)"])

@@ -1,5 +1,5 @@
 """Write a plan to OUTDIR: trajectory.csv, report.json and the plots (all or nothing); an
-infeasible plan writes report.json only.
+infeasible plan writes report.json (and path3d.png with where it fails) only.
 
 In: a ``Plan`` and a staging ``OutputDir``.  Out: the files of :data:`WRITERS` (one small writer
 per output, run in order by :func:`write_plan`) and the terminal summary.
@@ -13,7 +13,7 @@ import numpy as np
 
 from planner.io.trajio import OutputDir, trajectory_text
 from planner.path.deviation import unique_samples
-from planner.pipeline import Plan, tcp_speed
+from planner.pipeline import Plan
 from robots.indicators import INDICATORS
 
 
@@ -46,17 +46,21 @@ class Writer(Protocol):
     plot: bool
     #: Written only for a feasible plan with a trajectory.
     needs_trajectory: bool
+    #: Also written for an infeasible plan (where it failed).
+    infeasible: bool
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         """Stage the output in ``out`` (nothing when it does not apply to this plan)."""
 
 
-def _path_series(plan: Plan) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+def _path_series(plan: Plan) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray]:
     """Path length (m, strokes end to end), indicators (clipped to [0, 1]) and redundancy values
-    of every stroke, with one NaN sample between strokes (a gap in the plots)."""
-    x_all, J_all, r_all = [], [], []
+    of every stroke, with one NaN sample between strokes (a gap in the plots), and where each
+    stroke starts on that path length (m)."""
+    x_all, J_all, r_all, starts = [], [], [], []
     offset = 0.0
     for sp_ in plan.strokes:
+        starts.append(offset)
         keep, _ = unique_samples(sp_.sampled)
         s = sp_.sampled.s[keep]
         x_all.append(s + offset)  # m; the plot converts to mm
@@ -68,13 +72,13 @@ def _path_series(plan: Plan) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
         J_all.append(np.full((1, len(INDICATORS)), np.nan))
         if sp_.redundancy.r is not None:
             r_all.append(np.array([np.nan]))
-    return np.concatenate(x_all), np.concatenate(J_all), r_all
+    return np.concatenate(x_all), np.concatenate(J_all), r_all, np.array(starts)
 
 
 class ReportWriter:
     """``report.json``: the figures of the plan, also where and why it is infeasible."""
 
-    plot, needs_trajectory = False, False
+    plot, needs_trajectory, infeasible = False, False, True
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         out.write_json("report.json", plan.report)
@@ -83,24 +87,32 @@ class ReportWriter:
 class IndicatorsPlot:
     """``indicators.png``: every indicator along the path with its threshold."""
 
-    plot, needs_trajectory = True, False
+    plot, needs_trajectory, infeasible = True, False, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
 
-        x, J, _ = _path_series(plan)
-        P.plot_indicators(out.path("indicators.png"), x, J, plan.robot.indicator_thresholds)
+        x, J, _, starts = _path_series(plan)
+        P.plot_indicators(
+            out.path("indicators.png"),
+            x,
+            J,
+            plan.robot.indicator_thresholds,
+            stroke_starts=starts,
+            title=f"{plan.robot.name}, {plan.options.redundancy.method}: indicators of "
+            "undesirable configurations",
+        )
 
 
 class RedundancyPlot:
     """``redundancy.png``: the arm angle or the rail position along the path, with its range."""
 
-    plot, needs_trajectory = True, False
+    plot, needs_trajectory, infeasible = True, False, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
 
-        x, _, r_all = _path_series(plan)
+        x, _, r_all, starts = _path_series(plan)
         if not r_all:
             return
         robot = plan.robot
@@ -113,29 +125,78 @@ class RedundancyPlot:
             robot.redundancy,
             lower=lo,
             upper=hi,
+            labels=[f"{plan.options.redundancy.method} (planned)"],
+            stroke_starts=starts,
+            title_prefix=f"{robot.name}, {plan.options.redundancy.method}: ",
         )
 
 
 class PathPlot:
-    """``path3d.png``: the strokes in 3-D with the arm at a few samples."""
+    """``path3d.png``: the strokes in 3-D with their spray axes, the obstacles, the arm at a few
+    samples and, for an infeasible plan, where it fails."""
 
-    plot, needs_trajectory = True, False
+    plot, needs_trajectory, infeasible = True, False, True
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
 
+        if not plan.strokes:  # failed before any stroke was sampled: nothing to draw
+            return
+        fails = _failure_points(plan)
+        verdict = (
+            "spray path"
+            if plan.feasible
+            else f"INFEASIBLE, {len(plan.report.get('failure') or [])} failure(s) "
+            "(red crosses; why: report.json)"
+        )
         P.plot_path_3d(
             out.path("path3d.png"),
             [sp_.sampled.points for sp_ in plan.strokes],
-            arms=arm_polylines(plan),
-            title=f"{plan.robot.name}: spray path",
+            arms=arm_polylines(plan) if plan.feasible else None,
+            title=f"{plan.robot.name}, {plan.options.redundancy.method}: {verdict}",
+            axes=[sp_.sampled.axes for sp_ in plan.strokes],
+            solids=_solids(plan),
+            failures=fails,
         )
+
+
+def _failure_points(plan: Plan) -> list[tuple[np.ndarray, str]]:
+    """Where each failure of the report lies on its stroke ((3,) m, label): at its ``s_mm``, else
+    the stroke's start; failures without a stroke (a move, a stage) are not placed."""
+    by_index = {sp_.index: sp_ for sp_ in plan.strokes}
+    out = []
+    for f in plan.report.get("failure") or []:
+        sp_ = by_index.get(f.get("stroke", -1) - 1) if "stroke" in f else None
+        if sp_ is None:
+            continue
+        s = sp_.sampled.s
+        at = float(f.get("s_mm", 0.0)) / 1000.0  # mm -> m
+        point = np.array([np.interp(at, s, sp_.sampled.points[:, k]) for k in range(3)])
+        where = f"stroke {f['stroke']}" + (f" at {f['s_mm']:.0f} mm" if "s_mm" in f else "")
+        out.append((point, where))
+    return out
+
+
+def _solids(plan: Plan) -> list[tuple[str, np.ndarray]]:
+    """The collision obstacles (booth boxes, workpiece meshes) as named (T, 3, 3) triangles, m."""
+    from planner.collision.obstacles import BoxObstacle
+
+    solids = []
+    for ob in plan.options.obstacles:
+        if isinstance(ob, BoxObstacle):
+            import trimesh
+
+            mesh = trimesh.creation.box(extents=ob.size, transform=ob.pose)
+        else:
+            mesh = ob.mesh
+        solids.append((ob.name, np.asarray(mesh.vertices, float)[np.asarray(mesh.faces)]))
+    return solids
 
 
 class ClearancePlot:
     """``clearance.png``: the minimum clearance against time, with a collision scene."""
 
-    plot, needs_trajectory = True, False
+    plot, needs_trajectory, infeasible = True, False, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
@@ -147,13 +208,16 @@ class ClearancePlot:
             plan.t,
             plan.clearance,
             plan.options.redundancy.clearance_margin,
+            spans=_stroke_spans(plan),
+            closest_pair=plan.report.get("closest_pair") or None,
+            title=f"{plan.robot.name}: minimum clearance to the obstacles",
         )
 
 
 class TrajectoryWriter:
     """``trajectory.csv``: the joint references (never for an infeasible plan)."""
 
-    plot, needs_trajectory = False, True
+    plot, needs_trajectory, infeasible = False, True, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         out.write_text(
@@ -169,7 +233,7 @@ def _stroke_spans(plan: Plan) -> list[tuple[float, float]]:
 class JointsPlot:
     """``joints.png``: the joint references against time with their limits."""
 
-    plot, needs_trajectory = True, True
+    plot, needs_trajectory, infeasible = True, True, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
@@ -190,7 +254,7 @@ class JointsPlot:
 class SpeedPlot:
     """``speed.png``: the TCP speed against time with the commanded speed on the strokes."""
 
-    plot, needs_trajectory = True, True
+    plot, needs_trajectory, infeasible = True, True, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
@@ -202,20 +266,33 @@ class SpeedPlot:
         P.plot_speed(
             out.path("speed.png"),
             plan.t,
-            tcp_speed(plan.robot, plan.q, plan.qd),
+            _tcp_speed(plan.robot, plan.q, plan.qd),
             commanded,
             spans=_stroke_spans(plan),
         )
 
 
-#: The outputs of a plan by name, in the order :func:`write_plan` stages them.
+def _tcp_speed(robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """TCP speed |J(q) qd| (m/s) of samples (M, dof), batched: the central difference of the TCP
+    position along qd, a directional derivative (two batched FK calls instead of M Jacobians,
+    which took a third of the plots' time; step h = 1e-6 s, error O(h^2), far below the mm/s
+    the plot shows)."""
+    # assumption: h = 1e-6 s: truncation ~h^2 |d3p| and round-off ~1e-16 / h m/s both negligible.
+    h = 1e-6
+    p_plus = robot.fk(q + h * qd)[:, :3, 3]
+    p_minus = robot.fk(q - h * qd)[:, :3, 3]
+    return np.linalg.norm(p_plus - p_minus, axis=1) / (2.0 * h)
+
+
+#: The outputs of a plan by name, in the order :func:`write_plan` stages them: the files a cell
+#: needs (trajectory, report) first, then the plots.
 WRITERS: dict[str, Writer] = {
+    "trajectory": TrajectoryWriter(),
     "report": ReportWriter(),
     "indicators": IndicatorsPlot(),
     "redundancy": RedundancyPlot(),
     "path3d": PathPlot(),
     "clearance": ClearancePlot(),
-    "trajectory": TrajectoryWriter(),
     "joints": JointsPlot(),
     "speed": SpeedPlot(),
 }
@@ -225,14 +302,16 @@ def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
     """Stage the plan's files in ``out`` (call ``out.commit()`` afterwards): every writer of
     :data:`WRITERS` in order, the plots only with ``plots``.
 
-    An infeasible plan gets only ``report.json`` (where and why; README "Use"): no
-    ``trajectory.csv`` and no plots.
+    An infeasible plan gets ``report.json`` (where and why; README "Use") and, with ``plots``,
+    ``path3d.png`` with the failures marked: no ``trajectory.csv`` and no other plot.
     """
     has_trajectory = plan.feasible and plan.q is not None
     for writer in WRITERS.values():
-        if writer.plot and not (plots and has_trajectory):
+        if writer.plot and not plots:
             continue
         if writer.needs_trajectory and not has_trajectory:
+            continue
+        if not has_trajectory and not writer.infeasible:
             continue
         writer.write(out, plan)
 

@@ -44,9 +44,15 @@ _WIDTH_IN = 10.0
 _ROW_IN = 1.7
 # assumption: height in inches of a figure with one axes (450 px).
 _HEIGHT_IN = 4.5
+# assumption: fixed margins in inches around the axes: room for the tick labels and the axis
+# label on the left (0.9 in) and below (0.6 in), the title above (0.45 in), 0.25 in on the right;
+# 0.3 in between stacked subplots (their shared axis carries no labels).
+_LEFT_IN, _RIGHT_IN, _BOTTOM_IN, _TITLE_IN, _GAP_IN = 0.9, 0.25, 0.6, 0.45, 0.3
 # assumption: light green, 12 % opaque, for spraying strokes: visible but does not hide the curves.
 _SPAN_COLOR = "tab:green"
 _SPAN_ALPHA = 0.12
+# assumption: up to 30 stroke numbers fit along a 1000 px axis without overlapping much.
+_MAX_STROKE_NUMBERS = 30
 
 _M_TO_MM = 1e3
 
@@ -277,17 +283,21 @@ def _figure(
     height: float = _HEIGHT_IN,
     rows: int | None = None,
     projection: str | None = None,
-    top: float = 1.0,
+    top_in: float = _TITLE_IN,
+    bottom_in: float = _BOTTOM_IN,
 ) -> Iterator[tuple[Any, Any]]:
-    """A new figure with its title, for the block to draw on; then laid out and saved to ``out``.
+    """A new figure with its title, for the block to draw on; then saved to ``out``.
 
     ``rows`` None: one axes (2-D, or of ``projection``) of the given ``height``, titled ``title``;
     else a column of ``rows`` axes sharing the time axis (labelled on the lowest) under the
     figure's title ``title``.  The block gets ``(fig, ax)``, ``ax`` the one axes or the column's
-    axes from the top.  The layout fits everything below ``top`` (a fraction of the height; the
-    rest is for a legend).  The figure is closed after saving, also when drawing or saving fails.
+    axes from the top.  The axes fill the figure but for fixed margins: ``top_in`` inches above
+    (title, a legend there) and ``bottom_in`` below (axis label, a legend there); a fixed layout
+    instead of ``tight_layout``, which measures every tick label and cost about half of a
+    plot's time.  The figure is closed after saving, also when drawing or saving fails.
     """
-    fig = plt.figure(figsize=(_WIDTH_IN, height if rows is None else _column_height(rows)))
+    fig_h = height if rows is None else _column_height(rows)
+    fig = plt.figure(figsize=(_WIDTH_IN, fig_h))
     try:
         if rows is None:
             ax = fig.add_subplot(projection=projection)
@@ -295,9 +305,16 @@ def _figure(
         else:
             ax = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
             ax[-1].set_xlabel("time [s]")
-            fig.suptitle(title)
+            fig.suptitle(title, y=1.0 - 0.1 / fig_h, va="top")
+        if projection is None:
+            fig.subplots_adjust(
+                left=_LEFT_IN / _WIDTH_IN,
+                right=1.0 - _RIGHT_IN / _WIDTH_IN,
+                bottom=bottom_in / fig_h,
+                top=1.0 - top_in / fig_h,
+                hspace=_GAP_IN / _ROW_IN,
+            )
         yield fig, ax
-        fig.tight_layout(rect=(0.0, 0.0, 1.0, top))
     except BaseException:
         plt.close(fig)
         raise
@@ -340,6 +357,44 @@ def _shade_spans(axes: Iterable[Any], spans: np.ndarray) -> list[Patch]:
         Patch(facecolor=_SPAN_COLOR, alpha=_SPAN_ALPHA * 2.5, label="stroke (spraying)"),
         Patch(facecolor="white", edgecolor="0.6", label="move (no spray)"),
     ]
+
+
+def _stroke_starts(value: Any) -> np.ndarray:
+    """(S,) finite, non-decreasing abscissa values [SI] where the strokes start; None gives
+    none."""
+    if value is None:
+        return np.zeros(0)
+    arr = _float_array("stroke_starts", value, 1, allow_nan=False)
+    if arr.size and np.any(np.diff(arr) < 0):
+        raise InputError("expected non-decreasing stroke starts", where="stroke_starts")
+    return arr
+
+
+def _mark_strokes(ax: Any, starts: np.ndarray) -> list[Any]:
+    """Stroke boundaries on a path-length axis (``starts`` as shown): a dotted vertical line where
+    each stroke after the first starts and, for up to :data:`_MAX_STROKE_NUMBERS` strokes, each
+    stroke's number at the top; the legend entry of the lines (none for one stroke)."""
+    from matplotlib.lines import Line2D
+
+    if starts.size == 0:
+        return []
+    for b in starts[1:]:
+        ax.axvline(b, color="0.35", ls=":", lw=1.0, zorder=1)
+    if starts.size <= _MAX_STROKE_NUMBERS:
+        for i, b in enumerate(starts):
+            ax.annotate(
+                f"S{i + 1}",
+                (b, 1.0),
+                xycoords=("data", "axes fraction"),
+                xytext=(3, -3),
+                textcoords="offset points",
+                va="top",
+                fontsize=7,
+                color="0.3",
+            )
+    if starts.size < 2:
+        return []
+    return [Line2D([], [], color="0.35", ls=":", lw=1.0, label="stroke boundary (S1, S2: strokes)")]
 
 
 def _nanmax_abs(a: np.ndarray) -> float:

@@ -27,6 +27,9 @@ from planner.io.plots.common import (
     _spans,
 )
 
+# assumption: 0.75 in above the first subplot for the title and one row of legend.
+_TOP_IN = 0.75
+
 
 @_shared_doc
 def plot_joints(
@@ -70,8 +73,8 @@ def plot_joints(
     sp = _spans(spans)
 
     # Legend between title and first subplot: inside an axes it would hide the curve.
-    top = 1.0 - 0.75 / _column_height(n)  # 0.75 in for title and legend
-    with _figure(out, "Joint trajectories", rows=n, top=top) as (fig, axes):
+    top = 1.0 - _TOP_IN / _column_height(n)
+    with _figure(out, "Joint trajectories", rows=n, top_in=_TOP_IN) as (fig, axes):
         shading = _shade_spans(axes, sp)
         for j, ax in enumerate(axes):
             _draw_joint(ax, t, q[:, j], lo[j], hi[j], scales[j], f"{labels[j]} [{units[j]}]")

@@ -22,6 +22,13 @@ from planner.io.plots.common import (
 # assumption: a stroke of the 3-D plot gets its own legend entry only up to this many strokes;
 # more entries would cover the plot.
 _MAX_STROKE_LEGEND = 12
+# assumption: about 40 spray-axis arrows over all strokes show the gun's tilt without clutter.
+_ARROWS = 40
+# assumption: 3000 triangles per solid show its shape; more make the drawing slow.
+_MAX_FACES = 3000
+# assumption: obstacles within 25 % of the path's and arm's extent of them are drawn (the part,
+# a nearby wall); farther ones would shrink the path to a dot.
+_SOLID_MARGIN = 0.25
 
 
 @_shared_doc
@@ -30,8 +37,13 @@ def plot_path_3d(
     strokes: Sequence[np.ndarray],
     arms: Sequence[np.ndarray] | None = None,
     title: str = "",
+    *,
+    axes: Sequence[np.ndarray] | None = None,
+    solids: Sequence[tuple[str, np.ndarray]] | None = None,
+    failures: Sequence[tuple[np.ndarray, str]] | None = None,
 ) -> Path:
-    """Spray strokes in 3-D (mm, equal scale on the three axes), optionally with the arm.
+    """Spray strokes in 3-D (mm, equal scale on the three axes), with their spray axes, the
+    workpiece and obstacles, the arm and where the plan failed.
 
     Parameters
     ----------
@@ -44,17 +56,52 @@ def plot_path_3d(
         samples), drawn in grey.
     title
         Figure title (default "Spray path").
+    axes
+        Optional list of (N_i, 3) spray directions (gun -> part, unit), one per stroke: drawn as
+        arrows at a few samples of each stroke.
+    solids
+        Optional list of (name, (T, 3, 3) triangles [m]): the workpiece and obstacles, drawn
+        translucent (at most :data:`_MAX_FACES` triangles each, evenly picked).
+    failures
+        Optional list of ((3,) point [m], label): where the plan failed, a large red cross each.
 
     {returns}
     """
     out = _out_path(path)
     pts, arm = _checked_polylines(strokes, arms)
-    lo, hi = _equal_scale_box(pts, arm)
+    dirs = _checked_axes(axes, pts)
+    tri = [(str(nm), _triangles(f"solids[{i}]", t)) for i, (nm, t) in enumerate(solids or ())]
+    fails = [
+        (_points(f"failures[{i}]", np.reshape(p, (1, 3))), str(lb))
+        for i, (p, lb) in enumerate(failures or ())
+    ]
+    # The box is the path's and the arm's with a margin (_SOLID_MARGIN of its size): a booth
+    # wall metres away would shrink them to a dot, so the solids are cut to it.
+    lo, hi = _equal_scale_box(pts + [p for p, _ in fails], arm)
+    pad = _SOLID_MARGIN * float((hi - lo).max())
+    tri = [(nm, _clip(t, (lo - pad) / _M_TO_MM, (hi + pad) / _M_TO_MM)) for nm, t in tri]
+    tri = [(nm, t) for nm, t in tri if t.size]
+    lo, hi = _equal_scale_box(pts + [p for p, _ in fails] + [t.reshape(-1, 3) for _, t in tri], arm)
     rng = hi - lo
 
-    with _figure(out, title or "Spray path", height=8.0, projection="3d") as (_, ax):
+    with _figure(out, title or "Spray path", height=8.0, projection="3d") as (fig, ax):
+        _draw_solids(ax, tri)
         _draw_strokes(ax, pts)
+        _draw_axes(ax, pts, dirs, 0.06 * float(rng.max()))
         _draw_arms(ax, arm)
+        for (p, lb), i in zip(fails, range(len(fails))):
+            mm = p[0] * _M_TO_MM
+            ax.scatter(
+                *mm,
+                color="red",
+                marker="X",
+                s=160,
+                edgecolors="k",
+                depthshade=False,
+                label="plan fails here" if i == 0 else None,
+                zorder=10,
+            )
+            ax.text(*mm, f"  {lb}", color="red", fontsize=8)
         ax.scatter([], [], [], color="0.5", marker="o", edgecolors="k", label="stroke start")
         ax.scatter([], [], [], color="0.5", marker="x", label="stroke end")
         ax.set_xlim(lo[0], hi[0])
@@ -64,7 +111,9 @@ def plot_path_3d(
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]")
         ax.set_zlabel("z [mm]")
-        ax.legend(loc="upper left", fontsize=8)
+        # Beside the box (left of it), where it hides no stroke.
+        ax.legend(loc="upper left", fontsize=8, bbox_to_anchor=(-0.08, 1.0), frameon=False)
+        fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.95)
     return out
 
 
@@ -135,4 +184,81 @@ def _draw_arms(ax: Any, arm: list[np.ndarray]) -> None:
             ms=3,
             alpha=0.8,
             label="arm (joint origins)" if i == 0 else None,
+        )
+
+
+def _checked_axes(axes: Any, pts: list[np.ndarray]) -> list[np.ndarray]:
+    """The spray directions of every stroke (an empty list when not given), shapes as ``pts``."""
+    if axes is None:
+        return []
+    if isinstance(axes, np.ndarray) or not isinstance(axes, Sequence) or len(axes) != len(pts):
+        raise InputError(
+            f"expected a list of {len(pts)} (N_i, 3) arrays, one per stroke, found "
+            f"{type(axes).__name__}",
+            where="axes",
+        )
+    out = [_points(f"axes[{i}]", a) for i, a in enumerate(axes)]
+    for i, (a, p) in enumerate(zip(out, pts)):
+        if a.shape != p.shape:
+            raise InputError(f"expected shape {p.shape}, found {a.shape}", where=f"axes[{i}]")
+    return out
+
+
+def _triangles(name: str, value: Any) -> np.ndarray:
+    """(T, 3, 3) finite triangles [m], at most :data:`_MAX_FACES` of them, evenly picked."""
+    arr = np.asarray(value, dtype=float) if not isinstance(value, str) else np.zeros(0)
+    if arr.ndim != 3 or arr.shape[1:] != (3, 3) or arr.shape[0] < 1:
+        raise InputError(f"expected shape (T, 3, 3) with T >= 1, found {arr.shape}", where=name)
+    if not np.isfinite(arr).all():
+        raise InputError("expected finite vertices, found NaN or infinity", where=name)
+    step = -(-arr.shape[0] // _MAX_FACES)  # ceil: every step-th triangle
+    return arr[::step]
+
+
+def _clip(tri: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Triangles (T, 3, 3) [m] cut to the box [lo, hi]: the ones wholly beyond one face of it
+    dropped, the others' vertices moved into it (exact for the faces of an axis-aligned box, a
+    close approximation for the small triangles of a mesh)."""
+    out = np.any(np.all(tri < lo, axis=1) | np.all(tri > hi, axis=1), axis=1)
+    return np.clip(tri[~out], lo, hi)
+
+
+def _draw_solids(ax: Any, tri: list[tuple[str, np.ndarray]]) -> None:
+    """The workpiece and obstacles, translucent, one colour and one legend entry each."""
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    colors = ("tab:brown", "tab:gray", "tab:olive", "tab:pink", "tab:cyan")
+    for i, (nm, t) in enumerate(tri):
+        c = colors[i % len(colors)]
+        ax.add_collection3d(
+            Poly3DCollection(t * _M_TO_MM, facecolor=c, edgecolor="none", alpha=0.18)
+        )
+        ax.plot([], [], [], color=c, alpha=0.4, lw=6, label=nm)  # legend entry only
+
+
+def _draw_axes(ax: Any, pts: list[np.ndarray], dirs: list[np.ndarray], length_mm: float) -> None:
+    """Spray directions as short arrows at about :data:`_ARROWS` samples spread over the strokes."""
+    if not dirs:
+        return
+    total = sum(p.shape[0] for p in pts)
+    for i, (p, a) in enumerate(zip(pts, dirs)):
+        k = max(2, round(_ARROWS * p.shape[0] / total))
+        idx = np.unique(np.linspace(0, p.shape[0] - 1, k).round().astype(int))
+        ok = idx[np.isfinite(p[idx]).all(axis=1) & np.isfinite(a[idx]).all(axis=1)]
+        if ok.size == 0:
+            continue
+        o, d = p[ok] * _M_TO_MM, a[ok]
+        ax.quiver(
+            o[:, 0],
+            o[:, 1],
+            o[:, 2],
+            d[:, 0],
+            d[:, 1],
+            d[:, 2],
+            length=length_mm,
+            normalize=True,
+            color="k",
+            lw=0.8,
+            arrow_length_ratio=0.3,
+            label="spray axis (gun -> part)" if i == 0 else None,
         )

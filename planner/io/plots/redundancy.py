@@ -14,13 +14,16 @@ from planner.io.plots.common import (
     PathLike,
     _apply_scale,
     _figure,
+    _label_scale,
     _labels,
     _legend,
+    _mark_strokes,
     _names,
     _out_path,
     _scalar,
     _series,
     _shared_doc,
+    _stroke_starts,
     _x_axis,
 )
 from robots.transforms import wrap_angle
@@ -36,6 +39,9 @@ def plot_redundancy(
     upper: float | None = None,
     labels: Sequence[str] | None = None,
     xlabel: str = "path length [mm]",
+    *,
+    stroke_starts: Sequence[float] | np.ndarray | None = None,
+    title_prefix: str = "",
 ) -> Path:
     """The redundancy parameter along the path, for one or several methods, with its range.
 
@@ -55,10 +61,16 @@ def plot_redundancy(
         (-180, 180] deg (its line broken where it wraps) and a bound at that window's edge
         (+-pi: the period, no limit) is not drawn.
     labels
-        Method names, one per array of ``r`` (default "method 1", ...; no legend entry for a
-        single unnamed array).
+        Method names, one per array of ``r`` (legend entries; default "method 1", ...; no legend
+        entry for a single unnamed array).  Name them: a plan passes its method (qp, relay or
+        fixed).
     xlabel
         Label of the abscissa with its unit in brackets.
+    stroke_starts
+        Optional abscissa values (SI, as ``x``) where the strokes start: dotted lines between
+        strokes, numbered S1, S2, ... at the top.
+    title_prefix
+        Text before the title (e.g. the robot and method).
 
     {returns}
     """
@@ -73,11 +85,14 @@ def plot_redundancy(
         else [f"method {i + 1}" for i in range(len(series))]
     )
     bounds = _checked_bounds(lower, upper)
+    starts = _apply_scale(_stroke_starts(stroke_starts), _label_scale(str(xlabel)))
     if kind == "arm_angle":
-        scale, ylabel, ttl = None, "arm angle [deg]", "Arm angle along the path"
+        scale, ylabel = None, "arm angle [deg]"
+        ttl = "arm angle along the path (wrapped to (-180, 180] deg)"
         bounds = [None if b is None or abs(b) >= np.pi else float(wrap_angle(b)) for b in bounds]
     else:
-        scale, ylabel, ttl = _M_TO_MM, "rail position [mm]", "Rail position along the path"
+        scale, ylabel, ttl = _M_TO_MM, "rail position [mm]", "rail position along the path"
+    ttl = str(title_prefix) + ttl if title_prefix else ttl[0].upper() + ttl[1:]
 
     with _figure(out, ttl) as (_, ax):
         for s, nm in zip(series, names):
@@ -96,9 +111,10 @@ def plot_redundancy(
                     lw=1.0,
                     label=nm,
                 )
+        extra = _mark_strokes(ax, starts)
         _labels(ax, str(xlabel), ylabel)
-        if len(series) > 1 or labels is not None or any(b is not None for b in bounds):
-            _legend(ax)
+        if len(series) > 1 or labels is not None or any(b is not None for b in bounds) or extra:
+            _legend(ax, extra)
     return out
 
 
