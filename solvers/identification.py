@@ -29,8 +29,6 @@ from typing import Final
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import linprog
-from scipy.signal import butter, filtfilt
 
 from robots.errors import InputError, SolverError
 
@@ -141,6 +139,8 @@ def lad_fit(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike) -> FitR
     SolverError
         If HiGHS does not report an optimum.
     """
+    from scipy.optimize import linprog  # here: only the identification needs scipy.optimize
+
     phi, tt = _regressors(q, qd, qdd, tau)
     nj, k, _ = phi.shape
     coef = np.zeros((nj, 3))
@@ -362,6 +362,8 @@ def lowpass(
         raise InputError(
             f"expected 0 < cutoff < Nyquist {nyq:g} Hz, found {cutoff_hz!r}", where="cutoff_hz"
         )
+    from scipy.signal import butter, filtfilt  # here: scipy.signal costs 0.5-0.7 s to import
+
     b, a = butter(int(order), float(cutoff_hz), btype="low", fs=1.0 / hh)
     padlen = 3 * max(len(a), len(b))
     if x.shape[0] <= padlen:

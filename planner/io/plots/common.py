@@ -38,6 +38,9 @@ PathLike = str | os.PathLike
 # assumption: 100 dpi with the figure sizes below gives images of roughly 1000 px width, readable
 # on a screen and in a report without being large files.
 _DPI = 100
+# assumption: zlib level 1 instead of PIL's default 6: encoding took a fifth of a plot's time;
+# the plots' flat colours compress nearly as well at level 1 (files about 1.3x larger).
+_PNG_OPTIONS = {"compress_level": 1}
 # assumption: figure width in inches (1000 px at _DPI).
 _WIDTH_IN = 10.0
 # assumption: height of one joint subplot in inches (170 px; 7 joints give a 1300 px tall image).
@@ -265,7 +268,7 @@ def _joint_axes(
 def _save(fig: Any, out: Path) -> Path:
     """Write ``fig`` to ``out`` atomically and close it (also on failure)."""
     try:
-        return atomic_write(out, lambda fh: fig.savefig(fh, format="png", dpi=_DPI))
+        return atomic_write(out, lambda fh: fig.savefig(fh, format="png", dpi=_DPI, pil_kwargs=_PNG_OPTIONS))
     finally:
         plt.close(fig)
 

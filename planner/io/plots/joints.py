@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 from matplotlib.lines import Line2D
+from matplotlib.ticker import MaxNLocator
 
 from planner.io.plots.common import (
     InputError,
@@ -119,3 +120,5 @@ def _draw_joint(
                 lw=1.0,
             )
     _labels(ax, None, ylabel)
+    # Few ticks: every tick is a costly matplotlib object, and 4 values read well on 170 px.
+    ax.yaxis.set_major_locator(MaxNLocator(nbins=4))
