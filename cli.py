@@ -564,6 +564,7 @@ def _cmd_plan(args) -> int:
     from planner.commands import plan_coat, plan_verify, print_coat, verify_options
     from planner.io.job import check_bounds, read_job
     from planner.io.outputs import summary, write_plan
+    from planner.io.plausibility import emit, input_warnings
     from planner.io.trajio import OutputDir
     from planner.path.waypoints import read_waypoints_csv
     from planner.pipeline import PlanOptions, plan
@@ -621,7 +622,9 @@ def _cmd_plan(args) -> int:
             )
             if args.path_tolerance_mm is not None:
                 opts = replace(opts, tolerance=args.path_tolerance_mm / 1000.0)
+        warnings = emit(input_warnings(robot, path))  # before planning: it may refuse the path
         result = plan(path, robot, opts)
+        result.report["warnings"] = warnings
         if getattr(args, "coat", False) and result.feasible:
             plan_coat(src, out, result, plots=not args.no_plots)
         write_plan(out, result, plots=not args.no_plots)

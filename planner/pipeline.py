@@ -199,7 +199,7 @@ def _validate_options(opts: PlanOptions) -> None:
         )
 
 
-def _reach(robot: Robot) -> float:
+def reach_estimate(robot: Robot) -> float:
     """How far the TCP gets from the mount, m: the largest distance over 64 configurations spread
     over the joint ranges (a plausibility figure, not an exact workspace)."""
     lo, hi = np.maximum(robot.lower, -np.pi), np.minimum(robot.upper, np.pi)
@@ -238,7 +238,7 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
     """
     opts = options or PlanOptions()
     _validate_options(opts)
-    check_units(path, _reach(robot))
+    check_units(path, reach_estimate(robot))
     scene = None
     if opts.obstacles:
         from planner.collision.scene import Scene

@@ -27,6 +27,12 @@ BUNDLED_DIR = Path(__file__).resolve().parent
 DEFAULT_VELOCITY = 1.0  # rad/s
 DEFAULT_ACCELERATION = 5.0  # rad/s^2
 DEFAULT_JERK = 50.0  # rad/s^3
+#: The limit keys that take the defaults above when missing (recorded in ``Robot.defaulted_keys``).
+DEFAULTED_LIMITS = {
+    "velocity": DEFAULT_VELOCITY,
+    "acceleration": DEFAULT_ACCELERATION,
+    "jerk": DEFAULT_JERK,
+}
 
 #: Largest robot description file read (bytes). assumption: real files are a few kB.
 MAX_FILE_BYTES = 2_000_000
@@ -191,6 +197,7 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         redundancy_home=redundancy_home,
         collision_exclude=tuple(exclude),
         source=source,
+        defaulted_keys=tuple(k for k in DEFAULTED_LIMITS if not keys.has(k)),
     )
     return robot
 

@@ -133,6 +133,9 @@ class Robot:
         robot file (adjacent links) and skipped by every collision query.
     source : str
         Where the description came from (file path), for messages.
+    defaulted_keys : tuple[str, ...]
+        Keys of the robot file that were missing and took the loader's defaults (e.g.
+        ``"velocity"``), for the plausibility warnings (``planner.io.plausibility``).
     """
 
     name: str
@@ -159,6 +162,7 @@ class Robot:
     redundancy_home: float | None = None
     collision_exclude: tuple[tuple[str, str], ...] = ()
     source: str = ""
+    defaulted_keys: tuple[str, ...] = ()
 
     # ------------------------------------------------------------------ structure
     @property

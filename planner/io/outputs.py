@@ -300,11 +300,19 @@ WRITERS: dict[str, Writer] = {
 
 def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
     """Stage the plan's files in ``out`` (call ``out.commit()`` afterwards): every writer of
-    :data:`WRITERS` in order, the plots only with ``plots``.
+    :data:`WRITERS` in order, the plots only with ``plots``.  A report without a ``warnings``
+    list first gets the plausibility warnings on the robot file and the path
+    (:mod:`planner.io.plausibility`), printed on stderr.
 
     An infeasible plan gets ``report.json`` (where and why; README "Use") and, with ``plots``,
     ``path3d.png`` with the failures marked: no ``trajectory.csv`` and no other plot.
     """
+    from planner.io.plausibility import emit, plan_warnings
+
+    # The files' plausibility warnings (one line each on stderr, and in report.json), unless the
+    # caller found them before planning (``plan`` does: planning may refuse the path).
+    if "warnings" not in plan.report:
+        plan.report["warnings"] = emit(plan_warnings(plan))
     has_trajectory = plan.feasible and plan.q is not None
     for writer in WRITERS.values():
         if writer.plot and not plots:
