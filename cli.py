@@ -170,8 +170,8 @@ examples:
 Writes tracking.json (errors per axis, mm; per joint, deg), tracking.csv and plots
 (docs/outputs.md).  Exit codes: 0 the verification passed; 1 it failed (unstable loop, torque
 saturation or an error above --tolerance-mm: the files are written, FAILED and the reasons are
-printed) or the closed loop diverged (nothing written); 2 bad input.  No progress bar: the
-simulation has no progress hook.
+printed) or the closed loop diverged (nothing written); 2 bad input.  On a terminal a status
+line shows the elapsed time while it simulates (--no-progress: none).
 """
 
 
@@ -218,6 +218,7 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     verdict_args(si)
     si.add_argument("-o", "--outdir", required=True, help="output directory (required)")
     _force(si)
+    _progress(si, "the simulation (elapsed time)")
     return si
 
 
@@ -302,6 +303,7 @@ def _args_coat(co: argparse.ArgumentParser) -> argparse.ArgumentParser:
     co.add_argument("--robot", help="robot (default: the plan report's)")
     co.add_argument("-o", "--outdir", help="output directory (default PLANDIR/coat) or gun TOML")
     _force(co)
+    _progress(co, "the film prediction (elapsed time)")
     co.add_argument("--no-plots", action="store_true", help="skip coat_map.png (default: write it)")
     co.add_argument(
         "--model", choices=tuple(MODELS), help="calibrate: the model (default: the base gun's)"
@@ -646,6 +648,7 @@ def _cmd_simulate(args) -> int:
     import robots
     from planner.commands import verify_options
     from planner.io.job import MAX_RATE_HZ
+    from planner.io.progress import working
     from planner.io.tracking import verification_summary, write_tracking
     from planner.io.trajio import OutputDir, read_trajectory
     from planner.sim import simulate_references
@@ -663,7 +666,8 @@ def _cmd_simulate(args) -> int:
     check_uniform_time(t, args.trajectory)
     out = OutputDir(args.outdir, force=args.force)
     with out:
-        ver = simulate_references(robot, t, q, qd, qdd, opts)
+        with working(f"simulating {args.controller}", show_progress(args.progress)):
+            ver = simulate_references(robot, t, q, qd, qdd, opts)
         write_tracking(out.tmp, ver, robot)
         out.commit()
     print(verification_summary(ver))
@@ -674,6 +678,7 @@ def _cmd_simulate(args) -> int:
 def _cmd_coat(args) -> int:
     from planner.io.coat_run import main_coat
 
+    args.progress = show_progress(args.progress)
     return main_coat(args)
 
 

@@ -25,6 +25,7 @@ from planner.io.coat_files import (
     write_coat,
 )
 from planner.io.gun_file import gun_toml, read_gun
+from planner.io.progress import working
 from planner.io.trajio import OutputDir, read_trajectory
 from robots.errors import InputError
 from robots.textfile import read_text
@@ -110,12 +111,15 @@ def run_coat(
     robot=None,
     force: bool = False,
     plots: bool = True,
+    progress: bool = False,
 ) -> dict[str, Any]:
-    """Predict the coat of a plan directory and write it to ``outdir`` (all or nothing)."""
+    """Predict the coat of a plan directory and write it to ``outdir`` (all or nothing); with
+    ``progress`` a status line with the elapsed time on stderr while it predicts."""
     out = OutputDir(outdir, force=force)
     with out:
         traj, label = motion(plan_dir, source, sim_dir, robot)
-        result = predict_setup(traj, setup)
+        with working("predicting the film", progress):
+            result = predict_setup(traj, setup)
         report = coat_report(result, setup, traj, label)
         write_coat(out, result, report, traj, plots=plots)
         out.commit()
@@ -127,7 +131,8 @@ def coat_for_plan(out: OutputDir, job: str | Path, plan: Any, plots: bool = True
     setup = coat_setup(job)
     spans = [(s.t_start, s.t_end) for s in plan.strokes]
     traj = SprayTrajectory.from_joints(plan.robot, plan.t, plan.q, spans)
-    result = predict_setup(traj, setup)
+    with working("predicting the film", bool(plan.options.progress)):
+        result = predict_setup(traj, setup)
     rep = coat_report(result, setup, traj, "plan")
     if plots:
         from planner.io.coat_files import mean_axis, spray_polylines
@@ -238,7 +243,15 @@ def main_coat(args: Any) -> int:
     setup = coat_setup(args.job, args.workpiece, args.unit, args.gun, args.band, args.occlusion)
     robot = robots.load(args.robot) if args.robot else None
     rep = run_coat(
-        plan_dir, outdir, setup, source[0], sim_dir, robot, args.force, not args.no_plots
+        plan_dir,
+        outdir,
+        setup,
+        source[0],
+        sim_dir,
+        robot,
+        args.force,
+        not args.no_plots,
+        progress=bool(getattr(args, "progress", False)),
     )
     st = rep["statistics"]
     keys = ("mean_um", "min_um", "max_um", "std_um", "cv", "in_band_share")
