@@ -635,7 +635,9 @@ def _cmd_plan(args) -> int:
         out.commit()
     print(summary(result))
     print_coat(result.report)
-    print(f"wrote {args.outdir}/" + ("" if result.feasible else " (report.json only: infeasible)"))
+    print(
+        f"wrote {args.outdir}/" + ("" if result.feasible else " (infeasible: why in report.json)")
+    )
     if verified is not None:
         print(verified[0])
         code = EXIT_OK if verified[1] else EXIT_INFEASIBLE

@@ -125,8 +125,9 @@ def test_infeasible_plan_exit_1_report_only(tmp_path):
         ]
     )
     assert code == 1
-    # README: an infeasible plan writes only report.json (no trajectory, no plots)
-    assert [p.name for p in out.iterdir()] == ["report.json"]
+    # docs/outputs.md: an infeasible plan writes report.json and path3d.png with the failure
+    # marked (no trajectory, no other plot)
+    assert sorted(p.name for p in out.iterdir()) == ["path3d.png", "report.json"]
     rep = json.loads((out / "report.json").read_text())
     assert rep["feasible"] is False and "sample" in rep["failure"][0]["reason"]
 
@@ -350,7 +351,7 @@ def test_a_stage_that_cannot_time_the_path_writes_report_json(tmp_path, capsys):
         "x,y,z,nx,ny,nz,speed\n-750,-400,-1400,0,0,-1,1e-300\n-750,-100,-1400,0,0,-1,1e-300\n"
     )
     out = tmp_path / "out"
-    code = cli.main(["plan", str(src), "--robot", "suspended7", "-o", str(out)])
+    code = cli.main(["plan", str(src), "--robot", "suspended7", "-o", str(out), "--no-plots"])
     assert code == 1
     assert [p.name for p in out.iterdir()] == ["report.json"]
     rep = json.loads((out / "report.json").read_text())
@@ -370,7 +371,7 @@ def test_plan_larger_than_its_readers_accept_is_infeasible(tmp_path, capsys):
     src.write_text("x,y,z,nx,ny,nz\n-750,-400,-1400,0,0,-1\n-750,-340,-1400,0,0,-1\n")
     out = tmp_path / "out"
     argv = ["plan", str(src), "--robot", "suspended7", "--speed", "0.1", "--rate", "1000"]
-    assert cli.main([*argv, "-o", str(out)]) == 1
+    assert cli.main([*argv, "-o", str(out), "--no-plots"]) == 1
     assert [p.name for p in out.iterdir()] == ["report.json"]  # no trajectory.csv written
     rep = json.loads((out / "report.json").read_text())
     bound = min(MAX_SAMPLES, min(MAX_TRAJECTORY_BYTES, SIM_BYTES) // (22 * TRAJECTORY_VALUE_CHARS))
