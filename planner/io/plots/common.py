@@ -268,7 +268,9 @@ def _joint_axes(
 def _save(fig: Any, out: Path) -> Path:
     """Write ``fig`` to ``out`` atomically and close it (also on failure)."""
     try:
-        return atomic_write(out, lambda fh: fig.savefig(fh, format="png", dpi=_DPI, pil_kwargs=_PNG_OPTIONS))
+        return atomic_write(
+            out, lambda fh: fig.savefig(fh, format="png", dpi=_DPI, pil_kwargs=_PNG_OPTIONS)
+        )
     finally:
         plt.close(fig)
 

@@ -29,6 +29,9 @@ _MAX_FACES = 3000
 # assumption: obstacles within 25 % of the path's and arm's extent of them are drawn (the part,
 # a nearby wall); farther ones would shrink the path to a dot.
 _SOLID_MARGIN = 0.25
+# assumption: and at least those within 400 mm: spray standoffs are 150-300 mm, so the part
+# a short stroke sprays is always drawn.
+_SOLID_MIN_MM = 400.0
 
 
 @_shared_doc
@@ -78,7 +81,7 @@ def plot_path_3d(
     # The box is the path's and the arm's with a margin (_SOLID_MARGIN of its size): a booth
     # wall metres away would shrink them to a dot, so the solids are cut to it.
     lo, hi = _equal_scale_box(pts + [p for p, _ in fails], arm)
-    pad = _SOLID_MARGIN * float((hi - lo).max())
+    pad = max(_SOLID_MARGIN * float((hi - lo).max()), _SOLID_MIN_MM)
     tri = [(nm, _clip(t, (lo - pad) / _M_TO_MM, (hi + pad) / _M_TO_MM)) for nm, t in tri]
     tri = [(nm, t) for nm, t in tri if t.size]
     lo, hi = _equal_scale_box(pts + [p for p, _ in fails] + [t.reshape(-1, 3) for _, t in tri], arm)
