@@ -7,10 +7,12 @@ per output, run in order by :func:`write_plan`) and the terminal summary.
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Protocol
 
 import numpy as np
 
+from planner.io.plot_worker import run_split
 from planner.io.trajio import OutputDir, trajectory_text
 from planner.path.deviation import unique_samples
 from planner.pipeline import Plan
@@ -305,7 +307,10 @@ def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
     (:mod:`planner.io.plausibility`), printed on stderr.
 
     An infeasible plan gets ``report.json`` (where and why; README "Use") and, with ``plots``,
-    ``path3d.png`` with the failures marked: no ``trajectory.csv`` and no other plot.
+    ``path3d.png`` with the failures marked: no ``trajectory.csv`` and no other plot.  The files
+    come first; then the plots against time are drawn in a forked worker while this process draws
+    those along the path (:mod:`planner.io.plot_worker`; one after the other where it cannot
+    fork).
     """
     from planner.io.plausibility import emit, plan_warnings
 
@@ -314,14 +319,20 @@ def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
     if "warnings" not in plan.report:
         plan.report["warnings"] = emit(plan_warnings(plan))
     has_trajectory = plan.feasible and plan.q is not None
-    for writer in WRITERS.values():
-        if writer.plot and not plots:
-            continue
-        if writer.needs_trajectory and not has_trajectory:
-            continue
-        if not has_trajectory and not writer.infeasible:
-            continue
-        writer.write(out, plan)
+    chosen = [
+        w
+        for w in WRITERS.values()
+        if (plots or not w.plot) and (has_trajectory or (w.infeasible and not w.needs_trajectory))
+    ]
+    for writer in chosen:
+        if not writer.plot:
+            writer.write(out, plan)
+    # The plots: those against time in a worker process, those along the path here, at once.
+    figures = [w for w in chosen if w.plot]
+    run_split(
+        [partial(w.write, out, plan) for w in figures if not w.needs_trajectory],
+        [partial(w.write, out, plan) for w in figures if w.needs_trajectory],
+    )
 
 
 def summary(plan: Plan) -> str:

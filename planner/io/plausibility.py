@@ -34,9 +34,10 @@ MAX_PLAUSIBLE_REACH_M = 5.0
 MAX_PLAUSIBLE_TOOL_M = 1.0
 # assumption: spray-line rails are at most tens of metres long; 100 m is a file in cm or mm.
 MAX_PLAUSIBLE_RAIL_M = 100.0
-# assumption: a path point beyond twice the robot's reach is no placement slip but a unit or
-# frame error (a placement slip is caught by the planner as out of reach anyway).
-PATH_REACH_FACTOR = 2.0
+# assumption: a path point beyond 5 x the robot's reach is no placement slip but a unit or frame
+# error (cm read as mm puts it 10 x farther; a slip a few metres off is reported by the planner
+# as out of reach anyway).
+PATH_REACH_FACTOR = 5.0
 
 _UNITS = {"velocity": "rad/s", "acceleration": "rad/s^2", "jerk": "rad/s^3"}
 
