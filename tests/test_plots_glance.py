@@ -109,13 +109,16 @@ def test_path_3d_draws_axes_solids_and_failures(tmp_path, captured) -> None:
         solids=[("panel", panel), ("far wall", wall)],
         failures=[fail],
         title="t",
+        base=np.array([[0.0, 0.0, 0.0], [0.0, 0.5, 0.0]]),
     )
     ax = captured[-1].axes[0]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "panel" in labels and "far wall" not in labels
+    assert "robot mount (rail travel)" in labels
     assert "spray axis (gun -> part)" in labels and "plan fails here" in labels
-    # the box is the path's, with the panel (0.2 m below) inside and the wall far outside
-    assert ax.get_xlim()[1] < 2000.0 and ax.get_zlim()[0] <= -700.0
+    # the box is the path's and the mount's, with the panel (0.2 m below) inside and the wall
+    # far outside
+    assert ax.get_xlim()[0] <= 0.0 and ax.get_xlim()[1] < 2000.0 and ax.get_zlim()[0] <= -700.0
     # the failure's cross sits at its point, in mm
     (cross,) = [c for c in ax.collections if c.get_label() == "plan fails here"]
     np.testing.assert_allclose(np.ravel(cross._offsets3d), 1000.0 * line[12], rtol=1e-12)

@@ -159,6 +159,7 @@ class PathPlot:
             axes=[sp_.sampled.axes for sp_ in plan.strokes],
             solids=_solids(plan),
             failures=fails,
+            base=_mount_line(plan.robot),
         )
 
 
@@ -177,6 +178,13 @@ def _failure_points(plan: Plan) -> list[tuple[np.ndarray, str]]:
         where = f"stroke {f['stroke']}" + (f" at {f['s_mm']:.0f} mm" if "s_mm" in f else "")
         out.append((point, where))
     return out
+
+
+def _mount_line(robot) -> np.ndarray:
+    """Where the robot stands (m): its mount, or the two ends of its mount's travel on the rail."""
+    if robot.rail is None:
+        return robot.mount[None, :3, 3]
+    return np.stack([robot.base_pose(x)[:3, 3] for x in (robot.rail.lower, robot.rail.upper)])
 
 
 def _solids(plan: Plan) -> list[tuple[str, np.ndarray]]:

@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from matplotlib.ticker import MaxNLocator
 
 from planner.io.plots.common import (
     _M_TO_MM,
@@ -44,6 +45,7 @@ def plot_path_3d(
     axes: Sequence[np.ndarray] | None = None,
     solids: Sequence[tuple[str, np.ndarray]] | None = None,
     failures: Sequence[tuple[np.ndarray, str]] | None = None,
+    base: np.ndarray | None = None,
 ) -> Path:
     """Spray strokes in 3-D (mm, equal scale on the three axes), with their spray axes, the
     workpiece and obstacles, the arm and where the plan failed.
@@ -67,11 +69,16 @@ def plot_path_3d(
         translucent (at most :data:`_MAX_FACES` triangles each, evenly picked).
     failures
         Optional list of ((3,) point [m], label): where the plan failed, a large red cross each.
+    base
+        Optional (K, 3) points [m]: the robot's mount (one point) or the line its mount travels
+        along a rail (two points), a black square and line, so the path's place relative to the
+        robot shows also without the arm.
 
     {returns}
     """
     out = _out_path(path)
     pts, arm = _checked_polylines(strokes, arms)
+    foot = [] if base is None else [_points("base", base)]
     dirs = _checked_axes(axes, pts)
     tri = [(str(nm), _triangles(f"solids[{i}]", t)) for i, (nm, t) in enumerate(solids or ())]
     fails = [
@@ -80,11 +87,13 @@ def plot_path_3d(
     ]
     # The box is the path's and the arm's with a margin (_SOLID_MARGIN of its size): a booth
     # wall metres away would shrink them to a dot, so the solids are cut to it.
-    lo, hi = _equal_scale_box(pts + [p for p, _ in fails], arm)
+    lo, hi = _equal_scale_box(pts + [p for p, _ in fails] + foot, arm)
     pad = max(_SOLID_MARGIN * float((hi - lo).max()), _SOLID_MIN_MM)
     tri = [(nm, _clip(t, (lo - pad) / _M_TO_MM, (hi + pad) / _M_TO_MM)) for nm, t in tri]
     tri = [(nm, t) for nm, t in tri if t.size]
-    lo, hi = _equal_scale_box(pts + [p for p, _ in fails] + [t.reshape(-1, 3) for _, t in tri], arm)
+    lo, hi = _equal_scale_box(
+        pts + [p for p, _ in fails] + foot + [t.reshape(-1, 3) for _, t in tri], arm
+    )
     rng = hi - lo
 
     with _figure(out, title or "Spray path", height=8.0, projection="3d") as (fig, ax):
@@ -92,6 +101,16 @@ def plot_path_3d(
         _draw_strokes(ax, pts)
         _draw_axes(ax, pts, dirs, 0.06 * float(rng.max()))
         _draw_arms(ax, arm)
+        for f in foot:
+            mm = f * _M_TO_MM
+            ax.plot(
+                *mm.T,
+                color="k",
+                lw=3,
+                marker="s",
+                ms=7,
+                label="robot mount (rail travel)" if f.shape[0] > 1 else "robot mount",
+            )
         for (p, lb), i in zip(fails, range(len(fails))):
             mm = p[0] * _M_TO_MM
             ax.scatter(
@@ -111,6 +130,8 @@ def plot_path_3d(
         ax.set_ylim(lo[1], hi[1])
         ax.set_zlim(lo[2], hi[2])
         ax.set_box_aspect(tuple(rng / rng.max()))
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # a thin slab's ticks would overlap
+            axis.set_major_locator(MaxNLocator(nbins=5))
         ax.set_xlabel("x [mm]")
         ax.set_ylabel("y [mm]")
         ax.set_zlabel("z [mm]")
