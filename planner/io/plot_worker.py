@@ -2,9 +2,9 @@
 
 Plots are CPU-bound matplotlib (about a third of a plan's time), one figure independent of the
 others, each written to its own file in the staging directory; with a second core free, drawing
-half of them in a child process halves their wall time.  :func:`run_split` forks (POSIX only,
-from the main thread only, with at least two usable cores; else it runs both groups here, one
-after the other), waits for the child and re-raises the child's exception here, so a failure
+half of them in a child process halves their wall time.  :func:`run_split` forks (on Linux,
+from the main thread, with at least two usable cores; else it runs both groups here, one after
+the other), waits for the child and re-raises the child's exception here, so a failure
 reads the same either way.  The child never returns into the caller: it leaves by ``os._exit``,
 so no ``finally`` or ``with`` of the parent (the staging directory's clean-up) runs in it.
 """
@@ -21,15 +21,14 @@ Task = Callable[[], object]
 
 
 def can_fork() -> bool:
-    """A worker is used: the platform forks, this is the main thread (not a batch worker's
-    thread) and at least two cores are usable."""
-    if not hasattr(os, "fork") or threading.current_thread() is not threading.main_thread():
+    """A worker is used: on Linux (macOS's system libraries are not safe to use after a fork, and
+    Windows does not fork), from the main thread (not a batch worker's thread), with at least two
+    usable cores."""
+    if not sys.platform.startswith("linux"):
         return False
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # no affinity call (macOS): every core
-        cores = os.cpu_count() or 1
-    return cores >= 2
+    if threading.current_thread() is not threading.main_thread():
+        return False
+    return len(os.sched_getaffinity(0)) >= 2
 
 
 def run_split(here: Sequence[Task], there: Sequence[Task]) -> None:
