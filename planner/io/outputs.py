@@ -44,11 +44,12 @@ def arm_polylines(plan: Plan, count: int = 5) -> list[np.ndarray]:
 class Writer(Protocol):
     """One output of a plan: a file (or a plot) staged in OUTDIR."""
 
-    #: A PNG plot (skipped with ``plots=False``).
+    #: A PNG plot (skipped with ``plots=False``); it may be drawn in a worker process, so it
+    #: only writes its file (a change to the plan would be lost).
     plot: bool
     #: Written only for a feasible plan with a trajectory.
     needs_trajectory: bool
-    #: Also written for an infeasible plan (where it failed).
+    #: Also written for an infeasible plan (where it failed); a writer without it is not.
     infeasible: bool
 
     def write(self, out: OutputDir, plan: Plan) -> None:
@@ -330,7 +331,8 @@ def write_plan(out: OutputDir, plan: Plan, plots: bool = True) -> None:
     chosen = [
         w
         for w in WRITERS.values()
-        if (plots or not w.plot) and (has_trajectory or (w.infeasible and not w.needs_trajectory))
+        if (plots or not w.plot)
+        and (has_trajectory or (getattr(w, "infeasible", False) and not w.needs_trajectory))
     ]
     for writer in chosen:
         if not writer.plot:
