@@ -101,40 +101,11 @@ def plot_path_3d(
         _draw_strokes(ax, pts)
         _draw_axes(ax, pts, dirs, 0.06 * float(rng.max()))
         _draw_arms(ax, arm)
-        for f in foot:
-            mm = f * _M_TO_MM
-            ax.plot(
-                *mm.T,
-                color="k",
-                lw=3,
-                marker="s",
-                ms=7,
-                label="robot mount (rail travel)" if f.shape[0] > 1 else "robot mount",
-            )
-        for (p, lb), i in zip(fails, range(len(fails))):
-            mm = p[0] * _M_TO_MM
-            ax.scatter(
-                *mm,
-                color="red",
-                marker="X",
-                s=160,
-                edgecolors="k",
-                depthshade=False,
-                label="plan fails here" if i == 0 else None,
-                zorder=10,
-            )
-            ax.text(*mm, f"  {lb}", color="red", fontsize=8)
+        _draw_mount(ax, foot)
+        _draw_failures(ax, fails)
         ax.scatter([], [], [], color="0.5", marker="o", edgecolors="k", label="stroke start")
         ax.scatter([], [], [], color="0.5", marker="x", label="stroke end")
-        ax.set_xlim(lo[0], hi[0])
-        ax.set_ylim(lo[1], hi[1])
-        ax.set_zlim(lo[2], hi[2])
-        ax.set_box_aspect(tuple(rng / rng.max()))
-        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):  # a thin slab's ticks would overlap
-            axis.set_major_locator(MaxNLocator(nbins=5))
-        ax.set_xlabel("x [mm]")
-        ax.set_ylabel("y [mm]")
-        ax.set_zlabel("z [mm]")
+        _box(ax, lo, hi)
         # Beside the box (left of it), where it hides no stroke.
         ax.legend(loc="upper left", fontsize=8, bbox_to_anchor=(-0.08, 1.0), frameon=False)
         fig.subplots_adjust(left=0.0, right=1.0, bottom=0.02, top=0.95)
@@ -286,3 +257,46 @@ def _draw_axes(ax: Any, pts: list[np.ndarray], dirs: list[np.ndarray], length_mm
             arrow_length_ratio=0.3,
             label="spray axis (gun -> part)" if i == 0 else None,
         )
+
+
+def _box(ax: Any, lo: np.ndarray, hi: np.ndarray) -> None:
+    """The axes' limits [mm] at equal scale, few ticks (a thin slab's would overlap), labels."""
+    rng = hi - lo
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(tuple(rng / rng.max()))
+    for axis, name in ((ax.xaxis, "x"), (ax.yaxis, "y"), (ax.zaxis, "z")):
+        axis.set_major_locator(MaxNLocator(nbins=5))
+        axis.set_label_text(f"{name} [mm]")
+
+
+def _draw_mount(ax: Any, foot: list[np.ndarray]) -> None:
+    """The robot's mount (one point) or its travel along the rail (two), a black square and line."""
+    for f in foot:
+        mm = f * _M_TO_MM
+        ax.plot(
+            *mm.T,
+            color="k",
+            lw=3,
+            marker="s",
+            ms=7,
+            label="robot mount (rail travel)" if f.shape[0] > 1 else "robot mount",
+        )
+
+
+def _draw_failures(ax: Any, fails: list[tuple[np.ndarray, str]]) -> None:
+    """A large red cross at each failure, with its label beside it (one legend entry)."""
+    for i, (p, lb) in enumerate(fails):
+        mm = p[0] * _M_TO_MM
+        ax.scatter(
+            *mm,
+            color="red",
+            marker="X",
+            s=160,
+            edgecolors="k",
+            depthshade=False,
+            label="plan fails here" if i == 0 else None,
+            zorder=10,
+        )
+        ax.text(*mm, f"  {lb}", color="red", fontsize=8)
