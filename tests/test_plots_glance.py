@@ -114,7 +114,7 @@ def test_path_3d_draws_axes_solids_and_failures(tmp_path, captured) -> None:
     ax = captured[-1].axes[0]
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert "panel" in labels and "far wall" not in labels
-    assert "robot mount (rail travel)" in labels
+    assert "robot base (rail travel)" in labels
     assert "spray axis (gun -> part)" in labels and "plan fails here" in labels
     # the box is the path's and the mount's, with the panel (0.2 m below) inside and the wall
     # far outside

@@ -281,7 +281,7 @@ def _draw_mount(ax: Any, foot: list[np.ndarray]) -> None:
             lw=3,
             marker="s",
             ms=7,
-            label="robot mount (rail travel)" if f.shape[0] > 1 else "robot mount",
+            label="robot base (rail travel)" if f.shape[0] > 1 else "robot base",
         )
 
 
