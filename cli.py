@@ -149,8 +149,8 @@ examples:
 Writes tracking.json (errors per axis, mm; per joint, deg), tracking.csv and plots
 (docs/outputs.md).  Exit codes: 0 the verification passed; 1 it failed (unstable loop, torque
 saturation or an error above --tolerance-mm: the files are written, FAILED and the reasons are
-printed) or the closed loop diverged (nothing written); 2 bad input.  No progress bar: the
-simulation has no progress hook.
+printed) or the closed loop diverged (nothing written); 2 bad input.  On a terminal a status
+line shows the elapsed time while it simulates (--no-progress: none).
 """
 
 
@@ -198,6 +198,7 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     verdict_args(si)
     si.add_argument("-o", "--outdir", required=True, help="output directory (required)")
     _force(si)
+    _progress(si, "the simulation (elapsed time)")
     return si
 
 
@@ -282,6 +283,7 @@ def _args_coat(co: argparse.ArgumentParser) -> argparse.ArgumentParser:
     co.add_argument("--robot", help="robot (default: the plan report's)")
     co.add_argument("-o", "--outdir", help="output directory (default PLANDIR/coat) or gun TOML")
     _force(co)
+    _progress(co, "the film prediction (elapsed time)")
     co.add_argument("--no-plots", action="store_true", help="skip coat_map.png (default: write it)")
     co.add_argument(
         "--model", choices=tuple(MODELS), help="calibrate: the model (default: the base gun's)"
@@ -544,6 +546,7 @@ def _cmd_plan(args) -> int:
     from planner.commands import plan_coat, plan_verify, print_coat, verify_options
     from planner.io.job import check_bounds, parse_spin, read_job, speed_options
     from planner.io.outputs import summary, write_plan
+    from planner.io.plausibility import emit, input_warnings
     from planner.io.trajio import OutputDir
     from planner.path.waypoints import read_waypoints_csv
     from planner.pipeline import PlanOptions, plan
@@ -609,7 +612,9 @@ def _cmd_plan(args) -> int:
             if args.path_tolerance_mm is not None:
                 opts = replace(opts, tolerance=args.path_tolerance_mm / 1000.0)
             opts = speed_options(None, overrides, opts)
+        warnings = emit(input_warnings(robot, path))  # before planning: it may refuse the path
         result = plan(path, robot, opts)
+        result.report["warnings"] = warnings
         if getattr(args, "coat", False) and result.feasible:
             plan_coat(src, out, result, plots=not args.no_plots)
         write_plan(out, result, plots=not args.no_plots, formats=(args.format,))
@@ -618,7 +623,9 @@ def _cmd_plan(args) -> int:
         out.commit()
     print(summary(result))
     print_coat(result.report)
-    print(f"wrote {args.outdir}/" + ("" if result.feasible else " (report.json only: infeasible)"))
+    print(
+        f"wrote {args.outdir}/" + ("" if result.feasible else " (infeasible: why in report.json)")
+    )
     if verified is not None:
         print(verified[0])
         code = EXIT_OK if verified[1] else EXIT_INFEASIBLE
@@ -631,6 +638,7 @@ def _cmd_simulate(args) -> int:
     import robots
     from planner.commands import verify_options
     from planner.io.job import MAX_RATE_HZ
+    from planner.io.progress import working
     from planner.io.tracking import verification_summary, write_tracking
     from planner.io.trajio import OutputDir, read_trajectory
     from planner.sim import simulate_references
@@ -649,7 +657,8 @@ def _cmd_simulate(args) -> int:
     check_uniform_time(t, args.trajectory)
     out = OutputDir(args.outdir, force=args.force)
     with out:
-        ver = simulate_references(robot, t, q, qd, qdd, opts)
+        with working(f"simulating {args.controller}", show_progress(args.progress)):
+            ver = simulate_references(robot, t, q, qd, qdd, opts)
         write_tracking(out.tmp, ver, robot)
         out.commit()
     print(verification_summary(ver))
@@ -660,6 +669,7 @@ def _cmd_simulate(args) -> int:
 def _cmd_coat(args) -> int:
     from planner.io.coat_run import main_coat
 
+    args.progress = show_progress(args.progress)
     return main_coat(args)
 
 

@@ -141,6 +141,9 @@ class Robot:
     solver : str
         How the IK is solved, for the user: ``"closed form (srs)"``, or for a URDF arm whether a
         closed form was found in it (and proven) or it is solved numerically, and why.
+    defaulted_keys : tuple[str, ...]
+        Keys of the robot file that were missing and took the loader's defaults (e.g.
+        ``"velocity"``), for the plausibility warnings (``planner.io.plausibility``).
     """
 
     name: str
@@ -169,6 +172,7 @@ class Robot:
     source: str = ""
     convention: JointConvention | None = None
     solver: str = ""
+    defaulted_keys: tuple[str, ...] = ()
 
     # ------------------------------------------------------------------ structure
     @property

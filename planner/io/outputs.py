@@ -7,14 +7,16 @@ per output, run in order by :func:`write_plan`) and the terminal summary.
 
 from __future__ import annotations
 
+from functools import partial
 from typing import Protocol
 
 import numpy as np
 
+from planner.io.plot_worker import run_split
 from planner.io.ros2 import Ros2TrajectoryWriter
 from planner.io.trajio import OutputDir, trajectory_text
 from planner.path.deviation import unique_samples
-from planner.pipeline import Plan, tcp_speed
+from planner.pipeline import Plan
 from robots.indicators import INDICATORS
 
 
@@ -43,23 +45,28 @@ def arm_polylines(plan: Plan, count: int = 5) -> list[np.ndarray]:
 class Writer(Protocol):
     """One output of a plan: a file (or a plot) staged in OUTDIR."""
 
-    #: A PNG plot (skipped with ``plots=False``).
+    #: A PNG plot (skipped with ``plots=False``); it may be drawn in a worker process, so it
+    #: only writes its file (a change to the plan would be lost).
     plot: bool
     #: Written only for a feasible plan with a trajectory.
     needs_trajectory: bool
     # A writer with a ``format`` attribute (e.g. ``"ros2"``) is written only when that format is
     # asked for (``plan --format``); the others always.
+    #: Also written for an infeasible plan (where it failed); a writer without it is not.
+    infeasible: bool
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         """Stage the output in ``out`` (nothing when it does not apply to this plan)."""
 
 
-def _path_series(plan: Plan) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+def _path_series(plan: Plan) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], np.ndarray]:
     """Path length (m, strokes end to end), indicators (clipped to [0, 1]) and redundancy values
-    of every stroke, with one NaN sample between strokes (a gap in the plots)."""
-    x_all, J_all, r_all = [], [], []
+    of every stroke, with one NaN sample between strokes (a gap in the plots), and where each
+    stroke starts on that path length (m)."""
+    x_all, J_all, r_all, starts = [], [], [], []
     offset = 0.0
     for sp_ in plan.strokes:
+        starts.append(offset)
         keep, _ = unique_samples(sp_.sampled)
         s = sp_.sampled.s[keep]
         x_all.append(s + offset)  # m; the plot converts to mm
@@ -71,13 +78,13 @@ def _path_series(plan: Plan) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
         J_all.append(np.full((1, len(INDICATORS)), np.nan))
         if sp_.redundancy.r is not None:
             r_all.append(np.array([np.nan]))
-    return np.concatenate(x_all), np.concatenate(J_all), r_all
+    return np.concatenate(x_all), np.concatenate(J_all), r_all, np.array(starts)
 
 
 class ReportWriter:
     """``report.json``: the figures of the plan, also where and why it is infeasible."""
 
-    plot, needs_trajectory = False, False
+    plot, needs_trajectory, infeasible = False, False, True
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         out.write_json("report.json", plan.report)
@@ -86,24 +93,32 @@ class ReportWriter:
 class IndicatorsPlot:
     """``indicators.png``: every indicator along the path with its threshold."""
 
-    plot, needs_trajectory = True, False
+    plot, needs_trajectory, infeasible = True, False, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
 
-        x, J, _ = _path_series(plan)
-        P.plot_indicators(out.path("indicators.png"), x, J, plan.robot.indicator_thresholds)
+        x, J, _, starts = _path_series(plan)
+        P.plot_indicators(
+            out.path("indicators.png"),
+            x,
+            J,
+            plan.robot.indicator_thresholds,
+            stroke_starts=starts,
+            title=f"{plan.robot.name}, {plan.options.redundancy.method}: indicators of "
+            "undesirable configurations",
+        )
 
 
 class RedundancyPlot:
     """``redundancy.png``: the arm angle or the rail position along the path, with its range."""
 
-    plot, needs_trajectory = True, False
+    plot, needs_trajectory, infeasible = True, False, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
 
-        x, _, r_all = _path_series(plan)
+        x, _, r_all, starts = _path_series(plan)
         if not r_all:
             return
         robot = plan.robot
@@ -116,29 +131,86 @@ class RedundancyPlot:
             robot.redundancy,
             lower=lo,
             upper=hi,
+            labels=[f"{plan.options.redundancy.method} (planned)"],
+            stroke_starts=starts,
+            title_prefix=f"{robot.name}, {plan.options.redundancy.method}: ",
         )
 
 
 class PathPlot:
-    """``path3d.png``: the strokes in 3-D with the arm at a few samples."""
+    """``path3d.png``: the strokes in 3-D with their spray axes, the obstacles, the arm at a few
+    samples (and where a plan fails, for a library caller that draws an infeasible plan)."""
 
-    plot, needs_trajectory = True, False
+    plot, needs_trajectory, infeasible = True, False, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
 
+        if not plan.strokes:  # failed before any stroke was sampled: nothing to draw
+            return
+        fails = _failure_points(plan)
+        verdict = (
+            "spray path"
+            if plan.feasible
+            else f"INFEASIBLE, {len(plan.report.get('failure') or [])} failure(s) "
+            "(red crosses; why: report.json)"
+        )
         P.plot_path_3d(
             out.path("path3d.png"),
             [sp_.sampled.points for sp_ in plan.strokes],
-            arms=arm_polylines(plan),
-            title=f"{plan.robot.name}: spray path",
+            arms=arm_polylines(plan) if plan.feasible else None,
+            title=f"{plan.robot.name}, {plan.options.redundancy.method}: {verdict}",
+            axes=[sp_.sampled.axes for sp_ in plan.strokes],
+            solids=_solids(plan),
+            failures=fails,
+            base=_mount_line(plan.robot),
         )
+
+
+def _failure_points(plan: Plan) -> list[tuple[np.ndarray, str]]:
+    """Where each failure of the report lies on its stroke ((3,) m, label): at its ``s_mm``, else
+    the stroke's start; failures without a stroke (a move, a stage) are not placed."""
+    by_index = {sp_.index: sp_ for sp_ in plan.strokes}
+    out = []
+    for f in plan.report.get("failure") or []:
+        sp_ = by_index.get(f.get("stroke", -1) - 1) if "stroke" in f else None
+        if sp_ is None:
+            continue
+        s = sp_.sampled.s
+        at = float(f.get("s_mm", 0.0)) / 1000.0  # mm -> m
+        point = np.array([np.interp(at, s, sp_.sampled.points[:, k]) for k in range(3)])
+        where = f"stroke {f['stroke']}" + (f" at {f['s_mm']:.0f} mm" if "s_mm" in f else "")
+        out.append((point, where))
+    return out
+
+
+def _mount_line(robot) -> np.ndarray:
+    """Where the robot stands (m): its mount, or the two ends of its mount's travel on the rail."""
+    if robot.rail is None:
+        return robot.mount[None, :3, 3]
+    return np.stack([robot.base_pose(x)[:3, 3] for x in (robot.rail.lower, robot.rail.upper)])
+
+
+def _solids(plan: Plan) -> list[tuple[str, np.ndarray]]:
+    """The collision obstacles (booth boxes, workpiece meshes) as named (T, 3, 3) triangles, m."""
+    from planner.collision.obstacles import BoxObstacle
+
+    solids = []
+    for ob in plan.options.obstacles:
+        if isinstance(ob, BoxObstacle):
+            import trimesh
+
+            mesh = trimesh.creation.box(extents=ob.size, transform=ob.pose)
+        else:
+            mesh = ob.mesh
+        solids.append((ob.name, np.asarray(mesh.vertices, float)[np.asarray(mesh.faces)]))
+    return solids
 
 
 class ClearancePlot:
     """``clearance.png``: the minimum clearance against time, with a collision scene."""
 
-    plot, needs_trajectory = True, False
+    plot, needs_trajectory, infeasible = True, False, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
@@ -150,6 +222,9 @@ class ClearancePlot:
             plan.t,
             plan.clearance,
             plan.options.redundancy.clearance_margin,
+            spans=_stroke_spans(plan),
+            closest_pair=plan.report.get("closest_pair") or None,
+            title=f"{plan.robot.name}: minimum clearance to the obstacles",
         )
 
 
@@ -166,7 +241,7 @@ class TrajectoryWriter:
     """``trajectory.csv``: the joint references in the controller's values, with the stroke and
     gun columns (never for an infeasible plan)."""
 
-    plot, needs_trajectory = False, True
+    plot, needs_trajectory, infeasible = False, True, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         q, qd, qdd = plan.robot.joint_convention.trajectory_to_controller(plan.q, plan.qd, plan.qdd)
@@ -183,7 +258,7 @@ def _stroke_spans(plan: Plan) -> list[tuple[float, float]]:
 class JointsPlot:
     """``joints.png``: the joint references against time with their limits."""
 
-    plot, needs_trajectory = True, True
+    plot, needs_trajectory, infeasible = True, True, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
@@ -204,7 +279,7 @@ class JointsPlot:
 class SpeedPlot:
     """``speed.png``: the TCP speed against time with the commanded speed on the strokes."""
 
-    plot, needs_trajectory = True, True
+    plot, needs_trajectory, infeasible = True, True, False
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
@@ -216,20 +291,33 @@ class SpeedPlot:
         P.plot_speed(
             out.path("speed.png"),
             plan.t,
-            tcp_speed(plan.robot, plan.q, plan.qd),
+            _tcp_speed(plan.robot, plan.q, plan.qd),
             commanded,
             spans=_stroke_spans(plan),
         )
 
 
-#: The outputs of a plan by name, in the order :func:`write_plan` stages them.
+def _tcp_speed(robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """TCP speed |J(q) qd| (m/s) of samples (M, dof), batched: the central difference of the TCP
+    position along qd, a directional derivative (two batched FK calls instead of M Jacobians,
+    which took a third of the plots' time; step h = 1e-6 s, error O(h^2), far below the mm/s
+    the plot shows)."""
+    # assumption: h = 1e-6 s: truncation ~h^2 |d3p| and round-off ~1e-16 / h m/s both negligible.
+    h = 1e-6
+    p_plus = robot.fk(q + h * qd)[:, :3, 3]
+    p_minus = robot.fk(q - h * qd)[:, :3, 3]
+    return np.linalg.norm(p_plus - p_minus, axis=1) / (2.0 * h)
+
+
+#: The outputs of a plan by name, in the order :func:`write_plan` stages them: the files a cell
+#: needs (trajectory, report) first, then the plots.
 WRITERS: dict[str, Writer] = {
+    "trajectory": TrajectoryWriter(),
     "report": ReportWriter(),
     "indicators": IndicatorsPlot(),
     "redundancy": RedundancyPlot(),
     "path3d": PathPlot(),
     "clearance": ClearancePlot(),
-    "trajectory": TrajectoryWriter(),
     "ros2": Ros2TrajectoryWriter(),
     "joints": JointsPlot(),
     "speed": SpeedPlot(),
@@ -246,19 +334,38 @@ def write_plan(
     """Stage the plan's files in ``out`` (call ``out.commit()`` afterwards): every writer of
     :data:`WRITERS` in order, the plots only with ``plots``, a writer with a ``format`` only
     when ``formats`` names it (``trajectory.csv`` is always written).
+    A report without a ``warnings`` list first gets the plausibility warnings on the robot
+    file and the path (:mod:`planner.io.plausibility`), printed on stderr.
 
     An infeasible plan gets only ``report.json`` (where and why; README "Use"): no
-    ``trajectory.csv`` and no plots.
+    ``trajectory.csv`` and no plots (a half-made plan is not an output).  The files
+    come first; then the plots against time are drawn in a forked worker while this process draws
+    those along the path (:mod:`planner.io.plot_worker`; one after the other where it cannot
+    fork).
     """
+    from planner.io.plausibility import emit, plan_warnings
+
+    # The files' plausibility warnings (one line each on stderr, and in report.json), unless the
+    # caller found them before planning (``plan`` does: planning may refuse the path).
+    if "warnings" not in plan.report:
+        plan.report["warnings"] = emit(plan_warnings(plan))
     has_trajectory = plan.feasible and plan.q is not None
-    for writer in WRITERS.values():
-        if writer.plot and not (plots and has_trajectory):
-            continue
-        if writer.needs_trajectory and not has_trajectory:
-            continue
-        if getattr(writer, "format", None) not in (None, *formats):
-            continue
-        writer.write(out, plan)
+    chosen = [
+        w
+        for w in WRITERS.values()
+        if (plots or not w.plot)
+        and getattr(w, "format", None) in (None, *formats)
+        and (has_trajectory or (getattr(w, "infeasible", False) and not w.needs_trajectory))
+    ]
+    for writer in chosen:
+        if not writer.plot:
+            writer.write(out, plan)
+    # The plots: those against time in a worker process, those along the path here, at once.
+    figures = [w for w in chosen if w.plot]
+    run_split(
+        [partial(w.write, out, plan) for w in figures if not w.needs_trajectory],
+        [partial(w.write, out, plan) for w in figures if w.needs_trajectory],
+    )
 
 
 def summary(plan: Plan) -> str:
