@@ -33,12 +33,14 @@ def dynamic_programme(
     dr = rs[None, :] - rs[:, None]  # (R_from, R_to)
     if robot.redundancy == "arm_angle":
         dr = wrap_angle(dr)
-    qz = np.nan_to_num(q, nan=0.0)  # infeasible nodes already cost inf
+    # (m, dof, B, R) so that one joint's (B, R_from, R_to) differences are contiguous
+    qz = np.ascontiguousarray(np.nan_to_num(q, nan=0.0).transpose(0, 3, 2, 1))
+    work = _Work(q.shape[2], rs.size)
 
     def transition(k: int) -> np.ndarray:
-        return _transition_cost(robot, opts, rs, dr, qz, ds[k - 1], speed[idx[k]], k)
+        return _transition_cost(robot, opts, rs, dr, qz, ds[k - 1], speed[idx[k]], k, work)
 
-    best = _shortest_path(stage, transition)
+    best = _shortest_path(np.ascontiguousarray(stage.transpose(0, 2, 1)), transition)
     if best is None:
         return None
     b, path = best
@@ -78,6 +80,15 @@ def _stage_costs(
     return q, opts.w_indicator * cost * seg[:, None, None]
 
 
+class _Work:
+    """Scratch arrays (B, R_from, R_to) reused by every stage's transition costs."""
+
+    def __init__(self, branches: int, grid: int) -> None:
+        shape = (branches, grid, grid)
+        self.diff, self.excess = np.empty(shape), np.empty(shape)
+        self.pen, self.big = np.empty(shape), np.empty(shape)
+
+
 def _transition_cost(
     robot: Robot,
     opts: RedundancyOptions,
@@ -87,43 +98,60 @@ def _transition_cost(
     ds_k: float,
     speed_k: float,
     k: int,
+    work: _Work,
 ) -> np.ndarray:
-    """(R_from, R_to, B) costs from stage k - 1 to stage k (a stage length ds_k, speed_k)."""
+    """(B, R_from, R_to) costs from stage k - 1 to stage k (a stage length ds_k, speed_k).
+
+    ``qz`` is (m, dof, B, R): one joint at a time over every branch and grid pair, in scratch
+    arrays that stay in cache (a (R, R, B, dof) difference tensor per stage does not).
+    """
     v_max = np.inf
     if robot.redundancy == "rail":
         # at least one grid step per stage: the QP enforces the true speed afterwards
         v_max = max(robot.rail.velocity * ds_k / max(speed_k, 1e-9), 1.01 * (rs[1] - rs[0]))
     trans_r = np.where(np.abs(dr) <= v_max, opts.w_rate * dr**2 / ds_k, np.inf)
     # joint continuity on the held branch: no 2 pi wrap (both ends lie within the limits,
-    # so the joint moves the direct way) and no jump between consecutive stage nodes
-    dq = np.abs(qz[k][None, :, :, :] - qz[k - 1][:, None, :, :])  # (R, R, B, dof)
-    jump_lim = max(JUMP_RATE * ds_k, 0.5)
-    ok = ~(dq > jump_lim).any(axis=-1)
+    # so the joint moves the direct way) and no jump between consecutive stage nodes;
     # joint speeds above their limits at the commanded speed cost like the QP's elastic rows
     # (the start should not lead the QP into a slow, singular region)
-    excess = np.maximum(dq * (speed_k / ds_k) - robot.velocity_limit, 0.0)
-    pen = opts.w_elastic * ds_k * np.einsum("ijbd,ijbd->ijb", excess, excess)
-    return np.where(ok, trans_r[:, :, None] + pen, np.inf)
+    jump_lim = max(JUMP_RATE * ds_k, 0.5)
+    rate = speed_k / ds_k
+    d, e, pen, big = work.diff, work.excess, work.pen, work.big
+    big.fill(0.0)
+    pen.fill(0.0)
+    for j in range(qz.shape[1]):
+        np.subtract(qz[k, j][:, None, :], qz[k - 1, j][:, :, None], out=d)
+        np.abs(d, out=d)
+        np.maximum(big, d, out=big)  # the largest joint change decides a jump
+        # (|dq| rate - v)+ = rate (|dq| - v / rate)+: the rate is applied once, below
+        np.subtract(d, robot.velocity_limit[j] / rate, out=e)
+        np.maximum(e, 0.0, out=e)
+        e *= e
+        pen += e
+    pen *= opts.w_elastic * ds_k * rate * rate
+    pen += trans_r[None]
+    ok = big <= jump_lim
+    return np.where(ok, pen, np.inf)
 
 
 def _shortest_path(stage: np.ndarray, transition) -> tuple[int, np.ndarray] | None:
-    """All branches at once over the (m, R, B) node costs: the best branch and its grid index per
-    stage, or None when every path costs inf.  ``transition(k)`` gives (R_from, R_to, B)."""
-    m, R, B = stage.shape
-    # all branches at once: acc (R, B); per stage the (R_from, R_to, B) transition costs
-    acc = stage[0].copy()
-    back = np.zeros((m, R, B), dtype=int)
+    """All branches at once over the (m, B, R) node costs: the best branch and its grid index per
+    stage, or None when every path costs inf.  ``transition(k)`` gives (B, R_from, R_to)."""
+    m, B, R = stage.shape
+    acc = stage[0].copy()  # (B, R)
+    back = np.zeros((m, B, R), dtype=int)
     for k in range(1, m):
-        tot = acc[:, None, :] + transition(k)  # (R_from, R_to, B)
-        back[k] = np.argmin(tot, axis=0)
-        acc = np.take_along_axis(tot, back[k][None], axis=0)[0] + stage[k]
-    j, b = np.unravel_index(int(np.argmin(acc)), acc.shape)
-    if not np.isfinite(acc[j, b]):
+        tot = acc[:, :, None] + transition(k)  # (B, R_from, R_to)
+        back[k] = np.argmin(tot, axis=1)
+        acc = np.take_along_axis(tot, back[k][:, None, :], axis=1)[:, 0] + stage[k]
+    # first minimum in (R, B) order, as over the grid-major table
+    j, b = np.unravel_index(int(np.argmin(acc.T)), (R, B))
+    if not np.isfinite(acc[b, j]):
         return None
     path = np.empty(m, dtype=int)
     path[-1] = j
     for k in range(m - 1, 0, -1):
-        path[k - 1] = back[k, path[k], b]
+        path[k - 1] = back[k, b, path[k]]
     return int(b), path
 
 
