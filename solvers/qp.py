@@ -100,7 +100,17 @@ class Backend:
 
 
 def _proxqp_options(eps_abs: float) -> dict[str, Any]:
-    return {"eps_abs": eps_abs, "eps_rel": 0.0, "max_iter": 10000}
+    from proxsuite import proxqp
+
+    # the sparse Cholesky backend always: proxsuite's "Automatic" choice switches to its
+    # matrix-free backend above a problem size (here ~350 knots, a 7 m stroke), which took
+    # 100x longer on the stroke QP (one 10 m helix: 20 s per QP instead of 0.2 s, same answer)
+    return {
+        "eps_abs": eps_abs,
+        "eps_rel": 0.0,
+        "max_iter": 10000,
+        "sparse_backend": proxqp.SparseBackend.SparseCholesky,
+    }
 
 
 def _osqp_options(eps_abs: float) -> dict[str, Any]:
