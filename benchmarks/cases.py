@@ -21,6 +21,14 @@ paths, and two runs on two machines benchmark the same samples.  Groups:
 ``s001-line``, ``s001-circle``
     Seed 001's back-and-forth line and circle (:mod:`planner.sim.seed001` geometry) on ``spray6``, as
     spray strokes at the seed's mean TCP speed over its 2 s.
+``corners-rectangle``, ``corners-serpentine``
+    Corner-rich single strokes on ``suspended7`` at 300 mm/s (issue 17): the seed 000 Table 7
+    rectangle with its four sharp corners, and a 600 x 400 mm serpentine raster at 50 mm pitch as
+    one stroke (34 sharp corners).  With ``shell`` they are :data:`CORNER_CASES`, the cases the
+    planner's per-sample time target applies to.
+
+Besides the cases, the planner scaling paths (:func:`scaling_path`: copies of a 1 m circle or a
+1 m square) and the long single strokes (:func:`helix_path`).
 
 Units: SI (m, m/s, rad).
 """
@@ -56,7 +64,11 @@ __all__ = [
     "random_strokes",
     "seed001_paths",
     "scaling_path",
+    "serpentine_path",
+    "helix_path",
     "reachable",
+    "CORNER_CASES",
+    "SCALING_SHAPES",
 ]
 
 #: Base seed of every random draw of the suite (mixed with a per-robot stream number).
@@ -73,6 +85,16 @@ SPEED_PUMA = 0.25
 SPEED_RV2FB = 0.025  # seed 002 Sec. 6.3: TCP speed 25 mm/s
 #: TCP speed on spray6 for random strokes. assumption: 250 mm/s.
 SPEED_SPRAY6 = 0.25
+#: TCP speed of the corner-rich cases: 300 mm/s (issue 17: "a 500 x 500 mm rectangle with sharp
+#: corners, one stroke ... at 300 mm/s").
+SPEED_CORNERS = 0.3
+#: The serpentine raster: width along the passes, height across them, pass pitch (m); issue 17
+#: ("a serpentine raster 600 x 400 mm, 50 mm pitch, as one stroke").
+SERPENTINE = (0.6, 0.4, 0.05)
+#: The cases the planner's per-sample time target applies to (corner-rich, issue 17).
+CORNER_CASES = ("corners-rectangle", "corners-serpentine", "shell")
+#: Shapes of the scaling paths (copies of a 1 m stroke each).
+SCALING_SHAPES = ("circle", "square")
 
 #: Stroke lengths of the random strokes per robot (m).  assumption: about a third of each arm's
 #: reach (suspended7 1.28 m, puma-rail 1.0 m, rv2fb-rail 0.5 m, spray6 0.52 m).
@@ -130,7 +152,7 @@ def case_names(quick: bool = False) -> list[str]:
     return (
         ["s000-rectangle", "s000-circle", "s002-puma-rail", "s002-rv2fb-rail"]
         + [f"random-{name}" for name in robots.bundled_names()]
-        + ["shell", "s001-line", "s001-circle"]
+        + ["shell", "s001-line", "s001-circle", "corners-rectangle", "corners-serpentine"]
     )
 
 
@@ -292,22 +314,83 @@ def random_strokes(robot: Robot, count: int, stream: int, max_tries: int = 400) 
 
 
 # ----------------------------------------------------------------------------- scaling
-def scaling_path(copies: int) -> SprayPath:
-    """``copies`` copies of a 1000-sample circle stroke (at the planner's 1 mm spacing).
+_S2 = math.sqrt(0.5)
+#: Seed 000 Table 7's rectangle panel (planner.path.patterns.rectangle defaults): in-plane
+#: directions u, v and the spray axis; the rectangle's centre (m).
+_PANEL_U, _PANEL_V = np.array([0.0, -1.0, 0.0]), np.array([-_S2, 0.0, _S2])
+_PANEL_AXIS = np.array([-_S2, 0.0, -_S2])
+_PANEL_CENTRE = np.array([-0.900, 0.250, -1.700]) + 0.25 * (_PANEL_U + _PANEL_V)
+#: Seed 000 Table 7's circle: centre (start [-750, -400, -1400] mm + radius 400 mm along +y), m,
+#: and the plane normal (patterns.circle defaults).
+_CIRCLE_CENTRE = np.array([-0.750, 0.0, -1.400])
+_CIRCLE_NORMAL = np.array([_S2, 0.0, _S2])
 
-    The circle lies in seed 000 Table 7's circle plane and shares its centre, with radius
-    1 m / (2 pi) so that one copy is 1.000 m long.
+
+def scaling_path(copies: int, shape: str = "circle") -> SprayPath:
+    """``copies`` copies of a 1 m stroke (1000 samples at the planner's 1 mm spacing).
+
+    ``circle``: in seed 000 Table 7's circle plane around its centre, radius 1 m / (2 pi).
+    ``square``: a 250 mm square with four sharp corners on the Table 7 rectangle's panel, around
+    the rectangle's centre.
     """
     if copies < 1:
         raise InputError(f"expected copies >= 1, found {copies}", where="copies")
-    big = 0.4  # seed 000 Table 7: circle radius 400 mm
-    start = np.array(
-        [-0.750, -0.400, -1.400]
-    )  # seed 000 Table 7: circle start [-750, -400, -1400] mm
-    centre = start + np.array([0.0, big, 0.0])
-    r = 1.0 / (2.0 * math.pi)
-    one = patterns.circle(start=centre - np.array([0.0, r, 0.0]), radius=r).strokes[0]
-    return SprayPath(tuple([one] * copies), f"circle-x{copies}")
+    if shape == "circle":
+        r = 1.0 / (2.0 * math.pi)
+        start = _CIRCLE_CENTRE - np.array([0.0, r, 0.0])
+        one = patterns.circle(start=start, radius=r).strokes[0]
+    elif shape == "square":
+        side = 0.25
+        start = _PANEL_CENTRE - 0.5 * side * (_PANEL_U + _PANEL_V)
+        one = patterns.rectangle(start=start, width=side, height=side).strokes[0]
+    else:
+        raise InputError(
+            f"unknown scaling shape {shape!r}; expected one of {', '.join(SCALING_SHAPES)}",
+            where="shape",
+        )
+    return SprayPath(tuple([one] * copies), f"{shape}-x{copies}")
+
+
+def serpentine_path(
+    width: float = SERPENTINE[0], height: float = SERPENTINE[1], pitch: float = SERPENTINE[2]
+) -> SprayPath:
+    """A serpentine raster as one stroke (m): passes of ``width`` along the panel's u, ``pitch``
+    apart across ``height``, joined by straight steps (two sharp corners per turn).
+
+    assumption: on seed 000 Table 7's rectangle panel, centred on the rectangle, spray axis into
+    the panel.
+    """
+    origin = _PANEL_CENTRE - 0.5 * width * _PANEL_U - 0.5 * height * _PANEL_V
+    pts = []
+    for k in range(int(round(height / pitch)) + 1):
+        a = origin + k * pitch * _PANEL_V
+        b = a + width * _PANEL_U
+        pts += [a, b] if k % 2 == 0 else [b, a]
+    stroke = make_stroke(np.array(pts), _PANEL_AXIS, source="serpentine")
+    path = SprayPath((stroke,), "serpentine")
+    patterns.check_reach(path)
+    return path
+
+
+def helix_path(length: float, radius: float = 0.08, rise: float = 0.005) -> SprayPath:
+    """One helical stroke of ``length`` (m): ``radius`` 80 mm, ``rise`` 5 mm per turn along the
+    normal of seed 000 Table 7's circle plane, around its centre (starting 50 mm below it), spray
+    axis into the plane.  assumption: issue 17's long-stroke case (80 mm radius), 2 mm chords."""
+    e1 = np.array([0.0, -1.0, 0.0])
+    e2 = np.cross(_CIRCLE_NORMAL, e1)
+    phi = np.linspace(
+        0.0,
+        2.0 * math.pi * length / math.hypot(2.0 * math.pi * radius, rise),
+        int(math.ceil(length / 0.002)) + 1,
+    )
+    along = rise * phi / (2.0 * math.pi) - 0.05
+    pts = (
+        _CIRCLE_CENTRE
+        + radius * (np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2)
+        + along[:, None] * _CIRCLE_NORMAL
+    )
+    stroke = make_stroke(pts, -_CIRCLE_NORMAL, source=f"helix {length:g} m")
+    return SprayPath((stroke,), f"helix-{length:g}m")
 
 
 # ----------------------------------------------------------------------------- dispatch
@@ -386,6 +469,26 @@ def build_case(name: str, quick: bool = False) -> Case:
             speed,
             "seed001",
             f"seed 001 {name[5:]} geometry at its mean speed {speed * 1000:.0f} mm/s",
+        )
+    if name == "corners-rectangle":
+        return Case(
+            name,
+            "suspended7",
+            patterns.rectangle(),
+            SPEED_CORNERS,
+            "corners",
+            "seed 000 Table 7 rectangle, 500 mm, sharp corners, one stroke at 300 mm/s",
+        )
+    if name == "corners-serpentine":
+        w, h, pitch = SERPENTINE
+        return Case(
+            name,
+            "suspended7",
+            serpentine_path(),
+            SPEED_CORNERS,
+            "corners",
+            f"serpentine raster {w * 1000:.0f} x {h * 1000:.0f} mm, {pitch * 1000:.0f} mm pitch, "
+            "one stroke at 300 mm/s",
         )
     raise InputError(
         f"unknown case {name!r}; expected one of {', '.join(case_names())}", where="--cases"

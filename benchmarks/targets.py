@@ -8,10 +8,14 @@ from __future__ import annotations
 
 import math
 
-#: Issue targets (no seed gives them).
+from benchmarks.cases import CORNER_CASES
+
+#: Issue targets (no seed gives them).  Per-sample time: issue 17, on the worst corner-rich case
+#: and the worst scaling run; long strokes: issue 17, 10 m within 1.5x the 1 m time per sample.
 TARGET_IK_RATIO = 50.0
-TARGET_MS_PER_SAMPLE = 0.5
+TARGET_MS_PER_SAMPLE = 0.3
 TARGET_EXPONENT = (0.9, 1.1)
+TARGET_LONG_STROKE_RATIO = 1.5
 
 
 def targets(result: dict) -> list[dict]:
@@ -92,51 +96,87 @@ def _qp_vs_relay_targets(result: dict) -> list[dict]:
 
 
 def _scaling_targets(result: dict) -> list[dict]:
-    """Time per sample at the worst size of the scaling runs, and the fitted exponent."""
+    """Time per sample at the worst size and shape of the scaling runs, the fitted exponent per
+    shape, and the long single stroke against the short one."""
     out = []
     sc = result["scaling"]
     if sc:
-        worst = max(sc["points"], key=lambda x: x["time_per_sample_ms"])
+        shapes = sc.get("shapes") or [dict(sc, shape="circle")]
+        pts = [dict(x, shape=sh["shape"]) for sh in shapes for x in sh["points"]]
+        worst = max(pts, key=lambda x: x["time_per_sample_ms"])
         out.append(
             {
-                "name": "planner time per sample (scaling runs, worst size)",
+                "name": "planner time per sample (scaling runs, worst size and shape)",
                 "required": f"<= {TARGET_MS_PER_SAMPLE:g} ms",
                 "measured": worst["time_per_sample_ms"],
                 "detail": ", ".join(
-                    f"{x['samples']}: {x['time_per_sample_ms']:.3f} ms" for x in sc["points"]
+                    f"{x['shape']} {x['samples']}: {x['time_per_sample_ms']:.3f} ms" for x in pts
                 ),
                 "met": bool(worst["time_per_sample_ms"] <= TARGET_MS_PER_SAMPLE),
             }
         )
         lo, hi = TARGET_EXPONENT
-        out.append(
-            {
-                "name": "planner scaling exponent",
-                "required": f"{lo:g} .. {hi:g}",
-                "measured": sc["exponent"],
-                "detail": f"t = {sc['coefficient_s']:.3g} s n^k",
-                "met": bool(lo <= sc["exponent"] <= hi),
-            }
-        )
+        for sh in shapes:
+            out.append(
+                {
+                    "name": f"planner scaling exponent ({sh['shape']})",
+                    "required": f"{lo:g} .. {hi:g}",
+                    "measured": sh["exponent"],
+                    "detail": f"t = {sh['coefficient_s']:.3g} s n^k",
+                    "met": bool(lo <= sh["exponent"] <= hi),
+                }
+            )
+        out += _long_stroke_targets(sc.get("long_strokes"))
     return out
+
+
+def _long_stroke_targets(long: dict | None) -> list[dict]:
+    """The longest single helix's time per sample over the shortest's."""
+    if not long:
+        return []
+    a, b = long["points"][0], long["points"][-1]
+    return [
+        {
+            "name": f"long stroke: {b['length_m']:g} m helix / {a['length_m']:g} m, time per sample",
+            "required": f"<= {TARGET_LONG_STROKE_RATIO:g}",
+            "measured": long["ratio"],
+            "detail": ", ".join(
+                f"{x['length_m']:g} m: {x['time_per_sample_ms']:.3f} ms ({x['samples']} samples)"
+                for x in long["points"]
+            ),
+            "met": bool(long["ratio"] <= TARGET_LONG_STROKE_RATIO),
+        }
+    ]
 
 
 def _qp_time_targets(result: dict) -> list[dict]:
-    """The QP planner's (proxqp) time per sample, worst case of the suite."""
-    out = []
-    qp_rows = [r for r in result["rows"] if r["method"] == "qp-proxqp" and r["time_per_sample_ms"]]
-    if qp_rows:
-        worst = max(qp_rows, key=lambda r: r["time_per_sample_ms"])
-        out.append(
-            {
-                "name": "planner (qp-proxqp) time per sample, worst case of the suite",
-                "required": f"<= {TARGET_MS_PER_SAMPLE:g} ms",
-                "measured": worst["time_per_sample_ms"],
-                "detail": f"{worst['case']}",
-                "met": bool(worst["time_per_sample_ms"] <= TARGET_MS_PER_SAMPLE),
-            }
-        )
-    return out
+    """The QP planner's (default backend) time per sample on the worst corner-rich case; the
+    worst case of the whole suite beside it (short strokes carry fixed per-stroke costs)."""
+    from planner.redundancy import RedundancyOptions
+
+    method = f"qp-{RedundancyOptions().solver}"
+    qp_rows = [r for r in result["rows"] if r["method"] == method and r["time_per_sample_ms"]]
+    corner = [r for r in qp_rows if r["case"] in CORNER_CASES]
+    if not corner:
+        return []
+    worst = max(corner, key=lambda r: r["time_per_sample_ms"])
+    suite = max(qp_rows, key=lambda r: r["time_per_sample_ms"])
+    return [
+        {
+            "name": f"planner ({method}) time per sample, worst corner-rich case",
+            "required": f"<= {TARGET_MS_PER_SAMPLE:g} ms",
+            "measured": worst["time_per_sample_ms"],
+            "detail": ", ".join(f"{r['case']} {r['time_per_sample_ms']:.3f} ms" for r in corner)
+            + f"; whole suite worst: {suite['case']} {suite['time_per_sample_ms']:.3f} ms",
+            "met": bool(worst["time_per_sample_ms"] <= TARGET_MS_PER_SAMPLE),
+        }
+    ]
 
 
-__all__ = ["TARGET_EXPONENT", "TARGET_IK_RATIO", "TARGET_MS_PER_SAMPLE", "targets"]
+__all__ = [
+    "TARGET_EXPONENT",
+    "TARGET_IK_RATIO",
+    "TARGET_LONG_STROKE_RATIO",
+    "TARGET_MS_PER_SAMPLE",
+    "targets",
+]
