@@ -16,7 +16,10 @@ limits (``numpy.random.default_rng`` with a fixed seed per robot), takes their p
 4. numerical IK ``robots.numik.ik_from(robot, T[i], q0)`` from ``q0 = q[i] + N(0, 0.1 rad)``
    (clipped to the limits; the rail held at its true value), poses/s and success rate;
 5. the targets: closed-form / numerical speed-up >= 50 for every robot and, for suspended7, the
-   issue's batched SRS IK >= 200,000 poses/s on one core and a single call <= 100 us.
+   issue's batched SRS IK >= 200,000 poses/s on one core and a single call <= 100 us;
+6. with EAIK installed (the ``bench`` extra), the SRS (KUKA R800, q3 fixed on EAIK's side) and UR5
+   closed forms against EAIK, single and batched, with the ratios and issue 17's targets
+   (:mod:`benchmarks.ik_peers`); without it that part is skipped with a note.
 
 It also records the round-trip error of the batched ``ik_all`` run (largest TCP position and
 rotation error of every returned solution against its target) and how often the original ``q`` is
@@ -453,6 +456,10 @@ def run(poses: int = DEFAULT_POSES, quick: bool = False) -> dict[str, Any]:
     for name in robots.bundled_names():
         results.append(bench_robot(robots.load(name), n_batch, n_single, n_num))
     targets = [dict(t, robot=res["robot"]) for res in results for t in res["targets"]]
+    from benchmarks.ik_peers import peer_targets, run_peers  # EAIK, when installed
+
+    peers = run_peers(n_batch, n_single)
+    targets += peer_targets(peers)
     return {
         "benchmark": "ik",
         "date": datetime.date.today().isoformat(),
@@ -469,6 +476,7 @@ def run(poses: int = DEFAULT_POSES, quick: bool = False) -> dict[str, Any]:
             "start_noise_rad": START_NOISE,
         },
         "robots": results,
+        "eaik": peers,
         "targets": targets,
         "all_targets_met": all(t["met"] for t in targets),
     }
@@ -499,9 +507,12 @@ def markdown(result: dict[str, Any]) -> str:
             f"| {rt['max_rotation_error_rad']:.2e} "
             f"| {100 * rt['original_found_fraction']:.2f} % |"
         )
+    from benchmarks.ik_peers import peer_markdown
+
+    lines += peer_markdown(result.get("eaik"))
     lines += ["", "| robot | target | required | measured | met |", "|---|---|---:|---:|---|"]
     for t in result["targets"]:
-        op = "<=" if t["unit"] == "us" else ">="
+        op = t.get("op", "<=" if t["unit"] == "us" else ">=")
         lines.append(
             f"| {t['robot']} | {t['name']} | {op} {t['target']:,.0f} {t['unit']} "
             f"| {t['measured']:,.1f} | {'yes' if t['met'] else 'NO'} |"
