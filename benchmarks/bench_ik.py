@@ -458,7 +458,7 @@ def run(poses: int = DEFAULT_POSES, quick: bool = False) -> dict[str, Any]:
     targets = [dict(t, robot=res["robot"]) for res in results for t in res["targets"]]
     from benchmarks.ik_peers import peer_targets, run_peers  # EAIK, when installed
 
-    peers = run_peers(n_batch, n_single)
+    peers = run_peers(n_batch, n_single, (_best_rate, _latency_us))
     targets += peer_targets(peers)
     return {
         "benchmark": "ik",

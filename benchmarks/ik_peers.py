@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import importlib.util
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -79,10 +80,14 @@ def _eaik_robot(arm: str) -> tuple[Any, int]:
     return DhRobot(alpha, a, d), 6
 
 
-def _ours(arm: str, n_batch: int, n_single: int) -> dict[str, float]:
-    """Our single-call median latency (us) and batched rate (poses/s) on the arm."""
-    from benchmarks.bench_ik import _best_rate, _latency_us
+#: The IK benchmark's timers: ``best_rate(fn, n) -> (poses/s, result)`` and
+#: ``latency_us(call, n) -> {"median_us", ...}`` (passed in: that module imports this one).
+Timers = tuple[Callable[..., tuple[float, Any]], Callable[..., dict[str, float]]]
 
+
+def _ours(arm: str, n_batch: int, n_single: int, timers: Timers) -> dict[str, float]:
+    """Our single-call median latency (us) and batched rate (poses/s) on the arm."""
+    _best_rate, _latency_us = timers
     robot = _our_robot(arm)
     rng = np.random.default_rng([SEED, 1])
     q = robot.lower + rng.random((n_batch, robot.dof)) * (robot.upper - robot.lower)
@@ -96,10 +101,9 @@ def _ours(arm: str, n_batch: int, n_single: int) -> dict[str, float]:
     return {"single_us": single["median_us"], "batched_poses_per_s": rate}
 
 
-def _peer(arm: str, n_batch: int, n_single: int) -> dict[str, float]:
+def _peer(arm: str, n_batch: int, n_single: int, timers: Timers) -> dict[str, float]:
     """EAIK's single-call median latency (us) and batched rate (poses/s, one thread)."""
-    from benchmarks.bench_ik import _best_rate, _latency_us
-
+    _best_rate, _latency_us = timers
     model, dof = _eaik_robot(arm)
     rng = np.random.default_rng([SEED, 2])
     q = rng.uniform(-math.pi, math.pi, (n_batch, dof))
@@ -111,15 +115,16 @@ def _peer(arm: str, n_batch: int, n_single: int) -> dict[str, float]:
     return {"single_us": single["median_us"], "batched_poses_per_s": rate}
 
 
-def run_peers(n_batch: int, n_single: int) -> list[dict] | None:
-    """Both arms against EAIK, or None when EAIK is not installed."""
+def run_peers(n_batch: int, n_single: int, timers: Timers) -> list[dict] | None:
+    """Both arms against EAIK (``timers`` of the IK benchmark), or None without EAIK."""
     if not eaik_available():
         return None
     import eaik
 
     out = []
     for arm in ("kuka-r800-q3", "ur5"):
-        ours, peer = _ours(arm, n_batch, n_single), _peer(arm, n_batch, n_single)
+        ours = _ours(arm, n_batch, n_single, timers)
+        peer = _peer(arm, n_batch, n_single, timers)
         out.append(
             {
                 "arm": arm,

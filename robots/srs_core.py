@@ -340,9 +340,11 @@ def split_within_limits(
     for a, m, b, sign in splits:
         qa, qm, qb = q[:, a], q[:, m], q[:, b]
         with np.errstate(invalid="ignore"):
-            move = (np.abs(np.sin(qm)) <= tol) & ~(
-                fits_limits(qa, lo[a], hi[a]) & fits_limits(qb, lo[b], hi[b])
-            )
+            singular = np.abs(np.sin(qm)) <= tol
+        if not singular.any():  # regular poses (nearly all): nothing to move, no limit tests
+            continue
+        with np.errstate(invalid="ignore"):
+            move = singular & ~(fits_limits(qa, lo[a], hi[a]) & fits_limits(qb, lo[b], hi[b]))
         if not move.any():
             continue
         flip = np.where(np.cos(qm[move]) >= 0.0, 1.0, -1.0) * sign

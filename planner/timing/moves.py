@@ -93,33 +93,61 @@ class Move:
 def _check_state_in_limits(
     state: JointState,
     name: str,
-    vmax: FloatArray,
-    amax: FloatArray,
-    jmax: FloatArray,
+    limits: tuple[list[float], list[float], list[float]],
     at_start: bool,
 ) -> None:
-    """Raise unless ``state`` lies within the limits and can be left / entered without overshoot."""
-    for field, arr, lim in (("qd", state.qd, vmax), ("qdd", state.qdd, amax)):
-        over = np.abs(arr) > lim * (1.0 + _STATE_RTOL)
-        if np.any(over):
-            j = int(np.argmax(over))
-            raise InputError(
-                f"joint {j}: |{field}| = {abs(arr[j]):.6g} exceeds its limit {lim[j]:.6g}",
-                where=f"{name}.{field}[{j}]",
-            )
+    """Raise unless ``state`` lies within the limits and can be left / entered without overshoot.
+
+    ``limits``: velocity, acceleration and jerk limits as Python lists (a handful of joints:
+    float comparisons, the same float64 arithmetic as arrays, without per-call array overhead).
+    """
+    vmax, amax, jmax = limits
+    qd, qdd = state.qd.tolist(), state.qdd.tolist()
+    for field, arr, lim in (("qd", qd, vmax), ("qdd", qdd, amax)):
+        for j, (x, top) in enumerate(zip(arr, lim)):
+            if abs(x) > top * (1.0 + _STATE_RTOL):
+                raise InputError(
+                    f"joint {j}: |{field}| = {abs(x):.6g} exceeds its limit {top:.6g}",
+                    where=f"{name}.{field}[{j}]",
+                )
     # jerk-limited: an acceleration a still drives v by a|a| / (2 jmax) before it is ramped out
     sign = 1.0 if at_start else -1.0
-    peak = state.qd + sign * state.qdd * np.abs(state.qdd) / (2.0 * jmax)
-    over = np.abs(peak) > vmax * (1.0 + _STATE_RTOL)
-    if np.any(over):
-        j = int(np.argmax(over))
-        when = "after" if at_start else "before"
-        raise InfeasibleError(
-            f"connect: joint {j} {name} state (qd = {state.qd[j]:.6g}, qdd = "
-            f"{state.qdd[j]:.6g}) reaches |qd| = {abs(peak[j]):.6g} > "
-            f"velocity limit {vmax[j]:.6g} {when} it with jerk limit "
-            f"{jmax[j]:.6g}"
-        )
+    for j, (v, a, vm, jm) in enumerate(zip(qd, qdd, vmax, jmax)):
+        peak = v + sign * a * abs(a) / (2.0 * jm)
+        if abs(peak) > vm * (1.0 + _STATE_RTOL):
+            when = "after" if at_start else "before"
+            raise InfeasibleError(
+                f"connect: joint {j} {name} state (qd = {v:.6g}, qdd = "
+                f"{a:.6g}) reaches |qd| = {abs(peak):.6g} > "
+                f"velocity limit {vm:.6g} {when} it with jerk limit "
+                f"{jm:.6g}"
+            )
+
+
+#: Limits validated before, by their bytes (every move of a plan has the same robot's limits):
+#: the checked arrays and their Python lists.  Bounded: cleared when it grows past a few robots.
+_LIMITS_SEEN: dict[bytes, tuple[tuple, tuple]] = {}
+
+
+def _checked_limits(velocity: ArrayLike, acceleration: ArrayLike, jerk: ArrayLike, dof: int):
+    """The three limit vectors checked (> 0, finite, (dof,)) and as lists; cached by value."""
+    given = (velocity, acceleration, jerk)
+    key = None
+    if all(
+        isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == (dof,) for x in given
+    ):
+        key = b"".join(x.tobytes() for x in given)
+        hit = _LIMITS_SEEN.get(key)
+        if hit is not None:
+            return hit
+    names = ("velocity_limit", "acceleration_limit", "jerk_limit")
+    arrays = tuple(_frozen(_positive_limits(x, n, dof)) for x, n in zip(given, names))
+    out = (arrays, tuple(x.tolist() for x in arrays))
+    if key is not None:
+        if len(_LIMITS_SEEN) >= 16:
+            _LIMITS_SEEN.clear()
+        _LIMITS_SEEN[key] = out
+    return out
 
 
 def _checked_ends(start: JointState, goal: JointState) -> int:
@@ -138,16 +166,33 @@ def _checked_ends(start: JointState, goal: JointState) -> int:
     return dof
 
 
+#: Ruckig objects per joint count, reused by every move (their construction and the input's
+#: allocation cost more than a small move's calculation): (Ruckig, InputParameter, Trajectory).
+_RUCKIG_CACHE: dict[int, tuple[Any, Any, Any]] = {}
+
+
+def _ruckig_objects(ruckig: Any, dof: int) -> tuple[Any, Any, Any]:
+    """The reused (Ruckig, InputParameter, Trajectory) of ``dof`` joints."""
+    objs = _RUCKIG_CACHE.get(dof)
+    if objs is None:
+        objs = (ruckig.Ruckig(dof), ruckig.InputParameter(dof), ruckig.Trajectory(dof))
+        _RUCKIG_CACHE[dof] = objs
+    return objs
+
+
 def _ruckig_input(
     ruckig: Any,
     start: JointState,
     goal: JointState,
     limits: tuple[FloatArray, FloatArray, FloatArray],
     t_min: float,
+    inp: Any = None,
 ) -> Any:
-    """Ruckig's input parameters for the move from ``start`` to ``goal``."""
+    """Ruckig's input parameters for the move from ``start`` to ``goal`` (written into ``inp``
+    when given, every field set, so nothing of an earlier move remains)."""
     vmax, amax, jmax = limits
-    inp = ruckig.InputParameter(len(start.q))
+    if inp is None:
+        inp = ruckig.InputParameter(len(start.q))
     inp.current_position, inp.current_velocity, inp.current_acceleration = (
         start.q.tolist(),
         start.qd.tolist(),
@@ -163,16 +208,16 @@ def _ruckig_input(
         amax.tolist(),
         jmax.tolist(),
     )
-    if t_min > 0.0:
-        inp.minimum_duration = t_min
+    inp.minimum_duration = t_min if t_min > 0.0 else None
     return inp
 
 
-def _calculate(ruckig: Any, inp: Any, dof: int) -> Any:
-    """Ruckig's offline trajectory for ``inp``, or an error saying why there is none."""
-    traj = ruckig.Trajectory(dof)
+def _calculate(ruckig: Any, inp: Any, dof: int, objs: tuple[Any, Any, Any] | None = None) -> Any:
+    """Ruckig's offline trajectory for ``inp``, or an error saying why there is none (in the
+    reused Ruckig and Trajectory of ``objs`` when given)."""
+    otg, _, traj = objs if objs is not None else (ruckig.Ruckig(dof), None, ruckig.Trajectory(dof))
     try:
-        result = ruckig.Ruckig(dof).calculate(inp, traj)
+        result = otg.calculate(inp, traj)
     except ruckig.RuckigError as exc:
         raise InfeasibleError(f"connect: Ruckig found no trajectory: {str(exc).strip()}") from None
     if result == ruckig.Result.ErrorInvalidInput:
@@ -182,25 +227,43 @@ def _calculate(ruckig: Any, inp: Any, dof: int) -> Any:
     return traj
 
 
-def _constant_jerk_pieces(prof: Any) -> list[tuple[float, float, float, float, float]]:
-    """Rows (t0, p, v, a, j) of one joint's profile, padded to 10 rows."""
+def _constant_jerk_pieces(prof: Any) -> list[float]:
+    """One joint's profile as 50 numbers: t0, p, v, a, j of each constant-jerk piece, 10 each
+    (padded by repeating the final state)."""
     # pieces of constant jerk: the brake pre-trajectory (only if a state was at a limit;
     # Ruckig's own at_time ignores the "accel" post-trajectory, and so does this), the 7
-    # phases, then a zero-jerk hold on the final state (covers rounding at t = duration)
-    pieces = [
-        (prof.brake.p[m], prof.brake.v[m], prof.brake.a[m], prof.brake.j[m], prof.brake.t[m])
-        for m in range(2)
-        if prof.brake.t[m] > 0.0
-    ]
-    pieces += [(prof.p[m], prof.v[m], prof.a[m], prof.j[m], prof.t[m]) for m in range(7)]
-    rows = []
-    t0 = 0.0
-    for pp, vv, aa, jj, tt in pieces:
-        rows.append((t0, pp, vv, aa, jj))
-        t0 += tt
-    rows.append((t0, prof.pf, prof.vf, prof.af, 0.0))
-    rows += [rows[-1]] * (10 - len(rows))  # equal knots: searchsorted picks the last copy
-    return rows
+    # phases, then a zero-jerk hold on the final state (covers rounding at t = duration).
+    # Every attribute of a Ruckig profile is a fresh Python list: each is read once.
+    brake = prof.brake
+    bt = brake.t
+    if bt[0] > 0.0 or bt[1] > 0.0:
+        keep = [m for m in range(2) if bt[m] > 0.0]
+        bp, bv, ba, bj = brake.p, brake.v, brake.a, brake.j
+        dur = [bt[m] for m in keep] + prof.t[:7]
+        p = [bp[m] for m in keep] + prof.p[:7]
+        v = [bv[m] for m in keep] + prof.v[:7]
+        a = [ba[m] for m in keep] + prof.a[:7]
+        j = [bj[m] for m in keep] + prof.j[:7]
+    else:
+        dur, p, v, a, j = prof.t[:7], prof.p[:7], prof.v[:7], prof.a[:7], prof.j[:7]
+    t0 = [0.0]
+    for tt in dur:  # the start of each piece, summed in order
+        t0.append(t0[-1] + tt)
+    pad = 10 - len(t0)  # equal knots: searchsorted picks the last copy
+    end = t0[-1]
+    pf, vf, af = prof.pf, prof.vf, prof.af
+    return (
+        t0
+        + [end] * pad
+        + p
+        + [pf] * (pad + 1)
+        + v
+        + [vf] * (pad + 1)
+        + a
+        + [af] * (pad + 1)
+        + j
+        + [0.0] * (pad + 1)
+    )
 
 
 def connect(
@@ -240,17 +303,19 @@ def connect(
     import ruckig
 
     dof = _checked_ends(start, goal)
-    vmax = _positive_limits(velocity_limit, "velocity_limit", dof)
-    amax = _positive_limits(acceleration_limit, "acceleration_limit", dof)
-    jmax = _positive_limits(jerk_limit, "jerk_limit", dof)
+    (vmax, amax, jmax), lists = _checked_limits(velocity_limit, acceleration_limit, jerk_limit, dof)
     t_min = _scalar(min_duration, "min_duration", strict=False)
-    _check_state_in_limits(start, "start", vmax, amax, jmax, at_start=True)
-    _check_state_in_limits(goal, "goal", vmax, amax, jmax, at_start=False)
-
-    inp = _ruckig_input(ruckig, start, goal, (vmax, amax, jmax), t_min)
-    traj = _calculate(ruckig, inp, dof)
+    _check_state_in_limits(start, "start", lists, at_start=True)
+    _check_state_in_limits(goal, "goal", lists, at_start=False)
+    objs = _ruckig_objects(ruckig, dof)
+    inp = _ruckig_input(ruckig, start, goal, (vmax, amax, jmax), t_min, objs[1])
+    traj = _calculate(ruckig, inp, dof, objs)
     duration = float(traj.duration)
-    knots, p, v, a, j = (np.zeros((dof, 10)) for _ in range(5))
-    for d, prof in enumerate(traj.profiles[0]):
-        knots[d], p[d], v[d], a[d], j[d] = np.array(_constant_jerk_pieces(prof)).T
-    return Move(duration, start, goal, *(_frozen(x) for x in (knots, p, v, a, j)))
+    # one flat list, one read-only array; its five (dof, 10) planes are the Move's fields
+    flat: list[float] = []
+    for prof in traj.profiles[0]:
+        flat += _constant_jerk_pieces(prof)
+    rows = np.array(flat).reshape(dof, 5, 10)
+    rows.flags.writeable = False
+    knots, p, v, a, j = rows.transpose(1, 0, 2)
+    return Move(duration, start, goal, knots, p, v, a, j)
