@@ -409,18 +409,26 @@ class Robot:
         q = np.array(q, dtype=float, copy=True)
         lo, hi = self.lower, self.upper
         nan = np.isnan(q)
-        q[nan] = 0.5 * (lo + hi)[np.nonzero(nan)[-1]]  # comparisons below without warnings
+        any_nan = nan.any(axis=-1)
+        if any_nan.any():  # missing branches: placeholders, so the comparisons below stay quiet
+            np.copyto(q, self._limit_bands[0], where=nan)
         for shift in (2.0 * np.pi, -2.0 * np.pi):
             out = (q < lo) | (q > hi)
             if not out.any():
                 break
             shifted = q + shift
             move = out & self.revolute & (shifted >= lo) & (shifted <= hi)
-            q[move] = shifted[move]
-        bad = ((q < lo - 1e-12) | (q > hi + 1e-12)).any(axis=-1) | nan.any(axis=-1)
+            np.copyto(q, shifted, where=move)
+        _, lo_tol, hi_tol = self._limit_bands
+        bad = ((q < lo_tol) | (q > hi_tol)).any(axis=-1) | any_nan
         np.clip(q, lo, hi, out=q)
         q[bad] = np.nan
         return q
+
+    @cached_property
+    def _limit_bands(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Mid-range (a NaN placeholder) and the limits widened by 1e-12 (rad or m), once."""
+        return 0.5 * (self.lower + self.upper), self.lower - 1e-12, self.upper + 1e-12
 
     def within_limits(self, q: np.ndarray, tol: float = 0.0) -> np.ndarray:
         """Boolean (...) whether every joint lies within its position limits (+ tol)."""
