@@ -43,9 +43,17 @@ NUMIK_MAX_ITER = 50
 CF_REPEATS = 20
 
 
-def methods() -> list[str]:
-    """Method names of the suite: fixed, relay, one ``qp-<backend>`` per installed backend, numik."""
-    return ["fixed", "relay"] + [f"qp-{b}" for b in available_backends()] + ["numik"]
+def methods(quick: bool = False) -> list[str]:
+    """Method names of the suite: fixed, relay, one ``qp-<backend>`` per installed backend, numik.
+
+    ``quick``: the QP with the default backend only (the backends agree, ``tests/test_planner.py``
+    and ``tests/test_qp_backends.py``; the full suite compares them), so ``--quick`` stays
+    within its minute.
+    """
+    backends = available_backends()
+    if quick:
+        backends = [b for b in backends if b == RedundancyOptions().solver] or backends[:1]
+    return ["fixed", "relay"] + [f"qp-{b}" for b in backends] + ["numik"]
 
 
 def _redundancy_options(method: str) -> RedundancyOptions:
@@ -250,7 +258,7 @@ def evaluate_case(name: str, quick: bool = False) -> dict:
         robot,
         PlanOptions(speed=case.speed, redundancy=RedundancyOptions(method="fixed")),
     )
-    for method in methods():
+    for method in methods(quick):
         if method == "numik":
             if fixed_plans is None:
                 continue

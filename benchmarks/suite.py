@@ -97,7 +97,7 @@ def run(
             "tasks": tasks,
             "workers": workers,
             "seed": SEED,
-            "methods": methods(),
+            "methods": methods(quick),
             "threads_per_worker": 1 if workers > 1 else None,
             "numik_max_iter": NUMIK_MAX_ITER,
         },

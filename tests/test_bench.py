@@ -40,7 +40,7 @@ def test_result_file_schema(quick_result):
         assert key in data
     assert data["settings"]["quick"] is True
     rows = data["rows"]
-    assert [r["method"] for r in rows] == suite.methods()
+    assert [r["method"] for r in rows] == suite.methods(quick=True)
     assert {"fixed", "relay", "numik"} <= {r["method"] for r in rows}
     assert any(r["method"].startswith("qp-") for r in rows)
     for r in rows:
