@@ -70,7 +70,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="scaling without the 1e5 runs")
     args = ap.parse_args(argv)
     print(f"load average {os.getloadavg()[0]:.2f} (1 min) on {os.cpu_count()} CPUs")
-    for r in run_corner_cases():
+    corner = run_corner_cases()
+    for r in corner:
         print(
             f"{r['case']:20s} {r['strokes']:3d} strokes {r['samples']:6d} samples "
             f"{r['seconds']:6.2f} s (CPU {r['cpu_seconds']:.2f} s)  {r['ms_per_sample']:.3f} "
@@ -92,6 +93,12 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"long stroke ratio {sc['long_strokes']['ratio']:.2f} "
         f"(target <= {TARGET_LONG_STROKE_RATIO:g}); per-sample target {TARGET_MS_PER_SAMPLE:g} ms"
+    )
+    worst = max(corner, key=lambda r: r["ms_per_sample"])
+    met = "met " if worst["ms_per_sample"] <= TARGET_MS_PER_SAMPLE else "MISS"
+    print(
+        f"  {met} planner time per sample, worst corner-rich case ({worst['case']}): "
+        f"{worst['ms_per_sample']:.3f} (<= {TARGET_MS_PER_SAMPLE:g} ms)"
     )
     for t in targets({"rows": [], "ik_speed": [], "scaling": sc}):
         print(
