@@ -43,16 +43,19 @@ NUMIK_MAX_ITER = 50
 CF_REPEATS = 20
 
 
-def methods(quick: bool = False) -> list[str]:
+def methods(quick: bool = False, group: str | None = None) -> list[str]:
     """Method names of the suite: fixed, relay, one ``qp-<backend>`` per installed backend, numik.
 
     ``quick``: the QP with the default backend only (the backends agree, ``tests/test_planner.py``
-    and ``tests/test_qp_backends.py``; the full suite compares them), so ``--quick`` stays
-    within its minute.
+    and ``tests/test_qp_backends.py``; the full suite compares them), and on the corner-rich
+    cases (``group`` "corners", there for the planner's time per sample) only fixed and that QP,
+    so that ``--quick`` stays within its minute.
     """
     backends = available_backends()
     if quick:
         backends = [b for b in backends if b == RedundancyOptions().solver] or backends[:1]
+        if group == "corners":
+            return ["fixed"] + [f"qp-{b}" for b in backends]
     return ["fixed", "relay"] + [f"qp-{b}" for b in backends] + ["numik"]
 
 
@@ -258,7 +261,7 @@ def evaluate_case(name: str, quick: bool = False) -> dict:
         robot,
         PlanOptions(speed=case.speed, redundancy=RedundancyOptions(method="fixed")),
     )
-    for method in methods(quick):
+    for method in methods(quick, case.group):
         if method == "numik":
             if fixed_plans is None:
                 continue
