@@ -88,6 +88,9 @@ def _summary(case: Case, method: str, records: list[dict]) -> dict[str, Any]:
         "time_per_sample_ms_median": float(np.median(per)) if per else None,
         "time_per_sample_ms_worst": float(max(per)) if per else None,
         "min_speed_ratio": _vmin(records, "min_speed_ratio") if feasible else None,
+        # the timed speed ratio also of a plan refused for its speed (issue 12's rows)
+        "plan_speed_ratio": _vmin(records, "plan_speed_ratio"),
+        "max_corner_deviation_mm": _vmax(records, "max_corner_deviation_mm"),
     }
 
 

@@ -44,7 +44,9 @@ CF_REPEATS = 20
 
 
 def methods(quick: bool = False, group: str | None = None) -> list[str]:
-    """Method names of the suite: fixed, relay, one ``qp-<backend>`` per installed backend, numik.
+    """Method names of the suite: fixed, relay, one ``qp-<backend>`` per installed backend, speed
+    (the QP refined for the time law, full suite only: its NLP takes seconds per corner-rich
+    case), numik.
 
     ``quick``: the QP with the default backend only (the backends agree, ``tests/test_planner.py``
     and ``tests/test_qp_backends.py``; the full suite compares them), and on the corner-rich
@@ -56,7 +58,8 @@ def methods(quick: bool = False, group: str | None = None) -> list[str]:
         backends = [b for b in backends if b == RedundancyOptions().solver] or backends[:1]
         if group == "corners":
             return ["fixed"] + [f"qp-{b}" for b in backends]
-    return ["fixed", "relay"] + [f"qp-{b}" for b in backends] + ["numik"]
+        return ["fixed", "relay"] + [f"qp-{b}" for b in backends] + ["numik"]
+    return ["fixed", "relay"] + [f"qp-{b}" for b in backends] + ["speed", "numik"]
 
 
 def _redundancy_options(method: str) -> RedundancyOptions:

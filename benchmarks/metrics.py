@@ -196,6 +196,16 @@ def _solved_sample_metrics(
 def _add_plan_report(rec: dict[str, Any], report: dict | None) -> None:
     """Feasibility, trajectory deviation and speed ratio of the plan report into ``rec``."""
     rec["feasible"] = bool(report is not None and report.get("feasible"))
+    if report is not None:  # also for a plan refused for its speed: it was timed
+        ratio = report.get("min_speed_ratio")
+        rec["plan_speed_ratio"] = float(ratio) if ratio is not None else None
+        devs = [
+            c["deviation_mm"]
+            for st in report.get("strokes", [])
+            for c in st.get("corners") or []
+            if c.get("deviation_mm") is not None
+        ]
+        rec["max_corner_deviation_mm"] = float(max(devs)) if devs else 0.0
     if report is not None and report.get("feasible"):
         st = report["strokes"][0]
         rec["trajectory_deviation_mm"] = report["max_tcp_deviation_mm"]

@@ -65,8 +65,9 @@ def _rows_table(rows: list[dict]) -> list[str]:
     lines = [
         "| case | robot | method | feasible | completion | followed | max J | mean J "
         "| min limit dist [deg] | peak v/vmax | peak a/amax | joint path [rad] | jumps "
-        "| max TCP dev [mm] | ms/sample (all / median / worst) | speed ratio |",
-        "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| max TCP dev [mm] | ms/sample (all / median / worst) | speed ratio "
+        "| timed speed ratio | corner dev [mm] |",
+        "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         dev = _f(r["max_tcp_deviation_mm"], ".1e")
@@ -80,7 +81,8 @@ def _rows_table(rows: list[dict]) -> list[str]:
             f"| {_f(r['peak_joint_accel_ratio'], '.2f')} | {_f(r['joint_path_length_rad'], '.2f')} "
             f"| {r['jumps']} | {dev} "
             f"| {_f(r['time_per_sample_ms'])} / {_f(r['time_per_sample_ms_median'])} / "
-            f"{_f(r['time_per_sample_ms_worst'])} | {_f(r['min_speed_ratio'])} |"
+            f"{_f(r['time_per_sample_ms_worst'])} | {_f(r['min_speed_ratio'])} "
+            f"| {_f(r.get('plan_speed_ratio'))} | {_f(r.get('max_corner_deviation_mm'), '.1f')} |"
         )
     return lines
 
