@@ -168,10 +168,11 @@ def planning_args(pl: Any) -> None:
     )
     pl.add_argument(
         "--spin",
-        metavar="free|fixed|DEG",
+        metavar="free|fixed|reference|DEG",
         help="the gun's turn about its spray axis: free (a round gun; the planner picks it, "
-        "the default), fixed (TCP x across the stroke) or DEG, degrees of TCP x from the "
-        "stroke direction (overrides the job's `spin`; docs/redundancy.md)",
+        "the default), fixed (TCP x across the stroke), reference (TCP x near one world axis) "
+        "or DEG, degrees of TCP x from the stroke direction (overrides the job's `spin`; "
+        "docs/redundancy.md)",
     )
     pl.add_argument(
         "--solver",

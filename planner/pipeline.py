@@ -100,7 +100,7 @@ def _validate_options(opts: PlanOptions) -> None:
     spin = opts.redundancy.spin
     if not (spin in SPIN_MODES or _finite_number(spin)):
         raise InputError(
-            f"expected spin 'free', 'fixed' or a finite angle (degrees in files and at the CLI), "
+            f"expected spin 'free', 'fixed', 'reference' or a finite angle (degrees in files and at the CLI), "
             f"found {spin!r}",
             where="spin",
         )
@@ -157,6 +157,26 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         from planner.collision.scene import Scene
 
         scene = Scene(robot, opts.obstacles)
+    result = _plan_with(path, robot, opts, scene)
+    if scene is None or opts.redundancy.spin != "free" or result.feasible:
+        return result
+    if not any("pair" in f for f in result.report.get("failure", [])):
+        return result
+    # the free spin turns the gun body with it; where that collides, the reference spin (TCP x
+    # held near one world axis) may not: the better plan of the two stands
+    ref = replace(opts, redundancy=replace(opts.redundancy, spin="reference"))
+    alt = _plan_with(path, robot, ref, scene)
+    if _time_law_rank(alt) <= _time_law_rank(result):
+        return result
+    alt.report["spin_note"] = (
+        "the free spin's plan collided (gun body turned with the spin); planned with the "
+        "reference spin (TCP x held near one world axis)"
+    )
+    return alt
+
+
+def _plan_with(path: SprayPath, robot: Robot, opts: PlanOptions, scene: Scene | None) -> Plan:
+    """:func:`plan` after its checks: resolve every stroke, time, size the corners, report."""
     t_start = time.perf_counter()
     strokes: list[StrokePlan] = []
     inputs = _stroke_inputs(path, opts)
@@ -340,7 +360,7 @@ def _resolve_stroke(
     )
     spin = opts.redundancy.spin
     T = reference
-    if not given_x and spin != "free":  # the fan held at an angle to the stroke direction
+    if not given_x and spin not in ("free", "reference"):  # the fan at an angle to the stroke
         T = stroke_spin_poses(reference, FIXED_ANGLE if spin == "fixed" else float(spin))
     # bad input is a sprayed point out of reach; an unreachable gun-off overrun of a split
     # stroke is the plan's failure (the redundancy stage names it), not the user's

@@ -263,7 +263,8 @@ def parse_spin(text: str, where: str) -> str | float:
         deg = math.nan
     if not math.isfinite(deg) or abs(deg) > 360.0:
         raise InputError(
-            f"expected free, fixed or an angle in [-360, 360] degrees, found {word!r}", where=where
+            f"expected free, fixed, reference or an angle in [-360, 360] degrees, found {word!r}",
+            where=where,
         )
     return math.radians(deg)
 

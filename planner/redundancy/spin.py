@@ -19,6 +19,10 @@ meets its limits, and the other joints are untouched.
 ``"fixed"``
     flat-fan gun: TCP x held across the stroke (90 deg from the stroke direction about the spray
     axis, the fan across the stroke).
+``"reference"``
+    TCP x held near one world axis (:func:`planner.path.poses.reference_x`), as before the spin
+    was free; the pipeline falls back to it when a free spin's plan collides (the gun body
+    turns with the spin).
 a number (rad)
     TCP x held at that angle from the stroke direction about the spray axis.
 """
@@ -38,7 +42,7 @@ _PROBE = 0.3
 #: Agreement asked of that test, rad or m: the closed forms agree to 1e-12 and better.
 _SAME = 1e-9
 #: Spin modes besides a number (rad).
-SPIN_MODES = ("free", "fixed")
+SPIN_MODES = ("free", "fixed", "reference")
 #: Angle of "fixed": TCP x across the stroke. assumption: the fan is held across the stroke, as
 #: the coat model's default (planner.coat.gun, fan "across").
 FIXED_ANGLE = 0.5 * math.pi
