@@ -38,6 +38,19 @@ MAX_RAIL_LIMIT = 1000.0
 #: Largest link length of a closed-form arm, m. assumption: no spray arm has a 20 m link; a larger
 #: value is a length written in millimetres.
 MAX_LINK_LENGTH = 20.0
+#: Sane bounds of the derivative limits, per joint (rad or m per s, s^2, s^3) and of the torque
+#: limits (N m or N). assumption: no spray robot axis is slower than 1 um/s (or 1 urad/s) or faster
+#: than 1 km/s (krad/s), and so on up the derivatives; a value outside (1e-300, 1e300) breaks
+#: the timing stage's arithmetic rather than describing a robot.
+RATE_BOUNDS = {
+    "velocity": (1e-6, 1e3),
+    "acceleration": (1e-6, 1e5),
+    "jerk": (1e-6, 1e7),
+    "torque": (1e-6, 1e7),
+}
+#: A rail axis is a unit vector: one within this of length 1 is normalised (rounding in a file),
+#: any other length is refused. assumption: a typed direction has at least 4 correct digits.
+RAIL_AXIS_LENGTH_TOL = 1e-3
 _LENGTH_KEYS = {
     "srs": ("l_bs", "l_se", "l_ew", "l_wt"),
     "puma": ("L1", "L2", "L3", "L4", "d23"),
@@ -159,6 +172,7 @@ def from_dict(data: dict[str, Any], source: str = "<dict>", default_name: str = 
         kinds.append("prismatic")
         limits = limits.with_rail(rail, rail_torque)
     dof = len(names)
+    names = _joint_names(keys, names)
 
     inertias = _inertias(keys, n, dof, rail is not None)
     armature = _armature(keys, n, dof, rail is not None)
@@ -227,6 +241,12 @@ def _arm_limits(keys: TomlTable, arm: Any) -> _JointLimits:
     if bad.size:
         i = int(bad[0])
         raise keys.err("lower", f"lower > upper for joint {i + 1} ({lower[i]:g} > {upper[i]:g})")
+    same = np.nonzero(lower == upper)[0]
+    if same.size:  # a joint that cannot move is not a joint of the arm
+        i = int(same[0])
+        raise keys.err(
+            "lower", f"expected lower < upper for joint {i + 1}, found both {lower[i]:g}"
+        )
     for key, values in (("lower", lower), ("upper", upper)):
         _check_bound(keys, key, values, MAX_REVOLUTE_LIMIT, "rad")
     velocity = keys.array("velocity", n, DEFAULT_VELOCITY, positive=True, allow_scalar=True)
@@ -237,7 +257,50 @@ def _arm_limits(keys: TomlTable, arm: Any) -> _JointLimits:
     torque = (
         keys.array("torque", n, positive=True, allow_scalar=True) if keys.has("torque") else None
     )
+    for key, values in (("velocity", velocity), ("acceleration", acceleration), ("jerk", jerk)):
+        _check_rate(keys, key, values)
+    if torque is not None:
+        _check_rate(keys, "torque", torque)
     return _JointLimits(lower, upper, velocity, acceleration, jerk, torque)
+
+
+def _check_rate(keys: TomlTable, key: str, values: Any) -> None:
+    """Refuse a derivative or torque limit outside :data:`RATE_BOUNDS` (naming key and joint)."""
+    lo, hi = RATE_BOUNDS[key]
+    values = np.atleast_1d(np.asarray(values, dtype=float))
+    out = np.nonzero((values < lo) | (values > hi))[0]
+    if out.size:
+        i = int(out[0])
+        joint = f" for joint {i + 1}" if values.size > 1 else ""
+        raise keys.err(key, f"expected a limit in [{lo:g}, {hi:g}]{joint}, found {values[i]:g}")
+
+
+def _joint_names(keys: TomlTable, default: list[str]) -> list[str]:
+    """Key ``joint_names``: one distinct, non-empty name per joint (default q1..qN)."""
+    if not keys.has("joint_names"):
+        return default
+    raw = keys.table["joint_names"]
+    if (
+        not isinstance(raw, list)
+        or len(raw) != len(default)
+        or not all(isinstance(x, str) and x.strip() and x.isprintable() for x in raw)
+    ):
+        raise keys.err("joint_names", f"expected {len(default)} non-empty names (strings)")
+    seen: set[str] = set()
+    for name in raw:
+        if name in seen:
+            raise keys.err("joint_names", f"expected distinct names, found {name[:40]!r} twice")
+        seen.add(name)
+    return list(raw)
+
+
+def _rail_axis(rail_keys: TomlTable) -> np.ndarray:
+    """The rail's unit direction (normalised within :data:`RAIL_AXIS_LENGTH_TOL`, else refused)."""
+    axis = rail_keys.array("axis", 3, default=[1.0, 0.0, 0.0])
+    norm = float(np.linalg.norm(axis))
+    if abs(norm - 1.0) > RAIL_AXIS_LENGTH_TOL:
+        raise rail_keys.err("axis", f"expected a unit direction (length 1), found length {norm:g}")
+    return axis / norm
 
 
 def _check_bound(keys: TomlTable, key: str, values: Any, bound: float, unit: str) -> None:
@@ -282,21 +345,20 @@ def _rail(keys: TomlTable, *, need_torque: bool) -> tuple[Rail | None, float | N
             "torque",
         }
     )
-    axis = rail_keys.array("axis", 3, default=[1.0, 0.0, 0.0])
-    norm = np.linalg.norm(axis)
-    if norm < 1e-9:
-        raise rail_keys.err("axis", "expected a non-zero direction")
+    axis = _rail_axis(rail_keys)
     r_lo, r_hi = rail_keys.number("lower"), rail_keys.number("upper")
     for key, value in (("lower", r_lo), ("upper", r_hi)):
         if value is not None:
             _check_bound(rail_keys, key, value, MAX_RAIL_LIMIT, "m")
-    if r_lo > r_hi:
-        raise rail_keys.err("lower", f"lower > upper ({r_lo:g} > {r_hi:g})")
+    if r_lo >= r_hi:
+        raise rail_keys.err("lower", f"expected lower < upper, found {r_lo:g} >= {r_hi:g}")
     home = rail_keys.number("home", 0.0)
     if not r_lo <= home <= r_hi:
         raise rail_keys.err("home", f"expected a value within [{r_lo:g}, {r_hi:g}], found {home:g}")
+    for key in ("velocity", "acceleration", "jerk"):
+        _check_rate(rail_keys, key, rail_keys.number(key, positive=True))
     rail = Rail(
-        axis=axis / norm,
+        axis=axis,
         lower=r_lo,
         upper=r_hi,
         velocity=rail_keys.number("velocity", positive=True),
@@ -306,6 +368,8 @@ def _rail(keys: TomlTable, *, need_torque: bool) -> tuple[Rail | None, float | N
         relay_speed=rail_keys.number("relay_speed", 0.0, nonnegative=True),
     )
     torque = rail_keys.number("torque", positive=True) if need_torque else None
+    if torque is not None:
+        _check_rate(rail_keys, "torque", torque)
     return rail, torque
 
 
@@ -313,11 +377,15 @@ def _inertias(keys: TomlTable, n: int, dof: int, has_rail: bool) -> list[LinkIne
     """The ``[[inertia]]`` tables, in kinematic order (``None`` for a link without one)."""
     # Inertias are given per robot joint (1-based, rail = dof) and stored in kinematic order.
     inertias: list[LinkInertia | None] = [None] * dof
+    given: set[int] = set()
     for ik_ in keys.subs("inertia"):
         ik_.reject_unknown({"joint", "mass", "com", "inertia"})
         j = ik_.integer("joint")
         if not 1 <= j <= dof:
             raise ik_.err("joint", f"expected a joint number 1..{dof}, found {j}")
+        if j in given:
+            raise ik_.err("joint", f"expected one [[inertia]] per joint, found joint {j} twice")
+        given.add(j)
         I = ik_.array("inertia", None, default=[0.0, 0.0, 0.0])
         if I.shape == (3,):
             I = np.diag(I)

@@ -12,7 +12,7 @@ import numpy as np
 
 from planner.conventions import TRAJECTORY_MAX_BYTES, TRAJECTORY_MAX_SAMPLES, trajectory_columns
 from robots.errors import InputError
-from robots.textfile import read_text
+from robots.textfile import excerpt, numeric_row_ok, read_text, text_lines
 
 __all__ = ["parse_trajectory_csv", "MAX_TRAJECTORY_BYTES", "MAX_SAMPLES"]
 
@@ -67,19 +67,18 @@ def _data_rows(text: str, want: list[str], dof: int, src: str) -> tuple[list[lis
     header_line = 0
     data_lines: list[int] = []
     rows: list[list[str]] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        s = line.strip()
+    for lineno, line in enumerate(text_lines(text), start=1):
+        s = line.strip(" \t")
         if not s or s.startswith("#"):
             continue
-        fields = [f.strip() for f in s.split(",")]
+        fields = [f.strip(" \t") for f in s.split(",")]
         if not header_line:
             header_line = lineno
             if fields != want:
-                found = ",".join(fields[:8]) + ("..." if len(fields) > 8 else "")
                 raise InputError(
                     f"expected the header {','.join(want[:4])},...,qdd{dof} "
                     f"({len(want)} columns for a robot with {dof} joints), found "
-                    f"{found!r} ({len(fields)} columns)",
+                    f"{excerpt(s)} ({len(fields)} columns)",
                     source=src,
                     where=lineno,
                 )
@@ -87,6 +86,13 @@ def _data_rows(text: str, want: list[str], dof: int, src: str) -> tuple[list[lis
         if len(fields) != len(want):
             raise InputError(
                 f"expected {len(want)} comma-separated values, found {len(fields)}",
+                source=src,
+                where=lineno,
+            )
+        if not numeric_row_ok(s):
+            name, f = next((n, f) for n, f in zip(want, fields) if not numeric_row_ok(f))
+            raise InputError(
+                f"expected a number in column '{name}', found {excerpt(f)}",
                 source=src,
                 where=lineno,
             )
@@ -119,7 +125,7 @@ def _locate_bad_number(
                 float(f)
             except ValueError:
                 raise InputError(
-                    f"expected a number in column '{name}', found {f[:40]!r}",
+                    f"expected a number in column '{name}', found {excerpt(f)}",
                     source=src,
                     where=lineno,
                 ) from None

@@ -19,7 +19,7 @@ import numpy as np
 
 from planner.conventions import TRAJECTORY_MAX_BYTES, TRAJECTORY_MAX_SAMPLES, trajectory_columns
 from robots.errors import InputError
-from robots.textfile import read_text
+from robots.textfile import excerpt, numeric_row_ok, read_text, text_lines
 
 #: Largest trajectory file read, and largest number of samples (the planner writes no larger
 #: file: planner.pipeline); defined once in planner.conventions.
@@ -60,20 +60,20 @@ def read_trajectory(
         non-finite value (with its line), fewer than two rows, or non-increasing time.
     """
     src = str(path)
-    lines = read_text(path, "trajectory CSV", MAX_TRAJECTORY_BYTES).splitlines()
+    lines = text_lines(read_text(path, "trajectory CSV", MAX_TRAJECTORY_BYTES))
     header_line = None
     for i, line in enumerate(lines):
-        if line.strip() and not line.lstrip().startswith("#"):
+        if line.strip(" \t") and not line.lstrip(" \t").startswith("#"):
             header_line = i
             break
     if header_line is None:
         raise InputError("no header line (expected t,q1..qN,qd1..qdN,qdd1..qddN)", source=src)
-    header = [h.strip() for h in lines[header_line].split(",")]
+    header = [h.strip(" \t") for h in lines[header_line].split(",")]
     n = (len(header) - 1) // 3
     if n < 1:
         raise InputError(
             f"expected the header t,q1..qN,qd1..qdN,qdd1..qddN (N >= 1), found "
-            f"{lines[header_line][:60]!r}",
+            f"{excerpt(lines[header_line])}",
             source=src,
             where=header_line + 1,
         )
@@ -86,7 +86,7 @@ def read_trajectory(
         )
     if header != trajectory_header(n):
         raise InputError(
-            f"header {','.join(header[:6])}... does not match "
+            f"header {excerpt(','.join(header))} does not match "
             f"{','.join(trajectory_header(n)[:6])}...",
             source=src,
             where=header_line + 1,
@@ -94,7 +94,7 @@ def read_trajectory(
     rows, numbers = [], []
     for i in range(header_line + 1, len(lines)):
         line = lines[i]
-        if not line.strip() or line.lstrip().startswith("#"):
+        if not line.strip(" \t") or line.lstrip(" \t").startswith("#"):
             continue
         parts = line.split(",")
         if len(parts) != len(header):
@@ -108,11 +108,13 @@ def read_trajectory(
                 where=i + 1,
             )
         try:
+            if not numeric_row_ok(line):
+                raise ValueError(line)
             vals = [float(x) for x in parts]
         except ValueError:
             col, text = next((h, x) for h, x in zip(header, parts) if not _is_float(x))
             raise InputError(
-                f"expected a number in column '{col}', found {_short(text)}",
+                f"expected a number in column '{col}', found {excerpt(text)}",
                 source=src,
                 where=i + 1,
             ) from None
@@ -140,15 +142,12 @@ def read_trajectory(
 
 def _is_float(text: str) -> bool:
     try:
+        if not numeric_row_ok(text):
+            return False
         float(text)
     except ValueError:
         return False
     return True
-
-
-def _short(text: str, n: int = 40) -> str:
-    """repr of a field, cut to ``n`` characters for messages."""
-    return repr(text) if len(text) <= n else repr(text[:n]) + "..."
 
 
 def check_uniform_time(t: np.ndarray, source: str, tol: float = 1e-6) -> float:

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import csv
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,6 +18,7 @@ import numpy as np
 from planner.conventions import MAX_ABS_MM
 from planner.path.stroke import DUPLICATE_TOL, SprayPath, Stroke, make_stroke
 from robots.errors import InputError
+from robots.textfile import excerpt, plain_number, read_text, text_lines
 
 __all__ = [
     "MAX_WAYPOINT_BYTES",
@@ -50,70 +50,44 @@ _OPTIONAL_COLUMNS = ("stroke", "speed", "gx", "gy", "gz")
 
 def _parse_float(text: str, column: str, src: str, line: int, bound: float | None = None) -> float:
     try:
-        val = float(text)
+        val = plain_number(text)
     except ValueError:
         raise InputError(
-            f"expected a number in column '{column}', found {text[:40]!r}", source=src, where=line
+            f"expected a number in column '{column}', found {excerpt(text)}",
+            source=src,
+            where=line,
         ) from None
     if not math.isfinite(val):
         raise InputError(
-            f"expected a finite number in column '{column}', found {text[:40]!r}",
+            f"expected a finite number in column '{column}', found {excerpt(text)}",
             source=src,
             where=line,
         )
     if bound is not None and abs(val) > bound:
         raise InputError(
-            f"expected |{column}| <= {bound:g}, found {text[:40]}", source=src, where=line
+            f"expected |{column}| <= {bound:g}, found {text.strip(' ')[:40]}",
+            source=src,
+            where=line,
         )
     return val
 
 
-def _line_of_offset(path: str | Path, offset: int) -> int | None:
-    """1-based line of a byte offset of a file (for decoding errors), None if unreadable."""
-    try:
-        with open(path, "rb") as fh:
-            return fh.read(offset).count(b"\n") + 1
-    except OSError:
-        return None
-
-
 def _read_lines(path: str | Path, src: str) -> list[str]:
-    """The file's lines (size-checked, UTF-8, an Excel BOM tolerated), or InputError."""
-    try:
-        size = os.stat(path).st_size
-        if size > MAX_WAYPOINT_BYTES:
-            raise InputError(
-                f"expected a waypoint file of at most {MAX_WAYPOINT_BYTES} bytes, "
-                f"found {size} bytes",
-                source=src,
-            )
-        with open(path, encoding="utf-8-sig", newline="") as fh:  # why: tolerate an Excel BOM
-            return fh.read().splitlines()
-    except InputError:
-        raise
-    except OSError as exc:
-        raise InputError(
-            f"expected a readable waypoint file, found: {exc.strerror or exc}", source=src
-        ) from None
-    except UnicodeDecodeError as exc:
-        raise InputError(
-            f"expected a UTF-8 text file, found undecodable bytes ({exc.reason})",
-            source=src,
-            where=_line_of_offset(path, exc.start),
-        ) from None
-    except (ValueError, TypeError) as exc:  # e.g. an embedded NUL byte in the file name
-        raise InputError(
-            f"expected a file name, found {str(path)[:80]!r} ({exc})", source=src
-        ) from None
+    """The file's lines (a regular file, size-bounded, UTF-8, an Excel BOM tolerated)."""
+    return text_lines(read_text(path, "waypoint CSV", MAX_WAYPOINT_BYTES))
 
 
 def _split_fields(text: str, src: str, lineno: int) -> list[str]:
-    """The stripped comma-separated fields of one non-comment line."""
+    """The fields of one non-comment line (spaces and tabs around them stripped).
+
+    ``strict``: an unterminated or misplaced quote is an error, not a field that swallows the
+    rest of the line.
+    """
     if "\x00" in text:
         raise InputError("expected text, found a NUL byte", source=src, where=lineno)
     try:
-        return [f.strip() for f in next(csv.reader([text]))]
-    except csv.Error as exc:  # e.g. a field longer than csv.field_size_limit()
+        return [f.strip(" \t") for f in next(csv.reader([text], strict=True))]
+    except csv.Error as exc:  # an unterminated quote, a field longer than field_size_limit()
         raise InputError(
             f"expected comma-separated fields, found a malformed line ({exc})",
             source=src,
@@ -124,12 +98,20 @@ def _split_fields(text: str, src: str, lineno: int) -> list[str]:
 def _parse_header(fields: list[str], src: str, lineno: int) -> tuple[list[str], dict[str, int]]:
     """Lower-case column names and column name -> field index; checks names and completeness."""
     header = [f.lower() for f in fields]
+    known = set(_REQUIRED_COLUMNS + _OPTIONAL_COLUMNS)
+    if not known & set(header):  # not a waypoint file (e.g. a job's path naming a system file)
+        raise InputError(
+            f"expected a header line naming the columns {', '.join(_REQUIRED_COLUMNS)}, found "
+            "none of them (not a waypoint CSV?)",
+            source=src,
+            where=lineno,
+        )
     col: dict[str, int] = {}
     for j, name in enumerate(header):
-        if name not in _REQUIRED_COLUMNS and name not in _OPTIONAL_COLUMNS:
+        if name not in known:
             raise InputError(
                 f"expected columns from {_REQUIRED_COLUMNS + _OPTIONAL_COLUMNS}, "
-                f"found unknown column '{fields[j]}'",
+                f"found unknown column {excerpt(fields[j])}",
                 source=src,
                 where=lineno,
             )
@@ -141,7 +123,8 @@ def _parse_header(fields: list[str], src: str, lineno: int) -> tuple[list[str], 
     for name in _REQUIRED_COLUMNS:
         if name not in col:
             raise InputError(
-                f"expected column '{name}' in the header, found columns {header}",
+                f"expected column '{name}' in the header, found columns "
+                f"{', '.join(h for h in header if h in known)}",
                 source=src,
                 where=lineno,
             )
@@ -191,7 +174,7 @@ def _parse_row(fields: list[str], col: dict[str, int], src: str, lineno: int, ro
         sp = _parse_float(fields[col["speed"]], "speed", src, lineno, _MAX_SPEED_MM_S)
         if not sp * 1e-3 > 0.0:  # also a speed that underflows to 0 m/s
             raise InputError(
-                f"expected speed > 0 mm/s, found {fields[col['speed']]}",
+                f"expected speed > 0 mm/s, found {fields[col['speed']][:40]}",
                 source=src,
                 where=lineno,
             )
@@ -208,7 +191,7 @@ def _parse_row(fields: list[str], col: dict[str, int], src: str, lineno: int, ro
         sid = _parse_float(fields[col["stroke"]], "stroke", src, lineno, _MAX_STROKE_ID)
         if sid != int(sid):
             raise InputError(
-                f"expected an integer in column 'stroke', found {fields[col['stroke']]!r}",
+                f"expected an integer in column 'stroke', found {excerpt(fields[col['stroke']])}",
                 source=src,
                 where=lineno,
             )
@@ -226,7 +209,7 @@ def _parse_lines(lines: list[str], src: str, max_points: int) -> _Rows:
     col: dict[str, int] = {}
     rows = _Rows()
     for lineno, raw in enumerate(lines, start=1):
-        text = raw.strip()
+        text = raw.strip(" \t")
         if not text or text.startswith("#"):
             continue
         fields = _split_fields(text, src, lineno)
