@@ -489,8 +489,10 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     Building one sub-command keeps start-up low: the plan and simulate choices come from the
     registries (redundancy methods, QP backends, controllers, plants), which import numerics.
     """
+    from planner.commands import OneLineParser
+
     raw = argparse.RawDescriptionHelpFormatter
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="sprayplan", description=DESCRIPTION, epilog=EPILOG_TOP, formatter_class=raw
     )
     p.add_argument("--debug", action="store_true", help="show tracebacks (default: one line)")
@@ -510,6 +512,9 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from planner.io import signals
+
+    signals.install()  # SIGTERM as SIGINT; a signal a library swallows is raised again
     argv = sys.argv[1:] if argv is None else list(argv)
     args = _parser(argv).parse_args(argv)
     import warnings
@@ -529,13 +534,16 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 def _run(args: argparse.Namespace) -> int:
     """Run the sub-command; map its exception to the exit code (with ``--debug`` the traceback
     is printed too, and the exit code is the same)."""
+    from planner.io import signals
     from robots.errors import InfeasibleError, InputError, SprayplanError
 
     try:
-        return SUBCOMMANDS[args.command].run(args)
-    except KeyboardInterrupt:
-        print("sprayplan: interrupted; nothing was written", file=sys.stderr)
-        return 130
+        code = SUBCOMMANDS[args.command].run(args)
+        signals.raise_if_signalled()
+        return code
+    except KeyboardInterrupt as exc:
+        print(f"sprayplan: {signals.interrupted_message(exc)}", file=sys.stderr)
+        return signals.exit_code(exc)
     except Exception as exc:
         if isinstance(exc, InputError):
             code, text = EXIT_INPUT, f"sprayplan: error: {exc}"
@@ -583,7 +591,7 @@ def _cmd_plan(args) -> int:
     if getattr(args, "coat", False) and Path(args.input).suffix.lower() != ".toml":
         raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
     verify = verify_options(args, controller=args.verify) if args.verify else None
-    out = OutputDir(args.outdir, force=args.force)  # refuse a non-empty OUTDIR before working
+    out = OutputDir(args.outdir, force=args.force, inputs=[args.input, args.robot])
     progress = show_progress(args.progress)  # default: a progress bar on an interactive terminal
     with out:
         src = Path(args.input)
@@ -621,6 +629,7 @@ def _cmd_plan(args) -> int:
             )
             if args.path_tolerance_mm is not None:
                 opts = replace(opts, tolerance=args.path_tolerance_mm / 1000.0)
+        out.add_inputs(s.source.rsplit(":", 1)[0] for s in path.strokes if s.source)
         result = plan(path, robot, opts)
         if getattr(args, "coat", False) and result.feasible:
             plan_coat(src, out, result, plots=not args.no_plots)
@@ -658,7 +667,7 @@ def _cmd_simulate(args) -> int:
     from planner.io.trajio import check_uniform_time
 
     check_uniform_time(t, args.trajectory)
-    out = OutputDir(args.outdir, force=args.force)
+    out = OutputDir(args.outdir, force=args.force, inputs=[args.trajectory, args.robot])
     with out:
         ver = simulate_references(robot, t, q, qd, qdd, opts)
         write_tracking(out.tmp, ver, robot)

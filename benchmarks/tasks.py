@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 import time
 import warnings
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import as_completed
 from typing import Any
 
 from benchmarks.cases import case_names
@@ -110,13 +110,13 @@ def _run_in_pool(
     tasks: list[str], quick: bool, workers: int, results: dict[str, tuple[Any, float]], bar: Any
 ) -> None:
     """Run ``tasks`` in ``workers`` spawned processes; each result into ``results`` as it comes."""
-    import multiprocessing as mp
+    from planner.io.signals import worker_pool
 
     # one BLAS / OpenMP thread per worker, so that every timing is a one-core timing; the
     # variables reach the spawned workers before they import numpy
     for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
         os.environ[var] = "1"
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+    with worker_pool(workers) as pool:  # workers end with this process (signals, SIGKILL)
         futures = [pool.submit(_run_task, task, quick) for task in tasks]
         for fut in as_completed(futures):
             name, out, dt = fut.result()

@@ -137,11 +137,12 @@ def _serial(jobs: list[Path], overrides: dict, plots: bool) -> Iterator[dict]:
 
 
 def _processes(jobs: list[Path], overrides: dict, plots: bool, workers: int) -> Iterator[dict]:
-    import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import as_completed
 
-    # spawn, not fork: a fork of a process with threads (a dask client, BLAS pools) can deadlock
-    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn")) as pool:
+    from planner.io.signals import worker_pool
+
+    # spawned workers that end with this process (Ctrl-C, SIGTERM, even SIGKILL of the parent)
+    with worker_pool(workers) as pool:
         futures = [pool.submit(plan_job_files, str(job), overrides, plots) for job in jobs]
         for fut in as_completed(futures):
             yield fut.result()

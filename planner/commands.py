@@ -6,8 +6,25 @@ stdout and the exit code.  ``cli.py`` stays thin: it parses and maps exceptions 
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
+
+#: assumption: an argument error quoting more than this of the command line is cut (a value
+#: may be a whole file pasted by mistake).
+MAX_USAGE_ERROR_CHARS = 300
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with a one-line usage error (``sprayplan: error: plan: ... (see ... --help)``),
+    exit code 2, instead of the usage block."""
+
+    def error(self, message: str) -> NoReturn:
+        text = " ".join(message.split())
+        if len(text) > MAX_USAGE_ERROR_CHARS:
+            text = text[:MAX_USAGE_ERROR_CHARS] + "..."
+        cmd = self.prog.split(" ", 1)[1] + ": " if " " in self.prog else ""
+        self.exit(2, f"sprayplan: error: {cmd}{text} (see `{self.prog} --help`)\n")
 
 
 def print_bundled_kinematics() -> None:

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import json
 import os
 import tempfile
 from collections.abc import Callable
@@ -195,100 +194,5 @@ def atomic_write_text(path: Path, text: str) -> Path:
     return atomic_write(path, lambda fh: fh.write(data))
 
 
-class OutputDir:
-    """Write a set of files into OUTDIR atomically: all of them, or none.
-
-    Files are written into a temporary directory beside OUTDIR and moved into place only by
-    :meth:`commit`; an error or Ctrl-C before that leaves OUTDIR as it was.  An existing
-    non-empty OUTDIR is refused unless ``force``.
-    """
-
-    #: Outputs of a previous run that a forced run removes, so that a stale trajectory.csv is
-    #: never left beside a report that says the new plan is infeasible.
-    OWN_SUFFIXES = (".csv", ".json", ".png")
-
-    def __init__(self, outdir: str | Path, force: bool = False):
-        self.outdir = Path(outdir)
-        self.force = force
-        src = str(self.outdir)
-        if self.outdir.is_symlink() and not self.outdir.exists():
-            raise InputError("expected an output directory, found a dangling symbolic link", src)
-        if self.outdir.exists():
-            if not self.outdir.is_dir():
-                raise InputError("exists and is not a directory", source=src)
-            if any(self.outdir.iterdir()) and not force:
-                raise InputError(
-                    "output directory exists and is not empty (use --force to replace its files)",
-                    source=src,
-                )
-        try:  # a parent that is a file, a read-only or virtual file system (/proc): bad input
-            self.outdir.parent.mkdir(parents=True, exist_ok=True)
-            self.tmp = Path(
-                tempfile.mkdtemp(prefix=f".{self.outdir.name}.", dir=self.outdir.parent)
-            )
-        except OSError as exc:
-            found = (
-                "a parent that is a file"
-                if isinstance(exc, (FileExistsError, NotADirectoryError))
-                else f"it cannot be created ({exc.strerror or exc})"
-            )
-            raise InputError(f"expected a writable output directory, found {found}", src) from None
-        self.names: list[str] = []
-
-    def path(self, name: str) -> Path:
-        """Path of a file in the staging directory (for writers that need a path)."""
-        self.names.append(name)
-        return self.tmp / name
-
-    def write_text(self, name: str, text: str) -> None:
-        self.path(name).write_text(text, encoding="utf-8")
-
-    def write_json(self, name: str, data: dict) -> None:
-        self.write_text(name, json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
-
-    def commit(self) -> None:
-        """Move every staged file into OUTDIR (each by an atomic rename)."""
-        self.outdir.mkdir(parents=True, exist_ok=True)
-        staged = {f.name for f in self.tmp.iterdir()}
-        if self.force:
-            for old in self.outdir.iterdir():
-                if old.is_file() and old.suffix in self.OWN_SUFFIXES and old.name not in staged:
-                    old.unlink()
-        import shutil
-
-        for f in sorted(self.tmp.iterdir()):
-            target = self.outdir / f.name
-            if target.is_dir() and not target.is_symlink():  # a staged sub-directory replaces it
-                shutil.rmtree(target)
-            os.replace(f, target)
-        self.discard()
-
-    def discard(self) -> None:
-        """Remove the staging directory and what it holds."""
-        import shutil
-
-        shutil.rmtree(self.tmp, ignore_errors=True)
-
-    def __enter__(self) -> OutputDir:
-        return self
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        self.discard()
-
-
-def jsonable(x):
-    """numpy scalars/arrays to plain Python; non-finite floats to None (JSON has no NaN)."""
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        return v if np.isfinite(v) else None
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    return x
+# The atomic output directory lives in its own module; re-exported here for its many importers.
+from planner.io.outdir import PLANNER_NAMES, OutputDir, jsonable  # noqa: E402, F401
