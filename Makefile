@@ -28,9 +28,13 @@ test: $(STAMP)
 bench: $(STAMP)
 	$(PY) cli.py bench
 
-# Bounded fuzzing of the file readers (hypothesis); a crash it finds becomes a regression test.
+# A million fuzzed inputs over every reader and the command line, in-process (tests/fuzz_driver.py):
+# seeded (FUZZ_SEED), resumable (interrupt it and run it again: it continues from fuzz-state.json),
+# each input bounded in time and memory; findings go to fuzz-crashes/, exit 1 when there are any.
+FUZZ_INPUTS ?= 1000000
+FUZZ_SEED   ?= 0
 fuzz: $(STAMP)
-	$(PY) tests/fuzz_readers.py --seconds 60
+	nice $(PY) tests/fuzz_readers.py --inputs $(FUZZ_INPUTS) --seed $(FUZZ_SEED) --state fuzz-state.json
 
 clean:
-	rm -rf $(VENV) demo-out .pytest_cache
+	rm -rf $(VENV) demo-out .pytest_cache fuzz-state.json fuzz-crashes

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from planner import EXAMPLES_DIR
+from planner.commands import OneLineParser, cli_integer, cli_number
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_INPUT = 0, 1, 2
 EXAMPLES = EXAMPLES_DIR
@@ -82,7 +83,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     pl.add_argument(
         "--speed",
-        type=float,
+        type=cli_number,
         metavar="MM_S",
         help="commanded TCP spray speed, mm/s (overrides the job's `speed`; a CSV speed column "
         "wins for its strokes; at most 1e6 as in a job; default: each robot's limits decide)",
@@ -99,7 +100,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     pl.add_argument(
         "--rate",
-        type=float,
+        type=cli_number,
         metavar="HZ",
         help=f"output sample rate, Hz (default {DEFAULT_RATE_HZ:g}, seed 000 Table 7; at most 10000 as in a job)",
     )
@@ -113,7 +114,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     _progress(pl, "strokes (with --batch: over jobs)")
     pl.add_argument(
         "--clearance-margin",
-        type=float,
+        type=cli_number,
         metavar="MM",
         help="clearance the links and gun body keep from the job's [scene] obstacles, mm "
         "(default: the job's [scene] clearance_margin, else 20 mm, an assumption); below it the "
@@ -121,7 +122,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     pl.add_argument(
         "--path-tolerance-mm",
-        type=float,
+        type=cli_number,
         metavar="MM",
         help="largest TCP deviation from the input path on its straight parts, mm (default "
         "0.01, an assumption: the planner's TCP target; corner blends add their own)",
@@ -142,7 +143,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     pl.add_argument(
         "--workers",
-        type=int,
+        type=cli_integer,
         default=None,
         metavar="N",
         help="worker processes for --batch (default: the number of CPUs; 1: in this process)",
@@ -209,7 +210,7 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     si.add_argument(
         "--rate",
-        type=float,
+        type=cli_number,
         metavar="HZ",
         help=f"control rate, Hz, in (0, {MAX_RATE_HZ:g}] (default: {MDC_RATE_HZ:g} for mdc and "
         f"for pid on the axis plant, seed 000 Table 7; {DUAL_LOOP_RATE_HZ:g} for dff and for pid "
@@ -249,7 +250,7 @@ def _args_check(ch: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     ch.add_argument(
         "--clearance-margin",
-        type=float,
+        type=cli_number,
         metavar="MM",
         help="clearance asked for against the --scene obstacles, mm (default: the job's [scene] "
         "clearance_margin, else 20 mm, an assumption); below it the check is UNSAFE, or warns "
@@ -307,10 +308,12 @@ def _args_coat(co: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--model", choices=tuple(MODELS), help="calibrate: the model (default: the base gun's)"
     )
     co.add_argument(
-        "--speed", type=float, help="calibrate: stripe stroke speed, mm/s (default: the file's)"
+        "--speed",
+        type=cli_number,
+        help="calibrate: stripe stroke speed, mm/s (default: the file's)",
     )
     co.add_argument(
-        "--standoff", type=float, help="calibrate: stripe standoff, mm (default: the file's)"
+        "--standoff", type=cli_number, help="calibrate: stripe standoff, mm (default: the file's)"
     )
     return co
 
@@ -331,7 +334,9 @@ Prints every branch within the joint limits (deg; a rail in mm).  Exit 1: no sol
 
 def _triple(parser: argparse.ArgumentParser, flag: str, names: str, help: str, **kw) -> None:
     """An option of three numbers (``names``: their metavars, e.g. ``"X Y Z"``)."""
-    parser.add_argument(flag, type=float, nargs=3, metavar=tuple(names.split()), help=help, **kw)
+    parser.add_argument(
+        flag, type=cli_number, nargs=3, metavar=tuple(names.split()), help=help, **kw
+    )
 
 
 def _args_ik(ik: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -348,7 +353,7 @@ def _args_ik(ik: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     ik.add_argument(
         "--redundancy",
-        type=float,
+        type=cli_number,
         help="arm angle, deg (SRS arms) or rail position, mm (rail robots); required for "
         "redundant robots, refused for others",
     )
@@ -365,7 +370,7 @@ def _args_fk(fk: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``fk`` sub-command's arguments."""
     fk.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
     fk.add_argument(
-        "q", type=float, nargs="+", help="joint values q1..qN, deg (a rail, last, in mm)"
+        "q", type=cli_number, nargs="+", help="joint values q1..qN, deg (a rail, last, in mm)"
     )
     return fk
 
@@ -406,7 +411,7 @@ def _args_bench(be: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     be.add_argument(
         "--workers",
-        type=int,
+        type=cli_integer,
         metavar="N",
         help="worker processes (default: chosen from the CPUs and the task count)",
     )
@@ -442,7 +447,7 @@ def _args_workspace(ws: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     ws.add_argument(
         "--step",
-        type=float,
+        type=cli_number,
         default=100.0,
         metavar="MM",
         help="grid step, mm: the box is exact to one step (default 100; the slices use half)",
@@ -489,8 +494,6 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     Building one sub-command keeps start-up low: the plan and simulate choices come from the
     registries (redundancy methods, QP backends, controllers, plants), which import numerics.
     """
-    from planner.commands import OneLineParser
-
     raw = argparse.RawDescriptionHelpFormatter
     p = OneLineParser(
         prog="sprayplan", description=DESCRIPTION, epilog=EPILOG_TOP, formatter_class=raw

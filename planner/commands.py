@@ -15,6 +15,28 @@ from typing import Any, NoReturn
 MAX_USAGE_ERROR_CHARS = 300
 
 
+def cli_number(text: str) -> float:
+    """argparse type of a number option: an ASCII decimal number, as in the CSV files
+    (:func:`float` also takes ``5_0``, Arabic-Indic digits and a non-breaking space)."""
+    from robots.textfile import excerpt, plain_number
+
+    try:
+        return plain_number(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, found {excerpt(text)}") from None
+
+
+def cli_integer(text: str) -> int:
+    """argparse type of a whole-number option: ASCII digits only (see :func:`cli_number`)."""
+    import re
+
+    from robots.textfile import excerpt
+
+    if not re.fullmatch(r"[+-]?[0-9]{1,18}", text.strip(" "), re.ASCII):
+        raise argparse.ArgumentTypeError(f"expected a whole number, found {excerpt(text)}")
+    return int(text)
+
+
 class OneLineParser(argparse.ArgumentParser):
     """argparse with a one-line usage error (``sprayplan: error: plan: ... (see ... --help)``),
     exit code 2, instead of the usage block."""
@@ -173,7 +195,7 @@ def verdict_args(parser: Any) -> None:
 
     parser.add_argument(
         "--tolerance-mm",
-        type=float,
+        type=cli_number,
         default=TOLERANCE_MM,
         metavar="MM",
         help="the verification fails when the largest TCP error along a world axis exceeds "
@@ -181,7 +203,7 @@ def verdict_args(parser: Any) -> None:
     )
     parser.add_argument(
         "--max-saturation",
-        type=float,
+        type=cli_number,
         default=MAX_SATURATION_PERCENT,
         metavar="PERCENT",
         help="the verification fails when more than this share of the samples has a joint at "

@@ -1,8 +1,8 @@
 """Fuzz target over every reader of the product (hypothesis as the input generator).
 
-Run for a bounded time::
+Run (``make fuzz``; in-process, seeded, resumable: :mod:`tests.fuzz_driver`)::
 
-    python tests/fuzz_readers.py --seconds 60 --seed 0
+    python tests/fuzz_readers.py --inputs 1000000 --seed 0 --state fuzz-state.json
 
 Inputs are valid seed files (waypoint CSV, trajectory CSV, job TOML, robot TOML, URDF, STL/OBJ
 mesh) changed by random byte-level mutations (replace a span by an awkward token, insert random
@@ -15,24 +15,16 @@ wrong type or out of range, a CSV cell replaced).  Each input goes to its reader
   the CLI maps to exit 1 with a message);
 
 anything else (another exception, a hang of more than :data:`INPUT_TIMEOUT_S`) is a crash.
-The script prints how many inputs it tried and how many crashed; crashing inputs are written
-to ``--crash-dir`` (with the traceback) to become regression tests.  Exit status 1 on a crash.
 
-The seeds live in ``tests/fuzz_seeds.py``, the strategies in ``tests/fuzz_inputs.py`` (shared with
-``tests/test_properties.py``); this module is the target and its driver.
+The seeds live in ``tests/fuzz_seeds.py``, the hypothesis strategies in ``tests/fuzz_inputs.py``
+(used by ``tests/test_properties.py``), the fast random mutators and the driver of ``make fuzz``
+in ``tests/fuzz_driver.py``, the command-line cases in ``tests/fuzz_cli.py``; this module is the
+reader target.
 """
 
 from __future__ import annotations
 
-import argparse
-import os
-import shutil
-import signal
 import sys
-import tempfile
-import time
-import traceback
-from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -42,8 +34,6 @@ if str(ROOT) not in sys.path:  # run as a script: make the repository importable
     sys.path.insert(0, str(ROOT))
 
 import numpy as np  # noqa: E402
-from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
-from hypothesis import seed as hseed  # noqa: E402
 
 from tests.fuzz_inputs import (  # noqa: E402
     CELL_VALUES,
@@ -73,14 +63,13 @@ from tests.fuzz_seeds import (  # noqa: E402
     write_support,
 )
 
-#: A single input taking longer than this is reported as a hang. assumption: readers take ms.
-INPUT_TIMEOUT_S = 20
-#: Examples per hypothesis run inside the time budget (the seed changes between runs).
-CHUNK = 200
+#: A single input taking longer than this is reported as a hang. assumption: readers take ms
+#: (the slowest valid seed about 20 ms on one core); 10 s is a hang, not a slow input.
+INPUT_TIMEOUT_S = 10
 
 
 # ----------------------------------------------------------------------------------- target
-class Hang(Exception):
+class Hang(BaseException):
     """An input took longer than INPUT_TIMEOUT_S."""
 
 
@@ -241,168 +230,18 @@ def _robot(name: str) -> Any:
     return _ROBOT_CACHE[name]
 
 
-# ----------------------------------------------------------------------------------- driver
-def _crash(kind: str, data: bytes, ext: str, exc: BaseException) -> dict:
-    """A crash record: the input, the error line and the traceback (of the exception in flight)."""
-    return {
-        "kind": kind,
-        "ext": ext,
-        "data": data,
-        "error": f"{type(exc).__name__}: {exc}",
-        "traceback": traceback.format_exc(),
-    }
+def fuzz(*args: Any, **kw: Any) -> Any:
+    """The fast driver's run (:func:`tests.fuzz_driver.fuzz`)."""
+    from tests.fuzz_driver import fuzz as run
 
-
-def _fuzz_body(
-    deadline: float,
-    workdir: Path,
-    counts: Counter,
-    crashes: list[dict],
-    use_alarm: bool,
-    quiet: bool,
-) -> Callable[[], None]:
-    """The hypothesis test of one chunk: each drawn input goes to its reader until ``deadline``."""
-    import warnings
-
-    @settings(
-        max_examples=CHUNK,
-        deadline=None,
-        database=None,
-        phases=[Phase.generate],
-        suppress_health_check=list(HealthCheck),
-    )
-    @given(case=any_input())
-    def body(case: tuple[str, bytes, str]) -> None:
-        if time.monotonic() > deadline:
-            return
-        kind, data, ext = case
-        counts["tried"] += 1
-        counts[kind] += 1
-        if use_alarm:
-            signal.alarm(INPUT_TIMEOUT_S)
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                outcome = run_reader(kind, data, workdir, ext)
-            counts[outcome] += 1
-        except KeyboardInterrupt:
-            raise
-        except BaseException as exc:  # noqa: BLE001 - every other exception is a finding
-            counts["crash"] += 1
-            crash = _crash(kind, data, ext, exc)
-            crashes.append(crash)
-            if not quiet:
-                print(f"CRASH ({kind}): {crash['error'][:200]}", file=sys.stderr)
-        finally:
-            if use_alarm:
-                signal.alarm(0)
-
-    return body
-
-
-def _run_chunks(body: Callable[[], None], deadline: float, seed: int, quiet: bool) -> None:
-    """Run ``body`` chunk after chunk, each with its own hypothesis seed, until ``deadline``."""
-    chunk = 0
-    devnull = open(os.devnull, "w")
-    try:
-        while time.monotonic() < deadline:
-            saved = sys.stderr
-            sys.stderr = devnull if quiet else saved
-            try:
-                # pinocchio's URDF parser writes its complaints to the C-level stderr; that is
-                # noise here, the InputError carries the message
-                with _silence_fd(2):
-                    hseed(seed * 1_000_003 + chunk)(body)()
-            finally:
-                sys.stderr = saved
-            chunk += 1
-    finally:
-        devnull.close()
-
-
-def _write_crashes(crashes: list[dict], crash_dir: Path, seed: int) -> None:
-    """Each crashing input and its traceback into ``crash_dir`` (to become regression tests)."""
-    crash_dir.mkdir(parents=True, exist_ok=True)
-    for i, c in enumerate(crashes):
-        base = crash_dir / f"{c['kind']}-{seed}-{i}"
-        base.with_suffix("." + c["ext"]).write_bytes(c["data"])
-        base.with_suffix(".txt").write_text(c["traceback"])
-
-
-def fuzz(
-    seconds: float, seed: int, crash_dir: Path | None = None, quiet: bool = False
-) -> tuple[int, list[dict], Counter]:
-    """Run the readers on generated inputs for ``seconds``; return (tried, crashes, counts)."""
-    deadline = time.monotonic() + seconds
-    counts: Counter = Counter()
-    crashes: list[dict] = []
-    workdir = Path(tempfile.mkdtemp(prefix="sprayplan-fuzz-"))
-    write_support(workdir)
-    use_alarm = hasattr(signal, "SIGALRM")
-
-    def on_alarm(signum: int, frame: Any) -> None:  # noqa: ARG001
-        raise Hang(f"input took more than {INPUT_TIMEOUT_S} s")
-
-    if use_alarm:
-        old = signal.signal(signal.SIGALRM, on_alarm)
-
-    body = _fuzz_body(deadline, workdir, counts, crashes, use_alarm, quiet)
-    try:
-        _run_chunks(body, deadline, seed, quiet)
-    finally:
-        if use_alarm:
-            signal.signal(signal.SIGALRM, old)
-        shutil.rmtree(workdir, ignore_errors=True)
-    if crashes and crash_dir is not None:
-        _write_crashes(crashes, crash_dir, seed)
-    return counts["tried"], crashes, counts
-
-
-class _silence_fd:
-    """Redirect a file descriptor to /dev/null inside a ``with`` block (C-level output)."""
-
-    def __init__(self, fd: int):
-        self.fd = fd
-
-    def __enter__(self) -> None:
-        sys.stderr.flush()
-        self.saved = os.dup(self.fd)
-        null = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(null, self.fd)
-        os.close(null)
-
-    def __exit__(self, *exc: Any) -> None:
-        sys.stderr.flush()
-        os.dup2(self.saved, self.fd)
-        os.close(self.saved)
+    return run(*args, **kw)
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seconds", type=float, default=60.0, help="time budget, s")
-    ap.add_argument("--seed", type=int, default=0, help="seed of the input generator")
-    ap.add_argument(
-        "--crash-dir",
-        default="fuzz-crashes",
-        help="where crashing inputs are written (only if there are any)",
-    )
-    args = ap.parse_args(argv)
-    if not args.seconds > 0:
-        ap.error("--seconds must be > 0")
-    t0 = time.monotonic()
-    tried, crashes, counts = fuzz(args.seconds, args.seed, Path(args.crash_dir), quiet=True)
-    per_kind = ", ".join(f"{k} {counts[k]}" for k in KINDS)
-    print(
-        f"fuzz_readers: seed {args.seed}, {time.monotonic() - t0:.1f} s: tried {tried} inputs "
-        f"({per_kind}); read {counts['ok']}, InputError {counts['input_error']}, other "
-        f"SprayplanError {counts['other_error']}; "
-        f"crashed {len(crashes)}"
-    )
-    for c in crashes[:10]:
-        print(f"  crash ({c['kind']}): {c['error'][:300]}")
-    if crashes:
-        print(f"crashing inputs written to {args.crash_dir}/")
-    return 1 if crashes else 0
+    """``make fuzz`` (:func:`tests.fuzz_driver.main`)."""
+    from tests.fuzz_driver import main as run
+
+    return run(argv)
 
 
 __all__ = [

@@ -74,6 +74,13 @@ def _data_rows(text: str, want: list[str], dof: int, src: str) -> tuple[list[lis
         fields = [f.strip(" \t") for f in s.split(",")]
         if not header_line:
             header_line = lineno
+            if fields != want and fields[0] != "t":  # not ours: quote nothing of it
+                raise InputError(
+                    f"expected the header {','.join(want[:4])},...,qdd{dof}, found a line that "
+                    "is not a trajectory header (not a trajectory CSV?)",
+                    source=src,
+                    where=lineno,
+                )
             if fields != want:
                 raise InputError(
                     f"expected the header {','.join(want[:4])},...,qdd{dof} "

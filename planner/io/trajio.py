@@ -68,6 +68,13 @@ def read_trajectory(
     if header_line is None:
         raise InputError("no header line (expected t,q1..qN,qd1..qdN,qdd1..qddN)", source=src)
     header = [h.strip(" \t") for h in lines[header_line].split(",")]
+    if header[0] != "t":  # not a trajectory file: quote nothing of it
+        raise InputError(
+            "expected the header t,q1..qN,qd1..qdN,qdd1..qddN, found a line that is not a "
+            "trajectory header (not a trajectory CSV?)",
+            source=src,
+            where=header_line + 1,
+        )
     n = (len(header) - 1) // 3
     if n < 1:
         raise InputError(
