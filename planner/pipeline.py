@@ -101,6 +101,9 @@ class PlanOptions:
     clearance_rule: str = "refuse"
     tolerance: float = 1e-5
 
+    def __post_init__(self) -> None:
+        _check_option_types(self)
+
 
 #: Spacing (m) of the resampling the TCP's allowed deviation on smooth runs is measured on.
 #: assumption: 1 mm, the default spacing (a coarser planning spacing is measured on this one).
@@ -163,6 +166,44 @@ def default_home(robot: Robot) -> np.ndarray:
     if robot.rail is not None:
         q[-1] = robot.rail.home
     return q
+
+
+#: The PlanOptions fields that are numbers (SI units; ``speed`` may also be None).
+_NUMBER_OPTIONS = ("speed", "rate_hz", "spacing", "blend_radius", "corner_angle_deg", "backoff")
+
+
+def _check_option_types(opts: PlanOptions) -> None:
+    """InputError (naming the field) for a PlanOptions field of the wrong type (a string speed)."""
+    for name in (*_NUMBER_OPTIONS, "tolerance"):
+        v = getattr(opts, name)
+        if v is None and name == "speed":
+            continue
+        if isinstance(v, (bool, np.bool_)) or not isinstance(
+            v, (int, float, np.integer, np.floating)
+        ):
+            raise InputError(f"expected a number, found {type(v).__name__} {v!r:.40}", where=name)
+    if not isinstance(opts.redundancy, RedundancyOptions):
+        raise InputError(
+            f"expected RedundancyOptions, found {type(opts.redundancy).__name__}",
+            where="redundancy",
+        )
+    for name in ("progress", "return_home"):
+        if not isinstance(getattr(opts, name), (bool, np.bool_)):
+            raise InputError(
+                f"expected True or False, found {getattr(opts, name)!r:.40}", where=name
+            )
+
+
+def _check_plan_arguments(path: object, robot: object, options: object) -> None:
+    """InputError for arguments of :func:`plan` of the wrong type (not AttributeError later)."""
+    for value, kind, name in ((path, SprayPath, "path"), (robot, Robot, "robot")):
+        if not isinstance(value, kind):
+            hint = " (robots.load(name) gives one)" if name == "robot" else ""
+            raise InputError(
+                f"expected a {kind.__name__}{hint}, found {type(value).__name__}", where=name
+            )
+    if options is not None and not isinstance(options, PlanOptions):
+        raise InputError(f"expected PlanOptions, found {type(options).__name__}", where="options")
 
 
 def _validate_options(opts: PlanOptions) -> None:
@@ -236,6 +277,7 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         Bad options, a path no redundancy value can reach (outside the robot's reach) or one
         whose coordinates look like metres (:func:`planner.path.waypoints.check_units`).
     """
+    _check_plan_arguments(path, robot, options)
     opts = options or PlanOptions()
     _validate_options(opts)
     check_units(path, _reach(robot))

@@ -249,7 +249,8 @@ class Robot:
 
     # ------------------------------------------------------------------ kinematics
     def check_q(self, q: np.ndarray, name: str = "q") -> np.ndarray:
-        """Validate joint arrays (..., dof): numeric and finite."""
+        """Validate joint arrays (..., dof): real numbers (not strings, not complex), finite."""
+        _require_real(q, name)
         q = float_array(q, f"expected a numeric (..., {self.dof}) array", where=name)
         if q.ndim < 1 or q.shape[-1] != self.dof:
             raise InputError(
@@ -310,6 +311,7 @@ class Robot:
                 f"({self.redundancy}: {'rad' if self.rail is None else 'm'})",
                 where="redundancy",
             )
+        _require_real(redundancy, "redundancy")
         r = float_array(redundancy, "expected a number or array", where="redundancy")
         if not np.all(np.isfinite(r)):
             raise InputError("expected a finite value, found NaN or Inf", where="redundancy")
@@ -367,6 +369,7 @@ class Robot:
 
     def _solve(self, T: np.ndarray, redundancy, branch: int | None, limits: bool) -> np.ndarray:
         """:meth:`ik_all` (``branch=None``) or :meth:`ik_branch`: the family's closed form on base targets."""
+        _require_real(T, "T")
         T = check_pose(T, "T")
         r = self._check_redundancy(T, redundancy)
         if self.rail is not None:
@@ -399,6 +402,12 @@ class Robot:
         order.  For batched poses ``(..., 4, 4)`` returns ``(..., n_branches, dof)`` with NaN rows
         for missing branches (see :meth:`ik_all`).
         """
+        if np.ndim(T) == 2 and redundancy is not None and np.size(redundancy) != 1:
+            raise InputError(
+                f"expected one redundancy value for one pose, found {np.size(redundancy)} "
+                "(use ik_all with a batch of poses)",
+                where="redundancy",
+            )
         q = self.ik_all(T, redundancy)
         if q.ndim == 2:
             return q[~np.isnan(q).any(axis=-1)]
@@ -491,3 +500,17 @@ class Robot:
 
     def __repr__(self) -> str:  # short: the arrays would flood a traceback
         return f"Robot(name={self.name!r}, kind={self.kind!r}, dof={self.dof})"
+
+
+def _require_real(value: object, where: str) -> None:
+    """InputError unless ``value`` holds real numbers: no strings (numpy would parse ``"0"``), no
+    complex numbers (numpy would drop the imaginary part), no booleans."""
+    try:
+        kind = np.asarray(value).dtype.kind
+    except (TypeError, ValueError):  # ragged nesting: float_array names it
+        return
+    if kind not in "iuf":
+        found = {"U": "text", "S": "bytes", "c": "complex numbers", "b": "booleans"}.get(
+            kind, f"{type(value).__name__} values"
+        )
+        raise InputError(f"expected real numbers, found {found}", where=where)

@@ -160,12 +160,14 @@ def urdf_arm(keys, base_dir: Path) -> URDFArm:
         raise RobotDescriptionError(
             f"expected a URDF of 1 to {MAX_URDF_BYTES} bytes, found {size} bytes", source=str(path)
         )
+    from robots.native import captured_stderr, first_line
+
     try:
-        model = pin.buildModelFromUrdf(str(path))
+        with captured_stderr() as native:  # urdfdom prints its C++ complaints on descriptor 2
+            model = pin.buildModelFromUrdf(str(path))
     except Exception as exc:  # pinocchio raises ValueError/RuntimeError with the parser's text
-        raise RobotDescriptionError(
-            f"unreadable URDF: {str(exc)[:300]}", source=str(path)
-        ) from None
+        detail = first_line(native.text) or first_line(str(exc), 300)
+        raise RobotDescriptionError(f"unreadable URDF: {detail}", source=str(path)) from None
     if model.nq != model.nv or model.nq == 0:
         raise RobotDescriptionError(
             f"expected revolute/prismatic joints only (nq == nv > 0), found nq={model.nq}, "

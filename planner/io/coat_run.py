@@ -112,7 +112,8 @@ def run_coat(
     plots: bool = True,
 ) -> dict[str, Any]:
     """Predict the coat of a plan directory and write it to ``outdir`` (all or nothing)."""
-    out = OutputDir(outdir, force=force)
+    plan = Path(plan_dir)  # the plan's files are inputs: a forced OUTDIR must not hold them
+    out = OutputDir(outdir, force=force, inputs=[plan / "report.json", plan / "trajectory.csv"])
     with out:
         traj, label = motion(plan_dir, source, sim_dir, robot)
         result = predict_setup(traj, setup)

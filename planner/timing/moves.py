@@ -174,12 +174,19 @@ def _calculate(ruckig: Any, inp: Any, dof: int) -> Any:
     try:
         result = ruckig.Ruckig(dof).calculate(inp, traj)
     except ruckig.RuckigError as exc:
-        raise InfeasibleError(f"connect: Ruckig found no trajectory: {str(exc).strip()}") from None
+        raise InfeasibleError(f"connect: Ruckig found no trajectory: {_summary(exc)}") from None
     if result == ruckig.Result.ErrorInvalidInput:
         raise InputError("Ruckig rejected the input (limits or states)", where="connect")
     if result not in (ruckig.Result.Working, ruckig.Result.Finished):
         raise InfeasibleError(f"connect: Ruckig found no trajectory ({result})")
     return traj
+
+
+def _summary(exc: Exception) -> str:
+    """Ruckig's error as one line: its first message (it may dump the whole input after it)."""
+    lines = [ln.replace("[ruckig]", "").strip() for ln in str(exc).splitlines()]
+    first = next((ln for ln in lines if ln), type(exc).__name__)
+    return first if len(first) <= 200 else first[:200] + "..."
 
 
 def _constant_jerk_pieces(prof: Any) -> list[tuple[float, float, float, float, float]]:
