@@ -517,8 +517,11 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     from planner.io import signals
 
-    signals.install()  # SIGTERM as SIGINT; a signal a library swallows is raised again
-    argv = sys.argv[1:] if argv is None else list(argv)
+    signals.install()  # SIGTERM as SIGINT (exit 128 + signal), even while imports still run
+    return signals.guarded(_main, sys.argv[1:] if argv is None else list(argv))
+
+
+def _main(argv: list[str]) -> int:
     args = _parser(argv).parse_args(argv)
     import warnings
 
@@ -543,11 +546,8 @@ def _run(args: argparse.Namespace) -> int:
 
     try:
         code = SUBCOMMANDS[args.command].run(args)
-        signals.raise_if_signalled()
+        signals.raise_if_signalled()  # a library swallowed the signal's exception
         return code
-    except KeyboardInterrupt as exc:
-        print(f"sprayplan: {signals.interrupted_message(exc)}", file=sys.stderr)
-        return signals.exit_code(exc)
     except Exception as exc:
         if isinstance(exc, InputError):
             code, text = EXIT_INPUT, f"sprayplan: error: {exc}"

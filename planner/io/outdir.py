@@ -180,7 +180,8 @@ class OutputDir:
     def tmp(self) -> Path:
         """The staging directory (created, with OUTDIR's parents and the lock, on first use)."""
         if self._tmp is None:
-            self._tmp = self._stage()
+            with signals_held():  # no staging directory or lock without its owner knowing
+                self._tmp = self._stage()
         return self._tmp
 
     def _stage(self) -> Path:

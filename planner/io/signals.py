@@ -27,6 +27,7 @@ from typing import Any
 __all__ = [
     "Interrupted",
     "exit_code",
+    "guarded",
     "install",
     "raise_if_signalled",
     "signals_held",
@@ -52,8 +53,9 @@ class Interrupted(KeyboardInterrupt):
 
 def _handler(signum: int, frame: Any) -> None:  # noqa: ARG001
     global _received
-    if _received is None:
-        _received = signum
+    if _received is not None:  # a repeat while the first one's cleanup runs: let it finish
+        return
+    _received = signum
     raise Interrupted(signum)
 
 
@@ -87,6 +89,15 @@ def interrupted_message(exc: BaseException) -> str:
     """The one line printed for an interrupted run (the commit is all or nothing)."""
     name = signal.Signals(int(getattr(exc, "signum", signal.SIGINT))).name
     return f"interrupted ({name}); the output directory holds all of a run's files or none"
+
+
+def guarded(main: Any, argv: list[str]) -> int:
+    """``main(argv)``, an interrupt (SIGINT, SIGTERM) mapped to its one line and exit code."""
+    try:
+        return main(argv)
+    except KeyboardInterrupt as exc:
+        print(f"sprayplan: {interrupted_message(exc)}", file=sys.stderr)
+        return exit_code(exc)
 
 
 @contextlib.contextmanager
