@@ -32,7 +32,9 @@ EXCERPT_CHARS = 16
 # A decimal number in ASCII only: no ``5_0``, no Arabic-Indic digits, no non-breaking space
 # (Python's float() accepts all three); the words nan/inf are recognised so that the readers can
 # say "finite" rather than "not a number".
-_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
+# One way only to match each digit (``[0-9]+\.?[0-9]*`` would backtrack quadratically on a
+# 200 000-digit field that does not match: a hang found by make fuzz).
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?", re.ASCII)
 _NONFINITE = re.compile(r"[+-]?(?:nan|inf|infinity)", re.ASCII | re.IGNORECASE)
 
 
