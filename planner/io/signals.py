@@ -122,10 +122,10 @@ def signals_held() -> Iterator[None]:
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
-def die_with_parent() -> None:
-    """In a worker: end when the parent ends (and leave Ctrl-C to the parent)."""
+def die_with_parent(parent: int) -> None:
+    """In a worker: end when the parent (pid ``parent``, passed by it: reading our parent id here
+    would race with a parent that died while we started) ends; leave Ctrl-C to the parent."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent decides; it kills us if needed
-    parent = os.getppid()
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError):
             import ctypes
@@ -146,8 +146,8 @@ def die_with_parent() -> None:
     threading.Thread(target=watch, name="sprayplan-parent-watch", daemon=True).start()
 
 
-def _initializer(inner: Any, args: tuple) -> None:
-    die_with_parent()
+def _initializer(parent: int, inner: Any, args: tuple) -> None:
+    die_with_parent(parent)
     if inner is not None:
         inner(*args)
 
@@ -164,7 +164,7 @@ def worker_pool(workers: int, initializer: Any = None, initargs: tuple = ()) -> 
         max_workers=workers,
         mp_context=mp.get_context("spawn"),
         initializer=_initializer,
-        initargs=(initializer, initargs),
+        initargs=(os.getpid(), initializer, initargs),
     )
     try:
         yield pool
