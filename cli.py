@@ -1,7 +1,7 @@
 """sprayplan command line: thin - parse arguments, call the library, map errors to exit codes.
 
-Exit codes: 0 success, 1 infeasible or unsafe result, 2 bad input or usage.  No traceback
-unless ``--debug``.  Units at this edge: mm, mm/s, degrees, Hz.
+Exit codes: 0 success, 1 infeasible or unsafe result, 2 bad input or usage, 130 / 143 interrupted
+(SIGINT / SIGTERM).  No traceback unless ``--debug``.  Units at this edge: mm, mm/s, degrees, Hz.
 """
 
 from __future__ import annotations
@@ -30,7 +30,8 @@ def _force(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--force",
         action="store_true",
-        help="replace sprayplan's own files (*.csv, *.json, *.png) in a non-empty OUTDIR "
+        help="replace sprayplan's own outputs (report.json, trajectory.csv, plots, verify/, ...: "
+        "docs/commands.md) in a non-empty OUTDIR, never other files nor the run's inputs "
         "(default: a non-empty OUTDIR is refused, exit 2)",
     )
 
