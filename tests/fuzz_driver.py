@@ -52,6 +52,10 @@ from tests.fuzz_seeds import EXT, KINDS, MESH_EXT, SEEDS, URDF_TOML, write_suppo
 CHECKPOINT = 2000
 #: assumption: no reader needs 2 GiB beyond the imported libraries for a file of a few kB.
 MEMORY_HEADROOM_BYTES = 2 * 1024**3
+#: Largest input file. assumption: 1 MB is far beyond any seed's structure (the seeds are a few
+#: kB); a larger input (a 200 kB line repeated 1000 times: 200 MB) only measures the reader's
+#: linear speed, and its seconds would count as a hang on a loaded machine.
+MAX_INPUT_BYTES = 1_000_000
 #: What each input is (weights): every reader, and the command line.
 FAMILIES = {"waypoints": 6, "trajectory": 2, "job": 2, "robot": 2, "urdf": 2, "mesh": 2, "cli": 4}
 #: Tokens this issue's fixes are about, on top of tests.fuzz_inputs.TOKENS.
@@ -178,7 +182,7 @@ def byte_edit(rng: random.Random, seed: bytes) -> bytes:
             else:
                 lines[i], lines[j] = lines[j], lines[i]
             data = bytearray(b"\n".join(lines))
-    return bytes(data)
+    return bytes(data[:MAX_INPUT_BYTES])
 
 
 def reader_input(rng: random.Random, kind: str) -> tuple[str, bytes, str]:

@@ -60,7 +60,7 @@ PLANNER_FILES = frozenset(
         "workspace.json",
     }
 )
-PLANNER_DIRS = frozenset({"verify"})
+PLANNER_DIRS = frozenset({"verify", "coat"})  # coat: `coat PLANDIR` writes PLANDIR/coat/
 PLANNER_NAMES = PLANNER_FILES | PLANNER_DIRS
 
 
