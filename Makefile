@@ -34,7 +34,7 @@ bench: $(STAMP)
 FUZZ_INPUTS ?= 1000000
 FUZZ_SEED   ?= 0
 fuzz: $(STAMP)
-	nice $(PY) tests/fuzz_readers.py --inputs $(FUZZ_INPUTS) --seed $(FUZZ_SEED) --state fuzz-state.json
+	nice $(PY) tests/fuzz_driver.py --inputs $(FUZZ_INPUTS) --seed $(FUZZ_SEED) --state fuzz-state.json
 
 clean:
 	rm -rf $(VENV) demo-out .pytest_cache fuzz-state.json fuzz-crashes

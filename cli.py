@@ -529,7 +529,6 @@ def _main(argv: list[str]) -> int:
     with warnings.catch_warnings():
         if not args.debug:  # a Python warning is one line of ours, never a source-line dump
             warnings.showwarning = _one_line_warning
-            warnings.simplefilter("ignore", RuntimeWarning)  # numpy's; bad values raise ours
         return _run(args)
 
 

@@ -1,8 +1,8 @@
 """Fuzz target over every reader of the product (hypothesis as the input generator).
 
-Run (``make fuzz``; in-process, seeded, resumable: :mod:`tests.fuzz_driver`)::
+Run through the driver (``make fuzz``; in-process, seeded, resumable: :mod:`tests.fuzz_driver`)::
 
-    python tests/fuzz_readers.py --inputs 1000000 --seed 0 --state fuzz-state.json
+    python tests/fuzz_driver.py --inputs 1000000 --seed 0 --state fuzz-state.json
 
 Inputs are valid seed files (waypoint CSV, trajectory CSV, job TOML, robot TOML, URDF, STL/OBJ
 mesh) changed by random byte-level mutations (replace a span by an awkward token, insert random
@@ -230,20 +230,6 @@ def _robot(name: str) -> Any:
     return _ROBOT_CACHE[name]
 
 
-def fuzz(*args: Any, **kw: Any) -> Any:
-    """The fast driver's run (:func:`tests.fuzz_driver.fuzz`)."""
-    from tests.fuzz_driver import fuzz as run
-
-    return run(*args, **kw)
-
-
-def main(argv: list[str] | None = None) -> int:
-    """``make fuzz`` (:func:`tests.fuzz_driver.main`)."""
-    from tests.fuzz_driver import main as run
-
-    return run(argv)
-
-
 __all__ = [
     "CELL_VALUES",
     "EXT",
@@ -269,13 +255,7 @@ __all__ = [
     "byte_mutation",
     "csv_mutation",
     "dump_toml",
-    "fuzz",
-    "main",
     "run_reader",
     "toml_mutation",
     "write_support",
 ]
-
-
-if __name__ == "__main__":
-    sys.exit(main())
