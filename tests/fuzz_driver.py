@@ -57,7 +57,7 @@ MEMORY_HEADROOM_BYTES = 2 * 1024**3
 #: linear speed, and its seconds would count as a hang on a loaded machine.
 MAX_INPUT_BYTES = 1_000_000
 #: What each input is (weights): every reader, and the command line.
-FAMILIES = {"waypoints": 6, "trajectory": 2, "job": 2, "robot": 2, "urdf": 2, "mesh": 2, "cli": 4}
+FAMILIES = {"waypoints": 8, "trajectory": 2, "job": 2, "robot": 2, "urdf": 3, "mesh": 3, "cli": 3}
 #: Tokens this issue's fixes are about, on top of tests.fuzz_inputs.TOKENS.
 EXTRA_TOKENS = [
     b"5_0",
@@ -190,7 +190,10 @@ def reader_input(rng: random.Random, kind: str) -> tuple[str, bytes, str]:
     typed = rng.random() < 0.4
     if kind == "urdf" and typed:
         return "robot", toml_edit(rng, URDF_TOML), "toml"
-    seed = rng.choice(SEEDS[kind])
+    seeds = SEEDS[kind]
+    # half of the robot inputs from the small seed (the bundled files take most of the time in
+    # tomllib, the same for every mutation of them)
+    seed = seeds[-1] if kind == "robot" and rng.random() < 0.5 else rng.choice(seeds)
     ext = MESH_EXT.get(seed, EXT[kind])
     if typed and kind in ("job", "robot"):
         return kind, toml_edit(rng, seed), "toml"
@@ -312,6 +315,7 @@ def fuzz(
         "in.csv", "traj.csv", "in.toml", "in.urdf", "robot.toml", "urdf_robot.toml",
     } | {f"in.{e}" for e in ("stl", "obj")}  # fmt: skip
     sandbox = Sandbox(Path(tempfile.mkdtemp(prefix="sprayplan-fuzz-cli-", dir=_fast_tmp())))
+    _warm_up()
     bounds = _Bounds()
     threads = threading.active_count()
     t0, done0 = time.monotonic(), st["next"]
@@ -358,6 +362,22 @@ def fuzz(
         sandbox.close()
     st["counts"] = dict(counts)
     return st
+
+
+def _warm_up() -> None:
+    """One-off costs of a process (matplotlib's font set-up on its first text) before the time
+    bounds start: they belong to no input."""
+    import io
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure()
+    fig.text(0.5, 0.5, "warm-up")
+    fig.savefig(io.BytesIO(), format="png")
+    plt.close(fig)
 
 
 def _fast_tmp() -> str | None:

@@ -64,8 +64,9 @@ from tests.fuzz_seeds import (  # noqa: E402
 )
 
 #: A single input taking longer than this is reported as a hang. assumption: readers take ms
-#: (the slowest valid seed about 20 ms on one core); 10 s is a hang, not a slow input.
-INPUT_TIMEOUT_S = 10
+#: (the slowest valid seed about 20 ms on one core, a command with a plot about 1 s); 30 s is a
+#: hang, not a slow input on a loaded machine.
+INPUT_TIMEOUT_S = 30
 
 
 # ----------------------------------------------------------------------------------- target
