@@ -107,6 +107,7 @@ def test_a_swallowed_interrupt_is_raised_again_before_the_commit(tmp_path):
         out.commit()
     assert signals.exit_code(exc.value) == 130
     out.discard()
+    signals._received = None  # this process goes on with other tests
     signal.signal(signal.SIGINT, signal.default_int_handler)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     assert list(tmp_path.iterdir()) == []
