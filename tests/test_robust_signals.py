@@ -151,3 +151,24 @@ def test_workers_end_with_their_parent(sig):
     while any(_alive(p) for p in pids) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(_alive(p) for p in pids)
+
+
+TRIMESH_SCRIPT = """
+import os, signal, sys, threading
+sys.path.insert(0, {root!r})
+from planner.io import signals
+signals.install()
+threading.Timer(0.01, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+try:
+    import trimesh  # catches BaseException inside: without the held signals, the Ctrl-C is lost
+except KeyboardInterrupt as exc:
+    sys.exit(signals.exit_code(exc))
+sys.exit(0)
+"""
+
+
+def test_trimesh_import_cannot_swallow_ctrl_c():
+    p = subprocess.run(
+        [sys.executable, "-c", TRIMESH_SCRIPT.format(root=str(ROOT))], timeout=300, check=False
+    )
+    assert p.returncode == 130

@@ -3,8 +3,9 @@
 * :func:`install` makes SIGTERM behave like SIGINT (both raise :class:`Interrupted`, a
   ``KeyboardInterrupt``), and records the signal, so that a library that swallows the exception
   (trimesh's import catches ``BaseException``) cannot turn an interrupted run into a finished
-  one: :func:`raise_if_signalled` re-raises it, and :class:`planner.io.outdir.OutputDir` calls it
-  before it commits anything.
+  one: trimesh is imported with the signals held (delivered right after the import), and
+  :func:`raise_if_signalled` re-raises any other swallowed one; :class:`planner.io.outdir.OutputDir`
+  calls it before it commits anything.
 * :func:`signals_held` defers both signals over a critical section (the commit's renames).
 * :func:`exit_code` is the shell convention: 128 + signal number (130 SIGINT, 143 SIGTERM).
 * :func:`worker_pool` is a process pool whose workers end with their parent: each worker asks
@@ -59,14 +60,43 @@ def _handler(signum: int, frame: Any) -> None:  # noqa: ARG001
     raise Interrupted(signum)
 
 
+#: Packages whose import catches ``BaseException`` (trimesh tries optional dependencies that
+#: way): imported with the signals held, so that an interrupt is delivered after the import.
+SWALLOWING_IMPORTS = ("trimesh",)
+
+
+class _HeldImport:
+    """A meta-path finder: the modules of :data:`SWALLOWING_IMPORTS` load with signals held."""
+
+    def find_spec(self, name: str, path: Any = None, target: Any = None) -> Any:
+        if name not in SWALLOWING_IMPORTS:
+            return None
+        import importlib.machinery
+
+        spec = importlib.machinery.PathFinder.find_spec(name, path)
+        if spec is None or spec.loader is None or not hasattr(spec.loader, "exec_module"):
+            return spec
+        run = spec.loader.exec_module
+
+        def exec_module(module: Any) -> None:
+            with signals_held():
+                run(module)
+
+        spec.loader.exec_module = exec_module  # type: ignore[method-assign]
+        return spec
+
+
 def install() -> None:
-    """SIGINT and SIGTERM raise :class:`Interrupted` in the main thread (and are recorded)."""
+    """SIGINT and SIGTERM raise :class:`Interrupted` in the main thread (and are recorded);
+    the imports of :data:`SWALLOWING_IMPORTS` hold them until they finish."""
     global _received
     _received = None
     if threading.current_thread() is not threading.main_thread():
         return
     for s in _HANDLED:
         signal.signal(s, _handler)
+    if not any(isinstance(f, _HeldImport) for f in sys.meta_path):
+        sys.meta_path.insert(0, _HeldImport())
 
 
 def received() -> int | None:
