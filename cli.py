@@ -1,7 +1,7 @@
 """sprayplan command line: thin - parse arguments, call the library, map errors to exit codes.
 
-Exit codes: 0 success, 1 infeasible or unsafe result, 2 bad input or usage.  No traceback
-unless ``--debug``.  Units at this edge: mm, mm/s, degrees, Hz.
+Exit codes: 0 success, 1 infeasible or unsafe result, 2 bad input or usage, 130 / 143 interrupted
+(SIGINT / SIGTERM).  No traceback unless ``--debug``.  Units at this edge: mm, mm/s, degrees, Hz.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from planner import EXAMPLES_DIR
+from planner.commands import OneLineParser, cli_integer, cli_number
 
 EXIT_OK, EXIT_INFEASIBLE, EXIT_INPUT = 0, 1, 2
 EXAMPLES = EXAMPLES_DIR
@@ -29,7 +30,8 @@ def _force(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--force",
         action="store_true",
-        help="replace sprayplan's own files (*.csv, *.json, *.png) in a non-empty OUTDIR "
+        help="replace sprayplan's own outputs (report.json, trajectory.csv, plots, verify/, ...: "
+        "docs/commands.md) in a non-empty OUTDIR, never other files nor the run's inputs "
         "(default: a non-empty OUTDIR is refused, exit 2)",
     )
 
@@ -89,7 +91,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     pl.add_argument(
         "--speed",
-        type=float,
+        type=cli_number,
         metavar="MM_S",
         help="commanded TCP spray speed, mm/s (overrides the job's `speed`; a CSV speed column "
         "wins for its strokes; at most 1e6 as in a job; default: each robot's limits decide)",
@@ -121,7 +123,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     pl.add_argument(
         "--workers",
-        type=int,
+        type=cli_integer,
         default=None,
         metavar="N",
         help="worker processes for --batch (default: the number of CPUs; 1: in this process)",
@@ -189,7 +191,7 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     si.add_argument(
         "--rate",
-        type=float,
+        type=cli_number,
         metavar="HZ",
         help=f"control rate, Hz, in (0, {MAX_RATE_HZ:g}] (default: {MDC_RATE_HZ:g} for mdc and "
         f"for pid on the axis plant, seed 000 Table 7; {DUAL_LOOP_RATE_HZ:g} for dff and for pid "
@@ -230,7 +232,7 @@ def _args_check(ch: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     ch.add_argument(
         "--clearance-margin",
-        type=float,
+        type=cli_number,
         metavar="MM",
         help="clearance asked for against the --scene obstacles, mm (default: the job's [scene] "
         "clearance_margin, else 20 mm, an assumption); below it the check is UNSAFE, or warns "
@@ -289,10 +291,12 @@ def _args_coat(co: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--model", choices=tuple(MODELS), help="calibrate: the model (default: the base gun's)"
     )
     co.add_argument(
-        "--speed", type=float, help="calibrate: stripe stroke speed, mm/s (default: the file's)"
+        "--speed",
+        type=cli_number,
+        help="calibrate: stripe stroke speed, mm/s (default: the file's)",
     )
     co.add_argument(
-        "--standoff", type=float, help="calibrate: stripe standoff, mm (default: the file's)"
+        "--standoff", type=cli_number, help="calibrate: stripe standoff, mm (default: the file's)"
     )
     return co
 
@@ -313,7 +317,9 @@ Prints every branch within the joint limits (deg; a rail in mm).  Exit 1: no sol
 
 def _triple(parser: argparse.ArgumentParser, flag: str, names: str, help: str, **kw) -> None:
     """An option of three numbers (``names``: their metavars, e.g. ``"X Y Z"``)."""
-    parser.add_argument(flag, type=float, nargs=3, metavar=tuple(names.split()), help=help, **kw)
+    parser.add_argument(
+        flag, type=cli_number, nargs=3, metavar=tuple(names.split()), help=help, **kw
+    )
 
 
 def _args_ik(ik: argparse.ArgumentParser) -> argparse.ArgumentParser:
@@ -330,7 +336,7 @@ def _args_ik(ik: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     ik.add_argument(
         "--redundancy",
-        type=float,
+        type=cli_number,
         help="arm angle, deg (SRS arms) or rail position, mm (rail robots); required for "
         "redundant robots, refused for others",
     )
@@ -347,7 +353,7 @@ def _args_fk(fk: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``fk`` sub-command's arguments."""
     fk.add_argument("--robot", required=True, help="bundled robot name or robot TOML path")
     fk.add_argument(
-        "q", type=float, nargs="+", help="joint values q1..qN, deg (a rail, last, in mm)"
+        "q", type=cli_number, nargs="+", help="joint values q1..qN, deg (a rail, last, in mm)"
     )
     return fk
 
@@ -388,7 +394,7 @@ def _args_bench(be: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     be.add_argument(
         "--workers",
-        type=int,
+        type=cli_integer,
         metavar="N",
         help="worker processes (default: chosen from the CPUs and the task count)",
     )
@@ -424,7 +430,7 @@ def _args_workspace(ws: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     ws.add_argument(
         "--step",
-        type=float,
+        type=cli_number,
         default=100.0,
         metavar="MM",
         help="grid step, mm: the box is exact to one step (default 100; the slices use half)",
@@ -472,7 +478,7 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
     registries (redundancy methods, QP backends, controllers, plants), which import numerics.
     """
     raw = argparse.RawDescriptionHelpFormatter
-    p = argparse.ArgumentParser(
+    p = OneLineParser(
         prog="sprayplan", description=DESCRIPTION, epilog=EPILOG_TOP, formatter_class=raw
     )
     p.add_argument("--debug", action="store_true", help="show tracebacks (default: one line)")
@@ -492,7 +498,13 @@ def _parser(argv: list[str] | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else list(argv)
+    from planner.io import signals
+
+    signals.install()  # SIGTERM as SIGINT (exit 128 + signal), even while imports still run
+    return signals.guarded(_main, sys.argv[1:] if argv is None else list(argv))
+
+
+def _main(argv: list[str]) -> int:
     args = _parser(argv).parse_args(argv)
     import warnings
 
@@ -511,13 +523,13 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
 def _run(args: argparse.Namespace) -> int:
     """Run the sub-command; map its exception to the exit code (with ``--debug`` the traceback
     is printed too, and the exit code is the same)."""
+    from planner.io import signals
     from robots.errors import InfeasibleError, InputError, SprayplanError
 
     try:
-        return SUBCOMMANDS[args.command].run(args)
-    except KeyboardInterrupt:
-        print("sprayplan: interrupted; nothing was written", file=sys.stderr)
-        return 130
+        code = SUBCOMMANDS[args.command].run(args)
+        signals.raise_if_signalled()  # a library swallowed the signal's exception
+        return code
     except Exception as exc:
         if isinstance(exc, InputError):
             code, text = EXIT_INPUT, f"sprayplan: error: {exc}"
@@ -567,7 +579,7 @@ def _cmd_plan(args) -> int:
     if getattr(args, "coat", False) and Path(args.input).suffix.lower() != ".toml":
         raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
     verify = verify_options(args, controller=args.verify) if args.verify else None
-    out = OutputDir(args.outdir, force=args.force)  # refuse a non-empty OUTDIR before working
+    out = OutputDir(args.outdir, force=args.force, inputs=[args.input, args.robot])
     progress = show_progress(args.progress)  # default: a progress bar on an interactive terminal
     with out:
         src = Path(args.input)
@@ -613,6 +625,7 @@ def _cmd_plan(args) -> int:
                 opts = replace(opts, tolerance=args.path_tolerance_mm / 1000.0)
             opts = speed_options(None, overrides, opts)
         warnings = emit(input_warnings(robot, path))  # before planning: it may refuse the path
+        out.add_inputs(s.source.rsplit(":", 1)[0] for s in path.strokes if s.source)
         result = plan(path, robot, opts)
         result.report["warnings"] = warnings
         if getattr(args, "coat", False) and result.feasible:
@@ -655,7 +668,7 @@ def _cmd_simulate(args) -> int:
     from planner.io.trajio import check_uniform_time
 
     check_uniform_time(t, args.trajectory)
-    out = OutputDir(args.outdir, force=args.force)
+    out = OutputDir(args.outdir, force=args.force, inputs=[args.trajectory, args.robot])
     with out:
         with working(f"simulating {args.controller}", show_progress(args.progress)):
             ver = simulate_references(robot, t, q, qd, qdd, opts)

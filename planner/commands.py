@@ -6,8 +6,47 @@ stdout and the exit code.  ``cli.py`` stays thin: it parses and maps exceptions 
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
+
+#: assumption: an argument error quoting more than this of the command line is cut (a value
+#: may be a whole file pasted by mistake).
+MAX_USAGE_ERROR_CHARS = 300
+
+
+def cli_number(text: str) -> float:
+    """argparse type of a number option: an ASCII decimal number, as in the CSV files
+    (:func:`float` also takes ``5_0``, Arabic-Indic digits and a non-breaking space)."""
+    from robots.textfile import excerpt, plain_number
+
+    try:
+        return plain_number(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, found {excerpt(text)}") from None
+
+
+def cli_integer(text: str) -> int:
+    """argparse type of a whole-number option: ASCII digits only (see :func:`cli_number`)."""
+    import re
+
+    from robots.textfile import excerpt
+
+    if not re.fullmatch(r"[+-]?[0-9]{1,18}", text.strip(" "), re.ASCII):
+        raise argparse.ArgumentTypeError(f"expected a whole number, found {excerpt(text)}")
+    return int(text)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with a one-line usage error (``sprayplan: error: plan: ... (see ... --help)``),
+    exit code 2, instead of the usage block."""
+
+    def error(self, message: str) -> NoReturn:
+        text = " ".join(message.split())
+        if len(text) > MAX_USAGE_ERROR_CHARS:
+            text = text[:MAX_USAGE_ERROR_CHARS] + "..."
+        cmd = self.prog.split(" ", 1)[1] + ": " if " " in self.prog else ""
+        self.exit(2, f"sprayplan: error: {cmd}{text} (see `{self.prog} --help`)\n")
 
 
 def print_bundled_kinematics() -> None:
@@ -181,13 +220,13 @@ def planning_args(pl: Any) -> None:
     )
     pl.add_argument(
         "--rate",
-        type=float,
+        type=cli_number,
         metavar="HZ",
         help=f"output sample rate, Hz (default {DEFAULT_RATE_HZ:g}, seed 000 Table 7; at most 10000 as in a job)",
     )
     pl.add_argument(
         "--clearance-margin",
-        type=float,
+        type=cli_number,
         metavar="MM",
         help="clearance the links and gun body keep from the job's [scene] obstacles, mm "
         "(default: the job's [scene] clearance_margin, else 20 mm, an assumption); below it the "
@@ -195,7 +234,7 @@ def planning_args(pl: Any) -> None:
     )
     pl.add_argument(
         "--path-tolerance-mm",
-        type=float,
+        type=cli_number,
         metavar="MM",
         help="largest TCP deviation from the input path on its straight parts, mm (default "
         "0.01, an assumption: the planner's TCP target; corner blends add their own)",
@@ -208,14 +247,14 @@ def speed_args(parser: Any) -> None:
 
     parser.add_argument(
         "--min-speed-ratio",
-        type=float,
+        type=cli_number,
         metavar="RATIO",
         help="lowest spray speed / commanded speed on the spraying parts, in (0, 1]; below it "
         f"the plan is infeasible (default {PlanOptions.min_speed_ratio:g}, an assumption)",
     )
     parser.add_argument(
         "--corner-tolerance-mm",
-        type=float,
+        type=cli_number,
         metavar="MM",
         help="largest deviation of a corner blend sized to the robot from the input path, mm "
         f"(default {PlanOptions.corner_tolerance * 1000:g}, an assumption: like a controller "
@@ -229,7 +268,7 @@ def verdict_args(parser: Any) -> None:
 
     parser.add_argument(
         "--tolerance-mm",
-        type=float,
+        type=cli_number,
         default=TOLERANCE_MM,
         metavar="MM",
         help="the verification fails when the largest TCP error along a world axis exceeds "
@@ -237,7 +276,7 @@ def verdict_args(parser: Any) -> None:
     )
     parser.add_argument(
         "--max-saturation",
-        type=float,
+        type=cli_number,
         default=MAX_SATURATION_PERCENT,
         metavar="PERCENT",
         help="the verification fails when more than this share of the samples has a joint at "

@@ -58,6 +58,18 @@ def _finite_number(value) -> bool:
     )
 
 
+def _check_plan_arguments(path: object, robot: object, options: object) -> None:
+    """InputError for arguments of :func:`plan` of the wrong type (not AttributeError later)."""
+    for value, kind, name in ((path, SprayPath, "path"), (robot, Robot, "robot")):
+        if not isinstance(value, kind):
+            hint = " (robots.load(name) gives one)" if name == "robot" else ""
+            raise InputError(
+                f"expected a {kind.__name__}{hint}, found {type(value).__name__}", where=name
+            )
+    if options is not None and not isinstance(options, PlanOptions):
+        raise InputError(f"expected PlanOptions, found {type(options).__name__}", where="options")
+
+
 def _validate_options(opts: PlanOptions) -> None:
     if opts.speed is not None and not (np.isfinite(opts.speed) and opts.speed > 0):
         raise InputError(
@@ -149,6 +161,7 @@ def plan(path: SprayPath, robot: Robot, options: PlanOptions | None = None) -> P
         Bad options, a path no redundancy value can reach (outside the robot's reach) or one
         whose coordinates look like metres (:func:`planner.path.waypoints.check_units`).
     """
+    _check_plan_arguments(path, robot, options)
     opts = options or PlanOptions()
     _validate_options(opts)
     check_units(path, reach_estimate(robot))

@@ -15,6 +15,7 @@ from planner.path.deviation import (
     PathReference,
 )
 from planner.redundancy import RedundancyOptions, RedundancyResult
+from robots.errors import InputError
 from robots.model import Robot
 
 if TYPE_CHECKING:
@@ -98,6 +99,45 @@ class PlanOptions:
     backoff: float = 0.15
     clearance_rule: str = "refuse"
     tolerance: float = 1e-5
+
+    def __post_init__(self) -> None:
+        _check_option_types(self)
+
+
+#: The PlanOptions fields that are numbers (SI units; ``speed`` may also be None).
+_NUMBER_OPTIONS = (
+    "speed",
+    "rate_hz",
+    "spacing",
+    "blend_radius",
+    "corner_angle_deg",
+    "backoff",
+    "min_speed_ratio",
+    "corner_tolerance",
+    "overrun",
+)
+
+
+def _check_option_types(opts: PlanOptions) -> None:
+    """InputError (naming the field) for a PlanOptions field of the wrong type (a string speed)."""
+    for name in (*_NUMBER_OPTIONS, "tolerance"):
+        v = getattr(opts, name)
+        if v is None and name == "speed":
+            continue
+        if isinstance(v, (bool, np.bool_)) or not isinstance(
+            v, (int, float, np.integer, np.floating)
+        ):
+            raise InputError(f"expected a number, found {type(v).__name__} {v!r:.40}", where=name)
+    if not isinstance(opts.redundancy, RedundancyOptions):
+        raise InputError(
+            f"expected RedundancyOptions, found {type(opts.redundancy).__name__}",
+            where="redundancy",
+        )
+    for name in ("progress", "return_home"):
+        if not isinstance(getattr(opts, name), (bool, np.bool_)):
+            raise InputError(
+                f"expected True or False, found {getattr(opts, name)!r:.40}", where=name
+            )
 
 
 #: Spacing (m) of the resampling the TCP's allowed deviation on smooth runs is measured on.

@@ -130,7 +130,9 @@ def read_joint_names(keys: TomlTable, dof: int, default: list[str] | None = None
     if (
         not isinstance(raw, list)
         or len(raw) != dof
-        or not all(isinstance(n, str) and n.strip() and "," not in n for n in raw)
+        or not all(
+            isinstance(n, str) and n.strip() and n.isprintable() and "," not in n for n in raw
+        )
         or len(set(raw)) != dof
     ):
         raise keys.err(

@@ -117,7 +117,8 @@ def run_coat(
 ) -> dict[str, Any]:
     """Predict the coat of a plan directory and write it to ``outdir`` (all or nothing); with
     ``progress`` a status line with the elapsed time on stderr while it predicts."""
-    out = OutputDir(outdir, force=force)
+    plan = Path(plan_dir)  # the plan's files are inputs: a forced OUTDIR must not hold them
+    out = OutputDir(outdir, force=force, inputs=[plan / "report.json", plan / "trajectory.csv"])
     with out:
         traj, label = motion(plan_dir, source, sim_dir, robot)
         with working("predicting the film", progress):

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import json
 import os
 import tempfile
 from collections.abc import Callable
@@ -27,7 +26,7 @@ from planner.conventions import (
     trajectory_columns,
 )
 from robots.errors import InputError
-from robots.textfile import read_text
+from robots.textfile import excerpt, numeric_row_ok, read_text, text_lines
 
 #: Largest trajectory file read, and largest number of samples (the planner writes no larger
 #: file: planner.pipeline); defined once in planner.conventions.
@@ -84,21 +83,28 @@ def read_trajectory(
         non-finite value (with its line), fewer than two rows, or non-increasing time.
     """
     src = str(path)
-    lines = read_text(path, "trajectory CSV", MAX_TRAJECTORY_BYTES).splitlines()
+    lines = text_lines(read_text(path, "trajectory CSV", MAX_TRAJECTORY_BYTES))
     header_line = None
     for i, line in enumerate(lines):
-        if line.strip() and not line.lstrip().startswith("#"):
+        if line.strip(" \t") and not line.lstrip(" \t").startswith("#"):
             header_line = i
             break
     if header_line is None:
         raise InputError("no header line (expected t,q1..qN,qd1..qdN,qdd1..qddN)", source=src)
-    header = [h.strip() for h in lines[header_line].split(",")]
+    header = [h.strip(" \t") for h in lines[header_line].split(",")]
+    if header[0] != "t":  # not a trajectory file: quote nothing of it
+        raise InputError(
+            "expected the header t,q1..qN,qd1..qdN,qdd1..qddN, found a line that is not a "
+            "trajectory header (not a trajectory CSV?)",
+            source=src,
+            where=header_line + 1,
+        )
     events = header[-len(TRAJECTORY_EVENT_COLUMNS) :] == list(TRAJECTORY_EVENT_COLUMNS)
     n = (len(header) - 1 - (len(TRAJECTORY_EVENT_COLUMNS) if events else 0)) // 3
     if n < 1:
         raise InputError(
             f"expected the header t,q1..qN,qd1..qdN,qdd1..qddN (N >= 1), found "
-            f"{lines[header_line][:60]!r}",
+            f"{excerpt(lines[header_line])}",
             source=src,
             where=header_line + 1,
         )
@@ -112,7 +118,7 @@ def read_trajectory(
         )
     if header != trajectory_header(n, events):
         raise InputError(
-            f"header {','.join(header[:6])}... does not match "
+            f"header {excerpt(','.join(header))} does not match "
             f"{','.join(trajectory_header(n, events)[:6])}...",
             source=src,
             where=header_line + 1,
@@ -120,7 +126,7 @@ def read_trajectory(
     rows, numbers = [], []
     for i in range(header_line + 1, len(lines)):
         line = lines[i]
-        if not line.strip() or line.lstrip().startswith("#"):
+        if not line.strip(" \t") or line.lstrip(" \t").startswith("#"):
             continue
         parts = line.split(",")
         if len(parts) != len(header):
@@ -134,11 +140,13 @@ def read_trajectory(
                 where=i + 1,
             )
         try:
+            if not numeric_row_ok(line):
+                raise ValueError(line)
             vals = [float(x) for x in parts]
         except ValueError:
             col, text = next((h, x) for h, x in zip(header, parts) if not _is_float(x))
             raise InputError(
-                f"expected a number in column '{col}', found {_short(text)}",
+                f"expected a number in column '{col}', found {excerpt(text)}",
                 source=src,
                 where=i + 1,
             ) from None
@@ -166,15 +174,12 @@ def read_trajectory(
 
 def _is_float(text: str) -> bool:
     try:
+        if not numeric_row_ok(text):
+            return False
         float(text)
     except ValueError:
         return False
     return True
-
-
-def _short(text: str, n: int = 40) -> str:
-    """repr of a field, cut to ``n`` characters for messages."""
-    return repr(text) if len(text) <= n else repr(text[:n]) + "..."
 
 
 def check_uniform_time(t: np.ndarray, source: str, tol: float = 1e-6) -> float:
@@ -222,100 +227,5 @@ def atomic_write_text(path: Path, text: str) -> Path:
     return atomic_write(path, lambda fh: fh.write(data))
 
 
-class OutputDir:
-    """Write a set of files into OUTDIR atomically: all of them, or none.
-
-    Files are written into a temporary directory beside OUTDIR and moved into place only by
-    :meth:`commit`; an error or Ctrl-C before that leaves OUTDIR as it was.  An existing
-    non-empty OUTDIR is refused unless ``force``.
-    """
-
-    #: Outputs of a previous run that a forced run removes, so that a stale trajectory.csv is
-    #: never left beside a report that says the new plan is infeasible.
-    OWN_SUFFIXES = (".csv", ".json", ".png", ".yaml")
-
-    def __init__(self, outdir: str | Path, force: bool = False):
-        self.outdir = Path(outdir)
-        self.force = force
-        src = str(self.outdir)
-        if self.outdir.is_symlink() and not self.outdir.exists():
-            raise InputError("expected an output directory, found a dangling symbolic link", src)
-        if self.outdir.exists():
-            if not self.outdir.is_dir():
-                raise InputError("exists and is not a directory", source=src)
-            if any(self.outdir.iterdir()) and not force:
-                raise InputError(
-                    "output directory exists and is not empty (use --force to replace its files)",
-                    source=src,
-                )
-        try:  # a parent that is a file, a read-only or virtual file system (/proc): bad input
-            self.outdir.parent.mkdir(parents=True, exist_ok=True)
-            self.tmp = Path(
-                tempfile.mkdtemp(prefix=f".{self.outdir.name}.", dir=self.outdir.parent)
-            )
-        except OSError as exc:
-            found = (
-                "a parent that is a file"
-                if isinstance(exc, (FileExistsError, NotADirectoryError))
-                else f"it cannot be created ({exc.strerror or exc})"
-            )
-            raise InputError(f"expected a writable output directory, found {found}", src) from None
-        self.names: list[str] = []
-
-    def path(self, name: str) -> Path:
-        """Path of a file in the staging directory (for writers that need a path)."""
-        self.names.append(name)
-        return self.tmp / name
-
-    def write_text(self, name: str, text: str) -> None:
-        self.path(name).write_text(text, encoding="utf-8")
-
-    def write_json(self, name: str, data: dict) -> None:
-        self.write_text(name, json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n")
-
-    def commit(self) -> None:
-        """Move every staged file into OUTDIR (each by an atomic rename)."""
-        self.outdir.mkdir(parents=True, exist_ok=True)
-        staged = {f.name for f in self.tmp.iterdir()}
-        if self.force:
-            for old in self.outdir.iterdir():
-                if old.is_file() and old.suffix in self.OWN_SUFFIXES and old.name not in staged:
-                    old.unlink()
-        import shutil
-
-        for f in sorted(self.tmp.iterdir()):
-            target = self.outdir / f.name
-            if target.is_dir() and not target.is_symlink():  # a staged sub-directory replaces it
-                shutil.rmtree(target)
-            os.replace(f, target)
-        self.discard()
-
-    def discard(self) -> None:
-        """Remove the staging directory and what it holds."""
-        import shutil
-
-        shutil.rmtree(self.tmp, ignore_errors=True)
-
-    def __enter__(self) -> OutputDir:
-        return self
-
-    def __exit__(self, exc_type, exc, tb) -> None:
-        self.discard()
-
-
-def jsonable(x):
-    """numpy scalars/arrays to plain Python; non-finite floats to None (JSON has no NaN)."""
-    if isinstance(x, dict):
-        return {str(k): jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return jsonable(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        v = float(x)
-        return v if np.isfinite(v) else None
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, np.bool_):
-        return bool(x)
-    return x
+# The atomic output directory lives in its own module; re-exported here for its many importers.
+from planner.io.outdir import PLANNER_NAMES, OutputDir, jsonable  # noqa: E402, F401
