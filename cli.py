@@ -75,7 +75,7 @@ def _format(p) -> None:
 
 def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``plan`` sub-command's arguments."""
-    from planner.commands import planning_args, speed_args, verdict_args
+    from planner.commands import failure_plot_arg, planning_args, speed_args, verdict_args
     from planner.sim import CONTROLLERS
 
     pl.add_argument(
@@ -105,6 +105,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "--no-plots", action="store_true", help="skip the PNG plots (default: write them)"
     )
     _format(pl)
+    failure_plot_arg(pl)
     _progress(pl, "strokes (with --batch: over jobs)")
     speed_args(pl)
     pl.add_argument(
@@ -630,7 +631,7 @@ def _cmd_plan(args) -> int:
         result.report["warnings"] = warnings
         if getattr(args, "coat", False) and result.feasible:
             plan_coat(src, out, result, plots=not args.no_plots)
-        write_plan(out, result, plots=not args.no_plots, formats=(args.format,))
+        write_plan(out, result, not args.no_plots, (args.format,), args.failure_plot)
         code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
         verified = plan_verify(out, result, robot, verify) if result.feasible and verify else None
         out.commit()

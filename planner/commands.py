@@ -241,6 +241,16 @@ def planning_args(pl: Any) -> None:
     )
 
 
+def failure_plot_arg(parser: Any) -> None:
+    """``plan --failure-plot``: an infeasible plan also draws path3d.png with its failures."""
+    parser.add_argument(
+        "--failure-plot",
+        action="store_true",
+        help="with an infeasible plan, also write path3d.png, the path with each failure "
+        "marked (default: an infeasible plan writes report.json only)",
+    )
+
+
 def speed_args(parser: Any) -> None:
     """``plan``'s spray speed requirement and corner tolerance (their defaults from PlanOptions)."""
     from planner.pipeline import PlanOptions

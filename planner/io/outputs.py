@@ -139,9 +139,9 @@ class RedundancyPlot:
 
 class PathPlot:
     """``path3d.png``: the strokes in 3-D with their spray axes, the obstacles, the arm at a few
-    samples (and where a plan fails, for a library caller that draws an infeasible plan)."""
+    samples and, for an infeasible plan (``plan --failure-plot``), where it fails."""
 
-    plot, needs_trajectory, infeasible = True, False, False
+    plot, needs_trajectory, infeasible = True, False, True
 
     def write(self, out: OutputDir, plan: Plan) -> None:
         from planner.io import plots as P
@@ -329,7 +329,11 @@ FORMATS: tuple[str, ...] = ("csv", "ros2")
 
 
 def write_plan(
-    out: OutputDir, plan: Plan, plots: bool = True, formats: tuple[str, ...] = ("csv",)
+    out: OutputDir,
+    plan: Plan,
+    plots: bool = True,
+    formats: tuple[str, ...] = ("csv",),
+    failure_plot: bool = False,
 ) -> None:
     """Stage the plan's files in ``out`` (call ``out.commit()`` afterwards): every writer of
     :data:`WRITERS` in order, the plots only with ``plots``, a writer with a ``format`` only
@@ -338,7 +342,8 @@ def write_plan(
     file and the path (:mod:`planner.io.plausibility`), printed on stderr.
 
     An infeasible plan gets only ``report.json`` (where and why; README "Use"): no
-    ``trajectory.csv`` and no plots (a half-made plan is not an output).  The files
+    ``trajectory.csv`` and no plots (a half-made plan is not an output); with ``failure_plot``
+    (``plan --failure-plot``) also ``path3d.png``, the path with each failure marked.  The files
     come first; then the plots against time are drawn in a forked worker while this process draws
     those along the path (:mod:`planner.io.plot_worker`; one after the other where it cannot
     fork).
@@ -355,7 +360,14 @@ def write_plan(
         for w in WRITERS.values()
         if (plots or not w.plot)
         and getattr(w, "format", None) in (None, *formats)
-        and (has_trajectory or (getattr(w, "infeasible", False) and not w.needs_trajectory))
+        and (
+            has_trajectory
+            or (
+                getattr(w, "infeasible", False)
+                and not w.needs_trajectory
+                and (failure_plot or not w.plot)
+            )
+        )
     ]
     for writer in chosen:
         if not writer.plot:
