@@ -21,6 +21,9 @@ paths, and two runs on two machines benchmark the same samples.  Groups:
 ``s001-line``, ``s001-circle``
     Seed 001's back-and-forth line and circle (:mod:`planner.sim.seed001` geometry) on ``spray6``, as
     spray strokes at the seed's mean TCP speed over its 2 s.
+``urdf-spray6``
+    spray6 described by a URDF (``examples/spray6_urdf.toml``), which the loader finds to be
+    a UR-type arm and solves in closed form; random-spray6's strokes (issue 16's URDF case).
 ``corners-rectangle``, ``corners-serpentine``
     Corner-rich single strokes on ``suspended7`` at 300 mm/s (issue 17): the seed 000 Table 7
     rectangle with its four sharp corners, and a 600 x 400 mm serpentine raster at 50 mm pitch as
@@ -37,6 +40,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -93,6 +97,8 @@ SPEED_CORNERS = 0.3
 SERPENTINE = (0.6, 0.4, 0.05)
 #: The cases the planner's per-sample time target applies to (corner-rich, issue 17).
 CORNER_CASES = ("corners-rectangle", "corners-serpentine", "shell")
+#: The URDF description of spray6 (examples/), which the loader solves in closed form.
+URDF_SPRAY6 = Path(__file__).resolve().parents[1] / "examples" / "spray6_urdf.toml"
 #: Shapes of the scaling paths (copies of a 1 m stroke each).
 SCALING_SHAPES = ("circle", "square")
 
@@ -170,6 +176,7 @@ def case_names(quick: bool = False) -> list[str]:
         ["s000-rectangle", "s000-circle", "s002-puma-rail", "s002-rv2fb-rail"]
         + [f"random-{name}" for name in robots.bundled_names()]
         + ["shell", "s001-line", "s001-circle", "corners-rectangle", "corners-serpentine"]
+        + ["urdf-spray6"]
     )
 
 
@@ -469,6 +476,19 @@ def build_case(name: str, quick: bool = False) -> Case:
                 "random",
                 f"{count} seeded random smooth strokes (seed {SEED}, stream {stream})",
             )
+    if name == "urdf-spray6":
+        # spray6 described by a URDF (examples/spray6_urdf.toml): the loader finds its UR-type
+        # closed form; the same random strokes as random-spray6, so the two rows compare
+        robot = robots.load(str(URDF_SPRAY6))
+        count = RANDOM_COUNT[1] if quick else RANDOM_COUNT[0]
+        return Case(
+            name,
+            str(URDF_SPRAY6),
+            random_strokes(robot, count, _random_stream("spray6")),
+            RANDOM_SPEED["spray6"],
+            "urdf",
+            f"spray6 from its URDF ({robot.solver.split(';')[0]}), random-spray6's strokes",
+        )
     if name == "shell":
         path = patterns.shell_raster()
         if quick:  # assumption: the first 4 passes show the same behaviour at a third of the cost

@@ -16,6 +16,9 @@ TARGET_IK_RATIO = 50.0
 TARGET_MS_PER_SAMPLE = 0.3
 TARGET_EXPONENT = (0.9, 1.1)
 TARGET_LONG_STROKE_RATIO = 1.5
+#: A URDF arm solved in closed form against the bundled one. assumption: 1.5x (the same closed
+#: form; the URDF's mount and tool make the poses differ in the last digits only).
+TARGET_URDF_RATIO = 1.5
 
 
 def targets(result: dict) -> list[dict]:
@@ -25,7 +28,31 @@ def targets(result: dict) -> list[dict]:
     out += _scaling_targets(result)
     out += _qp_time_targets(result)
     out += _sweep_targets(result)
+    out += _urdf_targets(result)
     return out
+
+
+def _urdf_targets(result: dict) -> list[dict]:
+    """Issue 16: a URDF arm found to be a closed form plans at the closed form's speed (its
+    time per sample within 1.5x of the bundled description's on the same strokes)."""
+    from planner.redundancy import RedundancyOptions
+
+    method = f"qp-{RedundancyOptions().solver}"
+    rows = {r["case"]: r for r in result["rows"] if r["method"] in (method, "fixed")}
+    urdf, own = rows.get("urdf-spray6"), rows.get("random-spray6")
+    if not urdf or not own or not urdf["time_per_sample_ms"] or not own["time_per_sample_ms"]:
+        return []
+    ratio = urdf["time_per_sample_ms"] / own["time_per_sample_ms"]
+    return [
+        {
+            "name": "URDF spray6 (closed form found) vs bundled spray6, time per sample",
+            "required": f"<= {TARGET_URDF_RATIO:g}x",
+            "measured": ratio,
+            "detail": f"{urdf['time_per_sample_ms']:.3f} vs {own['time_per_sample_ms']:.3f} ms "
+            f"({urdf['method']})",
+            "met": bool(ratio <= TARGET_URDF_RATIO),
+        }
+    ]
 
 
 def _sweep_targets(result: dict) -> list[dict]:
