@@ -181,6 +181,13 @@ def urdf_arm(keys, base_dir: Path) -> URDFArm:
     except Exception as exc:  # pinocchio raises ValueError/RuntimeError with the parser's text
         detail = first_line(native.text) or first_line(str(exc), 300)
         raise RobotDescriptionError(f"unreadable URDF: {detail}", source=str(path)) from None
+    try:  # names reach Python as str: bytes that are not UTF-8 fail there, not in the parser
+        _ = [str(n) for n in model.names] + [str(f.name) for f in model.frames]
+    except UnicodeDecodeError:
+        raise RobotDescriptionError(
+            "expected joint and link names in UTF-8 text, found bytes that are not UTF-8",
+            source=str(path),
+        ) from None
     if model.nq != model.nv or model.nq == 0:
         raise RobotDescriptionError(
             f"expected revolute/prismatic joints only (nq == nv > 0), found nq={model.nq}, "

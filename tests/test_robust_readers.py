@@ -225,3 +225,28 @@ def test_rail_axis_close_to_unit_is_normalised_and_names_are_used(tmp_path):
 @pytest.mark.parametrize("name", sorted(p.stem for p in BUNDLED.glob("*.toml")))
 def test_bundled_robots_are_within_the_sane_bounds(name):
     robots.load(name)
+
+
+def test_urdf_names_that_are_not_utf8_are_refused(tmp_path):
+    # found by make fuzz: a joint name with bytes that are not UTF-8 parsed, then failed when
+    # the name reached Python (UnicodeDecodeError, a crash); now one line naming the file
+    import robots
+    from robots.errors import RobotDescriptionError
+
+    urdf = (
+        b'<?xml version="1.0"?>\n<robot name="two">\n  <link name="base"/>\n'
+        b'  <link name="l1"><inertial><mass value="2.0"/><origin xyz="0 0 0.1"/>\n'
+        b'    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>\n'
+        b'  <link name="tool"/>\n'
+        b'  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>\n'
+        b'    <origin xyz="0 0 0.3" rpy="0 0 0"/><axis xyz="0 0 1"/>\n'
+        b'    <limit lower="-3" upper="3" effort="10" velocity="1"/></joint>\n'
+        b'  <joint name="j\xedEc2" type="revolute"><parent link="l1"/><child link="tool"/>\n'
+        b'    <origin xyz="0.4 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/>\n'
+        b'    <limit lower="-2" upper="2" effort="10" velocity="1"/></joint>\n</robot>\n'
+    )
+    (tmp_path / "arm.urdf").write_bytes(urdf)
+    toml = tmp_path / "r.toml"
+    toml.write_text('kind = "urdf"\nurdf = "arm.urdf"\ntcp_frame = "tool"\n')
+    with pytest.raises(RobotDescriptionError, match="not UTF-8"):
+        robots.load(str(toml))
