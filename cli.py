@@ -532,6 +532,7 @@ def _run(args: argparse.Namespace) -> int:
         signals.raise_if_signalled()  # a library swallowed the signal's exception
         return code
     except Exception as exc:
+        signals.raise_if_signalled()  # ... or turned it into its own error (a C extension)
         if isinstance(exc, InputError):
             code, text = EXIT_INPUT, f"sprayplan: error: {exc}"
         elif isinstance(exc, InfeasibleError):

@@ -127,17 +127,19 @@ def read_joint_names(keys: TomlTable, dof: int, default: list[str] | None = None
     if not keys.has("joint_names"):
         return list(default) if default is not None else [f"q{i + 1}" for i in range(dof)]
     raw = keys.table["joint_names"]
-    if (
-        not isinstance(raw, list)
-        or len(raw) != dof
-        or not all(
-            isinstance(n, str) and n.strip() and n.isprintable() and "," not in n for n in raw
-        )
-        or len(set(raw)) != dof
+    if not (
+        isinstance(raw, list)
+        and len(raw) == dof
+        and all(isinstance(n, str) and n.strip() and n.isprintable() and "," not in n for n in raw)
     ):
         raise keys.err(
             "joint_names",
-            f"expected {dof} distinct non-empty names without commas (arm joints, then the "
+            f"expected {dof} non-empty names (strings without commas; arm joints, then the "
             f"rail), found {raw!r}"[:300],
         )
+    seen: set[str] = set()
+    for name in raw:
+        if name in seen:
+            raise keys.err("joint_names", f"expected distinct names, found {name[:40]!r} twice")
+        seen.add(name)
     return [str(n) for n in raw]

@@ -165,8 +165,9 @@ def test_batched_tcp_speed_equals_the_jacobian(name: str) -> None:
 
 def test_trajectory_and_report_are_written_first() -> None:
     names = list(outputs.WRITERS)
-    assert names[:2] == ["trajectory", "report"]
-    assert all(outputs.WRITERS[n].plot for n in names[2:])
+    files = [n for n in names if not outputs.WRITERS[n].plot]  # trajectory, ros2, report
+    assert names[: len(files)] == files  # every file before the first plot
+    assert files[0] == "trajectory" and "report" in files
 
 
 def test_failure_points_lie_on_their_stroke() -> None:

@@ -159,11 +159,17 @@ sys.path.insert(0, {root!r})
 from planner.io import signals
 signals.install()
 threading.Timer(0.01, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
-try:
+
+
+def run(argv):
     import trimesh  # catches BaseException inside: without the held signals, the Ctrl-C is lost
-except KeyboardInterrupt as exc:
-    sys.exit(signals.exit_code(exc))
-sys.exit(0)
+
+    return 0
+
+
+# guarded, as cli.main: an interrupt that a C extension's initialisation turned into its own
+# error (the signal may land in numpy's import) is still an interrupt
+sys.exit(signals.guarded(run, []))
 """
 
 

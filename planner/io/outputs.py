@@ -313,12 +313,12 @@ def _tcp_speed(robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
 #: needs (trajectory, report) first, then the plots.
 WRITERS: dict[str, Writer] = {
     "trajectory": TrajectoryWriter(),
+    "ros2": Ros2TrajectoryWriter(),
     "report": ReportWriter(),
     "indicators": IndicatorsPlot(),
     "redundancy": RedundancyPlot(),
     "path3d": PathPlot(),
     "clearance": ClearancePlot(),
-    "ros2": Ros2TrajectoryWriter(),
     "joints": JointsPlot(),
     "speed": SpeedPlot(),
 }

@@ -128,6 +128,14 @@ def guarded(main: Any, argv: list[str]) -> int:
     except KeyboardInterrupt as exc:
         print(f"sprayplan: {interrupted_message(exc)}", file=sys.stderr)
         return exit_code(exc)
+    except Exception:
+        if _received is None:
+            raise
+        # the interrupt arrived inside a C extension's initialisation, which turned it into its
+        # own error (pybind11: "ImportError: initialization failed"): it is still an interrupt
+        interrupt = Interrupted(_received)
+        print(f"sprayplan: {interrupted_message(interrupt)}", file=sys.stderr)
+        return exit_code(interrupt)
 
 
 @contextlib.contextmanager
