@@ -476,19 +476,6 @@ def build_case(name: str, quick: bool = False) -> Case:
                 "random",
                 f"{count} seeded random smooth strokes (seed {SEED}, stream {stream})",
             )
-    if name == "urdf-spray6":
-        # spray6 described by a URDF (examples/spray6_urdf.toml): the loader finds its UR-type
-        # closed form; the same random strokes as random-spray6, so the two rows compare
-        robot = robots.load(str(URDF_SPRAY6))
-        count = RANDOM_COUNT[1] if quick else RANDOM_COUNT[0]
-        return Case(
-            name,
-            str(URDF_SPRAY6),
-            random_strokes(robot, count, _random_stream("spray6")),
-            RANDOM_SPEED["spray6"],
-            "urdf",
-            f"spray6 from its URDF ({robot.solver.split(';')[0]}), random-spray6's strokes",
-        )
     if name == "shell":
         path = patterns.shell_raster()
         if quick:  # assumption: the first 4 passes show the same behaviour at a third of the cost
@@ -507,6 +494,16 @@ def build_case(name: str, quick: bool = False) -> Case:
             "seed001",
             f"seed 001 {name[5:]} geometry at its mean speed {speed * 1000:.0f} mm/s",
         )
+    case = _added_case(name, quick)
+    if case is not None:
+        return case
+    raise InputError(
+        f"unknown case {name!r}; expected one of {', '.join(case_names())}", where="--cases"
+    )
+
+
+def _added_case(name: str, quick: bool) -> Case | None:
+    """The corner-rich cases (issue 17) and the URDF case (issue 16), or None."""
     if name == "corners-rectangle":
         return Case(
             name,
@@ -527,6 +524,17 @@ def build_case(name: str, quick: bool = False) -> Case:
             f"serpentine raster {w * 1000:.0f} x {h * 1000:.0f} mm, {pitch * 1000:.0f} mm pitch, "
             "one stroke at 300 mm/s",
         )
-    raise InputError(
-        f"unknown case {name!r}; expected one of {', '.join(case_names())}", where="--cases"
-    )
+    if name == "urdf-spray6":
+        # spray6 described by a URDF (examples/spray6_urdf.toml): the loader finds its UR-type
+        # closed form; the same random strokes as random-spray6, so the two rows compare
+        robot = robots.load(str(URDF_SPRAY6))
+        count = RANDOM_COUNT[1] if quick else RANDOM_COUNT[0]
+        return Case(
+            name,
+            str(URDF_SPRAY6),
+            random_strokes(robot, count, _random_stream("spray6")),
+            RANDOM_SPEED["spray6"],
+            "urdf",
+            f"spray6 from its URDF ({robot.solver.split(';')[0]}), random-spray6's strokes",
+        )
+    return None
