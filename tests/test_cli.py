@@ -104,12 +104,18 @@ def test_bad_options_exit_2(circle_csv, tmp_path, capsys, args, match):
     assert code == 2 and match in capsys.readouterr().err
 
 
-def test_failure_plot_draws_an_infeasible_plan_on_request(tmp_path):
-    # the same infeasible line: with --failure-plot, path3d.png beside report.json, nothing else
+def _line_beyond_a_fixed_rail(tmp_path) -> Path:
+    """A line puma-rail with the rail held at 0 cannot follow (it leaves its reach)."""
     src = tmp_path / "line.csv"
     xs = np.linspace(0.6, -1.3, 40)
     rows = "\n".join(f"{x * 1000:.1f},450,300,0,0,-1" for x in xs)
     src.write_text("x,y,z,nx,ny,nz\n" + rows + "\n")
+    return src
+
+
+def test_failure_plot_draws_an_infeasible_plan_on_request(tmp_path):
+    # the same infeasible line: with --failure-plot, path3d.png beside report.json, nothing else
+    src = _line_beyond_a_fixed_rail(tmp_path)
     out = tmp_path / "out"
     argv = ["plan", str(src), "--robot", "puma-rail", "--speed", "250", "--redundancy", "fixed"]
     assert cli.main([*argv, "-o", str(out), "--failure-plot"]) == 1
@@ -119,10 +125,7 @@ def test_failure_plot_draws_an_infeasible_plan_on_request(tmp_path):
 
 def test_infeasible_plan_exit_1_report_only(tmp_path):
     # puma-rail with the rail held at 0 cannot follow a path that leaves its reach
-    src = tmp_path / "line.csv"
-    xs = np.linspace(0.6, -1.3, 40)
-    rows = "\n".join(f"{x * 1000:.1f},450,300,0,0,-1" for x in xs)
-    src.write_text("x,y,z,nx,ny,nz\n" + rows + "\n")
+    src = _line_beyond_a_fixed_rail(tmp_path)
     out = tmp_path / "out"
     code = cli.main(
         [
