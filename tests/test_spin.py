@@ -125,3 +125,20 @@ def test_bad_spin_job_key_exits_2_naming_it(tmp_path, line, expect):
     assert run.returncode == 2
     assert f"'{expect}'" in run.stderr and len(run.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "o").exists()
+
+
+def test_a_stroke_the_branch_never_reaches_keeps_finite_poses():
+    # puma-rail with the rail held at 0 reaches none of this line: the stroke fails, and its
+    # poses stay the given ones (the pin implies no spin where there is no joint value)
+    pr = robots.load("puma-rail")
+    xs = np.linspace(1.6, 1.9, 20)
+    p = np.c_[xs, np.full(20, 0.45), np.full(20, 0.3)]
+    path = SprayPath([make_stroke(p, np.tile([0.0, 0.0, -1.0], (20, 1)))])
+    opts = PlanOptions(speed=0.25, redundancy=RedundancyOptions(method="fixed"))
+    try:
+        result = plan(path, pr, opts)
+    except InputError:  # out of reach for every rail value: refused before the redundancy stage
+        pytest.skip("the line is out of reach for every rail position")
+    assert not result.feasible
+    st = result.strokes[0]
+    assert np.isfinite(st.poses).all() and np.isfinite(st.spin).all()

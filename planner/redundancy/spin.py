@@ -150,8 +150,10 @@ def pinned_spin(
     phi = sigma (c - q_last), with q_last the free last joint at spin 0, unwrapped."""
     q = robot.ik_branch(T, r, branch, limits=False)[:, pin.joint]
     good = ~np.isnan(q)
-    if good.any():  # gaps (the pose unreachable) take the nearest good value: they fail anyway
-        q = np.interp(np.arange(q.size), np.nonzero(good)[0], np.unwrap(q[good]))
+    if not good.any():  # the branch reaches no pose (an infeasible stroke): the poses as given
+        return np.zeros(q.size)
+    # gaps (a pose unreachable) take the nearest good value: the stroke fails there anyway
+    q = np.interp(np.arange(q.size), np.nonzero(good)[0], np.unwrap(q[good]))
     phi = pin.sigma * (pin.value - q)
     return phi - 2 * math.pi * np.round(phi[0] / (2 * math.pi))
 
