@@ -60,6 +60,9 @@ W_SMOOTH = 1e-6
 #: time law and the sampled output meet the limits, the linearised NLP only near them.
 #: assumption: 90 %.
 LIMIT_SHARE = 0.9
+#: Samples beyond a window on which its path derivatives are taken: more than the 3 that a
+#: third difference reaches, so the window's own values are those of the whole stroke.
+_DERIVATIVE_PAD = 8
 #: How far a slow stretch's window reaches either side, m. assumption: 60 mm (three QP knots).
 WINDOW_WIDENING = 0.06
 
@@ -211,15 +214,23 @@ def _slow_windows(s: np.ndarray, cap: np.ndarray) -> list[np.ndarray]:
 
 
 def _refined(robot, T, s, best, basis, window, v, trust, margin) -> RedundancyResult | str:
-    """One NLP step over one window: the candidate result, or why there is none."""
+    """One NLP step over one window: the candidate result, or why there is none.
+
+    dq/dr and the path derivatives are needed on the window only: they are computed on it and
+    :data:`_DERIVATIVE_PAD` samples either side (the third difference reaches 3 samples), so a
+    step costs the window's size, not the stroke's."""
     r = best.r
-    Q = _dq_dr(robot, T, r, best.branch, best.q)
-    if not np.isfinite(Q[window]).all():
+    lo, hi = (
+        max(int(window[0]) - _DERIVATIVE_PAD, 0),
+        min(int(window[-1]) + _DERIVATIVE_PAD + 1, s.size),
+    )
+    Q = _dq_dr(robot, T[lo:hi], r[lo:hi], best.branch, best.q[lo:hi])
+    if not np.isfinite(Q[window - lo]).all():
         return "dq/dr undefined on the stroke"
     step_grid = max(1, int(round(GRID_SPACING / max(float(np.median(np.diff(s))), 1e-6))))
     grid = np.unique(np.append(window[::step_grid], window[-1]))
     cols = np.nonzero(np.abs(basis[window]).sum(axis=0) > 0)[0]
-    step = _Step(robot, s, best.q, Q, basis[:, cols], grid, v)
+    step = _Step(robot, s[lo:hi], best.q[lo:hi], Q, basis[lo:hi, cols], grid - lo, v)
     found = step.solve(trust, margin, robot.lower, robot.upper)
     if found is None:
         return "IPOPT did not converge"
