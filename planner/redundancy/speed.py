@@ -62,6 +62,7 @@ W_SMOOTH = 1e-6
 LIMIT_SHARE = 0.9
 #: Samples beyond a window on which its path derivatives are taken: more than the 3 that a
 #: third difference reaches, so the window's own values are those of the whole stroke.
+#: assumption: 8 (any number above 3 gives the same values).
 _DERIVATIVE_PAD = 8
 #: How far a slow stretch's window reaches either side, m. assumption: 60 mm (three QP knots).
 WINDOW_WIDENING = 0.06

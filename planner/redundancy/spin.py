@@ -37,9 +37,10 @@ import numpy as np
 from robots.arm import ArmKinematics
 from robots.model import Robot
 
-#: Turn used to test whether the spin is the last joint alone, rad (small, not singular).
+#: Turn used to test whether the spin is the last joint alone, rad. assumption: 0.3 rad, large
+#: enough to tell a joint's motion from rounding, far from a wrap of pi.
 _PROBE = 0.3
-#: Agreement asked of that test, rad or m: the closed forms agree to 1e-12 and better.
+#: Agreement asked of that test, rad or m. assumption: 1e-9 (the closed forms agree to 1e-12).
 _SAME = 1e-9
 #: Spin modes besides a number (rad).
 SPIN_MODES = ("free", "fixed", "reference")
