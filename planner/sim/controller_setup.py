@@ -45,6 +45,7 @@ from planner.sim.dual_loop_design import INNER_LOOP_RATIO, DualLoopGains, design
 from planner.sim.identify import FeedforwardIdentification, identify_feedforward
 from planner.sim.plant_setup import PlantSetup
 from planner.sim.plants import Disturbance
+from planner.sim.robot_model import JointInertia
 from planner.sim.stability import pid_pole
 from robots.errors import InputError
 
@@ -192,11 +193,16 @@ def _dual_loop(setup: PlantSetup, gains: DualLoopGains) -> DualLoop:
     if inertia_at is None:  # coupled gains are designed only where M(q) is known
         raise InputError("expected the plant's M(q) for coupled gains, found none", where="plant")
 
-    def scaled(q: FloatArray) -> FloatArray:
-        return inertia_at(q) * scale  # M(q) diag(J per unit inertia)
+    if isinstance(inertia_at, JointInertia):
+        # M(q) diag(J per unit inertia), in a form the compiled closed loop recognises
+        matrix: Callable[[FloatArray], FloatArray] = inertia_at.scaled(scale)
+    else:
+
+        def matrix(q: FloatArray) -> FloatArray:
+            return inertia_at(q) * scale  # M(q) diag(J per unit inertia)
 
     return DualLoop(
-        kv=gains.kv, kp=gains.kp, ti=gains.ti, inertia_matrix=scaled, u_limit=setup.u_limit
+        kv=gains.kv, kp=gains.kp, ti=gains.ti, inertia_matrix=matrix, u_limit=setup.u_limit
     )
 
 

@@ -8,7 +8,6 @@ reference and their mean diagonal (kg m^2, rail kg), the gravity torque, and the
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Final
 
 import numpy as np
@@ -45,26 +44,52 @@ def friction(robot: Robot) -> tuple[FloatArray, FloatArray]:
     return viscous, coulomb
 
 
-def inertia_function(robot: Robot) -> Callable[[FloatArray], FloatArray]:
-    """``q -> M(q)``: the joint-space inertia (with armature) at one configuration, robot order.
+class JointInertia:
+    """``q -> M(q) diag(scale)``: the joint-space inertia (with armature), robot order.
 
     One pinocchio ``crba`` per call on a data object of its own (for a controller's hot loop).
+    The compiled closed loop (:mod:`planner.sim.controllers.closed_loop_compiled`) recognises this
+    class and evaluates the same matrix with its own CRBA.
+
+    Parameters
+    ----------
+    robot
+        The robot whose ``model`` (armature included) is used.
+    scale
+        Optional per-column factor (``M(q) * scale``, robot order), e.g. a velocity loop's ``J``
+        per unit inertia; ``None``: ``M(q)`` itself.
     """
-    model = robot.model
-    data = model.createData()
-    to_pin = np.asarray(robot.to_pinocchio(np.arange(robot.dof, dtype=float)), dtype=int)
-    order = np.argsort(to_pin)  # robot index -> pinocchio index
-    identity = bool(np.all(order == np.arange(robot.dof)))
-    crba = pin.crba
-    lower = np.tril_indices(robot.dof, -1)
-    upper = (lower[1], lower[0])
 
-    def inertia(q: FloatArray) -> FloatArray:
-        mp = np.array(crba(model, data, q if identity else q[to_pin]))  # upper triangle, armature
-        mp[lower] = mp[upper]  # crba fills the upper triangle only (cheaper than np.triu twice)
-        return mp if identity else mp[np.ix_(order, order)]
+    def __init__(self, robot: Robot, scale: FloatArray | None = None) -> None:
+        self.robot = robot
+        self.model = robot.model
+        self._data = self.model.createData()
+        self.to_pin = np.asarray(robot.to_pinocchio(np.arange(robot.dof, dtype=float)), dtype=int)
+        self._order = np.argsort(self.to_pin)  # robot index -> pinocchio index
+        self.identity = bool(np.all(self._order == np.arange(robot.dof)))
+        self._lower = np.tril_indices(robot.dof, -1)
+        self._upper = (self._lower[1], self._lower[0])
+        self.scale = None if scale is None else np.asarray(scale, dtype=float)
 
-    return inertia
+    def scaled(self, scale: FloatArray) -> JointInertia:
+        """The same arm's ``q -> M(q) * scale`` (columns scaled)."""
+        return JointInertia(self.robot, scale)
+
+    def unscaled(self, q: FloatArray) -> FloatArray:
+        """``M(q)`` [kg m^2; kg on a rail] at ``q`` (robot order)."""
+        mp = np.array(pin.crba(self.model, self._data, q if self.identity else q[self.to_pin]))
+        mp[self._lower] = mp[self._upper]  # crba fills the upper triangle only
+        return mp if self.identity else mp[np.ix_(self._order, self._order)]
+
+    def __call__(self, q: FloatArray) -> FloatArray:
+        """``M(q) * scale`` at ``q`` (robot order)."""
+        mp = self.unscaled(q)
+        return mp if self.scale is None else mp * self.scale
+
+
+def inertia_function(robot: Robot) -> JointInertia:
+    """``q -> M(q)``: the joint-space inertia (with armature) at one configuration, robot order."""
+    return JointInertia(robot)
 
 
 def inertia_samples(robot: Robot, q: FloatArray) -> FloatArray:

@@ -8,14 +8,15 @@ joints, commands, applied inputs, errors in rad, wall time in s).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Final
+from typing import Final, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.sim.controllers.interfaces import Controller, Plant, Reference
-from planner.sim.plants import Disturbance
+from planner.sim.plants import Disturbance, RigidBodyPlant, RobotOrderPlant
 from planner.sim.plants.validation import sample_times
 from robots.errors import InfeasibleError, InputError
 
@@ -109,6 +110,7 @@ def simulate(
     disturbance: Disturbance | None = None,
     q0: ArrayLike | None = None,
     qd0: ArrayLike | None = None,
+    engine: Literal["auto", "python", "compiled"] = "auto",
 ) -> Tracking:
     """Run ``controller`` against ``plant`` along a sampled joint reference.
 
@@ -130,6 +132,13 @@ def simulate(
         Passed to ``plant.step`` (e.g. :func:`planner.sim.plants.table7_disturbance`).
     q0, qd0
         Initial plant state; default the reference's first sample.
+    engine
+        ``"auto"`` (default): the compiled loop of
+        :mod:`~planner.sim.controllers.closed_loop_compiled` where it covers the plant,
+        controller and disturbance (the dual loop on the rigid plant), else the Python loop;
+        ``"python"``: always the Python loop (the reference); ``"compiled"``: the compiled
+        loop or an ``InputError`` where it does not apply.  Both give the same ``Tracking``
+        to rounding (``tests/test_sim_compiled.py``).
 
     Returns
     -------
@@ -143,6 +152,10 @@ def simulate(
         The closed loop diverged (overflow or a non-finite command), or a controller rejects
         its gains at this rate (:class:`~planner.sim.controllers.DualLoop`).
     """
+    if engine not in ("auto", "python", "compiled"):
+        raise InputError(
+            f"expected 'auto', 'python' or 'compiled', found {engine!r}", where="engine"
+        )
     n = plant.n_axes
     tt, (qr, qdr, qddr), h = _check_trajectory(
         t, {"q_ref": q_ref, "qd_ref": qd_ref, "qdd_ref": qdd_ref}, n
@@ -151,7 +164,22 @@ def simulate(
     controller.reset(h, n)
     nt = tt.size
     q_m, qd_m, q_t, u_c, u_a = (np.empty((nt, n)) for _ in range(5))
+    runner = None if engine == "python" else _compiled(plant, controller, disturbance)
+    if runner is None and engine == "compiled":
+        raise InputError(
+            f"the compiled loop does not cover {type(plant).__name__} with "
+            f"{type(controller).__name__} and this disturbance",
+            where="engine",
+        )
     start = time.perf_counter()
+    if runner is not None:
+        runner(tt, qr, qdr, qddr, q_m, qd_m, u_c)
+        wall = time.perf_counter() - start
+        q_t[:] = q_m  # the covered plants measure their exact state
+        u_a[:] = plant.applied_input(u_c)
+        return Tracking(
+            t=tt, q=q_m, qd=qd_m, q_true=q_t, u=u_c, u_applied=u_a, error=qr - q_t, wall_time=wall
+        )
     with np.errstate(over="raise", invalid="raise"):
         try:
             _run(plant, controller, tt, qr, qdr, qddr, h, disturbance, q_m, qd_m, q_t, u_c, u_a)
@@ -161,6 +189,17 @@ def simulate(
     return Tracking(
         t=tt, q=q_m, qd=qd_m, q_true=q_t, u=u_c, u_applied=u_a, error=qr - q_t, wall_time=wall
     )
+
+
+def _compiled(
+    plant: Plant, controller: Controller, disturbance: Disturbance | None
+) -> Callable[..., None] | None:
+    """The compiled loop for a rigid plant (numba imported only then), or ``None``."""
+    if not isinstance(plant, (RigidBodyPlant, RobotOrderPlant)):
+        return None
+    from planner.sim.controllers.closed_loop_compiled import compiled_run
+
+    return compiled_run(plant, controller, disturbance)
 
 
 def _check_commands(u_c: FloatArray, start: int, stop: int, tt: FloatArray) -> None:
