@@ -74,6 +74,7 @@ def run(seconds: float = 60.0) -> dict:
                 "simulated_s": seconds,
                 "wall_s": wall,
                 "realtime_factor": loop,
+                "realtime_factor_cpu": ver.tracking.realtime_factor_cpu,
                 "realtime_factor_end_to_end": seconds / wall,
                 "target": target,
                 "target_end_to_end": target_e2e,
@@ -94,7 +95,11 @@ def run(seconds: float = 60.0) -> dict:
         "benchmark": "simulation",
         "date": date.today().isoformat(),
         "commit": commit,
-        "machine": {"platform": platform.platform(), "cpus": os.cpu_count()},
+        "machine": {
+            "platform": platform.platform(),
+            "cpus": os.cpu_count(),
+            "load_average_1min": os.getloadavg()[0],
+        },
         "robot": robot.name,
         "rows": rows,
     }
@@ -111,10 +116,10 @@ def main(argv: list[str] | None = None) -> int:
     f = out / f"sim-{res['date']}-{res['commit']}.json"
     f.write_text(json.dumps(res, indent=2))
     print(
-        "| plant | controller | rate [Hz] | closed loop: sim s / wall s | end to end | "
-        "end to end per CPU s | target (loop / end to end) | met |"
+        "| plant | controller | rate [Hz] | closed loop: sim s / wall s | closed loop per CPU s | "
+        "end to end | end to end per CPU s | target (loop / end to end) | met |"
     )
-    print("|---|---|---:|---:|---:|---:|---|---|")
+    print("|---|---|---:|---:|---:|---:|---:|---|---|")
     for r in res["rows"]:
         e2e = "-" if r["target_end_to_end"] is None else f">= {r['target_end_to_end']:g}"
         met = "yes" if r["met"] else "NO"
@@ -122,13 +127,18 @@ def main(argv: list[str] | None = None) -> int:
             met += " / " + ("yes" if r["met_end_to_end"] else "NO")
         print(
             f"| {r['plant']} | {r['controller']} | {r['rate_hz']:g} | {r['realtime_factor']:.1f} | "
-            f"{r['realtime_factor_end_to_end']:.1f} | {r['simulated_s'] / r['cpu_s']:.1f} | "
+            f"{r['realtime_factor_cpu']:.1f} | {r['realtime_factor_end_to_end']:.1f} | {r['simulated_s'] / r['cpu_s']:.1f} | "
             f">= {r['target']:g} / {e2e} | {met} |"
         )
     print(
         "end to end = the whole simulate_references call: resampling, model set-up, for dff the PID pre-run and "
         "the feedforward fit (LAD and PSO), the closed loop and the metrics"
     )
+    print(
+        "met is judged on wall time; the rigid rows run the compiled loop "
+        "(planner.sim.controllers.closed_loop_compiled, numba, cached after its first compile)"
+    )
+    print(f"load average at the end: {os.getloadavg()[0]:.2f} (1 min)")
     print(f"wrote {f}")
     return 0
 

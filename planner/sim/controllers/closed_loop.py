@@ -45,6 +45,9 @@ class Tracking:
         Joint tracking error ``q_ref - q_true`` [rad].
     wall_time
         Wall-clock seconds spent in the time loop.
+    cpu_time
+        CPU seconds of this process spent in the time loop (``time.process_time``; a figure
+        that a loaded machine inflates less than ``wall_time``).
     """
 
     t: FloatArray
@@ -55,6 +58,7 @@ class Tracking:
     u_applied: FloatArray
     error: FloatArray
     wall_time: float
+    cpu_time: float = float("nan")
 
     @property
     def max_abs_error(self) -> FloatArray:
@@ -70,6 +74,11 @@ class Tracking:
     def realtime_factor(self) -> float:
         """Simulated seconds per wall-clock second."""
         return float((self.t[-1] - self.t[0]) / max(self.wall_time, 1e-12))
+
+    @property
+    def realtime_factor_cpu(self) -> float:
+        """Simulated seconds per CPU second of the time loop."""
+        return float((self.t[-1] - self.t[0]) / max(self.cpu_time, 1e-12))
 
 
 def _check_trajectory(
@@ -171,23 +180,39 @@ def simulate(
             f"{type(controller).__name__} and this disturbance",
             where="engine",
         )
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     if runner is not None:
         runner(tt, qr, qdr, qddr, q_m, qd_m, u_c)
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
         q_t[:] = q_m  # the covered plants measure their exact state
         u_a[:] = plant.applied_input(u_c)
         return Tracking(
-            t=tt, q=q_m, qd=qd_m, q_true=q_t, u=u_c, u_applied=u_a, error=qr - q_t, wall_time=wall
+            t=tt,
+            q=q_m,
+            qd=qd_m,
+            q_true=q_t,
+            u=u_c,
+            u_applied=u_a,
+            error=qr - q_t,
+            wall_time=wall,
+            cpu_time=cpu,
         )
     with np.errstate(over="raise", invalid="raise"):
         try:
             _run(plant, controller, tt, qr, qdr, qddr, h, disturbance, q_m, qd_m, q_t, u_c, u_a)
         except FloatingPointError as exc:
             raise InfeasibleError(f"closed loop diverged: {exc}") from exc
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     return Tracking(
-        t=tt, q=q_m, qd=qd_m, q_true=q_t, u=u_c, u_applied=u_a, error=qr - q_t, wall_time=wall
+        t=tt,
+        q=q_m,
+        qd=qd_m,
+        q_true=q_t,
+        u=u_c,
+        u_applied=u_a,
+        error=qr - q_t,
+        wall_time=wall,
+        cpu_time=cpu,
     )
 
 

@@ -74,7 +74,9 @@ class DualLoopArrays(NamedTuple):
 
 
 @njit(cache=True)
-def _velocity_gain(c: DualLoopArrays, y: FloatArray, ws: Workspace, mp: FloatArray, g: FloatArray) -> None:
+def _velocity_gain(
+    c: DualLoopArrays, y: FloatArray, ws: Workspace, mp: FloatArray, g: FloatArray
+) -> None:
     """``g = (M(y) * scale) * Kv`` (columns), robot order, by the compiled CRBA."""
     n = y.shape[0]
     qp = np.empty(n)

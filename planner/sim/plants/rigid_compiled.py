@@ -178,20 +178,20 @@ def _placements(m: ModelArrays, q: FloatArray, ws: Workspace) -> None:
             x, y, z = ax[0], ax[1], ax[2]
             oc = 1.0 - c
             # Rodrigues: I + s [a]x + (1 - c) [a]x^2 (as pinocchio's toRotationMatrix)
-            rj = ws.t3
-            rj[0, 0] = c + oc * x * x
-            rj[0, 1] = oc * x * y - s * z
-            rj[0, 2] = oc * x * z + s * y
-            rj[1, 0] = oc * x * y + s * z
-            rj[1, 1] = c + oc * y * y
-            rj[1, 2] = oc * y * z - s * x
-            rj[2, 0] = oc * x * z - s * y
-            rj[2, 1] = oc * y * z + s * x
-            rj[2, 2] = c + oc * z * z
+            rj = (
+                c + oc * x * x, oc * x * y - s * z, oc * x * z + s * y,
+                oc * x * y + s * z, c + oc * y * y, oc * y * z - s * x,
+                oc * x * z - s * y, oc * y * z + s * x, c + oc * z * z,
+            )  # fmt: skip
+            r00, r01, r02, r10, r11, r12, r20, r21, r22 = _block(r0, 0, 0)
+            out = ws.rot[i]
+            for b in range(3):
+                j0, j1, j2 = rj[b], rj[3 + b], rj[6 + b]
+                out[0, b] = r00 * j0 + r01 * j1 + r02 * j2
+                out[1, b] = r10 * j0 + r11 * j1 + r12 * j2
+                out[2, b] = r20 * j0 + r21 * j1 + r22 * j2
             for a in range(3):
                 ws.trans[i, a] = m.trans[i, a]
-                for b in range(3):
-                    ws.rot[i, a, b] = r0[a, 0] * rj[0, b] + r0[a, 1] * rj[1, b] + r0[a, 2] * rj[2, b]
         else:
             for a in range(3):
                 ws.trans[i, a] = m.trans[i, a] + q[i] * (
@@ -225,55 +225,96 @@ def _force_act(r: FloatArray, p: FloatArray, src: FloatArray, dst: FloatArray) -
 
 
 @njit(cache=True, error_model="numpy")
-def _rotate_block(
-    r: FloatArray, x: FloatArray, i0: int, j0: int, tmp: FloatArray, out: FloatArray, k0: int, l0: int
-) -> None:
-    """``out[k0:k0+3, l0:l0+3] = R x[i0:i0+3, j0:j0+3] R^T``."""
-    for a in range(3):
-        for b in range(3):
-            tmp[a, b] = (
-                x[i0 + a, j0] * r[b, 0] + x[i0 + a, j0 + 1] * r[b, 1] + x[i0 + a, j0 + 2] * r[b, 2]
-            )
-    for a in range(3):
-        for b in range(3):
-            out[k0 + a, l0 + b] = r[a, 0] * tmp[0, b] + r[a, 1] * tmp[1, b] + r[a, 2] * tmp[2, b]
+def _sandwich(r: tuple, x: tuple) -> tuple:
+    """``R X R^T`` of 3x3 matrices given row-major as 9-tuples (scalars stay in registers)."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    x00, x01, x02, x10, x11, x12, x20, x21, x22 = x
+    t00 = x00 * r00 + x01 * r01 + x02 * r02
+    t01 = x00 * r10 + x01 * r11 + x02 * r12
+    t02 = x00 * r20 + x01 * r21 + x02 * r22
+    t10 = x10 * r00 + x11 * r01 + x12 * r02
+    t11 = x10 * r10 + x11 * r11 + x12 * r12
+    t12 = x10 * r20 + x11 * r21 + x12 * r22
+    t20 = x20 * r00 + x21 * r01 + x22 * r02
+    t21 = x20 * r10 + x21 * r11 + x22 * r12
+    t22 = x20 * r20 + x21 * r21 + x22 * r22
+    return (
+        r00 * t00 + r01 * t10 + r02 * t20,
+        r00 * t01 + r01 * t11 + r02 * t21,
+        r00 * t02 + r01 * t12 + r02 * t22,
+        r10 * t00 + r11 * t10 + r12 * t20,
+        r10 * t01 + r11 * t11 + r12 * t21,
+        r10 * t02 + r11 * t12 + r12 * t22,
+        r20 * t00 + r21 * t10 + r22 * t20,
+        r20 * t01 + r21 * t11 + r22 * t21,
+        r20 * t02 + r21 * t12 + r22 * t22,
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def _block(x: FloatArray, i0: int, j0: int) -> tuple:
+    """``x[i0:i0+3, j0:j0+3]`` as a row-major 9-tuple."""
+    return (
+        x[i0, j0], x[i0, j0 + 1], x[i0, j0 + 2],
+        x[i0 + 1, j0], x[i0 + 1, j0 + 1], x[i0 + 1, j0 + 2],
+        x[i0 + 2, j0], x[i0 + 2, j0 + 1], x[i0 + 2, j0 + 2],
+    )  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def _block_rank1(x: FloatArray, u: FloatArray, dinv: float, i0: int, j0: int) -> tuple:
+    """``(x - u u^T dinv)[i0:i0+3, j0:j0+3]`` as a row-major 9-tuple."""
+    a0, a1, a2 = u[i0] * dinv, u[i0 + 1] * dinv, u[i0 + 2] * dinv
+    b0, b1, b2 = u[j0], u[j0 + 1], u[j0 + 2]
+    return (
+        x[i0, j0] - a0 * b0, x[i0, j0 + 1] - a0 * b1, x[i0, j0 + 2] - a0 * b2,
+        x[i0 + 1, j0] - a1 * b0, x[i0 + 1, j0 + 1] - a1 * b1, x[i0 + 1, j0 + 2] - a1 * b2,
+        x[i0 + 2, j0] - a2 * b0, x[i0 + 2, j0 + 1] - a2 * b1, x[i0 + 2, j0 + 2] - a2 * b2,
+    )  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")
 def _add_inertia_to_parent(
-    r: FloatArray, p: FloatArray, ia: FloatArray, out: FloatArray, ws: Workspace
+    r: FloatArray, p: FloatArray, ia: FloatArray, u: FloatArray, dinv: float, out: FloatArray
 ) -> None:
-    """``out += X^T ia X`` with ``X = liMi^-1`` as a motion transform, by 3x3 blocks.
+    """``out += X^T (ia - u u^T dinv) X`` with ``X = liMi^-1`` as a motion transform, by blocks.
+
+    ``dinv = 0`` transforms ``ia`` itself (CRBA); ABA passes ``U`` and ``1 / D``.
 
     With ``ia = [[A, B], [B^T, C]]``, ``A' = R A R^T`` (likewise ``B'``, ``C'``) and ``P = [p]x``:
     ``X^T ia X = [[A', T], [T^T, C' + P T + (P B')^T]]`` with ``T = B' - A' P``.
     """
-    rot, tmp, t = ws.m6, ws.x6, ws.t3
-    _rotate_block(r, ia, 0, 0, t, rot, 0, 0)  # A'
-    _rotate_block(r, ia, 0, 3, t, rot, 0, 3)  # B'
-    _rotate_block(r, ia, 3, 3, t, rot, 3, 3)  # C'
+    rr = _block(r, 0, 0)
+    a = _sandwich(rr, _block_rank1(ia, u, dinv, 0, 0))
+    b = _sandwich(rr, _block_rank1(ia, u, dinv, 0, 3))
+    c = _sandwich(rr, _block_rank1(ia, u, dinv, 3, 3))
     p0, p1, p2 = p[0], p[1], p[2]
-    for a in range(3):
-        # T = B' - A' P  (into tmp[0:3, 0:3]); (A' P)[a, :] = A'[a, :] x-ed with p
-        tmp[a, 0] = rot[a, 3] - (rot[a, 1] * p2 - rot[a, 2] * p1)
-        tmp[a, 1] = rot[a, 4] - (rot[a, 2] * p0 - rot[a, 0] * p2)
-        tmp[a, 2] = rot[a, 5] - (rot[a, 0] * p1 - rot[a, 1] * p0)
-    for b in range(3):
-        # P T and P B' column by column (p x column) into tmp[3:6, 0:3] and tmp[0:3, 3:6]
-        tmp[3, b] = p1 * tmp[2, b] - p2 * tmp[1, b]
-        tmp[4, b] = p2 * tmp[0, b] - p0 * tmp[2, b]
-        tmp[5, b] = p0 * tmp[1, b] - p1 * tmp[0, b]
-    for b in range(3):
-        tmp[b, 3] = p1 * rot[2, 3 + b] - p2 * rot[1, 3 + b]  # (P B')[0, b] stored at [b, 3]
-        tmp[b, 4] = p2 * rot[0, 3 + b] - p0 * rot[2, 3 + b]  # (P B')[1, b] at [b, 4]
-        tmp[b, 5] = p0 * rot[1, 3 + b] - p1 * rot[0, 3 + b]  # (P B')[2, b] at [b, 5]
-    for a in range(3):
-        for b in range(3):
-            out[a, b] += rot[a, b]
-            out[a, 3 + b] += tmp[a, b]
-            out[3 + b, a] += tmp[a, b]
-            # (P B')^T[a, b] = (P B')[b, a], stored at tmp[a, 3 + b]
-            out[3 + a, 3 + b] += rot[3 + a, 3 + b] + tmp[3 + a, b] + tmp[a, 3 + b]
+    # T = B' - A' P, row by row: (A' P)[i, :] = (A'[i,1] p2 - A'[i,2] p1, A'[i,2] p0 - A'[i,0] p2, ...)
+    t = (
+        b[0] - (a[1] * p2 - a[2] * p1), b[1] - (a[2] * p0 - a[0] * p2), b[2] - (a[0] * p1 - a[1] * p0),
+        b[3] - (a[4] * p2 - a[5] * p1), b[4] - (a[5] * p0 - a[3] * p2), b[5] - (a[3] * p1 - a[4] * p0),
+        b[6] - (a[7] * p2 - a[8] * p1), b[7] - (a[8] * p0 - a[6] * p2), b[8] - (a[6] * p1 - a[7] * p0),
+    )  # fmt: skip
+    for i in range(3):
+        for j in range(3):
+            out[i, j] += a[3 * i + j]
+            out[i, 3 + j] += t[3 * i + j]
+            out[3 + j, i] += t[3 * i + j]
+    for j in range(3):
+        # column j of P T and of P B' (p x column)
+        pt0 = p1 * t[6 + j] - p2 * t[3 + j]
+        pt1 = p2 * t[j] - p0 * t[6 + j]
+        pt2 = p0 * t[3 + j] - p1 * t[j]
+        pb0 = p1 * b[6 + j] - p2 * b[3 + j]
+        pb1 = p2 * b[j] - p0 * b[6 + j]
+        pb2 = p0 * b[3 + j] - p1 * b[j]
+        # BR[i, j] = C'[i, j] + (P T)[i, j] + (P B')[j, i]
+        out[3, 3 + j] += c[j] + pt0
+        out[4, 3 + j] += c[3 + j] + pt1
+        out[5, 3 + j] += c[6 + j] + pt2
+        out[3 + j, 3] += pb0
+        out[3 + j, 4] += pb1
+        out[3 + j, 5] += pb2
 
 
 @njit(cache=True, error_model="numpy")
@@ -340,7 +381,9 @@ def aba_into(
         ia = ws.art[i]
         ui = ws.u6[i]
         for a in range(6):
-            ui[a] = ia[a, o] * m.axis[i, 0] + ia[a, o + 1] * m.axis[i, 1] + ia[a, o + 2] * m.axis[i, 2]
+            ui[a] = (
+                ia[a, o] * m.axis[i, 0] + ia[a, o + 1] * m.axis[i, 1] + ia[a, o + 2] * m.axis[i, 2]
+            )
         d = m.armature[i]
         su = 0.0
         for a in range(3):
@@ -351,15 +394,14 @@ def aba_into(
         par = m.parent[i]
         if par < 0:
             continue
-        # Ia = IA - U U^T / D ; pa = pA + Ia c + U u / D
+        # Ia = IA - U U^T / D (not formed: the transform applies the rank-one correction);
+        # pa = pA + Ia c + U u / D = pA + IA c + U (u - U.c) / D
         dinv = 1.0 / d
+        uc = 0.0
+        for b in range(6):
+            uc += ui[b] * ws.bias[i, b]
+        ud = (ws.uu[i] - uc) * dinv
         f6 = ws.f6
-        for a in range(6):
-            f6[a] = ui[a] * dinv
-        for a in range(6):
-            for b in range(6):
-                ia[a, b] -= f6[a] * ui[b]
-        ud = ws.uu[i] * dinv
         for a in range(6):
             acc = ws.force[i, a] + ui[a] * ud
             for b in range(6):
@@ -369,7 +411,7 @@ def aba_into(
         _force_act(ws.rot[i], ws.trans[i], f6, pf)
         for a in range(6):
             ws.force[par, a] += pf[a]
-        _add_inertia_to_parent(ws.rot[i], ws.trans[i], ia, ws.art[par], ws)
+        _add_inertia_to_parent(ws.rot[i], ws.trans[i], ia, ui, dinv, ws.art[par])
     a0 = ws.a0
     for a in range(3):
         a0[a] = -m.gravity[a]
@@ -406,7 +448,9 @@ def crba_into(m: ModelArrays, q: FloatArray, ws: Workspace, out: FloatArray) -> 
         o = _joint_offset(m.kind[i])
         ic = ws.art[i]
         for a in range(6):
-            f[a] = ic[a, o] * m.axis[i, 0] + ic[a, o + 1] * m.axis[i, 1] + ic[a, o + 2] * m.axis[i, 2]
+            f[a] = (
+                ic[a, o] * m.axis[i, 0] + ic[a, o + 1] * m.axis[i, 1] + ic[a, o + 2] * m.axis[i, 2]
+            )
         d = m.armature[i]
         for a in range(3):
             d += m.axis[i, a] * f[o + a]
@@ -425,14 +469,20 @@ def crba_into(m: ModelArrays, q: FloatArray, ws: Workspace, out: FloatArray) -> 
             out[j, i] = mij
         par = m.parent[i]
         if par >= 0:
-            _add_inertia_to_parent(ws.rot[i], ws.trans[i], ic, ws.art[par], ws)
+            _add_inertia_to_parent(ws.rot[i], ws.trans[i], ic, ws.f6, 0.0, ws.art[par])
 
 
 def aba(m: ModelArrays, q: FloatArray, v: FloatArray, tau: FloatArray) -> FloatArray:
     """``q''`` [rad/s^2] by :func:`aba_into` (a fresh workspace; for tests and one-off calls)."""
     out = np.empty(q.shape[0])
-    aba_into(m, np.ascontiguousarray(q, float), np.ascontiguousarray(v, float),
-             np.ascontiguousarray(tau, float), workspace(q.shape[0]), out)
+    aba_into(
+        m,
+        np.ascontiguousarray(q, float),
+        np.ascontiguousarray(v, float),
+        np.ascontiguousarray(tau, float),
+        workspace(q.shape[0]),
+        out,
+    )
     return out
 
 
