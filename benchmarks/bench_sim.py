@@ -7,7 +7,11 @@ rigid plant (issue 17); end to end (the whole ``simulate_references`` call, with
 identification pre-run and fit) >= 10 for dff on the rigid plant (issue 17).  The rigid rows use
 suspended7's dual-loop design (velocity loop scaled by ``M(q)``, planner.sim.dual_loop_design).
 
-    python -m benchmarks.bench_sim [--seconds 60] [-o DIR]
+    python -m benchmarks.bench_sim [--seconds 60] [--engine auto|python] [-o DIR]
+
+``--engine python`` runs the Python reference loop everywhere (the figures before the compiled
+loop of planner.sim.controllers.closed_loop_compiled); ``auto`` (default) the compiled loop where
+it applies (the rigid rows).
 """
 
 from __future__ import annotations
@@ -53,14 +57,19 @@ def reference(robot, seconds: float, rate: float = 250.0):
     return t, q, qd, qdd
 
 
-def run(seconds: float = 60.0) -> dict:
+def run(seconds: float = 60.0, engine: str = "auto") -> dict:
     robot = robots.load("suspended7")
     t, q, qd, qdd = reference(robot, seconds)
     rows = []
     for plant, controller in TARGETS:
         t0, c0 = time.perf_counter(), time.process_time()
         ver = simulate_references(
-            robot, t, q, qd, qdd, VerifyOptions(controller=controller, plant=plant)
+            robot,
+            t,
+            q,
+            qd,
+            qdd,
+            VerifyOptions(controller=controller, plant=plant, engine=engine),  # type: ignore[arg-type]
         )
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         m = ver.metrics
@@ -101,6 +110,7 @@ def run(seconds: float = 60.0) -> dict:
             "load_average_1min": os.getloadavg()[0],
         },
         "robot": robot.name,
+        "engine": engine,
         "rows": rows,
     }
 
@@ -108,12 +118,15 @@ def run(seconds: float = 60.0) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seconds", type=float, default=60.0, help="simulated duration, s")
+    ap.add_argument(
+        "--engine", choices=("auto", "python"), default="auto", help="closed-loop engine"
+    )
     ap.add_argument("-o", "--outdir", default=str(Path(__file__).parent / "results"))
     args = ap.parse_args(argv)
-    res = run(args.seconds)
+    res = run(args.seconds, args.engine)
     out = Path(args.outdir)
     out.mkdir(parents=True, exist_ok=True)
-    f = out / f"sim-{res['date']}-{res['commit']}.json"
+    f = out / f"sim-{res['date']}-{res['commit']}-{args.engine}.json"
     f.write_text(json.dumps(res, indent=2))
     print(
         "| plant | controller | rate [Hz] | closed loop: sim s / wall s | closed loop per CPU s | "
@@ -135,8 +148,9 @@ def main(argv: list[str] | None = None) -> int:
         "the feedforward fit (LAD and PSO), the closed loop and the metrics"
     )
     print(
-        "met is judged on wall time; the rigid rows run the compiled loop "
-        "(planner.sim.controllers.closed_loop_compiled, numba, cached after its first compile)"
+        f"engine {args.engine}; met is judged on wall time; with auto the rigid rows run the "
+        "compiled loop (planner.sim.controllers.closed_loop_compiled, numba, cached after its "
+        "first compile)"
     )
     print(f"load average at the end: {os.getloadavg()[0]:.2f} (1 min)")
     print(f"wrote {f}")

@@ -7,7 +7,7 @@ with the same plant and controller objects; energy conservation and dissipation.
 
 from __future__ import annotations
 
-import functools
+from dataclasses import replace
 
 import numpy as np
 import pinocchio as pin
@@ -167,7 +167,7 @@ def _arm_loop(robot, q_ref, drop_rate: bool, feedforward, limit_scale: float = 1
         ("suspended7", True, 1.0),
         ("suspended7", False, 1.0),
         ("puma-rail", False, 1.0),
-        ("suspended7", False, 0.3),
+        ("suspended7", False, 0.06),
     ],
 )
 def test_compiled_coupled_dual_loop_equals_the_python_loop(
@@ -188,18 +188,15 @@ def test_compiled_coupled_dual_loop_equals_the_python_loop(
             pa, RobotOrderPlant
         )  # the rail is last in robot order, first in pinocchio's
     diff, err, ref = _compare(pa, pb, ca, cb, t, q, qd, qdd)
-    if limit_scale < 1.0:
-        assert np.any(np.abs(ref.u) >= 0.999 * ref.u_applied.max())
+    if limit_scale < 1.0:  # at 6 % of the torque limits joint 6 saturates (9 % unsaturated)
+        assert np.any(np.abs(ref.u) >= (1.0 - 1e-12) * ca.inner.u_limit_)
     print(f"\n{name}: compiled vs python {diff:.1e} rad (tracking error {err:.1e} rad)")
 
 
 @pytest.mark.parametrize("controller", ["pid", "dff"])
 def test_simulate_references_on_the_rigid_plant_is_the_same_either_way(
-    controller: str, monkeypatch: pytest.MonkeyPatch
+    controller: str,
 ) -> None:
-    import planner.sim.identify as identify
-    import planner.sim.run as run
-
     robot = robots.load("suspended7")
     t = np.arange(0.0, 1.0 + 1e-12, 1.0 / 250.0)
     mid = 0.5 * (robot.lower + robot.upper)
@@ -212,10 +209,7 @@ def test_simulate_references_on_the_rigid_plant_is_the_same_either_way(
     q, qd, qdd = mid + 0.05 + q1 + q2, qd1 + qd2, qdd1 + qdd2
     opts = VerifyOptions(controller=controller, plant="rigid")
     fast = simulate_references(robot, t, q, qd, qdd, opts)
-    python = functools.partial(simulate, engine="python")
-    monkeypatch.setattr(run, "simulate", python)
-    monkeypatch.setattr(identify, "simulate", python)
-    ref = simulate_references(robot, t, q, qd, qdd, opts)
+    ref = simulate_references(robot, t, q, qd, qdd, replace(opts, engine="python"))
     np.testing.assert_allclose(fast.q_meas, ref.q_meas, rtol=0, atol=Q_ATOL)
     np.testing.assert_allclose(fast.tcp_err, ref.tcp_err, rtol=0, atol=1e-10)  # m
     for key in ("mean_tcp_error_mm", "max_tcp_error_mm"):

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Final
+from typing import Final, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,6 +68,8 @@ class ControlRequest:
         The disturbance of the run (also of the identification pre-run), or ``None``.
     rng_seed
         Seed of the PSO generator (dff).
+    engine
+        The closed loop's engine (``"auto"``, ``"python"``, ``"compiled"``; also the dff pre-run's).
     """
 
     t: FloatArray
@@ -78,6 +80,7 @@ class ControlRequest:
     rate_hz: float
     disturbance: Disturbance | None
     rng_seed: int
+    engine: Literal["auto", "python", "compiled"] = "auto"
 
 
 @dataclass(frozen=True)
@@ -171,6 +174,7 @@ def build_dff(setup: PlantSetup, request: ControlRequest) -> ControllerSetup:
         r.qdd,
         rng=np.random.default_rng(r.rng_seed),
         disturbance=r.disturbance,
+        engine=r.engine,
     )
     ff = ident.fit
     loop = _dual_loop(setup, gains).with_feedforward(ff.m, ff.v, ff.g)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Final
+from typing import Any, Final, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -67,6 +67,7 @@ def identify_feedforward(
     *,
     rng: np.random.Generator,
     disturbance: Disturbance | None = None,
+    engine: Literal["auto", "python", "compiled"] = "auto",
 ) -> FeedforwardIdentification:
     """Seed 001 Sec. 4: PID pre-run, filtered torque, LAD and PSO fits of eq. 14, the better kept.
 
@@ -86,9 +87,11 @@ def identify_feedforward(
         Generator for PSO (never global seeding).
     disturbance
         Passed to the pre-run simulation.
+    engine
+        The pre-run's closed-loop engine (:func:`planner.sim.controllers.simulate`).
     """
     t, q, qd, qdd = (np.asarray(a, dtype=float) for a in (t, q, qd, qdd))
-    pre = simulate(plant, prerun_controller, t, q, qd, qdd, disturbance=disturbance)
+    pre = simulate(plant, prerun_controller, t, q, qd, qdd, disturbance=disturbance, engine=engine)
     h = float(t[1] - t[0])
     tau = lowpass(pre.u_applied, h, FILTER_CUTOFF_HZ)  # zero-phase: the fit sees no filter lag
     stride = max(1, int(math.ceil(t.size / FIT_MAX_SAMPLES)))

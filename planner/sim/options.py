@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Final
+from typing import Final, Literal
 
 import numpy as np
 
@@ -56,6 +56,10 @@ class VerifyOptions:
     max_saturation_percent
         The verification fails when more than this share of the control samples has a joint at
         its torque limit, percent (default :data:`MAX_SATURATION_PERCENT`, an assumption).
+    engine
+        The closed loop's engine (:func:`planner.sim.controllers.simulate`): ``"auto"`` (the
+        compiled loop where it covers the plant and controller, the Python loop elsewhere),
+        ``"python"`` (the reference loop everywhere) or ``"compiled"``.
     """
 
     controller: str = "mdc"
@@ -66,6 +70,7 @@ class VerifyOptions:
     counts_per_rev: int | None = None
     tolerance_mm: float = TOLERANCE_MM
     max_saturation_percent: float = MAX_SATURATION_PERCENT
+    engine: Literal["auto", "python", "compiled"] = "auto"
 
     def __post_init__(self) -> None:
         if self.controller not in CONTROLLERS:
@@ -109,6 +114,10 @@ class VerifyOptions:
             raise InputError(
                 f"expected a positive integer or None, found {self.counts_per_rev!r}",
                 where="counts_per_rev",
+            )
+        if self.engine not in ("auto", "python", "compiled"):
+            raise InputError(
+                f"expected 'auto', 'python' or 'compiled', found {self.engine!r}", where="engine"
             )
         _check_number(self.tolerance_mm, "tolerance_mm", "a finite tolerance > 0 mm", 0.0, False)
         _check_number(

@@ -199,9 +199,11 @@ def simulate_references(
         table7_disturbance() if opts.with_disturbance else None
     )  # seed 000 Table 7: 4 sin(4 pi t)
     setup = PLANTS[opts.plant_kind](robot, qr, h, opts.controller, opts.counts_per_rev)
-    request = ControlRequest(tt, qr, qdr, qddr, h, rate, dist, int(opts.rng_seed))
+    request = ControlRequest(tt, qr, qdr, qddr, h, rate, dist, int(opts.rng_seed), opts.engine)
     control = CONTROLLERS[opts.controller](setup, request)
-    run = simulate(setup.plant, control.controller, tt, qr, qdr, qddr, disturbance=dist)
+    run = simulate(
+        setup.plant, control.controller, tt, qr, qdr, qddr, disturbance=dist, engine=opts.engine
+    )
     check_divergence(robot, run, opts.controller, setup.kind, rate)
     errors, tcp_err = tracking_metrics(robot, run, qr, mask)
     saturated, saturation_warning = (

@@ -173,58 +173,38 @@ def simulate(
     controller.reset(h, n)
     nt = tt.size
     q_m, qd_m, q_t, u_c, u_a = (np.empty((nt, n)) for _ in range(5))
-    runner = None if engine == "python" else _compiled(plant, controller, disturbance)
+    runner = _compiled(plant, controller, disturbance, engine)
+    start, cpu_start = time.perf_counter(), time.process_time()
+    if runner is not None:
+        runner(tt, qr, qdr, qddr, q_m, qd_m, u_c)
+        q_t[:] = q_m  # the covered plants measure their exact state
+        u_a[:] = plant.applied_input(u_c)
+    else:
+        with np.errstate(over="raise", invalid="raise"):
+            try:
+                _run(plant, controller, tt, qr, qdr, qddr, h, disturbance, q_m, qd_m, q_t, u_c, u_a)
+            except FloatingPointError as exc:
+                raise InfeasibleError(f"closed loop diverged: {exc}") from exc
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
+    return Tracking(tt, q_m, qd_m, q_t, u_c, u_a, qr - q_t, wall, cpu)
+
+
+def _compiled(
+    plant: Plant, controller: Controller, disturbance: Disturbance | None, engine: str
+) -> Callable[..., None] | None:
+    """The compiled loop (numba imported only for a rigid plant), or ``None`` for the Python one."""
+    runner = None
+    if engine != "python" and isinstance(plant, (RigidBodyPlant, RobotOrderPlant)):
+        from planner.sim.controllers.closed_loop_compiled import compiled_run
+
+        runner = compiled_run(plant, controller, disturbance)
     if runner is None and engine == "compiled":
         raise InputError(
             f"the compiled loop does not cover {type(plant).__name__} with "
             f"{type(controller).__name__} and this disturbance",
             where="engine",
         )
-    start, cpu_start = time.perf_counter(), time.process_time()
-    if runner is not None:
-        runner(tt, qr, qdr, qddr, q_m, qd_m, u_c)
-        wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
-        q_t[:] = q_m  # the covered plants measure their exact state
-        u_a[:] = plant.applied_input(u_c)
-        return Tracking(
-            t=tt,
-            q=q_m,
-            qd=qd_m,
-            q_true=q_t,
-            u=u_c,
-            u_applied=u_a,
-            error=qr - q_t,
-            wall_time=wall,
-            cpu_time=cpu,
-        )
-    with np.errstate(over="raise", invalid="raise"):
-        try:
-            _run(plant, controller, tt, qr, qdr, qddr, h, disturbance, q_m, qd_m, q_t, u_c, u_a)
-        except FloatingPointError as exc:
-            raise InfeasibleError(f"closed loop diverged: {exc}") from exc
-    wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
-    return Tracking(
-        t=tt,
-        q=q_m,
-        qd=qd_m,
-        q_true=q_t,
-        u=u_c,
-        u_applied=u_a,
-        error=qr - q_t,
-        wall_time=wall,
-        cpu_time=cpu,
-    )
-
-
-def _compiled(
-    plant: Plant, controller: Controller, disturbance: Disturbance | None
-) -> Callable[..., None] | None:
-    """The compiled loop for a rigid plant (numba imported only then), or ``None``."""
-    if not isinstance(plant, (RigidBodyPlant, RobotOrderPlant)):
-        return None
-    from planner.sim.controllers.closed_loop_compiled import compiled_run
-
-    return compiled_run(plant, controller, disturbance)
+    return runner
 
 
 def _check_commands(u_c: FloatArray, start: int, stop: int, tt: FloatArray) -> None:

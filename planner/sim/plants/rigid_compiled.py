@@ -324,20 +324,9 @@ def _joint_offset(kind: int) -> int:
 
 
 @njit(cache=True, error_model="numpy")
-def aba_into(
-    m: ModelArrays,
-    q: FloatArray,
-    v: FloatArray,
-    tau: FloatArray,
-    ws: Workspace,
-    out: FloatArray,
-) -> None:
-    """Articulated-body forward dynamics: ``out = q''`` [rad/s^2] (as ``pinocchio.aba``).
-
-    ``(M(q) + diag(armature)) q'' + h(q, q') = tau`` with gravity ``m.gravity``.
-    """
-    n = q.shape[0]
-    _placements(m, q, ws)
+def _aba_velocities(m: ModelArrays, v: FloatArray, ws: Workspace) -> None:
+    """ABA pass 1: joint velocities, bias accelerations ``c`` and forces ``pA``, ``IA = I``."""
+    n = v.shape[0]
     for i in range(n):
         o = _joint_offset(m.kind[i])
         vi = ws.vel[i]
@@ -376,6 +365,12 @@ def aba_into(
         pa[3] = vi[4] * hv[5] - vi[5] * hv[4] + vi[1] * hv[2] - vi[2] * hv[1]
         pa[4] = vi[5] * hv[3] - vi[3] * hv[5] + vi[2] * hv[0] - vi[0] * hv[2]
         pa[5] = vi[3] * hv[4] - vi[4] * hv[3] + vi[0] * hv[1] - vi[1] * hv[0]
+
+
+@njit(cache=True, error_model="numpy")
+def _aba_inertias(m: ModelArrays, tau: FloatArray, ws: Workspace) -> None:
+    """ABA pass 2: articulated inertias and forces from the tip to the base; ``U``, ``D``, ``u``."""
+    n = tau.shape[0]
     for i in range(n - 1, -1, -1):
         o = _joint_offset(m.kind[i])
         ia = ws.art[i]
@@ -412,6 +407,12 @@ def aba_into(
         for a in range(6):
             ws.force[par, a] += pf[a]
         _add_inertia_to_parent(ws.rot[i], ws.trans[i], ia, ui, dinv, ws.art[par])
+
+
+@njit(cache=True, error_model="numpy")
+def _aba_accelerations(m: ModelArrays, ws: Workspace, out: FloatArray) -> None:
+    """ABA pass 3: joint accelerations from the base (accelerating against gravity) outwards."""
+    n = out.shape[0]
     a0 = ws.a0
     for a in range(3):
         a0[a] = -m.gravity[a]
@@ -431,6 +432,25 @@ def aba_into(
         out[i] = qdd
         for a in range(3):
             ai[o + a] += m.axis[i, a] * qdd
+
+
+@njit(cache=True, error_model="numpy")
+def aba_into(
+    m: ModelArrays,
+    q: FloatArray,
+    v: FloatArray,
+    tau: FloatArray,
+    ws: Workspace,
+    out: FloatArray,
+) -> None:
+    """Articulated-body forward dynamics: ``out = q''`` [rad/s^2] (as ``pinocchio.aba``).
+
+    ``(M(q) + diag(armature)) q'' + h(q, q') = tau`` with gravity ``m.gravity``.
+    """
+    _placements(m, q, ws)
+    _aba_velocities(m, v, ws)
+    _aba_inertias(m, tau, ws)
+    _aba_accelerations(m, ws, out)
 
 
 @njit(cache=True, error_model="numpy")
