@@ -13,6 +13,12 @@ the Python loop leaves them in.
 prismatic, a velocity-loop matrix other than :class:`~planner.sim.robot_model.JointInertia`);
 ``simulate`` then runs its Python loop, the reference path.  The tests hold both to the same
 :class:`~planner.sim.controllers.Tracking` arrays (``tests/test_sim_compiled.py``).
+
+Compilation: numba with ``cache=True``; the first call in a fresh checkout compiles (tens of
+seconds, once), later processes load the cache (about a second).  numba's cache is keyed on the
+defining file only: after editing :mod:`planner.sim.plants.rigid_compiled`, touch this file (or
+delete its ``__pycache__/*.nb*``) so that :func:`_run` is compiled again; a stale cache shows up
+as a failure of ``tests/test_sim_compiled.py``, whose reference is the pinocchio path.
 """
 
 from __future__ import annotations
