@@ -79,7 +79,7 @@ class DualLoopArrays(NamedTuple):
     drop_rate: bool
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _velocity_gain(
     c: DualLoopArrays, y: FloatArray, ws: Workspace, mp: FloatArray, g: FloatArray
 ) -> None:
@@ -97,7 +97,7 @@ def _velocity_gain(
             g[a, b] = (g[a, b] * c.scale[b]) * c.kv[b]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _inner(c: DualLoopArrays, g: FloatArray, w: FloatArray, u: FloatArray) -> None:
     """The velocity loop's output ``u = g w`` (matrix) or ``gain * w`` (per joint)."""
     n = w.shape[0]
@@ -111,7 +111,7 @@ def _inner(c: DualLoopArrays, g: FloatArray, w: FloatArray, u: FloatArray) -> No
             u[a] = c.gain[a] * w[a]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _command(
     c: DualLoopArrays,
     k: int,
@@ -168,7 +168,7 @@ def _command(
         u[a] = min(max(u[a] + ff[a], -lim), lim)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _run(
     p: PlantArrays,
     c: DualLoopArrays,
@@ -331,6 +331,8 @@ def _execute(
     q, v = rigid._q.astype(float, copy=True), rigid._v.astype(float, copy=True)
     integral = np.array(dl.integral, dtype=float)
     g = np.zeros((n, n))
+    # C-contiguous inputs: one compiled signature (another layout would compile _run again)
+    tt, qr, qdr, qddr = (np.ascontiguousarray(a, dtype=float) for a in (tt, qr, qdr, qddr))
     bad = _run(p, c, to_pin, tt, qr, qdr, qddr, q, v, integral, g, q_m, qd_m, u_c, workspace(n))
     if bad >= 0:
         raise InfeasibleError(
