@@ -654,8 +654,8 @@ def _cmd_simulate(args) -> int:
     from planner.commands import verify_options
     from planner.io.job import MAX_RATE_HZ
     from planner.io.progress import working
-    from planner.io.tracking import verification_summary, write_tracking
-    from planner.io.trajio import OutputDir, read_trajectory
+    from planner.io.tracking import read_reference, verification_summary, write_tracking
+    from planner.io.trajio import OutputDir
     from planner.sim import simulate_references
     from robots.errors import InputError
 
@@ -665,16 +665,15 @@ def _cmd_simulate(args) -> int:
         )
     opts = verify_options(args, controller=args.controller, plant=args.plant, rate_hz=args.rate)
     robot = robots.load(args.robot)
-    t, *qs = read_trajectory(args.trajectory, robot.dof)  # the controller's joint values
-    q, qd, qdd = robot.joint_convention.trajectory_to_family(*qs)
+    t, q, qd, qdd, spans = read_reference(args.trajectory, robot)  # strokes: its stroke column
     from planner.io.trajio import check_uniform_time
 
     check_uniform_time(t, args.trajectory)
     out = OutputDir(args.outdir, force=args.force, inputs=[args.trajectory, args.robot])
     with out:
         with working(f"simulating {args.controller}", show_progress(args.progress)):
-            ver = simulate_references(robot, t, q, qd, qdd, opts)
-        write_tracking(out.tmp, ver, robot)
+            ver = simulate_references(robot, t, q, qd, qdd, opts, spans=spans)
+        write_tracking(out.tmp, ver, robot, spans)
         out.commit()
     print(verification_summary(ver))
     print(f"wrote {args.outdir}/")

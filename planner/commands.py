@@ -176,21 +176,16 @@ def plan_verify(out, result, robot, options) -> tuple[str, bool]:
     from planner.sim import simulate_references
     from robots.errors import InfeasibleError
 
+    spans = [(s.t_start, s.t_end) for s in result.strokes]
     try:
         ver = simulate_references(
-            robot,
-            result.t,
-            result.q,
-            result.qd,
-            result.qdd,
-            options,
-            spans=[(s.t_start, s.t_end) for s in result.strokes],
+            robot, result.t, result.q, result.qd, result.qdd, options, spans=spans
         )
     except InfeasibleError as exc:
         return f"verification FAILED: {exc}", False
     simdir = out.path("verify")
     simdir.mkdir()
-    write_tracking(simdir, ver, robot)
+    write_tracking(simdir, ver, robot, spans)
     return verification_summary(ver), ver.passed
 
 

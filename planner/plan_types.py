@@ -80,6 +80,11 @@ class PlanOptions:
         distance (``Corner.bound``, at most ``corner_tolerance``), a smooth (spline) run its own
         chord sag.  A plan beyond it is
         infeasible.  assumption: 0.01 mm, the planner's TCP target (seed brief "<= 0.01 mm").
+    workpiece : tuple
+        The surface the path sprays, for the plots only (``path3d.png``): (name, (T, 3, 3)
+        triangles [m, world frame]) pairs; the job reader fills it from a ``[pattern]`` with a
+        surface (``planner.io.workpiece``).  It does not change the plan (an obstacle to keep
+        clear of goes in ``obstacles``).
     """
 
     speed: float | None = None
@@ -99,6 +104,7 @@ class PlanOptions:
     backoff: float = 0.15
     clearance_rule: str = "refuse"
     tolerance: float = 1e-5
+    workpiece: tuple = ()
 
     def __post_init__(self) -> None:
         _check_option_types(self)

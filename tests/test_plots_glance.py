@@ -146,7 +146,7 @@ def test_clearance_names_the_pair_marks_the_minimum_and_shades_strokes(tmp_path,
     assert float(mark.get_xdata()[0]) == t[k] and float(mark.get_ydata()[0]) == 1e3 * c[k]
     labels = [x.get_text() for x in ax.get_legend().get_texts()]
     assert any("(upper_arm - wall)" in x for x in labels)
-    assert "stroke (spraying)" in labels and "move (no spray)" in labels
+    assert "stroke S1, S2, ... (spraying)" in labels and "move (no spray)" in labels
     fig.canvas.draw()
     assert ax.get_legend().get_window_extent().y1 < ax.get_window_extent().y0
 

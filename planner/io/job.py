@@ -70,6 +70,7 @@ import robots
 from planner.conventions import DEFAULT_RATE_HZ, MAX_ABS_MM
 from planner.io.mesh import load_mesh
 from planner.io.scene import MAX_JOB_BYTES, scene_clearance, scene_from_job
+from planner.io.workpiece import pattern_workpiece
 from planner.path import SprayPath, patterns, read_waypoints_csv
 from planner.path.waypoints import MAX_SPEED_MM_S as MAX_WAYPOINT_SPEED_MM_S
 from planner.pipeline import PlanOptions
@@ -145,6 +146,8 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     popts = _plan_options(top, ov)
     robot = _scaled_limits(top, robot)
     spray = _spray_path(top, base)
+    # the surface the pattern sprays, for path3d.png (after the pattern reader checked its keys)
+    popts = replace(popts, workpiece=pattern_workpiece(top.sub("pattern"), base))
     if "scene" in data:
         # booth boxes and workpiece meshes (planner.io.scene reads [[scene.box]], [[scene.mesh]])
         popts = replace(popts, obstacles=tuple(scene_from_job(job_path, robot)))

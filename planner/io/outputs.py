@@ -192,10 +192,13 @@ def _mount_line(robot) -> np.ndarray:
 
 
 def _solids(plan: Plan) -> list[tuple[str, np.ndarray]]:
-    """The collision obstacles (booth boxes, workpiece meshes) as named (T, 3, 3) triangles, m."""
+    """The workpiece (``PlanOptions.workpiece``) and the collision obstacles (booth boxes,
+    workpiece meshes) as named (T, 3, 3) triangles, m; an obstacle that is the workpiece itself
+    (a scene mesh of the same part) is drawn once, as the workpiece, named after both."""
     from planner.collision.obstacles import BoxObstacle
 
-    solids = []
+    work = [(str(nm), np.asarray(t, float)) for nm, t in plan.options.workpiece]
+    obstacles = []
     for ob in plan.options.obstacles:
         if isinstance(ob, BoxObstacle):
             import trimesh
@@ -203,8 +206,23 @@ def _solids(plan: Plan) -> list[tuple[str, np.ndarray]]:
             mesh = trimesh.creation.box(extents=ob.size, transform=ob.pose)
         else:
             mesh = ob.mesh
-        solids.append((ob.name, np.asarray(mesh.vertices, float)[np.asarray(mesh.faces)]))
-    return solids
+        tri = np.asarray(mesh.vertices, float)[np.asarray(mesh.faces)]
+        same = next((k for k, (_, w) in enumerate(work) if _same_part(w, tri)), None)
+        if same is None:
+            obstacles.append((ob.name, tri))
+        else:
+            work[same] = (f"{work[same][0]} = obstacle {ob.name}", work[same][1])
+    return work + obstacles
+
+
+def _same_part(a: np.ndarray, b: np.ndarray) -> bool:
+    """Two triangle sets (T, 3, 3) [m] are one part: as many triangles, and bounding boxes within
+    1 mm (assumption: a part exported to a file and read back, the job's mm placement rounded)."""
+    if a.shape != b.shape:
+        return False
+    lo = np.abs(a.reshape(-1, 3).min(axis=0) - b.reshape(-1, 3).min(axis=0))
+    hi = np.abs(a.reshape(-1, 3).max(axis=0) - b.reshape(-1, 3).max(axis=0))
+    return bool(max(lo.max(), hi.max()) <= 1e-3)
 
 
 class ClearancePlot:
@@ -256,7 +274,8 @@ def _stroke_spans(plan: Plan) -> list[tuple[float, float]]:
 
 
 class JointsPlot:
-    """``joints.png``: the joint references against time with their limits."""
+    """``joints.png``: the joint references against time with their limits, in the controller's
+    joint values (``robots.joint_convention``: the values of trajectory.csv) and names."""
 
     plot, needs_trajectory, infeasible = True, True, False
 
@@ -264,15 +283,24 @@ class JointsPlot:
         from planner.io import plots as P
 
         robot = plan.robot
+        conv = robot.joint_convention
+        # a negative sign swaps a joint's limits
+        lo, hi = conv.to_controller(robot.lower), conv.to_controller(robot.upper)
         P.plot_joints(
             out.path("joints.png"),
             plan.t,
-            plan.q,
-            robot.lower,
-            robot.upper,
+            conv.to_controller(plan.q),
+            np.minimum(lo, hi),
+            np.maximum(lo, hi),
             list(robot.joint_names),
             robot.revolute,
             spans=_stroke_spans(plan),
+            title=f"{robot.name}, {plan.options.redundancy.method}: joint values against time "
+            + (
+                "(as trajectory.csv)"
+                if conv.is_identity
+                else "(controller values, as trajectory.csv)"
+            ),
         )
 
 
@@ -294,6 +322,8 @@ class SpeedPlot:
             _tcp_speed(plan.robot, plan.q, plan.qd),
             commanded,
             spans=_stroke_spans(plan),
+            title=f"{plan.robot.name}, {plan.options.redundancy.method}: TCP speed against "
+            "time, the commanded spray speed on the strokes",
         )
 
 

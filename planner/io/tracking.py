@@ -1,8 +1,11 @@
 """The tracking files of a verification run: ``tracking.csv``, ``tracking.json`` and two plots.
 
-In: a :class:`~planner.sim.Verification` (from :func:`planner.sim.simulate_references`) and the
-robot simulated.  Out: the files in the output directory, each written atomically, and the
-console summary of the run (:func:`verification_summary`: errors in mm, warnings, the verdict).
+In: a :class:`~planner.sim.Verification` (from :func:`planner.sim.simulate_references`), the
+robot simulated and the strokes' time spans (from the plan, or from a trajectory file's
+``stroke`` column: :func:`read_reference`).  Out: the files in the output directory, each
+written atomically, and the console summary of the run (:func:`verification_summary`: errors in
+mm, warnings, the verdict).  Joint values and errors are shown in the controller's convention
+(``robots.joint_convention``), as trajectory.csv holds them.
 """
 
 from __future__ import annotations
@@ -13,14 +16,44 @@ from pathlib import Path
 
 import numpy as np
 
-from planner.io.trajio import atomic_write_text
+from planner.io.trajio import atomic_write_text, read_trajectory_strokes
 from planner.sim import Verification
 from robots.errors import InputError
 from robots.model import Robot
 
 
+def stroke_spans(t: np.ndarray, stroke: np.ndarray | None) -> list[tuple[float, float]] | None:
+    """The (t_first, t_last) [s] of the samples of each stroke of a ``stroke`` column (1-based
+    index, 0 between strokes), in stroke order; None without the column or with no stroke in it.
+
+    A stroke's span runs from its first to its last sample (the plan's own stroke times lie at
+    most one sample period outside).
+    """
+    if stroke is None:
+        return None
+    spans = []
+    for k in np.unique(stroke[stroke > 0]):
+        idx = np.flatnonzero(stroke == k)
+        spans.append((float(t[idx[0]]), float(t[idx[-1]])))
+    return spans or None
+
+
+def read_reference(
+    path: str | os.PathLike[str], robot: Robot
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[tuple[float, float]] | None]:
+    """A trajectory file to simulate: t [s], q, qd, qdd in the family's convention (the file
+    holds the controller's values) and its strokes' spans (:func:`stroke_spans`; None for a file
+    without the ``stroke`` column: then the whole run counts as spraying)."""
+    t, q, qd, qdd, stroke = read_trajectory_strokes(path, robot.dof)
+    q, qd, qdd = robot.joint_convention.trajectory_to_family(q, qd, qdd)
+    return t, q, qd, qdd, stroke_spans(t, stroke)
+
+
 def write_tracking(
-    simdir: str | os.PathLike[str], verification: Verification, robot: Robot
+    simdir: str | os.PathLike[str],
+    verification: Verification,
+    robot: Robot,
+    spans: list[tuple[float, float]] | None = None,
 ) -> list[Path]:
     """Write ``tracking.csv``, ``tracking.json`` and the error plots into ``simdir``.
 
@@ -37,6 +70,8 @@ def write_tracking(
         Result of :func:`planner.sim.simulate_references`.
     robot
         The robot simulated (joint names and kinds for the plot).
+    spans
+        The strokes' (t_start, t_end) [s], shaded and numbered in the plots (None: none).
 
     Returns
     -------
@@ -52,7 +87,7 @@ def write_tracking(
     json_path = out / "tracking.json"
     atomic_write_text(json_path, json.dumps(m, indent=2, allow_nan=False) + "\n")
     written.append(json_path)
-    written.extend(_write_plots(out, verification, robot))
+    written.extend(_write_plots(out, verification, robot, spans))
     return written
 
 
@@ -92,21 +127,35 @@ def tracking_csv_text(verification: Verification, robot: Robot) -> str:
     return f"{comment}\n{header}\n{body}\n"
 
 
-def _write_plots(out: Path, verification: Verification, robot: Robot) -> list[Path]:
-    """``tracking_error.png`` (TCP error) and ``joint_errors.png`` in ``out``."""
+def _write_plots(
+    out: Path, verification: Verification, robot: Robot, spans: list[tuple[float, float]] | None
+) -> list[Path]:
+    """``tracking_error.png`` (TCP error) and ``joint_errors.png`` in ``out``, strokes marked."""
     from planner.io import plots
 
     v = verification
     m = v.metrics
-    title = f"{robot.name}: TCP tracking error ({m.get('controller')}, {m.get('plant')} plant)"
+    run = f"{m.get('controller')} on the {m.get('plant')} plant at {m.get('rate_hz'):g} Hz"
+    verdict = "PASSED" if v.passed else "FAILED"
+    title = f"{robot.name}: TCP tracking error, {run} ({verdict})"
+    conv = robot.joint_convention  # the joints as the controller counts them (sign only)
     return [
-        plots.plot_tracking_error(out / "tracking_error.png", v.t, v.tcp_err, title),
+        plots.plot_tracking_error(
+            out / "tracking_error.png",
+            v.t,
+            v.tcp_err,
+            title,
+            spans=spans,
+            tolerance=v.verdict.tolerance_mm / 1000.0,
+        ),
         plots.plot_joint_errors(
             out / "joint_errors.png",
             v.t,
-            v.q_meas - v.q_ref,
+            conv.rates(v.q_meas - v.q_ref),
             list(robot.joint_names),
             robot.revolute,
+            spans=spans,
+            title=f"{robot.name}: joint tracking error (simulated - reference), {run}",
         ),
     ]
 

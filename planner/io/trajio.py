@@ -82,6 +82,44 @@ def read_trajectory(
         Missing/unreadable file, a header that does not match ``dof`` joints, a non-numeric or
         non-finite value (with its line), fewer than two rows, or non-increasing time.
     """
+    data, n, _ = _read_table(path, dof)
+    return (
+        data[:, 0],
+        data[:, 1 : 1 + n],
+        data[:, 1 + n : 1 + 2 * n],
+        data[:, 1 + 2 * n : 1 + 3 * n],
+    )
+
+
+def read_trajectory_strokes(
+    path: str | Path, dof: int | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
+    """Read ``trajectory.csv``: (t, q, qd, qdd, stroke), ``stroke`` the (M,) integer column
+    (1-based stroke index, 0 between strokes), None for a file without the event columns.
+
+    Raises
+    ------
+    InputError
+        As :func:`read_trajectory`, and a ``stroke`` value that is not a whole number >= 0.
+    """
+    data, n, events = _read_table(path, dof)
+    t, q, qd, qdd = (data[:, 0], *(data[:, 1 + k * n : 1 + (k + 1) * n] for k in range(3)))
+    if not events:
+        return t, q, qd, qdd, None
+    col = data[:, 1 + 3 * n]
+    bad = np.flatnonzero((col < 0) | (col != np.round(col)))
+    if bad.size:
+        raise InputError(
+            f"expected a stroke index (a whole number >= 0) in column 'stroke', found "
+            f"{col[bad[0]]:g} at sample {bad[0] + 1}",
+            source=str(path),
+        )
+    return t, q, qd, qdd, col.astype(np.int64)
+
+
+def _read_table(path: str | Path, dof: int | None) -> tuple[np.ndarray, int, bool]:
+    """The numbers of a trajectory file (one row per sample, every column), its joint count and
+    whether it has the event columns (:func:`read_trajectory` says what is refused)."""
     src = str(path)
     lines = text_lines(read_text(path, "trajectory CSV", MAX_TRAJECTORY_BYTES))
     header_line = None
@@ -169,7 +207,7 @@ def read_trajectory(
         raise InputError(
             f"time not increasing ({t[k - 1]:.6g} s then {t[k]:.6g} s)", source=src, where=rows[k]
         )
-    return t, data[:, 1 : 1 + n], data[:, 1 + n : 1 + 2 * n], data[:, 1 + 2 * n : 1 + 3 * n]
+    return data, n, events
 
 
 def _is_float(text: str) -> bool:

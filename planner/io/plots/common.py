@@ -351,17 +351,38 @@ def _legend_outside(
 
 
 def _shade_spans(axes: Iterable[Any], spans: np.ndarray) -> list[Patch]:
-    """Shade the stroke ``spans`` on every one of ``axes``; the legend entries explaining the
-    shading (none when there is no shading)."""
+    """Shade the stroke ``spans`` on every one of ``axes`` and, for up to
+    :data:`_MAX_STROKE_NUMBERS` strokes, number them (S1, S2, ...) at the top of the first;
+    the legend entries explaining the shading (none when there is no shading)."""
+    axes = list(axes)
     for ax in axes:
         for t0, t1 in spans:
             ax.axvspan(t0, t1, color=_SPAN_COLOR, alpha=_SPAN_ALPHA, lw=0, zorder=0)
     if spans.shape[0] == 0:
         return []
+    if axes and spans.shape[0] <= _MAX_STROKE_NUMBERS:
+        for i, (t0, _) in enumerate(spans):
+            _stroke_number(axes[0], float(t0), i)
     return [
-        Patch(facecolor=_SPAN_COLOR, alpha=_SPAN_ALPHA * 2.5, label="stroke (spraying)"),
+        Patch(
+            facecolor=_SPAN_COLOR, alpha=_SPAN_ALPHA * 2.5, label="stroke S1, S2, ... (spraying)"
+        ),
         Patch(facecolor="white", edgecolor="0.6", label="move (no spray)"),
     ]
+
+
+def _stroke_number(ax: Any, x: float, i: int) -> None:
+    """Stroke ``i + 1``'s number ("S1") at the top of ``ax``, just right of ``x`` (data units)."""
+    ax.annotate(
+        f"S{i + 1}",
+        (x, 1.0),
+        xycoords=("data", "axes fraction"),
+        xytext=(3, -3),
+        textcoords="offset points",
+        va="top",
+        fontsize=7,
+        color="0.3",
+    )
 
 
 def _stroke_starts(value: Any) -> np.ndarray:
@@ -387,16 +408,7 @@ def _mark_strokes(ax: Any, starts: np.ndarray) -> list[Any]:
         ax.axvline(b, color="0.35", ls=":", lw=1.0, zorder=1)
     if starts.size <= _MAX_STROKE_NUMBERS:
         for i, b in enumerate(starts):
-            ax.annotate(
-                f"S{i + 1}",
-                (b, 1.0),
-                xycoords=("data", "axes fraction"),
-                xytext=(3, -3),
-                textcoords="offset points",
-                va="top",
-                fontsize=7,
-                color="0.3",
-            )
+            _stroke_number(ax, float(b), i)
     if starts.size < 2:
         return []
     return [Line2D([], [], color="0.35", ls=":", lw=1.0, label="stroke boundary (S1, S2: strokes)")]

@@ -42,6 +42,7 @@ def plot_joints(
     names: Sequence[str],
     revolute: np.ndarray,
     spans: Sequence[tuple[float, float]] | None = None,
+    title: str = "Joint values against time",
 ) -> Path:
     """Joint values against time, one subplot per joint, with the joint limits dashed.
 
@@ -60,8 +61,10 @@ def plot_joints(
     revolute
         (n,) True for revolute joints (shown in deg), False for prismatic ones (shown in mm).
     spans
-        Optional list of (t_start, t_end) [s] stroke intervals, shaded as spraying; the unshaded
-        rest are moves.
+        Optional list of (t_start, t_end) [s] stroke intervals, shaded as spraying and numbered;
+        the unshaded rest are moves.
+    title
+        Figure title.
 
     {returns}
     """
@@ -75,7 +78,7 @@ def plot_joints(
 
     # Legend between title and first subplot: inside an axes it would hide the curve.
     top = 1.0 - _TOP_IN / _column_height(n)
-    with _figure(out, "Joint trajectories", rows=n, top_in=_TOP_IN) as (fig, axes):
+    with _figure(out, str(title), rows=n, top_in=_TOP_IN) as (fig, axes):
         shading = _shade_spans(axes, sp)
         for j, ax in enumerate(axes):
             _draw_joint(ax, t, q[:, j], lo[j], hi[j], scales[j], f"{labels[j]} [{units[j]}]")

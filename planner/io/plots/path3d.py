@@ -27,6 +27,8 @@ _MAX_STROKE_LEGEND = 12
 _ARROWS = 40
 # assumption: 3000 triangles per solid show its shape; more make the drawing slow.
 _MAX_FACES = 3000
+# assumption: 25 % opaque solids: a part reads as a surface, the strokes behind it still show.
+_SOLID_ALPHA = 0.25
 # assumption: obstacles within 25 % of the path's and arm's extent of them are drawn (the part,
 # a nearby wall); farther ones would shrink the path to a dot.
 _SOLID_MARGIN = 0.25
@@ -66,7 +68,8 @@ def plot_path_3d(
         arrows at a few samples of each stroke.
     solids
         Optional list of (name, (T, 3, 3) triangles [m]): the workpiece and obstacles, drawn
-        translucent (at most :data:`_MAX_FACES` triangles each, evenly picked).
+        translucent and shaded (a larger mesh simplified to about :data:`_MAX_FACES`
+        triangles).
     failures
         Optional list of ((3,) point [m], label): where the plan failed, a large red cross each.
     base
@@ -206,8 +209,41 @@ def _triangles(name: str, value: Any) -> np.ndarray:
         raise InputError(f"expected shape (T, 3, 3) with T >= 1, found {arr.shape}", where=name)
     if not np.isfinite(arr).all():
         raise InputError("expected finite vertices, found NaN or infinity", where=name)
-    step = -(-arr.shape[0] // _MAX_FACES)  # ceil: every step-th triangle
-    return arr[::step]
+    return _decimated(arr, _MAX_FACES)
+
+
+def _decimated(tri: np.ndarray, max_faces: int) -> np.ndarray:
+    """At most ``max_faces`` triangles (T, 3, 3) [m] of the same surface: the vertices merged
+    on a grid (vertex clustering; each cluster at its vertices' mean), the triangles that
+    collapse dropped, each remaining one once with its orientation; the grid cell grows until
+    few enough are left.  Picking every k-th triangle instead would leave holes in the surface."""
+    if tri.shape[0] <= max_faces:
+        return tri
+    v = tri.reshape(-1, 3)
+    area = 0.5 * float(
+        np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1).sum()
+    )
+    size = float(np.ptp(v, axis=0).max())
+    # assumption: a square cell holds about two triangles; start there and grow by 30 %.
+    cell = max(np.sqrt(2.0 * area / max_faces), 1e-9 * max(size, 1e-9))
+    out = tri[:: -(-tri.shape[0] // max_faces)]  # the fall-back: every k-th triangle
+    for _ in range(40):
+        keys = np.floor((v - v.min(axis=0)) / cell).astype(np.int64)
+        _, inv = np.unique(keys, axis=0, return_inverse=True)
+        inv = inv.reshape(-1)
+        count = np.bincount(inv).astype(float)
+        centre = np.stack([np.bincount(inv, weights=v[:, k]) for k in range(3)], axis=1)
+        centre /= count[:, None]
+        f = inv.reshape(-1, 3)
+        f = f[(f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])]
+        _, first = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
+        f = f[np.sort(first)]
+        if 0 < f.shape[0] <= max_faces:
+            return centre[f]
+        if f.shape[0] == 0:
+            break
+        cell *= 1.3
+    return out
 
 
 def _clip(tri: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
@@ -225,10 +261,29 @@ def _draw_solids(ax: Any, tri: list[tuple[str, np.ndarray]]) -> None:
     colors = ("tab:brown", "tab:gray", "tab:olive", "tab:pink", "tab:cyan")
     for i, (nm, t) in enumerate(tri):
         c = colors[i % len(colors)]
+        # shaded by the faces' normals, so a curved part reads as one; translucent, so nothing
+        # behind it is hidden
         ax.add_collection3d(
-            Poly3DCollection(t * _M_TO_MM, facecolor=c, edgecolor="none", alpha=0.18)
+            Poly3DCollection(
+                t * _M_TO_MM, facecolors=_shaded(t, c), edgecolors="none", alpha=_SOLID_ALPHA
+            )
         )
         ax.plot([], [], [], color=c, alpha=0.4, lw=6, label=nm)  # legend entry only
+
+
+def _shaded(tri: np.ndarray, color: str) -> np.ndarray:
+    """(T, 4) RGBA face colours: ``color`` darker the more a face turns from the light (from
+    above and the viewer's side; either side of a face lit alike)."""
+    from matplotlib.colors import to_rgba
+
+    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    light = np.array([-0.4, -0.5, 0.77])  # assumption: a light from above, left and in front
+    # assumption: brightness 55-100 %: the darkest face still shows its colour
+    k = 0.55 + 0.45 * np.abs(n @ (light / np.linalg.norm(light)))
+    rgba = np.tile(np.asarray(to_rgba(color)), (tri.shape[0], 1))
+    rgba[:, :3] *= k[:, None]
+    return rgba
 
 
 def _draw_axes(ax: Any, pts: list[np.ndarray], dirs: list[np.ndarray], length_mm: float) -> None:

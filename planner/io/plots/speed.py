@@ -14,7 +14,7 @@ from planner.io.plots.common import (
     _figure,
     _fmt,
     _labels,
-    _legend,
+    _legend_outside,
     _nanmax_abs,
     _out_path,
     _scalar,
@@ -32,6 +32,7 @@ def plot_speed(
     speed: np.ndarray,
     commanded: float | np.ndarray,
     spans: Sequence[tuple[float, float]] | None = None,
+    title: str = "TCP speed against time",
 ) -> Path:
     """TCP speed against time with the commanded speed dashed.
 
@@ -44,7 +45,9 @@ def plot_speed(
     commanded
         Commanded speed [m/s], a scalar or (M,) array (NaN = no command, e.g. during moves).
     spans
-        Optional (t_start, t_end) [s] stroke intervals, shaded as spraying.
+        Optional (t_start, t_end) [s] stroke intervals, shaded as spraying and numbered.
+    title
+        Figure title.
 
     {returns}
     """
@@ -57,7 +60,8 @@ def plot_speed(
         cmd = _series("commanded", commanded, t.size)
     sp = _spans(spans)
 
-    with _figure(out, "TCP speed") as (_, ax):
+    # 1.05 in below the axes for the time label and the legend, where it hides no curve
+    with _figure(out, str(title), bottom_in=1.05) as (_, ax):
         shading = _shade_spans([ax], sp)
         ax.plot(
             t,
@@ -66,7 +70,8 @@ def plot_speed(
             lw=1.3,
             label=f"TCP speed (max {_fmt(_nanmax_abs(v) * _M_TO_MM, 'mm/s')})",
         )
-        ax.plot(t, cmd * _M_TO_MM, color="k", ls="--", lw=1.0, label="commanded speed")
+        ax.plot(t, cmd * _M_TO_MM, color="k", ls="--", lw=1.0, label="commanded spray speed")
         _labels(ax, "time [s]", "TCP speed [mm/s]")
-        _legend(ax, shading)
+        handles, _ = ax.get_legend_handles_labels()
+        _legend_outside(ax, handles + shading, "upper center", (0.5, -0.13), 4)
     return out
