@@ -52,9 +52,9 @@ def show_progress(flag: bool | None) -> bool:
 
 EPILOG_PLAN = """\
 examples:
-  python cli.py plan examples/01_plan_csv/panel.csv --robot suspended7 --speed 200 -o out/panel
-  python cli.py plan planner/examples/shell.toml -o out/shell --verify mdc --force
-  python cli.py plan --batch jobs/ -o results/ --workers 2
+  python cli.py plan examples/panel.csv --robot suspended7 --speed 200 -o out/panel --force
+  python cli.py plan examples/hood_raster.toml -o out/hood --verify mdc --force
+  python cli.py plan --batch examples/jobs/ -o out/batch --workers 2 --force
 
 exit codes: 0 feasible (and, with --verify, the verification passed); 1 infeasible (only
 report.json is written: where and why) or the verification failed (the plan's files stay, the
@@ -92,7 +92,6 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     pl.add_argument(
         "--speed",
         type=cli_number,
-        metavar="MM_S",
         help="commanded TCP spray speed, mm/s (overrides the job's `speed`; a CSV speed column "
         "wins for its strokes; at most 1e6 as in a job; default: each robot's limits decide)",
     )
@@ -146,14 +145,15 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 EPILOG_SIMULATE = """\
 examples:
-  python cli.py simulate out/panel/trajectory.csv --robot suspended7 -o out/panel-sim
-  python cli.py simulate out/panel/trajectory.csv --robot suspended7 --controller pid -o sim/
+  python cli.py simulate out/panel/trajectory.csv --robot suspended7 --controller mdc -o out/panel-sim --force
+  python cli.py simulate out/panel/trajectory.csv --robot suspended7 --controller pid -o out/panel-pid --force  # exit 1
 
 Writes tracking.json (errors per axis, mm; per joint, deg), tracking.csv and plots
-(docs/outputs.md).  Exit codes: 0 the verification passed; 1 it failed (unstable loop, torque
-saturation or an error above --tolerance-mm: the files are written, FAILED and the reasons are
-printed) or the closed loop diverged (nothing written); 2 bad input.  On a terminal a status
-line shows the elapsed time while it simulates (--no-progress: none).
+(docs/outputs.md).  The file's stroke column marks the strokes: the tolerance applies there
+(a file without it counts as one stroke), the plots shade them.  Exit codes: 0 the verification
+passed; 1 it failed (unstable loop, torque saturation or an error above --tolerance-mm: the
+files are written, FAILED and the reasons are printed) or the closed loop diverged (nothing
+written); 2 bad input.  On a terminal a status line shows the elapsed time (--no-progress: none).
 """
 
 
@@ -208,8 +208,7 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
 EPILOG_CHECK = """\
 examples:
   python cli.py check out/panel/trajectory.csv --robot suspended7
-  python cli.py check out/panel/trajectory.csv --robot suspended7 \\
-      --path examples/01_plan_csv/panel.csv
+  python cli.py check out/panel/trajectory.csv --robot suspended7 --path examples/panel.csv
 
 Exit codes: 0 safe, 1 unsafe (every violation listed with time, joint, value and limit),
 2 bad input.  The checker shares no planning code with `plan` (docs/outputs.md).
@@ -219,7 +218,7 @@ Exit codes: 0 safe, 1 unsafe (every violation listed with time, joint, value and
 def _args_check(ch: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``check`` sub-command's arguments."""
     _trajectory_and_robot(
-        ch, "trajectory CSV to check (t,q1..qN,qd1..qdN,qdd1..qddN; s, rad, m)", "its limits"
+        ch, "trajectory CSV to check (t,q1..,qd1..,qdd1..,stroke,gun; s, rad, m)", "its limits"
     )
     ch.add_argument(
         "--path",
@@ -312,7 +311,8 @@ examples:
   python cli.py ik --robot spray6 --xyz 300 100 200 --rpy 180 0 0
   python cli.py ik --robot suspended7 --xyz -1000 0 -1200 --rpy 0 -90 0 --redundancy 90
 
-Prints every branch within the joint limits (deg; a rail in mm).  Exit 1: no solution.
+Prints every branch within the joint limits (deg; a rail in mm), in the controller's joint values
+(the robot file's joint_signs / joint_offsets).  Exit 1: no solution.
 """
 
 
@@ -370,8 +370,8 @@ def _args_demo(de: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 EPILOG_BENCH = """\
 examples:
-  python cli.py bench --quick                      # about 20 s on 2 cores
-  python cli.py bench --cases s000-circle shell -o /tmp/bench
+  python cli.py bench --quick                      # about a minute on 2 cores
+  python cli.py bench --cases s000-circle shell -o out/bench
 
 Writes <date>-<commit>.json, .md and plots; prints the Markdown table.  Exit 0 (a report,
 even when a target is missed).  Progress is always shown (the suite has no switch for it).
@@ -383,14 +383,15 @@ def _args_bench(be: argparse.ArgumentParser) -> argparse.ArgumentParser:
     be.add_argument(
         "--quick",
         action="store_true",
-        help="shorter random and shell cases (under 2 minutes) (default: the full suite)",
+        help="shorter random and shell cases (about a minute on 2 cores) (default: the full suite)",
     )
     be.add_argument(
         "--cases",
         nargs="*",
         metavar="NAME",
         help="run only these cases: s000-rectangle, s000-circle, s002-puma-rail, "
-        "s002-rv2fb-rail, random-<robot>, shell, s001-line, s001-circle, and the tasks "
+        "s002-rv2fb-rail, random-<robot>, shell, s001-line, s001-circle, corners-rectangle, "
+        "corners-serpentine, urdf-spray6, and the tasks "
         "scaling, controllers (default: all)",
     )
     be.add_argument(
@@ -409,13 +410,13 @@ def _args_bench(be: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 EPILOG_WORKSPACE = """\
 examples:
-  python cli.py workspace --robot suspended7 --axis -1 0 0 -o out/ws
+  python cli.py workspace --robot suspended7 --axis -1 0 0 --step 200 -o out/workspace --force
   python cli.py workspace --robot spray6 --axis 0 0 -1 --step 50 -o out/ws6 --force
 
 Prints the bounding box of the reachable TCP positions (x [min, max] mm ...) and writes
 OUTDIR/workspace.png (an x-z and an x-y slice through the box) and OUTDIR/workspace.json.
 Place the part so that the gun positions (part surface + standoff) lie in the green region.
-Closed-form robots only (srs, puma, ur).  Exit 0; 1 when nothing is reachable; 2 bad input.
+Closed-form robots only (srs, puma, ur, opw; a URDF arm found as one).  Exit 0; 1 when nothing is reachable; 2 bad input.
 """
 
 
@@ -443,8 +444,8 @@ def _args_workspace(ws: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 EPILOG_COAT = """\
 examples:
-  python cli.py plan planner/examples/shell.toml -o out/shell --force
-  python cli.py coat out/shell --job planner/examples/shell.toml -o out/shell-coat --force
+  python cli.py plan planner/examples/shell.toml -o out/coat-shell --verify mdc --coat --force
+  python cli.py coat out/coat-shell --job planner/examples/shell.toml --force
   python cli.py coat calibrate planner/examples/stripe.csv -o out/gun.toml --force
 
 Writes per-vertex thickness (coat.ply, coat.csv), coat.json (mean, min, max, standard deviation,
@@ -467,7 +468,7 @@ result, 2 bad input or usage.  User's guide: docs/README.md.
 EPILOG_TOP = """\
 start here:
   python cli.py robots
-  python cli.py plan examples/01_plan_csv/panel.csv --robot suspended7 --speed 200 -o out/panel
+  python cli.py plan examples/panel.csv --robot suspended7 --speed 200 -o out/panel --force
   python cli.py <command> --help     # every option, its unit and default, an example
 """
 
@@ -765,7 +766,10 @@ SUBCOMMANDS: dict[str, Subcommand] = {
     ),
     "ik": Subcommand("closed-form IK of a pose (mm, deg)", _args_ik, _cmd_ik, EPILOG_IK),
     "fk": Subcommand(
-        "forward kinematics of a configuration (deg; rail mm)", _args_fk, _cmd_fk, EPILOG_FK
+        "forward kinematics of the controller's joint values (deg; rail mm)",
+        _args_fk,
+        _cmd_fk,
+        EPILOG_FK,
     ),
     "workspace": Subcommand(
         "where the robot can place the TCP with a spray axis (box in mm, slice PNG)",

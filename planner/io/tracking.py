@@ -168,11 +168,17 @@ def verification_summary(verification: Verification) -> str:
     """
     m = verification.metrics
     verdict = verification.verdict
-    per_axis = ", ".join(f"{ax} {err:.3f} mm" for ax, err in m["max_abs_error_mm"].items())
+
+    def per_axis(key: str) -> str:
+        return ", ".join(f"{ax} {err:.3f} mm" for ax, err in m[key].items())
+
     lines = [
         f"verification: {m['controller']} on the {m['plant']} plant at {m['rate_hz']:g} Hz, "
         f"{m['duration_s']:.2f} s",
-        f"  largest error per axis: {per_axis} (tolerance {verdict.tolerance_mm:g} mm)",
+        f"  largest error per axis on the strokes: {per_axis('max_abs_error_strokes_mm')} "
+        f"(tolerance {verdict.tolerance_mm:g} mm)",
+        f"  largest error per axis over the whole run (with the moves): "
+        f"{per_axis('max_abs_error_mm')}",
         f"  mean TCP error {m['mean_tcp_error_mm']:.3f} mm, largest {m['max_tcp_error_mm']:.3f} mm",
         *(f"  warning: {w}" for w in m["warnings"]),
     ]

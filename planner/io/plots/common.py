@@ -382,6 +382,8 @@ def _stroke_number(ax: Any, x: float, i: int) -> None:
         va="top",
         fontsize=7,
         color="0.3",
+        zorder=5,  # over the limit and threshold lines, on a light patch
+        bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.7, "pad": 0.5},
     )
 
 

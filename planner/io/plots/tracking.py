@@ -29,8 +29,10 @@ from planner.io.plots.common import (
 # assumption: 1.05 in below the TCP error axes for the time label and a two-row legend (as the
 # clearance plot), so the legend hides no curve.
 _BOTTOM_LEGEND_IN = 1.05
-# assumption: 0.75 in above the first joint subplot for the title and one row of legend.
-_TOP_IN = 0.75
+# assumption: 1.0 in above the first joint subplot: the title, one row of legend (its bottom
+# 0.6 in below the top) and the first subplot's error figure above its corner.
+_TOP_IN = 1.0
+_LEGEND_BOTTOM_IN = 0.6
 
 
 def _span_mask(t: np.ndarray, spans: np.ndarray) -> np.ndarray:
@@ -166,6 +168,6 @@ def plot_joint_errors(
                 fontsize=8,
             )
         handles = [Line2D([], [], color="tab:purple", lw=1.1, label="joint error")]
-        top = 1.0 - _TOP_IN / fig.get_figheight()
-        _legend_outside(fig, handles + shading, "lower center", (0.5, top), 3)
+        bottom = 1.0 - _LEGEND_BOTTOM_IN / fig.get_figheight()
+        _legend_outside(fig, handles + shading, "lower center", (0.5, bottom), 3)
     return out
