@@ -448,7 +448,7 @@ examples:
   python cli.py coat out/coat-shell --job planner/examples/shell.toml --force
   python cli.py coat calibrate planner/examples/stripe.csv -o out/gun.toml --force
 
-Writes per-vertex thickness (coat.ply, coat.csv), coat.json (mean, min, max, standard deviation,
+Writes per-vertex thickness (thickness.ply, thickness.csv), coat.json (mean, min, max, standard deviation,
 coefficient of variation, share of area in the target band, worst spots, probe points),
 coat_map.png and coat.html (offline 3-D view).  Film in um, positions in mm.
 Exit 0; 1 when no paint lands; 2 bad input.

@@ -199,7 +199,10 @@ def test_example_lines_name_tested_examples():
 
 
 def _inline_commands() -> list[tuple[str, str]]:
-    """(page, inline code) of the commands named in the pages' prose and tables."""
+    """(page, inline code) of the commands named in the pages' prose and tables: ``cli.py ...``,
+    ``python -m benchmarks...``, and a sub-command with arguments (``plan --batch JOBS``)."""
+    import cli
+
     out = []
     for page in PAGES:
         for span in _INLINE.findall(page.read_text("utf-8")):
@@ -208,6 +211,8 @@ def _inline_commands() -> list[tuple[str, str]]:
                 continue
             if "cli.py" in words[:3] or " -m benchmarks." in f" {span}":
                 out.append((page.relative_to(ROOT).as_posix(), span))
+            elif words[0] in cli.SUBCOMMANDS and len(words) > 1:
+                out.append((page.relative_to(ROOT).as_posix(), "cli.py " + span))
     return out
 
 
@@ -220,7 +225,7 @@ def test_inline_commands_name_real_sub_commands_and_options():
     top = cli._parser()
     sub = next(a for a in top._actions if isinstance(a, argparse._SubParsersAction))
     spans = _inline_commands()
-    assert len(spans) >= 10
+    assert len(spans) >= 20
     for page, span in spans:
         words = span.split()
         options = _OPTION.findall(span)
