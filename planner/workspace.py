@@ -257,6 +257,7 @@ def plot_workspace(ws: Workspace, path: str | Path) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.patches import Patch
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 5), constrained_layout=True)
     labels = {"xz": ("x", "z", "y"), "xy": ("x", "y", "z")}
@@ -281,14 +282,20 @@ def plot_workspace(ws: Workspace, path: str | Path) -> None:
                     label="reachable box",
                 )
             )
-            ax.legend(loc="upper right", fontsize=8)
-        ax.plot([0.0], [0.0], "r+", ms=12)  # the world origin (suspended7: the ceiling mount)
+        # the world origin (suspended7: the ceiling mount)
+        ax.plot([0.0], [0.0], "r+", ms=12, label="world origin")
+        green = Patch(facecolor=plt.get_cmap("Greens")(1 / 1.4), label="TCP reachable")
+        handles, _ = ax.get_legend_handles_labels()
+        ax.legend(handles=[green, *handles], loc="upper right", fontsize=8)
         ax.set_xlabel(f"{lu} [mm]")
         ax.set_ylabel(f"{lv} [mm]")
         ax.set_title(f"{lu}-{lv} slice at {lf} = {fixed * 1e3:.0f} mm (green: reachable)")
         ax.set_aspect("equal")
     a = ", ".join(f"{c:+.2f}" for c in ws.axis)
-    fig.suptitle(f"{ws.robot}: TCP positions reachable with spray axis ({a}); + world origin")
+    fig.suptitle(
+        f"{ws.robot}: where the TCP can be with the spray axis ({a}) (gun -> part), "
+        "within the joint limits"
+    )
     fig.savefig(path, dpi=110)
     plt.close(fig)
 

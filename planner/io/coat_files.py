@@ -375,7 +375,8 @@ def write_coat(
             lines,
             report["probes"],
             None if target is None else (target[0] * 1e-6, target[1] * 1e-6),
-            title=f"film thickness ({report['source']})",
+            title=f"dry film thickness on the workpiece, motion: {report['source']}, seen along "
+            "the mean spray axis",
         )
     from planner.io.coat_html import write_coat_html
 

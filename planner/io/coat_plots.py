@@ -22,6 +22,9 @@ from planner.io.trajio import atomic_write  # noqa: E402
 
 __all__ = ["plot_coat_map", "view_basis"]
 
+# assumption: up to 30 stroke numbers fit on the map without covering it.
+_MAX_STROKE_NUMBERS = 30
+
 
 def view_basis(axis: np.ndarray) -> np.ndarray:
     """Rows (right, up, view) of a camera looking along ``axis`` (world z as up if possible)."""
@@ -63,12 +66,16 @@ def plot_coat_map(
         coll = PolyCollection(polys, array=film, cmap="viridis", edgecolors="face", linewidths=0.3)
         coll.set_clim(lo, top)
         ax.add_collection(coll)
-        for line in tcp:
+        for i, line in enumerate(tcp):
             p = np.asarray(line) @ basis.T * 1e3
-            ax.plot(p[:, 0], p[:, 1], color="tab:red", lw=0.6, alpha=0.7)
-        for pr in probes:
+            label = "TCP while spraying (S1, S2, ...: strokes, at their start)" if i == 0 else None
+            ax.plot(p[:, 0], p[:, 1], color="tab:red", lw=0.6, alpha=0.7, label=label)
+            if len(tcp) <= _MAX_STROKE_NUMBERS:
+                ax.annotate(f"S{i + 1}", (p[0, 0], p[0, 1]), fontsize=7, color="tab:red")
+        for i, pr in enumerate(probes):
             p = np.array([pr["x_mm"], pr["y_mm"], pr["z_mm"]]) @ basis.T
-            ax.plot(p[0], p[1], "o", ms=7, mfc="white", mec="black")
+            label = "probe point: its film" if i == 0 else None
+            ax.plot(p[0], p[1], "o", ms=7, mfc="white", mec="black", ls="none", label=label)
             ax.annotate(f" {pr['name']}: {pr['thickness_um']:.1f} µm", (p[0], p[1]), fontsize=8)
         ax.autoscale_view()
         ax.set_aspect("equal")
@@ -80,6 +87,13 @@ def plot_coat_map(
         if target is not None:
             for t in target:
                 bar.ax.axhline(t * 1e6, color="white", lw=1.5)
+            bar.set_label(
+                f"dry film thickness, µm (white lines: the target band "
+                f"{target[0] * 1e6:g}-{target[1] * 1e6:g} µm)"
+            )
+        if ax.get_legend_handles_labels()[0]:  # below the map, where it hides none of the part
+            fig.subplots_adjust(bottom=0.2)
+            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=8, frameon=False)
         buf = io.BytesIO()
         fig.savefig(buf, format="png")
     finally:

@@ -150,7 +150,8 @@ def coat_for_plan(out: OutputDir, job: str | Path, plan: Any, plots: bool = True
             spray_polylines(traj),
             rep["probes"],
             band,
-            title="film thickness (plan)",
+            title=f"{plan.robot.name}: dry film thickness on the workpiece (planned motion), "
+            "seen along the mean spray axis",
         )
     plan.report["coat"] = {k: rep[k] for k in rep if k != "assumptions"} | {"job": str(job)}
     return rep

@@ -16,7 +16,7 @@ from planner.io.plots.common import (
     _figure,
     _label_scale,
     _labels,
-    _legend,
+    _legend_outside,
     _mark_strokes,
     _names,
     _out_path,
@@ -94,7 +94,8 @@ def plot_redundancy(
         scale, ylabel, ttl = _M_TO_MM, "rail position [mm]", "rail position along the path"
     ttl = str(title_prefix) + ttl if title_prefix else ttl[0].upper() + ttl[1:]
 
-    with _figure(out, ttl) as (_, ax):
+    # 1.05 in below the axes for the path-length label and the legend
+    with _figure(out, ttl, bottom_in=1.05) as (_, ax):
         for s, nm in zip(series, names):
             if kind == "arm_angle":
                 ax.plot(*_wrapped_deg(xs, s), lw=1.4, label=nm)
@@ -102,19 +103,17 @@ def plot_redundancy(
                 ax.plot(xs, _apply_scale(s, scale), lw=1.4, label=nm)
         if kind == "arm_angle":
             ax.set_ylim(-180.0, 180.0)
-        for b, nm in zip(bounds, ("lower limit", "upper limit")):
-            if b is not None:
-                ax.axhline(
-                    float(_apply_scale(np.asarray(b), scale)),
-                    color="tab:red",
-                    ls="--",
-                    lw=1.0,
-                    label=nm,
-                )
+        shown = [float(_apply_scale(np.asarray(b), scale)) for b in bounds if b is not None]
+        unit = "deg" if kind == "arm_angle" else "mm"
+        for i, y in enumerate(shown):  # one legend entry for the range, its values named
+            label = f"limits {', '.join(f'{v:.4g}' for v in shown)} {unit}" if i == 0 else None
+            ax.axhline(y, color="tab:red", ls="--", lw=1.0, label=label)
         extra = _mark_strokes(ax, starts)
         _labels(ax, str(xlabel), ylabel)
-        if len(series) > 1 or labels is not None or any(b is not None for b in bounds) or extra:
-            _legend(ax, extra)
+        if len(series) > 1 or labels is not None or shown or extra:
+            # below the axes, where it hides neither the curve nor a limit line
+            handles, _ = ax.get_legend_handles_labels()
+            _legend_outside(ax, handles + extra, "upper center", (0.5, -0.13), 4)
     return out
 
 
