@@ -60,6 +60,13 @@ def plot(result: dict, out_dir: Path, stem: str) -> list[Path]:
     return written
 
 
+#: Legend names of the suite's methods (the others by their own name, e.g. ``qp-proxqp``).
+_METHOD_NAMES = {
+    "numik": "numik (numerical IK sample to sample, the baseline)",
+    "fixed": "fixed (redundancy held)",
+}
+
+
 def _plot_cases(result: dict, path: Path) -> Path:
     """Bars per case and method: completion, largest indicator, time per sample (with its
     target), peak a/a_max (with the limit)."""
@@ -78,7 +85,7 @@ def _plot_cases(result: dict, path: Path) -> Path:
         for j, m in enumerate(meths):
             vals = [by.get((c, m), {}).get(key) for c in cases]
             vals = [np.nan if v is None else v for v in vals]
-            ax.bar(x + (j - (len(meths) - 1) / 2) * w, vals, w, label=f"method {m}")
+            ax.bar(x + (j - (len(meths) - 1) / 2) * w, vals, w, label=_METHOD_NAMES.get(m, m))
         if key == "time_per_sample_ms":
             ax.axhline(
                 TARGET_MS_PER_SAMPLE,
