@@ -150,7 +150,7 @@ class PathPlot:
             return
         fails = _failure_points(plan)
         verdict = (
-            "spray path"
+            "spray path in 3-D, world frame"
             if plan.feasible
             else f"INFEASIBLE, {len(plan.report.get('failure') or [])} failure(s) "
             "(red crosses; why: report.json)"

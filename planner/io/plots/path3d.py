@@ -324,6 +324,9 @@ def _box(ax: Any, lo: np.ndarray, hi: np.ndarray) -> None:
     for axis, name in ((ax.xaxis, "x"), (ax.yaxis, "y"), (ax.zaxis, "z")):
         axis.set_major_locator(MaxNLocator(nbins=5))
         axis.set_label_text(f"{name} [mm]")
+    # the z tick marks would touch the labels' minus signs (-400 read as 400)
+    ax.tick_params(axis="z", pad=7)
+    ax.zaxis.labelpad = 14
 
 
 def _draw_mount(ax: Any, foot: list[np.ndarray]) -> None:
