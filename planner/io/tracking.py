@@ -31,11 +31,14 @@ def stroke_spans(t: np.ndarray, stroke: np.ndarray | None) -> list[tuple[float, 
     """
     if stroke is None:
         return None
-    spans = []
-    for k in np.unique(stroke[stroke > 0]):
-        idx = np.flatnonzero(stroke == k)
-        spans.append((float(t[idx[0]]), float(t[idx[-1]])))
-    return spans or None
+    on = np.flatnonzero(stroke > 0)
+    if on.size == 0:
+        return None
+    k = stroke[on]
+    _, first = np.unique(k, return_index=True)  # the first sample of each stroke
+    _, back = np.unique(k[::-1], return_index=True)  # ... and its last, counted from the end
+    last = k.size - 1 - back
+    return [(float(t[on[a]]), float(t[on[b]])) for a, b in zip(first, last)]
 
 
 def read_reference(
