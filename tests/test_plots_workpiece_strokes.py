@@ -258,3 +258,21 @@ def test_read_reference_converts_to_the_family_and_finds_the_strokes(panel_simul
     for (a, b), st in zip(spans, rep["strokes"]):
         assert st["t_start_s"] - 1e-9 <= a <= st["t_start_s"] + period
         assert st["t_end_s"] - period <= b <= st["t_end_s"] + 1e-9
+
+
+@pytest.mark.parametrize("bad", ["1.5", "-1"])
+def test_a_stroke_index_that_is_not_a_whole_number_is_refused(tmp_path, bad):
+    from planner.io.trajio import trajectory_text
+    from robots.errors import InputError
+
+    t = np.array([0.0, 0.004, 0.008])
+    z = np.zeros((3, 1))
+    text = trajectory_text(t, z, z, z, "x", events=(np.array([0, 1, 1]), np.array([0, 1, 1])))
+    lines = text.splitlines()
+    lines[-1] = ",".join(lines[-1].split(",")[:-2] + [bad, "1"])
+    (tmp_path / "t.csv").write_text("\n".join(lines) + "\n")
+    with pytest.raises(InputError, match="stroke"):
+        read_trajectory_strokes(tmp_path / "t.csv", 1)
+    lines[-1] = ",".join(lines[-1].split(",")[:-2] + ["1", "1"])  # a whole number reads
+    (tmp_path / "t.csv").write_text("\n".join(lines) + "\n")
+    assert list(read_trajectory_strokes(tmp_path / "t.csv", 1)[-1]) == [0, 1, 1]
