@@ -23,6 +23,9 @@ from robots.joint_convention import JointConvention
 from robots.srs_core import split_within_limits
 from robots.transforms import check_pose, homogeneous, inverse
 
+#: ``robots.ik_compiled``, imported on the first IK call (it imports numba).
+_ik_compiled = None
+
 
 @dataclass(frozen=True)
 class Rail:
@@ -386,8 +389,31 @@ class Robot:
         """
         return self._solve(T, redundancy, check_branch(branch, self.n_branches), limits)
 
+    @cached_property
+    def _compiled(self) -> np.ndarray | None:
+        """The robot's constants packed for the compiled IK (``robots.ik_compiled``), or None."""
+        global _ik_compiled
+        if _ik_compiled is None:  # numba is imported on the first IK call, not with robots
+            from robots import ik_compiled
+
+            _ik_compiled = ik_compiled
+        return _ik_compiled.pack(self)
+
     def _solve(self, T: np.ndarray, redundancy, branch: int | None, limits: bool) -> np.ndarray:
-        """:meth:`ik_all` (``branch=None``) or :meth:`ik_branch`: the family's closed form on base targets."""
+        """:meth:`ik_all` (``branch=None``) or :meth:`ik_branch`: the compiled kernels where they
+        apply (same values as :meth:`_solve_reference`, checked by ``tests/test_ik_compiled.py``),
+        else the reference."""
+        P = self._compiled
+        if P is not None:
+            q = _ik_compiled.solve(P, T, redundancy, branch, limits)
+            if q is not None:
+                return q
+        return self._solve_reference(T, redundancy, branch, limits)
+
+    def _solve_reference(
+        self, T: np.ndarray, redundancy, branch: int | None, limits: bool
+    ) -> np.ndarray:
+        """The numpy reference of :meth:`_solve`: the family's closed form on base targets."""
         _require_real(T, "T")
         T = check_pose(T, "T")
         r = self._check_redundancy(T, redundancy)
@@ -421,6 +447,11 @@ class Robot:
         order.  For batched poses ``(..., 4, 4)`` returns ``(..., n_branches, dof)`` with NaN rows
         for missing branches (see :meth:`ik_all`).
         """
+        P = self._compiled
+        if P is not None:  # one float64 pose: the compiled kernel, no temporaries
+            q = _ik_compiled.single(P, T, redundancy)
+            if q is not None:
+                return q
         if np.ndim(T) == 2 and redundancy is not None and np.size(redundancy) != 1:
             raise InputError(
                 f"expected one redundancy value for one pose, found {np.size(redundancy)} "
