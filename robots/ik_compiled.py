@@ -168,18 +168,19 @@ def solve_batch(T, r, P, branch, limits, out) -> int:
 
 
 @njit(cache=True)
-def solve_one(T, r, P):
+def solve_one(T, r, P, branch, limits):
     """``Robot.ik`` of one pose (1, 4, 4): the solutions within limits (k, dof), branch order.
 
-    A (0, 0) array when the pose fails the checks (the caller runs the reference then).
+    ``branch`` (-1) and ``limits`` (True) are arguments, not constants, so that the kernels are
+    compiled for the same types as :func:`solve_batch` (once, not twice).  A (0, 0) array when
+    the pose fails the checks (the caller runs the reference then).
     """
     if not pose_ok(T, 0):
         return np.empty((0, 0))
     dof = int(P[0, 1])
     rows = np.empty((1, 8, dof))
-    _pose_rows(
-        T, 0, r, P, _unpack(P), -1, True, np.empty((4, 4, 4)), np.empty((8, 8)), np.empty(64), rows
-    )
+    W, buf, wk = np.empty((4, 4, 4)), np.empty((8, 8)), np.empty(64)
+    _pose_rows(T, 0, r, P, _unpack(P), branch, limits, W, buf, wk, rows)
     out = np.empty((8, dof))
     keep = 0
     for k in range(8):
@@ -254,5 +255,5 @@ def single(P: np.ndarray, T: Any, redundancy: Any) -> np.ndarray | None:
             return None
     else:
         return None
-    q = solve_one(T.reshape(1, 4, 4), r, P)
+    q = solve_one(T.reshape(1, 4, 4), r, P, -1, True)
     return None if q.shape[1] == 0 else q

@@ -53,6 +53,8 @@ def _cs(w: np.ndarray, k: int, t: float) -> tuple[float, float]:
     """
     if w[k] == t:
         return w[k + 1], w[k + 2]
+    if w[k] == -t:  # cos is even, sin odd
+        return w[k + 1], -w[k + 2]
     c, s = math.cos(t), math.sin(t)
     w[k], w[k + 1], w[k + 2] = t, c, s
     return c, s
@@ -123,10 +125,14 @@ def _ur_fallback_theta6(g: np.ndarray, p05: tuple, c1: float, s1: float, T: np.n
 
 
 @njit(cache=True)
-def _ur_arm(g, T, p05, c1, s1, th6, th, out, row0):
-    """``robots.ur._arm_angles`` for one (theta1, theta5): rows row0 (b3 = 0) and row0 + 1."""
+def _ur_arm(g, T, p05, c1, s1, c6, s6, out, row0) -> None:
+    """``robots.ur._arm_angles`` for one (theta1, theta5): theta2..4 of rows row0 (b3 = 0) and
+    row0 + 1 (b3 = 1).
+
+    The b3 = 1 elbow is the mirror: theta3 = atan2(-S, X) = -atan2(S, X) (atan2 is odd in its
+    first argument), so its cosine is the same and its sine the negative (no second call).
+    """
     a2, a3, d1, d5 = g[1], g[2], g[0], g[4]
-    c6, s6 = math.cos(th6), math.sin(th6)
     z0 = -s6 * T[0, 0] - c6 * T[0, 1]
     z1 = -s6 * T[1, 0] - c6 * T[1, 1]
     z2 = -s6 * T[2, 0] - c6 * T[2, 1]
@@ -137,10 +143,11 @@ def _ur_arm(g, T, p05, c1, s1, th6, th, out, row0):
     prod = ((a2 + a3) ** 2 - D) * (D - (a2 - a3) ** 2)
     S = math.sqrt(clip_radicand(prod, (D + (abs(a2) + abs(a3)) ** 2) ** 2, _RADICAND_TOL))
     k = math.copysign(1.0, a2 * a3)
+    th3 = math.atan2(S, k * (D - a2 * a2 - a3 * a3))
+    c3, s3 = math.cos(th3), math.sin(th3)
     for b3 in range(2):
-        sg = 1.0 if b3 == 0 else -1.0
-        th3 = math.atan2(S * sg, k * (D - a2 * a2 - a3 * a3))
-        c3, s3 = math.cos(th3), math.sin(th3)
+        if b3 == 1:
+            th3, s3 = -th3, -s3
         k1 = a2 + a3 * c3
         k2 = a3 * s3
         th2 = math.atan2(yp * k1 - xp * k2, xp * k1 + yp * k2)
@@ -148,16 +155,15 @@ def _ur_arm(g, T, p05, c1, s1, th6, th, out, row0):
         out[r, 1] = th2
         out[r, 2] = th3
         out[r, 3] = th234 - th2 - th3
-        out[r, 0] = th[0]
-        out[r, 4] = th[4]
-        out[r, 5] = th6
 
 
 @njit(cache=True)
 def ur_pose(g: np.ndarray, T: np.ndarray, out: np.ndarray, w: np.ndarray, F: np.ndarray) -> None:
     """All 8 UR branches ``4*b1 + 2*b5 + b3`` of the pose ``T`` into ``out`` (8, >= 6) (rad).
 
-    ``w`` a float64 workspace (>= 17 values), ``F`` a (4, 4) one.
+    ``w`` a float64 workspace (>= 17 values), ``F`` a (4, 4) one.  Each row is checked right
+    after its pair is solved, with the sines and cosines of theta1 and theta6 seeded into the
+    check's memo (:func:`_cs`) from the solve (the same arguments, so the same values).
     """
     d4, d6 = g[3], g[5]
     p05 = (T[0, 3] - d6 * T[0, 2], T[1, 3] - d6 * T[1, 2], T[2, 3] - d6 * T[2, 2])
@@ -171,25 +177,33 @@ def ur_pose(g: np.ndarray, T: np.ndarray, out: np.ndarray, w: np.ndarray, F: np.
         r = r_abs if b1 == 0 else -r_abs
         th1 = math.atan2(r * py + d4 * px, r * px - d4 * py)
         c1, s1 = math.cos(th1), math.sin(th1)
+        th[8], th[9], th[10] = th1, c1, s1
         xn = s1 * T[0, 0] - c1 * T[1, 0]
         yn = s1 * T[0, 1] - c1 * T[1, 1]
         zn = s1 * T[0, 2] - c1 * T[1, 2]
         h = math.hypot(xn, yn)
-        fallback = _ur_fallback_theta6(g, p05, c1, s1, T) if h < WRIST_EPS else 0.0
+        singular = h < WRIST_EPS
+        fallback = _ur_fallback_theta6(g, p05, c1, s1, T) if singular else 0.0
+        th5 = math.atan2(h, zn)
         for b5 in range(2):
             sg = 1.0 if b5 == 0 else -1.0
-            th[0] = th1
-            th[4] = math.atan2(h * sg, zn)
-            th6 = math.atan2(-yn * sg, xn * sg) if not h < WRIST_EPS else fallback
-            _ur_arm(g, T, p05, c1, s1, th6, th, out, 4 * b1 + 2 * b5)
-    for r in range(8):  # q = wrap(theta - offsets), then the fk check on q + offsets
-        for j in range(6):
-            out[r, j] = wrap(out[r, j] - g[6 + j])
-            th[j] = out[r, j] + g[6 + j]
-        _ur_fk(g, th, F)
-        if not _on_pose(F, T):
-            for j in range(6):
-                out[r, j] = np.nan
+            if b5 == 1:
+                th5 = -th5  # atan2(-h, zn): atan2 is odd in its first argument
+            th6 = fallback if singular else math.atan2(-yn * sg, xn * sg)
+            c6, s6 = math.cos(th6), math.sin(th6)
+            th[14], th[15], th[16] = th6, c6, s6
+            row0 = 4 * b1 + 2 * b5
+            _ur_arm(g, T, p05, c1, s1, c6, s6, out, row0)
+            for rr in range(row0, row0 + 2):
+                out[rr, 0], out[rr, 4], out[rr, 5] = th1, th5, th6
+                # q = wrap(theta - offsets), then the fk check on q + offsets
+                for j in range(6):
+                    out[rr, j] = wrap(out[rr, j] - g[6 + j])
+                    th[j] = out[rr, j] + g[6 + j]
+                _ur_fk(g, th, F)
+                if not _on_pose(F, T):
+                    for j in range(6):
+                        out[rr, j] = np.nan
 
 
 # --------------------------------------------------------------------------------------- OPW

@@ -13,10 +13,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
-from robots.srs_core import SPLIT_TOL
-from robots.transforms import ORTHONORMAL_TOL
+from robots import ik_cache
+
+ik_cache.sync()  # before any kernel below is defined: a stale cache is removed first
+
+from numba import njit  # noqa: E402
+
+from robots.srs_core import SPLIT_TOL  # noqa: E402
+from robots.transforms import ORTHONORMAL_TOL  # noqa: E402
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -31,7 +36,18 @@ _SURELY_REGULAR = 1e-8
 def wrap(a: float) -> float:
     """``robots.transforms.wrap_angle`` of one angle (rad): (-pi, pi], in-range values unchanged."""
     if a > PI or a <= -PI:
-        w = PI - ((PI - a) % TWO_PI)
+        x = PI - a
+        # numpy's mod(x, 2 pi): fmod (exact), moved to the divisor's sign by adding 2 pi.  For
+        # x in (-2 pi, 0) fmod is x itself; for x in [2 pi, 4 pi) it is x - 2 pi, exact (Sterbenz)
+        if -TWO_PI < x < 0.0:
+            m = x + TWO_PI
+        elif TWO_PI <= x < 2.0 * TWO_PI:
+            m = x - TWO_PI
+        else:
+            m = np.fmod(x, TWO_PI)
+            if m < 0.0:
+                m += TWO_PI
+        w = PI - m
         return PI if w <= -PI else w
     return a
 
