@@ -247,8 +247,8 @@ def single(P: np.ndarray, T: Any, redundancy: Any) -> np.ndarray | None:
         if redundancy is not None:
             return None
         r = 0.0
-    elif type(redundancy) is float or type(redundancy) is int or isinstance(
-        redundancy, np.floating
+    elif (
+        type(redundancy) is float or type(redundancy) is int or isinstance(redundancy, np.floating)
     ):
         r = float(redundancy)
         if r - r != 0.0:  # NaN or Inf
