@@ -209,12 +209,13 @@ def ur_pose(g: np.ndarray, T: np.ndarray, out: np.ndarray, w: np.ndarray, F: np.
 # --------------------------------------------------------------------------------------- OPW
 @njit(cache=True)
 def _opw_fk(g: np.ndarray, th: np.ndarray, out: np.ndarray) -> None:
-    """``robots.opw._fk_theta`` of angles th (6,) (rad) into out (4, 4)."""
+    """``robots.opw._fk_theta`` of angles th[0:6] (rad) into out (4, 4); th[8:14] the memo of
+    :func:`_cs` holding the solve's theta1 and theta2 + theta3 (reused where they are equal)."""
     a1, a2, b, c1_, c2, c3, c4_ = g[0], g[1], g[2], g[3], g[4], g[5], g[6]
     t2 = th[1]
     t23 = t2 + th[2]
-    c1, s1 = math.cos(th[0]), math.sin(th[0])
-    c23, s23 = math.cos(t23), math.sin(t23)
+    c1, s1 = _cs(th, 8, th[0])
+    c23, s23 = _cs(th, 11, t23)
     c4, s4 = math.cos(th[3]), math.sin(th[3])
     c5, s5 = math.cos(th[4]), math.sin(th[4])
     c6, s6 = math.cos(th[5]), math.sin(th[5])
@@ -234,10 +235,10 @@ def _opw_fk(g: np.ndarray, th: np.ndarray, out: np.ndarray) -> None:
 
 
 @njit(cache=True)
-def _opw_wrist(T: np.ndarray, th1: float, th23: float) -> tuple[float, float, float]:
-    """``robots.opw._wrist`` (unflipped): theta4, theta5, theta6 (rad)."""
-    c1, s1 = math.cos(th1), math.sin(th1)
-    c23, s23 = math.cos(th23), math.sin(th23)
+def _opw_wrist(T: np.ndarray, th1: float, th23: float, w: np.ndarray):
+    """``robots.opw._wrist`` (unflipped): theta4, theta5, theta6 (rad); ``w`` the memo."""
+    c1, s1 = _cs(w, 8, th1)
+    c23, s23 = _cs(w, 11, th23)
     a0 = c1 * T[0, 2] + s1 * T[1, 2]
     e12 = c1 * T[1, 2] - s1 * T[0, 2]
     r2 = T[2, 2]
@@ -260,7 +261,7 @@ def _opw_wrist(T: np.ndarray, th1: float, th23: float) -> tuple[float, float, fl
 def opw_pose(g: np.ndarray, T: np.ndarray, out: np.ndarray, w: np.ndarray, F: np.ndarray) -> None:
     """All 8 OPW branches ``4*b_wrist + 2*b_shoulder + b_elbow`` of ``T`` into out (8, >= 6).
 
-    ``w`` a float64 workspace (>= 6 values), ``F`` a (4, 4) one.
+    ``w`` a float64 workspace (>= 14 values), ``F`` a (4, 4) one.
     """
     a1, b, c1_, c2, c4_, psi3, k = g[0], g[2], g[3], g[4], g[6], g[7], g[8]
     cx = T[0, 3] - c4_ * T[0, 2]
@@ -272,20 +273,24 @@ def opw_pose(g: np.ndarray, T: np.ndarray, out: np.ndarray, w: np.ndarray, F: np
     t = math.atan2(b, m)
     h = cz - c1_
     th = w
+    for i in range(8, 14):
+        th[i] = np.nan  # the memo of _cs
     for bs in range(2):
         th1 = phi - t if bs == 0 else phi + t - PI
         u = m - a1 if bs == 0 else -(m + a1)
         D = u * u + h * h
         prod = ((c2 + k) ** 2 - D) * (D - (c2 - k) ** 2)
         S = math.sqrt(clip_radicand(prod, (D + (c2 + k) ** 2) ** 2, _RADICAND_TOL))
+        beta = math.atan2(S, D - c2 * c2 - k * k)
+        cb, sb = math.cos(beta), math.sin(beta)
         for be in range(2):
-            sg = 1.0 if be == 0 else -1.0
-            beta = math.atan2(S * sg, D - c2 * c2 - k * k)
-            k1 = c2 + k * math.cos(beta)
-            k2 = k * math.sin(beta)
+            if be == 1:  # atan2(-S, .) = -atan2(S, .): atan2 is odd, cos even, sin odd
+                beta, sb = -beta, -sb
+            k1 = c2 + k * cb
+            k2 = k * sb
             th2 = math.atan2(u * k1 - h * k2, h * k1 + u * k2)
             th3 = beta - psi3
-            t4, t5, t6 = _opw_wrist(T, th1, th2 + th3)
+            t4, t5, t6 = _opw_wrist(T, th1, th2 + th3, w)
             th[0], th[1], th[2] = wrap(th1), wrap(th2), wrap(th3)
             th[3], th[4], th[5] = wrap(t4), wrap(t5), wrap(t6)
             _opw_fk(g, th, F)
