@@ -12,7 +12,9 @@ limits (``numpy.random.default_rng`` with a fixed seed per robot), takes their p
 2. batched family-level IK (``robots.srs.ik`` / ``puma.ik`` / ``ur.ik`` / ``opw.ik``) on the
    base <- flange targets (no limits, mount, rail or tool handling), poses/s, best of 3;
 3. single-call latency of ``robot.ik(T[i], r[i])`` and of the family call, median and 95th
-   percentile (us);
+   percentile (us); ``Robot.ik`` runs the compiled kernels of :mod:`robots.ik_compiled` for the
+   SRS, UR and OPW arms (the family functions stay numpy), and the first IK call of the process
+   (numba's import and cache load, or compilation) is timed apart;
 4. numerical IK ``robots.numik.ik_from(robot, T[i], q0)`` from ``q0 = q[i] + N(0, 0.1 rad)``
    (clipped to the limits; the rail held at its true value), poses/s and success rate;
 5. the targets: closed-form / numerical speed-up >= 50 for every robot and, for suspended7, the
@@ -411,6 +413,7 @@ def bench_robot(robot: Robot, n_batch: int, n_single: int, n_num: int) -> dict[s
         "dof": robot.dof,
         "n_branches": robot.n_branches,
         "redundancy": robot.redundancy,
+        "ik_path": "compiled (numba)" if robot._compiled is not None else "numpy",
         "seed": [SEED, stream],
         "poses": {"batched": n_batch, "single": n_single, "numerical": n_num},
         "batched": {
@@ -437,6 +440,23 @@ def bench_robot(robot: Robot, n_batch: int, n_single: int, n_num: int) -> dict[s
 
 
 # ---------------------------------------------------------------------------- all robots
+def _first_ik_call() -> dict[str, Any]:
+    """Time of this process's first IK call: numba's import and the compiled kernels' cache load
+    (or their compilation, when the cache is empty or stale: ``robots.ik_cache``)."""
+    already = "numba" in sys.modules
+    robot = robots.load("spray6")
+    T = robot.fk(np.zeros(robot.dof))
+    t0, c0 = time.perf_counter(), time.process_time()
+    robot.ik(T)
+    robot.ik_all(T[None])
+    return {
+        "wall_s": time.perf_counter() - t0,
+        "cpu_s": time.process_time() - c0,
+        "numba_imported_before": already,
+        "compiled": robot._compiled is not None,
+    }
+
+
 def run(poses: int = DEFAULT_POSES, quick: bool = False) -> dict[str, Any]:
     """Benchmark every bundled robot.
 
@@ -455,6 +475,7 @@ def run(poses: int = DEFAULT_POSES, quick: bool = False) -> dict[str, Any]:
         JSON-ready; see :func:`bench_robot` for one robot's entry.
     """
     n_batch, n_single, n_num = _counts(poses, quick)
+    first_call = _first_ik_call()
     results = []
     for name in robots.bundled_names():
         results.append(bench_robot(robots.load(name), n_batch, n_single, n_num))
@@ -479,6 +500,7 @@ def run(poses: int = DEFAULT_POSES, quick: bool = False) -> dict[str, Any]:
             "seed": SEED,
             "start_noise_rad": START_NOISE,
         },
+        "first_ik_call": first_call,
         "robots": results,
         "eaik": peers,
         "targets": targets,
@@ -542,6 +564,14 @@ def markdown(result: dict[str, Any]) -> str:
             f"| {rt['max_rotation_error_rad']:.2e} "
             f"| {100 * rt['original_found_fraction']:.2f} % |"
         )
+    fc = result.get("first_ik_call")
+    if fc:
+        lines += [
+            "",
+            f"First IK call of the process (numba import, kernel cache load or compile): "
+            f"{fc['wall_s']:.2f} s wall, {fc['cpu_s']:.2f} s CPU; compiled kernels: "
+            + ", ".join(r["robot"] for r in result["robots"] if r["ik_path"] != "numpy"),
+        ]
     from benchmarks.ik_peers import peer_markdown
 
     lines += peer_markdown(result.get("eaik"))

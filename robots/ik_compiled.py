@@ -25,7 +25,7 @@ import numpy as np
 from numba import njit
 
 from robots.ik_kernels_6r import opw_pose, ur_pose
-from robots.ik_kernels_base import limit_row, matmul4, pose_ok, split_row
+from robots.ik_kernels_base import limit_rows, matmul4, pose_ok
 from robots.ik_kernels_srs import srs_pose
 
 __all__ = ["ENABLED", "pack", "solve", "solve_one"]
@@ -148,9 +148,8 @@ def _pose_rows(T, n, r, P, C, branch, limits, W, buf, wk, out) -> None:
             o[k, j] = buf[b, j]
         if red == 2:
             o[k, dof - 1] = r
-        if limits:
-            split_row(o, k, lower, upper, splits)
-            limit_row(o, k, lower, upper, rev)
+    if limits:
+        limit_rows(o, lower, upper, rev, splits)
 
 
 @njit(cache=True)

@@ -28,7 +28,7 @@ ROT_LIM2 = (2.0 * math.sqrt(2.0) * math.sin(0.5 * IK_ROT_TOL)) ** 2
 POS_LIM2 = IK_POS_TOL**2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _on_pose(F: np.ndarray, T: np.ndarray) -> bool:
     """``robots.branches.rows_on_pose`` of one row's pose ``F`` against ``T`` (NaN fails)."""
     pos2 = 0.0
@@ -44,7 +44,7 @@ def _on_pose(F: np.ndarray, T: np.ndarray) -> bool:
 
 
 # ---------------------------------------------------------------------------------------- UR
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _cs(w: np.ndarray, k: int, t: float) -> tuple[float, float]:
     """cos and sin of t (rad), reused from ``w[k : k + 3] = (t, cos t, sin t)`` when t is the same.
 
@@ -60,7 +60,7 @@ def _cs(w: np.ndarray, k: int, t: float) -> tuple[float, float]:
     return c, s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _ur_fk(g: np.ndarray, th: np.ndarray, out: np.ndarray) -> None:
     """``robots.ur._fk_theta`` of DH angles th[0:6] (rad) into out (4, 4); th[8:17] the memo of
     :func:`_cs` (NaN-filled for a new pose)."""
@@ -207,7 +207,7 @@ def ur_pose(g: np.ndarray, T: np.ndarray, out: np.ndarray, w: np.ndarray, F: np.
 
 
 # --------------------------------------------------------------------------------------- OPW
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _opw_fk(g: np.ndarray, th: np.ndarray, out: np.ndarray) -> None:
     """``robots.opw._fk_theta`` of angles th[0:6] (rad) into out (4, 4); th[8:14] the memo of
     :func:`_cs` holding the solve's theta1 and theta2 + theta3 (reused where they are equal)."""

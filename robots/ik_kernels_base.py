@@ -133,7 +133,7 @@ def _best_split(total: float, lo_a: float, hi_a: float, lo_y: float, hi_y: float
     return best_a
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def split_row(q: np.ndarray, k: int, lower: np.ndarray, upper: np.ndarray, splits) -> None:
     """``robots.srs_core.split_within_limits`` of row ``q[k]`` (its arm joints), in place."""
     for t in range(splits.shape[0]):
@@ -161,7 +161,7 @@ def split_row(q: np.ndarray, k: int, lower: np.ndarray, upper: np.ndarray, split
         q[k, b] = wrap(flip * (total - new_a))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def limit_row(q: np.ndarray, k: int, lower: np.ndarray, upper: np.ndarray, revolute) -> None:
     """``Robot.apply_limits`` of row ``q[k]``, in place: 2 pi shifts into the limits, NaN outside."""
     n = q.shape[1]
@@ -189,3 +189,12 @@ def limit_row(q: np.ndarray, k: int, lower: np.ndarray, upper: np.ndarray, revol
     if bad:
         for j in range(n):
             q[k, j] = np.nan
+
+
+@njit(cache=True)
+def limit_rows(q: np.ndarray, lower: np.ndarray, upper: np.ndarray, revolute, splits) -> None:
+    """:func:`split_row` then :func:`limit_row` on every row of ``q`` (rows, dof), in place (one
+    call per pose: the arrays are passed once, not once per row)."""
+    for k in range(q.shape[0]):
+        split_row(q, k, lower, upper, splits)
+        limit_row(q, k, lower, upper, revolute)

@@ -390,14 +390,27 @@ class Robot:
         return self._solve(T, redundancy, check_branch(branch, self.n_branches), limits)
 
     @cached_property
-    def _compiled(self) -> np.ndarray | None:
-        """The robot's constants packed for the compiled IK (``robots.ik_compiled``), or None."""
+    def _compiled_for(self) -> tuple[ArmKinematics, np.ndarray | None]:
+        """This robot's arm and its constants packed for the compiled IK, or None."""
         global _ik_compiled
         if _ik_compiled is None:  # numba is imported on the first IK call, not with robots
             from robots import ik_compiled
 
             _ik_compiled = ik_compiled
-        return _ik_compiled.pack(self)
+        return self.arm, _ik_compiled.pack(self)
+
+    @property
+    def _compiled(self) -> np.ndarray | None:
+        """The constants of ``robots.ik_compiled`` for this robot, or None (no kernel).
+
+        Keyed on the arm object: a robot copied with another arm (e.g. the planner's pinned
+        wrist, which also copies cached properties) never runs the original arm's kernel.
+        """
+        arm, P = self._compiled_for
+        if arm is not self.arm:
+            del self.__dict__["_compiled_for"]
+            arm, P = self._compiled_for
+        return P
 
     def _solve(self, T: np.ndarray, redundancy, branch: int | None, limits: bool) -> np.ndarray:
         """:meth:`ik_all` (``branch=None``) or :meth:`ik_branch`: the compiled kernels where they

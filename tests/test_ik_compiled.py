@@ -207,3 +207,20 @@ def test_wrap_matches_numpy_on_the_edges() -> None:
     )
     got = np.array([wrap(float(x)) for x in xs])
     np.testing.assert_array_equal(got, wrap_angle(xs))
+
+
+def test_a_copy_with_another_arm_does_not_run_the_original_kernel() -> None:
+    """The planner's pinned wrist copies the robot's cached properties onto a robot with another
+    arm: the kernel packed for the original arm must not be used for it."""
+    from planner.redundancy.spin import WristPin, pinned_robot
+
+    robot = robots.load("spray6")
+    T = robot.fk(_configs(robot, 200, 8))
+    assert robot._compiled is not None  # packed (and cached) before the copy
+    pinned = pinned_robot(robot, WristPin(5, 0.25, 1.0))
+    assert pinned._compiled is None  # the pinned arm has no kernel
+    q = pinned.ik_all(T)
+    _same(q, pinned._solve_reference(T, None, None, True))
+    last = q[..., 5][~np.isnan(q[..., 5])]
+    assert last.size and np.all(last == 0.25)
+    _same(robot.ik_all(T), robot._solve_reference(T, None, None, True))  # the original unchanged
