@@ -51,6 +51,7 @@ _NUMPY_PREIMPORTED = "numpy" in sys.modules
 
 import argparse  # noqa: E402
 import datetime  # noqa: E402
+import importlib  # noqa: E402
 import json  # noqa: E402
 import platform  # noqa: E402
 import subprocess  # noqa: E402
@@ -447,6 +448,10 @@ def _first_ik_call() -> dict[str, Any]:
     robot = robots.load("spray6")
     T = robot.fk(np.zeros(robot.dof))
     t0, c0 = time.perf_counter(), time.process_time()
+    # Loading robots.ik_compiled imports numba, so every robot runs the compiled kernels from
+    # the first call on (a library process switches once the numpy path has done about as much
+    # work as loading costs: robots.model.COMPILE_AFTER_S).
+    importlib.import_module("robots.ik_compiled")
     robot.ik(T)
     robot.ik_all(T[None])
     return {

@@ -9,6 +9,8 @@ SI units throughout: m, rad, s.
 
 from __future__ import annotations
 
+import os
+import sys
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -389,34 +391,34 @@ class Robot:
         """
         return self._solve(T, redundancy, check_branch(branch, self.n_branches), limits)
 
-    @cached_property
-    def _compiled_for(self) -> tuple[ArmKinematics, np.ndarray | None]:
-        """This robot's arm and its constants packed for the compiled IK, or None."""
-        global _ik_compiled
-        if _ik_compiled is None:  # numba is imported on the first IK call, not with robots
-            from robots import ik_compiled
-
-            _ik_compiled = ik_compiled
-        return self.arm, _ik_compiled.pack(self)
-
     @property
     def _compiled(self) -> np.ndarray | None:
-        """The constants of ``robots.ik_compiled`` for this robot, or None (no kernel).
+        """The constants of ``robots.ik_compiled`` for this robot, or None (no kernel, or the
+        kernels not loaded yet: :func:`_load_compiled`).
 
         Keyed on the arm object: a robot copied with another arm (e.g. the planner's pinned
         wrist, which also copies cached properties) never runs the original arm's kernel.
         """
-        arm, P = self._compiled_for
-        if arm is not self.arm:
-            del self.__dict__["_compiled_for"]
-            arm, P = self._compiled_for
-        return P
+        mod = _ik_compiled or _load_compiled(0.0)
+        if mod is None:
+            return None
+        cached = self.__dict__.get("_ik_pack")
+        if cached is None or cached[0] is not self.arm:
+            cached = (self.arm, mod.pack(self) if _has_kernel(self.arm) else None)
+            self.__dict__["_ik_pack"] = cached  # frozen dataclass: as cached_property does
+        return cached[1]
+
+    def _compiled_after(self, cost_s: float) -> np.ndarray | None:
+        """:attr:`_compiled`, after counting ``cost_s`` (s) of reference IK work for this arm."""
+        if _ik_compiled is None and _has_kernel(self.arm):
+            _load_compiled(cost_s)
+        return self._compiled
 
     def _solve(self, T: np.ndarray, redundancy, branch: int | None, limits: bool) -> np.ndarray:
         """:meth:`ik_all` (``branch=None``) or :meth:`ik_branch`: the compiled kernels where they
         apply (same values as :meth:`_solve_reference`, checked by ``tests/test_ik_compiled.py``),
         else the reference."""
-        P = self._compiled
+        P = self._compiled_after(_REF_POSE_S * (np.size(T) // 16))
         if P is not None:
             q = _ik_compiled.solve(P, T, redundancy, branch, limits)
             if q is not None:
@@ -460,7 +462,7 @@ class Robot:
         order.  For batched poses ``(..., 4, 4)`` returns ``(..., n_branches, dof)`` with NaN rows
         for missing branches (see :meth:`ik_all`).
         """
-        P = self._compiled
+        P = self._compiled_after(_REF_SINGLE_S)
         if P is not None:  # one float64 pose: the compiled kernel, no temporaries
             q = _ik_compiled.single(P, T, redundancy)
             if q is not None:
@@ -571,6 +573,48 @@ class Robot:
 
     def __repr__(self) -> str:  # short: the arrays would flood a traceback
         return f"Robot(name={self.name!r}, kind={self.kind!r}, dof={self.dof})"
+
+
+def _ik_switched_off() -> bool:
+    """``SPRAYPLAN_IK=numpy``: the numpy reference IK only (``robots.ik_compiled`` unused)."""
+    return os.environ.get("SPRAYPLAN_IK", "").strip().lower() == "numpy"
+
+
+#: Reference IK work (s) after which the compiled kernels are loaded although numba is not
+#: imported yet.  assumption: about what loading them costs (numba's import and the kernel cache,
+#: 0.6-1 s CPU measured with ``benchmarks.bench_ik``), so that a process spends at most about
+#: twice the better of the two choices (the rent-or-buy rule); a short command (``ik``, a small
+#: plan) stays on the numpy path, a long one switches.  With numba imported they load at once.
+COMPILE_AFTER_S = 1.0
+#: Estimated reference costs (s): one ``Robot.ik`` call, one pose of a batch (measured on this
+#: machine class with ``benchmarks.bench_ik``: 230-350 us and 3-9 us).  assumption: rounded down.
+_REF_SINGLE_S = 250e-6
+_REF_POSE_S = 3e-6
+_ref_spent_s = 0.0
+
+
+def _has_kernel(arm: ArmKinematics) -> bool:
+    """Whether the arm's family has a compiled kernel (SRS, UR, OPW; not subclasses)."""
+    from robots.families import OPWArm, SRSArm, URArm
+
+    return type(arm) in (SRSArm, URArm, OPWArm)
+
+
+def _load_compiled(cost_s: float):
+    """``robots.ik_compiled`` once it is worth loading (numba already imported, or
+    :data:`COMPILE_AFTER_S` of reference work done), else None; ``cost_s`` is counted first."""
+    global _ik_compiled, _ref_spent_s
+    if _ik_compiled is not None:
+        return _ik_compiled
+    if _ik_switched_off():
+        return None
+    _ref_spent_s += cost_s
+    if "numba" not in sys.modules and _ref_spent_s < COMPILE_AFTER_S:
+        return None
+    from robots import ik_compiled
+
+    _ik_compiled = ik_compiled
+    return _ik_compiled
 
 
 def _require_real(value: object, where: str) -> None:

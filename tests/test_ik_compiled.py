@@ -224,3 +224,41 @@ def test_a_copy_with_another_arm_does_not_run_the_original_kernel() -> None:
     last = q[..., 5][~np.isnan(q[..., 5])]
     assert last.size and np.all(last == 0.25)
     _same(robot.ik_all(T), robot._solve_reference(T, None, None, True))  # the original unchanged
+
+
+_POLICY = """
+import sys, numpy as np, robots
+from robots import model
+r = robots.load("spray6")
+T = r.fk(np.random.default_rng(0).uniform(r.lower, r.upper, (20_000, 6)))
+r.ik(T[0]); r.ik_all(T[:100])
+small = "numba" in sys.modules
+calls = 0
+while model._ik_compiled is None and calls < 20:
+    r.ik_all(T); calls += 1
+print(small, calls, "numba" in sys.modules)
+"""
+
+
+@pytest.mark.parametrize("switch", ["", "numpy"])
+def test_numba_is_loaded_only_when_it_pays(switch: str) -> None:
+    """A short run stays on numpy without importing numba; a long one switches after about
+    ``COMPILE_AFTER_S`` of estimated reference work; ``SPRAYPLAN_IK=numpy`` never switches."""
+    import os
+    import subprocess
+    import sys
+
+    from robots.model import _REF_POSE_S, COMPILE_AFTER_S
+
+    env = dict(os.environ, SPRAYPLAN_IK=switch)
+    out = subprocess.run(
+        [sys.executable, "-c", _POLICY], capture_output=True, text=True, env=env, check=True
+    ).stdout.split()
+    small, calls, loaded = out[0] == "True", int(out[1]), out[2] == "True"
+    assert not small
+    expected = math.ceil((COMPILE_AFTER_S - 250e-6 - 100 * _REF_POSE_S) / (_REF_POSE_S * 20_000))
+    assert expected < 20
+    if switch == "numpy":
+        assert calls == 20 and not loaded
+    else:
+        assert calls == expected and loaded
