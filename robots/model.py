@@ -418,7 +418,7 @@ class Robot:
         """:meth:`ik_all` (``branch=None``) or :meth:`ik_branch`: the compiled kernels where they
         apply (same values as :meth:`_solve_reference`, checked by ``tests/test_ik_compiled.py``),
         else the reference."""
-        P = self._compiled_after(_REF_POSE_S * (np.size(T) // 16))
+        P = self._compiled_after(_REF_SINGLE_S + _REF_POSE_S * max(np.size(T) // 16 - 1, 0))
         if P is not None:
             q = _ik_compiled.solve(P, T, redundancy, branch, limits)
             if q is not None:
@@ -586,8 +586,9 @@ def _ik_switched_off() -> bool:
 #: twice the better of the two choices (the rent-or-buy rule); a short command (``ik``, a small
 #: plan) stays on the numpy path, a long one switches.  With numba imported they load at once.
 COMPILE_AFTER_S = 1.0
-#: Estimated reference costs (s): one ``Robot.ik`` call, one pose of a batch (measured on this
-#: machine class with ``benchmarks.bench_ik``: 230-350 us and 3-9 us).  assumption: rounded down.
+#: Estimated reference costs (s): one call (``Robot.ik``, or a batch's first pose), each further
+#: pose of a batch (measured on this machine class with ``benchmarks.bench_ik``: 230-350 us and
+#: 3-9 us).  assumption: rounded down.
 _REF_SINGLE_S = 250e-6
 _REF_POSE_S = 3e-6
 _ref_spent_s = 0.0

@@ -248,7 +248,7 @@ def test_numba_is_loaded_only_when_it_pays(switch: str) -> None:
     import subprocess
     import sys
 
-    from robots.model import _REF_POSE_S, COMPILE_AFTER_S
+    from robots.model import _REF_POSE_S, _REF_SINGLE_S, COMPILE_AFTER_S
 
     env = dict(os.environ, SPRAYPLAN_IK=switch)
     out = subprocess.run(
@@ -256,7 +256,8 @@ def test_numba_is_loaded_only_when_it_pays(switch: str) -> None:
     ).stdout.split()
     small, calls, loaded = out[0] == "True", int(out[1]), out[2] == "True"
     assert not small
-    expected = math.ceil((COMPILE_AFTER_S - 250e-6 - 100 * _REF_POSE_S) / (_REF_POSE_S * 20_000))
+    first = 2 * _REF_SINGLE_S + 99 * _REF_POSE_S  # ik(T[0]) and ik_all(T[:100])
+    expected = math.ceil((COMPILE_AFTER_S - first) / (_REF_SINGLE_S + 19_999 * _REF_POSE_S))
     assert expected < 20
     if switch == "numpy":
         assert calls == 20 and not loaded
