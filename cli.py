@@ -615,7 +615,7 @@ def _cmd_plan(args) -> int:
             opts = PlanOptions(
                 speed=None if args.speed is None else args.speed / 1000.0,
                 redundancy=RedundancyOptions(
-                    method=args.redundancy or "qp",
+                    method=args.redundancy or RedundancyOptions.method,
                     solver=args.solver or "proxqp",
                     spin=spin,
                     **margin,

@@ -32,7 +32,7 @@ from planner.timing.requirement import speed_failures, spraying_sections
 from planner.timing.stroke_timing import SLOW_RATIO
 from robots.errors import InfeasibleError
 
-__all__ = ["CornerSize", "corner_note", "size_corners", "speed_requirement"]
+__all__ = ["CornerSize", "corner_note", "roomless", "size_corners", "speed_requirement"]
 
 #: Bounds of the factor a slow corner's radius grows by per round. assumption: 1.25 to 4.
 _GROWTH = (1.25, 4.0)
@@ -158,6 +158,17 @@ def size_corners(
             if sizes[k][j].bound is None:
                 sizes[k][j] = replace(sizes[k][j], bound="rounds")
     return strokes, traj, sizes
+
+
+def roomless(sp_: Any, section: dict) -> bool:
+    """Whether a slow section lies over a corner whose neighbouring segments leave its blend no
+    more room (sizing bound ``"segment"``): a redundancy cannot buy the radius it lacks."""
+    a, b = section["s_start_mm"] / 1000.0, section["s_end_mm"] / 1000.0
+    sizes = list(sp_.corner_sizes)
+    return any(
+        ra <= b and rb >= a and k < len(sizes) and sizes[k].bound == "segment"
+        for k, (ra, rb) in enumerate(_blend_ranges(sp_.sampled))
+    )
 
 
 def corner_note(sp_: Any, section: dict, sizes: list[CornerSize]) -> str | None:

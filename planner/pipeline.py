@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner.corners import size_corners
+from planner.corners import roomless, size_corners
 from planner.path import SampledStroke, SprayPath, Stroke, resample
 from planner.path.deviation import (
     path_reference,
@@ -24,8 +24,14 @@ from planner.path.split import split_stroke
 from planner.path.waypoints import check_units
 from planner.plan_report import build_report, tcp_speed
 from planner.plan_types import REFERENCE_SPACING, Plan, PlanOptions, StrokePlan
-from planner.redundancy import METHODS, resolve
-from planner.redundancy.spin import FIXED_ANGLE, SPIN_MODES, spin_angle, stroke_spin_poses
+from planner.redundancy import METHODS, RedundancyOptions, refine, resolve
+from planner.redundancy.spin import (
+    FIXED_ANGLE,
+    SPIN_MODES,
+    rotate_about_z,
+    spin_angle,
+    stroke_spin_poses,
+)
 from planner.timing import (
     JointLimits,
     StrokeJoints,
@@ -207,12 +213,51 @@ def _plan_with(path: SprayPath, robot: Robot, opts: PlanOptions, scene: Scene | 
         return _infeasible(robot, opts, strokes, (planning_time, n_samples), None, scene)
     clock = (t_start, planning_time, n_samples)
     result = _timed_plan(robot, opts, strokes, scene, clock, inputs)
-    if not any(sp_.redundancy.fallback is not None for sp_ in strokes):
+    if opts.redundancy.method != "speed":
         return result
-    # the speed stage's refined joint paths stand only where their time law is better
-    qp_strokes = [_undo_speed_stage(sp_) for sp_ in strokes]
-    undone = _timed_plan(robot, opts, qp_strokes, scene, clock, inputs)
-    return result if _time_law_rank(result) > _time_law_rank(undone) else undone
+    # the speed method: the qp plan (corners sized) above, then the NLP on its slow sections;
+    # the refined joint paths stand only where their time law is better
+    refined = [_speed_stage(robot, opts, sp_, scene) for sp_ in result.strokes]
+    if not any(sp_.redundancy.fallback is not None for sp_ in refined):
+        return _noted(result, refined)
+    again = _timed_plan(robot, opts, refined, scene, clock, inputs, size=False)
+    if _time_law_rank(again) > _time_law_rank(result):
+        return again
+    return _noted(result, [_undo_speed_stage(sp_) for sp_ in refined])
+
+
+def _speed_stage(robot: Robot, opts: PlanOptions, sp_: StrokePlan, scene) -> StrokePlan:
+    """The ``speed`` method's NLP on one timed qp stroke: skipped at once where its time law
+    holds the commanded speed; a slow section over a corner whose neighbouring segments leave
+    no room is left to the QP."""
+    red = sp_.redundancy
+    if not sp_.min_speed_ratio < 1.0 - 1e-6:  # NaN (not timed) too
+        note = "not needed: the QP's time law holds the commanded speed"
+        return replace(sp_, redundancy=replace(red, stats={**red.stats, "speed_stage": note}))
+    within = tuple(
+        (x["s_start_mm"] / 1000.0, x["s_end_mm"] / 1000.0)
+        for x in sp_.slow_sections
+        if not roomless(sp_, x)
+    )
+    if sp_.slow_sections and not within:
+        note = "skipped: every slow section lies at a corner with no room to grow"
+        return replace(sp_, redundancy=replace(red, stats={**red.stats, "speed_stage": note}))
+    T = sp_.poses if red.spin is None else rotate_about_z(sp_.poses, -red.spin)
+    keep, _ = unique_samples(sp_.sampled)
+    s, speed = sp_.sampled.s[keep], sp_.sampled.speed[keep]
+    out = refine(robot, T, s, speed, opts.redundancy, red, scene, within=within or None)
+    if out.fallback is None or out.poses is None:
+        return replace(sp_, redundancy=out)
+    return replace(sp_, redundancy=out, poses=out.poses, spin=sp_.spin - red.spin + out.spin)
+
+
+def _noted(result: Plan, strokes: list[StrokePlan]) -> Plan:
+    """The plan with each stroke's speed-stage note in its report entry (the plan unchanged)."""
+    for entry, sp_ in zip(result.report["strokes"], strokes):
+        note = sp_.redundancy.stats.get("speed_stage")
+        if note is not None:
+            entry["redundancy_stats"]["speed_stage"] = note
+    return result
 
 
 def _time_law_rank(result: Plan) -> tuple[bool, float, float]:
@@ -246,14 +291,16 @@ def _timed_plan(
     scene: Scene | None,
     clock: tuple[float, float, int],
     inputs: list[tuple[Stroke, tuple | None]],
+    size: bool = True,
 ) -> Plan:
-    """Time and join resolved strokes (corners sized to the robot) and build the plan
+    """Time and join resolved strokes (corners sized to the robot unless ``size`` is False) and
+    build the plan
     (``clock``: the planning's start time, its redundancy time s and the path samples;
     ``inputs``: the strokes to plan and where each sprays, as :func:`_stroke_inputs`)."""
     t_start, planning_time, n_samples = clock
     try:
         strokes, traj = _time_and_join(robot, strokes, opts)
-        if opts.corner_rule in ("blend", "split"):  # split parts keep their gentle corners
+        if size and opts.corner_rule in ("blend", "split"):  # split parts keep their gentle corners
             strokes, traj = _sized(robot, opts, scene, inputs, strokes, traj)
     except InfeasibleError as exc:  # a stroke or a move that cannot be timed: where and why
         failure = {"stage": "timing", "reason": str(exc)}
@@ -389,7 +436,7 @@ def _resolve_stroke(
         T,
         sampled.s[keep],
         sampled.speed[keep],
-        opts.redundancy,
+        _first_stage(opts.redundancy),
         scene,
         free_spin=spin == "free" and not given_x,
     )
@@ -403,6 +450,12 @@ def _resolve_stroke(
         spray=spray,
         spin=spin_angle(poses, reference),
     )
+
+
+def _first_stage(red: RedundancyOptions) -> RedundancyOptions:
+    """The options a stroke is resolved with: the ``speed`` method's first stage is ``qp`` (its
+    NLP runs once on the sized plan, :func:`_speed_stage`)."""
+    return replace(red, method="qp") if red.method == "speed" else red
 
 
 def _collision_report(

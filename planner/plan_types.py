@@ -31,7 +31,7 @@ class PlanOptions:
     speed : float | None
         Commanded TCP spray speed, m/s (per-point speeds of the path take precedence).
     redundancy : RedundancyOptions
-        Method (qp, relay, fixed), weights, QP backend.
+        Method (speed, the default; qp, relay, fixed), weights, QP backend.
     rate_hz : float
         Output sample rate, Hz (seed 000 Table 7: 250 Hz).
     spacing : float

@@ -294,7 +294,8 @@ def test_report_fields(table7_plans):
         assert key in rep
     st = rep["strokes"][0]
     assert st["t_end_s"] > st["t_start_s"] >= 0.0  # issue 14: keys carry their unit
-    assert rep["redundancy"]["method"] == "qp" and len(rep["redundancy"]["range_deg"]) == 2
+    # issue 12: the default method is the one that holds the spray speed
+    assert rep["redundancy"]["method"] == "speed" and len(rep["redundancy"]["range_deg"]) == 2
 
 
 def _urdf_of(robot, path) -> None:

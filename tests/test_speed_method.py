@@ -57,3 +57,43 @@ def test_speed_method_is_never_worse_than_the_qp(s7):
     )
     for st in sp.strokes:  # whichever result stands, its joints reach its own poses
         assert np.abs(s7.fk(st.redundancy.q) - st.poses).max() < 1e-9
+
+
+def test_the_default_method_is_speed():
+    # issue 12: `plan` without --redundancy uses the method that holds the spray speed
+    assert RedundancyOptions().method == "speed"
+    assert PlanOptions().redundancy.method == "speed"
+
+
+def test_speed_raises_the_qp_s_spray_speed_on_the_table7_rectangle(s7):
+    # the qp plan of seed 000 Table 7's rectangle at 200 mm/s falls just short of the commanded
+    # speed at a corner (bench_speed: 0.992); the NLP's redundancy holds it there
+    path = patterns.rectangle()
+    qp = plan(path, s7, PlanOptions(speed=0.2, redundancy=RedundancyOptions(method="qp")))
+    sp = plan(path, s7, PlanOptions(speed=0.2))
+    assert qp.feasible and sp.feasible
+    assert qp.report["min_speed_ratio"] < 1.0 - 1e-6
+    assert sp.report["min_speed_ratio"] > qp.report["min_speed_ratio"] + 1e-3
+    assert sp.report["max_indicator"] <= qp.report["max_indicator"] + 0.02 + 1e-9
+    stages = [st["redundancy_stats"]["speed_stage"] for st in sp.report["strokes"]]
+    assert "refined by the whole-stroke NLP" in stages
+    for st in sp.strokes:
+        assert np.abs(s7.fk(st.redundancy.q) - st.poses).max() < 1e-9
+
+
+def test_a_corner_with_no_room_skips_the_nlp_and_matches_the_qp(s7):
+    # a tight serpentine: 50 mm steps leave the corner blends no room to grow; the NLP is not
+    # run there, and the plan is the qp plan (the oracle: the qp method on the same path)
+    from benchmarks.cases import serpentine_path
+    from planner.corners import roomless
+
+    path = serpentine_path(0.2, 0.1, 0.05)
+    opts = PlanOptions(speed=0.3)  # the corners are sized (and stop at their room), then refused
+    qp = plan(path, s7, replace(opts, redundancy=RedundancyOptions(method="qp")))
+    sp = plan(path, s7, opts)
+    st = sp.strokes[0]
+    assert st.slow_sections and all(roomless(st, x) for x in st.slow_sections)
+    stage = sp.report["strokes"][0]["redundancy_stats"]["speed_stage"]
+    assert stage.startswith("skipped: every slow section lies at a corner with no room")
+    assert sp.report["min_speed_ratio"] == qp.report["min_speed_ratio"]
+    assert np.array_equal(sp.strokes[0].redundancy.q, qp.strokes[0].redundancy.q)

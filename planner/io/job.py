@@ -7,7 +7,7 @@ robot = "suspended7"         # a bundled name or a robot TOML path (relative to 
 path = "strokes.csv"         # a waypoint CSV (relative to the job file) ... or a [pattern] table
 speed = 200.0                # mm/s
 min_speed_ratio = 0.95       # lowest spray speed / speed on the spraying parts (assumption)
-redundancy = "qp"            # qp | relay | fixed | speed
+redundancy = "speed"         # speed | qp | relay | fixed
 spin = "free"                # free | fixed | degrees: the gun's turn about its spray axis
                              # (free: a round gun, the planner picks it; fixed: TCP x across
                              # the stroke; a number: TCP x at that angle from the stroke)

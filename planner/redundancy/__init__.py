@@ -11,7 +11,7 @@ from planner.redundancy.common import (
     first_failure,
     make_continuous,
 )
-from planner.redundancy.dispatch import METHODS, resolve
+from planner.redundancy.dispatch import METHODS, refine, resolve
 from planner.redundancy.fixed import resolve_fixed
 from planner.redundancy.options import (
     FD_STEP,
@@ -37,6 +37,7 @@ __all__ = [
     "first_failure",
     "make_continuous",
     "objective",
+    "refine",
     "resolve",
     "resolve_fixed",
     "resolve_qp",

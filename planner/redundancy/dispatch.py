@@ -43,7 +43,7 @@ from planner.redundancy.fixed import resolve_fixed
 from planner.redundancy.options import RedundancyOptions, RedundancyResult
 from planner.redundancy.qp import resolve_qp
 from planner.redundancy.relay import resolve_relay
-from planner.redundancy.speed import resolve_speed
+from planner.redundancy.speed import refine_speed, resolve_speed
 from planner.redundancy.spin import pinned_robot, pinned_spin, rotate_about_z, wrist_pin
 from robots.model import Robot
 
@@ -97,6 +97,27 @@ def resolve(
         out = method(robot, T, s, speed, opts, scene)
         return replace(out, stats={**out.stats, "spin": "reference" if free_spin else "given"})
     return _turned(robot, T, pin, method(pinned_robot(robot, pin), T, s, speed, opts, scene))
+
+
+def refine(
+    robot: Robot,
+    T: np.ndarray,
+    s: np.ndarray,
+    speed: np.ndarray,
+    opts: RedundancyOptions,
+    base: RedundancyResult,
+    scene=None,
+    *,
+    within: tuple[tuple[float, float], ...] | None = None,
+) -> RedundancyResult:
+    """The ``speed`` method's NLP stage on a ``qp`` result ``base`` of :func:`resolve` on the
+    same poses ``T`` (as given, before a free spin turned them); ``within``: the arc-length
+    ranges (m) to work on, see :func:`planner.redundancy.speed.refine_speed`."""
+    pin = _pin(robot, T) if base.stats.get("spin") == "free" else None
+    if pin is None:
+        return refine_speed(robot, T, s, speed, opts, base, scene, within)
+    out = refine_speed(pinned_robot(robot, pin), T, s, speed, opts, base, scene, within)
+    return out if out is base else _turned(robot, T, pin, out)
 
 
 def _turned(robot: Robot, T: np.ndarray, pin, out: RedundancyResult) -> RedundancyResult:

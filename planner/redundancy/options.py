@@ -28,7 +28,8 @@ class RedundancyOptions:
     Attributes
     ----------
     method : str
-        ``"qp"``, ``"relay"`` or ``"fixed"``.
+        ``"speed"`` (the default: ``qp`` then the NLP on its slow windows), ``"qp"``,
+        ``"relay"`` or ``"fixed"`` (the baselines).
     solver : str
         QP backend (``solvers.qp.BACKENDS``).
     w_indicator : float
@@ -75,7 +76,7 @@ class RedundancyOptions:
         angle (rad) of TCP x from the stroke direction. assumption: ``"free"``.
     """
 
-    method: str = "qp"
+    method: str = "speed"  # assumption: the method that holds the spray speed (issue 12)
     solver: str = "proxqp"
     w_indicator: float = 1.0  # assumption
     w_rate: float = 1e-2  # assumption

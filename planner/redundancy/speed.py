@@ -23,9 +23,13 @@ The step is accepted only if the stroke it gives is feasible on the held branch,
 speed cap (the pointwise TCP speed the joint velocity, acceleration and jerk limits allow, see
 :func:`speed_cap`) is higher where it was lowest, and its largest indicator is at most the QP's
 plus :data:`INDICATOR_SLACK`; otherwise (or when IPOPT fails) the QP's result stands and
-``stats["speed_stage"]`` says why.  An accepted result carries the QP's as its ``fallback``:
-the pipeline times both and keeps the better time law (``planner.pipeline``), so the method is
-never worse than ``qp`` on the same stroke.  With a collision scene the QP's clearance rows are not
+``stats["speed_stage"]`` says why.  An accepted result carries the QP's as its ``fallback``.
+In the pipeline (``planner.pipeline``) the ``speed`` method plans the path with ``qp`` first,
+corners sized; then :func:`refine_speed` runs once on each stroke whose time law falls short of
+the commanded speed (not at all where it holds it, nor where every slow section lies at a corner
+with no room to grow), on the windows that meet its slow sections; the refined joint paths are
+timed once and kept only if the plan's time law is better, so the method is never worse than
+``qp`` on the same path.  With a collision scene the QP's clearance rows are not
 repeated here: the stage keeps the QP result when a scene is given (assumption: clearance before
 speed).  The spin about the spray axis is resolved before, by the pin of
 ``planner.redundancy.spin`` (it moves the last joint only, so it does not enter this NLP).
@@ -255,8 +259,24 @@ def resolve_speed(
     scene=None,
 ) -> RedundancyResult:
     """``speed``: the ``qp`` result, then the whole-stroke NLP described in the module notes."""
-    t0 = time.perf_counter()
     base = resolve_qp(robot, T, s, speed, opts, scene)
+    return refine_speed(robot, T, s, speed, opts, base, scene)
+
+
+def refine_speed(
+    robot: Robot,
+    T: np.ndarray,
+    s: np.ndarray,
+    speed: np.ndarray,
+    opts: RedundancyOptions,
+    base: RedundancyResult,
+    scene=None,
+    within: tuple[tuple[float, float], ...] | None = None,
+) -> RedundancyResult:
+    """The NLP stage on a ``qp`` result ``base`` (module notes), on the windows where the
+    :func:`speed_cap` of ``base`` is below 1; with ``within`` (arc-length ranges, m: where the
+    pipeline's timing found the stroke slow) only the windows that meet one of them."""
+    t0 = time.perf_counter()
     stats = dict(base.stats)
     if robot.redundancy is None or base.r is None or not base.feasible:
         return replace(base, stats={**stats, "speed_stage": "skipped: no redundancy or QP failed"})
@@ -264,14 +284,19 @@ def resolve_speed(
         return replace(base, stats={**stats, "speed_stage": "skipped: collision scene"})
     if s.size < 8 or s[-1] - s[0] < 4 * GRID_SPACING:
         return replace(base, stats={**stats, "speed_stage": "skipped: stroke too short"})
+    best, best_cap = base, speed_cap(s, base.q, robot, speed)
+    windows = [
+        w
+        for w in _slow_windows(s, best_cap)
+        if within is None or any(s[w[0]] <= b and s[w[-1]] >= a for a, b in within)
+    ]
+    if not windows:
+        note = "not needed: the QP's joint path holds the commanded speed"
+        return replace(base, stats={**stats, "speed_stage": note})
     v = float(np.min(speed))
     basis = _basis(s, opts.knot_spacing)
     trust = opts.trust if robot.redundancy == "arm_angle" else min(opts.trust, 0.1)
-    best, best_cap = base, speed_cap(s, base.q, robot, speed)
-    windows = _slow_windows(s, best_cap)
-    outcome = "not needed: the QP's joint path holds the commanded speed"
-    if windows:
-        outcome = "kept the QP result: no step raised the speed cap"
+    outcome = "kept the QP result: no step raised the speed cap"
     for window in windows:
         for _ in range(STEPS):
             cand = _refined(robot, T, s, best, basis, window, v, trust, opts.limit_margin)
@@ -285,12 +310,13 @@ def resolve_speed(
                 break
             best, best_cap = cand, cap
             outcome = "refined by the whole-stroke NLP"
+    spent = time.perf_counter() - t0
     stats.update(
         {
             "speed_stage": outcome,
             "speed_cap_min": float(best_cap.min()),
-            "speed_time_s": time.perf_counter() - t0 - float(base.stats.get("time_s", 0.0)),
-            "time_s": time.perf_counter() - t0,
+            "speed_time_s": spent,
+            "time_s": float(base.stats.get("time_s", 0.0)) + spent,
         }
     )
     return replace(best, stats=stats, fallback=None if best is base else base)
