@@ -9,9 +9,11 @@ stroke:
 - unknowns: a cubic B-spline increment dr(s) of the redundancy (coefficients every
   ``knot_spacing``), and the squared path speed b = sd^2 (m^2/s^2) on a grid every
   :data:`GRID_SPACING` along the stroke;
-- the joint path linearised in dr: q(s) = q0(s) + dq/dr(s) dr(s) (dq/dr by central differences
-  of the held branch's closed form, exact to the closed form's accuracy), its path derivatives
-  q', q'', q''' by finite differences on the samples (linear maps of the coefficients);
+- the joint path linearised in dr: q(s) = q0(s) + dq/dr(s) dr(s) (dq/dr exact, from the
+  kinematic Jacobian by the implicit function theorem, ``planner.redundancy.speed_derivatives``;
+  central differences of the closed form only for an arm angle without the SRS closed form), its
+  path derivatives q', q'', q''' by differences on the samples (linear maps of the
+  coefficients; the path itself is given as samples);
 - constraints at every grid point and joint: velocity q' sqrt(b), acceleration q'' b + q' b'/2,
   jerk (q''' b + 3/2 q'' b' + 1/2 q' b'') sqrt(b) within the limits (b', b'' differences on the
   grid), b at most the commanded speed squared, joint positions within their limits (less the
@@ -42,9 +44,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from planner.redundancy.common import branch_solutions, finish
-from planner.redundancy.options import FD_STEP, RedundancyOptions, RedundancyResult
+from planner.redundancy.common import finish
+from planner.redundancy.options import RedundancyOptions, RedundancyResult
 from planner.redundancy.qp import resolve_qp
+from planner.redundancy.speed_derivatives import dq_dr, dq_dr_differences, has_exact_dq_dr
 from robots.model import Robot
 
 #: Spacing of the time-law grid, m. assumption: 5 mm resolves a 10 mm corner blend.
@@ -105,12 +108,12 @@ def _basis(s: np.ndarray, spacing: float):
 
 
 def _dq_dr(robot: Robot, T: np.ndarray, r: np.ndarray, branch: int, q: np.ndarray) -> np.ndarray:
-    """dq/dr (N, dof) on the held branch by central differences, NaN where a side is missing."""
-    qp = branch_solutions(robot, T, r + FD_STEP, branch, limits=False)
-    qm = branch_solutions(robot, T, r - FD_STEP, branch, limits=False)
-    d = qp - qm
-    d[:, robot.revolute] = (d[:, robot.revolute] + np.pi) % (2 * np.pi) - np.pi
-    return d / (2 * FD_STEP)
+    """dq/dr (N, dof) on the held branch: exact from the kinematic Jacobian
+    (:func:`planner.redundancy.speed_derivatives.dq_dr`) for a rail or a closed-form SRS arm
+    angle, else central differences of the closed form; NaN where undefined."""
+    if has_exact_dq_dr(robot):
+        return dq_dr(robot, q, T)
+    return dq_dr_differences(robot, T, r, branch)
 
 
 class _Step:
@@ -158,7 +161,8 @@ class _Step:
             d1 = self.c[0][:, j] + ca.mtimes(_sparse(self.A[0][j]), z)
             d2 = self.c[1][:, j] + ca.mtimes(_sparse(self.A[1][j]), z)
             d3 = self.c[2][:, j] + ca.mtimes(_sparse(self.A[2][j]), z)
-            qj = self.q0[:, j] + ca.mtimes(_sparse(self.Mq[j]), z)
+            Mq = _sparse(self.Mq[j])
+            qj = self.q0[:, j] + ca.mtimes(Mq, z)
             vl, al, jl = (
                 LIMIT_SHARE * rob.velocity_limit[j],
                 LIMIT_SHARE * rob.acceleration_limit[j],
@@ -169,7 +173,7 @@ class _Step:
             opti.subject_to(opti.bounded(-al, acc, al))
             jerk = (d3 * b + 1.5 * d2 * db + 0.5 * d1 * ddb) * root
             opti.subject_to(opti.bounded(-jl, jerk, jl))
-            if np.any(self.Mq[j]):  # a joint the redundancy moves (the pinned one does not)
+            if Mq.nnz():  # a joint the redundancy moves (the pinned one does not)
                 opti.subject_to(opti.bounded(lower[j] + margin, qj, upper[j] - margin))
         opti.subject_to(opti.bounded((MIN_RATIO * self.v) ** 2, b, vmax2))
         opti.subject_to(opti.bounded(-trust, z, trust))

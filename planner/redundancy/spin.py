@@ -144,6 +144,11 @@ def pinned_robot(robot: Robot, pin: WristPin) -> Robot:
     return out
 
 
+def pinned_joint(robot: Robot) -> int | None:
+    """The arm joint a :func:`pinned_robot` holds (its last), or None for a robot not pinned."""
+    return robot.arm_dof - 1 if isinstance(robot.arm, _PinnedArm) else None
+
+
 def pinned_spin(
     robot: Robot, T: np.ndarray, r: np.ndarray | None, branch: int, pin: WristPin
 ) -> np.ndarray:
