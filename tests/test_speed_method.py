@@ -97,3 +97,64 @@ def test_a_corner_with_no_room_skips_the_nlp_and_matches_the_qp(s7):
     assert stage.startswith("skipped: every slow section lies at a corner with no room")
     assert sp.report["min_speed_ratio"] == qp.report["min_speed_ratio"]
     assert np.array_equal(sp.strokes[0].redundancy.q, qp.strokes[0].redundancy.q)
+
+
+def test_with_a_scene_the_nlp_keeps_the_clearance_margin(s7):
+    # a box beside the elbow, within the clearance rows' influence distance of the stroke: the
+    # NLP refines the slow corner of the Table 7 rectangle with the clearance rows in place, and
+    # the output keeps the margin, as certify (every sample and the motion bound between) and
+    # fcl (against the box grown by the margin, a superset of its margin zone) check
+    from planner.collision import validate
+    from planner.collision.obstacles import box_obstacle
+    from planner.collision.scene import Scene
+
+    centre, edge = [-0.499, 0.49, -0.926], 0.2
+    box = box_obstacle([edge] * 3, centre, name="cube")
+    res = plan(patterns.rectangle(), s7, PlanOptions(speed=0.2, obstacles=(box,)))
+    assert res.feasible
+    red = res.strokes[0].redundancy
+    assert red.stats["speed_stage"] == "refined by the whole-stroke NLP"
+    opts = RedundancyOptions()
+    scene = Scene(s7, [box])
+    assert scene.distances(red.q)[0].min() < opts.clearance_influence  # the rows are in play
+    margin = opts.clearance_margin
+    val = validate(s7, res.t, res.q, scene, margin=margin, qd=res.qd, qdd=res.qdd)
+    assert val.collision_free and val.lower_bound >= margin
+    grown = Scene(s7, [box_obstacle([edge + 2 * margin] * 3, centre, name="cube+margin")])
+    assert not grown.collides_fcl(res.q).any()
+
+
+def test_the_nlp_clearance_rows_predict_the_distances_to_first_order(s7):
+    # oracle: the scene's own distances after the redundancy moves by B z (an independent
+    # evaluation); the rows' prediction d + C z must agree to second order in the step
+    from planner.collision.obstacles import box_obstacle
+    from planner.collision.scene import Scene
+    from planner.redundancy.speed import _basis, _clearance_rows
+    from planner.redundancy.speed_derivatives import dq_dr
+
+    path = patterns.rectangle()
+    res = plan(path, s7, PlanOptions(speed=0.2, redundancy=RedundancyOptions(method="qp")))
+    st = res.strokes[0]
+    red = st.redundancy
+    keep = slice(200, 320)  # a stretch of the first side
+    T, r, q = st.poses[keep], red.r[keep], red.q[keep]
+    s = st.sampled.s[: st.poses.shape[0]][keep]
+    scene = Scene(s7, [box_obstacle([0.2] * 3, [-0.499, 0.49, -0.926], name="cube")])
+    opts = RedundancyOptions()
+    B = _basis(s, opts.knot_spacing)
+    Q = dq_dr(s7, q, T)
+    C, low = _clearance_rows(scene, opts, q, Q, B)
+    rows = scene.distance_rows(q, opts.clearance_influence, opts.clearance_margin, dq_dr=Q)
+    assert C.shape[0] == rows.sample.size > 0
+    assert np.all(low <= 0.0)  # the QP's path is clear of the margin here: no pair must move
+    z = 1e-3 * np.random.default_rng(5).standard_normal(B.shape[1])
+    errors = []
+    for eps in (1.0, 0.5):
+        q_new = s7.ik_branch(T, r + eps * (B @ z), red.branch)
+        q_new += np.round((q - q_new) / (2 * np.pi)) * 2 * np.pi * s7.revolute
+        moved = scene.distance_rows(q_new, 1.0, 0.0)
+        true = {(k, p): d for k, p, d in zip(moved.sample, moved.pair, moved.d)}
+        pred = rows.d + eps * (C @ z)
+        errors.append(max(abs(true[(k, p)] - e) for k, p, e in zip(rows.sample, rows.pair, pred)))
+    assert errors[0] < 1e-5  # m, for a change of r of about 1 mrad
+    assert errors[1] < 0.35 * errors[0]  # second order: halving the step quarters the error

@@ -31,10 +31,13 @@ corners sized; then :func:`refine_speed` runs once on each stroke whose time law
 the commanded speed (not at all where it holds it, nor where every slow section lies at a corner
 with no room to grow), on the windows that meet its slow sections; the refined joint paths are
 timed once and kept only if the plan's time law is better, so the method is never worse than
-``qp`` on the same path.  With a collision scene the QP's clearance rows are not
-repeated here: the stage keeps the QP result when a scene is given (assumption: clearance before
-speed).  The spin about the spray axis is resolved before, by the pin of
-``planner.redundancy.spin`` (it moves the last joint only, so it does not enter this NLP).
+``qp`` on the same path.  With a collision scene the QP's clearance rows are repeated here on
+the window's samples, d + (dd/dr) dr >= margin for every pair closer than the influence distance
+(a pair already inside the margin may not come closer), and a step is kept only if the true
+clearance along the whole stroke stays at least min(margin, the QP's); the pipeline then
+validates the timed plan against the scene as for every method.  The spin about the spray axis
+is resolved before, by the pin of ``planner.redundancy.spin`` (it moves the last joint only,
+so it does not enter this NLP).
 """
 
 from __future__ import annotations
@@ -133,8 +136,9 @@ class _Step:
         self.A = [d[:, grid, :] for d in (d1M, d2M, d3M)]  # (dof, G, K) each
         self.h = np.diff(s[grid])
 
-    def solve(self, trust: float, margin: float, lower: np.ndarray, upper: np.ndarray):
-        """(z, b) of the NLP, or None when IPOPT does not succeed."""
+    def solve(self, trust: float, margin: float, lower: np.ndarray, upper: np.ndarray, clear=None):
+        """(z, b) of the NLP, or None when IPOPT does not succeed; ``clear``: the clearance rows
+        (C, low) as C z >= low (:func:`_clearance_rows`), or None."""
         import casadi as ca
 
         rob, G = self.robot, self.grid.size
@@ -177,6 +181,8 @@ class _Step:
                 opti.subject_to(opti.bounded(lower[j] + margin, qj, upper[j] - margin))
         opti.subject_to(opti.bounded((MIN_RATIO * self.v) ** 2, b, vmax2))
         opti.subject_to(opti.bounded(-trust, z, trust))
+        if clear is not None:
+            opti.subject_to(ca.mtimes(_sparse(clear[0]), z) >= clear[1])
         opti.minimize(cost)
         opti.set_initial(z, 0.0)
         opti.set_initial(b, 0.25 * vmax2)
@@ -222,7 +228,20 @@ def _slow_windows(s: np.ndarray, cap: np.ndarray) -> list[np.ndarray]:
     return [np.arange(a, b) for a, b in zip(starts, ends) if b - a >= 8]
 
 
-def _refined(robot, T, s, best, basis, window, v, trust, margin) -> RedundancyResult | str:
+def _clearance_rows(scene, opts: RedundancyOptions, q: np.ndarray, Q: np.ndarray, B: np.ndarray):
+    """The QP's clearance rows on the NLP's unknowns: d + (dd/dr) (B z) >= margin for every
+    link / gun-body pair closer than the influence distance at the samples of q (N, dof), with
+    dq/dr Q (N, dof) and the B-spline rows B (N, K); a pair already inside the margin may not come
+    closer (low = min(margin - d, 0)).  (C, low), or None without close pairs."""
+    rows = scene.distance_rows(q, opts.clearance_influence, opts.clearance_margin, dq_dr=Q)
+    if not rows.sample.size or rows.dr is None:
+        return None
+    ok = np.isfinite(rows.dr) & np.isfinite(rows.d)
+    C = rows.dr[ok, None] * B[rows.sample[ok]]
+    return C, np.minimum(opts.clearance_margin - rows.d[ok], 0.0)
+
+
+def _refined(robot, T, s, best, basis, window, v, trust, opts, scene) -> RedundancyResult | str:
     """One NLP step over one window: the candidate result, or why there is none.
 
     dq/dr and the path derivatives are needed on the window only: they are computed on it and
@@ -240,13 +259,21 @@ def _refined(robot, T, s, best, basis, window, v, trust, margin) -> RedundancyRe
     grid = np.unique(np.append(window[::step_grid], window[-1]))
     cols = np.nonzero(np.abs(basis[window]).sum(axis=0) > 0)[0]
     step = _Step(robot, s[lo:hi], best.q[lo:hi], Q, basis[lo:hi, cols], grid - lo, v)
-    found = step.solve(trust, margin, robot.lower, robot.upper)
+    clear = None
+    if scene is not None:
+        clear = _clearance_rows(scene, opts, best.q[lo:hi], Q, basis[lo:hi, cols])
+    found = step.solve(trust, opts.limit_margin, robot.lower, robot.upper, clear)
     if found is None:
         return "IPOPT did not converge"
     r_new = r + basis[:, cols] @ found[0]
     if robot.redundancy == "rail":
         r_new = np.clip(r_new, *robot.redundancy_range)
     return finish(robot, T, s, r_new, best.branch, {})
+
+
+def _clearance(scene, res: RedundancyResult) -> float:
+    """The smallest link / gun-body clearance (m) along a result's joint path."""
+    return float(np.min(scene.distances(res.q)[0]))
 
 
 def _largest(res: RedundancyResult) -> float:
@@ -284,8 +311,6 @@ def refine_speed(
     stats = dict(base.stats)
     if robot.redundancy is None or base.r is None or not base.feasible:
         return replace(base, stats={**stats, "speed_stage": "skipped: no redundancy or QP failed"})
-    if scene is not None:
-        return replace(base, stats={**stats, "speed_stage": "skipped: collision scene"})
     if s.size < 8 or s[-1] - s[0] < 4 * GRID_SPACING:
         return replace(base, stats={**stats, "speed_stage": "skipped: stroke too short"})
     best, best_cap = base, speed_cap(s, base.q, robot, speed)
@@ -303,12 +328,16 @@ def refine_speed(
     outcome = "kept the QP result: no step raised the speed cap"
     for window in windows:
         for _ in range(STEPS):
-            cand = _refined(robot, T, s, best, basis, window, v, trust, opts.limit_margin)
+            cand = _refined(robot, T, s, best, basis, window, v, trust, opts, scene)
             if isinstance(cand, str):
                 outcome = f"kept the QP result: {cand}" if best is base else outcome
                 break
             if not cand.feasible or _largest(cand) > _largest(base) + INDICATOR_SLACK:
                 break
+            if scene is not None and _clearance(scene, cand) < min(
+                opts.clearance_margin, _clearance(scene, base)
+            ):
+                break  # the linearised rows let a pair come closer than the margin
             cap = speed_cap(s, cand.q, robot, speed)
             if cap.min() < best_cap.min() - 1e-9 or np.sum(1 - cap) >= np.sum(1 - best_cap):
                 break
