@@ -15,7 +15,8 @@ that says why); the ``speed`` method's ratio >= qp's and its largest indicator <
 every case; <= 2 s of solve time per 1,000 samples.  ``--quick`` runs the rectangle and the
 circle of seed 000 only; ``--suite`` adds the rest of the suite's cases (random strokes on every
 bundled robot, seed 001's, the URDF arm).  Times are wall (``redundancy``, ``plan``) and the
-plan's CPU time (``time.process_time``) beside it, as the machine may be shared.
+plan's CPU time (``time.process_time``) beside it, as the machine may be shared; the whole
+plan's CPU time per 1,000 samples bounds the solve's from above.
 """
 
 from __future__ import annotations
@@ -68,6 +69,7 @@ def row(case_name: str, method: str, quick: bool = False) -> dict:
         "plan_cpu_s": cpu,
         "samples": samples,
         "solve_s_per_1000": 1000.0 * solve / samples if samples else None,
+        "plan_cpu_s_per_1000": 1000.0 * cpu / samples if samples else None,
         "failure": (rep.get("failure") or [{}])[0].get("reason", "")[:160],
     }
 
@@ -80,8 +82,9 @@ def markdown(rows: list[dict]) -> str:
     """The table of the closing note and the README."""
     lines = [
         "| case | method | feasible | min speed ratio | max indicator | corner dev [mm] "
-        "| redundancy [s] | plan [s] | plan CPU [s] | solve s / 1000 samples |",
-        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        "| redundancy [s] | plan [s] | plan CPU [s] | solve s / 1000 samples "
+        "| plan CPU s / 1000 samples |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
@@ -89,7 +92,7 @@ def markdown(rows: list[dict]) -> str:
             f"| {_f(r['min_speed_ratio'])} | {_f(r['max_indicator'])} "
             f"| {_f(r['max_corner_deviation_mm'], '.1f')} | {_f(r['redundancy_time_s'], '.2f')} "
             f"| {_f(r['plan_time_s'], '.2f')} | {_f(r['plan_cpu_s'], '.2f')} "
-            f"| {_f(r['solve_s_per_1000'], '.2f')} |"
+            f"| {_f(r['solve_s_per_1000'], '.2f')} | {_f(r['plan_cpu_s_per_1000'], '.2f')} |"
         )
     return "\n".join(lines)
 
