@@ -252,11 +252,13 @@ def _speed_stage(robot: Robot, opts: PlanOptions, sp_: StrokePlan, scene) -> Str
 
 
 def _noted(result: Plan, strokes: list[StrokePlan]) -> Plan:
-    """The plan with each stroke's speed-stage note in its report entry (the plan unchanged)."""
+    """The plan with each stroke's speed-stage note, and the time it spent, in its report entry
+    (the plan unchanged; ``time_s`` then counts the NLP's time too, kept or not)."""
     for entry, sp_ in zip(result.report["strokes"], strokes):
-        note = sp_.redundancy.stats.get("speed_stage")
-        if note is not None:
-            entry["redundancy_stats"]["speed_stage"] = note
+        stats = sp_.redundancy.stats
+        for key in ("speed_stage", "speed_time_s", "time_s"):
+            if key in stats:
+                entry["redundancy_stats"][key] = stats[key]
     return result
 
 
@@ -278,7 +280,8 @@ def _undo_speed_stage(sp_: StrokePlan) -> StrokePlan:
     if red.fallback is None:
         return sp_
     note = "undone: the QP's joint path times better (or the refined one not within the limits)"
-    back = replace(red.fallback, stats={**red.fallback.stats, "speed_stage": note})
+    spent = {k: red.stats[k] for k in ("speed_time_s", "time_s") if k in red.stats}
+    back = replace(red.fallback, stats={**red.fallback.stats, **spent, "speed_stage": note})
     if back.poses is None or red.spin is None or back.spin is None or sp_.spin is None:
         return replace(sp_, redundancy=back)
     return replace(sp_, redundancy=back, poses=back.poses, spin=sp_.spin - red.spin + back.spin)

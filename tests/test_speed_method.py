@@ -77,6 +77,10 @@ def test_speed_raises_the_qp_s_spray_speed_on_the_table7_rectangle(s7):
     assert sp.report["max_indicator"] <= qp.report["max_indicator"] + 0.02 + 1e-9
     stages = [st["redundancy_stats"]["speed_stage"] for st in sp.report["strokes"]]
     assert "refined by the whole-stroke NLP" in stages
+    for st in sp.report["strokes"]:  # the solve time counts the NLP's where it ran
+        rs = st["redundancy_stats"]
+        if "speed_time_s" in rs:
+            assert rs["time_s"] >= rs["speed_time_s"] > 0.0
     for st in sp.strokes:
         assert np.abs(s7.fk(st.redundancy.q) - st.poses).max() < 1e-9
 
