@@ -9,9 +9,11 @@ stroke:
 - unknowns: a cubic B-spline increment dr(s) of the redundancy (coefficients every
   ``knot_spacing``), and the squared path speed b = sd^2 (m^2/s^2) on a grid every
   :data:`GRID_SPACING` along the stroke;
-- the joint path linearised in dr: q(s) = q0(s) + dq/dr(s) dr(s) (dq/dr by central differences
-  of the held branch's closed form, exact to the closed form's accuracy), its path derivatives
-  q', q'', q''' by finite differences on the samples (linear maps of the coefficients);
+- the joint path linearised in dr: q(s) = q0(s) + dq/dr(s) dr(s) (dq/dr exact, from the
+  kinematic Jacobian by the implicit function theorem, ``planner.redundancy.speed_derivatives``;
+  central differences of the closed form only for an arm angle without the SRS closed form), its
+  path derivatives q', q'', q''' by differences on the samples (linear maps of the
+  coefficients; the path itself is given as samples);
 - constraints at every grid point and joint: velocity q' sqrt(b), acceleration q'' b + q' b'/2,
   jerk (q''' b + 3/2 q'' b' + 1/2 q' b'') sqrt(b) within the limits (b', b'' differences on the
   grid), b at most the commanded speed squared, joint positions within their limits (less the
@@ -23,12 +25,19 @@ The step is accepted only if the stroke it gives is feasible on the held branch,
 speed cap (the pointwise TCP speed the joint velocity, acceleration and jerk limits allow, see
 :func:`speed_cap`) is higher where it was lowest, and its largest indicator is at most the QP's
 plus :data:`INDICATOR_SLACK`; otherwise (or when IPOPT fails) the QP's result stands and
-``stats["speed_stage"]`` says why.  An accepted result carries the QP's as its ``fallback``:
-the pipeline times both and keeps the better time law (``planner.pipeline``), so the method is
-never worse than ``qp`` on the same stroke.  With a collision scene the QP's clearance rows are not
-repeated here: the stage keeps the QP result when a scene is given (assumption: clearance before
-speed).  The spin about the spray axis is resolved before, by the pin of
-``planner.redundancy.spin`` (it moves the last joint only, so it does not enter this NLP).
+``stats["speed_stage"]`` says why.  An accepted result carries the QP's as its ``fallback``.
+In the pipeline (``planner.pipeline``) the ``speed`` method plans the path with ``qp`` first,
+corners sized; then :func:`refine_speed` runs once on each stroke whose time law falls short of
+the commanded speed (not at all where it holds it, nor where every slow section lies at a corner
+with no room to grow), on the windows that meet its slow sections; the refined joint paths are
+timed once and kept only if the plan's time law is better, so the method is never worse than
+``qp`` on the same path.  With a collision scene the QP's clearance rows are repeated here on
+the window's samples, d + (dd/dr) dr >= margin for every pair closer than the influence distance
+(a pair already inside the margin may not come closer), and a step is kept only if the true
+clearance along the whole stroke stays at least min(margin, the QP's); the pipeline then
+validates the timed plan against the scene as for every method.  The spin about the spray axis
+is resolved before, by the pin of ``planner.redundancy.spin`` (it moves the last joint only,
+so it does not enter this NLP).
 """
 
 from __future__ import annotations
@@ -38,9 +47,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from planner.redundancy.common import branch_solutions, finish
-from planner.redundancy.options import FD_STEP, RedundancyOptions, RedundancyResult
+from planner.redundancy.common import finish
+from planner.redundancy.options import RedundancyOptions, RedundancyResult
 from planner.redundancy.qp import resolve_qp
+from planner.redundancy.speed_derivatives import dq_dr, dq_dr_differences, has_exact_dq_dr
 from robots.model import Robot
 
 #: Spacing of the time-law grid, m. assumption: 5 mm resolves a 10 mm corner blend.
@@ -101,12 +111,12 @@ def _basis(s: np.ndarray, spacing: float):
 
 
 def _dq_dr(robot: Robot, T: np.ndarray, r: np.ndarray, branch: int, q: np.ndarray) -> np.ndarray:
-    """dq/dr (N, dof) on the held branch by central differences, NaN where a side is missing."""
-    qp = branch_solutions(robot, T, r + FD_STEP, branch, limits=False)
-    qm = branch_solutions(robot, T, r - FD_STEP, branch, limits=False)
-    d = qp - qm
-    d[:, robot.revolute] = (d[:, robot.revolute] + np.pi) % (2 * np.pi) - np.pi
-    return d / (2 * FD_STEP)
+    """dq/dr (N, dof) on the held branch: exact from the kinematic Jacobian
+    (:func:`planner.redundancy.speed_derivatives.dq_dr`) for a rail or a closed-form SRS arm
+    angle, else central differences of the closed form; NaN where undefined."""
+    if has_exact_dq_dr(robot):
+        return dq_dr(robot, q, T)
+    return dq_dr_differences(robot, T, r, branch)
 
 
 class _Step:
@@ -126,8 +136,9 @@ class _Step:
         self.A = [d[:, grid, :] for d in (d1M, d2M, d3M)]  # (dof, G, K) each
         self.h = np.diff(s[grid])
 
-    def solve(self, trust: float, margin: float, lower: np.ndarray, upper: np.ndarray):
-        """(z, b) of the NLP, or None when IPOPT does not succeed."""
+    def solve(self, trust: float, margin: float, lower: np.ndarray, upper: np.ndarray, clear=None):
+        """(z, b) of the NLP, or None when IPOPT does not succeed; ``clear``: the clearance rows
+        (C, low) as C z >= low (:func:`_clearance_rows`), or None."""
         import casadi as ca
 
         rob, G = self.robot, self.grid.size
@@ -154,7 +165,8 @@ class _Step:
             d1 = self.c[0][:, j] + ca.mtimes(_sparse(self.A[0][j]), z)
             d2 = self.c[1][:, j] + ca.mtimes(_sparse(self.A[1][j]), z)
             d3 = self.c[2][:, j] + ca.mtimes(_sparse(self.A[2][j]), z)
-            qj = self.q0[:, j] + ca.mtimes(_sparse(self.Mq[j]), z)
+            Mq = _sparse(self.Mq[j])
+            qj = self.q0[:, j] + ca.mtimes(Mq, z)
             vl, al, jl = (
                 LIMIT_SHARE * rob.velocity_limit[j],
                 LIMIT_SHARE * rob.acceleration_limit[j],
@@ -165,10 +177,12 @@ class _Step:
             opti.subject_to(opti.bounded(-al, acc, al))
             jerk = (d3 * b + 1.5 * d2 * db + 0.5 * d1 * ddb) * root
             opti.subject_to(opti.bounded(-jl, jerk, jl))
-            if np.any(self.Mq[j]):  # a joint the redundancy moves (the pinned one does not)
+            if Mq.nnz():  # a joint the redundancy moves (the pinned one does not)
                 opti.subject_to(opti.bounded(lower[j] + margin, qj, upper[j] - margin))
         opti.subject_to(opti.bounded((MIN_RATIO * self.v) ** 2, b, vmax2))
         opti.subject_to(opti.bounded(-trust, z, trust))
+        if clear is not None:
+            opti.subject_to(ca.mtimes(_sparse(clear[0]), z) >= clear[1])
         opti.minimize(cost)
         opti.set_initial(z, 0.0)
         opti.set_initial(b, 0.25 * vmax2)
@@ -214,7 +228,20 @@ def _slow_windows(s: np.ndarray, cap: np.ndarray) -> list[np.ndarray]:
     return [np.arange(a, b) for a, b in zip(starts, ends) if b - a >= 8]
 
 
-def _refined(robot, T, s, best, basis, window, v, trust, margin) -> RedundancyResult | str:
+def _clearance_rows(scene, opts: RedundancyOptions, q: np.ndarray, Q: np.ndarray, B: np.ndarray):
+    """The QP's clearance rows on the NLP's unknowns: d + (dd/dr) (B z) >= margin for every
+    link / gun-body pair closer than the influence distance at the samples of q (N, dof), with
+    dq/dr Q (N, dof) and the B-spline rows B (N, K); a pair already inside the margin may not come
+    closer (low = min(margin - d, 0)).  (C, low), or None without close pairs."""
+    rows = scene.distance_rows(q, opts.clearance_influence, opts.clearance_margin, dq_dr=Q)
+    if not rows.sample.size or rows.dr is None:
+        return None
+    ok = np.isfinite(rows.dr) & np.isfinite(rows.d)
+    C = rows.dr[ok, None] * B[rows.sample[ok]]
+    return C, np.minimum(opts.clearance_margin - rows.d[ok], 0.0)
+
+
+def _refined(robot, T, s, best, basis, window, v, trust, opts, scene) -> RedundancyResult | str:
     """One NLP step over one window: the candidate result, or why there is none.
 
     dq/dr and the path derivatives are needed on the window only: they are computed on it and
@@ -232,13 +259,21 @@ def _refined(robot, T, s, best, basis, window, v, trust, margin) -> RedundancyRe
     grid = np.unique(np.append(window[::step_grid], window[-1]))
     cols = np.nonzero(np.abs(basis[window]).sum(axis=0) > 0)[0]
     step = _Step(robot, s[lo:hi], best.q[lo:hi], Q, basis[lo:hi, cols], grid - lo, v)
-    found = step.solve(trust, margin, robot.lower, robot.upper)
+    clear = None
+    if scene is not None:
+        clear = _clearance_rows(scene, opts, best.q[lo:hi], Q, basis[lo:hi, cols])
+    found = step.solve(trust, opts.limit_margin, robot.lower, robot.upper, clear)
     if found is None:
         return "IPOPT did not converge"
     r_new = r + basis[:, cols] @ found[0]
     if robot.redundancy == "rail":
         r_new = np.clip(r_new, *robot.redundancy_range)
     return finish(robot, T, s, r_new, best.branch, {})
+
+
+def _clearance(scene, res: RedundancyResult) -> float:
+    """The smallest link / gun-body clearance (m) along a result's joint path."""
+    return float(np.min(scene.distances(res.q)[0]))
 
 
 def _largest(res: RedundancyResult) -> float:
@@ -255,42 +290,66 @@ def resolve_speed(
     scene=None,
 ) -> RedundancyResult:
     """``speed``: the ``qp`` result, then the whole-stroke NLP described in the module notes."""
-    t0 = time.perf_counter()
     base = resolve_qp(robot, T, s, speed, opts, scene)
+    return refine_speed(robot, T, s, speed, opts, base, scene)
+
+
+def refine_speed(
+    robot: Robot,
+    T: np.ndarray,
+    s: np.ndarray,
+    speed: np.ndarray,
+    opts: RedundancyOptions,
+    base: RedundancyResult,
+    scene=None,
+    within: tuple[tuple[float, float], ...] | None = None,
+) -> RedundancyResult:
+    """The NLP stage on a ``qp`` result ``base`` (module notes), on the windows where the
+    :func:`speed_cap` of ``base`` is below 1; with ``within`` (arc-length ranges, m: where the
+    pipeline's timing found the stroke slow) only the windows that meet one of them."""
+    t0 = time.perf_counter()
     stats = dict(base.stats)
     if robot.redundancy is None or base.r is None or not base.feasible:
         return replace(base, stats={**stats, "speed_stage": "skipped: no redundancy or QP failed"})
-    if scene is not None:
-        return replace(base, stats={**stats, "speed_stage": "skipped: collision scene"})
     if s.size < 8 or s[-1] - s[0] < 4 * GRID_SPACING:
         return replace(base, stats={**stats, "speed_stage": "skipped: stroke too short"})
+    best, best_cap = base, speed_cap(s, base.q, robot, speed)
+    windows = [
+        w
+        for w in _slow_windows(s, best_cap)
+        if within is None or any(s[w[0]] <= b and s[w[-1]] >= a for a, b in within)
+    ]
+    if not windows:
+        note = "not needed: the QP's joint path holds the commanded speed"
+        return replace(base, stats={**stats, "speed_stage": note})
     v = float(np.min(speed))
     basis = _basis(s, opts.knot_spacing)
     trust = opts.trust if robot.redundancy == "arm_angle" else min(opts.trust, 0.1)
-    best, best_cap = base, speed_cap(s, base.q, robot, speed)
-    windows = _slow_windows(s, best_cap)
-    outcome = "not needed: the QP's joint path holds the commanded speed"
-    if windows:
-        outcome = "kept the QP result: no step raised the speed cap"
+    outcome = "kept the QP result: no step raised the speed cap"
     for window in windows:
         for _ in range(STEPS):
-            cand = _refined(robot, T, s, best, basis, window, v, trust, opts.limit_margin)
+            cand = _refined(robot, T, s, best, basis, window, v, trust, opts, scene)
             if isinstance(cand, str):
                 outcome = f"kept the QP result: {cand}" if best is base else outcome
                 break
             if not cand.feasible or _largest(cand) > _largest(base) + INDICATOR_SLACK:
                 break
+            if scene is not None and _clearance(scene, cand) < min(
+                opts.clearance_margin, _clearance(scene, base)
+            ):
+                break  # the linearised rows let a pair come closer than the margin
             cap = speed_cap(s, cand.q, robot, speed)
             if cap.min() < best_cap.min() - 1e-9 or np.sum(1 - cap) >= np.sum(1 - best_cap):
                 break
             best, best_cap = cand, cap
             outcome = "refined by the whole-stroke NLP"
+    spent = time.perf_counter() - t0
     stats.update(
         {
             "speed_stage": outcome,
             "speed_cap_min": float(best_cap.min()),
-            "speed_time_s": time.perf_counter() - t0 - float(base.stats.get("time_s", 0.0)),
-            "time_s": time.perf_counter() - t0,
+            "speed_time_s": spent,
+            "time_s": float(base.stats.get("time_s", 0.0)) + spent,
         }
     )
     return replace(best, stats=stats, fallback=None if best is base else base)
