@@ -16,13 +16,20 @@ from robots.transforms import wrap_angle
 
 
 def dynamic_programme(
-    robot: Robot, T: np.ndarray, s: np.ndarray, speed: np.ndarray, opts: RedundancyOptions
+    robot: Robot,
+    T: np.ndarray,
+    s: np.ndarray,
+    speed: np.ndarray,
+    opts: RedundancyOptions,
+    compiled: bool = True,
 ) -> tuple[int, np.ndarray] | None:
     """Coarse global start: a shortest path over stages x redundancy grid, per branch.
 
     Stage cost: sum of squared indicator residuals times the stage length; transitions: the rate
     term, forbidden when the redundancy would exceed its speed or a joint would jump.
     Returns (branch, r at every sample) or None when no branch is feasible on the grid.
+    ``compiled``: the forward sweep by :mod:`planner.redundancy.dp_kernel` (numba), else by the
+    numpy reference here; the two agree bit for bit (``tests/test_dp_kernel.py``).
     """
     n = T.shape[0]
     idx = _stage_indices(s, n, opts)
@@ -35,12 +42,16 @@ def dynamic_programme(
         dr = wrap_angle(dr)
     # (m, dof, B, R) so that one joint's (B, R_from, R_to) differences are contiguous
     qz = np.ascontiguousarray(np.nan_to_num(q, nan=0.0).transpose(0, 3, 2, 1))
-    work = _Work(q.shape[2], rs.size)
+    stage_t = np.ascontiguousarray(stage.transpose(0, 2, 1))
+    if compiled:
+        best = _compiled_path(robot, opts, rs, dr, qz, ds, speed[idx], stage_t)
+    else:
+        work = _Work(q.shape[2], rs.size)
 
-    def transition(k: int) -> np.ndarray:
-        return _transition_cost(robot, opts, rs, dr, qz, ds[k - 1], speed[idx[k]], k, work)
+        def transition(k: int) -> np.ndarray:
+            return _transition_cost(robot, opts, rs, dr, qz, ds[k - 1], speed[idx[k]], k, work)
 
-    best = _shortest_path(np.ascontiguousarray(stage.transpose(0, 2, 1)), transition)
+        best = _shortest_path(stage_t, transition)
     if best is None:
         return None
     b, path = best
@@ -89,6 +100,50 @@ class _Work:
         self.pen, self.big = np.empty(shape), np.empty(shape)
 
 
+def _stage_scalars(
+    robot: Robot, opts: RedundancyOptions, rs: np.ndarray, ds_k: float, speed_k: float
+) -> tuple[float, float, float, float]:
+    """A stage's largest redundancy step, largest joint change, rate (1/s per m of path: the
+    commanded speed over the stage length) and elastic penalty factor."""
+    v_max = np.inf
+    if robot.redundancy == "rail":
+        # at least one grid step per stage: the QP enforces the true speed afterwards
+        v_max = max(robot.rail.velocity * ds_k / max(speed_k, 1e-9), 1.01 * (rs[1] - rs[0]))
+    # joint continuity on the held branch: no 2 pi wrap (both ends lie within the limits,
+    # so the joint moves the direct way) and no jump between consecutive stage nodes;
+    # joint speeds above their limits at the commanded speed cost like the QP's elastic rows
+    # (the start should not lead the QP into a slow, singular region)
+    jump_lim = max(JUMP_RATE * ds_k, 0.5)
+    rate = speed_k / ds_k
+    return v_max, jump_lim, rate, opts.w_elastic * ds_k * rate * rate
+
+
+def _compiled_path(
+    robot: Robot,
+    opts: RedundancyOptions,
+    rs: np.ndarray,
+    dr: np.ndarray,
+    qz: np.ndarray,
+    ds: np.ndarray,
+    speed: np.ndarray,
+    stage: np.ndarray,
+) -> tuple[int, np.ndarray] | None:
+    """:func:`_shortest_path` with :func:`_transition_cost` by the compiled sweep
+    (``speed``: the commanded speed at the stages, m/s)."""
+    from planner.redundancy.dp_kernel import forward_sweep
+
+    m = stage.shape[0]
+    v_max, jump_lim, scale = np.full(m, np.inf), np.zeros(m), np.zeros(m)
+    vthr = np.zeros((m, qz.shape[1]))
+    for k in range(1, m):
+        v_max[k], jump_lim[k], rate, scale[k] = _stage_scalars(robot, opts, rs, ds[k - 1], speed[k])
+        vthr[k] = robot.velocity_limit / rate
+    acc, back = forward_sweep(
+        qz, stage, np.ascontiguousarray(dr), vthr, v_max, opts.w_rate, ds, scale, jump_lim
+    )
+    return _backtrack(acc, back)
+
+
 def _transition_cost(
     robot: Robot,
     opts: RedundancyOptions,
@@ -105,17 +160,8 @@ def _transition_cost(
     ``qz`` is (m, dof, B, R): one joint at a time over every branch and grid pair, in scratch
     arrays that stay in cache (a (R, R, B, dof) difference tensor per stage does not).
     """
-    v_max = np.inf
-    if robot.redundancy == "rail":
-        # at least one grid step per stage: the QP enforces the true speed afterwards
-        v_max = max(robot.rail.velocity * ds_k / max(speed_k, 1e-9), 1.01 * (rs[1] - rs[0]))
+    v_max, jump_lim, rate, scale = _stage_scalars(robot, opts, rs, ds_k, speed_k)
     trans_r = np.where(np.abs(dr) <= v_max, opts.w_rate * dr**2 / ds_k, np.inf)
-    # joint continuity on the held branch: no 2 pi wrap (both ends lie within the limits,
-    # so the joint moves the direct way) and no jump between consecutive stage nodes;
-    # joint speeds above their limits at the commanded speed cost like the QP's elastic rows
-    # (the start should not lead the QP into a slow, singular region)
-    jump_lim = max(JUMP_RATE * ds_k, 0.5)
-    rate = speed_k / ds_k
     d, e, pen, big = work.diff, work.excess, work.pen, work.big
     big.fill(0.0)
     pen.fill(0.0)
@@ -128,7 +174,7 @@ def _transition_cost(
         np.maximum(e, 0.0, out=e)
         e *= e
         pen += e
-    pen *= opts.w_elastic * ds_k * rate * rate
+    pen *= scale
     pen += trans_r[None]
     ok = big <= jump_lim
     return np.where(ok, pen, np.inf)
@@ -144,6 +190,13 @@ def _shortest_path(stage: np.ndarray, transition) -> tuple[int, np.ndarray] | No
         tot = acc[:, :, None] + transition(k)  # (B, R_from, R_to)
         back[k] = np.argmin(tot, axis=1)
         acc = np.take_along_axis(tot, back[k][:, None, :], axis=1)[:, 0] + stage[k]
+    return _backtrack(acc, back)
+
+
+def _backtrack(acc: np.ndarray, back: np.ndarray) -> tuple[int, np.ndarray] | None:
+    """The best branch and its grid index per stage from the last stage's accumulated costs
+    (B, R) and the back pointers (m, B, R); None when every path costs inf."""
+    m, B, R = back.shape
     # first minimum in (R, B) order, as over the grid-major table
     j, b = np.unravel_index(int(np.argmin(acc.T)), (R, B))
     if not np.isfinite(acc[b, j]):

@@ -162,6 +162,32 @@ def _end_set(
     return min(x_e, x_end_max), min(x_e, x_end_max)
 
 
+def _backward_pass(sw: Any, n: int, sd_min: float, sd_max: float) -> FloatArray:
+    """toppra's ``compute_controllable_sets`` (toppra 0.6, ``ReachabilityAlgorithm``) without its
+    per-stage Python overhead: the same two stage LPs per grid point, with the same arguments, in
+    the same order, so the same sets (``tests/test_timing_speed.py`` checks equality); stops at
+    the first stage whose set is empty (NaN), as toppra does.  (n + 1, 2) bounds on x (m^2/s^2)."""
+    k_sets = np.zeros((n + 1, 2))
+    k_sets[n] = [sd_min**2, sd_max**2]
+    g_upper = np.zeros(sw.get_no_vars())
+    g_upper[0] = 1e-9  # toppra's tie-break towards a small u
+    g_upper[1] = -1.0
+    g_lower = -g_upper
+    solve = sw.solve_stagewise_optim
+    nan = np.nan
+    sw.setup_solver()
+    for i in range(n - 1, -1, -1):
+        lo, hi = k_sets[i + 1]
+        x_hi = solve(i, None, g_upper, nan, nan, lo, hi)[1]
+        x_lo = solve(i, None, g_lower, nan, nan, lo, hi)[1]
+        k_sets[i, 0] = x_lo if not x_lo < 0 else 0.0
+        k_sets[i, 1] = x_hi
+        if np.isnan(x_lo) or np.isnan(x_hi):
+            return k_sets
+    sw.close_solver()
+    return k_sets
+
+
 def _controllable_sets(
     algo: Any,
     end: tuple[float, float],
@@ -171,7 +197,7 @@ def _controllable_sets(
 ) -> FloatArray:
     """toppra's backward pass: the controllable set [lo, hi] of x at every grid point (M+1, 2)."""
     end_lo, end_hi = end
-    k_sets = algo.compute_controllable_sets(np.sqrt(end_lo), np.sqrt(end_hi))
+    k_sets = _backward_pass(algo.solver_wrapper, len(grid) - 1, np.sqrt(end_lo), np.sqrt(end_hi))
     if np.isnan(k_sets).any():
         # the backward pass stops at the first stage (from the end) with an empty set
         i = int(np.max(np.nonzero(np.isnan(k_sets).any(axis=1))[0]))
@@ -259,6 +285,15 @@ def _forward_pass(
     return xs
 
 
+def _toppra(path: _JointPath, grid: FloatArray, co: _Coefficients, lim: _Limits) -> Any:
+    """toppra's TOPPRA problem on ``grid`` (Seidel 2-D LP wrapper) with this module's
+    constraints."""
+    import toppra.algorithm as talgo
+
+    constraints = _grid_constraints(grid, co, lim)
+    return talgo.TOPPRA(constraints, path, gridpoints=grid, solver_wrapper="seidel")
+
+
 def _solve_on_grid(
     path: _JointPath,
     grid: FloatArray,
@@ -268,10 +303,7 @@ def _solve_on_grid(
     end_speed: float | None,
 ) -> _Solution:
     """TOPP-RA on one grid: toppra's controllable sets, forward pass here."""
-    import toppra.algorithm as talgo
-
-    constraints = _grid_constraints(grid, co, lim)
-    algo = talgo.TOPPRA(constraints, path, gridpoints=grid, solver_wrapper="seidel")
+    algo = _toppra(path, grid, co, lim)
     sw = algo.solver_wrapper
     k_sets = _controllable_sets(algo, _end_set(sw, grid, co, lim, end_speed), grid, co, lim)
     x0 = _start_x(k_sets, start_speed, grid, co, lim)

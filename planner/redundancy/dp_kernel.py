@@ -1,0 +1,116 @@
+"""The dynamic programme's forward sweep compiled: every stage's transitions and minimum at once.
+
+In: the node joint values ``qz`` (m, dof, B, R), the node costs (m, B, R), the grid differences
+``dr`` (R_from, R_to) and the per-stage scalars.  Out: the accumulated cost of the last stage
+(B, R) and the back pointers (m, B, R), exactly as the numpy reference
+(:func:`planner.redundancy.dynamic_programme._shortest_path` with
+:func:`~planner.redundancy.dynamic_programme._transition_cost`) computes them: the same
+floating-point operations in the same order, so the two agree bit for bit
+(``tests/test_dp_kernel.py``).
+
+The reference builds a (B, R_from, R_to) cost tensor per stage with a dozen numpy passes over it;
+this loop visits each (branch, r_from, r_to) once and keeps no tensor (measured: the transitions
+were 0.49 s of the 2,000-sample rectangle's 1.2 s of redundancy time, issue 17).  numba is
+imported on the first call only (its import costs ~0.6 s), with ``cache=True``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+_KERNEL: Any = None
+
+
+def _compile() -> Any:
+    """The compiled sweep (numba, cached on disk)."""
+    import numba
+
+    @numba.njit(cache=True, nogil=True)
+    def sweep(  # pragma: no cover - compiled; the reference path is tested against it
+        qz: np.ndarray,
+        stage: np.ndarray,
+        dr: np.ndarray,
+        vthr: np.ndarray,
+        v_max: np.ndarray,
+        w_rate: float,
+        ds: np.ndarray,
+        scale: np.ndarray,
+        jump_lim: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        m, dof, B, R = qz.shape
+        acc = stage[0].copy()
+        new = np.empty((B, R))
+        back = np.zeros((m, B, R), dtype=np.int64)
+        trans = np.empty((R, R))
+        for k in range(1, m):
+            ds_k = ds[k - 1]
+            for a in range(R):
+                for c in range(R):
+                    x = dr[a, c]
+                    trans[a, c] = w_rate * (x * x) / ds_k if abs(x) <= v_max[k] else np.inf
+            for b in range(B):
+                for c in range(R):
+                    best = 0.0
+                    arg = 0
+                    for a in range(R):
+                        big = 0.0
+                        pen = 0.0
+                        for j in range(dof):
+                            d = abs(qz[k, j, b, c] - qz[k - 1, j, b, a])
+                            if d > big:
+                                big = d
+                            e = d - vthr[k, j]
+                            if e < 0.0:
+                                e = 0.0
+                            pen += e * e
+                        cost = pen * scale[k] + trans[a, c]
+                        if not big <= jump_lim[k]:
+                            cost = np.inf
+                        tot = acc[b, a] + cost
+                        # np.argmin's rule: the first NaN, else the first minimum
+                        if a == 0 or (not np.isnan(best) and (np.isnan(tot) or tot < best)):
+                            best = tot
+                            arg = a
+                    back[k, b, c] = arg
+                    new[b, c] = best + stage[k, b, c]
+            acc[:, :] = new
+        return acc, back
+
+    return sweep
+
+
+def forward_sweep(
+    qz: np.ndarray,
+    stage: np.ndarray,
+    dr: np.ndarray,
+    vthr: np.ndarray,
+    v_max: np.ndarray,
+    w_rate: float,
+    ds: np.ndarray,
+    scale: np.ndarray,
+    jump_lim: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The compiled forward sweep (see the module docstring).
+
+    Parameters
+    ----------
+    qz : (m, dof, B, R) joint values at the nodes (rad or m; NaN replaced by 0).
+    stage : (m, B, R) node costs (inf where infeasible).
+    dr : (R, R) redundancy differences r_to - r_from (rad or m).
+    vthr : (m, dof) each joint's speed limit over the stage's rate (rad or m per stage).
+    v_max : (m,) largest |dr| per stage (inf: unbounded).
+    w_rate : float, the rate term's weight.
+    ds : (m - 1,) stage lengths (m).
+    scale : (m,) the elastic penalty's factor per stage.
+    jump_lim : (m,) the largest joint change between stages (rad or m).
+
+    Returns
+    -------
+    acc : (B, R) accumulated cost at the last stage; back : (m, B, R) back pointers.
+    """
+    global _KERNEL
+    if _KERNEL is None:
+        _KERNEL = _compile()
+    return _KERNEL(qz, stage, dr, vthr, v_max, float(w_rate), ds, scale, jump_lim)
