@@ -89,3 +89,53 @@ def test_backward_pass_equals_toppra_on_a_planned_rectangle(monkeypatch):
     assert ours.feasible and theirs.feasible
     assert ours.t.tobytes() == theirs.t.tobytes()
     assert ours.q.tobytes() == theirs.q.tobytes()
+
+
+def _random_moves(n: int = 40):
+    from planner.timing import JointState
+
+    rng = np.random.default_rng(11)
+    dof = 7
+    lim = (np.full(dof, 1.5), np.full(dof, 5.0), np.full(dof, 40.0))
+    for _ in range(n):
+        a = JointState(
+            rng.uniform(-1, 1, dof), rng.uniform(-0.3, 0.3, dof), rng.uniform(-1, 1, dof)
+        )
+        b = JointState(
+            rng.uniform(-1, 1, dof), rng.uniform(-0.3, 0.3, dof), rng.uniform(-1, 1, dof)
+        )
+        yield a, b, lim
+
+
+def test_a_move_read_later_equals_ruckig_and_pickles():
+    """The pieces read on first use from the move's own Trajectory: Ruckig's at_time agrees at
+    random times (a later connect must not change an earlier move), and a pickled move keeps
+    them."""
+    import pickle
+
+    import ruckig
+
+    from planner.timing import connect
+
+    moves, oracles = [], []
+    for a, b, lim in _random_moves():
+        moves.append(connect(a, b, *lim))
+        inp = ruckig.InputParameter(7)
+        inp.current_position, inp.current_velocity = a.q.tolist(), a.qd.tolist()
+        inp.current_acceleration, inp.target_position = a.qdd.tolist(), b.q.tolist()
+        inp.target_velocity, inp.target_acceleration = b.qd.tolist(), b.qdd.tolist()
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = (x.tolist() for x in lim)
+        traj = ruckig.Trajectory(7)
+        ruckig.Ruckig(7).calculate(inp, traj)
+        oracles.append(traj)
+    rng = np.random.default_rng(5)
+    for k, (mv, traj) in enumerate(zip(moves, oracles)):
+        assert mv.duration == traj.duration
+        if k % 2:
+            mv = pickle.loads(pickle.dumps(mv))
+        for t in rng.uniform(0.0, mv.duration, 5):
+            p, v, a = mv.sample(np.array([t]))
+            pr, vr, ar = traj.at_time(t)
+            np.testing.assert_allclose(p[0], pr, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(v[0], vr, rtol=0, atol=1e-9)
+            np.testing.assert_allclose(a[0], ar, rtol=0, atol=1e-8)

@@ -7,6 +7,8 @@ limits.  Out: a :class:`Move`, piecewise cubic per joint, that ends exactly in t
 from __future__ import annotations
 
 from dataclasses import dataclass
+from dataclasses import field as _field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -52,6 +54,10 @@ class Move:
         Move duration (s).
     start, goal
         Joint states at t = 0 and t = duration.
+    trajectory
+        Ruckig's ``Trajectory`` of this move (its own object), from which the pieces below are
+        read on first use (reading them costs more than Ruckig's calculation); None once they
+        are read, or after pickling.
     knots
         (dof, K) start time (s) of each constant-jerk piece; the last piece (jerk 0) starts at
         the end of that joint's profile and carries its final state.
@@ -62,11 +68,45 @@ class Move:
     duration: float
     start: JointState
     goal: JointState
-    knots: FloatArray
-    p: FloatArray
-    v: FloatArray
-    a: FloatArray
-    j: FloatArray
+    trajectory: Any = _field(default=None, repr=False)
+
+    @cached_property
+    def _pieces(self) -> FloatArray:
+        """(5, dof, 10) read-only: knots, p, v, a, j (see the class docstring)."""
+        traj = self.trajectory
+        # one flat list, one read-only array; its five (dof, 10) planes are the Move's fields
+        flat: list[float] = []
+        for prof in traj.profiles[0]:
+            flat += _constant_jerk_pieces(prof)
+        rows = np.array(flat).reshape(len(self.start.q), 5, 10).transpose(1, 0, 2)
+        rows.flags.writeable = False
+        object.__setattr__(self, "trajectory", None)  # the pieces hold all of it now
+        return rows
+
+    @property
+    def knots(self) -> FloatArray:
+        return self._pieces[0]
+
+    @property
+    def p(self) -> FloatArray:
+        return self._pieces[1]
+
+    @property
+    def v(self) -> FloatArray:
+        return self._pieces[2]
+
+    @property
+    def a(self) -> FloatArray:
+        return self._pieces[3]
+
+    @property
+    def j(self) -> FloatArray:
+        return self._pieces[4]
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled with its pieces read (Ruckig's Trajectory cannot be pickled)."""
+        _ = self._pieces
+        return dict(self.__dict__)
 
     def sample(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Joint position, velocity, acceleration at times ``t`` (s) in [0, duration].
@@ -124,25 +164,70 @@ def _check_state_in_limits(
             )
 
 
+class _Bounds:
+    """What :func:`_states_within` compares with, computed once per set of limits (Python
+    floats): the |qd| and |qdd| bounds with their slack, laid out as the stacked states
+    (start qd, start qdd, goal qd, goal qdd); per joint of both ends the velocity bound, the
+    jerk denominator 2 jmax and the sign (+1 at the start, -1 at the goal) of the acceleration's
+    drive on the velocity."""
+
+    def __init__(self, vmax: FloatArray, amax: FloatArray, jmax: FloatArray, key: Any) -> None:
+        v_top = [x * (1.0 + _STATE_RTOL) for x in vmax.tolist()]
+        a_top = [x * (1.0 + _STATE_RTOL) for x in amax.tolist()]
+        twice_j = [2.0 * x for x in jmax.tolist()]
+        self.top = v_top + a_top + v_top + a_top
+        self.drive = list(
+            zip(v_top + v_top, twice_j + twice_j, [1.0] * len(v_top) + [-1.0] * len(v_top))
+        )
+        self.key = key  # the limits' bytes (None: not cached)
+
+
+def _states_within(start: JointState, goal: JointState, bounds: _Bounds) -> bool:
+    """Whether both states pass :func:`_check_state_in_limits`: the same float64 comparisons,
+    in one pass over both ends (that function then names the joint when one fails)."""
+    qd, qdd = start.qd.tolist() + goal.qd.tolist(), start.qdd.tolist() + goal.qdd.tolist()
+    n = len(qd) // 2
+    stacked = qd[:n] + qdd[:n] + qd[n:] + qdd[n:]
+    for x, top in zip(stacked, bounds.top):
+        if abs(x) > top:
+            return False
+    for v, a, (v_top, twice_j, sign) in zip(qd, qdd, bounds.drive):
+        if abs(v + sign * a * abs(a) / twice_j) > v_top:
+            return False
+    return True
+
+
+_FLOAT64 = np.dtype(np.float64)
+
 #: Limits validated before, by their bytes (every move of a plan has the same robot's limits):
-#: the checked arrays and their Python lists.  Bounded: cleared when it grows past a few robots.
-_LIMITS_SEEN: dict[bytes, tuple[tuple, tuple]] = {}
+#: the checked arrays, their Python lists and their _Bounds.  Bounded: cleared when it grows
+#: past a few robots.
+_LIMITS_SEEN: dict[bytes, tuple[tuple, tuple, _Bounds]] = {}
 
 
 def _checked_limits(velocity: ArrayLike, acceleration: ArrayLike, jerk: ArrayLike, dof: int):
     """The three limit vectors checked (> 0, finite, (dof,)) and as lists; cached by value."""
     given = (velocity, acceleration, jerk)
     key = None
-    if all(
-        isinstance(x, np.ndarray) and x.dtype == np.float64 and x.shape == (dof,) for x in given
+    f8, shape = _FLOAT64, (dof,)
+    if (
+        type(velocity) is np.ndarray
+        and type(acceleration) is np.ndarray
+        and type(jerk) is np.ndarray
+        and velocity.dtype == f8
+        and acceleration.dtype == f8
+        and jerk.dtype == f8
+        and velocity.shape == shape
+        and acceleration.shape == shape
+        and jerk.shape == shape
     ):
-        key = b"".join(x.tobytes() for x in given)
+        key = velocity.tobytes() + acceleration.tobytes() + jerk.tobytes()
         hit = _LIMITS_SEEN.get(key)
         if hit is not None:
             return hit
     names = ("velocity_limit", "acceleration_limit", "jerk_limit")
     arrays = tuple(_frozen(_positive_limits(x, n, dof)) for x, n in zip(given, names))
-    out = (arrays, tuple(x.tolist() for x in arrays))
+    out = (arrays, tuple(x.tolist() for x in arrays), _Bounds(*arrays, key))
     if key is not None:
         if len(_LIMITS_SEEN) >= 16:
             _LIMITS_SEEN.clear()
@@ -187,12 +272,14 @@ def _ruckig_input(
     limits: tuple[FloatArray, FloatArray, FloatArray],
     t_min: float,
     inp: Any = None,
+    key: bytes | None = None,
 ) -> Any:
     """Ruckig's input parameters for the move from ``start`` to ``goal`` (written into ``inp``
-    when given, every field set, so nothing of an earlier move remains)."""
+    when given, every field set, so nothing of an earlier move remains; the limits are not
+    written again when ``key``, their bytes, is the one last written into this ``inp``)."""
     vmax, amax, jmax = limits
     if inp is None:
-        inp = ruckig.InputParameter(len(start.q))
+        inp, key = ruckig.InputParameter(len(start.q)), None
     inp.current_position, inp.current_velocity, inp.current_acceleration = (
         start.q.tolist(),
         start.qd.tolist(),
@@ -203,13 +290,21 @@ def _ruckig_input(
         goal.qd.tolist(),
         goal.qdd.tolist(),
     )
-    inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
-        vmax.tolist(),
-        amax.tolist(),
-        jmax.tolist(),
-    )
+    if key is None or _LIMITS_WRITTEN.get(id(inp)) != key:
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
+            vmax.tolist(),
+            amax.tolist(),
+            jmax.tolist(),
+        )
+        if key is not None:
+            _LIMITS_WRITTEN[id(inp)] = key
     inp.minimum_duration = t_min if t_min > 0.0 else None
     return inp
+
+
+#: The limits' bytes last written into each reused InputParameter (by id; the reused objects of
+#: _RUCKIG_CACHE live as long as the module).
+_LIMITS_WRITTEN: dict[int, bytes | None] = {}
 
 
 def _calculate(ruckig: Any, inp: Any, dof: int, objs: tuple[Any, Any, Any] | None = None) -> Any:
@@ -310,19 +405,14 @@ def connect(
     import ruckig
 
     dof = _checked_ends(start, goal)
-    (vmax, amax, jmax), lists = _checked_limits(velocity_limit, acceleration_limit, jerk_limit, dof)
-    t_min = _scalar(min_duration, "min_duration", strict=False)
-    _check_state_in_limits(start, "start", lists, at_start=True)
-    _check_state_in_limits(goal, "goal", lists, at_start=False)
-    objs = _ruckig_objects(ruckig, dof)
-    inp = _ruckig_input(ruckig, start, goal, (vmax, amax, jmax), t_min, objs[1])
-    traj = _calculate(ruckig, inp, dof, objs)
-    duration = float(traj.duration)
-    # one flat list, one read-only array; its five (dof, 10) planes are the Move's fields
-    flat: list[float] = []
-    for prof in traj.profiles[0]:
-        flat += _constant_jerk_pieces(prof)
-    rows = np.array(flat).reshape(dof, 5, 10)
-    rows.flags.writeable = False
-    knots, p, v, a, j = rows.transpose(1, 0, 2)
-    return Move(duration, start, goal, knots, p, v, a, j)
+    limits, lists, bounds = _checked_limits(velocity_limit, acceleration_limit, jerk_limit, dof)
+    t_min = 0.0 if min_duration.__class__ is float and min_duration == 0.0 else None
+    if t_min is None:
+        t_min = _scalar(min_duration, "min_duration", strict=False)
+    if not _states_within(start, goal, bounds):  # which joint, and why (raises)
+        _check_state_in_limits(start, "start", lists, at_start=True)
+        _check_state_in_limits(goal, "goal", lists, at_start=False)
+    otg, inp, _ = _ruckig_objects(ruckig, dof)
+    inp = _ruckig_input(ruckig, start, goal, limits, t_min, inp, bounds.key)
+    traj = _calculate(ruckig, inp, dof, (otg, inp, ruckig.Trajectory(dof)))
+    return Move(float(traj.duration), start, goal, traj)
