@@ -14,9 +14,7 @@ class RedundancyAcceleration:
         if lin.n <= 2:
             return None
         w_accel, D2, W2 = lin.opts.w_accel, lin.D2, lin.W2
-        return Quadratic(
-            2.0 * w_accel * (D2.T @ W2 @ D2), 2.0 * w_accel * (D2.T @ (W2 @ (D2 @ lin.r)))
-        )
+        return Quadratic(2.0 * w_accel * lin.gram2, 2.0 * w_accel * (D2.T @ (W2 @ (D2 @ lin.r))))
 
     def value(self, path: PathState) -> float | None:
         if path.s.size <= 2:

@@ -81,26 +81,66 @@ class Linearisation(_Spacings):
         """Number of knots (unknowns delta)."""
         return self.q.shape[0]
 
-    @cached_property
+    @property
     def D1(self) -> sp.spmatrix:
         """(N - 1, N) first difference d/ds."""
+        return operators(self.s).D1
+
+    @property
+    def W1(self) -> sp.spmatrix:
+        """(N - 1, N - 1) weights of the first differences (m)."""
+        return operators(self.s).W1
+
+    @property
+    def h2(self) -> np.ndarray:
+        """(N - 2,) spacings of the second differences (m)."""
+        return operators(self.s).h2
+
+    @property
+    def D2(self) -> sp.spmatrix:
+        """(N - 2, N) second difference d2/ds2 (only for N > 2)."""
+        return operators(self.s).D2
+
+    @property
+    def W2(self) -> sp.spmatrix:
+        """(N - 2, N - 2) weights of the second differences (m)."""
+        return operators(self.s).W2
+
+    @property
+    def gram1(self) -> sp.spmatrix:
+        """(N, N) D1' W1 D1: the rate term's Hessian up to its weight."""
+        return operators(self.s).gram1
+
+    @property
+    def gram2(self) -> sp.spmatrix:
+        """(N, N) D2' W2 D2: the acceleration term's Hessian up to its weight."""
+        return operators(self.s).gram2
+
+
+class _Operators(_Spacings):
+    """The difference operators of one set of knots ``s`` (N,), m: they depend on s alone, so the
+    sequential QPs of a stroke (and its line search) build them once (:func:`operators`)."""
+
+    def __init__(self, s: np.ndarray) -> None:
+        self.s = s
+        self.n = s.size
+
+    @cached_property
+    def D1(self) -> sp.spmatrix:
         ds = self.ds
         return sp.diags([-1.0 / ds, 1.0 / ds], [0, 1], shape=(self.n - 1, self.n))
 
     @cached_property
     def W1(self) -> sp.spmatrix:
-        """(N - 1, N - 1) weights of the first differences (m)."""
         return sp.diags(self.ds)
 
     @cached_property
     def h2(self) -> np.ndarray:
-        """(N - 2,) spacings of the second differences (m)."""
         ds = self.ds
         return 0.5 * (ds[1:] + ds[:-1])
 
     @cached_property
     def D2(self) -> sp.spmatrix:
-        """(N - 2, N) second difference d2/ds2 (only for N > 2)."""
         ds, h2 = self.ds, self.h2
         return sp.diags(
             [
@@ -114,8 +154,31 @@ class Linearisation(_Spacings):
 
     @cached_property
     def W2(self) -> sp.spmatrix:
-        """(N - 2, N - 2) weights of the second differences (m)."""
         return sp.diags(self.h2)
+
+    @cached_property
+    def gram1(self) -> sp.spmatrix:
+        return self.D1.T @ self.W1 @ self.D1
+
+    @cached_property
+    def gram2(self) -> sp.spmatrix:
+        return self.D2.T @ self.W2 @ self.D2
+
+
+#: The operators of the last few knot sets, by the bytes of s (bounded: cleared past a few).
+_OPERATORS: dict[bytes, _Operators] = {}
+
+
+def operators(s: np.ndarray) -> _Operators:
+    """The (cached) difference operators of knots ``s`` (N,), m.  The matrices are shared: terms
+    use them in products only, never change them in place."""
+    key = s.tobytes()
+    op = _OPERATORS.get(key)
+    if op is None:
+        if len(_OPERATORS) >= 8:
+            _OPERATORS.clear()
+        op = _OPERATORS[key] = _Operators(np.array(s, dtype=float))
+    return op
 
 
 @dataclass(frozen=True)

@@ -12,9 +12,7 @@ class RedundancyRate:
 
     def quadratic(self, lin: Linearisation) -> Quadratic:
         w_rate, D1, W1 = lin.opts.w_rate, lin.D1, lin.W1
-        return Quadratic(
-            2.0 * w_rate * (D1.T @ W1 @ D1), 2.0 * w_rate * (D1.T @ (W1 @ (D1 @ lin.r)))
-        )
+        return Quadratic(2.0 * w_rate * lin.gram1, 2.0 * w_rate * (D1.T @ (W1 @ (D1 @ lin.r))))
 
     def value(self, path: PathState) -> float:
         return path.opts.w_rate * np.sum(path.ds * path.d1**2)
