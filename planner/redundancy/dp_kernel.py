@@ -40,6 +40,7 @@ def _compile() -> Any:
         jump_lim: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
         m, dof, B, R = qz.shape
+        qt = np.ascontiguousarray(qz.transpose(0, 2, 3, 1))  # (m, B, R, dof): joints contiguous
         acc = stage[0].copy()
         new = np.empty((B, R))
         back = np.zeros((m, B, R), dtype=np.int64)
@@ -50,25 +51,33 @@ def _compile() -> Any:
                 for c in range(R):
                     x = dr[a, c]
                     trans[a, c] = w_rate * (x * x) / ds_k if abs(x) <= v_max[k] else np.inf
+            lim = jump_lim[k]
             for b in range(B):
                 for c in range(R):
+                    to = qt[k, b, c]
                     best = 0.0
                     arg = 0
                     for a in range(R):
-                        big = 0.0
-                        pen = 0.0
-                        for j in range(dof):
-                            d = abs(qz[k, j, b, c] - qz[k - 1, j, b, a])
-                            if d > big:
-                                big = d
-                            e = d - vthr[k, j]
-                            if e < 0.0:
-                                e = 0.0
-                            pen += e * e
-                        cost = pen * scale[k] + trans[a, c]
-                        if not big <= jump_lim[k]:
-                            cost = np.inf
-                        tot = acc[b, a] + cost
+                        if acc[b, a] == np.inf or trans[a, c] == np.inf:
+                            tot = np.inf  # what the sums below give (no term is -inf or NaN)
+                        else:
+                            fr = qt[k - 1, b, a]
+                            big = 0.0
+                            pen = 0.0
+                            for j in range(dof):
+                                d = abs(to[j] - fr[j])
+                                if d > big:
+                                    big = d
+                                    if not big <= lim:
+                                        break  # a jump: the cost is inf whatever follows
+                                e = d - vthr[k, j]
+                                if e < 0.0:
+                                    e = 0.0
+                                pen += e * e
+                            if not big <= lim:
+                                tot = np.inf
+                            else:
+                                tot = acc[b, a] + (pen * scale[k] + trans[a, c])
                         # np.argmin's rule: the first NaN, else the first minimum
                         if a == 0 or (not np.isnan(best) and (np.isnan(tot) or tot < best)):
                             best = tot
