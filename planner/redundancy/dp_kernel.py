@@ -11,7 +11,9 @@ floating-point operations in the same order, so the two agree bit for bit
 The reference builds a (B, R_from, R_to) cost tensor per stage with a dozen numpy passes over it;
 this loop visits each (branch, r_from, r_to) once and keeps no tensor (measured: the transitions
 were 0.49 s of the 2,000-sample rectangle's 1.2 s of redundancy time, issue 17).  numba is
-imported on the first call only (its import costs ~0.6 s), with ``cache=True``.
+imported on the first call only (its import costs ~0.4 s CPU), with ``cache=True``: the first
+compile of a checkout takes ~7 s CPU (measured on a loaded machine), later processes load it from
+``__pycache__`` (~0.03 s once numba's LLVM is initialised, which any compiled kernel pays once).
 """
 
 from __future__ import annotations
@@ -39,8 +41,8 @@ def _compile() -> Any:
         scale: np.ndarray,
         jump_lim: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        m, dof, B, R = qz.shape
-        qt = np.ascontiguousarray(qz.transpose(0, 2, 3, 1))  # (m, B, R, dof): joints contiguous
+        m, B, R, dof = qz.shape
+        qt = qz  # (m, B, R, dof): joints contiguous (transposed by forward_sweep)
         acc = stage[0].copy()
         new = np.empty((B, R))
         back = np.zeros((m, B, R), dtype=np.int64)
@@ -122,4 +124,7 @@ def forward_sweep(
     global _KERNEL
     if _KERNEL is None:
         _KERNEL = _compile()
-    return _KERNEL(qz, stage, dr, vthr, v_max, float(w_rate), ds, scale, jump_lim)
+    # joints contiguous per node; transposed here, not in the kernel (its compile time: 11 -> 7 s
+    # CPU on a loaded machine, measured)
+    qt = np.ascontiguousarray(qz.transpose(0, 2, 3, 1))
+    return _KERNEL(qt, stage, dr, vthr, v_max, float(w_rate), ds, scale, jump_lim)
