@@ -61,6 +61,16 @@ MOMENTS = [(signal.SIGINT, 0.4), (signal.SIGINT, 0.7), (signal.SIGINT, 1.5)]
 MOMENTS += [(signal.SIGTERM, 0.7), (signal.SIGTERM, 1.5)]
 
 
+def _before_our_code(err: str) -> bool:
+    """The interrupt hit the interpreter's start-up: site's import (``init_import_site``), or
+    its C start-up code (a bare ``KeyboardInterrupt``, no frame at all), before cli.py runs."""
+    if "init_import_site" in err:
+        return True
+    ours = [str(ROOT / name) for name in ("cli.py", "planner", "robots", "solvers")]
+    last = err.strip().splitlines()[-1:] == ["KeyboardInterrupt"]
+    return last and not any(o in err for o in ours)
+
+
 def test_interrupts_leave_nothing_and_say_so(tmp_path):
     (tmp_path / "line.csv").write_text(LINE)
     runs = []
@@ -80,7 +90,7 @@ def test_interrupts_leave_nothing_and_say_so(tmp_path):
             continue
         interrupted += 1
         assert not out.exists(), (sig, delay)
-        if code == 1 and "init_import_site" in err:  # the interpreter's own start-up (a loaded
+        if code == 1 and _before_our_code(err):  # the interpreter's own start-up (a loaded
             continue  # machine): before any code of ours; nothing of ours can be left either
         # 128 + signal; a signal before Python's own handler exists kills the interpreter
         assert code in (128 + sig, -sig), (sig, delay, code, err)
