@@ -2,24 +2,61 @@
 
 In: a TOPP-RA :class:`~planner.timing.stroke_timing.StrokeTiming`, the stroke's joint spline
 q(s) and its derivatives, the joint velocity, acceleration and jerk limits.  Out: a
-:class:`SmoothStrokeTiming` whose s(t) is a C2 cubic spline (or the TOPP-RA law unchanged when
-it runs at constant speed, rests at an end, or no smoothing width meets the limits).
+:class:`SmoothStrokeTiming` whose s(t) is a C2 cubic spline, checked against every limit on a
+dense time grid of the law itself (or the TOPP-RA law unchanged when it runs at constant speed
+within the jerk limits, or rests at an end).
+
+The law is made in three steps (:func:`_smooth_time_law`):
+
+1. The profile x(s) = sd^2 is TOPP-RA's, capped where the path's third derivative would break a
+   jerk limit at constant speed.
+2. For each smoothing width (smallest first) the capped profile is smoothed (a running minimum,
+   then a Hann window, so the result never exceeds it), s(t) is built through it and its joint
+   velocity, acceleration and jerk, and the end states a Ruckig move must reach, are evaluated
+   exactly on a dense grid (:func:`_law_excess`).  Where a limit is exceeded the capped profile
+   is lowered there by the factor that limit asks for (velocity ~ sd, acceleration ~ sd^2, jerk
+   ~ sd^3) and the step repeats, up to ``LOWERING_ROUNDS`` times.  The first law within every
+   limit stands.
+3. When no width gives one, the law of the width that came closest is slowed down as a whole by
+   a time dilation s_c(t) = s(c t): the joint velocity scales by c, the acceleration by c^2 and
+   the jerk by c^3 exactly, so the c the dense check asks for meets every limit.  A smoothed law
+   is never given up for TOPP-RA's, whose path acceleration steps and whose jerk is unbounded.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
 from scipy.interpolate import CubicSpline
 
 from planner.timing.checks import FloatArray
-from planner.timing.stroke_timing import SlowSection, StrokeTiming
+from planner.timing.stroke_timing import SLOW_RATIO, SlowSection, StrokeTiming
 
 #: q(s) derivative of a joint spline: arc lengths (M,) (m) -> (M, dof).
 PathDerivative = Callable[[FloatArray], FloatArray]
+
+#: Widths (m) of the smoothing window tried on a stroke's path-speed profile. assumption.
+SMOOTHING_WIDTHS = (0.01, 0.02, 0.04, 0.08, 0.16, 0.32)
+#: Rounds of lowering the profile where the law breaks a limit, per width. assumption: 8 (each
+#: round lowers every offending place by at least the factor it asks for).
+LOWERING_ROUNDS = 8
+#: Share of every limit the smoothed law leaves free: the dense check samples each knot interval
+#: at both ends and its middle, where the rates are smooth polynomials of low degree.
+#: assumption: 1e-3, far above what the extremes between the check points can add.
+LAW_MARGIN = 1e-3
+#: Factor on the lowering a limit asks for, so that a round overshoots a little. assumption: 0.95.
+_LOWER_EXTRA = 0.95
+#: Where each knot interval of s(t) is checked (fractions): just after its start, its middle,
+#: just before its end (the path's third derivative steps at the knots, one-sided limits).
+_CHECK_FRACTIONS = np.array([1e-6, 0.5, 1.0 - 1e-6])
+#: Constant-speed jerk cap: share of the jerk limit left for q_sss sd^3. assumption: 90 %, the
+#: rest for the speed changes.
+_CAP_SHARE = 0.9
+#: Names of the limits, in the order of the rows of :class:`_Excess`.
+_KINDS = ("velocity", "acceleration", "jerk")
 
 
 @dataclass(frozen=True)
@@ -44,8 +81,60 @@ def _constant_speed(timing: StrokeTiming) -> bool:
     return timing.min_speed_ratio > 1.0 - 1e-9 and timing.start_speed >= v and timing.end_speed >= v
 
 
-#: Widths (m) of the smoothing window tried on a stroke's path-speed profile. assumption.
-SMOOTHING_WIDTHS = (0.01, 0.02, 0.04, 0.08, 0.16, 0.32)
+@dataclass(frozen=True, eq=False)
+class _Path:
+    """The joint spline's derivatives q_s, q_ss, q_sss (callables, m -> (M, dof)) and the
+    limits the law must keep (dof,) each, a share ``LAW_MARGIN`` inside the robot's."""
+
+    d1: PathDerivative
+    d2: PathDerivative
+    d3: PathDerivative
+    vlim: FloatArray
+    alim: FloatArray
+    jlim: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class _Law:
+    """s(t) through the profile ``xs`` (m^2/s^2) at the samples: knot times ``grid_t`` (s)."""
+
+    xs: FloatArray
+    sd: FloatArray
+    grid_t: FloatArray
+    law: CubicSpline
+
+
+@dataclass(frozen=True, eq=False)
+class _Causes:
+    """Why each sample of the lowered profile ``x`` (m^2/s^2) is below TOPP-RA's: ``kind`` (an
+    index into ``_KINDS``, -1: it is not) and ``joint``; ``cap_joint``: the joint of the
+    constant-speed jerk cap there."""
+
+    x: FloatArray
+    kind: np.ndarray
+    joint: np.ndarray
+    cap_joint: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class _Excess:
+    """What the dense check of a law found.
+
+    ``factor`` (M,): the largest share of the profile x at each sample that the limits allow
+    there (1 where they hold), ``kind`` / ``joint`` (M,): the limit (index into ``_KINDS``) and
+    joint that ask for it; ``dilation``: the time dilation c <= 1 that meets every limit;
+    ``sd_min``: the lowest path speed over the dense grid (m/s)."""
+
+    factor: FloatArray
+    kind: np.ndarray
+    joint: np.ndarray
+    dilation: float
+    binding: tuple[int, int]
+    sd_min: float
+
+    @property
+    def ok(self) -> bool:
+        return self.dilation >= 1.0
 
 
 def _smooth_time_law(
@@ -59,165 +148,267 @@ def _smooth_time_law(
     jlim: FloatArray,
     rate_hz: float,
 ) -> StrokeTiming:
-    """Make a TOPP-RA time law jerk-limited where its path speed is not constant.
+    """Make a TOPP-RA time law jerk-limited where its path speed is not constant (module notes).
 
-    TOPP-RA's path acceleration is piecewise constant, so the joint acceleration steps where the
-    profile switches (slow sections, capped flying ends) and the jerk limit is broken there.  The
-    path-speed profile x(s) = sd^2 is replaced by a smoothed lower envelope: a running minimum of
-    width 2w, then a Hann window of the same width.  Every value of the result is an average of
-    values <= x(s) (the minimum over a window that contains s), so it never exceeds TOPP-RA's
-    profile and the joint velocity limits keep holding; the acceleration and jerk limits are
-    checked on the output rate's grid and the smallest width that meets both is kept (the TOPP-RA
-    law when none does).  Any monotonic time law keeps the TCP exactly on the path.
+    ``s`` (m) are the piece's samples (the joint spline's knots), ``d1``, ``d2`` its first two
+    derivatives, the limits (dof,) the robot's; ``rate_hz`` is kept for the callers' signature.
     """
     if timing.start_speed <= 0.0 or timing.end_speed <= 0.0 or s.size < 5:
         return timing  # rest ends (stop corners) keep TOPP-RA's law
-    x = np.interp(s, timing.grid_s, timing.grid_sd**2)  # exact: x is linear per interval
-    qsss = spline.derivative(3)(s)
-    # at constant path speed the joint jerk is q_sss sd^3: cap sd there as well
-    # (assumption: 90 % of the jerk limit, the rest for the speed changes)
-    caps = (0.9 * jlim / np.maximum(np.abs(qsss), 1e-12)) ** (2.0 / 3.0)
-    if _constant_speed(timing) and np.all(caps.min(axis=1) >= x):
+    x_topp = np.interp(s, timing.grid_s, timing.grid_sd**2)  # exact: x is linear per interval
+    d3 = spline.derivative(3)
+    qsss = d3(s)
+    caps = (_CAP_SHARE * jlim / np.maximum(np.abs(qsss), 1e-12)) ** (2.0 / 3.0)
+    cap = caps.min(axis=1)
+    if _constant_speed(timing) and np.all(cap >= x_topp):
         return timing  # constant speed within the jerk limits: no switch, nothing to smooth
-    qs, qss = d1(s), d2(s)
-    x_topp = x
-    x = np.minimum(x, caps.min(axis=1))
-    best = _smallest_admissible_smoothing(s, x, (qs, qss, qsss), (vlim, alim, jlim))
-    if best is None:
+    keep = 1.0 - LAW_MARGIN
+    path = _Path(d1, d2, d3, vlim * keep, alim * keep, jlim * keep)
+    capped = cap < x_topp
+    # why each sample of the capped profile is below TOPP-RA's: the jerk cap's joint, else -1
+    start = _Causes(
+        x=np.where(capped, cap, x_topp),
+        kind=np.where(capped, _KINDS.index("jerk"), -1),
+        joint=np.where(capped, caps.argmin(axis=1), -1),
+        cap_joint=caps.argmin(axis=1),
+    )
+    ds = float(np.median(np.diff(s)))
+    halves = [
+        h for h in (int(round(w / ds)) for w in SMOOTHING_WIDTHS) if 1 <= h and 2 * h + 1 <= s.size
+    ]
+    # first the smoothing alone, smallest width first: its law follows TOPP-RA's most closely
+    first: list[tuple[_Law, _Excess] | None] = []
+    for half in halves:
+        law = _law_of(s, _smoothed(start.x, half))
+        excess = None if law is None else _law_excess(law, s, path)
+        if law is not None and excess.ok:
+            return _smooth_timing(timing, s, law, excess, start, half)
+        first.append(None if law is None else (law, excess))
+    # then, per width, the profile lowered where its law breaks a limit; the fastest law stands
+    found, closest = None, None
+    for half, tried in zip(halves, first):
+        if tried is None:
+            continue
+        causes = _Causes(start.x.copy(), start.kind.copy(), start.joint.copy(), start.cap_joint)
+        law, excess = tried
+        for _round in range(LOWERING_ROUNDS):
+            if closest is None or excess.dilation > closest[1].dilation:
+                closest = (law, excess, half)
+            _lower(causes, law, excess, half)
+            law = _law_of(s, _smoothed(causes.x, half))
+            if law is None:
+                break
+            excess = _law_excess(law, s, path)
+            if excess.ok:
+                rank = (excess.sd_min, -float(law.grid_t[-1]))
+                if found is None or rank > found[0]:
+                    found = (rank, law, excess, causes, half)
+                break
+    if found is not None:
+        return _smooth_timing(timing, s, *found[1:])
+    if closest is None:
         return timing
-    xs, sd = best
-    return _smooth_timing(timing, s, xs, sd, x_topp, caps)
+    return _dilated(timing, s, path, closest, start)
 
 
-def _smallest_admissible_smoothing(
-    s: FloatArray,
-    x: FloatArray,
-    derivatives: tuple[FloatArray, FloatArray, FloatArray],
-    limits: tuple[FloatArray, FloatArray, FloatArray],
-) -> tuple[FloatArray, FloatArray] | None:
-    """The smoothed profile (x, sd) of the smallest width that meets the limits, or None.
+def _lower(causes: _Causes, law: _Law, excess: _Excess, half: int) -> None:
+    """Lower the profile ``causes.x`` in place where ``law`` breaks a limit, by the share of its
+    profile the limit asks for (times ``_LOWER_EXTRA``) over the smoothing's reach (2 half
+    samples either side, so that the smoothed dip is flat where the limit broke), and record
+    the limit and joint."""
+    from scipy.ndimage import minimum_filter1d
 
-    ``x`` (m^2/s^2) is the capped TOPP-RA profile at the samples ``s`` (m); ``derivatives`` are
-    q_s, q_ss, q_sss there and ``limits`` the joint velocity, acceleration and jerk limits.
-    """
+    reach = minimum_filter1d(excess.factor, 4 * half + 1, mode="nearest")
+    new = _LOWER_EXTRA * reach * law.xs
+    lower = (reach < 1.0) & (new < causes.x)
+    # the cause of a lowered sample: that of the sample that asked for it (lowest within reach)
+    order = np.argsort(excess.factor, kind="stable")
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    src = minimum_filter1d(rank, 4 * half + 1, mode="nearest")
+    causes.x[lower] = new[lower]
+    causes.kind[lower] = excess.kind[order[src[lower]]]
+    causes.joint[lower] = excess.joint[order[src[lower]]]
+
+
+def _smoothed(x: FloatArray, half: int) -> FloatArray:
+    """A lower envelope of ``x``: a running minimum over 2 half + 1 samples, then a Hann window
+    of the same width.  Every value is an average of values <= x there, so never above it."""
     from scipy.ndimage import convolve1d, minimum_filter1d
 
-    ds = float(np.median(np.diff(s)))
-    for w in SMOOTHING_WIDTHS:
-        half = int(round(w / ds))
-        if half < 1 or 2 * half + 1 > s.size:
-            continue
-        xm = minimum_filter1d(x, 2 * half + 1, mode="nearest")
-        k = np.hanning(2 * half + 3)[1:-1]
-        xs = convolve1d(xm, k / k.sum(), mode="nearest")
-        xs = np.minimum(xs, x)  # rounding only
-        sd = np.sqrt(np.maximum(xs, 0.0))
-        if sd.min() <= 0.0:
-            continue
-        if _within_limits(s, xs, sd, derivatives, limits):
-            return xs, sd
-    return None
+    xm = minimum_filter1d(x, 2 * half + 1, mode="nearest")
+    k = np.hanning(2 * half + 3)[1:-1]
+    return np.minimum(convolve1d(xm, k / k.sum(), mode="nearest"), x)  # rounding only
 
 
-def _within_limits(
-    s: FloatArray,
-    xs: FloatArray,
-    sd: FloatArray,
-    derivatives: tuple[FloatArray, FloatArray, FloatArray],
-    limits: tuple[FloatArray, FloatArray, FloatArray],
-) -> bool:
-    """The joint acceleration and jerk of profile ``xs`` within the limits, and its end states
-    leavable by a jerk-limited move."""
-    qs, qss, qsss = derivatives
-    vlim, alim, jlim = limits
-    sdd = np.gradient(xs, s) / 2.0
-    sddd = np.gradient(sdd, s) * sd  # d(sdd)/dt
-    acc = qss * xs[:, None] + qs * sdd[:, None]
-    jerk = qsss * (sd**3)[:, None] + 3 * qss * (sd * sdd)[:, None] + qs * sddd[:, None]
-    # the Ruckig moves must reach (leave) the end states within the jerk limit: from a state
-    # (qd, qdd) the speed still changes by qdd^2 / (2 j) before the acceleration is zero
-    ends = np.abs(qs[[0, -1]] * sd[[0, -1], None]) + acc[[0, -1]] ** 2 / (2.0 * jlim)
-    return bool(
-        np.all(np.abs(acc) <= alim) and np.all(np.abs(jerk) <= jlim) and np.all(ends <= vlim)
+def _law_of(s: FloatArray, xs: FloatArray) -> _Law | None:
+    """s(t) as a C2 cubic spline through the samples ``s`` (m) at the times the profile ``xs``
+    (m^2/s^2) gives (trapezoid in 1 / sd), the end slopes the end speeds; None if sd reaches 0."""
+    sd = np.sqrt(np.maximum(xs, 0.0))
+    if sd.min() <= 0.0:
+        return None
+    dt = 2.0 * np.diff(s) / (sd[1:] + sd[:-1])
+    grid_t = np.concatenate([[0.0], np.cumsum(dt)])
+    # the path acceleration is continuous, so the joint acceleration has no steps
+    law = CubicSpline(grid_t, s, bc_type=((1, float(sd[0])), (1, float(sd[-1]))))
+    return _Law(xs, sd, grid_t, law)
+
+
+def _law_excess(law: _Law, s: FloatArray, path: _Path) -> _Excess:
+    """The joint rates of ``law`` against ``path``'s limits on a dense grid (``_CHECK_FRACTIONS``
+    of every knot interval), and the end states against what a jerk-limited move can leave."""
+    gt = law.grid_t
+    t = (gt[:-1, None] + np.diff(gt)[:, None] * _CHECK_FRACTIONS).ravel()
+    t = np.concatenate([[0.0], t, [gt[-1]]])  # the end states first and last
+    st, sd, sdd, sddd = (law.law(t, nu) for nu in range(4))
+    q1, q2, q3 = path.d1(st), path.d2(st), path.d3(st)
+    vel = q1 * sd[:, None]
+    acc = q2 * (sd**2)[:, None] + q1 * sdd[:, None]
+    jerk = q3 * (sd**3)[:, None] + 3.0 * q2 * (sd * sdd)[:, None] + q1 * sddd[:, None]
+    # the share of x each limit allows: velocity ~ x^(1/2), acceleration ~ x, jerk ~ x^(3/2)
+    with np.errstate(divide="ignore"):
+        allow = np.stack(
+            [
+                (path.vlim / np.abs(vel)) ** 2,
+                path.alim / np.abs(acc),
+                (path.jlim / np.abs(jerk)) ** (2.0 / 3.0),
+            ]
+        )  # (3, n, dof)
+    # a Ruckig move must reach (leave) the end states: from (qd, qdd) the speed still changes by
+    # qdd^2 / (2 j) before the acceleration is zero; slowing by c <= 1 scales it by <= c
+    ends = np.abs(vel[[0, -1]]) + acc[[0, -1]] ** 2 / (2.0 * path.jlim)
+    with np.errstate(divide="ignore"):
+        allow[0, [0, -1]] = np.minimum(allow[0, [0, -1]], (path.vlim / ends) ** 2)
+    dof = q1.shape[1]
+    flat = allow.transpose(1, 0, 2).reshape(t.size, -1)  # (n, 3 dof): limit * dof + joint
+    best = flat.argmin(axis=1)
+    point = np.minimum(flat[np.arange(t.size), best], 1.0)
+    # per knot interval: its smallest share over its check points (the end states count in the
+    # first and the last); per sample: the smaller of the intervals on either side
+    n_int = gt.size - 1
+    pts = point[1:-1].reshape(n_int, _CHECK_FRACTIONS.size)
+    arg = pts.argmin(axis=1)
+    rows = np.arange(n_int)
+    p_int, b_int = pts[rows, arg], best[1:-1].reshape(n_int, -1)[rows, arg]
+    for end, i in ((0, 0), (-1, n_int - 1)):
+        if point[end] < p_int[i]:
+            p_int[i], b_int[i] = point[end], best[end]
+    left = np.concatenate([[np.inf], p_int])  # interval before each sample
+    right = np.concatenate([p_int, [np.inf]])  # interval after it
+    use_left = left < right
+    factor = np.where(use_left, left, right)
+    pick = np.where(use_left, np.concatenate([[0], b_int]), np.concatenate([b_int, [0]]))
+    low = factor < 1.0
+    kind = np.where(low, pick // dof, -1)
+    joint = np.where(low, pick % dof, -1)
+    k = int(np.argmin(point))
+    return _Excess(
+        factor=factor,
+        kind=kind,
+        joint=joint,
+        dilation=float(np.sqrt(point[k])),
+        binding=(int(best[k] // dof), int(best[k] % dof)),
+        sd_min=float(sd.min()),
     )
+
+
+def _dilated(
+    timing: StrokeTiming,
+    s: FloatArray,
+    path: _Path,
+    closest: tuple[_Law, _Excess, int],
+    start: _Causes,
+) -> StrokeTiming:
+    """The closest law slowed as a whole by the time dilation its check asks for: s(c t) has the
+    joint velocity times c, acceleration c^2, jerk c^3 (checked again; c trimmed by rounding).
+    TOPP-RA's law only if that check still fails (it cannot but for rounding)."""
+    law, excess, half = closest
+    c = excess.dilation
+    for _trim in range(4):
+        slowed = _law_of(s, law.xs * c**2)
+        if slowed is None:
+            break
+        check = _law_excess(slowed, s, path)
+        if check.ok:
+            # the whole stroke is slower: every sample's cause is the dilation's binding limit
+            kind, joint = excess.binding
+            causes = replace(
+                start,
+                x=np.zeros(s.size),
+                kind=np.full(s.size, kind),
+                joint=np.full(s.size, joint),
+            )
+            return _smooth_timing(timing, s, slowed, check, causes, half)
+        c *= min(check.dilation, 1.0 - 1e-6)
+    return timing
 
 
 def _smooth_timing(
     timing: StrokeTiming,
     s: FloatArray,
-    xs: FloatArray,
-    sd: FloatArray,
-    x_topp: FloatArray,
-    caps: FloatArray,
+    law: _Law,
+    excess: _Excess,
+    causes: _Causes,
+    half: int,
 ) -> SmoothStrokeTiming:
-    """The time law of the smoothed profile ``xs`` (m^2/s^2), ``sd`` (m/s) at the samples ``s``."""
-    dt = 2.0 * np.diff(s) / (sd[1:] + sd[:-1])
-    grid_t = np.concatenate([[0.0], np.cumsum(dt)])
-    # s(t) as a C2 cubic spline through the grid (end slopes = the end speeds): the path
-    # acceleration is continuous, so the joint acceleration has no steps
-    law = CubicSpline(grid_t, s, bc_type=((1, float(sd[0])), (1, float(sd[-1]))))
-    # the spline's speed between its knots may dip below the knots' (by ~1e-4): the lowest
-    # speed and each section's are taken on a grid 8 times finer than the knots
-    t_fine = np.linspace(0.0, grid_t[-1], 8 * (grid_t.size - 1) + 1)
-    s_fine, sd_fine = law(t_fine), law(t_fine, 1)
-    sections = [
-        x._replace(
-            speed_ratio=min(
-                x.speed_ratio,
-                float(sd_fine[(s_fine >= x.s_start) & (s_fine <= x.s_end)].min(initial=np.inf))
-                / timing.speed,
-            )
-        )
-        for x in _slow_sections(s, sd, timing, x_topp, caps)
-    ]
+    """The :class:`SmoothStrokeTiming` of ``law``, its slow sections named by ``causes``."""
+    sd = law.sd
+    # the spline's speed between its knots may dip below the knots' (by ~1e-4): each section's
+    # lowest speed is taken on a grid 8 times finer than the knots
+    gt = law.grid_t
+    t_fine = np.linspace(0.0, gt[-1], 8 * (gt.size - 1) + 1)
+    s_fine, sd_fine = law.law(t_fine), law.law(t_fine, 1)
+    sections = []
+    for x in _slow_sections(s, sd, timing, causes, half):
+        inside = (s_fine >= x.s_start) & (s_fine <= x.s_end)
+        low = float(sd_fine[inside].min(initial=np.inf)) / timing.speed
+        sections.append(x._replace(speed_ratio=min(x.speed_ratio, low)))
     return SmoothStrokeTiming(
-        duration=float(grid_t[-1]),
+        duration=float(gt[-1]),
         speed=timing.speed,
         start_speed=float(sd[0]),
         end_speed=float(sd[-1]),
-        min_speed_ratio=float(min(sd.min(), sd_fine.min()) / timing.speed),
+        min_speed_ratio=float(min(sd.min(), excess.sd_min, sd_fine.min()) / timing.speed),
         slow_sections=tuple(sections),
         grid_s=s.copy(),
         grid_sd=sd,
-        grid_t=grid_t,
-        grid_sdd=np.diff(xs) / (2.0 * np.diff(s)),
-        law=law,
+        grid_t=gt,
+        grid_sdd=np.diff(law.xs) / (2.0 * np.diff(s)),
+        law=law.law,
     )
 
 
 def _slow_sections(
-    s: FloatArray, sd: FloatArray, timing: StrokeTiming, x_topp: FloatArray, caps: FloatArray
+    s: FloatArray, sd: FloatArray, timing: StrokeTiming, causes: _Causes, half: int
 ) -> tuple[SlowSection, ...]:
     """Sections below 99 % of the commanded speed of a smoothed law, naming the binding limit:
-    the jerk cap where it is below TOPP-RA's profile at the slowest point, else TOPP-RA's own
-    section there."""
-    slow = sd < 0.99 * timing.speed
+    at the slowest point, the lowest sample of the lowered profile within the smoothing's reach
+    (2 half samples either side) names it when it was lowered (the jerk cap, or a limit the law
+    broke), else TOPP-RA's own section there."""
+    slow = sd < SLOW_RATIO * timing.speed
     out = []
     edges = np.flatnonzero(np.diff(np.concatenate([[0], slow.astype(int), [0]])))
     for a, b in zip(edges[::2], edges[1::2]):
         k = a + int(np.argmin(sd[a:b]))
         ratio = float(sd[k] / timing.speed)
-        j = int(np.argmin(caps[k]))
-        if caps[k, j] < x_topp[k] * (1.0 - 1e-9):
-            out.append(SlowSection(float(s[a]), float(s[b - 1]), ratio, j, "jerk"))
-            continue
-        near = [x for x in timing.slow_sections if x.s_start <= s[k] <= x.s_end]
-        src = (
-            near[0]
-            if near
-            else min(
-                timing.slow_sections,
-                default=None,
-                key=lambda x: abs(0.5 * (x.s_start + x.s_end) - s[k]),
-            )
-        )
-        out.append(
-            SlowSection(
-                float(s[a]),
-                float(s[b - 1]),
-                ratio,
-                src.joint if src else j,
-                src.limit if src else "jerk",
-            )
-        )
+        lo, hi = max(k - 2 * half, 0), min(k + 2 * half + 1, s.size)
+        i = lo + int(np.argmin(causes.x[lo:hi]))
+        if causes.kind[i] >= 0:
+            joint, limit = int(causes.joint[i]), _KINDS[causes.kind[i]]
+        else:
+            src = _topp_section(timing, float(s[i]))
+            joint, limit = (src.joint, src.limit) if src else (int(causes.cap_joint[i]), "jerk")
+        out.append(SlowSection(float(s[a]), float(s[b - 1]), ratio, joint, limit))
     return tuple(out)
+
+
+def _topp_section(timing: StrokeTiming, s: float) -> SlowSection | None:
+    """TOPP-RA's slow section containing ``s`` (m), else the nearest one (None if it has none)."""
+    near = [x for x in timing.slow_sections if x.s_start <= s <= x.s_end]
+    if near:
+        return near[0]
+    return min(
+        timing.slow_sections,
+        default=None,
+        key=lambda x: abs(0.5 * (x.s_start + x.s_end) - s),
+    )
