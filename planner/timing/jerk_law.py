@@ -96,8 +96,10 @@ class _Path:
 
 @dataclass(frozen=True, eq=False)
 class _Law:
-    """s(t) through the profile ``xs`` (m^2/s^2) at the samples: knot times ``grid_t`` (s)."""
+    """s(t) through the profile ``xs`` = ``base`` times the rest ramps (m^2/s^2) at the samples:
+    knot times ``grid_t`` (s), path speed ``sd`` there (m/s)."""
 
+    base: FloatArray
     xs: FloatArray
     sd: FloatArray
     grid_t: FloatArray
@@ -153,12 +155,11 @@ def _smooth_time_law(
     ``s`` (m) are the piece's samples (the joint spline's knots), ``d1``, ``d2`` its first two
     derivatives, the limits (dof,) the robot's; ``rate_hz`` is kept for the callers' signature.
     """
-    if timing.start_speed <= 0.0 or timing.end_speed <= 0.0 or s.size < 5:
-        return timing  # rest ends (stop corners) keep TOPP-RA's law
+    if s.size < 5:
+        return timing
     x_topp = np.interp(s, timing.grid_s, timing.grid_sd**2)  # exact: x is linear per interval
     d3 = spline.derivative(3)
-    qsss = d3(s)
-    caps = (_CAP_SHARE * jlim / np.maximum(np.abs(qsss), 1e-12)) ** (2.0 / 3.0)
+    caps = (_CAP_SHARE * jlim / np.maximum(np.abs(d3(s)), 1e-12)) ** (2.0 / 3.0)
     cap = caps.min(axis=1)
     if _constant_speed(timing) and np.all(cap >= x_topp):
         return timing  # constant speed within the jerk limits: no switch, nothing to smooth
@@ -172,19 +173,34 @@ def _smooth_time_law(
         joint=np.where(capped, caps.argmin(axis=1), -1),
         cap_joint=caps.argmin(axis=1),
     )
+    ramp = _rest_ramps(timing, s, start.x, path)
+    if ramp is not None:  # at a rest end the ramp shapes the profile: the base holds on to it
+        start = replace(start, x=_held_over_ramps(start.x, ramp))
     ds = float(np.median(np.diff(s)))
     halves = [
         h for h in (int(round(w / ds)) for w in SMOOTHING_WIDTHS) if 1 <= h and 2 * h + 1 <= s.size
     ]
-    # first the smoothing alone, smallest width first: its law follows TOPP-RA's most closely
+    return _search(timing, s, path, start, halves, ramp)
+
+
+def _search(
+    timing: StrokeTiming,
+    s: FloatArray,
+    path: _Path,
+    start: _Causes,
+    halves: list[int],
+    ramp: FloatArray | None,
+) -> StrokeTiming:
+    """Steps 2 and 3 of the module notes over the smoothing half widths ``halves`` (samples):
+    the first law within the limits of the smoothing alone, else the fastest law of a lowered
+    profile, else the closest law dilated."""
     first: list[tuple[_Law, _Excess] | None] = []
-    for half in halves:
-        law = _law_of(s, _smoothed(start.x, half))
+    for half in halves:  # smallest width first: its law follows TOPP-RA's most closely
+        law = _law_of(s, _smoothed(start.x, half), ramp)
         excess = None if law is None else _law_excess(law, s, path)
-        if law is not None and excess.ok:
+        if law is not None and excess is not None and excess.ok:
             return _smooth_timing(timing, s, law, excess, start, half)
-        first.append(None if law is None else (law, excess))
-    # then, per width, the profile lowered where its law breaks a limit; the fastest law stands
+        first.append(None if law is None or excess is None else (law, excess))
     found, closest = None, None
     for half, tried in zip(halves, first):
         if tried is None:
@@ -195,7 +211,7 @@ def _smooth_time_law(
             if closest is None or excess.dilation > closest[1].dilation:
                 closest = (law, excess, half)
             _lower(causes, law, excess, half)
-            law = _law_of(s, _smoothed(causes.x, half))
+            law = _law_of(s, _smoothed(causes.x, half), ramp)
             if law is None:
                 break
             excess = _law_excess(law, s, path)
@@ -208,7 +224,7 @@ def _smooth_time_law(
         return _smooth_timing(timing, s, *found[1:])
     if closest is None:
         return timing
-    return _dilated(timing, s, path, closest, start)
+    return _dilated(timing, s, path, closest, start, ramp)
 
 
 def _lower(causes: _Causes, law: _Law, excess: _Excess, half: int) -> None:
@@ -219,7 +235,7 @@ def _lower(causes: _Causes, law: _Law, excess: _Excess, half: int) -> None:
     from scipy.ndimage import minimum_filter1d
 
     reach = minimum_filter1d(excess.factor, 4 * half + 1, mode="nearest")
-    new = _LOWER_EXTRA * reach * law.xs
+    new = _LOWER_EXTRA * reach * law.base
     lower = (reach < 1.0) & (new < causes.x)
     # the cause of a lowered sample: that of the sample that asked for it (lowest within reach)
     order = np.argsort(excess.factor, kind="stable")
@@ -241,17 +257,87 @@ def _smoothed(x: FloatArray, half: int) -> FloatArray:
     return np.minimum(convolve1d(xm, k / k.sum(), mode="nearest"), x)  # rounding only
 
 
-def _law_of(s: FloatArray, xs: FloatArray) -> _Law | None:
-    """s(t) as a C2 cubic spline through the samples ``s`` (m) at the times the profile ``xs``
-    (m^2/s^2) gives (trapezoid in 1 / sd), the end slopes the end speeds; None if sd reaches 0."""
+def _law_of(s: FloatArray, base: FloatArray, ramp: FloatArray | None) -> _Law | None:
+    """s(t) as a C2 cubic spline through the samples ``s`` (m) at the times the profile
+    ``base`` (m^2/s^2) times the rest ``ramp`` gives, the end slopes the end speeds; None if the
+    path speed reaches 0 anywhere but at a rest end.
+
+    The knot times are the trapezoid rule in 1 / sd, but for an interval at a rest end, where
+    the ramp's s grows as t^3 (sd ~ s^(2/3)) and the exact time is 3 ds / sd of its other end.
+    """
+    xs = base if ramp is None else base * ramp
     sd = np.sqrt(np.maximum(xs, 0.0))
-    if sd.min() <= 0.0:
+    rests = (ramp is not None and ramp[0] == 0.0, ramp is not None and ramp[-1] == 0.0)
+    inner = sd[int(rests[0]) : sd.size - int(rests[1])]
+    if inner.size == 0 or inner.min() <= 0.0:
         return None
     dt = 2.0 * np.diff(s) / (sd[1:] + sd[:-1])
+    if rests[0]:
+        dt[0] = 3.0 * (s[1] - s[0]) / sd[1]
+    if rests[1]:
+        dt[-1] = 3.0 * (s[-1] - s[-2]) / sd[-2]
     grid_t = np.concatenate([[0.0], np.cumsum(dt)])
     # the path acceleration is continuous, so the joint acceleration has no steps
     law = CubicSpline(grid_t, s, bc_type=((1, float(sd[0])), (1, float(sd[-1]))))
-    return _Law(xs, sd, grid_t, law)
+    return _Law(base, xs, sd, grid_t, law)
+
+
+def _ramp_shape(r: FloatArray) -> FloatArray:
+    """The squared speed of a rest ramp, from 0 at r = 0 to 1 at r >= 1 (r: path over the ramp's
+    length): the stop-and-go ramp sd = V h(u), h = 3 u^2 - 2 u^3, s = d (2 u^3 - u^4) for
+    u = t / T in [0, 1] (timing.rest_law), as h(u)^2 at the u where 2 u^3 - u^4 = r.  Near 0 it
+    is ~ r^(4/3) (s ~ t^3: the jerk is bounded from rest); at r = 1 its slope is 0."""
+    r = np.clip(r, 0.0, 1.0)
+    lo, hi = np.zeros_like(r), np.ones_like(r)
+    for _ in range(60):  # bisection: 2 u^3 - u^4 increases on [0, 1]
+        mid = 0.5 * (lo + hi)
+        up = 2.0 * mid**3 - mid**4 < r
+        lo, hi = np.where(up, mid, lo), np.where(up, hi, mid)
+    u = 0.5 * (lo + hi)
+    return (3.0 * u**2 - 2.0 * u**3) ** 2
+
+
+def _rest_ramps(
+    timing: StrokeTiming, s: FloatArray, x: FloatArray, path: _Path
+) -> FloatArray | None:
+    """The factor (M,) that brings the profile to rest at a resting end (``_ramp_shape`` over a
+    ramp of length V T / 2), None when both ends fly.
+
+    V is the fastest speed of the profile ``x``; T the ramp time whose path acceleration 1.5 V / T
+    and jerk 6 V / T^2 keep the joints at the end within their acceleration and jerk limits at
+    q_s alone (the lowering of :func:`_search` does the rest); each ramp at most half the piece.
+    """
+    rests = (timing.start_speed <= 0.0, timing.end_speed <= 0.0)
+    if not any(rests):
+        return None
+    v = float(np.sqrt(x.max()))
+    length = float(s[-1] - s[0])
+    out = np.ones(s.size)
+    for end, rest in enumerate(rests):
+        if not rest:
+            continue
+        q1 = np.abs(path.d1(s[[0 if end == 0 else -1]]))[0]
+        a_path = float(np.min(path.alim / np.maximum(q1, 1e-12)))
+        j_path = float(np.min(path.jlim / np.maximum(q1, 1e-12)))
+        ramp_t = max(1.5 * v / a_path, np.sqrt(6.0 * v / j_path))
+        d = min(0.5 * v * ramp_t, 0.5 * length)
+        r = (s - s[0]) / d if end == 0 else (s[-1] - s) / d
+        out *= _ramp_shape(r)
+    return out
+
+
+def _held_over_ramps(x: FloatArray, ramp: FloatArray) -> FloatArray:
+    """The profile ``x`` held, over each rest ramp (where ``ramp`` < 1 at an end), at its value
+    just past the ramp (TOPP-RA's own ramp there would bring the product to rest twice)."""
+    out = x.copy()
+    full = np.flatnonzero(ramp >= 1.0)
+    if full.size == 0:  # the ramps meet: hold the value in the middle
+        out[:] = x[x.size // 2]
+        return out
+    a, b = int(full[0]), int(full[-1])
+    out[:a] = x[a]
+    out[b + 1 :] = x[b]
+    return out
 
 
 def _law_excess(law: _Law, s: FloatArray, path: _Path) -> _Excess:
@@ -318,6 +404,7 @@ def _dilated(
     path: _Path,
     closest: tuple[_Law, _Excess, int],
     start: _Causes,
+    ramp: FloatArray | None,
 ) -> StrokeTiming:
     """The closest law slowed as a whole by the time dilation its check asks for: s(c t) has the
     joint velocity times c, acceleration c^2, jerk c^3 (checked again; c trimmed by rounding).
@@ -325,7 +412,7 @@ def _dilated(
     law, excess, half = closest
     c = excess.dilation
     for _trim in range(4):
-        slowed = _law_of(s, law.xs * c**2)
+        slowed = _law_of(s, law.base * c**2, ramp)
         if slowed is None:
             break
         check = _law_excess(slowed, s, path)
