@@ -197,15 +197,28 @@ def corner_note(sp_: Any, section: dict, sizes: list[CornerSize]) -> str | None:
     return None
 
 
-def speed_requirement(opts: Any, strokes: list[Any], entries: list[dict]) -> list[dict]:
+def speed_requirement(
+    opts: Any,
+    strokes: list[Any],
+    entries: list[dict],
+    robot: Any = None,
+    traj: tuple | None = None,
+) -> list[dict]:
     """Failure entries of every spraying section below ``min_speed_ratio`` (a corner the sizing
     could not fix says what it needs); a split stroke's ratio is that of its spraying part (at
-    least 0.99, the slow-section threshold, where no slow section reaches it)."""
+    least 0.99, the slow-section threshold, where no slow section reaches it).
+
+    A section that reaches over the end of a split stroke's spraying part into a gun-off
+    overrun is cut to the spraying part, and its lowest ratio measured there on the output
+    ``traj`` = (t, q, qd) of ``robot`` (:func:`_spraying_part`): the overrun's speed is no
+    spraying speed."""
     out = []
     for sp_, entry in zip(strokes, entries):
         spray = None if sp_.spray is None else (sp_.spray[0] * 1000, sp_.spray[1] * 1000)
         sections = spraying_sections(sp_.slow_sections, spray)
         if spray is not None:
+            if traj is not None and robot is not None:
+                sections = [_spraying_part(x, spray, sp_, robot, traj) for x in sections]
             entry["spray_s_mm"] = list(spray)
             entry["min_speed_ratio"] = min(
                 [x["speed_ratio"] for x in sections], default=max(sp_.min_speed_ratio, SLOW_RATIO)
@@ -217,3 +230,26 @@ def speed_requirement(opts: Any, strokes: list[Any], entries: list[dict]) -> lis
         }
         out += speed_failures(sp_.index + 1, sections, opts.min_speed_ratio, notes)
     return out
+
+
+def _spraying_part(
+    section: dict, spray_mm: tuple[float, float], sp_: Any, robot: Any, traj: tuple
+) -> dict:
+    """``section`` (a report entry, mm) cut to the spraying range ``spray_mm``; when cut, its
+    lowest ratio is the output's own TCP speed |J(q) qd| over the samples inside the cut range
+    (their place along the stroke: the TCP's chord length from the stroke's start, mm) over
+    the commanded speed, never below the section's."""
+    a, b = max(section["s_start_mm"], spray_mm[0]), min(section["s_end_mm"], spray_mm[1])
+    if a <= section["s_start_mm"] and b >= section["s_end_mm"]:
+        return section
+    t, q, qd = traj[:3]
+    on = np.flatnonzero((t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12))
+    p = robot.fk(q[on])[:, :3, 3]
+    s_mm = 1000.0 * np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+    inside = on[(s_mm >= a) & (s_mm <= b)]
+    if inside.size == 0:
+        return {**section, "s_start_mm": a, "s_end_mm": b}
+    jac = robot.jacobian(q[inside])[:, :3, :]
+    speed = np.linalg.norm(np.einsum("kij,kj->ki", jac, qd[inside]), axis=1)
+    ratio = max(float(speed.min() / sp_.speed), section["speed_ratio"])
+    return {**section, "s_start_mm": a, "s_end_mm": b, "speed_ratio": ratio}

@@ -74,7 +74,7 @@ def build_report(
         ang_all.append(entry["max_axis_deviation_deg"])
         if entry["off_path"] is not None:
             off_path.append(dict(stroke=sp_.index + 1, **entry["off_path"]))
-    slow = speed_requirement(opts, strokes, rep["strokes"])
+    slow = speed_requirement(opts, strokes, rep["strokes"], robot, (t, q, qd))
     spans = [(sp_.t_start, sp_.t_end) for sp_ in strokes]
     limits_ok, worst_t = output_limits(rep, robot, (t, q, qd, qdd), spans, opts.return_home)
     ok_all = all(limits_ok.values())

@@ -109,13 +109,11 @@ class _Law:
 @dataclass(frozen=True, eq=False)
 class _Causes:
     """Why each sample of the lowered profile ``x`` (m^2/s^2) is below TOPP-RA's: ``kind`` (an
-    index into ``_KINDS``, -1: it is not) and ``joint``; ``cap_joint``: the joint of the
-    constant-speed jerk cap there."""
+    index into ``_KINDS``, -1: it is not) and ``joint``."""
 
     x: FloatArray
     kind: np.ndarray
     joint: np.ndarray
-    cap_joint: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -124,12 +122,16 @@ class _Excess:
 
     ``factor`` (M,): the largest share of the profile x at each sample that the limits allow
     there (1 where they hold), ``kind`` / ``joint`` (M,): the limit (index into ``_KINDS``) and
-    joint that ask for it; ``dilation``: the time dilation c <= 1 that meets every limit;
-    ``sd_min``: the lowest path speed over the dense grid (m/s)."""
+    joint that ask for it (-1 where they hold); ``bind_kind`` / ``bind_joint`` (M,): at every
+    sample the limit and joint that would break first if the speed rose there;
+    ``dilation``: the time dilation c <= 1 that meets every limit, ``binding`` the limit and
+    joint that set it; ``sd_min``: the lowest path speed over the dense grid (m/s)."""
 
     factor: FloatArray
     kind: np.ndarray
     joint: np.ndarray
+    bind_kind: np.ndarray
+    bind_joint: np.ndarray
     dilation: float
     binding: tuple[int, int]
     sd_min: float
@@ -171,7 +173,6 @@ def _smooth_time_law(
         x=np.where(capped, cap, x_topp),
         kind=np.where(capped, _KINDS.index("jerk"), -1),
         joint=np.where(capped, caps.argmin(axis=1), -1),
-        cap_joint=caps.argmin(axis=1),
     )
     ramp = _rest_ramps(timing, s, start.x, path)
     if ramp is not None:  # at a rest end the ramp shapes the profile: the base holds on to it
@@ -205,7 +206,7 @@ def _search(
     for half, tried in zip(halves, first):
         if tried is None:
             continue
-        causes = _Causes(start.x.copy(), start.kind.copy(), start.joint.copy(), start.cap_joint)
+        causes = _Causes(start.x.copy(), start.kind.copy(), start.joint.copy())
         law, excess = tried
         for _round in range(LOWERING_ROUNDS):
             if closest is None or excess.dilation > closest[1].dilation:
@@ -368,7 +369,7 @@ def _law_excess(law: _Law, s: FloatArray, path: _Path) -> _Excess:
     dof = q1.shape[1]
     flat = allow.transpose(1, 0, 2).reshape(t.size, -1)  # (n, 3 dof): limit * dof + joint
     best = flat.argmin(axis=1)
-    point = np.minimum(flat[np.arange(t.size), best], 1.0)
+    point = flat[np.arange(t.size), best]  # may exceed 1: how far the binding limit is
     # per knot interval: its smallest share over its check points (the end states count in the
     # first and the last); per sample: the smaller of the intervals on either side
     n_int = gt.size - 1
@@ -382,17 +383,17 @@ def _law_excess(law: _Law, s: FloatArray, path: _Path) -> _Excess:
     left = np.concatenate([[np.inf], p_int])  # interval before each sample
     right = np.concatenate([p_int, [np.inf]])  # interval after it
     use_left = left < right
-    factor = np.where(use_left, left, right)
+    share = np.where(use_left, left, right)
     pick = np.where(use_left, np.concatenate([[0], b_int]), np.concatenate([b_int, [0]]))
-    low = factor < 1.0
-    kind = np.where(low, pick // dof, -1)
-    joint = np.where(low, pick % dof, -1)
+    low = share < 1.0
     k = int(np.argmin(point))
     return _Excess(
-        factor=factor,
-        kind=kind,
-        joint=joint,
-        dilation=float(np.sqrt(point[k])),
+        factor=np.minimum(share, 1.0),
+        kind=np.where(low, pick // dof, -1),
+        joint=np.where(low, pick % dof, -1),
+        bind_kind=pick // dof,
+        bind_joint=pick % dof,
+        dilation=float(np.sqrt(min(point[k], 1.0))),
         binding=(int(best[k] // dof), int(best[k] % dof)),
         sd_min=float(sd.min()),
     )
@@ -446,7 +447,7 @@ def _smooth_timing(
     t_fine = np.linspace(0.0, gt[-1], 8 * (gt.size - 1) + 1)
     s_fine, sd_fine = law.law(t_fine), law.law(t_fine, 1)
     sections = []
-    for x in _slow_sections(s, sd, timing, causes, half):
+    for x in _slow_sections(s, sd, timing, causes, excess, half):
         inside = (s_fine >= x.s_start) & (s_fine <= x.s_end)
         low = float(sd_fine[inside].min(initial=np.inf)) / timing.speed
         sections.append(x._replace(speed_ratio=min(x.speed_ratio, low)))
@@ -466,12 +467,20 @@ def _smooth_timing(
 
 
 def _slow_sections(
-    s: FloatArray, sd: FloatArray, timing: StrokeTiming, causes: _Causes, half: int
+    s: FloatArray,
+    sd: FloatArray,
+    timing: StrokeTiming,
+    causes: _Causes,
+    excess: _Excess,
+    half: int,
 ) -> tuple[SlowSection, ...]:
-    """Sections below 99 % of the commanded speed of a smoothed law, naming the binding limit:
-    at the slowest point, the lowest sample of the lowered profile within the smoothing's reach
-    (2 half samples either side) names it when it was lowered (the jerk cap, or a limit the law
-    broke), else TOPP-RA's own section there."""
+    """Sections below 99 % of the commanded speed of a smoothed law, each named by the limit
+    that holds it back: at its slowest point, the lowest sample of the lowered profile within
+    the smoothing's reach (2 half samples either side).  Where that sample was lowered (the
+    jerk cap, a limit the law broke, the dilation) its cause names it; where it is TOPP-RA's own
+    profile, the limit and joint of the law that would break first were the speed raised there
+    (e.g. a flying end held to its head-room names the joint's velocity, not what TOPP-RA's
+    grid found next to it)."""
     slow = sd < SLOW_RATIO * timing.speed
     out = []
     edges = np.flatnonzero(np.diff(np.concatenate([[0], slow.astype(int), [0]])))
@@ -481,21 +490,8 @@ def _slow_sections(
         lo, hi = max(k - 2 * half, 0), min(k + 2 * half + 1, s.size)
         i = lo + int(np.argmin(causes.x[lo:hi]))
         if causes.kind[i] >= 0:
-            joint, limit = int(causes.joint[i]), _KINDS[causes.kind[i]]
+            joint, kind = int(causes.joint[i]), int(causes.kind[i])
         else:
-            src = _topp_section(timing, float(s[i]))
-            joint, limit = (src.joint, src.limit) if src else (int(causes.cap_joint[i]), "jerk")
-        out.append(SlowSection(float(s[a]), float(s[b - 1]), ratio, joint, limit))
+            joint, kind = int(excess.bind_joint[i]), int(excess.bind_kind[i])
+        out.append(SlowSection(float(s[a]), float(s[b - 1]), ratio, joint, _KINDS[kind]))
     return tuple(out)
-
-
-def _topp_section(timing: StrokeTiming, s: float) -> SlowSection | None:
-    """TOPP-RA's slow section containing ``s`` (m), else the nearest one (None if it has none)."""
-    near = [x for x in timing.slow_sections if x.s_start <= s <= x.s_end]
-    if near:
-        return near[0]
-    return min(
-        timing.slow_sections,
-        default=None,
-        key=lambda x: abs(0.5 * (x.s_start + x.s_end) - s),
-    )
