@@ -4,19 +4,21 @@ In: a TOPP-RA :class:`~planner.timing.stroke_timing.StrokeTiming`, the stroke's 
 q(s) and its derivatives, the joint velocity, acceleration and jerk limits.  Out: a
 :class:`SmoothStrokeTiming` whose s(t) is a C2 cubic spline, checked against every limit on a
 dense time grid of the law itself (or the TOPP-RA law unchanged when it runs at constant speed
-within the jerk limits, or rests at an end).
+within the jerk limits).
 
 The law is made in three steps (:func:`_smooth_time_law`):
 
 1. The profile x(s) = sd^2 is TOPP-RA's, capped where the path's third derivative would break a
-   jerk limit at constant speed.
+   jerk limit at constant speed.  At an end where the piece rests (a stop corner, or a stroke
+   whose flying ends TOPP-RA could not time) the profile is held over a ramp and multiplied by
+   the stop-and-go ramp's shape (sd ~ s^(2/3) from rest, the jerk bounded; timing.rest_law).
 2. For each smoothing width (smallest first) the capped profile is smoothed (a running minimum,
    then a Hann window, so the result never exceeds it), s(t) is built through it and its joint
    velocity, acceleration and jerk, and the end states a Ruckig move must reach, are evaluated
-   exactly on a dense grid (:func:`_law_excess`).  Where a limit is exceeded the capped profile
-   is lowered there by the factor that limit asks for (velocity ~ sd, acceleration ~ sd^2, jerk
-   ~ sd^3) and the step repeats, up to ``LOWERING_ROUNDS`` times.  The first law within every
-   limit stands.
+   exactly on a dense grid (:func:`_law_excess`); the first law within every limit stands.
+   Failing that, per width, the capped profile is lowered where a limit is exceeded, over the
+   smoothing's reach, by the share that limit asks for (velocity ~ sd, acceleration ~ sd^2,
+   jerk ~ sd^3), up to ``LOWERING_ROUNDS`` times; the fastest law within every limit stands.
 3. When no width gives one, the law of the width that came closest is slowed down as a whole by
    a time dilation s_c(t) = s(c t): the joint velocity scales by c, the acceleration by c^2 and
    the jerk by c^3 exactly, so the c the dense check asks for meets every limit.  A smoothed law
@@ -55,6 +57,9 @@ _CHECK_FRACTIONS = np.array([1e-6, 0.5, 1.0 - 1e-6])
 #: Constant-speed jerk cap: share of the jerk limit left for q_sss sd^3. assumption: 90 %, the
 #: rest for the speed changes.
 _CAP_SHARE = 0.9
+#: Time of a knot interval at a rest end, in units of its length over the speed at its other
+#: end: between the trapezoid's 2 and the exact 3 of s ~ t^3 (see :func:`_law_of`). assumption.
+_REST_INTERVAL = 2.5
 #: Names of the limits, in the order of the rows of :class:`_Excess`.
 _KINDS = ("velocity", "acceleration", "jerk")
 
@@ -264,7 +269,10 @@ def _law_of(s: FloatArray, base: FloatArray, ramp: FloatArray | None) -> _Law | 
     path speed reaches 0 anywhere but at a rest end.
 
     The knot times are the trapezoid rule in 1 / sd, but for an interval at a rest end, where
-    the ramp's s grows as t^3 (sd ~ s^(2/3)) and the exact time is 3 ds / sd of its other end.
+    the ramp's s grows as t^3 (sd ~ s^(2/3)): there the exact time is 3 ds / sd of its other
+    end, at which the cubic through that interval with end slope 0 is at the edge of being
+    monotone (any rounding makes s(t) overshoot the end and come back);
+    ``_REST_INTERVAL`` ds / sd keeps it monotone, and the dense check judges the law.
     """
     xs = base if ramp is None else base * ramp
     sd = np.sqrt(np.maximum(xs, 0.0))
@@ -274,9 +282,9 @@ def _law_of(s: FloatArray, base: FloatArray, ramp: FloatArray | None) -> _Law | 
         return None
     dt = 2.0 * np.diff(s) / (sd[1:] + sd[:-1])
     if rests[0]:
-        dt[0] = 3.0 * (s[1] - s[0]) / sd[1]
+        dt[0] = _REST_INTERVAL * (s[1] - s[0]) / sd[1]
     if rests[1]:
-        dt[-1] = 3.0 * (s[-1] - s[-2]) / sd[-2]
+        dt[-1] = _REST_INTERVAL * (s[-1] - s[-2]) / sd[-2]
     grid_t = np.concatenate([[0.0], np.cumsum(dt)])
     # the path acceleration is continuous, so the joint acceleration has no steps
     law = CubicSpline(grid_t, s, bc_type=((1, float(sd[0])), (1, float(sd[-1]))))
@@ -294,7 +302,7 @@ def _ramp_shape(r: FloatArray) -> FloatArray:
         mid = 0.5 * (lo + hi)
         up = 2.0 * mid**3 - mid**4 < r
         lo, hi = np.where(up, mid, lo), np.where(up, hi, mid)
-    u = 0.5 * (lo + hi)
+    u = np.where(r <= 0.0, 0.0, np.where(r >= 1.0, 1.0, 0.5 * (lo + hi)))  # the ends exact
     return (3.0 * u**2 - 2.0 * u**3) ** 2
 
 
