@@ -166,7 +166,8 @@ def corner_note(sp_: Any, section: dict, sizes: list[CornerSize]) -> str | None:
     The blend of smallest radius R and half length L_h needs, at the commanded speed v, a TCP
     acceleration v^2 / R and a TCP jerk v^3 / (R L_h) (the clothoid's curvature slope); the timing
     found the joints allow it at the section's lowest speed sd only, i.e. sd^2 / R and
-    sd^3 / (R L_h).  The figure of the limit that binds (acceleration or jerk) is given.
+    sd^3 / (R L_h).  The figure of the limit that binds (acceleration or jerk) is given; a joint
+    velocity limit is named as such (no blend changes it).
     """
     ranges = _blend_ranges(sp_.sampled)
     a, b = section["s_start_mm"] / 1000.0, section["s_end_mm"] / 1000.0
@@ -184,11 +185,17 @@ def corner_note(sp_: Any, section: dict, sizes: list[CornerSize]) -> str | None:
             "rounds": "the sizing rounds ran out",
             None: "not enlarged",
         }[sizes[k].bound if k < len(sizes) else None]
-        head = (
+        place = (
             f"corner {k + 1} at s = {c.s * 1000:.0f} mm along the polyline (turn "
             f"{np.degrees(c.turn):.0f} deg), blend R = {c.radius * 1000:.1f} mm, deviation "
-            f"{c.bound * 1000:.2f} mm ({why}): at {v * 1000:.0f} mm/s it needs"
+            f"{c.bound * 1000:.2f} mm ({why})"
         )
+        if section["limit"] == "velocity":  # the blend's curvature is not what holds it back
+            return (
+                f"{place}: the joint's velocity limit allows {sd * 1000:.0f} mm/s there, "
+                "whatever the blend"
+            )
+        head = f"{place}: at {v * 1000:.0f} mm/s it needs"
         if section["limit"] == "jerk":
             need, allow = v**3 / (c.radius * half), sd**3 / (c.radius * half)
             return f"{head} a TCP jerk of {need:.3g} m/s^3, the joints allow {allow:.3g} m/s^3"

@@ -3,7 +3,7 @@
 Oracles: the checker's own finite differences of trajectory.csv (``planner.check.check_file``:
 1st-3rd divided differences of q, differences of qd and qdd, against the robot's limits); the
 TCP speed from forward kinematics of the written joints against the slow sections a refused plan
-names.  Paths: seeded random sharp polylines on suspended7 (2-8 segments, turns of 25-170 deg,
+names, and divided differences of the joint a refusal names against the limit it names.  Paths: seeded random sharp polylines on suspended7 (2-8 segments, turns of 25-170 deg,
 segments of 30-400 mm, spraying down, within its reach) at 200-1000 mm/s under each corner rule,
 and the one-stroke raster that broke the jerk limit 41 times over (issue 12).
 """
@@ -105,6 +105,38 @@ def _assert_named_sections_are_measured(p: Plan) -> None:
             assert ratio[~slow].min() >= 0.985
 
 
+#: Divided-difference order of each limit a slow section may name.
+_ORDER = {"velocity": 1, "acceleration": 2, "jerk": 3}
+
+
+def _assert_named_limit_is_near(p: Plan, share: float = 0.75) -> None:
+    """The joint and limit a speed failure names are what the written output nearly uses up:
+    that joint's 1st / 2nd / 3rd divided difference (times k!) reaches ``share`` of its limit
+    within the section (20 mm either side: the smoothing's reach).  assumption: 75 %; a smoothed
+    law keeps 10 % of the jerk limit for speed changes and lowers a little more than asked."""
+    rate = p.report["rate_hz"]
+    limits = {
+        "velocity": S7.velocity_limit,
+        "acceleration": S7.acceleration_limit,
+        "jerk": S7.jerk_limit,
+    }
+    for f in (f for f in p.report["failure"] if f.get("stage") == "speed"):
+        st = p.report["strokes"][f["stroke"] - 1]
+        _, s_mid = _tcp_speed_along(p, st)
+        on = np.flatnonzero((p.t >= st["t_start_s"] - 1e-9) & (p.t <= st["t_end_s"] + 1e-9))
+        # the stroke's own section (a split stroke's failure is cut to its spraying part)
+        (x,) = [
+            x
+            for x in st["slow_sections"]
+            if x["s_start_mm"] <= f["s_start_mm"] + 1e-6 and x["s_end_mm"] >= f["s_end_mm"] - 1e-6
+        ]
+        near = on[:-1][(s_mid >= x["s_start_mm"] - 20.0) & (s_mid <= x["s_end_mm"] + 20.0)]
+        k, j = _ORDER[f["limit"]], list(S7.joint_names).index(f["joint"])
+        fd = np.diff(p.q[:, j], k) * rate**k  # the k-th difference ends at sample i + k
+        rows = np.clip(near - k + 1, 0, fd.size - 1)
+        assert np.abs(fd[rows]).max() >= share * limits[f["limit"]][j], f["reason"]
+
+
 @pytest.mark.parametrize("seed", SEEDS)
 def test_random_sharp_polylines_hold_the_limits_they_claim(seed: int, tmp_path: Path) -> None:
     pts, speed, rule = _case(seed)
@@ -123,6 +155,8 @@ def test_random_sharp_polylines_hold_the_limits_they_claim(seed: int, tmp_path: 
     if not checked.safe:
         assert not p.feasible  # an output beyond a limit never exits 0
     _assert_named_sections_are_measured(p)
+    if rule != "stop":  # (a stop-and-go cruise is named by the limit of the next faster one)
+        _assert_named_limit_is_near(p)
 
 
 #: The one-stroke raster (four 400 mm passes at 80 mm pitch, spraying down at z = -1.7 m) whose
@@ -149,3 +183,4 @@ def test_raster_as_one_stroke_is_refused_within_the_limits(
     assert not p.feasible  # too slow at the 90 deg corners: refused for the speed alone
     assert {f.get("stage") for f in p.report["failure"]} == {"speed"}
     _assert_named_sections_are_measured(p)
+    _assert_named_limit_is_near(p)
