@@ -82,3 +82,18 @@ def test_rest_ramp_is_the_stop_and_go_ramp() -> None:
     np.testing.assert_allclose(_ramp_shape(small), 9.0 * (small / 2.0) ** (4.0 / 3.0), rtol=1e-3)
     assert _ramp_shape(np.array([1.0, 2.0])).tolist() == [1.0, 1.0]
     assert 1.0 - _ramp_shape(np.array([1.0 - 1e-4]))[0] < 1e-6
+
+
+def test_a_piece_shorter_than_the_smallest_window_is_smoothed_too() -> None:
+    s = S[:13]  # 12 mm: shorter than the 10 mm window's 21 samples
+    q = Q[:13]
+    jlim = np.array([5.0, 5.0])
+    spline = CubicSpline(s, q, axis=0)
+    topp = time_stroke(s, q, SPEED, VLIM, ALIM, start_speed=0.0, end_speed=0.0)
+    law = _smooth_time_law(
+        topp, s, spline, spline.derivative(1), spline.derivative(2), VLIM, ALIM, jlim, 250.0
+    )
+    assert isinstance(law, SmoothStrokeTiming)
+    v, a, j = _fd_rates(law, spline)
+    assert np.all(np.abs(v) <= VLIM) and np.all(np.abs(a) <= ALIM)
+    assert np.all(np.abs(j) <= jlim * (1.0 + 1e-6))

@@ -185,7 +185,7 @@ def _smooth_time_law(
     ds = float(np.median(np.diff(s)))
     halves = [
         h for h in (int(round(w / ds)) for w in SMOOTHING_WIDTHS) if 1 <= h and 2 * h + 1 <= s.size
-    ]
+    ] or [(s.size - 1) // 2]  # a piece shorter than the smallest window: the widest it holds
     return _search(timing, s, path, start, halves, ramp)
 
 
