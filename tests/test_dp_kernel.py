@@ -111,3 +111,34 @@ def test_dynamic_programme_compiled_equals_reference(case):
     assert ref is not None and fast is not None
     assert ref[0] == fast[0]
     assert ref[1].tobytes() == fast[1].tobytes()
+
+
+LOAD_RULE_SCRIPT = """
+import sys
+from planner.redundancy import dynamic_programme as dp
+small = dp._compiled_pays(1000)
+large = dp._compiled_pays(10**9)
+dp._numpy_spent_s = dp.COMPILE_AFTER_S  # numpy sweeps done so far reach the rent
+after = dp._compiled_pays(1000)
+print(small, large, after, "numba" in sys.modules)
+"""
+
+
+def test_the_compiled_sweep_is_used_once_it_pays():
+    """A small sweep stays numpy (no numba import); a large one, or one after enough numpy
+    work, switches; with numba imported (this test process) it is used at once."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from planner.redundancy.dynamic_programme import _compiled_pays
+
+    root = Path(__file__).resolve().parent.parent
+    out = subprocess.run(
+        [sys.executable, "-c", LOAD_RULE_SCRIPT], cwd=root, capture_output=True, text=True
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["False", "True", "True", "False"]
+    import numba  # noqa: F401  (imported: the kernels are there to take at no extra cost)
+
+    assert _compiled_pays(1)

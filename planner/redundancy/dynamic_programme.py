@@ -6,6 +6,9 @@ sample (smoothed over ~2 stages), or None when no branch is feasible on the grid
 
 from __future__ import annotations
 
+import sys
+import time
+
 import numpy as np
 
 from planner.redundancy.common import redundancy_grid
@@ -21,7 +24,7 @@ def dynamic_programme(
     s: np.ndarray,
     speed: np.ndarray,
     opts: RedundancyOptions,
-    compiled: bool = True,
+    compiled: bool | None = None,
 ) -> tuple[int, np.ndarray] | None:
     """Coarse global start: a shortest path over stages x redundancy grid, per branch.
 
@@ -29,7 +32,8 @@ def dynamic_programme(
     term, forbidden when the redundancy would exceed its speed or a joint would jump.
     Returns (branch, r at every sample) or None when no branch is feasible on the grid.
     ``compiled``: the forward sweep by :mod:`planner.redundancy.dp_kernel` (numba), else by the
-    numpy reference here; the two agree bit for bit (``tests/test_dp_kernel.py``).
+    numpy reference here; the two agree bit for bit (``tests/test_dp_kernel.py``).  ``None``
+    (default): compiled once it pays (:func:`_compiled_pays`).
     """
     n = T.shape[0]
     idx = _stage_indices(s, n, opts)
@@ -43,15 +47,20 @@ def dynamic_programme(
     # (m, dof, B, R) so that one joint's (B, R_from, R_to) differences are contiguous
     qz = np.ascontiguousarray(np.nan_to_num(q, nan=0.0).transpose(0, 3, 2, 1))
     stage_t = np.ascontiguousarray(stage.transpose(0, 2, 1))
+    if compiled is None:
+        compiled = _compiled_pays(stage_t.size * rs.size)
     if compiled:
         best = _compiled_path(robot, opts, rs, dr, qz, ds, speed[idx], stage_t)
     else:
+        global _numpy_spent_s
         work = _Work(q.shape[2], rs.size)
 
         def transition(k: int) -> np.ndarray:
             return _transition_cost(robot, opts, rs, dr, qz, ds[k - 1], speed[idx[k]], k, work)
 
+        start = time.process_time()
         best = _shortest_path(stage_t, transition)
+        _numpy_spent_s += time.process_time() - start
     if best is None:
         return None
     b, path = best
@@ -116,6 +125,27 @@ def _stage_scalars(
     jump_lim = max(JUMP_RATE * ds_k, 0.5)
     rate = speed_k / ds_k
     return v_max, jump_lim, rate, opts.w_elastic * ds_k * rate * rate
+
+
+#: The numpy sweep's work (s of CPU) after which the compiled sweep is used although numba is not
+#: imported yet.  assumption: about what numba's import and the cached kernel's load cost
+#: (0.4-1 s CPU, measured), the rent-or-buy rule of ``robots.model.COMPILE_AFTER_S``: a short plan
+#: (a few strokes, tens of ms of sweep) never imports numba, a long one switches.
+COMPILE_AFTER_S = 0.5
+#: Estimated numpy sweep cost per (stage, branch, r_from, r_to) element, s.  Measured: 31 stages
+#: x 8 branches x 48^2 grid values in 0.016 s CPU, 28 ns (examples/panel.csv, suspended7).
+#: assumption: rounded up, so that one large stroke switches at once.
+_NUMPY_S_PER_ELEMENT = 3e-8
+_numpy_spent_s = 0.0
+
+
+def _compiled_pays(elements: int) -> bool:
+    """Whether the compiled sweep pays for ``elements`` (stage x branch x R^2) of work: numba
+    is imported already (by the IK kernels, the simulation), or this sweep plus the numpy
+    sweeps done so far in the process reach :data:`COMPILE_AFTER_S`."""
+    if "numba" in sys.modules:
+        return True
+    return _numpy_spent_s + elements * _NUMPY_S_PER_ELEMENT >= COMPILE_AFTER_S
 
 
 def _compiled_path(
