@@ -248,7 +248,8 @@ def _speed_stage(robot: Robot, opts: PlanOptions, sp_: StrokePlan, scene) -> Str
     out = refine(robot, T, s, speed, opts.redundancy, red, scene, within=within or None)
     if out.fallback is None or out.poses is None:
         return replace(sp_, redundancy=out)
-    return replace(sp_, redundancy=out, poses=out.poses, spin=sp_.spin - red.spin + out.spin)
+    held = 0.0 if red.spin is None else red.spin  # None: the QP kept the reference spin
+    return replace(sp_, redundancy=out, poses=out.poses, spin=sp_.spin - held + out.spin)
 
 
 def _noted(result: Plan, strokes: list[StrokePlan]) -> Plan:

@@ -37,7 +37,13 @@ the window's samples, d + (dd/dr) dr >= margin for every pair closer than the in
 clearance along the whole stroke stays at least min(margin, the QP's); the pipeline then
 validates the timed plan against the scene as for every method.  The spin about the spray axis
 is resolved before, by the pin of ``planner.redundancy.spin`` (it moves the last joint only,
-so it does not enter this NLP).
+so it does not enter this NLP), where the TCP lies on the last joint's axis.  With a free spin
+and a tool off that axis (the QP kept the reference spin) the spin phi(s) is a second unknown
+(:func:`spin_unknown`): a cubic B-spline increment on the same knots, its columns
+dq/dphi = J_arm^-1 [0; z_tool] (rail held, ``speed_derivatives.dq_dspin``), its own trust region
+:data:`SPIN_TRUST` and smoothness term; its columns are only those whose support lies inside the
+window (the NLP has no rows beyond it), and the step's poses are T Rz(phi) on the held branch.
+Not with a collision scene: the clearance rows have no spin column, there the spin stays held.
 """
 
 from __future__ import annotations
@@ -50,7 +56,14 @@ import numpy as np
 from planner.redundancy.common import finish
 from planner.redundancy.options import RedundancyOptions, RedundancyResult
 from planner.redundancy.qp import resolve_qp
-from planner.redundancy.speed_derivatives import dq_dr, dq_dr_differences, has_exact_dq_dr
+from planner.redundancy.speed_derivatives import (
+    dq_dr,
+    dq_dr_differences,
+    dq_dspin,
+    has_dq_dspin,
+    has_exact_dq_dr,
+)
+from planner.redundancy.spin import rotate_about_z
 from robots.model import Robot
 
 #: Spacing of the time-law grid, m. assumption: 5 mm resolves a 10 mm corner blend.
@@ -74,6 +87,10 @@ LIMIT_SHARE = 0.9
 #: third difference reaches, so the window's own values are those of the whole stroke.
 #: assumption: 8 (any number above 3 gives the same values).
 _DERIVATIVE_PAD = 8
+#: Trust region of the spin's B-spline increment per step, rad (the spin an unknown: a free spin
+#: with a tool off the last joint's axis). assumption: 0.15 rad, the linearisation's reach (0.5
+#: rad let the linearised step lose speed on spray6 with an off-axis tool).
+SPIN_TRUST = 0.15
 #: How far a slow stretch's window reaches either side, m. assumption: 60 mm (three QP knots).
 WINDOW_WIDENING = 0.06
 
@@ -122,11 +139,12 @@ def _dq_dr(robot: Robot, T: np.ndarray, r: np.ndarray, branch: int, q: np.ndarra
 class _Step:
     """One NLP step around a joint path: the linear maps of the B-spline coefficients."""
 
-    def __init__(self, robot: Robot, s, q, Q, basis, grid, v) -> None:
+    def __init__(self, robot: Robot, s, q, blocks, grid, v) -> None:
         self.robot, self.grid, self.v = robot, grid, v
-        n, dof = q.shape
-        # dq_j(samples) = Q_j * (basis @ z): (dof, N, K), then path derivatives per column
-        M = Q.T[:, :, None] * basis[None, :, :]
+        # dq_j(samples) = sum over the blocks (Q, basis) of Q_j * (basis @ z_block): (dof, N, K)
+        # with z the blocks' coefficients one after the other, then path derivatives per column
+        M = np.concatenate([Q.T[:, :, None] * B[None, :, :] for Q, B in blocks], axis=2)
+        self.sizes = [B.shape[1] for _, B in blocks]
         self.q0 = q[grid]
         self.Mq = M[:, grid, :]
         d1q, d1M = np.gradient(q, s, axis=0), np.gradient(M, s, axis=1)
@@ -136,9 +154,10 @@ class _Step:
         self.A = [d[:, grid, :] for d in (d1M, d2M, d3M)]  # (dof, G, K) each
         self.h = np.diff(s[grid])
 
-    def solve(self, trust: float, margin: float, lower: np.ndarray, upper: np.ndarray, clear=None):
-        """(z, b) of the NLP, or None when IPOPT does not succeed; ``clear``: the clearance rows
-        (C, low) as C z >= low (:func:`_clearance_rows`), or None."""
+    def solve(self, trust, margin: float, lower: np.ndarray, upper: np.ndarray, clear=None):
+        """(z, b) of the NLP, or None when IPOPT does not succeed; ``trust``: |z| bound, one per
+        block (rad or m); ``clear``: the clearance rows (C, low) as C z >= low
+        (:func:`_clearance_rows`) on the first block, or None."""
         import casadi as ca
 
         rob, G = self.robot, self.grid.size
@@ -158,7 +177,11 @@ class _Step:
         ddb = ca.vertcat(ddb_in[0], ddb_in, ddb_in[-1])
         root = ca.sqrt(b)
         cost = ca.sumsqr(1 - root / self.v)
-        cost += W_PROXIMAL * ca.sumsqr(z) + W_SMOOTH * ca.sumsqr(ca.diff(z, 2))
+        cost += W_PROXIMAL * ca.sumsqr(z)
+        edges = np.cumsum([0, *self.sizes])
+        for a, e in zip(edges[:-1], edges[1:]):  # smoothness within each block
+            if e - a > 2:
+                cost += W_SMOOTH * ca.sumsqr(ca.diff(z[int(a) : int(e)], 2))
         for j in range(rob.dof):
             if not (np.any(self.Mq[j]) or np.any(self.c[0][:, j])):
                 continue  # a joint that does not move (the pinned wrist): no rows
@@ -180,9 +203,10 @@ class _Step:
             if Mq.nnz():  # a joint the redundancy moves (the pinned one does not)
                 opti.subject_to(opti.bounded(lower[j] + margin, qj, upper[j] - margin))
         opti.subject_to(opti.bounded((MIN_RATIO * self.v) ** 2, b, vmax2))
-        opti.subject_to(opti.bounded(-trust, z, trust))
+        bound = np.repeat(np.broadcast_to(np.asarray(trust, float), (len(self.sizes),)), self.sizes)
+        opti.subject_to(opti.bounded(-bound, z, bound))
         if clear is not None:
-            opti.subject_to(ca.mtimes(_sparse(clear[0]), z) >= clear[1])
+            opti.subject_to(ca.mtimes(_sparse(clear[0]), z[: self.sizes[0]]) >= clear[1])
         opti.minimize(cost)
         opti.set_initial(z, 0.0)
         opti.set_initial(b, 0.25 * vmax2)
@@ -241,34 +265,81 @@ def _clearance_rows(scene, opts: RedundancyOptions, q: np.ndarray, Q: np.ndarray
     return C, np.minimum(opts.clearance_margin - rows.d[ok], 0.0)
 
 
-def _refined(robot, T, s, best, basis, window, v, trust, opts, scene) -> RedundancyResult | str:
-    """One NLP step over one window: the candidate result, or why there is none.
-
-    dq/dr and the path derivatives are needed on the window only: they are computed on it and
-    :data:`_DERIVATIVE_PAD` samples either side (the third difference reaches 3 samples), so a
-    step costs the window's size, not the stroke's."""
-    r = best.r
-    lo, hi = (
+def _window_bounds(s: np.ndarray, window: np.ndarray) -> tuple[int, int]:
+    """The window's samples and :data:`_DERIVATIVE_PAD` either side, as a slice's bounds."""
+    return (
         max(int(window[0]) - _DERIVATIVE_PAD, 0),
         min(int(window[-1]) + _DERIVATIVE_PAD + 1, s.size),
     )
-    Q = _dq_dr(robot, T[lo:hi], r[lo:hi], best.branch, best.q[lo:hi])
-    if not np.isfinite(Q[window - lo]).all():
-        return "dq/dr undefined on the stroke"
+
+
+def _step_for(robot, T, s, best, basis, window, v, spin: bool):
+    """The NLP step of one window around ``best`` (its poses T turned by ``best.spin`` when the
+    spin is an unknown): (step, slice bounds, columns of the basis, dq/dr) or why there is none.
+
+    dq/dr (and dq/dphi) and the path derivatives are needed on the window only: they are
+    computed on it and :data:`_DERIVATIVE_PAD` samples either side (the third difference reaches
+    3 samples), so a step costs the window's size, not the stroke's."""
+    lo, hi = _window_bounds(s, window)
+    Tw = rotate_about_z(T[lo:hi], best.spin[lo:hi]) if spin else T[lo:hi]
     step_grid = max(1, int(round(GRID_SPACING / max(float(np.median(np.diff(s))), 1e-6))))
     grid = np.unique(np.append(window[::step_grid], window[-1]))
     cols = np.nonzero(np.abs(basis[window]).sum(axis=0) > 0)[0]
-    step = _Step(robot, s[lo:hi], best.q[lo:hi], Q, basis[lo:hi, cols], grid - lo, v)
+    blocks, Q = [], None
+    if best.r is not None:
+        Q = _dq_dr(robot, Tw, best.r[lo:hi], best.branch, best.q[lo:hi])
+        if not np.isfinite(Q[window - lo]).all():
+            return "dq/dr undefined on the stroke"
+        Q = np.where(np.isfinite(Q), Q, 0.0)  # the pad only: it reaches no window difference
+        blocks.append((Q, basis[lo:hi, cols]))
+    spin_cols = cols[:0]
+    if spin:
+        P = dq_dspin(robot, best.q[lo:hi], Tw)
+        if not np.isfinite(P[window - lo]).all():
+            return "dq/dphi undefined on the stroke"
+        spin_cols = _inside(basis, window)
+        blocks.append((np.where(np.isfinite(P), P, 0.0), basis[lo:hi, spin_cols]))
+    step = _Step(robot, s[lo:hi], best.q[lo:hi], blocks, grid - lo, v)
+    return step, (lo, hi), (cols, spin_cols), Q
+
+
+def _inside(basis: np.ndarray, window: np.ndarray) -> np.ndarray:
+    """The columns of ``basis`` that are zero outside the window (the spin's: its change must
+    vanish where the NLP has no rows, else it moves the joints unchecked beyond the window)."""
+    outside = np.ones(basis.shape[0], bool)
+    outside[window] = False
+    return np.nonzero(
+        (np.abs(basis[window]).sum(axis=0) > 0) & ~np.abs(basis[outside]).any(axis=0)
+    )[0]
+
+
+def _refined(
+    robot, T, s, best, basis, window, v, trust, opts, scene, spin: bool = False
+) -> RedundancyResult | str:
+    """One NLP step over one window: the candidate result, or why there is none.  With
+    ``spin`` (:func:`spin_unknown`) the spin is an unknown too, ``best.spin`` its start."""
+    made = _step_for(robot, T, s, best, basis, window, v, spin)
+    if isinstance(made, str):
+        return made
+    step, (lo, hi), (cols, spin_cols), Q = made
     clear = None
-    if scene is not None:
+    if scene is not None:  # (no spin unknown with a scene: spin_unknown)
         clear = _clearance_rows(scene, opts, best.q[lo:hi], Q, basis[lo:hi, cols])
-    found = step.solve(trust, opts.limit_margin, robot.lower, robot.upper, clear)
+    bounds = ((trust,) if Q is not None else ()) + ((SPIN_TRUST,) if spin else ())
+    found = step.solve(bounds, opts.limit_margin, robot.lower, robot.upper, clear)
     if found is None:
         return "IPOPT did not converge"
-    r_new = r + basis[:, cols] @ found[0]
-    if robot.redundancy == "rail":
-        r_new = np.clip(r_new, *robot.redundancy_range)
-    return finish(robot, T, s, r_new, best.branch, {})
+    k = cols.size if Q is not None else 0
+    r_new = None
+    if best.r is not None:
+        r_new = best.r + basis[:, cols] @ found[0][:k]
+        if robot.redundancy == "rail":
+            r_new = np.clip(r_new, *robot.redundancy_range)
+    if not spin:
+        return finish(robot, T, s, r_new, best.branch, {})
+    phi = best.spin + basis[:, spin_cols] @ found[0][k:]
+    turned = rotate_about_z(T, phi)
+    return replace(finish(robot, turned, s, r_new, best.branch, {}), spin=phi, poses=turned)
 
 
 def _clearance(scene, res: RedundancyResult) -> float:
@@ -309,7 +380,8 @@ def refine_speed(
     pipeline's timing found the stroke slow) only the windows that meet one of them."""
     t0 = time.perf_counter()
     stats = dict(base.stats)
-    if robot.redundancy is None or base.r is None or not base.feasible:
+    spin = spin_unknown(robot, opts, base, scene)
+    if (base.r is None and not spin) or not base.feasible:
         return replace(base, stats={**stats, "speed_stage": "skipped: no redundancy or QP failed"})
     if s.size < 8 or s[-1] - s[0] < 4 * GRID_SPACING:
         return replace(base, stats={**stats, "speed_stage": "skipped: stroke too short"})
@@ -323,12 +395,16 @@ def refine_speed(
         note = "not needed: the QP's joint path holds the commanded speed"
         return replace(base, stats={**stats, "speed_stage": note})
     v = float(np.min(speed))
+    if spin:  # the reference spin is the start, phi = 0
+        base = replace(base, spin=np.zeros(s.size), poses=np.array(T, float, copy=True))
+        best = base
+        stats["spin"] = "free (an unknown of the whole-stroke NLP)"
     basis = _basis(s, opts.knot_spacing)
     trust = opts.trust if robot.redundancy == "arm_angle" else min(opts.trust, 0.1)
     outcome = "kept the QP result: no step raised the speed cap"
     for window in windows:
         for _ in range(STEPS):
-            cand = _refined(robot, T, s, best, basis, window, v, trust, opts, scene)
+            cand = _refined(robot, T, s, best, basis, window, v, trust, opts, scene, spin)
             if isinstance(cand, str):
                 outcome = f"kept the QP result: {cand}" if best is base else outcome
                 break
@@ -352,4 +428,19 @@ def refine_speed(
             "time_s": float(base.stats.get("time_s", 0.0)) + spent,
         }
     )
+    if best is base and base.spin is not None:  # nothing kept: the QP's result as it was
+        return replace(base, spin=None, poses=None, stats={**stats, "spin": "reference"})
     return replace(best, stats=stats, fallback=None if best is base else base)
+
+
+def spin_unknown(robot: Robot, opts: RedundancyOptions, base: RedundancyResult, scene) -> bool:
+    """Whether the NLP takes the spin as a second unknown: a free spin the wrist pin could not
+    resolve (the tool off the last joint's axis, so ``base`` kept the reference spin), on a
+    robot :func:`planner.redundancy.speed_derivatives.dq_dspin` covers, without a collision
+    scene (the clearance rows have no spin column: there the spin stays at the reference)."""
+    return (
+        opts.spin == "free"
+        and base.stats.get("spin") == "reference"
+        and scene is None
+        and has_dq_dspin(robot)
+    )

@@ -179,20 +179,28 @@ def _arm_angle_columns(
 
 def dq_dspin(robot: Robot, q: np.ndarray, T: np.ndarray) -> np.ndarray:
     """Exact dq/dphi (N, dof) of the spin phi about the spray axis at configurations q (N, dof)
-    of a 6-joint arm (no rail, no arm angle): J dq = [0; z_tool] (the TCP stays, the frame turns
-    about its own z axis).  NaN rows where q is NaN or J is singular."""
-    if robot.redundancy is not None or robot.dof != 6:
-        raise ValueError(f"dq/dphi needs a 6-joint arm without redundancy, not {robot.name!r}")
+    of a 6-joint arm, alone or on a rail (the rail held): J_arm dq_arm = [0; z_tool] (the TCP
+    stays, the frame turns about its own z axis).  NaN rows where q is NaN or J_arm is singular."""
+    rail = robot.redundancy == "rail"
+    if robot.arm_dof != 6 or not (robot.redundancy is None or rail):
+        raise ValueError(f"dq/dphi needs a 6-joint arm, alone or on a rail, not {robot.name!r}")
     q = np.asarray(q, float)
     out = np.full(q.shape, np.nan)
     good = np.nonzero(np.isfinite(q).all(axis=1))[0]
     if not good.size:
         return out
-    J = jacobians(robot, q[good])
+    J = jacobians(robot, q[good])[:, :, :6]
     rhs = np.zeros((good.size, 6, 1))
     rhs[:, 3:, 0] = T[good, :3, 2]
     cond = np.linalg.cond(J)
     ok = np.isfinite(cond) & (cond < 1e12)  # assumption: beyond 1e12 the solve is noise
     if ok.any():
-        out[good[ok]] = np.linalg.solve(J[ok], rhs[ok])[..., 0]
+        x = np.zeros((int(ok.sum()), robot.dof))
+        x[:, :6] = np.linalg.solve(J[ok], rhs[ok])[..., 0]
+        out[good[ok]] = x
     return out
+
+
+def has_dq_dspin(robot: Robot) -> bool:
+    """Whether :func:`dq_dspin` applies: a 6-joint arm, alone or on a rail."""
+    return robot.arm_dof == 6 and robot.redundancy in (None, "rail")

@@ -13,9 +13,10 @@ meets its limits, and the other joints are untouched.
 ``spin`` option (:class:`planner.redundancy.options.RedundancyOptions`):
 
 ``"free"``
-    round gun: the pin above where the tool allows it; otherwise the spin stays at the
+    round gun: the pin above where the tool allows it; otherwise the spin starts at the
     reference (TCP x held near one world axis, :func:`planner.path.poses.reference_x`) and the
-    report says so.
+    report says so, and the ``speed`` method's NLP takes it as an unknown (a 6-joint arm alone
+    or on a rail, no collision scene: :func:`planner.redundancy.speed.spin_unknown`).
 ``"fixed"``
     flat-fan gun: TCP x held across the stroke (90 deg from the stroke direction about the spray
     axis, the fan across the stroke).
