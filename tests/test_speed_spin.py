@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import robots
-from benchmarks.cases import seed001_paths
+from benchmarks.cases import seed001_paths, seed002_puma_path
 from planner.path import resample
 from planner.path.poses import tcp_poses
 from planner.pipeline import PlanOptions, plan, unique_samples
@@ -88,39 +88,45 @@ def test_free_spin_keeps_the_tcp_and_spray_axis_exact(offset6, circle_plans):
         assert np.ptp(sp_.spin) > 0.0
 
 
-def test_spin_columns_of_the_nlp_agree_with_finite_differences(offset6):
+@pytest.mark.parametrize("fixture", ["spray6-offset-tool.toml", "puma-rail-offset-tool.toml"])
+def test_spin_columns_of_the_nlp_agree_with_finite_differences(fixture):
     """The NLP's constraints are the joint path q and its path derivatives q', q'', q''' (times
     powers of sd), linear in the unknowns: their columns for the spin coefficients against
-    central differences of the closed-form IK of the turned poses."""
-    path, v = seed001_paths()["s001-circle"]
+    central differences of the closed-form IK of the turned poses (the rail, if any, held)."""
+    robot = robots.load(Path(__file__).parent / "fixtures" / fixture)
+    if robot.redundancy is None:
+        path, v = seed001_paths()["s001-circle"]
+    else:
+        path, v = seed002_puma_path(), 0.25
     st = resample(path.strokes[0], 0.005, default_speed=v)
     T = tcp_poses(st.points, st.axes)
     opts = RedundancyOptions(method="qp", spin="free")
-    base = resolve(offset6, T, st.s, st.speed, opts, free_spin=True)
-    assert base.feasible and spin_unknown(offset6, opts, base, None)
+    base = resolve(robot, T, st.s, st.speed, opts, free_spin=True)
+    assert base.feasible and spin_unknown(robot, opts, base, None)
     rng = np.random.default_rng(12)
     phi0 = 0.2 * np.sin(3 * st.s)  # rad: a turned start, not the reference
     turned = rotate_about_z(T, phi0)
-    q0 = make_continuous(offset6, branch_solutions(offset6, turned, None, base.branch))
+    q0 = make_continuous(robot, branch_solutions(robot, turned, base.r, base.branch))
     best = replace(base, spin=phi0, q=q0)
     basis = _basis(st.s, opts.knot_spacing)
     window = np.arange(20, st.s.size - 20)
-    made = _step_for(offset6, T, st.s, best, basis, window, v, True)
+    made = _step_for(robot, T, st.s, best, basis, window, v, True)
     step, (lo, hi), (cols, spin_cols), Q = made
-    assert Q is None and spin_cols.size
+    assert (Q is None) == (robot.redundancy is None) and spin_cols.size
+    first = 0 if Q is None else cols.size  # the spin's coefficients follow the redundancy's
     h = 1e-6  # rad  assumption: central differences good to ~5e-9 relative here (measured)
     for k in rng.choice(spin_cols.size, size=4, replace=False):
         sides = []
         for sign in (1.0, -1.0):
             phi = phi0 + sign * h * basis[:, spin_cols[k]]
-            q = branch_solutions(offset6, rotate_about_z(T, phi), None, base.branch)
+            q = branch_solutions(robot, rotate_about_z(T, phi), base.r, base.branch)
             q = q0 + (q - q0 + np.pi) % (2 * np.pi) - np.pi  # the same turn as q0
             d1 = np.gradient(q, st.s, axis=0)
             d2 = np.gradient(d1, st.s, axis=0)
             d3 = np.gradient(d2, st.s, axis=0)
             sides.append([x[lo:hi] for x in (q, d1, d2, d3)])
         fd = [(a - b) / (2 * h) for a, b in zip(*sides)]
-        got = [step.Mq[:, :, k].T, *(A[:, :, k].T for A in step.A)]
+        got = [step.Mq[:, :, first + k].T, *(A[:, :, first + k].T for A in step.A)]
         for order, (g, f) in enumerate(zip(got, fd)):
             f = f[step.grid]
             scale = max(1.0, np.abs(f).max())
