@@ -173,15 +173,32 @@ def _move(prev: JointState, goal: JointState, limits: JointLimits) -> Move:
 
 
 def _boundary_cap(piece: _Piece, k: int, limits: JointLimits) -> float:
-    """Largest path speed (m/s) at sample ``k`` of a flying end that Ruckig can arrive at."""
-    vlim, alim = limits.velocity, limits.acceleration
-    qs, qss = piece.q_s, piece.q_ss
-    # flying start/end at the spray speed, with the joints at most at 95 % of their
-    # velocity and acceleration limits there (at constant path speed qdd = q_ss sd^2),
-    # so that the Ruckig move can arrive at (leave) that state
-    vel = np.min(BOUNDARY_HEADROOM * vlim / np.maximum(np.abs(qs[k]), 1e-12))
-    acc = np.sqrt(np.min(BOUNDARY_HEADROOM * alim / np.maximum(np.abs(qss[k]), 1e-12)))
-    return float(min(vel, acc))
+    """Largest path speed (m/s) at sample ``k`` (0: the start, -1: the end) of a flying end that
+    Ruckig can arrive at (leave from).
+
+    At a constant path speed c the joints there have qd = q_s c and qdd = q_ss c^2; each is
+    held to BOUNDARY_HEADROOM of its limit, and so is the velocity that acceleration still
+    drives the joint to before the jerk limit ramps it out: qd + qdd |qdd| / (2 jmax) after the
+    end (the move leaves with qdd), qd - qdd |qdd| / (2 jmax) before the start (the move arrives
+    with it): the move's own precondition (:func:`planner.timing.moves.connect`).
+    """
+    vlim, alim, jlim = limits.velocity, limits.acceleration, limits.jerk
+    qs, qss = piece.q_s[k], piece.q_ss[k]
+    vel = np.min(BOUNDARY_HEADROOM * vlim / np.maximum(np.abs(qs), 1e-12))
+    acc = np.sqrt(np.min(BOUNDARY_HEADROOM * alim / np.maximum(np.abs(qss), 1e-12)))
+    cap = float(min(vel, acc))
+    # f(c) = q_s c + sign q_ss |q_ss| c^4 / (2 jmax): the cap is the first c > 0 where some
+    # joint's |f| reaches the head-room (f is continuous from f(0) = 0: every c' below it keeps
+    # the head-room too)
+    sign = 1.0 if k == -1 or k == len(piece.s) - 1 else -1.0
+    quartic = sign * qss * np.abs(qss) / (2.0 * jlim)
+    for a, b, top in zip(qs, quartic, BOUNDARY_HEADROOM * vlim):
+        for rhs in (top, -top):
+            roots = np.roots([b, 0.0, 0.0, a, -rhs]) if b != 0.0 else np.roots([a, -rhs])
+            real = roots.real[(np.abs(roots.imag) <= 1e-9 * np.abs(roots)) & (roots.real > 0)]
+            if real.size:
+                cap = min(cap, float(real.min()))
+    return cap
 
 
 def _topp_timing(piece: _Piece, limits: JointLimits) -> StrokeTiming:
@@ -244,7 +261,11 @@ def _piece_timing(
     else TOPP-RA made jerk-limited (also the fallback when no stop-and-go law keeps the limits)."""
     d1, d2 = derivatives
     if not (piece.first and piece.last):  # a stop corner: rest, then go (jerk-limited ramps)
-        cap = min(_boundary_cap(piece, 0, limits), _boundary_cap(piece, -1, limits))
+        # only a flying end (the stroke's own start or end) is held to what a move can take
+        caps = [
+            _boundary_cap(piece, k, limits) for k, f in ((0, piece.first), (-1, piece.last)) if f
+        ]
+        cap = min(caps, default=np.inf)
         law = rest_law(
             float(piece.s[-1]),
             piece.speed,

@@ -7,9 +7,13 @@ rises to a cruise speed V along sd = V h(t / T), h(u) = 3 u^2 - 2 u^3 (the path 
 continuous and 0 at both ends of the ramp, the path jerk bounded), cruises at V and falls back to
 rest the same way.  A ramp covers V T / 2 of the path.
 
-V is the commanded speed when the limits allow it, else the largest of ``_CRUISE_SHARES`` of it
-that does; T the shortest of ``_RAMP_TIMES`` that keeps every joint within its velocity,
-acceleration and jerk limits, checked on a dense time grid of the whole law.
+A family of such laws is one ramp length d = V T / 2 (m of path) time-scaled: s(t) -> s(c t)
+keeps the path and d and scales every joint velocity by c, acceleration by c^2 and jerk by c^3,
+so the largest c that keeps the limits is exact from one evaluation (the peaks on a dense time
+grid of the whole law).  The law is the fastest over d (the shortest duration; its cruise speed V
+at most the commanded speed and, at a flying end, the flying cap), found over a halving ladder of
+d refined by golden-section search.  A cruise below 99 % of the commanded speed is a slow section named by the
+joint and limit that bind (brought to 1 - ``_LIMIT_MARGIN`` of it).
 """
 
 from __future__ import annotations
@@ -23,13 +27,19 @@ from numpy.typing import ArrayLike
 from planner.timing.checks import FloatArray
 from planner.timing.stroke_timing import SLOW_RATIO, SlowSection, StrokeTiming
 
-#: Shares of the commanded speed tried as the cruise speed. assumption: 1 % steps to 0.9, then
-#: coarser (below 0.9 the stroke is reported slow anyway).
-_CRUISE_SHARES = (1.0, 0.99, 0.98, 0.97, 0.96, 0.95, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4, 0.3, 0.2, 0.1)
-#: Ramp durations tried (s). assumption: a doubling ladder from 50 ms to 3.2 s.
-_RAMP_TIMES = (0.05, 0.1, 0.2, 0.4, 0.8, 1.6, 3.2)
-#: Time samples per ramp and per metre of cruise for the limit check. assumption: dense enough
-#: that the smooth law's extrema are seen to well under 1 %.
+#: Rungs of the halving ladder of ramp lengths d (from the longest the piece allows down).
+#: assumption: 14 rungs reach 1/8192 of it (0.05 mm on a 400 mm piece).
+_D_LADDER = 14
+#: Golden-section steps refining d. assumption: 24 steps shrink the bracket
+#: (a factor 4 in d) to ~1e-5 relative, far below what changes the speed.
+_REFINE_STEPS = 24
+#: Share of every limit the scaled law leaves unused. assumption: 0.1 %, for the peaks between
+#: the grid samples (the grid sees them to well under that).
+_LIMIT_MARGIN = 1e-3
+_KINDS = ("velocity", "acceleration", "jerk")
+#: Time samples per ramp and per metre of cruise for the limit check (each ramp has its own, so
+#: a short ramp is seen as well as a long one). assumption: dense enough that the smooth law's
+#: extrema are seen to well under 0.1 % (the ramp's jerk peaks at its ends, which are samples).
 _RAMP_SAMPLES = 64
 _CRUISE_SAMPLES_PER_M = 2000
 
@@ -106,24 +116,99 @@ def _law(length: float, speed: float, cruise: float, ramps: tuple[float, float])
     )
 
 
-def _excess(
+def _peaks(
     law: RestLaw, derivatives: tuple[Callable, Callable, Callable], limits: tuple[FloatArray, ...]
-) -> tuple[float, int, str]:
-    """Largest joint rate / its limit over the law (dense time grid), the joint and the kind."""
-    n = _RAMP_SAMPLES * 2 + int(_CRUISE_SAMPLES_PER_M * law.length) + 2
-    t = np.linspace(0.0, law.duration, n)
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Per kind (velocity, acceleration, jerk) the largest joint rate / its limit over the law
+    (dense time grid), the joint where it is reached and the arc length there (m): (3,) each."""
+    T0, T1 = law.ramps
+    n_cruise = int(_CRUISE_SAMPLES_PER_M * law.length) + 2
+    # the jerk steps where a ramp meets the cruise: both one-sided values are samples (the
+    # ramp's grid ends a hair inside it, the cruise's starts at the step)
+    inside = 1.0 - 1e-12
+    t_down = law.duration - T1 * inside
+    t = np.concatenate(
+        [
+            np.linspace(0.0, T0 * inside, _RAMP_SAMPLES if T0 > 0 else 1),
+            np.linspace(T0, law.duration - T1, n_cruise),
+            np.linspace(t_down, law.duration, _RAMP_SAMPLES if T1 > 0 else 1),
+        ]
+    )
     s, sd, sdd, sddd = law._parts(t)
     d1, d2, d3 = (np.asarray(f(s)) for f in derivatives)
     vel = d1 * sd[:, None]
     acc = d2 * (sd**2)[:, None] + d1 * sdd[:, None]
     jerk = d3 * (sd**3)[:, None] + 3 * d2 * (sd * sdd)[:, None] + d1 * sddd[:, None]
-    worst = (0.0, 0, "velocity")
-    for kind, value, lim in zip(("velocity", "acceleration", "jerk"), (vel, acc, jerk), limits):
-        ratio = np.abs(value) / lim
-        j = int(np.argmax(ratio.max(axis=0)))
-        if ratio[:, j].max() > worst[0]:
-            worst = (float(ratio[:, j].max()), j, kind)
-    return worst
+    ratio, joint, where = np.zeros(3), np.zeros(3, int), np.zeros(3)
+    for k, (value, lim) in enumerate(zip((vel, acc, jerk), limits)):
+        r = np.abs(value) / lim
+        i, j = np.unravel_index(int(np.argmax(r)), r.shape)
+        ratio[k], joint[k], where[k] = r[i, j], j, s[i]
+    return ratio, joint, where
+
+
+def _scale(ratio: FloatArray) -> tuple[float, int]:
+    """The time scale c that brings the peaks ``ratio`` (velocity, acceleration, jerk) to
+    1 - _LIMIT_MARGIN of their limits (they go as c, c^2, c^3) and the kind that binds."""
+    top = 1.0 - _LIMIT_MARGIN
+    c = [(top / r) ** (1.0 / (k + 1)) if r > 0 else np.inf for k, r in enumerate(ratio)]
+    k = int(np.argmin(c))
+    return float(c[k]), k
+
+
+class _Family:
+    """The stop-and-go laws of a piece with ramps of ``d`` m of path each: the law at the
+    commanded speed, time-scaled by the largest c <= ``top`` that keeps the limits."""
+
+    def __init__(self, length, speed, rests, derivatives, limits, top) -> None:  # noqa: ANN001
+        self.length, self.speed, self.rests, self.top = length, speed, rests, top
+        self.derivatives, self.limits = derivatives, limits
+
+    def scale(self, d: float) -> float:
+        """The largest cruise share (<= top) of a law with ramps of ``d`` m."""
+        return min(self.top, _scale(self._peaks(d)[0])[0])
+
+    def _peaks(self, d: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+        return _peaks(self.law(d, 1.0), self.derivatives, self.limits)
+
+    def law(self, d: float, c: float) -> RestLaw:
+        """The law with ramps of ``d`` m cruising at c times the commanded speed."""
+        cruise = c * self.speed
+        T = 2.0 * d / cruise
+        ramps = (T if self.rests[0] else 0.0, T if self.rests[1] else 0.0)
+        return _law(self.length, self.speed, cruise, ramps)
+
+
+def _best_ramp(family: _Family) -> tuple[float, float]:
+    """The ramp length d (m) of the fastest law (the shortest duration, (L + d n) / (c v) with
+    n resting ends) and its cruise share c: the best rung of a halving ladder of d, refined by
+    golden-section search on log d between its neighbours."""
+    n_rest = sum(family.rests)
+    d_max = family.length / (2.0 if n_rest == 2 else 1.0)
+
+    def duration(log_d: float) -> tuple[float, float]:
+        c = family.scale(float(np.exp(log_d)))
+        return (family.length + n_rest * np.exp(log_d)) / max(c, 1e-300), c
+
+    x = np.log(d_max) - np.log(2.0) * np.arange(_D_LADDER)
+    best = [duration(v) for v in x]
+    i = int(np.argmin([b[0] for b in best]))
+    a, b = x[min(i + 1, x.size - 1)], x[max(i - 1, 0)]
+    g = (np.sqrt(5.0) - 1.0) / 2.0
+    x1, x2 = b - g * (b - a), a + g * (b - a)
+    f1, f2 = duration(x1), duration(x2)
+    for _ in range(_REFINE_STEPS):
+        if f1[0] <= f2[0]:
+            b, x2, f2 = x2, x1, f1
+            x1 = b - g * (b - a)
+            f1 = duration(x1)
+        else:
+            a, x1, f1 = x1, x2, f2
+            x2 = a + g * (b - a)
+            f2 = duration(x2)
+    candidates = [(best[i], x[i]), (f1, x1), (f2, x2)]
+    (_, c), log_d = min(candidates, key=lambda item: item[0][0])
+    return float(np.exp(log_d)), float(c)
 
 
 def rest_law(
@@ -134,8 +219,8 @@ def rest_law(
     limits: tuple[FloatArray, FloatArray, FloatArray],
     flying_cap: float,
 ) -> RestLaw | None:
-    """The stop-and-go law of a piece (see the module docstring), None when no cruise speed
-    and ramp of the ladders keeps the limits.
+    """The fastest stop-and-go law of a piece (see the module docstring), None when none keeps
+    the limits at a cruise speed above 0.
 
     Parameters
     ----------
@@ -150,32 +235,24 @@ def rest_law(
     limits
         Joint velocity, acceleration and jerk limits (dof,) each.
     flying_cap
-        Largest path speed (m/s) at an open (flying) end.
+        Largest path speed (m/s) at an open (flying) end (ignored when both ends rest).
     """
-    last: tuple[float, int, str] | None = None
-    for share in _CRUISE_SHARES:
-        cruise = speed * share
-        if not rests[0] or not rests[1]:
-            if cruise > flying_cap:
-                continue
-        for T in _RAMP_TIMES:
-            ramps = (T if rests[0] else 0.0, T if rests[1] else 0.0)
-            if cruise * (ramps[0] + ramps[1]) / 2.0 > length:
-                break  # no room to reach the cruise speed and stop again
-            law = _law(length, speed, cruise, ramps)
-            ratio, j, kind = _excess(law, derivatives, limits)
-            if ratio <= 1.0:
-                return _with_sections(law, last)
-            last = (ratio, j, kind)
-    return None
-
-
-def _with_sections(law: RestLaw, refused: tuple[float, int, str] | None) -> RestLaw:
-    """The law with its cruise listed as a slow section when it is below 99 % of the commanded
-    speed (named by the limit that refused the next faster cruise)."""
-    if law.cruise >= SLOW_RATIO * law.speed or refused is None:
+    top = 1.0 if all(rests) else min(1.0, flying_cap / speed)
+    if not top > 0.0 or length <= 0.0:
+        return None
+    family = _Family(length, speed, rests, derivatives, limits, top)
+    d, c = _best_ramp(family)
+    if not (np.isfinite(c) and c > 0.0):
+        return None
+    law = family.law(d, c)
+    ratio, joint, where = _peaks(law, derivatives, limits)
+    if ratio.max() > 1.0:  # pragma: no cover - the time scaling is exact on the same grid
+        return None
+    if law.cruise >= SLOW_RATIO * speed:
         return law
+    # slow: named by the limit that binds (the one the time scaling brought to its limit)
+    k = _scale(ratio)[1]
     a = law.stops[0][1] if law.ramps[0] > 0 else 0.0
-    b = law.length - (law.cruise * law.ramps[1] / 2.0)
-    slow = (SlowSection(a, b, law.cruise / law.speed, refused[1], refused[2]),)
-    return replace(law, slow_sections=slow)
+    b = length - law.cruise * law.ramps[1] / 2.0
+    slow = SlowSection(a, b, law.cruise / speed, int(joint[k]), _KINDS[k])
+    return replace(law, slow_sections=(slow,))
