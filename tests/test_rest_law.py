@@ -90,9 +90,14 @@ def test_law_is_the_fastest_within_the_limits(speed: float, rests) -> None:
 
 
 def test_flying_cap_limits_the_cruise() -> None:
-    law = rest_law(LENGTH, 2.0, (True, False), DERIVS, LIMITS, 0.1)
+    law = rest_law(LENGTH, 2.0, (True, False), DERIVS, LIMITS, 0.1, (1, "acceleration"))
     assert law.cruise == pytest.approx(0.1)
     assert law.end_speed == pytest.approx(0.1)
+    # the cap holds the cruise (the ramp is as short as the jerk limit lets it be): the cap's
+    # joint and limit name it
+    assert _peaks(law, DERIVS, LIMITS)[0][2] >= 1.0 - 2 * _LIMIT_MARGIN
+    (x,) = law.slow_sections
+    assert (x.joint, x.limit) == (1, "acceleration")
 
 
 def _piece(q_s: np.ndarray, q_ss: np.ndarray) -> _Piece:

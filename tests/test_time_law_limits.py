@@ -5,7 +5,8 @@ Oracles: the checker's own finite differences of trajectory.csv (``planner.check
 TCP speed from forward kinematics of the written joints against the slow sections a refused plan
 names, and divided differences of the joint a refusal names against the limit it names.  Paths: seeded random sharp polylines on suspended7 (2-8 segments, turns of 25-170 deg,
 segments of 30-400 mm, spraying down, within its reach) at 200-1000 mm/s under each corner rule,
-and the one-stroke raster that broke the jerk limit 41 times over (issue 12).
+and the one-stroke raster that broke the jerk limit 41 times over (issue 12), also with stop
+corners at 600 mm/s (whose flying end the retract move could not leave from).
 """
 
 from __future__ import annotations
@@ -112,8 +113,9 @@ _ORDER = {"velocity": 1, "acceleration": 2, "jerk": 3}
 def _assert_named_limit_is_near(p: Plan, share: float = 0.75) -> None:
     """The joint and limit a speed failure names are what the written output nearly uses up:
     that joint's 1st / 2nd / 3rd divided difference (times k!) reaches ``share`` of its limit
-    within the section (20 mm either side: the smoothing's reach).  assumption: 75 %; a smoothed
-    law keeps 10 % of the jerk limit for speed changes and lowers a little more than asked."""
+    within the section (20 mm either side: the smoothing's reach; a stop-and-go cruise with the
+    stop ramps either side of it, the law the limit shapes).  assumption: 75 %; a smoothed law
+    keeps 10 % of the jerk limit for speed changes and lowers a little more than asked."""
     rate = p.report["rate_hz"]
     limits = {
         "velocity": S7.velocity_limit,
@@ -130,7 +132,13 @@ def _assert_named_limit_is_near(p: Plan, share: float = 0.75) -> None:
             for x in st["slow_sections"]
             if x["s_start_mm"] <= f["s_start_mm"] + 1e-6 and x["s_end_mm"] >= f["s_end_mm"] - 1e-6
         ]
-        near = on[:-1][(s_mid >= x["s_start_mm"] - 20.0) & (s_mid <= x["s_end_mm"] + 20.0)]
+        a, b = x["s_start_mm"], x["s_end_mm"]
+        for stop in st.get("stops", []):  # a stop-and-go cruise: its law's ramps are its reach
+            if abs(stop["s_end_mm"] - a) <= 1e-6:
+                a = stop["s_start_mm"]
+            if abs(stop["s_start_mm"] - b) <= 1e-6:
+                b = stop["s_end_mm"]
+        near = on[:-1][(s_mid >= a - 20.0) & (s_mid <= b + 20.0)]
         k, j = _ORDER[f["limit"]], list(S7.joint_names).index(f["joint"])
         fd = np.diff(p.q[:, j], k) * rate**k  # the k-th difference ends at sample i + k
         rows = np.clip(near - k + 1, 0, fd.size - 1)
@@ -155,8 +163,7 @@ def test_random_sharp_polylines_hold_the_limits_they_claim(seed: int, tmp_path: 
     if not checked.safe:
         assert not p.feasible  # an output beyond a limit never exits 0
     _assert_named_sections_are_measured(p)
-    if rule != "stop":  # (a stop-and-go cruise is named by the limit of the next faster one)
-        _assert_named_limit_is_near(p)
+    _assert_named_limit_is_near(p)
 
 
 #: The one-stroke raster (four 400 mm passes at 80 mm pitch, spraying down at z = -1.7 m) whose
@@ -170,7 +177,9 @@ RASTER = np.array(
 )
 
 
-@pytest.mark.parametrize("speed, rule", [(0.3, "blend"), (0.6, "blend"), (1.0, "split")])
+@pytest.mark.parametrize(
+    "speed, rule", [(0.3, "blend"), (0.6, "blend"), (1.0, "split"), (0.6, "stop")]
+)
 def test_raster_as_one_stroke_is_refused_within_the_limits(
     speed: float, rule: str, tmp_path: Path
 ) -> None:

@@ -174,7 +174,14 @@ def _move(prev: JointState, goal: JointState, limits: JointLimits) -> Move:
 
 def _boundary_cap(piece: _Piece, k: int, limits: JointLimits) -> float:
     """Largest path speed (m/s) at sample ``k`` (0: the start, -1: the end) of a flying end that
-    Ruckig can arrive at (leave from).
+    Ruckig can arrive at (leave from): :func:`_boundary_limit`'s speed."""
+    return _boundary_limit(piece, k, limits)[0]
+
+
+def _boundary_limit(piece: _Piece, k: int, limits: JointLimits) -> tuple[float, int, str]:
+    """Largest path speed (m/s) at sample ``k`` (0: the start, -1: the end) of a flying end that
+    Ruckig can arrive at (leave from), the joint and the limit ("velocity", "acceleration") that
+    set it.
 
     At a constant path speed c the joints there have qd = q_s c and qdd = q_ss c^2; each is
     held to BOUNDARY_HEADROOM of its limit, and so is the velocity that acceleration still
@@ -184,21 +191,22 @@ def _boundary_cap(piece: _Piece, k: int, limits: JointLimits) -> float:
     """
     vlim, alim, jlim = limits.velocity, limits.acceleration, limits.jerk
     qs, qss = piece.q_s[k], piece.q_ss[k]
-    vel = np.min(BOUNDARY_HEADROOM * vlim / np.maximum(np.abs(qs), 1e-12))
-    acc = np.sqrt(np.min(BOUNDARY_HEADROOM * alim / np.maximum(np.abs(qss), 1e-12)))
-    cap = float(min(vel, acc))
+    vel = BOUNDARY_HEADROOM * vlim / np.maximum(np.abs(qs), 1e-12)
+    acc = np.sqrt(BOUNDARY_HEADROOM * alim / np.maximum(np.abs(qss), 1e-12))
+    best = min((float(vel[j]), j, "velocity") for j in range(vel.size))
+    best = min(best, min((float(acc[j]), j, "acceleration") for j in range(acc.size)))
     # f(c) = q_s c + sign q_ss |q_ss| c^4 / (2 jmax): the cap is the first c > 0 where some
     # joint's |f| reaches the head-room (f is continuous from f(0) = 0: every c' below it keeps
     # the head-room too)
     sign = 1.0 if k == -1 or k == len(piece.s) - 1 else -1.0
     quartic = sign * qss * np.abs(qss) / (2.0 * jlim)
-    for a, b, top in zip(qs, quartic, BOUNDARY_HEADROOM * vlim):
+    for j, (a, b, top) in enumerate(zip(qs, quartic, BOUNDARY_HEADROOM * vlim)):
         for rhs in (top, -top):
             roots = np.roots([b, 0.0, 0.0, a, -rhs]) if b != 0.0 else np.roots([a, -rhs])
             real = roots.real[(np.abs(roots.imag) <= 1e-9 * np.abs(roots)) & (roots.real > 0)]
-            if real.size:
-                cap = min(cap, float(real.min()))
-    return cap
+            if real.size and real.min() < best[0]:
+                best = (float(real.min()), j, "velocity")
+    return best
 
 
 def _topp_timing(piece: _Piece, limits: JointLimits) -> StrokeTiming:
@@ -263,9 +271,9 @@ def _piece_timing(
     if not (piece.first and piece.last):  # a stop corner: rest, then go (jerk-limited ramps)
         # only a flying end (the stroke's own start or end) is held to what a move can take
         caps = [
-            _boundary_cap(piece, k, limits) for k, f in ((0, piece.first), (-1, piece.last)) if f
+            _boundary_limit(piece, k, limits) for k, f in ((0, piece.first), (-1, piece.last)) if f
         ]
-        cap = min(caps, default=np.inf)
+        cap, joint, kind = min(caps, default=(np.inf, 0, "velocity"))
         law = rest_law(
             float(piece.s[-1]),
             piece.speed,
@@ -273,6 +281,7 @@ def _piece_timing(
             (d1, d2, spline.derivative(3)),
             (piece.velocity_limit, piece.acceleration_limit, limits.jerk),
             cap,
+            (joint, kind),
         )
         if law is not None:
             return law

@@ -37,9 +37,11 @@ _REFINE_STEPS = 24
 #: the grid samples (the grid sees them to well under that).
 _LIMIT_MARGIN = 1e-3
 _KINDS = ("velocity", "acceleration", "jerk")
-#: Time samples per ramp and per metre of cruise for the limit check (each ramp has its own, so
-#: a short ramp is seen as well as a long one). assumption: dense enough that the smooth law's
-#: extrema are seen to well under 0.1 % (the ramp's jerk peaks at its ends, which are samples).
+#: Time samples per ramp (at least) and per metre of path for the limit check: each ramp has its
+#: own grid, as dense in s as the cruise's at its fastest, so a short ramp is seen as well as a
+#: long one. assumption: 2000 / m = 0.5 mm, a few samples per interval of the joint spline (its
+#: q_sss is piecewise constant, the jerk's spikes are per interval); the ramp's jerk peaks at its
+#: ends, which are samples.
 _RAMP_SAMPLES = 64
 _CRUISE_SAMPLES_PER_M = 2000
 
@@ -123,15 +125,19 @@ def _peaks(
     (dense time grid), the joint where it is reached and the arc length there (m): (3,) each."""
     T0, T1 = law.ramps
     n_cruise = int(_CRUISE_SAMPLES_PER_M * law.length) + 2
+    # a ramp of T s runs at most 1.5 V: n samples uniform in time are 1.5 V T / n apart in s
+    n0, n1 = (
+        max(_RAMP_SAMPLES, int(1.5 * _CRUISE_SAMPLES_PER_M * law.cruise * T) + 2) for T in (T0, T1)
+    )
     # the jerk steps where a ramp meets the cruise: both one-sided values are samples (the
     # ramp's grid ends a hair inside it, the cruise's starts at the step)
     inside = 1.0 - 1e-12
     t_down = law.duration - T1 * inside
     t = np.concatenate(
         [
-            np.linspace(0.0, T0 * inside, _RAMP_SAMPLES if T0 > 0 else 1),
+            np.linspace(0.0, T0 * inside, n0 if T0 > 0 else 1),
             np.linspace(T0, law.duration - T1, n_cruise),
-            np.linspace(t_down, law.duration, _RAMP_SAMPLES if T1 > 0 else 1),
+            np.linspace(t_down, law.duration, n1 if T1 > 0 else 1),
         ]
     )
     s, sd, sdd, sddd = law._parts(t)
@@ -218,6 +224,7 @@ def rest_law(
     derivatives: tuple[Callable, Callable, Callable],
     limits: tuple[FloatArray, FloatArray, FloatArray],
     flying_cap: float,
+    flying_limit: tuple[int, str] = (0, "velocity"),
 ) -> RestLaw | None:
     """The fastest stop-and-go law of a piece (see the module docstring), None when none keeps
     the limits at a cruise speed above 0.
@@ -236,6 +243,8 @@ def rest_law(
         Joint velocity, acceleration and jerk limits (dof,) each.
     flying_cap
         Largest path speed (m/s) at an open (flying) end (ignored when both ends rest).
+    flying_limit
+        The joint and limit that set ``flying_cap`` (they name a cruise it slows).
     """
     top = 1.0 if all(rests) else min(1.0, flying_cap / speed)
     if not top > 0.0 or length <= 0.0:
@@ -250,9 +259,11 @@ def rest_law(
         return None
     if law.cruise >= SLOW_RATIO * speed:
         return law
-    # slow: named by the limit that binds (the one the time scaling brought to its limit)
+    # slow: named by the limit that binds (the one the time scaling brought to its limit), or
+    # by the one of the flying end's cap when that is what holds the cruise
     k = _scale(ratio)[1]
+    named = (int(joint[k]), _KINDS[k]) if c < top * (1.0 - 1e-9) else flying_limit
     a = law.stops[0][1] if law.ramps[0] > 0 else 0.0
     b = length - law.cruise * law.ramps[1] / 2.0
-    slow = SlowSection(a, b, law.cruise / speed, int(joint[k]), _KINDS[k])
+    slow = SlowSection(a, b, law.cruise / speed, *named)
     return replace(law, slow_sections=(slow,))
