@@ -166,7 +166,15 @@ class _Family:
     """The stop-and-go laws of a piece with ramps of ``d`` m of path each: the law at the
     commanded speed, time-scaled by the largest c <= ``top`` that keeps the limits."""
 
-    def __init__(self, length, speed, rests, derivatives, limits, top) -> None:  # noqa: ANN001
+    def __init__(
+        self,
+        length: float,
+        speed: float,
+        rests: tuple[bool, bool],
+        derivatives: tuple[Callable, Callable, Callable],
+        limits: tuple[FloatArray, FloatArray, FloatArray],
+        top: float,
+    ) -> None:
         self.length, self.speed, self.rests, self.top = length, speed, rests, top
         self.derivatives, self.limits = derivatives, limits
 
