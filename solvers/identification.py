@@ -268,7 +268,10 @@ def _swarm_cost(phi: FloatArray, tt: FloatArray) -> Callable[[FloatArray], Float
     target = tt[:, None, :]
 
     def cost(x: FloatArray) -> FloatArray:  # x (J, P, 3) -> (J, P)
-        return np.mean(np.abs(np.matmul(x, phi_t) - target), axis=2)
+        r = np.matmul(x, phi_t)  # the same operations in place: one (J, P, K) buffer, not three
+        r -= target
+        np.abs(r, out=r)
+        return np.mean(r, axis=2)
 
     return cost
 
