@@ -6,23 +6,14 @@ Exit codes: 0 success, 1 infeasible or unsafe result, 2 bad input or usage, 130 
 
 from __future__ import annotations
 
-import os
+import argparse
+import sys
+from collections.abc import Callable
+from os import environ  # for one BLAS thread before numpy loads: small matrices, expm 60x faster
+from pathlib import Path
+from typing import NamedTuple
 
-# One BLAS / OpenMP thread unless the user asks otherwise, set before numpy is first imported (the
-# pools read these at load time): this program's linear algebra is on small matrices (7x7 joint
-# spaces, 3-column fits, 21x21 expm in planner.sim.stability), where a thread pool's hand-off
-# costs far more than the work -- measured: `simulate --controller dff`'s 100 scipy expm calls
-# take 13 ms each with the default pool against 0.15 ms with one thread (1.4 s of a 60 s run),
-# and `plan --workers` processes would oversubscribe the cores.
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
-
-import argparse  # noqa: E402
-import sys  # noqa: E402
-from collections.abc import Callable  # noqa: E402
-from pathlib import Path  # noqa: E402
-from typing import NamedTuple  # noqa: E402
-
+environ |= {v: environ.get(v, "1") for v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
 from planner import EXAMPLES_DIR  # noqa: E402
 from planner.commands import OneLineParser, cli_integer, cli_number  # noqa: E402
 
