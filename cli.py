@@ -560,7 +560,7 @@ def _run(args: argparse.Namespace) -> int:
 def _cmd_plan(args) -> int:
     from dataclasses import replace
 
-    from planner.commands import plan_coat, plan_verify, print_coat, verify_options
+    from planner.commands import plan_coat, plan_overrides, plan_verify, print_coat, verify_options
     from planner.io.job import check_bounds, parse_spin, read_job, speed_options
     from planner.io.outputs import summary, write_plan
     from planner.io.plausibility import emit, input_warnings
@@ -588,18 +588,7 @@ def _cmd_plan(args) -> int:
     progress = show_progress(args.progress)  # default: a progress bar on an interactive terminal
     with out:
         src = Path(args.input)
-        overrides = {
-            "robot": args.robot,
-            "speed": args.speed,
-            "redundancy": args.redundancy,
-            "spin": args.spin,
-            "rate": args.rate,
-            "solver": args.solver,
-            "clearance_margin": args.clearance_margin,
-            "tolerance": args.path_tolerance_mm,
-            "min_speed_ratio": args.min_speed_ratio,
-            "corner_tolerance": args.corner_tolerance_mm,
-        }
+        overrides = plan_overrides(args)
         if src.suffix.lower() == ".toml":
             job = read_job(src, overrides)
             robot, path, opts = job.robot, job.path, replace(job.options, progress=progress)

@@ -246,8 +246,27 @@ def failure_plot_arg(parser: Any) -> None:
     )
 
 
+def plan_overrides(args: Any) -> dict[str, Any]:
+    """``plan``'s command-line values that override a job file's (None: not given; mm, mm/s as
+    typed, converted by :func:`planner.io.job.read_job` and :func:`~planner.io.job.speed_options`)."""
+    return {
+        "robot": args.robot,
+        "speed": args.speed,
+        "redundancy": args.redundancy,
+        "spin": args.spin,
+        "rate": args.rate,
+        "solver": args.solver,
+        "clearance_margin": args.clearance_margin,
+        "tolerance": args.path_tolerance_mm,
+        "min_speed_ratio": args.min_speed_ratio,
+        "corner_tolerance": args.corner_tolerance_mm,
+        "corner_rule": args.corner_rule,
+    }
+
+
 def speed_args(parser: Any) -> None:
-    """``plan``'s spray speed requirement and corner tolerance (their defaults from PlanOptions)."""
+    """``plan``'s spray speed requirement, corner rule and corner tolerance (their defaults from
+    PlanOptions)."""
     from planner.pipeline import PlanOptions
 
     parser.add_argument(
@@ -264,6 +283,14 @@ def speed_args(parser: Any) -> None:
         help="largest deviation of a corner blend sized to the robot from the input path, mm "
         f"(default {PlanOptions.corner_tolerance * 1000:g}, an assumption: like a controller "
         "zone)",
+    )
+    parser.add_argument(
+        "--corner-rule",
+        choices=("blend", "stop", "split"),
+        help="at a sharp corner inside a stroke: blend (round it, sized to the robot), stop (the "
+        "gun stops and goes) or split (end the stroke, gun-off turn-around outside the painted "
+        f"area, as painters raster) (default: the job's [path_options], else "
+        f"{PlanOptions.corner_rule})",
     )
 
 

@@ -192,7 +192,7 @@ def corner_note(sp_: Any, section: dict, sizes: list[CornerSize]) -> str | None:
         why = {
             "tolerance": "its deviation is at the corner tolerance",
             "segment": "its neighbouring segments leave no more room; corner_rule = "
-            '"split" turns around outside the painted area instead',
+            '"split" (plan --corner-rule split) turns around outside the painted area instead',
             "rounds": "the sizing rounds ran out",
             None: "not enlarged",
         }[sizes[k].bound if k < len(sizes) else None]

@@ -100,6 +100,30 @@ def test_cli_infeasible_speed_writes_report_only(tmp_path, capsys) -> None:
     assert rep["min_speed_ratio_required"] == pytest.approx(0.95)
 
 
+def test_cli_corner_rule_split_holds_the_speed_where_blend_cannot(tmp_path) -> None:
+    """``--corner-rule split`` on a CSV (no job file): the L's corner, too sharp to blend at
+    300 mm/s within 2 mm, becomes a gun-off turn-around; the report states the rule and two
+    strokes, each spraying at the commanded speed, and ``--corner-rule`` overrides a job's."""
+    src = tmp_path / "L.csv"
+    rows = "\n".join(f"{x * 1000:.1f},{y * 1000:.1f},{z * 1000:.1f},0,0,-1" for x, y, z in L_SHAPE)
+    src.write_text("x,y,z,nx,ny,nz\n" + rows + "\n")
+    args = ["plan", str(src), "--robot", "suspended7", "--speed", "300", "--no-plots"]
+    blend = cli.main([*args, "--corner-tolerance-mm", "2", "-o", str(tmp_path / "b")])
+    split = cli.main([*args, "--corner-rule", "split", "-o", str(tmp_path / "s")])
+    assert (blend, split) == (1, 0)
+    rep = json.loads((tmp_path / "s" / "report.json").read_text())
+    assert len(rep["strokes"]) == 2 and rep["min_speed_ratio"] >= 0.95
+    job = tmp_path / "L.toml"
+    job.write_text(
+        f'robot = "suspended7"\nspeed = 300.0\npath = "{src.name}"\n'
+        '[path_options]\ncorner_rule = "stop"\n'
+    )
+    from planner.io.job import read_job
+
+    assert read_job(job).options.corner_rule == "stop"
+    assert read_job(job, {"corner_rule": "split"}).options.corner_rule == "split"
+
+
 @pytest.mark.parametrize(
     "flag,value",
     [

@@ -222,8 +222,9 @@ def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
 
 
 def speed_options(top: TomlTable | None, ov: dict[str, Any], popts: PlanOptions) -> PlanOptions:
-    """``popts`` with ``min_speed_ratio`` in (0, 1] and ``corner_tolerance`` > 0 mm (the CLI's
-    ``--min-speed-ratio`` and ``--corner-tolerance-mm`` first, then the job's ``top``, if any)."""
+    """``popts`` with ``min_speed_ratio`` in (0, 1], ``corner_tolerance`` > 0 mm and the
+    ``corner_rule`` (the CLI's ``--min-speed-ratio``, ``--corner-tolerance-mm`` and
+    ``--corner-rule`` first, then the job's ``top``, if any)."""
     ratio = ov.get("min_speed_ratio")
     if ratio is None and top is None:
         ratio = popts.min_speed_ratio
@@ -239,7 +240,10 @@ def speed_options(top: TomlTable | None, ov: dict[str, Any], popts: PlanOptions)
             f"expected a tolerance >= 0 mm, found {tol}", where="--corner-tolerance-mm"
         )
     tol = popts.corner_tolerance if tol is None else tol / 1000.0
-    return replace(popts, min_speed_ratio=float(ratio), corner_tolerance=tol)
+    rule = ov.get("corner_rule") or popts.corner_rule
+    if rule not in ("blend", "stop", "split"):
+        raise InputError(f"expected blend, stop or split, found {rule!r}", where="--corner-rule")
+    return replace(popts, min_speed_ratio=float(ratio), corner_tolerance=tol, corner_rule=rule)
 
 
 def _spin(top: TomlTable, given: str | None) -> str | float:
