@@ -23,7 +23,7 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(PY) -m ruff check .
 	$(PY) -m ruff format --check .
-	$(PY) -m pytest -q -p no:cacheprovider
+	$(PY) -m pytest -q -n auto --dist loadfile -p no:cacheprovider
 
 bench: $(STAMP)
 	$(PY) cli.py bench
