@@ -99,21 +99,6 @@ def _args() -> dict[str, tuple[Callable[..., Path], dict[str, Any]]]:
     }
 
 
-@pytest.fixture
-def captured(monkeypatch: pytest.MonkeyPatch) -> list[matplotlib.figure.Figure]:
-    """Figures the module closes (after saving), kept for inspection of what was drawn."""
-    figs: list[matplotlib.figure.Figure] = []
-    real_close = plots.plt.close
-
-    def close(fig: Any = None) -> None:
-        if isinstance(fig, matplotlib.figure.Figure):
-            figs.append(fig)
-        real_close(fig)
-
-    monkeypatch.setattr(plots.plt, "close", close)
-    return figs
-
-
 def _check_png(path: Path) -> np.ndarray:
     raw = path.read_bytes()
     assert raw[:8] == PNG_SIGNATURE

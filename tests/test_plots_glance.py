@@ -9,32 +9,16 @@ from __future__ import annotations
 from types import SimpleNamespace
 from typing import Any
 
-import matplotlib.figure
 import numpy as np
 import pytest
 
 import robots
-from planner.io import outputs, plots
+from planner.io import outputs
 from planner.io.plots import plot_clearance, plot_indicators, plot_path_3d, plot_redundancy
 from planner.pipeline import tcp_speed
 from robots.errors import InputError
 
 M = 90
-
-
-@pytest.fixture
-def captured(monkeypatch: pytest.MonkeyPatch) -> list[matplotlib.figure.Figure]:
-    """Figures the plots close after saving, kept to inspect what was drawn."""
-    figs: list[matplotlib.figure.Figure] = []
-    real_close = plots.plt.close
-
-    def close(fig: Any = None) -> None:
-        if isinstance(fig, matplotlib.figure.Figure):
-            figs.append(fig)
-        real_close(fig)
-
-    monkeypatch.setattr(plots.plt, "close", close)
-    return figs
 
 
 def _vlines(ax: Any) -> list[float]:

@@ -14,9 +14,7 @@ import json
 import math
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Any
 
-import matplotlib.figure
 import numpy as np
 import pytest
 import tomllib
@@ -33,21 +31,6 @@ from planner.path.patterns import shell_mesh
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ROOT / "examples"
-
-
-@pytest.fixture
-def captured(monkeypatch: pytest.MonkeyPatch) -> list[matplotlib.figure.Figure]:
-    """Figures the plots close after saving, kept to inspect what was drawn."""
-    figs: list[matplotlib.figure.Figure] = []
-    real_close = plots.plt.close
-
-    def close(fig: Any = None) -> None:
-        if isinstance(fig, matplotlib.figure.Figure):
-            figs.append(fig)
-        real_close(fig)
-
-    monkeypatch.setattr(plots.plt, "close", close)
-    return figs
 
 
 def _bbox(tri: np.ndarray) -> np.ndarray:
