@@ -166,33 +166,35 @@ def _check_state_in_limits(
 
 class _Bounds:
     """What :func:`_states_within` compares with, computed once per set of limits (Python
-    floats): the |qd| and |qdd| bounds with their slack, laid out as the stacked states
-    (start qd, start qdd, goal qd, goal qdd); per joint of both ends the velocity bound, the
-    jerk denominator 2 jmax and the sign (+1 at the start, -1 at the goal) of the acceleration's
-    drive on the velocity."""
+    floats): per joint the velocity bound with its slack and its negative, the same for the
+    acceleration, and the jerk denominator 2 jmax of the acceleration's drive on the velocity."""
 
     def __init__(self, vmax: FloatArray, amax: FloatArray, jmax: FloatArray, key: Any) -> None:
         v_top = [x * (1.0 + _STATE_RTOL) for x in vmax.tolist()]
         a_top = [x * (1.0 + _STATE_RTOL) for x in amax.tolist()]
         twice_j = [2.0 * x for x in jmax.tolist()]
-        self.top = v_top + a_top + v_top + a_top
-        self.drive = list(
-            zip(v_top + v_top, twice_j + twice_j, [1.0] * len(v_top) + [-1.0] * len(v_top))
-        )
+        self.per_joint = [(v, -v, a, -a, j) for v, a, j in zip(v_top, a_top, twice_j)]
         self.key = key  # the limits' bytes (None: not cached)
 
 
-def _states_within(start: JointState, goal: JointState, bounds: _Bounds) -> bool:
-    """Whether both states pass :func:`_check_state_in_limits`: the same float64 comparisons,
-    in one pass over both ends (that function then names the joint when one fails)."""
-    qd, qdd = start.qd.tolist() + goal.qd.tolist(), start.qdd.tolist() + goal.qdd.tolist()
-    n = len(qd) // 2
-    stacked = qd[:n] + qdd[:n] + qd[n:] + qdd[n:]
-    for x, top in zip(stacked, bounds.top):
-        if abs(x) > top:
-            return False
-    for v, a, (v_top, twice_j, sign) in zip(qd, qdd, bounds.drive):
-        if abs(v + sign * a * abs(a) / twice_j) > v_top:
+def _states_within(
+    s_qd: list[float], s_qdd: list[float], g_qd: list[float], g_qdd: list[float], bounds: _Bounds
+) -> bool:
+    """Whether the start (``s_``) and goal (``g_``) rates pass :func:`_check_state_in_limits`:
+    the same float64 comparisons, one pass over the joints (that function then names the joint
+    when one fails).  For finite x and t > 0, ``-t <= x <= t`` is ``not abs(x) > t``; at the goal
+    ``v - a|a| / 2j`` is, bit for bit, ``v + (-1.0 * a)|a| / 2j``."""
+    for v0, a0, v1, a1, (vt, neg_vt, at, neg_at, twice_j) in zip(
+        s_qd, s_qdd, g_qd, g_qdd, bounds.per_joint
+    ):
+        if not (
+            neg_vt <= v0 <= vt
+            and neg_vt <= v1 <= vt
+            and neg_at <= a0 <= at
+            and neg_at <= a1 <= at
+            and neg_vt <= v0 + a0 * abs(a0) / twice_j <= vt
+            and neg_vt <= v1 - a1 * abs(a1) / twice_j <= vt
+        ):
             return False
     return True
 
@@ -200,23 +202,25 @@ def _states_within(start: JointState, goal: JointState, bounds: _Bounds) -> bool
 _FLOAT64 = np.dtype(np.float64)
 
 #: Limits validated before, by their bytes (every move of a plan has the same robot's limits):
-#: the checked arrays, their Python lists and their _Bounds.  Bounded: cleared when it grows
-#: past a few robots.
-_LIMITS_SEEN: dict[bytes, tuple[tuple, tuple, _Bounds]] = {}
+#: the checked arrays' Python lists and their _Bounds.  Bounded: cleared when it grows past a
+#: few robots.
+_LIMITS_SEEN: dict[bytes, tuple[tuple[list[float], ...], _Bounds]] = {}
 
 
-def _checked_limits(velocity: ArrayLike, acceleration: ArrayLike, jerk: ArrayLike, dof: int):
-    """The three limit vectors checked (> 0, finite, (dof,)) and as lists; cached by value."""
-    given = (velocity, acceleration, jerk)
-    key = None
+def _checked_limits(
+    velocity: ArrayLike, acceleration: ArrayLike, jerk: ArrayLike, dof: int
+) -> tuple[tuple[list[float], ...], _Bounds]:
+    """The three limit vectors checked (> 0, finite, (dof,)) as lists, and their bounds; cached
+    by value (the fast path: float64 arrays of shape (dof,), whose bytes are the key)."""
     f8, shape = _FLOAT64, (dof,)
+    key = None
     if (
-        type(velocity) is np.ndarray
-        and type(acceleration) is np.ndarray
-        and type(jerk) is np.ndarray
-        and velocity.dtype == f8
-        and acceleration.dtype == f8
-        and jerk.dtype == f8
+        velocity.__class__ is np.ndarray
+        and acceleration.__class__ is np.ndarray
+        and jerk.__class__ is np.ndarray
+        and velocity.dtype is f8  # the native float64 dtype is one object; others: slow path
+        and acceleration.dtype is f8
+        and jerk.dtype is f8
         and velocity.shape == shape
         and acceleration.shape == shape
         and jerk.shape == shape
@@ -226,8 +230,9 @@ def _checked_limits(velocity: ArrayLike, acceleration: ArrayLike, jerk: ArrayLik
         if hit is not None:
             return hit
     names = ("velocity_limit", "acceleration_limit", "jerk_limit")
+    given = (velocity, acceleration, jerk)
     arrays = tuple(_frozen(_positive_limits(x, n, dof)) for x, n in zip(given, names))
-    out = (arrays, tuple(x.tolist() for x in arrays), _Bounds(*arrays, key))
+    out = (tuple(x.tolist() for x in arrays), _Bounds(*arrays, key))
     if key is not None:
         if len(_LIMITS_SEEN) >= 16:
             _LIMITS_SEEN.clear()
@@ -237,12 +242,13 @@ def _checked_limits(velocity: ArrayLike, acceleration: ArrayLike, jerk: ArrayLik
 
 def _checked_ends(start: JointState, goal: JointState) -> int:
     """The number of joints of ``start`` and ``goal`` (which must agree)."""
-    if not isinstance(start, JointState) or not isinstance(goal, JointState):
-        raise InputError(
-            f"expected JointState start and goal, found {type(start).__name__} "
-            f"and {type(goal).__name__}",
-            where="start/goal",
-        )
+    if start.__class__ is not JointState or goal.__class__ is not JointState:
+        if not isinstance(start, JointState) or not isinstance(goal, JointState):
+            raise InputError(
+                f"expected JointState start and goal, found {type(start).__name__} "
+                f"and {type(goal).__name__}",
+                where="start/goal",
+            )
     dof = len(start.q)
     if len(goal.q) != dof:
         raise InputError(
@@ -251,73 +257,48 @@ def _checked_ends(start: JointState, goal: JointState) -> int:
     return dof
 
 
-#: Ruckig objects per joint count, reused by every move (their construction and the input's
-#: allocation cost more than a small move's calculation): (Ruckig, InputParameter, Trajectory).
-_RUCKIG_CACHE: dict[int, tuple[Any, Any, Any]] = {}
+class _RuckigSlot:
+    """Ruckig's objects for one joint count, reused by every move (their construction and the
+    input's allocation cost more than a small move's calculation), and what a call compares
+    with, looked up once: the Trajectory class, the results that mean success, the invalid-input
+    result, Ruckig's error type, and the key (limits' bytes) last written into ``inp``."""
+
+    __slots__ = ("otg", "inp", "trajectory", "ok", "invalid", "error", "key")
+
+    def __init__(self, ruckig: Any, dof: int) -> None:
+        self.otg, self.inp = ruckig.Ruckig(dof), ruckig.InputParameter(dof)
+        self.trajectory = ruckig.Trajectory
+        self.ok = (ruckig.Result.Working, ruckig.Result.Finished)
+        self.invalid = ruckig.Result.ErrorInvalidInput
+        self.error = ruckig.RuckigError
+        self.key: bytes | None = None
 
 
-def _ruckig_objects(ruckig: Any, dof: int) -> tuple[Any, Any, Any]:
-    """The reused (Ruckig, InputParameter, Trajectory) of ``dof`` joints."""
-    objs = _RUCKIG_CACHE.get(dof)
-    if objs is None:
-        objs = (ruckig.Ruckig(dof), ruckig.InputParameter(dof), ruckig.Trajectory(dof))
-        _RUCKIG_CACHE[dof] = objs
-    return objs
+#: The reused Ruckig objects, by joint count.
+_RUCKIG_SLOTS: dict[int, _RuckigSlot] = {}
 
 
-def _ruckig_input(
-    ruckig: Any,
-    start: JointState,
-    goal: JointState,
-    limits: tuple[FloatArray, FloatArray, FloatArray],
-    t_min: float,
-    inp: Any = None,
-    key: bytes | None = None,
-) -> Any:
-    """Ruckig's input parameters for the move from ``start`` to ``goal`` (written into ``inp``
-    when given, every field set, so nothing of an earlier move remains; the limits are not
-    written again when ``key``, their bytes, is the one last written into this ``inp``)."""
-    vmax, amax, jmax = limits
-    if inp is None:
-        inp, key = ruckig.InputParameter(len(start.q)), None
-    inp.current_position, inp.current_velocity, inp.current_acceleration = (
-        start.q.tolist(),
-        start.qd.tolist(),
-        start.qdd.tolist(),
-    )
-    inp.target_position, inp.target_velocity, inp.target_acceleration = (
-        goal.q.tolist(),
-        goal.qd.tolist(),
-        goal.qdd.tolist(),
-    )
-    if key is None or _LIMITS_WRITTEN.get(id(inp)) != key:
-        inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
-            vmax.tolist(),
-            amax.tolist(),
-            jmax.tolist(),
-        )
-        if key is not None:
-            _LIMITS_WRITTEN[id(inp)] = key
-    inp.minimum_duration = t_min if t_min > 0.0 else None
-    return inp
+def _ruckig_slot(dof: int) -> _RuckigSlot:
+    """The reused :class:`_RuckigSlot` of ``dof`` joints (ruckig imported on first use)."""
+    slot = _RUCKIG_SLOTS.get(dof)
+    if slot is None:
+        import ruckig
+
+        slot = _RUCKIG_SLOTS[dof] = _RuckigSlot(ruckig, dof)
+    return slot
 
 
-#: The limits' bytes last written into each reused InputParameter (by id; the reused objects of
-#: _RUCKIG_CACHE live as long as the module).
-_LIMITS_WRITTEN: dict[int, bytes | None] = {}
-
-
-def _calculate(ruckig: Any, inp: Any, dof: int, objs: tuple[Any, Any, Any] | None = None) -> Any:
-    """Ruckig's offline trajectory for ``inp``, or an error saying why there is none (in the
-    reused Ruckig and Trajectory of ``objs`` when given)."""
-    otg, _, traj = objs if objs is not None else (ruckig.Ruckig(dof), None, ruckig.Trajectory(dof))
+def _calculate(slot: _RuckigSlot, dof: int) -> Any:
+    """Ruckig's offline trajectory for the slot's input (a fresh Trajectory: the move keeps
+    it), or an error saying why there is none."""
+    traj = slot.trajectory(dof)
     try:
-        result = otg.calculate(inp, traj)
-    except ruckig.RuckigError as exc:
+        result = slot.otg.calculate(slot.inp, traj)
+    except slot.error as exc:
         raise InfeasibleError(f"connect: Ruckig found no trajectory: {_summary(exc)}") from None
-    if result == ruckig.Result.ErrorInvalidInput:
-        raise InputError("Ruckig rejected the input (limits or states)", where="connect")
-    if result not in (ruckig.Result.Working, ruckig.Result.Finished):
+    if result not in slot.ok:
+        if result == slot.invalid:
+            raise InputError("Ruckig rejected the input (limits or states)", where="connect")
         raise InfeasibleError(f"connect: Ruckig found no trajectory ({result})")
     return traj
 
@@ -402,17 +383,44 @@ def connect(
         A boundary state whose acceleration must overshoot the velocity limit, or Ruckig
         finds no trajectory.
     """
-    import ruckig
-
     dof = _checked_ends(start, goal)
-    limits, lists, bounds = _checked_limits(velocity_limit, acceleration_limit, jerk_limit, dof)
+    lists, bounds = _checked_limits(velocity_limit, acceleration_limit, jerk_limit, dof)
     t_min = 0.0 if min_duration.__class__ is float and min_duration == 0.0 else None
     if t_min is None:
         t_min = _scalar(min_duration, "min_duration", strict=False)
-    if not _states_within(start, goal, bounds):  # which joint, and why (raises)
+    # each array to a list once: for the check and for Ruckig (lists are its fastest input)
+    s_qd, s_qdd, g_qd, g_qdd = (
+        start.qd.tolist(),
+        start.qdd.tolist(),
+        goal.qd.tolist(),
+        goal.qdd.tolist(),
+    )
+    if not _states_within(s_qd, s_qdd, g_qd, g_qdd, bounds):  # which joint, and why (raises)
         _check_state_in_limits(start, "start", lists, at_start=True)
         _check_state_in_limits(goal, "goal", lists, at_start=False)
-    otg, inp, _ = _ruckig_objects(ruckig, dof)
-    inp = _ruckig_input(ruckig, start, goal, limits, t_min, inp, bounds.key)
-    traj = _calculate(ruckig, inp, dof, (otg, inp, ruckig.Trajectory(dof)))
-    return Move(float(traj.duration), start, goal, traj)
+    slot = _RUCKIG_SLOTS.get(dof) or _ruckig_slot(dof)
+    inp = slot.inp  # every field written, so nothing of an earlier move remains
+    inp.current_position, inp.current_velocity, inp.current_acceleration = (
+        start.q.tolist(),
+        s_qd,
+        s_qdd,
+    )
+    inp.target_position, inp.target_velocity, inp.target_acceleration = (
+        goal.q.tolist(),
+        g_qd,
+        g_qdd,
+    )
+    key = bounds.key
+    if key is None or slot.key != key:  # the limits, unless these are the ones last written
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = lists
+        slot.key = key
+    inp.minimum_duration = t_min if t_min > 0.0 else None
+    traj = _calculate(slot, dof)
+    move = _new_move(Move)
+    move.__dict__.update(duration=float(traj.duration), start=start, goal=goal, trajectory=traj)
+    return move
+
+
+#: A Move without its dataclass __init__ (which sets the four fields one frozen setattr at a
+#: time): :func:`connect` fills its __dict__ with the same four fields at once.
+_new_move = object.__new__
