@@ -2,8 +2,13 @@
 
 100 seeded random 7-joint moves between states with non-zero velocity (positions in [-1, 1] rad,
 rates in [-0.3, 0.3] rad/s, limits 1.5 rad/s, 5 rad/s^2, 40 rad/s^3: assumption, the order of
-suspended7's).  Each move is timed as the best of 30 interleaved repeats; the table gives the
-median over the moves and the worst move.  Target: ``connect`` <= 2x Ruckig per move.
+suspended7's).  Each move is timed as the best of 30 repeats (wall, per call); the table gives
+the median over the moves and the worst move, and the mean CPU time per call over all moves and
+30 more repeats of each (``time.process_time`` around the loop: allocation and freeing included,
+which the best of 30 may skip).  Both sides get the same states and limits; Ruckig's side writes
+the six state vectors as lists into one reused InputParameter and calculates into one reused
+Trajectory, ``connect`` returns a Move holding a Trajectory of its own.  Target: ``connect`` <= 2x
+Ruckig per move.
 ``connect`` reads a move's pieces (for sampling) on their first use, not inside the call: that
 cost is timed separately and reported, since a plan pays it when it samples the move.
 
@@ -37,8 +42,17 @@ def _moves(rng: np.random.Generator) -> list[tuple[JointState, JointState]]:
     return [(state(), state()) for _ in range(MOVES)]
 
 
+def _cpu_per_call(call, a: JointState, b: JointState) -> float:
+    """Mean CPU time (s) of ``call(a, b)`` over REPEATS calls."""
+    c0 = time.process_time()
+    for _ in range(REPEATS):
+        call(a, b)
+    return (time.process_time() - c0) / REPEATS
+
+
 def run() -> dict[str, float]:
-    """Median and worst ratio, and the medians in us (connect, Ruckig, pieces on first use)."""
+    """Median and worst ratio, the medians in us (connect, Ruckig, pieces on first use), and the
+    mean CPU time per call in us of each side and their ratio."""
     vmax, amax, jmax = np.full(DOF, 1.5), np.full(DOF, 5.0), np.full(DOF, 40.0)
     otg, inp, traj = ruckig.Ruckig(DOF), ruckig.InputParameter(DOF), ruckig.Trajectory(DOF)
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = (
@@ -47,18 +61,24 @@ def run() -> dict[str, float]:
         jmax.tolist(),
     )
 
-    def ours(a: JointState, b: JointState) -> float:
-        t0 = time.perf_counter()
+    def ours_call(a: JointState, b: JointState) -> None:
         connect(a, b, vmax, amax, jmax)
-        return time.perf_counter() - t0
 
-    def theirs(a: JointState, b: JointState) -> float:
-        t0 = time.perf_counter()
+    def theirs_call(a: JointState, b: JointState) -> None:
         inp.current_position, inp.current_velocity = a.q.tolist(), a.qd.tolist()
         inp.current_acceleration = a.qdd.tolist()
         inp.target_position, inp.target_velocity = b.q.tolist(), b.qd.tolist()
         inp.target_acceleration = b.qdd.tolist()
         otg.calculate(inp, traj)
+
+    def ours(a: JointState, b: JointState) -> float:
+        t0 = time.perf_counter()
+        ours_call(a, b)
+        return time.perf_counter() - t0
+
+    def theirs(a: JointState, b: JointState) -> float:
+        t0 = time.perf_counter()
+        theirs_call(a, b)
         return time.perf_counter() - t0
 
     def pieces(a: JointState, b: JointState) -> float:
@@ -67,13 +87,18 @@ def run() -> dict[str, float]:
         move.knots  # noqa: B018  (the pieces are read here, on first use)
         return time.perf_counter() - t0
 
-    ours_s, theirs_s, pieces_s = [], [], []
+    ours_s, theirs_s, pieces_s, cpu_o, cpu_t = [], [], [], 0.0, 0.0
     for a, b in _moves(np.random.default_rng(0)):
         ours_s.append(min(ours(a, b) for _ in range(REPEATS)))
         theirs_s.append(min(theirs(a, b) for _ in range(REPEATS)))
         pieces_s.append(min(pieces(a, b) for _ in range(10)))
+        cpu_o += _cpu_per_call(ours_call, a, b) / MOVES
+        cpu_t += _cpu_per_call(theirs_call, a, b) / MOVES
     o, t, p = np.array(ours_s), np.array(theirs_s), np.array(pieces_s)
     return {
+        "cpu_connect_us": cpu_o * 1e6,
+        "cpu_ruckig_us": cpu_t * 1e6,
+        "cpu_ratio": cpu_o / cpu_t,
         "connect_us": float(np.median(o) * 1e6),
         "ruckig_us": float(np.median(t) * 1e6),
         "pieces_us": float(np.median(p) * 1e6),
@@ -90,6 +115,10 @@ def main() -> None:
     print(
         f"| {r['connect_us']:.1f} | {r['ruckig_us']:.1f} | {r['ratio_median']:.2f} / "
         f"{r['ratio_worst']:.2f} | <= {TARGET:g}x | {met} |"
+    )
+    print(
+        f"mean CPU per call: connect {r['cpu_connect_us']:.1f} us, Ruckig {r['cpu_ruckig_us']:.1f} "
+        f"us, ratio {r['cpu_ratio']:.2f}"
     )
     print(
         f"pieces read on first use (when a plan samples the move): {r['pieces_us']:.1f} us median; "
