@@ -147,7 +147,7 @@ def test_the_nlp_clearance_rows_predict_the_distances_to_first_order(s7):
     opts = RedundancyOptions()
     B = _basis(s, opts.knot_spacing)
     Q = dq_dr(s7, q, T)
-    C, low = _clearance_rows(scene, opts, q, Q, B)
+    C, low = _clearance_rows(scene, opts, q, [(Q, B)])
     rows = scene.distance_rows(q, opts.clearance_influence, opts.clearance_margin, dq_dr=Q)
     assert C.shape[0] == rows.sample.size > 0
     assert np.all(low <= 0.0)  # the QP's path is clear of the margin here: no pair must move

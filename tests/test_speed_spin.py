@@ -16,7 +16,7 @@ import pytest
 
 import robots
 from benchmarks.cases import seed001_paths, seed002_puma_path
-from planner.path import resample
+from planner.path import patterns, resample
 from planner.path.poses import tcp_poses
 from planner.pipeline import PlanOptions, plan, unique_samples
 from planner.redundancy import RedundancyOptions
@@ -88,21 +88,26 @@ def test_free_spin_keeps_the_tcp_and_spray_axis_exact(offset6, circle_plans):
         assert np.ptp(sp_.spin) > 0.0
 
 
-@pytest.mark.parametrize("fixture", ["spray6-offset-tool.toml", "puma-rail-offset-tool.toml"])
+@pytest.mark.parametrize(
+    "fixture",
+    ["spray6-offset-tool.toml", "puma-rail-offset-tool.toml", "suspended7-offset-tool.toml"],
+)
 def test_spin_columns_of_the_nlp_agree_with_finite_differences(fixture):
     """The NLP's constraints are the joint path q and its path derivatives q', q'', q''' (times
     powers of sd), linear in the unknowns: their columns for the spin coefficients against
-    central differences of the closed-form IK of the turned poses (the rail, if any, held)."""
+    central differences of the closed-form IK of the turned poses (the rail or arm angle held)."""
     robot = robots.load(Path(__file__).parent / "fixtures" / fixture)
     if robot.redundancy is None:
         path, v = seed001_paths()["s001-circle"]
+    elif robot.redundancy == "arm_angle":
+        path, v = patterns.circle(), 0.2
     else:
         path, v = seed002_puma_path(), 0.25
     st = resample(path.strokes[0], 0.005, default_speed=v)
     T = tcp_poses(st.points, st.axes)
     opts = RedundancyOptions(method="qp", spin="free")
     base = resolve(robot, T, st.s, st.speed, opts, free_spin=True)
-    assert base.feasible and spin_unknown(robot, opts, base, None)
+    assert base.feasible and spin_unknown(robot, opts, base)
     rng = np.random.default_rng(12)
     phi0 = 0.2 * np.sin(3 * st.s)  # rad: a turned start, not the reference
     turned = rotate_about_z(T, phi0)
@@ -111,9 +116,9 @@ def test_spin_columns_of_the_nlp_agree_with_finite_differences(fixture):
     basis = _basis(st.s, opts.knot_spacing)
     window = np.arange(20, st.s.size - 20)
     made = _step_for(robot, T, st.s, best, basis, window, v, True)
-    step, (lo, hi), (cols, spin_cols), Q = made
-    assert (Q is None) == (robot.redundancy is None) and spin_cols.size
-    first = 0 if Q is None else cols.size  # the spin's coefficients follow the redundancy's
+    step, (lo, hi), (cols, spin_cols), blocks = made
+    assert len(blocks) == (1 if robot.redundancy is None else 2) and spin_cols.size
+    first = 0 if robot.redundancy is None else cols.size  # the spin's follow the redundancy's
     h = 1e-6  # rad  assumption: central differences good to ~5e-9 relative here (measured)
     for k in rng.choice(spin_cols.size, size=4, replace=False):
         sides = []

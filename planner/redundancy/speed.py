@@ -32,18 +32,21 @@ the commanded speed (not at all where it holds it, nor where every slow section 
 with no room to grow), on the windows that meet its slow sections; the refined joint paths are
 timed once and kept only if the plan's time law is better, so the method is never worse than
 ``qp`` on the same path.  With a collision scene the QP's clearance rows are repeated here on
-the window's samples, d + (dd/dr) dr >= margin for every pair closer than the influence distance
+the window's samples, d + (dd/dr) dr (+ (dd/dphi) dphi) >= margin for every pair closer than the influence distance
 (a pair already inside the margin may not come closer), and a step is kept only if the true
 clearance along the whole stroke stays at least min(margin, the QP's); the pipeline then
 validates the timed plan against the scene as for every method.  The spin about the spray axis
 is resolved before, by the pin of ``planner.redundancy.spin`` (it moves the last joint only,
 so it does not enter this NLP), where the TCP lies on the last joint's axis.  With a free spin
 and a tool off that axis (the QP kept the reference spin) the spin phi(s) is a second unknown
-(:func:`spin_unknown`): a cubic B-spline increment on the same knots, its columns
-dq/dphi = J_arm^-1 [0; z_tool] (rail held, ``speed_derivatives.dq_dspin``), its own trust region
-:data:`SPIN_TRUST` and smoothness term; its columns are only those whose support lies inside the
-window (the NLP has no rows beyond it), and the step's poses are T Rz(phi) on the held branch.
-Not with a collision scene: the clearance rows have no spin column, there the spin stays held.
+(:func:`spin_unknown`, every robot ``speed_derivatives.dq_dspin`` covers: a 6-joint arm alone
+or on a rail, an SRS arm at its arm angle): a cubic B-spline increment on the same knots, its
+columns dq/dphi exact (J_arm dq = [0; z_tool] with the rail held; [J; dpsi/dq] dq = [0; z_tool;
+0] with the arm angle held), its own trust region :data:`SPIN_TRUST` and smoothness term; its
+columns are only those whose support lies inside the window (the NLP has no rows beyond it), and
+the step's poses are T Rz(phi) on the held branch.  With a collision scene the clearance rows
+have spin columns too, (dd/dq) dq/dphi (the gun body is fixed to the flange: the joints carry
+it), under the same margin rule and the same true-clearance check of the step.
 """
 
 from __future__ import annotations
@@ -157,7 +160,7 @@ class _Step:
     def solve(self, trust, margin: float, lower: np.ndarray, upper: np.ndarray, clear=None):
         """(z, b) of the NLP, or None when IPOPT does not succeed; ``trust``: |z| bound, one per
         block (rad or m); ``clear``: the clearance rows (C, low) as C z >= low
-        (:func:`_clearance_rows`) on the first block, or None."""
+        (:func:`_clearance_rows`) on every block, or None."""
         import casadi as ca
 
         rob, G = self.robot, self.grid.size
@@ -206,7 +209,7 @@ class _Step:
         bound = np.repeat(np.broadcast_to(np.asarray(trust, float), (len(self.sizes),)), self.sizes)
         opti.subject_to(opti.bounded(-bound, z, bound))
         if clear is not None:
-            opti.subject_to(ca.mtimes(_sparse(clear[0]), z[: self.sizes[0]]) >= clear[1])
+            opti.subject_to(ca.mtimes(_sparse(clear[0]), z) >= clear[1])
         opti.minimize(cost)
         opti.set_initial(z, 0.0)
         opti.set_initial(b, 0.25 * vmax2)
@@ -252,17 +255,22 @@ def _slow_windows(s: np.ndarray, cap: np.ndarray) -> list[np.ndarray]:
     return [np.arange(a, b) for a, b in zip(starts, ends) if b - a >= 8]
 
 
-def _clearance_rows(scene, opts: RedundancyOptions, q: np.ndarray, Q: np.ndarray, B: np.ndarray):
-    """The QP's clearance rows on the NLP's unknowns: d + (dd/dr) (B z) >= margin for every
-    link / gun-body pair closer than the influence distance at the samples of q (N, dof), with
-    dq/dr Q (N, dof) and the B-spline rows B (N, K); a pair already inside the margin may not come
-    closer (low = min(margin - d, 0)).  (C, low), or None without close pairs."""
-    rows = scene.distance_rows(q, opts.clearance_influence, opts.clearance_margin, dq_dr=Q)
-    if not rows.sample.size or rows.dr is None:
+def _clearance_rows(scene, opts: RedundancyOptions, q: np.ndarray, blocks):
+    """The QP's clearance rows on the NLP's unknowns: d + sum_b (dd/dq Q_b) (B_b z_b) >= margin
+    for every link / gun-body pair closer than the influence distance at the samples of q
+    (N, dof), with ``blocks`` the unknowns' (dq/du Q_b (N, dof), B-spline rows B_b (N, K_b)) one
+    after the other (the redundancy's dq/dr, the spin's dq/dphi: the gun body is fixed to the
+    flange, so the joints carry it); a pair already inside the margin may not come closer
+    (low = min(margin - d, 0)).  (C (rows, sum K_b), low), or None without close pairs."""
+    rows = scene.distance_rows(q, opts.clearance_influence, opts.clearance_margin)
+    if not rows.sample.size:
         return None
-    ok = np.isfinite(rows.dr) & np.isfinite(rows.d)
-    C = rows.dr[ok, None] * B[rows.sample[ok]]
-    return C, np.minimum(opts.clearance_margin - rows.d[ok], 0.0)
+    parts = [
+        np.einsum("kj,kj->k", rows.jac, Q[rows.sample])[:, None] * B[rows.sample] for Q, B in blocks
+    ]
+    C = np.concatenate(parts, axis=1)
+    ok = np.isfinite(C).all(axis=1) & np.isfinite(rows.d)
+    return C[ok], np.minimum(opts.clearance_margin - rows.d[ok], 0.0)
 
 
 def _window_bounds(s: np.ndarray, window: np.ndarray) -> tuple[int, int]:
@@ -300,7 +308,7 @@ def _step_for(robot, T, s, best, basis, window, v, spin: bool):
         spin_cols = _inside(basis, window)
         blocks.append((np.where(np.isfinite(P), P, 0.0), basis[lo:hi, spin_cols]))
     step = _Step(robot, s[lo:hi], best.q[lo:hi], blocks, grid - lo, v)
-    return step, (lo, hi), (cols, spin_cols), Q
+    return step, (lo, hi), (cols, spin_cols), blocks
 
 
 def _inside(basis: np.ndarray, window: np.ndarray) -> np.ndarray:
@@ -321,15 +329,16 @@ def _refined(
     made = _step_for(robot, T, s, best, basis, window, v, spin)
     if isinstance(made, str):
         return made
-    step, (lo, hi), (cols, spin_cols), Q = made
+    step, (lo, hi), (cols, spin_cols), blocks = made
+    has_r = best.r is not None
     clear = None
-    if scene is not None:  # (no spin unknown with a scene: spin_unknown)
-        clear = _clearance_rows(scene, opts, best.q[lo:hi], Q, basis[lo:hi, cols])
-    bounds = ((trust,) if Q is not None else ()) + ((SPIN_TRUST,) if spin else ())
+    if scene is not None:  # the clearance rows on every unknown (the spin's too)
+        clear = _clearance_rows(scene, opts, best.q[lo:hi], blocks)
+    bounds = ((trust,) if has_r else ()) + ((SPIN_TRUST,) if spin else ())
     found = step.solve(bounds, opts.limit_margin, robot.lower, robot.upper, clear)
     if found is None:
         return "IPOPT did not converge"
-    k = cols.size if Q is not None else 0
+    k = cols.size if has_r else 0
     r_new = None
     if best.r is not None:
         r_new = best.r + basis[:, cols] @ found[0][:k]
@@ -380,7 +389,7 @@ def refine_speed(
     pipeline's timing found the stroke slow) only the windows that meet one of them."""
     t0 = time.perf_counter()
     stats = dict(base.stats)
-    spin = spin_unknown(robot, opts, base, scene)
+    spin = spin_unknown(robot, opts, base)
     if (base.r is None and not spin) or not base.feasible:
         return replace(base, stats={**stats, "speed_stage": "skipped: no redundancy or QP failed"})
     if s.size < 8 or s[-1] - s[0] < 4 * GRID_SPACING:
@@ -433,14 +442,10 @@ def refine_speed(
     return replace(best, stats=stats, fallback=None if best is base else base)
 
 
-def spin_unknown(robot: Robot, opts: RedundancyOptions, base: RedundancyResult, scene) -> bool:
+def spin_unknown(robot: Robot, opts: RedundancyOptions, base: RedundancyResult) -> bool:
     """Whether the NLP takes the spin as a second unknown: a free spin the wrist pin could not
     resolve (the tool off the last joint's axis, so ``base`` kept the reference spin), on a
-    robot :func:`planner.redundancy.speed_derivatives.dq_dspin` covers, without a collision
-    scene (the clearance rows have no spin column: there the spin stays at the reference)."""
-    return (
-        opts.spin == "free"
-        and base.stats.get("spin") == "reference"
-        and scene is None
-        and has_dq_dspin(robot)
-    )
+    robot :func:`planner.redundancy.speed_derivatives.dq_dspin` covers (a 6-joint arm alone or
+    on a rail, a closed-form SRS arm at its arm angle), with or without a collision scene (the
+    clearance rows then have spin columns, :func:`_clearance_rows`)."""
+    return opts.spin == "free" and base.stats.get("spin") == "reference" and has_dq_dspin(robot)

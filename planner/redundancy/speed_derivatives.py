@@ -16,7 +16,11 @@ at the TCP, :meth:`robots.model.Robot.jacobian`) alone, since the pose does not 
   turn about its own z axis z_tool by the spin phi, and the pinned joint stays: the unknowns are
   the other joints and dphi, in J_free dq_free - [0; z_tool] dphi = -(the redundancy's own column);
 - the spin of a 6-joint arm (no redundancy in the arm): J dq = [0; z_tool] dphi, so
-  dq/dphi = J^-1 [0; z_tool] (:func:`dq_dspin`).
+  dq/dphi = J^-1 [0; z_tool] (:func:`dq_dspin`);
+- the spin of an SRS arm at a held arm angle (a tool off the flange axis, no pin): the wrist
+  moves with the spin and the arm angle's reference plane with it, so the elbow's rate above is
+  not enough; the exact gradient of psi(q) (``planner.redundancy.arm_angle_gradient``) closes the
+  system [J; dpsi/dq] dq = [0; z_tool; 0] (:func:`dq_dspin`).
 
 Where J (or the augmented system) is singular the rows are NaN, as the central differences of the
 closed form (:func:`dq_dr_differences`, kept as the oracle of the tests) are where a side has no
@@ -179,28 +183,61 @@ def _arm_angle_columns(
 
 def dq_dspin(robot: Robot, q: np.ndarray, T: np.ndarray) -> np.ndarray:
     """Exact dq/dphi (N, dof) of the spin phi about the spray axis at configurations q (N, dof)
-    of a 6-joint arm, alone or on a rail (the rail held): J_arm dq_arm = [0; z_tool] (the TCP
-    stays, the frame turns about its own z axis).  NaN rows where q is NaN or J_arm is singular."""
-    rail = robot.redundancy == "rail"
-    if robot.arm_dof != 6 or not (robot.redundancy is None or rail):
-        raise ValueError(f"dq/dphi needs a 6-joint arm, alone or on a rail, not {robot.name!r}")
+    (the TCP stays, the frame turns about its own z axis z_tool, the redundancy held):
+
+    - a 6-joint arm, alone or on a rail (the rail held): J_arm dq_arm = [0; z_tool];
+    - a closed-form SRS arm at a held arm angle psi: [J; dpsi/dq] dq = [0; z_tool; 0], with the
+      exact gradient of psi (:func:`planner.redundancy.arm_angle_gradient.arm_angle_and_gradient`:
+      the wrist moves with the spin of an off-axis tool, and the reference plane with it).
+
+    NaN rows where q is NaN or the system is singular (or psi has no gradient).
+
+    Raises
+    ------
+    ValueError
+        A robot :func:`has_dq_dspin` does not cover.
+    """
+    if not has_dq_dspin(robot):
+        raise ValueError(
+            f"dq/dphi needs a 6-joint arm (alone or on a rail) or a closed-form SRS arm, "
+            f"not {robot.name!r}"
+        )
     q = np.asarray(q, float)
     out = np.full(q.shape, np.nan)
     good = np.nonzero(np.isfinite(q).all(axis=1))[0]
     if not good.size:
         return out
-    J = jacobians(robot, q[good])[:, :, :6]
-    rhs = np.zeros((good.size, 6, 1))
-    rhs[:, 3:, 0] = T[good, :3, 2]
-    cond = np.linalg.cond(J)
-    ok = np.isfinite(cond) & (cond < 1e12)  # assumption: beyond 1e12 the solve is noise
+    n_arm = robot.arm_dof
+    J = jacobians(robot, q[good])[:, :, :n_arm]
+    rhs = np.zeros((good.size, J.shape[1], 1))
+    rhs[:, 3:6, 0] = T[good, :3, 2]
+    if robot.redundancy == "arm_angle":  # the row dpsi/dq . dq = 0 below J
+        from planner.redundancy.arm_angle_gradient import arm_angle_and_gradient
+
+        _, grad = arm_angle_and_gradient(_srs_geometry(robot), q[good])
+        row = np.zeros((good.size, 1, n_arm))
+        row[:, 0, :4] = grad
+        J = np.concatenate([J, row], axis=1)
+        rhs = np.concatenate([rhs, np.zeros((good.size, 1, 1))], axis=1)
+    with np.errstate(invalid="ignore"):
+        cond = np.linalg.cond(np.where(np.isfinite(J), J, 0.0))
+    ok = np.isfinite(cond) & (cond < 1e12) & np.isfinite(J).all(axis=(1, 2))
+    # assumption: beyond a condition of 1e12 the solve is noise
     if ok.any():
         x = np.zeros((int(ok.sum()), robot.dof))
-        x[:, :6] = np.linalg.solve(J[ok], rhs[ok])[..., 0]
+        x[:, :n_arm] = np.linalg.solve(J[ok], rhs[ok])[..., 0]
         out[good[ok]] = x
     return out
 
 
 def has_dq_dspin(robot: Robot) -> bool:
-    """Whether :func:`dq_dspin` applies: a 6-joint arm, alone or on a rail."""
-    return robot.arm_dof == 6 and robot.redundancy in (None, "rail")
+    """Whether :func:`dq_dspin` applies: a 6-joint arm, alone or on a rail, or a closed-form SRS
+    arm (arm angle held), not pinned (:mod:`planner.redundancy.spin`: there the spin is the
+    pinned joint's)."""
+    if _pinned(robot) is not None:
+        return False
+    if robot.arm_dof == 6 and robot.redundancy in (None, "rail"):
+        return True
+    return (
+        robot.arm_dof == 7 and robot.redundancy == "arm_angle" and _srs_geometry(robot) is not None
+    )
