@@ -16,7 +16,8 @@ meets its limits, and the other joints are untouched.
     round gun: the pin above where the tool allows it; otherwise the spin starts at the
     reference (TCP x held near one world axis, :func:`planner.path.poses.reference_x`) and the
     report says so, and the ``speed`` method's NLP takes it as an unknown (a 6-joint arm alone
-    or on a rail, no collision scene: :func:`planner.redundancy.speed.spin_unknown`).
+    or on a rail, an SRS arm at its arm angle, with or without a collision scene:
+    :func:`planner.redundancy.speed.spin_unknown`).
 ``"fixed"``
     flat-fan gun: TCP x held across the stroke (90 deg from the stroke direction about the spray
     axis, the fan across the stroke).
