@@ -159,3 +159,18 @@ def test_the_clearance_rows_spin_columns_predict_the_distances(offset7, free_pla
         errors.append(max(abs(true[(k, p)] - e) for k, p, e in zip(rows.sample, rows.pair, pred)))
     assert errors[0] < 1e-5  # m, for a spin change of about 2 mrad
     assert errors[1] < 0.35 * errors[0]  # second order: halving the step quarters the error
+
+
+def test_the_step_s_clearance_profile_is_the_full_evaluation_s(offset7, free_plans, obstacles):
+    # the speed stage evaluates a step's clearances again only where its joints changed: the
+    # profile must be the one a full evaluation gives (the oracle), bit for bit
+    from planner.collision.scene import Scene
+    from planner.redundancy.speed import _clearance
+
+    scene = Scene(offset7, obstacles)
+    q_base = free_plans["qp"].strokes[0].redundancy.q
+    q_step = free_plans["speed"].strokes[0].redundancy.q  # the refined path: a window changed
+    changed = np.any(q_step != q_base, axis=1)
+    assert 0 < changed.sum() < changed.size
+    known = _clearance(scene, q_base)
+    assert np.array_equal(_clearance(scene, q_step, known, q_base), _clearance(scene, q_step))

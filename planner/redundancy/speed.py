@@ -351,9 +351,18 @@ def _refined(
     return replace(finish(robot, turned, s, r_new, best.branch, {}), spin=phi, poses=turned)
 
 
-def _clearance(scene, res: RedundancyResult) -> float:
-    """The smallest link / gun-body clearance (m) along a result's joint path."""
-    return float(np.min(scene.distances(res.q)[0]))
+def _clearance(scene, q: np.ndarray, known: np.ndarray | None = None, q_known=None) -> np.ndarray:
+    """The smallest link / gun-body clearance (N,) m at each sample of a joint path q (N, dof);
+    with ``known`` (N,) the clearances of the path ``q_known``, only the samples where q differs
+    from it are evaluated again (a step changes the path on its window only; the same joint
+    values give the same distances, so the profile is the same as evaluated in full)."""
+    if known is None:
+        return scene.distances(q)[0]
+    changed = np.any(q != q_known, axis=1)
+    out = np.array(known, copy=True)
+    if changed.any():
+        out[changed] = scene.distances(q[changed])[0]
+    return out
 
 
 def _largest(res: RedundancyResult) -> float:
@@ -411,6 +420,7 @@ def refine_speed(
     basis = _basis(s, opts.knot_spacing)
     trust = opts.trust if robot.redundancy == "arm_angle" else min(opts.trust, 0.1)
     outcome = "kept the QP result: no step raised the speed cap"
+    clear_base = clear_best = None  # per-sample clearances (m) of base and best, when needed
     for window in windows:
         for _ in range(STEPS):
             cand = _refined(robot, T, s, best, basis, window, v, trust, opts, scene, spin)
@@ -419,14 +429,18 @@ def refine_speed(
                 break
             if not cand.feasible or _largest(cand) > _largest(base) + INDICATOR_SLACK:
                 break
-            if scene is not None and _clearance(scene, cand) < min(
-                opts.clearance_margin, _clearance(scene, base)
-            ):
-                break  # the linearised rows let a pair come closer than the margin
+            if scene is not None:
+                if clear_base is None:
+                    clear_base = clear_best = _clearance(scene, base.q)
+                clear_cand = _clearance(scene, cand.q, clear_best, best.q)
+                if clear_cand.min() < min(opts.clearance_margin, clear_base.min()):
+                    break  # the linearised rows let a pair come closer than the margin
             cap = speed_cap(s, cand.q, robot, speed)
             if cap.min() < best_cap.min() - 1e-9 or np.sum(1 - cap) >= np.sum(1 - best_cap):
                 break
             best, best_cap = cand, cap
+            if scene is not None:
+                clear_best = clear_cand
             outcome = "refined by the whole-stroke NLP"
     spent = time.perf_counter() - t0
     stats.update(
