@@ -24,7 +24,7 @@ from planner.path import patterns
 from planner.path.stroke import SprayPath
 from planner.pipeline import PlanOptions, plan, unique_samples
 from planner.redundancy import RedundancyOptions
-from planner.redundancy.speed import _basis, _clearance_rows
+from planner.redundancy.speed import _basis, _clearance_rows, _rows_with_variables, speed_cap
 from planner.redundancy.speed_derivatives import dq_dspin
 from planner.redundancy.spin import rotate_about_z
 
@@ -109,7 +109,11 @@ def test_the_nlp_turns_the_spin_of_an_srs_arm_and_holds_the_speed(offset7, free_
     assert np.abs(wrapped).max() < 1e-9
 
 
-def test_with_a_scene_the_spin_unknown_keeps_the_clearance(offset7, stroke_path, obstacles):
+def test_with_the_booth_scene_the_spin_is_an_unknown_and_the_plan_clear(
+    offset7, stroke_path, obstacles
+):
+    # the whole pipeline with planner/examples/shell_scene.toml's booth and shell: the spin is
+    # turned as without the scene, and the timed output keeps the margin (certify)
     from planner.collision import validate
     from planner.collision.scene import Scene
 
@@ -123,7 +127,6 @@ def test_with_a_scene_the_spin_unknown_keeps_the_clearance(offset7, stroke_path,
     scene = Scene(offset7, obstacles)
     d = scene.distances(sp.strokes[0].redundancy.q)[0]
     assert d.min() >= margin
-    assert d.min() < RedundancyOptions().clearance_influence  # the rows are in play
     val = validate(offset7, sp.t, sp.q, scene, margin=margin, qd=sp.qd, qdd=sp.qdd)
     assert val.collision_free and val.lower_bound >= margin
 
@@ -159,6 +162,59 @@ def test_the_clearance_rows_spin_columns_predict_the_distances(offset7, free_pla
         errors.append(max(abs(true[(k, p)] - e) for k, p, e in zip(rows.sample, rows.pair, pred)))
     assert errors[0] < 1e-5  # m, for a spin change of about 2 mrad
     assert errors[1] < 0.35 * errors[0]  # second order: halving the step quarters the error
+    # rows of pairs the unknowns do not move are left out of the NLP (CasADi refuses a row
+    # without a variable): none of a path whose unknowns move nothing, some here (the column)
+    Z, zlow = _clearance_rows(scene, opts, q, [(np.zeros_like(P), B)])
+    assert Z.shape == C.shape and _rows_with_variables(Z, zlow) is None
+    kept = _rows_with_variables(C, low)
+    assert 0 < kept[0].shape[0] <= C.shape[0]
+    assert np.all(np.abs(kept[0]).max(axis=1) > 0.0)
+
+
+def test_the_spin_s_clearance_columns_hold_the_margin_against_a_box_by_the_gun(offset7, free_plans):
+    """A box beside the gun body where the spin step made without a scene brings it within the
+    margin: with the box as the scene the NLP still turns the spin, and the true clearance along
+    the stroke stays at the margin (the rows' spin columns bind; the oracle: the scene's own
+    distances of the result)."""
+    from planner.collision.obstacles import box_obstacle
+    from planner.collision.scene import Scene
+    from planner.redundancy.dispatch import refine
+
+    sp_ = free_plans["qp"].strokes[0]
+    red = sp_.redundancy
+    keep, _ = unique_samples(sp_.sampled)
+    s, speed, T = sp_.sampled.s[keep], sp_.sampled.speed[keep], sp_.poses
+    within = tuple((x["s_start_mm"] / 1e3, x["s_end_mm"] / 1e3) for x in sp_.slow_sections)
+    opts = RedundancyOptions(method="speed")
+    free = refine(offset7, T, s, speed, opts, red, None, within=within)
+    assert free.stats["spin"] == SPIN_UNKNOWN and np.ptp(free.spin) > np.radians(1.0)
+    # the box: beside the gun body where the free spin moved it most, across the stroke
+    probe = Scene(offset7, [box_obstacle([0.05] * 3, [0.0, 0.0, 5.0])])
+    gun = [c.name for c in probe.capsules].index("gun")
+    A0, B0, _ = probe.segments(red.q)
+    A1, B1, _ = probe.segments(free.q)
+    mid0, mid1 = 0.5 * (A0[:, gun] + B0[:, gun]), 0.5 * (A1[:, gun] + B1[:, gun])
+    k = int(np.argmax(np.linalg.norm(mid1 - mid0, axis=1)))
+    tangent = sp_.sampled.points[keep][k + 5] - sp_.sampled.points[keep][k]
+    tangent /= np.linalg.norm(tangent)
+    away = mid1[k] - mid0[k]
+    away -= (away @ tangent) * tangent
+    away /= np.linalg.norm(away)
+    # assumption: 35 mm from the gun's surface at the QP's spin, a 50 mm cube
+    centre = mid0[k] + away * (probe.capsules[gun].radius + 0.035 + 0.025)
+    scene = Scene(offset7, [box_obstacle([0.05] * 3, centre.tolist(), name="block")])
+    margin = opts.clearance_margin
+    assert scene.distances(red.q)[0].min() > margin  # the QP's path is clear
+    assert scene.distances(free.q)[0].min() < margin  # the step made blind to the box is not
+    held = refine(offset7, T, s, speed, opts, red, scene, within=within)
+    assert held.stats["spin"] == SPIN_UNKNOWN
+    assert held.stats["speed_stage"] == "refined by the whole-stroke NLP"
+    assert np.ptp(held.spin) > np.radians(1.0)  # still turned, less far
+    assert scene.distances(held.q)[0].min() >= margin
+    assert held.stats["speed_cap_min"] >= speed_cap(s, red.q, offset7, speed).min()
+    # the poses are the given ones turned by the spin, reached exactly
+    assert np.abs(rotate_about_z(T, held.spin) - held.poses).max() < 1e-12
+    assert np.abs(offset7.fk(held.q) - held.poses).max() < 1e-9
 
 
 def test_the_step_s_clearance_profile_is_the_full_evaluation_s(offset7, free_plans, obstacles):

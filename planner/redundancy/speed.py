@@ -208,6 +208,7 @@ class _Step:
         opti.subject_to(opti.bounded((MIN_RATIO * self.v) ** 2, b, vmax2))
         bound = np.repeat(np.broadcast_to(np.asarray(trust, float), (len(self.sizes),)), self.sizes)
         opti.subject_to(opti.bounded(-bound, z, bound))
+        clear = None if clear is None else _rows_with_variables(*clear)
         if clear is not None:
             opti.subject_to(ca.mtimes(_sparse(clear[0]), z) >= clear[1])
         opti.minimize(cost)
@@ -271,6 +272,16 @@ def _clearance_rows(scene, opts: RedundancyOptions, q: np.ndarray, blocks):
     C = np.concatenate(parts, axis=1)
     ok = np.isfinite(C).all(axis=1) & np.isfinite(rows.d)
     return C[ok], np.minimum(opts.clearance_margin - rows.d[ok], 0.0)
+
+
+def _rows_with_variables(C: np.ndarray, low: np.ndarray):
+    """The clearance rows (C, low) less those without a structural entry (after :func:`_sparse`'s
+    threshold: a pair the unknowns do not move, e.g. a capsule on joint 1's axis turning about
+    it), or None when no row is left: such a row reads 0 >= low with low <= 0, always met, and
+    CasADi refuses a constraint without a decision variable."""
+    size = np.abs(C)
+    keep = size.max(axis=1, initial=0.0) > 1e-14 * max(1.0, float(size.max(initial=0.0)))
+    return (C[keep], low[keep]) if keep.any() else None
 
 
 def _window_bounds(s: np.ndarray, window: np.ndarray) -> tuple[int, int]:
