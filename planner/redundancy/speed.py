@@ -32,8 +32,9 @@ the commanded speed (not at all where it holds it, nor where every slow section 
 with no room to grow), on the windows that meet its slow sections; the refined joint paths are
 timed once and kept only if the plan's time law is better, so the method is never worse than
 ``qp`` on the same path.  With a collision scene the QP's clearance rows are repeated here on
-the window's samples, d + (dd/dr) dr (+ (dd/dphi) dphi) >= margin for every pair closer than the influence distance
-(a pair already inside the margin may not come closer), and a step is kept only if the true
+the window's samples, d + (dd/dr) dr (+ (dd/dphi) dphi) >= margin for every pair closer than
+the influence distance (a pair already inside the margin may not come closer; a row the
+unknowns do not move is left out), and a step is kept only if the true
 clearance along the whole stroke stays at least min(margin, the QP's); the pipeline then
 validates the timed plan against the scene as for every method.  The spin about the spray axis
 is resolved before, by the pin of ``planner.redundancy.spin`` (it moves the last joint only,
