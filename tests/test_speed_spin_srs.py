@@ -5,10 +5,11 @@ the spray axis tilted 10 deg, where the wrist pin of planner.redundancy.spin doe
 
 The stroke: pass 7 (index 6) of the bundled shell raster (planner.patterns.shell_raster) at
 200 mm/s, on which the qp plan with the reference spin falls short of the commanded speed (q4's
-velocity limit over the first 9 mm: 0.983) and a turned spin holds it.  Oracles: the qp plan of the same stroke (the speed method
-never worse), the report's TCP and spray-axis deviation from the resampled path and the forward
-kinematics of the joint path, the scene's own distances after a spin step (the clearance rows'
-prediction), and the collision validation of the timed output (certify)."""
+velocity limit over the first 9 mm: 0.983) and a turned spin holds it.  Oracles: the qp plan
+of the same stroke (the speed method never worse), the report's TCP and spray-axis deviation
+from the resampled path and the forward kinematics of the joint path, the scene's own distances
+after a spin step (the clearance rows' prediction) and of the results (the margin held), and the
+collision validation of the timed output (certify)."""
 
 from __future__ import annotations
 
