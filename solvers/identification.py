@@ -8,8 +8,9 @@ Per joint ``i`` the feedforward of seed 001 eq. 13 is fitted to a recorded torqu
 Two solvers:
 
 * :func:`pso_fit` -- particle swarm optimisation, seed 001 eqs. 15-16 (the seed's method);
-* :func:`lad_fit` -- the exact least-absolute-deviation fit as a linear program (HiGHS):
-  eq. 14 is linear in ``(M, V, G)``, so its global minimum is an LP optimum.
+* :func:`lad_fit` -- the exact least-absolute-deviation fit: eq. 14 is linear in ``(M, V, G)``,
+  so its global minimum is an LP optimum, found by vertex descent (:mod:`solvers.lad`) on the
+  regressor columns the data identify.
 
 :func:`pick_better` keeps, per joint, the lower objective; :func:`lowpass` is the zero-phase filter
 of the recorded torque.  This is pure optimisation: the pipeline of seed 001 Sec. 4 (pre-run,
@@ -27,10 +28,10 @@ from dataclasses import dataclass
 from typing import Final
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
-from robots.errors import InputError, SolverError
+from robots.errors import InputError
+from solvers.lad import identified_columns, lad_solve
 
 FloatArray = NDArray[np.float64]
 
@@ -46,6 +47,12 @@ PSO_PARTICLES: Final[int] = 40  # assumption: swarm size (seed 001 does not give
 PSO_BOX_FACTOR: Final[float] = 3.0
 FILTER_CUTOFF_HZ: Final[float] = 20.0  # assumption: Butterworth cut-off for the recorded torque
 FILTER_ORDER: Final[int] = 4  # assumption: Butterworth order (zero-phase: effective order 8)
+# assumption: a column of eq. 14's regressor (each kind scaled by its largest magnitude over all
+# joints) whose part independent of the columns before it (q, q', q'') stays below 1e-4 is not
+# identified.  Measured: identified parts >= 0.09 on the bench and seed 001 fits; the q'' of the
+# bench's single sines is independent of q only through the reference's linear q'' between 250 Hz
+# knots (planner.sim.reference), 1e-7; a joint standing still has q', q'' of 1e-10 or less.
+LAD_RCOND: Final[float] = 1e-4
 
 
 @dataclass(frozen=True)
@@ -116,11 +123,40 @@ def objective(
     return np.mean(np.abs(np.einsum("jkc,jc->jk", phi, c) - tt), axis=1)
 
 
-def lad_fit(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike) -> FitResult:
-    """Exact minimiser of eq. 14 per joint: a least-absolute-deviation LP solved by HiGHS.
+def _column_scale(phi: FloatArray) -> FloatArray:
+    """Largest ``|q''|, |q'|, |q|`` over all joints and samples ``(3,)`` (1 where all are zero)."""
+    arm = np.max(np.abs(phi), axis=(0, 1))
+    arm[arm == 0.0] = 1.0
+    return arm
 
-    LP per joint (``k`` samples, regressor ``Phi = [q'', q', q]``):
-    ``min (1/k) sum (e+ + e-)`` s.t. ``Phi p + e+ - e- = tau*``, ``e+, e- >= 0``, ``p`` free.
+
+def identified(phi: FloatArray) -> NDArray[np.bool_]:
+    """Which coefficients ``(J, 3)`` of eq. 14 the regressor ``phi (J, k, 3)`` identifies.
+
+    Each kind of column is scaled by its largest magnitude over all joints; per joint the
+    columns are taken in the order ``q, q', q''`` and one is kept when its part independent of
+    those kept before it exceeds :data:`LAD_RCOND` (:func:`solvers.lad.identified_columns`).
+    """
+    arm = _column_scale(phi)
+    keep = np.zeros(phi.shape[::2], dtype=bool)
+    for j in range(phi.shape[0]):
+        keep[j, identified_columns(phi[j] / arm, (2, 1, 0), LAD_RCOND)] = True
+    return keep
+
+
+def lad_fit(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike) -> FitResult:
+    """Exact minimiser of eq. 14 per joint over its identified regressors (exact LAD).
+
+    The LP per joint (``k`` samples, regressor ``Phi = [q'', q', q]``),
+    ``min (1/k) sum (e+ + e-)`` s.t. ``Phi p + e+ - e- = tau*``, ``e+, e- >= 0``, ``p`` free, is
+    solved exactly by vertex descent (:func:`solvers.lad.lad_solve`) on the columns the data
+    identify: each kind of column is scaled by its largest magnitude over all joints, and a
+    column is left out (coefficient 0) when its part independent of the columns before it, in
+    the order ``q, q', q''``, stays below :data:`LAD_RCOND` (:func:`solvers.lad.identified_columns`).
+    So a joint standing still (``q', q''`` numerical noise) is fitted by ``G`` alone, and a
+    single sine (``q'' = -w^2 q``: inertia and stiffness act alike) without ``M``, instead of
+    by huge cancelling coefficients fitted to rounding or resampling noise.  Where every column is
+    identified this is the LP's unique optimum (HiGHS finds the same vertex: tests/test_lad.py).
 
     Parameters
     ----------
@@ -137,27 +173,18 @@ def lad_fit(q: ArrayLike, qd: ArrayLike, qdd: ArrayLike, tau: ArrayLike) -> FitR
     Raises
     ------
     SolverError
-        If HiGHS does not report an optimum.
+        If the descent does not converge (:func:`solvers.lad.lad_solve`; never measured).
     """
-    from scipy.optimize import linprog  # here: only the identification needs scipy.optimize
-
     phi, tt = _regressors(q, qd, qdd, tau)
-    nj, k, _ = phi.shape
+    nj = phi.shape[0]
+    arm = _column_scale(phi)
+    keep = identified(phi)
     coef = np.zeros((nj, 3))
-    eye = sp.identity(k, format="csr")
-    cost = np.concatenate([np.zeros(3), np.full(2 * k, 1.0 / k)])
-    bounds = [(None, None)] * 3 + [(0.0, None)] * (2 * k)
     for j in range(nj):
-        # scale columns so HiGHS sees O(1) coefficients (q'' can be 100x q); undone below
-        scale = np.max(np.abs(phi[j]), axis=0)
-        scale[scale == 0.0] = 1.0
-        a_eq = sp.hstack([sp.csr_matrix(phi[j] / scale), eye, -eye], format="csr")
-        res = linprog(cost, A_eq=a_eq, b_eq=tt[j], bounds=bounds, method="highs")
-        if res.status != 0 or res.x is None:
-            raise SolverError(
-                f"LAD fit of joint {j + 1}: HiGHS returned status {res.status} ({res.message})"
-            )
-        coef[j] = res.x[:3] / scale
+        cols = np.flatnonzero(keep[j])
+        if cols.size:
+            c, _ = lad_solve(phi[j][:, cols] / arm[cols], tt[j])
+            coef[j, cols] = c / arm[cols]
     obj = np.mean(np.abs(np.einsum("jkc,jc->jk", phi, coef) - tt), axis=1)
     return FitResult(coef=coef, objective=obj, method=("lad",) * nj)
 
@@ -197,7 +224,8 @@ def pso_fit(
         Weights of eq. 15 (assumption: 0.7298, 1.49618, 1.49618).
     bounds
         Search box, ``(3, 2)`` or ``(n_joints, 3, 2)`` of ``[low, high]`` per coefficient; ``None``
-        takes ``+-3 max|tau| / max|regressor|`` per coefficient (assumption).
+        takes ``+-3 max|tau| / max|regressor|`` per coefficient (assumption).  A coefficient
+        the data do not identify (:func:`identified`) is pinned at 0, as in :func:`lad_fit`.
 
     Returns
     -------
@@ -208,6 +236,7 @@ def pso_fit(
     phi, tt = _regressors(q, qd, qdd, tau)
     nj = phi.shape[0]
     box = _search_box(phi, tt, bounds)
+    box = np.where(identified(phi)[..., None], box, 0.0)  # unidentified: pinned at 0, as in LAD
     lo, hi = box[..., 0][:, None, :], box[..., 1][:, None, :]  # (J, 1, 3)
     gbest, gval = _swarm_minimum(
         _swarm_cost(phi, tt), lo, hi, rng, int(iterations), int(n_particles), w, c1, c2
