@@ -2,7 +2,8 @@
 
 Oracles: ``pinocchio.aba`` / ``pinocchio.crba`` on seeded random states (an independent
 implementation of the same dynamics); the Python time loop of ``simulate`` (``engine="python"``)
-with the same plant and controller objects; energy conservation and dissipation.
+with the same plant and controller objects; energy conservation and dissipation; the robot's
+own closed-form FK for the metrics' compiled TCP positions.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from planner.sim.plant_setup import setup_rigid_plant
 from planner.sim.plants import RigidBodyPlant, RobotOrderPlant, SineDisturbance
 from planner.sim.plants import rigid_compiled as rc
 from planner.sim.robot_model import JointInertia
+from planner.sim.tcp_positions import tcp_positions
 from robots.errors import InfeasibleError, InputError
 
 H4K = 1.0 / 4000.0  # the dual loop's rate (planner.sim.rates.DUAL_LOOP_RATE_HZ)
@@ -277,3 +279,22 @@ def test_dispatch_covers_the_dual_loop_only_and_divergence_is_infeasible() -> No
         wild = DualLoop(kp=10.0, inertia=1e4, check_rate=False)
         with pytest.raises(InfeasibleError, match="diverged"):
             simulate(_sample_plant("midpoint", 1, np.inf), wild, t, q, qd, qdd, engine=engine)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(
+    "name", ["suspended7", "spray6", "puma-rail", "rv2fb-rail", "irb2400", "kr6r700"]
+)
+def test_compiled_tcp_positions_equal_robot_fk(name: str) -> None:
+    """The metrics' compiled TCP walk (pinocchio's chain) against the robot's own closed-form FK."""
+    robot = robots.load(name)
+    rng = np.random.default_rng(5)
+    span = robot.upper - robot.lower
+    q = robot.lower - 0.2 * span + 1.4 * span * rng.random((500, robot.dof))  # beyond limits too
+    ref = robot.fk(q)[:, :3, 3]
+    got = tcp_positions(robot, q)
+    print(f"\n{name}: compiled TCP vs robot.fk, worst {np.abs(got - ref).max():.1e} m")
+    np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)  # m
+    # anything the walk does not cover goes to robot.fk: one pose, non-finite joints
+    np.testing.assert_array_equal(tcp_positions(robot, q[0]), robot.fk(q[0])[:3, 3])
+    with pytest.raises(InputError):
+        tcp_positions(robot, np.full((2, robot.dof), np.nan))

@@ -47,9 +47,11 @@ def tracking_metrics(
     Returns the metrics and the TCP position error ``fk(q_true) - fk(q_ref)``, m, ``(M, 3)``;
     ``mask`` selects the samples of the speed error (the spraying spans).
     """
+    from planner.sim.tcp_positions import tcp_positions  # here: numba only where it is used
+
     t = run.t
-    p_ref = robot.fk(q_ref)[..., :3, 3]
-    p_meas = robot.fk(run.q_true)[..., :3, 3]
+    p_ref = tcp_positions(robot, q_ref)  # robot.fk's translation, compiled
+    p_meas = tcp_positions(robot, run.q_true)
     err = p_meas - p_ref
     dist = np.linalg.norm(err, axis=1)
     rev = robot.revolute
