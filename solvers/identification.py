@@ -48,11 +48,12 @@ PSO_BOX_FACTOR: Final[float] = 3.0
 FILTER_CUTOFF_HZ: Final[float] = 20.0  # assumption: Butterworth cut-off for the recorded torque
 FILTER_ORDER: Final[int] = 4  # assumption: Butterworth order (zero-phase: effective order 8)
 # assumption: a column of eq. 14's regressor (each kind scaled by its largest magnitude over all
-# joints) whose part independent of the columns before it (q, q', q'') stays below 1e-4 is not
-# identified.  Measured: identified parts >= 0.09 on the bench and seed 001 fits; the q'' of the
-# bench's single sines is independent of q only through the reference's linear q'' between 250 Hz
-# knots (planner.sim.reference), 1e-7; a joint standing still has q', q'' of 1e-10 or less.
-LAD_RCOND: Final[float] = 1e-4
+# joints) whose part independent of the columns before it (q, q', q'') stays below 1e-3 is not
+# identified (its coefficient would be fitted to 1000x amplified noise).  Measured on the bench and
+# seed 001 fits: identified parts >= 0.06; the q'' of the bench's single sines is independent of q
+# only through the reference's q'' interpolated linearly between 250 Hz knots (planner.sim.reference,
+# relative error (w h)^2 / 8), 1e-7 to 5e-6; a joint standing still has q', q'' of 3e-10 or less.
+LAD_RCOND: Final[float] = 1e-3
 
 
 @dataclass(frozen=True)

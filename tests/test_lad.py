@@ -13,8 +13,9 @@ import pytest
 import scipy.sparse as sp
 from scipy.optimize import linprog
 
+from planner.sim.reference import resample_to_grid
 from robots.errors import InputError, SolverError
-from solvers.identification import identified, lad_fit, pso_fit
+from solvers.identification import LAD_RCOND, identified, lad_fit, pso_fit
 from solvers.lad import identified_columns, lad_solve
 
 
@@ -84,14 +85,14 @@ def test_identified_columns_follow_the_rank_of_the_data() -> None:
     t = np.linspace(0.0, 4.0, 1001)
     w = 2 * np.pi * 0.5
     one_tone = np.column_stack([-(w**2) * np.sin(w * t), w * np.cos(w * t), np.sin(w * t)])
-    assert identified_columns(one_tone / w**2, (2, 1, 0), 1e-4) == [2, 1]  # q'' = -w^2 q
+    assert identified_columns(one_tone / w**2, (2, 1, 0), LAD_RCOND) == [2, 1]  # q'' = -w^2 q
     two_tones = one_tone + np.column_stack(
         [-4 * w**2 * np.sin(2 * w * t), 2 * w * np.cos(2 * w * t), np.sin(2 * w * t)]
     )
-    assert identified_columns(two_tones / (5 * w**2), (2, 1, 0), 1e-4) == [2, 1, 0]
+    assert identified_columns(two_tones / (5 * w**2), (2, 1, 0), LAD_RCOND) == [2, 1, 0]
     standing = np.column_stack([1e-11 * np.sin(9 * t), 1e-12 * np.cos(7 * t), np.full(t.size, 0.8)])
-    assert identified_columns(standing, (2, 1, 0), 1e-4) == [2]
-    assert identified_columns(np.zeros((10, 3)), (2, 1, 0), 1e-4) == []
+    assert identified_columns(standing, (2, 1, 0), LAD_RCOND) == [2]
+    assert identified_columns(np.zeros((10, 3)), (2, 1, 0), LAD_RCOND) == []
 
 
 def test_lad_fit_over_the_identified_regressors() -> None:
@@ -127,3 +128,21 @@ def test_lad_fit_over_the_identified_regressors() -> None:
     pso = pso_fit(q, qd, qdd, tau, np.random.default_rng(0))
     assert np.all(pso.coef[~keep] == 0.0)  # PSO searches the same coefficients
     assert np.all(fit.objective <= pso.objective * (1 + 1e-12))
+
+
+def test_a_resampled_single_sine_does_not_identify_inertia() -> None:
+    """The bench's case: single sines at 250 Hz put on the 4 kHz grid (q'' linear between knots)."""
+    t = np.arange(0.0, 20.0 + 1e-9, 1.0 / 250.0)
+    w = 2 * np.pi * np.array([0.3, 1.0, 0.4])
+    amp = np.array([0.3, 0.2, 0.25])
+    q, qd, qdd = (
+        amp * np.sin(w * t[:, None]),
+        amp * w * np.cos(w * t[:, None]),
+        -amp * w**2 * np.sin(w * t[:, None]),
+    )
+    q[:, 2] += 0.1 * np.sin(2.7 * w[2] * t)  # joint 3: two tones
+    qd[:, 2] += 0.27 * w[2] * np.cos(2.7 * w[2] * t)
+    qdd[:, 2] -= 0.1 * (2.7 * w[2]) ** 2 * np.sin(2.7 * w[2] * t)
+    _, qg, qdg, qddg = resample_to_grid(t, q, qd, qdd, 1.0 / 4000.0)
+    keep = identified(np.stack([qddg.T, qdg.T, qg.T], axis=-1)[:, ::40])  # the fit's decimation
+    np.testing.assert_array_equal(keep, [[False, True, True], [False, True, True], [True] * 3])
