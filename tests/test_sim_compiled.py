@@ -202,9 +202,8 @@ def test_simulate_references_on_the_rigid_plant_is_the_same_either_way(
     robot = robots.load("suspended7")
     t = np.arange(0.0, 1.0 + 1e-12, 1.0 / 250.0)
     mid = 0.5 * (robot.lower + robot.upper)
-    # two tones per joint: q, q' and q'' independent, so eq. 14's fit is well posed (with one
-    # sine, q'' = -w^2 (q - mid) and the identified M and G are ill-conditioned: 1e5 N m and a
-    # 1e-7 relative change of the LP's vertex moves the feedforward visibly)
+    # two tones per joint: q, q' and q'' independent, so all of eq. 14's coefficients are
+    # identified (with one sine, q'' = -w^2 (q - mid): the fit leaves M out, solvers.lad)
     q1, qd1, qdd1 = _sines(t, robot.dof, 0.08, 0.5)
     q2, qd2, qdd2 = _sines(t, robot.dof, 0.03, 1.7, 0.0)
     q2, qd2, qdd2 = np.roll(q2, 3, axis=1), np.roll(qd2, 3, axis=1), np.roll(qdd2, 3, axis=1)
