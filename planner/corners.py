@@ -244,10 +244,32 @@ def speed_requirement(
         notes = {
             j: note
             for j, x in enumerate(sections)
-            if (note := corner_note(sp_, x, list(sp_.corner_sizes))) is not None
+            if (note := corner_note(sp_, x, list(sp_.corner_sizes)) or stop_note(sp_, x))
+            is not None
         }
         out += speed_failures(sp_.index + 1, sections, opts.min_speed_ratio, notes)
     return out
+
+
+def stop_note(sp_: Any, section: dict) -> str | None:
+    """A sentence on a slow section that is the peak of a piece between two stop corners too
+    short to reach the commanded speed (the ramp into the piece ends where the ramp out of it
+    begins: no cruise), else None."""
+    a, b = section["s_start_mm"], section["s_end_mm"]
+    tol = 1e-6  # mm: the two ramps meet at one point, to rounding
+    if b - a > tol:
+        return None
+    ups = [x for x in sp_.stops if abs(x["s_end_mm"] - a) <= tol]
+    downs = [x for x in sp_.stops if abs(x["s_start_mm"] - b) <= tol]
+    if not (ups and downs):
+        return None
+    lo, hi = ups[0]["s_start_mm"], downs[0]["s_end_mm"]
+    return (
+        f"the {hi - lo:.1f} mm from {lo:.1f} to {hi:.1f} mm lie between two stops "
+        '(corner_rule = "stop") and are too short to reach the commanded speed: the gun '
+        'ramps up and straight down again, peaking here; corner_rule = "split" turns around '
+        "outside the painted area instead"
+    )
 
 
 def _spraying_part(

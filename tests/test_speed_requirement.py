@@ -177,3 +177,42 @@ def test_bad_job_keys_exit_2_naming_the_key(tmp_path: Path, capsys, text: str, k
 def test_plan_options_refused(s7, l_path, field: str, value: float) -> None:
     with pytest.raises(InputError, match=field):
         plan(l_path, s7, replace(TIGHT, **{field: value}))
+
+
+def test_a_piece_too_short_between_two_stops_is_named_as_such(s7) -> None:
+    """A U turn of two 90 deg corners 50 mm apart at 500 mm/s with corner_rule = "stop": the gun
+    ramps into the 50 mm step and straight out of it again, never reaching the speed; the failure
+    names the piece between the stops (its ends are the two corners), not a bare point."""
+    panel = np.loadtxt(Path(__file__).parent / "fixtures" / "u_turn.csv", delimiter=",", skiprows=2)
+    path = SprayPath((make_stroke(panel[:, :3] / 1000, panel[0, 3:], speed=0.5, source="U"),))
+    opts = PlanOptions(redundancy=RedundancyOptions(method="qp"), corner_rule="stop")
+    res = plan(path, s7, opts)
+    assert not res.report["feasible"]
+    failures = [f for f in res.report["failure"] if f.get("stage") == "speed"]
+    assert failures
+    stops = res.report["strokes"][0]["stops"]
+    corners = (600.0, 650.0)  # mm along the U: the first pass is 600 mm, the step 50 mm
+    for f in failures:
+        assert f["s_end_mm"] - f["s_start_mm"] < 1e-6
+        assert "between two stops" in f["reason"] and "50.0 mm" in f["reason"]
+        assert corners[0] < f["s_start_mm"] < corners[1]
+        # the ramps out of the first corner and into the second meet at the section
+        assert any(abs(x["s_end_mm"] - f["s_start_mm"]) < 1e-6 for x in stops)
+        assert any(abs(x["s_start_mm"] - f["s_end_mm"]) < 1e-6 for x in stops)
+
+
+def test_stop_note_only_for_a_point_between_two_ramps() -> None:
+    """:func:`planner.corners.stop_note` is silent on a section with a cruise, or with a ramp on
+    one side only."""
+    from types import SimpleNamespace
+
+    from planner.corners import stop_note
+
+    sp_ = SimpleNamespace(
+        stops=[{"s_start_mm": 600.0, "s_end_mm": 625.0}, {"s_start_mm": 625.0, "s_end_mm": 650.0}]
+    )
+    point = {"s_start_mm": 625.0, "s_end_mm": 625.0}
+    assert "from 600.0 to 650.0 mm" in stop_note(sp_, point)
+    assert stop_note(sp_, {"s_start_mm": 625.0, "s_end_mm": 630.0}) is None
+    one_side = SimpleNamespace(stops=[{"s_start_mm": 600.0, "s_end_mm": 625.0}])
+    assert stop_note(one_side, point) is None
