@@ -78,7 +78,7 @@ def _format(p) -> None:
 def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``plan`` sub-command's arguments."""
     from planner.commands import failure_plot_arg, planning_args, speed_args, verdict_args
-    from planner.sim import CONTROLLERS
+    from planner.sim.names import CONTROLLER_NAMES
 
     pl.add_argument(
         "input",
@@ -111,7 +111,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
     speed_args(pl)
     pl.add_argument(
         "--verify",
-        choices=tuple(CONTROLLERS),
+        choices=CONTROLLER_NAMES,
         help="simulate this controller on a feasible plan right after planning, into "
         "OUTDIR/verify/; a failed verification exits 1 and keeps the plan's files "
         "(default: no simulation)",
@@ -171,14 +171,15 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     """The ``simulate`` sub-command's arguments."""
     from planner.commands import verdict_args
     from planner.io.job import MAX_RATE_HZ
-    from planner.sim import CONTROLLERS, DUAL_LOOP_RATE_HZ, MDC_RATE_HZ, PLANTS
+    from planner.sim.names import CONTROLLER_NAMES, PLANT_NAMES
+    from planner.sim.rates import DUAL_LOOP_RATE_HZ, MDC_RATE_HZ
 
     _trajectory_and_robot(
         si, "trajectory.csv written by plan (t in s, q in rad, rail in m)", "the plan's robot"
     )
     si.add_argument(
         "--controller",
-        choices=tuple(CONTROLLERS),
+        choices=CONTROLLER_NAMES,
         default="mdc",
         help="mdc: manifold deformation control (seed 000 eqs. 45-47); mdc-ff: mdc with the "
         "model's feedforward; pid: PID per axis; dff: seed 001 dual loop with dynamic "
@@ -186,7 +187,7 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     si.add_argument(
         "--plant",
-        choices=tuple(PLANTS),
+        choices=PLANT_NAMES,
         default=None,
         help="per-axis identified plant (seed 000 eq. 41: the robot's [axis_plant], else derived "
         "from [[inertia]]) or rigid body (pinocchio, needs [[inertia]]) (default: axis for "

@@ -23,6 +23,10 @@ TRAJECTORY_MAX_SAMPLES: Final[int] = 5_000_000
 #: plus its separator, so the planner bounds a file's size before writing it.
 TRAJECTORY_VALUE_CHARS: Final[int] = 25
 
+#: Largest job TOML read (bytes), by the job reader (planner.io.job) and the scene reader
+#: (planner.io.scene) alike.  assumption: 1 MB, far above a hand-written job file.
+MAX_JOB_BYTES: Final[int] = 1_000_000
+
 
 #: The event columns after the joints: ``stroke`` (1-based stroke index, 0 between strokes) and
 #: ``gun`` (1 while spraying, else 0).  Files written before them (without) are still read.

@@ -67,9 +67,8 @@ from typing import Any
 import numpy as np
 
 import robots
-from planner.conventions import DEFAULT_RATE_HZ, MAX_ABS_MM
+from planner.conventions import DEFAULT_RATE_HZ, MAX_ABS_MM, MAX_JOB_BYTES
 from planner.io.mesh import load_mesh
-from planner.io.scene import MAX_JOB_BYTES, scene_clearance, scene_from_job
 from planner.io.workpiece import pattern_workpiece
 from planner.path import SprayPath, patterns, read_waypoints_csv
 from planner.path.waypoints import MAX_SPEED_MM_S as MAX_WAYPOINT_SPEED_MM_S
@@ -149,6 +148,8 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
     # the surface the pattern sprays, for path3d.png (after the pattern reader checked its keys)
     popts = replace(popts, workpiece=pattern_workpiece(top.sub("pattern"), base))
     if "scene" in data:
+        from planner.io.scene import scene_from_job  # here: the collision room loads trimesh, fcl
+
         # booth boxes and workpiece meshes (planner.io.scene reads [[scene.box]], [[scene.mesh]])
         popts = replace(popts, obstacles=tuple(scene_from_job(job_path, robot)))
     popts = _clearance(data, src, ov, popts)
@@ -158,6 +159,8 @@ def read_job(job_path: str | Path, overrides: dict[str, Any] | None = None) -> J
 def _clearance(data: dict, src: str, ov: dict[str, Any], popts: PlanOptions) -> PlanOptions:
     """``popts`` with the ``[scene]`` clearance margin (mm; ``--clearance-margin`` first) and
     rule; the margin must lie below the QP's clearance influence distance."""
+    from planner.io.scene import scene_clearance  # here: the collision room loads trimesh, fcl
+
     margin, rule = scene_clearance(src, data)
     given = "clearance_margin" in ov
     if given:

@@ -10,13 +10,15 @@ both go through :func:`read_mesh`, so both are refused above :data:`MAX_MESH_BYT
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
-import trimesh
 
 from robots.errors import InputError
 from robots.transforms import pose_from_xyz_rpy
+
+if TYPE_CHECKING:  # imported where a mesh is read: trimesh costs ~0.4 s of start-up
+    import trimesh
 
 __all__ = ["MAX_MESH_BYTES", "MAX_MESH_FACES", "read_mesh", "place_mesh", "load_mesh"]
 
@@ -132,12 +134,16 @@ def _load(name: str):
     """trimesh's reading of a file, without numpy's cast warnings: trimesh's vertex merging casts
     coordinates to integers, which overflows for coordinates far beyond any cell (those are
     refused after placing, :func:`planner.collision.check_mesh_coordinates`)."""
+    import trimesh
+
     with np.errstate(invalid="ignore", over="ignore"):
         return trimesh.load(name, force="mesh")
 
 
 def _parse(f: Path, origin: str | None) -> trimesh.Trimesh:
     """trimesh's reading of the file, with at least one triangle."""
+    import trimesh
+
     name = str(f)
     if origin is None:
         try:

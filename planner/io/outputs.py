@@ -195,11 +195,11 @@ def _solids(plan: Plan) -> list[tuple[str, np.ndarray]]:
     """The workpiece (``PlanOptions.workpiece``) and the collision obstacles (booth boxes,
     workpiece meshes) as named (T, 3, 3) triangles, m; an obstacle that is the workpiece itself
     (a scene mesh of the same part) is drawn once, as the workpiece, named after both."""
-    from planner.collision.obstacles import BoxObstacle
-
     work = [(str(nm), np.asarray(t, float)) for nm, t in plan.options.workpiece]
     obstacles = []
     for ob in plan.options.obstacles:
+        from planner.collision.obstacles import BoxObstacle  # here: it loads trimesh, fcl
+
         if isinstance(ob, BoxObstacle):
             import trimesh
 

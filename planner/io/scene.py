@@ -31,7 +31,7 @@ from planner.collision import (
     check_mesh_coordinates,
     validate,
 )
-from planner.conventions import MAX_ABS_MM
+from planner.conventions import MAX_ABS_MM, MAX_JOB_BYTES
 from planner.io.mesh import place_mesh, read_mesh
 from robots.errors import InputError
 from robots.model import Robot
@@ -41,9 +41,6 @@ from robots.transforms import pose_from_xyz_rpy
 
 # Scene and validate are re-exported: planner.check finds scene_from_job, Scene and validate here.
 __all__ = ["MAX_JOB_BYTES", "scene_from_job", "scene_clearance", "Scene", "validate"]
-
-#: Largest job TOML read (bytes), by the job reader (planner.io.job) and the scene reader alike.
-MAX_JOB_BYTES = 1_000_000
 
 _SCENE_KEYS = {"box", "mesh", "clearance_margin", "clearance_rule"}
 _BOX_KEYS = {"size", "position", "rpy", "name"}

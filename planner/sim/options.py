@@ -14,8 +14,7 @@ from typing import Final, Literal
 
 import numpy as np
 
-from planner.sim.controller_setup import CONTROLLERS
-from planner.sim.plant_setup import PLANTS
+from planner.sim.names import CONTROLLER_NAMES, PLANT_NAMES
 from planner.sim.rates import DUAL_LOOP_RATE_HZ, MDC_RATE_HZ
 from robots.errors import InputError
 
@@ -73,14 +72,14 @@ class VerifyOptions:
     engine: Literal["auto", "python", "compiled"] = "auto"
 
     def __post_init__(self) -> None:
-        if self.controller not in CONTROLLERS:
+        if self.controller not in CONTROLLER_NAMES:
             raise InputError(
-                f"expected one of {tuple(CONTROLLERS)}, found {self.controller!r}",
+                f"expected one of {CONTROLLER_NAMES}, found {self.controller!r}",
                 where="controller",
             )
-        if self.plant is not None and self.plant not in PLANTS:
+        if self.plant is not None and self.plant not in PLANT_NAMES:
             raise InputError(
-                f"expected one of {tuple(PLANTS)} or None, found {self.plant!r}", where="plant"
+                f"expected one of {PLANT_NAMES} or None, found {self.plant!r}", where="plant"
             )
         if self.rate_hz is not None:
             try:

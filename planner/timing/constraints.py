@@ -108,6 +108,9 @@ class _GridConstraint:
         lim: FloatArray | None = None,
         xbound: FloatArray | None = None,
     ) -> None:
+        from planner.timing.toppra_import import import_toppra
+
+        import_toppra()  # without matplotlib, which toppra imports for its plots
         from toppra.constraint import ConstraintType, DiscretizationType
         from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 

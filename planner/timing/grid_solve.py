@@ -288,6 +288,9 @@ def _forward_pass(
 def _toppra(path: _JointPath, grid: FloatArray, co: _Coefficients, lim: _Limits) -> Any:
     """toppra's TOPPRA problem on ``grid`` (Seidel 2-D LP wrapper) with this module's
     constraints."""
+    from planner.timing.toppra_import import import_toppra
+
+    import_toppra()  # without matplotlib, which toppra imports for its plots
     import toppra.algorithm as talgo
 
     constraints = _grid_constraints(grid, co, lim)

@@ -15,14 +15,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from planner.path.patterns.arguments import positive, speed_arg, vec3
 from planner.path.patterns.plane_raster import pass_offsets
 from planner.path.stroke import SprayPath, Stroke, make_stroke
 from robots.errors import InfeasibleError, InputError
+
+if TYPE_CHECKING:  # imported where a mesh is rastered: trimesh costs ~0.4 s of start-up
+    import trimesh
 
 __all__ = ["MESH_STEP", "raster_mesh"]
 
@@ -373,6 +376,8 @@ def raster_mesh(
     InfeasibleError
         No pass hits the mesh.
     """
+    import trimesh
+
     if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
         raise InputError(
             f"expected a non-empty trimesh.Trimesh, found {type(mesh).__name__}", where="mesh"

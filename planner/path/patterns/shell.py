@@ -7,15 +7,18 @@ In: the shell's placement, size and resolution (m, deg).  Out: a watertight ``tr
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from planner.path.patterns.arguments import finite, vec3
 from planner.path.patterns.mesh_raster import MESH_STEP, raster_mesh
 from planner.path.patterns.reach import check_reach
 from planner.path.stroke import SprayPath
 from robots.errors import InputError
+
+if TYPE_CHECKING:  # imported where the mesh is built: trimesh costs ~0.4 s of start-up
+    import trimesh
 
 __all__ = ["shell_mesh", "shell_raster"]
 
@@ -141,6 +144,8 @@ def shell_mesh(
     tilt = finite(tilt_deg, "tilt_deg")
     verts = np.vstack([ring, [[0.0, 0.0, c]], [[0.0, 0.0, 0.0]]]) @ _tilt_matrix(tilt).T + b0
     faces = _shell_faces(nu, na)
+    import trimesh
+
     mesh = trimesh.Trimesh(vertices=verts, faces=faces, process=True)
     if mesh.volume < 0.0:  # why: keep normals outward whatever the winding above
         mesh.invert()

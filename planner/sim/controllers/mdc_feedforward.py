@@ -12,7 +12,6 @@ from typing import Final
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import expm
-from scipy.signal import lfilter
 
 from planner.sim.controllers.interfaces import Reference
 from planner.sim.controllers.mdc import MDC, MDC_C
@@ -143,6 +142,8 @@ class MDCFeedforward(MDC):
 
     def _feedforward(self) -> tuple[FloatArray, FloatArray]:
         """The model trajectory ``z`` ``(N, n, 2)`` and the input ``u_ff`` ``(N, n)`` (vectorised)."""
+        from scipy.signal import lfilter  # here: scipy.signal costs ~1.4 s of start-up
+
         r = self._q_ref
         phi, gam, p = self.phi, self.gamma, self.zero
         ratio = gam[:, 1] / gam[:, 0]
