@@ -565,6 +565,7 @@ def _cmd_plan(args) -> int:
     from planner.io.job import check_bounds, parse_spin, read_job, speed_options
     from planner.io.outputs import summary, write_plan
     from planner.io.plausibility import emit, input_warnings
+    from planner.io.plot_worker import plot_workers
     from planner.io.trajio import OutputDir
     from planner.path.waypoints import read_waypoints_csv
     from planner.pipeline import PlanOptions, plan
@@ -621,13 +622,18 @@ def _cmd_plan(args) -> int:
             opts = speed_options(None, overrides, opts)
         warnings = emit(input_warnings(robot, path))  # before planning: it may refuse the path
         out.add_inputs(s.source.rsplit(":", 1)[0] for s in path.strokes if s.source)
-        result = plan(path, robot, opts)
-        result.report["warnings"] = warnings
-        if getattr(args, "coat", False) and result.feasible:
-            plan_coat(src, out, result, plots=not args.no_plots)
-        write_plan(out, result, not args.no_plots, (args.format,), args.failure_plot)
-        code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
-        verified = plan_verify(out, result, robot, verify) if result.feasible and verify else None
+        # plot workers warm up while the plan is made; they draw while verify runs; the block
+        # waits for every plot (and raises a plot's failure) before the commit
+        with plot_workers(enabled=not args.no_plots) as workers:
+            result = plan(path, robot, opts)
+            result.report["warnings"] = warnings
+            if getattr(args, "coat", False) and result.feasible:
+                plan_coat(src, out, result, plots=not args.no_plots)
+            write_plan(out, result, not args.no_plots, (args.format,), args.failure_plot, workers)
+            code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
+            verified = (
+                plan_verify(out, result, robot, verify) if result.feasible and verify else None
+            )
         out.commit()
     print(summary(result))
     print_coat(result.report)

@@ -7,12 +7,11 @@ per output, run in order by :func:`write_plan`) and the terminal summary.
 
 from __future__ import annotations
 
-from functools import partial
 from typing import Protocol
 
 import numpy as np
 
-from planner.io.plot_worker import run_split
+from planner.io.plot_worker import PlotJob, PlotWorkers, run_split
 from planner.io.ros2 import Ros2TrajectoryWriter
 from planner.io.trajio import OutputDir, trajectory_text
 from planner.path.deviation import unique_samples
@@ -45,8 +44,9 @@ def arm_polylines(plan: Plan, count: int = 5) -> list[np.ndarray]:
 class Writer(Protocol):
     """One output of a plan: a file (or a plot) staged in OUTDIR."""
 
-    #: A PNG plot (skipped with ``plots=False``); it may be drawn in a worker process, so it
-    #: only writes its file (a change to the plan would be lost).
+    #: A PNG plot (skipped with ``plots=False``); its ``job(out, plan)`` gives the drawing as a
+    #: :class:`~planner.io.plot_worker.PlotJob` (plain data) that a worker process may draw, so
+    #: it only writes its file (a change to the plan would be lost).
     plot: bool
     #: Written only for a feasible plan with a trajectory.
     needs_trajectory: bool
@@ -81,6 +81,21 @@ def _path_series(plan: Plan) -> tuple[np.ndarray, np.ndarray, list[np.ndarray], 
     return np.concatenate(x_all), np.concatenate(J_all), r_all, np.array(starts)
 
 
+class _Plot:
+    """A plot writer: :meth:`job` (None: nothing to draw for this plan), drawn here by
+    :meth:`write` or by a plot worker (:func:`write_plan`)."""
+
+    plot = True
+
+    def job(self, out: OutputDir, plan: Plan) -> PlotJob | None:
+        raise NotImplementedError
+
+    def write(self, out: OutputDir, plan: Plan) -> None:
+        job = self.job(out, plan)
+        if job is not None:
+            job()
+
+
 class ReportWriter:
     """``report.json``: the figures of the plan, also where and why it is infeasible."""
 
@@ -90,64 +105,58 @@ class ReportWriter:
         out.write_json("report.json", plan.report)
 
 
-class IndicatorsPlot:
+class IndicatorsPlot(_Plot):
     """``indicators.png``: every indicator along the path with its threshold."""
 
-    plot, needs_trajectory, infeasible = True, False, False
+    needs_trajectory, infeasible = False, False
 
-    def write(self, out: OutputDir, plan: Plan) -> None:
-        from planner.io import plots as P
-
+    def job(self, out: OutputDir, plan: Plan) -> PlotJob | None:
         x, J, _, starts = _path_series(plan)
-        P.plot_indicators(
-            out.path("indicators.png"),
-            x,
-            J,
-            plan.robot.indicator_thresholds,
-            stroke_starts=starts,
-            title=f"{plan.robot.name}, {plan.options.redundancy.method}: indicators of "
-            "undesirable configurations",
+        return PlotJob(
+            "plot_indicators",
+            (out.path("indicators.png"), x, J, plan.robot.indicator_thresholds),
+            {
+                "stroke_starts": starts,
+                "title": f"{plan.robot.name}, {plan.options.redundancy.method}: indicators of "
+                "undesirable configurations",
+            },
         )
 
 
-class RedundancyPlot:
+class RedundancyPlot(_Plot):
     """``redundancy.png``: the arm angle or the rail position along the path, with its range."""
 
-    plot, needs_trajectory, infeasible = True, False, False
+    needs_trajectory, infeasible = False, False
 
-    def write(self, out: OutputDir, plan: Plan) -> None:
-        from planner.io import plots as P
-
+    def job(self, out: OutputDir, plan: Plan) -> PlotJob | None:
         x, _, r_all, starts = _path_series(plan)
         if not r_all:
-            return
+            return None
         robot = plan.robot
         # the rail has limits; the arm angle's range is its period, no limit (none drawn)
         lo, hi = robot.redundancy_range if robot.redundancy == "rail" else (None, None)
-        P.plot_redundancy(
-            out.path("redundancy.png"),
-            x,
-            np.concatenate(r_all),
-            robot.redundancy,
-            lower=lo,
-            upper=hi,
-            labels=[f"{plan.options.redundancy.method} (planned)"],
-            stroke_starts=starts,
-            title_prefix=f"{robot.name}, {plan.options.redundancy.method}: ",
+        return PlotJob(
+            "plot_redundancy",
+            (out.path("redundancy.png"), x, np.concatenate(r_all), robot.redundancy),
+            {
+                "lower": lo,
+                "upper": hi,
+                "labels": [f"{plan.options.redundancy.method} (planned)"],
+                "stroke_starts": starts,
+                "title_prefix": f"{robot.name}, {plan.options.redundancy.method}: ",
+            },
         )
 
 
-class PathPlot:
+class PathPlot(_Plot):
     """``path3d.png``: the strokes in 3-D with their spray axes, the obstacles, the arm at a few
     samples and, for an infeasible plan (``plan --failure-plot``), where it fails."""
 
-    plot, needs_trajectory, infeasible = True, False, True
+    needs_trajectory, infeasible = False, True
 
-    def write(self, out: OutputDir, plan: Plan) -> None:
-        from planner.io import plots as P
-
+    def job(self, out: OutputDir, plan: Plan) -> PlotJob | None:
         if not plan.strokes:  # failed before any stroke was sampled: nothing to draw
-            return
+            return None
         fails = _failure_points(plan)
         verdict = (
             "spray path in 3-D, world frame"
@@ -155,15 +164,17 @@ class PathPlot:
             else f"INFEASIBLE, {len(plan.report.get('failure') or [])} failure(s) "
             "(red crosses; why: report.json)"
         )
-        P.plot_path_3d(
-            out.path("path3d.png"),
-            [sp_.sampled.points for sp_ in plan.strokes],
-            arms=arm_polylines(plan) if plan.feasible else None,
-            title=f"{plan.robot.name}, {plan.options.redundancy.method}: {verdict}",
-            axes=[sp_.sampled.axes for sp_ in plan.strokes],
-            solids=_solids(plan),
-            failures=fails,
-            base=_mount_line(plan.robot),
+        return PlotJob(
+            "plot_path_3d",
+            (out.path("path3d.png"), [sp_.sampled.points for sp_ in plan.strokes]),
+            {
+                "arms": arm_polylines(plan) if plan.feasible else None,
+                "title": f"{plan.robot.name}, {plan.options.redundancy.method}: {verdict}",
+                "axes": [sp_.sampled.axes for sp_ in plan.strokes],
+                "solids": _solids(plan),
+                "failures": fails,
+                "base": _mount_line(plan.robot),
+            },
         )
 
 
@@ -225,24 +236,27 @@ def _same_part(a: np.ndarray, b: np.ndarray) -> bool:
     return bool(max(lo.max(), hi.max()) <= 1e-3)
 
 
-class ClearancePlot:
+class ClearancePlot(_Plot):
     """``clearance.png``: the minimum clearance against time, with a collision scene."""
 
-    plot, needs_trajectory, infeasible = True, False, False
+    needs_trajectory, infeasible = False, False
 
-    def write(self, out: OutputDir, plan: Plan) -> None:
-        from planner.io import plots as P
-
+    def job(self, out: OutputDir, plan: Plan) -> PlotJob | None:
         if plan.clearance is None:
-            return
-        P.plot_clearance(
-            out.path("clearance.png"),
-            plan.t,
-            plan.clearance,
-            plan.options.redundancy.clearance_margin,
-            spans=_stroke_spans(plan),
-            closest_pair=plan.report.get("closest_pair") or None,
-            title=f"{plan.robot.name}: minimum clearance to the obstacles",
+            return None
+        return PlotJob(
+            "plot_clearance",
+            (
+                out.path("clearance.png"),
+                plan.t,
+                plan.clearance,
+                plan.options.redundancy.clearance_margin,
+            ),
+            {
+                "spans": _stroke_spans(plan),
+                "closest_pair": plan.report.get("closest_pair") or None,
+                "title": f"{plan.robot.name}: minimum clearance to the obstacles",
+            },
         )
 
 
@@ -273,57 +287,57 @@ def _stroke_spans(plan: Plan) -> list[tuple[float, float]]:
     return [(sp_.t_start, sp_.t_end) for sp_ in plan.strokes]
 
 
-class JointsPlot:
+class JointsPlot(_Plot):
     """``joints.png``: the joint references against time with their limits, in the controller's
     joint values (``robots.joint_convention``: the values of trajectory.csv) and names."""
 
-    plot, needs_trajectory, infeasible = True, True, False
+    needs_trajectory, infeasible = True, False
 
-    def write(self, out: OutputDir, plan: Plan) -> None:
-        from planner.io import plots as P
-
+    def job(self, out: OutputDir, plan: Plan) -> PlotJob | None:
         robot = plan.robot
         conv = robot.joint_convention
         # a negative sign swaps a joint's limits
         lo, hi = conv.to_controller(robot.lower), conv.to_controller(robot.upper)
-        P.plot_joints(
-            out.path("joints.png"),
-            plan.t,
-            conv.to_controller(plan.q),
-            np.minimum(lo, hi),
-            np.maximum(lo, hi),
-            list(robot.joint_names),
-            robot.revolute,
-            spans=_stroke_spans(plan),
-            title=f"{robot.name}, {plan.options.redundancy.method}: joint values against time "
-            + (
-                "(as trajectory.csv)"
-                if conv.is_identity
-                else "(controller values, as trajectory.csv)"
+        values = (
+            "(as trajectory.csv)" if conv.is_identity else "(controller values, as trajectory.csv)"
+        )
+        return PlotJob(
+            "plot_joints",
+            (
+                out.path("joints.png"),
+                plan.t,
+                conv.to_controller(plan.q),
+                np.minimum(lo, hi),
+                np.maximum(lo, hi),
+                list(robot.joint_names),
+                robot.revolute,
             ),
+            {
+                "spans": _stroke_spans(plan),
+                "title": f"{robot.name}, {plan.options.redundancy.method}: joint values against "
+                f"time {values}",
+            },
         )
 
 
-class SpeedPlot:
+class SpeedPlot(_Plot):
     """``speed.png``: the TCP speed against time with the commanded speed on the strokes."""
 
-    plot, needs_trajectory, infeasible = True, True, False
+    needs_trajectory, infeasible = True, False
 
-    def write(self, out: OutputDir, plan: Plan) -> None:
-        from planner.io import plots as P
-
+    def job(self, out: OutputDir, plan: Plan) -> PlotJob | None:
         commanded = np.full(plan.t.size, np.nan)
         for sp_ in plan.strokes:
             on = (plan.t >= sp_.t_start) & (plan.t <= sp_.t_end)
             commanded[on] = sp_.speed
-        P.plot_speed(
-            out.path("speed.png"),
-            plan.t,
-            _tcp_speed(plan.robot, plan.q, plan.qd),
-            commanded,
-            spans=_stroke_spans(plan),
-            title=f"{plan.robot.name}, {plan.options.redundancy.method}: TCP speed against "
-            "time, the commanded spray speed on the strokes",
+        return PlotJob(
+            "plot_speed",
+            (out.path("speed.png"), plan.t, _tcp_speed(plan.robot, plan.q, plan.qd), commanded),
+            {
+                "spans": _stroke_spans(plan),
+                "title": f"{plan.robot.name}, {plan.options.redundancy.method}: TCP speed "
+                "against time, the commanded spray speed on the strokes",
+            },
         )
 
 
@@ -364,6 +378,7 @@ def write_plan(
     plots: bool = True,
     formats: tuple[str, ...] = ("csv",),
     failure_plot: bool = False,
+    workers: PlotWorkers | None = None,
 ) -> None:
     """Stage the plan's files in ``out`` (call ``out.commit()`` afterwards): every writer of
     :data:`WRITERS` in order, the plots only with ``plots``, a writer with a ``format`` only
@@ -374,9 +389,12 @@ def write_plan(
     An infeasible plan gets only ``report.json`` (where and why; README "Use"): no
     ``trajectory.csv`` and no plots (a half-made plan is not an output); with ``failure_plot``
     (``plan --failure-plot``) also ``path3d.png``, the path with each failure marked.  The files
-    come first; then the plots against time are drawn in a forked worker while this process draws
-    those along the path (:mod:`planner.io.plot_worker`; one after the other where it cannot
-    fork).
+    come first; then the plots: given ``workers`` (forked and warmed while the plan was made,
+    :func:`planner.io.plot_worker.plot_workers`), those along the path and those against time go
+    to one worker each and this returns while they draw (the workers' block waits for them,
+    before the commit); else those against time are drawn in a worker forked now while this
+    process draws those along the path (:func:`~planner.io.plot_worker.run_split`; one after the
+    other where it cannot fork).
     """
     from planner.io.plausibility import emit, plan_warnings
 
@@ -402,12 +420,14 @@ def write_plan(
     for writer in chosen:
         if not writer.plot:
             writer.write(out, plan)
-    # The plots: those against time in a worker process, those along the path here, at once.
-    figures = [w for w in chosen if w.plot]
-    run_split(
-        [partial(w.write, out, plan) for w in figures if not w.needs_trajectory],
-        [partial(w.write, out, plan) for w in figures if w.needs_trajectory],
-    )
+    # The plots as jobs of plain data: those along the path, those against time.
+    figures = [(w.job(out, plan), w.needs_trajectory) for w in chosen if w.plot]
+    along = [job for job, against_time in figures if job is not None and not against_time]
+    timed = [job for job, against_time in figures if job is not None and against_time]
+    if workers is not None:
+        workers.submit([along, timed])
+    else:
+        run_split(along, timed)
 
 
 def summary(plan: Plan) -> str:

@@ -22,7 +22,6 @@ import signal
 import sys
 import threading
 from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
 __all__ = [
@@ -196,6 +195,7 @@ def worker_pool(workers: int, initializer: Any = None, initargs: tuple = ()) -> 
     block by an exception (Ctrl-C, SIGTERM, an error) cancels the queued work and kills the
     workers rather than waiting for them."""
     import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor  # here: only a batch needs it
 
     # spawn, not fork: a fork of a process with threads (a dask client, BLAS pools) can deadlock
     pool = ProcessPoolExecutor(
