@@ -272,3 +272,16 @@ def test_an_interrupted_plan_leaves_no_plot_worker(rect_csv: Path, tmp_path: Pat
     while _processes_naming(str(out)) and time.monotonic() < deadline:
         time.sleep(0.05)
     assert _processes_naming(str(out)) == []
+
+
+@needs_fork
+def test_no_workers_when_fork_fails_and_no_descriptor_is_left(monkeypatch) -> None:
+    def no_fork() -> int:
+        raise OSError("Resource temporarily unavailable")
+
+    before = len(os.listdir("/proc/self/fd")) if os.path.isdir("/proc/self/fd") else None
+    monkeypatch.setattr(os, "fork", no_fork)
+    with plot_worker.plot_workers() as workers:
+        assert workers is None
+    if before is not None:
+        assert len(os.listdir("/proc/self/fd")) == before

@@ -149,7 +149,12 @@ class PlotWorkers:
         sys.stdout.flush()  # a worker must not write this process's buffered output again
         sys.stderr.flush()
         parent = os.getpid()
-        pid = os.fork()
+        try:
+            pid = os.fork()
+        except OSError:  # no process to spare (a process limit): draw here, after the plan
+            for fd in (fd for pipe in workers._pipes for fd in pipe):
+                os.close(fd)
+            return None
         if pid == 0:  # the first worker; it never returns into the caller
             try:
                 workers._run_chain(0, parent)
