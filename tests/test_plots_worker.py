@@ -285,3 +285,15 @@ def test_no_workers_when_fork_fails_and_no_descriptor_is_left(monkeypatch) -> No
         assert workers is None
     if before is not None:
         assert len(os.listdir("/proc/self/fd")) == before
+
+
+@needs_fork
+def test_finish_twice_and_abort_after_finish_are_harmless(tmp_path: Path) -> None:
+    a = tmp_path / "a"
+    with plot_worker.plot_workers() as workers:
+        assert workers is not None
+        workers.submit([[partial(_pid_into, a)]])
+        workers.finish()
+        workers.finish()
+        workers.abort()
+    assert a.exists()

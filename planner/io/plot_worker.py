@@ -139,6 +139,7 @@ class PlotWorkers:
         self._pid: int | None = None
         self._groups: list[list[Task]] = []
         self._senders: list[threading.Thread] = []
+        self._done = False  # finished or aborted: nothing left to wait for
 
     @classmethod
     def start(cls, count: int = 2) -> PlotWorkers | None:
@@ -228,7 +229,10 @@ class PlotWorkers:
 
     def finish(self) -> None:
         """Wait for the workers; draw here a group whose worker ended without a word; raise the
-        first failure of a plot."""
+        first failure of a plot; once (a second call returns)."""
+        if self._done:
+            return
+        self._done = True
         if not self._senders:
             self.submit([])
         for sender in self._senders:
@@ -248,6 +252,7 @@ class PlotWorkers:
 
     def abort(self) -> None:
         """Kill the workers (the later ones end with the first) and reap the first."""
+        self._done = True
         if self._pid is not None:
             with contextlib.suppress(OSError):
                 os.kill(self._pid, signal.SIGKILL)
