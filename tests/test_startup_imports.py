@@ -135,3 +135,31 @@ def test_toppra_after_matplotlib_gets_the_real_pyplot() -> None:
         "print(a.plt is plt)\n"
     )
     assert out == "True"
+
+
+def test_a_thread_importing_matplotlib_during_toppra_s_import_gets_the_real_one() -> None:
+    """Thread B imports matplotlib for the first time while thread A's toppra import stands
+    in for it (held open here by a slow ``import toppra``): B's matplotlib works, submodules
+    included, and A's toppra gets the stand-in."""
+    out = _run(
+        "import importlib, threading, time\n"
+        "import planner.timing.toppra_import as ti\n"
+        "real = importlib.import_module\n"
+        "def slow(name, *a):\n"
+        "    if name == 'toppra':\n"
+        "        started.set(); time.sleep(1.0)\n"
+        "    return real(name, *a)\n"
+        "started = threading.Event()\n"
+        "ti.importlib.import_module = slow\n"
+        "a = threading.Thread(target=ti.import_toppra); a.start(); started.wait()\n"
+        "import matplotlib\n"
+        "stood_in = type(matplotlib).__name__\n"
+        "matplotlib.use('Agg')\n"
+        "from matplotlib.patches import Patch\n"
+        "import matplotlib.pyplot as plt\n"
+        "fig = plt.figure(); plt.close(fig)\n"
+        "a.join()\n"
+        "import toppra.algorithm.algorithm as alg, sys\n"
+        "print(stood_in, Patch.__module__, type(alg.plt).__name__, matplotlib.get_backend().lower())\n"
+    )
+    assert out == "_Deferred matplotlib.patches _Deferred agg"

@@ -21,16 +21,27 @@ from typing import Any
 
 __all__ = ["import_toppra"]
 
-_LOCK = threading.Lock()
+_LOCK = threading.Lock()  # held while the stand-ins stand in
 _PYPLOT = "matplotlib.pyplot"
+#: The thread importing toppra while the stand-ins stand in (empty: none).
+_IMPORTER: list[int] = []
 
 
 class _Deferred(types.ModuleType):
-    """A module that imports the real one of its name on first attribute use."""
+    """A module that imports the real one of its name on first attribute use.
+
+    While it stands in (in ``sys.modules``), toppra's own import gets nothing from it, and
+    another thread that found it there (its own first ``import matplotlib``) waits until toppra
+    is in and the stand-ins are gone, then gets the real module's attributes."""
 
     def __getattr__(self, name: str) -> Any:
-        if name.startswith("__") or sys.modules.get(self.__name__) is self:
-            raise AttributeError(name)  # still standing in: no real module to ask
+        if sys.modules.get(self.__name__) is self:
+            if _IMPORTER and _IMPORTER[0] == threading.get_ident():
+                raise AttributeError(name)  # toppra's import: no real module to ask yet
+            with _LOCK:  # another thread: wait for the end of toppra's import
+                pass
+        elif name.startswith("__"):
+            raise AttributeError(name)
         return getattr(importlib.import_module(self.__name__), name)
 
 
@@ -44,9 +55,11 @@ def import_toppra() -> None:
         if "matplotlib" in stand_ins:  # ``import matplotlib.pyplot as plt`` reads the attribute
             stand_ins["matplotlib"].pyplot = stand_ins[_PYPLOT]  # type: ignore[attr-defined]
         sys.modules.update(stand_ins)
+        _IMPORTER.append(threading.get_ident())
         try:
             importlib.import_module("toppra")
         finally:
+            _IMPORTER.clear()
             for name, stand_in in stand_ins.items():
                 if sys.modules.get(name) is stand_in:
                     del sys.modules[name]
