@@ -163,3 +163,14 @@ def test_a_thread_importing_matplotlib_during_toppra_s_import_gets_the_real_one(
         "print(stood_in, Patch.__module__, type(alg.plt).__name__, matplotlib.get_backend().lower())\n"
     )
     assert out == "_Deferred matplotlib.patches _Deferred agg"
+
+
+def test_the_startup_benchmark_runs_its_four_commands(capsys) -> None:
+    """benchmarks/bench_startup.py: one run of each command, a row each (no timing asserted)."""
+    from benchmarks import bench_startup
+
+    assert bench_startup.main(["--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    for name in ("plan, plots", "plan --no-plots", "cli.py --help", "import planner.pipeline"):
+        assert f"| {name} | " in out
+    assert "target plan with plots <= 2 s wall:" in out
