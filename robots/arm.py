@@ -27,6 +27,14 @@ class ArmKinematics:
     #: ``(a, m, b, sign)``: at ``sin q_m = 0`` the pose fixes only ``q_a + sign cos(q_m) q_b``;
     #: the IK moves that split within the joint limits (``robots.srs_core.split_within_limits``).
     singular_splits: tuple = ()
+    #: The value (rad) at which the IK holds the last arm joint, or None (the joint is solved):
+    #: a wrapper whose IK is :meth:`unpinned`'s with that joint then set to this value
+    #: (``planner.redundancy.spin``), which the compiled kernels reproduce (``robots.ik_compiled``).
+    pinned_last: float | None = None
+
+    def unpinned(self) -> ArmKinematics:
+        """The family arm whose closed form this arm's IK runs (itself unless pinned)."""
+        return self
 
     def fk_flange(self, q: np.ndarray) -> np.ndarray:
         """Base <- flange (..., 4, 4) of arm joints (..., arm_dof)."""

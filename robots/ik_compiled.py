@@ -34,8 +34,9 @@ __all__ = ["ENABLED", "pack", "solve", "solve_one"]
 ENABLED = os.environ.get("SPRAYPLAN_IK", "").strip().lower() != "numpy"
 
 SRS, UR, OPW = 1, 2, 3
-#: Rows of the packed constants (each 16 wide): header, mount^-1, tool^-1, rail axis, family
-#: parameters, lower, upper, revolute flags, singular splits (a, m, b, sign) x 4.
+#: Rows of the packed constants (each 16 wide): header (family, dof, arm dof, redundancy kind,
+#: splits, pinned flag, pin value), mount^-1, tool^-1, rail axis, family parameters, lower,
+#: upper, revolute flags, singular splits (a, m, b, sign) x 4.
 _HEAD, _MOUNT, _TOOL, _RAIL, _GEOM, _LO, _HI, _REV, _SPLIT = range(9)
 _WIDTH = 16
 _EMPTY = np.empty((0, 0))
@@ -45,7 +46,8 @@ def _family_of(robot: Any) -> tuple[int, list[float]] | None:
     """Family code and parameter list of the robot's arm, or None (no compiled kernel)."""
     from robots.families import OPWArm, SRSArm, URArm
 
-    arm = robot.arm
+    unpinned = getattr(robot.arm, "unpinned", None)
+    arm = robot.arm if unpinned is None else unpinned()
     if type(arm) is SRSArm and robot.rail is None:
         g = arm.geom
         return SRS, [g.l_bs, g.l_se, g.l_ew, g.l_wt]
@@ -62,7 +64,10 @@ def pack(robot: Any) -> np.ndarray | None:
     """The robot's constants as one (9, 16) float64 array for the kernels, or None.
 
     None when the compiled path is off, or for a family without a kernel (PUMA, numerical URDF
-    arms, an SRS arm on a rail), more than 16 joints or more than 4 singular splits.
+    arms, an SRS arm on a rail), more than 16 joints or more than 4 singular splits.  An arm
+    whose last joint is pinned (:attr:`robots.arm.ArmKinematics.pinned_last`) runs its family's
+    kernel with that joint set to the pin before the splits and limits, as the reference does;
+    its own ``singular_splits`` are packed (the wrapper's, not the family's).
     """
     fam = _family_of(robot) if ENABLED else None
     splits = tuple(robot.arm.singular_splits)
@@ -72,6 +77,9 @@ def pack(robot: Any) -> np.ndarray | None:
     red = 0 if robot.redundancy is None else (2 if robot.rail is not None else 1)
     P = np.zeros((9, _WIDTH))
     P[_HEAD, :5] = (code, robot.dof, robot.arm_dof, red, len(splits))
+    pin = getattr(robot.arm, "pinned_last", None)
+    if pin is not None:
+        P[_HEAD, 5:7] = (1.0, float(pin))
     P[_MOUNT] = robot._mount_inv.reshape(-1)
     P[_TOOL] = robot._tool_inv.reshape(-1)
     if robot.rail is not None:
@@ -141,11 +149,14 @@ def _pose_rows(T, n, r, P, C, branch, limits, W, buf, wk, out) -> None:
         ur_pose(geom, Tb, buf, wk, Tw)
     else:
         opw_pose(geom, Tb, buf, wk, Tw)
+    pinned = P[0, 5] > 0.5
     o = out[n]
     for k in range(o.shape[0]):
         b = k if branch < 0 else branch
         for j in range(n_arm):
             o[k, j] = buf[b, j]
+        if pinned and not np.isnan(o[k, n_arm - 1]):  # the reference's pin, before the limits
+            o[k, n_arm - 1] = P[0, 6]
         if red == 2:
             o[k, dof - 1] = r
     if limits:

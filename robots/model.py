@@ -595,10 +595,13 @@ _ref_spent_s = 0.0
 
 
 def _has_kernel(arm: ArmKinematics) -> bool:
-    """Whether the arm's family has a compiled kernel (SRS, UR, OPW; not subclasses)."""
+    """Whether the arm's family has a compiled kernel (SRS, UR, OPW; not subclasses), itself or
+    under a pinned last joint (:attr:`robots.arm.ArmKinematics.pinned_last`)."""
     from robots.families import OPWArm, SRSArm, URArm
 
-    return type(arm) in (SRSArm, URArm, OPWArm)
+    unpinned = getattr(arm, "unpinned", None)
+    base = arm if unpinned is None else unpinned()
+    return type(base) in (SRSArm, URArm, OPWArm)
 
 
 def _load_compiled(cost_s: float):

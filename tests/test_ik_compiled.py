@@ -211,19 +211,54 @@ def test_wrap_matches_numpy_on_the_edges() -> None:
 
 def test_a_copy_with_another_arm_does_not_run_the_original_kernel() -> None:
     """The planner's pinned wrist copies the robot's cached properties onto a robot with another
-    arm: the kernel packed for the original arm must not be used for it."""
+    arm: the kernel packed for the original arm must not be used for it (its own pack, with the
+    pin, is)."""
     from planner.redundancy.spin import WristPin, pinned_robot
 
     robot = robots.load("spray6")
     T = robot.fk(_configs(robot, 200, 8))
     assert robot._compiled is not None  # packed (and cached) before the copy
     pinned = pinned_robot(robot, WristPin(5, 0.25, 1.0))
-    assert pinned._compiled is None  # the pinned arm has no kernel
+    assert pinned._compiled is not None and pinned._compiled is not robot._compiled
     q = pinned.ik_all(T)
     _same(q, pinned._solve_reference(T, None, None, True))
     last = q[..., 5][~np.isnan(q[..., 5])]
     assert last.size and np.all(last == 0.25)
     _same(robot.ik_all(T), robot._solve_reference(T, None, None, True))  # the original unchanged
+
+
+PINNED = ["suspended7", "spray6", "irb2400", "kr6r700"]
+
+
+@pytest.mark.parametrize("name", PINNED)
+@pytest.mark.parametrize("where", ["regular", "singular"])
+def test_a_pinned_last_joint_matches_the_reference(name: str, where: str) -> None:
+    """The free spin's pinned wrist (``planner.redundancy.spin``) on every family with a kernel
+    (SRS, UR, OPW, an OPW arm on a rail): the kernel with the pin gives the reference's values
+    and NaN pattern on every branch, with and without limits, batched and single."""
+    from planner.redundancy.spin import WristPin, pinned_robot
+
+    robot = robots.load(name)
+    j = robot.arm_dof - 1
+    pinned = pinned_robot(robot, WristPin(j, 0.5 * (robot.lower[j] + robot.upper[j]), 1.0))
+    P = pinned._compiled
+    assert P is not None and P[0, 5] == 1.0
+    q = _configs(robot, N, 9)
+    if where == "singular":
+        q = _singular(robot, q)
+    T, r = robot.fk(q), robot.redundancy_of(q)
+    for limits in (True, False):
+        ref = pinned._solve_reference(T, r, None, limits)
+        assert np.isfinite(ref).any()
+        got = ik_compiled.solve(P, T, r, None, limits)
+        assert got is not None  # the kernel ran
+        _same(got, ref)
+        for b in range(robot.n_branches):
+            _same(pinned.ik_branch(T, r, b, limits=limits), ref[:, b])
+    for i in range(0, N, 97):
+        ri = None if r is None else float(r[i])
+        ref = pinned._solve_reference(T[i], ri, None, True)
+        _same(pinned.ik(T[i], ri), ref[~np.isnan(ref).any(axis=-1)])
 
 
 _POLICY = """

@@ -75,6 +75,10 @@ class _PinnedArm(ArmKinematics):
     def __init__(self, arm: ArmKinematics, value: float) -> None:
         self._arm = arm
         self._value = float(value)
+        self.pinned_last = self._value  # the compiled IK pins it too (robots.ik_compiled)
+
+    def unpinned(self) -> ArmKinematics:
+        return self._arm
 
     def __getattr__(self, name: str):
         return getattr(self._arm, name)
