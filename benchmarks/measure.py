@@ -17,7 +17,7 @@ import robots
 from benchmarks.aggregate import aggregate
 from benchmarks.cases import Case, build_case
 from benchmarks.metrics import count_jumps, first_bad, stroke_record
-from planner.path import SprayPath
+from planner.path import SprayPath, Stroke
 from planner.pipeline import (
     PlanOptions,
     StrokePlan,
@@ -41,6 +41,10 @@ NUMIK_MAX_ITER = 50
 #: A call on one stroke takes well under a millisecond, so 20 repeats cost little and keep a cold
 #: first call or a timer tick from deciding the figure.
 CF_REPEATS = 20
+#: Length of the stroke piece each method warms up on (m).  assumption: 0.3 m, past the first
+#: corner of the corner-rich cases (:func:`warm_up_piece` takes at least one vertex), a fraction
+#: of a timed stroke's time.
+WARM_UP_LENGTH = 0.3
 
 
 def methods(quick: bool = False, group: str | None = None) -> list[str]:
@@ -253,17 +257,46 @@ def _numik_strokes(robot: Robot, case: Case, fixed_plans: list) -> tuple[list[di
     return records, _speed_info(n_total, t_num, t_cf, t_all)
 
 
+def warm_up_piece(stroke: Stroke) -> Stroke:
+    """The start of ``stroke`` up to :data:`WARM_UP_LENGTH` along its polyline, with at least one
+    vertex between its ends (a corner where the stroke has one); the whole stroke if shorter."""
+    pts = stroke.points
+    cum = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    k = min(max(int(np.searchsorted(cum, WARM_UP_LENGTH)) + 1, 3), pts.shape[0])
+
+    def cut(a: np.ndarray | None) -> np.ndarray | None:
+        return None if a is None else a[:k]
+
+    return Stroke(pts[:k], stroke.axes[:k], cut(stroke.speed), cut(stroke.x_axis), stroke.source)
+
+
+def warm_up(case: Case, robot: Robot, names: list[str]) -> None:
+    """Everything a timed run would do once per process, done before the timed runs: the imports
+    (pinocchio, the QP backends, CasADi), TOPP-RA's set-up, numba and the compiled kernels (IK,
+    the dynamic programme's sweep), so that a method's time per sample is its steady state and
+    not whichever of its runs happens to pay a one-time load (a worker process runs several
+    cases; the rent-or-buy switches of ``robots.model`` and ``planner.redundancy.
+    dynamic_programme`` would otherwise flip inside a timed run).  The ``fixed`` method on the
+    first stroke, then every method of ``names`` but ``numik`` on its start
+    (:func:`warm_up_piece`); a warm-up that fails is ignored (the timed run reports it)."""
+    import numba  # noqa: F401  (the compiled kernels load with it: robots.model, dp_kernel)
+
+    first = case.path.strokes[0]
+    runs = [("fixed", first)] + [(m, warm_up_piece(first)) for m in names if m != "numik"]
+    for method, stroke in runs:
+        opts = PlanOptions(speed=case.speed, redundancy=_redundancy_options(method))
+        try:
+            plan(SprayPath((stroke,), "warm-up"), robot, opts)
+        except SprayplanError:
+            pass
+
+
 def evaluate_case(name: str, quick: bool = False) -> dict:
     """Every method on one case: ``{"case": {...}, "rows": [...], "ik_speed": {...}}``."""
     case = build_case(name, quick)
     robot = robots.load(case.robot)
     rows, fixed_plans, ik_speed = [], None, None
-    # warm-up (imports, pinocchio data, TOPP-RA set-up) outside the timed runs
-    plan(
-        SprayPath(case.path.strokes[:1], "warm-up"),
-        robot,
-        PlanOptions(speed=case.speed, redundancy=RedundancyOptions(method="fixed")),
-    )
+    warm_up(case, robot, methods(quick, case.group))
     for method in methods(quick, case.group):
         if method == "numik":
             if fixed_plans is None:
@@ -287,4 +320,13 @@ def evaluate_case(name: str, quick: bool = False) -> dict:
     return {"case": info, "rows": rows, "ik_speed": ik_speed}
 
 
-__all__ = ["CF_REPEATS", "NUMIK_MAX_ITER", "evaluate_case", "follow_numik", "methods"]
+__all__ = [
+    "CF_REPEATS",
+    "NUMIK_MAX_ITER",
+    "WARM_UP_LENGTH",
+    "evaluate_case",
+    "follow_numik",
+    "methods",
+    "warm_up",
+    "warm_up_piece",
+]

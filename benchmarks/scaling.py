@@ -99,7 +99,12 @@ def run_scaling(quick: bool = False) -> dict:
     robot = robots.load("suspended7")
     sizes = SCALING_SIZES_QUICK if quick else SCALING_SIZES
     repeats = SCALING_REPEATS_QUICK if quick else SCALING_REPEATS
-    plan(scaling_path(1), robot, PlanOptions(speed=SPEED_S7))  # warm-up: imports, pinocchio data
+    import numba  # noqa: F401  (the compiled kernels load with it, as in benchmarks.measure)
+
+    # warm-up: imports, pinocchio data, the compiled kernels; the square also the corner sizing
+    # and the speed stage's NLP (CasADi), so that no timed size pays a one-time load
+    for shape in SCALING_SHAPES:
+        plan(scaling_path(1, shape), robot, PlanOptions(speed=SPEED_S7))
     shapes = [_shape_scaling(robot, shape, sizes, repeats) for shape in SCALING_SHAPES]
     circle = shapes[0]
     return {

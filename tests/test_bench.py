@@ -157,3 +157,25 @@ def test_cases_are_reproducible_and_reachable():
     q0 = robot.ik_all(tcp_poses(st.points, st.axes, st.x_axis), 0.0)
     assert np.isnan(q0).any(axis=-1).all(axis=-1).any()
     assert bench_cases.reachable(robot, rv.path, rv.speed)
+
+
+def test_warm_up_piece_is_the_start_of_the_stroke():
+    """The piece each method warms up on: a prefix of the stroke's own points, past its first
+    vertex, no longer than WARM_UP_LENGTH plus one segment; a short stroke whole."""
+    from benchmarks import measure
+    from planner.path import Stroke
+
+    rect = bench_cases.build_case("corners-rectangle", True).path.strokes[0]
+    piece = measure.warm_up_piece(rect)
+    assert np.array_equal(piece.points, rect.points[:3])  # the first corner, no more
+    assert np.array_equal(piece.axes, rect.axes[:3])
+    for case in ("random-suspended7", "shell"):
+        st = bench_cases.build_case(case, True).path.strokes[0]
+        piece = measure.warm_up_piece(st)
+        k = piece.points.shape[0]
+        assert 3 <= k <= st.points.shape[0]
+        np.testing.assert_array_equal(piece.points, st.points[:k])
+        seg = np.linalg.norm(np.diff(st.points, axis=0), axis=1)
+        assert seg[: k - 2].sum() < measure.WARM_UP_LENGTH or k == 3
+    line = Stroke(np.array([[0.0, 0, 0], [1.0, 0, 0]]), np.array([[0.0, 0, -1]] * 2))
+    assert np.array_equal(measure.warm_up_piece(line).points, line.points)
