@@ -637,3 +637,31 @@ def test_bundled_patterns_within_comfortable_reach() -> None:
         rectangle(start=(-0.9, 0.25, -2.0), u=(1, 0, 0), v=(0, -1, 0), axis=(0, 0, -1))
     ok = SprayPath((make_stroke([[-0.5, 0, -1.2], [-0.4, 0, -1.2]], (0, 0, -1)),), name="ok")
     assert check_reach(ok) > 0.0
+
+
+def test_polyline_distance_every_piece_path_is_the_tree_path() -> None:
+    """The two ways of :func:`planner.path.deviation.polyline_distance` (every piece for a few
+    pieces, the KD-tree's candidates otherwise) give the same distances, arc lengths and
+    segments bit for bit, ties included (rounded vertices, points on vertices), and both the
+    brute-force distance to every segment (an independent oracle, to 1e-12 m)."""
+    from planner.path import deviation as dv
+
+    rng = np.random.default_rng(17)
+    for trial in range(40):
+        n = int(rng.integers(2, 40))
+        V = np.cumsum(rng.normal(size=(n, 3)) * rng.uniform(0.01, 1.0), axis=0)
+        if trial % 3 == 0:
+            V = np.round(V, 1)
+        k = int(rng.integers(1, 5000))
+        p = V[rng.integers(0, n, k)] + rng.normal(size=(k, 3)) * rng.uniform(0.0, 0.5)
+        if trial % 4 == 0:
+            p[: k // 2] = V[rng.integers(0, n, k // 2)]
+        a, b, _, _ = dv._pieces(V)
+        ab = b - a
+        ll = np.einsum("ij,ij->i", ab, ab)
+        tree = dv._candidate_pieces(p, a, b, ab, ll)
+        every = dv._every_piece(p, a, ab, ll)
+        for x, y in zip(tree, every):
+            np.testing.assert_array_equal(x, y)
+        d, _, _ = dv.polyline_distance(p, V)
+        np.testing.assert_allclose(d, polyline_distance(p, V), rtol=0, atol=1e-12)

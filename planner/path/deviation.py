@@ -6,7 +6,7 @@ between waypoints, or for a pattern its own dense points (a circle's 2 mm chords
 vectorised: the polyline is cut into pieces no longer than its mean segment, a KD-tree over the
 piece midpoints gives an upper bound (the nearest midpoint) and then only the pieces that can be
 nearer (midpoint within that bound plus half a piece) are measured, so long strokes cost
-O(K log M), not O(K M).
+O(K log M), not O(K M); a polyline of a few pieces (waypoints) is measured against every piece.
 
 :class:`PathReference` adds what the planner itself may add to that distance: at a corner blend
 (its radius as sized, at most the corner tolerance away) the blend's own deviation, the clothoid
@@ -54,6 +54,16 @@ def _pieces(V: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
     return a, b, seg, s0
 
 
+#: Pieces up to which every point is measured against every piece, without the KD-tree (a
+#: waypoint polyline: the rectangle's 4 segments, the serpentine's 17): the tree's per-point
+#: candidate lists (Python objects) then cost more than the K x M products.  assumption: 64 (at
+#: 5,706 points and 34 pieces the tree took 48 ms, every piece a few ms; same arithmetic per
+#: pair either way, so the same result).
+_EVERY_PIECE_MAX = 64
+#: Points per block of the every-piece path (bounds its temporaries to ~10 MB at 64 pieces).
+_BLOCK = 4096
+
+
 def polyline_distance(p: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Distance (m) of points p (K, 3) from the polyline V (N, 3), N >= 2.
 
@@ -69,6 +79,42 @@ def polyline_distance(p: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndar
     a, b, seg, s0 = _pieces(np.asarray(V, float))
     ab = b - a
     ll = np.einsum("ij,ij->i", ab, ab)
+    if a.shape[0] <= _EVERY_PIECE_MAX:
+        blocks = [_every_piece(p[k : k + _BLOCK], a, ab, ll) for k in range(0, len(p), _BLOCK)]
+        dist, best, u = (np.concatenate(x) for x in zip(*blocks))
+    else:
+        dist, best, u = _candidate_pieces(p, a, b, ab, ll)
+    s = s0[best] + u * np.sqrt(ll[best])
+    return dist, s, seg[best]
+
+
+def _measured(
+    p: np.ndarray, a: np.ndarray, ab: np.ndarray, ll: np.ndarray, row: np.ndarray, piece: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Distance (m) of points ``p[row]`` from pieces ``piece`` and the nearest point's place
+    along each piece (0..1), for (point, piece) pairs."""
+    u = np.einsum("ij,ij->i", p[row] - a[piece], ab[piece]) / np.maximum(ll[piece], 1e-300)
+    u = np.clip(u, 0.0, 1.0)
+    return np.linalg.norm(a[piece] + u[:, None] * ab[piece] - p[row], axis=1), u
+
+
+def _every_piece(
+    p: np.ndarray, a: np.ndarray, ab: np.ndarray, ll: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nearest piece of every point measured against every piece: distance, piece, place; ties
+    to the lowest piece, as :func:`_candidate_pieces` (its candidates come sorted)."""
+    k, m = p.shape[0], a.shape[0]
+    row, piece = np.repeat(np.arange(k), m), np.tile(np.arange(m), k)
+    dist, u = _measured(p, a, ab, ll, row, piece)
+    best = np.argmin(dist.reshape(k, m), axis=1)
+    pick = np.arange(k) * m + best
+    return dist[pick], best, u[pick]
+
+
+def _candidate_pieces(
+    p: np.ndarray, a: np.ndarray, b: np.ndarray, ab: np.ndarray, ll: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nearest piece of every point by the KD-tree bound (module notes): distance, piece, place."""
     mid = 0.5 * (a + b)
     half = 0.5 * float(np.sqrt(ll.max()))
     tree = cKDTree(mid)
@@ -77,14 +123,10 @@ def polyline_distance(p: np.ndarray, V: np.ndarray) -> tuple[np.ndarray, np.ndar
     counts = np.fromiter((len(c) for c in cand), dtype=int, count=len(cand))
     piece = np.concatenate([np.asarray(c, dtype=int) for c in cand])
     row = np.repeat(np.arange(p.shape[0]), counts)
-    u = np.einsum("ij,ij->i", p[row] - a[piece], ab[piece]) / np.maximum(ll[piece], 1e-300)
-    u = np.clip(u, 0.0, 1.0)
-    dist = np.linalg.norm(a[piece] + u[:, None] * ab[piece] - p[row], axis=1)
+    dist, u = _measured(p, a, ab, ll, row, piece)
     order = np.lexsort((dist, row))
     first = order[np.r_[0, np.cumsum(counts)[:-1]]]
-    best = piece[first]
-    s = s0[best] + u[first] * np.sqrt(ll[best])
-    return dist[first], s, seg[best]
+    return dist[first], piece[first], u[first]
 
 
 @dataclass(frozen=True)
