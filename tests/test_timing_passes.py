@@ -66,6 +66,7 @@ def _strokes():
     "name,args,kw", list(_strokes()), ids=lambda x: x if isinstance(x, str) else ""
 )
 def test_backward_pass_equals_toppra(monkeypatch, name, args, kw):
+    monkeypatch.setattr(grid_solve, "COMPILED", False)  # toppra's own LPs (seidel_kernel: its test)
     ours = time_stroke(*args, **kw)
     with monkeypatch.context() as mp:
         mp.setattr(grid_solve, "_backward_pass", _toppra_pass)
@@ -79,6 +80,7 @@ def test_backward_pass_equals_toppra(monkeypatch, name, args, kw):
 
 
 def test_backward_pass_equals_toppra_on_a_planned_rectangle(monkeypatch):
+    monkeypatch.setattr(grid_solve, "COMPILED", False)
     case = build_case("corners-rectangle")
     robot = robots.load(case.robot)
     opts = PlanOptions(speed=case.speed)

@@ -1,4 +1,5 @@
-"""TOPP-RA on a grid: toppra's controllable sets (backward pass), the forward pass here.
+"""TOPP-RA on a grid: toppra's controllable sets (backward pass), the forward pass here (each on
+toppra's Seidel wrapper, or its compiled copy :mod:`planner.timing.seidel_kernel`).
 
 In: the joint path, its constraint coefficients on a grid and the limits.  Out: the squared path
 speed ``x = sd^2`` at the grid points and the constant path acceleration ``u`` on each interval,
@@ -7,6 +8,7 @@ on a grid refined until the limits hold inside every interval (see :mod:`planner
 
 from __future__ import annotations
 
+import sys
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -44,6 +46,10 @@ _X_RTOL = 1e-9
 _X_ATOL = 1e-14
 # assumption: stage LPs that fail numerically are retried with x lowered by 1e-9 .. 1e-3.
 _FORWARD_SHRINK = (1e-9, 1e-7, 1e-5, 1e-3)
+#: The stage LPs compiled (:mod:`planner.timing.seidel_kernel`, bit for bit toppra's): None once
+#: numba is imported anyway (the compiled IK and the dynamic programme load it when they pay;
+#: a short plan never imports it for this), True always, False never (toppra's wrapper).
+COMPILED: bool | None = None
 
 
 def _initial_grid(s: FloatArray, gridpoints: int | ArrayLike | None) -> tuple[FloatArray, bool]:
@@ -162,11 +168,28 @@ def _end_set(
     return min(x_e, x_end_max), min(x_e, x_end_max)
 
 
+def _compiled_stages(algo: Any, grid: FloatArray) -> Any:
+    """The compiled stage LPs of ``algo``'s grid (:mod:`planner.timing.seidel_kernel`, bit for
+    bit toppra's), or None where :data:`COMPILED` (None: numba already imported) says no or the
+    constraints are not the kind it reproduces."""
+    use = ("numba" in sys.modules) if COMPILED is None else COMPILED
+    if not use:
+        return None
+    from planner.timing.seidel_kernel import CompiledStages, compiled_passes_apply
+
+    if not compiled_passes_apply(list(algo.constraints)):
+        return None
+    return CompiledStages(algo.solver_wrapper, grid)
+
+
 def _backward_pass(sw: Any, n: int, sd_min: float, sd_max: float) -> FloatArray:
     """toppra's ``compute_controllable_sets`` (toppra 0.6, ``ReachabilityAlgorithm``) without its
     per-stage Python overhead: the same two stage LPs per grid point, with the same arguments, in
     the same order, so the same sets (``tests/test_timing_speed.py`` checks equality); stops at
-    the first stage whose set is empty (NaN), as toppra does.  (n + 1, 2) bounds on x (m^2/s^2)."""
+    the first stage whose set is empty (NaN), as toppra does.  (n + 1, 2) bounds on x (m^2/s^2).
+    ``sw`` may be the compiled stages (:func:`_compiled_stages`): the same pass in one call."""
+    if hasattr(sw, "backward"):
+        return sw.backward(n, sd_min, sd_max)
     k_sets = np.zeros((n + 1, 2))
     k_sets[n] = [sd_min**2, sd_max**2]
     g_upper = np.zeros(sw.get_no_vars())
@@ -189,15 +212,16 @@ def _backward_pass(sw: Any, n: int, sd_min: float, sd_max: float) -> FloatArray:
 
 
 def _controllable_sets(
-    algo: Any,
+    sw: Any,
     end: tuple[float, float],
     grid: FloatArray,
     co: _Coefficients,
     lim: _Limits,
 ) -> FloatArray:
-    """toppra's backward pass: the controllable set [lo, hi] of x at every grid point (M+1, 2)."""
+    """toppra's backward pass on the stage LPs ``sw``: the controllable set [lo, hi] of x at
+    every grid point (M+1, 2)."""
     end_lo, end_hi = end
-    k_sets = _backward_pass(algo.solver_wrapper, len(grid) - 1, np.sqrt(end_lo), np.sqrt(end_hi))
+    k_sets = _backward_pass(sw, len(grid) - 1, np.sqrt(end_lo), np.sqrt(end_hi))
     if np.isnan(k_sets).any():
         # the backward pass stops at the first stage (from the end) with an empty set
         i = int(np.max(np.nonzero(np.isnan(k_sets).any(axis=1))[0]))
@@ -255,6 +279,19 @@ def _forward_pass(
 ) -> FloatArray:
     """At every stage the largest u whose next state stays controllable: x at the grid (M+1,)."""
     n = len(grid) - 1
+    if hasattr(sw, "forward"):  # the compiled stages: the same pass in one call
+        xs, bad = sw.forward(k_sets, x0, _FORWARD_SHRINK)
+        if bad >= 0:
+            raise _failure(
+                grid,
+                co,
+                lim,
+                bad,
+                float(xs[bad]),
+                0.0,
+                "forward pass failed (numerically ill-conditioned path or limits)",
+            )
+        return xs
     deltas = np.diff(grid)
     xs = np.empty(n + 1)
     xs[0] = x0
@@ -304,8 +341,8 @@ def _solve_on_grid(
 ) -> _Solution:
     """TOPP-RA on one grid: toppra's controllable sets, forward pass here."""
     algo = _toppra(path, grid, co, lim)
-    sw = algo.solver_wrapper
-    k_sets = _controllable_sets(algo, _end_set(sw, grid, co, lim, end_speed), grid, co, lim)
+    sw = _compiled_stages(algo, grid) or algo.solver_wrapper
+    k_sets = _controllable_sets(sw, _end_set(sw, grid, co, lim, end_speed), grid, co, lim)
     x0 = _start_x(k_sets, start_speed, grid, co, lim)
     xs = _forward_pass(sw, k_sets, x0, grid, co, lim)
     xs = np.maximum(xs, 0.0)
