@@ -55,11 +55,12 @@ def _pieces(V: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
 
 
 #: Pieces up to which every point is measured against every piece, without the KD-tree (a
-#: waypoint polyline: the rectangle's 4 segments, the serpentine's 17): the tree's per-point
-#: candidate lists (Python objects) then cost more than the K x M products.  assumption: 64 (at
-#: 5,706 points and 34 pieces the tree took 48 ms, every piece a few ms; same arithmetic per
-#: pair either way, so the same result).
-_EVERY_PIECE_MAX = 64
+#: waypoint polyline): the tree's per-point candidate lists (Python objects) then cost more than
+#: the K x M products.  assumption: 24, from CPU times measured on the suite's strokes (tree /
+#: every piece): rectangle 4 pieces 3.8 / 0.8 ms, shell 24 pieces 1.4 / 0.8 ms, serpentine 26
+#: pieces 32 / 37 ms, rv2fb-rail 56 pieces 0.6 / 0.8 ms; the same arithmetic per pair either
+#: way, so the same result.
+_EVERY_PIECE_MAX = 24
 #: Points per block of the every-piece path (bounds its temporaries to ~10 MB at 64 pieces).
 _BLOCK = 4096
 
@@ -102,13 +103,18 @@ def _every_piece(
     p: np.ndarray, a: np.ndarray, ab: np.ndarray, ll: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Nearest piece of every point measured against every piece: distance, piece, place; ties
-    to the lowest piece, as :func:`_candidate_pieces` (its candidates come sorted)."""
+    to the lowest piece, as :func:`_candidate_pieces` (its candidates come sorted).  The pairs
+    are broadcast, not gathered; each value is the one :func:`_measured` computes for it."""
     k, m = p.shape[0], a.shape[0]
-    row, piece = np.repeat(np.arange(k), m), np.tile(np.arange(m), k)
-    dist, u = _measured(p, a, ab, ll, row, piece)
-    best = np.argmin(dist.reshape(k, m), axis=1)
-    pick = np.arange(k) * m + best
-    return dist[pick], best, u[pick]
+    d = (p[:, None, :] - a[None, :, :]).reshape(-1, 3)
+    ab_pairs = np.broadcast_to(ab, (k, m, 3)).reshape(-1, 3)
+    den = np.broadcast_to(np.maximum(ll, 1e-300), (k, m)).reshape(-1)
+    u = np.clip(np.einsum("ij,ij->i", d, ab_pairs) / den, 0.0, 1.0).reshape(k, m, 1)
+    gap = (a[None, :, :] + u * ab[None, :, :] - p[:, None, :]).reshape(-1, 3)
+    dist = np.linalg.norm(gap, axis=1).reshape(k, m)
+    best = np.argmin(dist, axis=1)
+    rows = np.arange(k)
+    return dist[rows, best], best, u[rows, best, 0]
 
 
 def _candidate_pieces(
