@@ -149,8 +149,9 @@ class _Knots:
         qp_ += np.round((q - qp_) / (2 * np.pi)) * 2 * np.pi * robot.revolute
         qm += np.round((q - qm) / (2 * np.pi)) * 2 * np.pi * robot.revolute
         Q = (qp_ - qm) / (2 * FD_STEP)
-        e = residuals(robot, q, opts)
-        de = (residuals(robot, qp_, opts) - residuals(robot, qm, opts)) / (2 * FD_STEP)
+        # one batch for the three (the residuals are row by row: the same values, fewer passes)
+        e, e_p, e_m = np.split(residuals(robot, np.concatenate([q, qp_, qm]), opts), 3)
+        de = (e_p - e_m) / (2 * FD_STEP)
         rows = None
         if self.scene is not None:
             rows = self.scene.distance_rows(
