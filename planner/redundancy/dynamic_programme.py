@@ -87,7 +87,13 @@ def _stage_costs(
     Tg = np.broadcast_to(T[idx][:, None], (m, R, 4, 4))
     q = robot.ik_all(Tg, np.broadcast_to(rs, (m, R)))  # (m, R, B, dof)
     B = q.shape[2]
-    cost = (residuals(robot, q.reshape(-1, robot.dof), opts) ** 2).sum(axis=1).reshape(m, R, B)
+    # the residuals of the nodes with a solution only (row by row: the same values; a node
+    # without one costs inf, as its NaN residuals did)
+    flat = q.reshape(-1, robot.dof)
+    solved = ~np.isnan(flat).any(axis=1)
+    cost = np.full(flat.shape[0], np.nan)
+    cost[solved] = (residuals(robot, flat[solved], opts) ** 2).sum(axis=1)
+    cost = cost.reshape(m, R, B)
     cost = np.where(np.isnan(cost), np.inf, cost)
     ds = np.diff(s[idx])
     seg = np.concatenate(
