@@ -41,6 +41,11 @@ NUMIK_MAX_ITER = 50
 #: A call on one stroke takes well under a millisecond, so 20 repeats cost little and keep a cold
 #: first call or a timer tick from deciding the figure.
 CF_REPEATS = 20
+#: Plans of each stroke per closed-form method; the least disturbed planning time is kept (the
+#: plans are the same).  assumption: 2, as the scaling runs (benchmarks.scaling.SCALING_REPEATS):
+#: on a shared 2-core machine one run's wall time moved 2-3x with the other load (a corner-rich
+#: case measured 0.18 and 0.56 ms per sample at loads 2.9 and 4-5, same commit).
+PLAN_REPEATS = 2
 #: Length of the stroke piece each method warms up on (m).  assumption: 0.3 m, past the first
 #: corner of the corner-rich cases (:func:`warm_up_piece` takes at least one vertex), a fraction
 #: of a timed stroke's time.
@@ -77,7 +82,10 @@ def _closed_form_strokes(robot: Robot, case: Case, method: str) -> tuple[list[di
     opts = PlanOptions(speed=case.speed, redundancy=_redundancy_options(method))
     records, plans = [], []
     for i, stroke in enumerate(case.path.strokes):
-        p = plan(SprayPath((stroke,), f"{case.name} #{i + 1}"), robot, opts)
+        path = SprayPath((stroke,), f"{case.name} #{i + 1}")
+        # the same plan each time (deterministic); its least disturbed planning time is kept
+        runs = [plan(path, robot, opts) for _ in range(PLAN_REPEATS)]
+        p = min(runs, key=lambda x: x.report["planning_time_s"])
         sp_ = p.strokes[0]
         keep, _ = unique_samples(sp_.sampled)
         s, speed = sp_.sampled.s[keep], sp_.sampled.speed[keep]
@@ -323,6 +331,7 @@ def evaluate_case(name: str, quick: bool = False) -> dict:
 __all__ = [
     "CF_REPEATS",
     "NUMIK_MAX_ITER",
+    "PLAN_REPEATS",
     "WARM_UP_LENGTH",
     "evaluate_case",
     "follow_numik",

@@ -26,7 +26,9 @@ On robots without redundancy (``spray6``) relay and QP are the closed form itsel
 
 Every stroke is planned on its own (``planner.pipeline.plan`` of a one-stroke path: the redundancy
 is resolved per stroke anyway), so that planning time per sample has a median and a worst value
-over strokes.  Metrics per case and method (rows of the JSON, see :func:`aggregate`):
+over strokes; each stroke is planned twice per method and the less disturbed run's time kept
+(:data:`benchmarks.measure.PLAN_REPEATS`), after a warm-up of every method
+(:func:`benchmarks.measure.warm_up`: imports and compiled kernels load outside the timed runs).  Metrics per case and method (rows of the JSON, see :func:`aggregate`):
 completion (share of samples with a joint solution on the method's configuration), followed
 (share before the first failure), largest and mean indicator, smallest distance to a joint limit,
 peak joint speed and acceleration needed at the commanded TCP speed from the joint path q(s)
@@ -59,7 +61,14 @@ from typing import Any
 from benchmarks.aggregate import ROW_KEYS, aggregate
 from benchmarks.cases import SEED, case_names
 from benchmarks.controllers import SEED000_TABLE8, SEED001_TABLES, SOURCE_OURS, run_controllers
-from benchmarks.measure import CF_REPEATS, NUMIK_MAX_ITER, evaluate_case, follow_numik, methods
+from benchmarks.measure import (
+    CF_REPEATS,
+    NUMIK_MAX_ITER,
+    PLAN_REPEATS,
+    evaluate_case,
+    follow_numik,
+    methods,
+)
 from benchmarks.metrics import count_jumps, first_bad, joint_path_metrics
 from benchmarks.plots import plot
 from benchmarks.provenance import checkout_commit, machine_info
@@ -100,6 +109,7 @@ def run(
             "methods": methods(quick),
             "threads_per_worker": 1 if workers > 1 else None,
             "numik_max_iter": NUMIK_MAX_ITER,
+            "plan_repeats": PLAN_REPEATS,
         },
         "cases": case_info,
         "rows": rows,
