@@ -27,8 +27,16 @@ from planner.plan_types import PlanOptions, StrokePlan
 
 
 def tcp_speed(robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """TCP speed |J(q)[:3] qd| (m/s) of samples (M, dof)."""
-    return np.array([np.linalg.norm(robot.jacobian(qi)[:3] @ vi) for qi, vi in zip(q, qd)])
+    """TCP speed |J(q)[:3] qd| (m/s) of samples (M, dof), the Jacobians batched
+    (:func:`planner.redundancy.speed_derivatives.jacobians`: pinocchio's Jacobian to ~1e-15,
+    one pass over the chain instead of one pinocchio call per sample)."""
+    from planner.redundancy.speed_derivatives import jacobians
+
+    q, qd = np.asarray(q, float), np.asarray(qd, float)
+    if q.shape[0] == 0:
+        return np.zeros(0)
+    J = jacobians(robot, q)[:, :3, :]
+    return np.linalg.norm(np.einsum("kij,kj->ki", J, qd), axis=1)
 
 
 def build_report(

@@ -165,3 +165,16 @@ def test_failure_points_lie_on_their_stroke() -> None:
     ((p, label),) = outputs._failure_points(plan)  # stage and unknown stroke: not placed
     np.testing.assert_allclose(p, [0.125, 0.0, 0.0])
     assert label == "stroke 1 at 125 mm"
+
+
+@pytest.mark.parametrize("name", ["suspended7", "puma-rail", "spray6", "kr6r700"])
+def test_tcp_speed_equals_pinocchios_jacobian_per_sample(name: str) -> None:
+    """The report's batched TCP speed against |J(q)[:3] qd| with pinocchio's Jacobian of every
+    sample (the per-sample reference it replaced), to 1e-12 m/s."""
+    robot = robots.load(name)
+    rng = np.random.default_rng(9)
+    q = rng.uniform(robot.lower, robot.upper, (60, robot.dof))
+    qd = rng.standard_normal((60, robot.dof))
+    ref = np.array([np.linalg.norm(robot.jacobian(a)[:3] @ b) for a, b in zip(q, qd)])
+    np.testing.assert_allclose(tcp_speed(robot, q, qd), ref, rtol=0, atol=1e-12)
+    assert tcp_speed(robot, q[:0], qd[:0]).shape == (0,)
