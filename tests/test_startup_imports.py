@@ -36,9 +36,11 @@ with open(out, "w") as fh:
 
 #: Never needed by a waypoint-CSV plan without plots or verification: the controllers' filter
 #: design (scipy.signal, ~1.4 s), meshes and the collision room (trimesh, networkx, fcl), the
-#: plots (matplotlib, PIL), the simulation's registries and plants.
+#: plots (matplotlib, PIL), the simulation's registries and plants, scipy.ndimage (~0.1 s; its
+#: filters are planner.timing.filters1d).
 NOT_FOR_A_CSV_PLAN = (
     "scipy.signal",
+    "scipy.ndimage",
     "trimesh",
     "networkx",
     "fcl",

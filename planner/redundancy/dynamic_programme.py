@@ -252,11 +252,11 @@ def _smooth_start(
         r_stage = np.unwrap(r_stage)
     r = np.interp(s, s[idx], r_stage)
     # smooth the grid's staircase over ~2 stages so the QP starts near its rate limits
-    from scipy.ndimage import gaussian_filter1d
+    from planner.timing.filters1d import gaussian_filter1d  # scipy.ndimage's, without its import
 
     sigma = 2.0 * n / max(m - 1, 1)
     lo, hi = robot.redundancy_range
-    r_s = gaussian_filter1d(r, sigma, mode="nearest")
+    r_s = gaussian_filter1d(r, sigma)
     if robot.redundancy == "rail":
         r_s = np.clip(r_s, lo, hi)
     return r_s

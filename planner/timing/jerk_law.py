@@ -238,16 +238,16 @@ def _lower(causes: _Causes, law: _Law, excess: _Excess, half: int) -> None:
     profile the limit asks for (times ``_LOWER_EXTRA``) over the smoothing's reach (2 half
     samples either side, so that the smoothed dip is flat where the limit broke), and record
     the limit and joint."""
-    from scipy.ndimage import minimum_filter1d
+    from planner.timing.filters1d import minimum_filter1d
 
-    reach = minimum_filter1d(excess.factor, 4 * half + 1, mode="nearest")
+    reach = minimum_filter1d(excess.factor, 4 * half + 1)
     new = _LOWER_EXTRA * reach * law.base
     lower = (reach < 1.0) & (new < causes.x)
     # the cause of a lowered sample: that of the sample that asked for it (lowest within reach)
     order = np.argsort(excess.factor, kind="stable")
     rank = np.empty_like(order)
     rank[order] = np.arange(order.size)
-    src = minimum_filter1d(rank, 4 * half + 1, mode="nearest")
+    src = minimum_filter1d(rank, 4 * half + 1)
     causes.x[lower] = new[lower]
     causes.kind[lower] = excess.kind[order[src[lower]]]
     causes.joint[lower] = excess.joint[order[src[lower]]]
@@ -256,11 +256,11 @@ def _lower(causes: _Causes, law: _Law, excess: _Excess, half: int) -> None:
 def _smoothed(x: FloatArray, half: int) -> FloatArray:
     """A lower envelope of ``x``: a running minimum over 2 half + 1 samples, then a Hann window
     of the same width.  Every value is an average of values <= x there, so never above it."""
-    from scipy.ndimage import convolve1d, minimum_filter1d
+    from planner.timing.filters1d import convolve_symmetric1d, minimum_filter1d
 
-    xm = minimum_filter1d(x, 2 * half + 1, mode="nearest")
+    xm = minimum_filter1d(x, 2 * half + 1)
     k = np.hanning(2 * half + 3)[1:-1]
-    return np.minimum(convolve1d(xm, k / k.sum(), mode="nearest"), x)  # rounding only
+    return np.minimum(convolve_symmetric1d(xm, k / k.sum()), x)  # rounding only
 
 
 def _law_of(s: FloatArray, base: FloatArray, ramp: FloatArray | None) -> _Law | None:
