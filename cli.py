@@ -204,6 +204,11 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     verdict_args(si)
     si.add_argument("-o", "--outdir", required=True, help="output directory (required)")
     _force(si)
+    si.add_argument(
+        "--no-plots",
+        action="store_true",
+        help="skip tracking_error.png and joint_errors.png (default: write them)",
+    )
     _progress(si, "the simulation (elapsed time)")
     return si
 
@@ -632,7 +637,9 @@ def _cmd_plan(args) -> int:
             write_plan(out, result, not args.no_plots, (args.format,), args.failure_plot, workers)
             code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
             verified = (
-                plan_verify(out, result, robot, verify) if result.feasible and verify else None
+                plan_verify(out, result, robot, verify, plots=not args.no_plots)
+                if result.feasible and verify
+                else None
             )
         out.commit()
     print(summary(result))
@@ -672,7 +679,7 @@ def _cmd_simulate(args) -> int:
     with out:
         with working(f"simulating {args.controller}", show_progress(args.progress)):
             ver = simulate_references(robot, t, q, qd, qdd, opts, spans=spans)
-        write_tracking(out.tmp, ver, robot, spans)
+        write_tracking(out.tmp, ver, robot, spans, plots=not args.no_plots)
         out.commit()
     print(verification_summary(ver))
     print(f"wrote {args.outdir}/")

@@ -167,8 +167,9 @@ def print_coat(report: dict) -> None:
     )
 
 
-def plan_verify(out, result, robot, options) -> tuple[str, bool]:
-    """Simulate the plan into ``OUTDIR/verify/``: the console summary and whether it passed.
+def plan_verify(out, result, robot, options, plots: bool = True) -> tuple[str, bool]:
+    """Simulate the plan into ``OUTDIR/verify/``: the console summary and whether it passed
+    (``plots`` False: ``plan --no-plots``, no PNG in ``verify/`` either).
 
     A diverged closed loop is a failed verification too (the plan's files stay, no verify/).
     """
@@ -185,7 +186,7 @@ def plan_verify(out, result, robot, options) -> tuple[str, bool]:
         return f"verification FAILED: {exc}", False
     simdir = out.path("verify")
     simdir.mkdir()
-    write_tracking(simdir, ver, robot, spans)
+    write_tracking(simdir, ver, robot, spans, plots=plots)
     return verification_summary(ver), ver.passed
 
 

@@ -555,3 +555,28 @@ def test_simulate_bad_criteria_and_rate_exit_2(short_s7_trajectory, tmp_path, ca
     assert _simulate(short_s7_trajectory, sim, *extra) == 2
     err = capsys.readouterr().err
     assert flag in err and "Traceback" not in err and not sim.exists()
+
+
+def test_no_plots_reaches_the_simulation_files(short_s7_trajectory, tmp_path):
+    """``--no-plots`` means no PNG anywhere: ``simulate`` accepts it (docs/commands.md says
+    plan, simulate and coat take it; simulate refused it, exit 2) and ``plan --verify``
+    wrote tracking_error.png and joint_errors.png into verify/ despite it."""
+    sim = tmp_path / "sim"
+    loose = ("--tolerance-mm", "10")  # the verdict is not the point here
+    assert _simulate(short_s7_trajectory, sim, *loose, "--no-plots") == 0
+    assert {p.name for p in sim.iterdir()} == {"tracking.csv", "tracking.json"}
+    with_plots = tmp_path / "sim_plots"
+    assert _simulate(short_s7_trajectory, with_plots, *loose) == 0
+    assert {"tracking_error.png", "joint_errors.png"} <= {p.name for p in with_plots.iterdir()}
+    # the same numbers either way
+    a = json.loads((sim / "tracking.json").read_text())
+    b = json.loads((with_plots / "tracking.json").read_text())
+    assert a["max_abs_error_mm"] == b["max_abs_error_mm"]
+
+    src = tmp_path / "line.csv"
+    src.write_text("x,y,z,nx,ny,nz\n300,-50,150,0,0,-1\n300,50,150,0,0,-1\n")
+    out = tmp_path / "plan"
+    argv = ["plan", str(src), "--robot", "spray6", "--speed", "100", "--verify", "mdc"]
+    assert cli.main([*argv, "--no-plots", "-o", str(out)]) == 0
+    assert {p.name for p in (out / "verify").iterdir()} == {"tracking.csv", "tracking.json"}
+    assert not list(out.rglob("*.png"))

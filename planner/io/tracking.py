@@ -57,6 +57,7 @@ def write_tracking(
     verification: Verification,
     robot: Robot,
     spans: list[tuple[float, float]] | None = None,
+    plots: bool = True,
 ) -> list[Path]:
     """Write ``tracking.csv``, ``tracking.json`` and the error plots into ``simdir``.
 
@@ -75,6 +76,8 @@ def write_tracking(
         The robot simulated (joint names and kinds for the plot).
     spans
         The strokes' (t_start, t_end) [s], shaded and numbered in the plots (None: none).
+    plots
+        False: no PNG (``--no-plots``; matplotlib is never imported).
 
     Returns
     -------
@@ -90,7 +93,8 @@ def write_tracking(
     json_path = out / "tracking.json"
     atomic_write_text(json_path, json.dumps(m, indent=2, allow_nan=False) + "\n")
     written.append(json_path)
-    written.extend(_write_plots(out, verification, robot, spans))
+    if plots:
+        written.extend(_write_plots(out, verification, robot, spans))
     return written
 
 
