@@ -126,3 +126,41 @@ def test_cli_warns_on_stderr_in_the_report_and_keeps_the_exit_code(
     rep = json.loads((tmp_path / "b" / "report.json").read_text())
     assert len(rep["warnings"]) == 1 and "no 'acceleration' key" in rep["warnings"][0]
     assert json.loads((tmp_path / "a" / "report.json").read_text())["warnings"] == []
+
+
+def test_a_speed_column_varying_along_a_stroke_warns_with_the_speed_sprayed(
+    tmp_path: Path, capsys: pytest.CaptureFixture
+) -> None:
+    """A probe's CSV asked 50, 300, 50 mm/s along one stroke: the plan sprayed 50 mm/s all the
+    way and reported the stroke as met (speed 50, ratio 1) without a word.  The warning names
+    the file, the range and the speed sprayed; the TCP speed from the output (FK of
+    trajectory.csv) is that speed, so the warning tells what happened."""
+    import cli
+
+    src = tmp_path / "varspeed.csv"
+    src.write_text(
+        "x,y,z,nx,ny,nz,speed\n300,-150,150,0,0,-1,50\n300,0,150,0,0,-1,300\n"
+        "300,150,150,0,0,-1,50\n"
+    )
+    out = tmp_path / "out"
+    assert cli.main(["plan", str(src), "--robot", "spray6", "-o", str(out), "--no-plots"]) == 0
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.startswith("warning:")]
+    assert len(err) == 1 and f"{src}:2:" in err[0] and "(50 to 300 mm/s)" in err[0]
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["warnings"] == [err[0].removeprefix("warning: ")]
+    # what was sprayed: FK of the output on the gun-on rows
+    robot = robots.load("spray6")
+    rows = [ln for ln in (out / "trajectory.csv").read_text().splitlines() if ln[0] != "#"][1:]
+    a = np.array([[float(c) for c in ln.split(",")] for ln in rows])
+    on = a[:, -1] == 1
+    p = robot.fk(a[on, 1:7])[:, :3, 3]
+    v = np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(a[on, 0]) * 1e3  # mm/s
+    assert np.max(v) < 50.0 * 1.001 and rep["strokes"][0]["speed_mm_s"] == 50.0
+    # one speed per stroke (or none) raises no such warning
+    same = tmp_path / "same.csv"
+    same.write_text(src.read_text().replace(",300\n", ",50\n"))
+    assert (
+        cli.main(["plan", str(same), "--robot", "spray6", "-o", str(tmp_path / "b"), "--no-plots"])
+        == 0
+    )
+    assert "warning:" not in capsys.readouterr().err

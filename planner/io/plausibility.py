@@ -12,7 +12,9 @@ metres).  The warnings here cover the softer cases:
 - the path lies far beyond the robot's reach (a unit other than mm, or another frame);
 - the robot reaches farther, or its tool, or its rail, is longer than any spray robot
   (lengths in cm or mm in a file in metres);
-- a limit key was missing and its default used (named: which key, which default).
+- a limit key was missing and its default used (named: which key, which default);
+- a stroke's speed column varies: the timing stage sprays each stretch between stop corners at
+  one speed, the lowest given on it (the user asked for more in places).
 """
 
 from __future__ import annotations
@@ -95,9 +97,29 @@ def path_warnings(strokes: Sequence[np.ndarray], robot: Robot) -> list[str]:
     ]
 
 
+def speed_warnings(path: SprayPath) -> list[str]:
+    """Warnings on strokes whose own speeds (a CSV ``speed`` column) vary: the timing stage
+    (``planner.pipeline._stroke_speed``) sprays each stretch between stop corners at the lowest
+    speed given on it, so the faster speeds asked for are not met (nor reported as missed)."""
+    out = []
+    for k, st in enumerate(path.strokes, start=1):
+        if st.speed is None:
+            continue
+        lo, hi = float(np.min(st.speed)) * 1e3, float(np.max(st.speed)) * 1e3
+        if hi > lo * (1.0 + 1e-9):
+            where = f"{st.source}: " if st.source else ""
+            out.append(
+                f"{where}the speed column varies along stroke {k} ({lo:.6g} to {hi:.6g} mm/s): "
+                f'each stretch of a stroke between stop corners (corner_rule = "stop") is sprayed '
+                f"at one speed, the lowest given on it ({lo:.6g} mm/s on a stroke without stops)"
+            )
+    return out
+
+
 def input_warnings(robot: Robot, path: SprayPath) -> list[str]:
     """The robot file's and the path's warnings, before planning (which may refuse the path)."""
-    return robot_warnings(robot) + path_warnings([st.points for st in path.strokes], robot)
+    points = [st.points for st in path.strokes]
+    return robot_warnings(robot) + path_warnings(points, robot) + speed_warnings(path)
 
 
 def plan_warnings(plan) -> list[str]:
