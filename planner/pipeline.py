@@ -76,6 +76,10 @@ def _check_plan_arguments(path: object, robot: object, options: object) -> None:
         raise InputError(f"expected PlanOptions, found {type(options).__name__}", where="options")
 
 
+#: Smallest corner tolerance, m. assumption: a blend needs some room (1 um).
+MIN_CORNER_TOLERANCE = 1e-6
+
+
 def _validate_options(opts: PlanOptions) -> None:
     if opts.speed is not None and not (np.isfinite(opts.speed) and opts.speed > 0):
         raise InputError(
@@ -97,7 +101,7 @@ def _validate_options(opts: PlanOptions) -> None:
             where="min_speed_ratio",
         )
     for name, value, low in (
-        ("corner_tolerance", opts.corner_tolerance, 1e-6),  # a blend needs some room
+        ("corner_tolerance", opts.corner_tolerance, MIN_CORNER_TOLERANCE),
         ("overrun", opts.overrun, 0.0),
     ):
         if not (np.isfinite(value) and value >= low):

@@ -131,6 +131,10 @@ def test_cli_corner_rule_split_holds_the_speed_where_blend_cannot(tmp_path) -> N
         ("--min-speed-ratio", "1.5"),
         ("--min-speed-ratio", "nan"),
         ("--corner-tolerance-mm", "-1"),
+        # a probe's: 0 passed the flag's check and failed in the planner, naming no flag
+        ("--corner-tolerance-mm", "0"),
+        ("--corner-tolerance-mm", "0.0005"),
+        ("--path-tolerance-mm", "0"),  # a CSV's plan named 'tolerance', not the flag
     ],
 )
 def test_bad_cli_values_exit_2_naming_the_option(tmp_path, capsys, flag, value) -> None:
@@ -151,6 +155,7 @@ def test_bad_cli_values_exit_2_naming_the_option(tmp_path, capsys, flag, value) 
         ("min_speed_ratio = 1.5\n", "min_speed_ratio"),
         ("min_speed_ratio = 0\n", "min_speed_ratio"),
         ("[path_options]\ncorner_tolerance = -1.0\n", "corner_tolerance"),
+        ("[path_options]\ncorner_tolerance = 0.0005\n", "corner_tolerance"),
     ],
 )
 def test_bad_job_keys_exit_2_naming_the_key(tmp_path: Path, capsys, text: str, key: str) -> None:

@@ -72,7 +72,7 @@ from planner.io.mesh import load_mesh
 from planner.io.workpiece import pattern_workpiece
 from planner.path import SprayPath, patterns, read_waypoints_csv
 from planner.path.waypoints import MAX_SPEED_MM_S as MAX_WAYPOINT_SPEED_MM_S
-from planner.pipeline import PlanOptions
+from planner.pipeline import MIN_CORNER_TOLERANCE, PlanOptions
 from planner.redundancy import METHODS, RedundancyOptions
 from planner.redundancy.spin import SPIN_MODES
 from robots.errors import InfeasibleError, InputError
@@ -107,6 +107,8 @@ MAX_SPEED_MM_S = MAX_WAYPOINT_SPEED_MM_S
 #: Resampling step bounds, mm. assumption: below 0.01 mm the sample count explodes, above 1 m
 #: the path is not resolved.
 SPACING_RANGE_MM = (0.01, 1000.0)
+#: Smallest corner tolerance, mm: the planner's (planner.pipeline.MIN_CORNER_TOLERANCE).
+MIN_CORNER_TOLERANCE_MM = MIN_CORNER_TOLERANCE * 1000.0
 #: Largest number of raster passes. assumption: 10 000 passes (a 10 m part at 1 mm).
 MAX_PASSES = 10_000
 #: Range of pattern lengths (width, radius, spacing, standoff, ...), mm. assumption: no pattern
@@ -219,7 +221,7 @@ def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
     popts = _path_options(top, popts)
     if ov.get("tolerance") is not None:
         popts = replace(
-            popts, tolerance=_tolerance_mm(ov["tolerance"], "--path-tolerance-mm") / 1000.0
+            popts, tolerance=tolerance_mm(ov["tolerance"], "--path-tolerance-mm") / 1000.0
         )
     return speed_options(top, ov, popts)
 
@@ -238,9 +240,11 @@ def speed_options(top: TomlTable | None, ov: dict[str, Any], popts: PlanOptions)
     elif not (np.isfinite(ratio) and 0.0 < ratio <= 1.0):
         raise InputError(f"expected a ratio in (0, 1], found {ratio}", where="--min-speed-ratio")
     tol = ov.get("corner_tolerance")
-    if tol is not None and not (np.isfinite(tol) and tol >= 0.0):
+    if tol is not None and not (np.isfinite(tol) and tol >= MIN_CORNER_TOLERANCE_MM):
         raise InputError(
-            f"expected a tolerance >= 0 mm, found {tol}", where="--corner-tolerance-mm"
+            f"expected a tolerance >= {MIN_CORNER_TOLERANCE_MM:g} mm (a blend needs some room), "
+            f"found {tol}",
+            where="--corner-tolerance-mm",
         )
     tol = popts.corner_tolerance if tol is None else tol / 1000.0
     rule = ov.get("corner_rule") or popts.corner_rule
@@ -279,7 +283,7 @@ def parse_spin(text: str, where: str) -> str | float:
     return math.radians(deg)
 
 
-def _tolerance_mm(value: float, where: str) -> float:
+def tolerance_mm(value: float, where: str) -> float:
     """A TCP tolerance in mm, finite and > 0, or InputError."""
     if not (np.isfinite(value) and value > 0):
         raise InputError(f"expected a tolerance > 0 mm, found {value}", where=where)
@@ -341,7 +345,7 @@ def _path_options(top: TomlTable, popts: PlanOptions) -> PlanOptions:
             "corner_tolerance",
             popts.corner_tolerance * 1000,
             positive=True,
-            bounds=(0.0, MAX_ABS_MM),
+            bounds=(MIN_CORNER_TOLERANCE_MM, MAX_ABS_MM),
         )
         / 1000.0,
         overrun=po.number(
