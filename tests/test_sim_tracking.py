@@ -10,6 +10,8 @@ spray6 keeps Table 1; the refusal message names the plant MDC was designed for.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -35,6 +37,8 @@ from planner.sim.plants import AXIS_TABLE6
 from planner.sim.robot_model import friction, inertia_function, inertia_samples, mean_inertia
 from planner.sim.stability import dual_loop_radius
 from robots.errors import InputError
+
+ROBOTS_DIR = Path(robots.__file__).resolve().parent
 
 H = 1.0 / 250.0  # seed 000 Table 7: 250 Hz
 A1, A2, B = AXIS_TABLE6.T  # seed 000 Table 6 averages
@@ -255,3 +259,22 @@ def test_sweep_shapes_lie_in_the_table2_box_facing_the_arm() -> None:
             # the sampled points lie in one plane perpendicular to the spray axis
             assert np.ptp((pts - pts[0]) @ ax) < 1e-9
     assert WORKSPACE_BOX.shape == (3, 2)
+
+
+def test_a_robot_without_masses_is_refused_naming_what_it_lacks(tmp_path) -> None:
+    """A probe's UR10e file (no [[inertia]]) got 'found diagonal array([0., 0., ...])' from
+    simulate: a Python repr and no word of the missing tables.  The message names them; a file
+    whose last link alone has no mass names that joint with its (zero) inertia and unit."""
+    full = (ROBOTS_DIR / "spray6.toml").read_text().replace("armature = ", "# armature = ")
+    (tmp_path / "bare.toml").write_text(full.split("[[inertia]]")[0])
+    bare = robots.load(tmp_path / "bare.toml")
+    q = np.zeros((3, bare.dof))
+    with pytest.raises(InputError) as err:
+        inertia_samples(bare, q)
+    text = str(err.value)
+    assert "array(" not in text and "no link masses at all" in text and "[[inertia]]" in text
+    (tmp_path / "five.toml").write_text(full[: full.rindex("[[inertia]]")])  # joints 1..5
+    with pytest.raises(InputError) as err:
+        inertia_samples(robots.load(tmp_path / "five.toml"), q)
+    assert "none on q6 0 kg m^2" in str(err.value)
+    inertia_samples(robots.load("spray6"), q)  # the bundled file passes

@@ -102,14 +102,27 @@ def inertia_samples(robot: Robot, q: FloatArray) -> FloatArray:
     mr = np.stack([inertia(qi) for qi in np.asarray(q, dtype=float)[idx]])
     diag = np.diagonal(mr, axis1=-2, axis2=-1)
     if not np.all(np.isfinite(mr)) or np.any(diag <= 0.0):
-        raise InputError(
-            f"expected a positive joint-space inertia on every joint, found diagonal "
-            f"{diag.min(axis=0)!r} "
-            "(check the robot's [[inertia]] and armature)",
-            source=robot.source,
-            where="inertia",
-        )
+        raise InputError(_inertia_message(robot, diag), source=robot.source, where="inertia")
     return mr
+
+
+def _inertia_message(robot: Robot, diag: FloatArray) -> str:
+    """What a simulation lacks when a joint moves no inertia: per joint, in the file's terms."""
+    low = np.where(np.isfinite(diag), diag, np.nan).min(axis=0)
+    unit = ["kg m^2" if kind == "revolute" else "kg" for kind in robot.joint_kinds]
+    bad = [
+        f"{name} {v:.3g} {u}"
+        for name, v, u in zip(robot.joint_names, low, unit)
+        if not (np.isfinite(v) and v > 0.0)
+    ]
+    if not np.any(low > 0.0):
+        found = "no link masses at all (no [[inertia]] tables, nor a URDF's <inertial>)"
+    else:
+        found = f"none on {', '.join(bad)}"
+    return (
+        f"expected a positive joint-space inertia on every joint to simulate (the robot file's "
+        f"[[inertia]] tables with mass, and armature; docs/robot-toml.md), found {found}"
+    )
 
 
 def mean_inertia(mats: FloatArray) -> FloatArray:
