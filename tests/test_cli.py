@@ -580,3 +580,26 @@ def test_no_plots_reaches_the_simulation_files(short_s7_trajectory, tmp_path):
     assert cli.main([*argv, "--no-plots", "-o", str(out)]) == 0
     assert {p.name for p in (out / "verify").iterdir()} == {"tracking.csv", "tracking.json"}
     assert not list(out.rglob("*.png"))
+
+
+def test_summary_names_the_smooth_runs_own_deviation(tmp_path, capsys):
+    """A probe's 72-gon (80 mm radius, 5 deg turns: no corner, one smooth spline run) is
+    feasible with the TCP 0.076 mm from the polyline against a 0.01 mm tolerance: the spline's
+    own sag from the chords is allowed there (planner.path.deviation).  The summary said only
+    'corner blends their own', which reads as a violation on a path without corners."""
+    import math
+
+    rows = [
+        f"{300 + 80 * math.cos(2 * math.pi * i / 72)},{80 * math.sin(2 * math.pi * i / 72)},150,0,0,-1"
+        for i in range(73)
+    ]
+    src = tmp_path / "circle.csv"
+    src.write_text("x,y,z,nx,ny,nz\n" + "\n".join(rows) + "\n")
+    out = tmp_path / "out"
+    argv = ["plan", str(src), "--robot", "spray6", "--speed", "200", "--no-plots"]
+    assert cli.main([*argv, "-o", str(out)]) == 0
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["max_tcp_deviation_mm"] > rep["tcp_tolerance_mm"]  # the sag: why the note
+    assert rep["strokes"][0]["corners"] == []
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if "max TCP deviation" in ln)
+    assert "smooth runs" in line and "on straight parts" in line

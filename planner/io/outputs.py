@@ -443,7 +443,8 @@ def summary(plan: Plan) -> str:
         lines += [
             f"FEASIBLE: duration {r['duration_s']:.2f} s, {r['samples']} samples at {r['rate_hz']:g} Hz",
             f"max TCP deviation {r['max_tcp_deviation_mm']:.2e} mm from the input path "
-            f"(tolerance {r['tcp_tolerance_mm']:g} mm, corner blends their own), "
+            f"(tolerance {r['tcp_tolerance_mm']:g} mm on straight parts; corner blends and smooth runs "
+            f"their own), "
             f"{r['max_tcp_deviation_from_resampled_mm']:.2e} mm from the resampled path",
             f"max spray-axis deviation {r['max_axis_deviation_deg']:.2e} deg",
             f"max indicator {r['max_indicator']:.3f}, lowest speed ratio {r['min_speed_ratio']:.3f}",
