@@ -603,3 +603,24 @@ def test_summary_names_the_smooth_runs_own_deviation(tmp_path, capsys):
     assert rep["strokes"][0]["corners"] == []
     line = next(ln for ln in capsys.readouterr().out.splitlines() if "max TCP deviation" in ln)
     assert "smooth runs" in line and "on straight parts" in line
+
+
+def test_summary_says_when_a_stroke_has_more_slow_sections(tmp_path, capsys):
+    """A probe's serpentine (5 passes of 200 mm, 30 mm pitch, one stroke) at 200 mm/s with
+    --min-speed-ratio 0.3: report.json lists a slow section at each of its 4 turns, the summary
+    printed one of them as if it were the only thin spot."""
+    rows = []
+    for k in range(5):
+        y0, y1 = (-100, 100) if k % 2 == 0 else (100, -100)
+        rows += [f"{240 + 30 * k},{y0},150,0,0,-1", f"{240 + 30 * k},{y1},150,0,0,-1"]
+    src = tmp_path / "serp.csv"
+    src.write_text("x,y,z,nx,ny,nz\n" + "\n".join(rows) + "\n")
+    out = tmp_path / "out"
+    argv = ["plan", str(src), "--robot", "spray6", "--speed", "200", "--no-plots"]
+    assert cli.main([*argv, "--min-speed-ratio", "0.3", "-o", str(out)]) == 0
+    slow = json.loads((out / "report.json").read_text())["strokes"][0]["slow_sections"]
+    assert len(slow) > 1
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if "spray speed below" in ln]
+    assert len(lines) == 1 and f"the worst of {len(slow)} slow sections" in lines[0]
+    worst = min(slow, key=lambda x: x["speed_ratio"])
+    assert f"from {worst['s_start_mm']:.0f} to {worst['s_end_mm']:.0f} mm" in lines[0]

@@ -480,11 +480,17 @@ def summary(plan: Plan) -> str:
                 )
             if st.get("slow_sections"):
                 worst = min(st["slow_sections"], key=lambda x: x["speed_ratio"])
+                n_slow = len(st["slow_sections"])
                 lines.append(
                     f"  stroke {st['index']}: spray speed below 99 % from "
                     f"{worst['s_start_mm']:.0f} to {worst['s_end_mm']:.0f} mm "
                     f"({100 * worst['speed_ratio']:.0f} % of commanded; {worst['joint']} "
                     f"{worst['limit']} limit)"
+                    + (
+                        f", the worst of {n_slow} slow sections (every one in report.json)"
+                        if n_slow > 1
+                        else ""
+                    )
                 )
     else:
         lines.append("INFEASIBLE:")
