@@ -95,6 +95,10 @@ def main_ik(args: Any) -> int:
     if args.redundancy is None and robot.redundancy is not None:
         what = "arm angle, deg" if robot.redundancy == "arm_angle" else "rail position, mm"
         raise InputError(f"robot {robot.name!r} needs --redundancy ({what})", where="--redundancy")
+    if args.redundancy is not None and robot.redundancy is None:
+        raise InputError(
+            f"robot {robot.name!r} has no redundancy: omit --redundancy", where="--redundancy"
+        )
     if args.redundancy is not None:
         red = (
             np.radians(args.redundancy)
@@ -135,7 +139,12 @@ def main_fk(args: Any) -> int:
 
     robot = robots.load(args.robot)
     if len(args.q) != robot.dof:
-        raise InputError(f"expected {robot.dof} joint values, found {len(args.q)}", where="q")
+        unit = "deg" if robot.rail is None else "deg, the rail last in mm"
+        raise InputError(
+            f"expected {robot.dof} joint values of robot {robot.name!r} ({unit}), found "
+            f"{len(args.q)}",
+            where="fk",
+        )
     q = np.where(robot.revolute, np.radians(args.q), np.array(args.q) / 1000.0)
     T = robot.fk(robot.joint_convention.to_family(q))  # the arguments are the controller's values
     x, y, z = T[:3, 3] * 1000

@@ -271,6 +271,19 @@ def test_ik_without_redundancy_asks_in_degrees(capsys):
     assert code == 2 and "--redundancy" in err and "deg" in err and "rad" not in err
 
 
+def test_ik_and_fk_usage_errors_name_the_command_line(capsys):
+    """A probe's slips: ``ik --redundancy`` on a robot without one said "pass None" (the
+    library's words) and ``fk`` with too few values named 'q'; the messages name the option,
+    the robot and the units the command line takes."""
+    pose = ["--xyz", "300", "100", "200", "--rpy", "180", "0", "0"]
+    assert cli.main(["ik", "--robot", "spray6", *pose, "--redundancy", "5"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "None" not in err and "omit --redundancy" in err and len(err.splitlines()) == 1
+    assert cli.main(["fk", "--robot", "puma-rail", "0", "0", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "fk: expected 7 joint values of robot 'puma-rail'" in err and "rail last in mm" in err
+
+
 def test_ik_prints_degrees_and_millimetres_that_round_trip(capsys):
     """Every printed value carries its unit; the printed joint values (deg, rail mm), fed back
     through the API, reproduce the pose, and the printed arm angle / rail is the one asked for."""
