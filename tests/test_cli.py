@@ -637,3 +637,21 @@ def test_summary_says_when_a_stroke_has_more_slow_sections(tmp_path, capsys):
     assert len(lines) == 1 and f"the worst of {len(slow)} slow sections" in lines[0]
     worst = min(slow, key=lambda x: x["speed_ratio"])
     assert f"from {worst['s_start_mm']:.0f} to {worst['s_end_mm']:.0f} mm" in lines[0]
+
+
+def test_summary_counts_every_corner(tmp_path, capsys):
+    """A probe's closed square under corner_rule "stop": 3 stop corners in report.json, the
+    summary said 'corners 2' (the one whose rest falls between two samples has no deviation
+    figure and was left out of the count)."""
+    src = tmp_path / "square.csv"
+    src.write_text(
+        "x,y,z,nx,ny,nz\n300,-100,150,0,0,-1\n300,100,150,0,0,-1\n200,100,150,0,0,-1\n"
+        "200,-100,150,0,0,-1\n300,-100,150,0,0,-1\n"
+    )
+    out = tmp_path / "out"
+    argv = ["plan", str(src), "--robot", "spray6", "--speed", "100", "--no-plots"]
+    assert cli.main([*argv, "--corner-rule", "stop", "-o", str(out)]) == 0
+    corners = json.loads((out / "report.json").read_text())["strokes"][0]["corners"]
+    assert len(corners) == 3
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("corners "))
+    assert line.startswith("corners 3:")

@@ -459,11 +459,11 @@ def summary(plan: Plan) -> str:
             )
         if r.get("clearance_warning"):
             lines.append("WARNING: " + r["clearance_warning"])
-        devs = [c["deviation_mm"] for st in r["strokes"] for c in st.get("corners", [])]
-        devs = [d for d in devs if d is not None]
-        if devs:
+        corners = [c for st in r["strokes"] for c in st.get("corners", [])]
+        devs = [c["deviation_mm"] for c in corners if c["deviation_mm"] is not None]
+        if devs:  # a stop corner the gun rests at between two samples has no deviation figure
             lines.append(
-                f"corners {len(devs)}: largest deviation {max(devs):.2f} mm from the input path "
+                f"corners {len(corners)}: largest deviation {max(devs):.2f} mm from the input path "
                 f"(corner tolerance {r.get('corner_tolerance_mm', float('nan')):g} mm)"
             )
         for st in r["strokes"]:
