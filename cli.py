@@ -47,6 +47,10 @@ def _progress(parser: argparse.ArgumentParser, what: str) -> None:
     )
 
 
+def _no_plots(parser: argparse.ArgumentParser, what: str) -> None:
+    parser.add_argument("--no-plots", action="store_true", help=f"skip {what} (default: drawn)")
+
+
 def show_progress(flag: bool | None) -> bool:
     """``--progress`` / ``--no-progress``, or by default whether stderr is a terminal."""
     return sys.stderr.isatty() if flag is None else bool(flag)
@@ -102,9 +106,7 @@ def _args_plan(pl: argparse.ArgumentParser) -> argparse.ArgumentParser:
         "-o", "--outdir", help="output directory (created; required; refused when not empty)"
     )
     _force(pl)
-    pl.add_argument(
-        "--no-plots", action="store_true", help="skip the PNG plots (default: write them)"
-    )
+    _no_plots(pl, "the PNG plots")
     _format(pl)
     failure_plot_arg(pl)
     _progress(pl, "strokes (with --batch: over jobs)")
@@ -204,11 +206,7 @@ def _args_simulate(si: argparse.ArgumentParser) -> argparse.ArgumentParser:
     verdict_args(si)
     si.add_argument("-o", "--outdir", required=True, help="output directory (required)")
     _force(si)
-    si.add_argument(
-        "--no-plots",
-        action="store_true",
-        help="skip tracking_error.png and joint_errors.png (default: write them)",
-    )
+    _no_plots(si, "tracking_error.png and joint_errors.png")
     _progress(si, "the simulation (elapsed time)")
     return si
 
@@ -566,14 +564,14 @@ def _run(args: argparse.Namespace) -> int:
 def _cmd_plan(args) -> int:
     from dataclasses import replace
 
-    from planner.commands import plan_coat, plan_overrides, plan_verify, print_coat, verify_options
+    from planner import commands as pc
     from planner.io.job import check_bounds, parse_spin, read_job, speed_options, tolerance_mm
     from planner.io.outputs import summary, write_plan
     from planner.io.plausibility import emit, input_warnings
     from planner.io.plot_worker import plot_workers
     from planner.io.trajio import OutputDir
     from planner.path.waypoints import read_waypoints_csv
-    from planner.pipeline import PlanOptions, plan
+    from planner.pipeline import PlanOptions
     from planner.redundancy import RedundancyOptions
     from robots.errors import InputError
 
@@ -590,12 +588,12 @@ def _cmd_plan(args) -> int:
     spin = RedundancyOptions.spin if args.spin is None else parse_spin(args.spin, "--spin")
     if getattr(args, "coat", False) and Path(args.input).suffix.lower() != ".toml":
         raise InputError("--coat needs a job TOML that names a workpiece", where="--coat")
-    verify = verify_options(args, controller=args.verify) if args.verify else None
+    verify = pc.verify_options(args, controller=args.verify) if args.verify else None
     out = OutputDir(args.outdir, force=args.force, inputs=[args.input, args.robot])
     progress = show_progress(args.progress)  # default: a progress bar on an interactive terminal
     with out:
         src = Path(args.input)
-        overrides = plan_overrides(args)
+        overrides = pc.plan_overrides(args)
         if src.suffix.lower() == ".toml":
             job = read_job(src, overrides)
             robot, path, opts = job.robot, job.path, replace(job.options, progress=progress)
@@ -631,20 +629,18 @@ def _cmd_plan(args) -> int:
         # plot workers warm up while the plan is made; they draw while verify runs; the block
         # waits for every plot (and raises a plot's failure) before the commit
         with plot_workers(enabled=not args.no_plots) as workers:
-            result = plan(path, robot, opts)
+            result = pc.plan_located(path, robot, opts, src)  # errors name the job file
             result.report["warnings"] = warnings
             if getattr(args, "coat", False) and result.feasible:
-                plan_coat(src, out, result, plots=not args.no_plots)
+                pc.plan_coat(src, out, result, plots=not args.no_plots)
             write_plan(out, result, not args.no_plots, (args.format,), args.failure_plot, workers)
             code = EXIT_OK if result.feasible else EXIT_INFEASIBLE
-            verified = (
-                plan_verify(out, result, robot, verify, plots=not args.no_plots)
-                if result.feasible and verify
-                else None
-            )
+            verified = None
+            if result.feasible and verify:
+                verified = pc.plan_verify(out, result, robot, verify, plots=not args.no_plots)
         out.commit()
     print(summary(result))
-    print_coat(result.report)
+    pc.print_coat(result.report)
     print(
         f"wrote {args.outdir}/" + ("" if result.feasible else " (infeasible: why in report.json)")
     )

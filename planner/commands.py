@@ -156,6 +156,35 @@ def main_fk(args: Any) -> int:
     return 0
 
 
+def pattern_error(exc: Exception, src: Path, path: Any) -> Exception:
+    """A planning InputError on a stroke of a job's ``[pattern]`` (its source is the pattern's
+    name, e.g. ``rectangle``, not a file line) again, naming the job file; else ``exc``."""
+    import re
+
+    from robots.errors import InputError
+
+    pattern_sources = {
+        s.source for s in path.strokes if s.source and not re.search(r":\d+$", s.source)
+    }
+    if not isinstance(exc, InputError) or exc.source is not None:
+        return exc
+    if src.suffix.lower() != ".toml" or exc.where not in pattern_sources:
+        return exc
+    return InputError(exc.detail, source=str(src), where=f"[pattern] {exc.where}")
+
+
+def plan_located(path: Any, robot: Any, options: Any, src: Path) -> Any:
+    """``planner.pipeline.plan``, its InputError on a job's pattern stroke naming the job file
+    (:func:`pattern_error`)."""
+    from planner.pipeline import plan
+    from robots.errors import InputError
+
+    try:
+        return plan(path, robot, options)
+    except InputError as exc:
+        raise pattern_error(exc, src, path) from exc
+
+
 def plan_coat(src: Path, out, result, plots: bool) -> None:
     """``plan --coat``: the film on the job's workpiece into the report (and coat_map.png)."""
     from planner.io.coat_run import coat_for_plan

@@ -655,3 +655,20 @@ def test_summary_counts_every_corner(tmp_path, capsys):
     assert len(corners) == 3
     line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("corners "))
     assert line.startswith("corners 3:")
+
+
+def test_a_pattern_out_of_reach_names_the_job_file(tmp_path, capsys):
+    """A probe's job: seed 000's rectangle pattern for spray6 (out of its reach).  The error
+    began 'rectangle: waypoint 0 ...' without the job file; a CSV stroke's names its line."""
+    job = tmp_path / "rect.toml"
+    job.write_text('robot = "spray6"\nspeed = 100\n[pattern]\nkind = "rectangle"\n')
+    out = tmp_path / "out"
+    assert cli.main(["plan", str(job), "-o", str(out), "--no-plots"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"sprayplan: error: {job}: [pattern] rectangle: waypoint 0 at")
+    assert "outside the reach" in err and len(err.splitlines()) == 1 and not out.exists()
+    (tmp_path / "far.csv").write_text("x,y,z,nx,ny,nz\n5000,0,0,0,0,-1\n5100,0,0,0,0,-1\n")
+    job.write_text('robot = "spray6"\nspeed = 100\npath = "far.csv"\n')
+    assert cli.main(["plan", str(job), "-o", str(out), "--no-plots"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert f"{tmp_path / 'far.csv'}:2: waypoint 0 at" in err
