@@ -102,6 +102,7 @@ def check_trajectory(
     options: CheckOptions | None = None,
     scene: str | Path | None = None,
     source: str = "",
+    gun: Any = None,
 ) -> CheckReport:
     """Check a sampled joint trajectory against a robot's limits (and a path, and a scene).
 
@@ -122,6 +123,10 @@ def check_trajectory(
         A job TOML with a scene, checked for collisions if :mod:`planner.collision.scene` exists.
     source : str
         Name of the trajectory for the report.
+    gun : array_like | None
+        (M,) the gun on (!= 0) or off: only gun-on samples are on the path (a split stroke's
+        overrun and turn-around run with the gun off); None: every sample between a stroke's
+        first and last waypoint visit.
 
     Returns
     -------
@@ -133,7 +138,9 @@ def check_trajectory(
     InputError
         Arrays of the wrong shape or not numeric, bad options or path.
     """
-    traj = checked_trajectory(t, q, qd, qdd, robot, path=path, options=options, scene=scene)
+    traj = checked_trajectory(
+        t, q, qd, qdd, robot, path=path, options=options, scene=scene, gun=gun
+    )
     return _report(traj, [check.run(traj) for check in CHECKS], source)
 
 
@@ -211,7 +218,7 @@ def check_file(
         import robots
 
         robot = robots.load(robot)
-    t, *qs = parse_trajectory_csv(traj_path, robot.dof)  # the controller's joint values
+    t, *qs, gun = parse_trajectory_csv(traj_path, robot.dof, gun=True)  # controller's values
     q, qd, qdd = robot.joint_convention.trajectory_to_family(*qs)
     spray = None
     if path_csv is not None:
@@ -221,7 +228,16 @@ def check_file(
 
         spray = read_waypoints_csv(path_csv)
     return check_trajectory(
-        t, q, qd, qdd, robot, path=spray, options=options, scene=scene, source=str(traj_path)
+        t,
+        q,
+        qd,
+        qdd,
+        robot,
+        path=spray,
+        options=options,
+        scene=scene,
+        source=str(traj_path),
+        gun=gun,
     )
 
 

@@ -12,6 +12,7 @@ from planner.path.deviation import (
     corner_entries,
     deviation_entry,
     path_reference,
+    polyline_distance,
     tcp_deviation,
 )
 from planner.timing.output_limits import limits_failure, output_limits
@@ -24,6 +25,22 @@ if TYPE_CHECKING:
 
 
 from planner.plan_types import PlanOptions, StrokePlan
+
+
+def gun_window(robot: Robot, sp_: StrokePlan, t: np.ndarray, q: np.ndarray) -> list[float]:
+    """[first, last] output time (s) of a split stroke's samples inside its spraying range
+    ``sp_.spray`` (m along the stroke): where each sample lies along the stroke is its TCP's
+    projection on the resampled path (:func:`planner.path.deviation.polyline_distance`)."""
+    rows = np.flatnonzero((t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12))
+    if rows.size == 0:
+        return [float(sp_.t_start), float(sp_.t_end)]
+    _, s, _ = polyline_distance(robot.fk(q[rows])[:, :3, 3], sp_.sampled.points)
+    s = s + float(sp_.sampled.s[0])
+    a, b = sp_.spray
+    inside = rows[(s >= a - 1e-9) & (s <= b + 1e-9)]
+    if inside.size == 0:
+        return [float(sp_.t_start), float(sp_.t_end)]
+    return [float(t[inside[0]]), float(t[inside[-1]])]
 
 
 def tcp_speed(robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -83,6 +100,9 @@ def build_report(
         if entry["off_path"] is not None:
             off_path.append(dict(stroke=sp_.index + 1, **entry["off_path"]))
     slow = speed_requirement(opts, strokes, rep["strokes"], robot, (t, q, qd))
+    for sp_, entry in zip(strokes, rep["strokes"]):
+        if sp_.spray is not None:  # a split stroke: the gun is off on its overruns
+            entry["gun_on_s"] = gun_window(robot, sp_, t, q)
     spans = [(sp_.t_start, sp_.t_end) for sp_ in strokes]
     limits_ok, worst_t = output_limits(rep, robot, (t, q, qd, qdd), spans, opts.return_home)
     ok_all = all(limits_ok.values())

@@ -23,9 +23,10 @@ MAX_SAMPLES = TRAJECTORY_MAX_SAMPLES
 
 
 def parse_trajectory_csv(
-    path: str | Path, dof: int
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Read ``trajectory.csv`` for a robot of ``dof`` joints: (t, q, qd, qdd).
+    path: str | Path, dof: int, *, gun: bool = False
+) -> tuple[np.ndarray, ...]:
+    """Read ``trajectory.csv`` for a robot of ``dof`` joints: (t, q, qd, qdd), and with ``gun``
+    also its gun column (M,) (None for a file without it).
 
     Format: ``#`` comment lines and blank lines anywhere; the header
     ``t,q1..qN,qd1..qdN,qdd1..qddN,stroke,gun`` (N = ``dof``; files without ``stroke,gun`` are
@@ -49,12 +50,15 @@ def parse_trajectory_csv(
         data = np.array(rows, dtype=float)
     except ValueError:
         data = _locate_bad_number(rows, data_lines, want, src)
-    return (
+    out = (
         data[:, 0],
         data[:, 1 : 1 + dof],
         data[:, 1 + dof : 1 + 2 * dof],
         data[:, 1 + 2 * dof : 1 + 3 * dof],
     )
+    if not gun:
+        return out
+    return (*out, data[:, 2 + 3 * dof] if data.shape[1] == 3 * dof + 3 else None)
 
 
 def _read_text(path: str | Path, src: str) -> str:

@@ -40,6 +40,9 @@ class Trajectory:
         Waypoints (N, 3) per stroke, m, consecutive duplicates removed; None without a path.
     scene : str | Path | None
         A job TOML with a scene, or None.
+    gun : np.ndarray | None
+        (M,) bool: the gun on (the file's ``gun`` column), or None (a file without it): the
+        path check takes only gun-on samples as on the path.
     """
 
     t: np.ndarray
@@ -50,6 +53,7 @@ class Trajectory:
     options: CheckOptions
     strokes: list[np.ndarray] | None = None
     scene: str | Path | None = None
+    gun: np.ndarray | None = None
 
     @property
     def names(self) -> list[str]:
@@ -99,6 +103,7 @@ def checked_trajectory(
     path: Any = None,
     options: CheckOptions | None = None,
     scene: str | Path | None = None,
+    gun: Any = None,
 ) -> Trajectory:
     """The :class:`Trajectory` of the arguments of :func:`planner.check.check_trajectory`.
 
@@ -111,7 +116,20 @@ def checked_trajectory(
         raise InputError(f"expected a Robot, found {type(robot).__name__}", where="robot")
     opts = validated_options(options)
     t, q, qd, qdd = _as_samples(t, q, qd, qdd, robot.dof)
-    return Trajectory(t, q, qd, qdd, robot, opts, path_strokes(path), scene)
+    return Trajectory(t, q, qd, qdd, robot, opts, path_strokes(path), scene, _gun(gun, t.size))
+
+
+def _gun(gun: Any, m: int) -> np.ndarray | None:
+    """The gun column as (M,) bool (on where != 0; a NaN counts as on), or None."""
+    if gun is None:
+        return None
+    try:
+        g = np.asarray(gun, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(f"expected a numeric gun column, found {exc}", where="gun") from None
+    if g.shape != (m,):
+        raise InputError(f"expected gun of shape ({m},), found {g.shape}", where="gun")
+    return g != 0.0
 
 
 def _as_samples(

@@ -9,7 +9,8 @@ visit, at which the TCP polyline (the TCP positions joined by straight segments)
 radius ``blend_radius`` may pass farther than ``path_tol`` from the waypoint (turn angle theta with
 ``blend_radius (1 / cos(theta / 2) - 1) > path_tol``).  The samples between a stroke's first and
 last visit are *on the path*: each must lie within ``path_tol`` of the stroke's polyline, except
-within a blend's tangent length of an exempt corner.  The waypoints must therefore resolve the
+within a blend's tangent length of an exempt corner; with a gun column only the samples with the
+gun on (a split stroke's overrun and turn-around run gun-off, off the path by design).  The waypoints must therefore resolve the
 curvature: a chord c on a radius R is off the curve by the sagitta c^2 / (8 R).
 """
 
@@ -45,7 +46,8 @@ class WaypointPath:
         if ok_rows.sum() < 2:
             return Finding(statuses={"path": "skipped: fewer than 2 finite samples"}, notes=notes)
         p = traj.robot.fk(q[ok_rows])[:, :3, 3]
-        found, path_dev, path_visit = check_path(t[ok_rows], p, traj.strokes, traj.options)
+        gun = None if traj.gun is None else traj.gun[ok_rows]
+        found, path_dev, path_visit = check_path(t[ok_rows], p, traj.strokes, traj.options, gun)
         return Finding(
             found,
             counts={"path": len(found)},
@@ -56,7 +58,11 @@ class WaypointPath:
 
 
 def check_path(
-    t: np.ndarray, p: np.ndarray, strokes: list[np.ndarray], opts: CheckOptions
+    t: np.ndarray,
+    p: np.ndarray,
+    strokes: list[np.ndarray],
+    opts: CheckOptions,
+    gun: np.ndarray | None = None,
 ) -> tuple[list[Violation], float, float]:
     """Waypoint visits in order and on-path deviation (see the module docstring's path rule).
 
@@ -70,6 +76,8 @@ def check_path(
         Waypoints (N, 3) per stroke, m.
     opts : CheckOptions
         ``path_tol`` and ``blend_radius``, m.
+    gun : np.ndarray | None
+        (K,) bool, the gun on: only those samples are on the path (None: every sample).
 
     Returns
     -------
@@ -101,6 +109,8 @@ def check_path(
         if vt.size < 2:
             continue
         on = (t >= vt[0]) & (t <= vt[-1])
+        if gun is not None:
+            on &= gun
         if not on.any():
             continue
         dist = _on_path_distance(p[on], w, exempt, zone)

@@ -50,7 +50,8 @@ def plan_spans(plan_dir: Path) -> tuple[list[tuple[float, float]], str]:
     spans = []
     for i, st in enumerate(rep.get("strokes", [])):
         try:
-            spans.append((float(st["t_start_s"]), float(st["t_end_s"])))
+            on = st.get("gun_on_s") or (st["t_start_s"], st["t_end_s"])  # split: no overruns
+            spans.append((float(on[0]), float(on[1])))
         except (KeyError, TypeError, ValueError):
             raise InputError(
                 "expected t_start_s and t_end_s", str(src), f"key 'strokes[{i}]'"
@@ -132,8 +133,9 @@ def run_coat(
 def coat_for_plan(out: OutputDir, job: str | Path, plan: Any, plots: bool = True) -> dict:
     """``plan --coat``: the coat of a fresh plan into its report (and the map into ``out``)."""
     setup = coat_setup(job)
-    spans = [(s.t_start, s.t_end) for s in plan.strokes]
-    traj = SprayTrajectory.from_joints(plan.robot, plan.t, plan.q, spans)
+    from planner.io.outputs import gun_spans
+
+    traj = SprayTrajectory.from_joints(plan.robot, plan.t, plan.q, gun_spans(plan))
     with working("predicting the film", bool(plan.options.progress)):
         result = predict_setup(traj, setup)
     rep = coat_report(result, setup, traj, "plan")

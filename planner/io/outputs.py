@@ -262,11 +262,25 @@ class ClearancePlot(_Plot):
 
 def stroke_events(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
     """Per sample of ``plan.t``: the 1-based stroke index (0 between strokes) and the gun (0/1),
-    on from each stroke's start time to its end time (inclusive)."""
+    on from each stroke's start time to its end time (inclusive); on a split stroke only over
+    its spraying range (report ``gun_on_s``), off on the overruns."""
     stroke = np.zeros(plan.t.size, dtype=np.int64)
-    for i, sp_ in enumerate(plan.strokes):
+    gun = np.zeros(plan.t.size, dtype=np.int64)
+    for i, (t0, t1) in enumerate(gun_spans(plan)):
+        sp_ = plan.strokes[i]
         stroke[(plan.t >= sp_.t_start) & (plan.t <= sp_.t_end)] = i + 1
-    return stroke, (stroke > 0).astype(np.int64)
+        gun[(plan.t >= t0) & (plan.t <= t1)] = 1
+    return stroke, gun
+
+
+def gun_spans(plan: Plan) -> list[tuple[float, float]]:
+    """Per stroke the (t_on, t_off) of the gun, s: the stroke's span, or a split stroke's
+    spraying part (``gun_on_s`` of its report entry)."""
+    entries = plan.report.get("strokes") or [{} for _ in plan.strokes]
+    return [
+        tuple(e.get("gun_on_s") or (sp_.t_start, sp_.t_end))
+        for sp_, e in zip(plan.strokes, entries)
+    ]
 
 
 class TrajectoryWriter:
