@@ -95,6 +95,10 @@ def main_ik(args: Any) -> int:
     if args.redundancy is None and robot.redundancy is not None:
         what = "arm angle, deg" if robot.redundancy == "arm_angle" else "rail position, mm"
         raise InputError(f"robot {robot.name!r} needs --redundancy ({what})", where="--redundancy")
+    if args.redundancy is not None and robot.redundancy is None:
+        raise InputError(
+            f"robot {robot.name!r} has no redundancy: omit --redundancy", where="--redundancy"
+        )
     if args.redundancy is not None:
         red = (
             np.radians(args.redundancy)
@@ -135,7 +139,12 @@ def main_fk(args: Any) -> int:
 
     robot = robots.load(args.robot)
     if len(args.q) != robot.dof:
-        raise InputError(f"expected {robot.dof} joint values, found {len(args.q)}", where="q")
+        unit = "deg" if robot.rail is None else "deg, the rail last in mm"
+        raise InputError(
+            f"expected {robot.dof} joint values of robot {robot.name!r} ({unit}), found "
+            f"{len(args.q)}",
+            where="fk",
+        )
     q = np.where(robot.revolute, np.radians(args.q), np.array(args.q) / 1000.0)
     T = robot.fk(robot.joint_convention.to_family(q))  # the arguments are the controller's values
     x, y, z = T[:3, 3] * 1000
@@ -145,6 +154,35 @@ def main_fk(args: Any) -> int:
     for row in T[:3, :3]:
         print("  " + " ".join(f"{v:+.6f}" for v in row))
     return 0
+
+
+def pattern_error(exc: Exception, src: Path, path: Any) -> Exception:
+    """A planning InputError on a stroke of a job's ``[pattern]`` (its source is the pattern's
+    name, e.g. ``rectangle``, not a file line) again, naming the job file; else ``exc``."""
+    import re
+
+    from robots.errors import InputError
+
+    pattern_sources = {
+        s.source for s in path.strokes if s.source and not re.search(r":\d+$", s.source)
+    }
+    if not isinstance(exc, InputError) or exc.source is not None:
+        return exc
+    if src.suffix.lower() != ".toml" or exc.where not in pattern_sources:
+        return exc
+    return InputError(exc.detail, source=str(src), where=f"[pattern] {exc.where}")
+
+
+def plan_located(path: Any, robot: Any, options: Any, src: Path) -> Any:
+    """``planner.pipeline.plan``, its InputError on a job's pattern stroke naming the job file
+    (:func:`pattern_error`)."""
+    from planner.pipeline import plan
+    from robots.errors import InputError
+
+    try:
+        return plan(path, robot, options)
+    except InputError as exc:
+        raise pattern_error(exc, src, path) from exc
 
 
 def plan_coat(src: Path, out, result, plots: bool) -> None:
@@ -167,8 +205,9 @@ def print_coat(report: dict) -> None:
     )
 
 
-def plan_verify(out, result, robot, options) -> tuple[str, bool]:
-    """Simulate the plan into ``OUTDIR/verify/``: the console summary and whether it passed.
+def plan_verify(out, result, robot, options, plots: bool = True) -> tuple[str, bool]:
+    """Simulate the plan into ``OUTDIR/verify/``: the console summary and whether it passed
+    (``plots`` False: ``plan --no-plots``, no PNG in ``verify/`` either).
 
     A diverged closed loop is a failed verification too (the plan's files stay, no verify/).
     """
@@ -185,7 +224,7 @@ def plan_verify(out, result, robot, options) -> tuple[str, bool]:
         return f"verification FAILED: {exc}", False
     simdir = out.path("verify")
     simdir.mkdir()
-    write_tracking(simdir, ver, robot, spans)
+    write_tracking(simdir, ver, robot, spans, plots=plots)
     return verification_summary(ver), ver.passed
 
 

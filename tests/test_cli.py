@@ -271,6 +271,19 @@ def test_ik_without_redundancy_asks_in_degrees(capsys):
     assert code == 2 and "--redundancy" in err and "deg" in err and "rad" not in err
 
 
+def test_ik_and_fk_usage_errors_name_the_command_line(capsys):
+    """A probe's slips: ``ik --redundancy`` on a robot without one said "pass None" (the
+    library's words) and ``fk`` with too few values named 'q'; the messages name the option,
+    the robot and the units the command line takes."""
+    pose = ["--xyz", "300", "100", "200", "--rpy", "180", "0", "0"]
+    assert cli.main(["ik", "--robot", "spray6", *pose, "--redundancy", "5"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "None" not in err and "omit --redundancy" in err and len(err.splitlines()) == 1
+    assert cli.main(["fk", "--robot", "puma-rail", "0", "0", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "fk: expected 7 joint values of robot 'puma-rail'" in err and "rail last in mm" in err
+
+
 def test_ik_prints_degrees_and_millimetres_that_round_trip(capsys):
     """Every printed value carries its unit; the printed joint values (deg, rail mm), fed back
     through the API, reproduce the pose, and the printed arm angle / rail is the one asked for."""
@@ -555,3 +568,107 @@ def test_simulate_bad_criteria_and_rate_exit_2(short_s7_trajectory, tmp_path, ca
     assert _simulate(short_s7_trajectory, sim, *extra) == 2
     err = capsys.readouterr().err
     assert flag in err and "Traceback" not in err and not sim.exists()
+
+
+def test_no_plots_reaches_the_simulation_files(short_s7_trajectory, tmp_path):
+    """``--no-plots`` means no PNG anywhere: ``simulate`` accepts it (docs/commands.md says
+    plan, simulate and coat take it; simulate refused it, exit 2) and ``plan --verify``
+    wrote tracking_error.png and joint_errors.png into verify/ despite it."""
+    sim = tmp_path / "sim"
+    loose = ("--tolerance-mm", "10")  # the verdict is not the point here
+    assert _simulate(short_s7_trajectory, sim, *loose, "--no-plots") == 0
+    assert {p.name for p in sim.iterdir()} == {"tracking.csv", "tracking.json"}
+    with_plots = tmp_path / "sim_plots"
+    assert _simulate(short_s7_trajectory, with_plots, *loose) == 0
+    assert {"tracking_error.png", "joint_errors.png"} <= {p.name for p in with_plots.iterdir()}
+    # the same numbers either way
+    a = json.loads((sim / "tracking.json").read_text())
+    b = json.loads((with_plots / "tracking.json").read_text())
+    assert a["max_abs_error_mm"] == b["max_abs_error_mm"]
+
+    src = tmp_path / "line.csv"
+    src.write_text("x,y,z,nx,ny,nz\n300,-50,150,0,0,-1\n300,50,150,0,0,-1\n")
+    out = tmp_path / "plan"
+    argv = ["plan", str(src), "--robot", "spray6", "--speed", "100", "--verify", "mdc"]
+    assert cli.main([*argv, "--no-plots", "-o", str(out)]) == 0
+    assert {p.name for p in (out / "verify").iterdir()} == {"tracking.csv", "tracking.json"}
+    assert not list(out.rglob("*.png"))
+
+
+def test_summary_names_the_smooth_runs_own_deviation(tmp_path, capsys):
+    """A probe's 72-gon (80 mm radius, 5 deg turns: no corner, one smooth spline run) is
+    feasible with the TCP 0.076 mm from the polyline against a 0.01 mm tolerance: the spline's
+    own sag from the chords is allowed there (planner.path.deviation).  The summary said only
+    'corner blends their own', which reads as a violation on a path without corners."""
+    import math
+
+    rows = [
+        f"{300 + 80 * math.cos(2 * math.pi * i / 72)},{80 * math.sin(2 * math.pi * i / 72)},150,0,0,-1"
+        for i in range(73)
+    ]
+    src = tmp_path / "circle.csv"
+    src.write_text("x,y,z,nx,ny,nz\n" + "\n".join(rows) + "\n")
+    out = tmp_path / "out"
+    argv = ["plan", str(src), "--robot", "spray6", "--speed", "200", "--no-plots"]
+    assert cli.main([*argv, "-o", str(out)]) == 0
+    rep = json.loads((out / "report.json").read_text())
+    assert rep["max_tcp_deviation_mm"] > rep["tcp_tolerance_mm"]  # the sag: why the note
+    assert rep["strokes"][0]["corners"] == []
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if "max TCP deviation" in ln)
+    assert "smooth runs" in line and "on straight parts" in line
+
+
+def test_summary_says_when_a_stroke_has_more_slow_sections(tmp_path, capsys):
+    """A probe's serpentine (5 passes of 200 mm, 30 mm pitch, one stroke) at 200 mm/s with
+    --min-speed-ratio 0.3: report.json lists a slow section at each of its 4 turns, the summary
+    printed one of them as if it were the only thin spot."""
+    rows = []
+    for k in range(5):
+        y0, y1 = (-100, 100) if k % 2 == 0 else (100, -100)
+        rows += [f"{240 + 30 * k},{y0},150,0,0,-1", f"{240 + 30 * k},{y1},150,0,0,-1"]
+    src = tmp_path / "serp.csv"
+    src.write_text("x,y,z,nx,ny,nz\n" + "\n".join(rows) + "\n")
+    out = tmp_path / "out"
+    argv = ["plan", str(src), "--robot", "spray6", "--speed", "200", "--no-plots"]
+    assert cli.main([*argv, "--min-speed-ratio", "0.3", "-o", str(out)]) == 0
+    slow = json.loads((out / "report.json").read_text())["strokes"][0]["slow_sections"]
+    assert len(slow) > 1
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if "spray speed below" in ln]
+    assert len(lines) == 1 and f"the worst of {len(slow)} slow sections" in lines[0]
+    worst = min(slow, key=lambda x: x["speed_ratio"])
+    assert f"from {worst['s_start_mm']:.0f} to {worst['s_end_mm']:.0f} mm" in lines[0]
+
+
+def test_summary_counts_every_corner(tmp_path, capsys):
+    """A probe's closed square under corner_rule "stop": 3 stop corners in report.json, the
+    summary said 'corners 2' (the one whose rest falls between two samples has no deviation
+    figure and was left out of the count)."""
+    src = tmp_path / "square.csv"
+    src.write_text(
+        "x,y,z,nx,ny,nz\n300,-100,150,0,0,-1\n300,100,150,0,0,-1\n200,100,150,0,0,-1\n"
+        "200,-100,150,0,0,-1\n300,-100,150,0,0,-1\n"
+    )
+    out = tmp_path / "out"
+    argv = ["plan", str(src), "--robot", "spray6", "--speed", "100", "--no-plots"]
+    assert cli.main([*argv, "--corner-rule", "stop", "-o", str(out)]) == 0
+    corners = json.loads((out / "report.json").read_text())["strokes"][0]["corners"]
+    assert len(corners) == 3
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("corners "))
+    assert line.startswith("corners 3:")
+
+
+def test_a_pattern_out_of_reach_names_the_job_file(tmp_path, capsys):
+    """A probe's job: seed 000's rectangle pattern for spray6 (out of its reach).  The error
+    began 'rectangle: waypoint 0 ...' without the job file; a CSV stroke's names its line."""
+    job = tmp_path / "rect.toml"
+    job.write_text('robot = "spray6"\nspeed = 100\n[pattern]\nkind = "rectangle"\n')
+    out = tmp_path / "out"
+    assert cli.main(["plan", str(job), "-o", str(out), "--no-plots"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"sprayplan: error: {job}: [pattern] rectangle: waypoint 0 at")
+    assert "outside the reach" in err and len(err.splitlines()) == 1 and not out.exists()
+    (tmp_path / "far.csv").write_text("x,y,z,nx,ny,nz\n5000,0,0,0,0,-1\n5100,0,0,0,0,-1\n")
+    job.write_text('robot = "spray6"\nspeed = 100\npath = "far.csv"\n')
+    assert cli.main(["plan", str(job), "-o", str(out), "--no-plots"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert f"{tmp_path / 'far.csv'}:2: waypoint 0 at" in err

@@ -262,11 +262,25 @@ class ClearancePlot(_Plot):
 
 def stroke_events(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
     """Per sample of ``plan.t``: the 1-based stroke index (0 between strokes) and the gun (0/1),
-    on from each stroke's start time to its end time (inclusive)."""
+    on from each stroke's start time to its end time (inclusive); on a split stroke only over
+    its spraying range (report ``gun_on_s``), off on the overruns."""
     stroke = np.zeros(plan.t.size, dtype=np.int64)
-    for i, sp_ in enumerate(plan.strokes):
+    gun = np.zeros(plan.t.size, dtype=np.int64)
+    for i, (t0, t1) in enumerate(gun_spans(plan)):
+        sp_ = plan.strokes[i]
         stroke[(plan.t >= sp_.t_start) & (plan.t <= sp_.t_end)] = i + 1
-    return stroke, (stroke > 0).astype(np.int64)
+        gun[(plan.t >= t0) & (plan.t <= t1)] = 1
+    return stroke, gun
+
+
+def gun_spans(plan: Plan) -> list[tuple[float, float]]:
+    """Per stroke the (t_on, t_off) of the gun, s: the stroke's span, or a split stroke's
+    spraying part (``gun_on_s`` of its report entry)."""
+    entries = plan.report.get("strokes") or [{} for _ in plan.strokes]
+    return [
+        tuple(e.get("gun_on_s") or (sp_.t_start, sp_.t_end))
+        for sp_, e in zip(plan.strokes, entries)
+    ]
 
 
 class TrajectoryWriter:
@@ -443,7 +457,8 @@ def summary(plan: Plan) -> str:
         lines += [
             f"FEASIBLE: duration {r['duration_s']:.2f} s, {r['samples']} samples at {r['rate_hz']:g} Hz",
             f"max TCP deviation {r['max_tcp_deviation_mm']:.2e} mm from the input path "
-            f"(tolerance {r['tcp_tolerance_mm']:g} mm, corner blends their own), "
+            f"(tolerance {r['tcp_tolerance_mm']:g} mm on straight parts; corner blends and smooth runs "
+            f"their own), "
             f"{r['max_tcp_deviation_from_resampled_mm']:.2e} mm from the resampled path",
             f"max spray-axis deviation {r['max_axis_deviation_deg']:.2e} deg",
             f"max indicator {r['max_indicator']:.3f}, lowest speed ratio {r['min_speed_ratio']:.3f}",
@@ -458,11 +473,11 @@ def summary(plan: Plan) -> str:
             )
         if r.get("clearance_warning"):
             lines.append("WARNING: " + r["clearance_warning"])
-        devs = [c["deviation_mm"] for st in r["strokes"] for c in st.get("corners", [])]
-        devs = [d for d in devs if d is not None]
-        if devs:
+        corners = [c for st in r["strokes"] for c in st.get("corners", [])]
+        devs = [c["deviation_mm"] for c in corners if c["deviation_mm"] is not None]
+        if devs:  # a stop corner the gun rests at between two samples has no deviation figure
             lines.append(
-                f"corners {len(devs)}: largest deviation {max(devs):.2f} mm from the input path "
+                f"corners {len(corners)}: largest deviation {max(devs):.2f} mm from the input path "
                 f"(corner tolerance {r.get('corner_tolerance_mm', float('nan')):g} mm)"
             )
         for st in r["strokes"]:
@@ -479,11 +494,17 @@ def summary(plan: Plan) -> str:
                 )
             if st.get("slow_sections"):
                 worst = min(st["slow_sections"], key=lambda x: x["speed_ratio"])
+                n_slow = len(st["slow_sections"])
                 lines.append(
                     f"  stroke {st['index']}: spray speed below 99 % from "
                     f"{worst['s_start_mm']:.0f} to {worst['s_end_mm']:.0f} mm "
                     f"({100 * worst['speed_ratio']:.0f} % of commanded; {worst['joint']} "
                     f"{worst['limit']} limit)"
+                    + (
+                        f", the worst of {n_slow} slow sections (every one in report.json)"
+                        if n_slow > 1
+                        else ""
+                    )
                 )
     else:
         lines.append("INFEASIBLE:")
