@@ -221,3 +221,21 @@ def test_stop_note_only_for_a_point_between_two_ramps() -> None:
     assert stop_note(sp_, {"s_start_mm": 625.0, "s_end_mm": 630.0}) is None
     one_side = SimpleNamespace(stops=[{"s_start_mm": 600.0, "s_end_mm": 625.0}])
     assert stop_note(one_side, point) is None
+
+
+def test_a_speed_too_low_for_the_path_is_bad_input_naming_the_speed(tmp_path, capsys) -> None:
+    """0.001 mm/s over 500 mm is 5e5 s, 1.25e8 samples at 250 Hz: refused (exit 2) before any
+    output, the message naming the speed's sources and the sample limit."""
+    csv = tmp_path / "slow.csv"
+    csv.write_text(
+        "x,y,z,nx,ny,nz,speed\n"
+        "-900,250,-1700,-0.707107,0,-0.707107,0.001\n"
+        "-900,-250,-1700,-0.707107,0,-0.707107,0.001\n"
+    )
+    out = tmp_path / "out"
+    code = cli.main(["plan", str(csv), "--robot", "suspended7", "-o", str(out), "--no-plots"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "speed column" in err and "1e+07 samples" in err and "Traceback" not in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()

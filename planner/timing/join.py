@@ -376,9 +376,10 @@ def _check_sample_count(segments: Sequence[Segment], rate_hz: float) -> None:
     total = sum(seg.duration for seg in segments)
     if total * rate_hz > MAX_OUTPUT_SAMPLES:
         raise InputError(
-            f"the trajectory would last {total:.0f} s = {total * rate_hz:.3g} "
-            f"samples at {rate_hz:g} Hz, above the limit of "
-            f"{MAX_OUTPUT_SAMPLES:.0e} (speed too low or path too long?)",
+            "the commanded speed (--speed, the job's speed or the waypoint file's speed column) "
+            f"is too low for this path: the trajectory would last {total:.0f} s = "
+            f"{total * rate_hz:.3g} samples at {rate_hz:g} Hz, above the limit of "
+            f"{MAX_OUTPUT_SAMPLES:.0e} samples; raise the speed or split the path",
             where="speed",
         )
 
