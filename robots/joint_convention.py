@@ -66,17 +66,18 @@ class JointConvention:
     def to_controller(self, q: np.ndarray) -> np.ndarray:
         """Family joint values (..., dof) -> controller values."""
         q = np.asarray(q, dtype=float)
-        return q.copy() if self._identity else self.signs * (q + self.offsets)
+        # + 0.0: a sign of -1 on a zero gives -0.0, which a file would print as "-0.0"
+        return q.copy() if self._identity else self.signs * (q + self.offsets) + 0.0
 
     def to_family(self, q: np.ndarray) -> np.ndarray:
         """Controller joint values (..., dof) -> family values."""
         q = np.asarray(q, dtype=float)
-        return q.copy() if self._identity else self.signs * q - self.offsets
+        return q.copy() if self._identity else self.signs * q - self.offsets + 0.0
 
     def rates(self, dq: np.ndarray) -> np.ndarray:
         """Velocities, accelerations or jerks (..., dof), either direction (the sign only)."""
         dq = np.asarray(dq, dtype=float)
-        return dq.copy() if self._identity else self.signs * dq
+        return dq.copy() if self._identity else self.signs * dq + 0.0
 
     def trajectory_to_controller(
         self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray

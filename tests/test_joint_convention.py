@@ -102,6 +102,16 @@ def test_conversions_invert_each_other():
     assert not conv.is_identity and JointConvention.identity(3).is_identity
 
 
+def test_a_negative_sign_never_writes_minus_zero():
+    """A sign of -1 on a joint at zero (or with no offset) gives +0.0, not -0.0, which the
+    trajectory CSV and the ROS 2 YAML would print as "-0.0"."""
+    conv = JointConvention(np.array([-1.0, 1.0, -1.0]), np.zeros(3))
+    zeros = np.zeros((4, 3))
+    for out in (conv.to_controller(zeros), conv.to_family(zeros), conv.rates(zeros)):
+        assert np.array_equal(out, zeros) and not np.signbit(out).any()
+    assert f"{conv.to_controller(zeros)[0, 0]:.6f}" == "0.000000"
+
+
 def test_fk_command_takes_the_controllers_values(iiwa_toml, capsys):
     q_deg = [10.0, 20.0, -30.0, 40.0, 15.0, -25.0, 5.0]
     assert cli.main(["fk", "--robot", str(iiwa_toml), *map(str, q_deg)]) == 0
