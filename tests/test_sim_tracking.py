@@ -278,3 +278,16 @@ def test_a_robot_without_masses_is_refused_naming_what_it_lacks(tmp_path) -> Non
         inertia_samples(robots.load(tmp_path / "five.toml"), q)
     assert "none on q6 0 kg m^2" in str(err.value)
     inertia_samples(robots.load("spray6"), q)  # the bundled file passes
+
+
+def test_mdc_ff_at_too_high_a_rate_says_which_controller_and_what_to_change() -> None:
+    """At 4 kHz the sampled model's zero nears the unit circle (|p| >= ZERO_RADIUS_MAX): refused
+    as infeasible, the message in the user's words (the controller's name, the rate's option)."""
+    from planner.sim.controllers.mdc_feedforward import MDCFeedforward
+    from robots.errors import InfeasibleError
+
+    ctrl = MDCFeedforward(np.zeros((10, 7)), np.zeros(7))
+    ctrl.reset(1.0 / 250.0, 7)  # seed 000 Table 7's rate: fine
+    with pytest.raises(InfeasibleError, match=r"controller mdc-ff: .*plan --rate") as err:
+        MDCFeedforward(np.zeros((10, 7)), np.zeros(7)).reset(1.0 / 4000.0, 7)
+    assert "MDCFeedforward" not in str(err.value)

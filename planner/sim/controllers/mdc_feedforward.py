@@ -132,9 +132,9 @@ class MDCFeedforward(MDC):
         if bad.size:
             j = int(bad[0])
             raise InfeasibleError(
-                f"MDCFeedforward: the sampled zero of axis {j + 1} is {self.zero[j]:.3f} at "
-                f"h={self.h:g} s (|p| >= {ZERO_RADIUS_MAX}): the exact inverse rings; "
-                "change the rate"
+                f"controller mdc-ff: the sampled zero of axis {j + 1} is {self.zero[j]:.3f} at "
+                f"the sample time h = {self.h:g} s (|p| >= {ZERO_RADIUS_MAX}): the model's exact "
+                "inverse rings; change the reference's rate (plan --rate, Hz) or use mdc"
             )
         self.z, self.u_ff = self._feedforward()
         # the acceleration whose model inverse (y'' + a2 y' + a1 y)/b is u_ff along z
