@@ -167,6 +167,26 @@ def test_stop_corner_stops_and_goes_within_the_limits(s7) -> None:
     k = int(np.argmin(np.linalg.norm(tcp - L_SHAPE[1], axis=1)))
     assert speed[max(k - 1, 0) : k + 1].min() <= 0.01 * SPEED
     assert np.linalg.norm(tcp[k] - L_SHAPE[1]) <= 1e-4
+    # the corner's deviation figure: there even where no sample falls on the rest (it used to
+    # be None then), the largest of the TCP's distances from the polyline next to the corner
+    (corner,) = st["corners"]
+    assert corner["kind"] == "stop" and corner["deviation_mm"] is not None
+    near = np.argsort(np.linalg.norm(tcp - L_SHAPE[1], axis=1))[:2]
+    d, _, _ = polyline_distance(tcp[near], L_SHAPE)
+    assert corner["deviation_mm"] <= st["max_tcp_deviation_mm"] + 1e-12
+    assert corner["deviation_mm"] == pytest.approx(1000 * d.max(), abs=1e-6)
+
+
+def test_stop_corners_of_the_table7_rectangle_all_have_a_deviation_figure(s7) -> None:
+    """The 500 mm rectangle with stop corners at 300 mm/s: its three rests fall between samples
+    (every corner's deviation was None); each now has one, within the path tolerance."""
+    from planner.path import patterns
+
+    p = plan(patterns.rectangle(), s7, PlanOptions(speed=0.3, corner_rule="stop"))
+    corners = p.report["strokes"][0]["corners"]
+    assert len(corners) == 3 and all(c["kind"] == "stop" for c in corners)
+    assert all(c["deviation_mm"] is not None for c in corners)
+    assert max(c["deviation_mm"] for c in corners) <= p.report["tcp_tolerance_mm"]
 
 
 def test_split_turns_around_outside_and_sprays_at_speed(s7) -> None:

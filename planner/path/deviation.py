@@ -164,10 +164,17 @@ class PathReference:
     def measure(self, p: np.ndarray, tolerance: float) -> tuple[np.ndarray, ...]:
         """Distance (m) of TCP points p (K, 3) from the polyline, the arc length (m) of their
         nearest points, what each may deviate (m: tolerance plus the blend's or the spline's
-        own) and the largest distance within each corner's blend (m, NaN without samples)."""
+        own) and the largest distance within each corner's blend (m; a corner with no sample
+        inside, as a stop corner whose rest falls between two samples: the largest of the two
+        samples nearest to it along the path; NaN without samples)."""
         d, s, seg = polyline_distance(p, self.polyline)
         extra, inside = self._extra(s, seg)
-        at_corner = np.array([float(d[ins].max()) if ins.any() else np.nan for ins in inside])
+        at_corner = np.full(len(inside), np.nan)
+        for k, (c, ins) in enumerate(zip(self.corners, inside)):
+            if ins.any():
+                at_corner[k] = float(d[ins].max())
+            elif d.size:
+                at_corner[k] = float(d[np.argsort(np.abs(s - c.s), kind="stable")[:2]].max())
         return d, s, tolerance + extra, at_corner
 
     def missed(self, p: np.ndarray, tolerance: float) -> tuple[np.ndarray, ...]:
