@@ -73,7 +73,7 @@ from robots.arrays import float_array
 from robots.branches import check_branch
 from robots.errors import InputError, PoseError
 from robots.srs_core import (
-    _abc,
+    _arm_angle_parts,
     _assemble_branch_np,
     _assemble_np,
     _assemble_py,
@@ -370,16 +370,14 @@ def arm_angle(geom: SRSGeometry, q: Any) -> np.ndarray:
     L = (Lv[..., 0], Lv[..., 1], Lv[..., 2])
     d = _NumpyOps.safe(np.sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]))
     u = (L[0] / d, L[1] / d, L[2] / d)
-    A, B, _ = _abc(_NumpyOps, g.l_se, g.l_ew, L, u, np.cos(a[..., 3]), np.sin(a[..., 3]))
-    # DH R_0^3 = [P1, -P3, P2] with P = Rz1 Ry2 Rz3.
-    c = np.cos(a[..., :3])
-    s = np.sin(a[..., :3])
-    c1, c2, c3 = c[..., 0], c[..., 1], c[..., 2]
-    s1, s2, s3 = s[..., 0], s[..., 1], s[..., 2]
-    P1 = (c1 * c2 * c3 - s1 * s3, s1 * c2 * c3 + c1 * s3, -s2 * c3)
-    P2 = (-c1 * c2 * s3 - s1 * c3, -s1 * c2 * s3 + c1 * c3, s2 * s3)
-    P3 = (c1 * s2, s1 * s2, c2)
-    m = (P1[0], -P3[0], P2[0], P1[1], -P3[1], P2[1], P1[2], -P3[2], P2[2])
-    sa = sum(m[i] * A[i] for i in range(9))
-    cb = sum(m[i] * B[i] for i in range(9))
+    c, s = np.cos(a[..., :4]), np.sin(a[..., :4])
+    sa, cb = _arm_angle_parts(
+        _NumpyOps,
+        g.l_se,
+        g.l_ew,
+        L,
+        u,
+        tuple(c[..., k] for k in range(4)),
+        tuple(s[..., k] for k in range(4)),
+    )
     return wrap_angle(np.arctan2(sa, cb))  # atan2 gives [-pi, pi]: -pi becomes pi

@@ -112,6 +112,22 @@ def _abc(ns: Any, l_se: float, l_ew: float, L: tuple, u: tuple, c4: Any, s4: Any
     return tuple(A), tuple(B), C
 
 
+def _arm_angle_parts(ns: Any, l_se: float, l_ew: float, L: tuple, u: tuple, c: tuple, s: tuple):
+    """<R_0^3, As> and <R_0^3, Bs> of a configuration, whose atan2 is the arm angle psi
+    (:func:`robots.srs.arm_angle`): ``L``, ``u`` the shoulder-wrist vector (m) and its unit
+    vector, ``c``, ``s`` the cosines and sines of q1..q4 (4-tuples), any number type ``ns``
+    serves (numpy arrays, CasADi SX in ``planner.redundancy.arm_angle_gradient``)."""
+    c1, c2, c3, c4 = c
+    s1, s2, s3, s4 = s
+    A, B, _ = _abc(ns, l_se, l_ew, L, u, c4, s4)
+    # DH R_0^3 = [P1, -P3, P2] with P = Rz1 Ry2 Rz3.
+    P1 = (c1 * c2 * c3 - s1 * s3, s1 * c2 * c3 + c1 * s3, -s2 * c3)
+    P2 = (-c1 * c2 * s3 - s1 * c3, -s1 * c2 * s3 + c1 * c3, s2 * s3)
+    P3 = (c1 * s2, s1 * s2, c2)
+    m = (P1[0], -P3[0], P2[0], P1[1], -P3[1], P2[1], P1[2], -P3[2], P2[2])
+    return sum(m[i] * A[i] for i in range(9)), sum(m[i] * B[i] for i in range(9))
+
+
 def _pre(
     ns: Any, g: SRSGeometry, R: tuple, p: tuple, elbow_signs: tuple[float, ...] = (1.0, -1.0)
 ) -> tuple:

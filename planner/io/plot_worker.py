@@ -90,12 +90,13 @@ def _send(fd: int, exc: BaseException) -> None:
         fh.write(data)
 
 
-def _receive(fd: int) -> BaseException | None:
-    """The child's exception, or None when it sent nothing."""
+def _receive(fd: int, nothing: Any = None) -> BaseException | None:
+    """The child's message (an exception, or None for success), or ``nothing`` when it sent
+    nothing at all."""
     with os.fdopen(fd, "rb") as fh:
         data = fh.read()
     if not data:
-        return None
+        return nothing
     try:
         return pickle.loads(data)
     except Exception:  # noqa: BLE001 - a broken message is still a failure of the child
@@ -277,14 +278,7 @@ _SILENT = RuntimeError("a plot worker ended without a word")
 def _outcome(fd: int) -> BaseException | None:
     """What worker sent: None (its plots are drawn), the exception of the plot that failed, or
     :data:`_SILENT`."""
-    with os.fdopen(fd, "rb") as fh:
-        data = fh.read()
-    if not data:
-        return _SILENT
-    try:
-        return pickle.loads(data)
-    except Exception:  # noqa: BLE001 - a broken message is still a failure of the worker
-        return RuntimeError("a plot worker failed (its error could not be read)")
+    return _receive(fd, nothing=_SILENT)
 
 
 def _send_jobs(fd: int, data: bytes) -> None:

@@ -4,7 +4,7 @@ The arm angle psi of :func:`robots.srs.arm_angle` is a closed-form function of t
 joints: the shoulder-wrist vector L = l_se z2 + l_ew z4 (:func:`robots.srs.elbow_wrist_points`),
 its unit vector u, the reference plane (q3 = 0, the same q4, q1' = atan2(L_y, L_x): seed 000 eqs.
 25, 29-31 as corrected in ``robots.srs``, through the very same
-:func:`robots.srs_core._abc`) and psi = atan2(<R_0^3, A_s>, <R_0^3, B_s>).  Along a spin of the
+:func:`robots.srs_core._arm_angle_parts`) and psi = atan2(<R_0^3, A_s>, <R_0^3, B_s>).  Along a spin of the
 TCP about its spray axis the wrist W moves (a tool off the flange axis), so the reference plane
 moves too, and the elbow's turn about u alone (the rate in
 ``planner.redundancy.speed_derivatives``) is not the arm angle's change: here psi(q1..q4) is
@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from robots.srs_core import _abc
+from robots.srs_core import _arm_angle_parts
 
 
 class _CasadiOps:
@@ -56,14 +56,7 @@ def _arm_angle_sx(l_se: float, l_ew: float, q: Any) -> Any:
     L = tuple(l_se * z2[i] + l_ew * z4[i] for i in range(3))
     d = ca.sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2])
     u = (L[0] / d, L[1] / d, L[2] / d)
-    A, B, _ = _abc(_CasadiOps, l_se, l_ew, L, u, c4, s4)
-    # DH R_0^3 = [P1, -P3, P2] with P = Rz1 Ry2 Rz3 (robots.srs.arm_angle)
-    P1 = (c1 * c2 * c3 - s1 * s3, s1 * c2 * c3 + c1 * s3, -s2 * c3)
-    P2 = (-c1 * c2 * s3 - s1 * c3, -s1 * c2 * s3 + c1 * c3, s2 * s3)
-    P3 = (c1 * s2, s1 * s2, c2)
-    m = (P1[0], -P3[0], P2[0], P1[1], -P3[1], P2[1], P1[2], -P3[2], P2[2])
-    sa = sum(m[i] * A[i] for i in range(9))
-    cb = sum(m[i] * B[i] for i in range(9))
+    sa, cb = _arm_angle_parts(_CasadiOps, l_se, l_ew, L, u, (c1, c2, c3, c4), (s1, s2, s3, s4))
     return ca.atan2(sa, cb)
 
 
