@@ -256,7 +256,7 @@ def stop_note(sp_: Any, section: dict) -> str | None:
     short to reach the commanded speed (the ramp into the piece ends where the ramp out of it
     begins: no cruise), else None."""
     a, b = section["s_start_mm"], section["s_end_mm"]
-    tol = 1e-6  # mm: the two ramps meet at one point, to rounding
+    tol = 1e-6  # mm. assumption: the two ramps meet at one point, to rounding (1 nm)
     if b - a > tol:
         return None
     ups = [x for x in sp_.stops if abs(x["s_end_mm"] - a) <= tol]
