@@ -25,8 +25,9 @@ from planner.path import patterns
 from planner.path.stroke import SprayPath
 from planner.pipeline import PlanOptions, plan, unique_samples
 from planner.redundancy import RedundancyOptions
-from planner.redundancy.speed import _basis, _clearance_rows, _rows_with_variables, speed_cap
+from planner.redundancy.speed import _basis, _clearance_rows, speed_cap
 from planner.redundancy.speed_derivatives import dq_dspin
+from planner.redundancy.speed_nlp import rows_with_variables
 from planner.redundancy.spin import rotate_about_z
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -166,8 +167,8 @@ def test_the_clearance_rows_spin_columns_predict_the_distances(offset7, free_pla
     # rows of pairs the unknowns do not move are left out of the NLP (CasADi refuses a row
     # without a variable): none of a path whose unknowns move nothing, some here (the column)
     Z, zlow = _clearance_rows(scene, opts, q, [(np.zeros_like(P), B)])
-    assert Z.shape == C.shape and _rows_with_variables(Z, zlow) is None
-    kept = _rows_with_variables(C, low)
+    assert Z.shape == C.shape and rows_with_variables(Z, zlow) is None
+    kept = rows_with_variables(C, low)
     assert 0 < kept[0].shape[0] <= C.shape[0]
     assert np.all(np.abs(kept[0]).max(axis=1) > 0.0)
 

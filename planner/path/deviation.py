@@ -291,6 +291,28 @@ class _Piecewise:
         return out
 
 
+#: Points of the coarse search for the nearest point of a stroke's spline within one sample
+#: spacing of a sample (before Newton's method refines it). assumption: 9 (ds / 4 apart: the
+#: distance to a spline whose curvature radius is above ds has one minimum in each piece).
+_COARSE = 9
+#: Newton steps of the projection onto the spline. assumption: 3 (from ds / 8 the error falls
+#: quadratically: below 1e-12 m after three on the bench's paths, measured).
+_NEWTON_STEPS = 3
+
+
+def _newton_projection(path, p: np.ndarray, c: np.ndarray, lo: np.ndarray, hi: np.ndarray):
+    """Arc lengths (K,) of the nearest points of the spline ``path`` to ``p`` (K, 3), by Newton's
+    method on d/dc |path(c) - p|^2 / 2 = 0 from ``c`` (K,), each kept within [lo, hi]."""
+    for _ in range(_NEWTON_STEPS):
+        r = path(c) - p
+        t1, t2 = path(c, 1), path(c, 2)
+        grad = np.sum(r * t1, axis=1)
+        curv = np.sum(t1 * t1, axis=1) + np.sum(r * t2, axis=1)
+        step = np.where(curv > 0.0, -grad / np.where(curv > 0.0, curv, 1.0), 0.0)
+        c = np.clip(c + step, lo, hi)
+    return c
+
+
 def tcp_deviation(
     robot: Robot, t: np.ndarray, q: np.ndarray, sp_: Any
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -321,20 +343,17 @@ def tcp_deviation(
     _, kk = cKDTree(pts).query(p, k=min(4, len(s)))
     kk = np.atleast_2d(kk.T).T if kk.ndim == 1 else kk
     ds = np.diff(s).max() if s.size > 1 else 0.0
-    u = np.linspace(-1.0, 1.0, 41)
+    u = np.linspace(-1.0, 1.0, _COARSE)
     rows = np.arange(p.shape[0])
     best = np.full(p.shape[0], np.inf)
     best_c = np.zeros(p.shape[0])
     for col in range(kk.shape[1]):
+        lo = np.maximum(s[kk[:, col]] - ds, s[0])
+        hi = np.minimum(s[kk[:, col]] + ds, s[-1])
         cand = np.clip(s[kk[:, col]][:, None] + u[None, :] * ds, s[0], s[-1])
         d = np.linalg.norm(path(cand) - p[:, None, :], axis=2)
-        j = np.argmin(d, axis=1)
-        # refine around the best candidate (spacing / 20 -> / 400)
-        cand2 = np.clip(cand[rows, j][:, None] + u[None, :] * ds / 20, s[0], s[-1])
-        d2 = np.linalg.norm(path(cand2) - p[:, None, :], axis=2)
-        j2 = np.argmin(d2, axis=1)
-        c = cand2[rows, j2]
-        # remove the along-track part of the residual (the candidate grid's resolution)
+        c = _newton_projection(path, p, cand[rows, np.argmin(d, axis=1)], lo, hi)
+        # remove the along-track part of the residual (what the Newton steps leave of it)
         resid = p - path(c)
         tangent = path(c, 1)
         tangent /= np.maximum(np.linalg.norm(tangent, axis=1, keepdims=True), 1e-30)

@@ -67,6 +67,7 @@ from planner.redundancy.speed_derivatives import (
     has_dq_dspin,
     has_exact_dq_dr,
 )
+from planner.redundancy.speed_nlp import LIMIT_SHARE, NLPStep
 from planner.redundancy.spin import rotate_about_z
 from robots.model import Robot
 
@@ -76,17 +77,6 @@ GRID_SPACING = 0.005
 INDICATOR_SLACK = 0.02
 #: Sequential steps (re-linearisations). assumption: the QP's r is close already.
 STEPS = 2
-#: Lowest path speed the NLP may choose, as a fraction of the commanded one (keeps sqrt(b)
-#: differentiable). assumption: 1 %.
-MIN_RATIO = 0.01
-#: Weights of the proximal and smoothness terms per metre of path (the shortfall term has weight
-#: 1 per grid point). assumption: small, so that speed comes first.
-W_PROXIMAL = 1e-3
-W_SMOOTH = 1e-6
-#: Share of the joint velocity, acceleration and jerk limits the NLP and the speed cap use: the
-#: time law and the sampled output meet the limits, the linearised NLP only near them.
-#: assumption: 90 %.
-LIMIT_SHARE = 0.9
 #: Samples beyond a window on which its path derivatives are taken: more than the 3 that a
 #: third difference reaches, so the window's own values are those of the whole stroke.
 #: assumption: 8 (any number above 3 gives the same values).
@@ -140,109 +130,6 @@ def _dq_dr(robot: Robot, T: np.ndarray, r: np.ndarray, branch: int, q: np.ndarra
     return dq_dr_differences(robot, T, r, branch)
 
 
-class _Step:
-    """One NLP step around a joint path: the linear maps of the B-spline coefficients."""
-
-    def __init__(self, robot: Robot, s, q, blocks, grid, v) -> None:
-        self.robot, self.grid, self.v = robot, grid, v
-        # dq_j(samples) = sum over the blocks (Q, basis) of Q_j * (basis @ z_block): (dof, N, K)
-        # with z the blocks' coefficients one after the other, then path derivatives per column
-        M = np.concatenate([Q.T[:, :, None] * B[None, :, :] for Q, B in blocks], axis=2)
-        self.sizes = [B.shape[1] for _, B in blocks]
-        self.q0 = q[grid]
-        self.Mq = M[:, grid, :]
-        d1q, d1M = np.gradient(q, s, axis=0), np.gradient(M, s, axis=1)
-        d2q, d2M = np.gradient(d1q, s, axis=0), np.gradient(d1M, s, axis=1)
-        d3q, d3M = np.gradient(d2q, s, axis=0), np.gradient(d2M, s, axis=1)
-        self.c = [d[grid] for d in (d1q, d2q, d3q)]  # (G, dof) each
-        self.A = [d[:, grid, :] for d in (d1M, d2M, d3M)]  # (dof, G, K) each
-        self.h = np.diff(s[grid])
-
-    def solve(self, trust, margin: float, lower: np.ndarray, upper: np.ndarray, clear=None):
-        """(z, b) of the NLP, or None when IPOPT does not succeed; ``trust``: |z| bound, one per
-        block (rad or m); ``clear``: the clearance rows (C, low) as C z >= low
-        (:func:`_clearance_rows`) on every block, or None."""
-        import casadi as ca
-
-        rob, G = self.robot, self.grid.size
-        K = self.A[0].shape[2]
-        opti = ca.Opti()
-        z = opti.variable(K)
-        b = opti.variable(G)
-        vmax2 = self.v**2
-        h = self.h
-        # b' and b'' on the (non-uniform) grid: central differences, one-sided at the ends
-        db = ca.vertcat(
-            (b[1] - b[0]) / h[0],
-            (b[2:] - b[:-2]) / (h[1:] + h[:-1]),
-            (b[-1] - b[-2]) / h[-1],
-        )
-        ddb_in = 2 * ((b[2:] - b[1:-1]) / h[1:] - (b[1:-1] - b[:-2]) / h[:-1]) / (h[1:] + h[:-1])
-        ddb = ca.vertcat(ddb_in[0], ddb_in, ddb_in[-1])
-        root = ca.sqrt(b)
-        cost = ca.sumsqr(1 - root / self.v)
-        cost += W_PROXIMAL * ca.sumsqr(z)
-        edges = np.cumsum([0, *self.sizes])
-        for a, e in zip(edges[:-1], edges[1:]):  # smoothness within each block
-            if e - a > 2:
-                cost += W_SMOOTH * ca.sumsqr(ca.diff(z[int(a) : int(e)], 2))
-        for j in range(rob.dof):
-            if not (np.any(self.Mq[j]) or np.any(self.c[0][:, j])):
-                continue  # a joint that does not move (the pinned wrist): no rows
-            d1 = self.c[0][:, j] + ca.mtimes(_sparse(self.A[0][j]), z)
-            d2 = self.c[1][:, j] + ca.mtimes(_sparse(self.A[1][j]), z)
-            d3 = self.c[2][:, j] + ca.mtimes(_sparse(self.A[2][j]), z)
-            Mq = _sparse(self.Mq[j])
-            qj = self.q0[:, j] + ca.mtimes(Mq, z)
-            vl, al, jl = (
-                LIMIT_SHARE * rob.velocity_limit[j],
-                LIMIT_SHARE * rob.acceleration_limit[j],
-                LIMIT_SHARE * rob.jerk_limit[j],
-            )
-            opti.subject_to(d1**2 * b <= vl**2)
-            acc = d2 * b + 0.5 * d1 * db
-            opti.subject_to(opti.bounded(-al, acc, al))
-            jerk = (d3 * b + 1.5 * d2 * db + 0.5 * d1 * ddb) * root
-            opti.subject_to(opti.bounded(-jl, jerk, jl))
-            if Mq.nnz():  # a joint the redundancy moves (the pinned one does not)
-                opti.subject_to(opti.bounded(lower[j] + margin, qj, upper[j] - margin))
-        opti.subject_to(opti.bounded((MIN_RATIO * self.v) ** 2, b, vmax2))
-        bound = np.repeat(np.broadcast_to(np.asarray(trust, float), (len(self.sizes),)), self.sizes)
-        opti.subject_to(opti.bounded(-bound, z, bound))
-        clear = None if clear is None else _rows_with_variables(*clear)
-        if clear is not None:
-            opti.subject_to(ca.mtimes(_sparse(clear[0]), z) >= clear[1])
-        opti.minimize(cost)
-        opti.set_initial(z, 0.0)
-        opti.set_initial(b, 0.25 * vmax2)
-        opti.solver(
-            "ipopt",
-            {"print_time": False},
-            {
-                "print_level": 0,
-                "sb": "yes",
-                "max_iter": 200,
-                "tol": 1e-6,
-            },
-        )
-        try:
-            sol = opti.solve()
-        except RuntimeError:  # IPOPT did not converge: the QP's result stands
-            return None
-        return np.asarray(sol.value(z)).ravel(), np.asarray(sol.value(b)).ravel()
-
-
-def _sparse(A: np.ndarray):
-    """A CasADi matrix with A's zeros structural (the B-spline basis is local: a sparse
-    Jacobian, which is what keeps IPOPT's factorisations small)."""
-    import casadi as ca
-    from scipy.sparse import csc_matrix
-
-    A = np.where(np.abs(A) > 1e-14 * max(1.0, float(np.abs(A).max(initial=0.0))), A, 0.0)
-    m = csc_matrix(A)
-    return ca.DM(ca.Sparsity(m.shape[0], m.shape[1], m.indptr, m.indices), m.data)
-
-
 def _slow_windows(s: np.ndarray, cap: np.ndarray) -> list[np.ndarray]:
     """Sample indices of each stretch where the speed cap is below 1, widened by
     :data:`WINDOW_WIDENING` either side (the redundancy must change ahead of a corner)."""
@@ -273,16 +160,6 @@ def _clearance_rows(scene, opts: RedundancyOptions, q: np.ndarray, blocks):
     C = np.concatenate(parts, axis=1)
     ok = np.isfinite(C).all(axis=1) & np.isfinite(rows.d)
     return C[ok], np.minimum(opts.clearance_margin - rows.d[ok], 0.0)
-
-
-def _rows_with_variables(C: np.ndarray, low: np.ndarray):
-    """The clearance rows (C, low) less those without a structural entry (after :func:`_sparse`'s
-    threshold: a pair the unknowns do not move, e.g. a capsule on joint 1's axis turning about
-    it), or None when no row is left: such a row reads 0 >= low with low <= 0, always met, and
-    CasADi refuses a constraint without a decision variable."""
-    size = np.abs(C)
-    keep = size.max(axis=1, initial=0.0) > 1e-14 * max(1.0, float(size.max(initial=0.0)))
-    return (C[keep], low[keep]) if keep.any() else None
 
 
 def _window_bounds(s: np.ndarray, window: np.ndarray) -> tuple[int, int]:
@@ -319,7 +196,7 @@ def _step_for(robot, T, s, best, basis, window, v, spin: bool):
             return "dq/dphi undefined on the stroke"
         spin_cols = _inside(basis, window)
         blocks.append((np.where(np.isfinite(P), P, 0.0), basis[lo:hi, spin_cols]))
-    step = _Step(robot, s[lo:hi], best.q[lo:hi], blocks, grid - lo, v)
+    step = NLPStep(robot, s[lo:hi], best.q[lo:hi], blocks, grid - lo, v)
     return step, (lo, hi), (cols, spin_cols), blocks
 
 
@@ -435,6 +312,8 @@ def refine_speed(
     clear_base = clear_best = None  # per-sample clearances (m) of base and best, when needed
     for window in windows:
         for _ in range(STEPS):
+            if not (best_cap < 1.0).any():
+                break  # no step can be kept (it must lower sum(1 - cap), already 0): save it
             cand = _refined(robot, T, s, best, basis, window, v, trust, opts, scene, spin)
             if isinstance(cand, str):
                 outcome = f"kept the QP result: {cand}" if best is base else outcome

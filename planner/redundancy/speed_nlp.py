@@ -1,0 +1,254 @@
+"""One step of the ``speed`` method's NLP (CasADi + IPOPT) on one window of a stroke.
+
+The unknowns, rows and objective are those of ``planner.redundancy.speed`` (its module notes).
+Of the velocity, acceleration and jerk rows (one per grid point and joint) most are far from
+their limits: at the step's solution on seed 000's square only 12 of 810 were active.  IPOPT's
+time grows with the rows it carries (about 4 ms per iteration for 1000 rows here, against a
+fraction of that for a few hundred), so the step carries only the rows that are near their
+limits and adds the others as they are needed:
+
+1. the start: the rows at least :data:`ROW_SHARE` of their limit at full speed on the joint
+   path the step starts from (dr = 0, b = v^2), or at the start point of IPOPT;
+2. IPOPT on those rows; then every row is evaluated at its solution, and the rows over their
+   limit, with their neighbours on the grid, join the carried ones; again, from the last
+   solution;
+3. after :data:`ROUNDS` such rounds, the full problem.
+
+The result meets every row, and it is a local optimum of the full problem: a point that is
+optimal where fewer rows are imposed and meets the others is optimal with them too (their
+multipliers are zero).  The joint position rows are linear; a row is left out only when the
+trust region cannot move the joint to its limit (|q0 - limit| beyond sum |dq/du| * trust), which
+leaves the problem's feasible set as it was.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from robots.model import Robot
+
+#: Lowest path speed the NLP may choose, as a fraction of the commanded one (keeps sqrt(b)
+#: differentiable). assumption: 1 %.
+MIN_RATIO = 0.01
+#: Weights of the proximal and smoothness terms per metre of path (the shortfall term has weight
+#: 1 per grid point). assumption: small, so that speed comes first.
+W_PROXIMAL = 1e-3
+W_SMOOTH = 1e-6
+#: Share of the joint velocity, acceleration and jerk limits the NLP and the speed cap use: the
+#: time law and the sampled output meet the limits, the linearised NLP only near them.
+#: assumption: 90 %.
+LIMIT_SHARE = 0.9
+#: A row is carried from the start when it is at least this share of its limit (module notes).
+#: assumption: 30 %; the rows added later make the result independent of it.
+ROW_SHARE = 0.3
+#: Rounds of IPOPT on the carried rows before the full problem. assumption: 3.
+ROUNDS = 3
+#: A row over its limit by more than this share joins the carried ones. assumption: 1e-6, below
+#: IPOPT's own constraint tolerance relative to the limits here.
+OVER_SHARE = 1e-6
+#: Grid points either side of an added row that join it (a row over its limit at one grid point
+#: is near it at the next). assumption: 2.
+NEIGHBOURS = 2
+#: Start of the squared path speed, as a share of the commanded speed squared. assumption: 0.25
+#: (a start well inside the bounds; IPOPT found the same solutions from it on the bench cases).
+START_SHARE = 0.25
+
+
+def path_speed_derivatives(b, h: np.ndarray, cat: Callable):
+    """b' and b'' (G,) of the squared path speed b on the (non-uniform) grid with steps h (G-1,):
+    central differences, one-sided at the ends; ``cat`` concatenates (numpy or CasADi), so that
+    the NLP's expressions and the numpy evaluation of its rows are one formula."""
+    db = cat(
+        [
+            (b[1:2] - b[0:1]) / h[0],
+            (b[2:] - b[:-2]) / (h[1:] + h[:-1]),
+            (b[-1:] - b[-2:-1]) / h[-1],
+        ]
+    )
+    ddb_in = 2 * ((b[2:] - b[1:-1]) / h[1:] - (b[1:-1] - b[:-2]) / h[:-1]) / (h[1:] + h[:-1])
+    ddb = cat([ddb_in[0:1], ddb_in, ddb_in[-1:]])
+    return db, ddb
+
+
+def _thresholded(A: np.ndarray) -> np.ndarray:
+    """A with entries below 1e-14 of its largest (or of 1) set to zero: round-off of a local
+    basis, not structure."""
+    return np.where(np.abs(A) > 1e-14 * max(1.0, float(np.abs(A).max(initial=0.0))), A, 0.0)
+
+
+def _sparse(A: np.ndarray):
+    """A CasADi matrix with A's zeros structural (the B-spline basis is local: a sparse
+    Jacobian, which is what keeps IPOPT's factorisations small)."""
+    import casadi as ca
+    from scipy.sparse import csc_matrix
+
+    m = csc_matrix(_thresholded(A))
+    return ca.DM(ca.Sparsity(m.shape[0], m.shape[1], m.indptr, m.indices), m.data)
+
+
+def rows_with_variables(C: np.ndarray, low: np.ndarray):
+    """The clearance rows (C, low) less those without a structural entry (after :func:`_sparse`'s
+    threshold: a pair the unknowns do not move, e.g. a capsule on joint 1's axis turning about
+    it), or None when no row is left: such a row reads 0 >= low with low <= 0, always met, and
+    CasADi refuses a constraint without a decision variable."""
+    size = np.abs(C)
+    keep = size.max(axis=1, initial=0.0) > 1e-14 * max(1.0, float(size.max(initial=0.0)))
+    return (C[keep], low[keep]) if keep.any() else None
+
+
+class NLPStep:
+    """One NLP step around a joint path: the linear maps of the B-spline coefficients.
+
+    Parameters
+    ----------
+    robot : Robot
+    s : (N,) arc length of the window and its pad, m.
+    q : (N, dof) joint path there, rad (or m for a rail).
+    blocks : list of (Q (N, dof), B (N, K_b)): each unknown's dq/du and its B-spline rows.
+    grid : (G,) sample indices of the time-law grid.
+    v : float, commanded TCP speed, m/s.
+    """
+
+    def __init__(self, robot: Robot, s, q, blocks, grid, v: float) -> None:
+        self.robot, self.grid, self.v = robot, grid, v
+        # dq_j(samples) = sum over the blocks (Q, basis) of Q_j * (basis @ z_block): (dof, N, K)
+        # with z the blocks' coefficients one after the other, then path derivatives per column
+        M = np.concatenate([Q.T[:, :, None] * B[None, :, :] for Q, B in blocks], axis=2)
+        self.sizes = [B.shape[1] for _, B in blocks]
+        self.q0 = q[grid]
+        self.Mq = M[:, grid, :]
+        d1q, d1M = np.gradient(q, s, axis=0), np.gradient(M, s, axis=1)
+        d2q, d2M = np.gradient(d1q, s, axis=0), np.gradient(d1M, s, axis=1)
+        d3q, d3M = np.gradient(d2q, s, axis=0), np.gradient(d2M, s, axis=1)
+        self.c = [d[grid] for d in (d1q, d2q, d3q)]  # (G, dof) each
+        self.A = [d[:, grid, :] for d in (d1M, d2M, d3M)]  # (dof, G, K) each
+        self.h = np.diff(s[grid])
+        # the joints that move (the pinned wrist does not: no rows)
+        self.joints = [j for j in range(robot.dof) if np.any(self.Mq[j]) or np.any(self.c[0][:, j])]
+        self.limits = LIMIT_SHARE * np.stack(
+            [robot.velocity_limit, robot.acceleration_limit, robot.jerk_limit]
+        )  # (3, dof)
+
+    def ratios(self, z: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """|velocity|, |acceleration| and |jerk| over their limits (3, dof, G) at (z, b); 0 for
+        a joint without rows."""
+        db, ddb = path_speed_derivatives(b, self.h, np.concatenate)
+        root = np.sqrt(b)
+        d1, d2, d3 = (self.c[k].T + self.A[k] @ z for k in range(3))  # (dof, G) each
+        values = np.stack(
+            [
+                np.abs(d1) * root,
+                np.abs(d2 * b + 0.5 * d1 * db),
+                np.abs((d3 * b + 1.5 * d2 * db + 0.5 * d1 * ddb) * root),
+            ]
+        )
+        out = values / self.limits[:, :, None]
+        moving = np.zeros(self.robot.dof, bool)
+        moving[self.joints] = True
+        out[:, ~moving] = 0.0
+        return out
+
+    def _bounds(self, trust) -> np.ndarray:
+        """|z| bound (K,), one value per block repeated over its coefficients."""
+        return np.repeat(np.broadcast_to(np.asarray(trust, float), (len(self.sizes),)), self.sizes)
+
+    def solve(self, trust, margin: float, lower: np.ndarray, upper: np.ndarray, clear=None):
+        """(z, b) of the NLP, or None when IPOPT does not succeed; ``trust``: |z| bound, one per
+        block (rad or m); ``clear``: the clearance rows (C, low) as C z >= low on every block, or
+        None.  The rows are carried as the module notes say; the result meets all of them."""
+        G, K = self.grid.size, self.A[0].shape[2]
+        b_start = np.full(G, START_SHARE * self.v**2)
+        near = np.maximum(
+            self.ratios(np.zeros(K), np.full(G, self.v**2)),
+            self.ratios(np.zeros(K), b_start),
+        )
+        carried = near >= ROW_SHARE
+        start = (np.zeros(K), b_start)
+        for _ in range(ROUNDS):
+            found = self._solve_rows(carried, trust, margin, lower, upper, clear, start)
+            if found is None:
+                break  # the full problem decides
+            over = (self.ratios(*found) > 1.0 + OVER_SHARE) & ~carried
+            if not over.any():
+                return found
+            carried |= _widened(over, NEIGHBOURS)
+            start = found
+        return self._solve_rows(None, trust, margin, lower, upper, clear, (np.zeros(K), b_start))
+
+    def _solve_rows(self, carried, trust, margin, lower, upper, clear, start):
+        """IPOPT on the rows ``carried`` (3, dof, G) bool (None: all), from ``start`` (z, b)."""
+        import casadi as ca
+
+        G, K = self.grid.size, self.A[0].shape[2]
+        opti = ca.Opti()
+        z = opti.variable(K)
+        b = opti.variable(G)
+        vmax2 = self.v**2
+        db, ddb = path_speed_derivatives(b, self.h, lambda parts: ca.vertcat(*parts))
+        root = ca.sqrt(b)
+        cost = ca.sumsqr(1 - root / self.v)
+        cost += W_PROXIMAL * ca.sumsqr(z)
+        edges = np.cumsum([0, *self.sizes])
+        for a, e in zip(edges[:-1], edges[1:]):  # smoothness within each block
+            if e - a > 2:
+                cost += W_SMOOTH * ca.sumsqr(ca.diff(z[int(a) : int(e)], 2))
+        js = self.joints
+        n = len(js)
+        # every moving joint's rows at once: (joint, grid point) flattened, joint-major
+        d1, d2, d3 = (
+            self.c[k][:, js].T.ravel() + ca.mtimes(_sparse(self.A[k][js].reshape(n * G, K)), z)
+            for k in range(3)
+        )
+        bb, dbb, ddbb, rootb = (ca.repmat(x, n, 1) for x in (b, db, ddb, root))
+        lim = np.repeat(self.limits[:, js], G, axis=1)  # (3, n G)
+        rows = [
+            (d1**2 * bb, np.full(n * G, -np.inf), lim[0] ** 2),
+            (d2 * bb + 0.5 * d1 * dbb, -lim[1], lim[1]),
+            ((d3 * bb + 1.5 * d2 * dbb + 0.5 * d1 * ddbb) * rootb, -lim[2], lim[2]),
+        ]
+        for kind, (expr, lo, hi) in enumerate(rows):
+            idx = np.arange(n * G) if carried is None else np.nonzero(carried[kind, js].ravel())[0]
+            if idx.size:
+                opti.subject_to(opti.bounded(lo[idx], expr[idx.tolist()], hi[idx]))
+        # the joint position rows, only where the trust region reaches a limit (module notes)
+        reach = np.abs(self.Mq[js]) @ self._bounds(trust)  # (n, G): how far the unknowns move q
+        lo_q = (lower[js] + margin)[:, None]
+        hi_q = (upper[js] - margin)[:, None]
+        q0 = self.q0[:, js].T
+        Mq = _thresholded(self.Mq[js].reshape(n * G, K))
+        near = ((q0 - reach < lo_q) | (q0 + reach > hi_q)).ravel() & np.any(Mq != 0, axis=1)
+        idx = np.nonzero(near)[0]
+        if idx.size:
+            qj = q0.ravel()[idx] + ca.mtimes(_sparse(Mq[idx]), z)
+            lo_q, hi_q = np.broadcast_to(lo_q, q0.shape), np.broadcast_to(hi_q, q0.shape)
+            opti.subject_to(opti.bounded(lo_q.ravel()[idx], qj, hi_q.ravel()[idx]))
+        opti.subject_to(opti.bounded((MIN_RATIO * self.v) ** 2, b, vmax2))
+        bound = self._bounds(trust)
+        opti.subject_to(opti.bounded(-bound, z, bound))
+        clear = None if clear is None else rows_with_variables(*clear)
+        if clear is not None:
+            opti.subject_to(ca.mtimes(_sparse(clear[0]), z) >= clear[1])
+        opti.minimize(cost)
+        opti.set_initial(z, start[0])
+        opti.set_initial(b, start[1])
+        opti.solver(
+            "ipopt",
+            {"print_time": False},
+            {"print_level": 0, "sb": "yes", "max_iter": 200, "tol": 1e-6},
+        )
+        try:
+            sol = opti.solve()
+        except RuntimeError:  # IPOPT did not converge: the QP's result stands
+            return None
+        return np.asarray(sol.value(z)).ravel(), np.asarray(sol.value(b)).ravel()
+
+
+def _widened(mask: np.ndarray, width: int) -> np.ndarray:
+    """``mask`` (..., G) with each True spread ``width`` grid points either side."""
+    out = mask.copy()
+    for k in range(1, width + 1):
+        out[..., k:] |= mask[..., :-k]
+        out[..., :-k] |= mask[..., k:]
+    return out
