@@ -28,6 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
 
 from planner.io.trajio import atomic_write  # noqa: E402
 from robots.arrays import float_array  # noqa: E402
@@ -310,6 +311,8 @@ def _figure(
         else:
             ax = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
             ax[-1].set_xlabel("time [s]")
+            # few time ticks (the axes share them): each tick on each row is a costly object
+            ax[-1].xaxis.set_major_locator(MaxNLocator(nbins=5))
             fig.suptitle(title, y=1.0 - 0.1 / fig_h, va="top")
         if projection is None:
             fig.subplots_adjust(
