@@ -54,19 +54,23 @@ WARM_UP_LENGTH = 0.3
 
 def methods(quick: bool = False, group: str | None = None) -> list[str]:
     """Method names of the suite: fixed, relay, one ``qp-<backend>`` per installed backend, speed
-    (the QP refined for the time law, full suite only: its NLP takes seconds per corner-rich
-    case), numik.
+    (the QP refined for the time law, the default method), numik.
 
     ``quick``: the QP with the default backend only (the backends agree, ``tests/test_planner.py``
     and ``tests/test_qp_backends.py``; the full suite compares them), and on the corner-rich
-    cases (``group`` "corners", there for the planner's time per sample) only fixed and that QP,
-    so that ``--quick`` stays within its minute.
+    cases (``group`` "corners", there for the planner's time per sample) only fixed, that QP and
+    the default method (the per-sample target is the default's, as a user plans), the default
+    method on the shell raster too (corner-rich), so that ``--quick`` stays within its minute.
     """
     backends = available_backends()
     if quick:
         backends = [b for b in backends if b == RedundancyOptions().solver] or backends[:1]
+        default = RedundancyOptions().method
+        extra = [default] if default not in ("qp", "fixed", "relay") else []
         if group == "corners":
-            return ["fixed"] + [f"qp-{b}" for b in backends]
+            return ["fixed"] + [f"qp-{b}" for b in backends] + extra
+        if group == "shell":  # corner-rich too (benchmarks.cases.CORNER_CASES)
+            return ["fixed", "relay"] + [f"qp-{b}" for b in backends] + extra + ["numik"]
         return ["fixed", "relay"] + [f"qp-{b}" for b in backends] + ["numik"]
     return ["fixed", "relay"] + [f"qp-{b}" for b in backends] + ["speed", "numik"]
 

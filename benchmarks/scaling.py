@@ -91,7 +91,7 @@ def run_long_strokes(robot: Robot, repeats: int) -> dict:
 
 
 def run_scaling(quick: bool = False) -> dict:
-    """Planner time (QP, default backend, suspended7) against the number of path samples.
+    """Planner time (default method and backend, suspended7) against the number of path samples.
 
     The top-level ``points``, ``exponent`` and ``coefficient_s`` are the circle's (as before);
     ``shapes`` holds every shape of :data:`SCALING_SHAPES`, ``long_strokes`` the helices.
@@ -109,7 +109,7 @@ def run_scaling(quick: bool = False) -> dict:
     circle = shapes[0]
     return {
         "robot": "suspended7",
-        "method": "qp",
+        "method": PlanOptions().redundancy.method,  # the default, as a user plans
         "solver": PlanOptions().redundancy.solver,
         "path": circle["path"],
         "points": circle["points"],

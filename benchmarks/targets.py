@@ -202,25 +202,47 @@ def _long_stroke_targets(long: dict | None) -> list[dict]:
     ]
 
 
-def _qp_time_targets(result: dict) -> list[dict]:
-    """The QP planner's (default backend) time per sample on the worst corner-rich case; the
-    worst case of the whole suite beside it (short strokes carry fixed per-stroke costs)."""
+def _default_method_row_name() -> str:
+    """The suite's method name of the planner's default (``speed``, or ``qp-<backend>``)."""
     from planner.redundancy import RedundancyOptions
 
-    method = f"qp-{RedundancyOptions().solver}"
-    qp_rows = [r for r in result["rows"] if r["method"] == method and r["time_per_sample_ms"]]
-    corner = [r for r in qp_rows if r["case"] in CORNER_CASES]
+    default = RedundancyOptions()
+    return f"qp-{default.solver}" if default.method == "qp" else default.method
+
+
+def _qp_time_targets(result: dict) -> list[dict]:
+    """The planner's time per sample with its default method (as a user runs it) on the worst
+    corner-rich case; the QP alone (default backend) and the worst case of the whole suite beside
+    it (short strokes carry fixed per-stroke costs)."""
+    from planner.redundancy import RedundancyOptions
+
+    method = _default_method_row_name()
+    qp_method = f"qp-{RedundancyOptions().solver}"
+
+    def timed(name: str) -> list[dict]:
+        return [r for r in result["rows"] if r["method"] == name and r["time_per_sample_ms"]]
+
+    rows = timed(method)
+    corner = [r for r in rows if r["case"] in CORNER_CASES]
     if not corner:
         return []
     worst = max(corner, key=lambda r: r["time_per_sample_ms"])
-    suite = max(qp_rows, key=lambda r: r["time_per_sample_ms"])
+    suite = max(rows, key=lambda r: r["time_per_sample_ms"])
+    qp_corner = [r for r in timed(qp_method) if r["case"] in CORNER_CASES]
+    qp_note = (
+        f"; {qp_method} alone: "
+        + ", ".join(f"{r['case']} {r['time_per_sample_ms']:.3f} ms" for r in qp_corner)
+        if qp_corner and qp_method != method
+        else ""
+    )
     return [
         {
-            "name": f"planner ({method}) time per sample, worst corner-rich case",
+            "name": f"planner (default method, {method}) time per sample, worst corner-rich case",
             "required": f"<= {TARGET_MS_PER_SAMPLE:g} ms",
             "measured": worst["time_per_sample_ms"],
             "detail": ", ".join(f"{r['case']} {r['time_per_sample_ms']:.3f} ms" for r in corner)
-            + f"; whole suite worst: {suite['case']} {suite['time_per_sample_ms']:.3f} ms",
+            + f"; whole suite worst: {suite['case']} {suite['time_per_sample_ms']:.3f} ms"
+            + qp_note,
             "met": bool(worst["time_per_sample_ms"] <= TARGET_MS_PER_SAMPLE),
         }
     ]

@@ -162,3 +162,40 @@ def test_the_nlp_clearance_rows_predict_the_distances_to_first_order(s7):
         errors.append(max(abs(true[(k, p)] - e) for k, p, e in zip(rows.sample, rows.pair, pred)))
     assert errors[0] < 1e-5  # m, for a change of r of about 1 mrad
     assert errors[1] < 0.35 * errors[0]  # second order: halving the step quarters the error
+
+
+def test_speed_cap_of_a_cubic_is_the_jerk_bound_to_its_ends(s7):
+    """q1 = a s^3 has q''' = 6 a everywhere and q', q'' small near s = 0: the cap there is the
+    jerk bound, the first samples included (np.gradient's one-sided end differences would read
+    them otherwise)."""
+    s = np.linspace(0.0, 0.5, 501)
+    a = 500.0
+    q = np.zeros((s.size, s7.dof))
+    q[:, 0] = a * s**3
+    v = np.full(s.size, 0.3)
+    cap = speed_cap(s, q, s7, v)
+    jerk_bound = np.cbrt(LIMIT_SHARE * s7.jerk_limit[0] / (6 * a)) / 0.3
+    assert jerk_bound < 1.0  # the jerk binds (velocity and acceleration bind later along s)
+    assert np.allclose(cap[:6], jerk_bound, rtol=1e-6)
+    d1 = np.gradient(q, s, axis=0)
+    d3 = np.gradient(np.gradient(d1, s, axis=0), s, axis=0)
+    assert abs(d3[0, 0] - 6 * a) > 0.1 * 6 * a  # the one-sided differences there are off
+
+
+def test_slow_windows_reach_the_stroke_end_they_come_near():
+    """A slow stretch 30 mm from the start (within the 60 mm widening) gives a window from the
+    first sample; one in the middle of a long stroke stays inside it."""
+    from planner.redundancy.speed import WINDOW_WIDENING, _slow_windows
+
+    s = np.linspace(0.0, 1.0, 1001)
+    cap = np.ones(s.size)
+    cap[(s > 0.03) & (s < 0.05)] = 0.8
+    cap[(s > 0.5) & (s < 0.52)] = 0.9
+    windows = _slow_windows(s, cap)
+    assert len(windows) == 2
+    assert windows[0][0] == 0 and s[windows[0][-1]] == pytest.approx(
+        0.05 + WINDOW_WIDENING, abs=2e-3
+    )
+    assert s[windows[1][0]] == pytest.approx(0.5 - WINDOW_WIDENING, abs=2e-3)
+    assert s[windows[1][-1]] == pytest.approx(0.52 + WINDOW_WIDENING, abs=2e-3)
+    assert windows[1][-1] < s.size - 1

@@ -89,12 +89,18 @@ SPIN_TRUST = 0.15
 WINDOW_WIDENING = 0.06
 
 
+#: Samples at each end of a stroke whose third difference is not central (the one-sided first
+#: difference at the end reaches one sample further with each difference): 3.
+_END = 3
+
+
 def speed_cap(s: np.ndarray, q: np.ndarray, robot: Robot, v: np.ndarray) -> np.ndarray:
     """Pointwise TCP speed ratio (N,) the joint limits allow along a joint path, at most 1.
 
     min(1, vlim / |q'| / v, sqrt(alim / |q''|) / v, cbrt(jlim / |q'''|) / v) over the joints: the
     speed of a time law that is constant near s (transitions ignored), a figure to compare two
-    redundancy choices by, not the time law itself.
+    redundancy choices by, not the time law itself.  The :data:`_END` samples at either end,
+    where the differences are one-sided, take the value of the first sample inside.
     """
     d1 = np.gradient(q, s, axis=0)
     d2 = np.gradient(d1, s, axis=0)
@@ -107,7 +113,14 @@ def speed_cap(s: np.ndarray, q: np.ndarray, robot: Robot, v: np.ndarray) -> np.n
                 np.cbrt(LIMIT_SHARE * robot.jerk_limit / np.abs(d3)).min(axis=1),
             ]
         )
-    return np.minimum(1.0, cap / v)
+    cap = np.minimum(1.0, cap / v)
+    # np.gradient is one-sided at the ends and its error compounds over three differences: the
+    # first and last _END samples take the cap of the first sample inside (else a smooth path
+    # reads slow at its ends, where no choice of the redundancy changes the figure)
+    if cap.size > 2 * _END:
+        cap[:_END] = cap[_END]
+        cap[-_END:] = cap[-_END - 1]
+    return cap
 
 
 def _basis(s: np.ndarray, spacing: float):
@@ -132,13 +145,25 @@ def _dq_dr(robot: Robot, T: np.ndarray, r: np.ndarray, branch: int, q: np.ndarra
 
 def _slow_windows(s: np.ndarray, cap: np.ndarray) -> list[np.ndarray]:
     """Sample indices of each stretch where the speed cap is below 1, widened by
-    :data:`WINDOW_WIDENING` either side (the redundancy must change ahead of a corner)."""
-    slow = cap < 1.0 - 1e-6
-    if not slow.any():
+    :data:`WINDOW_WIDENING` either side (the redundancy must change ahead of a corner), and to
+    the stroke's end where they come within that of it (no strip left where the redundancy
+    would have to return to the QP's value just before the end)."""
+    slow = np.nonzero(cap < 1.0 - 1e-6)[0]
+    if not slow.size:
         return []
-    near = np.zeros_like(slow)
-    for k in np.nonzero(slow)[0]:
-        near |= np.abs(s - s[k]) <= WINDOW_WIDENING
+    # every sample within WINDOW_WIDENING of a slow one, by a difference array (s ascending)
+    lo = np.searchsorted(s, s[slow] - WINDOW_WIDENING, side="left")
+    hi = np.searchsorted(s, s[slow] + WINDOW_WIDENING, side="right")
+    count = np.zeros(s.size + 1, int)
+    np.add.at(count, lo, 1)
+    np.add.at(count, hi, -1)
+    near = np.cumsum(count[:-1]) > 0
+    head = np.searchsorted(s, s[0] + WINDOW_WIDENING, side="right")
+    tail = np.searchsorted(s, s[-1] - WINDOW_WIDENING, side="left")
+    if near[:head].any():
+        near[:head] = True
+    if near[tail:].any():
+        near[tail:] = True
     edges = np.diff(np.concatenate([[0], near.astype(int), [0]]))
     starts, ends = np.nonzero(edges == 1)[0], np.nonzero(edges == -1)[0]
     return [np.arange(a, b) for a, b in zip(starts, ends) if b - a >= 8]
