@@ -23,10 +23,12 @@ from robots.model import Robot
 SCALING_SIZES = (1_000, 10_000, 100_000)
 SCALING_SIZES_QUICK = (1_000, 10_000)
 #: Runs per size; the fastest is kept.  assumption: 2 filters most of the load of a shared machine
-#: and keeps the 1e5-sample run (~20 s each) affordable.  The same count for every size, so that
-#: the filtering does not bias the exponent.  --quick runs once (its budget is a minute).
+#: (the quick suite's other worker runs beside these) and keeps the 1e5-sample run (~20 s each)
+#: affordable.  The same count for every size, so that the filtering does not bias the exponent;
+#: --quick too (one run measured 0.38-0.55 ms per sample on the square in two runs of one commit;
+#: a second costs about 6 s of its minute).
 SCALING_REPEATS = 2
-SCALING_REPEATS_QUICK = 1
+SCALING_REPEATS_QUICK = 2
 #: Helix lengths of the long-stroke runs (m): the issue's 10 m single stroke against a 1 m one.
 LONG_STROKE_M = (1.0, 10.0)
 

@@ -216,16 +216,21 @@ def _plan_with(path: SprayPath, robot: Robot, opts: PlanOptions, scene: Scene | 
     if not feasible:
         return _infeasible(robot, opts, strokes, (planning_time, n_samples), None, scene)
     clock = (t_start, planning_time, n_samples)
-    result = _timed_plan(robot, opts, strokes, scene, clock, inputs)
+    timed = _timed(robot, opts, strokes, scene, clock, inputs)
     if opts.redundancy.method != "speed":
-        return result
+        return _reported(robot, opts, scene, clock, timed)
     # the speed method: the qp plan (corners sized) above, then the NLP on its slow sections;
     # the refined joint paths stand only where their time law is better
-    refined = [_speed_stage(robot, opts, sp_, scene) for sp_ in result.strokes]
+    qp_strokes = timed.strokes if isinstance(timed, Plan) else timed[0]
+    refined = [_speed_stage(robot, opts, sp_, scene) for sp_ in qp_strokes]
     if not any(sp_.redundancy.fallback is not None for sp_ in refined):
-        return _noted(result, refined)
+        return _noted(_reported(robot, opts, scene, clock, timed), refined)
     again = _timed_plan(robot, opts, refined, scene, clock, inputs, size=False)
-    if _time_law_rank(again) > _time_law_rank(result):
+    rank = _time_law_rank(again)
+    if not isinstance(timed, Plan) and rank[0] and rank[1:] > _timed_law(timed):
+        return again  # feasible with a better time law: better whatever the qp plan's report
+    result = _reported(robot, opts, scene, clock, timed)
+    if rank > _time_law_rank(result):
         return again
     return _noted(result, [_undo_speed_stage(sp_) for sp_ in refined])
 
@@ -305,6 +310,22 @@ def _timed_plan(
     build the plan
     (``clock``: the planning's start time, its redundancy time s and the path samples;
     ``inputs``: the strokes to plan and where each sprays, as :func:`_stroke_inputs`)."""
+    return _reported(
+        robot, opts, scene, clock, _timed(robot, opts, strokes, scene, clock, inputs, size)
+    )
+
+
+def _timed(
+    robot: Robot,
+    opts: PlanOptions,
+    strokes: list[StrokePlan],
+    scene: Scene | None,
+    clock: tuple[float, float, int],
+    inputs: list[tuple[Stroke, tuple | None]],
+    size: bool = True,
+) -> Plan | tuple[list[StrokePlan], tuple[np.ndarray, ...], float]:
+    """:func:`_timed_plan` before its report: the timed strokes, the trajectory and the time
+    spent so far (s), or the infeasible plan where the timing failed."""
     t_start, planning_time, n_samples = clock
     try:
         strokes, traj = _time_and_join(robot, strokes, opts)
@@ -317,7 +338,21 @@ def _timed_plan(
     too_large = size_failure(robot, traj[0], opts.rate_hz)
     if too_large is not None:  # a file its own readers (simulate, check) would refuse
         return _infeasible(robot, opts, strokes, (total, n_samples), too_large, None)
-    report = build_report(robot, opts, strokes, traj, total, n_samples)
+    return strokes, traj, total
+
+
+def _reported(
+    robot: Robot,
+    opts: PlanOptions,
+    scene: Scene | None,
+    clock: tuple[float, float, int],
+    timed: Plan | tuple[list[StrokePlan], tuple[np.ndarray, ...], float],
+) -> Plan:
+    """The plan of :func:`_timed`'s result: its report (and clearance with a scene) built."""
+    if isinstance(timed, Plan):
+        return timed
+    strokes, traj, total = timed
+    report = build_report(robot, opts, strokes, traj, total, clock[2])
     clearance = None
     if scene is not None:
         clearance = _collision_report(robot, scene, traj, report, opts, strokes)
@@ -333,6 +368,17 @@ def _timed_plan(
         opts,
         clearance,
     )
+
+
+def _timed_law(
+    timed: tuple[list[StrokePlan], tuple[np.ndarray, ...], float],
+) -> tuple[float, float]:
+    """The time-law part of :func:`_time_law_rank` (lowest spray speed ratio, minus the duration)
+    of a timed plan whose report is not built: the report's own figures (its ratio is the
+    strokes' lowest, its duration the trajectory's last time)."""
+    strokes, traj, _ = timed
+    ratio = float(min(sp_.min_speed_ratio for sp_ in strokes)) if strokes else 1.0
+    return (ratio if np.isfinite(ratio) else -1.0), -float(traj[0][-1])
 
 
 def _stroke_inputs(path: SprayPath, opts: PlanOptions) -> list[tuple[Stroke, tuple | None]]:

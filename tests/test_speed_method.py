@@ -199,3 +199,25 @@ def test_slow_windows_reach_the_stroke_end_they_come_near():
     assert s[windows[1][0]] == pytest.approx(0.5 - WINDOW_WIDENING, abs=2e-3)
     assert s[windows[1][-1]] == pytest.approx(0.52 + WINDOW_WIDENING, abs=2e-3)
     assert windows[1][-1] < s.size - 1
+
+
+@pytest.mark.parametrize("shape", ["square", "circle"])
+def test_the_refined_plan_chosen_without_the_qp_report_is_the_one_chosen_with_it(
+    s7, shape, monkeypatch
+):
+    """The speed method skips the qp plan's report when the refined plan is feasible with a
+    better time law (it wins whatever that report says): the same plan as when the qp plan's
+    report is always built and both ranked (the shortcut switched off)."""
+    import planner.pipeline as pipeline
+    from benchmarks.cases import SPEED_S7, scaling_path
+
+    path = scaling_path(1, shape)
+    quick = plan(path, s7, PlanOptions(speed=SPEED_S7))
+    monkeypatch.setattr(pipeline, "_timed_law", lambda timed: (np.inf, np.inf))
+    full = plan(path, s7, PlanOptions(speed=SPEED_S7))
+    assert quick.feasible == full.feasible
+    assert np.array_equal(quick.q, full.q) and np.array_equal(quick.t, full.t)
+    for key in ("min_speed_ratio", "duration_s", "max_indicator", "max_tcp_deviation_mm"):
+        assert quick.report[key] == full.report[key]
+    stages = [e["redundancy_stats"]["speed_stage"] for e in quick.report["strokes"]]
+    assert stages == [e["redundancy_stats"]["speed_stage"] for e in full.report["strokes"]]
