@@ -225,7 +225,9 @@ def _plan_with(path: SprayPath, robot: Robot, opts: PlanOptions, scene: Scene | 
     refined = [_speed_stage(robot, opts, sp_, scene) for sp_ in qp_strokes]
     if not any(sp_.redundancy.fallback is not None for sp_ in refined):
         return _noted(_reported(robot, opts, scene, clock, timed), refined)
-    again = _timed_plan(robot, opts, refined, scene, clock, inputs, size=False)
+    again = _reported(
+        robot, opts, scene, clock, _timed(robot, opts, refined, scene, clock, inputs, size=False)
+    )
     rank = _time_law_rank(again)
     if not isinstance(timed, Plan) and rank[0] and rank[1:] > _timed_law(timed):
         return again  # feasible with a better time law: better whatever the qp plan's report
@@ -297,24 +299,6 @@ def _undo_speed_stage(sp_: StrokePlan) -> StrokePlan:
     return replace(sp_, redundancy=back, poses=back.poses, spin=sp_.spin - red.spin + back.spin)
 
 
-def _timed_plan(
-    robot: Robot,
-    opts: PlanOptions,
-    strokes: list[StrokePlan],
-    scene: Scene | None,
-    clock: tuple[float, float, int],
-    inputs: list[tuple[Stroke, tuple | None]],
-    size: bool = True,
-) -> Plan:
-    """Time and join resolved strokes (corners sized to the robot unless ``size`` is False) and
-    build the plan
-    (``clock``: the planning's start time, its redundancy time s and the path samples;
-    ``inputs``: the strokes to plan and where each sprays, as :func:`_stroke_inputs`)."""
-    return _reported(
-        robot, opts, scene, clock, _timed(robot, opts, strokes, scene, clock, inputs, size)
-    )
-
-
 def _timed(
     robot: Robot,
     opts: PlanOptions,
@@ -324,8 +308,11 @@ def _timed(
     inputs: list[tuple[Stroke, tuple | None]],
     size: bool = True,
 ) -> Plan | tuple[list[StrokePlan], tuple[np.ndarray, ...], float]:
-    """:func:`_timed_plan` before its report: the timed strokes, the trajectory and the time
-    spent so far (s), or the infeasible plan where the timing failed."""
+    """Time and join resolved strokes (corners sized to the robot unless ``size`` is False):
+    the timed strokes, the trajectory and the time spent so far (s), or the infeasible plan where
+    the timing failed; :func:`_reported` makes the plan of it
+    (``clock``: the planning's start time, its redundancy time s and the path samples;
+    ``inputs``: the strokes to plan and where each sprays, as :func:`_stroke_inputs`)."""
     t_start, planning_time, n_samples = clock
     try:
         strokes, traj = _time_and_join(robot, strokes, opts)
