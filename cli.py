@@ -565,7 +565,7 @@ def _cmd_plan(args) -> int:
     from dataclasses import replace
 
     from planner import commands as pc
-    from planner.io.job import check_bounds, parse_spin, read_job, speed_options, tolerance_mm
+    from planner.io.job import check_bounds, parse_spin, read_job, speed_options
     from planner.io.outputs import summary, write_plan
     from planner.io.plausibility import emit, input_warnings
     from planner.io.plot_worker import plot_workers
@@ -620,9 +620,6 @@ def _cmd_plan(args) -> int:
                 rate_hz=args.rate or 250.0,
                 progress=progress,
             )
-            if args.path_tolerance_mm is not None:
-                tol = tolerance_mm(args.path_tolerance_mm, "--path-tolerance-mm")
-                opts = replace(opts, tolerance=tol / 1000.0)
             opts = speed_options(None, overrides, opts)
         warnings = emit(input_warnings(robot, path))  # before planning: it may refuse the path
         out.add_inputs(s.source.rsplit(":", 1)[0] for s in path.strokes if s.source)

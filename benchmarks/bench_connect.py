@@ -42,6 +42,13 @@ def _moves(rng: np.random.Generator) -> list[tuple[JointState, JointState]]:
     return [(state(), state()) for _ in range(MOVES)]
 
 
+def _wall(call, a: JointState, b: JointState) -> float:
+    """Wall time (s) of one ``call(a, b)``."""
+    t0 = time.perf_counter()
+    call(a, b)
+    return time.perf_counter() - t0
+
+
 def _cpu_per_call(call, a: JointState, b: JointState) -> float:
     """Mean CPU time (s) of ``call(a, b)`` over REPEATS calls."""
     c0 = time.process_time()
@@ -71,16 +78,6 @@ def run() -> dict[str, float]:
         inp.target_acceleration = b.qdd.tolist()
         otg.calculate(inp, traj)
 
-    def ours(a: JointState, b: JointState) -> float:
-        t0 = time.perf_counter()
-        ours_call(a, b)
-        return time.perf_counter() - t0
-
-    def theirs(a: JointState, b: JointState) -> float:
-        t0 = time.perf_counter()
-        theirs_call(a, b)
-        return time.perf_counter() - t0
-
     def pieces(a: JointState, b: JointState) -> float:
         move = connect(a, b, vmax, amax, jmax)
         t0 = time.perf_counter()
@@ -89,8 +86,8 @@ def run() -> dict[str, float]:
 
     ours_s, theirs_s, pieces_s, cpu_o, cpu_t = [], [], [], 0.0, 0.0
     for a, b in _moves(np.random.default_rng(0)):
-        ours_s.append(min(ours(a, b) for _ in range(REPEATS)))
-        theirs_s.append(min(theirs(a, b) for _ in range(REPEATS)))
+        ours_s.append(min(_wall(ours_call, a, b) for _ in range(REPEATS)))
+        theirs_s.append(min(_wall(theirs_call, a, b) for _ in range(REPEATS)))
         pieces_s.append(min(pieces(a, b) for _ in range(10)))
         cpu_o += _cpu_per_call(ours_call, a, b) / MOVES
         cpu_t += _cpu_per_call(theirs_call, a, b) / MOVES

@@ -27,7 +27,7 @@ TARGET_S = 2.0  # issue 17: plan of the 2,000-sample rectangle with plots, wall
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def _commands(root: Path, tmp: Path) -> dict[str, list[str]]:
+def _commands(tmp: Path) -> dict[str, list[str]]:
     """The timed commands by name (argv, run in ``root``)."""
     from planner.path import patterns
     from planner.path.waypoints import write_waypoints_csv
@@ -57,7 +57,7 @@ def _timed(argv: list[str], cwd: Path) -> tuple[float, float]:
 def run(repeats: int, root: Path) -> dict[str, list[tuple[float, float]]]:
     """``repeats`` (wall, CPU) pairs per command, interleaved."""
     with tempfile.TemporaryDirectory(prefix="bench-startup-") as tmp:
-        commands = _commands(root, Path(tmp))
+        commands = _commands(Path(tmp))
         times: dict[str, list[tuple[float, float]]] = {name: [] for name in commands}
         for _ in range(repeats):
             for name, argv in commands.items():

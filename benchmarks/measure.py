@@ -308,8 +308,9 @@ def evaluate_case(name: str, quick: bool = False) -> dict:
     case = build_case(name, quick)
     robot = robots.load(case.robot)
     rows, fixed_plans, ik_speed = [], None, None
-    warm_up(case, robot, methods(quick, case.group))
-    for method in methods(quick, case.group):
+    names = methods(quick, case.group)
+    warm_up(case, robot, names)
+    for method in names:
         if method == "numik":
             if fixed_plans is None:
                 continue

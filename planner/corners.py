@@ -28,6 +28,7 @@ import numpy as np
 from planner.path.blends import clothoid_shape
 from planner.path.deviation import polyline_distance
 from planner.path.stroke import Corner, SampledStroke
+from planner.redundancy.speed_derivatives import tcp_speed
 from planner.timing.requirement import speed_failures, spraying_sections
 from planner.timing.stroke_timing import SLOW_RATIO
 from robots.errors import InfeasibleError
@@ -289,7 +290,6 @@ def _spraying_part(
     inside = on[(s_mm >= a) & (s_mm <= b)]
     if inside.size == 0:
         return {**section, "s_start_mm": a, "s_end_mm": b}
-    jac = robot.jacobian(q[inside])[:, :3, :]
-    speed = np.linalg.norm(np.einsum("kij,kj->ki", jac, qd[inside]), axis=1)
+    speed = tcp_speed(robot, q[inside], qd[inside])
     ratio = max(float(speed.min() / sp_.speed), section["speed_ratio"])
     return {**section, "s_start_mm": a, "s_end_mm": b, "speed_ratio": ratio}

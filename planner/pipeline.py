@@ -277,10 +277,13 @@ def _noted(result: Plan, strokes: list[StrokePlan]) -> Plan:
 def _time_law_rank(result: Plan) -> tuple[bool, float, float]:
     """Feasible first, then the lowest spray speed ratio, then the shorter trajectory."""
     rep = result.report
-    ratio = rep.get("min_speed_ratio")
-    duration = rep.get("duration_s")
+    return (bool(result.feasible), *_law(rep.get("min_speed_ratio"), rep.get("duration_s")))
+
+
+def _law(ratio: float | None, duration: float | None) -> tuple[float, float]:
+    """(lowest spray speed ratio, minus the duration s) as ranked: -1 for a ratio that is not a
+    number, -inf for no trajectory."""
     return (
-        bool(result.feasible),
         float(ratio) if ratio is not None and np.isfinite(ratio) else -1.0,
         -float(duration) if duration is not None else -np.inf,
     )
@@ -364,8 +367,7 @@ def _timed_law(
     of a timed plan whose report is not built: the report's own figures (its ratio is the
     strokes' lowest, its duration the trajectory's last time)."""
     strokes, traj, _ = timed
-    ratio = float(min(sp_.min_speed_ratio for sp_ in strokes)) if strokes else 1.0
-    return (ratio if np.isfinite(ratio) else -1.0), -float(traj[0][-1])
+    return _law(float(min(sp_.min_speed_ratio for sp_ in strokes)) if strokes else 1.0, traj[0][-1])
 
 
 def _stroke_inputs(path: SprayPath, opts: PlanOptions) -> list[tuple[Stroke, tuple | None]]:

@@ -15,6 +15,7 @@ from planner.path.deviation import (
     polyline_distance,
     tcp_deviation,
 )
+from planner.redundancy.speed_derivatives import tcp_speed
 from planner.timing.output_limits import limits_failure, output_limits
 from robots.display import redundancy_unit, redundancy_values
 from robots.indicators import INDICATOR_NAMES
@@ -27,33 +28,20 @@ if TYPE_CHECKING:
 from planner.plan_types import PlanOptions, StrokePlan
 
 
-def gun_window(robot: Robot, sp_: StrokePlan, t: np.ndarray, q: np.ndarray) -> list[float]:
+def gun_window(sp_: StrokePlan, t_on: np.ndarray, p_on: np.ndarray) -> list[float]:
     """[first, last] output time (s) of a split stroke's samples inside its spraying range
-    ``sp_.spray`` (m along the stroke): where each sample lies along the stroke is its TCP's
+    ``sp_.spray`` (m along the stroke), from the stroke's output times ``t_on`` (K,) and TCP
+    positions ``p_on`` (K, 3) m: where each sample lies along the stroke is its TCP's
     projection on the resampled path (:func:`planner.path.deviation.polyline_distance`)."""
-    rows = np.flatnonzero((t >= sp_.t_start - 1e-12) & (t <= sp_.t_end + 1e-12))
-    if rows.size == 0:
+    if t_on.size == 0:
         return [float(sp_.t_start), float(sp_.t_end)]
-    _, s, _ = polyline_distance(robot.fk(q[rows])[:, :3, 3], sp_.sampled.points)
+    _, s, _ = polyline_distance(p_on, sp_.sampled.points)
     s = s + float(sp_.sampled.s[0])
     a, b = sp_.spray
-    inside = rows[(s >= a - 1e-9) & (s <= b + 1e-9)]
+    inside = np.flatnonzero((s >= a - 1e-9) & (s <= b + 1e-9))
     if inside.size == 0:
         return [float(sp_.t_start), float(sp_.t_end)]
-    return [float(t[inside[0]]), float(t[inside[-1]])]
-
-
-def tcp_speed(robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-    """TCP speed |J(q)[:3] qd| (m/s) of samples (M, dof), the Jacobians batched
-    (:func:`planner.redundancy.speed_derivatives.jacobians`: pinocchio's Jacobian to ~1e-15,
-    one pass over the chain instead of one pinocchio call per sample)."""
-    from planner.redundancy.speed_derivatives import jacobians
-
-    q, qd = np.asarray(q, float), np.asarray(qd, float)
-    if q.shape[0] == 0:
-        return np.zeros(0)
-    J = jacobians(robot, q)[:, :3, :]
-    return np.linalg.norm(np.einsum("kij,kj->ki", J, qd), axis=1)
+    return [float(t_on[inside[0]]), float(t_on[inside[-1]])]
 
 
 def build_report(
@@ -100,9 +88,6 @@ def build_report(
         if entry["off_path"] is not None:
             off_path.append(dict(stroke=sp_.index + 1, **entry["off_path"]))
     slow = speed_requirement(opts, strokes, rep["strokes"], robot, (t, q, qd))
-    for sp_, entry in zip(strokes, rep["strokes"]):
-        if sp_.spray is not None:  # a split stroke: the gun is off on its overruns
-            entry["gun_on_s"] = gun_window(robot, sp_, t, q)
     spans = [(sp_.t_start, sp_.t_end) for sp_ in strokes]
     limits_ok, worst_t = output_limits(rep, robot, (t, q, qd, qdd), spans, opts.return_home)
     ok_all = all(limits_ok.values())
@@ -261,4 +246,6 @@ def _stroke_entry(robot: Robot, sp_: StrokePlan, traj, tolerance: float) -> dict
     )
     for c, size in zip(entry["corners"], sp_.corner_sizes):
         c["sizing"] = size.bound or ("enlarged" if size.grown else "as requested")
+    if sp_.spray is not None:  # a split stroke: the gun is off on its overruns
+        entry["gun_on_s"] = gun_window(sp_, times, p)
     return entry

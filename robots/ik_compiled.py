@@ -46,8 +46,7 @@ def _family_of(robot: Any) -> tuple[int, list[float]] | None:
     """Family code and parameter list of the robot's arm, or None (no compiled kernel)."""
     from robots.families import OPWArm, SRSArm, URArm
 
-    unpinned = getattr(robot.arm, "unpinned", None)
-    arm = robot.arm if unpinned is None else unpinned()
+    arm = robot.arm.unpinned()
     if type(arm) is SRSArm and robot.rail is None:
         g = arm.geom
         return SRS, [g.l_bs, g.l_se, g.l_ew, g.l_wt]
@@ -77,7 +76,7 @@ def pack(robot: Any) -> np.ndarray | None:
     red = 0 if robot.redundancy is None else (2 if robot.rail is not None else 1)
     P = np.zeros((9, _WIDTH))
     P[_HEAD, :5] = (code, robot.dof, robot.arm_dof, red, len(splits))
-    pin = getattr(robot.arm, "pinned_last", None)
+    pin = robot.arm.pinned_last
     if pin is not None:
         P[_HEAD, 5:7] = (1.0, float(pin))
     P[_MOUNT] = robot._mount_inv.reshape(-1)

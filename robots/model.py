@@ -599,8 +599,7 @@ def _has_kernel(arm: ArmKinematics) -> bool:
     under a pinned last joint (:attr:`robots.arm.ArmKinematics.pinned_last`)."""
     from robots.families import OPWArm, SRSArm, URArm
 
-    unpinned = getattr(arm, "unpinned", None)
-    base = arm if unpinned is None else unpinned()
+    base = arm.unpinned()
     return type(base) in (SRSArm, URArm, OPWArm)
 
 

@@ -77,6 +77,7 @@ from robots.srs_core import (
     _assemble_branch_np,
     _assemble_np,
     _assemble_py,
+    _elbow_wrist_axes,
     _NumpyOps,
     _post,
     _pre,
@@ -337,13 +338,8 @@ def elbow_wrist_points(geom: SRSGeometry, q: Any) -> tuple[np.ndarray, np.ndarra
     s1, s2, s3, s4 = (s[..., i] for i in range(4))
     shoulder = np.zeros(a.shape[:-1] + (3,))
     shoulder[..., 2] = g.l_bs
-    z2 = np.stack([c1 * s2, s1 * s2, c2], -1)
+    z2, z4 = (np.stack(z, -1) for z in _elbow_wrist_axes((c1, c2, c3, c4), (s1, s2, s3, s4)))
     elbow = shoulder + g.l_se * z2
-    # z4 = Rz1 Ry2 Rz3 (s4, 0, c4)
-    x, y, zz = c3 * s4, s3 * s4, c4
-    X = c2 * x + s2 * zz
-    Z = -s2 * x + c2 * zz
-    z4 = np.stack([c1 * X - s1 * y, s1 * X + c1 * y, Z], -1)
     wrist = elbow + g.l_ew * z4
     return shoulder, elbow, wrist
 

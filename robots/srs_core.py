@@ -112,6 +112,20 @@ def _abc(ns: Any, l_se: float, l_ew: float, L: tuple, u: tuple, c4: Any, s4: Any
     return tuple(A), tuple(B), C
 
 
+def _elbow_wrist_axes(c: tuple, s: tuple) -> tuple[tuple, tuple]:
+    """z2 (the upper arm's direction, shoulder to elbow) and z4 (the forearm's, elbow to wrist)
+    of a configuration, 3-tuples in the DH base frame, from the cosines ``c`` and sines ``s`` of
+    q1..q4 (4-tuples of any number type: numpy arrays, CasADi SX): the wrist centre is
+    shoulder + l_se z2 + l_ew z4."""
+    c1, c2, c3, c4 = c
+    s1, s2, s3, s4 = s
+    # z4 = Rz1 Ry2 Rz3 (s4, 0, c4)
+    x, y, zz = c3 * s4, s3 * s4, c4
+    X = c2 * x + s2 * zz
+    Z = -s2 * x + c2 * zz
+    return (c1 * s2, s1 * s2, c2), (c1 * X - s1 * y, s1 * X + c1 * y, Z)
+
+
 def _arm_angle_parts(ns: Any, l_se: float, l_ew: float, L: tuple, u: tuple, c: tuple, s: tuple):
     """<R_0^3, As> and <R_0^3, Bs> of a configuration, whose atan2 is the arm angle psi
     (:func:`robots.srs.arm_angle`): ``L``, ``u`` the shoulder-wrist vector (m) and its unit

@@ -158,3 +158,17 @@ def test_limits_in_any_form_give_the_same_move() -> None:
     got = connect(start, goal, *lim32)
     assert got.duration == connect(start, goal, *(x.astype(np.float64) for x in lim32)).duration
     assert connect(start, goal, *lim).duration == want.duration  # the cache was not disturbed
+
+
+def test_connect_fills_every_field_of_its_move() -> None:
+    """connect builds its Move without the dataclass __init__ (one dict update for speed): every
+    field the dataclass declares is set, and nothing else."""
+    from dataclasses import fields
+
+    from planner.timing.moves import Move
+
+    rng = np.random.default_rng(9)
+    lim = _limits(rng, 3)
+    move = connect(_inside(rng, *lim), _inside(rng, *lim), *lim)
+    assert isinstance(move, Move)
+    assert set(vars(move)) == {f.name for f in fields(Move)}

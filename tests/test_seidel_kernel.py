@@ -47,9 +47,9 @@ def _problem(args: tuple, kw: dict):
 @pytest.mark.parametrize("name,args,kw", STROKES, ids=IDS)
 def test_every_stage_call_equals_toppras(name: str, args: tuple, kw: dict) -> None:
     path, grid, co, lim = _problem(args, kw)
-    algo = grid_solve._toppra(path, grid, co, lim)
+    algo = grid_solve._toppra(path, grid, grid_solve._grid_constraints(grid, co, lim))
     assert compiled_passes_apply(list(algo.constraints))
-    ref, ours = algo.solver_wrapper, CompiledStages(algo.solver_wrapper, grid)
+    ref, ours = algo.solver_wrapper, CompiledStages(algo.solver_wrapper.params, grid)
     n = len(grid) - 1
     x_top = float(np.nanmax(grid_solve._x_bound(co, lim)))
     rng = np.random.default_rng([len(name), n])
@@ -101,8 +101,8 @@ def test_a_forward_failure_is_still_named(monkeypatch) -> None:
     """A stage whose LP fails after every retry raises the reference's error (same stage)."""
     name, args, kw = STROKES[1]
     path, grid, co, lim = _problem(args, kw)
-    algo = grid_solve._toppra(path, grid, co, lim)
-    ours = CompiledStages(algo.solver_wrapper, grid)
+    algo = grid_solve._toppra(path, grid, grid_solve._grid_constraints(grid, co, lim))
+    ours = CompiledStages(algo.solver_wrapper.params, grid)
     n = len(grid) - 1
     k_sets = np.zeros((n + 1, 2))
     k_sets[:, 1] = 1e5  # a path speed far above every limit: no u keeps every joint's acceleration

@@ -219,17 +219,18 @@ def _plan_options(top: TomlTable, ov: dict[str, Any]) -> PlanOptions:
         speed=None if speed_mm is None else speed_mm / 1000.0, redundancy=ropts, rate_hz=rate
     )
     popts = _path_options(top, popts)
-    if ov.get("tolerance") is not None:
-        popts = replace(
-            popts, tolerance=tolerance_mm(ov["tolerance"], "--path-tolerance-mm") / 1000.0
-        )
     return speed_options(top, ov, popts)
 
 
 def speed_options(top: TomlTable | None, ov: dict[str, Any], popts: PlanOptions) -> PlanOptions:
-    """``popts`` with ``min_speed_ratio`` in (0, 1], ``corner_tolerance`` > 0 mm and the
-    ``corner_rule`` (the CLI's ``--min-speed-ratio``, ``--corner-tolerance-mm`` and
-    ``--corner-rule`` first, then the job's ``top``, if any)."""
+    """``popts`` with the path ``tolerance`` (the CLI's ``--path-tolerance-mm``, > 0 mm, over the
+    job's), ``min_speed_ratio`` in (0, 1], ``corner_tolerance`` > 0 mm and the ``corner_rule``
+    (the CLI's ``--min-speed-ratio``, ``--corner-tolerance-mm`` and ``--corner-rule`` first, then
+    the job's ``top``, if any)."""
+    if ov.get("tolerance") is not None:
+        popts = replace(
+            popts, tolerance=tolerance_mm(ov["tolerance"], "--path-tolerance-mm") / 1000.0
+        )
     ratio = ov.get("min_speed_ratio")
     if ratio is None and top is None:
         ratio = popts.min_speed_ratio

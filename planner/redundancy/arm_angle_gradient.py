@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from robots.srs_core import _arm_angle_parts
+from robots.srs_core import _arm_angle_parts, _elbow_wrist_axes
 
 
 class _CasadiOps:
@@ -48,11 +48,7 @@ def _arm_angle_sx(l_se: float, l_ew: float, q: Any) -> Any:
     c1, c2, c3, c4 = (ca.cos(q[i]) for i in range(4))
     s1, s2, s3, s4 = (ca.sin(q[i]) for i in range(4))
     # L = W - S = l_se z2 + l_ew z4 (robots.srs.elbow_wrist_points)
-    x, y, zz = c3 * s4, s3 * s4, c4
-    X = c2 * x + s2 * zz
-    Z = -s2 * x + c2 * zz
-    z4 = (c1 * X - s1 * y, s1 * X + c1 * y, Z)
-    z2 = (c1 * s2, s1 * s2, c2)
+    z2, z4 = _elbow_wrist_axes((c1, c2, c3, c4), (s1, s2, s3, s4))
     L = tuple(l_se * z2[i] + l_ew * z4[i] for i in range(3))
     d = ca.sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2])
     u = (L[0] / d, L[1] / d, L[2] / d)

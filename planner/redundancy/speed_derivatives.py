@@ -63,14 +63,17 @@ def _srs_geometry(robot: Robot):
     """The SRS geometry of a closed-form SRS arm (pinned or not), else None."""
     from robots.families import SRSArm
 
-    arm = getattr(robot.arm, "_arm", robot.arm)
+    arm = robot.arm.unpinned()
     return arm.geom if isinstance(arm, SRSArm) else None
 
 
 def has_exact_dq_dr(robot: Robot) -> bool:
     """Whether :func:`dq_dr` is exact for this robot: a rail, or a closed-form SRS arm angle."""
-    if robot.redundancy == "rail":
-        return True
+    return robot.redundancy == "rail" or _closed_form_arm_angle(robot)
+
+
+def _closed_form_arm_angle(robot: Robot) -> bool:
+    """An arm-angle robot whose arm is a closed-form SRS arm (pinned or not)."""
     return robot.redundancy == "arm_angle" and _srs_geometry(robot) is not None
 
 
@@ -80,9 +83,7 @@ def jacobians(robot: Robot, q: np.ndarray) -> np.ndarray:
     [a_j x (p - o_j); a_j] for a revolute joint and [a_j; 0] for a prismatic one (a URDF arm,
     which brings its own pinocchio model, is taken sample by sample from pinocchio)."""
     q = np.asarray(q, float)
-    if hasattr(robot.arm, "pinocchio_model") or hasattr(
-        getattr(robot.arm, "_arm", None), "pinocchio_model"
-    ):
+    if hasattr(robot.arm.unpinned(), "pinocchio_model"):
         return np.stack([robot.jacobian(qk) for qk in q]) if q.size else np.zeros((0, 6, robot.dof))
     chain = robot.chain
     frames = chain.joint_frames(q)  # (N, nj + 2, 4, 4)
@@ -96,6 +97,17 @@ def jacobians(robot: Robot, q: np.ndarray) -> np.ndarray:
         else:
             J[:, :3, joint.q_index] = a
     return J
+
+
+def tcp_speed(robot: Robot, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """TCP speed |J(q)[:3] qd| (m/s) of samples (M, dof), the Jacobians batched
+    (:func:`jacobians`: pinocchio's Jacobian to ~1e-15, one pass over the chain instead of one
+    pinocchio call per sample)."""
+    q, qd = np.asarray(q, float), np.asarray(qd, float)
+    if q.shape[0] == 0:
+        return np.zeros(0)
+    J = jacobians(robot, q)[:, :3, :]
+    return np.linalg.norm(np.einsum("kij,kj->ki", J, qd), axis=1)
 
 
 def dq_dr(robot: Robot, q: np.ndarray, T: np.ndarray) -> np.ndarray:
@@ -238,6 +250,4 @@ def has_dq_dspin(robot: Robot) -> bool:
         return False
     if robot.arm_dof == 6 and robot.redundancy in (None, "rail"):
         return True
-    return (
-        robot.arm_dof == 7 and robot.redundancy == "arm_angle" and _srs_geometry(robot) is not None
-    )
+    return _closed_form_arm_angle(robot)

@@ -130,6 +130,8 @@ class NLPStep:
         self.h = np.diff(s[grid])
         # the joints that move (the pinned wrist does not: no rows)
         self.joints = [j for j in range(robot.dof) if np.any(self.Mq[j]) or np.any(self.c[0][:, j])]
+        self._still = np.ones(robot.dof, bool)
+        self._still[self.joints] = False
         self.limits = LIMIT_SHARE * np.stack(
             [robot.velocity_limit, robot.acceleration_limit, robot.jerk_limit]
         )  # (3, dof)
@@ -148,9 +150,7 @@ class NLPStep:
             ]
         )
         out = values / self.limits[:, :, None]
-        moving = np.zeros(self.robot.dof, bool)
-        moving[self.joints] = True
-        out[:, ~moving] = 0.0
+        out[:, self._still] = 0.0
         return out
 
     def _bounds(self, trust) -> np.ndarray:
@@ -216,7 +216,8 @@ class NLPStep:
             if idx.size:
                 opti.subject_to(opti.bounded(lo[idx], expr[idx.tolist()], hi[idx]))
         # the joint position rows, only where the trust region reaches a limit (module notes)
-        reach = np.abs(self.Mq[js]) @ self._bounds(trust)  # (n, G): how far the unknowns move q
+        bound = self._bounds(trust)
+        reach = np.abs(self.Mq[js]) @ bound  # (n, G): how far the unknowns move q
         lo_q = (lower[js] + margin)[:, None]
         hi_q = (upper[js] - margin)[:, None]
         q0 = self.q0[:, js].T
@@ -228,7 +229,6 @@ class NLPStep:
             lo_q, hi_q = np.broadcast_to(lo_q, q0.shape), np.broadcast_to(hi_q, q0.shape)
             opti.subject_to(opti.bounded(lo_q.ravel()[idx], qj, hi_q.ravel()[idx]))
         opti.subject_to(opti.bounded((MIN_RATIO * self.v) ** 2, b, vmax2))
-        bound = self._bounds(trust)
         opti.subject_to(opti.bounded(-bound, z, bound))
         clear = None if clear is None else rows_with_variables(*clear)
         if clear is not None:

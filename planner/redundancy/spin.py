@@ -75,8 +75,7 @@ class _PinnedArm(ArmKinematics):
 
     def __init__(self, arm: ArmKinematics, value: float) -> None:
         self._arm = arm
-        self._value = float(value)
-        self.pinned_last = self._value  # the compiled IK pins it too (robots.ik_compiled)
+        self.pinned_last = float(value)  # the compiled IK pins it too (robots.ik_compiled)
 
     def unpinned(self) -> ArmKinematics:
         return self._arm
@@ -90,7 +89,7 @@ class _PinnedArm(ArmKinematics):
     def ik_flange(self, T, psi, branch=None, *, check: bool = True) -> np.ndarray:
         q = np.array(self._arm.ik_flange(T, psi, branch, check=check), copy=True)
         last = q[..., -1]
-        last[~np.isnan(last)] = self._value
+        last[~np.isnan(last)] = self.pinned_last
         return q
 
     def branch_of(self, q: np.ndarray) -> np.ndarray:

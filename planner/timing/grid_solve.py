@@ -168,18 +168,21 @@ def _end_set(
     return min(x_e, x_end_max), min(x_e, x_end_max)
 
 
-def _compiled_stages(algo: Any, grid: FloatArray) -> Any:
-    """The compiled stage LPs of ``algo``'s grid (:mod:`planner.timing.seidel_kernel`, bit for
-    bit toppra's), or None where :data:`COMPILED` (None: numba already imported) says no or the
-    constraints are not the kind it reproduces."""
+def _compiled_stages(constraints: list, path: _JointPath, grid: FloatArray) -> Any:
+    """The compiled stage LPs of ``constraints`` on ``grid`` (:mod:`planner.timing.seidel_kernel`,
+    bit for bit toppra's), or None where :data:`COMPILED` (None: numba already imported) says no
+    or the constraints are not the kind it reproduces.  Built from the constraints' parameters as
+    toppra's wrapper computes them, without building toppra's problem (its wrapper would fill the
+    same arrays once more)."""
     use = ("numba" in sys.modules) if COMPILED is None else COMPILED
     if not use:
         return None
     from planner.timing.seidel_kernel import CompiledStages, compiled_passes_apply
 
-    if not compiled_passes_apply(list(algo.constraints)):
-        return None
-    return CompiledStages(algo.solver_wrapper, grid)
+    if not compiled_passes_apply(constraints) or not np.all(np.diff(grid) > 0):
+        return None  # toppra's wrapper then asserts an increasing grid itself
+    grid = np.asarray(grid, float)
+    return CompiledStages([c.compute_constraint_params(path, grid) for c in constraints], grid)
 
 
 def _backward_pass(sw: Any, n: int, sd_min: float, sd_max: float) -> FloatArray:
@@ -322,15 +325,11 @@ def _forward_pass(
     return xs
 
 
-def _toppra(path: _JointPath, grid: FloatArray, co: _Coefficients, lim: _Limits) -> Any:
+def _toppra(path: _JointPath, grid: FloatArray, constraints: list) -> Any:
     """toppra's TOPPRA problem on ``grid`` (Seidel 2-D LP wrapper) with this module's
-    constraints."""
-    from planner.timing.toppra_import import import_toppra
-
-    import_toppra()  # without matplotlib, which toppra imports for its plots
+    ``constraints`` (:func:`_grid_constraints`, which imported toppra)."""
     import toppra.algorithm as talgo
 
-    constraints = _grid_constraints(grid, co, lim)
     return talgo.TOPPRA(constraints, path, gridpoints=grid, solver_wrapper="seidel")
 
 
@@ -343,8 +342,10 @@ def _solve_on_grid(
     end_speed: float | None,
 ) -> _Solution:
     """TOPP-RA on one grid: toppra's controllable sets, forward pass here."""
-    algo = _toppra(path, grid, co, lim)
-    sw = _compiled_stages(algo, grid) or algo.solver_wrapper
+    constraints = _grid_constraints(grid, co, lim)
+    sw = (
+        _compiled_stages(constraints, path, grid) or _toppra(path, grid, constraints).solver_wrapper
+    )
     k_sets = _controllable_sets(sw, _end_set(sw, grid, co, lim, end_speed), grid, co, lim)
     x0 = _start_x(k_sets, start_speed, grid, co, lim)
     xs = _forward_pass(sw, k_sets, x0, grid, co, lim)

@@ -23,7 +23,6 @@ programme import it); ``cache=True``, so a checkout compiles once (~10 s).
 from __future__ import annotations
 
 from functools import lru_cache
-from typing import Any
 
 import numpy as np
 from numba import njit
@@ -38,11 +37,11 @@ _INF = 10000000000.0
 _jit = njit(cache=True, nogil=True)
 
 
-def stage_arrays(sw: Any, grid: np.ndarray) -> tuple[np.ndarray, ...]:
+def stage_arrays(params: list, grid: np.ndarray) -> tuple[np.ndarray, ...]:
     """(a, b, c) (N + 1, nC) and (low, high) (N + 1, 2) of the stage LPs, and the deltas (N,),
-    as ``seidelWrapper.__init__`` fills them from ``sw.params`` (identical constraints only;
-    columns 0 and 1 are the next-stage rows each call writes)."""
-    params = sw.params
+    as ``seidelWrapper.__init__`` fills them from its ``params`` (each constraint's
+    ``compute_constraint_params(path, grid)``; identical constraints only; columns 0 and 1 are
+    the next-stage rows each call writes)."""
     n1 = grid.shape[0]
     cols = [F.shape[0] for (a, _, _, F, *_rest) in params if a is not None]
     nc = 2 + sum(cols)
@@ -60,7 +59,7 @@ def stage_arrays(sw: Any, grid: np.ndarray) -> tuple[np.ndarray, ...]:
             if bound is not None:  # dbl_max(a, b) = a if a > b else b, dbl_min alike
                 low[:, col] = np.where(low[:, col] > bound[:, 0], low[:, col], bound[:, 0])
                 high[:, col] = np.where(high[:, col] < bound[:, 1], high[:, col], bound[:, 1])
-    deltas = np.array(grid)[1:] - np.array(grid)[:-1]
+    deltas = np.diff(grid)
     return A, B, C, low, high, deltas
 
 
@@ -352,11 +351,6 @@ def forward(  # pragma: no cover - compiled
     return -1
 
 
-def kernels() -> Any:
-    """(stage, backward, forward), the compiled kernels."""
-    return stage, backward, forward
-
-
 class CompiledStages:
     """toppra's Seidel wrapper for one grid, compiled: the same calls, the same warm start.
 
@@ -364,8 +358,8 @@ class CompiledStages:
     :meth:`backward` and :meth:`forward` are the grid solver's passes in one call each.
     """
 
-    def __init__(self, sw: Any, grid: np.ndarray) -> None:
-        A, B, C, low, high, deltas = stage_arrays(sw, grid)
+    def __init__(self, params: list, grid: np.ndarray) -> None:
+        A, B, C, low, high, deltas = stage_arrays(params, grid)
         nc = A.shape[1]
         self.state = (
             A,
@@ -398,22 +392,20 @@ class CompiledStages:
         unused there too)."""
         del H
         out = np.empty(2)
-        kernels()[0](
-            self.state, int(i), float(g[0]), float(g[1]), x_min, x_max, xn_min, xn_max, out
-        )
+        stage(self.state, int(i), float(g[0]), float(g[1]), x_min, x_max, xn_min, xn_max, out)
         return out
 
     def backward(self, n: int, sd_min: float, sd_max: float) -> np.ndarray:
         """The controllable sets (n + 1, 2), NaN from the first empty one down."""
         k_sets = np.zeros((n + 1, 2))
         k_sets[n] = [sd_min**2, sd_max**2]
-        kernels()[1](self.state, k_sets)
+        backward(self.state, k_sets)
         return k_sets
 
     def forward(self, k_sets: np.ndarray, x0: float, shrink: tuple) -> tuple[np.ndarray, int]:
         """x at the grid (n + 1,) and -1, or the failed stage (x filled up to it)."""
         xs = np.empty(k_sets.shape[0])
-        bad = kernels()[2](self.state, k_sets, float(x0), np.asarray(shrink, float), xs)
+        bad = forward(self.state, k_sets, float(x0), np.asarray(shrink, float), xs)
         return xs, int(bad)
 
 
@@ -421,6 +413,5 @@ __all__ = [
     "TOPPRA_VERSION",
     "CompiledStages",
     "compiled_passes_apply",
-    "kernels",
     "stage_arrays",
 ]
