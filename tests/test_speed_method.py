@@ -221,3 +221,32 @@ def test_the_refined_plan_chosen_without_the_qp_report_is_the_one_chosen_with_it
         assert quick.report[key] == full.report[key]
     stages = [e["redundancy_stats"]["speed_stage"] for e in quick.report["strokes"]]
     assert stages == [e["redundancy_stats"]["speed_stage"] for e in full.report["strokes"]]
+
+
+@pytest.mark.parametrize("trust", [0.5, 0.01])
+def test_a_further_step_follows_only_a_step_that_reached_its_trust_region(s7, trust, monkeypatch):
+    """On the Table 7 rectangle the NLP's first step is the linearised problem's interior optimum
+    with the default trust region (no second step); with a trust region of 0.01 rad it reaches
+    its bound and the window takes a second step."""
+    import planner.redundancy.speed as speed
+
+    real, calls = speed._refined, []
+
+    def spy(*args, **kwargs):
+        made = real(*args, **kwargs)
+        calls.append((tuple(args[5][[0, -1]]), None if isinstance(made, str) else made[1]))
+        return made
+
+    monkeypatch.setattr(speed, "_refined", spy)
+    opts = PlanOptions(speed=0.2, redundancy=RedundancyOptions(trust=trust))
+    plan(patterns.rectangle(), s7, opts)
+    assert calls
+    windows = [w for w, _ in calls]
+    for i, (window, reached) in enumerate(calls):
+        again = i + 1 < len(calls) and windows[i + 1] == window
+        if not reached:
+            assert not again  # an interior optimum is not stepped from again
+    assert any(reached for _, reached in calls) == (trust < 0.1)
+    if trust < 0.1:  # the step that reached its bound was followed by another on its window
+        first = next(i for i, (_, reached) in enumerate(calls) if reached)
+        assert first + 1 < len(calls) and windows[first + 1] == windows[first]

@@ -21,11 +21,13 @@ stroke:
 - objective: first the shortfall sum (1 - sqrt(b) / v)^2 below the commanded speed v, then a
   small proximal term keeping r near the QP's (its indicators) and the smoothness of dr.
 
-The step is accepted only if the stroke it gives is feasible on the held branch, its
-speed cap (the pointwise TCP speed the joint velocity, acceleration and jerk limits allow, see
-:func:`speed_cap`) is higher where it was lowest, and its largest indicator is at most the QP's
-plus :data:`INDICATOR_SLACK`; otherwise (or when IPOPT fails) the QP's result stands and
-``stats["speed_stage"]`` says why.  An accepted result carries the QP's as its ``fallback``.
+Up to :data:`STEPS` steps per window, a further one only when the last reached its trust region
+(else it is the linearised problem's interior optimum).  A step is accepted only if the stroke
+it gives is feasible on the held branch, its speed cap (the pointwise TCP speed the joint
+velocity, acceleration and jerk limits allow, see :func:`speed_cap`) is higher where it was
+lowest, and its largest indicator is at most the QP's plus :data:`INDICATOR_SLACK`; otherwise
+(or when IPOPT fails) the QP's result stands and ``stats["speed_stage"]`` says why.  An
+accepted result carries the QP's as its ``fallback``.
 In the pipeline (``planner.pipeline``) the ``speed`` method plans the path with ``qp`` first,
 corners sized; then :func:`refine_speed` runs once on each stroke whose time law falls short of
 the commanded speed (not at all where it holds it, nor where every slow section lies at a corner
@@ -77,6 +79,11 @@ GRID_SPACING = 0.005
 INDICATOR_SLACK = 0.02
 #: Sequential steps (re-linearisations). assumption: the QP's r is close already.
 STEPS = 2
+#: A step "reached its trust region" when some coefficient is at least this share of its bound;
+#: only then is a further step taken (below it the step is the linearised problem's interior
+#: optimum, and a re-linearisation moves it by the linearisation error only: on the shell raster
+#: 5e-4 of speed cap, or a step refused). assumption: 0.95.
+TRUST_REACHED = 0.95
 #: Samples beyond a window on which its path derivatives are taken: more than the 3 that a
 #: third difference reaches, so the window's own values are those of the whole stroke.
 #: assumption: 8 (any number above 3 gives the same values).
@@ -237,9 +244,10 @@ def _inside(basis: np.ndarray, window: np.ndarray) -> np.ndarray:
 
 def _refined(
     robot, T, s, best, basis, window, v, trust, opts, scene, spin: bool = False
-) -> RedundancyResult | str:
-    """One NLP step over one window: the candidate result, or why there is none.  With
-    ``spin`` (:func:`spin_unknown`) the spin is an unknown too, ``best.spin`` its start."""
+) -> tuple[RedundancyResult, bool] | str:
+    """One NLP step over one window: the candidate result and whether the step reached its
+    trust region (:data:`TRUST_REACHED`), or why there is none.  With ``spin``
+    (:func:`spin_unknown`) the spin is an unknown too, ``best.spin`` its start."""
     made = _step_for(robot, T, s, best, basis, window, v, spin)
     if isinstance(made, str):
         return made
@@ -253,16 +261,19 @@ def _refined(
     if found is None:
         return "IPOPT did not converge"
     k = cols.size if has_r else 0
+    reached = bool(np.any(np.abs(found[0]) >= TRUST_REACHED * step._bounds(bounds)))
     r_new = None
     if best.r is not None:
         r_new = best.r + basis[:, cols] @ found[0][:k]
         if robot.redundancy == "rail":
             r_new = np.clip(r_new, *robot.redundancy_range)
     if not spin:
-        return finish(robot, T, s, r_new, best.branch, {})
+        return finish(robot, T, s, r_new, best.branch, {}), reached
     phi = best.spin + basis[:, spin_cols] @ found[0][k:]
     turned = rotate_about_z(T, phi)
-    return replace(finish(robot, turned, s, r_new, best.branch, {}), spin=phi, poses=turned)
+    return replace(
+        finish(robot, turned, s, r_new, best.branch, {}), spin=phi, poses=turned
+    ), reached
 
 
 def _clearance(scene, q: np.ndarray, known: np.ndarray | None = None, q_known=None) -> np.ndarray:
@@ -339,10 +350,11 @@ def refine_speed(
         for _ in range(STEPS):
             if not (best_cap < 1.0).any():
                 break  # no step can be kept (it must lower sum(1 - cap), already 0): save it
-            cand = _refined(robot, T, s, best, basis, window, v, trust, opts, scene, spin)
-            if isinstance(cand, str):
-                outcome = f"kept the QP result: {cand}" if best is base else outcome
+            made = _refined(robot, T, s, best, basis, window, v, trust, opts, scene, spin)
+            if isinstance(made, str):
+                outcome = f"kept the QP result: {made}" if best is base else outcome
                 break
+            cand, reached = made
             if not cand.feasible or _largest(cand) > _largest(base) + INDICATOR_SLACK:
                 break
             if scene is not None:
@@ -358,6 +370,8 @@ def refine_speed(
             if scene is not None:
                 clear_best = clear_cand
             outcome = "refined by the whole-stroke NLP"
+            if not reached:
+                break  # an interior optimum of the linearised problem: a further step gains ~0
     spent = time.perf_counter() - t0
     stats.update(
         {
