@@ -40,6 +40,7 @@ from planner.timing import (
     time_and_join,
 )
 from planner.timing.output_limits import size_failure
+from planner.timing.piece_cache import TimedPieces
 from robots.errors import InfeasibleError, InputError
 from robots.model import Robot
 
@@ -216,7 +217,8 @@ def _plan_with(path: SprayPath, robot: Robot, opts: PlanOptions, scene: Scene | 
     if not feasible:
         return _infeasible(robot, opts, strokes, (planning_time, n_samples), None, scene)
     clock = (t_start, planning_time, n_samples)
-    timed = _timed(robot, opts, strokes, scene, clock, inputs)
+    pieces = TimedPieces()  # a piece timed again with the same inputs takes its law from here
+    timed = _timed(robot, opts, strokes, scene, clock, inputs, pieces)
     if opts.redundancy.method != "speed":
         return _reported(robot, opts, scene, clock, timed)
     # the speed method: the qp plan (corners sized) above, then the NLP on its slow sections;
@@ -225,9 +227,15 @@ def _plan_with(path: SprayPath, robot: Robot, opts: PlanOptions, scene: Scene | 
     refined = [_speed_stage(robot, opts, sp_, scene) for sp_ in qp_strokes]
     if not any(sp_.redundancy.fallback is not None for sp_ in refined):
         return _noted(_reported(robot, opts, scene, clock, timed), refined)
-    again = _reported(
-        robot, opts, scene, clock, _timed(robot, opts, refined, scene, clock, inputs, size=False)
-    )
+    retimed = _timed(robot, opts, refined, scene, clock, inputs, pieces, size=False)
+    if _fails_speed(timed, opts) and _fails_speed(retimed, opts):
+        # both plans fail the speed requirement whatever else their reports say: the better
+        # time law wins (ties to the qp plan, as below), and only its report is built
+        if _timed_law(retimed) > _timed_law(timed):
+            return _reported(robot, opts, scene, clock, retimed)
+        result = _reported(robot, opts, scene, clock, timed)
+        return _noted(result, [_undo_speed_stage(sp_) for sp_ in refined])
+    again = _reported(robot, opts, scene, clock, retimed)
     rank = _time_law_rank(again)
     if not isinstance(timed, Plan) and rank[0] and rank[1:] > _timed_law(timed):
         return again  # feasible with a better time law: better whatever the qp plan's report
@@ -309,18 +317,20 @@ def _timed(
     scene: Scene | None,
     clock: tuple[float, float, int],
     inputs: list[tuple[Stroke, tuple | None]],
+    pieces: TimedPieces | None = None,
     size: bool = True,
 ) -> Plan | tuple[list[StrokePlan], tuple[np.ndarray, ...], float]:
     """Time and join resolved strokes (corners sized to the robot unless ``size`` is False):
     the timed strokes, the trajectory and the time spent so far (s), or the infeasible plan where
     the timing failed; :func:`_reported` makes the plan of it
     (``clock``: the planning's start time, its redundancy time s and the path samples;
-    ``inputs``: the strokes to plan and where each sprays, as :func:`_stroke_inputs`)."""
+    ``inputs``: the strokes to plan and where each sprays, as :func:`_stroke_inputs`;
+    ``pieces``: the plan's timed pieces, ``planner.timing.piece_cache``)."""
     t_start, planning_time, n_samples = clock
     try:
-        strokes, traj = _time_and_join(robot, strokes, opts)
+        strokes, traj = _time_and_join(robot, strokes, opts, pieces)
         if size and opts.corner_rule in ("blend", "split"):  # split parts keep their gentle corners
-            strokes, traj = _sized(robot, opts, scene, inputs, strokes, traj)
+            strokes, traj = _sized(robot, opts, scene, inputs, (strokes, traj), pieces)
     except InfeasibleError as exc:  # a stroke or a move that cannot be timed: where and why
         failure = {"stage": "timing", "reason": str(exc)}
         return _infeasible(robot, opts, strokes, (planning_time, n_samples), failure, scene)
@@ -370,6 +380,22 @@ def _timed_law(
     return _law(float(min(sp_.min_speed_ratio for sp_ in strokes)) if strokes else 1.0, traj[0][-1])
 
 
+def _fails_speed(
+    timed: Plan | tuple[list[StrokePlan], tuple[np.ndarray, ...], float], opts: PlanOptions
+) -> bool:
+    """Whether a timed plan whose report is not built surely fails the speed requirement: no
+    stroke is split (a split stroke's gun-off overruns are excused, which only its report
+    tells) and a slow section lies below ``min_speed_ratio`` (the report's own rule,
+    ``planner.corners.speed_requirement``, on the same sections).  False for a plan whose
+    timing failed (its report is built already)."""
+    if isinstance(timed, Plan):
+        return False
+    strokes = timed[0]
+    return all(sp_.spray is None for sp_ in strokes) and any(
+        x["speed_ratio"] < opts.min_speed_ratio for sp_ in strokes for x in sp_.slow_sections
+    )
+
+
 def _stroke_inputs(path: SprayPath, opts: PlanOptions) -> list[tuple[Stroke, tuple | None]]:
     """The strokes to plan and where each sprays (m; None: all of it): the path's own, or
     with corner rule "split" their parts between sharp corners with gun-off overruns."""
@@ -387,18 +413,20 @@ def _sized(
     opts: PlanOptions,
     scene: Scene | None,
     inputs: list[tuple[Stroke, tuple | None]],
-    strokes: list[StrokePlan],
-    traj: tuple[np.ndarray, ...],
+    timed: tuple[list[StrokePlan], tuple[np.ndarray, ...]],
+    pieces: TimedPieces | None,
 ) -> tuple[list[StrokePlan], tuple[np.ndarray, ...]]:
     """The plan with its corner blends sized to the robot (:func:`planner.corners.size_corners`):
-    the stroke plans, each with its ``corner_sizes``, and the trajectory."""
+    the stroke plans, each with its ``corner_sizes``, and the trajectory (``timed``: the timed
+    strokes and trajectory before; ``pieces``: the plan's timed pieces, for the trials)."""
+    strokes, traj = timed
 
     def replan(k: int, radii: dict[int, float]) -> StrokePlan:
         stroke, spray = inputs[k]
         return _resolve_stroke(k, stroke, robot, opts, scene, radii, spray)
 
     strokes, traj, sizes = size_corners(
-        strokes, traj, opts, replan, lambda trial: _time_and_join(robot, trial, opts)
+        strokes, traj, opts, replan, lambda trial: _time_and_join(robot, trial, opts, pieces)
     )
     return [replace(sp_, corner_sizes=tuple(cs)) for sp_, cs in zip(strokes, sizes)], traj
 
@@ -598,9 +626,10 @@ def _stroke_joints(sp_: StrokePlan) -> StrokeJoints:
 
 
 def _time_and_join(
-    robot: Robot, strokes: list[StrokePlan], opts: PlanOptions
+    robot: Robot, strokes: list[StrokePlan], opts: PlanOptions, pieces: TimedPieces | None = None
 ) -> tuple[list[StrokePlan], tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
-    """TOPP-RA along strokes, Ruckig between them; sample everything at the output rate.
+    """TOPP-RA along strokes, Ruckig between them; sample everything at the output rate
+    (``pieces``: the plan's timed pieces, reused where a piece's inputs are the same).
 
     Returns new stroke plans carrying their timing (the given ones are not changed) and the
     trajectory ``(t, q, qd, qdd)``.
@@ -619,6 +648,7 @@ def _time_and_join(
         vias,
         rate_hz=opts.rate_hz,
         return_home=opts.return_home,
+        cache=pieces,
     )
     timed = [
         replace(

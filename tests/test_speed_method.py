@@ -250,3 +250,27 @@ def test_a_further_step_follows_only_a_step_that_reached_its_trust_region(s7, tr
     if trust < 0.1:  # the step that reached its bound was followed by another on its window
         first = next(i for i, (_, reached) in enumerate(calls) if reached)
         assert first + 1 < len(calls) and windows[first + 1] == windows[first]
+
+
+def test_when_both_plans_fail_the_speed_requirement_the_choice_needs_one_report(s7, monkeypatch):
+    """The shell raster's 10th pass at 200 mm/s: the NLP raises its speed but not to the
+    required 95 %, so the qp plan and the refined one both fail the speed requirement; the plan
+    chosen by their time laws alone (one report built) is the one chosen with both reports."""
+    import planner.pipeline as pipeline
+    from benchmarks.cases import SPEED_S7
+    from planner.path.stroke import SprayPath
+
+    path = SprayPath([patterns.shell_raster().strokes[9]], "shell pass 10")
+    built = []
+    real = pipeline.build_report
+    monkeypatch.setattr(pipeline, "build_report", lambda *a, **k: built.append(1) or real(*a, **k))
+    quick = plan(path, s7, PlanOptions(speed=SPEED_S7))
+    assert not quick.feasible and len(built) == 1
+    stage = quick.report["strokes"][0]["redundancy_stats"]["speed_stage"]
+    assert stage == "refined by the whole-stroke NLP"
+    monkeypatch.setattr(pipeline, "_fails_speed", lambda timed, opts: False)
+    full = plan(path, s7, PlanOptions(speed=SPEED_S7))
+    assert len(built) == 3  # both reports
+    assert np.array_equal(quick.q, full.q) and np.array_equal(quick.t, full.t)
+    for key in ("feasible", "min_speed_ratio", "duration_s", "max_indicator", "failure"):
+        assert quick.report[key] == full.report[key]

@@ -45,7 +45,7 @@ def _full(step, robot, opts):
     start = (np.zeros(K), np.full(G, START_SHARE * step.v**2))
     return step._solve_rows(
         None, opts.trust, opts.limit_margin, robot.lower, robot.upper, None, start
-    )
+    )[:2]
 
 
 @pytest.mark.parametrize("share", [speed_nlp.ROW_SHARE, 2.0])
@@ -122,3 +122,83 @@ def test_position_rows_bind_where_the_trust_region_reaches_a_limit(steps):
     for j in moved:
         assert q[:, j].min() >= lower[j] + opts.limit_margin - 1e-6
         assert q[:, j].max() <= upper[j] - opts.limit_margin + 1e-6
+
+
+def test_a_warm_round_finds_the_cold_round_s_optimum_in_fewer_iterations(monkeypatch):
+    """A round after the first starts from the last round's solution and multipliers.  On the
+    shell raster's 9th pass (its slow window: the rows of joint 1, far from their limits at the
+    start, go over them at the first round's solution) the second round, warm, reaches the
+    optimum the same round reaches cold (every carried row met, the same shortfall to IPOPT's
+    tolerance) in fewer iterations."""
+    import casadi as ca
+
+    from planner.path import patterns
+
+    robot = robots.load("suspended7")
+    st = resample(patterns.shell_raster().strokes[8], 0.001, default_speed=SPEED_S7)
+    opts = RedundancyOptions(method="qp")
+    base = resolve(robot, tcp_poses(st.points, st.axes), st.s, st.speed, opts)
+    cap = speed_cap(st.s, base.q, robot, st.speed)
+    window = max(_slow_windows(st.s, cap), key=len)
+    basis = _basis(st.s, opts.knot_spacing)
+    T = tcp_poses(st.points, st.axes)
+    step = _step_for(robot, T, st.s, base, basis, window, SPEED_S7, False)[0]
+    iterations = []
+    real_solve = ca.Opti.solve
+
+    def counted(opti):
+        sol = real_solve(opti)
+        iterations.append(sol.stats()["iter_count"])
+        return sol
+
+    monkeypatch.setattr(ca.Opti, "solve", counted)
+    args = (opts.trust, opts.limit_margin, robot.lower, robot.upper, None)
+    K, G = step.A[0].shape[2], step.grid.size
+    cold_start = (np.zeros(K), np.full(G, START_SHARE * step.v**2))
+    near = np.maximum(step.ratios(np.zeros(K), np.full(G, step.v**2)), step.ratios(*cold_start))
+    carried = near >= speed_nlp.ROW_SHARE
+    z1, b1, duals = step._solve_rows(carried, *args, cold_start)
+    over = (step.ratios(z1, b1) > 1.0 + speed_nlp.OVER_SHARE) & ~carried
+    assert over.any()  # the case needs a second round
+    more = carried | speed_nlp._widened(over, speed_nlp.NEIGHBOURS)
+    iterations.clear()
+    cold = step._solve_rows(more, *args, (z1, b1))
+    warm = step._solve_rows(more, *args, (z1, b1), duals)
+    assert cold is not None and warm is not None
+    assert len(iterations) == 2 and iterations[1] < iterations[0]
+    assert step.ratios(*warm[:2])[more].max() <= 1.0 + 1e-5
+    shortfall = [np.sum((1 - np.sqrt(b) / step.v) ** 2) for b in (cold[1], warm[1])]
+    assert abs(shortfall[1] - shortfall[0]) <= 1e-6 * G
+
+
+def test_multipliers_map_between_rounds_by_row():
+    """The multipliers of a round are kept by row over each block's full index space, and a
+    later round with more rows takes them where it carried the row, 0 for a new one."""
+    from planner.redundancy.speed_nlp import _carried_multipliers, _multipliers_by_block
+
+    first = [(0, 6, np.array([1, 4])), ("b", 3, np.arange(3))]
+    duals = _multipliers_by_block(first, np.array([0.5, -0.25, 1.0, 2.0, 3.0]))
+    assert np.array_equal(duals[0], [0, 0.5, 0, 0, -0.25, 0])
+    assert np.array_equal(duals["b"], [1.0, 2.0, 3.0])
+    later = [(0, 6, np.array([0, 1, 4, 5])), (2, 6, np.array([2])), ("b", 3, np.arange(3))]
+    assert np.array_equal(_carried_multipliers(later, duals), [0, 0.5, -0.25, 0, 0, 1, 2, 3])
+
+
+def test_grid_points_at_a_stroke_end_take_the_derivatives_inside(steps):
+    """np.gradient is one-sided at the samples' ends: the NLP's rows at a grid point within
+    END_SAMPLES of an end take the derivatives of the first sample inside, as the speed cap does;
+    elsewhere they are np.gradient's own."""
+    from planner.redundancy.speed_nlp import END_SAMPLES, NLPStep
+
+    robot = robots.load("suspended7")
+    s = np.linspace(0.0, 0.1, 101)
+    q = np.stack([np.sin(7 * s + j) * 0.3 for j in range(robot.dof)], axis=1)
+    Q = np.ones((s.size, robot.dof))
+    B = np.ones((s.size, 1))
+    grid = np.arange(0, s.size, 5)
+    step = NLPStep(robot, s, q, [(Q, B)], grid, 0.2)
+    d3 = np.gradient(np.gradient(np.gradient(q, s, axis=0), s, axis=0), s, axis=0)
+    inner = (grid >= END_SAMPLES) & (grid <= s.size - 1 - END_SAMPLES)
+    assert np.array_equal(step.c[2][inner], d3[grid[inner]])
+    assert np.array_equal(step.c[2][0], d3[END_SAMPLES])
+    assert np.array_equal(step.c[2][-1], d3[s.size - 1 - END_SAMPLES])

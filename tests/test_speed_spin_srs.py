@@ -4,8 +4,10 @@ tests/fixtures/suspended7-offset-tool.toml: suspended7 with its TCP 60 mm off th
 the spray axis tilted 10 deg, where the wrist pin of planner.redundancy.spin does not apply.
 
 The stroke: pass 7 (index 6) of the bundled shell raster (planner.patterns.shell_raster) at
-200 mm/s, on which the qp plan with the reference spin falls short of the commanded speed (q4's
-velocity limit over the first 9 mm: 0.983) and a turned spin holds it.  Oracles: the qp plan
+300 mm/s, on which the qp plan with the reference spin falls to 0.655 of the commanded speed and
+the NLP, turning the spin by some 17 deg, raises it (0.717).  (At 200 mm/s the qp plan is slow
+over the first 9 mm only, 0.983, and a turn of 1 deg holds the speed: too small a turn for the
+clearance tests; the profile test uses that case, whose step changes a window only.)  Oracles: the qp plan
 of the same stroke (the speed method never worse), the report's TCP and spray-axis deviation
 from the resampled path and the forward kinematics of the joint path, the scene's own distances
 after a spin step (the clearance rows' prediction) and of the results (the margin held), and the
@@ -33,8 +35,8 @@ from planner.redundancy.spin import rotate_about_z
 ROOT = Path(__file__).resolve().parent.parent
 FIXTURE = Path(__file__).parent / "fixtures" / "suspended7-offset-tool.toml"
 #: The shell raster's pass whose reference spin is slow on the fixture (found by planning the
-#: passes with spin "reference" and "free"). assumption: that pass, at 200 mm/s.
-PASS, SPEED = 6, 0.2
+#: passes with spin "reference" and "free"). assumption: that pass, at 300 mm/s.
+PASS, SPEED = 6, 0.3
 #: What the report must show of the TCP and spray axis (the brief's figures): mm, deg.
 TCP_MM, AXIS_DEG = 0.01, 0.05
 SPIN_UNKNOWN = "free (an unknown of the whole-stroke NLP)"
@@ -55,8 +57,8 @@ def obstacles():
     return scene_from_job(ROOT / "planner" / "examples" / "shell_scene.toml")
 
 
-def _plans(robot, path, obstacles=()):
-    lenient = PlanOptions(speed=SPEED, min_speed_ratio=0.05, obstacles=tuple(obstacles))
+def _plans(robot, path, obstacles=(), speed=SPEED):
+    lenient = PlanOptions(speed=speed, min_speed_ratio=0.05, obstacles=tuple(obstacles))
     return {
         m: plan(path, robot, replace(lenient, redundancy=RedundancyOptions(method=m)))
         for m in ("qp", "speed")
@@ -219,15 +221,17 @@ def test_the_spin_s_clearance_columns_hold_the_margin_against_a_box_by_the_gun(o
     assert np.abs(offset7.fk(held.q) - held.poses).max() < 1e-9
 
 
-def test_the_step_s_clearance_profile_is_the_full_evaluation_s(offset7, free_plans, obstacles):
+def test_the_step_s_clearance_profile_is_the_full_evaluation_s(offset7, stroke_path, obstacles):
     # the speed stage evaluates a step's clearances again only where its joints changed: the
-    # profile must be the one a full evaluation gives (the oracle), bit for bit
+    # profile must be the one a full evaluation gives (the oracle), bit for bit.  At 200 mm/s
+    # the pass is slow over its first 9 mm only: the step changes a window, not the stroke
     from planner.collision.scene import Scene
     from planner.redundancy.speed import _clearance
 
+    plans = _plans(offset7, stroke_path, speed=0.2)
     scene = Scene(offset7, obstacles)
-    q_base = free_plans["qp"].strokes[0].redundancy.q
-    q_step = free_plans["speed"].strokes[0].redundancy.q  # the refined path: a window changed
+    q_base = plans["qp"].strokes[0].redundancy.q
+    q_step = plans["speed"].strokes[0].redundancy.q  # the refined path: a window changed
     changed = np.any(q_step != q_base, axis=1)
     assert 0 < changed.sum() < changed.size
     known = _clearance(scene, q_base)

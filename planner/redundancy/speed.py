@@ -69,7 +69,7 @@ from planner.redundancy.speed_derivatives import (
     has_dq_dspin,
     has_exact_dq_dr,
 )
-from planner.redundancy.speed_nlp import LIMIT_SHARE, NLPStep
+from planner.redundancy.speed_nlp import END_SAMPLES, LIMIT_SHARE, NLPStep
 from planner.redundancy.spin import rotate_about_z
 from robots.model import Robot
 
@@ -96,18 +96,14 @@ SPIN_TRUST = 0.15
 WINDOW_WIDENING = 0.06
 
 
-#: Samples at each end of a stroke whose third difference is not central (the one-sided first
-#: difference at the end reaches one sample further with each difference): 3.
-_END = 3
-
-
 def speed_cap(s: np.ndarray, q: np.ndarray, robot: Robot, v: np.ndarray) -> np.ndarray:
     """Pointwise TCP speed ratio (N,) the joint limits allow along a joint path, at most 1.
 
     min(1, vlim / |q'| / v, sqrt(alim / |q''|) / v, cbrt(jlim / |q'''|) / v) over the joints: the
     speed of a time law that is constant near s (transitions ignored), a figure to compare two
-    redundancy choices by, not the time law itself.  The :data:`_END` samples at either end,
-    where the differences are one-sided, take the value of the first sample inside.
+    redundancy choices by, not the time law itself.  The
+    :data:`~planner.redundancy.speed_nlp.END_SAMPLES` samples at either end, where the
+    differences are one-sided, take the value of the first sample inside.
     """
     d1 = np.gradient(q, s, axis=0)
     d2 = np.gradient(d1, s, axis=0)
@@ -122,11 +118,11 @@ def speed_cap(s: np.ndarray, q: np.ndarray, robot: Robot, v: np.ndarray) -> np.n
         )
     cap = np.minimum(1.0, cap / v)
     # np.gradient is one-sided at the ends and its error compounds over three differences: the
-    # first and last _END samples take the cap of the first sample inside (else a smooth path
-    # reads slow at its ends, where no choice of the redundancy changes the figure)
-    if cap.size > 2 * _END:
-        cap[:_END] = cap[_END]
-        cap[-_END:] = cap[-_END - 1]
+    # first and last END_SAMPLES samples take the cap of the first sample inside (else a smooth
+    # path reads slow at its ends, where no choice of the redundancy changes the figure)
+    if cap.size > 2 * END_SAMPLES:
+        cap[:END_SAMPLES] = cap[END_SAMPLES]
+        cap[-END_SAMPLES:] = cap[-END_SAMPLES - 1]
     return cap
 
 

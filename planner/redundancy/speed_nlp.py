@@ -10,8 +10,9 @@ limits and adds the others as they are needed:
 1. the start: the rows at least :data:`ROW_SHARE` of their limit at full speed on the joint
    path the step starts from (dr = 0, b = v^2), or at the start point of IPOPT;
 2. IPOPT on those rows; then every row is evaluated at its solution, and the rows over their
-   limit, with their neighbours on the grid, join the carried ones; again, from the last
-   solution;
+   limit, with their neighbours on the grid, join the carried ones; again, warm-started from the
+   last solution and its multipliers (a new row's 0) with a small barrier parameter
+   (:data:`WARM_MU`): a third of the iterations of a cold start on the shell raster;
 3. after :data:`ROUNDS` such rounds, the full problem.
 
 The result meets every row, and it is a local optimum of the full problem: a point that is
@@ -51,9 +52,20 @@ OVER_SHARE = 1e-6
 #: Grid points either side of an added row that join it (a row over its limit at one grid point
 #: is near it at the next). assumption: 2.
 NEIGHBOURS = 2
+#: Samples at each end of a stroke whose third difference is not central (the one-sided first
+#: difference at the end reaches one sample further with each difference): 3.
+END_SAMPLES = 3
 #: Start of the squared path speed, as a share of the commanded speed squared. assumption: 0.25
 #: (a start well inside the bounds; IPOPT found the same solutions from it on the bench cases).
 START_SHARE = 0.25
+#: Barrier parameter IPOPT restarts from in a round after the first, warm-started from the last
+#: round's solution and multipliers (a new row's multiplier 0). assumption: 1e-6, the fewest
+#: iterations on the shell raster's steps (1e-8 and 1e-4 took more, IPOPT's default 0.1 the
+#: most: 13 and 21 iterations against 34 and 78).
+WARM_MU = 1e-6
+#: How close to their bounds IPOPT may take the warm start's unknowns and multipliers.
+#: assumption: 1e-6, with :data:`WARM_MU`.
+WARM_PUSH = 1e-6
 
 
 def path_speed_derivatives(b, h: np.ndarray, cat: Callable):
@@ -125,8 +137,17 @@ class NLPStep:
         d1q, d1M = np.gradient(q, s, axis=0), np.gradient(M, s, axis=1)
         d2q, d2M = np.gradient(d1q, s, axis=0), np.gradient(d1M, s, axis=1)
         d3q, d3M = np.gradient(d2q, s, axis=0), np.gradient(d2M, s, axis=1)
-        self.c = [d[grid] for d in (d1q, d2q, d3q)]  # (G, dof) each
-        self.A = [d[:, grid, :] for d in (d1M, d2M, d3M)]  # (dof, G, K) each
+        # the differences are one-sided at the samples' ends and their error compounds: a grid
+        # point within END_SAMPLES of an end (a stroke's end: a window's pad keeps its grid
+        # away from its own ends) takes the derivatives of the first sample inside, as the
+        # speed cap does (else a spurious jerk row there binds b)
+        at = (
+            np.clip(grid, END_SAMPLES, s.size - 1 - END_SAMPLES)
+            if s.size > 2 * END_SAMPLES
+            else grid
+        )
+        self.c = [d[at] for d in (d1q, d2q, d3q)]  # (G, dof) each
+        self.A = [d[:, at, :] for d in (d1M, d2M, d3M)]  # (dof, G, K) each
         self.h = np.diff(s[grid])
         # the joints that move (the pinned wrist does not: no rows)
         self.joints = [j for j in range(robot.dof) if np.any(self.Mq[j]) or np.any(self.c[0][:, j])]
@@ -169,19 +190,25 @@ class NLPStep:
         )
         carried = near >= ROW_SHARE
         start = (np.zeros(K), b_start)
+        duals = None
         for _ in range(ROUNDS):
-            found = self._solve_rows(carried, trust, margin, lower, upper, clear, start)
+            found = self._solve_rows(carried, trust, margin, lower, upper, clear, start, duals)
             if found is None:
                 break  # the full problem decides
+            found, duals = found[:2], found[2]
             over = (self.ratios(*found) > 1.0 + OVER_SHARE) & ~carried
             if not over.any():
                 return found
             carried |= _widened(over, NEIGHBOURS)
             start = found
-        return self._solve_rows(None, trust, margin, lower, upper, clear, (np.zeros(K), b_start))
+        found = self._solve_rows(None, trust, margin, lower, upper, clear, (np.zeros(K), b_start))
+        return None if found is None else found[:2]
 
-    def _solve_rows(self, carried, trust, margin, lower, upper, clear, start):
-        """IPOPT on the rows ``carried`` (3, dof, G) bool (None: all), from ``start`` (z, b)."""
+    def _solve_rows(self, carried, trust, margin, lower, upper, clear, start, duals=None):
+        """IPOPT on the rows ``carried`` (3, dof, G) bool (None: all), from ``start`` (z, b) and,
+        warm, from the multipliers ``duals`` of an earlier round: (z, b, multipliers), the
+        multipliers by row block over its full index space (0 where a row is not carried), or
+        None when IPOPT does not succeed."""
         import casadi as ca
 
         G, K = self.grid.size, self.A[0].shape[2]
@@ -211,10 +238,12 @@ class NLPStep:
             (d2 * bb + 0.5 * d1 * dbb, -lim[1], lim[1]),
             ((d3 * bb + 1.5 * d2 * dbb + 0.5 * d1 * ddbb) * rootb, -lim[2], lim[2]),
         ]
+        parts = []  # (name, size of the full index space, rows carried), in the order of g
         for kind, (expr, lo, hi) in enumerate(rows):
             idx = np.arange(n * G) if carried is None else np.nonzero(carried[kind, js].ravel())[0]
             if idx.size:
                 opti.subject_to(opti.bounded(lo[idx], expr[idx.tolist()], hi[idx]))
+                parts.append((kind, n * G, idx))
         # the joint position rows, only where the trust region reaches a limit (module notes)
         bound = self._bounds(trust)
         reach = np.abs(self.Mq[js]) @ bound  # (n, G): how far the unknowns move q
@@ -228,24 +257,63 @@ class NLPStep:
             qj = q0.ravel()[idx] + ca.mtimes(_sparse(Mq[idx]), z)
             lo_q, hi_q = np.broadcast_to(lo_q, q0.shape), np.broadcast_to(hi_q, q0.shape)
             opti.subject_to(opti.bounded(lo_q.ravel()[idx], qj, hi_q.ravel()[idx]))
+            parts.append(("q", n * G, idx))
         opti.subject_to(opti.bounded((MIN_RATIO * self.v) ** 2, b, vmax2))
+        parts.append(("b", G, np.arange(G)))
         opti.subject_to(opti.bounded(-bound, z, bound))
+        parts.append(("z", K, np.arange(K)))
         clear = None if clear is None else rows_with_variables(*clear)
         if clear is not None:
             opti.subject_to(ca.mtimes(_sparse(clear[0]), z) >= clear[1])
+            parts.append(("c", clear[1].size, np.arange(clear[1].size)))
+        warm = {}
+        if duals is not None:  # a later round: from the last one's solution and multipliers
+            opti.set_initial(opti.lam_g, _carried_multipliers(parts, duals))
+            warm = _WARM_START
         opti.minimize(cost)
         opti.set_initial(z, start[0])
         opti.set_initial(b, start[1])
         opti.solver(
             "ipopt",
-            {"print_time": False},
-            {"print_level": 0, "sb": "yes", "max_iter": 200, "tol": 1e-6},
+            # the bounds on b and z (rows of one unknown each) passed to IPOPT as bounds of the
+            # unknowns, not as rows: a smaller KKT system (same optima, 8-15 % less time on the
+            # shell raster's steps, measured)
+            {"print_time": False, "detect_simple_bounds": True},
+            {"print_level": 0, "sb": "yes", "max_iter": 200, "tol": 1e-6, **warm},
         )
         try:
             sol = opti.solve()
         except RuntimeError:  # IPOPT did not converge: the QP's result stands
             return None
-        return np.asarray(sol.value(z)).ravel(), np.asarray(sol.value(b)).ravel()
+        lam = np.atleast_1d(np.asarray(sol.value(opti.lam_g)).ravel())
+        z_, b_ = (np.asarray(sol.value(x)).ravel() for x in (z, b))
+        return z_, b_, _multipliers_by_block(parts, lam)
+
+
+#: IPOPT's options of a warm start (:data:`WARM_MU`, :data:`WARM_PUSH`).
+_WARM_START = {
+    "warm_start_init_point": "yes",
+    "mu_init": WARM_MU,
+    **{f"warm_start_{x}_push": WARM_PUSH for x in ("bound", "mult_bound", "slack_bound")},
+}
+
+
+def _multipliers_by_block(parts, lam: np.ndarray) -> dict:
+    """IPOPT's multipliers ``lam`` of the rows ``parts`` ((name, full size, rows carried) in the
+    order of g) by block, each over its block's full index space (0 where a row is not carried),
+    so that a later round with more rows can start from them."""
+    out, at = {}, 0
+    for name, size, idx in parts:
+        full = np.zeros(size)
+        full[idx] = lam[at : at + idx.size]
+        out[name], at = full, at + idx.size
+    return out
+
+
+def _carried_multipliers(parts, duals: dict) -> np.ndarray:
+    """The start multipliers of the rows ``parts`` from an earlier round's ``duals``
+    (:func:`_multipliers_by_block`): its values where it carried a row, 0 for a new row."""
+    return np.concatenate([duals.get(name, np.zeros(size))[idx] for name, size, idx in parts])
 
 
 def _widened(mask: np.ndarray, width: int) -> np.ndarray:

@@ -19,6 +19,7 @@ from scipy.interpolate import CubicSpline
 from planner.timing.checks import FloatArray
 from planner.timing.jerk_law import PathDerivative, _constant_speed, _smooth_time_law
 from planner.timing.moves import JointState, Move, connect
+from planner.timing.piece_cache import TimedPieces, piece_key
 from planner.timing.rest_law import RestLaw, rest_law
 from planner.timing.segments import Segment, concatenate, stroke_segment
 from planner.timing.stroke import time_stroke
@@ -392,6 +393,7 @@ def time_and_join(
     *,
     rate_hz: float,
     return_home: bool,
+    cache: TimedPieces | None = None,
 ) -> JoinedTrajectory:
     """TOPP-RA along strokes, Ruckig between them; sample everything at the output rate.
 
@@ -410,6 +412,9 @@ def time_and_join(
         Controller rate (Hz).
     return_home
         End with a Ruckig move back to ``home``.
+    cache
+        Timed pieces of earlier calls in the same plan (:class:`TimedPieces`): a piece with the
+        same inputs takes its stored law; the new ones are stored.  None: every piece is timed.
 
     Returns
     -------
@@ -433,7 +438,8 @@ def time_and_join(
             if i_stroke == 0
             else f"between strokes {i_stroke} and {i_stroke + 1}"
         )
-        part = _join_stroke(stroke, prev, _stroke_vias(vias, i_stroke), limits, rate_hz, move)
+        via = _stroke_vias(vias, i_stroke)
+        part = _join_stroke(stroke, prev, via, limits, (rate_hz, cache), move)
         stroke_segment_ids.append([len(segments) + k for k in part.stroke_positions])
         segments.extend(part.segments)
         prev = part.end_state
@@ -489,19 +495,19 @@ def _join_stroke(
     prev: JointState,
     vias: tuple[FloatArray | None, ...],
     limits: JointLimits,
-    rate_hz: float,
+    timing_args: tuple[float, TimedPieces | None],
     move: str,
 ) -> _JoinedStroke:
     """Time every piece of a stroke and prepend the move from ``prev`` (through ``vias``);
-    ``move`` names that move in a failure (``"approach (home -> stroke 1)"``, ...)."""
+    ``timing_args`` is (output rate Hz, cache or None); ``move`` names that move in a failure
+    (``"approach (home -> stroke 1)"``, ...)."""
     segments: list[Segment] = []
     positions: list[int] = []
     ratios: list[float] = []
     slow: list[dict] = []
     stops: list[dict] = []
     for (a, b), v in zip(stroke.pieces, stroke.speeds):
-        piece, spline, derivatives = _piece(stroke, a, b, v, limits)
-        timing = _piece_timing(piece, spline, derivatives, limits, rate_hz)
+        piece, spline, derivatives, timing = _timed_piece(stroke, a, b, v, limits, *timing_args)
         ratios.append(timing.min_speed_ratio)
         slow.extend(_slow_entries(timing, stroke.s[a], limits))
         stops.extend(_stop_entries(timing, stroke.s[a]))
@@ -514,6 +520,31 @@ def _join_stroke(
     return _JoinedStroke(
         segments, positions, prev, stroke.speeds[-1], float(min(ratios)), slow, stops
     )
+
+
+def _timed_piece(
+    stroke: StrokeJoints,
+    a: int,
+    b: int,
+    speed: float,
+    limits: JointLimits,
+    rate_hz: float,
+    cache: TimedPieces | None,
+) -> tuple[_Piece, CubicSpline, tuple[PathDerivative, PathDerivative], StrokeTiming]:
+    """Piece ``[a, b)`` of a stroke (:func:`_piece`) and its time law (:func:`_piece_timing`),
+    from ``cache`` when it holds a piece with the same inputs (:func:`piece_key`)."""
+    key = None
+    if cache is not None:
+        ends = (a == 0, b == len(stroke.s))
+        key = piece_key(stroke.s[a:b] - stroke.s[a], stroke.q[a:b], speed, ends, limits, rate_hz)
+        found = cache.get(key)
+        if found is not None:
+            return found
+    piece, spline, derivatives = _piece(stroke, a, b, speed, limits)
+    out = (piece, spline, derivatives, _piece_timing(piece, spline, derivatives, limits, rate_hz))
+    if cache is not None and key is not None:
+        cache.put(key, out, b - a)
+    return out
 
 
 def _piece(
