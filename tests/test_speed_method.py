@@ -274,3 +274,29 @@ def test_when_both_plans_fail_the_speed_requirement_the_choice_needs_one_report(
     assert np.array_equal(quick.q, full.q) and np.array_equal(quick.t, full.t)
     for key in ("feasible", "min_speed_ratio", "duration_s", "max_indicator", "failure"):
         assert quick.report[key] == full.report[key]
+
+
+def test_a_window_slow_only_where_the_elbow_binds_is_skipped(s7, monkeypatch):
+    """The shell raster's 2nd pass at 200 mm/s is slow at its two ends, where q4's velocity
+    binds: on an SRS arm the elbow angle is fixed by the pose (the wrist-shoulder distance), so
+    no arm angle speeds it up.  Those windows are skipped; the oracle: solved anyway, the NLP's
+    steps are refused and the plan is the same."""
+    import planner.redundancy.speed_nlp as speed_nlp
+    from benchmarks.cases import SPEED_S7
+    from planner.path.stroke import SprayPath
+
+    path = SprayPath([patterns.shell_raster().strokes[1]], "shell pass 2")
+    opts = PlanOptions(speed=SPEED_S7, min_speed_ratio=0.5)
+    skipped = plan(path, s7, opts)
+    entry = skipped.report["strokes"][0]
+    assert {x["joint"] for x in entry["slow_sections"]} == {"q4"}
+    stage = entry["redundancy_stats"]["speed_stage"]
+    assert (
+        stage
+        == "kept the QP result: its slow samples are bound by joints the redundancy does not move"
+    )
+    monkeypatch.setattr(speed_nlp, "_raisable", lambda *args: True)
+    solved = plan(path, s7, opts)
+    stage = solved.report["strokes"][0]["redundancy_stats"]["speed_stage"]
+    assert stage == "kept the QP result: no step raised the speed cap"
+    assert np.array_equal(solved.q, skipped.q) and np.array_equal(solved.t, skipped.t)

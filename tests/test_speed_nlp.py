@@ -202,3 +202,28 @@ def test_grid_points_at_a_stroke_end_take_the_derivatives_inside(steps):
     assert np.array_equal(step.c[2][inner], d3[grid[inner]])
     assert np.array_equal(step.c[2][0], d3[END_SAMPLES])
     assert np.array_equal(step.c[2][-1], d3[s.size - 1 - END_SAMPLES])
+
+
+def test_raisable_needs_a_slow_sample_bound_only_by_rows_the_unknowns_move():
+    """Two joints, four samples, limits 1: a sample is slow where a row exceeds its limit at
+    the commanded speed; it can be sped up only if every such row has a non-zero column."""
+    from planner.redundancy.speed_nlp import _raisable
+
+    limits = np.ones((3, 2))
+    samples = np.arange(4)
+    small = [np.full((4, 2), 0.1) for _ in range(3)]
+    moved = [np.ones((2, 4, 3)) for _ in range(3)]
+    still = [np.zeros((2, 4, 3)) for _ in range(3)]
+    assert not _raisable(small, moved, samples, limits, 1.0)  # nothing slow
+    fast = [x.copy() for x in small]
+    fast[0][2, 1] = 2.0  # joint 1's velocity row twice its limit at sample 2
+    assert _raisable(fast, moved, samples, limits, 1.0)
+    assert not _raisable(fast, still, samples, limits, 1.0)  # that joint is not moved
+    mixed = [x.copy() for x in still]
+    mixed[0][1] = 1.0  # joint 1 moved, joint 0 not
+    assert _raisable(fast, mixed, samples, limits, 1.0)
+    fast[2][2, 0] = 2.0  # and joint 0's jerk row over its limit at the same sample: bound there
+    assert not _raisable(fast, mixed, samples, limits, 1.0)
+    # slower: the velocity row still over (2 * 0.71), the jerk row within (2 * 0.71^3 = 0.71)
+    assert _raisable(fast, mixed, samples, limits, 0.5**0.5)
+    assert not _raisable(fast, mixed, samples, limits, 0.4)  # both rows within: nothing slow

@@ -167,6 +167,12 @@ def _knot_indices(s: np.ndarray, opts: RedundancyOptions) -> np.ndarray:
     return np.unique(np.linspace(0, n - 1, n_knots).round().astype(int))
 
 
+#: Relative decrease of the stroke objective below which the sequential QPs stop (the next
+#: re-linearisation gains less still: on the shell raster's passes the decrease after such a
+#: step was below 1e-6 of the objective). assumption: 1e-5.
+OBJECTIVE_TOL = 1e-5
+
+
 def _line_search(
     knots: _Knots, r: np.ndarray, delta: np.ndarray, f: float
 ) -> tuple[np.ndarray, np.ndarray, float] | None:
@@ -181,7 +187,9 @@ def _line_search(
 
 def _sequential_qp(knots: _Knots, r: np.ndarray) -> tuple[np.ndarray, float, float, int]:
     """Re-linearise and solve up to ``opts.iterations`` times, halving the trust region after a
-    failed QP or line search.  Returns r at the knots, the objective, the QP time and iterations."""
+    failed QP or line search (to half the refused step at most), and stopping once a step lowers the objective by at most
+    :data:`OBJECTIVE_TOL` of it.  Returns r at the knots, the objective, the QP time and
+    iterations."""
     opts = knots.opts
     qp_time, iters = 0.0, 0
     q, f = knots.evaluate(r)
@@ -197,14 +205,19 @@ def _sequential_qp(knots: _Knots, r: np.ndarray) -> tuple[np.ndarray, float, flo
         qp_time += sol.solve_time
         step = _line_search(knots, r, sol.x[: knots.s.size], f) if sol.found else None
         if step is None:
+            # the trust region halved, and at least to half the refused step (a region larger
+            # than the step gives the same QP, and the same refused step, again)
+            if sol.found:
+                trust = min(trust, float(np.max(np.abs(sol.x[: knots.s.size]))))
             trust *= 0.5
             if trust < 1e-6:
                 break
             continue
         delta, q_new, f_new = step
         size = float(np.max(np.abs(delta)))
+        settled = f - f_new <= OBJECTIVE_TOL * max(abs(f), 1.0)
         r, q, f = r + delta, q_new, f_new
-        if size < 1e-7:
+        if size < 1e-7 or settled:
             break
     return r, f, qp_time, iters
 

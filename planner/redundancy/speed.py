@@ -248,6 +248,8 @@ def _refined(
     if isinstance(made, str):
         return made
     step, (lo, hi), (cols, spin_cols), blocks = made
+    if not step.raisable:
+        return "its slow samples are bound by joints the redundancy does not move"
     has_r = best.r is not None
     clear = None
     if scene is not None:  # the clearance rows on every unknown (the spin's too)

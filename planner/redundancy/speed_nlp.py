@@ -149,13 +149,17 @@ class NLPStep:
         self.c = [d[at] for d in (d1q, d2q, d3q)]  # (G, dof) each
         self.A = [d[:, at, :] for d in (d1M, d2M, d3M)]  # (dof, G, K) each
         self.h = np.diff(s[grid])
+        self.limits = LIMIT_SHARE * np.stack(
+            [robot.velocity_limit, robot.acceleration_limit, robot.jerk_limit]
+        )  # (3, dof)
+        inside = np.arange(grid[0], grid[-1] + 1)
+        if s.size > 2 * END_SAMPLES:
+            inside = np.clip(inside, END_SAMPLES, s.size - 1 - END_SAMPLES)
+        self.raisable = _raisable((d1q, d2q, d3q), (d1M, d2M, d3M), inside, self.limits, v)
         # the joints that move (the pinned wrist does not: no rows)
         self.joints = [j for j in range(robot.dof) if np.any(self.Mq[j]) or np.any(self.c[0][:, j])]
         self._still = np.ones(robot.dof, bool)
         self._still[self.joints] = False
-        self.limits = LIMIT_SHARE * np.stack(
-            [robot.velocity_limit, robot.acceleration_limit, robot.jerk_limit]
-        )  # (3, dof)
 
     def ratios(self, z: np.ndarray, b: np.ndarray) -> np.ndarray:
         """|velocity|, |acceleration| and |jerk| over their limits (3, dof, G) at (z, b); 0 for
@@ -314,6 +318,30 @@ def _carried_multipliers(parts, duals: dict) -> np.ndarray:
     """The start multipliers of the rows ``parts`` from an earlier round's ``duals``
     (:func:`_multipliers_by_block`): its values where it carried a row, 0 for a new row."""
     return np.concatenate([duals.get(name, np.zeros(size))[idx] for name, size, idx in parts])
+
+
+def _raisable(d, dM, samples: np.ndarray, limits: np.ndarray, v: float) -> bool:
+    """Whether a step can raise the speed cap anywhere: some sample of the window that is slow
+    at the commanded speed v (a velocity, acceleration or jerk row over its limit at constant
+    speed, |dq/ds| v, |d2q/ds2| v^2, |d3q/ds3| v^3: the rows of
+    ``planner.redundancy.speed.speed_cap``) has only rows over their limit that the unknowns
+    move.  A joint the unknowns do not move (its path derivative's columns zero: an SRS arm's
+    elbow q4, fixed by the pose, or the pinned wrist) keeps the speed wherever it binds, whatever
+    the step: a window slow only there has nothing to gain, and its NLP is not solved.
+
+    ``d``: the joint path's derivatives (N, dof) x 3; ``dM``: their columns (dof, N, K) x 3;
+    ``samples``: the window's sample indices; ``limits`` (3, dof)."""
+    slow = np.zeros(samples.size, bool)
+    fixed = np.zeros(samples.size, bool)
+    for k in range(3):
+        value = np.abs(d[k][samples])  # (n, dof)
+        over = value * v ** (k + 1) > limits[k]
+        # assumption: a row moved by less than 1e-9 of its value per unit of the unknowns is
+        # not moved (the closed forms' round-off, against trust regions of 0.1-0.5)
+        moved = np.abs(dM[k][:, samples, :]).sum(axis=2).T > 1e-9 * value
+        slow |= over.any(axis=1)
+        fixed |= (over & ~moved).any(axis=1)
+    return bool(np.any(slow & ~fixed))
 
 
 def _widened(mask: np.ndarray, width: int) -> np.ndarray:
