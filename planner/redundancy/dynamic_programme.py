@@ -201,14 +201,7 @@ def _transition_cost(
     d, e, pen, big = work.diff, work.excess, work.pen, work.big
     big.fill(0.0)
     pen.fill(0.0)
-    # a joint whose largest change over every pair of nodes (bounded by its ranges at the two
-    # stages, per branch) is within both its speed threshold and the jump limit adds 0 to the
-    # penalty and cannot make a jump: skipped, the costs are the same (the pinned wrist)
-    reach = np.maximum(
-        qz[k].max(axis=2) - qz[k - 1].min(axis=2), qz[k - 1].max(axis=2) - qz[k].min(axis=2)
-    ).max(axis=1)  # (dof,)
-    needed = reach > np.minimum(robot.velocity_limit / rate, jump_lim)
-    for j in np.flatnonzero(needed):
+    for j in range(qz.shape[1]):
         np.subtract(qz[k, j][:, None, :], qz[k - 1, j][:, :, None], out=d)
         np.abs(d, out=d)
         np.maximum(big, d, out=big)  # the largest joint change decides a jump
