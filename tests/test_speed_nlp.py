@@ -227,3 +227,33 @@ def test_raisable_needs_a_slow_sample_bound_only_by_rows_the_unknowns_move():
     # slower: the velocity row still over (2 * 0.71), the jerk row within (2 * 0.71^3 = 0.71)
     assert _raisable(fast, mixed, samples, limits, 0.5**0.5)
     assert not _raisable(fast, mixed, samples, limits, 0.4)  # both rows within: nothing slow
+
+
+def test_a_warm_round_that_fails_leaves_the_step_to_the_full_problem(monkeypatch):
+    """If IPOPT fails in a warm-started round, the step is the full problem's, solved cold: it
+    meets every row (the oracle: the rows evaluated at the result)."""
+    import casadi as ca
+
+    from planner.path import patterns
+
+    robot = robots.load("suspended7")
+    st = resample(patterns.shell_raster().strokes[8], 0.001, default_speed=SPEED_S7)
+    opts = RedundancyOptions(method="qp")
+    T = tcp_poses(st.points, st.axes)
+    base = resolve(robot, T, st.s, st.speed, opts)
+    window = max(_slow_windows(st.s, speed_cap(st.s, base.q, robot, st.speed)), key=len)
+    step = _step_for(
+        robot, T, st.s, base, _basis(st.s, opts.knot_spacing), window, SPEED_S7, False
+    )[0]
+    real_solve, rounds = ca.Opti.solve, []
+
+    def failing_when_warm(opti):
+        rounds.append(opti)
+        if len(rounds) == 2:  # the second round (the warm one: the case needs two): IPOPT fails
+            raise RuntimeError("Infeasible_Problem_Detected")
+        return real_solve(opti)
+
+    monkeypatch.setattr(ca.Opti, "solve", failing_when_warm)
+    got = step.solve(opts.trust, opts.limit_margin, robot.lower, robot.upper)
+    assert len(rounds) == 3  # the first round, the failed warm one, the full problem
+    assert got is not None and step.ratios(*got).max() <= 1.0 + 1e-5
