@@ -87,13 +87,19 @@ def test_sweep_of_an_all_infeasible_lattice_gives_none():
     acc_r, back_r = _reference_sweep(*args)
     np.testing.assert_array_equal(back_c, back_r)
     assert np.all(np.isinf(acc_c)) and np.all(np.isinf(acc_r))
-    assert _shortest_path(stage, lambda k: np.zeros((B, R, R))) is None
+    assert _shortest_path(stage, lambda k, alive: np.zeros((alive.size, R, R))) is None
 
 
 def _case_inputs(case: str):
     if case == "seed002":
         robot = robots.load("puma-rail")
         st = resample(seed002_puma_path().strokes[0], 0.001, default_speed=0.25)
+    elif case == "square":  # half its branches die within the first stages
+        from benchmarks.cases import SPEED_S7, scaling_path
+
+        robot = robots.load("suspended7")
+        stroke = scaling_path(1, "square").strokes[0]
+        st = resample(stroke, 0.001, default_speed=SPEED_S7, blend_radius=0.01)
     else:
         c = build_case(case)
         robot = robots.load(c.robot)
@@ -101,9 +107,10 @@ def _case_inputs(case: str):
     return robot, tcp_poses(st.points, st.axes), st.s, st.speed
 
 
-@pytest.mark.parametrize("case", ["corners-rectangle", "s000-circle", "seed002"])
+@pytest.mark.parametrize("case", ["corners-rectangle", "s000-circle", "seed002", "square"])
 def test_dynamic_programme_compiled_equals_reference(case):
-    """Whole dynamic programme on real strokes (arm angle and rail): same branch, same r."""
+    """Whole dynamic programme on real strokes (arm angle and rail): same branch, same r (the
+    numpy sweep skips the branches that died; the compiled one sweeps them all)."""
     robot, T, s, speed = _case_inputs(case)
     opts = RedundancyOptions()
     ref = dynamic_programme(robot, T, s, speed, opts, compiled=False)
@@ -142,3 +149,34 @@ def test_the_compiled_sweep_is_used_once_it_pays():
     import numba  # noqa: F401  (imported: the kernels are there to take at no extra cost)
 
     assert _compiled_pays(1)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_the_sweep_skipping_dead_branches_finds_the_reference_path(seed):
+    """Random lattices where branches die (every node of a stage inf) at random stages: the
+    sweep over the live branches only gives the branch and grid path of the full reference
+    sweep (its accumulated costs and back pointers backtracked)."""
+    from planner.redundancy.dynamic_programme import _backtrack
+
+    robot = robots.load("suspended7")
+    rng = np.random.default_rng(seed)
+    opts = RedundancyOptions()
+    m, B, R = 30, 6, 10
+    rs = np.linspace(-np.pi, np.pi, R)
+    dr = wrap_angle(rs[None, :] - rs[:, None])
+    qz = np.cumsum(rng.normal(0.0, 0.05, (m, robot.dof, B, R)), axis=0)
+    ds, speed = np.full(m - 1, 0.01), np.full(m, 0.2)
+    stage = rng.uniform(0.0, 1.0, (m, B, R))
+    stage[rng.uniform(size=stage.shape) < 0.3] = np.inf
+    for b, k in zip(rng.choice(B, 3, replace=False), rng.integers(1, m, 3)):
+        stage[k, b] = np.inf  # branch b dies at stage k
+    acc, back = _reference_sweep(robot, opts, rs, dr, qz, ds, speed, stage)
+    work = _Work(B, R)
+
+    def transition(k, alive):
+        return _transition_cost(robot, opts, rs, dr, qz[:, :, alive], ds[k - 1], speed[k], k, work)
+
+    got, ref = _shortest_path(stage, transition), _backtrack(acc, back)
+    assert ref is not None and got is not None
+    assert got[0] == ref[0] and np.array_equal(got[1], ref[1])
+    assert (~np.isfinite(acc).any(axis=1)).any()  # a branch died: every node of it inf

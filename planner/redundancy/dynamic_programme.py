@@ -55,8 +55,10 @@ def dynamic_programme(
         global _numpy_spent_s
         work = _Work(q.shape[2], rs.size)
 
-        def transition(k: int) -> np.ndarray:
-            return _transition_cost(robot, opts, rs, dr, qz, ds[k - 1], speed[idx[k]], k, work)
+        def transition(k: int, alive: np.ndarray) -> np.ndarray:
+            # the two stages' joint values of the live branches only (all: no copy)
+            pair, at = (qz, k) if alive.size == qz.shape[2] else (qz[k - 1 : k + 1][:, :, alive], 1)
+            return _transition_cost(robot, opts, rs, dr, pair, ds[k - 1], speed[idx[k]], at, work)
 
         start = time.process_time()
         best = _shortest_path(stage_t, transition)
@@ -198,7 +200,8 @@ def _transition_cost(
     """
     v_max, jump_lim, rate, scale = _stage_scalars(robot, opts, rs, ds_k, speed_k)
     trans_r = np.where(np.abs(dr) <= v_max, opts.w_rate * dr**2 / ds_k, np.inf)
-    d, e, pen, big = work.diff, work.excess, work.pen, work.big
+    nb = qz.shape[2]  # the branches still alive (the first nb blocks of the scratch arrays)
+    d, e, pen, big = work.diff[:nb], work.excess[:nb], work.pen[:nb], work.big[:nb]
     big.fill(0.0)
     pen.fill(0.0)
     for j in range(qz.shape[1]):
@@ -218,14 +221,22 @@ def _transition_cost(
 
 def _shortest_path(stage: np.ndarray, transition) -> tuple[int, np.ndarray] | None:
     """All branches at once over the (m, B, R) node costs: the best branch and its grid index per
-    stage, or None when every path costs inf.  ``transition(k)`` gives (B, R_from, R_to)."""
+    stage, or None when every path costs inf.  ``transition(k, alive)`` gives (b, R_from, R_to)
+    for the branches ``alive`` (b,): a branch whose every node costs inf at a stage stays inf
+    (the costs are >= 0), so its transitions are not computed (on the 250 mm square half the
+    branches die within its first stages; the result is the same)."""
     m, B, R = stage.shape
     acc = stage[0].copy()  # (B, R)
     back = np.zeros((m, B, R), dtype=int)
     for k in range(1, m):
-        tot = acc[:, :, None] + transition(k)  # (B, R_from, R_to)
-        back[k] = np.argmin(tot, axis=1)
-        acc = np.take_along_axis(tot, back[k][:, None, :], axis=1)[:, 0] + stage[k]
+        alive = np.flatnonzero(np.isfinite(acc).any(axis=1))
+        if not alive.size:
+            break  # every path costs inf already
+        tot = acc[alive, :, None] + transition(k, alive)  # (b, R_from, R_to)
+        back[k, alive] = np.argmin(tot, axis=1)
+        acc = np.full((B, R), np.inf)
+        acc[alive] = np.take_along_axis(tot, back[k, alive][:, None, :], axis=1)[:, 0]
+        acc[alive] += stage[k, alive]
     return _backtrack(acc, back)
 
 
