@@ -196,7 +196,8 @@ def _transition_cost(
     """(B, R_from, R_to) costs from stage k - 1 to stage k (a stage length ds_k, speed_k).
 
     ``qz`` is (m, dof, B, R): one joint at a time over every branch and grid pair, in scratch
-    arrays that stay in cache (a (R, R, B, dof) difference tensor per stage does not).
+    arrays that stay in cache (a (R, R, B, dof) difference tensor per stage does not).  The
+    result is one of those scratch arrays (``work.pen``): valid until the next call.
     """
     v_max, jump_lim, rate, scale = _stage_scalars(robot, opts, rs, ds_k, speed_k)
     trans_r = np.where(np.abs(dr) <= v_max, opts.w_rate * dr**2 / ds_k, np.inf)
@@ -215,8 +216,8 @@ def _transition_cost(
         pen += e
     pen *= scale
     pen += trans_r[None]
-    ok = big <= jump_lim
-    return np.where(ok, pen, np.inf)
+    np.copyto(pen, np.inf, where=big > jump_lim)  # a jump: forbidden
+    return pen
 
 
 def _shortest_path(stage: np.ndarray, transition) -> tuple[int, np.ndarray] | None:
@@ -232,7 +233,8 @@ def _shortest_path(stage: np.ndarray, transition) -> tuple[int, np.ndarray] | No
         alive = np.flatnonzero(np.isfinite(acc).any(axis=1))
         if not alive.size:
             break  # every path costs inf already
-        tot = acc[alive, :, None] + transition(k, alive)  # (b, R_from, R_to)
+        tot = transition(k, alive)  # (b, R_from, R_to), the scratch array: added to in place
+        tot += acc[alive, :, None]
         back[k, alive] = np.argmin(tot, axis=1)
         acc = np.full((B, R), np.inf)
         acc[alive] = np.take_along_axis(tot, back[k, alive][:, None, :], axis=1)[:, 0]
