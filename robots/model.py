@@ -479,23 +479,34 @@ class Robot:
         return q
 
     def apply_limits(self, q: np.ndarray) -> np.ndarray:
-        """Shift revolute angles by 2 pi into the limits where that fits; NaN rows outside."""
+        """Shift revolute angles by 2 pi into the limits where that fits; NaN rows outside.
+
+        Only the values outside the limits are shifted, checked and clipped (a value inside
+        needs none of it): the full array is read a few times, not once per step."""
         q = np.array(q, dtype=float, copy=True)
         lo, hi = self.lower, self.upper
         nan = np.isnan(q)
         any_nan = nan.any(axis=-1)
         if any_nan.any():  # missing branches: placeholders, so the comparisons below stay quiet
             np.copyto(q, self._limit_bands[0], where=nan)
-        for shift in (2.0 * np.pi, -2.0 * np.pi):
-            out = (q < lo) | (q > hi)
-            if not out.any():
-                break
-            shifted = q + shift
-            move = out & self.revolute & (shifted >= lo) & (shifted <= hi)
-            np.copyto(q, shifted, where=move)
-        _, lo_tol, hi_tol = self._limit_bands
-        bad = ((q < lo_tol) | (q > hi_tol)).any(axis=-1) | any_nan
-        np.clip(q, lo, hi, out=q)
+        flat = q.reshape(-1)  # a view: q is a fresh contiguous copy
+        at = np.flatnonzero((q < lo) | (q > hi))
+        if at.size:
+            joint = at % q.shape[-1]
+            v, lo_j, hi_j = flat[at], lo[joint], hi[joint]
+            turn = self.revolute[joint]
+            for shift in (2.0 * np.pi, -2.0 * np.pi):  # +2 pi first, then -2 pi where still out
+                out = (v < lo_j) | (v > hi_j)
+                shifted = v + shift
+                v = np.where(out & turn & (shifted >= lo_j) & (shifted <= hi_j), shifted, v)
+            _, lo_tol, hi_tol = self._limit_bands
+            outside = (v < lo_tol[joint]) | (v > hi_tol[joint])
+            flat[at] = np.clip(v, lo_j, hi_j)
+            bad = any_nan.reshape(-1).copy() if any_nan.ndim else np.array([bool(any_nan)])
+            bad[at[outside] // q.shape[-1]] = True
+            bad = bad.reshape(any_nan.shape)
+        else:
+            bad = any_nan
         q[bad] = np.nan
         return q
 
