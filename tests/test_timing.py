@@ -673,3 +673,16 @@ def test_a_move_ruckig_cannot_make_is_named(monkeypatch, failing: int) -> None:
     reasons = " ".join(f["reason"] for f in result.report["failure"])
     want = "approach (home -> stroke 1)" if failing == 1 else "retract (stroke 1 -> home)"
     assert want in reasons and "no jerk-limited move" in reasons
+
+
+def test_a_flagged_interval_is_split_by_the_square_root_of_its_overshoot() -> None:
+    # the interior check's refinement: ceil(sqrt(excess / tol)) equal parts, 2 to 8
+    from planner.timing.grid_solve import _GRID_MAX_SPLIT, _GRID_TOL, _split_points
+
+    grid = np.array([0.0, 1.0, 3.0, 4.0, 4.5])
+    bad = np.array([0, 1, 3])
+    excess = _GRID_TOL * np.array([1.5, 16.0, 1e4])  # 2 parts, 4 parts, capped
+    new = _split_points(grid, bad, excess)
+    cap = _GRID_MAX_SPLIT
+    want = np.concatenate([[0.5], [1.5, 2.0, 2.5], 4.0 + 0.5 * np.arange(1, cap) / cap])
+    assert np.allclose(new, want, rtol=0, atol=1e-15)

@@ -37,8 +37,13 @@ _GRID_TOL = 1e-4
 # assumption: the interior check looks at these fractions of every grid interval (the overshoot
 # of a product of smooth functions need not peak at the midpoint).
 _CHECK_FRACTIONS = (0.25, 0.5, 0.75)
-# assumption: at most 8 rounds of the interior check (halving flagged intervals each round).
+# assumption: at most 8 rounds of the interior check (splitting flagged intervals each round).
 _GRID_MAX_ROUNDS = 8
+# assumption: a flagged interval is split into ceil(sqrt(excess / _GRID_TOL)) parts (the
+# overshoot of a smooth limit between grid points falls with the square of the interval),
+# at least 2 and at most 8: on the sharp rectangle halving took 5 rounds of the whole solve
+# (1001 -> 1017 points), one split of up to 8 parts two.
+_GRID_MAX_SPLIT = 8
 # assumption: relative slack when comparing squared speeds with the controllable sets.
 _X_RTOL = 1e-9
 # assumption: absolute slack on squared speeds, (m/s)^2: a rest start (x = 0) is accepted when
@@ -375,7 +380,7 @@ def _solve_refined(
     bounds: tuple[float | None, float | None],
     gridpoints: int | ArrayLike | None,
 ) -> _Solution:
-    """Solve on the initial grid, then halve the intervals that overshoot a limit inside.
+    """Solve on the initial grid, then split the intervals that overshoot a limit inside.
 
     ``exact_derivatives`` are the planner's (q_s, q_ss) at the samples ``s`` (m), used where the
     initial grid lies on the samples; ``bounds`` the start and end speeds (m/s, None = open).
@@ -391,10 +396,21 @@ def _solve_refined(
     co = _coefficients(path, grid, lim, exact)
     sol = _solve_on_grid(path, grid, co, lim, bounds[0], bounds[1])
     for _ in range(_GRID_MAX_ROUNDS if refine else 0):
-        # a-posteriori grid check: halve the intervals that overshoot a limit inside
-        bad = _interior_excess(path, sol, lim) > _GRID_TOL
-        if not np.any(bad):
+        # a-posteriori grid check: split the intervals that overshoot a limit inside
+        excess = _interior_excess(path, sol, lim)
+        bad = np.flatnonzero(excess > _GRID_TOL)
+        if not bad.size:
             break
-        grid = np.sort(np.concatenate((grid, 0.5 * (grid[:-1] + grid[1:])[bad])))
+        grid = np.sort(np.concatenate((grid, _split_points(grid, bad, excess[bad]))))
         sol = _solve_on_grid(path, grid, _coefficients(path, grid, lim), lim, bounds[0], bounds[1])
     return sol
+
+
+def _split_points(grid: FloatArray, bad: np.ndarray, excess: FloatArray) -> FloatArray:
+    """The new grid points that split each interval ``bad`` (indices) into
+    ceil(sqrt(excess / _GRID_TOL)) equal parts, between 2 and _GRID_MAX_SPLIT."""
+    parts = np.clip(np.ceil(np.sqrt(excess / _GRID_TOL)), 2, _GRID_MAX_SPLIT).astype(int)
+    a, h = grid[bad], np.diff(grid)[bad]
+    k = np.repeat(parts, parts - 1)  # every new point's interval's number of parts
+    i = np.arange(k.size) - np.repeat(np.cumsum(parts - 1) - (parts - 1), parts - 1) + 1
+    return np.repeat(a, parts - 1) + np.repeat(h, parts - 1) * i / k
