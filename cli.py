@@ -376,7 +376,7 @@ def _args_demo(de: argparse.ArgumentParser) -> argparse.ArgumentParser:
 
 EPILOG_BENCH = """\
 examples:
-  python cli.py bench --quick                      # about a minute on 2 cores
+  python cli.py bench --quick                      # 30-40 s on 2 cores
   python cli.py bench --cases s000-circle shell -o out/bench
 
 Writes <date>-<commit>.json, .md and plots; prints the Markdown table.  Exit 0 (a report,
@@ -389,7 +389,7 @@ def _args_bench(be: argparse.ArgumentParser) -> argparse.ArgumentParser:
     be.add_argument(
         "--quick",
         action="store_true",
-        help="shorter random and shell cases (about a minute on 2 cores) (default: the full suite)",
+        help="shorter random and shell cases (30-40 s on 2 cores) (default: the full suite)",
     )
     be.add_argument(
         "--cases",
