@@ -21,6 +21,7 @@ returns into the caller: it leaves by ``os._exit``, so no ``finally`` or ``with`
 from __future__ import annotations
 
 import contextlib
+import gc
 import os
 import pickle
 import signal
@@ -180,6 +181,9 @@ class PlotWorkers:
                 from planner.io.plots.warm import warm_up
 
                 warm_up()
+            # the heap so far (the planner's modules, matplotlib, the warm-up) is never
+            # collected again here: the cyclic collector's passes over it cost the plots time
+            gc.freeze()
         me = os.getpid()
         child = os.fork() if k + 1 < self.count else -1
         if child == 0:
@@ -205,6 +209,9 @@ class PlotWorkers:
         if not data:  # no plots for this worker: leave without a word
             os.close(results_w)
             return
+        # a worker draws a few figures and ends: their cycles die with it, and no collection
+        # pass stalls a plot (joints.png 0.25-0.27 s without them, 0.27-0.35 s with, measured)
+        gc.disable()
         try:
             for task in pickle.loads(data):
                 task()
