@@ -502,9 +502,9 @@ class Robot:
             _, lo_tol, hi_tol = self._limit_bands
             outside = (v < lo_tol[joint]) | (v > hi_tol[joint])
             flat[at] = np.clip(v, lo_j, hi_j)
-            bad = any_nan.reshape(-1).copy() if any_nan.ndim else np.array([bool(any_nan)])
+            bad = np.array(any_nan).reshape(-1)  # a copy, one flag per row (one for one row)
             bad[at[outside] // q.shape[-1]] = True
-            bad = bad.reshape(any_nan.shape)
+            bad = bad.reshape(np.shape(any_nan))
         else:
             bad = any_nan
         q[bad] = np.nan

@@ -187,9 +187,9 @@ def _line_search(
 
 def _sequential_qp(knots: _Knots, r: np.ndarray) -> tuple[np.ndarray, float, float, int]:
     """Re-linearise and solve up to ``opts.iterations`` times, halving the trust region after a
-    failed QP or line search (to half the refused step at most), and stopping once a step lowers the objective by at most
-    :data:`OBJECTIVE_TOL` of it.  Returns r at the knots, the objective, the QP time and
-    iterations."""
+    failed QP or line search (to half the refused step at most), and stopping once a step
+    lowers the objective by at most :data:`OBJECTIVE_TOL` of it.  Returns r at the knots, the
+    objective, the QP time and iterations."""
     opts = knots.opts
     qp_time, iters = 0.0, 0
     q, f = knots.evaluate(r)
@@ -203,12 +203,13 @@ def _sequential_qp(knots: _Knots, r: np.ndarray) -> tuple[np.ndarray, float, flo
             break
         sol = solve(problem, opts.solver)
         qp_time += sol.solve_time
-        step = _line_search(knots, r, sol.x[: knots.s.size], f) if sol.found else None
+        proposed = sol.x[: knots.s.size] if sol.found else None
+        step = None if proposed is None else _line_search(knots, r, proposed, f)
         if step is None:
             # the trust region halved, and at least to half the refused step (a region larger
             # than the step gives the same QP, and the same refused step, again)
-            if sol.found:
-                trust = min(trust, float(np.max(np.abs(sol.x[: knots.s.size]))))
+            if proposed is not None:
+                trust = min(trust, float(np.max(np.abs(proposed))))
             trust *= 0.5
             if trust < 1e-6:
                 break

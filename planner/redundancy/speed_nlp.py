@@ -141,20 +141,14 @@ class NLPStep:
         # point within END_SAMPLES of an end (a stroke's end: a window's pad keeps its grid
         # away from its own ends) takes the derivatives of the first sample inside, as the
         # speed cap does (else a spurious jerk row there binds b)
-        at = (
-            np.clip(grid, END_SAMPLES, s.size - 1 - END_SAMPLES)
-            if s.size > 2 * END_SAMPLES
-            else grid
-        )
+        at = _inner(grid, s.size)
         self.c = [d[at] for d in (d1q, d2q, d3q)]  # (G, dof) each
         self.A = [d[:, at, :] for d in (d1M, d2M, d3M)]  # (dof, G, K) each
         self.h = np.diff(s[grid])
         self.limits = LIMIT_SHARE * np.stack(
             [robot.velocity_limit, robot.acceleration_limit, robot.jerk_limit]
         )  # (3, dof)
-        inside = np.arange(grid[0], grid[-1] + 1)
-        if s.size > 2 * END_SAMPLES:
-            inside = np.clip(inside, END_SAMPLES, s.size - 1 - END_SAMPLES)
+        inside = _inner(np.arange(grid[0], grid[-1] + 1), s.size)
         self.raisable = _raisable((d1q, d2q, d3q), (d1M, d2M, d3M), inside, self.limits, v)
         # the joints that move (the pinned wrist does not: no rows)
         self.joints = [j for j in range(robot.dof) if np.any(self.Mq[j]) or np.any(self.c[0][:, j])]
@@ -318,6 +312,12 @@ def _carried_multipliers(parts, duals: dict) -> np.ndarray:
     """The start multipliers of the rows ``parts`` from an earlier round's ``duals``
     (:func:`_multipliers_by_block`): its values where it carried a row, 0 for a new row."""
     return np.concatenate([duals.get(name, np.zeros(size))[idx] for name, size, idx in parts])
+
+
+def _inner(idx: np.ndarray, n: int) -> np.ndarray:
+    """Sample indices ``idx`` of n samples with those within :data:`END_SAMPLES` of an end moved
+    to the first sample inside (where np.gradient's third difference is central)."""
+    return np.clip(idx, END_SAMPLES, n - 1 - END_SAMPLES) if n > 2 * END_SAMPLES else idx
 
 
 def _raisable(d, dM, samples: np.ndarray, limits: np.ndarray, v: float) -> bool:

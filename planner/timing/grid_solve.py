@@ -411,6 +411,4 @@ def _split_points(grid: FloatArray, bad: np.ndarray, excess: FloatArray) -> Floa
     ceil(sqrt(excess / _GRID_TOL)) equal parts, between 2 and _GRID_MAX_SPLIT."""
     parts = np.clip(np.ceil(np.sqrt(excess / _GRID_TOL)), 2, _GRID_MAX_SPLIT).astype(int)
     a, h = grid[bad], np.diff(grid)[bad]
-    k = np.repeat(parts, parts - 1)  # every new point's interval's number of parts
-    i = np.arange(k.size) - np.repeat(np.cumsum(parts - 1) - (parts - 1), parts - 1) + 1
-    return np.repeat(a, parts - 1) + np.repeat(h, parts - 1) * i / k
+    return np.concatenate([a_ + h_ * np.arange(1, p) / p for a_, h_, p in zip(a, h, parts)])
