@@ -132,6 +132,7 @@ def test_joints_plot_shows_the_controllers_values_and_limits(tmp_path, captured)
         t=t,
         q=q,
         strokes=[SimpleNamespace(t_start=0.5, t_end=1.5)],
+        report={},  # a plan's report: no split stroke, so the gun sprays over the stroke's span
         options=SimpleNamespace(redundancy=SimpleNamespace(method="qp")),
     )
     out = SimpleNamespace(path=lambda name: tmp_path / name)

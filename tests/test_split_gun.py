@@ -92,3 +92,27 @@ def test_check_without_a_gun_column_keeps_every_sample_on_the_path(split_plan) -
     args = (a[:, 0], a[:, 1:7], a[:, 7:13], a[:, 13:19], robot)
     assert not check_trajectory(*args, path=path).safe
     assert check_trajectory(*args, path=path, gun=a[:, -1]).safe
+
+
+def test_the_plots_shade_and_command_only_where_the_gun_sprays(split_plan, tmp_path) -> None:
+    """speed.png (and every plot's "spraying" shading) of a split plan: the spans are the gun's
+    (report ``gun_on_s``), not the strokes' with their gun-off overruns, and the commanded spray
+    speed is drawn there only (NaN on the overruns)."""
+    from planner.io.outputs import WRITERS
+    from planner.io.trajio import OutputDir
+    from planner.path.waypoints import read_waypoints_csv
+    from planner.pipeline import PlanOptions, plan
+
+    src, _ = split_plan
+    opts = PlanOptions(speed=0.2, corner_rule="split")
+    p = plan(read_waypoints_csv(src), robots.load("spray6"), opts)
+    assert p.feasible
+    with OutputDir(tmp_path / "out", force=True, inputs=[]) as out:
+        job = WRITERS["speed"].job(out, p)
+    t, commanded, spans = job.args[1], job.args[3], job.kwargs["spans"]
+    assert spans == [tuple(e["gun_on_s"]) for e in p.report["strokes"]]
+    for sp_, (t_on, t_off) in zip(p.strokes, spans):
+        assert sp_.t_start < t_on < t_off < sp_.t_end  # both overruns cut off
+        overrun = ((t >= sp_.t_start) & (t < t_on)) | ((t > t_off) & (t <= sp_.t_end))
+        gun = (t >= t_on) & (t <= t_off)
+        assert np.isnan(commanded[overrun]).all() and (commanded[gun] == sp_.speed).all()

@@ -253,7 +253,7 @@ class ClearancePlot(_Plot):
                 plan.options.redundancy.clearance_margin,
             ),
             {
-                "spans": _stroke_spans(plan),
+                "spans": gun_spans(plan),
                 "closest_pair": plan.report.get("closest_pair") or None,
                 "title": f"{plan.robot.name}: minimum clearance to the obstacles",
             },
@@ -297,10 +297,6 @@ class TrajectoryWriter:
         )
 
 
-def _stroke_spans(plan: Plan) -> list[tuple[float, float]]:
-    return [(sp_.t_start, sp_.t_end) for sp_ in plan.strokes]
-
-
 class JointsPlot(_Plot):
     """``joints.png``: the joint references against time with their limits, in the controller's
     joint values (``robots.joint_convention``: the values of trajectory.csv) and names."""
@@ -327,7 +323,7 @@ class JointsPlot(_Plot):
                 robot.revolute,
             ),
             {
-                "spans": _stroke_spans(plan),
+                "spans": gun_spans(plan),
                 "title": f"{robot.name}, {plan.options.redundancy.method}: joint values against "
                 f"time {values}",
             },
@@ -340,15 +336,16 @@ class SpeedPlot(_Plot):
     needs_trajectory, infeasible = True, False
 
     def job(self, out: OutputDir, plan: Plan) -> PlotJob | None:
+        # the commanded spray speed where the gun sprays (a split stroke's gun-off overruns have
+        # none); the shading too is the gun's (the plots' "spraying" spans)
         commanded = np.full(plan.t.size, np.nan)
-        for sp_ in plan.strokes:
-            on = (plan.t >= sp_.t_start) & (plan.t <= sp_.t_end)
-            commanded[on] = sp_.speed
+        for sp_, (t0, t1) in zip(plan.strokes, gun_spans(plan)):
+            commanded[(plan.t >= t0) & (plan.t <= t1)] = sp_.speed
         return PlotJob(
             "plot_speed",
             (out.path("speed.png"), plan.t, _tcp_speed(plan.robot, plan.q, plan.qd), commanded),
             {
-                "spans": _stroke_spans(plan),
+                "spans": gun_spans(plan),
                 "title": f"{plan.robot.name}, {plan.options.redundancy.method}: TCP speed "
                 "against time, the commanded spray speed on the strokes",
             },
